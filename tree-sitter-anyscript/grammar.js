@@ -228,9 +228,10 @@ export default grammar({
      * A macro used as a statement: `_CODE_MACRO_(x)` and `EXCLUDE_MUSCLE_METABOLISM` with no
      * `;`, `SET_DEFAULT_ACTUATOR_VOLUME;`, `OPERATION_DISPLAY_PRIORITY(PriorityLow);`.
      */
-    macro_statement: $ => prec.right(seq(
-      choice($._name, $.macro_call),
-      optional(';'),
+    macro_statement: $ => prec.right(choice(
+      // A bare name loses against an array element when both fit: `{Off}` is an array.
+      prec.dynamic(-10, seq($._name, optional(';'))),
+      seq($.macro_call, optional(';')),
     )),
 
     /** `F(x)`, or `Kinematics.F(x)` where `F` expands to member assignments of `Kinematics`. */
