@@ -43,8 +43,8 @@
 
 [
   "#class_template"
-  "#var"
-  "#default"
+
+
 ] @keyword
 
 (var_modifier) @keyword
@@ -76,18 +76,19 @@
 
 ; Assignments name members of the enclosing object (`Mass = 2;`, `Axes0.x = ...`).
 (assignment left: (identifier) @property)
-(assignment left: (qualified_name (identifier) @property))
+(assignment left: (path) @property)
+(var_member left: (path) @property)
 (var_member left: (identifier) @property)
 (member_expression member: (identifier) @property)
 
-; `..Segs.UpperArm`: a path relative to the current scope refers to another object.
-(scoped_identifier name: (identifier) @variable.reference)
-(scope_dots) @punctuation.delimiter
+; `..Segs.UpperArm` (relative to the current scope) and `Main.Model.Segs` refer to other objects.
+(scoped_path) @variable.reference
+(path) @variable.reference
 
 ; Functions and macros -----------------------------------------------------------------------
 
 (macro_call macro: (identifier) @function.macro)
-(macro_call macro: (qualified_name (identifier) @function.macro .))
+(macro_call macro: (path) @function.macro)
 (macro_statement (identifier) @function.macro)
 
 ((call_expression function: (identifier) @function.builtin)
@@ -101,7 +102,8 @@
     "strformat" "strquote" "strval" "sum" "take" "tan" "transf3D" "vnorm" "warn" "zeros"))
 (call_expression function: (identifier) @function.call)
 (call_expression function: (member_expression member: (identifier) @function.method.call))
-(call_expression function: (scoped_identifier name: (identifier) @function.method.call))
+(call_expression function: (scoped_path) @function.method.call)
+(call_expression function: (path) @function.method.call)
 
 ; Constants ----------------------------------------------------------------------------------
 
