@@ -1,0 +1,328 @@
+//! The file parse: one AnyScript file on its own, without preprocessing, as tree-sitter parses
+//! it (directives are nodes of the tree). It serves what needs no context: syntax errors while
+//! typing, highlighting, folding, outlines. It knows nothing of includes or the model.
+//!
+//! [`SyntaxParser`] parses and re-parses incrementally; [`syntax_errors`] lists the ERROR and
+//! MISSING nodes of a tree as [`SyntaxError`]s with byte ranges and 1-based positions.
+
+use std::ops::Range;
+
+use tree_sitter::{InputEdit, Language, Node, Parser, Point, Tree};
+
+/// The AnyScript tree-sitter language.
+pub fn language() -> Language {
+    tree_sitter_anyscript::LANGUAGE.into()
+}
+
+/// Parses `text` on its own with a fresh parser. Use a [`SyntaxParser`] to parse many texts or to
+/// re-parse after edits.
+pub fn parse(text: &str) -> Tree {
+    SyntaxParser::new().parse(text)
+}
+
+/// A reusable AnyScript parser: one per thread (it is `Send`, not `Sync`).
+pub struct SyntaxParser {
+    parser: Parser,
+}
+
+impl SyntaxParser {
+    /// A parser set to the AnyScript language.
+    pub fn new() -> Self {
+        let mut parser = Parser::new();
+        parser
+            .set_language(&language())
+            .expect("the generated parser's ABI is one this tree-sitter library supports");
+        SyntaxParser { parser }
+    }
+
+    /// Parses `text` from scratch.
+    pub fn parse(&mut self, text: &str) -> Tree {
+        self.parser
+            .parse(text, None)
+            .expect("a parser with a language and no cancellation always returns a tree")
+    }
+
+    /// Re-parses after one edit, reusing the unchanged parts of `old_tree`.
+    ///
+    /// `old_tree` is the tree of the text before the edit, unedited (it is cloned, cheaply, and
+    /// the clone edited, so the caller keeps it for `Tree::changed_ranges`); `new_text` is the
+    /// whole text after the edit; `edit` describes the edit in the old text's coordinates, as
+    /// [`replace_edit`] computes it.
+    pub fn reparse(&mut self, new_text: &str, old_tree: &Tree, edit: &InputEdit) -> Tree {
+        let mut edited = old_tree.clone();
+        edited.edit(edit);
+        self.parser
+            .parse(new_text, Some(&edited))
+            .expect("a parser with a language and no cancellation always returns a tree")
+    }
+}
+
+impl Default for SyntaxParser {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The [`InputEdit`] that replaces `range` of `old_text` with `replacement`.
+///
+/// Computing the points scans `old_text` up to `range.end`; an editor with a rope computes them
+/// from the rope instead.
+///
+/// # Panics
+/// If `range` is not a range of character boundaries of `old_text`.
+pub fn replace_edit(old_text: &str, range: Range<usize>, replacement: &str) -> InputEdit {
+    assert!(
+        range.start <= range.end
+            && old_text.is_char_boundary(range.start)
+            && old_text.is_char_boundary(range.end),
+        "edit range {range:?} is not a range of the text"
+    );
+    let start_position = point_after(Point::new(0, 0), &old_text[..range.start]);
+    let old_end_position = point_after(start_position, &old_text[range.clone()]);
+    let new_end_position = point_after(start_position, replacement);
+    InputEdit {
+        start_byte: range.start,
+        old_end_byte: range.end,
+        new_end_byte: range.start + replacement.len(),
+        start_position,
+        old_end_position,
+        new_end_position,
+    }
+}
+
+/// The point reached from `start` after `text` (tree-sitter columns are bytes).
+fn point_after(start: Point, text: &str) -> Point {
+    match text.rfind('\n') {
+        None => Point::new(start.row, start.column + text.len()),
+        Some(last) => Point::new(
+            start.row + text.bytes().filter(|&b| b == b'\n').count(),
+            text.len() - last - 1,
+        ),
+    }
+}
+
+/// What kind of syntax error a [`SyntaxError`] is.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub enum SyntaxErrorKind {
+    /// Text the grammar cannot place (an ERROR node).
+    Error,
+    /// A token or node the parser inserted to recover (a MISSING node); holds its node kind,
+    /// e.g. `";"` or `"identifier"`.
+    Missing(String),
+}
+
+/// One syntax error of a file parse.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct SyntaxError {
+    /// Byte range in the parsed text; empty for a MISSING node.
+    pub range: Range<usize>,
+    /// Line of `range.start`, 1-based.
+    pub line: u32,
+    /// Column of `range.start`, 1-based, in bytes.
+    pub column: u32,
+    /// Line of `range.end`, 1-based.
+    pub end_line: u32,
+    /// Column of `range.end`, 1-based, in bytes.
+    pub end_column: u32,
+    /// ERROR or MISSING.
+    pub kind: SyntaxErrorKind,
+    /// A one-line message: `expected ';'` or `unexpected 'AnyVar'`.
+    pub message: String,
+}
+
+/// The longest token text quoted in an `unexpected '…'` message, in characters.
+const MAX_TOKEN_CHARS: usize = 30;
+
+/// Lists the syntax errors of `tree`, the parse of `text`, in source order.
+///
+/// Every MISSING node is reported where it stands, and every ERROR node that is not inside
+/// another ERROR node (the text of an ERROR is reported once, from its first token). Subtrees
+/// without errors are not visited, so a clean tree costs one check.
+pub fn syntax_errors(tree: &Tree, text: &str) -> Vec<SyntaxError> {
+    let mut errors = Vec::new();
+    if !tree.root_node().has_error() {
+        return errors;
+    }
+    let mut cursor = tree.walk();
+    loop {
+        let node = cursor.node();
+        let mut descend = node.has_error();
+        if node.is_missing() {
+            errors.push(missing_error(node));
+            descend = false;
+        } else if node.is_error() {
+            errors.push(unexpected_error(node, text));
+            descend = false;
+        }
+        if descend && cursor.goto_first_child() {
+            continue;
+        }
+        loop {
+            if cursor.goto_next_sibling() {
+                break;
+            }
+            if !cursor.goto_parent() {
+                return errors;
+            }
+        }
+    }
+}
+
+fn missing_error(node: Node<'_>) -> SyntaxError {
+    let kind = node.kind().to_owned();
+    let message = if node.is_named() {
+        format!("expected {kind}")
+    } else {
+        format!("expected '{kind}'")
+    };
+    error_at(node, SyntaxErrorKind::Missing(kind), message)
+}
+
+fn unexpected_error(node: Node<'_>, text: &str) -> SyntaxError {
+    let token = first_token(node).unwrap_or(node);
+    let token_text = text.get(token.byte_range()).unwrap_or_default();
+    let first_line = token_text.lines().next().unwrap_or_default().trim();
+    let message = if first_line.is_empty() {
+        "syntax error".to_owned()
+    } else {
+        format!("unexpected '{}'", truncate(first_line, MAX_TOKEN_CHARS))
+    };
+    error_at(node, SyntaxErrorKind::Error, message)
+}
+
+fn error_at(node: Node<'_>, kind: SyntaxErrorKind, message: String) -> SyntaxError {
+    let start = node.start_position();
+    let end = node.end_position();
+    SyntaxError {
+        range: node.byte_range(),
+        line: to_u32(start.row + 1),
+        column: to_u32(start.column + 1),
+        end_line: to_u32(end.row + 1),
+        end_column: to_u32(end.column + 1),
+        kind,
+        message,
+    }
+}
+
+/// The first leaf of `node` that is neither empty nor an extra (a comment or a directive).
+fn first_token(node: Node<'_>) -> Option<Node<'_>> {
+    let mut cursor = node.walk();
+    loop {
+        let current = cursor.node();
+        if current.child_count() == 0 {
+            if !current.is_extra() && current.start_byte() < current.end_byte() {
+                return Some(current);
+            }
+        } else if cursor.goto_first_child() {
+            continue;
+        }
+        // The cursor cannot climb above `node`, where it started.
+        loop {
+            if cursor.goto_next_sibling() {
+                break;
+            }
+            if !cursor.goto_parent() {
+                return None;
+            }
+        }
+    }
+}
+
+fn truncate(text: &str, max_chars: usize) -> String {
+    match text.char_indices().nth(max_chars) {
+        None => text.to_owned(),
+        Some((cut, _)) => format!("{}...", &text[..cut]),
+    }
+}
+
+fn to_u32(value: usize) -> u32 {
+    u32::try_from(value).unwrap_or(u32::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clean_file_has_no_errors() {
+        let text = "Main = {\n  AnyVar x = 1.0;\n};\n";
+        let tree = parse(text);
+        assert_eq!(syntax_errors(&tree, text), []);
+    }
+
+    #[test]
+    fn reports_a_stray_token_with_its_position() {
+        let text = "Main = {\n  AnyVar x = 1.0;\n  ) \n};\n";
+        let tree = parse(text);
+        let errors = syntax_errors(&tree, text);
+        assert!(!errors.is_empty(), "{}", tree.root_node().to_sexp());
+        let error = &errors[0];
+        assert_eq!((error.line, error.column), (3, 3), "{errors:?}");
+        assert_eq!(error.message, "unexpected ')'");
+        assert_eq!(error.kind, SyntaxErrorKind::Error);
+    }
+
+    #[test]
+    fn errors_are_in_source_order_with_consistent_positions() {
+        let text = "AnyVar a = ;\nAnyVar b = 2;\nAnyVar = = 3;\n} }\n";
+        let tree = parse(text);
+        let errors = syntax_errors(&tree, text);
+        assert!(errors.len() >= 2, "{errors:?}");
+        let index = crate::text::LineIndex::new(text);
+        for pair in errors.windows(2) {
+            assert!(pair[0].range.start <= pair[1].range.start, "{errors:?}");
+        }
+        for error in &errors {
+            let start = index.line_col(error.range.start);
+            let end = index.line_col(error.range.end);
+            assert_eq!((error.line, error.column), (start.line, start.column));
+            assert_eq!((error.end_line, error.end_column), (end.line, end.column));
+            assert!(!error.message.is_empty());
+        }
+    }
+
+    #[test]
+    fn missing_nodes_name_what_is_expected() {
+        // A missing `;` between two declarations is a classic MISSING recovery; whatever the
+        // grammar does, every MISSING error must say what it expected.
+        let text = "Main = {\n  AnyVar x = 1.0\n  AnyVar y = 2.0;\n};\n";
+        let tree = parse(text);
+        let errors = syntax_errors(&tree, text);
+        assert!(!errors.is_empty(), "{}", tree.root_node().to_sexp());
+        for error in &errors {
+            if let SyntaxErrorKind::Missing(kind) = &error.kind {
+                assert!(error.message.contains(kind.as_str()), "{error:?}");
+                assert!(error.range.is_empty());
+            }
+        }
+    }
+
+    #[test]
+    fn long_tokens_are_truncated() {
+        assert_eq!(truncate("abcdef", 3), "abc...");
+        assert_eq!(truncate("abc", 3), "abc");
+        assert_eq!(truncate("ééééé", 2), "éé...");
+    }
+
+    #[test]
+    fn reparse_matches_a_fresh_parse() {
+        let old_text = "Main = {\n  AnyVar x = 1.0;\n  AnyVar y = 2.0;\n};\n";
+        let mut parser = SyntaxParser::new();
+        let old_tree = parser.parse(old_text);
+        let at = old_text.find("1.0").unwrap();
+        let edit = replace_edit(old_text, at..at + 3, "{1, 2,\n 3}");
+        let new_text = format!(
+            "{}{}{}",
+            &old_text[..at],
+            "{1, 2,\n 3}",
+            &old_text[at + 3..]
+        );
+        let new_tree = parser.reparse(&new_text, &old_tree, &edit);
+        assert_eq!(
+            new_tree.root_node().to_sexp(),
+            parse(&new_text).root_node().to_sexp()
+        );
+        assert_eq!(edit.new_end_position, Point::new(2, 3));
+        assert_eq!(edit.old_end_position, Point::new(1, 16));
+    }
+}
