@@ -298,6 +298,27 @@ mod tests {
     }
 
     #[test]
+    fn diagnostics_of_a_small_fixture() {
+        let text = "Main = {\n  AnyVar ok = 1.0;\n  AnyVar bad = 2.0 * ;\n  AnyVar fine = 3.0\n\n  AnyVar next = 4.0;\n  ) \n};\n";
+        let rendered: Vec<String> = syntax_errors(&parse(text), text)
+            .iter()
+            .map(|e| {
+                let (line, column, end_line, end_column) =
+                    (e.line, e.column, e.end_line, e.end_column);
+                format!(
+                    "{line}:{column}-{end_line}:{end_column} {:?}: {}",
+                    e.kind, e.message
+                )
+            })
+            .collect();
+        insta::assert_snapshot!(rendered.join("\n"), @r#"
+        3:21-3:21 Missing("identifier"): expected identifier
+        4:20-4:20 Missing(";"): expected ';'
+        7:3-7:4 Error: unexpected ')'
+        "#);
+    }
+
+    #[test]
     fn long_tokens_are_truncated() {
         assert_eq!(truncate("abcdef", 3), "abc...");
         assert_eq!(truncate("abc", 3), "abc");
