@@ -1,0 +1,12 @@
+//! `lsp-check`: the language server's analysis for a terminal or CI. See
+//! [`anyscript_lsp::check`] for what it does; this is only the process entry point.
+
+use std::process::ExitCode;
+
+use clap::Parser as _;
+
+fn main() -> ExitCode {
+    let args = anyscript_lsp::check::Args::parse();
+    let status = anyscript_lsp::check::run(&args);
+    ExitCode::from(status.code())
+}

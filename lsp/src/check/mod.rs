@@ -1,0 +1,361 @@
+//! `lsp-check`: checks AnyScript files from a terminal or CI, with the command-line surface of
+//! `DESIGN.md`. Today only `--syntax-only` works: each file is parsed on its own (no includes, no
+//! model), files in parallel, and every ERROR or MISSING node becomes a `syntax-error`
+//! diagnostic.
+//!
+//! This module owns the options and the run; [`files`] finds and reads the files, [`render`]
+//! prints the results. It does not interpret AnyScript itself: that is `engine::syntax`.
+
+pub mod files;
+pub mod render;
+
+use std::cell::RefCell;
+use std::io::{self, Write};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use clap::{Parser, ValueEnum};
+use engine::syntax::{SyntaxError, SyntaxParser, syntax_errors};
+use rayon::prelude::*;
+
+/// Command-line options of `lsp-check`.
+#[derive(Debug, Parser)]
+#[command(
+    name = "lsp-check",
+    version,
+    about = "Check AnyScript models from a terminal or CI",
+    after_help = "Exit status: 0 no error, 1 errors found, 2 usage or I/O error."
+)]
+pub struct Args {
+    /// A model main file or any .any file. A directory means every *.main.any under it (with
+    /// --syntax-only: every *.any under it).
+    #[arg(required = true, value_name = "PATH")]
+    pub paths: Vec<PathBuf>,
+
+    /// Parse each file on its own: no includes, no model.
+    #[arg(long)]
+    pub syntax_only: bool,
+
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Human)]
+    pub format: Format,
+
+    /// Preprocessor definition, as AnyBodyCon's -def (used by the full checks).
+    #[arg(short = 'D', long = "define", value_name = "NAME[=V]")]
+    pub defines: Vec<String>,
+
+    /// Path macro, as AnyBodyCon's -p (used by the full checks).
+    #[arg(short = 'p', long = "path", value_name = "NAME=DIR")]
+    pub path_macros: Vec<String>,
+
+    /// After a clean load, run this operation, e.g. Main.ArmStudy.InverseDynamics.
+    #[arg(long, value_name = "OPERATION")]
+    pub run: Option<String>,
+
+    /// With --run: write the study's Output series (.json or .csv).
+    #[arg(long, value_name = "FILE", requires = "run")]
+    pub output: Option<PathBuf>,
+
+    /// Skip files whose first line starts with `//expect_errors` (deliberately invalid test
+    /// files), counting them apart. This is the default.
+    #[arg(long, overrides_with = "include_expect_errors")]
+    pub skip_expect_errors: bool,
+
+    /// Check files marked `//expect_errors` like any other.
+    #[arg(long, overrides_with = "skip_expect_errors")]
+    pub include_expect_errors: bool,
+
+    /// A markdown list of files known not to parse (lines "- `relative/path.any` ..."); their
+    /// errors are counted as known instead of reported.
+    #[arg(long, value_name = "FILE")]
+    pub known_unparsable: Option<PathBuf>,
+
+    /// Number of threads to parse with (default: one per core).
+    #[arg(short = 'j', long, value_name = "N")]
+    pub jobs: Option<usize>,
+}
+
+/// Output formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// rustc-like diagnostics with source excerpts, then a summary line.
+    Human,
+    /// One JSON object: `{"diagnostics": [...], "summary": {...}}`.
+    Json,
+    /// GitHub Actions workflow commands (`::error file=...::message`).
+    Github,
+}
+
+/// How a run ended, which decides the exit status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// No error: exit 0.
+    Clean,
+    /// Errors were found: exit 1.
+    Errors,
+    /// A usage or I/O error: exit 2.
+    Failure,
+}
+
+impl Status {
+    /// The process exit status.
+    pub fn code(self) -> u8 {
+        match self {
+            Status::Clean => 0,
+            Status::Errors => 1,
+            Status::Failure => 2,
+        }
+    }
+}
+
+/// What became of one file.
+#[derive(Debug)]
+pub enum Outcome {
+    /// Parsed without an ERROR or MISSING node.
+    Clean,
+    /// Parsed with syntax errors that are not expected.
+    Errors(Vec<SyntaxError>),
+    /// Listed as known-unparsable: parsed, and its errors (if any: none means the list is stale)
+    /// are not reported.
+    Known {
+        /// Whether the file still has syntax errors.
+        has_errors: bool,
+    },
+    /// Marked `//expect_errors` on its first line and skipped.
+    SkippedExpectErrors,
+    /// Could not be read.
+    Unreadable(io::Error),
+}
+
+/// The result of checking one file.
+#[derive(Debug)]
+pub struct FileReport {
+    /// The path as found (the command-line path, joined with the relative path in a directory).
+    pub path: PathBuf,
+    /// Size of the file in bytes.
+    pub bytes: usize,
+    /// Time spent in the parser alone.
+    pub parse_time: Duration,
+    /// The decoded text, kept only when there are errors to show.
+    pub text: Option<String>,
+    /// What became of the file.
+    pub outcome: Outcome,
+}
+
+/// Totals over a run.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct Summary {
+    /// Files parsed (clean, with errors, or known-unparsable).
+    pub parsed: usize,
+    /// Files parsed without errors (known-unparsable files that now parse included).
+    pub clean: usize,
+    /// Files with unexpected syntax errors.
+    pub with_errors: usize,
+    /// Error diagnostics reported.
+    pub errors: usize,
+    /// Files listed as known-unparsable that still have errors.
+    pub known: usize,
+    /// Files listed as known-unparsable that parse cleanly now (the list is stale).
+    pub known_now_clean: Vec<PathBuf>,
+    /// Files skipped for `//expect_errors`.
+    pub skipped_expect_errors: usize,
+    /// Files that could not be read.
+    pub unreadable: usize,
+    /// Bytes of the parsed files.
+    pub bytes: usize,
+    /// Wall-clock time of the parallel read-and-parse phase.
+    pub wall_time: Duration,
+    /// Time spent in the parser, summed over all threads.
+    pub parse_time: Duration,
+    /// Threads used.
+    pub threads: usize,
+}
+
+impl Summary {
+    fn of(reports: &[FileReport], wall_time: Duration, threads: usize) -> Summary {
+        let mut summary = Summary {
+            wall_time,
+            threads,
+            ..Summary::default()
+        };
+        for report in reports {
+            match &report.outcome {
+                Outcome::Clean => summary.clean += 1,
+                Outcome::Errors(errors) => {
+                    summary.with_errors += 1;
+                    summary.errors += errors.len();
+                }
+                Outcome::Known { has_errors: true } => summary.known += 1,
+                Outcome::Known { has_errors: false } => {
+                    summary.clean += 1;
+                    summary.known_now_clean.push(report.path.clone());
+                }
+                Outcome::SkippedExpectErrors => summary.skipped_expect_errors += 1,
+                Outcome::Unreadable(_) => summary.unreadable += 1,
+            }
+            if matches!(
+                report.outcome,
+                Outcome::Clean | Outcome::Errors(_) | Outcome::Known { .. }
+            ) {
+                summary.parsed += 1;
+                summary.bytes += report.bytes;
+                summary.parse_time += report.parse_time;
+            }
+        }
+        summary
+    }
+}
+
+/// Runs `lsp-check` with `args`, printing to stdout and stderr.
+pub fn run(args: &Args) -> Status {
+    let stdout = io::stdout();
+    let mut out = stdout.lock();
+    let status = run_to(args, &mut out, &mut io::stderr());
+    match out.flush() {
+        Ok(()) => status,
+        Err(_) => Status::Failure,
+    }
+}
+
+/// Runs `lsp-check` with `args`, writing results to `out` and problems to `err`.
+pub fn run_to(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
+    if !args.syntax_only {
+        let _ = writeln!(
+            err,
+            "lsp-check: full model checks arrive with issue 3; only --syntax-only works now"
+        );
+        return Status::Failure;
+    }
+    if args.run.is_some() {
+        let _ = writeln!(
+            err,
+            "lsp-check: --run needs the full model checks (issue 3), not --syntax-only"
+        );
+        return Status::Failure;
+    }
+    if !args.defines.is_empty() || !args.path_macros.is_empty() {
+        let _ = writeln!(
+            err,
+            "lsp-check: warning: -D/--define and -p/--path do not apply to --syntax-only (files are parsed without preprocessing)"
+        );
+    }
+
+    let known = match &args.known_unparsable {
+        None => files::KnownList::default(),
+        Some(path) => match files::KnownList::read(path) {
+            Ok(list) => list,
+            Err(error) => {
+                let _ = writeln!(err, "lsp-check: cannot read {}: {error}", path.display());
+                return Status::Failure;
+            }
+        },
+    };
+
+    let mut io_failure = false;
+    let mut paths = Vec::new();
+    for path in &args.paths {
+        if let Err(error) = files::collect(path, &mut paths) {
+            let _ = writeln!(err, "lsp-check: {}: {error}", path.display());
+            io_failure = true;
+        }
+    }
+
+    let threads = match args.jobs {
+        Some(jobs) => jobs.max(1),
+        None => rayon::current_num_threads(),
+    };
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool,
+        Err(error) => {
+            let _ = writeln!(err, "lsp-check: cannot start {threads} threads: {error}");
+            return Status::Failure;
+        }
+    };
+    let skip_expect_errors = !args.include_expect_errors;
+    let started = Instant::now();
+    let reports: Vec<FileReport> = pool.install(|| {
+        paths
+            .par_iter()
+            .map(|path| check_file(path, skip_expect_errors, &known))
+            .collect()
+    });
+    let summary = Summary::of(&reports, started.elapsed(), threads);
+
+    for report in &reports {
+        if let Outcome::Unreadable(error) = &report.outcome {
+            let _ = writeln!(
+                err,
+                "lsp-check: cannot read {}: {error}",
+                report.path.display()
+            );
+            io_failure = true;
+        }
+    }
+
+    let written = match args.format {
+        Format::Human => render::human(out, &reports, &summary, render::use_color()),
+        Format::Json => render::json(out, &reports, &summary),
+        Format::Github => {
+            render::github(out, &reports).and_then(|()| render::summary_line(err, &summary))
+        }
+    };
+    if written.is_err() || io_failure {
+        Status::Failure
+    } else if summary.errors > 0 {
+        Status::Errors
+    } else {
+        Status::Clean
+    }
+}
+
+thread_local! {
+    /// One parser per thread of the pool, reused for every file the thread parses.
+    static PARSER: RefCell<SyntaxParser> = RefCell::new(SyntaxParser::new());
+}
+
+/// Reads, decodes and parses one file.
+fn check_file(
+    path: &std::path::Path,
+    skip_expect_errors: bool,
+    known: &files::KnownList,
+) -> FileReport {
+    let mut report = FileReport {
+        path: path.to_owned(),
+        bytes: 0,
+        parse_time: Duration::ZERO,
+        text: None,
+        outcome: Outcome::Clean,
+    };
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(error) => {
+            report.outcome = Outcome::Unreadable(error);
+            return report;
+        }
+    };
+    report.bytes = bytes.len();
+    let text = engine::text::decode(&bytes);
+    drop(bytes);
+    if skip_expect_errors && files::expects_errors(&text) {
+        report.outcome = Outcome::SkippedExpectErrors;
+        return report;
+    }
+    let (tree, parse_time) = PARSER.with_borrow_mut(|parser| {
+        let started = Instant::now();
+        let tree = parser.parse(&text);
+        (tree, started.elapsed())
+    });
+    report.parse_time = parse_time;
+    let errors = syntax_errors(&tree, &text);
+    report.outcome = if known.contains(path) {
+        Outcome::Known {
+            has_errors: !errors.is_empty(),
+        }
+    } else if errors.is_empty() {
+        Outcome::Clean
+    } else {
+        report.text = Some(text);
+        Outcome::Errors(errors)
+    };
+    report
+}

@@ -1,0 +1,285 @@
+//! Renders `lsp-check` results: human (one `path:line:column: error[syntax]: message` line per
+//! diagnostic, then a rustc-like source excerpt, then a summary), JSON (the `DESIGN.md` shape)
+//! and GitHub Actions annotations.
+//!
+//! Columns are 1-based and count bytes, as the engine's positions do.
+
+use std::io::{self, IsTerminal, Write};
+use std::path::Path;
+
+use annotate_snippets::{AnnotationKind, Group, Level, Renderer, Snippet};
+use engine::syntax::{SyntaxError, SyntaxErrorKind};
+use engine::text::LineIndex;
+use serde::Serialize;
+
+use super::{FileReport, Outcome, Summary};
+
+/// The `code` of a syntax diagnostic in JSON and GitHub output.
+pub const SYNTAX_ERROR_CODE: &str = "syntax-error";
+
+/// Whether human output should be coloured: stdout is a terminal and `NO_COLOR` is unset.
+pub fn use_color() -> bool {
+    io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|value| value.is_empty())
+}
+
+/// Writes the human format: each diagnostic with its excerpt, then the summary.
+pub fn human(
+    out: &mut dyn Write,
+    reports: &[FileReport],
+    summary: &Summary,
+    color: bool,
+) -> io::Result<()> {
+    let renderer = if color {
+        Renderer::styled()
+    } else {
+        Renderer::plain()
+    };
+    for report in reports {
+        let (Outcome::Errors(errors), Some(text)) = (&report.outcome, &report.text) else {
+            continue;
+        };
+        let index = LineIndex::new(text);
+        for error in errors {
+            writeln!(
+                out,
+                "{}:{}:{}: error[syntax]: {}",
+                report.path.display(),
+                error.line,
+                error.column,
+                error.message
+            )?;
+            writeln!(out, "{}", excerpt(&renderer, text, &index, error))?;
+            writeln!(out)?;
+        }
+    }
+    summary_line(out, summary)?;
+    if summary.skipped_expect_errors > 0 {
+        writeln!(
+            out,
+            "skipped {} files marked //expect_errors (check them with --include-expect-errors)",
+            summary.skipped_expect_errors
+        )?;
+    }
+    if summary.known > 0 {
+        writeln!(
+            out,
+            "{} files listed as known-unparsable still have errors (not reported)",
+            summary.known
+        )?;
+    }
+    if !summary.known_now_clean.is_empty() {
+        writeln!(
+            out,
+            "note: {} files listed as known-unparsable parse cleanly now; remove them from the list:",
+            summary.known_now_clean.len()
+        )?;
+        for path in &summary.known_now_clean {
+            writeln!(out, "  {}", path.display())?;
+        }
+    }
+    if summary.unreadable > 0 {
+        writeln!(out, "{} files could not be read", summary.unreadable)?;
+    }
+    Ok(())
+}
+
+/// Writes the one-line summary:
+/// `parsed N files (M clean, K with errors), X.X MB in Y.YY s, Z.Z MB/s (...)`.
+///
+/// The time is the wall-clock time of reading and parsing on all threads; the parenthesis adds
+/// the time spent in the parser alone, summed over threads, and its single-thread rate.
+pub fn summary_line(out: &mut dyn Write, summary: &Summary) -> io::Result<()> {
+    let megabytes = summary.bytes as f64 / 1e6;
+    let wall = summary.wall_time.as_secs_f64();
+    let parse = summary.parse_time.as_secs_f64();
+    let known = if summary.known > 0 {
+        format!(", {} known unparsable", summary.known)
+    } else {
+        String::new()
+    };
+    writeln!(
+        out,
+        "parsed {} files ({} clean, {} with errors{known}), {megabytes:.1} MB in {wall:.2} s, {:.1} MB/s ({} threads; parser alone {parse:.2} s, {:.1} MB/s single-threaded)",
+        summary.parsed,
+        summary.clean,
+        summary.with_errors,
+        rate(megabytes, wall),
+        summary.threads,
+        rate(megabytes, parse),
+    )
+}
+
+fn rate(megabytes: f64, seconds: f64) -> f64 {
+    if seconds > 0.0 {
+        megabytes / seconds
+    } else {
+        0.0
+    }
+}
+
+/// The rustc-like excerpt of the lines that `error` spans, with its range marked.
+fn excerpt(renderer: &Renderer, text: &str, index: &LineIndex, error: &SyntaxError) -> String {
+    let start = index.line_start(error.line).unwrap_or(0);
+    let end = index
+        .line_range(text, error.end_line)
+        .map_or(text.len(), |range| range.end)
+        .max(start);
+    let source = text.get(start..end).unwrap_or_default();
+    let span_start = error.range.start.saturating_sub(start).min(source.len());
+    let span_end = error
+        .range
+        .end
+        .saturating_sub(start)
+        .clamp(span_start, source.len());
+    let label = match &error.kind {
+        // The message is `expected ';'` or `expected identifier`: say it at the spot.
+        SyntaxErrorKind::Missing(kind) => format!(
+            "{} expected here",
+            error.message.strip_prefix("expected ").unwrap_or(kind)
+        ),
+        SyntaxErrorKind::Error => "not valid here".to_owned(),
+    };
+    let line_start = usize::try_from(error.line).unwrap_or(1);
+    let report = [Group::with_level(Level::ERROR).element(
+        Snippet::source(source).line_start(line_start).annotation(
+            AnnotationKind::Primary
+                .span(span_start..span_end)
+                .label(label),
+        ),
+    )];
+    renderer.render(&report)
+}
+
+#[derive(Serialize)]
+struct JsonOutput<'a> {
+    diagnostics: Vec<JsonDiagnostic<'a>>,
+    summary: JsonSummary,
+}
+
+#[derive(Serialize)]
+struct JsonDiagnostic<'a> {
+    file: String,
+    line: u32,
+    column: u32,
+    end_line: u32,
+    end_column: u32,
+    severity: &'static str,
+    code: &'static str,
+    message: &'a str,
+    related: Vec<JsonRelated>,
+}
+
+/// A related location; syntax errors have none, the field is there for the contract's shape.
+#[derive(Serialize)]
+struct JsonRelated {
+    file: String,
+    line: u32,
+    column: u32,
+    message: String,
+}
+
+#[derive(Serialize)]
+struct JsonSummary {
+    files: usize,
+    errors: usize,
+    warnings: usize,
+}
+
+/// Writes the JSON format: one object, `{"diagnostics": [...], "summary": {...}}`, and a newline.
+pub fn json(out: &mut dyn Write, reports: &[FileReport], summary: &Summary) -> io::Result<()> {
+    let diagnostics = errors_of(reports)
+        .map(|(path, error)| JsonDiagnostic {
+            file: path.display().to_string(),
+            line: error.line,
+            column: error.column,
+            end_line: error.end_line,
+            end_column: error.end_column,
+            severity: "error",
+            code: SYNTAX_ERROR_CODE,
+            message: &error.message,
+            related: Vec::new(),
+        })
+        .collect();
+    let output = JsonOutput {
+        diagnostics,
+        summary: JsonSummary {
+            files: summary.parsed,
+            errors: summary.errors,
+            warnings: 0,
+        },
+    };
+    serde_json::to_writer(&mut *out, &output).map_err(io::Error::other)?;
+    writeln!(out)
+}
+
+/// Writes one GitHub Actions `::error` workflow command per diagnostic.
+pub fn github(out: &mut dyn Write, reports: &[FileReport]) -> io::Result<()> {
+    for (path, error) in errors_of(reports) {
+        writeln!(
+            out,
+            "::error file={},line={},col={},endLine={},endColumn={},title={}::{}",
+            escape_property(&path.display().to_string()),
+            error.line,
+            error.column,
+            error.end_line,
+            error.end_column,
+            SYNTAX_ERROR_CODE,
+            escape_data(&error.message),
+        )?;
+    }
+    Ok(())
+}
+
+fn errors_of(reports: &[FileReport]) -> impl Iterator<Item = (&Path, &SyntaxError)> {
+    reports.iter().flat_map(|report| {
+        let errors: &[SyntaxError] = match &report.outcome {
+            Outcome::Errors(errors) => errors,
+            _ => &[],
+        };
+        errors
+            .iter()
+            .map(move |error| (report.path.as_path(), error))
+    })
+}
+
+/// Escapes the message of a workflow command.
+fn escape_data(text: &str) -> String {
+    text.replace('%', "%25")
+        .replace('\r', "%0D")
+        .replace('\n', "%0A")
+}
+
+/// Escapes a property value of a workflow command.
+fn escape_property(text: &str) -> String {
+    escape_data(text).replace(':', "%3A").replace(',', "%2C")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn github_escapes() {
+        assert_eq!(escape_data("50% a\nb"), "50%25 a%0Ab");
+        assert_eq!(escape_property("C:\\a,b.any"), "C%3A\\a%2Cb.any");
+    }
+
+    #[test]
+    fn excerpt_marks_the_span_with_line_numbers() {
+        let text = "Main = {\r\n  AnyVar x = 1.0;\r\n  ) \r\n};\r\n";
+        let at = text.find(')').expect("fixture has ')'");
+        let error = SyntaxError {
+            range: at..at + 1,
+            line: 3,
+            column: 3,
+            end_line: 3,
+            end_column: 4,
+            kind: SyntaxErrorKind::Error,
+            message: "unexpected ')'".to_owned(),
+        };
+        let rendered = excerpt(&Renderer::plain(), text, &LineIndex::new(text), &error);
+        assert!(rendered.contains("3 |   ) "), "{rendered}");
+        assert!(rendered.contains("^ not valid here"), "{rendered}");
+        assert!(!rendered.contains('\r'), "{rendered:?}");
+    }
+}
