@@ -153,7 +153,9 @@ export default grammar({
      */
     assignment: $ => seq(
       optional(field('modifier', $.var_modifier)),
-      field('left', choice($._name, $.path, $.macro_call)),
+      // `.X = {...};` re-opens a relative path: it appears when a template argument that holds
+      // a path is re-opened in the template's body.
+      field('left', choice($._name, $.path, $.scoped_path, $.macro_call)),
       field('operator', choice('=', '??=')),
       field('value', $._value),
       ';',

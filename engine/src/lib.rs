@@ -6,5 +6,8 @@
 //! data back. Positions inside the engine are byte offsets; [`text::LineIndex`] converts them to
 //! lines and columns at the edges.
 
+pub mod diagnostics;
+pub mod preprocess;
+pub mod source;
 pub mod syntax;
 pub mod text;
