@@ -332,4 +332,23 @@ mod format {
         );
         assert!(parse_comment("// a plain comment").is_none());
     }
+
+    #[test]
+    fn checks_innermost_spans_and_negations() {
+        let spans = vec![
+            ((1, 0), (1, 6), "type".to_owned()),
+            ((1, 7), (1, 8), "variable".to_owned()),
+        ];
+        let at = |column, negative, capture: &str| Assertion {
+            position: (1, column),
+            length: 1,
+            negative,
+            capture: capture.to_owned(),
+        };
+        assert!(check(&[at(2, false, "type")], &spans).is_empty());
+        assert!(check(&[at(7, true, "type")], &spans).is_empty());
+        assert_eq!(check(&[at(7, false, "type")], &spans).len(), 1);
+        // As in the CLI, a negative assertion where nothing is highlighted fails.
+        assert_eq!(check(&[at(6, true, "type")], &spans).len(), 1);
+    }
 }
