@@ -78,7 +78,7 @@ pub struct Args {
 /// Output formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Format {
-    /// rustc-like diagnostics with source excerpts, then a summary line.
+    /// Diagnostics with rustc-like source excerpts, then a summary line.
     Human,
     /// One JSON object: `{"diagnostics": [...], "summary": {...}}`.
     Json,
