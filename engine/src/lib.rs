@@ -6,6 +6,7 @@
 //! data back. Positions inside the engine are byte offsets; [`text::LineIndex`] converts them to
 //! lines and columns at the edges.
 
+pub mod catalog;
 pub mod diagnostics;
 pub mod preprocess;
 pub mod source;
