@@ -16,6 +16,11 @@ fn write(dir: &Path, name: &str, text: impl AsRef<[u8]>) {
     fs::write(dir.join(name), text).expect("fixture can be written");
 }
 
+/// The summary: the last line of the human format.
+fn summary(stdout: &str) -> &str {
+    stdout.lines().last().unwrap_or_default()
+}
+
 fn json(stdout: &str) -> Value {
     serde_json::from_str(stdout).unwrap_or_else(|error| panic!("not JSON ({error}):\n{stdout}"))
 }
@@ -62,12 +67,13 @@ fn bundled_example_human_summary() {
     let root = workspace_root();
     let run = run_lsp_check(&root, ["--syntax-only", "examples/arm2d/Arm2D.main.any"]);
     assert_eq!(run.code, Some(0), "{run:?}");
+    assert_eq!(run.stdout.lines().count(), 1, "{run:?}");
+    let summary = summary(&run.stdout);
     assert!(
-        run.stdout
-            .starts_with("parsed 1 files (1 clean, 0 with errors), "),
+        summary.starts_with("parsed 1 files (1 clean, 0 with errors), "),
         "{run:?}"
     );
-    assert!(run.stdout.contains(" MB/s"), "{run:?}");
+    assert!(summary.contains(" MB/s"), "{run:?}");
 }
 
 #[test]
@@ -176,10 +182,10 @@ fn expect_errors_files_are_skipped_unless_asked() {
 
     let run = run_lsp_check(dir.path(), ["--syntax-only", "invalid.any"]);
     assert_eq!(run.code, Some(0), "{run:?}");
-    assert!(run.stdout.starts_with("parsed 0 files"), "{run:?}");
+    let summary = summary(&run.stdout);
+    assert!(summary.starts_with("parsed 0 files"), "{run:?}");
     assert!(
-        run.stdout
-            .contains("skipped 1 files marked //expect_errors"),
+        summary.ends_with("; skipped 1 files marked //expect_errors"),
         "{run:?}"
     );
 
@@ -208,7 +214,7 @@ fn known_unparsable_files_are_counted_not_reported() {
     );
     assert_eq!(run.code, Some(0), "{run:?}");
     assert!(
-        run.stdout
+        summary(&run.stdout)
             .starts_with("parsed 2 files (1 clean, 0 with errors, 1 known unparsable)"),
         "{run:?}"
     );

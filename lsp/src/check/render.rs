@@ -52,21 +52,6 @@ pub fn human(
             writeln!(out)?;
         }
     }
-    summary_line(out, summary)?;
-    if summary.skipped_expect_errors > 0 {
-        writeln!(
-            out,
-            "skipped {} files marked //expect_errors (check them with --include-expect-errors)",
-            summary.skipped_expect_errors
-        )?;
-    }
-    if summary.known > 0 {
-        writeln!(
-            out,
-            "{} files listed as known-unparsable still have errors (not reported)",
-            summary.known
-        )?;
-    }
     if !summary.known_now_clean.is_empty() {
         writeln!(
             out,
@@ -80,11 +65,12 @@ pub fn human(
     if summary.unreadable > 0 {
         writeln!(out, "{} files could not be read", summary.unreadable)?;
     }
-    Ok(())
+    summary_line(out, summary)
 }
 
-/// Writes the one-line summary:
-/// `parsed N files (M clean, K with errors), X.X MB in Y.YY s, Z.Z MB/s (...)`.
+/// Writes the one-line summary, the last line of the human format:
+/// `parsed N files (M clean, K with errors), X.X MB in Y.YY s, Z.Z MB/s (...)`, then
+/// `; skipped S files marked //expect_errors` when there are such files.
 ///
 /// The time is the wall-clock time of reading and parsing on all threads; the parenthesis adds
 /// the time spent in the parser alone, summed over threads, and its single-thread rate.
@@ -97,9 +83,17 @@ pub fn summary_line(out: &mut dyn Write, summary: &Summary) -> io::Result<()> {
     } else {
         String::new()
     };
+    let skipped = if summary.skipped_expect_errors > 0 {
+        format!(
+            "; skipped {} files marked //expect_errors",
+            summary.skipped_expect_errors
+        )
+    } else {
+        String::new()
+    };
     writeln!(
         out,
-        "parsed {} files ({} clean, {} with errors{known}), {megabytes:.1} MB in {wall:.2} s, {:.1} MB/s ({} threads; parser alone {parse:.2} s, {:.1} MB/s single-threaded)",
+        "parsed {} files ({} clean, {} with errors{known}), {megabytes:.1} MB in {wall:.2} s, {:.1} MB/s ({} threads; parser alone {parse:.2} s, {:.1} MB/s single-threaded){skipped}",
         summary.parsed,
         summary.clean,
         summary.with_errors,
