@@ -36,7 +36,11 @@ fn main() {
             .unwrap_or(arg.clone());
         let path = normalize_path(&path);
         let start = Instant::now();
-        let unit = preprocess(&Disk, &path, &Options::default());
+        let mut options = Options::default();
+        if let Ok(dir) = std::env::var("ANYBODY_INSTALLDIR") {
+            options.paths.push(("ANYBODY_PATH_INSTALLDIR".into(), dir));
+        }
+        let unit = preprocess(&Disk, &path, &options);
         let pre = start.elapsed();
         let start = Instant::now();
         let tree = engine::syntax::parse(&unit.text);

@@ -258,10 +258,11 @@ impl Lexer<'_> {
                     return TokenKind::Punct;
                 }
                 if let Some(two) = two
-                    && matches!(two, b"==" | b"!=" | b"<=" | b">=" | b"&&" | b"||") {
-                        self.pos += 2;
-                        return TokenKind::Punct;
-                    }
+                    && matches!(two, b"==" | b"!=" | b"<=" | b">=" | b"&&" | b"||")
+                {
+                    self.pos += 2;
+                    return TokenKind::Punct;
+                }
                 if b"=+-*/^'!<>&|()[]{};,.".contains(&byte) {
                     self.pos += 1;
                     return TokenKind::Punct;

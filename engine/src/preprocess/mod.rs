@@ -687,16 +687,23 @@ impl<'a> Preprocessor<'a> {
     /// The next token of the input, directives not processed. `None` at the end of the input
     /// (or of the token list being expanded).
     fn next_raw(&mut self) -> Option<PTok> {
+        self.next_raw_from().map(|(token, _)| token)
+    }
+
+    /// Like [`Self::next_raw`], and also whether the frame the token came from processes
+    /// directives (files and template bodies do, macro expansions do not).
+    fn next_raw_from(&mut self) -> Option<(PTok, bool)> {
         loop {
             let depth = self.frames.len();
             let frame = self.frames.last()?;
             if frame.pos < frame.len() {
                 let index = frame.pos;
+                let directives = frame.directives;
                 let token = self.frame_token(frame, index);
                 if let Some(frame) = self.frames.last_mut() {
                     frame.pos += 1;
                 }
-                return token;
+                return token.map(|token| (token, directives));
             }
             if depth <= self.floor + 1 && self.floor > 0 {
                 return None;
@@ -758,11 +765,6 @@ impl<'a> Preprocessor<'a> {
         self.conds.last().is_none_or(|cond| cond.active)
     }
 
-    /// Whether the top frame processes directives.
-    fn top_processes_directives(&self) -> bool {
-        self.frames.last().is_some_and(|frame| frame.directives)
-    }
-
     // ----------------------------------------------------------------------- directives
 
     /// The rest of the directive's line, from the frame the directive is in.
@@ -805,8 +807,7 @@ impl<'a> Preprocessor<'a> {
             if self.gave_up {
                 return None;
             }
-            let directives = self.top_processes_directives();
-            let token = self.next_raw()?;
+            let (token, directives) = self.next_raw_from()?;
             if directives && token.kind == TokenKind::HashWord {
                 let text = self.text_of(&token).to_owned();
                 let word = hash_word(&text).to_owned();
@@ -865,13 +866,15 @@ impl<'a> Preprocessor<'a> {
     fn skip(&mut self, token: &PTok) {
         let range = Self::range(token);
         if let Some((file, last)) = self.inactive.last_mut()
-            && *file == token.file && last.end <= range.start {
-                let between = &self.db.file(token.file).text[last.end..range.start];
-                if !between.contains("#") || between.trim().is_empty() {
-                    last.end = range.end;
-                    return;
-                }
+            && *file == token.file
+            && last.end <= range.start
+        {
+            let between = &self.db.file(token.file).text[last.end..range.start];
+            if !between.contains("#") || between.trim().is_empty() {
+                last.end = range.end;
+                return;
             }
+        }
         self.inactive.push((token.file, range));
     }
 
@@ -1071,7 +1074,7 @@ impl<'a> Preprocessor<'a> {
                 // A path name that stands for a folder ends with a separator in AnyBody:
                 // `"<DATASET_PATH>STL.any"` is a file in that folder.
                 let next = rest[open + close + 1..].chars().next();
-                if !matches!(next, None | Some('/' | '\\')) && self.is_directory(&value) {
+                if !matches!(next, Some('/' | '\\')) && self.is_directory(&value) {
                     result.push('/');
                 }
             } else if let Some(value) = self.macro_string_value(name) {
@@ -1286,8 +1289,10 @@ impl<'a> Preprocessor<'a> {
             ));
             return;
         };
-        let operands = self.rest_of_line();
+        let written = self.rest_of_line();
         let name_text = self.text_of(&name).to_owned();
+        // Macros expand first: a value may be a macro that stands for a string or a path name.
+        let operands = self.expand_list(written.clone());
         let mut value = String::new();
         let mut expect_operand = true;
         let mut error = None;
@@ -1308,20 +1313,10 @@ impl<'a> Preprocessor<'a> {
                     let expanded = self.expand_path_macros(text.trim_matches('"'), operand);
                     value.push_str(&expanded);
                 }
-                TokenKind::Ident => {
-                    if let Some(path) = self.paths.get(&text) {
-                        value.push_str(&path.clone());
-                    } else if let Some(string) = self.macro_string_value(&text) {
-                        value.push_str(&string);
-                    } else {
-                        error = Some(format!(
-                            "'{text}' is neither a path name nor a string macro"
-                        ));
-                        break;
-                    }
-                }
                 _ => {
-                    error = Some(format!("unexpected '{text}' in #path value"));
+                    error = Some(format!(
+                        "'{text}' in a #path value is neither a string nor a path name"
+                    ));
                     break;
                 }
             }
@@ -1330,7 +1325,10 @@ impl<'a> Preprocessor<'a> {
             error.get_or_insert_with(|| "#path needs a value".to_owned());
         }
         if let Some(message) = error {
-            let end = operands.last().map_or(name.end, |last| last.end);
+            let end = written
+                .last()
+                .filter(|last| last.file == directive.file)
+                .map_or(name.end, |last| last.end);
             self.diagnostics.push(Diagnostic::error(
                 directive.file,
                 directive.start as usize..end as usize,
@@ -1380,12 +1378,13 @@ impl<'a> Preprocessor<'a> {
                     continue;
                 };
                 if param.name == "__CLASS__"
-                    && let Some(default) = &param.default {
-                        class = default
-                            .iter()
-                            .map(|token| self.text_of(token).to_owned())
-                            .collect();
-                    }
+                    && let Some(default) = &param.default
+                {
+                    class = default
+                        .iter()
+                        .map(|token| self.text_of(token).to_owned())
+                        .collect();
+                }
                 params.push(param);
             }
             token = self.next_raw_in_frame();
@@ -1580,16 +1579,17 @@ impl<'a> Preprocessor<'a> {
                         continue;
                     }
                     if !self.macros.contains_key(&name)
-                        && let Some(value) = self.paths.get(&name).cloned() {
-                            // In code a folder's path ends with a separator, so that
-                            // `ANYBODY_PATH_OUTPUT + "x.csv"` names a file in it.
-                            let separator = if self.is_directory(&value) { "/" } else { "" };
-                            let quoted = format!("\"{value}{separator}\"");
-                            let mut string =
-                                owned(TokenKind::String { terminated: true }, &quoted, &token);
-                            string.space_before = token.space_before;
-                            return Some(string);
-                        }
+                        && let Some(value) = self.paths.get(&name).cloned()
+                    {
+                        // In code a folder's path ends with a separator, so that
+                        // `ANYBODY_PATH_OUTPUT + "x.csv"` names a file in it.
+                        let separator = if self.is_directory(&value) { "/" } else { "" };
+                        let quoted = format!("\"{value}{separator}\"");
+                        let mut string =
+                            owned(TokenKind::String { terminated: true }, &quoted, &token);
+                        string.space_before = token.space_before;
+                        return Some(string);
+                    }
                     return Some(token);
                 }
                 TokenKind::HashWord => {
@@ -1661,7 +1661,8 @@ impl<'a> Preprocessor<'a> {
             return Some(self.reposition(body.to_vec(), site, expansion, false));
         };
         if self
-            .peek_raw().is_none_or(|next| self.text_of(&next) != "(")
+            .peek_raw()
+            .is_none_or(|next| self.text_of(&next) != "(")
         {
             return None;
         }

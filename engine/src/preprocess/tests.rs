@@ -239,3 +239,46 @@ Contact C (Base = Seg.Node, SHOW = 1) = { AnySeg Seg = {}; };
         "AnyFolder C={AnyRefFrame&Base=Seg.Node;Base={AnyRefNode N={};};AnyVar shown=1;AnySeg Seg={};};"
     );
 }
+
+#[test]
+fn a_directive_right_after_a_macro_use_is_still_a_directive() {
+    let unit = unit(
+        r#"//- /m/main.any
+#define LOCAL(x,y,z) sRel = {x,y,z};
+AnyRefNode N = {LOCAL(1, 2, 3) #include "draw.any"};
+#define CODE(name) AnyVar name = 1;
+#include "list.any"
+#undef CODE
+CODE(after)
+//- /m/draw.any
+AnyDrawNode drw = {};
+//- /m/list.any
+CODE(a)
+CODE(b)
+"#,
+    );
+    assert!(unit.diagnostics.is_empty(), "{:?}", unit.diagnostics);
+    assert_eq!(
+        squash(&unit.text),
+        "AnyRefNode N={sRel={1,2,3};AnyDrawNode drw={};};AnyVar a=1;AnyVar b=1;CODE(after)"
+    );
+}
+
+#[test]
+fn path_values_expand_macros_and_other_paths() {
+    let unit = unit(
+        r#"//- /m/main.any
+#define DIRNAME ANYBODY_NAME_MAINFILEDIR
+#define DATASET "Set1"
+#path DATA "<ANYBODY_PATH_MAINFILEDIR>/" + DATASET
+#path COPY DATA
+#path BAD 12
+#include "<COPY>/x.any"
+n = DIRNAME;
+//- /m/Set1/x.any
+x = 1;
+"#,
+    );
+    assert_eq!(codes(&unit), ["preprocessor-syntax"]);
+    assert_eq!(squash(&unit.text), "x=1;n=\"m\";");
+}
