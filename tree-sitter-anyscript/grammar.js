@@ -114,7 +114,8 @@ export default grammar({
       seq(alias($._element_list, $.element_list)),
     ),
 
-    _element_list: $ => prec.dynamic(-1, commaSep1($._expression)),
+    // Least preferred: a file is a fragment of an array only when it cannot be statements.
+    _element_list: $ => prec.dynamic(-20, commaSep1($._expression)),
 
     // ------------------------------------------------------------------ statements
 
@@ -185,7 +186,12 @@ export default grammar({
     )),
 
 
-    _type_name: $ => alias($._name, $.type_identifier),
+    // A pasted class name (`_PRE##CLASS_TEMPLATE`) stays a `concatenated_identifier`.
+    _type_name: $ => choice(
+      alias($.identifier, $.type_identifier),
+      $.concatenated_identifier,
+      $.placeholder,
+    ),
 
     /** Parentheses of a template instance: `(ARG = value, ...)`, always named. */
     template_arguments: $ => seq('(', commaSep($.template_argument), ')'),
@@ -225,7 +231,9 @@ export default grammar({
      */
     macro_statement: $ => prec.right(choice(
       seq($._name, ';'),
-      seq($.macro_call, optional(';')),
+      // `{f(x)}` is an array of one call rather than a body holding a macro: in the unit,
+      // where macros are expanded, a call left in braces is a function call.
+      prec.dynamic(-10, seq($.macro_call, optional(';'))),
     )),
 
     // A bare macro name without `;` stands only last in a body or file (it always does in the
@@ -359,11 +367,15 @@ export default grammar({
     /** `NAME_PREFIX##_000`, `Set##MarkerName`: a name pasted together from template arguments. */
     concatenated_identifier: $ => seq(
       choice($.identifier, $.path, $.scoped_path),
-      repeat1(seq(token.immediate('##'), choice(
-        alias(token.immediate(IDENT), $.identifier),
-        alias(token.immediate(/[0-9]+/), $.number),
-        alias(token.immediate(seq(IDENT, repeat1(seq('.', IDENT)))), $.path),
-      ))),
+      repeat1(choice(
+        seq(token.immediate('##'), choice(
+          alias(token.immediate(IDENT), $.identifier),
+          alias(token.immediate(seq(IDENT, repeat1(seq('.', IDENT)))), $.path),
+        )),
+        // `Slot##3` is one token: a separate immediate number token would keep `number` out of
+        // the lexer's error-recovery state.
+        alias(token.immediate(/##[0-9]+/), $.number),
+      )),
     ),
 
     _name: $ => choice($.identifier, $.concatenated_identifier, $.placeholder),
@@ -388,7 +400,8 @@ export default grammar({
     string: $ => seq(
       '"',
       repeat(choice(
-        alias(token.immediate(prec(1, /[^"<\n\r]+/)), $.string_content),
+        // A `<` that opens no `<NAME>` is text (`"a < b"` is one piece).
+        alias(token.immediate(prec(1, /([^"<\n\r]|<[^A-Za-z_"\n\r<])+/)), $.string_content),
         $.path_macro,
         alias(token.immediate(prec(1, '<')), $.string_content),
       )),
@@ -408,14 +421,13 @@ export default grammar({
     )),
 
     /** `/// text`, `///< text` (attaches to the preceding object), `/** text *\/`, `/**< *\/`. */
-    // One token, not a choice of two, so that it shares the parse actions of `comment`: every
-    // extra costs a table entry in every parse state.
-    doc_comment: _ => token(choice(
-      seq('///', /([^/\n\r][^\n\r]*)?/),
-      // `/** x */` also matches the plain block comment, at the same length: precedence decides.
+    doc_comment: _ => choice(
+      token(seq('///', /([^/\n\r][^\n\r]*)?/)),
+      // `/** x */` also matches the plain block comment, at the same length: precedence decides
+      // (it must be on the token itself; inside one token it would only rank its alternatives).
       // `/**/` and `/*****` banners are plain.
-      prec(1, seq('/**', /[^*/]([^*]|\*+[^*/])*\*+\//)),
-    )),
+      token(prec(1, seq('/**', /[^*/]([^*]|\*+[^*/])*\*+\//))),
+    ),
 
     // ------------------------------------------------------------------ directives
 

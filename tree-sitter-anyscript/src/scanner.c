@@ -114,6 +114,19 @@ bool tree_sitter_anyscript_external_scanner_scan(void *payload, TSLexer *lexer,
       lexer->mark_end(lexer);
       continue;
     }
+    if (c == '"') {
+      // A string in the replacement text may hold `//` (a URL): step over it whole.
+      lexer->advance(lexer, false);
+      while (!lexer->eof(lexer) && !is_line_end(lexer->lookahead) && lexer->lookahead != '"') {
+        lexer->advance(lexer, false);
+      }
+      if (lexer->lookahead == '"') {
+        lexer->advance(lexer, false);
+      }
+      has_content = true;
+      lexer->mark_end(lexer);
+      continue;
+    }
     lexer->advance(lexer, false);
     if (!is_blank(c)) {
       has_content = true;
