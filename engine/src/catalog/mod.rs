@@ -213,8 +213,10 @@ impl MemberInfo {
     }
 }
 
-/// A reference member a class takes as input: `AnyRefFrame &Name = ...;` inside a joint, the
-/// points of a muscle, the measures of a driver. Any member name may be used.
+/// An input a class takes as reference members: `AnyRefFrame &Name = ...;` inside a joint, the
+/// points of a muscle, the measures of a driver. Any member name may be used, and an object of
+/// the slot's class declared in the body (an inline `AnyKinLinear` in a driver, an inline
+/// `AnyMuscleModel` in a muscle) fills the slot as a reference does. `min` and `max` count both.
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSlot {
