@@ -312,33 +312,48 @@ fn corpus_members_are_known_to_the_catalog() {
                 note(&mut deprecated, format!("class {old}"), place.clone());
             }
             scanned += 1;
-            let tally = tallies.entry(class.name.clone()).or_default();
             for assignment in &declaration.assignments {
-                let first = assignment
-                    .path
-                    .split('.')
-                    .next()
-                    .unwrap_or(&assignment.path);
+                let segments: Vec<&str> = assignment.path.split('.').collect();
+                let first = segments[0];
                 if first == "Main" || declaration.children.contains(first) {
                     continue;
                 }
-                match cat.member(&class.name, first) {
-                    Some(found) => {
+                match cat.member_path(&class.name, &assignment.path) {
+                    Ok(found) => {
+                        let tally = tallies.entry(class.name.clone()).or_default();
                         tally.known += 1;
-                        if found.is_deprecated() {
+                        if found.iter().any(|m| m.is_deprecated()) {
                             note(
                                 &mut deprecated,
-                                format!("{}.{first}", class.name),
+                                format!("{}.{}", class.name, assignment.path),
                                 place.clone(),
                             );
                         }
-                        if found.member.kind == MemberKind::Output && first == assignment.path {
-                            note(&mut tally.outputs_assigned, first.to_owned(), place.clone());
+                        if found.iter().any(|m| m.member.kind == MemberKind::Output) {
+                            note(
+                                &mut tally.outputs_assigned,
+                                assignment.path.clone(),
+                                place.clone(),
+                            );
                         }
                     }
-                    None if assignment.value_is_body => reopened += 1,
-                    None if declaration.has_include => unverifiable += 1,
-                    None => note(&mut tally.unknown, assignment.path.clone(), place.clone()),
+                    Err(_) if assignment.value_is_body => reopened += 1,
+                    Err(0) if declaration.has_include => unverifiable += 1,
+                    Err(failed) => {
+                        // The class that lacks the member: the declared one, or the class of
+                        // the sub-object before the failing segment.
+                        let prefix = segments[..failed].join(".");
+                        let owner = match cat.member_path(&class.name, &prefix) {
+                            Ok(found) if failed > 0 => found
+                                .last()
+                                .map(|m| m.member.ty.clone())
+                                .unwrap_or_else(|| class.name.clone()),
+                            _ => class.name.clone(),
+                        };
+                        let rest = segments[failed..].join(".");
+                        let tally = tallies.entry(owner).or_default();
+                        note(&mut tally.unknown, rest, place.clone());
+                    }
                 }
             }
         }

@@ -488,6 +488,22 @@ impl Catalog {
         None
     }
 
+    /// Resolves a dotted member path such as `InverseDynamics.Criterion.Type` on `class`,
+    /// walking through the classes of class-typed members (sub-objects such as `Criterion`).
+    /// Returns one lookup per segment, or `Err(i)` with the index of the first segment that
+    /// does not resolve (after an `enum:` member nothing does).
+    pub fn member_path(&self, class: &str, path: &str) -> Result<Vec<MemberLookup<'_>>, usize> {
+        let mut found: Vec<MemberLookup<'_>> = Vec::new();
+        for (i, segment) in path.split('.').enumerate() {
+            let owner = match found.last() {
+                None => class,
+                Some(previous) => previous.member.class_name().ok_or(i)?,
+            };
+            found.push(self.member(owner, segment).ok_or(i)?);
+        }
+        Ok(found)
+    }
+
     /// Every member of `class`, own first, then inherited ones nearest base first; a member
     /// that a nearer class redeclares is listed once, from the nearer class.
     pub fn members(&self, class: &str) -> Vec<(&ClassInfo, &MemberInfo)> {

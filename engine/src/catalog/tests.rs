@@ -412,7 +412,7 @@ fn every_member_the_corpus_assigns_resolves() {
                 continue;
             }
             checked += 1;
-            if cat.member(&class, first).is_none() {
+            if cat.member_path(&class, path).is_err() {
                 unresolved.push(format!("{class}.{path}"));
             }
         }
@@ -477,6 +477,33 @@ fn obligatory_and_output_members() {
         Some("Axis")
     );
     assert!(cat.member("AnySeg", "NoSuchMember").is_none());
+    let path = cat.member_path(
+        "AnyBodyStudy",
+        "InverseDynamics.Criterion.AuxLinearTerm.Weight",
+    );
+    let names: Vec<&str> = path
+        .expect("resolves")
+        .iter()
+        .map(|m| m.member.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        ["InverseDynamics", "Criterion", "AuxLinearTerm", "Weight"]
+    );
+    assert_eq!(
+        cat.member_path("AnyRevoluteJoint", "Constraints.Reaction.Type")
+            .map(|p| p.len()),
+        Ok(3)
+    );
+    assert_eq!(
+        cat.member_path("AnySeg", "viewRefFrame.NoSuch").err(),
+        Some(1)
+    );
+    assert_eq!(
+        cat.member_path("AnyRevoluteJoint", "Axis.x").err(),
+        Some(1),
+        "an enum has no members"
+    );
     assert!(cat.member("NoSuchClass", "Mass").is_none());
 }
 
