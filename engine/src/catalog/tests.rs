@@ -198,6 +198,15 @@ fn every_member_type_and_slot_class_is_known() {
                     member.name
                 );
             }
+            if matches!(member.kind, MemberKind::Subobject | MemberKind::Output) {
+                // AnyFolder's member list is complete (it has none), so a built-in folder typed
+                // AnyFolder would make every member assigned or read in it an error.
+                assert_ne!(
+                    member.ty, "AnyFolder",
+                    "{}.{}: give built-in folders their own class",
+                    class.name, member.name
+                );
+            }
         }
         for slot in &class.reference_slots {
             assert!(
