@@ -6,8 +6,12 @@
 //! data back. Positions inside the engine are byte offsets; [`text::LineIndex`] converts them to
 //! lines and columns at the edges.
 
+pub mod analysis;
 pub mod catalog;
+pub mod check;
 pub mod diagnostics;
+pub mod eval;
+pub mod model;
 pub mod preprocess;
 pub mod source;
 pub mod syntax;

@@ -578,7 +578,13 @@ fn hierarchy_queries() {
         .collect();
     assert_eq!(
         chain,
-        ["AnyRevoluteJoint", "AnyJoint", "AnyKinMeasure", "AnyFolder"]
+        [
+            "AnyRevoluteJoint",
+            "AnyJoint",
+            "AnyKinMeasureOrg",
+            "AnyKinMeasure",
+            "AnyFolder"
+        ]
     );
     let members = cat.members("AnySeg");
     assert_eq!(

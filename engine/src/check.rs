@@ -1,0 +1,605 @@
+//! The checks: syntax errors of the unit parse, what the model could not place, and the rules
+//! of AnyScript that the model and the class catalog decide (unknown classes and members,
+//! obligatory members, read-only members, references of the wrong class, folders assigned
+//! without `&`, double initialisation, names that do not resolve). Every finding becomes one
+//! [`Diagnostic`] at the place in the original files that the user wrote.
+//!
+//! Messages use AnyBody's own words where the reference records them
+//! (`Obligatory initialization of member : AnyVec3 Jii is missing.`, `t : Initialization
+//! denied.`, `Folder assignment expected for this object.`).
+
+use std::ops::Range;
+
+use tree_sitter::Tree;
+
+use crate::catalog::{Catalog, MemberKind, closest, levenshtein};
+use crate::diagnostics::{Diagnostic, Severity};
+use crate::eval::Evaluator;
+use crate::model::{ExprKind, Finding, Model, ObjectId, ObjectKind, Resolution, is_global_name};
+use crate::preprocess::Unit;
+
+/// Every diagnostic of one analysed unit (the preprocessor's come separately, from the unit).
+pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<Diagnostic> {
+    let mut checker = Checker {
+        unit,
+        model,
+        catalog,
+        out: Vec::new(),
+    };
+    checker.syntax(tree);
+    checker.findings();
+    checker.objects();
+    checker.expressions();
+    checker.values();
+    checker.out
+}
+
+struct Checker<'a> {
+    unit: &'a Unit,
+    model: &'a Model,
+    catalog: &'a Catalog,
+    out: Vec<Diagnostic>,
+}
+
+/// A readable name for a MISSING node's kind.
+fn missing_name(kind: &str) -> String {
+    if kind.ends_with("_token1") || kind.ends_with("_token2") || kind.contains("path") {
+        return "a name".to_owned();
+    }
+    match kind {
+        "identifier" | "type_identifier" => "a name".to_owned(),
+        "number" => "a number".to_owned(),
+        _ if kind.chars().all(|c| !c.is_alphanumeric() || c == '_') || kind.len() <= 3 => {
+            format!("'{kind}'")
+        }
+        _ => kind.replace('_', " "),
+    }
+}
+
+impl Checker<'_> {
+    fn emit(
+        &mut self,
+        range: Range<u32>,
+        severity: Severity,
+        code: &'static str,
+        message: String,
+    ) -> Option<&mut Diagnostic> {
+        let location = self
+            .unit
+            .source_location(range.start as usize..range.end as usize)?;
+        self.out.push(Diagnostic {
+            file: location.file,
+            range: location.range,
+            severity,
+            code,
+            message,
+            related: Vec::new(),
+        });
+        self.out.last_mut()
+    }
+
+    fn relate(&mut self, range: Range<u32>, message: &str) {
+        let Some(location) = self
+            .unit
+            .source_location(range.start as usize..range.end as usize)
+        else {
+            return;
+        };
+        if let Some(last) = self.out.last_mut() {
+            last.related.push(crate::diagnostics::Related {
+                file: location.file,
+                range: location.range,
+                message: message.to_owned(),
+            });
+        }
+    }
+
+    fn syntax(&mut self, tree: &Tree) {
+        for error in crate::syntax::syntax_errors(tree, &self.unit.text) {
+            let message = match &error.kind {
+                crate::syntax::SyntaxErrorKind::Missing(kind) => {
+                    format!("{} expected here", missing_name(kind))
+                }
+                crate::syntax::SyntaxErrorKind::Error => error.message.clone(),
+            };
+            let range = error.range.start as u32..error.range.end as u32;
+            // A MISSING node is empty: point at the end of the token before it.
+            let range = if range.is_empty() && range.start > 0 {
+                range.start - 1..range.start
+            } else {
+                range
+            };
+            self.emit(range, Severity::Error, "syntax-error", message);
+        }
+    }
+
+    fn findings(&mut self) {
+        for finding in &self.model.findings {
+            match finding {
+                Finding::Duplicate { first, second } => {
+                    let object = self.model.object(*first);
+                    let owner = object
+                        .parent
+                        .map(|parent| self.model.absolute_name(parent))
+                        .unwrap_or_default();
+                    let message = format!("'{}' is already declared in {owner}", object.name);
+                    let first_range = object.name_range.clone();
+                    self.emit(
+                        second.clone(),
+                        Severity::Error,
+                        "duplicate-declaration",
+                        message,
+                    );
+                    if let Some(first_range) = first_range {
+                        self.relate(first_range, "first declared here");
+                    }
+                }
+                Finding::UnresolvedTarget {
+                    name,
+                    name_range,
+                    within,
+                    ..
+                } => {
+                    let complete_class = within
+                        .and_then(|owner| self.model.class_of(owner, self.catalog))
+                        .filter(|class| self.catalog.member_list_complete(&class.name));
+                    let suggestion = within.and_then(|owner| self.suggest(owner, name));
+                    let hint = suggestion
+                        .map(|s| format!(" Did you mean '{s}'?"))
+                        .unwrap_or_default();
+                    match complete_class {
+                        Some(class)
+                            if within.is_some_and(|owner| {
+                                self.model.object(owner).kind != ObjectKind::Global
+                            }) =>
+                        {
+                            let message = format!(
+                                "'{name}' is not a member of class '{}'.{hint}",
+                                class.name
+                            );
+                            self.emit(
+                                name_range.clone(),
+                                Severity::Error,
+                                "unknown-member",
+                                message,
+                            );
+                        }
+                        _ => {
+                            let message = format!("{name} : Unresolved object.{hint}");
+                            self.emit(
+                                name_range.clone(),
+                                Severity::Error,
+                                "unresolved-object",
+                                message,
+                            );
+                        }
+                    }
+                }
+                Finding::UnknownMacro { range, name } => {
+                    let message = format!(
+                        "'{name}' is not a defined macro, and a name or call alone is no statement"
+                    );
+                    self.emit(range.clone(), Severity::Error, "unknown-macro", message);
+                }
+                Finding::Placeholder { range, text } => {
+                    self.placeholder(range.clone(), text);
+                }
+                Finding::ImplicitFolder { range, name } => {
+                    let message = format!(
+                        "'{name}' is not declared, so this makes a new folder; declare it with 'AnyFolder {name} = {{...}};' to say so"
+                    );
+                    self.emit(range.clone(), Severity::Warning, "implicit-folder", message);
+                }
+            }
+        }
+    }
+
+    fn placeholder(&mut self, range: Range<u32>, text: &str) {
+        let message = format!(
+            "'{text}' is a placeholder left by the class inserter: replace it with a name or value"
+        );
+        self.emit(range, Severity::Error, "placeholder", message);
+    }
+
+    /// The name among the children of `owner` and the members of its class closest to `name`.
+    fn suggest(&self, owner: ObjectId, name: &str) -> Option<String> {
+        let object = self.model.object(owner);
+        let mut candidates: Vec<String> = object
+            .children
+            .iter()
+            .map(|&child| self.model.object(child).name.clone())
+            .collect();
+        if let Some(class) = self.model.class_of(owner, self.catalog) {
+            candidates.extend(
+                self.catalog
+                    .members(&class.name)
+                    .into_iter()
+                    .map(|(_, member)| member.name.clone()),
+            );
+        }
+        closest(name, candidates.iter().map(String::as_str)).map(str::to_owned)
+    }
+
+    fn objects(&mut self) {
+        for (index, object) in self.model.objects().iter().enumerate() {
+            let id = ObjectId(index as u32);
+            match object.kind {
+                ObjectKind::Declared | ObjectKind::Reference => self.declared(id),
+                ObjectKind::Member => self.member(id),
+                ObjectKind::Global | ObjectKind::Root => {}
+            }
+        }
+    }
+
+    fn declared(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        let Some(name_range) = object.name_range.clone() else {
+            return;
+        };
+        let class_name = object.class.clone();
+        if is_global_name(&object.name, self.catalog) {
+            let message = format!(
+                "'{}' hides the built-in name '{}' in this scope",
+                object.name, object.name
+            );
+            self.emit(
+                name_range.clone(),
+                Severity::Warning,
+                "shadows-builtin",
+                message,
+            );
+        }
+        let class = match self.catalog.canonical_class(&class_name) {
+            Some((class, Some(old))) => {
+                let message = format!("'{old}' is the old name of class '{}'", class.name);
+                if let Some(range) = self.class_range(id) {
+                    self.emit(range, Severity::Warning, "deprecated-class", message);
+                }
+                Some(class)
+            }
+            Some((class, None)) => Some(class),
+            None => {
+                if !class_name.starts_with('<') {
+                    let hint = match self.catalog.class_case_insensitive(&class_name) {
+                        Some(found) => format!(
+                            " Did you mean '{}'? Class names are case-sensitive.",
+                            found.name
+                        ),
+                        None => self
+                            .catalog
+                            .suggest_class(&class_name)
+                            .map(|s| format!(" Did you mean '{s}'?"))
+                            .unwrap_or_default(),
+                    };
+                    let message = format!("Unknown class '{class_name}'.{hint}");
+                    if let Some(range) = self.class_range(id) {
+                        self.emit(range, Severity::Error, "unknown-class", message);
+                    }
+                }
+                None
+            }
+        };
+        let Some(class) = class else {
+            return;
+        };
+        let object = self.model.object(id);
+        if object.kind == ObjectKind::Reference {
+            self.reference_class(id, &class.name);
+            return;
+        }
+        // `AnyFolder Copy = Original;`: a folder is given an expression instead of a body.
+        let expression_value = object
+            .values
+            .iter()
+            .find(|site| site.declaration && !site.class_default);
+        if class.value_class.is_none()
+            && class.folder_like
+            && !object.has_body
+            && matches!(
+                expression_value.map(|site| &site.expr.kind),
+                Some(ExprKind::Path { .. })
+            )
+        {
+            self.emit(
+                name_range.clone(),
+                Severity::Error,
+                "folder-assignment-expected",
+                "Folder assignment expected for this object. Write 'Type &Name = ...;' to refer to another object.".to_owned(),
+            );
+        }
+        if class.value_class.is_some() && object.values.is_empty() && object.required && !object.var
+        {
+            // `AnyVar x;` outside a class template: it never gets a value.
+            let message = format!(
+                "Obligatory initialization of member : {} {} is missing.",
+                class.name, object.name
+            );
+            self.emit(
+                name_range.clone(),
+                Severity::Error,
+                "obligatory-member-missing",
+                message,
+            );
+        }
+        if class.value_class.is_none() {
+            self.obligatory_members(id, &class.name, name_range);
+        }
+    }
+
+    fn class_range(&self, id: ObjectId) -> Option<Range<u32>> {
+        let object = self.model.object(id);
+        let statement = object.statement.clone()?;
+        let name = object.name_range.clone()?;
+        // The class is the first word of the statement, after an optional `#var`.
+        let text = self
+            .unit
+            .text
+            .get(statement.start as usize..name.start as usize)?;
+        let mut offset = statement.start as usize;
+        let mut rest = text;
+        if let Some(after) = rest.trim_start().strip_prefix("#var") {
+            offset += rest.len() - after.len();
+            rest = after;
+        }
+        let trimmed = rest.trim_start();
+        offset += rest.len() - trimmed.len();
+        let length = trimmed
+            .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == '#'))
+            .unwrap_or(trimmed.len());
+        Some(offset as u32..(offset + length) as u32)
+    }
+
+    fn obligatory_members(&mut self, id: ObjectId, class: &str, name_range: Range<u32>) {
+        let required: Vec<(String, String)> = self
+            .catalog
+            .members(class)
+            .into_iter()
+            .filter(|(_, member)| member.kind == MemberKind::Obligatory)
+            .map(|(_, member)| (member.name.clone(), member.ty.clone()))
+            .collect();
+        for (member, ty) in required {
+            let given = self.model.child(id, &member).is_some_and(|child| {
+                let child = self.model.object(child);
+                !child.values.is_empty() || child.has_body || !child.reopened.is_empty()
+            });
+            if !given {
+                let message =
+                    format!("Obligatory initialization of member : {ty} {member} is missing.");
+                self.emit(
+                    name_range.clone(),
+                    Severity::Error,
+                    "obligatory-member-missing",
+                    message,
+                );
+            }
+        }
+    }
+
+    fn reference_class(&mut self, id: ObjectId, class: &str) {
+        let Some(target) = self.model.follow(id, self.catalog) else {
+            return;
+        };
+        if target == id {
+            return;
+        }
+        let Some(target_class) = self.model.class_of(target, self.catalog) else {
+            return;
+        };
+        if self.model.object(target).kind == ObjectKind::Member {
+            return;
+        }
+        if self.catalog.is_subclass_of(&target_class.name, class) {
+            return;
+        }
+        let Some(range) = self.model.object(id).name_range.clone() else {
+            return;
+        };
+        let message = format!(
+            "Reference of class '{class}' cannot refer to an object of class '{}'",
+            target_class.name
+        );
+        self.emit(range, Severity::Error, "reference-class", message);
+    }
+
+    fn member(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        let Some(owner) = object.parent else {
+            return;
+        };
+        let Some(owner_class) = self.model.class_of(owner, self.catalog) else {
+            return;
+        };
+        let first_site = object
+            .values
+            .first()
+            .map(|site| site.target.clone())
+            .or_else(|| object.reopened.first().cloned());
+        let Some(site) = first_site else {
+            return;
+        };
+        let name = object.name.clone();
+        // The assigned name is the last segment of the left side.
+        let site = self.last_segment(site, &name);
+        match self.catalog.member(&owner_class.name, &name) {
+            Some(found) => {
+                if found.member.kind == MemberKind::Output && !object.values.is_empty() {
+                    self.emit(
+                        site.clone(),
+                        Severity::Error,
+                        "initialization-denied",
+                        format!("{name} : Initialization denied."),
+                    );
+                }
+                if let Some(alias) = found.alias_used.filter(|alias| alias.deprecated) {
+                    let message = format!(
+                        "'{}' is the old name of member '{}' of '{}'",
+                        alias.name, found.member.name, found.declared_in.name
+                    );
+                    self.emit(site, Severity::Warning, "deprecated-member", message);
+                }
+            }
+            None => {
+                let suggestion = self.catalog.suggest_member(&owner_class.name, &name);
+                let hint = suggestion
+                    .map(|s| format!(" Did you mean '{s}'?"))
+                    .unwrap_or_default();
+                let message = format!(
+                    "'{name}' is not among the known members of class '{}', which the catalog knows only in part.{hint}",
+                    owner_class.name
+                );
+                self.emit(
+                    site,
+                    Severity::Warning,
+                    "unknown-member-unverified",
+                    message,
+                );
+            }
+        }
+    }
+
+    fn last_segment(&self, range: Range<u32>, name: &str) -> Range<u32> {
+        let text = self
+            .unit
+            .text
+            .get(range.start as usize..range.end as usize)
+            .unwrap_or("");
+        match text.rfind(name) {
+            Some(offset) => {
+                let start = range.start + offset as u32;
+                start..start + name.len() as u32
+            }
+            None => range,
+        }
+    }
+
+    /// Names used in values: every path must resolve.
+    fn expressions(&mut self) {
+        let mut problems: Vec<(Range<u32>, Severity, &'static str, String)> = Vec::new();
+        for object in self.model.objects() {
+            for site in &object.values {
+                let frame = site.frame;
+                site.expr.walk(&mut |expr| {
+                    match &expr.kind {
+                        ExprKind::Path { dots, segments } => {
+                            match self.model.resolve(frame, *dots, segments, self.catalog) {
+                                Resolution::NotFound { segment, within } => {
+                                    let Some(failed) = segments.get(segment) else {
+                                        return;
+                                    };
+                                    let suggestion = within.and_then(|owner| self.suggest(owner, &failed.name));
+                                    let hint = suggestion
+                                        .map(|s| format!(" Did you mean '{s}'?"))
+                                        .unwrap_or_default();
+                                    let written: String = segments[..=segment]
+                                        .iter()
+                                        .map(|s| s.name.as_str())
+                                        .collect::<Vec<_>>()
+                                        .join(".");
+                                    let prefix = ".".repeat(*dots as usize);
+                                    let place = within
+                                        .filter(|&owner| self.model.object(owner).kind != ObjectKind::Global)
+                                        .map(|owner| {
+                                            let class = &self.model.object(owner).class;
+                                            format!(" (looked in {}, {class})", self.model.absolute_name(owner))
+                                        })
+                                        .unwrap_or_default();
+                                    problems.push((
+                                        failed.range.clone(),
+                                        Severity::Error,
+                                        "unresolved-object",
+                                        format!("{prefix}{written} : Unresolved object.{hint}{place}"),
+                                    ));
+                                }
+                                Resolution::Unverified { owner } => {
+                                    // A member that the catalog does not know on a class it
+                                    // knows in part: it may be a built-in member (an output),
+                                    // or a typo of a declared name. A near miss of a declared
+                                    // name is worth a warning; the catalog cannot prove more.
+                                    let Some(segment) = segments.iter().rev().find(|segment| {
+                                        self.model.child(owner, &segment.name).is_none()
+                                    }) else {
+                                        return;
+                                    };
+                                    let known_member = self
+                                        .model
+                                        .class_of(owner, self.catalog)
+                                        .is_some_and(|class| self.catalog.member(&class.name, &segment.name).is_some());
+                                    if known_member {
+                                        return;
+                                    }
+                                    let object = self.model.object(owner);
+                                    let near = object.children.iter().map(|&child| &self.model.object(child).name).find(|child_name| {
+                                        child_name.len() >= 4
+                                            && *child_name != &segment.name
+                                            && (child_name.eq_ignore_ascii_case(&segment.name)
+                                                || levenshtein(child_name, &segment.name) <= 2)
+                                    });
+                                    if let Some(near) = near {
+                                        let class = &object.class;
+                                        problems.push((
+                                            segment.range.clone(),
+                                            Severity::Warning,
+                                            "possible-typo",
+                                            format!(
+                                                "'{}' is neither declared in {} nor a known member of {class}. Did you mean '{near}'?",
+                                                segment.name,
+                                                self.model.absolute_name(owner)
+                                            ),
+                                        ));
+                                    }
+                                }
+                                _ => {}
+                            }
+                        }
+                        ExprKind::Placeholder(text) => problems.push((
+                            expr.range.clone(),
+                            Severity::Error,
+                            "placeholder",
+                            format!(
+                                "'{text}' is a placeholder left by the class inserter: replace it with a name or value"
+                            ),
+                        )),
+                        _ => {}
+                    }
+                });
+            }
+        }
+        for (range, severity, code, message) in problems {
+            self.emit(range, severity, code, message);
+        }
+    }
+
+    /// Double initialisation and the evaluated checks (dimensions, evaluation errors).
+    fn values(&mut self) {
+        for (index, object) in self.model.objects().iter().enumerate() {
+            let plain: Vec<&crate::model::ValueSite> = object
+                .values
+                .iter()
+                .filter(|site| !site.optional && !site.var && !site.class_default)
+                .collect();
+            if plain.len() > 1 && object.kind != ObjectKind::Reference {
+                let first = plain[0].target.clone();
+                let second = plain[1].target.clone();
+                let name = object.name.clone();
+                self.emit(
+                    second,
+                    Severity::Error,
+                    "double-initialization",
+                    format!("{name} : Double initialization: the object already has a value"),
+                );
+                self.relate(first, "first initialized here");
+            }
+            let _ = index;
+        }
+        let mut evaluator = Evaluator::new(self.model, self.catalog);
+        let problems = evaluator.check_all();
+        for problem in problems {
+            self.emit(
+                problem.range,
+                Severity::Error,
+                problem.code,
+                problem.message,
+            );
+        }
+    }
+}

@@ -1,0 +1,759 @@
+//! Evaluation of load-time constants: numbers, strings, vectors, matrices and tensors, the
+//! arithmetic of AnyScript with broadcasting, `'` and `^`, references to other objects, and the
+//! built-in functions that models use at load time. Values are computed lazily, once per object,
+//! with cycle detection.
+//!
+//! What cannot be known before a study runs (a segment's position, a measure's value) evaluates
+//! to [`Value::Unknown`], and so does anything this evaluator does not model; only definite
+//! mistakes are reported (a division by zero, a function given the wrong number of arguments, a
+//! vector of the wrong length for a member that must be a 3-vector, a value defined by itself).
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use crate::catalog::Catalog;
+use crate::model::ast::{BinaryOp, UnaryOp};
+use crate::model::{Expr, ExprKind, FrameId, Model, ObjectId, ObjectKind, Resolution, ValueSite};
+
+/// A value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// A number (integers too).
+    Number(f64),
+    /// A string.
+    Str(String),
+    /// A vector, or a matrix as a vector of rows, or a tensor of any rank.
+    Array(Vec<Value>),
+    /// A pointer to an object (`&Main.Study`).
+    Pointer(ObjectId),
+    /// Not known at load time.
+    Unknown,
+}
+
+impl Value {
+    /// The shape of a numeric array: `[]` for a number, `[3]` for a 3-vector, `[3, 3]` for a
+    /// matrix; `None` for ragged arrays, strings and unknowns.
+    pub fn shape(&self) -> Option<Vec<usize>> {
+        match self {
+            Value::Number(_) => Some(Vec::new()),
+            Value::Array(items) => {
+                let first = items.first().map_or(Some(Vec::new()), Value::shape)?;
+                for item in items.iter().skip(1) {
+                    if item.shape()? != first {
+                        return None;
+                    }
+                }
+                let mut shape = vec![items.len()];
+                shape.extend(first);
+                Some(shape)
+            }
+            _ => None,
+        }
+    }
+
+    fn as_number(&self) -> Option<f64> {
+        match self {
+            Value::Number(value) => Some(*value),
+            _ => None,
+        }
+    }
+
+    /// A short description for messages: `a number`, `a vector of 2 elements`, `a 2x3 matrix`.
+    pub fn describe(&self) -> String {
+        match self.shape() {
+            Some(shape) if shape.is_empty() => "a number".to_owned(),
+            Some(shape) if shape.len() == 1 => format!("a vector of {} elements", shape[0]),
+            Some(shape) if shape.len() == 2 => format!("a {}x{} matrix", shape[0], shape[1]),
+            Some(shape) => format!("an array of shape {shape:?}"),
+            None => match self {
+                Value::Str(_) => "a string".to_owned(),
+                Value::Pointer(_) => "an object pointer".to_owned(),
+                _ => "a value".to_owned(),
+            },
+        }
+    }
+}
+
+/// A definite mistake found while evaluating.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// Unit range of the expression at fault.
+    pub range: Range<u32>,
+    /// Stable code.
+    pub code: &'static str,
+    /// Message.
+    pub message: String,
+}
+
+/// Evaluates the values of a model's objects.
+pub struct Evaluator<'a> {
+    model: &'a Model,
+    catalog: &'a Catalog,
+    memo: HashMap<ObjectId, Value>,
+    active: Vec<ObjectId>,
+    problems: Vec<Problem>,
+    depth: usize,
+}
+
+const MAX_DEPTH: usize = 200;
+
+impl<'a> Evaluator<'a> {
+    /// An evaluator over `model`.
+    pub fn new(model: &'a Model, catalog: &'a Catalog) -> Self {
+        Evaluator {
+            model,
+            catalog,
+            memo: HashMap::new(),
+            active: Vec::new(),
+            problems: Vec::new(),
+            depth: 0,
+        }
+    }
+
+    /// The site whose value an object takes: the first plain `=`, else a `#var` default (the
+    /// last one), else the first `??=`.
+    pub fn winning_site(model: &Model, id: ObjectId) -> Option<&ValueSite> {
+        let values = &model.object(id).values;
+        values
+            .iter()
+            .find(|site| !site.optional && !site.var && !site.class_default)
+            .or_else(|| {
+                values
+                    .iter()
+                    .rev()
+                    .find(|site| site.var && !site.class_default)
+            })
+            .or_else(|| {
+                values
+                    .iter()
+                    .find(|site| site.optional && !site.class_default)
+            })
+    }
+
+    /// The value of object `id`.
+    pub fn object_value(&mut self, id: ObjectId) -> Value {
+        if let Some(value) = self.memo.get(&id) {
+            return value.clone();
+        }
+        let object = self.model.object(id);
+        if object.kind == ObjectKind::Reference {
+            return match self.model.follow(id, self.catalog) {
+                Some(target) if target != id => self.object_value(target),
+                _ => Value::Unknown,
+            };
+        }
+        if self.active.contains(&id) {
+            if let Some(site) = Self::winning_site(self.model, id) {
+                let name = self.model.absolute_name(id);
+                self.problem(
+                    site.expr.range.clone(),
+                    "eval-cycle",
+                    format!("{name} : the value depends on itself"),
+                );
+            }
+            self.memo.insert(id, Value::Unknown);
+            return Value::Unknown;
+        }
+        let Some(site) = Self::winning_site(self.model, id) else {
+            return Value::Unknown;
+        };
+        let (expr, frame) = (&site.expr, site.frame);
+        if self.depth > MAX_DEPTH {
+            return Value::Unknown;
+        }
+        self.active.push(id);
+        self.depth += 1;
+        let value = self.eval(expr, frame);
+        self.depth -= 1;
+        self.active.pop();
+        self.memo.insert(id, value.clone());
+        value
+    }
+
+    fn problem(&mut self, range: Range<u32>, code: &'static str, message: String) {
+        let problem = Problem {
+            range,
+            code,
+            message,
+        };
+        if !self.problems.contains(&problem) {
+            self.problems.push(problem);
+        }
+    }
+
+    /// Evaluates every object and checks the shapes of vector and matrix members; returns the
+    /// problems found.
+    pub fn check_all(&mut self) -> Vec<Problem> {
+        for (index, object) in self.model.objects().iter().enumerate() {
+            let id = ObjectId(index as u32);
+            if object.values.is_empty() || object.kind == ObjectKind::Reference {
+                continue;
+            }
+            let value = self.object_value(id);
+            let expected = match object.class.as_str() {
+                "AnyVec3" => Some(vec![3]),
+                "AnyMat33" => Some(vec![3, 3]),
+                _ => None,
+            };
+            let (Some(expected), Some(shape)) = (expected, value.shape()) else {
+                continue;
+            };
+            if shape != expected
+                && let Some(site) = Self::winning_site(self.model, id)
+            {
+                let what = if expected.len() == 1 {
+                    "a 3-vector"
+                } else {
+                    "a 3x3 matrix"
+                };
+                let message = format!(
+                    "{} : expected {what} ({}), got {}",
+                    object.name,
+                    object.class,
+                    value.describe()
+                );
+                self.problem(site.expr.range.clone(), "wrong-dimension", message);
+            }
+        }
+        std::mem::take(&mut self.problems)
+    }
+
+    /// Evaluates an expression read in `frame`.
+    pub fn eval(&mut self, expr: &Expr, frame: FrameId) -> Value {
+        match &expr.kind {
+            ExprKind::Number(value) => Value::Number(*value),
+            ExprKind::Str(text) => Value::Str(text.clone()),
+            ExprKind::Array(items) => {
+                Value::Array(items.iter().map(|item| self.eval(item, frame)).collect())
+            }
+            ExprKind::Path { dots, segments } => {
+                match self.model.resolve(frame, *dots, segments, self.catalog) {
+                    Resolution::Object(id) => {
+                        let object = self.model.object(id);
+                        if object.values.is_empty() {
+                            Value::Pointer(id)
+                        } else {
+                            self.object_value(id)
+                        }
+                    }
+                    Resolution::Global(name) => constant(&name),
+                    _ => Value::Unknown,
+                }
+            }
+            ExprKind::Pointer(inner) => match &inner.kind {
+                ExprKind::Path { dots, segments } => {
+                    match self.model.resolve(frame, *dots, segments, self.catalog) {
+                        Resolution::Object(id) => Value::Pointer(id),
+                        _ => Value::Unknown,
+                    }
+                }
+                _ => Value::Unknown,
+            },
+            ExprKind::Unary(op, inner) => {
+                let value = self.eval(inner, frame);
+                match op {
+                    UnaryOp::Plus => value,
+                    UnaryOp::Neg => map_numbers(&value, &|x| -x),
+                    UnaryOp::Not => map_numbers(&value, &|x| f64::from(u8::from(x == 0.0))),
+                }
+            }
+            ExprKind::Binary(op, left, right) => {
+                let a = self.eval(left, frame);
+                let b = self.eval(right, frame);
+                self.binary(*op, a, b, right.range.clone())
+            }
+            ExprKind::Transpose(inner) => transpose(self.eval(inner, frame)),
+            ExprKind::Index(object, index) => {
+                let value = self.eval(object, frame);
+                let index = self.eval(index, frame);
+                match (value, index.as_number()) {
+                    (Value::Array(items), Some(i)) if i >= 0.0 && i.fract() == 0.0 => {
+                        items.get(i as usize).cloned().unwrap_or(Value::Unknown)
+                    }
+                    _ => Value::Unknown,
+                }
+            }
+            ExprKind::Call(callee, args) => self.call(callee, args, frame, expr.range.clone()),
+            _ => Value::Unknown,
+        }
+    }
+
+    fn binary(&mut self, op: BinaryOp, a: Value, b: Value, right: Range<u32>) -> Value {
+        match op {
+            BinaryOp::Add => {
+                if let (Value::Str(x), Value::Str(y)) = (&a, &b) {
+                    return Value::Str(format!("{x}{y}"));
+                }
+                zip_numbers(&a, &b, &|x, y| x + y)
+            }
+            BinaryOp::Sub => zip_numbers(&a, &b, &|x, y| x - y),
+            BinaryOp::Mul => multiply(&a, &b),
+            BinaryOp::Div => {
+                if b.as_number() == Some(0.0) && a.shape().is_some() {
+                    self.problem(right, "division-by-zero", "Division by zero".to_owned());
+                    return Value::Unknown;
+                }
+                zip_numbers(&a, &b, &|x, y| x / y)
+            }
+            BinaryOp::Pow => zip_numbers(&a, &b, &f64::powf),
+            BinaryOp::Eq => compare(&a, &b, |o| o == std::cmp::Ordering::Equal),
+            BinaryOp::Ne => compare(&a, &b, |o| o != std::cmp::Ordering::Equal),
+            BinaryOp::Lt => compare(&a, &b, |o| o == std::cmp::Ordering::Less),
+            BinaryOp::Gt => compare(&a, &b, |o| o == std::cmp::Ordering::Greater),
+            BinaryOp::Le => compare(&a, &b, |o| o != std::cmp::Ordering::Greater),
+            BinaryOp::Ge => compare(&a, &b, |o| o != std::cmp::Ordering::Less),
+            BinaryOp::And => zip_numbers(&a, &b, &|x, y| f64::from(u8::from(x != 0.0 && y != 0.0))),
+            BinaryOp::Or => zip_numbers(&a, &b, &|x, y| f64::from(u8::from(x != 0.0 || y != 0.0))),
+        }
+    }
+
+    fn call(&mut self, callee: &Expr, args: &[Expr], frame: FrameId, range: Range<u32>) -> Value {
+        let ExprKind::Path { dots: 0, segments } = &callee.kind else {
+            for arg in args {
+                self.eval(arg, frame);
+            }
+            return Value::Unknown;
+        };
+        if segments.len() != 1 {
+            return Value::Unknown;
+        }
+        let name = segments[0].name.as_str();
+        // A name the model declares (an AnyFunInterpol, an AnySearchFun) is called at run time.
+        if !matches!(
+            self.model.resolve(frame, 0, segments, self.catalog),
+            Resolution::Global(_)
+        ) {
+            return Value::Unknown;
+        }
+        let Some(info) = self.catalog.function(name) else {
+            return Value::Unknown;
+        };
+        let count = args.len() as u32;
+        if !info.accepts(count) {
+            let expected = match info.max_args {
+                Some(max) if max == info.min_args => format!("{max}"),
+                Some(max) => format!("{} to {max}", info.min_args),
+                None => format!("at least {}", info.min_args),
+            };
+            self.problem(
+                range,
+                "function-arguments",
+                format!(
+                    "{name} takes {expected} arguments, {count} given: {}",
+                    info.signature
+                ),
+            );
+            return Value::Unknown;
+        }
+        let values: Vec<Value> = args.iter().map(|arg| self.eval(arg, frame)).collect();
+        builtin(name, &values)
+    }
+}
+
+fn constant(name: &str) -> Value {
+    match name {
+        "pi" => Value::Number(std::f64::consts::PI),
+        "On" => Value::Number(1.0),
+        "Off" => Value::Number(0.0),
+        "x" => Value::Number(0.0),
+        "y" => Value::Number(1.0),
+        "z" => Value::Number(2.0),
+        _ => Value::Unknown,
+    }
+}
+
+fn map_numbers(value: &Value, f: &dyn Fn(f64) -> f64) -> Value {
+    match value {
+        Value::Number(x) => Value::Number(f(*x)),
+        Value::Array(items) => {
+            Value::Array(items.iter().map(|item| map_numbers(item, f)).collect())
+        }
+        _ => Value::Unknown,
+    }
+}
+
+/// Element-wise with broadcasting of numbers over arrays; arrays of different lengths give
+/// `Unknown` (AnyBody would report them at load time, but the evaluator does not know every
+/// rule, and a false alarm is worse than a miss).
+fn zip_numbers(a: &Value, b: &Value, f: &dyn Fn(f64, f64) -> f64) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => Value::Number(f(*x, *y)),
+        (Value::Array(items), Value::Number(_)) => {
+            Value::Array(items.iter().map(|item| zip_numbers(item, b, f)).collect())
+        }
+        (Value::Number(_), Value::Array(items)) => {
+            Value::Array(items.iter().map(|item| zip_numbers(a, item, f)).collect())
+        }
+        (Value::Array(left), Value::Array(right)) if left.len() == right.len() => Value::Array(
+            left.iter()
+                .zip(right)
+                .map(|(x, y)| zip_numbers(x, y, f))
+                .collect(),
+        ),
+        _ => Value::Unknown,
+    }
+}
+
+fn compare(a: &Value, b: &Value, test: impl Fn(std::cmp::Ordering) -> bool) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => match x.partial_cmp(y) {
+            Some(ordering) => Value::Number(f64::from(u8::from(test(ordering)))),
+            None => Value::Unknown,
+        },
+        (Value::Str(x), Value::Str(y)) => Value::Number(f64::from(u8::from(test(x.cmp(y))))),
+        _ => Value::Unknown,
+    }
+}
+
+fn matrix(value: &Value) -> Option<Vec<Vec<f64>>> {
+    let Value::Array(rows) = value else {
+        return None;
+    };
+    rows.iter()
+        .map(|row| match row {
+            Value::Array(cells) => cells.iter().map(Value::as_number).collect(),
+            _ => None,
+        })
+        .collect()
+}
+
+fn vector(value: &Value) -> Option<Vec<f64>> {
+    match value {
+        Value::Array(items) => items.iter().map(Value::as_number).collect(),
+        _ => None,
+    }
+}
+
+fn from_matrix(rows: Vec<Vec<f64>>) -> Value {
+    Value::Array(
+        rows.into_iter()
+            .map(|row| Value::Array(row.into_iter().map(Value::Number).collect()))
+            .collect(),
+    )
+}
+
+fn from_vector(items: Vec<f64>) -> Value {
+    Value::Array(items.into_iter().map(Value::Number).collect())
+}
+
+/// `*`: scalar times anything, matrix times matrix or vector, vector times matrix, and
+/// element-wise for vectors of one length.
+fn multiply(a: &Value, b: &Value) -> Value {
+    let (sa, sb) = (a.shape(), b.shape());
+    match (sa.as_deref(), sb.as_deref()) {
+        (Some([]), _) | (_, Some([])) => zip_numbers(a, b, &|x, y| x * y),
+        (Some([_, k]), Some([k2, _])) if k == k2 => {
+            let (Some(m), Some(n)) = (matrix(a), matrix(b)) else {
+                return Value::Unknown;
+            };
+            let columns = n.first().map_or(0, Vec::len);
+            from_matrix(
+                m.iter()
+                    .map(|row| {
+                        (0..columns)
+                            .map(|j| row.iter().zip(&n).map(|(x, r)| x * r[j]).sum())
+                            .collect()
+                    })
+                    .collect(),
+            )
+        }
+        (Some([_, k]), Some([k2])) if k == k2 => {
+            let (Some(m), Some(v)) = (matrix(a), vector(b)) else {
+                return Value::Unknown;
+            };
+            from_vector(
+                m.iter()
+                    .map(|row| row.iter().zip(&v).map(|(x, y)| x * y).sum())
+                    .collect(),
+            )
+        }
+        (Some([k]), Some([k2, _])) if k == k2 => {
+            let (Some(v), Some(m)) = (vector(a), matrix(b)) else {
+                return Value::Unknown;
+            };
+            let columns = m.first().map_or(0, Vec::len);
+            from_vector(
+                (0..columns)
+                    .map(|j| v.iter().zip(&m).map(|(x, row)| x * row[j]).sum())
+                    .collect(),
+            )
+        }
+        (Some([k]), Some([k2])) if k == k2 => zip_numbers(a, b, &|x, y| x * y),
+        _ => Value::Unknown,
+    }
+}
+
+fn transpose(value: Value) -> Value {
+    match matrix(&value) {
+        Some(rows) if !rows.is_empty() => {
+            let columns = rows[0].len();
+            if rows.iter().any(|row| row.len() != columns) {
+                return Value::Unknown;
+            }
+            from_matrix(
+                (0..columns)
+                    .map(|j| rows.iter().map(|row| row[j]).collect())
+                    .collect(),
+            )
+        }
+        // A vector transposed stays a vector: AnyScript does not tell rows from columns.
+        _ => value,
+    }
+}
+
+fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
+    match value {
+        Value::Number(x) => {
+            out.push(*x);
+            true
+        }
+        Value::Array(items) => items.iter().all(|item| flatten(item, out)),
+        _ => false,
+    }
+}
+
+fn rot_mat(angle: f64, axis: f64) -> Option<Value> {
+    let (s, c) = angle.sin_cos();
+    let rows = match axis as i64 {
+        0 => vec![vec![1.0, 0.0, 0.0], vec![0.0, c, -s], vec![0.0, s, c]],
+        1 => vec![vec![c, 0.0, s], vec![0.0, 1.0, 0.0], vec![-s, 0.0, c]],
+        2 => vec![vec![c, -s, 0.0], vec![s, c, 0.0], vec![0.0, 0.0, 1.0]],
+        _ => return None,
+    };
+    Some(from_matrix(rows))
+}
+
+/// The built-in functions evaluated at load time; the rest are `Unknown`.
+fn builtin(name: &str, args: &[Value]) -> Value {
+    let number = |index: usize| args.get(index).and_then(Value::as_number);
+    let unary = |f: fn(f64) -> f64| match args.first() {
+        Some(value) => map_numbers(value, &f),
+        None => Value::Unknown,
+    };
+    let truth = |value: bool| Value::Number(f64::from(u8::from(value)));
+    match name {
+        "sin" => unary(f64::sin),
+        "cos" => unary(f64::cos),
+        "tan" => unary(f64::tan),
+        "asin" => unary(f64::asin),
+        "acos" => unary(f64::acos),
+        "atan" => unary(f64::atan),
+        "sqrt" => unary(f64::sqrt),
+        "abs" => unary(f64::abs),
+        "exp" => unary(f64::exp),
+        "log" => unary(f64::ln),
+        "log10" => unary(f64::log10),
+        "round" => unary(f64::round),
+        "floor" => unary(f64::floor),
+        "ceil" => unary(f64::ceil),
+        "atan2" => match (number(0), number(1)) {
+            (Some(y), Some(x)) => Value::Number(y.atan2(x)),
+            _ => Value::Unknown,
+        },
+        "pow" => match (args.first(), args.get(1)) {
+            (Some(a), Some(b)) => zip_numbers(a, b, &f64::powf),
+            _ => Value::Unknown,
+        },
+        "max" | "min" | "sum" | "mean" => {
+            // A matrix argument: which dimension AnyBody reduces is not documented, so the
+            // value stays unknown rather than guessed.
+            if args
+                .iter()
+                .any(|arg| arg.shape().is_some_and(|shape| shape.len() > 1))
+            {
+                return Value::Unknown;
+            }
+            let mut items = Vec::new();
+            let all_known = args.iter().all(|arg| flatten(arg, &mut items));
+            if !all_known || items.is_empty() {
+                return Value::Unknown;
+            }
+            let result = match name {
+                "max" => items.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                "min" => items.iter().copied().fold(f64::INFINITY, f64::min),
+                "sum" => items.iter().sum(),
+                _ => items.iter().sum::<f64>() / items.len() as f64,
+            };
+            Value::Number(result)
+        }
+        "vnorm" => match args.first().and_then(vector) {
+            Some(v) => Value::Number(v.iter().map(|x| x * x).sum::<f64>().sqrt()),
+            None => Value::Unknown,
+        },
+        "cross" => match (args.first().and_then(vector), args.get(1).and_then(vector)) {
+            (Some(a), Some(b)) if a.len() == 3 && b.len() == 3 => from_vector(vec![
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]),
+            _ => Value::Unknown,
+        },
+        "RotMat" if args.len() == 2 => match (number(0), number(1)) {
+            (Some(angle), Some(axis)) => rot_mat(angle, axis).unwrap_or(Value::Unknown),
+            _ => Value::Unknown,
+        },
+        "iffun" => match number(0) {
+            Some(condition) => args
+                .get(if condition != 0.0 { 1 } else { 2 })
+                .cloned()
+                .unwrap_or(Value::Unknown),
+            None => Value::Unknown,
+        },
+        "eqfun" | "neqfun" | "gtfun" | "ltfun" | "gteqfun" | "lteqfun" => {
+            let (Some(a), Some(b)) = (args.first(), args.get(1)) else {
+                return Value::Unknown;
+            };
+            let test = |x: f64, y: f64| -> f64 {
+                let result = match name {
+                    "eqfun" => x == y,
+                    "neqfun" => x != y,
+                    "gtfun" => x > y,
+                    "ltfun" => x < y,
+                    "gteqfun" => x >= y,
+                    _ => x <= y,
+                };
+                f64::from(u8::from(result))
+            };
+            zip_numbers(a, b, &test)
+        }
+        "andfun" => match (number(0), number(1)) {
+            (Some(a), Some(b)) => truth(a != 0.0 && b != 0.0),
+            _ => Value::Unknown,
+        },
+        "orfun" => match (number(0), number(1)) {
+            (Some(a), Some(b)) => truth(a != 0.0 || b != 0.0),
+            _ => Value::Unknown,
+        },
+        "not" => unary(|x| f64::from(u8::from(x == 0.0))),
+        "eye" => match number(0) {
+            Some(n) if (0.0..=1000.0).contains(&n) => {
+                let n = n as usize;
+                from_matrix(
+                    (0..n)
+                        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
+                        .collect(),
+                )
+            }
+            _ => Value::Unknown,
+        },
+        "zeros" => match (number(0), number(1)) {
+            (Some(m), Some(n)) if m >= 0.0 && n >= 0.0 && m * n <= 1e6 => {
+                from_matrix(vec![vec![0.0; n as usize]; m as usize])
+            }
+            _ => Value::Unknown,
+        },
+        "iarr" => match (number(0), number(1)) {
+            (Some(a), Some(b)) if b - a <= 1e6 => {
+                let (a, b) = (a as i64, b as i64);
+                from_vector((a..=b).map(|i| i as f64).collect())
+            }
+            _ => Value::Unknown,
+        },
+        "linspace" => match (number(0), number(1), number(2)) {
+            (Some(a), Some(b), Some(n)) if (1.0..=1e6).contains(&n) => {
+                let n = n as usize;
+                if n == 1 {
+                    return from_vector(vec![a]);
+                }
+                from_vector(
+                    (0..n)
+                        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                        .collect(),
+                )
+            }
+            _ => Value::Unknown,
+        },
+        "repmat" => match (number(0), args.get(1)) {
+            (Some(n), Some(item)) if (0.0..=1e6).contains(&n) => {
+                Value::Array(vec![item.clone(); n as usize])
+            }
+            _ => Value::Unknown,
+        },
+        "NumElemOf" => match args.first() {
+            Some(Value::Array(items)) => Value::Number(items.len() as f64),
+            Some(Value::Number(_)) => Value::Number(1.0),
+            _ => Value::Unknown,
+        },
+        "arrcat" => {
+            let mut items = Vec::new();
+            for arg in args {
+                match arg {
+                    Value::Array(part) => items.extend(part.iter().cloned()),
+                    Value::Unknown => return Value::Unknown,
+                    other => items.push(other.clone()),
+                }
+            }
+            Value::Array(items)
+        }
+        "strval" => match number(0) {
+            Some(x) => Value::Str(format!("{x}")),
+            None => Value::Unknown,
+        },
+        _ => Value::Unknown,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::catalog;
+
+    fn value_of(source: &str, path: &str) -> (Value, Vec<Problem>) {
+        let tree = crate::syntax::parse(source);
+        let model = Model::build(&tree, source, catalog());
+        let mut id = model.root();
+        for name in path.split('.').skip(1) {
+            id = model.child(id, name).expect("object exists");
+        }
+        let mut evaluator = Evaluator::new(&model, catalog());
+        let value = evaluator.object_value(id);
+        (value, evaluator.check_all())
+    }
+
+    #[test]
+    fn arithmetic_broadcasting_and_references() {
+        let source = "Main = {
+            AnyVar a = 2;
+            AnyVar b = 2*a + 1;
+            AnyVec3 v = {1, 2, 3}*a;
+            AnyMat33 M = RotMat(pi/2, z);
+            AnyVec3 r = M*{1, 0, 0};
+            AnyVar n = vnorm(v);
+            AnyVar p = -2^2;
+            AnyVar i = iffun(eqfun(a, 2), 10, 20);
+        };";
+        assert_eq!(value_of(source, "Main.b").0, Value::Number(5.0));
+        assert_eq!(
+            value_of(source, "Main.v").0,
+            Value::Array(vec![
+                Value::Number(2.0),
+                Value::Number(4.0),
+                Value::Number(6.0)
+            ])
+        );
+        let Value::Array(r) = value_of(source, "Main.r").0 else {
+            panic!("not an array")
+        };
+        assert!((r[1].as_number().unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(value_of(source, "Main.p").0, Value::Number(-4.0));
+        assert_eq!(value_of(source, "Main.i").0, Value::Number(10.0));
+    }
+
+    #[test]
+    fn definite_mistakes_are_problems() {
+        let (_, problems) = value_of(
+            "Main = { AnyVar a = 1/0; AnyVec3 v = {1, 2}; AnyVar c = c + 1; AnyVar s = sin(1, 2); };",
+            "Main.a",
+        );
+        let codes: Vec<_> = problems.iter().map(|p| p.code).collect();
+        assert_eq!(
+            codes,
+            [
+                "division-by-zero",
+                "wrong-dimension",
+                "eval-cycle",
+                "function-arguments"
+            ]
+        );
+    }
+}

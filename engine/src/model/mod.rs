@@ -1,0 +1,1057 @@
+//! The model tree: every object of the unit (declarations, references, re-opened folders and the
+//! members that assignments give values to), with name resolution as AnyScript scopes it.
+//!
+//! Built from the unit's syntax tree in two steps. The walk creates an object for each
+//! declaration and queues every re-open (`X = {...}`, `a.b = {...}`, `Main.a = {...}`) and every
+//! member assignment; the queue is then worked until nothing more resolves, because declaration
+//! order does not matter in AnyScript (a folder may be re-opened before the line that declares
+//! it). Statements are read in *frames*: a frame is an object as reached by the text, so that
+//! `..X` climbs the way the text went (a dotted re-open adds one level per component, a re-open
+//! through a reference climbs from the reference), not the object's real parents.
+//!
+//! The model knows nothing about files: ranges are unit ranges, which [`crate::preprocess::Unit`]
+//! maps back. It reports nothing itself; [`crate::check`] turns what it finds into diagnostics.
+
+pub mod ast;
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use tree_sitter::{Node, Tree};
+
+use crate::catalog::{Catalog, MemberKind};
+pub use ast::{Expr, ExprKind, Segment};
+
+/// Identifies an object of a [`Model`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ObjectId(pub u32);
+
+/// Identifies a frame (an object as reached by the text) of a [`Model`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct FrameId(pub u32);
+
+/// How an object came to be.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectKind {
+    /// The file level, above `Main`: where top-level statements of the main file stand.
+    Global,
+    /// `Main`, the root of the model.
+    Root,
+    /// Declared with a class: `AnySeg S = {...};`, `AnyVar a = 1;`.
+    Declared,
+    /// Declared as a reference: `AnyFolder &R = .X;`.
+    Reference,
+    /// A member of a built-in class that the model assigns or re-opens without declaring it
+    /// (`Mass = 2;`, `viewRefFrame = {...};`).
+    Member,
+}
+
+/// One value given to an object: its declaration's initialiser or an assignment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValueSite {
+    /// The value.
+    pub expr: Expr,
+    /// The frame it is read in (where its names resolve).
+    pub frame: FrameId,
+    /// `??=`: used only if no plain `=` assigns the object.
+    pub optional: bool,
+    /// `#var`: a default that one later assignment may override.
+    pub var: bool,
+    /// `#var X = #default;`: keep the class default.
+    pub class_default: bool,
+    /// Unit range of the whole statement.
+    pub statement: Range<u32>,
+    /// Unit range of the assigned name (the declaration's name or the assignment's left side).
+    pub target: Range<u32>,
+    /// Whether it is the initialiser of a declaration.
+    pub declaration: bool,
+}
+
+/// An object of the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Object {
+    /// Its name (`Main` for the root).
+    pub name: String,
+    /// The class as written in the declaration (`AnySeg`), or for a member the member's type
+    /// in the catalog; empty when unknown.
+    pub class: String,
+    /// How it came to be.
+    pub kind: ObjectKind,
+    /// The object it belongs to.
+    pub parent: Option<ObjectId>,
+    /// Unit range of the declared name (None for members and the root).
+    pub name_range: Option<Range<u32>>,
+    /// Unit range of the declaring statement.
+    pub statement: Option<Range<u32>>,
+    /// Whether the declaration has a body (`= {...}`).
+    pub has_body: bool,
+    /// Declared with `#var`.
+    pub var: bool,
+    /// Declared without any value (`#var AnyVar X;`): the instance must give it one.
+    pub required: bool,
+    /// Values given to it, in unit order.
+    pub values: Vec<ValueSite>,
+    /// Children, in the order they were added.
+    pub children: Vec<ObjectId>,
+    /// Unit ranges of the left sides of the re-opens of this object.
+    pub reopened: Vec<Range<u32>>,
+    /// The frame the declaration stands in (where a reference's target resolves).
+    pub frame: Option<FrameId>,
+}
+
+/// A frame: an object as the text reaches it, with the frame it was reached from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Frame {
+    /// The object whose members plain names look up.
+    pub object: ObjectId,
+    /// The frame one `.` climbs to.
+    pub parent: Option<FrameId>,
+}
+
+/// What a name or path stands for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Resolution {
+    /// An object of the model (references already followed when `follow` was asked).
+    Object(ObjectId),
+    /// A member of a built-in class that the model does not set (e.g. `.Seg.Axes0`); `owner`
+    /// is the object, `ty` the member's type in the catalog.
+    Member {
+        /// The object the member belongs to.
+        owner: ObjectId,
+        /// The member's name.
+        name: String,
+        /// The member's type.
+        ty: String,
+    },
+    /// A member of an object whose class the catalog does not fully know: it may exist.
+    Unverified {
+        /// The object whose member it would be.
+        owner: ObjectId,
+    },
+    /// A built-in constant, enumeration value or function.
+    Global(String),
+    /// Nothing: `segment` is the index of the first segment that did not resolve, looked up in
+    /// `within` (the object searched), `None` when the dots climbed past the top.
+    NotFound {
+        /// Index of the segment that failed.
+        segment: usize,
+        /// Where it was looked up.
+        within: Option<ObjectId>,
+    },
+}
+
+/// A statement the walk could not place.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Finding {
+    /// A name declared twice in one object: the two declarations' name ranges.
+    Duplicate {
+        /// The object declared twice.
+        first: ObjectId,
+        /// Unit range of the second declaration's name.
+        second: Range<u32>,
+    },
+    /// A re-open or assignment whose target does not resolve: the target's unit range and
+    /// what failed.
+    UnresolvedTarget {
+        /// Unit range of the left-hand side.
+        range: Range<u32>,
+        /// The name that did not resolve.
+        name: String,
+        /// Unit range of that name.
+        name_range: Range<u32>,
+        /// The object it was looked for in.
+        within: Option<ObjectId>,
+    },
+    /// A macro statement left in the unit: the macro is not defined.
+    UnknownMacro {
+        /// Unit range of the statement.
+        range: Range<u32>,
+        /// The name used.
+        name: String,
+    },
+    /// `Name = {...};` re-opens a name nothing declares: a new folder is made.
+    ImplicitFolder {
+        /// Unit range of the name.
+        range: Range<u32>,
+        /// The name.
+        name: String,
+    },
+    /// A class-inserter placeholder as a name or class.
+    Placeholder {
+        /// Unit range.
+        range: Range<u32>,
+        /// The placeholder's text.
+        text: String,
+    },
+}
+
+/// The model tree of one unit.
+#[derive(Debug, Default)]
+pub struct Model {
+    objects: Vec<Object>,
+    frames: Vec<Frame>,
+    children: HashMap<(ObjectId, String), ObjectId>,
+    global: Option<ObjectId>,
+    root: Option<ObjectId>,
+    /// Statements the walk could not place, for the checks.
+    pub findings: Vec<Finding>,
+}
+
+const MAX_REFERENCE_DEPTH: usize = 64;
+
+impl Model {
+    /// Builds the model of the unit whose text is `source` and syntax tree `tree`.
+    pub fn build(tree: &Tree, source: &str, catalog: &Catalog) -> Model {
+        let mut model = Model::default();
+        let global = model.add_object(Object::new("", "AnyFolder", ObjectKind::Global, None));
+        let root = model.add_object(Object::new(
+            "Main",
+            "AnyFolder",
+            ObjectKind::Root,
+            Some(global),
+        ));
+        model.children.insert((global, "Main".to_owned()), root);
+        model.objects[global.0 as usize].children.push(root);
+        model.global = Some(global);
+        model.root = Some(root);
+        let global_frame = model.add_frame(global, None);
+        let mut builder = Builder {
+            model,
+            source,
+            catalog,
+            queue: Vec::new(),
+        };
+        builder.walk_statements(tree.root_node(), global_frame);
+        builder.work_queue();
+        builder.model
+    }
+
+    /// Every object, indexed by [`ObjectId`].
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// The object with id `id`.
+    pub fn object(&self, id: ObjectId) -> &Object {
+        &self.objects[id.0 as usize]
+    }
+
+    /// The frame with id `id`.
+    pub fn frame(&self, id: FrameId) -> Frame {
+        self.frames[id.0 as usize]
+    }
+
+    /// `Main`.
+    pub fn root(&self) -> ObjectId {
+        self.root.unwrap_or(ObjectId(0))
+    }
+
+    /// The child of `object` named `name`, if declared (references not followed).
+    pub fn child(&self, object: ObjectId, name: &str) -> Option<ObjectId> {
+        self.children.get(&(object, name.to_owned())).copied()
+    }
+
+    /// The absolute name of an object: `Main.ArmModel.Segs.UpperArm`.
+    pub fn absolute_name(&self, id: ObjectId) -> String {
+        let mut names = Vec::new();
+        let mut current = Some(id);
+        while let Some(object) = current {
+            let entry = self.object(object);
+            if entry.kind == ObjectKind::Global {
+                break;
+            }
+            names.push(entry.name.as_str());
+            current = entry.parent;
+        }
+        names.reverse();
+        names.join(".")
+    }
+
+    /// The object a reference stands for, following chains of references; the object itself if
+    /// it is no reference; `None` if the chain does not resolve or loops.
+    pub fn follow(&self, id: ObjectId, catalog: &Catalog) -> Option<ObjectId> {
+        let mut current = id;
+        for _ in 0..MAX_REFERENCE_DEPTH {
+            let object = self.object(current);
+            if object.kind != ObjectKind::Reference {
+                return Some(current);
+            }
+            let site = object.values.first()?;
+            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+                return None;
+            };
+            match self.resolve_path_inner(site.frame, *dots, segments, catalog, false) {
+                Resolution::Object(next) => current = next,
+                _ => return None,
+            }
+        }
+        None
+    }
+
+    /// Resolves a path read in `frame`, following references.
+    pub fn resolve(
+        &self,
+        frame: FrameId,
+        dots: u32,
+        segments: &[Segment],
+        catalog: &Catalog,
+    ) -> Resolution {
+        self.resolve_path_inner(frame, dots, segments, catalog, true)
+    }
+
+    /// Resolves a path read in `frame`; with `follow_last`, a reference at the end of the path
+    /// is followed to its target too.
+    pub fn resolve_path_inner(
+        &self,
+        frame: FrameId,
+        dots: u32,
+        segments: &[Segment],
+        catalog: &Catalog,
+        follow_last: bool,
+    ) -> Resolution {
+        let Some(first) = segments.first() else {
+            return Resolution::NotFound {
+                segment: 0,
+                within: None,
+            };
+        };
+        let mut current;
+        let mut index;
+        if dots == 0 && first.name == "Main" {
+            current = self.root();
+            index = 1;
+        } else {
+            let mut frame = frame;
+            for _ in 0..dots {
+                match self.frame(frame).parent {
+                    Some(parent) => frame = parent,
+                    None => {
+                        return Resolution::NotFound {
+                            segment: 0,
+                            within: None,
+                        };
+                    }
+                }
+            }
+            let scope = self.frame(frame).object;
+            if first.name == "Main" {
+                return self.resolve_path_inner(frame, 0, segments, catalog, follow_last);
+            }
+            match self.lookup(scope, &first.name, catalog) {
+                Lookup::Object(found) => {
+                    current = found;
+                    index = 1;
+                }
+                Lookup::Member { ty } => {
+                    return self.member_tail(scope, &first.name, ty, segments.len() == 1);
+                }
+                Lookup::Unverified => return Resolution::Unverified { owner: scope },
+                Lookup::None => {
+                    if dots == 0 && segments.len() == 1 && is_global_name(&first.name, catalog) {
+                        return Resolution::Global(first.name.clone());
+                    }
+                    return Resolution::NotFound {
+                        segment: 0,
+                        within: Some(scope),
+                    };
+                }
+            }
+        }
+        while index < segments.len() {
+            let name = &segments[index].name;
+            if name == "Main" {
+                // `Main` is visible everywhere, even after dots or in the middle of a path.
+                current = self.root();
+                index += 1;
+                continue;
+            }
+            let Some(target) = self.follow(current, catalog) else {
+                return Resolution::Unverified { owner: current };
+            };
+            match self.lookup(target, name, catalog) {
+                Lookup::Object(found) => current = found,
+                Lookup::Member { ty } => {
+                    return self.member_tail(target, name, ty, index + 1 == segments.len());
+                }
+                Lookup::Unverified => return Resolution::Unverified { owner: target },
+                Lookup::None => {
+                    return Resolution::NotFound {
+                        segment: index,
+                        within: Some(target),
+                    };
+                }
+            }
+            index += 1;
+        }
+        if follow_last {
+            match self.follow(current, catalog) {
+                Some(target) => Resolution::Object(target),
+                None => Resolution::Unverified { owner: current },
+            }
+        } else {
+            Resolution::Object(current)
+        }
+    }
+
+    fn member_tail(&self, owner: ObjectId, name: &str, ty: String, last: bool) -> Resolution {
+        if last {
+            Resolution::Member {
+                owner,
+                name: name.to_owned(),
+                ty,
+            }
+        } else {
+            // A member of a member that the model never sets (`.Seg.Axes0.x`): the catalog does
+            // not list members of members, so it cannot be checked.
+            Resolution::Unverified { owner }
+        }
+    }
+
+    /// The class of an object as the catalog knows it, if it does.
+    pub fn class_of<'c>(
+        &self,
+        id: ObjectId,
+        catalog: &'c Catalog,
+    ) -> Option<&'c crate::catalog::ClassInfo> {
+        let class = &self.object(id).class;
+        if class.is_empty() {
+            return None;
+        }
+        catalog.canonical_class(class).map(|(info, _)| info)
+    }
+
+    fn lookup(&self, object: ObjectId, name: &str, catalog: &Catalog) -> Lookup {
+        if let Some(&child) = self.children.get(&(object, name.to_owned())) {
+            return Lookup::Object(child);
+        }
+        let entry = self.object(object);
+        if entry.kind == ObjectKind::Global {
+            return Lookup::None;
+        }
+        let Some(class) = self.class_of(object, catalog) else {
+            // An unknown class (a new class, or one the catalog lacks): anything may be there.
+            return Lookup::Unverified;
+        };
+        if let Some(found) = catalog.member(&class.name, name) {
+            return Lookup::Member {
+                ty: found.member.ty.clone(),
+            };
+        }
+        if catalog.member_list_complete(&class.name) {
+            Lookup::None
+        } else {
+            Lookup::Unverified
+        }
+    }
+
+    fn add_object(&mut self, object: Object) -> ObjectId {
+        let id = ObjectId(self.objects.len() as u32);
+        self.objects.push(object);
+        id
+    }
+
+    fn add_frame(&mut self, object: ObjectId, parent: Option<FrameId>) -> FrameId {
+        let id = FrameId(self.frames.len() as u32);
+        self.frames.push(Frame { object, parent });
+        id
+    }
+
+    fn add_child(&mut self, parent: ObjectId, mut object: Object) -> ObjectId {
+        object.parent = Some(parent);
+        let name = object.name.clone();
+        let id = self.add_object(object);
+        self.children.insert((parent, name), id);
+        self.objects[parent.0 as usize].children.push(id);
+        id
+    }
+}
+
+/// Whether `name` is a built-in constant, enumeration value or function.
+pub fn is_global_name(name: &str, catalog: &Catalog) -> bool {
+    catalog.constant(name).is_some()
+        || catalog.function(name).is_some()
+        || catalog
+            .enumerations()
+            .any(|(_, values)| values.iter().any(|value| value == name))
+}
+
+enum Lookup {
+    Object(ObjectId),
+    Member { ty: String },
+    Unverified,
+    None,
+}
+
+impl Object {
+    fn new(name: &str, class: &str, kind: ObjectKind, parent: Option<ObjectId>) -> Object {
+        Object {
+            name: name.to_owned(),
+            class: class.to_owned(),
+            kind,
+            parent,
+            name_range: None,
+            statement: None,
+            has_body: false,
+            var: false,
+            required: false,
+            values: Vec::new(),
+            children: Vec::new(),
+            reopened: Vec::new(),
+            frame: None,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+enum Pending<'t> {
+    /// `a.b = { body };`
+    Reopen {
+        frame: FrameId,
+        dots: u32,
+        segments: Vec<Segment>,
+        lhs: Range<u32>,
+        body: Node<'t>,
+    },
+    /// `a.b = value;`
+    Assign {
+        frame: FrameId,
+        dots: u32,
+        segments: Vec<Segment>,
+        site: ValueSite,
+    },
+}
+
+struct Builder<'a, 't> {
+    model: Model,
+    source: &'a str,
+    catalog: &'a Catalog,
+    queue: Vec<Pending<'t>>,
+}
+
+fn urange(node: Node<'_>) -> Range<u32> {
+    node.start_byte() as u32..node.end_byte() as u32
+}
+
+impl<'t> Builder<'_, 't> {
+    fn text(&self, node: Node<'_>) -> &str {
+        self.source.get(node.byte_range()).unwrap_or("")
+    }
+
+    /// Walks the statements of a body (or of the file) in `frame`.
+    fn walk_statements(&mut self, node: Node<'t>, frame: FrameId) {
+        let mut cursor = node.walk();
+        let children: Vec<Node<'t>> = node.named_children(&mut cursor).collect();
+        for child in children {
+            match child.kind() {
+                "declaration" => self.declaration(child, frame),
+                "assignment" => self.assignment(child, frame),
+                "var_member" => self.var_member(child, frame),
+                "macro_statement" => {
+                    let name = child
+                        .named_child(0)
+                        .map(|first| match first.kind() {
+                            "macro_call" => first
+                                .child_by_field_name("macro")
+                                .map(|m| self.text(m).to_owned())
+                                .unwrap_or_default(),
+                            _ => self.text(first).to_owned(),
+                        })
+                        .unwrap_or_default();
+                    self.model.findings.push(Finding::UnknownMacro {
+                        range: urange(child),
+                        name,
+                    });
+                }
+                "element_list" => {}
+                _ => {}
+            }
+        }
+    }
+
+    fn placeholder_check(&mut self, node: Option<Node<'_>>) {
+        if let Some(node) = node.filter(|node| node.kind() == "placeholder") {
+            self.model.findings.push(Finding::Placeholder {
+                range: urange(node),
+                text: self.text(node).to_owned(),
+            });
+        }
+    }
+
+    fn declaration(&mut self, node: Node<'t>, frame: FrameId) {
+        let name_node = node.child_by_field_name("name");
+        let type_node = node.child_by_field_name("type");
+        self.placeholder_check(name_node);
+        self.placeholder_check(type_node);
+        let Some(name_node) = name_node else {
+            return;
+        };
+        let name = ast::name_text(name_node, self.source);
+        let class = type_node
+            .map(|ty| ast::name_text(ty, self.source))
+            .unwrap_or_default();
+        let reference = node.child_by_field_name("reference").is_some();
+        let var = node.child_by_field_name("modifier").is_some();
+        let optional = node
+            .child_by_field_name("operator")
+            .is_some_and(|op| op.kind() == "??=");
+        let value = node.child_by_field_name("value");
+        let scope = self.model.frame(frame).object;
+        let kind = if reference {
+            ObjectKind::Reference
+        } else {
+            ObjectKind::Declared
+        };
+        let mut object = Object::new(&name, &class, kind, Some(scope));
+        object.name_range = Some(urange(name_node));
+        object.statement = Some(urange(node));
+        object.var = var;
+        object.frame = Some(frame);
+        object.required = value.is_none();
+        if let Some(&existing) = self.model.children.get(&(scope, name.clone())) {
+            let previous = self.model.object(existing);
+            // A member the model assigned before this line declares it (forward re-open), or a
+            // `#var` default redeclared: the declaration takes the object over.
+            if previous.kind == ObjectKind::Member || previous.var || var {
+                let previous_values =
+                    std::mem::take(&mut self.model.objects[existing.0 as usize].values);
+                let previous_children =
+                    std::mem::take(&mut self.model.objects[existing.0 as usize].children);
+                let previous_reopened =
+                    std::mem::take(&mut self.model.objects[existing.0 as usize].reopened);
+                object.values = previous_values;
+                object.children = previous_children;
+                object.reopened = previous_reopened;
+                self.model.objects[existing.0 as usize] = Object {
+                    parent: Some(scope),
+                    ..object
+                };
+                self.declaration_value(existing, value, node, frame, optional, var);
+                return;
+            }
+            self.model.findings.push(Finding::Duplicate {
+                first: existing,
+                second: urange(name_node),
+            });
+            return;
+        }
+        let id = self.model.add_child(scope, object);
+        self.declaration_value(id, value, node, frame, optional, var);
+    }
+
+    fn declaration_value(
+        &mut self,
+        id: ObjectId,
+        value: Option<Node<'t>>,
+        node: Node<'t>,
+        frame: FrameId,
+        optional: bool,
+        var: bool,
+    ) {
+        let Some(value) = value else {
+            return;
+        };
+        let target = self
+            .model
+            .object(id)
+            .name_range
+            .clone()
+            .unwrap_or_else(|| urange(node));
+        match value.kind() {
+            "body" => {
+                self.model.objects[id.0 as usize].has_body = true;
+                let body_frame = self.model.add_frame(id, Some(frame));
+                self.walk_statements(value, body_frame);
+            }
+            "default_value" => self.model.objects[id.0 as usize].values.push(ValueSite {
+                expr: Expr {
+                    kind: ExprKind::Invalid,
+                    range: urange(value),
+                },
+                frame,
+                optional,
+                var,
+                class_default: true,
+                statement: urange(node),
+                target,
+                declaration: true,
+            }),
+            _ => {
+                let expr = self.value_expr(value);
+                self.model.objects[id.0 as usize].values.push(ValueSite {
+                    expr,
+                    frame,
+                    optional,
+                    var,
+                    class_default: false,
+                    statement: urange(node),
+                    target,
+                    declaration: true,
+                });
+            }
+        }
+    }
+
+    fn value_expr(&self, value: Node<'_>) -> Expr {
+        if value.kind() == "stringify_expression" {
+            let text = self.text(value).trim_start_matches('#').to_owned();
+            return Expr {
+                kind: ExprKind::Str(text),
+                range: urange(value),
+            };
+        }
+        ast::convert(value, self.source)
+    }
+
+    fn lhs_path(&self, left: Node<'_>) -> Option<(u32, Vec<Segment>)> {
+        match left.kind() {
+            "identifier" | "concatenated_identifier" => Some((
+                0,
+                vec![Segment {
+                    name: ast::name_text(left, self.source),
+                    range: urange(left),
+                }],
+            )),
+            "path" | "scoped_path" => {
+                let (dots, segments) = ast::split_path(self.text(left), left.start_byte() as u32);
+                Some((dots, segments))
+            }
+            _ => None,
+        }
+    }
+
+    fn assignment(&mut self, node: Node<'t>, frame: FrameId) {
+        let Some(left) = node.child_by_field_name("left") else {
+            return;
+        };
+        self.placeholder_check(Some(left));
+        if left.kind() == "macro_call" {
+            let name = left
+                .child_by_field_name("macro")
+                .map(|m| self.text(m).to_owned())
+                .unwrap_or_default();
+            self.model.findings.push(Finding::UnknownMacro {
+                range: urange(left),
+                name,
+            });
+            return;
+        }
+        let Some((dots, segments)) = self.lhs_path(left) else {
+            return;
+        };
+        let Some(value) = node.child_by_field_name("value") else {
+            return;
+        };
+        let var = node.child_by_field_name("modifier").is_some();
+        let optional = node
+            .child_by_field_name("operator")
+            .is_some_and(|op| op.kind() == "??=");
+        if value.kind() == "body" {
+            self.queue.push(Pending::Reopen {
+                frame,
+                dots,
+                segments,
+                lhs: urange(left),
+                body: value,
+            });
+            return;
+        }
+        let (expr, class_default) = if value.kind() == "default_value" {
+            (
+                Expr {
+                    kind: ExprKind::Invalid,
+                    range: urange(value),
+                },
+                true,
+            )
+        } else {
+            (self.value_expr(value), false)
+        };
+        let site = ValueSite {
+            expr,
+            frame,
+            optional,
+            var,
+            class_default,
+            statement: urange(node),
+            target: urange(left),
+            declaration: false,
+        };
+        self.queue.push(Pending::Assign {
+            frame,
+            dots,
+            segments,
+            site,
+        });
+    }
+
+    fn var_member(&mut self, node: Node<'t>, frame: FrameId) {
+        let Some(left) = node.child_by_field_name("left") else {
+            return;
+        };
+        let Some((dots, segments)) = self.lhs_path(left) else {
+            return;
+        };
+        // `#var X;` exposes a member for the instance to assign: resolve it like a re-open so
+        // that the member object exists.
+        let _ = self.target(frame, dots, &segments, true);
+    }
+
+    /// Resolves the target of a re-open or assignment, creating member objects for members of
+    /// built-in classes along the way. Returns the frames of each step (the last is the
+    /// target's) or, if a name does not resolve yet, the index of that name and the object.
+    fn target(
+        &mut self,
+        frame: FrameId,
+        dots: u32,
+        segments: &[Segment],
+        create_last: bool,
+    ) -> Result<(ObjectId, FrameId), (usize, Option<ObjectId>)> {
+        let catalog = self.catalog;
+        let mut frame_now = frame;
+        let mut start = 0;
+        let mut current = if dots == 0 && segments.first().is_some_and(|s| s.name == "Main") {
+            start = 1;
+            let root = self.model.root();
+            frame_now = self.model.add_frame(root, Some(frame_now));
+            root
+        } else {
+            for _ in 0..dots {
+                match self.model.frame(frame_now).parent {
+                    Some(parent) => frame_now = parent,
+                    None => return Err((0, None)),
+                }
+            }
+            self.model.frame(frame_now).object
+        };
+        for (index, segment) in segments.iter().enumerate().skip(start) {
+            let last = index + 1 == segments.len();
+            if segment.name == "Main" {
+                let root = self.model.root();
+                frame_now = self.model.add_frame(root, Some(frame_now));
+                current = root;
+                continue;
+            }
+            let owner = match self.model.follow(current, catalog) {
+                Some(target) => target,
+                None => return Err((index, Some(current))),
+            };
+            let found = match self.model.lookup(owner, &segment.name, catalog) {
+                Lookup::Object(found) => found,
+                Lookup::Member { ty } => {
+                    if last && !create_last {
+                        return Ok((owner, frame_now));
+                    }
+                    self.member_object(owner, &segment.name, &ty)
+                }
+                Lookup::Unverified => {
+                    if last && !create_last {
+                        return Ok((owner, frame_now));
+                    }
+                    self.member_object(owner, &segment.name, "")
+                }
+                Lookup::None => return Err((index, Some(owner))),
+            };
+            if last && !create_last {
+                return Ok((owner, frame_now));
+            }
+            let target = match self.model.follow(found, catalog) {
+                Some(target) => target,
+                None => return Err((index, Some(owner))),
+            };
+            frame_now = self.model.add_frame(target, Some(frame_now));
+            current = target;
+        }
+        Ok((current, frame_now))
+    }
+
+    fn member_object(&mut self, owner: ObjectId, name: &str, ty: &str) -> ObjectId {
+        let object = Object::new(name, ty, ObjectKind::Member, Some(owner));
+        self.model.add_child(owner, object)
+    }
+
+    /// Works the queue of re-opens and assignments until nothing more resolves; what is left
+    /// is reported.
+    fn work_queue(&mut self) {
+        loop {
+            let pending = std::mem::take(&mut self.queue);
+            if pending.is_empty() {
+                return;
+            }
+            let count = pending.len();
+            let mut retry = Vec::new();
+            for item in pending {
+                if let Some(item) = self.apply(item) {
+                    retry.push(item);
+                }
+            }
+            // New items queued while applying (bodies of re-opens) come after the retries.
+            let progress = retry.len() < count || !self.queue.is_empty();
+            retry.append(&mut self.queue);
+            self.queue = retry;
+            if !progress {
+                break;
+            }
+        }
+        for item in std::mem::take(&mut self.queue) {
+            let (frame, dots, segments, lhs) = match &item {
+                Pending::Reopen {
+                    frame,
+                    dots,
+                    segments,
+                    lhs,
+                    ..
+                } => (*frame, *dots, segments.clone(), lhs.clone()),
+                Pending::Assign {
+                    frame,
+                    dots,
+                    segments,
+                    site,
+                } => (*frame, *dots, segments.clone(), site.target.clone()),
+            };
+            let create_last = matches!(item, Pending::Reopen { .. });
+            let scope = self.model.frame(frame).object;
+            if let Pending::Reopen { body, .. } = &item
+                && dots == 0
+                && segments.len() == 1
+                && self.model.child(scope, &segments[0].name).is_none()
+            {
+                // `Name = {...};` where nothing declares Name: AnyBody makes a new folder.
+                let mut object = Object::new(
+                    &segments[0].name,
+                    "AnyFolder",
+                    ObjectKind::Declared,
+                    Some(scope),
+                );
+                object.name_range = Some(segments[0].range.clone());
+                object.statement = Some(lhs.clone());
+                object.has_body = true;
+                object.frame = Some(frame);
+                let id = self.model.add_child(scope, object);
+                self.model.findings.push(Finding::ImplicitFolder {
+                    range: segments[0].range.clone(),
+                    name: segments[0].name.clone(),
+                });
+                let body_frame = self.model.add_frame(id, Some(frame));
+                self.walk_statements(*body, body_frame);
+                self.work_queue();
+                continue;
+            }
+            if let Err((index, within)) = self.target(frame, dots, &segments, create_last) {
+                let segment = &segments[index.min(segments.len().saturating_sub(1))];
+                self.model.findings.push(Finding::UnresolvedTarget {
+                    range: lhs,
+                    name: segment.name.clone(),
+                    name_range: segment.range.clone(),
+                    within,
+                });
+            }
+        }
+    }
+
+    /// Applies one queued item; gives it back if its target does not resolve yet.
+    fn apply(&mut self, item: Pending<'t>) -> Option<Pending<'t>> {
+        match item {
+            Pending::Reopen {
+                frame,
+                dots,
+                segments,
+                lhs,
+                body,
+            } => match self.target(frame, dots, &segments, true) {
+                Ok((object, body_frame)) => {
+                    self.model.objects[object.0 as usize].reopened.push(lhs);
+                    self.walk_statements(body, body_frame);
+                    None
+                }
+                Err(_) => Some(Pending::Reopen {
+                    frame,
+                    dots,
+                    segments,
+                    lhs,
+                    body,
+                }),
+            },
+            Pending::Assign {
+                frame,
+                dots,
+                segments,
+                site,
+            } => {
+                let owner_path = &segments[..segments.len().saturating_sub(1)];
+                let last = segments.last()?;
+                let owner = if owner_path.is_empty() {
+                    let mut frame_now = frame;
+                    let mut ok = true;
+                    for _ in 0..dots {
+                        match self.model.frame(frame_now).parent {
+                            Some(parent) => frame_now = parent,
+                            None => ok = false,
+                        }
+                    }
+                    if !ok {
+                        return Some(Pending::Assign {
+                            frame,
+                            dots,
+                            segments,
+                            site,
+                        });
+                    }
+                    self.model.frame(frame_now).object
+                } else {
+                    match self.target(frame, dots, owner_path, true) {
+                        Ok((object, _)) => object,
+                        Err(_) => {
+                            return Some(Pending::Assign {
+                                frame,
+                                dots,
+                                segments,
+                                site,
+                            });
+                        }
+                    }
+                };
+                let catalog = self.catalog;
+                let Some(owner) = self.model.follow(owner, catalog) else {
+                    return Some(Pending::Assign {
+                        frame,
+                        dots,
+                        segments,
+                        site,
+                    });
+                };
+                let member = match self.model.lookup(owner, &last.name, catalog) {
+                    Lookup::Object(found) => found,
+                    Lookup::Member { ty } => self.member_object(owner, &last.name, &ty),
+                    Lookup::Unverified => self.member_object(owner, &last.name, ""),
+                    Lookup::None => {
+                        return Some(Pending::Assign {
+                            frame,
+                            dots,
+                            segments,
+                            site,
+                        });
+                    }
+                };
+                self.model.objects[member.0 as usize].values.push(site);
+                None
+            }
+        }
+    }
+}
+
+/// The member kind of `name` in the class of `object`, if the catalog knows it.
+pub fn member_kind(
+    model: &Model,
+    object: ObjectId,
+    name: &str,
+    catalog: &Catalog,
+) -> Option<MemberKind> {
+    let class = model.class_of(object, catalog)?;
+    catalog
+        .member(&class.name, name)
+        .map(|found| found.member.kind)
+}
+
+#[cfg(test)]
+mod tests;
