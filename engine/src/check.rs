@@ -350,17 +350,27 @@ impl Checker<'_> {
     }
 
     fn obligatory_members(&mut self, id: ObjectId, class: &str, name_range: Range<u32>) {
-        let required: Vec<(String, String)> = self
+        let required: Vec<(String, String, Vec<String>)> = self
             .catalog
             .members(class)
             .into_iter()
             .filter(|(_, member)| member.kind == MemberKind::Obligatory)
-            .map(|(_, member)| (member.name.clone(), member.ty.clone()))
+            .map(|(_, member)| {
+                let aliases = member
+                    .aliases
+                    .iter()
+                    .map(|alias| alias.name.clone())
+                    .collect();
+                (member.name.clone(), member.ty.clone(), aliases)
+            })
             .collect();
-        for (member, ty) in required {
-            let given = self.model.child(id, &member).is_some_and(|child| {
-                let child = self.model.object(child);
-                !child.values.is_empty() || child.has_body || !child.reopened.is_empty()
+        for (member, ty, aliases) in required {
+            // The member may be given under an old spelling (`Epsilonbar` for `Epsilon0`).
+            let given = std::iter::once(&member).chain(&aliases).any(|name| {
+                self.model.child(id, name).is_some_and(|child| {
+                    let child = self.model.object(child);
+                    !child.values.is_empty() || child.has_body || !child.reopened.is_empty()
+                })
             });
             if !given {
                 let message =
