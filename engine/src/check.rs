@@ -387,6 +387,7 @@ impl Checker<'_> {
 
     fn reference_class(&mut self, id: ObjectId, class: &str) {
         let Some(target) = self.model.follow(id, self.catalog) else {
+            self.reference_cycle(id);
             return;
         };
         if target == id {
@@ -409,6 +410,53 @@ impl Checker<'_> {
             target_class.name
         );
         self.emit(range, Severity::Error, "reference-class", message);
+    }
+
+    /// A reference that does not follow: if its chain comes back to itself, say so.
+    fn reference_cycle(&mut self, id: ObjectId) {
+        let mut seen = vec![id];
+        let mut current = id;
+        loop {
+            let object = self.model.object(current);
+            let Some(site) = object.values.first() else {
+                return;
+            };
+            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+                return;
+            };
+            match self
+                .model
+                .resolve_path_inner(site.frame, *dots, segments, self.catalog, false)
+            {
+                Resolution::Object(next)
+                    if self.model.object(next).kind == ObjectKind::Reference =>
+                {
+                    if next == id {
+                        let Some(range) = self.model.object(id).name_range.clone() else {
+                            return;
+                        };
+                        let chain: Vec<String> = seen
+                            .iter()
+                            .map(|&o| self.model.object(o).name.clone())
+                            .collect();
+                        let message = format!(
+                            "{} : the references refer to each other in a cycle ({} -> {})",
+                            self.model.object(id).name,
+                            chain.join(" -> "),
+                            self.model.object(id).name
+                        );
+                        self.emit(range, Severity::Error, "reference-cycle", message);
+                        return;
+                    }
+                    if seen.contains(&next) {
+                        return;
+                    }
+                    seen.push(next);
+                    current = next;
+                }
+                _ => return,
+            }
+        }
     }
 
     fn member(&mut self, id: ObjectId) {

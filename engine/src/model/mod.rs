@@ -939,6 +939,11 @@ impl<'t> Builder<'_, 't> {
             }
             if let Err((index, within)) = self.target(frame, dots, &segments, create_last) {
                 let segment = &segments[index.min(segments.len().saturating_sub(1))];
+                // The name is there but is a reference whose target does not resolve: that
+                // reference's value is reported, not every use of it.
+                if within.is_some_and(|owner| self.model.child(owner, &segment.name).is_some()) {
+                    continue;
+                }
                 self.model.findings.push(Finding::UnresolvedTarget {
                     range: lhs,
                     name: segment.name.clone(),

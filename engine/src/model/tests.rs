@@ -201,5 +201,6 @@ fn reference_cycles_do_not_hang() {
     let (model, _) =
         build("Main = { AnyFolder &A = .B; AnyFolder &B = .A; A = { AnyVar x = 1; }; };");
     assert_eq!(model.follow(find(&model, "Main.A"), catalog()), None);
-    assert_eq!(model.findings.len(), 1);
+    // The cycle is the references' fault, reported on them (by the checks), not on each use.
+    assert!(model.findings.is_empty(), "{:?}", model.findings);
 }

@@ -1,0 +1,102 @@
+//! Loading a full-body model: AMMR's `Application/Examples/StandingModel` analysed cold
+//! (preprocess, unit parse, model, resolution, checks), and each phase on its own.
+//!
+//! The model is licensed and not in the repository: set `ANYSCRIPT_CORPUS` to the folder laid
+//! out by `../shared/tools/corpus` (it holds `AnyBody+ammr`). Without it the benchmark says so
+//! and measures nothing. Run with `ANYSCRIPT_CORPUS=... cargo bench -p engine --bench load`.
+
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use engine::analysis::{AnalysisOptions, analyze};
+use engine::source::{FileProvider, MemoryFiles, normalize_path};
+
+/// Reads the corpus from disk once, into memory: the benchmark measures the engine, not the disk.
+fn load_tree(root: &std::path::Path, files: &mut MemoryFiles) {
+    let Ok(entries) = std::fs::read_dir(root) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            load_tree(&path, files);
+        } else if path
+            .extension()
+            .is_some_and(|ext| ext.eq_ignore_ascii_case("any"))
+            && let Ok(bytes) = std::fs::read(&path)
+        {
+            let text = engine::text::decode(&bytes);
+            files.insert(&normalize_path(&path.display().to_string()), &text);
+        }
+    }
+}
+
+fn standing_model(c: &mut Criterion) {
+    let Ok(corpus) = std::env::var("ANYSCRIPT_CORPUS") else {
+        eprintln!(
+            "ANYSCRIPT_CORPUS is not set: the StandingModel benchmark needs AnyBody/ammr and is skipped"
+        );
+        return;
+    };
+    let ammr = std::path::Path::new(&corpus).join("AnyBody+ammr");
+    let mut files = MemoryFiles::new();
+    load_tree(&ammr, &mut files);
+    let main = normalize_path(
+        &ammr
+            .join("Application/Examples/StandingModel/StandingModel.main.any")
+            .display()
+            .to_string(),
+    );
+    let provider: Arc<dyn FileProvider> = Arc::new(files);
+    let options = AnalysisOptions::default();
+    let first = analyze(provider.as_ref(), &main, &options);
+    eprintln!(
+        "StandingModel: {} files, {:.1} MB unit, {} objects, {} errors, {} warnings",
+        first
+            .unit
+            .files
+            .iter()
+            .filter(|f| !f.path.starts_with('<'))
+            .count(),
+        first.unit.text.len() as f64 / 1e6,
+        first.model.objects().len(),
+        first.error_count(),
+        first.warning_count()
+    );
+    drop(first);
+
+    let mut group = c.benchmark_group("standing_model");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(8));
+    group.bench_function("analyze", |b| {
+        b.iter(|| black_box(analyze(provider.as_ref(), &main, &options)))
+    });
+    let unit = engine::preprocess::preprocess(provider.as_ref(), &main, &options.preprocess);
+    group.bench_function("preprocess", |b| {
+        b.iter(|| {
+            black_box(engine::preprocess::preprocess(
+                provider.as_ref(),
+                &main,
+                &options.preprocess,
+            ))
+        })
+    });
+    group.bench_function("unit_parse", |b| {
+        b.iter(|| black_box(engine::syntax::parse(&unit.text)))
+    });
+    let tree = engine::syntax::parse(&unit.text);
+    let catalog = engine::catalog::catalog();
+    group.bench_function("model", |b| {
+        b.iter(|| black_box(engine::model::Model::build(&tree, &unit.text, catalog)))
+    });
+    let model = engine::model::Model::build(&tree, &unit.text, catalog);
+    group.bench_function("checks", |b| {
+        b.iter(|| black_box(engine::check::check(&unit, &tree, &model, catalog)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, standing_model);
+criterion_main!(benches);
