@@ -335,11 +335,16 @@ impl<'a> Evaluator<'a> {
                 Some(max) => format!("{} to {max}", info.min_args),
                 None => format!("at least {}", info.min_args),
             };
+            let noun = if expected == "1" {
+                "argument"
+            } else {
+                "arguments"
+            };
             self.problem(
                 range,
                 "function-arguments",
                 format!(
-                    "{name} takes {expected} arguments, {count} given: {}",
+                    "{name} takes {expected} {noun}, {count} given: {}",
                     info.signature
                 ),
             );

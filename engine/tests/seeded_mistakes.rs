@@ -624,6 +624,11 @@ const VALUES: &[Case] = &[
         ),
         expect: &[("Model/Segments.any", "AnyVar Length", "eval-cycle")],
     },
+    Case {
+        name: "sin with two arguments",
+        edit: (MAIN, "tEnd = 1.0;", "tEnd = sin(1, 2);"),
+        expect: &[(MAIN, "tEnd", "function-arguments")],
+    },
 ];
 
 #[test]

@@ -345,8 +345,16 @@ impl Model {
                 Lookup::Member { ty } => {
                     return self.member_tail(scope, &first.name, ty, segments.len() == 1);
                 }
-                Lookup::Unverified => return Resolution::Unverified { owner: scope },
-                Lookup::None => {
+                // A built-in function or constant is not a member of a class the catalog knows
+                // in part either: `sin(...)` in a study is the function.
+                Lookup::Unverified
+                    if !(dots == 0
+                        && segments.len() == 1
+                        && is_global_name(&first.name, catalog)) =>
+                {
+                    return Resolution::Unverified { owner: scope };
+                }
+                Lookup::Unverified | Lookup::None => {
                     if dots == 0 && segments.len() == 1 && is_global_name(&first.name, catalog) {
                         return Resolution::Global(first.name.clone());
                     }
