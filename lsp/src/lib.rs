@@ -1,5 +1,5 @@
 //! The AnyScript language server and its command-line twin, `lsp-check`. This crate is the edge
-//! between the engine and the outside world: it reads files, renders diagnostics and (later)
-//! speaks LSP. It knows nothing about AnyScript that the engine does not tell it.
+//! between the engine and the outside world: it reads files, renders diagnostics and speaks LSP. It knows nothing about AnyScript that the engine does not tell it.
 
 pub mod check;
+pub mod server;

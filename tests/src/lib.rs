@@ -7,6 +7,8 @@
 //! the same profile once per test process (a no-op when it is up to date), and returns
 //! `<target>/<profile>/lsp-check`. Set `LSP_CHECK_BIN` to test another binary instead.
 
+pub mod lsp;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;

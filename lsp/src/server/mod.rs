@@ -1,0 +1,651 @@
+//! `anyscript-lsp`: the language server. A thin adapter: documents live here (ropey), every
+//! question about AnyScript goes to the engine.
+//!
+//! Concurrency (tower-lsp-server runs several handlers at once): document state is changed
+//! synchronously inside `did_open`/`did_change`, before any `.await`; analyses run on the
+//! blocking pool, tagged with a generation per main file, and a result is published only if no
+//! newer analysis of that main was scheduled meanwhile, so a stale result never reaches the
+//! client. After each analysis that follows a change, the changed document's diagnostics are
+//! published with its version, even when they did not change.
+
+mod documents;
+mod features;
+mod framing;
+pub mod text;
+
+use std::collections::{HashMap, HashSet};
+use std::sync::{Arc, Mutex};
+
+use engine::analysis::{Analysis, AnalysisOptions, analyze};
+use engine::diagnostics::Severity;
+use engine::source::{FileProvider, normalize_path};
+use serde_json::Value;
+use tower_lsp_server::jsonrpc::{Error, Result};
+use tower_lsp_server::ls_types::*;
+use tower_lsp_server::{Client, LanguageServer, LspService, Server};
+
+use documents::{Document, Overlay, path_of_uri, uri_of_path};
+use text::Encoding;
+
+/// Settings the client may give in `initializationOptions` or `workspace/didChangeConfiguration`
+/// (under `anyscript`).
+#[derive(Debug, Clone, Default)]
+pub struct Settings {
+    /// `anyscript.mainFiles`: main files to analyse; when empty they are discovered.
+    pub main_files: Vec<String>,
+    /// `anyscript.pathMacros`: `{ "NAME": "dir" }`, as `lsp-check -p`.
+    pub path_macros: Vec<(String, String)>,
+    /// `anyscript.defines`: `{ "NAME": "value" }`, as `lsp-check -D`.
+    pub defines: Vec<(String, Option<String>)>,
+}
+
+impl Settings {
+    fn from_json(value: &Value) -> Settings {
+        let value = value.get("anyscript").unwrap_or(value);
+        let mut settings = Settings::default();
+        if let Some(files) = value.get("mainFiles").and_then(Value::as_array) {
+            settings.main_files = files
+                .iter()
+                .filter_map(Value::as_str)
+                .map(normalize_path)
+                .collect();
+        }
+        if let Some(map) = value.get("pathMacros").and_then(Value::as_object) {
+            settings.path_macros = map
+                .iter()
+                .filter_map(|(name, dir)| Some((name.clone(), dir.as_str()?.to_owned())))
+                .collect();
+        }
+        if let Some(map) = value.get("defines").and_then(Value::as_object) {
+            settings.defines = map
+                .iter()
+                .map(|(name, v)| {
+                    let value = match v {
+                        Value::Null => None,
+                        Value::String(text) => Some(text.clone()),
+                        other => Some(other.to_string()),
+                    };
+                    (name.clone(), value)
+                })
+                .collect();
+        }
+        settings
+    }
+
+    fn analysis_options(&self) -> AnalysisOptions {
+        let mut options = AnalysisOptions::default();
+        options.preprocess.paths = self.path_macros.clone();
+        options.preprocess.defines = self.defines.clone();
+        options
+    }
+}
+
+/// One main file's latest analysis.
+pub struct ModelEntry {
+    /// The analysis.
+    pub analysis: Arc<Analysis>,
+    /// Paths of the real files of the model.
+    pub files: Vec<String>,
+}
+
+/// The server's state, behind one lock that is never held across an `.await`.
+#[derive(Default)]
+pub struct State {
+    /// How positions count characters.
+    pub encoding: Option<Encoding>,
+    /// Workspace folders (normalised paths).
+    pub roots: Vec<String>,
+    /// Settings.
+    pub settings: Settings,
+    /// Open documents by normalised path.
+    pub documents: HashMap<String, Document>,
+    /// Latest analysis of each main file.
+    pub models: HashMap<String, ModelEntry>,
+    /// Main files whose model holds a file.
+    pub mains_of_file: HashMap<String, Vec<String>>,
+    /// Main files found in the workspace.
+    pub discovered_mains: Vec<String>,
+    /// Generation of the newest analysis scheduled per main file.
+    pub generation: HashMap<String, u64>,
+    /// Files that have diagnostics published (to clear them when fixed).
+    pub published: HashSet<String>,
+}
+
+impl State {
+    fn encoding(&self) -> Encoding {
+        self.encoding.unwrap_or(Encoding::Utf16)
+    }
+
+    /// The analysis that holds `path`, if any (the first main that includes it).
+    pub fn analysis_of(&self, path: &str) -> Option<Arc<Analysis>> {
+        let mains = self.mains_of_file.get(path)?;
+        mains
+            .iter()
+            .find_map(|main| self.models.get(main))
+            .map(|entry| entry.analysis.clone())
+    }
+}
+
+/// The language server.
+pub struct Backend {
+    client: Client,
+    state: Arc<Mutex<State>>,
+}
+
+fn lock(state: &Mutex<State>) -> std::sync::MutexGuard<'_, State> {
+    // A panic in another handler must not take the server down with it.
+    state
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Whether a file looks like a main file: `*.main.any`, or a top-level `Main = {`.
+fn looks_like_main(path: &str, text: &str) -> bool {
+    if path.to_ascii_lowercase().ends_with(".main.any") {
+        return true;
+    }
+    text.lines().any(|line| {
+        let line = line.trim_start();
+        line.strip_prefix("Main")
+            .map(str::trim_start)
+            .and_then(|rest| rest.strip_prefix('='))
+            .is_some_and(|rest| rest.trim_start().starts_with('{') || rest.trim().is_empty())
+            && !line.starts_with("Main.")
+    })
+}
+
+/// Finds `*.main.any` files below `root` (at most `limit`).
+fn discover_mains(root: &str, limit: usize) -> Vec<String> {
+    let mut found = Vec::new();
+    let mut stack = vec![std::path::PathBuf::from(root)];
+    let mut visited = 0;
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            visited += 1;
+            if visited > 200_000 || found.len() >= limit {
+                return found;
+            }
+            let path = entry.path();
+            let name = entry.file_name().to_string_lossy().to_ascii_lowercase();
+            if path.is_dir() {
+                if !name.starts_with('.') && name != "target" && name != "node_modules" {
+                    stack.push(path);
+                }
+            } else if name.ends_with(".main.any") {
+                found.push(normalize_path(&path.display().to_string()));
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+fn common_prefix_len(a: &str, b: &str) -> usize {
+    a.split('/')
+        .zip(b.split('/'))
+        .take_while(|(x, y)| x.eq_ignore_ascii_case(y))
+        .count()
+}
+
+impl Backend {
+    fn new(client: Client) -> Self {
+        Backend {
+            client,
+            state: Arc::new(Mutex::new(State::default())),
+        }
+    }
+
+    /// The main files to analyse for a change of `path`.
+    fn mains_for(state: &State, path: &str, text: &str) -> Vec<String> {
+        if !state.settings.main_files.is_empty() {
+            return state.settings.main_files.clone();
+        }
+        if let Some(mains) = state.mains_of_file.get(path)
+            && !mains.is_empty()
+        {
+            return mains.clone();
+        }
+        if looks_like_main(path, text) {
+            return vec![path.to_owned()];
+        }
+        // Not seen in any model yet: try the main files nearest to it.
+        let mut candidates: Vec<&String> = state.discovered_mains.iter().collect();
+        candidates.sort_by_key(|main| std::cmp::Reverse(common_prefix_len(main, path)));
+        candidates.into_iter().take(4).cloned().collect()
+    }
+
+    /// Schedules the analysis of the models that hold `path`, and publishes the results.
+    fn schedule(&self, path: String) {
+        let (mains, overlay, options, encoding, generations) = {
+            let mut state = lock(&self.state);
+            let text = state
+                .documents
+                .get(&path)
+                .map(|doc| doc.text())
+                .unwrap_or_default();
+            let mains = Self::mains_for(&state, &path, &text);
+            let mut generations = Vec::new();
+            for main in &mains {
+                let generation = state.generation.entry(main.clone()).or_insert(0);
+                *generation += 1;
+                generations.push(*generation);
+            }
+            let overlay = Overlay::new(&state.documents);
+            (
+                mains,
+                overlay,
+                state.settings.analysis_options(),
+                state.encoding(),
+                generations,
+            )
+        };
+        let client = self.client.clone();
+        let state = self.state.clone();
+        tokio::spawn(async move {
+            if mains.is_empty() {
+                publish_syntax_only(&client, &state, &path, encoding).await;
+                return;
+            }
+            let mut holds_path = false;
+            for (main, generation) in mains.into_iter().zip(generations) {
+                let overlay = overlay.clone();
+                let options = options.clone();
+                let main_for_task = main.clone();
+                let result = tokio::task::spawn_blocking(move || {
+                    let provider: &dyn FileProvider = &overlay;
+                    analyze(provider, &main_for_task, &options)
+                })
+                .await;
+                let Ok(analysis) = result else {
+                    client
+                        .log_message(MessageType::ERROR, format!("analysis of {main} failed"))
+                        .await;
+                    continue;
+                };
+                let analysis = Arc::new(analysis);
+                let files: Vec<String> = analysis
+                    .unit
+                    .files
+                    .iter()
+                    .filter(|f| !f.path.starts_with('<'))
+                    .map(|f| f.path.clone())
+                    .collect();
+                if files.contains(&path) {
+                    holds_path = true;
+                }
+                let publications = {
+                    let mut state = lock(&state);
+                    if state.generation.get(&main).copied() != Some(generation) {
+                        // A newer analysis of this model is on its way.
+                        continue;
+                    }
+                    for file in &files {
+                        let mains = state.mains_of_file.entry(file.clone()).or_default();
+                        if !mains.contains(&main) {
+                            mains.push(main.clone());
+                        }
+                    }
+                    let previous = state.models.insert(
+                        main.clone(),
+                        ModelEntry {
+                            analysis: analysis.clone(),
+                            files: files.clone(),
+                        },
+                    );
+                    let mut targets: Vec<String> = files.clone();
+                    if let Some(previous) = previous {
+                        for file in previous.files {
+                            if !targets.contains(&file) {
+                                targets.push(file);
+                            }
+                        }
+                    }
+                    diagnostics_for(&mut state, &targets)
+                };
+                for (uri, diagnostics, version) in publications {
+                    client.publish_diagnostics(uri, diagnostics, version).await;
+                }
+            }
+            if !holds_path {
+                publish_syntax_only(&client, &state, &path, encoding).await;
+            }
+        });
+    }
+}
+
+/// Diagnostics of each of `files` over every model that holds it, ready to publish.
+fn diagnostics_for(
+    state: &mut State,
+    files: &[String],
+) -> Vec<(Uri, Vec<Diagnostic>, Option<i32>)> {
+    let encoding = state.encoding();
+    let mut out = Vec::new();
+    for file in files {
+        let mut diagnostics: Vec<Diagnostic> = Vec::new();
+        let mut seen = HashSet::new();
+        let mains = state.mains_of_file.get(file).cloned().unwrap_or_default();
+        for main in mains {
+            let Some(entry) = state.models.get(&main) else {
+                continue;
+            };
+            let analysis = &entry.analysis;
+            let Some(file_id) = analysis.unit.file_by_path(file) else {
+                continue;
+            };
+            for d in analysis.diagnostics.iter().filter(|d| d.file == file_id) {
+                let key = (d.range.clone(), d.code, d.message.clone());
+                if !seen.insert(key) {
+                    continue;
+                }
+                diagnostics.push(to_lsp_diagnostic(analysis, d, encoding));
+            }
+        }
+        let version = state.documents.get(file).map(|doc| doc.version);
+        if diagnostics.is_empty() && !state.published.contains(file) && version.is_none() {
+            continue;
+        }
+        if diagnostics.is_empty() {
+            state.published.remove(file);
+        } else {
+            state.published.insert(file.clone());
+        }
+        if let Some(uri) = uri_of_path(file) {
+            out.push((uri, diagnostics, version));
+        }
+    }
+    out
+}
+
+/// An engine diagnostic as LSP's.
+pub fn to_lsp_diagnostic(
+    analysis: &Analysis,
+    d: &engine::diagnostics::Diagnostic,
+    encoding: Encoding,
+) -> Diagnostic {
+    let file = analysis.file(d.file);
+    let range = text::text_range(&file.text, &file.lines, d.range.clone(), encoding);
+    let related: Vec<DiagnosticRelatedInformation> = d
+        .related
+        .iter()
+        .filter_map(|related| {
+            let other = analysis.file(related.file);
+            Some(DiagnosticRelatedInformation {
+                location: Location::new(
+                    uri_of_path(&other.path)?,
+                    text::text_range(&other.text, &other.lines, related.range.clone(), encoding),
+                ),
+                message: related.message.clone(),
+            })
+        })
+        .collect();
+    Diagnostic {
+        range,
+        severity: Some(match d.severity {
+            Severity::Error => DiagnosticSeverity::ERROR,
+            Severity::Warning => DiagnosticSeverity::WARNING,
+            Severity::Info => DiagnosticSeverity::INFORMATION,
+        }),
+        code: Some(NumberOrString::String(d.code.to_owned())),
+        source: Some("anyscript".to_owned()),
+        message: d.message.clone(),
+        related_information: (!related.is_empty()).then_some(related),
+        ..Default::default()
+    }
+}
+
+/// Publishes the syntax errors of a document that no model holds.
+async fn publish_syntax_only(
+    client: &Client,
+    state: &Mutex<State>,
+    path: &str,
+    encoding: Encoding,
+) {
+    let publication = {
+        let mut state = lock(state);
+        let Some(doc) = state.documents.get(path) else {
+            return;
+        };
+        let text = doc.text();
+        let version = doc.version;
+        let uri = doc.uri.clone();
+        let tree = engine::syntax::parse(&text);
+        let lines = engine::text::LineIndex::new(&text);
+        let diagnostics: Vec<Diagnostic> = engine::syntax::syntax_errors(&tree, &text)
+            .into_iter()
+            .map(|error| {
+                let range = if error.range.is_empty() && error.range.start > 0 {
+                    error.range.start - 1..error.range.start
+                } else {
+                    error.range.clone()
+                };
+                Diagnostic {
+                    range: text::text_range(&text, &lines, range, encoding),
+                    severity: Some(DiagnosticSeverity::ERROR),
+                    code: Some(NumberOrString::String("syntax-error".to_owned())),
+                    source: Some("anyscript".to_owned()),
+                    message: error.message,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        if diagnostics.is_empty() {
+            state.published.remove(path);
+        } else {
+            state.published.insert(path.to_owned());
+        }
+        (uri, diagnostics, version)
+    };
+    client
+        .publish_diagnostics(publication.0, publication.1, Some(publication.2))
+        .await;
+}
+
+fn command_argument(params: &ExecuteCommandParams) -> Option<&Value> {
+    params.arguments.first()
+}
+
+impl LanguageServer for Backend {
+    async fn initialize(&self, params: InitializeParams) -> Result<InitializeResult> {
+        let offered_utf8 = params
+            .capabilities
+            .general
+            .as_ref()
+            .and_then(|general| general.position_encodings.as_ref())
+            .is_some_and(|encodings| encodings.contains(&PositionEncodingKind::UTF8));
+        let encoding = if offered_utf8 {
+            Encoding::Utf8
+        } else {
+            Encoding::Utf16
+        };
+        {
+            let mut state = lock(&self.state);
+            state.encoding = Some(encoding);
+            let mut roots: Vec<String> = params
+                .workspace_folders
+                .iter()
+                .flatten()
+                .filter_map(|folder| path_of_uri(&folder.uri))
+                .collect();
+            #[allow(deprecated)]
+            if roots.is_empty()
+                && let Some(root) = params.root_uri.as_ref().and_then(path_of_uri)
+            {
+                roots.push(root);
+            }
+            state.roots = roots;
+            if let Some(options) = &params.initialization_options {
+                state.settings = Settings::from_json(options);
+            }
+        }
+        Ok(InitializeResult {
+            capabilities: features::capabilities(encoding),
+            server_info: Some(ServerInfo {
+                name: "anyscript-lsp".to_owned(),
+                version: Some(env!("CARGO_PKG_VERSION").to_owned()),
+            }),
+            offset_encoding: None,
+        })
+    }
+
+    async fn initialized(&self, _: InitializedParams) {
+        let roots = lock(&self.state).roots.clone();
+        let state = self.state.clone();
+        // Discovery walks the disk: off the handler.
+        let _ = tokio::task::spawn_blocking(move || {
+            let mut mains = Vec::new();
+            for root in roots {
+                mains.extend(discover_mains(&root, 5000));
+            }
+            lock(&state).discovered_mains = mains;
+        })
+        .await;
+    }
+
+    async fn shutdown(&self) -> Result<()> {
+        Ok(())
+    }
+
+    async fn did_open(&self, params: DidOpenTextDocumentParams) {
+        let Some(path) = path_of_uri(&params.text_document.uri) else {
+            return;
+        };
+        {
+            let mut state = lock(&self.state);
+            state.documents.insert(
+                path.clone(),
+                Document::new(
+                    params.text_document.uri.clone(),
+                    &params.text_document.text,
+                    params.text_document.version,
+                ),
+            );
+        }
+        self.schedule(path);
+    }
+
+    async fn did_change(&self, params: DidChangeTextDocumentParams) {
+        let Some(path) = path_of_uri(&params.text_document.uri) else {
+            return;
+        };
+        let applied = {
+            let mut state = lock(&self.state);
+            let encoding = state.encoding();
+            match state.documents.get_mut(&path) {
+                Some(doc) => {
+                    doc.apply(
+                        &params.content_changes,
+                        params.text_document.version,
+                        encoding,
+                    );
+                    true
+                }
+                None => false,
+            }
+        };
+        if applied {
+            self.schedule(path);
+        } else {
+            self.client
+                .log_message(
+                    MessageType::WARNING,
+                    format!("didChange for a document that is not open: {path}"),
+                )
+                .await;
+        }
+    }
+
+    async fn did_save(&self, params: DidSaveTextDocumentParams) {
+        if let Some(path) = path_of_uri(&params.text_document.uri) {
+            self.schedule(path);
+        }
+    }
+
+    async fn did_close(&self, params: DidCloseTextDocumentParams) {
+        let Some(path) = path_of_uri(&params.text_document.uri) else {
+            return;
+        };
+        let in_model = {
+            let mut state = lock(&self.state);
+            state.documents.remove(&path);
+            state
+                .mains_of_file
+                .get(&path)
+                .is_some_and(|mains| !mains.is_empty())
+        };
+        if in_model {
+            // The disk version takes over again.
+            self.schedule(path);
+        } else {
+            lock(&self.state).published.remove(&path);
+            self.client
+                .publish_diagnostics(params.text_document.uri, Vec::new(), None)
+                .await;
+        }
+    }
+
+    async fn did_change_watched_files(&self, params: DidChangeWatchedFilesParams) {
+        let paths: Vec<String> = params
+            .changes
+            .iter()
+            .filter_map(|change| path_of_uri(&change.uri))
+            .collect();
+        for path in paths {
+            let open = lock(&self.state).documents.contains_key(&path);
+            if !open {
+                self.schedule(path);
+            }
+        }
+    }
+
+    async fn did_change_configuration(&self, params: DidChangeConfigurationParams) {
+        let paths: Vec<String> = {
+            let mut state = lock(&self.state);
+            state.settings = Settings::from_json(&params.settings);
+            state.documents.keys().cloned().collect()
+        };
+        for path in paths {
+            self.schedule(path);
+        }
+    }
+
+    async fn execute_command(&self, params: ExecuteCommandParams) -> Result<Option<Value>> {
+        let argument = command_argument(&params).cloned().unwrap_or(Value::Null);
+        match params.command.as_str() {
+            "anyscript.objectName" => {
+                let state = lock(&self.state);
+                Ok(features::object_name(&state, &argument))
+            }
+            other => Err(Error::invalid_params(format!("unknown command: {other}"))),
+        }
+    }
+
+    async fn goto_definition(
+        &self,
+        params: GotoDefinitionParams,
+    ) -> Result<Option<GotoDefinitionResponse>> {
+        let state = lock(&self.state);
+        Ok(features::definition(
+            &state,
+            &params.text_document_position_params,
+        ))
+    }
+
+    async fn hover(&self, params: HoverParams) -> Result<Option<Hover>> {
+        let state = lock(&self.state);
+        Ok(features::hover(
+            &state,
+            &params.text_document_position_params,
+        ))
+    }
+}
+
+/// Runs the server on stdin/stdout until the client exits.
+pub async fn run_stdio() {
+    let stdin = framing::guarded(tokio::io::stdin());
+    let stdout = tokio::io::stdout();
+    let (service, socket) = LspService::new(Backend::new);
+    Server::new(stdin, stdout, socket).serve(service).await;
+}

@@ -1,0 +1,156 @@
+//! The language server driven over stdio as an editor drives it: the real binary, real
+//! messages, on the bundled arm model and on fixtures written into a temporary folder.
+
+use anyscript_tests::lsp::{LspClient, file_uri, position_of};
+use anyscript_tests::workspace_root;
+use serde_json::{Value, json};
+
+fn example_dir() -> std::path::PathBuf {
+    workspace_root().join("examples/arm2d")
+}
+
+fn codes(diagnostics: &[Value]) -> Vec<String> {
+    diagnostics
+        .iter()
+        .map(|d| {
+            format!(
+                "{}:{}",
+                d["range"]["start"]["line"],
+                d["code"].as_str().unwrap_or("")
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn the_example_model_has_no_diagnostics_and_names_resolve() {
+    let dir = example_dir();
+    let main = dir.join("Arm2D.main.any");
+    let mut client = LspClient::start();
+    let init = client.initialize(&dir, true, Value::Null);
+    assert_eq!(
+        init["result"]["capabilities"]["positionEncoding"],
+        json!("utf-8")
+    );
+    let uri = client.open(&main, 1);
+    let diagnostics = client.diagnostics(&uri, Some(1));
+    assert!(diagnostics.is_empty(), "{diagnostics:#?}");
+
+    let text = std::fs::read_to_string(&main).expect("example exists");
+    // `..Segs.UpperArm.ElbowNode` in the elbow joint.
+    let position = position_of(&text, "&UpperArmNode = ..Segs.UpperArm.ElbowNode", 32);
+    let name = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.objectName", "arguments": [{"uri": uri, "position": position}]}),
+    );
+    assert_eq!(
+        name["result"],
+        json!("Main.ArmModel.Segs.UpperArm.ElbowNode")
+    );
+
+    let definition = client.request(
+        "textDocument/definition",
+        json!({"textDocument": {"uri": uri}, "position": position}),
+    );
+    let expected = position_of(&text, "AnyRefNode ElbowNode = {sRel = {0.2", 11);
+    assert_eq!(definition["result"]["uri"], json!(uri));
+    assert_eq!(definition["result"]["range"]["start"], expected);
+    client.shutdown();
+}
+
+#[test]
+fn edits_publish_versioned_diagnostics_and_clear_them_when_fixed() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Model.main.any");
+    std::fs::write(
+        &main,
+        "Main = {\n  AnyFolder F = {\n    AnyVar a = 1;\n    AnyVar b = a*2;\n  };\n};\n",
+    )
+    .expect("fixture written");
+    let mut client = LspClient::start();
+    client.initialize(dir.path(), false, Value::Null);
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+
+    // Rename `a` in its use only: `b = q*2` is unresolved (`x` would be the axis constant).
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 2},
+               "contentChanges": [{"range": {"start": {"line": 3, "character": 15}, "end": {"line": 3, "character": 16}}, "text": "q"}]}),
+    );
+    let diagnostics = client.diagnostics(&uri, Some(2));
+    assert_eq!(codes(&diagnostics), ["3:unresolved-object"]);
+    assert_eq!(diagnostics[0]["source"], json!("anyscript"));
+
+    // A missing `;`: the syntax error is on the line where it is missing.
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 3},
+               "contentChanges": [{"range": {"start": {"line": 3, "character": 15}, "end": {"line": 3, "character": 19}}, "text": "a*2"}]}),
+    );
+    let diagnostics = client.diagnostics(&uri, Some(3));
+    assert_eq!(codes(&diagnostics), ["3:syntax-error"], "{diagnostics:#?}");
+
+    // Fixed again: the same publication, now empty.
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 4},
+               "contentChanges": [{"range": {"start": {"line": 3, "character": 18}, "end": {"line": 3, "character": 18}}, "text": ";"}]}),
+    );
+    assert!(client.diagnostics(&uri, Some(4)).is_empty());
+    client.shutdown();
+}
+
+#[test]
+fn an_error_in_an_included_file_shows_in_that_file() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Model.main.any");
+    std::fs::create_dir_all(dir.path().join("Model")).expect("dir");
+    std::fs::write(&main, "Main = {\n  #include \"Model/Parts.any\"\n};\n").expect("main");
+    let part = dir.path().join("Model/Parts.any");
+    std::fs::write(&part, "AnyFolder P = {\n  AnyVar v = .Nowhere;\n};\n").expect("part");
+    let mut client = LspClient::start();
+    client.initialize(dir.path(), false, Value::Null);
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let part_diagnostics = client.diagnostics(&file_uri(&part), None);
+    assert_eq!(codes(&part_diagnostics), ["1:unresolved-object"]);
+    client.shutdown();
+}
+
+#[test]
+fn bad_input_gets_an_error_or_is_ignored_and_the_server_keeps_serving() {
+    let dir = example_dir();
+    let mut client = LspClient::start();
+    client.initialize(&dir, false, Value::Null);
+    // Malformed JSON, an unknown method, a request for a document that is not open, an edit of a
+    // document that is not open, an edit far out of range.
+    client.send_raw(b"Content-Length: 9\r\n\r\n{not json");
+    let unknown = client.request("anyscript/noSuchMethod", json!({}));
+    assert!(unknown.get("error").is_some(), "{unknown}");
+    let ghost = file_uri(&dir.join("Ghost.any"));
+    let hover = client.request(
+        "textDocument/hover",
+        json!({"textDocument": {"uri": ghost}, "position": {"line": 0, "character": 0}}),
+    );
+    assert!(hover.get("result").is_some(), "{hover}");
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": ghost, "version": 2}, "contentChanges": [{"text": "x"}]}),
+    );
+    let uri = client.open(&dir.join("Arm2D.main.any"), 1);
+    client.diagnostics(&uri, Some(1));
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 2},
+               "contentChanges": [{"range": {"start": {"line": 9999, "character": 5}, "end": {"line": 10000, "character": 0}}, "text": "// appended\n"}]}),
+    );
+    client.diagnostics(&uri, Some(2));
+    let command = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.noSuchCommand", "arguments": []}),
+    );
+    assert!(command.get("error").is_some());
+    assert!(client.is_alive());
+    client.shutdown();
+}
