@@ -135,14 +135,20 @@ impl Checker<'_> {
                     }
                 }
                 Finding::UnresolvedTarget {
+                    range,
                     name,
                     name_range,
                     within,
-                    ..
                 } => {
+                    // A class with built-in members that are all known: the name is no member.
+                    // A plain folder has no built-in members, only the objects the model declares
+                    // in it, so a name missing there is an unresolved object.
                     let complete_class = within
                         .and_then(|owner| self.model.class_of(owner, self.catalog))
-                        .filter(|class| self.catalog.member_list_complete(&class.name));
+                        .filter(|class| {
+                            self.catalog.member_list_complete(&class.name)
+                                && !self.catalog.members(&class.name).is_empty()
+                        });
                     let suggestion = within.and_then(|owner| self.suggest(owner, name));
                     let hint = suggestion
                         .map(|s| format!(" Did you mean '{s}'?"))
@@ -165,7 +171,14 @@ impl Checker<'_> {
                             );
                         }
                         _ => {
-                            let message = format!("{name} : Unresolved object.{hint}");
+                            // The path as written, up to the name that failed.
+                            let written = self
+                                .unit
+                                .text
+                                .get(range.start as usize..name_range.end as usize)
+                                .filter(|text| !text.is_empty() && range.start <= name_range.start)
+                                .unwrap_or(name);
+                            let message = format!("{written} : Unresolved object.{hint}");
                             self.emit(
                                 name_range.clone(),
                                 Severity::Error,

@@ -376,6 +376,15 @@ const RESOLUTION: &[Case] = &[
         ),
         expect: &[("Model/Joints.any", "ElbowNod;", "possible-typo")],
     },
+    Case {
+        name: "misspelled folder in an absolute re-open",
+        edit: (
+            MAIN,
+            "    nStep = 10;\n  };\n",
+            "    nStep = 10;\n  };\n  Main.ArmModel.Seg.UpperArm = {\n    AnyRefNode Marker = {};\n  };\n",
+        ),
+        expect: &[(MAIN, "Main.ArmModel.Seg", "unresolved-object")],
+    },
 ];
 
 #[test]
