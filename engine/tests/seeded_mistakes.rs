@@ -719,6 +719,15 @@ const PREPROCESSOR: &[Case] = &[
             "template-argument-unknown",
         )],
     },
+    Case {
+        name: "include of a misspelled path name",
+        edit: (
+            "Model/Model.any",
+            "\"<MODEL_DIR>/Muscles.any\"",
+            "\"<MODEL_DIRS>/Muscles.any\"",
+        ),
+        expect: &[("Model/Model.any", "MODEL_DIRS", "unknown-path-macro")],
+    },
 ];
 
 #[test]

@@ -1134,7 +1134,11 @@ impl<'a> Preprocessor<'a> {
             return;
         }
         let written = self.text_of(&operand).trim_matches('"').to_owned();
+        let reported = self.diagnostics.len();
         let expanded = self.expand_path_macros(&written, &operand);
+        // A path name that is not defined was reported: that the file cannot be opened then
+        // says nothing new.
+        let unknown_path_name = self.diagnostics.len() > reported;
         let base = parent_dir(&self.db.file(directive.file).path).to_owned();
         let resolved = join_path(&base, expanded.trim());
         let target = self.db.load(&resolved);
@@ -1147,6 +1151,9 @@ impl<'a> Preprocessor<'a> {
         };
         let Some(target) = target else {
             self.includes.push(include);
+            if unknown_path_name {
+                return;
+            }
             self.diagnostics.push(Diagnostic::error(
                 directive.file,
                 range,
