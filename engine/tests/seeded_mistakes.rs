@@ -728,6 +728,15 @@ const PREPROCESSOR: &[Case] = &[
         ),
         expect: &[("Model/Model.any", "MODEL_DIRS", "unknown-path-macro")],
     },
+    Case {
+        name: "#include without quotes",
+        edit: (
+            "Model/Model.any",
+            "#include \"<MODEL_DIR>/Muscles.any\"",
+            "#include <MODEL_DIR>/Muscles.any",
+        ),
+        expect: &[("Model/Model.any", "#include <MODEL_DIR>", "preprocessor-syntax")],
+    },
 ];
 
 #[test]

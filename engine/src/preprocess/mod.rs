@@ -1125,9 +1125,16 @@ impl<'a> Preprocessor<'a> {
         };
         let range = directive.start as usize..operand.end as usize;
         if !matches!(operand.kind, TokenKind::String { .. }) {
+            // `#include Joints.any`: the rest of the line is the file name the quotes were
+            // forgotten around, not code.
+            let rest = self.rest_of_line();
+            let end = rest
+                .last()
+                .filter(|last| last.file == directive.file)
+                .map_or(range.end, |last| last.end as usize);
             self.diagnostics.push(Diagnostic::error(
                 directive.file,
-                range,
+                range.start..end,
                 "preprocessor-syntax",
                 "#include needs a file name in quotes",
             ));
