@@ -8,7 +8,7 @@
 //! mistakes are reported (a division by zero, a function given the wrong number of arguments, a
 //! vector of the wrong length for a member that must be a 3-vector, a value defined by itself).
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::ops::Range;
 
 use crate::catalog::Catalog;
@@ -103,7 +103,7 @@ impl<'a> Evaluator<'a> {
         Evaluator {
             model,
             catalog,
-            memo: HashMap::new(),
+            memo: HashMap::default(),
             active: Vec::new(),
             problems: Vec::new(),
             depth: 0,

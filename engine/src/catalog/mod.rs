@@ -27,7 +27,9 @@
 mod strsim;
 
 use serde::Deserialize;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
+
+use rustc_hash::FxHashMap as HashMap;
 use std::sync::OnceLock;
 
 pub use strsim::{closest, levenshtein, max_suggestion_distance};
@@ -372,8 +374,8 @@ impl Catalog {
     pub fn from_json(text: &str) -> Result<Catalog, CatalogError> {
         let data: CatalogData =
             serde_json::from_str(text).map_err(|error| CatalogError(error.to_string()))?;
-        let mut class_index = HashMap::new();
-        let mut lowercase_index = HashMap::new();
+        let mut class_index = HashMap::default();
+        let mut lowercase_index = HashMap::default();
         for (i, class) in data.classes.iter().enumerate() {
             if class_index.insert(class.name.clone(), i).is_some() {
                 return Err(CatalogError(format!(
@@ -666,7 +668,7 @@ fn unique_index<T>(
     name: impl Fn(&T) -> &String,
     what: &str,
 ) -> Result<HashMap<String, usize>, CatalogError> {
-    let mut index = HashMap::new();
+    let mut index = HashMap::default();
     for (i, item) in items.iter().enumerate() {
         if index.insert(name(item).clone(), i).is_some() {
             return Err(CatalogError(format!(

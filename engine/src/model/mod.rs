@@ -14,7 +14,9 @@
 
 pub mod ast;
 
-use std::collections::HashMap;
+use std::hash::{BuildHasher, Hash, Hasher};
+
+use rustc_hash::{FxBuildHasher, FxHashMap};
 use std::ops::Range;
 
 use tree_sitter::{Node, Tree};
@@ -190,7 +192,9 @@ pub enum Finding {
 pub struct Model {
     objects: Vec<Object>,
     frames: Vec<Frame>,
-    children: HashMap<(ObjectId, String), ObjectId>,
+    /// Children by (parent, hash of the name): a lookup hashes the name it is given instead of
+    /// allocating a key; the name is checked, and a rare collision falls back to a scan.
+    children: FxHashMap<(ObjectId, u64), ObjectId>,
     global: Option<ObjectId>,
     root: Option<ObjectId>,
     /// Statements the walk could not place, for the checks.
@@ -210,7 +214,7 @@ impl Model {
             ObjectKind::Root,
             Some(global),
         ));
-        model.children.insert((global, "Main".to_owned()), root);
+        model.children.insert((global, name_hash("Main")), root);
         model.objects[global.0 as usize].children.push(root);
         model.global = Some(global);
         model.root = Some(root);
@@ -248,7 +252,16 @@ impl Model {
 
     /// The child of `object` named `name`, if declared (references not followed).
     pub fn child(&self, object: ObjectId, name: &str) -> Option<ObjectId> {
-        self.children.get(&(object, name.to_owned())).copied()
+        if let Some(&child) = self.children.get(&(object, name_hash(name))) {
+            if self.objects[child.0 as usize].name == name {
+                return Some(child);
+            }
+        }
+        self.objects[object.0 as usize]
+            .children
+            .iter()
+            .copied()
+            .find(|&child| self.objects[child.0 as usize].name == name)
     }
 
     /// The absolute name of an object: `Main.ArmModel.Segs.UpperArm`.
@@ -429,7 +442,7 @@ impl Model {
     }
 
     fn lookup(&self, object: ObjectId, name: &str, catalog: &Catalog) -> Lookup {
-        if let Some(&child) = self.children.get(&(object, name.to_owned())) {
+        if let Some(child) = self.child(object, name) {
             return Lookup::Object(child);
         }
         let entry = self.object(object);
@@ -466,12 +479,19 @@ impl Model {
 
     fn add_child(&mut self, parent: ObjectId, mut object: Object) -> ObjectId {
         object.parent = Some(parent);
-        let name = object.name.clone();
+        let hash = name_hash(&object.name);
         let id = self.add_object(object);
-        self.children.insert((parent, name), id);
+        // The first child of a name keeps the slot; `child` finds a later one by its scan.
+        self.children.entry((parent, hash)).or_insert(id);
         self.objects[parent.0 as usize].children.push(id);
         id
     }
+}
+
+fn name_hash(name: &str) -> u64 {
+    let mut hasher = FxBuildHasher.build_hasher();
+    name.hash(&mut hasher);
+    hasher.finish()
 }
 
 /// Whether `name` is a built-in constant, enumeration value or function.
@@ -616,7 +636,7 @@ impl<'t> Builder<'_, 't> {
         object.var = var;
         object.frame = Some(frame);
         object.required = value.is_none();
-        if let Some(&existing) = self.model.children.get(&(scope, name.clone())) {
+        if let Some(existing) = self.model.child(scope, &name) {
             let previous = self.model.object(existing);
             // A member the model assigned before this line declares it (forward re-open), or a
             // `#var` default redeclared: the declaration takes the object over.
