@@ -14,7 +14,7 @@
 
 pub mod ast;
 
-use std::hash::{BuildHasher, Hash, Hasher};
+use std::hash::BuildHasher;
 
 use rustc_hash::{FxBuildHasher, FxHashMap};
 use std::ops::Range;
@@ -97,6 +97,8 @@ pub struct Object {
     pub children: Vec<ObjectId>,
     /// Unit ranges of the left sides of the re-opens of this object.
     pub reopened: Vec<Range<u32>>,
+    /// The frame each re-open's left side is read in, parallel to `reopened`.
+    pub reopen_frames: Vec<FrameId>,
     /// The frame the declaration stands in (where a reference's target resolves).
     pub frame: Option<FrameId>,
 }
@@ -252,10 +254,10 @@ impl Model {
 
     /// The child of `object` named `name`, if declared (references not followed).
     pub fn child(&self, object: ObjectId, name: &str) -> Option<ObjectId> {
-        if let Some(&child) = self.children.get(&(object, name_hash(name))) {
-            if self.objects[child.0 as usize].name == name {
-                return Some(child);
-            }
+        if let Some(&child) = self.children.get(&(object, name_hash(name)))
+            && self.objects[child.0 as usize].name == name
+        {
+            return Some(child);
         }
         self.objects[object.0 as usize]
             .children
@@ -489,9 +491,7 @@ impl Model {
 }
 
 fn name_hash(name: &str) -> u64 {
-    let mut hasher = FxBuildHasher.build_hasher();
-    name.hash(&mut hasher);
-    hasher.finish()
+    FxBuildHasher.hash_one(name)
 }
 
 /// Whether `name` is a built-in constant, enumeration value or function.
@@ -525,6 +525,7 @@ impl Object {
             values: Vec::new(),
             children: Vec::new(),
             reopened: Vec::new(),
+            reopen_frames: Vec::new(),
             frame: None,
         }
     }
@@ -647,9 +648,12 @@ impl<'t> Builder<'_, 't> {
                     std::mem::take(&mut self.model.objects[existing.0 as usize].children);
                 let previous_reopened =
                     std::mem::take(&mut self.model.objects[existing.0 as usize].reopened);
+                let previous_reopen_frames =
+                    std::mem::take(&mut self.model.objects[existing.0 as usize].reopen_frames);
                 object.values = previous_values;
                 object.children = previous_children;
                 object.reopened = previous_reopened;
+                object.reopen_frames = previous_reopen_frames;
                 self.model.objects[existing.0 as usize] = Object {
                     parent: Some(scope),
                     ..object
@@ -993,7 +997,9 @@ impl<'t> Builder<'_, 't> {
                 body,
             } => match self.target(frame, dots, &segments, true) {
                 Ok((object, body_frame)) => {
-                    self.model.objects[object.0 as usize].reopened.push(lhs);
+                    let entry = &mut self.model.objects[object.0 as usize];
+                    entry.reopened.push(lhs);
+                    entry.reopen_frames.push(frame);
                     self.walk_statements(body, body_frame);
                     None
                 }
