@@ -310,6 +310,36 @@ const SYNTAX: &[Case] = &[
         ),
         expect: &[("Model/Joints.any", ")", "syntax-error")],
     },
+    Case {
+        name: "unterminated string",
+        edit: (
+            MAIN,
+            "\"Planar arm, shoulder and elbow\";",
+            "\"Planar arm, shoulder and elbow;",
+        ),
+        expect: &[(MAIN, "\"Planar arm", "syntax-error")],
+    },
+    Case {
+        name: "unterminated string in an #include",
+        edit: (
+            "Model/Model.any",
+            "#include \"Joints.any\"",
+            "#include \"Joints.any",
+        ),
+        expect: &[("Model/Model.any", "\"Joints.any", "syntax-error")],
+    },
+    Case {
+        name: "unterminated string and missing ';'",
+        edit: (
+            MAIN,
+            "\"Planar arm, shoulder and elbow\";",
+            "\"Planar arm, shoulder and elbow",
+        ),
+        expect: &[
+            (MAIN, "\"Planar arm", "syntax-error"),
+            (MAIN, "\"Planar arm", "syntax-error"),
+        ],
+    },
 ];
 
 #[test]
@@ -735,7 +765,11 @@ const PREPROCESSOR: &[Case] = &[
             "#include \"<MODEL_DIR>/Muscles.any\"",
             "#include <MODEL_DIR>/Muscles.any",
         ),
-        expect: &[("Model/Model.any", "#include <MODEL_DIR>", "preprocessor-syntax")],
+        expect: &[(
+            "Model/Model.any",
+            "#include <MODEL_DIR>",
+            "preprocessor-syntax",
+        )],
     },
 ];
 

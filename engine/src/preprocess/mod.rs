@@ -1140,6 +1140,14 @@ impl<'a> Preprocessor<'a> {
             ));
             return;
         }
+        if operand.kind == (TokenKind::String { terminated: false }) {
+            self.diagnostics.push(Diagnostic::error(
+                operand.file,
+                Self::range(&operand),
+                "syntax-error",
+                "Unterminated string: the line ends before the closing '\"'",
+            ));
+        }
         let written = self.text_of(&operand).trim_matches('"').to_owned();
         let reported = self.diagnostics.len();
         let expanded = self.expand_path_macros(&written, &operand);
@@ -1912,7 +1920,45 @@ impl<'a> Preprocessor<'a> {
     }
 
     fn emit(&mut self, token: &PTok) {
+        if token.kind == (TokenKind::String { terminated: false }) {
+            self.emit_unterminated_string(token);
+            return;
+        }
+        self.emit_text(token, self.text_of(token).to_owned());
+    }
+
+    /// `"text` with no closing quote on its line: reported, and closed in the unit so that the
+    /// parse goes on with the next line. The usual slip is `"text;`, where the `;` that ends the
+    /// statement is taken into the string; it is given back to the statement.
+    fn emit_unterminated_string(&mut self, token: &PTok) {
+        self.diagnostics.push(Diagnostic::error(
+            token.file,
+            Self::range(token),
+            "syntax-error",
+            "Unterminated string: the line ends before the closing '\"'",
+        ));
         let text = self.text_of(token).to_owned();
+        let content = text.trim_end();
+        match content.strip_suffix(';') {
+            Some(before)
+                if matches!(token.text, TokText::Source) && token.expansion == NO_EXPANSION =>
+            {
+                let mut string = token.clone();
+                string.end = token.start + before.len() as u32;
+                self.emit_text(&string, format!("{before}\""));
+                let mut semicolon = token.clone();
+                semicolon.kind = TokenKind::Punct;
+                semicolon.start = string.end;
+                semicolon.end = string.end + 1;
+                semicolon.space_before = false;
+                semicolon.line_start = false;
+                self.emit_text(&semicolon, ";".to_owned());
+            }
+            _ => self.emit_text(token, format!("{content}\"")),
+        }
+    }
+
+    fn emit_text(&mut self, token: &PTok, text: String) {
         if !self.text.is_empty() {
             if token.line_start && token.expansion == NO_EXPANSION {
                 self.text.push('\n');
