@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use engine::analysis::{AnalysisOptions, analyze};
+use engine::analysis::{AnalysisOptions, analyze, analyze_after};
 use engine::source::{FileProvider, MemoryFiles, normalize_path};
 
 /// Reads the corpus from disk once, into memory: the benchmark measures the engine, not the disk.
@@ -52,6 +52,8 @@ fn standing_model(c: &mut Criterion) {
     let provider: Arc<dyn FileProvider> = Arc::new(files);
     let options = AnalysisOptions::default();
     let first = analyze(provider.as_ref(), &main, &options);
+    // The edited model: one number changed in one body file of the model.
+    let (edited_files, edited_path) = edit_one_number(&files_snapshot(&first), &first);
     eprintln!(
         "StandingModel: {} files, {:.1} MB unit, {} objects, {} errors, {} warnings",
         first
@@ -65,7 +67,6 @@ fn standing_model(c: &mut Criterion) {
         first.error_count(),
         first.warning_count()
     );
-    drop(first);
 
     let mut group = c.benchmark_group("standing_model");
     group.sample_size(10);
@@ -95,7 +96,56 @@ fn standing_model(c: &mut Criterion) {
     group.bench_function("checks", |b| {
         b.iter(|| black_box(engine::check::check(&unit, &tree, &model, catalog)))
     });
+    let edited: Arc<dyn FileProvider> = Arc::new(edited_files);
+    eprintln!("re-analysis edits {edited_path}");
+    group.bench_function("reanalyze_after_one_edit", |b| {
+        b.iter(|| {
+            black_box(analyze_after(
+                edited.as_ref(),
+                &main,
+                &options,
+                Some(&first),
+            ))
+        })
+    });
     group.finish();
+}
+
+/// Every file of an analysis, as an in-memory tree.
+fn files_snapshot(analysis: &engine::analysis::Analysis) -> Vec<(String, String)> {
+    analysis
+        .unit
+        .files
+        .iter()
+        .filter(|file| !file.path.starts_with('<'))
+        .map(|file| (file.path.clone(), file.text.to_string()))
+        .collect()
+}
+
+/// The model's files with one digit of one `sRel` in a body file changed.
+fn edit_one_number(
+    files: &[(String, String)],
+    analysis: &engine::analysis::Analysis,
+) -> (MemoryFiles, String) {
+    let mut memory = MemoryFiles::new();
+    let mut edited = String::new();
+    for (path, text) in files {
+        let mut text = text.clone();
+        if edited.is_empty() && path.contains("/Body/") {
+            if let Some(at) = text.find("sRel = {") {
+                if let Some(digit) = text[at..].find(|c: char| c.is_ascii_digit()) {
+                    let index = at + digit;
+                    let old = text.as_bytes()[index];
+                    let new = if old == b'9' { "8" } else { "9" };
+                    text.replace_range(index..index + 1, new);
+                    edited = path.clone();
+                }
+            }
+        }
+        memory.insert(path, &text);
+    }
+    let _ = analysis;
+    (memory, edited)
 }
 
 criterion_group!(benches, standing_model);

@@ -16,7 +16,7 @@ pub mod text;
 use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex};
 
-use engine::analysis::{Analysis, AnalysisOptions, analyze};
+use engine::analysis::{Analysis, AnalysisOptions, analyze_after};
 use engine::diagnostics::Severity;
 use engine::source::{FileProvider, normalize_path};
 use serde_json::Value;
@@ -234,8 +234,12 @@ impl Backend {
                 generations.push(*generation);
             }
             let overlay = Overlay::new(&state.documents);
+            let previous: Vec<Option<Arc<Analysis>>> = mains
+                .iter()
+                .map(|main| state.models.get(main).map(|entry| entry.analysis.clone()))
+                .collect();
             (
-                mains,
+                mains.into_iter().zip(previous).collect::<Vec<_>>(),
                 overlay,
                 state.settings.analysis_options(),
                 state.encoding(),
@@ -250,13 +254,13 @@ impl Backend {
                 return;
             }
             let mut holds_path = false;
-            for (main, generation) in mains.into_iter().zip(generations) {
+            for ((main, previous), generation) in mains.into_iter().zip(generations) {
                 let overlay = overlay.clone();
                 let options = options.clone();
                 let main_for_task = main.clone();
                 let result = tokio::task::spawn_blocking(move || {
                     let provider: &dyn FileProvider = &overlay;
-                    analyze(provider, &main_for_task, &options)
+                    analyze_after(provider, &main_for_task, &options, previous.as_deref())
                 })
                 .await;
                 let Ok(analysis) = result else {
