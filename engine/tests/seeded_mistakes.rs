@@ -771,6 +771,19 @@ const PREPROCESSOR: &[Case] = &[
             "preprocessor-syntax",
         )],
     },
+    Case {
+        name: "class template instance without its required argument",
+        edit: (
+            "Model/Segments.any",
+            "AxisNode HandNode(DX = 0.2)",
+            "AxisNode HandNode()",
+        ),
+        expect: &[(
+            "Model/Segments.any",
+            "AxisNode HandNode",
+            "template-argument-missing",
+        )],
+    },
 ];
 
 #[test]

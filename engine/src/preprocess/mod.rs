@@ -2119,6 +2119,7 @@ impl<'a> Preprocessor<'a> {
             }
             scope.insert(arg_name.clone(), value);
         }
+        let mut missing_argument = false;
         for (param, default) in &params {
             if scope.contains_key(param) {
                 continue;
@@ -2129,6 +2130,7 @@ impl<'a> Preprocessor<'a> {
                 }
                 None if param == "__CLASS__" => {}
                 None => {
+                    missing_argument = true;
                     self.diagnostics.push(Diagnostic::error(
                         name.file,
                         Self::range(&name),
@@ -2192,6 +2194,14 @@ impl<'a> Preprocessor<'a> {
         }
         let file = body.first().map_or(head.file, |token| token.file);
         let members_frame = (!members.is_empty()).then_some(members);
+        if missing_argument {
+            // The body would hold the parameter's uses with nothing in them, each a mistake of
+            // its own: the instance is made without it.
+            if let Some(members) = members_frame {
+                self.push_tokens(members, false);
+            }
+            return true;
+        }
         self.frames.push(Frame {
             tokens: FrameTokens::Tokens(body),
             file,
