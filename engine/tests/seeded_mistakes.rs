@@ -784,6 +784,15 @@ const PREPROCESSOR: &[Case] = &[
             "template-argument-missing",
         )],
     },
+    Case {
+        name: "class template that instantiates itself",
+        edit: (
+            "Model/Templates.any",
+            "  sRel = {DX, 0, 0};\n",
+            "  sRel = {DX, 0, 0};\n  AxisNode Tip(DX = DX) = {};\n",
+        ),
+        expect: &[("Model/Templates.any", "AxisNode Tip", "template-syntax")],
+    },
 ];
 
 #[test]

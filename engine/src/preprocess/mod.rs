@@ -2080,6 +2080,23 @@ impl<'a> Preprocessor<'a> {
         };
         if self.template_depth >= 64 {
             self.template_error(head, "class templates instantiate each other without end");
+            // The instance stays, as an empty folder, so that its own body still has a head.
+            let expansion = self.new_expansion(template_name, true, head);
+            for text in ["AnyFolder", "", "=", "{"] {
+                let token = if text.is_empty() {
+                    name.clone()
+                } else {
+                    self.synthetic(text, head, expansion)
+                };
+                self.emit(&token);
+            }
+            if !has_body {
+                let close = vec![
+                    self.synthetic("}", &after, expansion),
+                    self.synthetic(";", &after, expansion),
+                ];
+                self.push_tokens(close, false);
+            }
             return true;
         }
         let (info_index, params, reference_types, body) = {
