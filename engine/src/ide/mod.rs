@@ -2,7 +2,17 @@
 //! there, or named by a reference), its absolute name, and where it is declared. Positions are
 //! (file, byte offset) in original files; the unit's source map does the translation.
 //!
-//! These are plain functions over an [`Analysis`]; the server adapts them to LSP.
+//! These are plain functions over an [`Analysis`]; the server adapts them to LSP. The editor
+//! features live in the submodules: [`navigation`] (definition, references, rename, include
+//! links), [`hover`], [`symbols`] (outline, workspace symbols, model tree), and the ones that
+//! need only a file's text and parse: [`folding`] (folding and selection ranges) and
+//! [`semantic`] (semantic tokens, refined with the model when there is one).
+
+pub mod folding;
+pub mod hover;
+pub mod navigation;
+pub mod semantic;
+pub mod symbols;
 
 use std::ops::Range;
 
