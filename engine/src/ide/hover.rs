@@ -172,9 +172,14 @@ fn object_markdown(analysis: &Analysis, id: ObjectId) -> String {
         let _ = write!(out, "\n\n{text}");
     }
     if let Some((file, range)) = super::declaration_location(analysis, id) {
+        let how = if object.name_range.is_some() {
+            "Declared"
+        } else {
+            "Assigned"
+        };
         let _ = write!(
             out,
-            "\n\nDeclared at {}",
+            "\n\n{how} at {}",
             place(analysis, &SourceLocation { file, range })
         );
     }
@@ -229,22 +234,10 @@ fn builtin_member_markdown(analysis: &Analysis, owner: ObjectId, name: &str) -> 
     out
 }
 
-/// A class's description and the names of its members, for object hovers.
+/// A class's one-line description, for object hovers (the class's own hover lists members).
 fn class_summary(class: &str) -> Option<String> {
     let (info, _) = catalog().canonical_class(class)?;
-    let mut out = String::new();
-    if !info.description.is_empty() {
-        let _ = write!(out, "`{}`: {}", info.name, info.description);
-    }
-    let members = catalog().members(&info.name);
-    if !members.is_empty() {
-        let names: Vec<String> = members
-            .iter()
-            .map(|(_, member)| format!("`{}`", member.name))
-            .collect();
-        let _ = write!(out, "\n\nMembers: {}", names.join(", "));
-    }
-    (!out.is_empty()).then_some(out)
+    (!info.description.is_empty()).then(|| format!("`{}`: {}", info.name, info.description))
 }
 
 /// The full description of a class: base chain, description, every member with its type,
@@ -379,7 +372,7 @@ fn expression_hover(analysis: &Analysis, file: FileId, offset: usize) -> Option<
                     );
                     if interesting
                         && expr.range.start <= unit_offset
-                        && unit_offset <= expr.range.end
+                        && unit_offset < expr.range.end
                         && best.is_none_or(|(b, _)| expr.range.len() < b.range.len())
                     {
                         best = Some((expr, site.frame));
@@ -575,3 +568,6 @@ fn trailing_doc(text: &str, name_end: usize, statement_end: usize) -> Vec<String
     }
     collected
 }
+
+#[cfg(test)]
+mod tests;

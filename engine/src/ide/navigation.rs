@@ -556,7 +556,7 @@ fn line_of(analysis: &Analysis, file: FileId, offset: usize) -> String {
 }
 
 /// Why a name produced by expansion `index` cannot be edited.
-fn expansion_reason(analysis: &Analysis, name: &str, index: u32) -> String {
+fn expansion_reason(analysis: &Analysis, name: &str, index: u32, declared: bool) -> String {
     let expansions = &analysis.unit.expansions;
     let Some(inner) = expansions.get(index as usize) else {
         return format!("`{name}` is used where a macro expands: rename it by hand");
@@ -570,8 +570,13 @@ fn expansion_reason(analysis: &Analysis, name: &str, index: u32) -> String {
     } else {
         "macro"
     };
+    let how = if declared {
+        "declared by"
+    } else {
+        "used in the expansion of"
+    };
     format!(
-        "`{name}` is used in the expansion of {what} `{}` ({}): a rename cannot edit what a {what} produces; rename it by hand",
+        "`{name}` is {how} {what} `{}` ({}): a rename cannot edit what a {what} produces; rename it by hand",
         inner.name,
         line_of(analysis, outer.file, outer.range.start)
     )
@@ -626,7 +631,8 @@ pub fn prepare_rename(
         }
         let range = other.unit_range.start as usize..other.unit_range.end as usize;
         if let Some(index) = expansion_in(analysis, &range) {
-            return Err(expansion_reason(analysis, &object.name, index));
+            let declared = other.role == Role::Declaration;
+            return Err(expansion_reason(analysis, &object.name, index, declared));
         }
         let Some(location) = analysis.unit.source_location(range) else {
             continue;
@@ -725,3 +731,8 @@ pub fn document_links(analysis: &Analysis, file: FileId) -> Vec<IncludeLink> {
     links.dedup();
     links
 }
+
+#[cfg(test)]
+pub(crate) mod fixture;
+#[cfg(test)]
+mod tests;
