@@ -6,8 +6,10 @@
 //! features live in the submodules: [`navigation`] (definition, references, rename, include
 //! links), [`hover`], [`symbols`] (outline, workspace symbols, model tree), and the ones that
 //! need only a file's text and parse: [`folding`] (folding and selection ranges) and
-//! [`semantic`] (semantic tokens, refined with the model when there is one).
+//! [`semantic`] (semantic tokens, refined with the model when there is one), and
+//! [`completion`] (from the buffer's text and the latest analysis).
 
+pub mod completion;
 pub mod folding;
 pub mod hover;
 pub mod navigation;
