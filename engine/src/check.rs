@@ -27,6 +27,12 @@ pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<
         out: Vec::new(),
     };
     checker.syntax(tree);
+    if tree.root_node().is_error() {
+        // The parse could not close the top level: the braces do not balance from the first
+        // error on, so which body a statement is in, and with it every name, is a guess. Only
+        // the syntax errors are reported (AnyBody too stops at a syntax error).
+        return checker.out;
+    }
     checker.findings();
     checker.objects();
     checker.expressions();
@@ -39,6 +45,50 @@ struct Checker<'a> {
     model: &'a Model,
     catalog: &'a Catalog,
     out: Vec<Diagnostic>,
+}
+
+/// One syntax error of the unit parse: a missing token (empty range) or text the grammar could
+/// not place.
+enum ParseError {
+    Missing(Range<u32>, String),
+    Unexpected(Range<u32>, String),
+}
+
+/// The syntax errors below `node`, an ERROR node that stands for the whole unit: the errors the
+/// parse recovered from inside it, as [`crate::syntax::syntax_errors`] lists them for a tree.
+fn errors_below(node: tree_sitter::Node<'_>, text: &str, out: &mut Vec<ParseError>) {
+    let mut cursor = node.walk();
+    for child in node.children(&mut cursor) {
+        let range = child.start_byte() as u32..child.end_byte() as u32;
+        if child.is_missing() {
+            out.push(ParseError::Missing(range, child.kind().to_owned()));
+        } else if child.is_error() {
+            let token = first_token(child).unwrap_or(child);
+            let token_text = text.get(token.byte_range()).unwrap_or_default();
+            let first_line = token_text.lines().next().unwrap_or_default().trim();
+            let message = if first_line.is_empty() {
+                "syntax error".to_owned()
+            } else {
+                format!(
+                    "unexpected '{}'",
+                    first_line.chars().take(30).collect::<String>()
+                )
+            };
+            out.push(ParseError::Unexpected(range, message));
+        } else if child.has_error() {
+            errors_below(child, text, out);
+        }
+    }
+}
+
+/// The first leaf of `node` that is neither empty nor an extra.
+fn first_token(node: tree_sitter::Node<'_>) -> Option<tree_sitter::Node<'_>> {
+    if node.child_count() == 0 {
+        return (!node.is_extra() && node.start_byte() < node.end_byte()).then_some(node);
+    }
+    let mut cursor = node.walk();
+    let children: Vec<_> = node.children(&mut cursor).collect();
+    children.into_iter().find_map(first_token)
 }
 
 /// A readable name for a MISSING node's kind.
@@ -95,15 +145,47 @@ impl Checker<'_> {
     }
 
     fn syntax(&mut self, tree: &Tree) {
-        for error in crate::syntax::syntax_errors(tree, &self.unit.text) {
-            let message = match &error.kind {
-                crate::syntax::SyntaxErrorKind::Missing(kind) => {
-                    format!("{} expected here", missing_name(kind))
+        let text = &self.unit.text;
+        let root = tree.root_node();
+        let mut errors = Vec::new();
+        if root.is_error() {
+            // The top level is one ERROR node: an error inside made the parse lose count of the
+            // braces (the ERROR's own first token, `Main`, is no mistake). Report the errors
+            // inside it; if there are none, a '{' is never closed.
+            errors_below(root, text, &mut errors);
+            if errors.is_empty() {
+                let end = text.trim_end().len() as u32;
+                errors.push(ParseError::Unexpected(
+                    end.saturating_sub(1)..end,
+                    "'EOF' unexpected: a '}' is missing".to_owned(),
+                ));
+            }
+        } else {
+            for error in crate::syntax::syntax_errors(tree, text) {
+                let range = error.range.start as u32..error.range.end as u32;
+                errors.push(match error.kind {
+                    crate::syntax::SyntaxErrorKind::Missing(kind) => {
+                        ParseError::Missing(range, kind)
+                    }
+                    crate::syntax::SyntaxErrorKind::Error => {
+                        ParseError::Unexpected(range, error.message)
+                    }
+                });
+            }
+        }
+        for error in errors {
+            let (range, message) = match error {
+                ParseError::Missing(range, kind) => {
+                    (range, format!("{} expected here", missing_name(&kind)))
                 }
-                crate::syntax::SyntaxErrorKind::Error => error.message.clone(),
+                ParseError::Unexpected(range, message) => match self.skipped_brace(&range) {
+                    // `F0 = 300 };`: the parse skipped the '}' rather than invent the ';' that
+                    // is missing before it.
+                    Some(before) => (before..before, "';' expected here".to_owned()),
+                    None => (range, message),
+                },
             };
-            let range = error.range.start as u32..error.range.end as u32;
-            // A MISSING node is empty: point at the end of the token before it.
+            // A missing token is empty: point at the end of the token before it.
             let range = if range.is_empty() && range.start > 0 {
                 range.start - 1..range.start
             } else {
@@ -111,6 +193,18 @@ impl Checker<'_> {
             };
             self.emit(range, Severity::Error, "syntax-error", message);
         }
+    }
+
+    /// If the unexpected text at `range` is a lone '}' that follows a value, the end of that
+    /// value: the ';' before the '}' is what is missing.
+    fn skipped_brace(&self, range: &Range<u32>) -> Option<u32> {
+        let text = &self.unit.text;
+        if text.get(range.start as usize..range.end as usize)?.trim() != "}" {
+            return None;
+        }
+        let before = text.get(..range.start as usize)?.trim_end();
+        let last = before.chars().next_back()?;
+        (!matches!(last, ';' | '{' | '}' | ',')).then_some(before.len() as u32)
     }
 
     fn findings(&mut self) {

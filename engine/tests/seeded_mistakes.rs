@@ -57,7 +57,7 @@ Main = {
     tEnd = 1.0;
     nStep = 10;
   };
-};
+}; // Main
 "#;
 
 const TEMPLATES: &str = r#"// A node on the x axis of the segment it is declared in.
@@ -339,6 +339,16 @@ const SYNTAX: &[Case] = &[
             (MAIN, "\"Planar arm", "syntax-error"),
             (MAIN, "\"Planar arm", "syntax-error"),
         ],
+    },
+    Case {
+        name: "missing ';' after the last value before '}'",
+        edit: ("Model/Muscles.any", "F0 = 300;", "F0 = 300"),
+        expect: &[("Model/Muscles.any", "F0 = 300", "syntax-error")],
+    },
+    Case {
+        name: "missing '}' at the end of the main file",
+        edit: (MAIN, "    nStep = 10;\n  };\n", "    nStep = 10;\n"),
+        expect: &[(MAIN, "}; // Main", "syntax-error")],
     },
 ];
 
