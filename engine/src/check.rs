@@ -25,6 +25,7 @@ pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<
         model,
         catalog,
         out: Vec::new(),
+        syntax_ranges: Vec::new(),
     };
     checker.syntax(tree);
     if tree.root_node().is_error() {
@@ -45,6 +46,8 @@ struct Checker<'a> {
     model: &'a Model,
     catalog: &'a Catalog,
     out: Vec<Diagnostic>,
+    /// Unit ranges of the syntax errors (empty at a missing token).
+    syntax_ranges: Vec<Range<u32>>,
 }
 
 /// One syntax error of the unit parse: a missing token (empty range) or text the grammar could
@@ -185,6 +188,7 @@ impl Checker<'_> {
                     None => (range, message),
                 },
             };
+            self.syntax_ranges.push(range.clone());
             // A missing token is empty: point at the end of the token before it.
             let range = if range.is_empty() && range.start > 0 {
                 range.start - 1..range.start
@@ -759,6 +763,15 @@ impl Checker<'_> {
         let mut evaluator = Evaluator::new(self.model, self.catalog);
         let problems = evaluator.check_all();
         for problem in problems {
+            // A value with a syntax error in it is not what the user wrote (`{0.005 0.01,
+            // 0.01}` parses as two elements): the syntax error is the one to report.
+            let broken = self
+                .syntax_ranges
+                .iter()
+                .any(|error| error.start <= problem.range.end && problem.range.start <= error.end);
+            if broken {
+                continue;
+            }
             self.emit(
                 problem.range,
                 Severity::Error,

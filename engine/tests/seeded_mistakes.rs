@@ -350,6 +350,15 @@ const SYNTAX: &[Case] = &[
         edit: (MAIN, "    nStep = 10;\n  };\n", "    nStep = 10;\n"),
         expect: &[(MAIN, "}; // Main", "syntax-error")],
     },
+    Case {
+        name: "missing ',' between the elements of a vector",
+        edit: (
+            "Model/Segments.any",
+            "Jii = {0.005, 0.01, 0.01};",
+            "Jii = {0.005 0.01, 0.01};",
+        ),
+        expect: &[("Model/Segments.any", "Jii = {0.005 0.01", "syntax-error")],
+    },
 ];
 
 #[test]
