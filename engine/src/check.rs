@@ -684,6 +684,10 @@ impl Checker<'_> {
                                     // knows in part: it may be a built-in member (an output),
                                     // or a typo of a declared name. A near miss of a declared
                                     // name is worth a warning; the catalog cannot prove more.
+                                    if let Some(problem) = self.enclosing_scope_name(frame, *dots, segments, owner) {
+                                        problems.push(problem);
+                                        return;
+                                    }
                                     let Some(segment) = segments.iter().rev().find(|segment| {
                                         self.model.child(owner, &segment.name).is_none()
                                     }) else {
@@ -736,6 +740,62 @@ impl Checker<'_> {
         for (range, severity, code, message) in problems {
             self.emit(range, severity, code, message);
         }
+    }
+
+    /// A plain name that is not declared in the object it is read in, whose class the catalog
+    /// knows only in part, but is declared in an object the text encloses it in: AnyScript
+    /// does not look there (language.md 5.2), so the dots are likely forgotten.
+    fn enclosing_scope_name(
+        &self,
+        frame: crate::model::FrameId,
+        dots: u32,
+        segments: &[crate::model::Segment],
+        owner: ObjectId,
+    ) -> Option<(Range<u32>, Severity, &'static str, String)> {
+        let first = segments.first()?;
+        if dots != 0 || self.model.frame(frame).object != owner {
+            return None;
+        }
+        if self.model.child(owner, &first.name).is_some() {
+            return None;
+        }
+        let known_member = self
+            .model
+            .class_of(owner, self.catalog)
+            .is_some_and(|class| self.catalog.member(&class.name, &first.name).is_some());
+        if known_member {
+            return None;
+        }
+        let mut up = self.model.frame(frame).parent;
+        let mut levels = 1;
+        while let Some(outer) = up {
+            let object = self.model.frame(outer).object;
+            if self.model.object(object).kind == ObjectKind::Global {
+                return None;
+            }
+            if let Some(found) = self.model.child(object, &first.name) {
+                let object = self.model.object(owner);
+                let message = format!(
+                    "'{}' is neither declared in {} nor a known member of {}; AnyScript does not look it up in enclosing objects. {} is {levels} level{} up: write '{}{}'",
+                    first.name,
+                    self.model.absolute_name(owner),
+                    object.class,
+                    self.model.absolute_name(found),
+                    if levels == 1 { "" } else { "s" },
+                    ".".repeat(levels),
+                    first.name,
+                );
+                return Some((
+                    first.range.clone(),
+                    Severity::Warning,
+                    "possible-typo",
+                    message,
+                ));
+            }
+            up = self.model.frame(outer).parent;
+            levels += 1;
+        }
+        None
     }
 
     /// Double initialisation and the evaluated checks (dimensions, evaluation errors).

@@ -434,6 +434,11 @@ const RESOLUTION: &[Case] = &[
         ),
         expect: &[(MAIN, "Main.ArmModel.Seg", "unresolved-object")],
     },
+    Case {
+        name: "plain name in a study that exists only one level up",
+        edit: (MAIN, "&Model = .ArmModel;", "&Model = ArmModel;"),
+        expect: &[(MAIN, "&Model = ArmModel", "possible-typo")],
+    },
 ];
 
 #[test]
