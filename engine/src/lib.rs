@@ -11,6 +11,7 @@ pub mod catalog;
 pub mod check;
 pub mod diagnostics;
 pub mod eval;
+pub mod format;
 pub mod ide;
 pub mod model;
 pub mod preprocess;
