@@ -37,9 +37,10 @@
 //!   body (`#if A AnyFolder F = { #else AnyFolder G = { #endif`) or each continue the same
 //!   expression count once; after `#endif` the last branch's state goes on.
 //! - Comment lines are indented like code at their position.
-//! - A file whose top-level statements are all indented by whole levels (a fragment written to
-//!   sit inside a body) keeps that base: the base is the smallest indentation, in levels, of the
-//!   lines that start a statement at the top level of the file. A closing bracket whose opener
+//! - A file whose top-level statements are all indented (a fragment written to sit inside a
+//!   body) keeps that base: the base is the smallest indentation, in whole levels (rounded
+//!   down; a tab counts as one level), of the lines that start a statement at the top level of
+//!   the file. A closing bracket whose opener
 //!   is in another file stays at the base and ends the statement it closes.
 //! - A block comment that starts its line moves as a unit: its inner lines move by as many
 //!   columns as its first line (inner lines indented with tabs, and all inner lines with
