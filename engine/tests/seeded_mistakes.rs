@@ -817,6 +817,15 @@ const PREPROCESSOR: &[Case] = &[
         ),
         expect: &[("Model/Templates.any", "AxisNode Tip", "template-syntax")],
     },
+    Case {
+        name: "class template whose body is not opened",
+        edit: (
+            "Model/Templates.any",
+            "__CLASS__ = AnyRefNode) {",
+            "__CLASS__ = AnyRefNode)",
+        ),
+        expect: &[("Model/Templates.any", "AxisNode", "template-syntax")],
+    },
 ];
 
 #[test]

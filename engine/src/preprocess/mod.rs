@@ -1414,16 +1414,36 @@ impl<'a> Preprocessor<'a> {
         if token.as_ref().is_some_and(|t| self.text_of(t) == "=") {
             token = self.next_raw_in_frame();
         }
-        if token.as_ref().is_none_or(|t| self.text_of(t) != "{") {
+        let body = if token.as_ref().is_none_or(|t| self.text_of(t) != "{") {
             self.template_error(&name, "expected '{' to open the body of the class template");
-            return;
-        }
-        let Some(body) = self.balanced_tail_braces() else {
-            self.template_error(
-                &name,
-                "the body of the class template is not closed with '}'",
-            );
-            return;
+            // Only the '{' forgotten: the body runs to the '}' that closes nothing. Without such
+            // a '}' in the file, the tokens stay code.
+            let Some(after_head) = self.frames.last().map(|frame| frame.pos) else {
+                return;
+            };
+            if token.is_some()
+                && let Some(frame) = self.frames.last_mut()
+            {
+                frame.pos -= 1;
+            }
+            match self.balanced_tail_braces() {
+                Some(body) if token.is_some() => body,
+                _ => {
+                    if let Some(frame) = self.frames.last_mut() {
+                        frame.pos = after_head;
+                    }
+                    return;
+                }
+            }
+        } else {
+            let Some(body) = self.balanced_tail_braces() else {
+                self.template_error(
+                    &name,
+                    "the body of the class template is not closed with '}'",
+                );
+                return;
+            };
+            body
         };
         if self.peek_raw().is_some_and(|t| self.text_of(&t) == ";") {
             self.next_raw_in_frame();
