@@ -131,16 +131,16 @@ fn edit_one_number(
     let mut edited = String::new();
     for (path, text) in files {
         let mut text = text.clone();
-        if edited.is_empty() && path.contains("/Body/") {
-            if let Some(at) = text.find("sRel = {") {
-                if let Some(digit) = text[at..].find(|c: char| c.is_ascii_digit()) {
-                    let index = at + digit;
-                    let old = text.as_bytes()[index];
-                    let new = if old == b'9' { "8" } else { "9" };
-                    text.replace_range(index..index + 1, new);
-                    edited = path.clone();
-                }
-            }
+        if edited.is_empty()
+            && path.contains("/Body/")
+            && let Some(at) = text.find("sRel = {")
+            && let Some(digit) = text[at..].find(|c: char| c.is_ascii_digit())
+        {
+            let index = at + digit;
+            let old = text.as_bytes()[index];
+            let new = if old == b'9' { "8" } else { "9" };
+            text.replace_range(index..index + 1, new);
+            edited = path.clone();
         }
         memory.insert(path, &text);
     }
