@@ -4,7 +4,7 @@ use serde_json::Value;
 use tower_lsp_server::ls_types::*;
 
 use super::State;
-use super::documents::{path_of_uri, uri_of_path};
+use super::documents::path_of_uri;
 use super::text::{self, Encoding};
 
 /// What the server offers.
@@ -23,9 +23,34 @@ pub fn capabilities(encoding: Encoding) -> ServerCapabilities {
             },
         )),
         definition_provider: Some(OneOf::Left(true)),
+        declaration_provider: Some(DeclarationCapability::Simple(true)),
+        references_provider: Some(OneOf::Left(true)),
+        rename_provider: Some(OneOf::Right(RenameOptions {
+            prepare_provider: Some(true),
+            work_done_progress_options: Default::default(),
+        })),
+        document_link_provider: Some(DocumentLinkOptions {
+            resolve_provider: Some(false),
+            work_done_progress_options: Default::default(),
+        }),
         hover_provider: Some(HoverProviderCapability::Simple(true)),
+        document_symbol_provider: Some(OneOf::Left(true)),
+        workspace_symbol_provider: Some(OneOf::Left(true)),
+        folding_range_provider: Some(FoldingRangeProviderCapability::Simple(true)),
+        selection_range_provider: Some(SelectionRangeProviderCapability::Simple(true)),
+        semantic_tokens_provider: Some(SemanticTokensServerCapabilities::SemanticTokensOptions(
+            SemanticTokensOptions {
+                legend: super::structure::legend(),
+                range: Some(true),
+                full: Some(SemanticTokensFullOptions::Bool(true)),
+                ..Default::default()
+            },
+        )),
         execute_command_provider: Some(ExecuteCommandOptions {
-            commands: vec!["anyscript.objectName".to_owned()],
+            commands: vec![
+                "anyscript.objectName".to_owned(),
+                "anyscript.modelTree".to_owned(),
+            ],
             ..Default::default()
         }),
         ..Default::default()
@@ -56,48 +81,4 @@ pub fn object_name(state: &State, argument: &Value) -> Option<Value> {
     let analysis = state.analysis_of(&path)?;
     let file = analysis.unit.file_by_path(&path)?;
     engine::ide::absolute_name_at(&analysis, file, offset).map(Value::String)
-}
-
-/// Go to definition: the declaration of the object at the position, references followed.
-pub fn definition(
-    state: &State,
-    params: &TextDocumentPositionParams,
-) -> Option<GotoDefinitionResponse> {
-    let (path, offset) = locate(state, &params.text_document.uri, params.position)?;
-    let analysis = state.analysis_of(&path)?;
-    let file = analysis.unit.file_by_path(&path)?;
-    let (target_file, range) = engine::ide::definition_at(&analysis, file, offset, true)?;
-    let target = analysis.file(target_file);
-    let uri = uri_of_path(&target.path)?;
-    let range = text::text_range(&target.text, &target.lines, range, state.encoding());
-    Some(GotoDefinitionResponse::Scalar(Location::new(uri, range)))
-}
-
-/// Hover: the absolute name and class of the object at the position.
-pub fn hover(state: &State, params: &TextDocumentPositionParams) -> Option<Hover> {
-    let (path, offset) = locate(state, &params.text_document.uri, params.position)?;
-    let analysis = state.analysis_of(&path)?;
-    let file = analysis.unit.file_by_path(&path)?;
-    let hit = engine::ide::hit_at(&analysis, file, offset)?;
-    let name = engine::ide::target_name(&analysis, &hit.target);
-    let class = match &hit.target {
-        engine::ide::Target::Object(id) => analysis.model.object(*id).class.clone(),
-        engine::ide::Target::Member(..) => String::new(),
-    };
-    let mut markdown = format!("```anyscript\n{class} {name}\n```");
-    if let Some(description) = engine::catalog::catalog()
-        .class(&class)
-        .map(|info| info.description.clone())
-        .filter(|d| !d.is_empty())
-    {
-        markdown.push_str("\n\n");
-        markdown.push_str(&description);
-    }
-    Some(Hover {
-        contents: HoverContents::Markup(MarkupContent {
-            kind: MarkupKind::Markdown,
-            value: markdown,
-        }),
-        range: None,
-    })
 }

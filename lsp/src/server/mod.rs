@@ -11,6 +11,9 @@
 mod documents;
 mod features;
 mod framing;
+mod navigation;
+mod structure;
+mod symbols;
 pub mod text;
 
 use std::collections::{HashMap, HashSet};
@@ -622,6 +625,10 @@ impl LanguageServer for Backend {
                 let state = lock(&self.state);
                 Ok(features::object_name(&state, &argument))
             }
+            "anyscript.modelTree" => {
+                let state = lock(&self.state);
+                Ok(symbols::model_tree(&state, &argument))
+            }
             other => Err(Error::invalid_params(format!("unknown command: {other}"))),
         }
     }
@@ -631,18 +638,99 @@ impl LanguageServer for Backend {
         params: GotoDefinitionParams,
     ) -> Result<Option<GotoDefinitionResponse>> {
         let state = lock(&self.state);
-        Ok(features::definition(
+        Ok(navigation::definition(
+            &state,
+            &params.text_document_position_params,
+            true,
+        ))
+    }
+
+    async fn goto_declaration(
+        &self,
+        params: GotoDefinitionParams,
+    ) -> Result<Option<GotoDefinitionResponse>> {
+        let state = lock(&self.state);
+        Ok(navigation::definition(
+            &state,
+            &params.text_document_position_params,
+            false,
+        ))
+    }
+
+    async fn references(&self, params: ReferenceParams) -> Result<Option<Vec<Location>>> {
+        let state = lock(&self.state);
+        Ok(navigation::references(&state, &params))
+    }
+
+    async fn prepare_rename(
+        &self,
+        params: TextDocumentPositionParams,
+    ) -> Result<Option<PrepareRenameResponse>> {
+        let state = lock(&self.state);
+        navigation::prepare_rename(&state, &params)
+    }
+
+    async fn rename(&self, params: RenameParams) -> Result<Option<WorkspaceEdit>> {
+        let state = lock(&self.state);
+        navigation::rename(&state, &params)
+    }
+
+    async fn document_link(&self, params: DocumentLinkParams) -> Result<Option<Vec<DocumentLink>>> {
+        let state = lock(&self.state);
+        Ok(navigation::document_links(&state, &params))
+    }
+
+    async fn hover(&self, params: HoverParams) -> Result<Option<Hover>> {
+        let state = lock(&self.state);
+        Ok(navigation::hover(
             &state,
             &params.text_document_position_params,
         ))
     }
 
-    async fn hover(&self, params: HoverParams) -> Result<Option<Hover>> {
+    async fn document_symbol(
+        &self,
+        params: DocumentSymbolParams,
+    ) -> Result<Option<DocumentSymbolResponse>> {
         let state = lock(&self.state);
-        Ok(features::hover(
-            &state,
-            &params.text_document_position_params,
-        ))
+        Ok(symbols::document_symbols(&state, &params))
+    }
+
+    async fn symbol(
+        &self,
+        params: WorkspaceSymbolParams,
+    ) -> Result<Option<WorkspaceSymbolResponse>> {
+        let state = lock(&self.state);
+        Ok(Some(symbols::workspace_symbols(&state, &params)))
+    }
+
+    async fn folding_range(&self, params: FoldingRangeParams) -> Result<Option<Vec<FoldingRange>>> {
+        let state = lock(&self.state);
+        Ok(structure::folding_ranges(&state, &params))
+    }
+
+    async fn selection_range(
+        &self,
+        params: SelectionRangeParams,
+    ) -> Result<Option<Vec<SelectionRange>>> {
+        let state = lock(&self.state);
+        Ok(structure::selection_ranges(&state, &params))
+    }
+
+    async fn semantic_tokens_full(
+        &self,
+        params: SemanticTokensParams,
+    ) -> Result<Option<SemanticTokensResult>> {
+        let state = lock(&self.state);
+        Ok(structure::semantic_tokens_full(&state, &params))
+    }
+
+    async fn semantic_tokens_range(
+        &self,
+        params: SemanticTokensRangeParams,
+    ) -> Result<Option<SemanticTokensRangeResult>> {
+        let state = lock(&self.state);
+        Ok(structure::semantic_tokens_range(&state, &params))
     }
 }
 
