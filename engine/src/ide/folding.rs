@@ -218,3 +218,6 @@ pub fn selection_ranges(tree: &Tree, text: &str, offset: usize) -> Vec<Range<usi
     }
     ranges
 }
+
+#[cfg(test)]
+mod tests;

@@ -489,3 +489,6 @@ fn classify_name(node: Node<'_>, classifier: &mut Classifier<'_>) {
     }
     classify_path(classifier, node, TokenType::Object, 0);
 }
+
+#[cfg(test)]
+mod tests;

@@ -412,3 +412,6 @@ fn model_node(analysis: &Analysis, id: ObjectId, depth: usize) -> ModelNode {
         children,
     }
 }
+
+#[cfg(test)]
+mod tests;
