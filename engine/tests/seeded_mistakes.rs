@@ -359,6 +359,15 @@ const SYNTAX: &[Case] = &[
         ),
         expect: &[("Model/Segments.any", "Jii = {0.005 0.01", "syntax-error")],
     },
+    Case {
+        name: "missing ';' after the last '}' of an included file",
+        edit: (
+            "Model/Joints.any",
+            "ForeArm.ElbowNode;\n  };\n};\n",
+            "ForeArm.ElbowNode;\n  };\n}\n",
+        ),
+        expect: &[("Model/Joints.any", "}\n", "syntax-error")],
+    },
 ];
 
 #[test]
@@ -438,6 +447,28 @@ const RESOLUTION: &[Case] = &[
         name: "plain name in a study that exists only one level up",
         edit: (MAIN, "&Model = .ArmModel;", "&Model = ArmModel;"),
         expect: &[(MAIN, "&Model = ArmModel", "possible-typo")],
+    },
+    Case {
+        name: "unresolved name in a class template argument",
+        edit: (
+            "Model/Segments.any",
+            "AxisNode HandNode(DX = 0.2)",
+            "AxisNode HandNode(DX = Lenght)",
+        ),
+        expect: &[("Model/Segments.any", "AxisNode HandNode", "unresolved-object")],
+    },
+    Case {
+        name: "one dot too many three includes deep",
+        edit: (
+            "Model/Nodes/ElbowNodes.any",
+            "sRel = .ElbowNode.sRel +",
+            "sRel = ..ElbowNode.sRel +",
+        ),
+        expect: &[(
+            "Model/Nodes/ElbowNodes.any",
+            "..ElbowNode",
+            "unresolved-object",
+        )],
     },
 ];
 
@@ -629,6 +660,15 @@ const CLASSES_AND_MEMBERS: &[Case] = &[
             "    DRAW_NODES;\n    AxisNode HandNode",
         ),
         expect: &[("Model/Segments.any", "DRAW_NODES", "unknown-macro")],
+    },
+    Case {
+        name: "reference class with the wrong case",
+        edit: (
+            "Model/Joints.any",
+            "AnyRefNode &UpperArmNode = ..Segs.UpperArm.ShoulderNode;",
+            "AnyRefnode &UpperArmNode = ..Segs.UpperArm.ShoulderNode;",
+        ),
+        expect: &[("Model/Joints.any", "AnyRefnode", "unknown-class")],
     },
 ];
 
@@ -847,6 +887,15 @@ const CONDITIONALS: &[Case] = &[
             "#include \"<MODEL_DIR>/Muscles.any\"\nAnyVar MuscleCount = 1\n",
         ),
         expect: &[("Model/Model.any", "MuscleCount", "syntax-error")],
+    },
+    Case {
+        name: "missing include in the inactive #else branch is not reported",
+        edit: (
+            "Model/Model.any",
+            "AnyFolder Muscles = {\n",
+            "#include \"NoMuscles.any\"\nAnyFolder Muscles = {\n",
+        ),
+        expect: &[],
     },
 ];
 
