@@ -8,6 +8,7 @@
 //! (`Obligatory initialization of member : AnyVec3 Jii is missing.`, `t : Initialization
 //! denied.`, `Folder assignment expected for this object.`).
 
+use std::collections::HashSet;
 use std::ops::Range;
 
 use tree_sitter::Tree;
@@ -644,6 +645,19 @@ impl Checker<'_> {
     /// Names used in values: every path must resolve.
     fn expressions(&mut self) {
         let mut problems: Vec<(Range<u32>, Severity, &'static str, String)> = Vec::new();
+        // Every name an object of the model has, and every member name of the catalog.
+        let mut known_names: HashSet<&str> = self
+            .model
+            .objects()
+            .iter()
+            .map(|object| object.name.as_str())
+            .collect();
+        for class in self.catalog.classes() {
+            for (_, member) in self.catalog.members(&class.name) {
+                known_names.insert(member.name.as_str());
+                known_names.extend(member.aliases.iter().map(|alias| alias.name.as_str()));
+            }
+        }
         for object in self.model.objects() {
             for site in &object.values {
                 let frame = site.frame;
@@ -685,6 +699,10 @@ impl Checker<'_> {
                                     // or a typo of a declared name. A near miss of a declared
                                     // name is worth a warning; the catalog cannot prove more.
                                     if let Some(problem) = self.enclosing_scope_name(frame, *dots, segments, owner) {
+                                        problems.push(problem);
+                                        return;
+                                    }
+                                    if let Some(problem) = self.misspelled_macro(frame, *dots, segments, owner, &known_names) {
                                         problems.push(problem);
                                         return;
                                     }
@@ -796,6 +814,45 @@ impl Checker<'_> {
             levels += 1;
         }
         None
+    }
+
+    /// A plain name read in an object whose class the catalog knows only in part, that no
+    /// object of the model is called and no class of the catalog has as a member, and that is
+    /// a defined macro's name in another case or with a slip (`deg2rad(30)` for `DEG2RAD`):
+    /// macros are expanded before this, so the macro was meant. (Without such a macro the name
+    /// may still be a built-in member the catalog lacks: measures' `nDim` is one.)
+    fn misspelled_macro(
+        &self,
+        frame: crate::model::FrameId,
+        dots: u32,
+        segments: &[crate::model::Segment],
+        owner: ObjectId,
+        known_names: &HashSet<&str>,
+    ) -> Option<(Range<u32>, Severity, &'static str, String)> {
+        let first = segments.first()?;
+        if dots != 0
+            || self.model.frame(frame).object != owner
+            || known_names.contains(first.name.as_str())
+        {
+            return None;
+        }
+        let names = self.unit.macros.iter().map(|info| info.name.as_str());
+        let macro_name = closest(&first.name, names).filter(|name| name.len() >= 4)?;
+        let case = if macro_name.eq_ignore_ascii_case(&first.name) {
+            " Macro names are case-sensitive."
+        } else {
+            ""
+        };
+        let message = format!(
+            "{} : Unresolved object. Did you mean the macro '{macro_name}'?{case}",
+            first.name
+        );
+        Some((
+            first.range.clone(),
+            Severity::Error,
+            "unresolved-object",
+            message,
+        ))
     }
 
     /// Double initialisation and the evaluated checks (dimensions, evaluation errors).

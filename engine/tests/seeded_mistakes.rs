@@ -470,6 +470,16 @@ const RESOLUTION: &[Case] = &[
             "unresolved-object",
         )],
     },
+    Case {
+        name: "macro called with the wrong case",
+        edit: (MAIN, "DriverVel = {DEG2RAD(30)};", "DriverVel = {deg2rad(30)};"),
+        expect: &[(MAIN, "deg2rad", "unresolved-object")],
+    },
+    Case {
+        name: "macro called with a slip in its name",
+        edit: (MAIN, "DriverVel = {DEG2RAD(45)};", "DriverVel = {DEG2RD(45)};"),
+        expect: &[(MAIN, "DEG2RD", "unresolved-object")],
+    },
 ];
 
 #[test]
