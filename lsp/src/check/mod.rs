@@ -1,12 +1,22 @@
-//! `lsp-check`: checks AnyScript files from a terminal or CI, with the command-line surface of
-//! `DESIGN.md`. Today only `--syntax-only` works: each file is parsed on its own (no includes, no
-//! model), files in parallel, and every ERROR or MISSING node becomes a `syntax-error`
-//! diagnostic.
+//! `lsp-check`: checks AnyScript models from a terminal or CI, with the command-line surface of
+//! `DESIGN.md`.
 //!
-//! This module owns the options and the run; [`files`] finds and reads the files, [`render`]
-//! prints the results. It does not interpret AnyScript itself: that is `engine::syntax`.
+//! By default each model is analysed from its main file by the engine (preprocessor, model,
+//! checks; [`models`]), models in parallel, and the findings of all models are merged and
+//! rendered in one of five formats ([`output`]). Test files (`test_*.any`) are checked per
+//! define combination of their AnyPyTools header ([`header`]). With `--syntax-only` each file is
+//! parsed on its own instead (no includes, no model), and every ERROR or MISSING node becomes a
+//! `syntax-error` diagnostic.
+//!
+//! This module owns the options and the runs; [`files`] and [`models::collect`] find the files,
+//! [`disk`] reads them, [`render`] and [`output`] print the results. It does not interpret
+//! AnyScript itself: that is the engine.
 
+pub mod disk;
 pub mod files;
+pub mod header;
+pub mod models;
+pub mod output;
 pub mod render;
 
 use std::cell::RefCell;
@@ -24,11 +34,22 @@ use rayon::prelude::*;
     name = "lsp-check",
     version,
     about = "Check AnyScript models from a terminal or CI",
-    after_help = "Exit status: 0 no error, 1 errors found, 2 usage or I/O error."
+    after_help = "\
+Test files: a file named test_*.any (any case) is read as an AnyPyTools test. The `//` lines at
+its top are its header, as AnyPyTools reads it: `//define = {...}` (or a list of dicts, or a
+tuple of lists of dicts) gives the define combinations, each checked as its own model;
+`//path = {...}` the path macros (relative to the test file); `//ignore_errors = [...]` drops
+the errors that contain one of the strings; `//expect_errors = [...]` makes each string an error
+that must occur (matched case-insensitively against `ERROR(code) : file(line) : object :
+message`): those errors count as passes, a missing one is an error. -D and -p override the
+header's values of the same name.
+
+Exit status: 0 no error, 1 errors found (or an expected error of a test header missing), 2 usage
+or I/O error."
 )]
 pub struct Args {
-    /// A model main file or any .any file. A directory means every *.main.any under it (with
-    /// --syntax-only: every *.any under it).
+    /// A model main file or any .any file. A directory means every *.main.any under it (any
+    /// case; with --tests also every test_*.any; with --syntax-only every *.any).
     #[arg(required = true, value_name = "PATH")]
     pub paths: Vec<PathBuf>,
 
@@ -36,19 +57,27 @@ pub struct Args {
     #[arg(long)]
     pub syntax_only: bool,
 
+    /// In directories, also check the AnyPyTools test files (test_*.any, any case), each with
+    /// its header's define combinations.
+    #[arg(long)]
+    pub tests: bool,
+
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Human)]
     pub format: Format,
 
-    /// Preprocessor definition, as AnyBodyCon's -def (used by the full checks).
+    /// Preprocessor definition, as AnyBodyCon's -def: `NAME` (defined as 1) or `NAME=VALUE`.
+    /// Repeatable.
     #[arg(short = 'D', long = "define", value_name = "NAME[=V]")]
     pub defines: Vec<String>,
 
-    /// Path macro, as AnyBodyCon's -p (used by the full checks).
+    /// Path macro, as AnyBodyCon's -p, e.g. ANYBODY_PATH_INSTALLDIR=/opt/AnyBody (a relative
+    /// DIR is taken from the current directory). Repeatable.
     #[arg(short = 'p', long = "path", value_name = "NAME=DIR")]
     pub path_macros: Vec<String>,
 
-    /// After a clean load, run this operation, e.g. Main.ArmStudy.InverseDynamics.
+    /// After a clean load, run this operation, e.g. Main.ArmStudy.InverseDynamics (not
+    /// implemented yet).
     #[arg(long, value_name = "OPERATION")]
     pub run: Option<String>,
 
@@ -56,21 +85,21 @@ pub struct Args {
     #[arg(long, value_name = "FILE", requires = "run")]
     pub output: Option<PathBuf>,
 
-    /// Skip files whose first line starts with `//expect_errors` (deliberately invalid test
-    /// files), counting them apart. This is the default.
+    /// With --syntax-only: skip files whose first line starts with `//expect_errors`
+    /// (deliberately invalid test files), counting them apart. This is the default.
     #[arg(long, overrides_with = "include_expect_errors")]
     pub skip_expect_errors: bool,
 
-    /// Check files marked `//expect_errors` like any other.
+    /// With --syntax-only: check files marked `//expect_errors` like any other.
     #[arg(long, overrides_with = "skip_expect_errors")]
     pub include_expect_errors: bool,
 
-    /// A markdown list of files known not to parse (lines "- `relative/path.any` ..."); their
-    /// errors are counted as known instead of reported.
+    /// With --syntax-only: a markdown list of files known not to parse (lines "-
+    /// `relative/path.any` ..."); their errors are counted as known instead of reported.
     #[arg(long, value_name = "FILE")]
     pub known_unparsable: Option<PathBuf>,
 
-    /// Number of threads to parse with (default: one per core).
+    /// Number of threads to check with (default: one per core).
     #[arg(short = 'j', long, value_name = "N")]
     pub jobs: Option<usize>,
 }
@@ -84,6 +113,10 @@ pub enum Format {
     Json,
     /// GitHub Actions workflow commands (`::error file=...::message`).
     Github,
+    /// A SARIF 2.1.0 log.
+    Sarif,
+    /// AnyBody's own lines: `ERROR(code) : file(line) : object : message`.
+    Anybody,
 }
 
 /// How a run ended, which decides the exit status.
@@ -219,20 +252,130 @@ pub fn run(args: &Args) -> Status {
 
 /// Runs `lsp-check` with `args`, writing results to `out` and problems to `err`.
 pub fn run_to(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
-    if !args.syntax_only {
-        let _ = writeln!(
-            err,
-            "lsp-check: full model checks arrive with issue 3; only --syntax-only works now"
-        );
-        return Status::Failure;
-    }
     if args.run.is_some() {
         let _ = writeln!(
             err,
-            "lsp-check: --run needs the full model checks (issue 3), not --syntax-only"
+            "lsp-check: --run is not implemented yet (it needs the engine's studies)"
         );
         return Status::Failure;
     }
+    if args.syntax_only {
+        run_syntax(args, out, err)
+    } else {
+        run_models(args, out, err)
+    }
+}
+
+/// Parses `-D NAME[=V]` into a define; `None` for an empty name.
+pub fn parse_define(text: &str) -> Option<(String, Option<String>)> {
+    let (name, value) = match text.split_once('=') {
+        Some((name, value)) => (name.trim(), Some(value.to_owned())),
+        None => (text.trim(), None),
+    };
+    (!name.is_empty()).then(|| (name.to_owned(), value))
+}
+
+/// Parses `-p NAME=DIR` into a path macro with `DIR` made absolute; `None` without a name or `=`.
+pub fn parse_path_macro(text: &str) -> Option<(String, String)> {
+    let (name, dir) = text.split_once('=')?;
+    let name = name.trim();
+    if name.is_empty() || dir.trim().is_empty() {
+        return None;
+    }
+    let dir = disk::absolute_engine_path(std::path::Path::new(dir.trim())).ok()?;
+    Some((name.to_owned(), dir))
+}
+
+/// The full check: every model from its main file.
+fn run_models(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
+    if args.known_unparsable.is_some() || args.include_expect_errors {
+        let _ = writeln!(
+            err,
+            "lsp-check: warning: --known-unparsable and --include-expect-errors apply to --syntax-only only"
+        );
+    }
+    let mut settings = models::Settings {
+        threads: args.jobs.unwrap_or(0),
+        progress: true,
+        object_names: args.format == Format::Anybody,
+        ..models::Settings::default()
+    };
+    for define in &args.defines {
+        match parse_define(define) {
+            Some(define) => settings.defines.push(define),
+            None => {
+                let _ = writeln!(err, "lsp-check: -D {define}: expected NAME or NAME=VALUE");
+                return Status::Failure;
+            }
+        }
+    }
+    for path in &args.path_macros {
+        match parse_path_macro(path) {
+            Some(path) => settings.paths.push(path),
+            None => {
+                let _ = writeln!(err, "lsp-check: -p {path}: expected NAME=DIR");
+                return Status::Failure;
+            }
+        }
+    }
+
+    let mut mains: Vec<String> = Vec::new();
+    let mut io_failure = false;
+    for path in &args.paths {
+        let before = mains.len();
+        if let Err(error) = models::collect(path, args.tests, &mut mains) {
+            let _ = writeln!(err, "lsp-check: {}: {error}", path.display());
+            io_failure = true;
+        } else if mains.len() == before {
+            let what = if args.tests {
+                "*.main.any or test_*.any"
+            } else {
+                "*.main.any (--tests adds test_*.any)"
+            };
+            let _ = writeln!(
+                err,
+                "lsp-check: warning: {}: no {what} file under it",
+                path.display()
+            );
+        }
+    }
+    if io_failure {
+        return Status::Failure;
+    }
+    let mut seen = std::collections::HashSet::new();
+    mains.retain(|main| seen.insert(main.clone()));
+
+    let provider = disk::DiskFiles::new();
+    let runs = match models::check(&provider, &mains, &settings) {
+        Ok(runs) => runs,
+        Err(error) => {
+            let _ = writeln!(err, "lsp-check: {}: {}", error.path, error.error);
+            return Status::Failure;
+        }
+    };
+    let report = output::Report::from_runs(&runs);
+    let display = disk::PathDisplay::current_dir();
+    let written = match args.format {
+        Format::Human => output::human(out, &report, &display, render::use_color()),
+        Format::Json => output::json(out, &report, &display),
+        Format::Github => {
+            output::github(out, &report, &display).and_then(|()| output::summary_line(err, &report))
+        }
+        Format::Sarif => output::sarif(out, &report, &display),
+        Format::Anybody => output::anybody(out, &report, &display)
+            .and_then(|()| output::summary_line(err, &report)),
+    };
+    if written.is_err() {
+        Status::Failure
+    } else if report.errors > 0 {
+        Status::Errors
+    } else {
+        Status::Clean
+    }
+}
+
+/// `--syntax-only`: every file parsed on its own.
+fn run_syntax(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     if !args.defines.is_empty() || !args.path_macros.is_empty() {
         let _ = writeln!(
             err,
@@ -292,12 +435,16 @@ pub fn run_to(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
         }
     }
 
+    let as_is = disk::PathDisplay::relative_to(None);
     let written = match args.format {
         Format::Human => render::human(out, &reports, &summary, render::use_color()),
         Format::Json => render::json(out, &reports, &summary),
         Format::Github => {
             render::github(out, &reports).and_then(|()| render::summary_line(err, &summary))
         }
+        Format::Sarif => output::sarif(out, &output::Report::from_syntax(&reports), &as_is),
+        Format::Anybody => output::anybody(out, &output::Report::from_syntax(&reports), &as_is)
+            .and_then(|()| render::summary_line(err, &summary)),
     };
     if written.is_err() || io_failure {
         Status::Failure

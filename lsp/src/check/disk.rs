@@ -1,0 +1,179 @@
+//! The disk behind the engine's [`FileProvider`] for `lsp-check`: files are read and decoded with
+//! [`engine::text::decode`], directories listed for the engine's case-insensitive matching, and
+//! both cached, because every model of a run (and every define combination of a test file) reads
+//! the same library files again.
+//!
+//! Also the conversion of command-line paths to the engine's form (absolute, `/` separators,
+//! normalised with [`normalize_path`]) and back to what the output shows.
+
+use std::collections::HashMap;
+use std::io;
+use std::path::Path;
+use std::sync::{Arc, RwLock};
+
+use engine::source::{FileProvider, normalize_path};
+
+/// Files and directory listings read from disk, cached for the life of the provider.
+#[derive(Debug, Default)]
+pub struct DiskFiles {
+    files: RwLock<HashMap<String, Option<Arc<str>>>>,
+    dirs: RwLock<HashMap<String, Option<Vec<String>>>>,
+}
+
+impl DiskFiles {
+    /// A provider with empty caches.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// The path the operating system is given for an engine path (`""` is the current directory).
+fn os_path(path: &str) -> &Path {
+    Path::new(if path.is_empty() { "." } else { path })
+}
+
+impl FileProvider for DiskFiles {
+    fn read(&self, path: &str) -> Option<Arc<str>> {
+        if let Some(cached) = self
+            .files
+            .read()
+            .ok()
+            .and_then(|files| files.get(path).cloned())
+        {
+            return cached;
+        }
+        let text = std::fs::read(os_path(path))
+            .ok()
+            .map(|bytes| Arc::from(engine::text::decode(&bytes)));
+        if let Ok(mut files) = self.files.write() {
+            files.insert(path.to_owned(), text.clone());
+        }
+        text
+    }
+
+    fn list_dir(&self, path: &str) -> Option<Vec<String>> {
+        if let Some(cached) = self
+            .dirs
+            .read()
+            .ok()
+            .and_then(|dirs| dirs.get(path).cloned())
+        {
+            return cached;
+        }
+        let listing = std::fs::read_dir(os_path(path)).ok().map(|entries| {
+            let mut names: Vec<String> = entries
+                .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
+                .collect();
+            names.sort();
+            names
+        });
+        if let Ok(mut dirs) = self.dirs.write() {
+            dirs.insert(path.to_owned(), listing.clone());
+        }
+        listing
+    }
+
+    fn exists(&self, path: &str) -> bool {
+        os_path(path).exists()
+    }
+}
+
+/// The engine's form of a path that exists: canonical (symbolic links resolved), with `/`
+/// separators and no Windows verbatim prefix.
+pub fn engine_path(path: &Path) -> io::Result<String> {
+    let canonical = std::fs::canonicalize(path)?;
+    Ok(engine_form(&canonical))
+}
+
+/// The engine's form of `path` made absolute against the current directory, without requiring
+/// it to exist and without resolving symbolic links (for `-p NAME=DIR`).
+pub fn absolute_engine_path(path: &Path) -> io::Result<String> {
+    let absolute = std::path::absolute(path)?;
+    Ok(engine_form(&absolute))
+}
+
+fn engine_form(path: &Path) -> String {
+    let text = path.to_string_lossy();
+    // `canonicalize` on Windows returns `\\?\C:\...` (or `\\?\UNC\server\...`).
+    let text = text
+        .strip_prefix(r"\\?\UNC\")
+        .map(|rest| format!(r"\\{rest}"))
+        .unwrap_or_else(|| text.strip_prefix(r"\\?\").unwrap_or(&text).to_owned());
+    normalize_path(&text)
+}
+
+/// Shows engine paths as the output prints them: relative to the current directory when the file
+/// lies under it (as the paths of `--syntax-only` are, given relative), else absolute.
+#[derive(Debug, Clone)]
+pub struct PathDisplay {
+    /// The current directory in engine form, with a trailing `/`; `None` if it is unknown.
+    base: Option<String>,
+}
+
+impl PathDisplay {
+    /// Relative to the current directory of the process.
+    pub fn current_dir() -> Self {
+        let base = std::env::current_dir()
+            .ok()
+            .and_then(|dir| engine_path(&dir).ok());
+        Self::relative_to(base.as_deref())
+    }
+
+    /// Relative to `base` (an engine path), or always absolute when `None`.
+    pub fn relative_to(base: Option<&str>) -> Self {
+        PathDisplay {
+            base: base.map(|base| format!("{}/", base.trim_end_matches('/'))),
+        }
+    }
+
+    /// The path as shown: relative to the base when under it.
+    pub fn show<'a>(&self, path: &'a str) -> &'a str {
+        match &self.base {
+            Some(base) => path
+                .strip_prefix(base.as_str())
+                .filter(|rest| !rest.is_empty())
+                .unwrap_or(path),
+            None => path,
+        }
+    }
+
+    /// The base directory (engine form, trailing `/`), if known.
+    pub fn base(&self) -> Option<&str> {
+        self.base.as_deref()
+    }
+}
+
+/// The engine path of `path` joined to the directory of `file` (both engine paths), for header
+/// paths that are relative to the test file.
+pub fn relative_to_file(file: &str, path: &str) -> String {
+    engine::source::join_path(engine::source::parent_dir(file), path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_is_relative_under_the_base_only() {
+        let display = PathDisplay::relative_to(Some("/work/m"));
+        assert_eq!(display.show("/work/m/a/b.any"), "a/b.any");
+        assert_eq!(display.show("/work/mm/b.any"), "/work/mm/b.any");
+        assert_eq!(display.show("<define X>"), "<define X>");
+        assert_eq!(PathDisplay::relative_to(None).show("/a.any"), "/a.any");
+    }
+
+    #[test]
+    fn reads_decode_and_are_cached() {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        let file = dir.path().join("a.any");
+        std::fs::write(&file, b"\xEF\xBB\xBFMain = {};").expect("write");
+        let path = engine_path(&file).expect("exists");
+        let disk = DiskFiles::new();
+        assert_eq!(disk.read(&path).as_deref(), Some("Main = {};"));
+        std::fs::remove_file(&file).expect("remove");
+        assert_eq!(disk.read(&path).as_deref(), Some("Main = {};"));
+        let dir_path = engine_path(dir.path()).expect("exists");
+        assert!(disk.exists(&dir_path));
+        assert_eq!(disk.read(&format!("{dir_path}/missing.any")), None);
+    }
+}

@@ -1,0 +1,191 @@
+//! The real-world gate of the full check: every `*.main.any` of the AnyBody model repository
+//! loads without an error, as it does in AnyBody, except the few main files listed below.
+//!
+//! The corpus is licensed and not part of this repository: set `ANYSCRIPT_CORPUS` to the folder
+//! that holds `AnyBody+ammr`. Without it the test says so and passes. It calls the library
+//! (`anyscript_lsp::check::models`), not the binary; run it with `--release` to be quick.
+//! `ANYBODY_PATH_INSTALLDIR` points at a temporary folder with a link `AMMR` to the repository,
+//! as an AnyBody installation holds its AMMR.
+
+use std::path::PathBuf;
+
+use anyscript_lsp::check::disk::{DiskFiles, engine_path};
+use anyscript_lsp::check::models::{self, Settings};
+use engine::diagnostics::Severity;
+
+/// Main files that do not load cleanly, each with the reason (paths relative to the AMMR).
+const ALLOWED: &[(&str, &str)] = &[
+    (
+        "Application/Beta/UlmRatHindlimbModel/UlmRatHindLimbModel.Main.any",
+        "its DrawSettings assigns members that nothing declares",
+    ),
+    (
+        "Application/Beta/UlmRatHindlimbModel/UlmRatHindLimbModel_Split.Main.any",
+        "its DrawSettings assigns members that nothing declares",
+    ),
+    (
+        "Application/Validation/AalborgMandibleValidation/BaseModel/Mandible.Main.any",
+        "a base model that the trial main files include after defining its inputs",
+    ),
+];
+
+#[cfg(unix)]
+fn link_dir(target: &std::path::Path, link: &std::path::Path) -> std::io::Result<()> {
+    std::os::unix::fs::symlink(target, link)
+}
+
+#[cfg(windows)]
+fn link_dir(target: &std::path::Path, link: &std::path::Path) -> std::io::Result<()> {
+    std::os::windows::fs::symlink_dir(target, link)
+}
+
+#[test]
+fn every_ammr_main_file_loads_without_errors() {
+    let Some(corpus) = std::env::var_os("ANYSCRIPT_CORPUS").map(PathBuf::from) else {
+        println!("ANYSCRIPT_CORPUS is not set: corpus check skipped");
+        return;
+    };
+    let ammr = corpus.join("AnyBody+ammr");
+    assert!(
+        ammr.is_dir(),
+        "ANYSCRIPT_CORPUS={} has no AnyBody+ammr folder",
+        corpus.display()
+    );
+    let install = tempfile::tempdir().expect("temporary directory");
+    link_dir(&ammr, &install.path().join("AMMR")).expect("link AMMR into the install folder");
+
+    let mut mains = Vec::new();
+    models::collect(&ammr, false, &mut mains).expect("the AMMR can be listed");
+    assert!(!mains.is_empty(), "no *.main.any under {}", ammr.display());
+    let settings = Settings {
+        paths: vec![(
+            "ANYBODY_PATH_INSTALLDIR".to_owned(),
+            engine_path(install.path()).expect("the install folder exists"),
+        )],
+        ..Settings::default()
+    };
+    let runs = models::check(&DiskFiles::new(), &mains, &settings)
+        .unwrap_or_else(|error| panic!("cannot read {}: {}", error.path, error.error));
+
+    let root = format!("{}/", engine_path(&ammr).expect("the AMMR exists"));
+    let mut unexpected = Vec::new();
+    let mut allowed_seen = Vec::new();
+    for run in &runs {
+        let relative = run.main.strip_prefix(&root).unwrap_or(&run.main);
+        println!(
+            "{relative}: {} errors, {} warnings, {} files, {:.2} s",
+            run.errors(),
+            run.warnings(),
+            run.files.len(),
+            run.elapsed.as_secs_f64()
+        );
+        if run.errors() == 0 {
+            continue;
+        }
+        if let Some((_, reason)) = ALLOWED.iter().find(|(path, _)| *path == relative) {
+            println!("  allowed: {reason}");
+            allowed_seen.push(relative.to_owned());
+            continue;
+        }
+        let first = run
+            .findings
+            .iter()
+            .find(|finding| finding.severity == Severity::Error)
+            .map(|finding| format!("{}: {}", finding.location.file, finding.message))
+            .unwrap_or_default();
+        unexpected.push(format!(
+            "{relative} ({} errors; first: {first})",
+            run.errors()
+        ));
+    }
+    for (path, _) in ALLOWED {
+        if !allowed_seen.iter().any(|seen| seen == path) {
+            println!("note: {path} is allowed to fail but loads cleanly now (or is gone)");
+        }
+    }
+    println!(
+        "corpus check: {} main files, {} with unexpected errors",
+        runs.len(),
+        unexpected.len()
+    );
+    assert!(
+        unexpected.is_empty(),
+        "main files with errors:\n  {}",
+        unexpected.join("\n  ")
+    );
+}
+
+/// AMMR's own `Tests/` folder, checked as AnyPyTools would load it (every define combination of
+/// every test header): prints one line per test run, `ok` or `FAILED` with its first errors. Many
+/// of these tests also run a study, which `lsp-check` does not, and some expect errors that only
+/// AnyBody's solvers produce; so this is a report, not a gate. Run it with
+/// `cargo test --release -p anyscript-tests --test corpus_check -- --ignored --nocapture`.
+#[test]
+#[ignore = "a report over AMMR's Tests folder (minutes); run with --ignored"]
+fn ammr_tests_folder_report() {
+    let Some(corpus) = std::env::var_os("ANYSCRIPT_CORPUS").map(PathBuf::from) else {
+        println!("ANYSCRIPT_CORPUS is not set: corpus check skipped");
+        return;
+    };
+    let ammr = corpus.join("AnyBody+ammr");
+    let install = tempfile::tempdir().expect("temporary directory");
+    link_dir(&ammr, &install.path().join("AMMR")).expect("link AMMR into the install folder");
+    let mut mains = Vec::new();
+    models::collect(&ammr.join("Tests"), true, &mut mains).expect("Tests can be listed");
+    let settings = Settings {
+        paths: vec![(
+            "ANYBODY_PATH_INSTALLDIR".to_owned(),
+            engine_path(install.path()).expect("the install folder exists"),
+        )],
+        object_names: true,
+        ..Settings::default()
+    };
+    let runs = models::check(&DiskFiles::new(), &mains, &settings)
+        .unwrap_or_else(|error| panic!("cannot read {}: {}", error.path, error.error));
+    let root = format!("{}/", engine_path(&ammr).expect("the AMMR exists"));
+    let mut failed = 0;
+    for run in &runs {
+        let relative = run.main.strip_prefix(&root).unwrap_or(&run.main);
+        let combination = run
+            .combination
+            .map(|(index, count)| format!(" #{}/{count}", index + 1))
+            .unwrap_or_default();
+        let status = if run.errors() == 0 { "ok" } else { "FAILED" };
+        println!(
+            "{status} {relative}{combination} {} ({} errors, {} warnings, {} expected, {} ignored)",
+            run.label,
+            run.errors(),
+            run.warnings(),
+            run.expected,
+            run.ignored
+        );
+        if run.errors() > 0 {
+            failed += 1;
+            for finding in run
+                .findings
+                .iter()
+                .filter(|finding| finding.severity == Severity::Error)
+                .take(3)
+            {
+                let file = finding
+                    .location
+                    .file
+                    .strip_prefix(&root)
+                    .unwrap_or(&finding.location.file);
+                println!("    {file}: [{}] {}", finding.code, finding.message);
+            }
+        }
+        for finding in run
+            .findings
+            .iter()
+            .filter(|f| f.code == models::TEST_HEADER)
+        {
+            println!("    header: {}", finding.message);
+        }
+    }
+    println!(
+        "AMMR Tests: {} test runs, {} passed, {failed} failed",
+        runs.len(),
+        runs.len() - failed
+    );
+}
