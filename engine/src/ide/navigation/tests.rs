@@ -25,6 +25,7 @@ Main = {
       AnyRefNode &Hand = .Segs.ForeArm.Hand.Node;
     };
     Segs.UpperArm.ElbowNode = { AnyVar Extra = 1; };
+    Segs.UpperArm.Scale = 2;
   };
 };
 //- /Parameters.any
@@ -36,6 +37,7 @@ Main = {
 AnyFolder Segs = {
   AnySeg UpperArm = {
     Mass = MASS; Jii = {0.01, 0.01, 0.01};
+    AnyVar Scale ??= 1;
     AnyRefNode ShoulderNode = { sRel = {-0.2, 0, 0}; };
     AnyRefNode ElbowNode = { sRel = {0.2, 0, 0}; };
   };
@@ -77,6 +79,8 @@ fn definition_follows_references_and_declaration_stops_at_them() {
         // A macro use leads to its `#define`, a class template instance to the template.
         goto(&analysis, "/Model/Segs.any", "MASS", 1, true),
         goto(&analysis, "/Model/Segs.any", "Marker", 2, true),
+        // An assignment out of place leads to the declaration of what it assigns.
+        goto(&analysis, "/main.any", "Scale = 2", 1, true),
         // A member the model assigns has no declaration of its own: its first assignment.
         goto(&analysis, "/Model/Segs.any", "Jii", 1, true),
     ];
