@@ -13,6 +13,7 @@ pub mod diagnostics;
 pub mod eval;
 pub mod format;
 pub mod ide;
+pub mod mech;
 pub mod model;
 pub mod preprocess;
 pub mod source;

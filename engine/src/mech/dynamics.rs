@@ -1,0 +1,212 @@
+//! Inverse dynamics (semantics §2.6): the Newton–Euler equations of every segment, written in
+//! the velocity coordinates (force, and moment about the segment's origin, both global), as
+//! `R λ + M a = −Q`, where `Q` holds gravity, the applied loads and the inertia forces
+//! (`−m a_c` at the centre of mass and `−(J α + ω × J ω)`), `R`'s columns are the gradients of
+//! the constraints whose reactions are active (and of `AnyReacForce` measures), and `M`'s
+//! columns the generalized forces of the muscles at full strength (`−strength · ∇L` for a
+//! via-point muscle, which pulls its points together).
+//!
+//! Sign conventions (**U** in the reference, chosen here): a reaction `λ` is the force the
+//! constraint applies on the system in the direction of increasing constraint value, so a
+//! driver's reaction on a joint angle is the motor torque about the joint axis (positive
+//! counter-clockwise), and a joint's position reactions are the force the first frame
+//! applies to the second, in the first frame's axes.
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use super::diff::Scalar;
+use super::kin::{self, State};
+use super::system::{Body, Load, MechSystem, Path, Quantity};
+
+/// The reaction unknowns: which constraint (or `AnyReacForce`) and which component.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Slot {
+    /// Component of constraint `index` of [`MechSystem::constraints`].
+    Constraint(usize, usize),
+    /// Component of `AnyReacForce` `index`.
+    ReactionForce(usize, usize),
+}
+
+/// The equilibrium equations of one time step.
+pub(crate) struct Equations {
+    /// `−Q`: what the unknowns must balance.
+    pub rhs: DVector<f64>,
+    /// One column per active reaction.
+    pub reactions: DMatrix<f64>,
+    /// What each reaction column is.
+    pub slots: Vec<Slot>,
+    /// One column per muscle, at full strength.
+    pub muscles: DMatrix<f64>,
+}
+
+/// The muscles' lengths and their rates at the current state.
+pub(crate) fn muscle_lengths(system: &MechSystem, state: &State) -> Result<Vec<Scalar>, String> {
+    system
+        .muscles
+        .iter()
+        .map(|muscle| match &muscle.path {
+            Path::ViaPoints(points) => kin::path_length(system, state, points)
+                .map_err(|e| format!("{} : {e}", muscle.name)),
+            Path::Measure { measure, .. } => kin::measure(system, state, measure)
+                .map_err(|e| format!("{} : {e}", muscle.name))
+                .map(|mut c| c.remove(0).s),
+        })
+        .collect()
+}
+
+/// Evaluates a quantity at `t`.
+pub(crate) type TimeEval<'e> = dyn FnMut(&Quantity, f64) -> Result<Vec<f64>, String> + 'e;
+
+/// Assembles the equations at the current state (positions, velocities and accelerations
+/// solved).
+pub(crate) fn equations(
+    system: &MechSystem,
+    state: &State,
+    t: f64,
+    value: &mut TimeEval<'_>,
+) -> Result<Equations, String> {
+    let n = system.dof();
+    let mut q = DVector::zeros(n);
+    // Gravity and inertia.
+    for (b, segment) in system.segments.iter().enumerate() {
+        let rot = &state.rot[b];
+        let arm = rot * segment.s_com;
+        let omega = &state.omega[b];
+        let alpha = &state.alpha[b];
+        let a_com = state.acc[b] + alpha.cross(&arm) + omega.cross(&omega.cross(&arm));
+        let inertia = rot * segment.inertia * rot.transpose();
+        let force = segment.mass * (system.settings.gravity - a_com);
+        let moment = arm.cross(&force) - (inertia * alpha + omega.cross(&(inertia * omega)));
+        add_wrench(&mut q, b, &force, &moment);
+    }
+    // Applied loads.
+    for force in &system.forces {
+        match &force.load {
+            Load::Force {
+                frame,
+                global,
+                local,
+            } => {
+                let Body::Segment(b) = system.frames[*frame].body else {
+                    continue;
+                };
+                let f = vec3(value(global, t)?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                let point = kin::frame_point(system, state, *frame).v;
+                let moment = (point - state.r[b]).cross(&f);
+                add_wrench(&mut q, b, &f, &moment);
+            }
+            Load::Moment {
+                frame,
+                global,
+                local,
+            } => {
+                let Body::Segment(b) = system.frames[*frame].body else {
+                    continue;
+                };
+                let m = vec3(value(global, t)?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                add_wrench(&mut q, b, &Vector3::zeros(), &m);
+            }
+            Load::Generalized {
+                measure,
+                value: amount,
+            } => {
+                let components = kin::measure(system, state, measure)
+                    .map_err(|e| format!("{} : {e}", force.name))?;
+                let amount = value(amount, t)?;
+                for (component, f) in components.iter().zip(amount) {
+                    q.axpy(f, &component.s.g, 1.0);
+                }
+            }
+        }
+    }
+    // Reaction columns.
+    let mut columns = Vec::new();
+    let mut slots = Vec::new();
+    for (index, constraint) in system.constraints.iter().enumerate() {
+        if !constraint.reactions.iter().any(|&on| on) {
+            continue;
+        }
+        let equations = kin::constraint_equations(system, state, constraint, t)
+            .map_err(|e| format!("{} : {e}", constraint.name))?;
+        for (k, (component, _)) in equations.into_iter().enumerate() {
+            if constraint.reactions.get(k).copied().unwrap_or(false) {
+                columns.push(component.s.g);
+                slots.push(Slot::Constraint(index, k));
+            }
+        }
+    }
+    for (index, force) in system.reaction_forces.iter().enumerate() {
+        let components = kin::measure(system, state, &force.measure)
+            .map_err(|e| format!("{} : {e}", force.name))?;
+        for (k, component) in components.into_iter().enumerate() {
+            if force.active.get(k).copied().unwrap_or(false) {
+                columns.push(component.s.g);
+                slots.push(Slot::ReactionForce(index, k));
+            }
+        }
+    }
+    let reactions = if columns.is_empty() {
+        DMatrix::zeros(n, 0)
+    } else {
+        DMatrix::from_columns(&columns)
+    };
+    // Muscle columns.
+    let lengths = muscle_lengths(system, state)?;
+    let mut muscle_columns = Vec::new();
+    for (muscle, length) in system.muscles.iter().zip(&lengths) {
+        let direction = match &muscle.path {
+            Path::ViaPoints(_) => -1.0,
+            Path::Measure { sign, .. } => *sign,
+        };
+        muscle_columns.push(&length.g * (direction * muscle.strength));
+    }
+    let muscles = if muscle_columns.is_empty() {
+        DMatrix::zeros(n, 0)
+    } else {
+        DMatrix::from_columns(&muscle_columns)
+    };
+    Ok(Equations {
+        rhs: -q,
+        reactions,
+        slots,
+        muscles,
+    })
+}
+
+fn add_wrench(q: &mut DVector<f64>, b: usize, force: &Vector3<f64>, moment: &Vector3<f64>) {
+    let mut f = q.fixed_rows_mut::<3>(6 * b);
+    f += force;
+    let mut m = q.fixed_rows_mut::<3>(6 * b + 3);
+    m += moment;
+}
+
+fn vec3(values: Vec<f64>) -> Result<Vector3<f64>, String> {
+    match values.as_slice() {
+        [x, y, z] => Ok(Vector3::new(*x, *y, *z)),
+        _ => Err(format!("expected 3 values, got {}", values.len())),
+    }
+}
+
+/// Solves `R λ = rhs` for the reactions alone: exactly when square and regular, else the
+/// least-squares solution of least norm (**I** for statically indeterminate systems, where
+/// AnyBody's choice is not documented). Returns the reactions and the residual norm.
+pub(crate) fn solve_reactions(reactions: &DMatrix<f64>, rhs: &DVector<f64>) -> (DVector<f64>, f64) {
+    if reactions.ncols() == 0 {
+        return (DVector::zeros(0), rhs.norm());
+    }
+    if reactions.is_square()
+        && let Some(x) = reactions.clone().lu().solve(rhs)
+    {
+        let residual = (reactions * &x - rhs).norm();
+        return (x, residual);
+    }
+    let svd = reactions.clone().svd(true, true);
+    let largest = svd.singular_values.max();
+    let x = svd
+        .solve(rhs, largest * 1e-12)
+        .unwrap_or_else(|_| DVector::zeros(reactions.ncols()));
+    let residual = (reactions * &x - rhs).norm();
+    (x, residual)
+}

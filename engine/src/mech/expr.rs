@@ -1,0 +1,177 @@
+//! Values of expressions of the time `t` (`F = {0, -100*cos(2*pi*t), 0};`), evaluated at each
+//! time step. What does not depend on `t` is left to [`crate::eval::Evaluator`]; this covers
+//! the arithmetic, indexing and the elementary functions that time-varying loads use. Anything
+//! else is `Unknown`, and the run reports it.
+
+use crate::catalog::Catalog;
+use crate::eval::{Evaluator, Value};
+use crate::model::ast::{BinaryOp, UnaryOp};
+use crate::model::{Expr, ExprKind, FrameId, Model, Resolution};
+
+use super::system::mentions_time;
+
+/// Evaluates `expr`, read in `frame`, at time `t`.
+pub(crate) fn eval_at(
+    model: &Model,
+    catalog: &Catalog,
+    evaluator: &mut Evaluator<'_>,
+    expr: &Expr,
+    frame: FrameId,
+    t: f64,
+) -> Value {
+    eval(model, catalog, evaluator, expr, frame, t, 0)
+}
+
+fn eval(
+    model: &Model,
+    catalog: &Catalog,
+    evaluator: &mut Evaluator<'_>,
+    expr: &Expr,
+    frame: FrameId,
+    t: f64,
+    depth: usize,
+) -> Value {
+    if depth > 64 {
+        return Value::Unknown;
+    }
+    if !mentions_time(model, catalog, expr, frame) {
+        return evaluator.eval(expr, frame);
+    }
+    let mut sub = |e: &Expr| eval(model, catalog, evaluator, e, frame, t, depth + 1);
+    match &expr.kind {
+        ExprKind::Path { dots, segments } => {
+            if *dots == 0 && segments.len() == 1 && segments[0].name == "t" {
+                return Value::Number(t);
+            }
+            match model.resolve(frame, *dots, segments, catalog) {
+                Resolution::Object(id) => match Evaluator::winning_site(model, id) {
+                    Some(site) => eval(
+                        model,
+                        catalog,
+                        evaluator,
+                        &site.expr,
+                        site.frame,
+                        t,
+                        depth + 1,
+                    ),
+                    None => Value::Unknown,
+                },
+                Resolution::Member { name, .. } | Resolution::Global(name) if name == "t" => {
+                    Value::Number(t)
+                }
+                _ => Value::Unknown,
+            }
+        }
+        ExprKind::Array(items) => Value::Array(items.iter().map(&mut sub).collect()),
+        ExprKind::Unary(op, inner) => {
+            let value = sub(inner);
+            match op {
+                UnaryOp::Plus => value,
+                UnaryOp::Neg => map(&value, &|x| -x),
+                UnaryOp::Not => map(&value, &|x| f64::from(u8::from(x == 0.0))),
+            }
+        }
+        ExprKind::Binary(op, a, b) => {
+            let (a, b) = (sub(a), sub(b));
+            match op {
+                BinaryOp::Add => zip(&a, &b, &|x, y| x + y),
+                BinaryOp::Sub => zip(&a, &b, &|x, y| x - y),
+                BinaryOp::Mul => multiply(&a, &b),
+                BinaryOp::Div => zip(&a, &b, &|x, y| x / y),
+                BinaryOp::Pow => zip(&a, &b, &f64::powf),
+                _ => Value::Unknown,
+            }
+        }
+        ExprKind::Index(object, index) => {
+            let value = sub(object);
+            match (value, sub(index)) {
+                (Value::Array(items), Value::Number(i)) if i >= 0.0 && i.fract() == 0.0 => {
+                    items.get(i as usize).cloned().unwrap_or(Value::Unknown)
+                }
+                _ => Value::Unknown,
+            }
+        }
+        ExprKind::Call(callee, args) => {
+            let ExprKind::Path { dots: 0, segments } = &callee.kind else {
+                return Value::Unknown;
+            };
+            if segments.len() != 1 {
+                return Value::Unknown;
+            }
+            let values: Vec<Value> = args.iter().map(&mut sub).collect();
+            let f: fn(f64) -> f64 = match segments[0].name.as_str() {
+                "sin" => f64::sin,
+                "cos" => f64::cos,
+                "tan" => f64::tan,
+                "asin" => f64::asin,
+                "acos" => f64::acos,
+                "atan" => f64::atan,
+                "exp" => f64::exp,
+                "log" => f64::ln,
+                "sqrt" => f64::sqrt,
+                "abs" => f64::abs,
+                "pow" if values.len() == 2 => return zip(&values[0], &values[1], &f64::powf),
+                "atan2" if values.len() == 2 => return zip(&values[0], &values[1], &f64::atan2),
+                _ => return Value::Unknown,
+            };
+            match values.as_slice() {
+                [value] => map(value, &f),
+                _ => Value::Unknown,
+            }
+        }
+        _ => Value::Unknown,
+    }
+}
+
+fn map(value: &Value, f: &dyn Fn(f64) -> f64) -> Value {
+    match value {
+        Value::Number(x) => Value::Number(f(*x)),
+        Value::Array(items) => Value::Array(items.iter().map(|item| map(item, f)).collect()),
+        _ => Value::Unknown,
+    }
+}
+
+fn zip(a: &Value, b: &Value, f: &dyn Fn(f64, f64) -> f64) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => Value::Number(f(*x, *y)),
+        (Value::Array(items), Value::Number(_)) => {
+            Value::Array(items.iter().map(|item| zip(item, b, f)).collect())
+        }
+        (Value::Number(_), Value::Array(items)) => {
+            Value::Array(items.iter().map(|item| zip(a, item, f)).collect())
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            Value::Array(x.iter().zip(y).map(|(p, q)| zip(p, q, f)).collect())
+        }
+        _ => Value::Unknown,
+    }
+}
+
+/// `*` for numbers and vectors (element-wise), and a matrix times a vector.
+fn multiply(a: &Value, b: &Value) -> Value {
+    match (a.shape().as_deref(), b.shape().as_deref()) {
+        (Some([_, k]), Some([k2])) if k == k2 => {
+            let (Value::Array(rows), Value::Array(v)) = (a, b) else {
+                return Value::Unknown;
+            };
+            Value::Array(
+                rows.iter()
+                    .map(|row| match row {
+                        Value::Array(cells) => {
+                            let mut sum = 0.0;
+                            for (cell, x) in cells.iter().zip(v) {
+                                match (cell, x) {
+                                    (Value::Number(p), Value::Number(q)) => sum += p * q,
+                                    _ => return Value::Unknown,
+                                }
+                            }
+                            Value::Number(sum)
+                        }
+                        _ => Value::Unknown,
+                    })
+                    .collect(),
+            )
+        }
+        _ => zip(a, b, &|x, y| x * y),
+    }
+}

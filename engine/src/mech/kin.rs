@@ -1,0 +1,486 @@
+//! Kinematics: the constraint equations Φ(q, t) = 0 of joints, drivers and `AnyKinEq`, solved
+//! for the positions by a damped Newton method, then the velocities from `G v = ḋ(t)` and
+//! the accelerations from `G a = d̈(t) − γ`, where `G` is the constraint Jacobian, `d` the
+//! drivers' prescribed values and `γ` the convective terms (semantics §2.5).
+//!
+//! Positions are the segments' origins and rotation matrices; a Newton step moves an origin
+//! by `Δr` and turns the axes by the rotation vector `Δθ` (`R ← exp(Δθ×) R`), so orientation
+//! needs no normalisation constraint and the model counts 6 coordinates per segment, as
+//! AnyBody reports them. Every derivative is analytic ([`super::diff`]).
+//!
+//! Joint equations, with `a` the first frame (the joint's reference frame), `b` the second,
+//! `d = p_b − p_a` and `x_a, y_a, z_a` the first frame's axes (**I**: the reference fixes
+//! the counts, not the equations; these are the textbook ones):
+//! * position: `d · x_a`, `d · y_a`, `d · z_a` (so reaction forces come out in the first
+//!   frame, as AnyBody reports `Constraints.Reaction.Fout[0..2]`);
+//! * revolute about `k` (with `i, j, k` cyclic): `i_a · k_b`, `j_a · k_b`; its coordinate is
+//!   `atan2(j_a · i_b, i_a · i_b)`, the rotation of the second frame about `k`, positive
+//!   counter-clockwise (semantics §1.3);
+//! * prismatic along `k`: `d · i_a`, `d · j_a` and the three `y_a·z_b`, `z_a·x_b`, `x_a·y_b`;
+//!   coordinate `d · k_a`;
+//! * cylindrical along `k`: `d · i_a`, `d · j_a`, `i_a · k_b`, `j_a · k_b`; coordinates
+//!   `d · k_a` then the angle (**I**: the order);
+//! * universal: position and `axis1_a · axis2_b`; spherical: position; std: position and
+//!   the three orientation equations of the prismatic joint.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
+
+use super::diff::{Scalar, Vec3};
+use super::system::{Body, Constraint, JointGeometry, JointKind, LinearRef, Measure, MechSystem};
+
+/// The positions, velocities and accelerations of every segment.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// Origins.
+    pub r: Vec<Vector3<f64>>,
+    /// Axes (columns), orthonormal.
+    pub rot: Vec<Matrix3<f64>>,
+    /// Velocities of the origins.
+    pub vel: Vec<Vector3<f64>>,
+    /// Angular velocities (global).
+    pub omega: Vec<Vector3<f64>>,
+    /// Accelerations of the origins.
+    pub acc: Vec<Vector3<f64>>,
+    /// Angular accelerations (global).
+    pub alpha: Vec<Vector3<f64>>,
+}
+
+impl State {
+    /// The load-time state: `r0`, `Axes0`, at rest.
+    pub fn initial(system: &MechSystem) -> State {
+        let n = system.segments.len();
+        State {
+            r: system.segments.iter().map(|s| s.r0).collect(),
+            rot: system.segments.iter().map(|s| s.axes0).collect(),
+            vel: vec![Vector3::zeros(); n],
+            omega: vec![Vector3::zeros(); n],
+            acc: vec![Vector3::zeros(); n],
+            alpha: vec![Vector3::zeros(); n],
+        }
+    }
+
+    fn set_velocities(&mut self, v: &DVector<f64>) {
+        for b in 0..self.r.len() {
+            self.vel[b] = v.fixed_rows::<3>(6 * b).into_owned();
+            self.omega[b] = v.fixed_rows::<3>(6 * b + 3).into_owned();
+        }
+    }
+
+    fn set_accelerations(&mut self, a: &DVector<f64>) {
+        for b in 0..self.r.len() {
+            self.acc[b] = a.fixed_rows::<3>(6 * b).into_owned();
+            self.alpha[b] = a.fixed_rows::<3>(6 * b + 3).into_owned();
+        }
+    }
+
+    fn step(&mut self, delta: &DVector<f64>, factor: f64) {
+        for b in 0..self.r.len() {
+            self.r[b] += delta.fixed_rows::<3>(6 * b) * factor;
+            let turn = Rotation3::new(delta.fixed_rows::<3>(6 * b + 3) * factor);
+            self.rot[b] = turn.into_inner() * self.rot[b];
+        }
+    }
+
+    fn rest(&mut self) {
+        for w in self.vel.iter_mut().chain(self.omega.iter_mut()) {
+            *w = Vector3::zeros();
+        }
+    }
+}
+
+/// A component of a measure or constraint, with whether it is an angle (compared modulo 2π
+/// with its prescribed value).
+#[derive(Debug, Clone)]
+pub(crate) struct Component {
+    pub s: Scalar,
+    pub angle: bool,
+}
+
+fn plain(s: Scalar) -> Component {
+    Component { s, angle: false }
+}
+
+/// The origin of a frame.
+pub(crate) fn frame_point(system: &MechSystem, state: &State, frame: usize) -> Vec3 {
+    let n = system.dof();
+    let f = &system.frames[frame];
+    match f.body {
+        Body::Ground => Vec3::constant(f.s, n),
+        Body::Segment(b) => Vec3::body_point(
+            b,
+            n,
+            (&state.r[b], &state.rot[b], &state.vel[b], &state.omega[b]),
+            &f.s,
+        ),
+    }
+}
+
+/// Axis `axis` (0, 1, 2) of a frame, global.
+pub(crate) fn frame_axis(system: &MechSystem, state: &State, frame: usize, axis: usize) -> Vec3 {
+    let n = system.dof();
+    let f = &system.frames[frame];
+    let local = f.axes.column(axis).into_owned();
+    match f.body {
+        Body::Ground => Vec3::constant(local, n),
+        Body::Segment(b) => Vec3::body_vector(b, n, &state.rot[b], &state.omega[b], &local),
+    }
+}
+
+/// The global axes of a frame, as a matrix (columns).
+pub fn frame_axes(system: &MechSystem, state: &State, frame: usize) -> Matrix3<f64> {
+    let f = &system.frames[frame];
+    match f.body {
+        Body::Ground => f.axes,
+        Body::Segment(b) => state.rot[b] * f.axes,
+    }
+}
+
+struct JointFrames {
+    d: Vec3,
+    a: [Vec3; 3],
+    b: [Vec3; 3],
+}
+
+fn joint_frames(system: &MechSystem, state: &State, geometry: &JointGeometry) -> JointFrames {
+    let [fa, fb] = geometry.frames;
+    let pa = frame_point(system, state, fa);
+    let pb = frame_point(system, state, fb);
+    let axes = |f| std::array::from_fn(|i| frame_axis(system, state, f, i));
+    JointFrames {
+        d: pb.sub(&pa),
+        a: axes(fa),
+        b: axes(fb),
+    }
+}
+
+/// The other two axes of `k`, cyclic: `(i, j)` with `i × j = k`.
+fn cyclic(k: usize) -> (usize, usize) {
+    ((k + 1) % 3, (k + 2) % 3)
+}
+
+/// The constraint equations of a joint.
+pub(crate) fn joint_constraints(
+    system: &MechSystem,
+    state: &State,
+    geometry: &JointGeometry,
+) -> Vec<Component> {
+    let f = joint_frames(system, state, geometry);
+    let position = |axes: &[usize]| -> Vec<Component> {
+        axes.iter().map(|&i| plain(f.d.dot(&f.a[i]))).collect()
+    };
+    let fixed_orientation = || -> Vec<Component> {
+        vec![
+            plain(f.a[1].dot(&f.b[2])),
+            plain(f.a[2].dot(&f.b[0])),
+            plain(f.a[0].dot(&f.b[1])),
+        ]
+    };
+    match geometry.kind {
+        JointKind::Revolute { axis } => {
+            let (i, j) = cyclic(axis);
+            let mut out = position(&[0, 1, 2]);
+            out.push(plain(f.a[i].dot(&f.b[axis])));
+            out.push(plain(f.a[j].dot(&f.b[axis])));
+            out
+        }
+        JointKind::Prismatic { axis } => {
+            let (i, j) = cyclic(axis);
+            let mut out = position(&[i, j]);
+            out.extend(fixed_orientation());
+            out
+        }
+        JointKind::Cylindrical { axis } => {
+            let (i, j) = cyclic(axis);
+            let mut out = position(&[i, j]);
+            out.push(plain(f.a[i].dot(&f.b[axis])));
+            out.push(plain(f.a[j].dot(&f.b[axis])));
+            out
+        }
+        JointKind::Spherical => position(&[0, 1, 2]),
+        JointKind::Universal { axis1, axis2 } => {
+            let mut out = position(&[0, 1, 2]);
+            out.push(plain(f.a[axis1].dot(&f.b[axis2])));
+            out
+        }
+        JointKind::Std => {
+            let mut out = position(&[0, 1, 2]);
+            out.extend(fixed_orientation());
+            out
+        }
+    }
+}
+
+/// The coordinates of a joint, as a measure.
+pub(crate) fn joint_coordinates(
+    system: &MechSystem,
+    state: &State,
+    geometry: &JointGeometry,
+) -> Result<Vec<Component>, String> {
+    let f = joint_frames(system, state, geometry);
+    let angle = |k: usize| {
+        let (i, j) = cyclic(k);
+        Component {
+            s: Scalar::atan2(&f.a[j].dot(&f.b[i]), &f.a[i].dot(&f.b[i])),
+            angle: true,
+        }
+    };
+    match geometry.kind {
+        JointKind::Revolute { axis } => Ok(vec![angle(axis)]),
+        JointKind::Prismatic { axis } => Ok(vec![plain(f.d.dot(&f.a[axis]))]),
+        JointKind::Cylindrical { axis } => Ok(vec![plain(f.d.dot(&f.a[axis])), angle(axis)]),
+        JointKind::Std => Ok(Vec::new()),
+        JointKind::Spherical | JointKind::Universal { .. } => Err(
+            "the coordinates of spherical and universal joints are not supported as a measure yet"
+                .to_owned(),
+        ),
+    }
+}
+
+/// The components of a measure.
+pub(crate) fn measure(
+    system: &MechSystem,
+    state: &State,
+    measure: &Measure,
+) -> Result<Vec<Component>, String> {
+    match measure {
+        Measure::Joint(geometry) => joint_coordinates(system, state, geometry),
+        Measure::Linear {
+            from,
+            to,
+            reference,
+        } => {
+            let n = system.dof();
+            let target = frame_point(system, state, *to);
+            let d = match from {
+                Some(from) => target.sub(&frame_point(system, state, *from)),
+                None => target,
+            };
+            let frames: Vec<usize> = from.iter().copied().chain([*to]).collect();
+            Ok((0..3)
+                .map(|i| {
+                    let axis = match reference {
+                        LinearRef::Global => {
+                            let mut e = Vector3::zeros();
+                            e[i] = 1.0;
+                            Vec3::constant(e, n)
+                        }
+                        LinearRef::Frame(k) => {
+                            frame_axis(system, state, frames[(*k).min(frames.len() - 1)], i)
+                        }
+                    };
+                    plain(d.dot(&axis))
+                })
+                .collect())
+        }
+        Measure::Org { parts, select } => {
+            let mut all = Vec::new();
+            for part in parts {
+                all.extend(self::measure(system, state, part)?);
+            }
+            Ok(match select {
+                Some(select) => select.iter().map(|&i| all[i].clone()).collect(),
+                None => all,
+            })
+        }
+    }
+}
+
+/// The length of a path through the origins of `points`.
+pub(crate) fn path_length(
+    system: &MechSystem,
+    state: &State,
+    points: &[usize],
+) -> Result<Scalar, String> {
+    let mut total = Scalar::constant(0.0, system.dof());
+    for pair in points.windows(2) {
+        let a = frame_point(system, state, pair[0]);
+        let b = frame_point(system, state, pair[1]);
+        let piece = b
+            .sub(&a)
+            .norm()
+            .ok_or_else(|| "two consecutive points of the path coincide".to_owned())?;
+        total = total.add(&piece);
+    }
+    Ok(total)
+}
+
+/// One constraint equation: its component and the prescribed position, velocity and
+/// acceleration.
+pub(crate) type Equation = (Component, (f64, f64, f64));
+
+/// The equations of one constraint object: its components and, per component, the
+/// prescribed position, velocity and acceleration at `t`.
+pub(crate) fn constraint_equations(
+    system: &MechSystem,
+    state: &State,
+    constraint: &Constraint,
+    t: f64,
+) -> Result<Vec<Equation>, String> {
+    let components = match (&constraint.joint, &constraint.measure) {
+        (Some(joint), _) => joint_constraints(system, state, joint),
+        (None, Some(m)) => measure(system, state, m)?,
+        (None, None) => Vec::new(),
+    };
+    Ok(components
+        .into_iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let target = if constraint.joint.is_some() {
+                (0.0, 0.0, 0.0)
+            } else {
+                constraint.motion.at(i, t)
+            };
+            (c, target)
+        })
+        .collect())
+}
+
+/// The stacked constraint equations.
+pub(crate) struct Rows {
+    /// Φ.
+    pub phi: DVector<f64>,
+    /// G = ∂Φ/∂q (rows × 6·segments).
+    pub jac: DMatrix<f64>,
+    /// Right-hand side of the velocity equations.
+    pub vel_rhs: DVector<f64>,
+    /// Right-hand side of the acceleration equations.
+    pub acc_rhs: DVector<f64>,
+}
+
+/// Wraps an angle difference to (−π, π].
+fn wrap(angle: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let wrapped = angle - two_pi * (angle / two_pi).round();
+    if wrapped <= -std::f64::consts::PI {
+        wrapped + two_pi
+    } else {
+        wrapped
+    }
+}
+
+pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, String> {
+    let m = system.constraint_count();
+    let n = system.dof();
+    let mut out = Rows {
+        phi: DVector::zeros(m),
+        jac: DMatrix::zeros(m, n),
+        vel_rhs: DVector::zeros(m),
+        acc_rhs: DVector::zeros(m),
+    };
+    let mut row = 0;
+    for constraint in &system.constraints {
+        let equations = constraint_equations(system, state, constraint, t)
+            .map_err(|e| format!("{} : {e}", constraint.name))?;
+        for (component, (p, v, a)) in equations {
+            let error = component.s.v - p;
+            out.phi[row] = if component.angle { wrap(error) } else { error };
+            out.jac.row_mut(row).copy_from(&component.s.g.transpose());
+            out.vel_rhs[row] = v;
+            out.acc_rhs[row] = a - component.s.c;
+            row += 1;
+        }
+    }
+    Ok(out)
+}
+
+/// Why the kinematics failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum KinError {
+    /// The Newton step had to be damped below the smallest relaxation.
+    Relaxation,
+    /// The iterations ran out with this error left.
+    Iterations(f64),
+    /// The Jacobian is singular: only `rank` of the equations are independent.
+    Singular {
+        /// The rank of the Jacobian.
+        rank: usize,
+    },
+    /// A measure could not be evaluated.
+    Measure(String),
+}
+
+/// Converged when no equation is off by more than this (m or rad).
+const CONVERGED: f64 = 1e-12;
+/// The smallest Newton relaxation tried before giving up.
+const MIN_RELAXATION: f64 = 1.0 / 1024.0;
+
+fn rank(jac: &DMatrix<f64>) -> usize {
+    let svd = jac.clone().svd(false, false);
+    let largest = svd.singular_values.max();
+    svd.singular_values
+        .iter()
+        .filter(|&&s| s > largest * 1e-10)
+        .count()
+}
+
+/// Solves the positions at time `t` from the current state (a square system is assumed:
+/// as many equations as coordinates); returns the number of iterations.
+pub fn solve_positions(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    tolerance: f64,
+    max_iteration: usize,
+) -> Result<usize, KinError> {
+    state.rest();
+    let mut current = rows(system, state, t).map_err(KinError::Measure)?;
+    for iteration in 0..max_iteration {
+        let error = current.phi.amax();
+        if error < CONVERGED {
+            return Ok(iteration);
+        }
+        let Some(delta) = current.jac.clone().lu().solve(&(-&current.phi)) else {
+            return Err(KinError::Singular {
+                rank: rank(&current.jac),
+            });
+        };
+        let merit = current.phi.norm();
+        let mut factor = 1.0;
+        loop {
+            let mut trial = state.clone();
+            trial.step(&delta, factor);
+            let next = rows(system, &trial, t).map_err(KinError::Measure)?;
+            let next_merit = next.phi.norm();
+            if next_merit <= (1.0 - 1e-4 * factor) * merit || next.phi.amax() < CONVERGED {
+                *state = trial;
+                current = next;
+                break;
+            }
+            factor /= 2.0;
+            if factor < MIN_RELAXATION {
+                // Round-off floor: the error cannot shrink any further but is acceptable.
+                if error <= tolerance && delta.amax() < 1e-10 {
+                    return Ok(iteration);
+                }
+                return Err(KinError::Relaxation);
+            }
+        }
+    }
+    let error = current.phi.amax();
+    if error <= tolerance {
+        Ok(max_iteration)
+    } else {
+        Err(KinError::Iterations(error))
+    }
+}
+
+/// Solves velocities and accelerations at the current positions.
+pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
+    state.rest();
+    let at_rest = rows(system, state, t).map_err(KinError::Measure)?;
+    let lu = at_rest.jac.clone().lu();
+    let Some(v) = lu.solve(&at_rest.vel_rhs) else {
+        return Err(KinError::Singular {
+            rank: rank(&at_rest.jac),
+        });
+    };
+    state.set_velocities(&v);
+    let moving = rows(system, state, t).map_err(KinError::Measure)?;
+    let Some(a) = lu.solve(&moving.acc_rhs) else {
+        return Err(KinError::Singular {
+            rank: rank(&at_rest.jac),
+        });
+    };
+    state.set_accelerations(&a);
+    Ok(())
+}

@@ -1,0 +1,713 @@
+//! The mechanics of a study: its mechanical system, the Mechanical System Information, and the
+//! operations `InitialConditions`, `Kinematics` and `InverseDynamics` (semantics §1–§5).
+//!
+//! # API
+//!
+//! ```text
+//! engine::mech::run(&analysis, "Main.ArmStudy", Operation::InverseDynamics, &cancel, &mut progress)
+//!     -> RunResult { status, steps, elapsed_ms, model_information, messages, series }
+//! ```
+//!
+//! * [`run`] runs one operation of a study of an analysed model. `cancel` is polled before each
+//!   time step (a cancelled run returns [`RunStatus::Cancelled`] with the steps done so far);
+//!   `progress(done, total)` is called after each step. The caller decides whether to run at
+//!   all when the analysis has errors (`lsp-check --run` runs only after a clean load).
+//! * [`RunResult`] serialises to the `run` object of `DESIGN.md` (`operation`, `status`,
+//!   `steps`, `elapsed_ms`, `model_information`, `messages`); `series` is kept out of it and is
+//!   what `--output` writes: `"t"` and one entry per output, keyed by absolute name and member
+//!   (`Main.ArmModel.Muscles.BicepsLong.Fm`, `Main.ArmModel.Segs.ForeArm.r`,
+//!   `Main.ArmStudy.MaxMuscleActivity`), one JSON value per time step (a number, or nested
+//!   arrays for vectors and matrices).
+//! * [`split_operation`] turns `Main.ArmStudy.InverseDynamics` into the study path and an
+//!   [`Operation`]; [`Operation::from_name`] accepts the v3 names too (`KinematicAnalysis`,
+//!   `InverseDynamicAnalysis`, `SetInitialConditions`).
+//! * [`model_information`] gives the Mechanical System Information of one study without
+//!   running it, and [`load_diagnostics`] the load-time warnings of every study of a model
+//!   (too few kinematic constraints, more reactions than degrees of freedom) as diagnostics
+//!   at the study's name, for [`crate::check`] to add.
+//!
+//! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`; every
+//! node's `r`; each joint's and driver's `Pos` and `Vel`; muscles' `Lmt` and `LmtDot`; after
+//! inverse dynamics, `Fm`, `Ft`, `Activity` and `Strength` of each muscle, the `Fout` of each
+//! reaction object (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive
+//! components 0) and the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when
+//! the study has recruited actuators).
+//!
+//! Messages carry AnyBody's texts where the reference records them (semantics §3.4), rendered
+//! as `SEVERITY(CODE): <file>(<line>): <Study>.<Operation>: <text>` with the line of the
+//! study's declaration.
+//!
+//! The mechanics does no IO and never runs anything outside the engine.
+
+mod diff;
+mod dynamics;
+mod expr;
+pub mod info;
+pub mod kin;
+mod recruit;
+pub mod system;
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use nalgebra::{DVector, Matrix3, Vector3};
+use serde::Serialize;
+use serde_json::{Value as Json, json};
+
+use crate::analysis::Analysis;
+use crate::catalog::{Catalog, catalog};
+use crate::diagnostics::Diagnostic;
+use crate::eval::{Evaluator, Value};
+use crate::model::{Model, ObjectId};
+
+pub use info::{Kinematics, ModelInformation, Statics};
+use kin::{KinError, State};
+use system::{MechSystem, Quantity};
+
+/// An operation of a study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Operation {
+    /// Count the system (the Object Description's Mechanical System Information).
+    ModelInformation,
+    /// Assemble the model at the start time.
+    InitialConditions,
+    /// Positions, velocities and accelerations at every time step.
+    Kinematics,
+    /// Kinematics, then equilibrium with muscle recruitment at every time step.
+    InverseDynamics,
+}
+
+impl Operation {
+    /// The operation named `name` (current or v3 name).
+    pub fn from_name(name: &str) -> Option<Operation> {
+        match name {
+            "ModelInformation" => Some(Operation::ModelInformation),
+            "InitialConditions" | "SetInitialConditions" => Some(Operation::InitialConditions),
+            "Kinematics" | "KinematicAnalysis" => Some(Operation::Kinematics),
+            "InverseDynamics" | "InverseDynamicAnalysis" => Some(Operation::InverseDynamics),
+            _ => None,
+        }
+    }
+
+    /// The current name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Operation::ModelInformation => "ModelInformation",
+            Operation::InitialConditions => "InitialConditions",
+            Operation::Kinematics => "Kinematics",
+            Operation::InverseDynamics => "InverseDynamics",
+        }
+    }
+}
+
+/// Splits `Main.ArmStudy.InverseDynamics` into `("Main.ArmStudy", InverseDynamics)`.
+pub fn split_operation(path: &str) -> Option<(&str, Operation)> {
+    let (study, operation) = path.rsplit_once('.')?;
+    Some((study, Operation::from_name(operation)?))
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// Every step done.
+    Ok,
+    /// Stopped by an error.
+    Failed,
+    /// Stopped by the caller.
+    Cancelled,
+}
+
+/// How serious a message is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MessageSeverity {
+    /// The operation failed.
+    Error,
+    /// Suspicious, the run goes on.
+    Warning,
+    /// Information.
+    Notice,
+}
+
+/// A message of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Message {
+    /// Severity.
+    pub severity: MessageSeverity,
+    /// AnyBody's code (`OBJ.MCH.MUS1`) where the reference records one.
+    pub code: Option<String>,
+    /// The text.
+    pub text: String,
+    /// The time step (0-based) it concerns.
+    pub step: Option<usize>,
+    /// The time it concerns.
+    pub t: Option<f64>,
+    /// The whole line as AnyBody prints it.
+    pub rendered: String,
+}
+
+/// The outcome of [`run`].
+#[derive(Debug, Clone, Serialize)]
+pub struct RunResult {
+    /// `Main.ArmStudy.InverseDynamics`.
+    pub operation: String,
+    /// How it ended.
+    pub status: RunStatus,
+    /// Time steps done.
+    pub steps: usize,
+    /// Wall time.
+    pub elapsed_ms: f64,
+    /// The study's Mechanical System Information (absent when the study was not found).
+    pub model_information: Option<ModelInformation>,
+    /// Warnings, notices and errors, in order.
+    pub messages: Vec<Message>,
+    /// Output series: `"t"` and one per output, one value per step.
+    #[serde(skip)]
+    pub series: BTreeMap<String, Vec<Json>>,
+}
+
+impl RunResult {
+    /// The series `name`, as numbers (for scalar series).
+    pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
+        self.series
+            .get(name)?
+            .iter()
+            .map(serde_json::Value::as_f64)
+            .collect()
+    }
+}
+
+/// Finds an object by its absolute name (`Main.ArmStudy`), following references.
+pub fn find_object(model: &Model, catalog: &Catalog, path: &str) -> Option<ObjectId> {
+    let mut names = path.split('.');
+    if names.next()? != "Main" {
+        return None;
+    }
+    let mut current = model.root();
+    for name in names {
+        let owner = model.follow(current, catalog)?;
+        current = model.child(owner, name)?;
+    }
+    model.follow(current, catalog)
+}
+
+/// The Mechanical System Information of the study at `study_path`, if it is a study.
+pub fn model_information(analysis: &Analysis, study_path: &str) -> Option<ModelInformation> {
+    let catalog = catalog();
+    let study = find_object(&analysis.model, catalog, study_path)?;
+    if !catalog.is_subclass_of(&analysis.model.object(study).class, "AnyKinStudy") {
+        return None;
+    }
+    let system = MechSystem::collect(&analysis.model, catalog, study);
+    Some(ModelInformation::of(&system))
+}
+
+/// The load-time warnings of every study of the model, at each study's name: too few (or too
+/// many) kinematic constraints, more reactions than degrees of freedom (semantics §3.4).
+pub fn load_diagnostics(analysis: &Analysis) -> Vec<Diagnostic> {
+    let catalog = catalog();
+    let model = &analysis.model;
+    let mut out = Vec::new();
+    for (index, object) in model.objects().iter().enumerate() {
+        if object.kind != crate::model::ObjectKind::Declared
+            || !catalog.is_subclass_of(&object.class, "AnyKinStudy")
+        {
+            continue;
+        }
+        let Some(range) = object.name_range.clone() else {
+            continue;
+        };
+        let Some(location) = analysis
+            .unit
+            .source_location(range.start as usize..range.end as usize)
+        else {
+            continue;
+        };
+        let system = MechSystem::collect(model, catalog, ObjectId(index as u32));
+        let info = ModelInformation::of(&system);
+        for text in info.load_warnings() {
+            let code = if text.contains("reaction forces") {
+                "statically-indeterminate"
+            } else {
+                "kinematically-indeterminate"
+            };
+            out.push(Diagnostic::warning(
+                location.file,
+                location.range.clone(),
+                code,
+                text,
+            ));
+        }
+    }
+    out
+}
+
+/// Runs `operation` of the study at `study_path`.
+pub fn run(
+    analysis: &Analysis,
+    study_path: &str,
+    operation: Operation,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> RunResult {
+    let start = Instant::now();
+    let catalog = catalog();
+    let mut result = RunResult {
+        operation: format!("{study_path}.{}", operation.name()),
+        status: RunStatus::Ok,
+        steps: 0,
+        elapsed_ms: 0.0,
+        model_information: None,
+        messages: Vec::new(),
+        series: BTreeMap::new(),
+    };
+    let model = &analysis.model;
+    let study = find_object(model, catalog, study_path)
+        .filter(|&id| catalog.is_subclass_of(&model.object(id).class, "AnyKinStudy"));
+    let Some(study) = study else {
+        let text = format!("{study_path} : Unresolved object.");
+        result.messages.push(Message {
+            severity: MessageSeverity::Error,
+            code: None,
+            rendered: format!("Error : {text}"),
+            text,
+            step: None,
+            t: None,
+        });
+        result.status = RunStatus::Failed;
+        result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+        return result;
+    };
+    let system = MechSystem::collect(model, catalog, study);
+    let info = ModelInformation::of(&system);
+    let mut runner = Runner {
+        analysis,
+        catalog,
+        system: &system,
+        study,
+        operation,
+        evaluator: Evaluator::new(model, catalog),
+        result: &mut result,
+        warned: Vec::new(),
+    };
+    runner.run(&info, cancel, progress);
+    result.model_information = Some(info);
+    result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+    result
+}
+
+struct Runner<'a, 'r> {
+    analysis: &'a Analysis,
+    catalog: &'a Catalog,
+    system: &'a MechSystem,
+    study: ObjectId,
+    operation: Operation,
+    evaluator: Evaluator<'a>,
+    result: &'r mut RunResult,
+    /// Codes of the warnings given once per run.
+    warned: Vec<&'static str>,
+}
+
+fn vector_json(v: &Vector3<f64>) -> Json {
+    json!([v.x, v.y, v.z])
+}
+
+fn matrix_json(m: &Matrix3<f64>) -> Json {
+    json!([
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]]
+    ])
+}
+
+impl Runner<'_, '_> {
+    /// `file(line)` of the study's declaration.
+    fn location(&self) -> String {
+        let object = self.analysis.model.object(self.study);
+        let Some(range) = object.name_range.clone() else {
+            return String::new();
+        };
+        let Some(location) = self
+            .analysis
+            .unit
+            .source_location(range.start as usize..range.end as usize)
+        else {
+            return String::new();
+        };
+        let file = self.analysis.file(location.file);
+        let name = crate::source::file_name(&file.path);
+        let line = file.lines.line_col(location.range.start).line;
+        format!("{name}({line})")
+    }
+
+    fn message(
+        &mut self,
+        severity: MessageSeverity,
+        code: Option<&str>,
+        with_operation: bool,
+        text: String,
+        step: Option<(usize, f64)>,
+    ) {
+        let study = &self.analysis.model.object(self.study).name;
+        let scope = if with_operation {
+            format!("{study}.{}", self.operation.name())
+        } else {
+            study.clone()
+        };
+        let label = match severity {
+            MessageSeverity::Error => "ERROR",
+            MessageSeverity::Warning => "WARNING",
+            MessageSeverity::Notice => "NOTICE",
+        };
+        let head = match code {
+            Some(code) => format!("{label}({code})"),
+            None => label.to_owned(),
+        };
+        let at = match step {
+            Some((i, t)) => format!(" (time step {i}, t = {t})"),
+            None => String::new(),
+        };
+        let rendered = format!("{head}: {}: {scope}: {text}{at}", self.location());
+        self.result.messages.push(Message {
+            severity,
+            code: code.map(str::to_owned),
+            text,
+            step: step.map(|(i, _)| i),
+            t: step.map(|(_, t)| t),
+            rendered,
+        });
+    }
+
+    fn error(&mut self, code: Option<&str>, text: String, step: Option<(usize, f64)>) {
+        self.message(MessageSeverity::Error, code, true, text, step);
+        self.result.status = RunStatus::Failed;
+    }
+
+    fn push(&mut self, name: String, value: Json) {
+        self.result.series.entry(name).or_default().push(value);
+    }
+
+    fn run(
+        &mut self,
+        info: &ModelInformation,
+        cancel: &AtomicBool,
+        progress: &mut dyn FnMut(usize, usize),
+    ) {
+        if self.operation == Operation::ModelInformation {
+            return;
+        }
+        if !self.system.problems.is_empty() {
+            for problem in self.system.problems.clone() {
+                self.error(None, problem.message, None);
+            }
+            return;
+        }
+        let n = self.system.segments.len();
+        match info.kinematics {
+            Kinematics::TooMany => {
+                self.error(
+                    Some("OBJ.MCH.KIN2"),
+                    "Model is kinematically over-constrained".to_owned(),
+                    None,
+                );
+                return;
+            }
+            Kinematics::TooFew => {
+                // Text of AnyBody's older versions (tutorial Motion_Capture_Movement/intro.md),
+                // which count 7 coordinates and one normalisation per segment.
+                let text = format!(
+                    "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns",
+                    info.constraints.total + n,
+                    7 * n
+                );
+                self.error(None, text, None);
+                return;
+            }
+            Kinematics::Determinate => {}
+        }
+        let times = match self.operation {
+            Operation::InitialConditions => vec![self.system.settings.t_start],
+            _ => self.system.settings.times(),
+        };
+        let total = times.len();
+        let mut state = State::initial(self.system);
+        let dynamics = self.operation == Operation::InverseDynamics;
+        if dynamics && self.system.muscles.is_empty() {
+            self.message(
+                MessageSeverity::Notice,
+                Some("OBJ1"),
+                true,
+                "No muscles or other recruited actuators in the model.".to_owned(),
+                None,
+            );
+        }
+        for (i, &t) in times.iter().enumerate() {
+            if cancel.load(Ordering::Relaxed) {
+                self.result.status = RunStatus::Cancelled;
+                return;
+            }
+            if !self.kinematics_step(&mut state, i, t) {
+                return;
+            }
+            if dynamics && !self.dynamics_step(&state, i, t) {
+                return;
+            }
+            self.result.steps = i + 1;
+            progress(i + 1, total);
+        }
+    }
+
+    fn kinematics_step(&mut self, state: &mut State, i: usize, t: f64) -> bool {
+        let settings = &self.system.settings;
+        let solved = kin::solve_positions(
+            self.system,
+            state,
+            t,
+            settings.kinematic_tol,
+            settings.max_iteration,
+        )
+        .and_then(|_| kin::solve_motion(self.system, state, t));
+        if let Err(error) = solved {
+            let n = self.system.segments.len();
+            let text = match error {
+                KinError::Relaxation => {
+                    "Failed to resolve kinematic constraints. Newton relaxation too small."
+                        .to_owned()
+                }
+                KinError::Iterations(error) => format!(
+                    "Failed to resolve kinematic constraints: the constraint error is {error:e} after {} iterations.",
+                    settings.max_iteration
+                ),
+                KinError::Singular { rank } => format!(
+                    "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns",
+                    rank + n,
+                    7 * n
+                ),
+                KinError::Measure(text) => text,
+            };
+            self.error(None, text, Some((i, t)));
+            return false;
+        }
+        self.push("t".to_owned(), json!(t));
+        for (b, segment) in self.system.segments.iter().enumerate() {
+            let name = &segment.name;
+            self.push(format!("{name}.r"), vector_json(&state.r[b]));
+            self.push(format!("{name}.rDot"), vector_json(&state.vel[b]));
+            self.push(format!("{name}.rDDot"), vector_json(&state.acc[b]));
+            self.push(format!("{name}.Axes"), matrix_json(&state.rot[b]));
+            self.push(format!("{name}.omega"), vector_json(&state.omega[b]));
+            self.push(format!("{name}.omegaDot"), vector_json(&state.alpha[b]));
+        }
+        for &frame in &self.system.output_frames {
+            let point = kin::frame_point(self.system, state, frame);
+            let name = format!("{}.r", self.system.frames[frame].name);
+            self.push(name, vector_json(&point.v));
+        }
+        for constraint in &self.system.constraints {
+            let components = match (&constraint.joint, &constraint.measure) {
+                (Some(joint), _) => kin::joint_coordinates(self.system, state, joint),
+                (None, Some(measure)) => kin::measure(self.system, state, measure),
+                (None, None) => continue,
+            };
+            let Ok(components) = components else {
+                continue;
+            };
+            let pos: Vec<f64> = components.iter().map(|c| c.s.v).collect();
+            let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
+            self.push(format!("{}.Pos", constraint.name), json!(pos));
+            self.push(format!("{}.Vel", constraint.name), json!(vel));
+        }
+        match dynamics::muscle_lengths(self.system, state) {
+            Ok(lengths) => {
+                for (muscle, length) in self.system.muscles.iter().zip(lengths) {
+                    self.push(format!("{}.Lmt", muscle.name), json!(length.v));
+                    self.push(format!("{}.LmtDot", muscle.name), json!(length.d));
+                }
+            }
+            Err(text) => {
+                self.error(None, text, Some((i, t)));
+                return false;
+            }
+        }
+        true
+    }
+
+    fn quantity(&mut self, quantity: &Quantity, t: f64) -> Result<Vec<f64>, String> {
+        match quantity {
+            Quantity::Constant(values) => Ok(values.clone()),
+            Quantity::Timed { expr, frame } => {
+                let value = expr::eval_at(
+                    &self.analysis.model,
+                    self.catalog,
+                    &mut self.evaluator,
+                    expr,
+                    *frame,
+                    t,
+                );
+                match value {
+                    Value::Unknown => Err("an expression of t could not be evaluated".to_owned()),
+                    value => system::numbers(&value)
+                        .ok_or_else(|| "an expression of t is not numeric".to_owned()),
+                }
+            }
+        }
+    }
+
+    fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
+        let system = self.system;
+        let equations = {
+            let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
+            dynamics::equations(system, state, t, &mut value)
+        };
+        let equations = match equations {
+            Ok(equations) => equations,
+            Err(text) => {
+                self.error(None, text, Some((i, t)));
+                return false;
+            }
+        };
+        let neq = equations.rhs.len();
+        let nr = equations.reactions.ncols();
+        let nm = equations.muscles.ncols();
+        let scale = equations.rhs.amax().max(1.0);
+        let (reactions, activities) = if nm == 0 || nr >= neq {
+            if nr + nm < neq || nm == 0 && nr < neq {
+                self.error(
+                    Some("OBJ1"),
+                    "No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.".to_owned(),
+                    Some((i, t)),
+                );
+                return false;
+            }
+            if nm > 0 && !self.warned.contains(&"MUS1") {
+                self.warned.push("MUS1");
+                self.message(
+                    MessageSeverity::Warning,
+                    Some("OBJ.MCH.MUS1"),
+                    false,
+                    "The muscles in the model are not loaded due to kinetically over-constrained mechanical system.".to_owned(),
+                    None,
+                );
+            }
+            let (reactions, residual) =
+                dynamics::solve_reactions(&equations.reactions, &equations.rhs);
+            if residual > 1e-8 * scale {
+                self.error(
+                    None,
+                    format!("No solution found: the reactions cannot balance the loads (residual {residual:e})."),
+                    Some((i, t)),
+                );
+                return false;
+            }
+            (reactions, DVector::zeros(nm))
+        } else {
+            let settings = &system.settings;
+            let mut solved = recruit::recruit(
+                &equations.reactions,
+                &equations.muscles,
+                &equations.rhs,
+                settings.criterion,
+                settings.upper_bound,
+            );
+            if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
+                // Too weak: AnyBody warns and recruits by min/max without bounds for the step
+                // (semantics §5).
+                let unbounded = recruit::recruit(
+                    &equations.reactions,
+                    &equations.muscles,
+                    &equations.rhs,
+                    system::Criterion::MinMax,
+                    false,
+                );
+                if unbounded.is_ok() {
+                    self.message(
+                        MessageSeverity::Warning,
+                        Some("OBJ.MCH.MUS3"),
+                        true,
+                        "Overloaded muscle configuration.".to_owned(),
+                        Some((i, t)),
+                    );
+                }
+                solved = unbounded;
+            }
+            match solved {
+                Ok(recruited) => (recruited.reactions, recruited.activities),
+                Err(recruit::RecruitError::Infeasible) => {
+                    self.error(
+                        Some("OBJ.MCH.MUS4"),
+                        "Muscle recruitment solver: infeasible problem with upper bounds"
+                            .to_owned(),
+                        Some((i, t)),
+                    );
+                    return false;
+                }
+                Err(recruit::RecruitError::Failed(status)) => {
+                    self.error(
+                        None,
+                        format!("Muscle recruitment solver failed ({status})."),
+                        Some((i, t)),
+                    );
+                    return false;
+                }
+            }
+        };
+        self.record_forces(&equations.slots, &reactions, &activities);
+        true
+    }
+
+    fn record_forces(
+        &mut self,
+        slots: &[dynamics::Slot],
+        reactions: &DVector<f64>,
+        activities: &DVector<f64>,
+    ) {
+        let system = self.system;
+        let mut constraint_forces: Vec<Vec<f64>> = system
+            .constraints
+            .iter()
+            .map(|c| vec![0.0; c.count()])
+            .collect();
+        let mut reaction_forces: Vec<Vec<f64>> = system
+            .reaction_forces
+            .iter()
+            .map(|r| vec![0.0; r.active.len()])
+            .collect();
+        for (slot, &value) in slots.iter().zip(reactions.iter()) {
+            match *slot {
+                dynamics::Slot::Constraint(c, k) => constraint_forces[c][k] = value,
+                dynamics::Slot::ReactionForce(r, k) => reaction_forces[r][k] = value,
+            }
+        }
+        for (constraint, forces) in system.constraints.iter().zip(constraint_forces) {
+            self.push(format!("{}.Fout", constraint.reaction_name), json!(forces));
+        }
+        for (force, values) in system.reaction_forces.iter().zip(reaction_forces) {
+            self.push(format!("{}.Fout", force.name), json!(values));
+        }
+        let mut max_muscle: f64 = 0.0;
+        let mut max_actuator: f64 = 0.0;
+        for (muscle, &activity) in system.muscles.iter().zip(activities.iter()) {
+            let force = activity * muscle.strength;
+            let name = &muscle.name;
+            self.push(format!("{name}.Fm"), json!(force));
+            self.push(format!("{name}.Ft"), json!(force));
+            self.push(format!("{name}.Activity"), json!(activity));
+            self.push(format!("{name}.Strength"), json!(muscle.strength));
+            if muscle.is_muscle {
+                max_muscle = max_muscle.max(activity);
+            } else {
+                max_actuator = max_actuator.max(activity);
+            }
+        }
+        let study = &system.study_name;
+        self.push(format!("{study}.MaxMuscleActivity"), json!(max_muscle));
+        if system.muscles.iter().any(|m| !m.is_muscle) {
+            self.push(
+                format!("{study}.MaxRecruitedActuatorActivity"),
+                json!(max_actuator),
+            );
+        }
+    }
+}

@@ -1,0 +1,1588 @@
+//! The mechanical system of a study, collected from the model: segments, frames, joints,
+//! drivers and other kinematic constraints, reaction forces, applied forces, muscles and the
+//! study's settings, each with the load-time values it needs (`r0`, `Axes0`, `Mass`, `Jii`,
+//! `sRel`, `ARel`, `DriverPos`, ...), evaluated by [`crate::eval::Evaluator`].
+//!
+//! A study acts on exactly the objects reachable through its members (semantics §2.2): the
+//! walk starts at the study's children, descends into every declared folder-like object and
+//! follows references to folders (`AnyFolder &Model = .ArmModel;`) and to mechanical objects
+//! (`AnyForce3D &F = .Loads.F;`), each object once. References inside a joint, driver or muscle
+//! (`AnyRefNode &Node = ...;`) are its inputs, not members of the study. Choice (**I**): a
+//! segment that only a joint or muscle of the study reaches (its node is referenced, but no
+//! folder of the study holds it) is pulled into the system, since the constraint cannot act
+//! without it.
+//!
+//! Nothing is solved here and nothing is reported as a diagnostic: what cannot be evaluated or
+//! is not supported yet becomes a [`Problem`] that the run reports.
+
+use nalgebra::{Matrix3, Vector3};
+use rustc_hash::{FxHashMap, FxHashSet};
+
+use crate::catalog::Catalog;
+use crate::eval::{Evaluator, Value};
+use crate::model::{Expr, ExprKind, FrameId, Model, ObjectId, ObjectKind};
+
+/// A body a frame is fixed to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Body {
+    /// The ground (a fixed reference frame).
+    Ground,
+    /// The segment with this index in [`MechSystem::segments`].
+    Segment(usize),
+}
+
+/// A reference frame fixed to a body: a segment, a fixed frame or a node (nested or not).
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// The object.
+    pub object: ObjectId,
+    /// Its absolute name.
+    pub name: String,
+    /// The body it moves with.
+    pub body: Body,
+    /// Its origin in the body's coordinates (for the ground: global coordinates).
+    pub s: Vector3<f64>,
+    /// Its axes in the body's coordinates, as columns (for the ground: global).
+    pub axes: Matrix3<f64>,
+}
+
+/// A segment (`AnySeg`).
+#[derive(Debug, Clone)]
+pub struct Segment {
+    /// The object.
+    pub object: ObjectId,
+    /// Absolute name.
+    pub name: String,
+    /// The name without its folders (`UpperArm`).
+    pub short: String,
+    /// Load-time position (the start guess of the kinematics).
+    pub r0: Vector3<f64>,
+    /// Load-time axes, orthonormalised.
+    pub axes0: Matrix3<f64>,
+    /// Mass.
+    pub mass: f64,
+    /// Inertia about the centre of mass, in segment coordinates.
+    pub inertia: Matrix3<f64>,
+    /// The centre of mass in segment coordinates.
+    pub s_com: Vector3<f64>,
+}
+
+/// A coordinate axis of a frame: `x`, `y` or `z`.
+pub type Axis = usize;
+
+/// The kind of a joint, with its axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// One rotation about `axis` (5 constraints).
+    Revolute {
+        /// The common axis.
+        axis: Axis,
+    },
+    /// One translation along `axis` (5 constraints).
+    Prismatic {
+        /// The sliding axis of the first frame.
+        axis: Axis,
+    },
+    /// Rotation about and translation along `axis` (4 constraints).
+    Cylindrical {
+        /// The axis.
+        axis: Axis,
+    },
+    /// Coincident origins (3 constraints).
+    Spherical,
+    /// Coincident origins, `axis1` of the first frame perpendicular to `axis2` of the
+    /// second (4 constraints).
+    Universal {
+        /// Axis of the first frame.
+        axis1: Axis,
+        /// Axis of the second frame.
+        axis2: Axis,
+    },
+    /// Rigid connection (6 constraints).
+    Std,
+}
+
+impl JointKind {
+    /// The number of constraints (semantics §1.3).
+    pub fn constraints(self) -> usize {
+        match self {
+            JointKind::Revolute { .. } | JointKind::Prismatic { .. } => 5,
+            JointKind::Cylindrical { .. } | JointKind::Universal { .. } => 4,
+            JointKind::Spherical => 3,
+            JointKind::Std => 6,
+        }
+    }
+
+    /// The number of joint coordinates: 6 minus the constraints.
+    pub fn coordinates(self) -> usize {
+        6 - self.constraints()
+    }
+}
+
+/// A joint's geometry: its kind and its two frames (first = reference frame).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JointGeometry {
+    /// Kind and axes.
+    pub kind: JointKind,
+    /// The frames, indices into [`MechSystem::frames`].
+    pub frames: [usize; 2],
+}
+
+/// How the components of a linear measure are expressed (`AnyKinLinear.Ref`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearRef {
+    /// Global axes (`Ref = -1`).
+    Global,
+    /// The axes of the frame with this position in the measure's list (`Ref = 0` is the
+    /// first).
+    Frame(usize),
+}
+
+/// A kinematic measure: a vector function of the positions.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Measure {
+    /// The coordinates of a joint (an angle for a revolute joint, a length for a prismatic
+    /// one).
+    Joint(JointGeometry),
+    /// `AnyKinLinear`: the vector from the first frame to the second.
+    Linear {
+        /// The first frame, `None` for the global origin.
+        from: Option<usize>,
+        /// The second frame.
+        to: usize,
+        /// Axes of the components.
+        reference: LinearRef,
+    },
+    /// The components of several measures, concatenated, then selected (`MeasureOrganizer`).
+    Org {
+        /// The parts, in declaration order.
+        parts: Vec<Measure>,
+        /// The selected components (0-based), all when `None`.
+        select: Option<Vec<usize>>,
+    },
+}
+
+impl Measure {
+    /// The number of components.
+    pub fn dimension(&self) -> usize {
+        match self {
+            Measure::Joint(geometry) => geometry.kind.coordinates(),
+            Measure::Linear { .. } => 3,
+            Measure::Org { parts, select } => match select {
+                Some(select) => select.len(),
+                None => parts.iter().map(Measure::dimension).sum(),
+            },
+        }
+    }
+
+    /// The segments the measure depends on, in index order.
+    pub fn segments(&self, frames: &[Frame]) -> Vec<usize> {
+        let mut out = Vec::new();
+        self.collect_segments(frames, &mut out);
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    fn collect_segments(&self, frames: &[Frame], out: &mut Vec<usize>) {
+        let mut add = |frame: usize| {
+            if let Body::Segment(segment) = frames[frame].body {
+                out.push(segment);
+            }
+        };
+        match self {
+            Measure::Joint(geometry) => geometry.frames.iter().for_each(|&f| add(f)),
+            Measure::Linear { from, to, .. } => {
+                if let Some(from) = from {
+                    add(*from);
+                }
+                add(*to);
+            }
+            Measure::Org { parts, .. } => {
+                for part in parts {
+                    part.collect_segments(frames, out);
+                }
+            }
+        }
+    }
+}
+
+/// How a constraint is solved (`CType`): counted by type in the Mechanical System Information.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConstraintType {
+    /// Solved exactly.
+    Hard,
+    /// Least squares (over-determinate solver).
+    Soft,
+    /// Force-dependent kinematics.
+    ForceDep,
+}
+
+/// What a constraint object is, for the lists of the Mechanical System Information.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConstraintRole {
+    /// A joint.
+    Joint,
+    /// A driver.
+    Driver,
+    /// Any other kinematic constraint (`AnyKinEq`).
+    Other,
+}
+
+/// The prescribed motion of a driver.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion {
+    /// `AnyKinEqSimpleDriver` (`DriverPos`, `DriverVel`, `DriverAcc`) and `AnyKinDriver` /
+    /// `AnyKinMotion` (`DriverPos0`, `DriverVel0`, `DriverAcc0`): `p + v t + a t²/2` with the
+    /// absolute time `t` (semantics §1.5: **D** for `p + v t`, **I** for the `½`).
+    Polynomial {
+        /// Position at t = 0, one per component.
+        pos: Vec<f64>,
+        /// Velocity, one per component.
+        vel: Vec<f64>,
+        /// Acceleration, one per component.
+        acc: Vec<f64>,
+    },
+    /// `AnyKinEqPolynomialDriver`: `Σ PolyCoef[row][i] tⁱ`, one row per component.
+    PolyCoef(Vec<Vec<f64>>),
+    /// `AnyKinEq`: every component is held at zero.
+    Zero,
+    /// A driver whose motion is not supported yet (a [`Problem`] says so); counted in the
+    /// Mechanical System Information, never solved.
+    Unsupported,
+}
+
+impl Motion {
+    /// Position, velocity and acceleration of component `i` at time `t`.
+    pub fn at(&self, i: usize, t: f64) -> (f64, f64, f64) {
+        match self {
+            Motion::Polynomial { pos, vel, acc } => {
+                let (p, v, a) = (
+                    pos.get(i).copied().unwrap_or(0.0),
+                    vel.get(i).copied().unwrap_or(0.0),
+                    acc.get(i).copied().unwrap_or(0.0),
+                );
+                (p + v * t + 0.5 * a * t * t, v + a * t, a)
+            }
+            Motion::PolyCoef(rows) => {
+                let Some(row) = rows.get(i) else {
+                    return (0.0, 0.0, 0.0);
+                };
+                let (mut p, mut v, mut a) = (0.0, 0.0, 0.0);
+                for (k, &c) in row.iter().enumerate() {
+                    let k = k as i32;
+                    p += c * t.powi(k);
+                    if k >= 1 {
+                        v += c * f64::from(k) * t.powi(k - 1);
+                    }
+                    if k >= 2 {
+                        a += c * f64::from(k * (k - 1)) * t.powi(k - 2);
+                    }
+                }
+                (p, v, a)
+            }
+            Motion::Zero | Motion::Unsupported => (0.0, 0.0, 0.0),
+        }
+    }
+}
+
+/// A constraint object: a joint, a driver or another kinematic constraint.
+#[derive(Debug, Clone)]
+pub struct Constraint {
+    /// The object.
+    pub object: ObjectId,
+    /// Absolute name.
+    pub name: String,
+    /// Short name.
+    pub short: String,
+    /// The class as written.
+    pub class: String,
+    /// Joint, driver or other.
+    pub role: ConstraintRole,
+    /// For a joint: its geometry; the constraint equations are the joint's own.
+    pub joint: Option<JointGeometry>,
+    /// For a driver or `AnyKinEq`: the driven measure.
+    pub measure: Option<Measure>,
+    /// The prescribed motion (drivers and `AnyKinEq`).
+    pub motion: Motion,
+    /// Per constraint equation, whether its reaction force is active.
+    pub reactions: Vec<bool>,
+    /// Per constraint equation, its type.
+    pub types: Vec<ConstraintType>,
+    /// Absolute name of the reaction object (`...Constraints.Reaction`, `...Reaction`).
+    pub reaction_name: String,
+}
+
+impl Constraint {
+    /// The number of constraint equations.
+    pub fn count(&self) -> usize {
+        match (&self.joint, &self.measure) {
+            (Some(joint), _) => joint.kind.constraints(),
+            (None, Some(measure)) => measure.dimension(),
+            (None, None) => 0,
+        }
+    }
+
+    /// The segments the constraint depends on, in index order.
+    pub fn segments(&self, frames: &[Frame]) -> Vec<usize> {
+        match (&self.joint, &self.measure) {
+            (Some(joint), _) => Measure::Joint(*joint).segments(frames),
+            (None, Some(measure)) => measure.segments(frames),
+            (None, None) => Vec::new(),
+        }
+    }
+}
+
+/// An `AnyReacForce`: reaction forces on measures, without a kinematic constraint.
+#[derive(Debug, Clone)]
+pub struct ReactionForce {
+    /// The object.
+    pub object: ObjectId,
+    /// Absolute name.
+    pub name: String,
+    /// The measures, concatenated.
+    pub measure: Measure,
+    /// Per component, whether it is active.
+    pub active: Vec<bool>,
+}
+
+/// A value that may depend on time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Quantity {
+    /// Known at load time (flattened).
+    Constant(Vec<f64>),
+    /// An expression of `t`, read in a frame of the model.
+    Timed {
+        /// The expression.
+        expr: Expr,
+        /// Where its names resolve.
+        frame: FrameId,
+    },
+}
+
+/// What an applied force acts on.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Load {
+    /// `AnyForce3D`: `F` (global) and `Flocal` (the frame's axes) at the frame's origin.
+    Force {
+        /// The frame.
+        frame: usize,
+        /// Global force.
+        global: Quantity,
+        /// Force in the frame's axes.
+        local: Quantity,
+    },
+    /// `AnyMoment3D`: `M` (global) and `Mlocal` on the frame's body.
+    Moment {
+        /// The frame.
+        frame: usize,
+        /// Global moment.
+        global: Quantity,
+        /// Moment in the frame's axes.
+        local: Quantity,
+    },
+    /// `AnyForce`: a generalized force on a measure (positive does positive work).
+    Generalized {
+        /// The measure.
+        measure: Measure,
+        /// One entry per component.
+        value: Quantity,
+    },
+}
+
+/// An applied force.
+#[derive(Debug, Clone)]
+pub struct Force {
+    /// The object.
+    pub object: ObjectId,
+    /// Absolute name.
+    pub name: String,
+    /// What it is.
+    pub load: Load,
+}
+
+/// The line of action of a recruited force.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Path {
+    /// `AnyMuscleViaPoint`: straight lines through the frames' origins, origin first.
+    ViaPoints(Vec<usize>),
+    /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on a one-component
+    /// measure; `sign` is +1 for `NonNegative`, −1 for `NonPositive`.
+    Measure {
+        /// The measure.
+        measure: Measure,
+        /// The direction the force may act in.
+        sign: f64,
+    },
+}
+
+/// A recruited force: a muscle or an actuator.
+#[derive(Debug, Clone)]
+pub struct Muscle {
+    /// The object.
+    pub object: ObjectId,
+    /// Absolute name.
+    pub name: String,
+    /// Its path.
+    pub path: Path,
+    /// The strength (`F0` of a simple `AnyMuscleModel`, or `Strength`).
+    pub strength: f64,
+    /// Whether it counts in `MaxMuscleActivity` (muscles) or in
+    /// `MaxRecruitedActuatorActivity` (recruited actuators).
+    pub is_muscle: bool,
+}
+
+/// The muscle recruitment criterion (`InverseDynamics.Criterion`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Criterion {
+    /// `MR_Polynomial` (the default) with `Power`, and `MR_Quadratic` (power 2).
+    Polynomial {
+        /// The power (3 by default).
+        power: f64,
+    },
+    /// `MR_Linear`: Σ activities.
+    Linear,
+    /// `MR_MinMaxStrict`: the largest activity.
+    MinMax,
+}
+
+/// The settings of the study.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// Start time.
+    pub t_start: f64,
+    /// End time.
+    pub t_end: f64,
+    /// Number of time points, both ends included.
+    pub n_step: usize,
+    /// Explicit time points (`tArray` with `tArrayOnOff = On`).
+    pub t_array: Option<Vec<f64>>,
+    /// Gravity. Choice (**U** in the reference): zero when the study does not set it.
+    pub gravity: Vector3<f64>,
+    /// Recruitment criterion.
+    pub criterion: Criterion,
+    /// Whether activities are bounded by 1 (`UpperBoundOnOff`, default On).
+    pub upper_bound: bool,
+    /// Accepted constraint error (`Kinematics.KinematicTol`); choice (**U**): 1e-6.
+    pub kinematic_tol: f64,
+    /// Newton iterations allowed per step (`Kinematics.MaxIteration`); choice (**U**): 100.
+    pub max_iteration: usize,
+}
+
+impl Settings {
+    /// The time points: `tArray`, or `nStep` points from `tStart` to `tEnd`, both included.
+    pub fn times(&self) -> Vec<f64> {
+        if let Some(times) = &self.t_array {
+            return times.clone();
+        }
+        let n = self.n_step.max(1);
+        if n == 1 {
+            return vec![self.t_start];
+        }
+        (0..n)
+            .map(|i| self.t_start + (self.t_end - self.t_start) * i as f64 / (n - 1) as f64)
+            .collect()
+    }
+}
+
+/// Something in the study that cannot be evaluated or is not supported yet.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// The object concerned.
+    pub object: ObjectId,
+    /// What is wrong, with the object's name.
+    pub message: String,
+}
+
+/// The mechanical system of one study.
+#[derive(Debug, Clone)]
+pub struct MechSystem {
+    /// The study object.
+    pub study: ObjectId,
+    /// Its absolute name.
+    pub study_name: String,
+    /// Segments, in the order the walk finds them.
+    pub segments: Vec<Segment>,
+    /// Every frame used, and the nodes of the segments.
+    pub frames: Vec<Frame>,
+    /// Frames whose positions are reported (the nodes of the segments), indices into
+    /// `frames`.
+    pub output_frames: Vec<usize>,
+    /// Joints, drivers and other constraints, in the order the walk finds them.
+    pub constraints: Vec<Constraint>,
+    /// `AnyReacForce` objects.
+    pub reaction_forces: Vec<ReactionForce>,
+    /// Applied forces.
+    pub forces: Vec<Force>,
+    /// Muscles and recruited actuators.
+    pub muscles: Vec<Muscle>,
+    /// Study settings.
+    pub settings: Settings,
+    /// What could not be evaluated or is not supported.
+    pub problems: Vec<Problem>,
+}
+
+impl MechSystem {
+    /// The number of velocity coordinates (6 per segment).
+    pub fn dof(&self) -> usize {
+        6 * self.segments.len()
+    }
+
+    /// The number of constraint equations.
+    pub fn constraint_count(&self) -> usize {
+        self.constraints.iter().map(Constraint::count).sum()
+    }
+
+    /// Collects the system of `study` (an `AnyKinStudy` or derived).
+    pub fn collect(model: &Model, catalog: &Catalog, study: ObjectId) -> MechSystem {
+        let mut collector = Collector {
+            model,
+            catalog,
+            eval: Evaluator::new(model, catalog),
+            visited: FxHashSet::default(),
+            frame_index: FxHashMap::default(),
+            segment_index: FxHashMap::default(),
+            system: MechSystem {
+                study,
+                study_name: model.absolute_name(study),
+                segments: Vec::new(),
+                frames: Vec::new(),
+                output_frames: Vec::new(),
+                constraints: Vec::new(),
+                reaction_forces: Vec::new(),
+                forces: Vec::new(),
+                muscles: Vec::new(),
+                settings: default_settings(),
+                problems: Vec::new(),
+            },
+        };
+        collector.system.settings = collector.settings(study);
+        collector.visited.insert(study);
+        for &child in &model.object(study).children {
+            collector.visit(child);
+        }
+        collector.system
+    }
+}
+
+fn default_settings() -> Settings {
+    Settings {
+        t_start: 0.0,
+        t_end: 1.0,
+        n_step: 100,
+        t_array: None,
+        gravity: Vector3::zeros(),
+        criterion: Criterion::Polynomial { power: 3.0 },
+        upper_bound: true,
+        kinematic_tol: 1e-6,
+        max_iteration: 100,
+    }
+}
+
+struct Collector<'a> {
+    model: &'a Model,
+    catalog: &'a Catalog,
+    eval: Evaluator<'a>,
+    visited: FxHashSet<ObjectId>,
+    frame_index: FxHashMap<ObjectId, usize>,
+    segment_index: FxHashMap<ObjectId, usize>,
+    system: MechSystem,
+}
+
+/// The value of an `Axis`-like enumeration: `x`, `y`, `z` or 0, 1, 2.
+fn axis_of(value: &Value) -> Option<Axis> {
+    match value {
+        Value::Number(x) if (0.0..=2.0).contains(x) && x.fract() == 0.0 => Some(*x as usize),
+        _ => None,
+    }
+}
+
+fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
+    match value {
+        Value::Number(x) => {
+            out.push(*x);
+            true
+        }
+        Value::Array(items) => items.iter().all(|item| flatten(item, out)),
+        _ => false,
+    }
+}
+
+/// The numbers of a value (a number or an array of any shape), row by row.
+pub(crate) fn numbers(value: &Value) -> Option<Vec<f64>> {
+    let mut out = Vec::new();
+    flatten(value, &mut out).then_some(out)
+}
+
+fn vec3(value: &Value) -> Option<Vector3<f64>> {
+    match value.shape()?.as_slice() {
+        [3] => numbers(value).map(|n| Vector3::new(n[0], n[1], n[2])),
+        _ => None,
+    }
+}
+
+/// A matrix written row by row (`{{1,0,0},{0,1,0},{0,0,1}}`), as AnyScript writes them.
+fn mat3(value: &Value) -> Option<Matrix3<f64>> {
+    match value.shape()?.as_slice() {
+        [3, 3] => numbers(value).map(|n| Matrix3::from_row_slice(&n)),
+        _ => None,
+    }
+}
+
+/// The rotation nearest to `m` (polar decomposition). AnyBody uses only the directions of a
+/// frame's axes (semantics §1.2: a scaled rotation in `Demo.SliderCrank3D.any`); **U** whether
+/// it warns.
+fn orthonormal(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = m.svd(true, true);
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => {
+            let r = u * v_t;
+            if r.determinant() < 0.0 {
+                let mut u = u;
+                u.column_mut(2).neg_mut();
+                u * v_t
+            } else {
+                r
+            }
+        }
+        _ => Matrix3::identity(),
+    }
+}
+
+/// Whether an expression names the time `t` (directly or through the objects it refers to).
+pub(crate) fn mentions_time(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId) -> bool {
+    fn walk(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId, depth: usize) -> bool {
+        if depth > 32 {
+            return false;
+        }
+        let recurse = |e: &Expr| walk(model, catalog, e, frame, depth + 1);
+        match &expr.kind {
+            ExprKind::Path { dots, segments } => {
+                if *dots == 0 && segments.len() == 1 && segments[0].name == "t" {
+                    return true;
+                }
+                match model.resolve(frame, *dots, segments, catalog) {
+                    crate::model::Resolution::Object(id) => {
+                        match Evaluator::winning_site(model, id) {
+                            Some(site) => walk(model, catalog, &site.expr, site.frame, depth + 1),
+                            None => false,
+                        }
+                    }
+                    crate::model::Resolution::Member { name, .. } => name == "t",
+                    crate::model::Resolution::Global(name) => name == "t",
+                    _ => false,
+                }
+            }
+            ExprKind::Array(items) => items.iter().any(recurse),
+            ExprKind::Unary(_, inner) | ExprKind::Transpose(inner) => recurse(inner),
+            ExprKind::Binary(_, a, b) | ExprKind::Index(a, b) => recurse(a) || recurse(b),
+            ExprKind::Call(_, args) => args.iter().any(recurse),
+            _ => false,
+        }
+    }
+    walk(model, catalog, expr, frame, 0)
+}
+
+impl Collector<'_> {
+    fn problem(&mut self, object: ObjectId, message: String) {
+        let problem = Problem { object, message };
+        if !self.system.problems.contains(&problem) {
+            self.system.problems.push(problem);
+        }
+    }
+
+    fn class(&self, id: ObjectId) -> String {
+        let class = &self.model.object(id).class;
+        match self.catalog.canonical_class(class) {
+            Some((info, _)) => info.name.clone(),
+            None => class.clone(),
+        }
+    }
+
+    fn is(&self, id: ObjectId, ancestor: &str) -> bool {
+        self.catalog
+            .is_subclass_of(&self.model.object(id).class, ancestor)
+    }
+
+    /// The child `name` of `id`, following a dotted path (`Constraints.Reaction.Type`).
+    fn member(&self, id: ObjectId, path: &str) -> Option<ObjectId> {
+        let mut current = id;
+        for name in path.split('.') {
+            let target = self.model.follow(current, self.catalog)?;
+            current = self.model.child(target, name)?;
+        }
+        Some(current)
+    }
+
+    /// The value of member `path` of `id`; `None` when the model does not set it, `Some(Unknown)`
+    /// when it does but the value is not known at load time.
+    fn value(&mut self, id: ObjectId, path: &str) -> Option<Value> {
+        let member = self.member(id, path)?;
+        if self.model.object(member).values.is_empty() {
+            return None;
+        }
+        Some(self.eval.object_value(member))
+    }
+
+    /// The identifier a member is set to (`Type = MR_Quadratic;`), or each identifier of a
+    /// list (`{Hard, Soft}`).
+    fn identifiers(&self, id: ObjectId, path: &str) -> Option<Vec<String>> {
+        let member = self.member(id, path)?;
+        let site = Evaluator::winning_site(self.model, member)?;
+        fn names(expr: &Expr, out: &mut Vec<String>) -> bool {
+            match &expr.kind {
+                ExprKind::Path { dots: 0, segments } if segments.len() == 1 => {
+                    out.push(segments[0].name.clone());
+                    true
+                }
+                ExprKind::Array(items) => items.iter().all(|item| names(item, out)),
+                _ => false,
+            }
+        }
+        let mut out = Vec::new();
+        names(&site.expr, &mut out).then_some(out)
+    }
+
+    fn number_or(&mut self, id: ObjectId, path: &str, default: f64) -> f64 {
+        match self.value(id, path) {
+            None => default,
+            Some(Value::Number(x)) => x,
+            Some(_) => {
+                let name = self.model.absolute_name(id);
+                self.problem(
+                    id,
+                    format!("{name}.{path} : the value must be a number known at load time"),
+                );
+                default
+            }
+        }
+    }
+
+    fn vec3_or(&mut self, id: ObjectId, path: &str, default: Vector3<f64>) -> Vector3<f64> {
+        match self.value(id, path) {
+            None => default,
+            Some(value) => match vec3(&value) {
+                Some(v) => v,
+                None => {
+                    let name = self.model.absolute_name(id);
+                    self.problem(
+                        id,
+                        format!("{name}.{path} : expected a 3-vector known at load time"),
+                    );
+                    default
+                }
+            },
+        }
+    }
+
+    fn mat3_or(&mut self, id: ObjectId, path: &str) -> Matrix3<f64> {
+        match self.value(id, path) {
+            None => Matrix3::identity(),
+            Some(value) => match mat3(&value) {
+                Some(m) => orthonormal(&m),
+                None => {
+                    let name = self.model.absolute_name(id);
+                    self.problem(
+                        id,
+                        format!("{name}.{path} : expected a 3x3 matrix known at load time"),
+                    );
+                    Matrix3::identity()
+                }
+            },
+        }
+    }
+
+    /// A vector member (`DriverPos = {0.1, 0.2};`), `None` when not set.
+    fn vector(&mut self, id: ObjectId, path: &str) -> Option<Vec<f64>> {
+        let value = self.value(id, path)?;
+        match numbers(&value) {
+            Some(v) => Some(v),
+            None => {
+                let name = self.model.absolute_name(id);
+                self.problem(
+                    id,
+                    format!("{name}.{path} : the value must be known at load time"),
+                );
+                None
+            }
+        }
+    }
+
+    /// A value that may depend on time.
+    fn quantity(&mut self, id: ObjectId, path: &str, size: usize) -> Quantity {
+        let Some(member) = self.member(id, path) else {
+            return Quantity::Constant(vec![0.0; size]);
+        };
+        let Some(site) = Evaluator::winning_site(self.model, member).cloned() else {
+            return Quantity::Constant(vec![0.0; size]);
+        };
+        if mentions_time(self.model, self.catalog, &site.expr, site.frame) {
+            return Quantity::Timed {
+                expr: site.expr,
+                frame: site.frame,
+            };
+        }
+        let value = self.eval.object_value(member);
+        match numbers(&value) {
+            Some(v) if v.len() == size => Quantity::Constant(v),
+            _ => {
+                let name = self.model.absolute_name(id);
+                self.problem(
+                    id,
+                    format!(
+                        "{name}.{path} : expected {size} numbers known at load time, got {}",
+                        value.describe()
+                    ),
+                );
+                Quantity::Constant(vec![0.0; size])
+            }
+        }
+    }
+
+    fn settings(&mut self, study: ObjectId) -> Settings {
+        let mut settings = default_settings();
+        settings.t_start = self.number_or(study, "tStart", 0.0);
+        settings.t_end = self.number_or(study, "tEnd", 1.0);
+        let n_step = self.number_or(study, "nStep", 100.0);
+        if n_step >= 1.0 && n_step.fract() == 0.0 {
+            settings.n_step = n_step as usize;
+        } else {
+            let name = self.model.absolute_name(study);
+            self.problem(
+                study,
+                format!("{name}.nStep : must be a whole number of at least 1"),
+            );
+        }
+        if self.number_or(study, "tArrayOnOff", 0.0) != 0.0 {
+            settings.t_array = self.vector(study, "tArray");
+        }
+        settings.gravity = self.vec3_or(study, "Gravity", Vector3::zeros());
+        for operation in ["Kinematics", "KinematicAnalysis"] {
+            if self.member(study, operation).is_some() {
+                settings.kinematic_tol =
+                    self.number_or(study, &format!("{operation}.KinematicTol"), 1e-6);
+                let max = self.number_or(study, &format!("{operation}.MaxIteration"), 100.0);
+                settings.max_iteration = max.max(1.0) as usize;
+            }
+        }
+        for operation in ["InverseDynamics", "InverseDynamicAnalysis"] {
+            let path = format!("{operation}.Criterion");
+            if self.member(study, &path).is_none() {
+                continue;
+            }
+            let kind = self
+                .identifiers(study, &format!("{path}.Type"))
+                .and_then(|names| names.first().cloned());
+            let power = self.number_or(study, &format!("{path}.Power"), 3.0);
+            settings.criterion = match kind.as_deref() {
+                None | Some("MR_Polynomial") => Criterion::Polynomial { power },
+                Some("MR_Quadratic") => Criterion::Polynomial { power: 2.0 },
+                Some("MR_Linear") => Criterion::Linear,
+                Some("MR_MinMaxStrict") => Criterion::MinMax,
+                Some(other) => {
+                    let name = self.model.absolute_name(study);
+                    self.problem(
+                        study,
+                        format!("{name}.{path}.Type : {other} is not supported yet"),
+                    );
+                    Criterion::Polynomial { power }
+                }
+            };
+            if !(1.0..=5.0).contains(&power) {
+                let name = self.model.absolute_name(study);
+                self.problem(
+                    study,
+                    format!("{name}.{path}.Power : must lie between 1 and 5"),
+                );
+            }
+            settings.upper_bound =
+                self.number_or(study, &format!("{path}.UpperBoundOnOff"), 1.0) != 0.0;
+        }
+        settings
+    }
+
+    /// Visits a child of the study or of a folder the study reaches.
+    fn visit(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        match object.kind {
+            ObjectKind::Member | ObjectKind::Global | ObjectKind::Root => return,
+            ObjectKind::Reference => {
+                let Some(target) = self.model.follow(id, self.catalog) else {
+                    return;
+                };
+                // A reference to a frame or a measure is an input of its owner, not a member.
+                if self.is(target, "AnyRefFrame") && !self.is(target, "AnySeg") {
+                    return;
+                }
+                self.visit_object(target);
+                return;
+            }
+            ObjectKind::Declared => {}
+        }
+        self.visit_object(id);
+    }
+
+    fn visit_object(&mut self, id: ObjectId) {
+        if !self.visited.insert(id) {
+            return;
+        }
+        if self.is(id, "AnyStudy") {
+            return;
+        }
+        if self.is(id, "AnySeg") {
+            self.segment(id);
+        } else if self.is(id, "AnyJoint") {
+            self.joint(id);
+            return;
+        } else if self.is(id, "AnyKinEqDriver") || self.is(id, "AnyKinDriver") {
+            self.driver(id, ConstraintRole::Driver);
+            return;
+        } else if self.is(id, "AnyKinEq") {
+            self.driver(id, ConstraintRole::Other);
+            return;
+        } else if self.is(id, "AnyReacForce") {
+            self.reaction_force(id);
+            return;
+        } else if self.is(id, "AnyForce3D") || self.is(id, "AnyMoment3D") {
+            self.force3d(id);
+            return;
+        } else if self.is(id, "AnyForce") {
+            self.generalized_force(id);
+            return;
+        } else if self.is(id, "AnyMuscle") || self.is(id, "AnyRecruitedActuator") {
+            self.muscle(id);
+            return;
+        } else if self.is(id, "AnyLigament") {
+            let name = self.model.absolute_name(id);
+            self.problem(id, format!("{name} : ligaments are not supported yet"));
+            return;
+        } else if self.is(id, "AnyKinMeasure") || self.is(id, "AnyMuscleModel") {
+            // Measures and strength models act only through the objects that use them.
+            return;
+        }
+        let children = self.model.object(id).children.clone();
+        for child in children {
+            self.visit(child);
+        }
+    }
+
+    fn short_name(&self, id: ObjectId) -> String {
+        self.model.object(id).name.clone()
+    }
+
+    fn segment_of(&mut self, id: ObjectId) -> usize {
+        if let Some(&index) = self.segment_index.get(&id) {
+            return index;
+        }
+        let mass = self.number_or(id, "Mass", 0.0);
+        if self.member(id, "Mass").is_none() {
+            let name = self.model.absolute_name(id);
+            self.problem(id, format!("{name}.Mass : missing"));
+        }
+        let jii = self.vec3_or(id, "Jii", Vector3::zeros());
+        // Choice (U in the reference): Jij = {Jxy, Jxz, Jyz}, entered as the off-diagonal
+        // entries of the inertia tensor.
+        let jij = self.vec3_or(id, "Jij", Vector3::zeros());
+        let s_com = self.vec3_or(id, "sCoM", Vector3::zeros());
+        let about_com = self.number_or(id, "JaboutCoMOnOff", 0.0) != 0.0;
+        let mut inertia = Matrix3::new(
+            jii.x, jij.x, jij.y, //
+            jij.x, jii.y, jij.z, //
+            jij.y, jij.z, jii.z,
+        );
+        if !about_com {
+            // Choice (I in the reference): with JaboutCoMOnOff = Off the inertia is about the
+            // segment's origin; shift it to the centre of mass.
+            inertia -=
+                mass * (Matrix3::identity() * s_com.norm_squared() - s_com * s_com.transpose());
+        }
+        let r0 = self.vec3_or(id, "r0", Vector3::zeros());
+        let axes0 = self.mat3_or(id, "Axes0");
+        let index = self.system.segments.len();
+        self.system.segments.push(Segment {
+            object: id,
+            name: self.model.absolute_name(id),
+            short: self.short_name(id),
+            r0,
+            axes0,
+            mass,
+            inertia,
+            s_com,
+        });
+        self.segment_index.insert(id, index);
+        index
+    }
+
+    fn segment(&mut self, id: ObjectId) {
+        self.segment_of(id);
+        // Report the positions of every node of the segment.
+        let mut stack = vec![id];
+        while let Some(current) = stack.pop() {
+            let children = self.model.object(current).children.clone();
+            for child in children.into_iter().rev() {
+                let object = self.model.object(child);
+                if object.kind == ObjectKind::Declared && self.is(child, "AnyRefNode") {
+                    if let Some(frame) = self.frame_of(child) {
+                        self.system.output_frames.push(frame);
+                    }
+                    stack.push(child);
+                }
+            }
+        }
+    }
+
+    /// The frame of a segment, fixed frame or node (following references).
+    fn frame_of(&mut self, id: ObjectId) -> Option<usize> {
+        let id = self.model.follow(id, self.catalog)?;
+        if let Some(&index) = self.frame_index.get(&id) {
+            return Some(index);
+        }
+        let (body, s, axes) = if self.is(id, "AnySeg") {
+            (
+                Body::Segment(self.segment_of(id)),
+                Vector3::zeros(),
+                Matrix3::identity(),
+            )
+        } else if self.is(id, "AnyFixedRefFrame") {
+            let origin = self.vec3_or(id, "Origin", Vector3::zeros());
+            let axes = self.mat3_or(id, "Axes");
+            (Body::Ground, origin, axes)
+        } else if self.is(id, "AnyRefNode") {
+            let parent = self.model.object(id).parent?;
+            let Some(parent_frame) = self.frame_of(parent) else {
+                let name = self.model.absolute_name(id);
+                self.problem(
+                    id,
+                    format!("{name} : a node must be inside a segment, a fixed frame or a node"),
+                );
+                return None;
+            };
+            let s_rel = self.vec3_or(id, "sRel", Vector3::zeros());
+            let a_rel = self.mat3_or(id, "ARel");
+            let parent = &self.system.frames[parent_frame];
+            (
+                parent.body,
+                parent.s + parent.axes * s_rel,
+                parent.axes * a_rel,
+            )
+        } else {
+            let name = self.model.absolute_name(id);
+            let class = self.class(id);
+            self.problem(
+                id,
+                format!("{name} : {class} is not supported as a reference frame yet"),
+            );
+            return None;
+        };
+        let index = self.system.frames.len();
+        self.system.frames.push(Frame {
+            object: id,
+            name: self.model.absolute_name(id),
+            body,
+            s,
+            axes,
+        });
+        self.frame_index.insert(id, index);
+        Some(index)
+    }
+
+    /// The reference and declared children of `id` whose (followed) class derives from
+    /// `ancestor`, in declaration order, as their targets.
+    fn inputs(&self, id: ObjectId, ancestor: &str) -> Vec<ObjectId> {
+        let mut out = Vec::new();
+        for &child in &self.model.object(id).children {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => match self.model.follow(child, self.catalog) {
+                    Some(target) => target,
+                    None => continue,
+                },
+                ObjectKind::Declared => child,
+                _ => continue,
+            };
+            if self.is(target, ancestor) {
+                out.push(target);
+            }
+        }
+        out
+    }
+
+    fn joint_geometry(&mut self, id: ObjectId) -> Option<JointGeometry> {
+        let name = self.model.absolute_name(id);
+        let class = self.class(id);
+        let axis = |this: &mut Self, member: &str, default: Axis| -> Axis {
+            match this.value(id, member) {
+                None => default,
+                Some(value) => axis_of(&value).unwrap_or_else(|| {
+                    this.problem(id, format!("{name}.{member} : expected x, y or z"));
+                    default
+                }),
+            }
+        };
+        let kind = match class.as_str() {
+            "AnyRevoluteJoint" => JointKind::Revolute {
+                axis: axis(self, "Axis", 2),
+            },
+            // Choice (I): the catalog states no default axis for these; z as for revolute.
+            "AnyPrismaticJoint" => JointKind::Prismatic {
+                axis: axis(self, "Axis", 2),
+            },
+            "AnyCylindricalJoint" => JointKind::Cylindrical {
+                axis: axis(self, "Axis", 2),
+            },
+            "AnySphericalJoint" => JointKind::Spherical,
+            // Choice (I): Axis1 = z, Axis2 = x when not given (as in Demo.SliderCrank3D).
+            "AnyUniversalJoint" => JointKind::Universal {
+                axis1: axis(self, "Axis1", 2),
+                axis2: axis(self, "Axis2", 0),
+            },
+            "AnyStdJoint" => JointKind::Std,
+            _ => {
+                self.problem(id, format!("{name} : {class} is not supported yet"));
+                return None;
+            }
+        };
+        let frames = self.inputs(id, "AnyRefFrame");
+        if frames.len() != 2 {
+            self.problem(
+                id,
+                format!(
+                    "{name} : a joint needs two reference frames, {} given",
+                    frames.len()
+                ),
+            );
+            return None;
+        }
+        let a = self.frame_of(frames[0])?;
+        let b = self.frame_of(frames[1])?;
+        Some(JointGeometry {
+            kind,
+            frames: [a, b],
+        })
+    }
+
+    /// A joint: reactions on by default, constraints Hard by default.
+    fn joint(&mut self, id: ObjectId) {
+        let Some(geometry) = self.joint_geometry(id) else {
+            return;
+        };
+        let count = geometry.kind.constraints();
+        let name = self.model.absolute_name(id);
+        let reactions = self.reaction_types(id, "Constraints.Reaction.Type", count, true);
+        let types = self.constraint_types(id, "Constraints.CType", count, ConstraintType::Hard);
+        self.system.constraints.push(Constraint {
+            object: id,
+            reaction_name: format!("{name}.Constraints.Reaction"),
+            name,
+            short: self.short_name(id),
+            class: self.class(id),
+            role: ConstraintRole::Joint,
+            joint: Some(geometry),
+            measure: None,
+            motion: Motion::Zero,
+            reactions,
+            types,
+        });
+    }
+
+    fn reaction_types(
+        &mut self,
+        id: ObjectId,
+        path: &str,
+        count: usize,
+        default: bool,
+    ) -> Vec<bool> {
+        match self.value(id, path) {
+            None => vec![default; count],
+            Some(value) => match numbers(&value) {
+                Some(v) if v.len() == count => v.iter().map(|&x| x != 0.0).collect(),
+                Some(v) if v.len() == 1 => vec![v[0] != 0.0; count],
+                _ => {
+                    let name = self.model.absolute_name(id);
+                    self.problem(
+                        id,
+                        format!("{name}.{path} : expected {count} values of On or Off"),
+                    );
+                    vec![default; count]
+                }
+            },
+        }
+    }
+
+    fn constraint_types(
+        &mut self,
+        id: ObjectId,
+        path: &str,
+        count: usize,
+        default: ConstraintType,
+    ) -> Vec<ConstraintType> {
+        let Some(names) = self.identifiers(id, path) else {
+            return vec![default; count];
+        };
+        let parse = |name: &str| match name {
+            "Hard" => Some(ConstraintType::Hard),
+            "Soft" => Some(ConstraintType::Soft),
+            "ForceDep" => Some(ConstraintType::ForceDep),
+            _ => None,
+        };
+        let parsed: Option<Vec<ConstraintType>> = names.iter().map(|n| parse(n)).collect();
+        match parsed {
+            Some(types) if types.len() == count => types,
+            Some(types) if types.len() == 1 => vec![types[0]; count],
+            _ => {
+                let name = self.model.absolute_name(id);
+                self.problem(
+                    id,
+                    format!("{name}.{path} : expected {count} values of Hard, Soft or ForceDep"),
+                );
+                vec![default; count]
+            }
+        }
+    }
+
+    /// The measure an object stands for.
+    fn measure_of(&mut self, id: ObjectId) -> Option<Measure> {
+        let name = self.model.absolute_name(id);
+        if self.is(id, "AnyJoint") {
+            return self.joint_geometry(id).map(Measure::Joint);
+        }
+        if self.is(id, "AnyKinLinear") {
+            let frames = self.inputs(id, "AnyRefFrame");
+            let mut indices = Vec::new();
+            for frame in frames {
+                indices.push(self.frame_of(frame)?);
+            }
+            // Choice (U in the reference): Ref = 0 (the first frame's axes) by default.
+            let reference = self.number_or(id, "Ref", 0.0);
+            let (from, to) = match indices.as_slice() {
+                [to] => (None, *to),
+                [from, to] => (Some(*from), *to),
+                _ => {
+                    self.problem(id, format!("{name} : expected one or two reference frames"));
+                    return None;
+                }
+            };
+            let reference = if reference < 0.0 || from.is_none() {
+                LinearRef::Global
+            } else {
+                LinearRef::Frame(reference as usize)
+            };
+            return Some(Measure::Linear {
+                from,
+                to,
+                reference,
+            });
+        }
+        if self.is(id, "AnyKinMeasureOrg") && !self.is(id, "AnyKinEq") {
+            let measures = self.inputs(id, "AnyKinMeasure");
+            let mut parts = Vec::new();
+            for measure in measures {
+                parts.push(self.measure_of(measure)?);
+            }
+            let select = self.organizer(id);
+            return Some(Measure::Org { parts, select });
+        }
+        let class = self.class(id);
+        self.problem(
+            id,
+            format!("{name} : {class} is not supported as a kinematic measure yet"),
+        );
+        None
+    }
+
+    fn organizer(&mut self, id: ObjectId) -> Option<Vec<usize>> {
+        let values = self.vector(id, "MeasureOrganizer")?;
+        Some(values.iter().map(|&x| x.max(0.0) as usize).collect())
+    }
+
+    /// The measures of a driver, `AnyKinEq`, `AnyReacForce` or `AnyForce`, concatenated and
+    /// organised.
+    fn measures(&mut self, id: ObjectId) -> Option<Measure> {
+        let inputs = self.inputs(id, "AnyKinMeasure");
+        let mut parts = Vec::new();
+        for input in inputs {
+            parts.push(self.measure_of(input)?);
+        }
+        if parts.is_empty() {
+            let name = self.model.absolute_name(id);
+            self.problem(id, format!("{name} : no kinematic measure given"));
+            return None;
+        }
+        let select = self.organizer(id);
+        let total: usize = parts.iter().map(Measure::dimension).sum();
+        if let Some(select) = &select
+            && select.iter().any(|&i| i >= total)
+        {
+            let name = self.model.absolute_name(id);
+            self.problem(
+                id,
+                format!("{name}.MeasureOrganizer : an index exceeds the {total} components"),
+            );
+            return None;
+        }
+        if select.is_none() && parts.len() == 1 {
+            return parts.pop();
+        }
+        Some(Measure::Org { parts, select })
+    }
+
+    fn driver(&mut self, id: ObjectId, role: ConstraintRole) {
+        let Some(measure) = self.measures(id) else {
+            return;
+        };
+        let count = measure.dimension();
+        let name = self.model.absolute_name(id);
+        let class = self.class(id);
+        let motion = if role == ConstraintRole::Other {
+            Motion::Zero
+        } else {
+            self.motion(id, &class, count)
+        };
+        // AnyKinMotion is AnyKinDriver with reactions Off (semantics §1.5, T); AnyKinEq has
+        // reactions On (I).
+        let reaction_default = class != "AnyKinMotion";
+        let reactions = self.reaction_types(id, "Reaction.Type", count, reaction_default);
+        // Choice (I, semantics §1.5): drivers are Soft by default (AMS 8 lists the arm's
+        // AnyKinMotion drivers as (1:0,1,0)); AnyKinEq is Hard.
+        let default_type = if role == ConstraintRole::Driver {
+            ConstraintType::Soft
+        } else {
+            ConstraintType::Hard
+        };
+        let types = self.constraint_types(id, "CType", count, default_type);
+        self.system.constraints.push(Constraint {
+            object: id,
+            reaction_name: format!("{name}.Reaction"),
+            name,
+            short: self.short_name(id),
+            class,
+            role,
+            joint: None,
+            measure: Some(measure),
+            motion,
+            reactions,
+            types,
+        });
+    }
+
+    /// The prescribed motion of a driver with `count` components.
+    fn motion(&mut self, id: ObjectId, class: &str, count: usize) -> Motion {
+        let name = self.model.absolute_name(id);
+        let (pos, vel, acc) = match class {
+            "AnyKinDriver" | "AnyKinMotion" => ("DriverPos0", "DriverVel0", "DriverAcc0"),
+            "AnyKinEqSimpleDriver" => ("DriverPos", "DriverVel", "DriverAcc"),
+            "AnyKinEqPolynomialDriver" => {
+                let Some(value) = self.value(id, "PolyCoef") else {
+                    self.problem(id, format!("{name}.PolyCoef : missing"));
+                    return Motion::Unsupported;
+                };
+                let rows = match &value {
+                    Value::Array(rows) => rows.iter().map(numbers).collect::<Option<Vec<_>>>(),
+                    _ => None,
+                };
+                return match rows {
+                    Some(rows) if rows.len() == count => Motion::PolyCoef(rows),
+                    _ => {
+                        self.problem(
+                            id,
+                            format!("{name}.PolyCoef : expected {count} rows of numbers known at load time"),
+                        );
+                        Motion::Unsupported
+                    }
+                };
+            }
+            _ => {
+                self.problem(id, format!("{name} : {class} is not supported yet"));
+                return Motion::Unsupported;
+            }
+        };
+        if !self.inputs(id, "AnyFunction").is_empty()
+            || self.member(id, "DriverFunctions").is_some()
+        {
+            self.problem(
+                id,
+                format!("{name} : driver functions are not supported yet"),
+            );
+            return Motion::Unsupported;
+        }
+        let read = |this: &mut Self, member: &str| -> Vec<f64> {
+            match this.vector(id, member) {
+                None => vec![0.0; count],
+                Some(v) if v.len() == count => v,
+                Some(v) => {
+                    this.problem(
+                        id,
+                        format!(
+                            "{name}.{member} : {} values for a measure of {count} components",
+                            v.len()
+                        ),
+                    );
+                    vec![0.0; count]
+                }
+            }
+        };
+        Motion::Polynomial {
+            pos: read(self, pos),
+            vel: read(self, vel),
+            acc: read(self, acc),
+        }
+    }
+
+    fn reaction_force(&mut self, id: ObjectId) {
+        let Some(measure) = self.measures(id) else {
+            return;
+        };
+        let count = measure.dimension();
+        let active = self.reaction_types(id, "Type", count, true);
+        self.system.reaction_forces.push(ReactionForce {
+            object: id,
+            name: self.model.absolute_name(id),
+            measure,
+            active,
+        });
+    }
+
+    fn force3d(&mut self, id: ObjectId) {
+        let name = self.model.absolute_name(id);
+        let frames = self.inputs(id, "AnyRefFrame");
+        let [frame] = frames.as_slice() else {
+            self.problem(id, format!("{name} : expected one reference frame"));
+            return;
+        };
+        let Some(frame) = self.frame_of(*frame) else {
+            return;
+        };
+        let load = if self.is(id, "AnyForce3D") {
+            Load::Force {
+                frame,
+                global: self.quantity(id, "F", 3),
+                local: self.quantity(id, "Flocal", 3),
+            }
+        } else {
+            Load::Moment {
+                frame,
+                global: self.quantity(id, "M", 3),
+                local: self.quantity(id, "Mlocal", 3),
+            }
+        };
+        self.system.forces.push(Force {
+            object: id,
+            name,
+            load,
+        });
+    }
+
+    fn generalized_force(&mut self, id: ObjectId) {
+        let Some(measure) = self.measures(id) else {
+            return;
+        };
+        let value = self.quantity(id, "F", measure.dimension());
+        self.system.forces.push(Force {
+            object: id,
+            name: self.model.absolute_name(id),
+            load: Load::Generalized { measure, value },
+        });
+    }
+
+    fn muscle(&mut self, id: ObjectId) {
+        let name = self.model.absolute_name(id);
+        let class = self.class(id);
+        let is_muscle = self.is(id, "AnyMuscle");
+        let path = match class.as_str() {
+            "AnyMuscleViaPoint" => {
+                let points = self.inputs(id, "AnyRefFrame");
+                let mut frames = Vec::new();
+                for point in points {
+                    match self.frame_of(point) {
+                        Some(frame) => frames.push(frame),
+                        None => return,
+                    }
+                }
+                if frames.len() < 2 {
+                    self.problem(id, format!("{name} : a muscle needs at least two points"));
+                    return;
+                }
+                Path::ViaPoints(frames)
+            }
+            "AnyMuscleGeneric" | "AnyRecruitedActuator" => {
+                let Some(measure) = self.measures(id) else {
+                    return;
+                };
+                if measure.dimension() != 1 {
+                    self.problem(
+                        id,
+                        format!(
+                            "{name} : a measure of {} components is not supported yet (one expected)",
+                            measure.dimension()
+                        ),
+                    );
+                    return;
+                }
+                let mut sign = -1.0;
+                if let Some(names) = self.identifiers(id, "Type") {
+                    match names.first().map(String::as_str) {
+                        Some("NonNegative") => sign = 1.0,
+                        Some("NonPositive") => sign = -1.0,
+                        _ => {
+                            self.problem(id, format!("{name}.Type : not supported yet"));
+                        }
+                    }
+                } else if self.value(id, "ForceDirection") == Some(Value::Number(1.0)) {
+                    sign = 1.0;
+                }
+                Path::Measure { measure, sign }
+            }
+            _ => {
+                self.problem(id, format!("{name} : {class} is not supported yet"));
+                return;
+            }
+        };
+        let strength = if is_muscle {
+            self.muscle_strength(id)
+        } else {
+            Some(self.number_or(id, "Strength", 0.0))
+        };
+        let Some(strength) = strength else {
+            return;
+        };
+        if strength <= 0.0 {
+            self.problem(id, format!("{name} : the strength must be positive"));
+            return;
+        }
+        self.system.muscles.push(Muscle {
+            object: id,
+            name,
+            path,
+            strength,
+            is_muscle,
+        });
+    }
+
+    fn muscle_strength(&mut self, id: ObjectId) -> Option<f64> {
+        let name = self.model.absolute_name(id);
+        let mut models = self.inputs(id, "AnyMuscleModel");
+        if models.is_empty()
+            && let Some(Value::Pointer(target)) = self.value(id, "MuscleModel")
+        {
+            models.push(target);
+        }
+        let [model] = models.as_slice() else {
+            self.problem(id, format!("{name} : expected one muscle model"));
+            return None;
+        };
+        let class = self.class(*model);
+        if class != "AnyMuscleModel" {
+            self.problem(
+                id,
+                format!("{name} : the strength model {class} is not supported yet"),
+            );
+            return None;
+        }
+        if self.member(*model, "F0").is_none() {
+            let model_name = self.model.absolute_name(*model);
+            self.problem(*model, format!("{model_name}.F0 : missing"));
+            return None;
+        }
+        Some(self.number_or(*model, "F0", 0.0))
+    }
+}
