@@ -1,0 +1,171 @@
+//! The real tutorial models through `engine::analysis` and `engine::mech`, when
+//! `ANYSCRIPT_CORPUS` points at a folder holding the AnyBody tutorials (as laid out by
+//! `shared/tools/corpus`: `<root>/AnyBody+tutorials/...`). Without it the test prints that it
+//! was skipped.
+//!
+//! `demo.arm2d.any` (semantics §6 G-5) is checked against the reference numbers to 0.5 %; the
+//! other arm files of the tutorials (S-1 with `AnyKinMotion` and F0 = 600, R-2 with F0 = 600)
+//! must give the same forces; the printout lists every number for the record.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use engine::analysis::{AnalysisOptions, analyze};
+use engine::mech::{self, Operation, RunResult, RunStatus};
+use engine::source::MemoryFiles;
+
+fn find(root: &Path, tail: &str) -> Option<PathBuf> {
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.to_string_lossy().replace('\\', "/").ends_with(tail) {
+                return Some(path);
+            }
+        }
+    }
+    None
+}
+
+/// Reads every `.any` file of the main file's folder into memory (the engine does no IO).
+fn run_file(main: &Path, study: &str, operation: Operation) -> RunResult {
+    let mut files = MemoryFiles::new();
+    let dir = main.parent().expect("a folder");
+    for entry in std::fs::read_dir(dir).expect("readable").flatten() {
+        let path = entry.path();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("any"))
+        {
+            let bytes = std::fs::read(&path).expect("readable");
+            files.insert(&path.to_string_lossy(), &engine::text::decode(&bytes));
+        }
+    }
+    let analysis = analyze(&files, &main.to_string_lossy(), &AnalysisOptions::default());
+    for diagnostic in &analysis.diagnostics {
+        println!(
+            "  {} {}: {}",
+            diagnostic.severity.as_str(),
+            diagnostic.code,
+            diagnostic.message
+        );
+    }
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
+    for message in &result.messages {
+        println!("  {}", message.rendered);
+    }
+    result
+}
+
+const MUSCLES: [&str; 8] = [
+    "Brachialis",
+    "DeltodeusA",
+    "DeltodeusB",
+    "Brachioradialis",
+    "BicepsShort",
+    "TricepsShort",
+    "BicepsLong",
+    "TricepsLong",
+];
+
+/// Prints and returns `BicepsLong.Fm`, `MaxMuscleActivity` at the first and last steps and
+/// the full muscle table at the steps nearest to t = 0, 0.5, 1.
+fn report(result: &RunResult) -> (Vec<f64>, Vec<f64>) {
+    let times = result.numbers("t").expect("t");
+    // The step nearest to t (the default 100 steps have none at 0.5).
+    let at = |t: f64| {
+        (0..times.len())
+            .min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs()))
+            .unwrap_or(0)
+    };
+    let steps = [at(0.0), at(0.5), at(1.0)];
+    println!(
+        "  steps {} in {:.1} ms; columns at t = {:.4} {:.4} {:.4}",
+        result.steps, result.elapsed_ms, times[steps[0]], times[steps[1]], times[steps[2]]
+    );
+    for muscle in MUSCLES {
+        let fm = result
+            .numbers(&format!("Main.ArmModel.Muscles.{muscle}.Fm"))
+            .expect("Fm");
+        println!(
+            "  {muscle:16} Fm {:8.2} {:8.2} {:8.2}",
+            fm[steps[0]], fm[steps[1]], fm[steps[2]]
+        );
+    }
+    let max = result
+        .numbers("Main.ArmStudy.MaxMuscleActivity")
+        .expect("max");
+    println!(
+        "  MaxMuscleActivity {:.4} {:.4} {:.4}",
+        max[steps[0]], max[steps[1]], max[steps[2]]
+    );
+    let biceps = result
+        .numbers("Main.ArmModel.Muscles.BicepsLong.Fm")
+        .expect("Fm");
+    (
+        steps.iter().map(|&s| biceps[s]).collect(),
+        steps.iter().map(|&s| max[s]).collect(),
+    )
+}
+
+fn near(actual: f64, reference: f64, what: &str) {
+    assert!(
+        (actual - reference).abs() <= 0.005 * reference.abs(),
+        "{what}: {actual} vs reference {reference}"
+    );
+}
+
+#[test]
+fn tutorial_arm_models_reproduce_the_reference() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let demo = find(
+        &root,
+        "A_Getting_started_anyscript/Downloads/demo.arm2d.any",
+    )
+    .expect("demo.arm2d.any in the corpus");
+    println!("{}", demo.display());
+    let result = run_file(&demo, "Main.ArmStudy", Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok);
+    let info = result.model_information.as_ref().expect("information");
+    assert_eq!(
+        (info.dof, info.constraints.total, info.reactions.active),
+        (12, 12, 10)
+    );
+    let (biceps, max) = report(&result);
+    near(biceps[0], 338.2, "BicepsLong.Fm t=0");
+    near(biceps[2], 295.7, "BicepsLong.Fm t=1");
+    near(max[0], 0.845, "MaxMuscleActivity t=0");
+    near(max[2], 0.739, "MaxMuscleActivity t=1");
+    let palm = &result.series["Main.ArmModel.Segs.ForeArm.PalmNode.r"];
+    let last = palm.len() - 1;
+    println!("  PalmNode.r t=0 {} t=1 {}", palm[0], palm[last]);
+    near(palm[0][0].as_f64().expect("x"), 0.3934, "PalmNode x");
+    near(palm[last][1].as_f64().expect("y"), 0.0501, "PalmNode y");
+
+    // The same arm elsewhere in the tutorials, with F0 = 600: the same forces.
+    for tail in [
+        "A_study_of_studies/Downloads/arm2d/arm2d/arm2d.any",
+        "MuscleRecruitment/Downloads/arm2d.any",
+    ] {
+        let Some(path) = find(&root, tail) else {
+            println!("{tail}: not in the corpus");
+            continue;
+        };
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.ArmStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok, "{tail}");
+        let (biceps, _) = report(&result);
+        near(biceps[0], 338.2, tail);
+        near(biceps[2], 295.7, tail);
+    }
+}
