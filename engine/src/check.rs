@@ -288,6 +288,19 @@ impl Checker<'_> {
                     }
                 }
                 Finding::UnknownMacro { range, name } => {
+                    // `Mass 1.5;`: the name is the start of a statement the parse could not
+                    // read, whose syntax error follows on the same line.
+                    let line_end = self.unit.text[range.end as usize..]
+                        .find('\n')
+                        .map_or(self.unit.text.len(), |at| range.end as usize + at)
+                        as u32;
+                    if self
+                        .syntax_ranges
+                        .iter()
+                        .any(|error| range.start <= error.start && error.start <= line_end)
+                    {
+                        continue;
+                    }
                     let message = format!(
                         "'{name}' is not a defined macro, and a name or call alone is no statement"
                     );
@@ -462,6 +475,16 @@ impl Checker<'_> {
     }
 
     fn obligatory_members(&mut self, id: ObjectId, class: &str, name_range: Range<u32>) {
+        // A body with a syntax error in it may hold the member in the statement the parse
+        // could not read.
+        if let Some(statement) = self.model.object(id).statement.clone()
+            && self
+                .syntax_ranges
+                .iter()
+                .any(|error| statement.start <= error.start && error.start <= statement.end)
+        {
+            return;
+        }
         let required: Vec<(String, String, Vec<String>)> = self
             .catalog
             .members(class)

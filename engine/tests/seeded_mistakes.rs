@@ -368,6 +368,11 @@ const SYNTAX: &[Case] = &[
         ),
         expect: &[("Model/Joints.any", "}\n", "syntax-error")],
     },
+    Case {
+        name: "missing =",
+        edit: ("Model/Segments.any", "Mass = 1.5;", "Mass 1.5;"),
+        expect: &[("Model/Segments.any", "Mass 1.5", "syntax-error")],
+    },
 ];
 
 #[test]
