@@ -1353,7 +1353,10 @@ fn path_string(
         }
         let is_dir = files.list_dir(&full).is_some();
         if is_dir {
-            out.push(Item::new(entry.clone(), CompletionKind::Folder, "10").detail(full));
+            let mut item = Item::new(entry.clone(), CompletionKind::Folder, "10").detail(full);
+            // The separator too: the next name follows at once.
+            item.insert_text = format!("{entry}/");
+            out.push(item);
         } else if directive == PathDirective::Path || entry.to_ascii_lowercase().ends_with(".any") {
             out.push(Item::new(entry.clone(), CompletionKind::File, "11").detail(full));
         }

@@ -8,6 +8,7 @@
 //! client. After each analysis that follows a change, the changed document's diagnostics are
 //! published with its version, even when they did not change.
 
+mod completion;
 mod documents;
 mod features;
 mod framing;
@@ -112,6 +113,8 @@ pub struct State {
     pub generation: HashMap<String, u64>,
     /// Files that have diagnostics published (to clear them when fixed).
     pub published: HashSet<String>,
+    /// Whether the client takes snippets in completion items.
+    pub snippet_support: bool,
 }
 
 impl State {
@@ -470,6 +473,7 @@ impl LanguageServer for Backend {
         {
             let mut state = lock(&self.state);
             state.encoding = Some(encoding);
+            state.snippet_support = completion::snippet_support(&params.capabilities);
             let mut roots: Vec<String> = params
                 .workspace_folders
                 .iter()
@@ -678,6 +682,21 @@ impl LanguageServer for Backend {
     async fn document_link(&self, params: DocumentLinkParams) -> Result<Option<Vec<DocumentLink>>> {
         let state = lock(&self.state);
         Ok(navigation::document_links(&state, &params))
+    }
+
+    async fn completion(&self, params: CompletionParams) -> Result<Option<CompletionResponse>> {
+        // Copy under the lock, answer outside it; never analyse here.
+        let request = completion::request(&lock(&self.state), &params);
+        Ok(request.map(|request| completion::answer(&request)))
+    }
+
+    async fn completion_resolve(&self, item: CompletionItem) -> Result<CompletionItem> {
+        Ok(completion::resolve(item))
+    }
+
+    async fn code_action(&self, params: CodeActionParams) -> Result<Option<CodeActionResponse>> {
+        let state = lock(&self.state);
+        Ok(completion::code_actions(&state, &params))
     }
 
     async fn hover(&self, params: HoverParams) -> Result<Option<Hover>> {
