@@ -1,6 +1,20 @@
 //! `anyscript-lsp`: the AnyScript language server, speaking LSP over stdin/stdout.
 
-#[tokio::main]
-async fn main() {
-    anyscript_lsp::server::run_stdio().await;
+use std::time::Duration;
+
+fn main() {
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(runtime) => runtime,
+        Err(error) => {
+            eprintln!("anyscript-lsp: cannot start the async runtime: {error}");
+            std::process::exit(2);
+        }
+    };
+    runtime.block_on(anyscript_lsp::server::run_stdio());
+    // Reading stdin blocks a thread that cannot be cancelled: after `exit`, waiting for it would
+    // keep the process alive until the client closes the pipe.
+    runtime.shutdown_timeout(Duration::from_millis(200));
 }
