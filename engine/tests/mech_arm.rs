@@ -275,7 +275,7 @@ fn muscles_that_pull_the_wrong_way_cannot_hold_the_load() {
     assert_eq!(
         result.messages.last().map(|m| m.rendered.as_str()),
         Some(
-            "ERROR(OBJ.MCH.MUS4): arm2d.any(124): ArmStudy.InverseDynamics: Muscle recruitment solver: infeasible problem with upper bounds (time step 0, t = 0)"
+            "ERROR(OBJ.MCH.MUS4): arm2d.any(124): ArmStudy.InverseDynamics: Muscle recruitment solver: infeasible problem with upper bounds"
         )
     );
 }
@@ -340,5 +340,59 @@ fn operations_are_named_as_in_anybody() {
     assert_eq!(
         missing.messages[0].rendered,
         "Error : Main.NoStudy : Unresolved object."
+    );
+}
+
+/// Joint-torque muscles (semantics §6 M-6): the arm with `Jii = {0.002, 0.005, 0.005}`,
+/// drivers −1.7 + 0.4 t and 1.5 + 0.7 t rad, the via-point muscles replaced by one
+/// `AnyMuscleGeneric` of 100 N on each joint (`Type = NonNegative`), `MR_Quadratic`. With
+/// F0 = 100 a generic muscle's `Fm` is the joint torque the reference lists.
+#[test]
+fn generic_muscles_on_the_joints_carry_the_lesson_six_torques() {
+    let start = ARM.find("    AnyFolder Muscles = {").expect("muscles");
+    let end = ARM.find("    AnyFolder Loads = {").expect("loads");
+    let generic = "    AnyMuscleModel TorqueModel = { F0 = 100; };
+    AnyMuscleGeneric ShoulderTorque = {
+      Type = NonNegative;
+      AnyMuscleModel &Model = .TorqueModel;
+      AnyKinMeasure &Angle = .Jnts.Shoulder;
+    };
+    AnyMuscleGeneric ElbowTorque = {
+      Type = NonNegative;
+      AnyMuscleModel &Model = .TorqueModel;
+      AnyKinMeasure &Angle = .Jnts.Elbow;
+    };
+
+";
+    let text = format!("{}{generic}{}", &ARM[..start], &ARM[end..])
+        .replace("Jii = {0.001, 0.01, 0.01};", "Jii = {0.002, 0.005, 0.005};")
+        .replace("DriverPos = {-100*pi/180};", "DriverPos = {-1.7};")
+        .replace("DriverVel = {30*pi/180};", "DriverVel = {0.4};")
+        .replace("DriverPos = {90*pi/180};", "DriverPos = {1.5};")
+        .replace("DriverVel = {45*pi/180};", "DriverVel = {0.7};")
+        .replace(
+            "    Gravity = {0, -9.81, 0};",
+            "    Gravity = {0, -9.81, 0};\n    InverseDynamics.Criterion.Type = MR_Quadratic;",
+        );
+    let result = run(&text, Operation::InverseDynamics);
+    let shoulder = series(&result, "Main.ArmModel.ShoulderTorque.Fm");
+    let elbow = series(&result, "Main.ArmModel.ElbowTorque.Fm");
+    let reference = [
+        (0, 43.07, 49.93),
+        (2, 48.20, 50.94),
+        (4, 50.89, 49.49),
+        (5, 51.34, 47.86),
+        (6, 51.20, 45.65),
+        (8, 49.27, 39.62),
+        (10, 45.37, 31.68),
+    ];
+    for (step, s, e) in reference {
+        near(shoulder[step], s, "ShoulderTorque.Fm");
+        near(elbow[step], e, "ElbowTorque.Fm");
+    }
+    near(
+        series(&result, "Main.ArmStudy.MaxMuscleActivity")[0],
+        0.4993,
+        "MaxMuscleActivity",
     );
 }

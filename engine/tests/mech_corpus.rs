@@ -169,3 +169,111 @@ fn tutorial_arm_models_reproduce_the_reference() {
         near(biceps[2], 295.7, tail);
     }
 }
+
+/// The tutorials' own texts and numbers for the small models (semantics §3.4 and §6):
+/// messages line by line (file and line included), muscle forces to 0.5 %, the 3-D slider
+/// crank's accelerations to the chart's resolution.
+#[test]
+fn tutorial_models_give_the_lessons_messages_and_numbers() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let messages = |result: &RunResult| -> Vec<String> {
+        result.messages.iter().map(|m| m.rendered.clone()).collect()
+    };
+    let cases: [(&str, &str, &[&str]); 3] = [
+        (
+            "Muscle_modeling/Downloads/MuscleDemo.Ini.any",
+            "Main.MyStudy",
+            &[
+                "NOTICE(OBJ1): MuscleDemo.Ini.any(43): MyStudy.InverseDynamics: No muscles or other recruited actuators in the model.",
+                "ERROR(OBJ1): MuscleDemo.Ini.any(43): MyStudy.InverseDynamics: No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.",
+            ],
+        ),
+        (
+            "Posture_and_movement/Downloads/Kick1.any",
+            "Main.MyStudy",
+            &[
+                "WARNING(OBJ.MCH.MUS1): Kick1.any(74): MyStudy: The muscles in the model are not loaded due to kinetically over-constrained mechanical system.",
+                "NOTICE(OBJ1): Kick1.any(74): MyStudy.InverseDynamics: No muscles or other recruited actuators in the model.",
+            ],
+        ),
+        (
+            // The generic muscles of lesson 6 with their default Type (NonPositive); the
+            // lesson's file is MuscleDemo.6.any, whose study is on the same line 125.
+            "Muscle_modeling/Snippets/lesson6/snip.Muscles.main-3.any",
+            "Main.ArmStudy",
+            &[
+                "ERROR(OBJ.MCH.MUS4): snip.Muscles.main-3.any(125): ArmStudy.InverseDynamics: Muscle recruitment solver: infeasible problem with upper bounds",
+            ],
+        ),
+    ];
+    for (tail, study, expected) in cases {
+        let Some(path) = find(&root, tail) else {
+            println!("{tail}: not in the corpus");
+            continue;
+        };
+        println!("{}", path.display());
+        let result = run_file(&path, study, Operation::InverseDynamics);
+        assert_eq!(messages(&result), expected, "{tail}");
+    }
+
+    // One muscle holding a 1 kg arm (M-2), and the first recruitment lesson's arm.
+    let forces = [
+        (
+            "Muscle_modeling/Downloads/MuscleDemo.1.any",
+            "Main.MyStudy",
+            "Main.MyModel.Muscle1.Fm",
+            49.025,
+            49.930,
+        ),
+        (
+            "MuscleRecruitment/Downloads/Recruitment.any",
+            "Main.MyStudy",
+            "Main.MyModel.M1.Fm",
+            44.96,
+            31.13,
+        ),
+    ];
+    for (tail, study, name, first, last) in forces {
+        let Some(path) = find(&root, tail) else {
+            println!("{tail}: not in the corpus");
+            continue;
+        };
+        println!("{}", path.display());
+        let result = run_file(&path, study, Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok, "{tail}");
+        let fm = result.numbers(name).expect("Fm");
+        println!("  {name} {:.3} -> {:.3}", fm[0], fm[fm.len() - 1]);
+        near(fm[0], first, name);
+        near(fm[fm.len() - 1], last, name);
+    }
+
+    // The 3-D slider crank (S-2): revolute, universal, spherical and a prismatic joint in a
+    // skewed fixed frame; the slider's acceleration spans x [-24.1, 16.0], y [-96.6, 64.2].
+    if let Some(path) = find(&root, "A_study_of_studies/Downloads/Demo.SliderCrank3D.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.MechStudy", Operation::Kinematics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (info.dof, info.constraints.joints, info.constraints.drivers),
+            (18, 17, 1)
+        );
+        let acc = &result.series["Main.SliderCrank.Segs.Slider.rDDot"];
+        let range = |k: usize| {
+            let values = acc.iter().map(|v| v[k].as_f64().expect("number"));
+            values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            })
+        };
+        let (x, y, z) = (range(0), range(1), range(2));
+        println!("  Slider.rDDot x {x:?} y {y:?} z {z:?}");
+        for (actual, reference) in [(x.0, -24.1), (x.1, 16.0), (y.0, -96.6), (y.1, 64.2)] {
+            assert!((actual - reference).abs() < 0.06, "{actual} vs {reference}");
+        }
+        assert!(z.0.abs() < 1e-9 && z.1.abs() < 1e-9);
+    }
+}

@@ -139,6 +139,8 @@ fn pendulum_kinematics_follow_the_closed_form() {
 
 #[test]
 fn pendulum_torque_is_gravity_plus_inertia() {
+    // The driver's reaction is On: 6 reactions for 6 DOF, so AnyBody's MUS1 warning and the
+    // notice that there are no muscles, as for Kick1 (semantics §3.4).
     let analysis = analyse(PENDULUM);
     let result = run(&analysis, "Main.Study", Operation::InverseDynamics);
     let notices: Vec<_> = result
@@ -149,6 +151,7 @@ fn pendulum_torque_is_gravity_plus_inertia() {
     assert_eq!(
         notices,
         [
+            "WARNING(OBJ.MCH.MUS1): Main.any(26): Study: The muscles in the model are not loaded due to kinetically over-constrained mechanical system.",
             "NOTICE(OBJ1): Main.any(26): Study.InverseDynamics: No muscles or other recruited actuators in the model."
         ]
     );

@@ -290,7 +290,6 @@ pub fn run(
         operation,
         evaluator: Evaluator::new(model, catalog),
         result: &mut result,
-        warned: Vec::new(),
     };
     runner.run(&info, cancel, progress);
     result.model_information = Some(info);
@@ -306,8 +305,6 @@ struct Runner<'a, 'r> {
     operation: Operation,
     evaluator: Evaluator<'a>,
     result: &'r mut RunResult,
-    /// Codes of the warnings given once per run.
-    warned: Vec<&'static str>,
 }
 
 fn vector_json(v: &Vector3<f64>) -> Json {
@@ -365,9 +362,13 @@ impl Runner<'_, '_> {
             Some(code) => format!("{label}({code})"),
             None => label.to_owned(),
         };
+        // AnyBody's recorded lines name no time step; a failed kinematic solve names it here
+        // (it says where the model cannot be assembled).
         let at = match step {
-            Some((i, t)) => format!(" (time step {i}, t = {t})"),
-            None => String::new(),
+            Some((i, t)) if severity == MessageSeverity::Error && code.is_none() => {
+                format!(" (time step {i}, t = {t})")
+            }
+            _ => String::new(),
         };
         let rendered = format!("{head}: {}: {scope}: {text}{at}", self.location());
         self.result.messages.push(Message {
@@ -434,6 +435,17 @@ impl Runner<'_, '_> {
         let total = times.len();
         let mut state = State::initial(self.system);
         let dynamics = self.operation == Operation::InverseDynamics;
+        if dynamics && info.statics != Statics::NeedsMuscles {
+            // As many reactions as degrees of freedom (or more): the reactions carry every
+            // load, with or without muscles (Kick1, Demo.Ligament: semantics §3.4).
+            self.message(
+                MessageSeverity::Warning,
+                Some("OBJ.MCH.MUS1"),
+                false,
+                "The muscles in the model are not loaded due to kinetically over-constrained mechanical system.".to_owned(),
+                None,
+            );
+        }
         if dynamics && self.system.muscles.is_empty() {
             self.message(
                 MessageSeverity::Notice,
@@ -580,16 +592,6 @@ impl Runner<'_, '_> {
                     Some((i, t)),
                 );
                 return false;
-            }
-            if nm > 0 && !self.warned.contains(&"MUS1") {
-                self.warned.push("MUS1");
-                self.message(
-                    MessageSeverity::Warning,
-                    Some("OBJ.MCH.MUS1"),
-                    false,
-                    "The muscles in the model are not loaded due to kinetically over-constrained mechanical system.".to_owned(),
-                    None,
-                );
             }
             let (reactions, residual) =
                 dynamics::solve_reactions(&equations.reactions, &equations.rhs);
