@@ -396,3 +396,54 @@ fn an_unreachable_position_fails_with_the_relaxation_message() {
         message.rendered
     );
 }
+
+/// What the model gets wrong is reported by the run, never a panic: an organizer index past
+/// the measure's components, a driver class not supported yet.
+#[test]
+fn model_problems_fail_the_run_with_a_message() {
+    let driver = "    AnyKinEqSimpleDriver Motion = {
+      AnyRevoluteJoint &J = .Hinge;
+      DriverPos = {-1.2};";
+    let text = PENDULUM.replace(
+        driver,
+        "    AnyKinLinear TipPos = { AnyRefNode &To = .Arm.Tip; };
+    AnyKinEqSimpleDriver Motion = {
+      AnyKinLinear &Tip = .TipPos;
+      MeasureOrganizer = {5};
+      DriverPos = {-1.2};",
+    );
+    let analysis = analyse(&text);
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    assert_eq!(
+        result.messages[0].text,
+        "Main.Model.Motion.MeasureOrganizer : an index exceeds the 3 components"
+    );
+    let text = PENDULUM.replace(
+        "AnyKinEqSimpleDriver Motion",
+        "AnyKinEqFourierDriver Motion",
+    );
+    let analysis = analyse(&text);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    assert_eq!(
+        result.messages[0].text,
+        "Main.Model.Motion : AnyKinEqFourierDriver is not supported yet"
+    );
+    // Counting still works: the driver's one constraint is there.
+    let info = result.model_information.expect("information");
+    assert_eq!(info.constraints.drivers, 1);
+}

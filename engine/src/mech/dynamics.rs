@@ -49,7 +49,12 @@ pub(crate) fn muscle_lengths(system: &MechSystem, state: &State) -> Result<Vec<S
                 .map_err(|e| format!("{} : {e}", muscle.name)),
             Path::Measure { measure, .. } => kin::measure(system, state, measure)
                 .map_err(|e| format!("{} : {e}", muscle.name))
-                .map(|mut c| c.remove(0).s),
+                .and_then(|c| {
+                    c.into_iter()
+                        .next()
+                        .map(|c| c.s)
+                        .ok_or_else(|| format!("{} : the measure has no component", muscle.name))
+                }),
         })
         .collect()
 }

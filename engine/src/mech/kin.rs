@@ -277,10 +277,20 @@ pub(crate) fn measure(
             for part in parts {
                 all.extend(self::measure(system, state, part)?);
             }
-            Ok(match select {
-                Some(select) => select.iter().map(|&i| all[i].clone()).collect(),
-                None => all,
-            })
+            match select {
+                Some(select) => select
+                    .iter()
+                    .map(|&i| {
+                        all.get(i).cloned().ok_or_else(|| {
+                            format!(
+                                "MeasureOrganizer : index {i} exceeds the {} components",
+                                all.len()
+                            )
+                        })
+                    })
+                    .collect(),
+                None => Ok(all),
+            }
         }
     }
 }
