@@ -251,6 +251,18 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
         near(fm[fm.len() - 1], last, name);
     }
 
+    // The motion-capture pendulum (C-1): a driver function (AnyFunPolynomial {0, 5, -0.4}).
+    if let Some(path) = find(&root, "Motion_Capture_Movement/Downloads/pendulum.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.MyStudy", Operation::Kinematics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let angle = &result.series["Main.MyModel.Joint.Pos"];
+        let last = angle.len() - 1;
+        let actual = angle[last][0].as_f64().expect("angle");
+        println!("  Joint.Pos at t = 1: {actual} (5 - 0.4 = 4.6 rad)");
+        assert!((actual - 4.6).abs() < 1e-9);
+    }
+
     // The 3-D slider crank (S-2): revolute, universal, spherical and a prismatic joint in a
     // skewed fixed frame; the slider's acceleration spans x [-24.1, 16.0], y [-96.6, 64.2].
     if let Some(path) = find(&root, "A_study_of_studies/Downloads/Demo.SliderCrank3D.any") {

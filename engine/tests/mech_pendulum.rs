@@ -125,9 +125,7 @@ fn pendulum_kinematics_follow_the_closed_form() {
         let wd = vector(&result, "Main.Model.Arm.omegaDot", i);
         close(wd[2], ALPHA, 1e-12, "omegaDot");
         let pos = vector(&result, "Main.Model.Hinge.Pos", i);
-        let expected =
-            (theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-        close(pos[0], expected, 1e-12, "joint angle");
+        close(pos[0], theta, 1e-12, "joint angle");
         close(
             vector(&result, "Main.Model.Hinge.Vel", i)[0],
             rate,
@@ -446,4 +444,62 @@ fn model_problems_fail_the_run_with_a_message() {
     // Counting still works: the driver's one constraint is there.
     let info = result.model_information.expect("information");
     assert_eq!(info.constraints.drivers, 1);
+}
+
+/// `AnyKinMotion` with a driver function (`AnyFunPolynomial`, as `pendulum.any` of the
+/// motion-capture tutorial): θ = 5 t − 0.4 t², which turns the pendulum past ±π several
+/// times in 2 s (the driven angle is compared modulo 2π, and reported continuous), whatever
+/// `DriverPos0` says.
+#[test]
+fn a_polynomial_driver_function_drives_past_half_a_turn() {
+    let driver = "    AnyKinEqSimpleDriver Motion = {
+      AnyRevoluteJoint &J = .Hinge;
+      DriverPos = {-1.2};
+      DriverVel = {0.8};
+      DriverAcc = {0.6};
+    };";
+    let text = PENDULUM.replace(
+        driver,
+        "    AnyKinMotion Motion = {
+      AnyRevoluteJoint &J = .Hinge;
+      DriverPos0 = {1};
+      AnyFunPolynomial DriverFun = { PolyCoef = {{0, 5, -0.4}}; };
+    };",
+    );
+    let analysis = analyse(&text);
+    let info = mech::model_information(&analysis, "Main.Study").expect("a study");
+    assert_eq!((info.constraints.drivers, info.reactions.active), (1, 5));
+    let result = run(&analysis, "Main.Study", Operation::Kinematics);
+    let times = result.numbers("t").expect("t");
+    for (i, &t) in times.iter().enumerate() {
+        let theta = 5.0 * t - 0.4 * t * t;
+        let r = vector(&result, "Main.Model.Arm.r", i);
+        close(r[0], L * theta.cos(), 1e-12, "x");
+        close(r[1], L * theta.sin(), 1e-12, "y");
+        // Continuous past ±π: the angle reaches 8.4 rad at t = 2.
+        close(
+            vector(&result, "Main.Model.Hinge.Pos", i)[0],
+            theta,
+            1e-12,
+            "angle",
+        );
+        close(
+            vector(&result, "Main.Model.Motion.Pos", i)[0],
+            theta,
+            1e-12,
+            "driven angle",
+        );
+        close(
+            vector(&result, "Main.Model.Hinge.Vel", i)[0],
+            5.0 - 0.8 * t,
+            1e-12,
+            "rate",
+        );
+        close(
+            vector(&result, "Main.Model.Arm.omegaDot", i)[2],
+            -0.8,
+            1e-12,
+            "acceleration",
+        );
+    }
 }

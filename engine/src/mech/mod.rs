@@ -27,11 +27,12 @@
 //!   at the study's name, for [`crate::check`] to add.
 //!
 //! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`; every
-//! node's `r`; each joint's and driver's `Pos` and `Vel`; muscles' `Lmt` and `LmtDot`; after
-//! inverse dynamics, `Fm`, `Ft`, `Activity` and `Strength` of each muscle, the `Fout` of each
-//! reaction object (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive
-//! components 0) and the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when
-//! the study has recruited actuators).
+//! node's `r`; each joint's and driver's `Pos` (angles continuous in time, not wrapped) and
+//! `Vel`; muscles' `Lmt` and `LmtDot`; after inverse dynamics, `Fm`, `Ft`, `Activity` and
+//! `Strength` of each muscle, the `Fout` of each reaction object
+//! (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive components 0) and
+//! the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when the study has
+//! recruited actuators).
 //!
 //! Messages carry AnyBody's texts where the reference records them (semantics §3.4), rendered
 //! as `SEVERITY(CODE): <file>(<line>): <Study>.<Operation>: <text>` with the line of the
@@ -290,6 +291,7 @@ pub fn run(
         operation,
         evaluator: Evaluator::new(model, catalog),
         result: &mut result,
+        angles: vec![None; system.constraints.len()],
     };
     runner.run(&info, cancel, progress);
     result.model_information = Some(info);
@@ -305,6 +307,8 @@ struct Runner<'a, 'r> {
     operation: Operation,
     evaluator: Evaluator<'a>,
     result: &'r mut RunResult,
+    /// The joints' and drivers' positions of the previous step, per constraint.
+    angles: Vec<Option<Vec<f64>>>,
 }
 
 fn vector_json(v: &Vector3<f64>) -> Json {
@@ -517,7 +521,7 @@ impl Runner<'_, '_> {
             let name = format!("{}.r", self.system.frames[frame].name);
             self.push(name, vector_json(&point.v));
         }
-        for constraint in &self.system.constraints {
+        for (index, constraint) in self.system.constraints.iter().enumerate() {
             let components = match (&constraint.joint, &constraint.measure) {
                 (Some(joint), _) => kin::joint_coordinates(self.system, state, joint),
                 (None, Some(measure)) => kin::measure(self.system, state, measure),
@@ -526,7 +530,30 @@ impl Runner<'_, '_> {
             let Ok(components) = components else {
                 continue;
             };
-            let pos: Vec<f64> = components.iter().map(|c| c.s.v).collect();
+            // Angles are continuous in time: each is taken within π of the previous step's
+            // (of the prescribed value at the first step of a driver), not in (−π, π].
+            let previous = self.angles.get(index).cloned().flatten();
+            let pos: Vec<f64> = components
+                .iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    let near = match &previous {
+                        Some(previous) => previous.get(k).copied(),
+                        None if constraint.joint.is_none() => Some(constraint.motion.at(k, t).0),
+                        None => None,
+                    };
+                    match near {
+                        Some(near) if c.angle => {
+                            let turns = ((near - c.s.v) / std::f64::consts::TAU).round();
+                            c.s.v + turns * std::f64::consts::TAU
+                        }
+                        _ => c.s.v,
+                    }
+                })
+                .collect();
+            if let Some(slot) = self.angles.get_mut(index) {
+                *slot = Some(pos.clone());
+            }
             let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
             self.push(format!("{}.Pos", constraint.name), json!(pos));
             self.push(format!("{}.Vel", constraint.name), json!(vel));

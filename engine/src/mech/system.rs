@@ -1365,43 +1365,58 @@ impl Collector<'_> {
         });
     }
 
+    /// `PolyCoef` of `id` (a polynomial driver or function): one row of coefficients per
+    /// component, in increasing powers of t.
+    fn poly_coef(&mut self, id: ObjectId, name: &str, count: usize) -> Motion {
+        let Some(value) = self.value(id, "PolyCoef") else {
+            self.problem(id, format!("{name}.PolyCoef : missing"));
+            return Motion::Unsupported;
+        };
+        let rows = match &value {
+            Value::Array(rows) => rows.iter().map(numbers).collect::<Option<Vec<_>>>(),
+            _ => None,
+        };
+        match rows {
+            Some(rows) if rows.len() == count => Motion::PolyCoef(rows),
+            _ => {
+                self.problem(
+                    id,
+                    format!(
+                        "{name}.PolyCoef : expected {count} rows of numbers known at load time"
+                    ),
+                );
+                Motion::Unsupported
+            }
+        }
+    }
+
     /// The prescribed motion of a driver with `count` components.
     fn motion(&mut self, id: ObjectId, class: &str, count: usize) -> Motion {
         let name = self.model.absolute_name(id);
         let (pos, vel, acc) = match class {
             "AnyKinDriver" | "AnyKinMotion" => ("DriverPos0", "DriverVel0", "DriverAcc0"),
             "AnyKinEqSimpleDriver" => ("DriverPos", "DriverVel", "DriverAcc"),
-            "AnyKinEqPolynomialDriver" => {
-                let Some(value) = self.value(id, "PolyCoef") else {
-                    self.problem(id, format!("{name}.PolyCoef : missing"));
-                    return Motion::Unsupported;
-                };
-                let rows = match &value {
-                    Value::Array(rows) => rows.iter().map(numbers).collect::<Option<Vec<_>>>(),
-                    _ => None,
-                };
-                return match rows {
-                    Some(rows) if rows.len() == count => Motion::PolyCoef(rows),
-                    _ => {
-                        self.problem(
-                            id,
-                            format!("{name}.PolyCoef : expected {count} rows of numbers known at load time"),
-                        );
-                        Motion::Unsupported
-                    }
-                };
-            }
+            "AnyKinEqPolynomialDriver" => return self.poly_coef(id, &name, count),
             _ => {
                 self.problem(id, format!("{name} : {class} is not supported yet"));
                 return Motion::Unsupported;
             }
         };
-        if !self.inputs(id, "AnyFunction").is_empty()
-            || self.member(id, "DriverFunctions").is_some()
+        let functions = self.inputs(id, "AnyFunction");
+        if let [function] = functions.as_slice()
+            && self.class(*function) == "AnyFunPolynomial"
+            && self.member(id, "DriverFunctions").is_none()
         {
+            // A driver function replaces DriverPos0 and DriverVel0: the angle is
+            // Σ PolyCoef[row][i] tⁱ (lesson 5 of Getting started, T).
+            return self.poly_coef(*function, &name, count);
+        }
+        if !functions.is_empty() || self.member(id, "DriverFunctions").is_some() {
             self.problem(
                 id,
-                format!("{name} : driver functions are not supported yet"),
+                format!(
+                    "{name} : driver functions other than AnyFunPolynomial are not supported yet"
+                ),
             );
             return Motion::Unsupported;
         }
