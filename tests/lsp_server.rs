@@ -154,3 +154,51 @@ fn bad_input_gets_an_error_or_is_ignored_and_the_server_keeps_serving() {
     assert!(client.is_alive());
     client.shutdown();
 }
+
+#[test]
+fn formatting_fixes_indentation_and_keeps_every_token() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Model.main.any");
+    let text = "Main = {\nAnyFolder F = {\n        AnyVar a   =   1;\n  AnyVar b = a;};\n};\n";
+    std::fs::write(&main, text).expect("fixture written");
+    let mut client = LspClient::start();
+    client.initialize(dir.path(), false, Value::Null);
+    let uri = client.open(&main, 1);
+    client.diagnostics(&uri, Some(1));
+    let response = client.request(
+        "textDocument/formatting",
+        json!({"textDocument": {"uri": uri}, "options": {"tabSize": 2, "insertSpaces": true}}),
+    );
+    let edits = response["result"].as_array().cloned().unwrap_or_default();
+    assert!(!edits.is_empty(), "{response}");
+    // Apply the edits (from the end, so earlier positions stay valid) and compare.
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let mut sorted = edits.clone();
+    sorted.sort_by_key(|e| {
+        (
+            std::cmp::Reverse(e["range"]["start"]["line"].as_u64()),
+            std::cmp::Reverse(e["range"]["start"]["character"].as_u64()),
+        )
+    });
+    let mut joined = lines.join("\n") + "\n";
+    for edit in sorted {
+        let offset = |position: &Value| {
+            let line = position["line"].as_u64().unwrap_or(0) as usize;
+            let character = position["character"].as_u64().unwrap_or(0) as usize;
+            joined
+                .split_inclusive('\n')
+                .take(line)
+                .map(str::len)
+                .sum::<usize>()
+                + character
+        };
+        let start = offset(&edit["range"]["start"]);
+        let end = offset(&edit["range"]["end"]);
+        joined.replace_range(start..end, edit["newText"].as_str().unwrap_or(""));
+    }
+    lines.clear();
+    let squash = |s: &str| s.split_whitespace().collect::<String>();
+    assert_eq!(squash(&joined), squash(text), "tokens kept");
+    assert!(joined.contains("\n    AnyVar a = 1;\n"), "{joined}");
+    client.shutdown();
+}

@@ -11,6 +11,7 @@
 mod completion;
 mod documents;
 mod features;
+mod formatting;
 mod framing;
 mod navigation;
 mod structure;
@@ -697,6 +698,29 @@ impl LanguageServer for Backend {
     async fn code_action(&self, params: CodeActionParams) -> Result<Option<CodeActionResponse>> {
         let state = lock(&self.state);
         Ok(completion::code_actions(&state, &params))
+    }
+
+    async fn formatting(&self, params: DocumentFormattingParams) -> Result<Option<Vec<TextEdit>>> {
+        let state = lock(&self.state);
+        Ok(formatting::formatting(
+            &state,
+            &params.text_document.uri,
+            None,
+            &params.options,
+        ))
+    }
+
+    async fn range_formatting(
+        &self,
+        params: DocumentRangeFormattingParams,
+    ) -> Result<Option<Vec<TextEdit>>> {
+        let state = lock(&self.state);
+        Ok(formatting::formatting(
+            &state,
+            &params.text_document.uri,
+            Some(params.range),
+            &params.options,
+        ))
     }
 
     async fn hover(&self, params: HoverParams) -> Result<Option<Hover>> {
