@@ -18,6 +18,7 @@ pub mod header;
 pub mod models;
 pub mod output;
 pub mod render;
+pub mod study;
 
 use std::cell::RefCell;
 use std::io::{self, Write};
@@ -253,11 +254,7 @@ pub fn run(args: &Args) -> Status {
 /// Runs `lsp-check` with `args`, writing results to `out` and problems to `err`.
 pub fn run_to(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     if args.run.is_some() {
-        let _ = writeln!(
-            err,
-            "lsp-check: --run is not implemented yet (it needs the engine's studies)"
-        );
-        return Status::Failure;
+        return study::run(args, out, err);
     }
     if args.syntax_only {
         run_syntax(args, out, err)
