@@ -172,6 +172,15 @@ impl LspClient {
         } else {
             json!(["utf-16"])
         };
+        self.initialize_with(
+            root,
+            json!({"general": {"positionEncodings": encodings}}),
+            options,
+        )
+    }
+
+    /// `initialize` + `initialized` with a workspace folder and the given client capabilities.
+    pub fn initialize_with(&mut self, root: &Path, capabilities: Value, options: Value) -> Value {
         let root_uri = file_uri(root);
         let response = self.request(
             "initialize",
@@ -179,7 +188,7 @@ impl LspClient {
                 "processId": null,
                 "rootUri": root_uri,
                 "workspaceFolders": [{"uri": root_uri, "name": "root"}],
-                "capabilities": {"general": {"positionEncodings": encodings}},
+                "capabilities": capabilities,
                 "initializationOptions": options,
             }),
         );

@@ -181,6 +181,16 @@ pub fn resolve(mut item: CompletionItem) -> CompletionItem {
 /// Code actions at a range: "Copy absolute name" of the object declared or referenced at its
 /// start, which runs `anyscript.objectName` (the client puts the answer on the clipboard).
 pub fn code_actions(state: &State, params: &CodeActionParams) -> Option<CodeActionResponse> {
+    // The action has no kind: a request for some kinds only (quick fixes, source actions on
+    // save) does not get it.
+    if params
+        .context
+        .only
+        .as_ref()
+        .is_some_and(|only| !only.is_empty())
+    {
+        return None;
+    }
     let uri = &params.text_document.uri;
     let path = path_of_uri(uri)?;
     let position = params.range.start;
