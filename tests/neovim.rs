@@ -63,7 +63,10 @@ fn neovim_sees_diagnostics_definition_completion_and_hover() {
         .output()
         .expect("nvim runs");
     let text = std::fs::read_to_string(&results).unwrap_or_default();
-    let values: HashMap<&str, &str> = text.lines().filter_map(|line| line.split_once('=')).collect();
+    let values: HashMap<&str, &str> = text
+        .lines()
+        .filter_map(|line| line.split_once('='))
+        .collect();
     let context = format!(
         "results:\n{text}\nnvim stderr:\n{}",
         String::from_utf8_lossy(&output.stderr)
@@ -73,6 +76,9 @@ fn neovim_sees_diagnostics_definition_completion_and_hover() {
     assert_eq!(values.get("diagnostic_line"), Some(&"21"), "{context}");
     assert_eq!(values.get("definition_line"), Some(&"10"), "{context}");
     let completion = values.get("completion").copied().unwrap_or_default();
-    assert!(completion.contains("ForeArm") && completion.contains("UpperArm"), "{context}");
+    assert!(
+        completion.contains("ForeArm") && completion.contains("UpperArm"),
+        "{context}"
+    );
     assert_eq!(values.get("hover"), Some(&"true"), "{context}");
 }
