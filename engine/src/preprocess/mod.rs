@@ -1037,6 +1037,42 @@ impl<'a> Preprocessor<'a> {
                         _ => CondToken::Punct(text),
                     })
                     .collect();
+                // A name still left is defined by nothing and counts as 0; near a defined
+                // macro's name it is likely that macro misspelled, which silently switches a
+                // branch.
+                for (token, (kind, text)) in expanded.iter().zip(&texts) {
+                    if *kind != TokenKind::Ident {
+                        continue;
+                    }
+                    // At most two edits: further off, a defined name is another flag
+                    // (BM_LEG_LEFT is no slip of BM_ARM_LEFT).
+                    let lowered = text.to_lowercase();
+                    let near = self
+                        .macros
+                        .keys()
+                        .filter(|name| name.len() >= 4 && *name != text)
+                        .map(|name| {
+                            let distance =
+                                crate::catalog::levenshtein(&lowered, &name.to_lowercase());
+                            (distance, name)
+                        })
+                        .filter(|(distance, _)| *distance <= 2)
+                        .min()
+                        .map(|(_, name)| name.clone());
+                    if let Some(near) = near {
+                        let at = if token.file == directive.file {
+                            Self::range(token)
+                        } else {
+                            range()
+                        };
+                        self.diagnostics.push(Diagnostic::warning(
+                            directive.file,
+                            at,
+                            "possible-typo",
+                            format!("'{text}' is not defined and counts as 0 here. Did you mean '{near}'?"),
+                        ));
+                    }
+                }
                 match condition::evaluate(&tokens) {
                     Ok(value) => value.is_true(),
                     Err(message) => {
