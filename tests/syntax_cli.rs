@@ -241,12 +241,10 @@ fn usage_errors_exit_2() {
     let dir = tempfile::tempdir().expect("temporary directory");
     write(dir.path(), "a.any", "AnyVar a = 1;\n");
 
-    let run = run_lsp_check(dir.path(), ["a.any"]);
+    // A path that does not exist is named on stderr.
+    let run = run_lsp_check(dir.path(), ["missing.any"]);
     assert_eq!(run.code, Some(2), "{run:?}");
-    assert!(
-        run.stderr.contains("full model checks arrive with issue 3"),
-        "{run:?}"
-    );
+    assert!(run.stderr.contains("missing.any"), "{run:?}");
 
     let run = run_lsp_check(dir.path(), ["--syntax-only", "--format", "yaml", "a.any"]);
     assert_eq!(run.code, Some(2), "{run:?}");

@@ -110,11 +110,11 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
         None
     };
 
-    if let (Some(result), Some(output)) = (&result, &args.output) {
-        if let Err(error) = write_output(result, output) {
-            let _ = writeln!(err, "lsp-check: {}: {error}", output.display());
-            return Status::Failure;
-        }
+    if let (Some(result), Some(output)) = (&result, &args.output)
+        && let Err(error) = write_output(result, output)
+    {
+        let _ = writeln!(err, "lsp-check: {}: {error}", output.display());
+        return Status::Failure;
     }
 
     match args.format {
