@@ -460,7 +460,11 @@ const RESOLUTION: &[Case] = &[
             "AxisNode HandNode(DX = 0.2)",
             "AxisNode HandNode(DX = Lenght)",
         ),
-        expect: &[("Model/Segments.any", "AxisNode HandNode", "unresolved-object")],
+        expect: &[(
+            "Model/Segments.any",
+            "AxisNode HandNode",
+            "unresolved-object",
+        )],
     },
     Case {
         name: "one dot too many three includes deep",
@@ -477,12 +481,20 @@ const RESOLUTION: &[Case] = &[
     },
     Case {
         name: "macro called with the wrong case",
-        edit: (MAIN, "DriverVel = {DEG2RAD(30)};", "DriverVel = {deg2rad(30)};"),
+        edit: (
+            MAIN,
+            "DriverVel = {DEG2RAD(30)};",
+            "DriverVel = {deg2rad(30)};",
+        ),
         expect: &[(MAIN, "deg2rad", "unresolved-object")],
     },
     Case {
         name: "macro called with a slip in its name",
-        edit: (MAIN, "DriverVel = {DEG2RAD(45)};", "DriverVel = {DEG2RD(45)};"),
+        edit: (
+            MAIN,
+            "DriverVel = {DEG2RAD(45)};",
+            "DriverVel = {DEG2RD(45)};",
+        ),
         expect: &[(MAIN, "DEG2RD", "unresolved-object")],
     },
 ];
