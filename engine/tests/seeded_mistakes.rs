@@ -460,11 +460,7 @@ const RESOLUTION: &[Case] = &[
             "AxisNode HandNode(DX = 0.2)",
             "AxisNode HandNode(DX = Lenght)",
         ),
-        expect: &[(
-            "Model/Segments.any",
-            "AxisNode HandNode",
-            "unresolved-object",
-        )],
+        expect: &[("Model/Segments.any", "AxisNode HandNode", "unresolved-object")],
     },
     Case {
         name: "one dot too many three includes deep",
@@ -481,21 +477,22 @@ const RESOLUTION: &[Case] = &[
     },
     Case {
         name: "macro called with the wrong case",
-        edit: (
-            MAIN,
-            "DriverVel = {DEG2RAD(30)};",
-            "DriverVel = {deg2rad(30)};",
-        ),
+        edit: (MAIN, "DriverVel = {DEG2RAD(30)};", "DriverVel = {deg2rad(30)};"),
         expect: &[(MAIN, "deg2rad", "unresolved-object")],
     },
     Case {
         name: "macro called with a slip in its name",
-        edit: (
-            MAIN,
-            "DriverVel = {DEG2RAD(45)};",
-            "DriverVel = {DEG2RD(45)};",
-        ),
+        edit: (MAIN, "DriverVel = {DEG2RAD(45)};", "DriverVel = {DEG2RD(45)};"),
         expect: &[(MAIN, "DEG2RD", "unresolved-object")],
+    },
+    Case {
+        name: "typo on the third line of a vector",
+        edit: (
+            "Model/Segments.any",
+            "Jii = {0.005, 0.01, 0.01};",
+            "Jii = {\n      0.005,\n      0.01,\n      Lenght/40};",
+        ),
+        expect: &[("Model/Segments.any", "Lenght/40", "possible-typo")],
     },
 ];
 
@@ -697,6 +694,25 @@ const CLASSES_AND_MEMBERS: &[Case] = &[
         ),
         expect: &[("Model/Joints.any", "AnyRefnode", "unknown-class")],
     },
+    Case {
+        name: "variable declared without a value",
+        edit: ("Model/Segments.any", "AnyVar Length = 0.4;", "AnyVar Length;"),
+        expect: &[("Model/Segments.any", "AnyVar Length", "obligatory-member-missing")],
+    },
+    Case {
+        name: "misspelled class template name",
+        edit: ("Model/Segments.any", "AxisNode HandNode", "AxisNod HandNode"),
+        expect: &[("Model/Segments.any", "AxisNod HandNode", "unknown-class")],
+    },
+    Case {
+        name: "joint reference without '&'",
+        edit: (
+            MAIN,
+            "AnyRevoluteJoint &Jnt = ..Jnts.Elbow;",
+            "AnyRevoluteJoint Jnt = ..Jnts.Elbow;",
+        ),
+        expect: &[(MAIN, "AnyRevoluteJoint Jnt", "folder-assignment-expected")],
+    },
 ];
 
 #[test]
@@ -893,6 +909,11 @@ const PREPROCESSOR: &[Case] = &[
         ),
         expect: &[("Model/Templates.any", "AxisNode", "template-syntax")],
     },
+    Case {
+        name: "'=' for '==' in an #if",
+        edit: ("Model/Model.any", "#if USE_MUSCLES", "#if USE_MUSCLES = 1"),
+        expect: &[("Model/Model.any", "#if USE_MUSCLES", "preprocessor-expression")],
+    },
 ];
 
 #[test]
@@ -934,4 +955,50 @@ const CONDITIONALS: &[Case] = &[
 #[test]
 fn conditional_branches() {
     insta::assert_snapshot!("conditionals", run_group(CONDITIONALS));
+}
+
+/// Valid variants of the model: each must stay free of diagnostics.
+const VALID: &[Case] = &[
+    Case {
+        name: "include in the wrong case is found, as on Windows",
+        edit: ("Model/Model.any", "#include \"Segments.any\"", "#include \"segments.ANY\""),
+        expect: &[],
+    },
+    Case {
+        name: "include with backslashes",
+        edit: (
+            "Model/Segments.any",
+            "#include \"Nodes/ElbowNodes.any\"",
+            "#include \"Nodes\\ElbowNodes.any\"",
+        ),
+        expect: &[],
+    },
+    Case {
+        name: "optional assignment overridden by a plain one",
+        edit: ("Model/Muscles.any", "F0 = 300;", "F0 ??= 200;\n    F0 = 300;"),
+        expect: &[],
+    },
+    Case {
+        name: "use before the declaration",
+        edit: (
+            "Model/Segments.any",
+            "    AnyVar Length = 0.4;\n    Mass = 2;\n",
+            "    Mass = 5*Length;\n    AnyVar Length = 0.4;\n",
+        ),
+        expect: &[],
+    },
+    Case {
+        name: "folder re-opened from another file",
+        edit: (
+            MAIN,
+            "}; // Main\n",
+            "}; // Main\nMain.ArmModel.Segs.ForeArm = {\n  AnyRefNode Marker = {\n    sRel = {0.1, 0.02, 0};\n  };\n};\n",
+        ),
+        expect: &[],
+    },
+];
+
+#[test]
+fn valid_variants() {
+    insta::assert_snapshot!("valid", run_group(VALID));
 }
