@@ -182,6 +182,17 @@ impl Checker<'_> {
                 ParseError::Missing(range, kind) => {
                     (range, format!("{} expected here", missing_name(&kind)))
                 }
+                ParseError::Unexpected(range, _)
+                    if text
+                        .get(range.start as usize..)
+                        .is_some_and(|rest| rest.starts_with("/*")) =>
+                {
+                    // The lexer leaves the `/*` of a comment that is never closed.
+                    (
+                        range.start..range.start + 2,
+                        "Unterminated comment: this '/*' is never closed with '*/'".to_owned(),
+                    )
+                }
                 ParseError::Unexpected(range, message) => match self.skipped_brace(&range) {
                     // `F0 = 300 };`: the parse skipped the '}' rather than invent the ';' that
                     // is missing before it.

@@ -373,6 +373,15 @@ const SYNTAX: &[Case] = &[
         edit: ("Model/Segments.any", "Mass = 1.5;", "Mass 1.5;"),
         expect: &[("Model/Segments.any", "Mass 1.5", "syntax-error")],
     },
+    Case {
+        name: "unterminated block comment",
+        edit: (
+            "Model/Joints.any",
+            "    Axis = z;\n    AnyRefFrame",
+            "    Axis = z; /* the shoulder's axis\n    AnyRefFrame",
+        ),
+        expect: &[("Model/Joints.any", "/*", "syntax-error")],
+    },
 ];
 
 #[test]

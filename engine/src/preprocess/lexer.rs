@@ -2,7 +2,8 @@
 //! (identifiers and dots apart, so that a macro inside a path is found; comments dropped).
 //!
 //! It never fails: a character that starts no token becomes an [`TokenKind::Unknown`] token, an
-//! unterminated string or comment ends at the end of its line or file. `§`, the highlight marker
+//! unterminated string or comment ends at the end of its line or file (the `/*` of a comment
+//! that is never closed stays, as an unknown token). `§`, the highlight marker
 //! of the tutorial snippets, is not AnyScript and is skipped wherever it stands, even inside a
 //! name or a number.
 
@@ -153,6 +154,17 @@ impl Lexer<'_> {
                     let end = self.source[body_start..]
                         .find("*/")
                         .map_or(self.bytes.len(), |index| body_start + index + 2);
+                    if !self.source[body_start..].contains("*/") {
+                        // Never closed: the rest of the file is comment, and the `/*` stays as
+                        // an unknown token, so that the mistake is reported where it is.
+                        self.tokens.push(Token {
+                            kind: TokenKind::Unknown,
+                            start: self.pos as u32,
+                            end: body_start as u32,
+                            space_before,
+                            line_start,
+                        });
+                    }
                     if self.source[self.pos..end].contains('\n') {
                         line_start = true;
                     }
@@ -397,6 +409,12 @@ mod tests {
     #[test]
     fn stray_characters_are_unknown_tokens() {
         assert_eq!(kinds("¨ a")[0], (TokenKind::Unknown, "¨".into()));
-        assert_eq!(kinds("/* open").len(), 0);
+        assert_eq!(
+            kinds("a /* open\nb"),
+            [
+                (TokenKind::Ident, "a".into()),
+                (TokenKind::Unknown, "/*".into())
+            ]
+        );
     }
 }
