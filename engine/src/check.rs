@@ -510,7 +510,21 @@ impl Checker<'_> {
                 (member.name.clone(), member.ty.clone(), aliases)
             })
             .collect();
+        // A segment with `UseInertiaObjects = On` takes its mass and inertia from its inertia
+        // objects (AMMR's CoM and inertia helpers rely on it): they are not obligatory then.
+        let inertia_objects = self
+            .model
+            .child(id, "UseInertiaObjects")
+            .and_then(|child| self.model.object(child).values.first())
+            .is_some_and(|site| match &site.expr.kind {
+                ExprKind::Path { segments, .. } => segments.len() == 1 && segments[0].name == "On",
+                ExprKind::Number(value) => *value != 0.0,
+                _ => false,
+            });
         for (member, ty, aliases) in required {
+            if inertia_objects && matches!(member.as_str(), "Mass" | "Jii") {
+                continue;
+            }
             // The member may be given under an old spelling (`Epsilonbar` for `Epsilon0`).
             let given = std::iter::once(&member).chain(&aliases).any(|name| {
                 self.model.child(id, name).is_some_and(|child| {
