@@ -18,6 +18,7 @@ use crate::diagnostics::{Diagnostic, Severity};
 use crate::eval::Evaluator;
 use crate::model::{ExprKind, Finding, Model, ObjectId, ObjectKind, Resolution, is_global_name};
 use crate::preprocess::Unit;
+use crate::source::FileId;
 
 /// Every diagnostic of one analysed unit (the preprocessor's come separately, from the unit).
 pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<Diagnostic> {
@@ -27,9 +28,10 @@ pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<
         catalog,
         out: Vec::new(),
         syntax_ranges: Vec::new(),
+        braces_misplaced: false,
     };
     checker.syntax(tree);
-    if tree.root_node().is_error() {
+    if tree.root_node().is_error() || checker.braces_misplaced {
         // The parse could not close the top level: the braces do not balance from the first
         // error on, so which body a statement is in, and with it every name, is a guess. Only
         // the syntax errors are reported (AnyBody too stops at a syntax error).
@@ -49,6 +51,8 @@ struct Checker<'a> {
     out: Vec<Diagnostic>,
     /// Unit ranges of the syntax errors (empty at a missing token).
     syntax_ranges: Vec<Range<u32>>,
+    /// A '}' too many or too few was found in a file: the bodies are not what the user wrote.
+    braces_misplaced: bool,
 }
 
 /// One syntax error of the unit parse: a missing token (empty range) or text the grammar could
@@ -56,6 +60,8 @@ struct Checker<'a> {
 enum ParseError {
     Missing(Range<u32>, String),
     Unexpected(Range<u32>, String),
+    /// The unit ends with a '{' open.
+    Eof(Range<u32>),
 }
 
 /// The syntax errors below `node`, an ERROR node that stands for the whole unit: the errors the
@@ -159,10 +165,7 @@ impl Checker<'_> {
             errors_below(root, text, &mut errors);
             if errors.is_empty() {
                 let end = text.trim_end().len() as u32;
-                errors.push(ParseError::Unexpected(
-                    end.saturating_sub(1)..end,
-                    "'EOF' unexpected: a '}' is missing".to_owned(),
-                ));
+                errors.push(ParseError::Eof(end.saturating_sub(1)..end));
             }
         } else {
             for error in crate::syntax::syntax_errors(tree, text) {
@@ -177,8 +180,10 @@ impl Checker<'_> {
                 });
             }
         }
+        self.place_brace_errors(&mut errors);
         for error in errors {
             let (range, message) = match error {
+                ParseError::Eof(range) => (range, "'EOF' unexpected: a '}' is missing".to_owned()),
                 ParseError::Missing(range, kind) => {
                     (range, format!("{} expected here", missing_name(&kind)))
                 }
@@ -209,6 +214,104 @@ impl Checker<'_> {
             };
             self.emit(range, Severity::Error, "syntax-error", message);
         }
+    }
+
+    /// A '}' too many or too few shows in the unit parse only where the braces run out, often
+    /// at the end of the main file. The file that does not balance its own braces is where
+    /// the mistake is (the corpus has no file that does not, so it is a sure sign): report it
+    /// there instead, and leave the names alone (the bodies are not what the user wrote).
+    fn place_brace_errors(&mut self, errors: &mut Vec<ParseError>) {
+        if self.unit.unbalanced_braces.is_empty() {
+            return;
+        }
+        let text = &self.unit.text;
+        let is_brace_error = |error: &ParseError| match error {
+            ParseError::Eof(_) => true,
+            ParseError::Unexpected(range, _) => text
+                .get(range.start as usize..range.end as usize)
+                .is_some_and(|found| {
+                    found.contains('}')
+                        && found
+                            .chars()
+                            .all(|c| matches!(c, '}' | ';') || c.is_whitespace())
+                }),
+            ParseError::Missing(..) => false,
+        };
+        if !errors.iter().any(is_brace_error) {
+            return;
+        }
+        let range_of = |error: &ParseError| match error {
+            ParseError::Eof(range)
+            | ParseError::Missing(range, _)
+            | ParseError::Unexpected(range, _) => range.clone(),
+        };
+        let others: Vec<FileId> = errors
+            .iter()
+            .filter(|error| !is_brace_error(error))
+            .filter_map(|error| {
+                let range = range_of(error);
+                self.unit
+                    .source_location(range.start as usize..range.end as usize)
+                    .map(|location| location.file)
+            })
+            .collect();
+        let mut placed = Vec::new();
+        for entry in &self.unit.unbalanced_braces {
+            if others.contains(&entry.file) {
+                continue;
+            }
+            let line_of =
+                |range: &Range<usize>| self.unit.file(entry.file).lines.line_col(range.start).line;
+            let (range, message) = match (&entry.extra_close, &entry.misaligned) {
+                // A '}' too many: the first '}' indented unlike the '{' it closes is the one.
+                (Some(_), Some((close, open))) => (
+                    close.clone(),
+                    format!(
+                        "'}}' too many: by count it closes the '{{' of line {}, which is indented otherwise",
+                        line_of(open)
+                    ),
+                ),
+                (Some(close), None) => (
+                    close.clone(),
+                    "'}' too many: it closes a body this file did not open".to_owned(),
+                ),
+                // A '}' missing: the '{' that the first misaligned '}' closes by count is the
+                // one left open.
+                (None, Some((close, open))) => (
+                    open.clone(),
+                    format!(
+                        "'{{' not closed: a '}}' is missing in this body (the '}}' of line {} closes it by count, but is indented as an outer one)",
+                        line_of(close)
+                    ),
+                ),
+                (None, None) => {
+                    let file_text = &self.unit.file(entry.file).text;
+                    let end = file_text.trim_end().len();
+                    let count = entry.open_at_end;
+                    let what = if count == 1 {
+                        "a '{' that is not closed: a '}' is missing".to_owned()
+                    } else {
+                        format!("{count} '{{' that are not closed: '}}' are missing")
+                    };
+                    (
+                        end.saturating_sub(1)..end,
+                        format!("The file ends with {what}"),
+                    )
+                }
+            };
+            placed.push(Diagnostic::error(
+                entry.file,
+                range,
+                "syntax-error",
+                message,
+            ));
+        }
+        if placed.is_empty() {
+            return;
+        }
+        errors.retain(|error| !is_brace_error(error));
+        self.out.extend(placed);
+        self.braces_misplaced = true;
     }
 
     /// If the unexpected text at `range` is a lone '}' that follows a value, the end of that

@@ -98,7 +98,7 @@ const SEGMENTS: &str = r#"AnyFolder Segs = {
     AxisNode HandNode(DX = 0.2) = {};
     AnyDrawSeg Drw = {};
   };
-};
+}; // Segs
 "#;
 
 const ELBOW_NODES: &str = r#"// The nodes of the forearm near the elbow.
@@ -346,9 +346,9 @@ const SYNTAX: &[Case] = &[
         expect: &[("Model/Muscles.any", "F0 = 300", "syntax-error")],
     },
     Case {
-        name: "missing '}' at the end of the main file",
+        name: "missing '}' of the study in the main file",
         edit: (MAIN, "    nStep = 10;\n  };\n", "    nStep = 10;\n"),
-        expect: &[(MAIN, "}; // Main", "syntax-error")],
+        expect: &[(MAIN, "AnyBodyStudy ArmStudy = {", "syntax-error")],
     },
     Case {
         name: "missing ',' between the elements of a vector",
@@ -381,6 +381,29 @@ const SYNTAX: &[Case] = &[
             "    Axis = z; /* the shoulder's axis\n    AnyRefFrame",
         ),
         expect: &[("Model/Joints.any", "/*", "syntax-error")],
+    },
+    Case {
+        name: "a '}' too many",
+        edit: (
+            "Model/Joints.any",
+            "ShoulderNode;\n  };\n",
+            "ShoulderNode;\n  };\n  };\n",
+        ),
+        expect: &[("Model/Joints.any", "  };\n  AnyRevoluteJoint Elbow", "syntax-error")],
+    },
+    Case {
+        name: "missing closing brace in an included file",
+        edit: (
+            "Model/Segments.any",
+            "      sRel = {-0.5*.Length, 0, 0};\n    };\n",
+            "      sRel = {-0.5*.Length, 0, 0};\n",
+        ),
+        expect: &[("Model/Segments.any", "ShoulderNode = {", "syntax-error")],
+    },
+    Case {
+        name: "missing closing brace of Main at the end of the main file",
+        edit: (MAIN, "}; // Main\n", "// Main\n"),
+        expect: &[(MAIN, "// Main", "syntax-error")],
     },
 ];
 

@@ -218,6 +218,36 @@ pub struct Unit {
     pub inactive: Vec<(FileId, Range<usize>)>,
     /// What went wrong.
     pub diagnostics: Vec<Diagnostic>,
+    /// Files whose active code does not balance its braces, in file order. Files are fragments
+    /// and may do this on purpose; the checks use it to place a brace error of the unit parse.
+    pub unbalanced_braces: Vec<UnbalancedBraces>,
+}
+
+/// A file whose active code does not balance its braces (tokens written in the file, not
+/// those a macro or class template expands to; a template instance's `{` counts).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnbalancedBraces {
+    /// The file.
+    pub file: FileId,
+    /// The first `}` that closes more than the file opened before it.
+    pub extra_close: Option<Range<usize>>,
+    /// How many `{` are still open at the end of the file.
+    pub open_at_end: u32,
+    /// The first `}` whose line is indented unlike the line of the `{` it closes by count,
+    /// with that `{`: where the count and the layout part, which is where a brace is missing
+    /// or too many in code laid out by its depth.
+    pub misaligned: Option<(Range<usize>, Range<usize>)>,
+}
+
+/// The braces of one file as the preprocessor has seen them so far.
+#[derive(Debug, Default)]
+struct BraceCount {
+    /// The open `{`, with the indentation of their lines.
+    open: Vec<(usize, Range<usize>)>,
+    /// Closed more than opened.
+    below: u32,
+    extra_close: Option<Range<usize>>,
+    misaligned: Option<(Range<usize>, Range<usize>)>,
 }
 
 impl Unit {
@@ -309,6 +339,7 @@ pub fn preprocess(provider: &dyn FileProvider, main_path: &str, options: &Option
             templates: Vec::new(),
             inactive: Vec::new(),
             diagnostics: vec![diagnostic],
+            unbalanced_braces: Vec::new(),
         };
     };
     let mut pre = Preprocessor::new(db, main, options);
@@ -440,6 +471,8 @@ struct Preprocessor<'a> {
     inactive: Vec<(FileId, Range<usize>)>,
     diagnostics: Vec<Diagnostic>,
     gave_up: bool,
+    /// Per file: the braces seen so far.
+    braces: HashMap<FileId, BraceCount>,
 }
 
 fn owned(kind: TokenKind, text: &str, at: &PTok) -> PTok {
@@ -487,6 +520,7 @@ impl<'a> Preprocessor<'a> {
             template_infos: Vec::new(),
             inactive: Vec::new(),
             diagnostics: Vec::new(),
+            braces: HashMap::new(),
             gave_up: false,
         };
         pre.define_builtins(options);
@@ -590,6 +624,21 @@ impl<'a> Preprocessor<'a> {
             templates: self.template_infos,
             inactive: self.inactive,
             diagnostics: self.diagnostics,
+            unbalanced_braces: {
+                let mut files: Vec<UnbalancedBraces> = self
+                    .braces
+                    .into_iter()
+                    .filter(|(_, count)| !count.open.is_empty() || count.below > 0)
+                    .map(|(file, count)| UnbalancedBraces {
+                        file,
+                        extra_close: count.extra_close,
+                        open_at_end: u32::try_from(count.open.len()).unwrap_or(u32::MAX),
+                        misaligned: count.misaligned,
+                    })
+                    .collect();
+                files.sort_by_key(|entry| entry.file);
+                files
+            },
         }
     }
 
@@ -859,7 +908,43 @@ impl<'a> Preprocessor<'a> {
                 self.skip(&token);
                 continue;
             }
+            if token.kind == TokenKind::Punct && token.expansion == NO_EXPANSION {
+                self.count_brace(&token);
+            }
             return Some(token);
+        }
+    }
+
+    fn count_brace(&mut self, token: &PTok) {
+        let text = self.text_of(token);
+        if text != "{" && text != "}" {
+            return;
+        }
+        let opens = text == "{";
+        let range = Self::range(token);
+        let source = &self.db.file(token.file).text;
+        let line_start = source[..range.start].rfind('\n').map_or(0, |at| at + 1);
+        let indent = source[line_start..range.start]
+            .chars()
+            .take_while(|c| *c == ' ' || *c == '\t')
+            .count();
+        let count = self.braces.entry(token.file).or_default();
+        if opens {
+            count.open.push((indent, range));
+            return;
+        }
+        match count.open.pop() {
+            Some((open_indent, open_range)) => {
+                if open_indent != indent && count.misaligned.is_none() {
+                    count.misaligned = Some((range, open_range));
+                }
+            }
+            None => {
+                count.below += 1;
+                if count.extra_close.is_none() {
+                    count.extra_close = Some(range);
+                }
+            }
         }
     }
 
