@@ -504,11 +504,22 @@ impl Checker<'_> {
                             " Did you mean '{}'? Class names are case-sensitive.",
                             found.name
                         ),
-                        None => self
-                            .catalog
-                            .suggest_class(&class_name)
-                            .map(|s| format!(" Did you mean '{s}'?"))
-                            .unwrap_or_default(),
+                        // A class template of the model is a class too (`AxisNod` for the
+                        // template `AxisNode`).
+                        None => closest(
+                            &class_name,
+                            self.unit
+                                .templates
+                                .iter()
+                                .map(|template| template.name.as_str()),
+                        )
+                        .map(|s| format!(" Did you mean the class template '{s}'?"))
+                        .or_else(|| {
+                            self.catalog
+                                .suggest_class(&class_name)
+                                .map(|s| format!(" Did you mean '{s}'?"))
+                        })
+                        .unwrap_or_default(),
                     };
                     let message = format!("Unknown class '{class_name}'.{hint}");
                     if let Some(range) = self.class_range(id) {
