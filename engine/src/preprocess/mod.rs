@@ -1201,11 +1201,18 @@ impl<'a> Preprocessor<'a> {
             } else if let Some(value) = self.macro_string_value(name) {
                 result.push_str(&value);
             } else {
+                // At most two edits: <ANYBODY_PATH_BODY> is no slip of <ANYBODY_PATH_EXEDIR>.
+                let hint = crate::catalog::closest(name, self.paths.keys().map(String::as_str))
+                    .filter(|near| {
+                        crate::catalog::levenshtein(&near.to_lowercase(), &name.to_lowercase()) <= 2
+                    })
+                    .map(|near| format!(". Did you mean <{near}>?"))
+                    .unwrap_or_default();
                 self.diagnostics.push(Diagnostic::error(
                     at.file,
                     Self::range(at),
                     "unknown-path-macro",
-                    format!("Unknown path name <{name}>: no #path defines it"),
+                    format!("Unknown path name <{name}>: no #path defines it{hint}"),
                 ));
                 result.push_str(&rest[open..open + close + 1]);
             }
