@@ -1,13 +1,16 @@
-//! Seeded mistakes: a small, clean model of a planar arm, spread over five files with
-//! `#include`, a `#define`, a function-like macro, a `#path`, an `#if` and a class template,
-//! and for each kind of diagnostic the engine emits one copy of that model with one mistake
-//! put in. Every case says where its diagnostic must be reported (the file, the line of a
-//! snippet of that file, the code) and asserts that nothing else is reported; the rendered
-//! diagnostics of each group of cases are snapshots.
+//! Seeded mistakes: a small, clean model of a planar arm, spread over seven files with
+//! `#include`, a `#define`, a function-like macro, a `#path`, an `#if`/`#else` and a class
+//! template, and for each kind of diagnostic the engine emits copies of that model with one
+//! mistake put in. Every case says where its diagnostics must be reported (the file, the line
+//! of a snippet of the mutated file, the code) and asserts that nothing else is reported; the
+//! rendered diagnostics of each group of cases are an insta snapshot. The valid variants must
+//! give no diagnostic at all, and `every_code_is_seeded_at_least_once` keeps the cases covering
+//! every code.
 //!
 //! The base model is written for these tests (it is not from a corpus). Its include chain is
 //! `Arm.main.any` -> `Model/Model.any` -> `Model/Segments.any` -> `Model/Nodes/ElbowNodes.any`,
-//! so that a mistake in `ElbowNodes.any` is three includes deep.
+//! so that a mistake in `ElbowNodes.any` is three includes deep. What the engine does not yet
+//! report right is in `SEEDED-MISTAKES-OPEN.md` beside this file.
 
 use std::collections::BTreeMap;
 
@@ -183,9 +186,9 @@ fn line_of(file: &str, text: &str, snippet: &str) -> u32 {
 /// One diagnostic as the cases compare them: the file relative to [`ROOT`], the line, the code.
 type Place = (String, u32, &'static str);
 
-/// What `analyze` reports for `files`: each diagnostic's place, and the diagnostics rendered as
-/// `path:line:col severity[code]: message`.
-fn run(files: &BTreeMap<&'static str, String>) -> (Vec<Place>, Vec<String>) {
+/// What `analyze` reports for `files` (and, with `mechanics`, the load-time mechanics): each
+/// diagnostic's place, and the diagnostics rendered as `path:line:col severity[code]: message`.
+fn run(files: &BTreeMap<&'static str, String>, mechanics: bool) -> (Vec<Place>, Vec<String>) {
     let fixture: String = files
         .iter()
         .map(|(path, text)| format!("//- {ROOT}{path}\n{text}"))
@@ -196,9 +199,21 @@ fn run(files: &BTreeMap<&'static str, String>) -> (Vec<Place>, Vec<String>) {
         &format!("{ROOT}{MAIN}"),
         &AnalysisOptions::default(),
     );
+    // With `mechanics`, the load-time warnings of the studies too (too few constraints, too
+    // many reactions), which the mechanics layer gives; once `analyze` reports them itself they
+    // are not counted twice. Like `lsp-check --run`, the mechanics is asked only about a model
+    // that loads without errors.
+    let mut diagnostics = analysis.diagnostics.clone();
+    if mechanics && analysis.error_count() == 0 {
+        for diagnostic in engine::mech::load_diagnostics(&analysis) {
+            if !diagnostics.contains(&diagnostic) {
+                diagnostics.push(diagnostic);
+            }
+        }
+    }
     let mut places = Vec::new();
     let mut rendered = Vec::new();
-    for diagnostic in &analysis.diagnostics {
+    for diagnostic in &diagnostics {
         let file = analysis.file(diagnostic.file);
         let path = file
             .path
@@ -233,7 +248,7 @@ struct Case {
 
 /// Runs the cases of one group: every case must report exactly what it expects. Returns the
 /// rendered diagnostics of all cases, for the group's snapshot.
-fn run_group(cases: &[Case]) -> String {
+fn run_group(cases: &[Case], mechanics: bool) -> String {
     let mut failures = Vec::new();
     let mut snapshot = String::new();
     for case in cases {
@@ -251,7 +266,7 @@ fn run_group(cases: &[Case]) -> String {
             })
             .collect();
         expected.sort();
-        let (mut actual, rendered) = run(&files);
+        let (mut actual, rendered) = run(&files, mechanics);
         actual.sort();
         if actual != expected {
             failures.push(format!(
@@ -278,7 +293,7 @@ fn run_group(cases: &[Case]) -> String {
 
 #[test]
 fn the_base_model_is_clean() {
-    let (_, rendered) = run(&base());
+    let (_, rendered) = run(&base(), true);
     assert!(rendered.is_empty(), "{}", rendered.join("\n"));
 }
 
@@ -389,7 +404,11 @@ const SYNTAX: &[Case] = &[
             "ShoulderNode;\n  };\n",
             "ShoulderNode;\n  };\n  };\n",
         ),
-        expect: &[("Model/Joints.any", "  };\n  AnyRevoluteJoint Elbow", "syntax-error")],
+        expect: &[(
+            "Model/Joints.any",
+            "  };\n  AnyRevoluteJoint Elbow",
+            "syntax-error",
+        )],
     },
     Case {
         name: "missing closing brace in an included file",
@@ -409,7 +428,7 @@ const SYNTAX: &[Case] = &[
 
 #[test]
 fn syntax_errors() {
-    insta::assert_snapshot!("syntax", run_group(SYNTAX));
+    insta::assert_snapshot!("syntax", run_group(SYNTAX, false));
 }
 
 const RESOLUTION: &[Case] = &[
@@ -492,7 +511,11 @@ const RESOLUTION: &[Case] = &[
             "AxisNode HandNode(DX = 0.2)",
             "AxisNode HandNode(DX = Lenght)",
         ),
-        expect: &[("Model/Segments.any", "AxisNode HandNode", "unresolved-object")],
+        expect: &[(
+            "Model/Segments.any",
+            "AxisNode HandNode",
+            "unresolved-object",
+        )],
     },
     Case {
         name: "one dot too many three includes deep",
@@ -509,12 +532,20 @@ const RESOLUTION: &[Case] = &[
     },
     Case {
         name: "macro called with the wrong case",
-        edit: (MAIN, "DriverVel = {DEG2RAD(30)};", "DriverVel = {deg2rad(30)};"),
+        edit: (
+            MAIN,
+            "DriverVel = {DEG2RAD(30)};",
+            "DriverVel = {deg2rad(30)};",
+        ),
         expect: &[(MAIN, "deg2rad", "unresolved-object")],
     },
     Case {
         name: "macro called with a slip in its name",
-        edit: (MAIN, "DriverVel = {DEG2RAD(45)};", "DriverVel = {DEG2RD(45)};"),
+        edit: (
+            MAIN,
+            "DriverVel = {DEG2RAD(45)};",
+            "DriverVel = {DEG2RD(45)};",
+        ),
         expect: &[(MAIN, "DEG2RD", "unresolved-object")],
     },
     Case {
@@ -530,7 +561,7 @@ const RESOLUTION: &[Case] = &[
 
 #[test]
 fn resolution_errors() {
-    insta::assert_snapshot!("resolution", run_group(RESOLUTION));
+    insta::assert_snapshot!("resolution", run_group(RESOLUTION, false));
 }
 
 const CLASSES_AND_MEMBERS: &[Case] = &[
@@ -728,12 +759,24 @@ const CLASSES_AND_MEMBERS: &[Case] = &[
     },
     Case {
         name: "variable declared without a value",
-        edit: ("Model/Segments.any", "AnyVar Length = 0.4;", "AnyVar Length;"),
-        expect: &[("Model/Segments.any", "AnyVar Length", "obligatory-member-missing")],
+        edit: (
+            "Model/Segments.any",
+            "AnyVar Length = 0.4;",
+            "AnyVar Length;",
+        ),
+        expect: &[(
+            "Model/Segments.any",
+            "AnyVar Length",
+            "obligatory-member-missing",
+        )],
     },
     Case {
         name: "misspelled class template name",
-        edit: ("Model/Segments.any", "AxisNode HandNode", "AxisNod HandNode"),
+        edit: (
+            "Model/Segments.any",
+            "AxisNode HandNode",
+            "AxisNod HandNode",
+        ),
         expect: &[("Model/Segments.any", "AxisNod HandNode", "unknown-class")],
     },
     Case {
@@ -749,7 +792,7 @@ const CLASSES_AND_MEMBERS: &[Case] = &[
 
 #[test]
 fn class_and_member_errors() {
-    insta::assert_snapshot!("classes_and_members", run_group(CLASSES_AND_MEMBERS));
+    insta::assert_snapshot!("classes_and_members", run_group(CLASSES_AND_MEMBERS, false));
 }
 
 const VALUES: &[Case] = &[
@@ -811,7 +854,7 @@ const VALUES: &[Case] = &[
 
 #[test]
 fn value_errors() {
-    insta::assert_snapshot!("values", run_group(VALUES));
+    insta::assert_snapshot!("values", run_group(VALUES, false));
 }
 
 const PREPROCESSOR: &[Case] = &[
@@ -944,13 +987,17 @@ const PREPROCESSOR: &[Case] = &[
     Case {
         name: "'=' for '==' in an #if",
         edit: ("Model/Model.any", "#if USE_MUSCLES", "#if USE_MUSCLES = 1"),
-        expect: &[("Model/Model.any", "#if USE_MUSCLES", "preprocessor-expression")],
+        expect: &[(
+            "Model/Model.any",
+            "#if USE_MUSCLES",
+            "preprocessor-expression",
+        )],
     },
 ];
 
 #[test]
 fn preprocessor_errors() {
-    insta::assert_snapshot!("preprocessor", run_group(PREPROCESSOR));
+    insta::assert_snapshot!("preprocessor", run_group(PREPROCESSOR, false));
 }
 
 const CONDITIONALS: &[Case] = &[
@@ -986,14 +1033,18 @@ const CONDITIONALS: &[Case] = &[
 
 #[test]
 fn conditional_branches() {
-    insta::assert_snapshot!("conditionals", run_group(CONDITIONALS));
+    insta::assert_snapshot!("conditionals", run_group(CONDITIONALS, false));
 }
 
 /// Valid variants of the model: each must stay free of diagnostics.
 const VALID: &[Case] = &[
     Case {
         name: "include in the wrong case is found, as on Windows",
-        edit: ("Model/Model.any", "#include \"Segments.any\"", "#include \"segments.ANY\""),
+        edit: (
+            "Model/Model.any",
+            "#include \"Segments.any\"",
+            "#include \"segments.ANY\"",
+        ),
         expect: &[],
     },
     Case {
@@ -1007,7 +1058,11 @@ const VALID: &[Case] = &[
     },
     Case {
         name: "optional assignment overridden by a plain one",
-        edit: ("Model/Muscles.any", "F0 = 300;", "F0 ??= 200;\n    F0 = 300;"),
+        edit: (
+            "Model/Muscles.any",
+            "F0 = 300;",
+            "F0 ??= 200;\n    F0 = 300;",
+        ),
         expect: &[],
     },
     Case {
@@ -1032,5 +1087,107 @@ const VALID: &[Case] = &[
 
 #[test]
 fn valid_variants() {
-    insta::assert_snapshot!("valid", run_group(VALID));
+    insta::assert_snapshot!("valid", run_group(VALID, true));
+}
+
+/// Mistakes the load-time mechanics finds (semantics.md 3.4).
+const MECHANICS: &[Case] = &[
+    Case {
+        name: "elbow driver forgotten: too few constraints",
+        edit: (
+            MAIN,
+            "      AnyKinEqSimpleDriver ElbowMotion = {\n        AnyRevoluteJoint &Jnt = ..Jnts.Elbow;\n        DriverPos = {DEG2RAD(90)};\n        DriverVel = {DEG2RAD(45)};\n        Reaction.Type = {Off};\n      };\n",
+            "",
+        ),
+        expect: &[(MAIN, "AnyBodyStudy ArmStudy", "kinematically-indeterminate")],
+    },
+    Case {
+        name: "reaction forces on joints whose drivers carry reactions",
+        edit: (
+            MAIN,
+            "        DriverVel = {DEG2RAD(45)};\n        Reaction.Type = {Off};\n      };\n",
+            "        DriverVel = {DEG2RAD(45)};\n        Reaction.Type = {On};\n      };\n      AnyReacForce JointSupport = {\n        AnyRevoluteJoint &Shoulder = ..Jnts.Shoulder;\n        AnyRevoluteJoint &Elbow = ..Jnts.Elbow;\n      };\n",
+        ),
+        expect: &[(MAIN, "AnyBodyStudy ArmStudy", "statically-indeterminate")],
+    },
+];
+
+#[test]
+fn mechanics_warnings() {
+    insta::assert_snapshot!("mechanics", run_group(MECHANICS, true));
+}
+
+/// Every diagnostic code the engine emits (`analyze`, and the mechanics' load-time warnings).
+const ALL_CODES: &[&str] = &[
+    "deprecated-class",
+    "deprecated-member",
+    "division-by-zero",
+    "double-initialization",
+    "duplicate-declaration",
+    "eval-cycle",
+    "expansion-limit",
+    "folder-assignment-expected",
+    "function-arguments",
+    "implicit-folder",
+    "include-cycle",
+    "include-not-found",
+    "initialization-denied",
+    "kinematically-indeterminate",
+    "macro-arguments",
+    "obligatory-member-missing",
+    "placeholder",
+    "possible-typo",
+    "preprocessor-expression",
+    "preprocessor-syntax",
+    "reference-class",
+    "reference-cycle",
+    "shadows-builtin",
+    "statically-indeterminate",
+    "syntax-error",
+    "template-argument-missing",
+    "template-argument-unknown",
+    "template-syntax",
+    "unbalanced-conditional",
+    "unknown-class",
+    "unknown-directive",
+    "unknown-macro",
+    "unknown-member",
+    "unknown-member-unverified",
+    "unknown-path-macro",
+    "unresolved-object",
+    "unterminated-conditional",
+    "wrong-dimension",
+];
+
+/// Codes no case seeds: `expansion-limit` needs a unit of 40 million tokens (about a gigabyte
+/// of source map), which no test should build.
+const NOT_SEEDED: &[&str] = &["expansion-limit"];
+
+#[test]
+fn every_code_is_seeded_at_least_once() {
+    let groups = [
+        SYNTAX,
+        RESOLUTION,
+        CLASSES_AND_MEMBERS,
+        VALUES,
+        PREPROCESSOR,
+        CONDITIONALS,
+        VALID,
+        MECHANICS,
+    ];
+    let seeded: std::collections::BTreeSet<&str> = groups
+        .iter()
+        .flat_map(|cases| cases.iter())
+        .flat_map(|case| case.expect.iter().map(|&(_, _, code)| code))
+        .collect();
+    for code in &seeded {
+        assert!(ALL_CODES.contains(code), "{code} is no code of the engine");
+    }
+    let missing: Vec<&&str> = ALL_CODES
+        .iter()
+        .filter(|code| !seeded.contains(**code) && !NOT_SEEDED.contains(code))
+        .collect();
+    assert!(missing.is_empty(), "no case seeds {missing:?}");
+    let cases: usize = groups.iter().map(|cases| cases.len()).sum();
+    assert!(cases >= 45, "only {cases} cases");
 }
