@@ -949,9 +949,12 @@ impl<'t> Builder<'_, 't> {
                 && self.model.child(scope, &segments[0].name).is_none()
             {
                 // `Name = {...};` where nothing declares Name: AnyBody makes a new folder.
+                // Its class is not known: most such folders are built-in sub-objects the catalog
+                // lacks (a chart's `Font = {...}`), so its members are checked as a partly known
+                // class's are, with warnings rather than errors.
                 let mut object = Object::new(
                     &segments[0].name,
-                    "AnyFolder",
+                    "AnyBuiltinFolder",
                     ObjectKind::Declared,
                     Some(scope),
                 );
