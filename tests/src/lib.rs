@@ -27,42 +27,44 @@ pub fn workspace_root() -> PathBuf {
 /// When the binary cannot be built; the panic message holds cargo's output.
 pub fn lsp_check() -> &'static Path {
     static BINARY: OnceLock<PathBuf> = OnceLock::new();
-    BINARY.get_or_init(|| {
-        if let Some(path) = std::env::var_os("LSP_CHECK_BIN") {
-            return PathBuf::from(path);
-        }
-        let exe = std::env::current_exe().expect("the test knows its own path");
-        let profile_dir = exe
-            .parent()
-            .and_then(Path::parent)
-            .expect("test executables live in <target>/<profile>/deps");
-        let profile = match profile_dir.file_name().and_then(|name| name.to_str()) {
-            Some("debug") | None => "dev",
-            Some(other) => other,
-        };
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let output = Command::new(cargo)
-            .args([
-                "build",
-                "--quiet",
-                "-p",
-                "anyscript-lsp",
-                "--bin",
-                "lsp-check",
-            ])
-            .args(["--profile", profile])
-            .current_dir(workspace_root())
-            .output()
-            .expect("cargo can be started");
-        assert!(
-            output.status.success(),
-            "cargo build -p anyscript-lsp --bin lsp-check failed:\n{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        let binary = profile_dir.join(format!("lsp-check{}", std::env::consts::EXE_SUFFIX));
-        assert!(binary.is_file(), "{} was not built", binary.display());
-        binary
-    })
+    BINARY.get_or_init(|| package_binary("lsp-check", "LSP_CHECK_BIN"))
+}
+
+/// A binary of the `anyscript-lsp` package, built with `cargo build` for the profile of the
+/// running test or example (a no-op when it is up to date), or the path in the environment
+/// variable `override_var` when that is set.
+///
+/// # Panics
+/// When the binary cannot be built; the panic message holds cargo's output.
+pub fn package_binary(name: &str, override_var: &str) -> PathBuf {
+    if let Some(path) = std::env::var_os(override_var) {
+        return PathBuf::from(path);
+    }
+    let exe = std::env::current_exe().expect("the test knows its own path");
+    // Tests live in <target>/<profile>/deps, examples in <target>/<profile>/examples.
+    let profile_dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("test executables live in <target>/<profile>/deps");
+    let profile = match profile_dir.file_name().and_then(|name| name.to_str()) {
+        Some("debug") | None => "dev",
+        Some(other) => other,
+    };
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let output = Command::new(cargo)
+        .args(["build", "--quiet", "-p", "anyscript-lsp", "--bin", name])
+        .args(["--profile", profile])
+        .current_dir(workspace_root())
+        .output()
+        .expect("cargo can be started");
+    assert!(
+        output.status.success(),
+        "cargo build -p anyscript-lsp --bin {name} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let binary = profile_dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
+    assert!(binary.is_file(), "{} was not built", binary.display());
+    binary
 }
 
 /// The result of one `lsp-check` run.

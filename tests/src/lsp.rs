@@ -18,40 +18,7 @@ pub const TIMEOUT: Duration = Duration::from_secs(60);
 /// The `anyscript-lsp` binary, built for the running test's profile (or `ANYSCRIPT_LSP_BIN`).
 pub fn server_binary() -> &'static Path {
     static BINARY: OnceLock<PathBuf> = OnceLock::new();
-    BINARY.get_or_init(|| {
-        if let Some(path) = std::env::var_os("ANYSCRIPT_LSP_BIN") {
-            return PathBuf::from(path);
-        }
-        let exe = std::env::current_exe().expect("the test knows its own path");
-        let profile_dir = exe
-            .parent()
-            .and_then(Path::parent)
-            .expect("test executables live in <target>/<profile>/deps");
-        let profile = match profile_dir.file_name().and_then(|name| name.to_str()) {
-            Some("debug") | None => "dev",
-            Some(other) => other,
-        };
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let output = Command::new(cargo)
-            .args([
-                "build",
-                "--quiet",
-                "-p",
-                "anyscript-lsp",
-                "--bin",
-                "anyscript-lsp",
-            ])
-            .args(["--profile", profile])
-            .current_dir(crate::workspace_root())
-            .output()
-            .expect("cargo can be started");
-        assert!(
-            output.status.success(),
-            "building anyscript-lsp failed:\n{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        profile_dir.join(format!("anyscript-lsp{}", std::env::consts::EXE_SUFFIX))
-    })
+    BINARY.get_or_init(|| crate::package_binary("anyscript-lsp", "ANYSCRIPT_LSP_BIN"))
 }
 
 /// A running server and the client side of its pipes.
