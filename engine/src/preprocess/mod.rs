@@ -1516,7 +1516,7 @@ impl<'a> Preprocessor<'a> {
         let mut class = "AnyFolder".to_owned();
         let mut token = self.next_raw_in_frame();
         if token.as_ref().is_some_and(|t| self.text_of(t) == "(") {
-            let Some(list) = self.balanced_tail() else {
+            let Some(list) = self.balanced_tail("(", ")") else {
                 self.template_error(
                     &name,
                     "missing ')' after the parameters of the class template",
@@ -1554,7 +1554,7 @@ impl<'a> Preprocessor<'a> {
             {
                 frame.pos -= 1;
             }
-            match self.balanced_tail_braces() {
+            match self.balanced_tail("{", "}") {
                 Some(body) if token.is_some() => body,
                 _ => {
                     if let Some(frame) = self.frames.last_mut() {
@@ -1564,7 +1564,7 @@ impl<'a> Preprocessor<'a> {
                 }
             }
         } else {
-            let Some(body) = self.balanced_tail_braces() else {
+            let Some(body) = self.balanced_tail("{", "}") else {
                 self.template_error(
                     &name,
                     "the body of the class template is not closed with '}'",
@@ -1634,32 +1634,20 @@ impl<'a> Preprocessor<'a> {
         Some(token)
     }
 
-    /// After an opening `(`: the tokens up to the matching `)`, which is consumed.
-    fn balanced_tail(&mut self) -> Option<Vec<PTok>> {
+    /// After an opening `open` (`(` or `{`): the tokens up to the matching `close`, which is
+    /// consumed; `None` when the frame ends first.
+    fn balanced_tail(&mut self, open: &str, close: &str) -> Option<Vec<PTok>> {
         let mut depth = 0usize;
         let mut tokens = Vec::new();
         while let Some(token) = self.next_raw_in_frame() {
-            match self.text_of(&token) {
-                "(" => depth += 1,
-                ")" if depth == 0 => return Some(tokens),
-                ")" => depth -= 1,
-                _ => {}
-            }
-            tokens.push(token);
-        }
-        None
-    }
-
-    /// After an opening `{`: the tokens up to the matching `}`, which is consumed.
-    fn balanced_tail_braces(&mut self) -> Option<Vec<PTok>> {
-        let mut depth = 0usize;
-        let mut tokens = Vec::new();
-        while let Some(token) = self.next_raw_in_frame() {
-            match self.text_of(&token) {
-                "{" => depth += 1,
-                "}" if depth == 0 => return Some(tokens),
-                "}" => depth -= 1,
-                _ => {}
+            let text = self.text_of(&token);
+            if text == open {
+                depth += 1;
+            } else if text == close {
+                if depth == 0 {
+                    return Some(tokens);
+                }
+                depth -= 1;
             }
             tokens.push(token);
         }
