@@ -1338,18 +1338,28 @@ impl<'a> Preprocessor<'a> {
         self.push_file(target);
     }
 
-    fn define(&mut self, directive: &PTok) {
-        let Some(name) = self
+    /// The name after a directive; without one, reports `message` at the directive and, for a
+    /// line-bounded directive (`skip_line`), drops the rest of its line.
+    fn directive_name(&mut self, directive: &PTok, message: &str, skip_line: bool) -> Option<PTok> {
+        let name = self
             .directive_operand()
-            .filter(|t| t.kind == TokenKind::Ident)
-        else {
-            self.rest_of_line();
+            .filter(|t| t.kind == TokenKind::Ident);
+        if name.is_none() {
+            if skip_line {
+                self.rest_of_line();
+            }
             self.diagnostics.push(Diagnostic::error(
                 directive.file,
                 Self::range(directive),
                 "preprocessor-syntax",
-                "#define needs a name",
+                message,
             ));
+        }
+        name
+    }
+
+    fn define(&mut self, directive: &PTok) {
+        let Some(name) = self.directive_name(directive, "#define needs a name", true) else {
             return;
         };
         let mut rest = self.rest_of_line();
@@ -1407,36 +1417,16 @@ impl<'a> Preprocessor<'a> {
     }
 
     fn undef(&mut self, directive: &PTok) {
-        match self
-            .directive_operand()
-            .filter(|t| t.kind == TokenKind::Ident)
-        {
-            Some(name) => {
-                let name = self.text_of(&name).to_owned();
-                self.macros.remove(&name);
-                self.paths.remove(&name);
-            }
-            None => self.diagnostics.push(Diagnostic::error(
-                directive.file,
-                Self::range(directive),
-                "preprocessor-syntax",
-                "#undef needs a name",
-            )),
+        if let Some(name) = self.directive_name(directive, "#undef needs a name", false) {
+            let name = self.text_of(&name).to_owned();
+            self.macros.remove(&name);
+            self.paths.remove(&name);
         }
     }
 
     fn path(&mut self, directive: &PTok) {
-        let Some(name) = self
-            .directive_operand()
-            .filter(|t| t.kind == TokenKind::Ident)
+        let Some(name) = self.directive_name(directive, "#path needs a name and a value", true)
         else {
-            self.rest_of_line();
-            self.diagnostics.push(Diagnostic::error(
-                directive.file,
-                Self::range(directive),
-                "preprocessor-syntax",
-                "#path needs a name and a value",
-            ));
             return;
         };
         let written = self.rest_of_line();
