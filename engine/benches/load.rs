@@ -97,7 +97,12 @@ fn standing_model(c: &mut Criterion) {
         b.iter(|| black_box(engine::check::check(&unit, &tree, &model, catalog)))
     });
     let edited: Arc<dyn FileProvider> = Arc::new(edited_files);
-    eprintln!("re-analysis edits {edited_path}");
+    let again = analyze_after(edited.as_ref(), &main, &options, Some(&first));
+    eprintln!(
+        "re-analysis edits {edited_path}: {:?}, {} errors",
+        again.reuse(),
+        again.error_count()
+    );
     group.bench_function("reanalyze_after_one_edit", |b| {
         b.iter(|| {
             black_box(analyze_after(

@@ -4,16 +4,21 @@
 //! [`analyze`] is what the CLI and the server call; everything it needs to read comes through the
 //! [`FileProvider`].
 
-use tree_sitter::{InputEdit, Tree};
+use std::sync::Arc;
+
+use tree_sitter::{Node, Tree};
 
 use crate::catalog::catalog;
+use crate::check::CheckState;
 use crate::diagnostics::{Diagnostic, Severity};
+use crate::edit::TextEdit;
 use crate::model::Model;
+use crate::preprocess::splice::shift_diagnostic;
 use crate::preprocess::{self, Unit};
 use crate::source::{FileId, FileProvider, SourceFile};
 
 /// Settings of one analysis.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct AnalysisOptions {
     /// Defines and path macros given by the host.
     pub preprocess: preprocess::Options,
@@ -25,16 +30,46 @@ pub struct Analysis {
     pub unit: Unit,
     /// The parse of the unit text.
     pub tree: Tree,
-    /// The model tree.
-    pub model: Model,
+    /// The model tree (shared with the re-analysis after an edit that leaves it as it is).
+    pub model: Arc<Model>,
     /// Every diagnostic, in file order.
     pub diagnostics: Vec<Diagnostic>,
+    /// The settings it was made with.
+    options: AnalysisOptions,
+    /// The main file's path as it was asked for (the unit has the spelling that exists).
+    main_path: String,
+    /// What the checks keep for the next re-analysis.
+    checks: CheckState,
+    /// How much of the previous analysis it reused.
+    reuse: Reuse,
+}
+
+/// How a re-analysis was made from the previous one (for logs, tests and benchmarks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Reuse {
+    /// Preprocessed, parsed, built and checked from scratch (the unit parse may still reuse
+    /// the previous tree).
+    Full,
+    /// The unit was patched from the previous one and re-parsed from the edit; the model was
+    /// built and checked in full.
+    PatchedUnit,
+    /// The unit and the model were patched, and only the objects that the edited value can
+    /// reach were checked again.
+    PatchedValue,
+    /// The edit left the unit text as it was (a comment, blanks, an inactive branch): only
+    /// places in the edited file moved.
+    UnitUnchanged,
 }
 
 impl Analysis {
     /// The file with id `id`.
     pub fn file(&self, id: FileId) -> &SourceFile {
         self.unit.file(id)
+    }
+
+    /// How much of the previous analysis this one reused.
+    pub fn reuse(&self) -> Reuse {
+        self.reuse
     }
 
     /// The number of errors.
@@ -63,27 +98,60 @@ pub fn analyze(
     analyze_after(provider, main_path, options, None)
 }
 
-/// Analyses again after a change, reusing the previous analysis of the same main file: the unit
-/// text is compared with the previous one, and the unit parse is re-done incrementally over the
-/// span that differs (an edit that leaves the directives alone changes the unit only there).
+/// Analyses again after a change, reusing the previous analysis of the same main file.
+///
+/// When one file changed and the change stays inside ordinary code (no directive, brace, macro
+/// or template name; see [`preprocess::splice`]), the unit is patched instead of preprocessed
+/// again, and the unit parse is re-done incrementally from the edit. When the edit also stays
+/// inside one value that is not a reference's, the model is patched
+/// ([`Model::with_values_replaced`]) and only the objects that the value can reach are checked
+/// again ([`crate::check::recheck_value`]). Anything else is analysed in full, with the unit
+/// parse still re-done incrementally over the span of the unit that differs. Either way the
+/// result is the analysis [`analyze`] would give (tests compare the two on random edits).
 pub fn analyze_after(
     provider: &dyn FileProvider,
     main_path: &str,
     options: &AnalysisOptions,
     previous: Option<&Analysis>,
 ) -> Analysis {
+    if let Some(previous) = previous
+        && let Some(analysis) = reanalyze_one_file(provider, main_path, options, previous)
+    {
+        return analysis;
+    }
     let unit = preprocess::preprocess(provider, main_path, &options.preprocess);
     let tree = match previous {
         Some(previous) if previous.unit.text == unit.text => previous.tree.clone(),
         Some(previous) => {
-            let edit = unit_edit(&previous.unit.text, &unit.text);
-            crate::syntax::SyntaxParser::new().reparse(&unit.text, &previous.tree, &edit)
+            let edit = TextEdit::between(&previous.unit.text, &unit.text);
+            let input = crate::syntax::replace_edit(
+                &previous.unit.text,
+                edit.start..edit.old_end,
+                &unit.text[edit.start..edit.new_end],
+            );
+            crate::syntax::SyntaxParser::new().reparse(&unit.text, &previous.tree, &input)
         }
         None => crate::syntax::parse(&unit.text),
     };
     let model = Model::build(&tree, &unit.text, catalog());
-    let mut diagnostics = unit.diagnostics.clone();
-    diagnostics.extend(crate::check::check(&unit, &tree, &model, catalog()));
+    let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
+    let diagnostics = merged(&unit.diagnostics, found);
+    Analysis {
+        unit,
+        tree,
+        model: Arc::new(model),
+        diagnostics,
+        options: options.clone(),
+        main_path: main_path.to_owned(),
+        checks,
+        reuse: Reuse::Full,
+    }
+}
+
+/// The preprocessor's diagnostics and the checks', in file order, without repeats.
+fn merged(preprocessor: &[Diagnostic], checks: Vec<Diagnostic>) -> Vec<Diagnostic> {
+    let mut diagnostics = preprocessor.to_vec();
+    diagnostics.extend(checks);
     diagnostics.sort_by(|a, b| {
         (a.file, a.range.start, a.range.end, a.code).cmp(&(
             b.file,
@@ -93,38 +161,194 @@ pub fn analyze_after(
         ))
     });
     diagnostics.dedup();
-    Analysis {
-        unit,
-        tree,
-        model,
-        diagnostics,
-    }
+    diagnostics
 }
 
-/// The single edit that turns `old` into `new`: the common prefix and suffix stay, the middle is
-/// replaced (on character boundaries).
-fn unit_edit(old: &str, new: &str) -> InputEdit {
-    let mut prefix = old
-        .bytes()
-        .zip(new.bytes())
-        .take_while(|(a, b)| a == b)
-        .count();
-    while !old.is_char_boundary(prefix) || !new.is_char_boundary(prefix) {
-        prefix -= 1;
+/// The re-analysis after an edit of one file, patched from `previous`; `None` when the edit
+/// needs a full analysis (or more than one file changed).
+fn reanalyze_one_file(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+    previous: &Analysis,
+) -> Option<Analysis> {
+    if previous.options != *options || previous.main_path != main_path {
+        return None;
     }
-    let max_suffix = old.len().min(new.len()) - prefix;
-    let mut suffix = old
-        .bytes()
-        .rev()
-        .zip(new.bytes().rev())
-        .take(max_suffix)
-        .take_while(|(a, b)| a == b)
-        .count();
-    while !old.is_char_boundary(old.len() - suffix) || !new.is_char_boundary(new.len() - suffix) {
-        suffix -= 1;
+    let mut changed = None;
+    for (index, file) in previous.unit.files.iter().enumerate() {
+        if file.path.starts_with('<') {
+            continue;
+        }
+        let text = provider.read(&file.path)?;
+        if Arc::ptr_eq(&text, &file.text) || *text == *file.text {
+            continue;
+        }
+        if changed.is_some() {
+            return None;
+        }
+        changed = Some((FileId(index as u32), text));
     }
-    let replacement = &new[prefix..new.len() - suffix];
-    crate::syntax::replace_edit(old, prefix..old.len() - suffix, replacement)
+    let (file, text) = changed?;
+    let spliced = preprocess::splice::splice(&previous.unit, file, text)?;
+    let unit = spliced.unit;
+    let file_edit = spliced.file_edit;
+    if spliced.unit_edits.is_empty() {
+        // A comment, blanks or an inactive branch: the unit text, and with it the tree, the
+        // model and every check, is the same; only the places in the file move.
+        let diagnostics = previous
+            .diagnostics
+            .iter()
+            .map(|d| shift_diagnostic(d, file, &file_edit))
+            .collect();
+        return Some(Analysis {
+            unit,
+            tree: previous.tree.clone(),
+            model: Arc::clone(&previous.model),
+            diagnostics,
+            options: options.clone(),
+            main_path: main_path.to_owned(),
+            checks: previous.checks.shifted(file, &file_edit),
+            reuse: Reuse::UnitUnchanged,
+        });
+    }
+    let unit_edits = spliced.unit_edits;
+    let mut edited = previous.tree.clone();
+    for edit in &unit_edits {
+        // Each edit is in the offsets the ones before it made: the text before it is the new
+        // text's, the text it removed the old one's.
+        let old_start = old_offset(&unit_edits, edit, edit.start);
+        let removed = &previous.unit.text[old_start..old_start + (edit.old_end - edit.start)];
+        edited.edit(&crate::syntax::input_edit(
+            &unit.text[..edit.start],
+            removed,
+            &unit.text[edit.start..edit.new_end],
+        ));
+    }
+    let tree = crate::syntax::SyntaxParser::new().parse_after(&unit.text, &edited);
+    let patched = value_edits(previous, &edited, &tree, &unit.text, &unit_edits)
+        .and_then(|replaced| previous.model.with_values_replaced(replaced, &unit_edits));
+    let full = |unit: Unit, tree: Tree| {
+        let model = Model::build(&tree, &unit.text, catalog());
+        let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
+        let diagnostics = merged(&unit.diagnostics, found);
+        Analysis {
+            unit,
+            tree,
+            model: Arc::new(model),
+            diagnostics,
+            options: options.clone(),
+            main_path: main_path.to_owned(),
+            checks,
+            reuse: Reuse::PatchedUnit,
+        }
+    };
+    let Some((model, changed_objects)) = patched else {
+        return Some(full(unit, tree));
+    };
+    let Some((found, checks)) = crate::check::recheck_value(
+        &unit,
+        &tree,
+        &model,
+        catalog(),
+        &previous.checks,
+        file,
+        &file_edit,
+        &unit_edits,
+        &changed_objects,
+    ) else {
+        return Some(full(unit, tree));
+    };
+    let diagnostics = merged(&unit.diagnostics, found);
+    Some(Analysis {
+        unit,
+        tree,
+        model: Arc::new(model),
+        diagnostics,
+        options: options.clone(),
+        main_path: main_path.to_owned(),
+        checks,
+        reuse: Reuse::PatchedValue,
+    })
+}
+
+/// The offset in the old text of `offset`, a position of `edit` (one of `edits`, applied one
+/// after the other): the edits before it moved it by their deltas.
+fn old_offset(edits: &[TextEdit], edit: &TextEdit, offset: usize) -> usize {
+    let moved: isize = edits
+        .iter()
+        .take_while(|other| !std::ptr::eq(*other, edit))
+        .map(TextEdit::delta)
+        .sum();
+    offset.saturating_add_signed(-moved)
+}
+
+/// If every unit edit stays inside the value of one statement (the same statement before and
+/// after, its value no body, and the syntax around the values unchanged): each old statement's
+/// unit range with its new value as an expression.
+fn value_edits(
+    previous: &Analysis,
+    edited: &Tree,
+    tree: &Tree,
+    text: &str,
+    edits: &[TextEdit],
+) -> Option<Vec<(std::ops::Range<u32>, crate::model::Expr)>> {
+    let mut replaced = Vec::with_capacity(edits.len());
+    let mut value_ranges = Vec::with_capacity(edits.len());
+    for edit in edits {
+        let old_start = old_offset(edits, edit, edit.start);
+        let old_end = old_offset(edits, edit, edit.old_end);
+        let (old_statement, old_value) = value_statement(&previous.tree, old_start, old_end)?;
+        let (new_statement, new_value) = value_statement(tree, edit.start, edit.new_end)?;
+        // Where an old offset of this statement is in the new text.
+        let moved = |old: usize, after_edit: bool| {
+            let shift = edit.start as isize - old_start as isize;
+            old.checked_add_signed(shift + if after_edit { edit.delta() } else { 0 })
+        };
+        if old_statement.kind() != new_statement.kind()
+            || moved(old_statement.start_byte(), false) != Some(new_statement.start_byte())
+            || moved(old_value.start_byte(), false) != Some(new_value.start_byte())
+            || moved(old_statement.end_byte(), true) != Some(new_statement.end_byte())
+            || moved(old_value.end_byte(), true) != Some(new_value.end_byte())
+        {
+            return None;
+        }
+        value_ranges.push(new_value.byte_range());
+        let statement = old_statement.start_byte() as u32..old_statement.end_byte() as u32;
+        replaced.push((statement, crate::model::value_expr(new_value, text)));
+    }
+    let inside_a_value = |changed: tree_sitter::Range| {
+        value_ranges
+            .iter()
+            .any(|value| value.start <= changed.start_byte && changed.end_byte <= value.end)
+    };
+    if !edited.changed_ranges(tree).all(inside_a_value) {
+        return None;
+    }
+    Some(replaced)
+}
+
+/// The innermost declaration or assignment around `start..end` whose value holds it, with that
+/// value; `None` if the innermost statement's value does not hold it or is a body.
+fn value_statement(tree: &Tree, start: usize, end: usize) -> Option<(Node<'_>, Node<'_>)> {
+    let mut node = tree.root_node().descendant_for_byte_range(start, end)?;
+    loop {
+        if matches!(node.kind(), "declaration" | "assignment") {
+            break;
+        }
+        if node.kind() == "body" {
+            return None;
+        }
+        node = node.parent()?;
+    }
+    let value = node.child_by_field_name("value")?;
+    if matches!(value.kind(), "body" | "default_value")
+        || value.start_byte() > start
+        || value.end_byte() < end
+    {
+        return None;
+    }
+    Some((node, value))
 }
 
 #[cfg(test)]

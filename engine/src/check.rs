@@ -15,33 +15,248 @@ use tree_sitter::Tree;
 
 use crate::catalog::{Catalog, MemberKind, closest, levenshtein};
 use crate::diagnostics::{Diagnostic, Severity};
-use crate::eval::Evaluator;
+use crate::edit::TextEdit;
+use crate::eval::{Evaluator, Problem};
 use crate::model::{ExprKind, Finding, Model, ObjectId, ObjectKind, Resolution, is_global_name};
 use crate::preprocess::Unit;
+use crate::preprocess::splice::shift_diagnostic;
 use crate::source::FileId;
 
 /// Every diagnostic of one analysed unit (the preprocessor's come separately, from the unit).
 pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<Diagnostic> {
-    let mut checker = Checker {
-        unit,
-        model,
-        catalog,
-        out: Vec::new(),
-        syntax_ranges: Vec::new(),
-        braces_misplaced: false,
-    };
+    check_keeping_state(unit, tree, model, catalog).0
+}
+
+/// What the checks found, kept by the object each finding is about, so that a re-analysis
+/// after an edit of one value re-checks only the objects the value can reach
+/// ([`recheck_value`]).
+#[derive(Debug, Clone, Default)]
+pub struct CheckState {
+    /// The syntax gate closed (the top level did not parse): only syntax errors were reported.
+    gated: bool,
+    /// Findings about each object's declaration or assignments (classes, members, obligatory
+    /// members, references, double initialisation).
+    objects: Vec<(ObjectId, Diagnostic)>,
+    /// Names in each object's values that do not resolve.
+    expressions: Vec<(ObjectId, Diagnostic)>,
+    /// Evaluation problems, in unit ranges, before the ones inside syntax errors are dropped.
+    evaluation: Vec<Problem>,
+    /// Which object's value reads which: (reader, read), sorted.
+    reads: Vec<(ObjectId, ObjectId)>,
+    /// The same pairs as (read, reader), sorted.
+    readers: Vec<(ObjectId, ObjectId)>,
+}
+
+impl CheckState {
+    /// The same findings after an edit of `file` that left the unit text as it was.
+    pub fn shifted(&self, file: FileId, edit: &TextEdit) -> CheckState {
+        let shift = |(id, d): &(ObjectId, Diagnostic)| (*id, shift_diagnostic(d, file, edit));
+        CheckState {
+            gated: self.gated,
+            objects: self.objects.iter().map(shift).collect(),
+            expressions: self.expressions.iter().map(shift).collect(),
+            evaluation: self.evaluation.clone(),
+            reads: self.reads.clone(),
+            readers: self.readers.clone(),
+        }
+    }
+}
+
+/// [`check`], also returning the state that [`recheck_value`] starts from.
+pub fn check_keeping_state(
+    unit: &Unit,
+    tree: &Tree,
+    model: &Model,
+    catalog: &Catalog,
+) -> (Vec<Diagnostic>, CheckState) {
+    let mut checker = Checker::new(unit, model, catalog);
     checker.syntax(tree);
     if tree.root_node().is_error() || checker.braces_misplaced {
         // The parse could not close the top level: the braces do not balance from the first
         // error on, so which body a statement is in, and with it every name, is a guess. Only
         // the syntax errors are reported (AnyBody too stops at a syntax error).
-        return checker.out;
+        let state = CheckState {
+            gated: true,
+            ..CheckState::default()
+        };
+        return (checker.out, state);
     }
     checker.findings();
-    checker.objects();
-    checker.expressions();
-    checker.values();
-    checker.out
+    let mut state = CheckState::default();
+    for index in 0..model.objects().len() {
+        let id = ObjectId(index as u32);
+        state
+            .objects
+            .extend(checker.tagged(id, |checker| checker.object(id)));
+        state
+            .expressions
+            .extend(checker.tagged(id, |checker| checker.expressions_of(id)));
+    }
+    let mut evaluator = Evaluator::new(model, catalog);
+    evaluator.record_reads();
+    state.evaluation = evaluator.check_all();
+    state.reads = evaluator.take_reads();
+    state.readers = state.reads.iter().map(|&(a, b)| (b, a)).collect();
+    state.readers.sort_unstable();
+    let syntax_ranges = std::mem::take(&mut checker.syntax_ranges);
+    let mut out = checker.out;
+    out.extend(state.objects.iter().map(|(_, d)| d.clone()));
+    out.extend(state.expressions.iter().map(|(_, d)| d.clone()));
+    out.extend(evaluation_diagnostics(
+        unit,
+        &syntax_ranges,
+        &state.evaluation,
+    ));
+    (out, state)
+}
+
+/// The checks after an edit that replaced the value of `changed` and nothing else (the model
+/// is the previous one patched, see [`Model::with_values_replaced`]): findings about other
+/// objects are kept and moved, the changed objects are checked again, and so is every object
+/// whose value reads one, directly or through others. `file_edit` is the edit of `file`;
+/// `unit_edits` those of the unit text (one per inclusion of the file). `None` when the previous checks stopped at the syntax
+/// gate (there is nothing to keep).
+#[allow(clippy::too_many_arguments)]
+pub fn recheck_value(
+    unit: &Unit,
+    tree: &Tree,
+    model: &Model,
+    catalog: &Catalog,
+    previous: &CheckState,
+    file: FileId,
+    file_edit: &TextEdit,
+    unit_edits: &[TextEdit],
+    changed: &[ObjectId],
+) -> Option<(Vec<Diagnostic>, CheckState)> {
+    if previous.gated {
+        return None;
+    }
+    let mut checker = Checker::new(unit, model, catalog);
+    checker.syntax(tree);
+    if tree.root_node().is_error() || checker.braces_misplaced {
+        return None;
+    }
+    checker.findings();
+    let shift = |(id, d): &(ObjectId, Diagnostic)| (*id, shift_diagnostic(d, file, file_edit));
+    let mut state = CheckState {
+        objects: previous
+            .objects
+            .iter()
+            .filter(|(id, _)| !changed.contains(id))
+            .map(shift)
+            .collect(),
+        ..CheckState::default()
+    };
+    for &id in changed {
+        state
+            .objects
+            .extend(checker.tagged(id, |checker| checker.object(id)));
+    }
+    state.expressions = previous
+        .expressions
+        .iter()
+        .filter(|(id, _)| !changed.contains(id))
+        .map(shift)
+        .collect();
+    for &id in changed {
+        state
+            .expressions
+            .extend(checker.tagged(id, |checker| checker.expressions_of(id)));
+    }
+    // Everything whose value can change with the edited one.
+    let mut affected: Vec<ObjectId> = changed.to_vec();
+    let mut seen: rustc_hash::FxHashSet<ObjectId> = affected.iter().copied().collect();
+    let mut next = 0;
+    while let Some(&read) = affected.get(next) {
+        next += 1;
+        let from = previous.readers.partition_point(|&(r, _)| r < read);
+        for &(_, reader) in previous.readers[from..]
+            .iter()
+            .take_while(|(r, _)| *r == read)
+        {
+            if seen.insert(reader) {
+                affected.push(reader);
+            }
+        }
+    }
+    affected.sort_unstable();
+    let mut evaluator = Evaluator::new(model, catalog);
+    evaluator.record_reads();
+    let fresh = evaluator.check_objects(affected.iter().copied());
+    state.evaluation = previous
+        .evaluation
+        .iter()
+        .filter(|problem| !problem.owner.is_some_and(|owner| seen.contains(&owner)))
+        .map(|problem| Problem {
+            range: unit_edits
+                .iter()
+                .fold(problem.range.clone(), |range, edit| {
+                    edit.shift_range32(range)
+                }),
+            ..problem.clone()
+        })
+        .chain(
+            fresh
+                .into_iter()
+                .filter(|problem| problem.owner.is_none_or(|owner| seen.contains(&owner))),
+        )
+        .collect();
+    state.reads = previous
+        .reads
+        .iter()
+        .copied()
+        .filter(|(reader, _)| !seen.contains(reader))
+        .chain(
+            evaluator
+                .take_reads()
+                .into_iter()
+                .filter(|(reader, _)| seen.contains(reader)),
+        )
+        .collect();
+    state.reads.sort_unstable();
+    state.reads.dedup();
+    state.readers = state.reads.iter().map(|&(a, b)| (b, a)).collect();
+    state.readers.sort_unstable();
+    let syntax_ranges = std::mem::take(&mut checker.syntax_ranges);
+    let mut out = checker.out;
+    out.extend(state.objects.iter().map(|(_, d)| d.clone()));
+    out.extend(state.expressions.iter().map(|(_, d)| d.clone()));
+    out.extend(evaluation_diagnostics(
+        unit,
+        &syntax_ranges,
+        &state.evaluation,
+    ));
+    Some((out, state))
+}
+
+/// The evaluation problems as diagnostics, except those in a value with a syntax error in it:
+/// such a value is not what the user wrote (`{0.005 0.01, 0.01}` parses as two elements), the
+/// syntax error is the one to report.
+fn evaluation_diagnostics(
+    unit: &Unit,
+    syntax_ranges: &[Range<u32>],
+    problems: &[Problem],
+) -> Vec<Diagnostic> {
+    problems
+        .iter()
+        .filter(|problem| {
+            !syntax_ranges
+                .iter()
+                .any(|error| error.start <= problem.range.end && problem.range.start <= error.end)
+        })
+        .filter_map(|problem| {
+            let location =
+                unit.source_location(problem.range.start as usize..problem.range.end as usize)?;
+            Some(Diagnostic {
+                file: location.file,
+                range: location.range,
+                severity: Severity::Error,
+                code: problem.code,
+                message: problem.message.clone(),
+                related: Vec::new(),
+            })
+        })
+        .collect()
 }
 
 struct Checker<'a> {
@@ -53,6 +268,9 @@ struct Checker<'a> {
     syntax_ranges: Vec<Range<u32>>,
     /// A '}' too many or too few was found in a file: the bodies are not what the user wrote.
     braces_misplaced: bool,
+    /// Every name an object of the model has, and every member name of the catalog (made when
+    /// first needed).
+    known_names: std::cell::OnceCell<HashSet<&'a str>>,
 }
 
 /// One syntax error of the unit parse: a missing token (empty range) or text the grammar could
@@ -116,7 +334,41 @@ fn missing_name(kind: &str) -> String {
     }
 }
 
-impl Checker<'_> {
+impl<'a> Checker<'a> {
+    fn new(unit: &'a Unit, model: &'a Model, catalog: &'a Catalog) -> Self {
+        Checker {
+            unit,
+            model,
+            catalog,
+            out: Vec::new(),
+            syntax_ranges: Vec::new(),
+            braces_misplaced: false,
+            known_names: std::cell::OnceCell::new(),
+        }
+    }
+
+    /// Runs `check` and takes what it emitted, tagged with `id`.
+    fn tagged(
+        &mut self,
+        id: ObjectId,
+        check: impl FnOnce(&mut Self),
+    ) -> Vec<(ObjectId, Diagnostic)> {
+        let before = self.out.len();
+        check(self);
+        self.out.drain(before..).map(|d| (id, d)).collect()
+    }
+
+    /// The checks of one object's declaration or assignments.
+    fn object(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        match object.kind {
+            ObjectKind::Declared | ObjectKind::Reference => self.declared(id),
+            ObjectKind::Member => self.member(id),
+            ObjectKind::Global | ObjectKind::Root => {}
+        }
+        self.double_initialization(id);
+    }
+
     fn emit(
         &mut self,
         range: Range<u32>,
@@ -459,17 +711,6 @@ impl Checker<'_> {
         closest(name, candidates.iter().map(String::as_str)).map(str::to_owned)
     }
 
-    fn objects(&mut self) {
-        for (index, object) in self.model.objects().iter().enumerate() {
-            let id = ObjectId(index as u32);
-            match object.kind {
-                ObjectKind::Declared | ObjectKind::Reference => self.declared(id),
-                ObjectKind::Member => self.member(id),
-                ObjectKind::Global | ObjectKind::Root => {}
-            }
-        }
-    }
-
     fn declared(&mut self, id: ObjectId) {
         let object = self.model.object(id);
         let Some(name_range) = object.name_range.clone() else {
@@ -804,23 +1045,30 @@ impl Checker<'_> {
         }
     }
 
-    /// Names used in values: every path must resolve.
-    fn expressions(&mut self) {
-        let mut problems: Vec<(Range<u32>, Severity, &'static str, String)> = Vec::new();
-        // Every name an object of the model has, and every member name of the catalog.
-        let mut known_names: HashSet<&str> = self
-            .model
-            .objects()
-            .iter()
-            .map(|object| object.name.as_str())
-            .collect();
-        for class in self.catalog.classes() {
-            for (_, member) in self.catalog.members(&class.name) {
-                known_names.insert(member.name.as_str());
-                known_names.extend(member.aliases.iter().map(|alias| alias.name.as_str()));
+    /// Every name an object of the model has, and every member name of the catalog.
+    fn known_names(&self) -> &HashSet<&'a str> {
+        self.known_names.get_or_init(|| {
+            let mut known_names: HashSet<&str> = self
+                .model
+                .objects()
+                .iter()
+                .map(|object| object.name.as_str())
+                .collect();
+            for class in self.catalog.classes() {
+                for (_, member) in self.catalog.members(&class.name) {
+                    known_names.insert(member.name.as_str());
+                    known_names.extend(member.aliases.iter().map(|alias| alias.name.as_str()));
+                }
             }
-        }
-        for object in self.model.objects() {
+            known_names
+        })
+    }
+
+    /// Names used in the values of one object: every path must resolve.
+    fn expressions_of(&mut self, id: ObjectId) {
+        let mut problems: Vec<(Range<u32>, Severity, &'static str, String)> = Vec::new();
+        let object = self.model.object(id);
+        {
             for site in &object.values {
                 let frame = site.frame;
                 site.expr.walk(&mut |expr| {
@@ -864,7 +1112,7 @@ impl Checker<'_> {
                                         problems.push(problem);
                                         return;
                                     }
-                                    if let Some(problem) = self.misspelled_macro(frame, *dots, segments, owner, &known_names) {
+                                    if let Some(problem) = self.misspelled_macro(frame, *dots, segments, owner, self.known_names()) {
                                         problems.push(problem);
                                         return;
                                     }
@@ -1017,46 +1265,25 @@ impl Checker<'_> {
         ))
     }
 
-    /// Double initialisation and the evaluated checks (dimensions, evaluation errors).
-    fn values(&mut self) {
-        for (index, object) in self.model.objects().iter().enumerate() {
-            let plain: Vec<&crate::model::ValueSite> = object
-                .values
-                .iter()
-                .filter(|site| !site.optional && !site.var && !site.class_default)
-                .collect();
-            if plain.len() > 1 && object.kind != ObjectKind::Reference {
-                let first = plain[0].target.clone();
-                let second = plain[1].target.clone();
-                let name = object.name.clone();
-                self.emit(
-                    second,
-                    Severity::Error,
-                    "double-initialization",
-                    format!("{name} : Double initialization: the object already has a value"),
-                );
-                self.relate(first, "first initialized here");
-            }
-            let _ = index;
-        }
-        let mut evaluator = Evaluator::new(self.model, self.catalog);
-        let problems = evaluator.check_all();
-        for problem in problems {
-            // A value with a syntax error in it is not what the user wrote (`{0.005 0.01,
-            // 0.01}` parses as two elements): the syntax error is the one to report.
-            let broken = self
-                .syntax_ranges
-                .iter()
-                .any(|error| error.start <= problem.range.end && problem.range.start <= error.end);
-            if broken {
-                continue;
-            }
+    /// An object given two plain values.
+    fn double_initialization(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        let plain: Vec<&crate::model::ValueSite> = object
+            .values
+            .iter()
+            .filter(|site| !site.optional && !site.var && !site.class_default)
+            .collect();
+        if plain.len() > 1 && object.kind != ObjectKind::Reference {
+            let first = plain[0].target.clone();
+            let second = plain[1].target.clone();
+            let name = object.name.clone();
             self.emit(
-                problem.range,
+                second,
                 Severity::Error,
-                problem.code,
-                problem.message,
+                "double-initialization",
+                format!("{name} : Double initialization: the object already has a value"),
             );
+            self.relate(first, "first initialized here");
         }
     }
 }

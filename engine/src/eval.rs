@@ -83,6 +83,8 @@ pub struct Problem {
     pub code: &'static str,
     /// Message.
     pub message: String,
+    /// The object whose value holds the expression at fault.
+    pub owner: Option<ObjectId>,
 }
 
 /// Evaluates the values of a model's objects.
@@ -93,6 +95,8 @@ pub struct Evaluator<'a> {
     active: Vec<ObjectId>,
     problems: Vec<Problem>,
     depth: usize,
+    /// (reader, read) for every value read while another was evaluated, when asked for.
+    reads: Option<Vec<(ObjectId, ObjectId)>>,
 }
 
 const MAX_DEPTH: usize = 200;
@@ -107,7 +111,21 @@ impl<'a> Evaluator<'a> {
             active: Vec::new(),
             problems: Vec::new(),
             depth: 0,
+            reads: None,
         }
+    }
+
+    /// Records from now on which object's value reads which (see [`Self::take_reads`]).
+    pub fn record_reads(&mut self) {
+        self.reads.get_or_insert_with(Vec::new);
+    }
+
+    /// The (reader, read) pairs recorded, sorted and without repeats.
+    pub fn take_reads(&mut self) -> Vec<(ObjectId, ObjectId)> {
+        let mut reads = self.reads.take().unwrap_or_default();
+        reads.sort_unstable();
+        reads.dedup();
+        reads
     }
 
     /// The site whose value an object takes: the first plain `=`, else a `#var` default (the
@@ -132,6 +150,9 @@ impl<'a> Evaluator<'a> {
 
     /// The value of object `id`.
     pub fn object_value(&mut self, id: ObjectId) -> Value {
+        if let (Some(reads), Some(&reader)) = (&mut self.reads, self.active.last()) {
+            reads.push((reader, id));
+        }
         if let Some(value) = self.memo.get(&id) {
             return value.clone();
         }
@@ -145,7 +166,8 @@ impl<'a> Evaluator<'a> {
         if self.active.contains(&id) {
             if let Some(site) = Self::winning_site(self.model, id) {
                 let name = self.model.absolute_name(id);
-                self.problem(
+                self.problem_of(
+                    Some(id),
                     site.expr.range.clone(),
                     "eval-cycle",
                     format!("{name} : the value depends on itself"),
@@ -171,10 +193,21 @@ impl<'a> Evaluator<'a> {
     }
 
     fn problem(&mut self, range: Range<u32>, code: &'static str, message: String) {
+        self.problem_of(self.active.last().copied(), range, code, message);
+    }
+
+    fn problem_of(
+        &mut self,
+        owner: Option<ObjectId>,
+        range: Range<u32>,
+        code: &'static str,
+        message: String,
+    ) {
         let problem = Problem {
             range,
             code,
             message,
+            owner,
         };
         if !self.problems.contains(&problem) {
             self.problems.push(problem);
@@ -184,8 +217,15 @@ impl<'a> Evaluator<'a> {
     /// Evaluates every object and checks the shapes of vector and matrix members; returns the
     /// problems found.
     pub fn check_all(&mut self) -> Vec<Problem> {
-        for (index, object) in self.model.objects().iter().enumerate() {
-            let id = ObjectId(index as u32);
+        let ids = (0..self.model.objects().len()).map(|index| ObjectId(index as u32));
+        self.check_objects(ids)
+    }
+
+    /// [`Self::check_all`] for the objects `ids` only (in the order given; the values they
+    /// read are evaluated too, and their problems reported as well).
+    pub fn check_objects(&mut self, ids: impl Iterator<Item = ObjectId>) -> Vec<Problem> {
+        for id in ids {
+            let object = self.model.object(id);
             if object.values.is_empty() || object.kind == ObjectKind::Reference {
                 continue;
             }
@@ -212,7 +252,12 @@ impl<'a> Evaluator<'a> {
                     object.class,
                     value.describe()
                 );
-                self.problem(site.expr.range.clone(), "wrong-dimension", message);
+                self.problem_of(
+                    Some(id),
+                    site.expr.range.clone(),
+                    "wrong-dimension",
+                    message,
+                );
             }
         }
         std::mem::take(&mut self.problems)

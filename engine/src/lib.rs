@@ -10,6 +10,7 @@ pub mod analysis;
 pub mod catalog;
 pub mod check;
 pub mod diagnostics;
+pub mod edit;
 pub mod eval;
 pub mod format;
 pub mod ide;

@@ -51,8 +51,14 @@ impl SyntaxParser {
     pub fn reparse(&mut self, new_text: &str, old_tree: &Tree, edit: &InputEdit) -> Tree {
         let mut edited = old_tree.clone();
         edited.edit(edit);
+        self.parse_after(new_text, &edited)
+    }
+
+    /// Parses `new_text` reusing `edited`, an old tree that [`Tree::edit`] has already been
+    /// told the edits (keep it to ask [`Tree::changed_ranges`]).
+    pub fn parse_after(&mut self, new_text: &str, edited: &Tree) -> Tree {
         self.parser
-            .parse(new_text, Some(&edited))
+            .parse(new_text, Some(edited))
             .expect("a parser with a language and no cancellation always returns a tree")
     }
 }
@@ -77,16 +83,19 @@ pub fn replace_edit(old_text: &str, range: Range<usize>, replacement: &str) -> I
             && old_text.is_char_boundary(range.end),
         "edit range {range:?} is not a range of the text"
     );
-    let start_position = point_after(Point::new(0, 0), &old_text[..range.start]);
-    let old_end_position = point_after(start_position, &old_text[range.clone()]);
-    let new_end_position = point_after(start_position, replacement);
+    input_edit(&old_text[..range.start], &old_text[range], replacement)
+}
+
+/// The [`InputEdit`] that replaces `removed` by `inserted` after the text `before`.
+pub fn input_edit(before: &str, removed: &str, inserted: &str) -> InputEdit {
+    let start_position = point_after(Point::new(0, 0), before);
     InputEdit {
-        start_byte: range.start,
-        old_end_byte: range.end,
-        new_end_byte: range.start + replacement.len(),
+        start_byte: before.len(),
+        old_end_byte: before.len() + removed.len(),
+        new_end_byte: before.len() + inserted.len(),
         start_position,
-        old_end_position,
-        new_end_position,
+        old_end_position: point_after(start_position, removed),
+        new_end_position: point_after(start_position, inserted),
     }
 }
 

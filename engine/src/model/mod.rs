@@ -13,6 +13,7 @@
 //! maps back. It reports nothing itself; [`crate::check`] turns what it finds into diagnostics.
 
 pub mod ast;
+mod patch;
 
 use std::hash::BuildHasher;
 
@@ -190,7 +191,7 @@ pub enum Finding {
 }
 
 /// The model tree of one unit.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub struct Model {
     objects: Vec<Object>,
     frames: Vec<Frame>,
@@ -558,6 +559,22 @@ struct Builder<'a, 't> {
     queue: Vec<Pending<'t>>,
 }
 
+/// The expression a statement's `value` node gives (not a body or `#default`).
+pub fn value_expr(value: Node<'_>, source: &str) -> Expr {
+    if value.kind() == "stringify_expression" {
+        let text = source
+            .get(value.byte_range())
+            .unwrap_or("")
+            .trim_start_matches('#')
+            .to_owned();
+        return Expr {
+            kind: ExprKind::Str(text),
+            range: urange(value),
+        };
+    }
+    ast::convert(value, source)
+}
+
 fn urange(node: Node<'_>) -> Range<u32> {
     node.start_byte() as u32..node.end_byte() as u32
 }
@@ -725,14 +742,7 @@ impl<'t> Builder<'_, 't> {
     }
 
     fn value_expr(&self, value: Node<'_>) -> Expr {
-        if value.kind() == "stringify_expression" {
-            let text = self.text(value).trim_start_matches('#').to_owned();
-            return Expr {
-                kind: ExprKind::Str(text),
-                range: urange(value),
-            };
-        }
-        ast::convert(value, self.source)
+        value_expr(value, self.source)
     }
 
     fn lhs_path(&self, left: Node<'_>) -> Option<(u32, Vec<Segment>)> {

@@ -14,6 +14,7 @@
 
 mod condition;
 pub mod lexer;
+pub mod splice;
 
 use std::collections::{HashMap, HashSet};
 use std::ops::Range;
@@ -29,7 +30,7 @@ use lexer::{Token, TokenKind, hash_word, token_text, tokenize};
 
 /// Settings of one preprocessor run: what the host (AnyBody's GUI, `AnyBodyCon -def/-p`, the
 /// editor's settings) defines before the main file is read.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Options {
     /// `-D NAME[=VALUE]`: object-like macros; a bare name is defined as `1`, as in C.
     pub defines: Vec<(String, Option<String>)>,
