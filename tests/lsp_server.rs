@@ -119,6 +119,36 @@ fn an_error_in_an_included_file_shows_in_that_file() {
 }
 
 #[test]
+fn a_missing_include_resolves_when_the_file_is_created() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Model.main.any");
+    std::fs::write(
+        &main,
+        "Main = {\n  #include \"Parts.any\"\n  AnyVar w = P.v;\n};\n",
+    )
+    .expect("main");
+    let mut client = LspClient::start();
+    client.initialize(dir.path(), false, Value::Null);
+    let uri = client.open(&main, 1);
+    let before = client.diagnostics(&uri, Some(1));
+    assert!(
+        codes(&before).contains(&"1:include-not-found".to_owned()),
+        "{before:#?}"
+    );
+    // The file appears on disk: the model is analysed afresh (the previous analysis never
+    // read that file, so it cannot tell by comparing texts).
+    let part = dir.path().join("Parts.any");
+    std::fs::write(&part, "AnyFolder P = {\n  AnyVar v = 1;\n};\n").expect("part");
+    client.notify(
+        "workspace/didChangeWatchedFiles",
+        json!({"changes": [{"uri": file_uri(&part), "type": 1}]}),
+    );
+    let after = client.diagnostics(&uri, None);
+    assert!(after.is_empty(), "{after:#?}");
+    client.shutdown();
+}
+
+#[test]
 fn bad_input_gets_an_error_or_is_ignored_and_the_server_keeps_serving() {
     let dir = example_dir();
     let mut client = LspClient::start();

@@ -108,6 +108,10 @@ pub fn analyze(
 /// again ([`crate::check::recheck_value`]). Anything else is analysed in full, with the unit
 /// parse still re-done incrementally over the span of the unit that differs. Either way the
 /// result is the analysis [`analyze`] would give (tests compare the two on random edits).
+///
+/// Files are compared by their text: the previous analysis is taken to hold for files it did
+/// not read. After a file was created or deleted (an include that was missing may now resolve,
+/// an `#ifpathexists` may decide otherwise), pass no previous analysis.
 pub fn analyze_after(
     provider: &dyn FileProvider,
     main_path: &str,
@@ -189,7 +193,19 @@ fn reanalyze_one_file(
         }
         changed = Some((FileId(index as u32), text));
     }
-    let (file, text) = changed?;
+    let Some((file, text)) = changed else {
+        // Nothing changed (a save, a re-open): the previous analysis stands.
+        return Some(Analysis {
+            unit: previous.unit.clone(),
+            tree: previous.tree.clone(),
+            model: Arc::clone(&previous.model),
+            diagnostics: previous.diagnostics.clone(),
+            options: options.clone(),
+            main_path: main_path.to_owned(),
+            checks: previous.checks.clone(),
+            reuse: Reuse::UnitUnchanged,
+        });
+    };
     let spliced = preprocess::splice::splice(&previous.unit, file, text)?;
     let unit = spliced.unit;
     let file_edit = spliced.file_edit;

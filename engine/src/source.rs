@@ -156,7 +156,7 @@ pub fn file_name(path: &str) -> &str {
 pub struct FileId(pub u32);
 
 /// One file of an analysis: its path, text and line index.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct SourceFile {
     /// The normalised path the file was found at (with the spelling that exists).
     pub path: String,

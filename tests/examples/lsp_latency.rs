@@ -2,8 +2,11 @@
 //! file, then time keystroke -> fresh diagnostics, completion and definition, and read the
 //! server's resident memory.
 //!
-//! `cargo run --release -p anyscript-tests --example lsp_latency -- MAIN.any [ROUNDS]`
-//! (for AMMR's StandingModel: `$ANYSCRIPT_CORPUS/AnyBody+ammr/Application/Examples/StandingModel/StandingModel.main.any`).
+//! `cargo run --release -p anyscript-tests --example lsp_latency -- MAIN.any [ROUNDS [FILE]]`
+//! (for AMMR's StandingModel: `$ANYSCRIPT_CORPUS/AnyBody+ammr/Application/Examples/StandingModel/StandingModel.Main.any`).
+//!
+//! Two kinds of keystroke are timed: a digit of a value typed in FILE (an included file of the
+//! model, opened too; its first `sRel = {...}`), and a comment typed at the end of the main file.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -36,6 +39,7 @@ fn main() {
         std::process::exit(2);
     };
     let rounds: usize = args.next().and_then(|r| r.parse().ok()).unwrap_or(10);
+    let typed_in = args.next().map(PathBuf::from);
     let main = main.canonicalize().expect("the main file exists");
     let root = main.parent().expect("a file has a folder").to_owned();
     let mut client = LspClient::start();
@@ -50,16 +54,54 @@ fn main() {
     );
     let text = std::fs::read_to_string(&main).expect("readable");
     let last_line = text.lines().count() as u32;
+    let mut value_keystroke = Vec::new();
+    if let Some(typed_in) = typed_in {
+        let typed_in = typed_in.canonicalize().expect("the typed-in file exists");
+        let body = std::fs::read_to_string(&typed_in).expect("readable");
+        let digit = body.find("sRel = {").and_then(|at| {
+            let digit = body[at..].find(|c: char| c.is_ascii_digit())?;
+            Some(at + digit)
+        });
+        let body_uri = client.open(&typed_in, 1);
+        client.diagnostics(&body_uri, Some(1));
+        if let Some(digit) = digit {
+            let line = body[..digit].matches('\n').count() as u32;
+            let column = (digit - body[..digit].rfind('\n').map_or(0, |at| at + 1)) as u32;
+            let original = &body[digit..digit + 1];
+            for round in 0..rounds {
+                let version = 2 + round as i64;
+                let typed = if round % 2 == 0 {
+                    if original == "9" { "8" } else { "9" }
+                } else {
+                    original
+                };
+                let start = Instant::now();
+                client.notify(
+                    "textDocument/didChange",
+                    json!({"textDocument": {"uri": body_uri, "version": version},
+                           "contentChanges": [{"range": {"start": {"line": line, "character": column}, "end": {"line": line, "character": column + 1}},
+                                               "text": typed}]}),
+                );
+                client.diagnostics(&body_uri, Some(version));
+                value_keystroke.push(start.elapsed().as_secs_f64() * 1e3);
+            }
+        }
+    }
     let mut keystroke = Vec::new();
     for round in 0..rounds {
         let version = 2 + round as i64;
         let start = Instant::now();
-        // Type one character at the end of the file, in a comment of its own line.
+        // Type a comment line at the end of the file, then take it away again.
+        let (end_line, text) = if round % 2 == 0 {
+            (last_line, "//x\n")
+        } else {
+            (last_line + 1, "")
+        };
         client.notify(
             "textDocument/didChange",
             json!({"textDocument": {"uri": uri, "version": version},
-                   "contentChanges": [{"range": {"start": {"line": last_line, "character": 0}, "end": {"line": last_line, "character": 0}},
-                                       "text": if round % 2 == 0 { "//x\n" } else { "" }}]}),
+                   "contentChanges": [{"range": {"start": {"line": last_line, "character": 0}, "end": {"line": end_line, "character": 0}},
+                                       "text": text}]}),
         );
         client.diagnostics(&uri, Some(version));
         keystroke.push(start.elapsed().as_secs_f64() * 1e3);
@@ -86,8 +128,15 @@ fn main() {
         );
         definition.push(start.elapsed().as_secs_f64() * 1e3);
     }
+    if !value_keystroke.is_empty() {
+        println!(
+            "keystroke in a value -> diagnostics: p50 {:.0} ms, p95 {:.0} ms",
+            percentile(&mut value_keystroke.clone(), 0.5),
+            percentile(&mut value_keystroke, 0.95)
+        );
+    }
     println!(
-        "keystroke -> diagnostics: p50 {:.0} ms, p95 {:.0} ms",
+        "keystroke in a comment -> diagnostics: p50 {:.0} ms, p95 {:.0} ms",
         percentile(&mut keystroke.clone(), 0.5),
         percentile(&mut keystroke, 0.95)
     );

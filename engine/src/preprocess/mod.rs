@@ -195,7 +195,7 @@ pub struct TemplateInfo {
 }
 
 /// The result of preprocessing one main file.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct Unit {
     /// Every file that was read, indexed by [`FileId`].
     pub files: Vec<SourceFile>,

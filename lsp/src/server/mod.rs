@@ -226,6 +226,13 @@ impl Backend {
 
     /// Schedules the analysis of the models that hold `path`, and publishes the results.
     fn schedule(&self, path: String) {
+        self.schedule_analysis(path, true);
+    }
+
+    /// [`Self::schedule`]; with `reuse`, each model is re-analysed from its previous analysis
+    /// (right for edits of file text; not after files were created or deleted, which can
+    /// change what an include or `#ifpathexists` finds).
+    fn schedule_analysis(&self, path: String, reuse: bool) {
         let (mains, overlay, options, encoding, generations) = {
             let mut state = lock(&self.state);
             let text = state
@@ -243,7 +250,13 @@ impl Backend {
             let overlay = Overlay::new(&state.documents);
             let previous: Vec<Option<Arc<Analysis>>> = mains
                 .iter()
-                .map(|main| state.models.get(main).map(|entry| entry.analysis.clone()))
+                .map(|main| {
+                    state
+                        .models
+                        .get(main)
+                        .filter(|_| reuse)
+                        .map(|entry| entry.analysis.clone())
+                })
                 .collect();
             (
                 mains.into_iter().zip(previous).collect::<Vec<_>>(),
@@ -287,7 +300,7 @@ impl Backend {
                 if files.contains(&path) {
                     holds_path = true;
                 }
-                let publications = {
+                let (publications, replaced) = {
                     let mut state = lock(&state);
                     if state.generation.get(&main).copied() != Some(generation) {
                         // A newer analysis of this model is on its way.
@@ -307,18 +320,22 @@ impl Backend {
                         },
                     );
                     let mut targets: Vec<String> = files.clone();
-                    if let Some(previous) = previous {
-                        for file in previous.files {
-                            if !targets.contains(&file) {
-                                targets.push(file);
+                    if let Some(previous) = &previous {
+                        let known: HashSet<&String> = files.iter().collect();
+                        for file in &previous.files {
+                            if !known.contains(file) {
+                                targets.push(file.clone());
                             }
                         }
                     }
-                    diagnostics_for(&mut state, &targets)
+                    (diagnostics_for(&mut state, &targets), previous)
                 };
                 for (uri, diagnostics, version) in publications {
                     client.publish_diagnostics(uri, diagnostics, version).await;
                 }
+                // Freed only now: a big model takes tens of milliseconds to free, which must not
+                // hold up publishing or the lock.
+                drop(replaced);
             }
             if !holds_path {
                 publish_syntax_only(&client, &state, &path, encoding).await;
@@ -599,15 +616,18 @@ impl LanguageServer for Backend {
     }
 
     async fn did_change_watched_files(&self, params: DidChangeWatchedFilesParams) {
-        let paths: Vec<String> = params
+        let changes: Vec<(String, bool)> = params
             .changes
             .iter()
-            .filter_map(|change| path_of_uri(&change.uri))
+            .filter_map(|change| {
+                let edited_in_place = change.typ == FileChangeType::CHANGED;
+                Some((path_of_uri(&change.uri)?, edited_in_place))
+            })
             .collect();
-        for path in paths {
+        for (path, edited_in_place) in changes {
             let open = lock(&self.state).documents.contains_key(&path);
             if !open {
-                self.schedule(path);
+                self.schedule_analysis(path, edited_in_place);
             }
         }
     }
