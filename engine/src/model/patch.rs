@@ -9,7 +9,7 @@
 
 use std::ops::Range;
 
-use super::{Expr, ExprKind, Finding, Model, ObjectId, ObjectKind, Segment};
+use super::{Expr, ExprKind, Finding, Model, Object, ObjectId, ObjectKind, Segment};
 use crate::edit::TextEdit;
 
 impl Model {
@@ -42,9 +42,16 @@ impl Model {
             }
             sites.push((index, site_index, expr));
         }
-        let mut model = self.clone();
+        let mut model = Model {
+            objects: shifted_objects(&self.objects, edits),
+            frames: self.frames.clone(),
+            children: self.children.clone(),
+            global: self.global,
+            root: self.root,
+            findings: self.findings.clone(),
+        };
         for edit in edits {
-            model.shift(edit);
+            model.shift_findings(edit);
         }
         let mut changed = Vec::with_capacity(sites.len());
         for (index, site_index, expr) in sites {
@@ -56,24 +63,14 @@ impl Model {
 
     /// Moves every unit range by `edit`.
     pub fn shift(&mut self, edit: &TextEdit) {
-        if edit.is_empty() {
-            return;
-        }
-        let range = |range: &mut Range<u32>| *range = edit.shift_range32(range.clone());
         for object in &mut self.objects {
-            if let Some(name_range) = &mut object.name_range {
-                range(name_range);
-            }
-            if let Some(statement) = &mut object.statement {
-                range(statement);
-            }
-            object.reopened.iter_mut().for_each(range);
-            for site in &mut object.values {
-                range(&mut site.statement);
-                range(&mut site.target);
-                site.expr.shift(edit);
-            }
+            shift_object(object, edit);
         }
+        self.shift_findings(edit);
+    }
+
+    fn shift_findings(&mut self, edit: &TextEdit) {
+        let range = |range: &mut Range<u32>| *range = edit.shift_range32(range.clone());
         for finding in &mut self.findings {
             match finding {
                 Finding::Duplicate { second, .. } => range(second),
@@ -90,6 +87,60 @@ impl Model {
                 | Finding::Placeholder { range: at, .. } => range(at),
             }
         }
+    }
+}
+
+/// Copies of `objects` with their ranges moved by `edits`, made on as many threads as there are
+/// cores (a full-body model has some 70,000 objects: copying them is most of a re-analysis).
+fn shifted_objects(objects: &[Object], edits: &[TextEdit]) -> Vec<Object> {
+    let copy = |part: &[Object]| -> Vec<Object> {
+        part.iter()
+            .map(|object| {
+                let mut object = object.clone();
+                for edit in edits {
+                    shift_object(&mut object, edit);
+                }
+                object
+            })
+            .collect()
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
+    if threads == 1 || objects.len() < 4096 {
+        return copy(objects);
+    }
+    let chunk = objects.len().div_ceil(threads);
+    std::thread::scope(|scope| {
+        let parts: Vec<_> = objects
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || copy(part)))
+            .collect();
+        let mut out = Vec::with_capacity(objects.len());
+        for part in parts {
+            out.extend(
+                part.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            );
+        }
+        out
+    })
+}
+
+fn shift_object(object: &mut Object, edit: &TextEdit) {
+    if edit.is_empty() {
+        return;
+    }
+    let range = |range: &mut Range<u32>| *range = edit.shift_range32(range.clone());
+    if let Some(name_range) = &mut object.name_range {
+        range(name_range);
+    }
+    if let Some(statement) = &mut object.statement {
+        range(statement);
+    }
+    object.reopened.iter_mut().for_each(range);
+    for site in &mut object.values {
+        range(&mut site.statement);
+        range(&mut site.target);
+        site.expr.shift(edit);
     }
 }
 
