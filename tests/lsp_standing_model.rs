@@ -178,7 +178,7 @@ fn definition_works_across_includes_on_50_sampled_references() {
                 .as_ref()
                 .and_then(|r| written_location(&analysis, r))
                 .is_none();
-            if text != real_name && !from_template {
+            if *text != **real_name && !from_template {
                 failures.push(format!(
                     "{from}:{line} {}: followed to {text:?}, not {real_name}",
                     sample.name

@@ -698,7 +698,7 @@ impl<'a> Checker<'a> {
         let mut candidates: Vec<String> = object
             .children
             .iter()
-            .map(|&child| self.model.object(child).name.clone())
+            .map(|&child| self.model.object(child).name.to_string())
             .collect();
         if let Some(class) = self.model.class_of(owner, self.catalog) {
             candidates.extend(
@@ -952,7 +952,7 @@ impl<'a> Checker<'a> {
                         };
                         let chain: Vec<String> = seen
                             .iter()
-                            .map(|&o| self.model.object(o).name.clone())
+                            .map(|&o| self.model.object(o).name.to_string())
                             .collect();
                         let message = format!(
                             "{} : the references refer to each other in a cycle ({} -> {})",
@@ -1052,7 +1052,7 @@ impl<'a> Checker<'a> {
                 .model
                 .objects()
                 .iter()
-                .map(|object| object.name.as_str())
+                .map(|object| &*object.name)
                 .collect();
             for class in self.catalog.classes() {
                 for (_, member) in self.catalog.members(&class.name) {
@@ -1131,7 +1131,7 @@ impl<'a> Checker<'a> {
                                     let object = self.model.object(owner);
                                     let near = object.children.iter().map(|&child| &self.model.object(child).name).find(|child_name| {
                                         child_name.len() >= 4
-                                            && *child_name != &segment.name
+                                            && ***child_name != *segment.name
                                             && (child_name.eq_ignore_ascii_case(&segment.name)
                                                 || levenshtein(child_name, &segment.name) <= 2)
                                     });

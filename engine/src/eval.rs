@@ -230,7 +230,7 @@ impl<'a> Evaluator<'a> {
                 continue;
             }
             let value = self.object_value(id);
-            let expected = match object.class.as_str() {
+            let expected = match &*object.class {
                 "AnyVec3" => Some(vec![3]),
                 "AnyMat33" => Some(vec![3, 3]),
                 _ => None,

@@ -310,7 +310,7 @@ fn scope_of(model: &Model, id: ObjectId) -> Scope {
 fn object_class(model: &Model, id: ObjectId) -> Option<String> {
     let target = model.follow(id, catalog()).unwrap_or(id);
     let class = &model.object(target).class;
-    (!class.is_empty()).then(|| class.clone())
+    (!class.is_empty()).then(|| class.to_string())
 }
 
 fn global_object(model: &Model) -> ObjectId {
@@ -653,7 +653,7 @@ fn assigned_members(
         for &child in &model.object(object).children {
             let entry = model.object(child);
             if !entry.values.is_empty() || !entry.reopened.is_empty() {
-                assigned.insert(entry.name.clone());
+                assigned.insert(entry.name.to_string());
             }
         }
     }
@@ -1075,7 +1075,7 @@ fn absolute_names(out: &mut Out, analysis: &Analysis, expected: Option<&str>, ca
         }
         count += 1;
         let mut item = Item::new(name.clone(), CompletionKind::Object, "15")
-            .detail(object.class.clone())
+            .detail(object.class.to_string())
             .docs(object_docs(analysis, id));
         item.filter_text = Some(name);
         out.push(item);
@@ -1109,7 +1109,7 @@ fn names_of(
             if entry.name.is_empty() {
                 continue;
             }
-            listed.insert(entry.name.clone());
+            listed.insert(entry.name.to_string());
             if entry.kind == ObjectKind::Member {
                 continue;
             }
@@ -1163,7 +1163,7 @@ fn object_item(analysis: &Analysis, id: ObjectId, group: &'static str) -> Item {
     } else {
         format!("{class} {}", entry.name)
     };
-    Item::new(entry.name.clone(), CompletionKind::Object, group)
+    Item::new(entry.name.to_string(), CompletionKind::Object, group)
         .detail(detail)
         .docs(object_docs(analysis, id))
 }

@@ -642,7 +642,7 @@ pub fn prepare_rename(
             .text
             .get(location.range.clone())
             .unwrap_or("");
-        if written != object.name {
+        if *written != *object.name {
             return Err(format!(
                 "`{}` is written as `{written}` at {}: rename it by hand",
                 object.name,
@@ -654,7 +654,7 @@ pub fn prepare_rename(
     sort_locations(&mut edits);
     Ok(RenamePlan {
         object: id,
-        name: object.name.clone(),
+        name: object.name.to_string(),
         at,
         edits,
     })

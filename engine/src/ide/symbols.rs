@@ -144,7 +144,7 @@ pub fn document_symbols(analysis: &Analysis, file: FileId) -> Vec<Symbol> {
                     s.start.min(name.range.start)..s.end.max(name.range.end)
                 });
             flat.push(Symbol {
-                name: object.name.clone(),
+                name: object.name.to_string(),
                 detail: detail(&object.class, reference),
                 kind: class_kind(&object.class, reference),
                 range: statement,
@@ -167,7 +167,7 @@ pub fn document_symbols(analysis: &Analysis, file: FileId) -> Vec<Symbol> {
                     .get(name.range.clone())
                     .unwrap_or(&object.name)
                     .to_owned(),
-                detail: object.class.clone(),
+                detail: object.class.to_string(),
                 kind: SymbolKind::Reopen,
                 range: statement,
                 selection_range: name.range,
@@ -310,7 +310,7 @@ pub fn workspace_symbols(analysis: &Analysis, query: &str, limit: usize) -> Vec<
             continue;
         };
         found.push(WorkspaceSymbol {
-            name: object.name.clone(),
+            name: object.name.to_string(),
             container: object
                 .parent
                 .map(|parent| model.absolute_name(parent))
@@ -402,8 +402,8 @@ fn model_node(analysis: &Analysis, id: ObjectId, depth: usize) -> ModelNode {
     };
     ModelNode {
         id,
-        name: object.name.clone(),
-        class: object.class.clone(),
+        name: object.name.to_string(),
+        class: object.class.to_string(),
         absolute_name: model.absolute_name(id),
         kind,
         target,

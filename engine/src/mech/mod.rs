@@ -355,7 +355,7 @@ impl Runner<'_, '_> {
         let scope = if with_operation {
             format!("{study}.{}", self.operation.name())
         } else {
-            study.clone()
+            study.to_string()
         };
         let label = match severity {
             MessageSeverity::Error => "ERROR",

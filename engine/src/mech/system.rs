@@ -695,7 +695,7 @@ impl Collector<'_> {
         let class = &self.model.object(id).class;
         match self.catalog.canonical_class(class) {
             Some((info, _)) => info.name.clone(),
-            None => class.clone(),
+            None => class.to_string(),
         }
     }
 
@@ -967,7 +967,7 @@ impl Collector<'_> {
     }
 
     fn short_name(&self, id: ObjectId) -> String {
-        self.model.object(id).name.clone()
+        self.model.object(id).name.to_string()
     }
 
     fn segment_of(&mut self, id: ObjectId) -> usize {

@@ -16,6 +16,7 @@ pub mod ast;
 mod patch;
 
 use std::hash::BuildHasher;
+use std::sync::Arc;
 
 use rustc_hash::{FxBuildHasher, FxHashMap};
 use std::ops::Range;
@@ -73,11 +74,11 @@ pub struct ValueSite {
 /// An object of the model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Object {
-    /// Its name (`Main` for the root).
-    pub name: String,
+    /// Its name (`Main` for the root). Shared: a re-analysis copies the model.
+    pub name: Arc<str>,
     /// The class as written in the declaration (`AnySeg`), or for a member the member's type
     /// in the catalog; empty when unknown.
-    pub class: String,
+    pub class: Arc<str>,
     /// How it came to be.
     pub kind: ObjectKind,
     /// The object it belongs to.
@@ -256,7 +257,7 @@ impl Model {
     /// The child of `object` named `name`, if declared (references not followed).
     pub fn child(&self, object: ObjectId, name: &str) -> Option<ObjectId> {
         if let Some(&child) = self.children.get(&(object, name_hash(name)))
-            && self.objects[child.0 as usize].name == name
+            && *self.objects[child.0 as usize].name == *name
         {
             return Some(child);
         }
@@ -264,7 +265,7 @@ impl Model {
             .children
             .iter()
             .copied()
-            .find(|&child| self.objects[child.0 as usize].name == name)
+            .find(|&child| *self.objects[child.0 as usize].name == *name)
     }
 
     /// The absolute name of an object: `Main.ArmModel.Segs.UpperArm`.
@@ -276,7 +277,7 @@ impl Model {
             if entry.kind == ObjectKind::Global {
                 break;
             }
-            names.push(entry.name.as_str());
+            names.push(&*entry.name);
             current = entry.parent;
         }
         names.reverse();
@@ -514,8 +515,8 @@ enum Lookup {
 impl Object {
     fn new(name: &str, class: &str, kind: ObjectKind, parent: Option<ObjectId>) -> Object {
         Object {
-            name: name.to_owned(),
-            class: class.to_owned(),
+            name: Arc::from(name),
+            class: Arc::from(class),
             kind,
             parent,
             name_range: None,

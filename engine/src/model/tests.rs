@@ -43,7 +43,7 @@ fn declarations_reopens_and_absolute_names() {
         .object(f1)
         .children
         .iter()
-        .map(|&c| model.object(c).name.as_str())
+        .map(|&c| &*model.object(c).name)
         .collect();
     let mut names = names;
     names.sort();
