@@ -77,8 +77,9 @@ pub struct Args {
     #[arg(short = 'p', long = "path", value_name = "NAME=DIR")]
     pub path_macros: Vec<String>,
 
-    /// After a clean load, run this operation, e.g. Main.ArmStudy.InverseDynamics (not
-    /// implemented yet).
+    /// After a clean load, run this study operation, e.g. Main.ArmStudy.InverseDynamics
+    /// (InitialConditions, Kinematics, InverseDynamics, ...); its messages are reported like
+    /// the load's.
     #[arg(long, value_name = "OPERATION")]
     pub run: Option<String>,
 
