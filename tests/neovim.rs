@@ -1,5 +1,6 @@
 //! Headless Neovim as a second real client of `anyscript-lsp` (the first is the stdio harness):
-//! diagnostics, definition, completion and hover as Neovim's own LSP client sees them.
+//! diagnostics, definition, completion, hover and code lenses as Neovim's own LSP client sees
+//! them.
 //!
 //! Needs `nvim` (Debian's `neovim`, which `.ci/run` installs). Without it the test says so and
 //! does nothing else; CI has it, so there the test always runs.
@@ -35,11 +36,14 @@ Main = {
       };
     };
   };
+  AnyBodyStudy Study = {
+    AnyFolder &Model = .ArmModel;
+  };
 };
 ";
 
 #[test]
-fn neovim_sees_diagnostics_definition_completion_and_hover() {
+fn neovim_sees_diagnostics_definition_completion_hover_and_lenses() {
     if Command::new("nvim").arg("--version").output().is_err() {
         eprintln!("nvim is not installed: the Neovim end-to-end test is skipped (CI installs it)");
         return;
@@ -81,4 +85,9 @@ fn neovim_sees_diagnostics_definition_completion_and_hover() {
         "{context}"
     );
     assert_eq!(values.get("hover"), Some(&"true"), "{context}");
+    let lenses = values.get("code_lenses").copied().unwrap_or_default();
+    assert!(
+        lenses.starts_with("12 DOF") && lenses.contains("▶ InverseDynamics"),
+        "{context}"
+    );
 }

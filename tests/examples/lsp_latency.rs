@@ -52,6 +52,23 @@ fn main() {
         start.elapsed().as_secs_f64() * 1e3,
         first.len()
     );
+    let start = Instant::now();
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    println!(
+        "code lenses: {:.0} ms ({})",
+        start.elapsed().as_secs_f64() * 1e3,
+        lenses["result"]
+            .as_array()
+            .map(|lenses| lenses
+                .iter()
+                .filter_map(|lens| lens["command"]["title"].as_str())
+                .collect::<Vec<_>>()
+                .join(" | "))
+            .unwrap_or_default()
+    );
     let text = std::fs::read_to_string(&main).expect("readable");
     let last_line = text.lines().count() as u32;
     let mut value_keystroke = Vec::new();

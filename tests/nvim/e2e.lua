@@ -59,6 +59,14 @@ emit("completion", table.concat(labels, ","))
 local hover = client.request_sync("textDocument/hover", { textDocument = { uri = uri }, position = position_of("AnySeg UpperArm", 8) }, 20000, buf)
 emit("hover", hover and hover.result ~= nil)
 
+-- The code lens row of the study.
+local lenses = client.request_sync("textDocument/codeLens", { textDocument = { uri = uri } }, 20000, buf)
+local lens_titles = {}
+for _, lens in ipairs((lenses and lenses.result) or {}) do
+  if lens.command then table.insert(lens_titles, lens.command.title) end
+end
+emit("code_lenses", table.concat(lens_titles, " | "))
+
 emit("done", true)
 out:close()
 vim.lsp.stop_client(client_id)

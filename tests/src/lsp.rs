@@ -116,6 +116,56 @@ impl LspClient {
         }
     }
 
+    /// Sends a request without waiting; returns its id for [`Self::response`].
+    pub fn send_request(&mut self, method: &str, params: Value) -> i64 {
+        let id = self.next_id;
+        self.next_id += 1;
+        self.send(&json!({"jsonrpc": "2.0", "id": id, "method": method, "params": params}));
+        id
+    }
+
+    /// Waits for the response to request `id`.
+    pub fn response(&mut self, id: i64) -> Value {
+        let deadline = Instant::now() + TIMEOUT;
+        if let Some(index) = self
+            .backlog
+            .iter()
+            .position(|m| m.get("id") == Some(&json!(id)) && m.get("method").is_none())
+        {
+            return self.backlog.remove(index).expect("index is in range");
+        }
+        loop {
+            let message = self
+                .receive(deadline)
+                .unwrap_or_else(|| panic!("no response to request {id}"));
+            if message.get("id") == Some(&json!(id)) && message.get("method").is_none() {
+                return message;
+            }
+            self.answer_server_request(&message);
+            self.backlog.push_back(message);
+        }
+    }
+
+    /// Waits for a message from the server (notification or request) with `method` for which
+    /// `accept` holds, answering server requests on the way; returns it.
+    pub fn wait_for(&mut self, method: &str, accept: impl Fn(&Value) -> bool) -> Value {
+        let deadline = Instant::now() + TIMEOUT;
+        let matches = |m: &Value| m.get("method") == Some(&json!(method)) && accept(m);
+        if let Some(index) = self.backlog.iter().position(matches) {
+            return self.backlog.remove(index).expect("index is in range");
+        }
+        loop {
+            let message = self
+                .receive(deadline)
+                .unwrap_or_else(|| panic!("no {method} from the server"));
+            self.answer_server_request(&message);
+            if matches(&message) {
+                return message;
+            }
+            self.backlog.push_back(message);
+        }
+    }
+
     fn receive(&mut self, deadline: Instant) -> Option<Value> {
         let left = deadline.saturating_duration_since(Instant::now());
         match self.incoming.recv_timeout(left) {

@@ -40,6 +40,9 @@ pub fn capabilities(encoding: Encoding) -> ServerCapabilities {
         code_action_provider: Some(CodeActionProviderCapability::Simple(true)),
         document_symbol_provider: Some(OneOf::Left(true)),
         workspace_symbol_provider: Some(OneOf::Left(true)),
+        code_lens_provider: Some(CodeLensOptions {
+            resolve_provider: Some(true),
+        }),
         folding_range_provider: Some(FoldingRangeProviderCapability::Simple(true)),
         selection_range_provider: Some(SelectionRangeProviderCapability::Simple(true)),
         semantic_tokens_provider: Some(SemanticTokensServerCapabilities::SemanticTokensOptions(
@@ -54,6 +57,9 @@ pub fn capabilities(encoding: Encoding) -> ServerCapabilities {
             commands: vec![
                 "anyscript.objectName".to_owned(),
                 "anyscript.modelTree".to_owned(),
+                "anyscript.modelInformation".to_owned(),
+                "anyscript.runOperation".to_owned(),
+                "anyscript.studyOutput".to_owned(),
             ],
             ..Default::default()
         }),

@@ -15,6 +15,7 @@ mod formatting;
 mod framing;
 mod navigation;
 mod structure;
+mod studies;
 mod symbols;
 pub mod text;
 
@@ -116,6 +117,12 @@ pub struct State {
     pub published: HashSet<String>,
     /// Whether the client takes snippets in completion items.
     pub snippet_support: bool,
+    /// Whether the client takes `window/workDoneProgress/create` (progress of study runs).
+    pub work_done_progress: bool,
+    /// Whether the client takes `workspace/codeLens/refresh` (lens titles after a run).
+    pub code_lens_refresh: bool,
+    /// Study runs: the last outcome of each operation, and the runs in progress.
+    pub runs: studies::Runs,
 }
 
 impl State {
@@ -137,6 +144,13 @@ impl State {
 pub struct Backend {
     client: Client,
     state: Arc<Mutex<State>>,
+}
+
+impl Backend {
+    /// `window/workDoneProgress/cancel`: the user stopped a study run.
+    async fn progress_cancel(&self, params: WorkDoneProgressCancelParams) {
+        studies::cancel(&self.state, &params.token);
+    }
 }
 
 fn lock(state: &Mutex<State>) -> std::sync::MutexGuard<'_, State> {
@@ -492,6 +506,8 @@ impl LanguageServer for Backend {
             let mut state = lock(&self.state);
             state.encoding = Some(encoding);
             state.snippet_support = completion::snippet_support(&params.capabilities);
+            (state.work_done_progress, state.code_lens_refresh) =
+                studies::client_support(&params.capabilities);
             let mut roots: Vec<String> = params
                 .workspace_folders
                 .iter()
@@ -654,8 +670,34 @@ impl LanguageServer for Backend {
                 let state = lock(&self.state);
                 Ok(symbols::model_tree(&state, &argument))
             }
+            "anyscript.modelInformation" => {
+                let state = lock(&self.state);
+                Ok(studies::model_information(&state, &argument))
+            }
+            "anyscript.studyOutput" => {
+                let state = lock(&self.state);
+                Ok(studies::study_output(&state, &argument))
+            }
+            "anyscript.runOperation" => {
+                studies::run_operation(&self.client, &self.state, &argument)
+                    .await
+                    .map(Some)
+                    .map_err(Error::invalid_params)
+            }
             other => Err(Error::invalid_params(format!("unknown command: {other}"))),
         }
+    }
+
+    async fn code_lens(&self, params: CodeLensParams) -> Result<Option<Vec<CodeLens>>> {
+        Ok(Some(studies::code_lenses(
+            &self.state,
+            &params.text_document.uri,
+        )))
+    }
+
+    async fn code_lens_resolve(&self, lens: CodeLens) -> Result<CodeLens> {
+        // Lenses come resolved: their titles are cheap to make.
+        Ok(lens)
     }
 
     async fn goto_definition(
@@ -801,6 +843,9 @@ impl LanguageServer for Backend {
 pub async fn run_stdio() {
     let stdin = framing::guarded(tokio::io::stdin());
     let stdout = tokio::io::stdout();
-    let (service, socket) = LspService::new(Backend::new);
+    let (service, socket) = LspService::build(Backend::new)
+        // tower-lsp-server routes no trait method for this notification.
+        .custom_method("window/workDoneProgress/cancel", Backend::progress_cancel)
+        .finish();
     Server::new(stdin, stdout, socket).serve(service).await;
 }

@@ -1,0 +1,439 @@
+//! Studies in the editor: a code lens row on each study declaration (the Mechanical System
+//! Information in short, then one lens per operation showing the outcome of its last run), and
+//! the commands behind them (`anyscript.modelInformation`, `anyscript.runOperation`,
+//! `anyscript.studyOutput`, DESIGN.md). A run goes to the blocking pool with a cancel flag, and
+//! reports `$/progress` per time step; both `window/workDoneProgress/cancel` and
+//! `$/cancelRequest` stop it.
+
+use std::collections::HashMap;
+use std::panic::AssertUnwindSafe;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Weak};
+
+use engine::analysis::Analysis;
+use engine::catalog::catalog;
+use engine::mech::{self, ModelInformation, Operation, RunResult, RunStatus};
+use engine::model::{ObjectId, ObjectKind};
+use serde_json::{Value, json};
+use tower_lsp_server::Client;
+use tower_lsp_server::ls_types::*;
+
+use super::documents::path_of_uri;
+use super::{State, lock, text};
+
+/// What the server keeps of study runs.
+#[derive(Default)]
+pub struct Runs {
+    /// The last run of each operation, by (main file, `Main.Study.Operation`).
+    last: HashMap<(String, String), Arc<RunResult>>,
+    /// The cancel flag of each run in progress, by its progress token.
+    running: HashMap<String, Arc<AtomicBool>>,
+    /// For the next progress token.
+    counter: u64,
+    /// The Mechanical System Information of each study, by (main file, study), with the
+    /// analysis it was made from (a weak pointer: it only tells whether that is still the one).
+    information: HashMap<(String, String), CachedInformation>,
+}
+
+/// A study's Mechanical System Information, and the analysis it was made from.
+type CachedInformation = (Weak<Analysis>, Option<Arc<ModelInformation>>);
+
+/// The operations a study of `class` offers, in the order a user runs them.
+fn operations(class: &str) -> Vec<Operation> {
+    let catalog = catalog();
+    let mut operations = vec![Operation::InitialConditions, Operation::Kinematics];
+    if catalog.is_subclass_of(class, "AnyMechStudy")
+        || catalog.is_subclass_of(class, "AnyBodyStudy")
+    {
+        operations.push(Operation::InverseDynamics);
+    }
+    operations
+}
+
+/// The studies declared in the file `path` of `analysis`: id, absolute name, unit range of the
+/// name.
+fn studies_in(analysis: &Analysis, path: &str) -> Vec<(ObjectId, String, std::ops::Range<usize>)> {
+    let Some(file) = analysis.unit.file_by_path(path) else {
+        return Vec::new();
+    };
+    let catalog = catalog();
+    let model = &analysis.model;
+    model
+        .objects()
+        .iter()
+        .enumerate()
+        .filter(|(_, object)| {
+            object.kind == ObjectKind::Declared
+                && catalog.is_subclass_of(&object.class, "AnyKinStudy")
+        })
+        .filter_map(|(index, object)| {
+            let range = object.name_range.clone()?;
+            let location = analysis
+                .unit
+                .source_location(range.start as usize..range.end as usize)?;
+            let id = ObjectId(index as u32);
+            (location.file == file).then(|| (id, model.absolute_name(id), location.range))
+        })
+        .collect()
+}
+
+/// The Mechanical System Information of a study; `None` if it cannot be made (a panic in the
+/// mechanics is caught: the editor must keep working).
+fn information(analysis: &Analysis, study: &str) -> Option<ModelInformation> {
+    std::panic::catch_unwind(AssertUnwindSafe(|| {
+        mech::model_information(analysis, study)
+    }))
+    .ok()
+    .flatten()
+}
+
+/// `12 DOF · 12 constraints (joints 10, drivers 2, other 0) · 10 reactions`.
+fn summary(info: &ModelInformation) -> String {
+    let c = &info.constraints;
+    format!(
+        "{} DOF · {} constraints (joints {}, drivers {}, other {}) · {} reactions",
+        info.dof, c.total, c.joints, c.drivers, c.other, info.reactions.active
+    )
+}
+
+/// The title of an operation's lens: the outcome of its last run, or an invitation.
+fn operation_title(operation: Operation, last: Option<&RunResult>) -> String {
+    let name = operation.name();
+    let Some(result) = last else {
+        return format!("▶ {name}");
+    };
+    match result.status {
+        RunStatus::Ok => format!(
+            "✓ {name}: {} steps in {:.0} ms",
+            result.steps, result.elapsed_ms
+        ),
+        RunStatus::Cancelled => format!("■ {name}: cancelled after {} steps", result.steps),
+        RunStatus::Failed => {
+            let error = result
+                .messages
+                .iter()
+                .find(|m| m.severity == mech::MessageSeverity::Error)
+                .map_or("failed", |m| m.text.as_str());
+            format!("✗ {name}: {error}")
+        }
+    }
+}
+
+/// The main file whose analysis holds `path`, with that analysis.
+fn model_of(state: &State, path: &str) -> Option<(String, Arc<Analysis>)> {
+    let mains = state.mains_of_file.get(path)?;
+    mains.iter().find_map(|main| {
+        let entry = state.models.get(main)?;
+        Some((main.clone(), entry.analysis.clone()))
+    })
+}
+
+/// `textDocument/codeLens`: one row per study declared in the document. The Mechanical System
+/// Information is made outside the lock (a full-body model takes tens of milliseconds) and kept
+/// for the analysis it was made from.
+pub fn code_lenses(state: &std::sync::Mutex<State>, uri: &Uri) -> Vec<CodeLens> {
+    let Some(path) = path_of_uri(uri) else {
+        return Vec::new();
+    };
+    let (main, analysis, encoding) = {
+        let state = lock(state);
+        let Some((main, analysis)) = model_of(&state, &path) else {
+            return Vec::new();
+        };
+        (main, analysis, state.encoding())
+    };
+    let Some(file) = analysis.unit.file_by_path(&path) else {
+        return Vec::new();
+    };
+    let source = analysis.file(file);
+    let studies: Vec<(ObjectId, String, Range, Option<Arc<ModelInformation>>)> =
+        studies_in(&analysis, &path)
+            .into_iter()
+            .map(|(id, study, range)| {
+                let range = text::text_range(&source.text, &source.lines, range, encoding);
+                let cached = lock(state)
+                    .runs
+                    .information
+                    .get(&(main.clone(), study.clone()))
+                    .filter(|(made_from, _)| Weak::ptr_eq(made_from, &Arc::downgrade(&analysis)))
+                    .map(|(_, info)| info.clone());
+                let info = cached.unwrap_or_else(|| {
+                    let info = information(&analysis, &study).map(Arc::new);
+                    lock(state).runs.information.insert(
+                        (main.clone(), study.clone()),
+                        (Arc::downgrade(&analysis), info.clone()),
+                    );
+                    info
+                });
+                (id, study, range, info)
+            })
+            .collect();
+    let state = lock(state);
+    let mut lenses = Vec::new();
+    for (id, study, range, info) in studies {
+        let lens = |title: String, command: &str, argument: Value| CodeLens {
+            range,
+            command: Some(Command {
+                title,
+                command: command.to_owned(),
+                arguments: Some(vec![argument]),
+            }),
+            data: None,
+        };
+        if let Some(info) = info {
+            lenses.push(lens(
+                summary(&info),
+                "anyscript.modelInformation",
+                json!({"uri": uri, "study": study}),
+            ));
+        }
+        for operation in operations(&analysis.model.object(id).class) {
+            let path = format!("{study}.{}", operation.name());
+            let last = state.runs.last.get(&(main.clone(), path.clone()));
+            lenses.push(lens(
+                operation_title(operation, last.map(Arc::as_ref)),
+                "anyscript.runOperation",
+                json!({"uri": uri, "operation": path}),
+            ));
+        }
+    }
+    lenses
+}
+
+/// `anyscript.modelInformation {"uri", "study"}`: the Mechanical System Information object.
+pub fn model_information(state: &State, argument: &Value) -> Option<Value> {
+    let path = argument
+        .get("uri")
+        .and_then(Value::as_str)?
+        .parse::<Uri>()
+        .ok()
+        .and_then(|uri| path_of_uri(&uri))?;
+    let study = argument.get("study").and_then(Value::as_str)?;
+    let (_, analysis) = model_of(state, &path)?;
+    serde_json::to_value(information(&analysis, study)?).ok()
+}
+
+/// `anyscript.studyOutput {"uri", "operation", "names"}`: series of the last run of the
+/// operation (all of them when `names` is absent), with `t`.
+pub fn study_output(state: &State, argument: &Value) -> Option<Value> {
+    let path = argument
+        .get("uri")
+        .and_then(Value::as_str)?
+        .parse::<Uri>()
+        .ok()
+        .and_then(|uri| path_of_uri(&uri))?;
+    let operation = argument.get("operation").and_then(Value::as_str)?;
+    let (main, _) = model_of(state, &path)?;
+    let result = state.runs.last.get(&(main, operation.to_owned()))?;
+    let names: Option<Vec<&str>> = argument
+        .get("names")
+        .and_then(Value::as_array)
+        .map(|names| names.iter().filter_map(Value::as_str).collect());
+    let mut out = serde_json::Map::new();
+    for (name, series) in &result.series {
+        let wanted = name == "t"
+            || names
+                .as_ref()
+                .is_none_or(|names| names.contains(&name.as_str()));
+        if wanted {
+            out.insert(name.clone(), Value::Array(series.clone()));
+        }
+    }
+    Some(Value::Object(out))
+}
+
+/// Sets the flag when dropped: a run whose request the client cancelled (the framework drops
+/// the handler's future) stops too.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// `window/workDoneProgress/cancel`: stops the run with that progress token.
+pub fn cancel(state: &std::sync::Mutex<State>, token: &ProgressToken) {
+    let key = token_key(token);
+    if let Some(flag) = lock(state).runs.running.get(&key) {
+        flag.store(true, Ordering::Relaxed);
+    }
+}
+
+fn token_key(token: &ProgressToken) -> String {
+    match token {
+        NumberOrString::Number(n) => n.to_string(),
+        NumberOrString::String(s) => s.clone(),
+    }
+}
+
+/// Whether the client takes `window/workDoneProgress/create`, and `workspace/codeLens/refresh`.
+pub fn client_support(capabilities: &ClientCapabilities) -> (bool, bool) {
+    let progress = capabilities
+        .window
+        .as_ref()
+        .and_then(|window| window.work_done_progress)
+        .unwrap_or(false);
+    let refresh = capabilities
+        .workspace
+        .as_ref()
+        .and_then(|workspace| workspace.code_lens.as_ref())
+        .and_then(|lens| lens.refresh_support)
+        .unwrap_or(false);
+    (progress, refresh)
+}
+
+/// `anyscript.runOperation {"uri", "operation"}`: runs the operation on the blocking pool with
+/// progress, keeps the result for the lenses and `anyscript.studyOutput`, and answers
+/// `{"status", "steps", "elapsed_ms", "messages", "max_muscle_activity"}`.
+pub async fn run_operation(
+    client: &Client,
+    state: &Arc<std::sync::Mutex<State>>,
+    argument: &Value,
+) -> Result<Value, String> {
+    let path = argument
+        .get("uri")
+        .and_then(Value::as_str)
+        .and_then(|uri| uri.parse::<Uri>().ok())
+        .and_then(|uri| path_of_uri(&uri))
+        .ok_or("anyscript.runOperation needs {\"uri\", \"operation\"}")?;
+    let operation_path = argument
+        .get("operation")
+        .and_then(Value::as_str)
+        .ok_or("anyscript.runOperation needs {\"uri\", \"operation\"}")?
+        .to_owned();
+    let (study, operation) = mech::split_operation(&operation_path).ok_or_else(|| {
+        format!(
+            "{operation_path}: expected STUDY.OPERATION (operations: ModelInformation, InitialConditions, Kinematics, InverseDynamics)"
+        )
+    })?;
+    let study = study.to_owned();
+    let (main, analysis, token, cancel, progress_support, refresh_support) = {
+        let mut state = lock(state);
+        let (main, analysis) =
+            model_of(&state, &path).ok_or_else(|| format!("{path} is in no analysed model"))?;
+        state.runs.counter += 1;
+        let token = NumberOrString::String(format!("anyscript/run/{}", state.runs.counter));
+        let cancel = Arc::new(AtomicBool::new(false));
+        state.runs.running.insert(token_key(&token), cancel.clone());
+        (
+            main,
+            analysis,
+            token,
+            cancel,
+            state.work_done_progress,
+            state.code_lens_refresh,
+        )
+    };
+    let _cancel_on_drop = CancelOnDrop(cancel.clone());
+    let errors = analysis.error_count();
+    let result = if errors > 0 {
+        // AnyBody runs nothing of a model that did not load.
+        failed_before_running(&operation_path, errors)
+    } else {
+        let progress = if progress_support
+            && client
+                .create_work_done_progress(token.clone())
+                .await
+                .is_ok()
+        {
+            Some(
+                client
+                    .progress(token.clone(), operation_path.clone())
+                    .with_percentage(0)
+                    .with_cancel_button()
+                    .begin()
+                    .await,
+            )
+        } else {
+            None
+        };
+        let (steps_sender, mut steps) = tokio::sync::mpsc::unbounded_channel::<(usize, usize)>();
+        let flag = cancel.clone();
+        let task = tokio::task::spawn_blocking(move || {
+            std::panic::catch_unwind(AssertUnwindSafe(|| {
+                mech::run(&analysis, &study, operation, &flag, &mut |step, total| {
+                    let _ = steps_sender.send((step, total));
+                })
+            }))
+        });
+        let mut shown = None;
+        while let Some((step, total)) = steps.recv().await {
+            let percentage = (step * 100 / total.max(1)).min(100) as u32;
+            if shown != Some(percentage)
+                && let Some(progress) = &progress
+            {
+                shown = Some(percentage);
+                progress
+                    .report_with_message(format!("step {step} of {total}"), percentage, None)
+                    .await;
+            }
+        }
+        let result = match task.await {
+            Ok(Ok(result)) => result,
+            _ => failed_before_running(&operation_path, 0),
+        };
+        if let Some(progress) = progress {
+            progress
+                .finish_with_message(operation_title(operation, Some(&result)))
+                .await;
+        }
+        result
+    };
+    let answer = answer(&result, &operation_path);
+    {
+        let mut state = lock(state);
+        state.runs.running.remove(&token_key(&token));
+        state
+            .runs
+            .last
+            .insert((main, operation_path), Arc::new(result));
+    }
+    if refresh_support {
+        let _ = client.code_lens_refresh().await;
+    }
+    Ok(answer)
+}
+
+/// The result of a run that could not start.
+fn failed_before_running(operation_path: &str, errors: usize) -> RunResult {
+    let text = if errors > 0 {
+        format!("The model has {errors} error(s): fix them before running {operation_path}")
+    } else {
+        format!("{operation_path} stopped on an internal error of the mechanics")
+    };
+    RunResult {
+        operation: operation_path.to_owned(),
+        status: RunStatus::Failed,
+        steps: 0,
+        elapsed_ms: 0.0,
+        model_information: None,
+        messages: vec![mech::Message {
+            severity: mech::MessageSeverity::Error,
+            code: None,
+            rendered: format!("ERROR : {text}"),
+            text,
+            step: None,
+            t: None,
+        }],
+        series: Default::default(),
+    }
+}
+
+/// The command's answer: the outcome, the messages, and the peak muscle activity if the run
+/// had muscles.
+fn answer(result: &RunResult, operation_path: &str) -> Value {
+    let study = operation_path
+        .rsplit_once('.')
+        .map_or(operation_path, |(study, _)| study);
+    let max_muscle_activity = result
+        .numbers(&format!("{study}.MaxMuscleActivity"))
+        .and_then(|values| values.into_iter().reduce(f64::max));
+    json!({
+        "status": result.status,
+        "steps": result.steps,
+        "elapsed_ms": result.elapsed_ms,
+        "messages": result.messages,
+        "max_muscle_activity": max_muscle_activity,
+    })
+}

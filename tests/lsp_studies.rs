@@ -1,0 +1,226 @@
+//! Studies in the editor, over stdio: the code lens row on a study (Mechanical System
+//! Information, one lens per operation, the outcome after a run), the commands behind it, the
+//! progress of a run, and cancelling one.
+
+use anyscript_tests::lsp::{LspClient, file_uri};
+use anyscript_tests::workspace_root;
+use serde_json::{Value, json};
+
+/// A client that offers progress and lens refreshes, on `dir`.
+fn client_on(dir: &std::path::Path) -> LspClient {
+    let mut client = LspClient::start();
+    client.initialize_with(
+        dir,
+        json!({
+            "general": {"positionEncodings": ["utf-8"]},
+            "window": {"workDoneProgress": true},
+            "workspace": {"codeLens": {"refreshSupport": true}},
+        }),
+        Value::Null,
+    );
+    client
+}
+
+fn titles(lenses: &Value) -> Vec<String> {
+    lenses
+        .as_array()
+        .map(|lenses| {
+            lenses
+                .iter()
+                .filter_map(|lens| lens["command"]["title"].as_str().map(str::to_owned))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The tutorial arm (our fixture) as a main file in a temporary folder, with `edit` applied.
+fn arm_model(edit: impl Fn(String) -> String) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Arm.main.any");
+    let model = std::fs::read_to_string(workspace_root().join("tests/fixtures/mech/arm2d.any"))
+        .expect("fixture");
+    std::fs::write(&main, edit(model)).expect("model");
+    (dir, main)
+}
+
+#[test]
+fn the_bundled_example_has_its_study_lenses() {
+    let dir = workspace_root().join("examples/arm2d");
+    let mut client = client_on(&dir);
+    let uri = client.open(&dir.join("Arm2D.main.any"), 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    assert_eq!(
+        titles(&lenses["result"]),
+        [
+            "12 DOF · 12 constraints (joints 10, drivers 2, other 0) · 10 reactions",
+            "▶ InitialConditions",
+            "▶ Kinematics",
+            "▶ InverseDynamics",
+        ]
+    );
+    client.shutdown();
+}
+
+#[test]
+fn a_study_shows_its_system_and_runs_from_its_lens() {
+    let (dir, main) = arm_model(|model| model);
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    assert_eq!(
+        titles(&lenses["result"]),
+        [
+            "12 DOF · 12 constraints (joints 10, drivers 2, other 0) · 10 reactions",
+            "▶ InitialConditions",
+            "▶ Kinematics",
+            "▶ InverseDynamics",
+        ]
+    );
+    let text = std::fs::read_to_string(&main).expect("example exists");
+    let study_line = text
+        .lines()
+        .position(|line| line.contains("AnyBodyStudy ArmStudy"))
+        .expect("the study");
+    assert_eq!(
+        lenses["result"][0]["range"]["start"]["line"],
+        json!(study_line)
+    );
+
+    let info = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.modelInformation", "arguments": [{"uri": uri, "study": "Main.ArmStudy"}]}),
+    );
+    assert_eq!(info["result"]["dof"], json!(12));
+    assert_eq!(info["result"]["constraints"]["total"], json!(12));
+    assert_eq!(info["result"]["reactions"]["active"], json!(10));
+
+    let run = lenses["result"][3]["command"].clone();
+    assert_eq!(run["command"], json!("anyscript.runOperation"));
+    let id = client.send_request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": run["arguments"]}),
+    );
+    let begin = client.wait_for("$/progress", |m| {
+        m["params"]["value"]["kind"] == json!("begin")
+    });
+    assert_eq!(
+        begin["params"]["value"]["title"],
+        json!("Main.ArmStudy.InverseDynamics")
+    );
+    assert_eq!(begin["params"]["value"]["cancellable"], json!(true));
+    let end = client.wait_for("$/progress", |m| {
+        m["params"]["value"]["kind"] == json!("end")
+    });
+    assert_eq!(end["params"]["token"], begin["params"]["token"]);
+    let response = client.response(id);
+    let result = &response["result"];
+    assert_eq!(result["status"], json!("ok"), "{response:#}");
+    assert_eq!(result["steps"], json!(11));
+    // The tutorial's peak activity with the 100 N load (0.952 at t = 0.5).
+    let peak = result["max_muscle_activity"].as_f64().expect("muscles");
+    assert!((peak - 0.952).abs() < 0.01, "peak activity {peak}");
+    client.wait_for("workspace/codeLens/refresh", |_| true);
+
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    let after = titles(&lenses["result"]);
+    assert!(
+        after[3].starts_with("✓ InverseDynamics: 11 steps in "),
+        "{after:?}"
+    );
+    assert_eq!(after[1], "▶ InitialConditions");
+
+    let output = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.studyOutput", "arguments": [{
+            "uri": uri,
+            "operation": "Main.ArmStudy.InverseDynamics",
+            "names": ["Main.ArmModel.Muscles.BicepsLong.Fm"],
+        }]}),
+    );
+    let series = output["result"].as_object().expect("series");
+    assert_eq!(
+        series.keys().collect::<Vec<_>>(),
+        ["Main.ArmModel.Muscles.BicepsLong.Fm", "t"]
+    );
+    let force = series["Main.ArmModel.Muscles.BicepsLong.Fm"][0]
+        .as_f64()
+        .expect("a number");
+    assert!(
+        (force - 338.2).abs() < 1.0,
+        "BicepsLong.Fm at t = 0: {force}"
+    );
+    client.shutdown();
+}
+
+#[test]
+fn a_run_stops_when_its_progress_is_cancelled() {
+    let (dir, main) = arm_model(|model| model.replace("nStep = 11;", "nStep = 2000000;"));
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let id = client.send_request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.Kinematics"}]}),
+    );
+    let report = client.wait_for("$/progress", |m| {
+        m["params"]["value"]["kind"] == json!("report")
+    });
+    client.notify(
+        "window/workDoneProgress/cancel",
+        json!({"token": report["params"]["token"]}),
+    );
+    let response = client.response(id);
+    assert_eq!(
+        response["result"]["status"],
+        json!("cancelled"),
+        "{response:#}"
+    );
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    let after = titles(&lenses["result"]);
+    assert!(after[2].starts_with("■ Kinematics: cancelled"), "{after:?}");
+    client.shutdown();
+}
+
+#[test]
+fn a_model_with_errors_is_not_run() {
+    let (dir, main) = arm_model(|model| {
+        model.replace(
+            "AnyBodyStudy ArmStudy = {",
+            "AnyBodyStudy ArmStudy = {\n    AnyVar Broken = .Nowhere;",
+        )
+    });
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    assert!(!client.diagnostics(&uri, Some(1)).is_empty());
+    let response = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.InverseDynamics"}]}),
+    );
+    assert_eq!(response["result"]["status"], json!("failed"));
+    let message = response["result"]["messages"][0]["text"]
+        .as_str()
+        .unwrap_or("");
+    assert!(message.contains("error"), "{message}");
+    // A malformed operation is an error response, not a crash.
+    let bad = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": file_uri(&main), "operation": "Main.ArmStudy.Fly"}]}),
+    );
+    assert!(bad.get("error").is_some(), "{bad:#}");
+    client.shutdown();
+}
