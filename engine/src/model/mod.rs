@@ -207,6 +207,9 @@ pub struct Model {
 
 const MAX_REFERENCE_DEPTH: usize = 64;
 
+/// The member every object has: the time of the running study.
+const TIME_MEMBER: &str = "t";
+
 impl Model {
     /// Builds the model of the unit whose text is `source` and syntax tree `tree`.
     pub fn build(tree: &Tree, source: &str, catalog: &Catalog) -> Model {
@@ -460,6 +463,14 @@ impl Model {
         if let Some(found) = catalog.member(&class.name, name) {
             return Lookup::Member {
                 ty: found.member.ty.clone(),
+            };
+        }
+        if name == TIME_MEMBER {
+            // The time: AMMR reads `.t` from draw objects inside nodes and from drivers
+            // (language.md 2: "the time member, mostly written `.t`"), so AnyBody has it on
+            // every object, not only on studies.
+            return Lookup::Member {
+                ty: "AnyVar".to_owned(),
             };
         }
         if catalog.member_list_complete(&class.name) {

@@ -204,3 +204,26 @@ fn reference_cycles_do_not_hang() {
     // The cycle is the references' fault, reported on them (by the checks), not on each use.
     assert!(model.findings.is_empty(), "{:?}", model.findings);
 }
+
+#[test]
+fn every_object_has_the_time_member() {
+    let (model, _) = build(
+        "Main = {
+           AnyFixedRefFrame Ground = {
+             AnyRefNode Node = {
+               sRel = {0, 0, 0};
+               AnyDrawRefFrame Draw = { AnyVar Blink = .t; };
+             };
+           };
+         };",
+    );
+    let draw = find(&model, "Main.Ground.Node.Draw.Blink");
+    assert!(matches!(
+        resolve_at(&model, draw, ".t"),
+        Resolution::Member { ref name, .. } if name == "t"
+    ));
+    assert!(matches!(
+        resolve_at(&model, draw, ".tt"),
+        Resolution::NotFound { .. } | Resolution::Unverified { .. }
+    ));
+}
