@@ -90,39 +90,19 @@ impl Model {
     }
 }
 
-/// Copies of `objects` with their ranges moved by `edits`, made on as many threads as there are
-/// cores (a full-body model has some 70,000 objects: copying them is most of a re-analysis).
+/// Copies of `objects` with their ranges moved by `edits`, in one pass. (Copying on two threads
+/// was measured: no faster on two cores shared with other work, so it is not done.)
 fn shifted_objects(objects: &[Object], edits: &[TextEdit]) -> Vec<Object> {
-    let copy = |part: &[Object]| -> Vec<Object> {
-        part.iter()
-            .map(|object| {
-                let mut object = object.clone();
-                for edit in edits {
-                    shift_object(&mut object, edit);
-                }
-                object
-            })
-            .collect()
-    };
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(4));
-    if threads == 1 || objects.len() < 4096 {
-        return copy(objects);
-    }
-    let chunk = objects.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        let parts: Vec<_> = objects
-            .chunks(chunk)
-            .map(|part| scope.spawn(move || copy(part)))
-            .collect();
-        let mut out = Vec::with_capacity(objects.len());
-        for part in parts {
-            out.extend(
-                part.join()
-                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
-            );
-        }
-        out
-    })
+    objects
+        .iter()
+        .map(|object| {
+            let mut object = object.clone();
+            for edit in edits {
+                shift_object(&mut object, edit);
+            }
+            object
+        })
+        .collect()
 }
 
 fn shift_object(object: &mut Object, edit: &TextEdit) {
