@@ -390,4 +390,49 @@ mod tests {
         assert_eq!(again.diagnostics, fresh.diagnostics);
         assert_eq!(again.error_count(), 1);
     }
+
+    #[test]
+    fn a_fatal_message_at_load_stops_the_checks() {
+        let fixture = r#"//- /m/main.any
+#define FORBID (Why) AnyMessage Forbidden = { TriggerPreProcess = On; Type = MSG_ErrorFatal; Message = Why; };
+Main = {
+  AnyFolder Body = {
+    FORBID ("This combination is not allowed")
+  };
+  AnyVar Broken = .Nowhere;
+};
+"#;
+        let analysis = analyze(
+            &MemoryFiles::from_fixture(fixture),
+            "/m/main.any",
+            &AnalysisOptions::default(),
+        );
+        let found: Vec<(&str, &str)> = analysis
+            .diagnostics
+            .iter()
+            .map(|d| (d.code, d.message.as_str()))
+            .collect();
+        assert_eq!(
+            found,
+            [(
+                "fatal-message",
+                "Main.Body.Forbidden : This combination is not allowed"
+            )]
+        );
+        // A warning-only message, or one not raised at load, is no fatal error.
+        let quiet = fixture.replace("MSG_ErrorFatal", "MSG_Warning");
+        let analysis = analyze(
+            &MemoryFiles::from_fixture(&quiet),
+            "/m/main.any",
+            &AnalysisOptions::default(),
+        );
+        assert_eq!(
+            analysis
+                .diagnostics
+                .iter()
+                .map(|d| d.code)
+                .collect::<Vec<_>>(),
+            ["unresolved-object"]
+        );
+    }
 }

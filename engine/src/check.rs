@@ -81,6 +81,15 @@ pub fn check_keeping_state(
         };
         return (checker.out, state);
     }
+    if checker.fatal_messages() {
+        // AnyBody stops loading at a fatal message raised while it reads the model: nothing
+        // after it is reported.
+        let state = CheckState {
+            gated: true,
+            ..CheckState::default()
+        };
+        return (checker.out, state);
+    }
     checker.findings();
     let mut state = CheckState::default();
     for index in 0..model.objects().len() {
@@ -134,6 +143,9 @@ pub fn recheck_value(
     let mut checker = Checker::new(unit, model, catalog);
     checker.syntax(tree);
     if tree.root_node().is_error() || checker.braces_misplaced {
+        return None;
+    }
+    if checker.fatal_messages() {
         return None;
     }
     checker.findings();
@@ -1263,6 +1275,53 @@ impl<'a> Checker<'a> {
             "unresolved-object",
             message,
         ))
+    }
+
+    /// `AnyMessage`s that stop the load: `Type = MSG_ErrorFatal` with `TriggerPreProcess = On`
+    /// (AMMR's body model reports forbidden combinations of its switches so). Each is an
+    /// error with its message; returns whether there was one.
+    fn fatal_messages(&mut self) -> bool {
+        let mut evaluator = Evaluator::new(self.model, self.catalog);
+        let mut fatal = Vec::new();
+        for (index, object) in self.model.objects().iter().enumerate() {
+            if object.kind != ObjectKind::Declared
+                || !self.catalog.is_subclass_of(&object.class, "AnyMessage")
+            {
+                continue;
+            }
+            let id = ObjectId(index as u32);
+            let member = |name: &str| {
+                let child = self.model.child(id, name)?;
+                Evaluator::winning_site(self.model, child)
+            };
+            let is_fatal = member("Type").is_some_and(|site| {
+                matches!(&site.expr.kind, ExprKind::Path { segments, .. }
+                    if segments.last().is_some_and(|s| &*s.name == "MSG_ErrorFatal"))
+            });
+            let Some(trigger) = self.model.child(id, "TriggerPreProcess") else {
+                continue;
+            };
+            let at_load = matches!(evaluator.object_value(trigger), crate::eval::Value::Number(v) if v != 0.0);
+            if !is_fatal || !at_load {
+                continue;
+            }
+            let text = match self
+                .model
+                .child(id, "Message")
+                .map(|m| evaluator.object_value(m))
+            {
+                Some(crate::eval::Value::Str(text)) => text,
+                _ => String::new(),
+            };
+            if let Some(range) = object.name_range.clone() {
+                fatal.push((range, format!("{} : {text}", self.model.absolute_name(id))));
+            }
+        }
+        let found = !fatal.is_empty();
+        for (range, message) in fatal {
+            self.emit(range, Severity::Error, "fatal-message", message);
+        }
+        found
     }
 
     /// An object given two plain values.

@@ -1365,10 +1365,10 @@ impl<'a> Preprocessor<'a> {
         };
         let mut rest = self.rest_of_line();
         let mut params = None;
-        if rest
-            .first()
-            .is_some_and(|first| !first.space_before && self.text_of(first) == "(")
-        {
+        let function_like = rest.first().is_some_and(|first| {
+            self.text_of(first) == "(" && (!first.space_before || self.spaced_parameter_list(&rest))
+        });
+        if function_like {
             let mut names = Vec::new();
             let mut closed = false;
             let mut index = 1;
@@ -1415,6 +1415,33 @@ impl<'a> Preprocessor<'a> {
                 body: Rc::new(rest),
             },
         );
+    }
+
+    /// `#define NAME (a, b) body` with a blank before `(`: C makes that an object-like macro
+    /// whose text starts with `(a, b)`, but AnyBody takes it as parameters (AMMR's
+    /// `#define ERROR_UNALLOWED_COMBINATION (ErrorMessage) AnyMessage ... Message = ErrorMessage;`
+    /// is called with an argument). So it is a parameter list when it holds only names, and
+    /// the body after it uses one of them; `#define ANGLE (30*pi/180)` stays a value.
+    fn spaced_parameter_list(&self, rest: &[PTok]) -> bool {
+        let mut names = Vec::new();
+        let mut index = 1;
+        loop {
+            let Some(token) = rest.get(index) else {
+                return false;
+            };
+            if token.kind != TokenKind::Ident {
+                return false;
+            }
+            names.push(self.text_of(token));
+            match rest.get(index + 1).map(|token| self.text_of(token)) {
+                Some(",") => index += 2,
+                Some(")") => break,
+                _ => return false,
+            }
+        }
+        let body = &rest[index + 2..];
+        body.iter()
+            .any(|token| token.kind == TokenKind::Ident && names.contains(&self.text_of(token)))
     }
 
     fn undef(&mut self, directive: &PTok) {

@@ -282,3 +282,21 @@ x = 1;
     assert_eq!(codes(&unit), ["preprocessor-syntax"]);
     assert_eq!(squash(&unit.text), "x=1;n=\"m\";");
 }
+
+#[test]
+fn a_parameter_list_after_a_blank_is_one_when_the_body_uses_it() {
+    let unit = unit(
+        "//- /m/main.any
+#define WRAP (Text) AnyString S = Text;
+#define ANGLE (30*pi/180)
+#define ALIAS (Other)
+WRAP (\"x\")
+AnyVar A = ANGLE;
+AnyVar B = ALIAS;
+",
+    );
+    assert_eq!(
+        squash(&unit.text),
+        "AnyString S=\"x\";AnyVar A=(30*pi/180);AnyVar B=(Other);"
+    );
+}
