@@ -224,7 +224,10 @@ fn preprocessor_names(unit: &Unit) -> FxHashSet<&str> {
 /// A token the preprocessor copies to the unit unchanged, whatever stands around it.
 fn plain_token(token: &Token, text: &str, names: &FxHashSet<&str>) -> bool {
     match token.kind {
-        TokenKind::Number | TokenKind::String { terminated: true } => true,
+        TokenKind::Number => true,
+        // A string that could name a path macro (`"<ANYBODY_PATH_BODY>/x"`) is left to the
+        // preprocessor.
+        TokenKind::String { terminated: true } => !token.raw(text).contains('<'),
         TokenKind::Ident => !names.contains(token.raw(text)),
         TokenKind::Punct => !matches!(token.raw(text), "{" | "}"),
         _ => false,
