@@ -166,7 +166,7 @@ fn a_study_shows_its_system_and_runs_from_its_lens() {
 
 #[test]
 fn a_run_stops_when_its_progress_is_cancelled() {
-    let (dir, main) = arm_model(|model| model.replace("nStep = 11;", "nStep = 2000000;"));
+    let (dir, main) = arm_model(|model| model.replace("nStep = 11;", "nStep = 200000;"));
     let mut client = client_on(dir.path());
     let uri = client.open(&main, 1);
     assert!(client.diagnostics(&uri, Some(1)).is_empty());
