@@ -350,6 +350,16 @@ Main = {
         run.stdout.ends_with("; 2 test runs: 1 passed, 1 failed\n"),
         "{run:?}"
     );
+    let failed: Vec<&str> = run
+        .stdout
+        .lines()
+        .filter(|line| line.starts_with("test run failed: "))
+        .collect();
+    assert_eq!(failed.len(), 1, "{run:?}");
+    assert!(
+        failed[0].ends_with("test_combinations.any with -D WITH_BUG=0"),
+        "{run:?}"
+    );
 }
 
 #[test]

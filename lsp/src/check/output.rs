@@ -38,6 +38,8 @@ pub struct Report {
     pub test_runs: usize,
     /// Test runs with an error left after the header's ignored and expected errors.
     pub failed_tests: usize,
+    /// Each failed test run: the test file and its definitions (`with ...`).
+    pub failed_runs: Vec<String>,
     /// The texts of the files the findings point into, by engine path.
     pub texts: HashMap<String, Arc<str>>,
     /// Shown after the summary of the human format (`--syntax-only` leftovers).
@@ -69,6 +71,12 @@ impl Report {
                 report.test_runs += 1;
                 if run.errors() > 0 {
                     report.failed_tests += 1;
+                    let with = if run.label.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" with {}", run.label)
+                    };
+                    report.failed_runs.push(format!("{}{with}", run.main));
                 }
             }
             let note = run.combination.filter(|&(_, n)| n > 1).map(|(i, n)| {
@@ -316,8 +324,11 @@ fn excerpt<'a>(
 
 /// Writes the last line of the human format:
 /// `N errors, M warnings in K models (F files)`, then `; T test runs: P passed, Q failed` when
-/// test files were checked.
+/// test files were checked, after one `test run failed: FILE with DEFINES` line per failed run.
 pub fn summary_line(out: &mut dyn Write, report: &Report) -> io::Result<()> {
+    for failed in &report.failed_runs {
+        writeln!(out, "test run failed: {failed}")?;
+    }
     let tests = if report.test_runs > 0 {
         format!(
             "; {} test runs: {} passed, {} failed",
