@@ -194,6 +194,26 @@ fn first_tree_difference(a: &tree_sitter::Tree, b: &tree_sitter::Tree) -> Option
     }
 }
 
+/// One digit of `text` replaced by another.
+fn change_a_digit(text: &str, random: &mut Random) -> String {
+    let digits: Vec<usize> = text
+        .char_indices()
+        .filter(|(_, c)| c.is_ascii_digit())
+        .map(|(i, _)| i)
+        .collect();
+    let mut out = text.to_owned();
+    if let Some(&i) = digits.get(random.below(digits.len())) {
+        let old = text.as_bytes()[i];
+        let new = if old == b'9' {
+            '1'
+        } else {
+            char::from(old + 1)
+        };
+        out.replace_range(i..i + 1, &new.to_string());
+    }
+    out
+}
+
 /// The differences between two analyses of the same files, as readable lines.
 fn differences(incremental: &Analysis, fresh: &Analysis) -> Vec<String> {
     let mut out = Vec::new();
@@ -257,6 +277,7 @@ fn edit_and_compare(
     options: &AnalysisOptions,
     edits: usize,
     seed: u64,
+    edit: fn(&str, &mut Random) -> String,
 ) -> BTreeMap<Reuse, usize> {
     let mut tally = BTreeMap::new();
     let provider = |files: &BTreeMap<String, String>| {
@@ -271,7 +292,7 @@ fn edit_and_compare(
     for step in 0..edits {
         let path = &editable[random.below(editable.len())];
         let before = files[path].clone();
-        let after = random_edit(&before, &mut random);
+        let after = edit(&before, &mut random);
         files.insert(path.clone(), after.clone());
         let memory = provider(files);
         let incremental = analyze_after(&memory, main, options, Some(&previous));
@@ -342,6 +363,7 @@ fn random_edits_give_what_a_fresh_analysis_gives() {
             &options,
             60,
             seed * 7919,
+            random_edit,
         );
         for (reuse, count) in counts {
             *tally.entry(reuse).or_insert(0) += count;
@@ -459,6 +481,25 @@ fn random_edits_of_the_standing_model_give_what_a_fresh_analysis_gives() {
         .ok()
         .and_then(|n| n.parse().ok())
         .unwrap_or(6);
-    let tally = edit_and_compare(&mut files, &editable, &main, &options, edits, 4242);
+    let tally = edit_and_compare(
+        &mut files,
+        &editable,
+        &main,
+        &options,
+        edits,
+        4242,
+        random_edit,
+    );
     eprintln!("StandingModel re-analyses by reuse: {tally:?}");
+    // The keystroke that matters most: a digit of a value.
+    let tally = edit_and_compare(
+        &mut files,
+        &editable,
+        &main,
+        &options,
+        edits,
+        77,
+        change_a_digit,
+    );
+    eprintln!("StandingModel re-analyses after digit edits: {tally:?}");
 }

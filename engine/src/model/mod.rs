@@ -194,7 +194,9 @@ pub enum Finding {
 /// The model tree of one unit.
 #[derive(Debug, Default, Clone)]
 pub struct Model {
-    objects: Vec<Object>,
+    /// Shared with the models patched from this one: a re-analysis copies only the objects
+    /// whose ranges an edit moves.
+    objects: Vec<Arc<Object>>,
     frames: Vec<Frame>,
     /// Children by (parent, hash of the name): a lookup hashes the name it is given instead of
     /// allocating a key; the name is checked, and a rare collision falls back to a scan.
@@ -222,7 +224,7 @@ impl Model {
             Some(global),
         ));
         model.children.insert((global, name_hash("Main")), root);
-        model.objects[global.0 as usize].children.push(root);
+        model.object_mut(global).children.push(root);
         model.global = Some(global);
         model.root = Some(root);
         let global_frame = model.add_frame(global, None);
@@ -238,7 +240,7 @@ impl Model {
     }
 
     /// Every object, indexed by [`ObjectId`].
-    pub fn objects(&self) -> &[Object] {
+    pub fn objects(&self) -> &[Arc<Object>] {
         &self.objects
     }
 
@@ -482,8 +484,13 @@ impl Model {
 
     fn add_object(&mut self, object: Object) -> ObjectId {
         let id = ObjectId(self.objects.len() as u32);
-        self.objects.push(object);
+        self.objects.push(Arc::new(object));
         id
+    }
+
+    /// The object with id `id`, to change (copied first if a patched model shares it).
+    fn object_mut(&mut self, id: ObjectId) -> &mut Object {
+        Arc::make_mut(&mut self.objects[id.0 as usize])
     }
 
     fn add_frame(&mut self, object: ObjectId, parent: Option<FrameId>) -> FrameId {
@@ -498,7 +505,7 @@ impl Model {
         let id = self.add_object(object);
         // The first child of a name keeps the slot; `child` finds a later one by its scan.
         self.children.entry((parent, hash)).or_insert(id);
-        self.objects[parent.0 as usize].children.push(id);
+        self.object_mut(parent).children.push(id);
         id
     }
 }
@@ -671,19 +678,18 @@ impl<'t> Builder<'_, 't> {
             // A member the model assigned before this line declares it (forward re-open), or a
             // `#var` default redeclared: the declaration takes the object over.
             if previous.kind == ObjectKind::Member || previous.var || var {
-                let previous_values =
-                    std::mem::take(&mut self.model.objects[existing.0 as usize].values);
+                let previous_values = std::mem::take(&mut self.model.object_mut(existing).values);
                 let previous_children =
-                    std::mem::take(&mut self.model.objects[existing.0 as usize].children);
+                    std::mem::take(&mut self.model.object_mut(existing).children);
                 let previous_reopened =
-                    std::mem::take(&mut self.model.objects[existing.0 as usize].reopened);
+                    std::mem::take(&mut self.model.object_mut(existing).reopened);
                 let previous_reopen_frames =
-                    std::mem::take(&mut self.model.objects[existing.0 as usize].reopen_frames);
+                    std::mem::take(&mut self.model.object_mut(existing).reopen_frames);
                 object.values = previous_values;
                 object.children = previous_children;
                 object.reopened = previous_reopened;
                 object.reopen_frames = previous_reopen_frames;
-                self.model.objects[existing.0 as usize] = Object {
+                *self.model.object_mut(existing) = Object {
                     parent: Some(scope),
                     ..object
                 };
@@ -720,11 +726,11 @@ impl<'t> Builder<'_, 't> {
             .unwrap_or_else(|| urange(node));
         match value.kind() {
             "body" => {
-                self.model.objects[id.0 as usize].has_body = true;
+                self.model.object_mut(id).has_body = true;
                 let body_frame = self.model.add_frame(id, Some(frame));
                 self.walk_statements(value, body_frame);
             }
-            "default_value" => self.model.objects[id.0 as usize].values.push(ValueSite {
+            "default_value" => self.model.object_mut(id).values.push(ValueSite {
                 expr: Expr {
                     kind: ExprKind::Invalid,
                     range: urange(value),
@@ -739,7 +745,7 @@ impl<'t> Builder<'_, 't> {
             }),
             _ => {
                 let expr = self.value_expr(value);
-                self.model.objects[id.0 as usize].values.push(ValueSite {
+                self.model.object_mut(id).values.push(ValueSite {
                     expr,
                     frame,
                     optional,
@@ -1022,7 +1028,7 @@ impl<'t> Builder<'_, 't> {
                 body,
             } => match self.target(frame, dots, &segments, true) {
                 Ok((object, body_frame)) => {
-                    let entry = &mut self.model.objects[object.0 as usize];
+                    let entry = self.model.object_mut(object);
                     entry.reopened.push(lhs);
                     entry.reopen_frames.push(frame);
                     self.walk_statements(body, body_frame);
@@ -1097,7 +1103,7 @@ impl<'t> Builder<'_, 't> {
                         });
                     }
                 };
-                self.model.objects[member.0 as usize].values.push(site);
+                self.model.object_mut(member).values.push(site);
                 None
             }
         }

@@ -8,6 +8,7 @@
 //! edit is such an edit; this module does the patching.
 
 use std::ops::Range;
+use std::sync::Arc;
 
 use super::{Expr, ExprKind, Finding, Model, Object, ObjectId, ObjectKind, Segment};
 use crate::edit::TextEdit;
@@ -55,8 +56,9 @@ impl Model {
         }
         let mut changed = Vec::with_capacity(sites.len());
         for (index, site_index, expr) in sites {
-            model.objects[index].values[site_index].expr = expr;
-            changed.push(ObjectId(index as u32));
+            let id = ObjectId(index as u32);
+            model.object_mut(id).values[site_index].expr = expr;
+            changed.push(id);
         }
         Some((model, changed))
     }
@@ -64,7 +66,9 @@ impl Model {
     /// Moves every unit range by `edit`.
     pub fn shift(&mut self, edit: &TextEdit) {
         for object in &mut self.objects {
-            shift_object(object, edit);
+            if reaches(object, edit.start) {
+                shift_object(Arc::make_mut(object), edit);
+            }
         }
         self.shift_findings(edit);
     }
@@ -90,19 +94,39 @@ impl Model {
     }
 }
 
-/// Copies of `objects` with their ranges moved by `edits`, in one pass. (Copying on two threads
-/// was measured: no faster on two cores shared with other work, so it is not done.)
-fn shifted_objects(objects: &[Object], edits: &[TextEdit]) -> Vec<Object> {
+/// `objects` with their ranges moved by `edits`: an object the edits do not reach (every range
+/// of it ends before the first edit) is shared, not copied; so a re-analysis copies about the
+/// objects after the edit only.
+fn shifted_objects(objects: &[Arc<Object>], edits: &[TextEdit]) -> Vec<Arc<Object>> {
+    let Some(first) = edits.iter().map(|edit| edit.start).min() else {
+        return objects.to_vec();
+    };
     objects
         .iter()
         .map(|object| {
-            let mut object = object.clone();
+            if !reaches(object, first) {
+                return Arc::clone(object);
+            }
+            let mut object = Object::clone(object);
             for edit in edits {
                 shift_object(&mut object, edit);
             }
-            object
+            Arc::new(object)
         })
         .collect()
+}
+
+/// Whether a range of `object` ends at or after `offset` (an edit there may move it). The
+/// ranges of a value lie inside its statement.
+fn reaches(object: &Object, offset: usize) -> bool {
+    let at_or_after = |range: &Range<u32>| range.end as usize >= offset;
+    object.name_range.as_ref().is_some_and(at_or_after)
+        || object.statement.as_ref().is_some_and(at_or_after)
+        || object.reopened.iter().any(at_or_after)
+        || object
+            .values
+            .iter()
+            .any(|site| at_or_after(&site.statement) || at_or_after(&site.target))
 }
 
 fn shift_object(object: &mut Object, edit: &TextEdit) {
