@@ -5,6 +5,10 @@
 //! out by `../shared/tools/corpus` (it holds `AnyBody+ammr`). Without it the benchmark says so
 //! and measures nothing. Run with `ANYSCRIPT_CORPUS=... cargo bench -p engine --bench load`.
 
+// The binaries (`anyscript-lsp`, `lsp-check`) allocate with mimalloc; so does this benchmark.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::hint::black_box;
 use std::sync::Arc;
 use std::time::Duration;

@@ -2,6 +2,11 @@
 
 use std::time::Duration;
 
+// A re-analysis copies and frees tens of thousands of small objects per keystroke: mimalloc
+// does that faster than the system allocator and gives freed memory back.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let runtime = match tokio::runtime::Builder::new_multi_thread()
         .enable_all()

@@ -5,6 +5,11 @@ use std::process::ExitCode;
 
 use clap::Parser as _;
 
+// Loading a model allocates many small objects; mimalloc is faster at it than the system
+// allocator.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let args = anyscript_lsp::check::Args::parse();
     let status = anyscript_lsp::check::run(&args);
