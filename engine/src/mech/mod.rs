@@ -292,6 +292,7 @@ pub fn run(
         evaluator: Evaluator::new(model, catalog),
         result: &mut result,
         angles: vec![None; system.constraints.len()],
+        warm: None,
     };
     runner.run(&info, cancel, progress);
     result.model_information = Some(info);
@@ -309,6 +310,8 @@ struct Runner<'a, 'r> {
     result: &'r mut RunResult,
     /// The joints' and drivers' positions of the previous step, per constraint.
     angles: Vec<Option<Vec<f64>>>,
+    /// The previous step's recruitment multipliers, the start of the next step's.
+    warm: Option<DVector<f64>>,
 }
 
 fn vector_json(v: &Vector3<f64>) -> Json {
@@ -639,6 +642,7 @@ impl Runner<'_, '_> {
                 &equations.rhs,
                 settings.criterion,
                 settings.upper_bound,
+                self.warm.as_ref(),
             );
             if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
                 // Too weak: AnyBody warns and recruits by min/max without bounds for the step
@@ -649,6 +653,7 @@ impl Runner<'_, '_> {
                     &equations.rhs,
                     system::Criterion::MinMax,
                     false,
+                    None,
                 );
                 if unbounded.is_ok() {
                     self.message(
@@ -662,7 +667,10 @@ impl Runner<'_, '_> {
                 solved = unbounded;
             }
             match solved {
-                Ok(recruited) => (recruited.reactions, recruited.activities),
+                Ok(recruited) => {
+                    self.warm = recruited.multipliers;
+                    (recruited.reactions, recruited.activities)
+                }
                 Err(recruit::RecruitError::Infeasible) => {
                     self.error(
                         Some("OBJ.MCH.MUS4"),

@@ -1,20 +1,26 @@
 //! Muscle recruitment (semantics §5): the equilibrium `R λ + M a = r` with free reactions `λ`
 //! and activities `a ≥ 0` (at most 1 with `UpperBoundOnOff`), where `M`'s columns are each
-//! muscle's generalized force at full strength, so the muscle force is `a · strength`. The
-//! criterion is minimised with clarabel's interior-point method:
-//! * `MR_Polynomial` (power `p`, default 3) and `MR_Quadratic` (p = 2): minimise `Σ τᵢ` with
-//!   `(τᵢ, 1, aᵢ)` in the power cone of exponent `1/p`, i.e. `τᵢ ≥ aᵢᵖ` — exact, no
-//!   approximation of the criterion;
-//! * `MR_Linear`: minimise `Σ aᵢ` (a linear program);
+//! muscle's generalized force at full strength, so the muscle force is `a · strength`.
+//!
+//! The reactions are eliminated first: a rank-revealing QR of `R` gives a basis `N` of the
+//! loads no reaction can carry (`Nᵀ R = 0`), and the activities solve the reduced problem
+//! `min G(a)` with `Nᵀ M a = Nᵀ r` (as many rows as degrees of freedom the reactions leave to
+//! the muscles, 2 for the tutorial arm). The reactions then follow from `R λ = r − M a`. The
+//! reduced problem has the same feasible activities and the same optimum.
+//!
+//! The criteria:
+//! * `MR_Polynomial` (power `p`, default 3) and `MR_Quadratic` (p = 2): the problem is
+//!   separable, so its dual `D(μ) = Σᵢ min_{0≤aᵢ≤1} (aᵢᵖ + aᵢ·Aᵢᵀμ) − bᵀμ` has one unknown per
+//!   reduced equation, and each activity is a closed form of `μ`. A damped Newton method on
+//!   `D` (concave) finds `μ`; the activities it gives satisfy every optimality condition by
+//!   construction, so a vanishing residual `A a − b` certifies the exact optimum. Started
+//!   from the previous step's multipliers it takes a few iterations. The first step, and any
+//!   step where Newton stalls (an infeasible problem has an unbounded dual), is solved by
+//!   clarabel with `(τᵢ, 1, aᵢ)` in the power cone of exponent `1/p` (`τᵢ ≥ aᵢᵖ`, no
+//!   approximation), then polished by the same Newton method;
+//! * `MR_Linear`: minimise `Σ aᵢ` (a linear program, clarabel);
 //! * `MR_MinMaxStrict`: minimise `β` with `aᵢ ≤ β` (**U** in the reference: how AnyBody
 //!   settles the sub-maximal muscles; the interior point returns the central solution).
-//!
-//! The interior point stops at relative gaps of 1e-10, which leaves activities accurate only
-//! to about 1e-6 (the objective is flat at the optimum). For the polynomial criteria the
-//! solution is then polished: with the muscles at 0 or at their bound held there, the
-//! optimality (KKT) conditions of the rest are solved by Newton's method, and the result is
-//! kept only if it is feasible and every held muscle's multiplier has the right sign, i.e. it
-//! is the exact optimum of the same problem; otherwise the interior-point solution stands.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -38,9 +44,333 @@ pub(crate) struct Recruited {
     pub reactions: DVector<f64>,
     /// Activities.
     pub activities: DVector<f64>,
+    /// The multipliers of the equilibrium equations (one per equation, in the full space),
+    /// for the next step's start; `None` when the solution is not the polynomial optimum.
+    pub multipliers: Option<DVector<f64>>,
 }
 
-/// Builds the columns of `x` in `[from, from + block.ncols())` of a triplet list.
+/// `R = Q [T; 0] Pᵀ` by Householder reflections with column pivoting on the remaining norms
+/// (Businger–Golub), stopped at the numerical rank.
+pub(crate) struct Elimination {
+    rows: usize,
+    /// Householder vectors (`v_k` in rows `k..`) and the triangle `T` above the diagonal.
+    factor: DMatrix<f64>,
+    betas: Vec<f64>,
+    /// The diagonal of `T`.
+    diag: Vec<f64>,
+    /// Column `k` of the factor is column `perm[k]` of `R`.
+    perm: Vec<usize>,
+    /// The numerical rank.
+    pub rank: usize,
+}
+
+impl Elimination {
+    /// Factors `r`. Columns whose remaining norm is below `1e-10` of the largest original
+    /// column are dependent (a statically indeterminate set of reactions).
+    pub(crate) fn new(r: &DMatrix<f64>) -> Elimination {
+        let (m, n) = r.shape();
+        let mut a = r.clone();
+        let mut perm: Vec<usize> = (0..n).collect();
+        let largest = (0..n).map(|j| a.column(j).norm()).fold(0.0, f64::max);
+        let tolerance = 1e-10 * largest.max(f64::MIN_POSITIVE);
+        let mut betas = Vec::new();
+        let mut diag = Vec::new();
+        let mut rank = 0;
+        let data = a.as_mut_slice();
+        let mut v = vec![0.0; m];
+        for k in 0..m.min(n) {
+            // Pivot: the column with the largest remaining norm (recomputed: cheap enough
+            // for these sizes, and free of the downdating round-off).
+            let remaining = |data: &[f64], j: usize| -> f64 {
+                data[j * m + k..(j + 1) * m]
+                    .iter()
+                    .map(|x| x * x)
+                    .sum::<f64>()
+                    .sqrt()
+            };
+            let (j, best) = (k..n)
+                .map(|j| (j, remaining(data, j)))
+                .fold((k, -1.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+            if best <= tolerance {
+                break;
+            }
+            if j != k {
+                for i in 0..m {
+                    data.swap(k * m + i, j * m + i);
+                }
+                perm.swap(k, j);
+            }
+            // Householder vector of column k below the diagonal.
+            let alpha = if data[k * m + k] >= 0.0 { -best } else { best };
+            let v = &mut v[..m - k];
+            v.copy_from_slice(&data[k * m + k..(k + 1) * m]);
+            v[0] -= alpha;
+            let vnorm2: f64 = v.iter().map(|x| x * x).sum();
+            let beta = if vnorm2 > 0.0 { 2.0 / vnorm2 } else { 0.0 };
+            for c in k + 1..n {
+                let col = &mut data[c * m + k..(c + 1) * m];
+                let s = beta * col.iter().zip(v.iter()).map(|(p, q)| p * q).sum::<f64>();
+                for (p, q) in col.iter_mut().zip(v.iter()) {
+                    *p -= s * q;
+                }
+            }
+            data[k * m + k..(k + 1) * m].copy_from_slice(v);
+            betas.push(beta);
+            diag.push(alpha);
+            rank = k + 1;
+        }
+        Elimination {
+            rows: m,
+            factor: a,
+            betas,
+            diag,
+            perm,
+            rank,
+        }
+    }
+
+    /// `x ← Qᵀ x`.
+    fn apply_qt(&self, x: &mut DVector<f64>) {
+        for k in 0..self.betas.len() {
+            self.reflect(k, x);
+        }
+    }
+
+    /// `x ← (I − β v vᵀ) x` with the `k`-th reflection.
+    fn reflect(&self, k: usize, x: &mut DVector<f64>) {
+        let m = self.rows;
+        let v = &self.factor.as_slice()[k * m + k..(k + 1) * m];
+        let part = &mut x.as_mut_slice()[k..];
+        let s: f64 = self.betas[k] * v.iter().zip(part.iter()).map(|(p, q)| p * q).sum::<f64>();
+        for (p, q) in part.iter_mut().zip(v) {
+            *p -= s * q;
+        }
+    }
+
+    /// `x ← Q x`.
+    fn apply_q(&self, x: &mut DVector<f64>) {
+        for k in (0..self.betas.len()).rev() {
+            self.reflect(k, x);
+        }
+    }
+
+    /// An orthonormal basis (columns) of the loads the reactions cannot carry.
+    pub(crate) fn null_basis(&self) -> DMatrix<f64> {
+        let m = self.rows;
+        let k = m - self.rank;
+        let mut basis = DMatrix::zeros(m, k);
+        let mut e = DVector::zeros(m);
+        for j in 0..k {
+            e.fill(0.0);
+            e[self.rank + j] = 1.0;
+            self.apply_q(&mut e);
+            basis.set_column(j, &e);
+        }
+        basis
+    }
+
+    /// Reactions `λ` with `R λ = y` (y in the range of `R`): the basic solution, dependent
+    /// reactions at zero. Choice (**I**, the reference is silent on statically indeterminate
+    /// reactions): only used when the reactions are independent; see [`reactions_for`].
+    fn basic_solution(&self, y: &DVector<f64>) -> DVector<f64> {
+        let n = self.perm.len();
+        let mut z = y.clone();
+        self.apply_qt(&mut z);
+        let mut x = vec![0.0; self.rank];
+        for k in (0..self.rank).rev() {
+            let mut s = z[k];
+            for (c, &xc) in x.iter().enumerate().skip(k + 1) {
+                s -= self.factor[(k, c)] * xc;
+            }
+            x[k] = s / self.diag[k];
+        }
+        let mut out = DVector::zeros(n);
+        for (k, &value) in x.iter().enumerate() {
+            out[self.perm[k]] = value;
+        }
+        out
+    }
+}
+
+/// The reactions balancing `y`: the exact solution when the reactions are independent, the
+/// least-squares solution of least norm otherwise (**I**: AnyBody's choice for statically
+/// indeterminate reactions is not documented).
+pub(crate) fn reactions_for(
+    elimination: &Elimination,
+    reactions: &DMatrix<f64>,
+    y: &DVector<f64>,
+) -> DVector<f64> {
+    if elimination.rank == reactions.ncols() {
+        return elimination.basic_solution(y);
+    }
+    super::dynamics::solve_reactions(reactions, y).0
+}
+
+/// Solves the recruitment of one time step; `warm` is the previous step's
+/// [`Recruited::multipliers`].
+pub(crate) fn recruit(
+    reactions: &DMatrix<f64>,
+    muscles: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    criterion: Criterion,
+    upper_bound: bool,
+    warm: Option<&DVector<f64>>,
+) -> Result<Recruited, RecruitError> {
+    let elimination = Elimination::new(reactions);
+    let basis = elimination.null_basis();
+    let a = basis.tr_mul(muscles);
+    let b = basis.tr_mul(rhs);
+    let nm = muscles.ncols();
+    let criterion = match criterion {
+        Criterion::Polynomial { power } if power <= 1.0 => Criterion::Linear,
+        other => other,
+    };
+    let bound = upper_bound.then_some(1.0);
+    let mut multipliers = None;
+    let activities = if a.nrows() == 0 {
+        // The reactions carry every load: no muscle needs to act.
+        DVector::zeros(nm)
+    } else if let Criterion::Polynomial { power } = criterion {
+        let start = warm.map(|mu| basis.tr_mul(mu));
+        let newton = start.and_then(|mu| dual_newton(&a, &b, power, bound, mu));
+        let (activities, mu) = match newton {
+            Some(solved) => solved,
+            None => {
+                let first = interior_point(&a, &b, criterion, upper_bound)?;
+                let mu = estimate_multipliers(&a, &first, power, bound);
+                dual_newton(&a, &b, power, bound, mu).unwrap_or((first, DVector::zeros(0)))
+            }
+        };
+        if mu.len() == a.nrows() {
+            multipliers = Some(&basis * mu);
+        }
+        activities
+    } else {
+        interior_point(&a, &b, criterion, upper_bound)?
+    };
+    let y = rhs - muscles * &activities;
+    Ok(Recruited {
+        reactions: reactions_for(&elimination, reactions, &y),
+        activities,
+        multipliers,
+    })
+}
+
+/// Activity of one muscle minimising `aᵖ + c·a` on `[0, bound]`, and `|da/dc|`.
+fn activity(c: f64, power: f64, bound: Option<f64>) -> (f64, f64) {
+    let s = -c;
+    if s <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let a = (s / power).powf(1.0 / (power - 1.0));
+    match bound {
+        Some(bound) if a >= bound => (bound, 0.0),
+        _ => (a, a / ((power - 1.0) * s)),
+    }
+}
+
+/// The dual function and the activities at `mu`.
+fn dual(
+    a_mat: &DMatrix<f64>,
+    b: &DVector<f64>,
+    power: f64,
+    bound: Option<f64>,
+    mu: &DVector<f64>,
+) -> (f64, DVector<f64>, DVector<f64>) {
+    let c = a_mat.tr_mul(mu);
+    let mut activities = DVector::zeros(c.len());
+    let mut weights = DVector::zeros(c.len());
+    let mut value = -b.dot(mu);
+    for (i, &ci) in c.iter().enumerate() {
+        let (x, w) = activity(ci, power, bound);
+        activities[i] = x;
+        weights[i] = w;
+        value += x.powf(power) + ci * x;
+    }
+    (value, activities, weights)
+}
+
+/// Damped Newton on the dual of the polynomial criterion (see the module comment), from
+/// `mu`; the activities and multipliers when the residual vanishes.
+fn dual_newton(
+    a_mat: &DMatrix<f64>,
+    b: &DVector<f64>,
+    power: f64,
+    bound: Option<f64>,
+    mut mu: DVector<f64>,
+) -> Option<(DVector<f64>, DVector<f64>)> {
+    let k = a_mat.nrows();
+    let scale = b.amax().max(a_mat.amax()).max(f64::MIN_POSITIVE);
+    let tolerance = 1e-12 * scale;
+    let (mut value, mut activities, mut weights) = dual(a_mat, b, power, bound, &mu);
+    for _ in 0..60 {
+        let gradient = a_mat * &activities - b;
+        if gradient.amax() <= tolerance {
+            return Some((activities, mu));
+        }
+        // Hessian of −D: A W Aᵀ, regularised where no free muscle spans a direction.
+        let mut weighted = a_mat.clone();
+        for (j, &w) in weights.iter().enumerate() {
+            weighted.column_mut(j).scale_mut(w);
+        }
+        let mut hessian = &weighted * a_mat.transpose();
+        let ridge = 1e-12 * (hessian.trace() / k as f64).max(1e-300) + 1e-300;
+        for i in 0..k {
+            hessian[(i, i)] += ridge;
+        }
+        let step = match hessian.clone().cholesky() {
+            Some(cholesky) => cholesky.solve(&gradient),
+            None => hessian.lu().solve(&gradient)?,
+        };
+        let slope = gradient.dot(&step);
+        let mut t = 1.0;
+        loop {
+            let trial = &mu + &step * t;
+            let (next, next_activities, next_weights) = dual(a_mat, b, power, bound, &trial);
+            if next >= value + 1e-4 * t * slope || (next - value).abs() <= 1e-15 * value.abs() {
+                mu = trial;
+                value = next;
+                activities = next_activities;
+                weights = next_weights;
+                break;
+            }
+            t *= 0.5;
+            if t < 1e-12 {
+                return None;
+            }
+        }
+    }
+    None
+}
+
+/// Multipliers that make the free muscles of `activities` stationary, in the least-squares
+/// sense (`Aᵢᵀ μ = −p aᵢᵖ⁻¹`).
+fn estimate_multipliers(
+    a_mat: &DMatrix<f64>,
+    activities: &DVector<f64>,
+    power: f64,
+    bound: Option<f64>,
+) -> DVector<f64> {
+    let k = a_mat.nrows();
+    let free: Vec<usize> = (0..activities.len())
+        .filter(|&i| activities[i] > 1e-6 && bound.is_none_or(|b| activities[i] < b - 1e-6))
+        .collect();
+    if free.is_empty() {
+        return DVector::zeros(k);
+    }
+    let mut system = DMatrix::zeros(free.len(), k);
+    let mut target = DVector::zeros(free.len());
+    for (row, &i) in free.iter().enumerate() {
+        system.row_mut(row).copy_from(&a_mat.column(i).transpose());
+        target[row] = -power * activities[i].powf(power - 1.0);
+    }
+    let svd = system.svd(true, true);
+    let largest = svd.singular_values.max();
+    svd.solve(&target, 1e-12 * largest)
+        .unwrap_or_else(|_| DVector::zeros(k))
+}
+
+/// Builds the columns of `block` into a triplet list at `(row0, col0)`.
 fn push_block(
     triplets: &mut (Vec<usize>, Vec<usize>, Vec<f64>),
     row0: usize,
@@ -59,30 +389,27 @@ fn push_block(
     }
 }
 
-/// Solves the recruitment of one time step.
-pub(crate) fn recruit(
-    reactions: &DMatrix<f64>,
+/// The reduced problem `A a = b` by clarabel's interior point.
+fn interior_point(
     muscles: &DMatrix<f64>,
     rhs: &DVector<f64>,
     criterion: Criterion,
     upper_bound: bool,
-) -> Result<Recruited, RecruitError> {
+) -> Result<DVector<f64>, RecruitError> {
     let neq = rhs.len();
-    let nr = reactions.ncols();
     let nm = muscles.ncols();
-    // Variables: reactions, activities, then τ (polynomial) or β (min/max).
+    // Variables: activities, then τ (polynomial) or β (min/max).
     let extra = match criterion {
         Criterion::Polynomial { .. } => nm,
         Criterion::Linear => 0,
         Criterion::MinMax => 1,
     };
-    let n = nr + nm + extra;
+    let n = nm + extra;
     let mut t = (Vec::new(), Vec::new(), Vec::new());
     let mut b = Vec::new();
     let mut cones = Vec::new();
     // Equilibrium.
-    push_block(&mut t, 0, 0, reactions);
-    push_block(&mut t, 0, nr, muscles);
+    push_block(&mut t, 0, 0, muscles);
     b.extend(rhs.iter().copied());
     cones.push(SupportedConeT::ZeroConeT(neq));
     let mut row = neq;
@@ -90,7 +417,7 @@ pub(crate) fn recruit(
     let mut nonnegative = 0;
     for i in 0..nm {
         t.0.push(row);
-        t.1.push(nr + i);
+        t.1.push(i);
         t.2.push(-1.0);
         b.push(0.0);
         row += 1;
@@ -99,7 +426,7 @@ pub(crate) fn recruit(
     if upper_bound {
         for i in 0..nm {
             t.0.push(row);
-            t.1.push(nr + i);
+            t.1.push(i);
             t.2.push(1.0);
             b.push(1.0);
             row += 1;
@@ -109,7 +436,7 @@ pub(crate) fn recruit(
     if criterion == Criterion::MinMax {
         for i in 0..nm {
             t.0.extend([row, row]);
-            t.1.extend([nr + i, nr + nm]);
+            t.1.extend([i, nm]);
             t.2.extend([1.0, -1.0]);
             b.push(0.0);
             row += 1;
@@ -121,12 +448,12 @@ pub(crate) fn recruit(
     if let Criterion::Polynomial { power } = criterion {
         for i in 0..nm {
             t.0.push(row);
-            t.1.push(nr + nm + i);
+            t.1.push(nm + i);
             t.2.push(-1.0);
             b.push(0.0);
             b.push(1.0);
             t.0.push(row + 2);
-            t.1.push(nr + i);
+            t.1.push(i);
             t.2.push(-1.0);
             b.push(0.0);
             row += 3;
@@ -135,9 +462,9 @@ pub(crate) fn recruit(
     }
     let mut q = vec![0.0; n];
     match criterion {
-        Criterion::Polynomial { .. } => q[nr + nm..].iter_mut().for_each(|c| *c = 1.0),
-        Criterion::Linear => q[nr..nr + nm].iter_mut().for_each(|c| *c = 1.0),
-        Criterion::MinMax => q[nr + nm] = 1.0,
+        Criterion::Polynomial { .. } => q[nm..].iter_mut().for_each(|c| *c = 1.0),
+        Criterion::Linear => q[..nm].iter_mut().for_each(|c| *c = 1.0),
+        Criterion::MinMax => q[nm] = 1.0,
     }
     let a = CscMatrix::new_from_triplets(row, n, t.0, t.1, t.2);
     let p = CscMatrix::zeros((n, n));
@@ -154,137 +481,15 @@ pub(crate) fn recruit(
     solver.solve();
     let solution = &solver.solution;
     match solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            let mut recruited = Recruited {
-                reactions: DVector::from_column_slice(&solution.x[..nr]),
-                activities: DVector::from_iterator(
-                    nm,
-                    solution.x[nr..nr + nm].iter().map(|&a| a.max(0.0)),
-                ),
-            };
-            if let Criterion::Polynomial { power } = criterion
-                && power > 1.0
-                && let Some(polished) =
-                    polish(reactions, muscles, rhs, power, upper_bound, &recruited)
-            {
-                recruited = polished;
-            }
-            Ok(recruited)
-        }
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(DVector::from_iterator(
+            nm,
+            solution.x[..nm].iter().map(|&a| a.max(0.0)),
+        )),
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             Err(RecruitError::Infeasible)
         }
         status => Err(RecruitError::Failed(format!("{status:?}"))),
     }
-}
-
-/// Activities closer than this to 0 or to the bound are held there by [`polish`].
-const ACTIVE: f64 = 1e-6;
-
-/// The exact optimum of the polynomial criterion near `start` (see the module comment), or
-/// `None` when the conditions do not hold.
-fn polish(
-    reactions: &DMatrix<f64>,
-    muscles: &DMatrix<f64>,
-    rhs: &DVector<f64>,
-    power: f64,
-    upper_bound: bool,
-    start: &Recruited,
-) -> Option<Recruited> {
-    let (neq, nr, nm) = (rhs.len(), reactions.ncols(), muscles.ncols());
-    let at_bound = |a: f64| upper_bound && a > 1.0 - ACTIVE;
-    let free: Vec<usize> = (0..nm)
-        .filter(|&i| start.activities[i] > ACTIVE && !at_bound(start.activities[i]))
-        .collect();
-    // What the free muscles and the reactions must balance.
-    let mut target = rhs.clone();
-    for i in 0..nm {
-        if at_bound(start.activities[i]) {
-            target -= muscles.column(i);
-        }
-    }
-    let nf = free.len();
-    let size = nf + nr + neq;
-    let mut a: DVector<f64> = DVector::from_iterator(nf, free.iter().map(|&i| start.activities[i]));
-    let mut lambda = start.reactions.clone();
-    // Multipliers from the stationarity conditions at the start, in the least-squares sense.
-    let mut stationarity = DMatrix::zeros(nf + nr, neq);
-    for (k, &i) in free.iter().enumerate() {
-        stationarity
-            .row_mut(k)
-            .copy_from(&muscles.column(i).transpose());
-    }
-    for j in 0..nr {
-        stationarity
-            .row_mut(nf + j)
-            .copy_from(&reactions.column(j).transpose());
-    }
-    let mut gradient = DVector::zeros(nf + nr);
-    for k in 0..nf {
-        gradient[k] = -power * a[k].powf(power - 1.0);
-    }
-    let svd = stationarity.clone().svd(true, true);
-    let mut mu = svd
-        .solve(&gradient, 1e-12 * svd.singular_values.max())
-        .ok()?;
-    for _ in 0..20 {
-        let mut kkt = DMatrix::zeros(size, size);
-        let mut residual = DVector::zeros(size);
-        for (k, &i) in free.iter().enumerate() {
-            kkt[(k, k)] = power * (power - 1.0) * a[k].powf(power - 2.0);
-            residual[k] = power * a[k].powf(power - 1.0) + muscles.column(i).dot(&mu);
-        }
-        for j in 0..nr {
-            residual[nf + j] = reactions.column(j).dot(&mu);
-        }
-        let mut balance = reactions * &lambda - &target;
-        for (k, &i) in free.iter().enumerate() {
-            balance += muscles.column(i) * a[k];
-        }
-        residual.rows_mut(nf + nr, neq).copy_from(&balance);
-        kkt.view_mut((0, nf + nr), (nf + nr, neq))
-            .copy_from(&stationarity);
-        kkt.view_mut((nf + nr, 0), (neq, nf + nr))
-            .copy_from(&stationarity.transpose());
-        if residual.amax() < 1e-15 * (1.0 + rhs.amax()) {
-            break;
-        }
-        let step = kkt.lu().solve(&(-residual))?;
-        a += step.rows(0, nf);
-        lambda += step.rows(nf, nr);
-        mu += step.rows(nf + nr, neq);
-    }
-    // Feasible, and the held muscles' multipliers have the right signs.
-    let bound = if upper_bound { 1.0 } else { f64::INFINITY };
-    if a.iter().any(|&x| !(x > 0.0 && x <= bound)) {
-        return None;
-    }
-    let mut balance = reactions * &lambda - &target;
-    for (k, &i) in free.iter().enumerate() {
-        balance += muscles.column(i) * a[k];
-    }
-    if balance.amax() > 1e-9 * (1.0 + rhs.amax()) {
-        return None;
-    }
-    let scale = power;
-    let mut activities = DVector::zeros(nm);
-    for i in 0..nm {
-        let push = muscles.column(i).dot(&mu);
-        if let Some(k) = free.iter().position(|&f| f == i) {
-            activities[i] = a[k];
-        } else if at_bound(start.activities[i]) {
-            if power + push > 1e-9 * scale {
-                return None;
-            }
-            activities[i] = 1.0;
-        } else if push < -1e-9 * scale {
-            return None;
-        }
-    }
-    Some(Recruited {
-        reactions: lambda,
-        activities,
-    })
 }
 
 #[cfg(test)]
@@ -305,6 +510,7 @@ mod tests {
             &rhs,
             Criterion::Polynomial { power: 3.0 },
             true,
+            None,
         )
         .expect("solved");
         let ratio = 2.0_f64.sqrt();
@@ -326,6 +532,7 @@ mod tests {
             &rhs,
             Criterion::Polynomial { power: 3.0 },
             true,
+            None,
         )
         .expect("solved");
         let ratio = 2.0_f64.sqrt();
@@ -341,9 +548,56 @@ mod tests {
         let reactions = DMatrix::zeros(1, 0);
         let muscles = DMatrix::from_row_slice(1, 1, &[1.0]);
         let rhs = DVector::from_vec(vec![2.0]);
-        let bounded = recruit(&reactions, &muscles, &rhs, Criterion::Linear, true);
+        let bounded = recruit(&reactions, &muscles, &rhs, Criterion::Linear, true, None);
         assert_eq!(bounded.err(), Some(RecruitError::Infeasible));
-        let free = recruit(&reactions, &muscles, &rhs, Criterion::MinMax, false).expect("solved");
+        let free =
+            recruit(&reactions, &muscles, &rhs, Criterion::MinMax, false, None).expect("solved");
         assert!((free.activities[0] - 2.0).abs() < 1e-8);
+    }
+
+    /// Started from the multipliers of a neighbouring problem, the dual Newton method lands
+    /// on the same optimum as a cold solve.
+    #[test]
+    fn a_warm_start_gives_the_cold_optimum() {
+        let reactions = DMatrix::from_row_slice(3, 1, &[1.0, 0.0, 0.5]);
+        let muscles = DMatrix::from_row_slice(
+            3,
+            4,
+            &[1.0, 1.0, 0.0, 0.3, 2.0, 1.0, -1.0, 0.5, 0.0, 1.0, 1.0, -0.2],
+        );
+        let rhs = DVector::from_vec(vec![0.5, 1.0, 0.4]);
+        let criterion = Criterion::Polynomial { power: 3.0 };
+        let cold = recruit(&reactions, &muscles, &rhs, criterion, true, None).expect("solved");
+        let nearby = DVector::from_vec(vec![0.55, 1.05, 0.38]);
+        let other = recruit(&reactions, &muscles, &nearby, criterion, true, None).expect("solved");
+        let warm = recruit(
+            &reactions,
+            &muscles,
+            &rhs,
+            criterion,
+            true,
+            other.multipliers.as_ref(),
+        )
+        .expect("solved");
+        assert!(cold.multipliers.is_some());
+        for i in 0..4 {
+            assert!((cold.activities[i] - warm.activities[i]).abs() < 1e-12);
+        }
+        let balance = &reactions * &warm.reactions + &muscles * &warm.activities - &rhs;
+        assert!(balance.amax() < 1e-12, "{balance}");
+    }
+
+    /// Dependent reactions (two equal columns) are found, and the loads they leave to the
+    /// muscles are the complement of their common column.
+    #[test]
+    fn the_elimination_reveals_the_rank() {
+        let reactions =
+            DMatrix::from_row_slice(3, 3, &[1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        let elimination = Elimination::new(&reactions);
+        assert_eq!(elimination.rank, 2);
+        let basis = elimination.null_basis();
+        assert_eq!(basis.ncols(), 1);
+        assert!((basis[(2, 0)].abs() - 1.0).abs() < 1e-15);
+        assert!((basis.transpose() * &reactions).amax() < 1e-15);
     }
 }

@@ -1,0 +1,76 @@
+//! Inverse dynamics with muscle recruitment, 100 time steps (`engine::mech::run`):
+//! * `arm2d`: the tutorial arm (`tests/fixtures/mech/arm2d.any`: 2 segments, 8 via-point
+//!   muscles, MR_Polynomial p = 3), target under 20 ms;
+//! * `chain30`: a generated planar chain of 30 segments on revolute joints, each joint driven,
+//!   with 300 via-point muscles (ten per joint, a third of them crossing two joints through a
+//!   via point), target under 3 s;
+//! * `growth`: the chain with 10, 20 and 30 segments (10 muscles per joint) at 25 steps, for
+//!   the growth with coordinates; the growth with steps is linear by construction (every step
+//!   is the same work).
+//!
+//! The model is analysed once, outside the measurement: the benchmark measures the run.
+//! `cargo bench -p engine --bench mech`.
+
+use std::hint::black_box;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use engine::analysis::{Analysis, AnalysisOptions, analyze};
+use engine::mech::{self, Operation, RunStatus};
+use engine::source::MemoryFiles;
+
+#[path = "common/chain.rs"]
+mod chain;
+use chain::chain;
+
+const ARM: &str = include_str!("../../tests/fixtures/mech/arm2d.any");
+
+fn analyse(text: &str) -> Analysis {
+    let mut files = MemoryFiles::new();
+    files.insert("/bench/model.any", text);
+    let analysis = analyze(&files, "/bench/model.any", &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    analysis
+}
+
+fn run(analysis: &Analysis, study: &str) -> usize {
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        analysis,
+        study,
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    result.steps
+}
+
+fn inverse_dynamics(c: &mut Criterion) {
+    let arm = analyse(&ARM.replace("nStep = 11;", "nStep = 100;"));
+    let mut group = c.benchmark_group("inverse_dynamics_100_steps");
+    group.bench_function("arm2d", |b| {
+        b.iter(|| black_box(run(&arm, "Main.ArmStudy")))
+    });
+    let chain30 = analyse(&chain(30, 10, 100));
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(20));
+    group.bench_function("chain30_300_muscles", |b| {
+        b.iter(|| black_box(run(&chain30, "Main.Study")))
+    });
+    group.finish();
+
+    let mut growth = c.benchmark_group("inverse_dynamics_25_steps_by_segments");
+    growth.sample_size(10);
+    for n in [10, 20, 30] {
+        let analysis = analyse(&chain(n, 10, 25));
+        growth.bench_with_input(BenchmarkId::from_parameter(n), &analysis, |b, analysis| {
+            b.iter(|| black_box(run(analysis, "Main.Study")))
+        });
+    }
+    growth.finish();
+}
+
+criterion_group!(benches, inverse_dynamics);
+criterion_main!(benches);
