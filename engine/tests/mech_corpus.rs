@@ -289,3 +289,183 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
         assert!(z.0.abs() < 1e-9 && z.1.abs() < 1e-9);
     }
 }
+
+/// Runs `text` as if it were the file at `path` (the tutorial file with a lesson's edit made in
+/// memory; nothing of it is stored).
+fn run_text(path: &Path, text: &str, study: &str, operation: Operation) -> RunResult {
+    let mut files = MemoryFiles::new();
+    files.insert(&path.to_string_lossy(), text);
+    let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
+    for message in &result.messages {
+        println!("  {}", message.rendered);
+    }
+    result
+}
+
+/// The step of `result` nearest to time `t`.
+fn step_at(result: &RunResult, t: f64) -> usize {
+    let times = result.numbers("t").expect("t");
+    (0..times.len())
+        .min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs()))
+        .unwrap_or(0)
+}
+
+/// The recruitment and muscle lessons (semantics §6 R-1, M-1, M-2, M-6, P-1) on the real files,
+/// with the lessons' own edits applied in memory where a lesson changes the file.
+#[test]
+fn recruitment_and_muscle_lessons_reproduce_the_reference() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let read = |path: &Path| engine::text::decode(&std::fs::read(path).expect("readable"));
+
+    // lesson 1 adds a second, weaker muscle M2 (origin 0.03 m above the hinge, F0 50);
+    // the default criterion shares the load, lesson 2's MR_Linear leaves M2 idle.
+    if let Some(path) = find(&root, "MuscleRecruitment/Downloads/Recruitment.any") {
+        println!("{}", path.display());
+        let text = read(&path);
+        let node = "      AnyRefNode M1 = {";
+        let muscle = "    AnyMuscleViaPoint M1 = {";
+        let two = text
+            .replacen(
+                node,
+                &format!("      AnyRefNode M2 = {{ sRel = {{0, 0.03, 0}}; }};\n{node}"),
+                1,
+            )
+            .replacen(
+                muscle,
+                &format!(
+                    "    AnyMuscleViaPoint M2 = {{ AnyMuscleModel Model = {{ F0 = 50; }}; AnyRefFrame &Ori = .GlobalRef.M2; AnyRefFrame &Ins = .Seg.M; }};\n{muscle}"
+                ),
+                1,
+            );
+        assert!(
+            two.contains("AnyMuscleViaPoint M2"),
+            "the lesson's edit applies"
+        );
+        let result = run_text(&path, &two, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let m1 = result.numbers("Main.MyModel.M1.Fm").expect("M1");
+        let m2 = result.numbers("Main.MyModel.M2.Fm").expect("M2");
+        for (t, first, second) in [(0.0, 38.14, 10.74), (0.5, 32.60, 8.90), (1.0, 27.26, 7.11)] {
+            let step = step_at(&result, t);
+            println!("  t = {t}: M1.Fm {:.3} M2.Fm {:.3}", m1[step], m2[step]);
+            near(m1[step], first, "M1.Fm, two muscles");
+            near(m2[step], second, "M2.Fm, two muscles");
+        }
+        let linear = two.replacen(
+            "    nStep = 1000;",
+            "    nStep = 1000;\n    InverseDynamics.Criterion = { Type = MR_Linear; };",
+            1,
+        );
+        let result = run_text(&path, &linear, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let m1 = result.numbers("Main.MyModel.M1.Fm").expect("M1");
+        let m2 = result.numbers("Main.MyModel.M2.Fm").expect("M2");
+        for (t, first) in [(0.0, 44.96), (0.5, 37.90), (1.0, 31.13)] {
+            let step = step_at(&result, t);
+            println!(
+                "  MR_Linear t = {t}: M1.Fm {:.3} M2.Fm {:.3}",
+                m1[step], m2[step]
+            );
+            near(m1[step], first, "M1.Fm, MR_Linear");
+            assert!(m2[step].abs() < 1e-6, "M2.Fm {}", m2[step]);
+        }
+    }
+
+    // M-2: the muscle's length.
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.1.any") {
+        let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+        let lmt = result.numbers("Main.MyModel.Muscle1.Lmt").expect("Lmt");
+        println!("  Muscle1.Lmt {:.4} -> {:.4}", lmt[0], lmt[lmt.len() - 1]);
+        near(lmt[0], 0.5174, "Muscle1.Lmt t=0");
+        near(lmt[lmt.len() - 1], 0.4502, "Muscle1.Lmt t=1");
+    }
+
+    // M-6: the arm without actuators, then with generic joint muscles acting the right way.
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.6.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.ArmStudy", Operation::InverseDynamics);
+        let messages: Vec<&str> = result
+            .messages
+            .iter()
+            .map(|m| m.rendered.as_str())
+            .collect();
+        assert_eq!(
+            messages,
+            [
+                "NOTICE(OBJ1): MuscleDemo.6.any(103): ArmStudy.InverseDynamics: No muscles or other recruited actuators in the model.",
+                "ERROR(OBJ1): MuscleDemo.6.any(103): ArmStudy.InverseDynamics: No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.",
+            ]
+        );
+    }
+    if let Some(path) = find(
+        &root,
+        "Muscle_modeling/Snippets/lesson6/snip.Muscles.main-3.any",
+    ) {
+        println!("{} with Type = NonNegative", path.display());
+        let text = read(&path).replace("//Type = NonPositive;", "Type = NonNegative;");
+        let result = run_text(&path, &text, "Main.ArmStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let shoulder = result
+            .numbers("Main.ArmModel.ShoulderTorque.Fm")
+            .expect("shoulder");
+        let elbow = result
+            .numbers("Main.ArmModel.ElbowTorque.Fm")
+            .expect("elbow");
+        for (t, s, e) in [
+            (0.0, 43.07, 49.93),
+            (0.5, 51.34, 47.86),
+            (1.0, 45.37, 31.68),
+        ] {
+            let step = step_at(&result, t);
+            println!(
+                "  t = {t}: ShoulderTorque.Fm {:.2} ElbowTorque.Fm {:.2}",
+                shoulder[step], elbow[step]
+            );
+            // The default 100 steps have no point at 0.5: the nearest is 0.4949.
+            let tolerance = if t == 0.5 { 0.01 } else { 0.005 };
+            assert!(
+                (shoulder[step] - s).abs() <= tolerance * s,
+                "shoulder {}",
+                shoulder[step]
+            );
+            assert!(
+                (elbow[step] - e).abs() <= tolerance * e,
+                "elbow {}",
+                elbow[step]
+            );
+        }
+    }
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.6.final.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.ArmStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (info.dof, info.constraints.joints, info.constraints.drivers),
+            (12, 10, 2)
+        );
+    }
+
+    // P-1: the kick's counts.
+    if let Some(path) = find(&root, "Posture_and_movement/Downloads/Kick1.any") {
+        let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (
+                info.dof,
+                info.constraints.joints,
+                info.constraints.drivers,
+                info.reactions.active
+            ),
+            (12, 10, 2, 12)
+        );
+    }
+}

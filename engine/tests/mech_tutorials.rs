@@ -1,0 +1,209 @@
+//! The small tutorial models of the semantics reference (§6), each as a model of our own in
+//! `tests/fixtures/mech/` with the lesson's data: the numbers of the validation table to
+//! 0.5 % and the messages line by line (file and line of the study included).
+//!
+//! * `hinged_bar.any` (M-1, M-2): a 1 kg bar lifted by one muscle;
+//! * `recruitment.any`: one link carried by one or two muscles, default criterion
+//!   (MR_Polynomial, p = 3) and MR_Linear;
+//! * `kick.any` (P-1): a two-segment leg moved by drivers with reactions.
+
+use std::sync::atomic::AtomicBool;
+
+use engine::analysis::{Analysis, AnalysisOptions, analyze};
+use engine::mech::{self, Operation, RunResult, RunStatus};
+use engine::source::MemoryFiles;
+
+const BAR: &str = include_str!("../../tests/fixtures/mech/hinged_bar.any");
+const RECRUITMENT: &str = include_str!("../../tests/fixtures/mech/recruitment.any");
+const KICK: &str = include_str!("../../tests/fixtures/mech/kick.any");
+
+fn analyse(name: &str, text: &str) -> Analysis {
+    let mut files = MemoryFiles::new();
+    let path = format!("/m/{name}");
+    files.insert(&path, text);
+    let analysis = analyze(&files, &path, &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    analysis
+}
+
+fn run(name: &str, text: &str, study: &str, operation: Operation) -> RunResult {
+    let analysis = analyse(name, text);
+    let cancel = AtomicBool::new(false);
+    mech::run(&analysis, study, operation, &cancel, &mut |_, _| {})
+}
+
+fn ok(result: RunResult) -> RunResult {
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    result
+}
+
+fn rendered(result: &RunResult) -> Vec<String> {
+    result.messages.iter().map(|m| m.rendered.clone()).collect()
+}
+
+fn series(result: &RunResult, name: &str) -> Vec<f64> {
+    result
+        .numbers(name)
+        .unwrap_or_else(|| panic!("no series {name}"))
+}
+
+/// Within 0.5 % of the reference.
+fn near(actual: f64, reference: f64, what: &str) {
+    assert!(
+        (actual - reference).abs() <= 0.005 * reference.abs().max(1e-3),
+        "{what}: {actual} vs reference {reference}"
+    );
+}
+
+/// Blanks the block that starts with `start` (a whole line) up to and including its closing
+/// `    };` line, keeping its line breaks so that the lines after it keep their numbers.
+fn without(text: &str, start: &str) -> String {
+    let from = text.find(start).expect("block");
+    let to = from + text[from..].find("\n    };\n").expect("end of block") + "\n    };".len();
+    let blank: String = text[from..to].chars().filter(|&c| c == '\n').collect();
+    format!("{}{blank}{}", &text[..from], &text[to..])
+}
+
+/// M-1: the bar without its muscle. Nothing can hold it: the notice that there are no
+/// muscles, then the error of too few unknown forces.
+#[test]
+fn the_bar_without_a_muscle_has_too_few_unknown_forces() {
+    let text = without(BAR, "    AnyMuscleViaPoint Lifter = {");
+    let result = run(
+        "hinged_bar.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    assert_eq!(
+        rendered(&result),
+        [
+            "NOTICE(OBJ1): hinged_bar.any(37): Study.InverseDynamics: No muscles or other recruited actuators in the model.",
+            "ERROR(OBJ1): hinged_bar.any(37): Study.InverseDynamics: No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.",
+        ]
+    );
+    let info = result.model_information.expect("information");
+    assert_eq!(
+        (info.dof, info.constraints.joints, info.constraints.drivers),
+        (6, 5, 1)
+    );
+    assert_eq!(info.reactions.active, 5);
+}
+
+/// M-2: one muscle holds the bar; its force is m g 0.5 cos θ Lmt / (0.1 pₓ), its length
+/// shrinks from 0.5174 to 0.4502 m.
+#[test]
+fn one_muscle_holds_the_bar_with_the_lesson_force() {
+    let result = ok(run(
+        "hinged_bar.any",
+        BAR,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    assert!(result.messages.is_empty(), "{:#?}", result.messages);
+    let fm = series(&result, "Main.Model.Lifter.Fm");
+    let lmt = series(&result, "Main.Model.Lifter.Lmt");
+    let activity = series(&result, "Main.Model.Lifter.Activity");
+    for (step, reference) in [(0, 49.025), (5, 49.077), (10, 49.930)] {
+        near(fm[step], reference, "Lifter.Fm");
+        near(activity[step], reference / 100.0, "Lifter.Activity");
+    }
+    near(lmt[0], 0.5174, "Lifter.Lmt t=0");
+    near(lmt[10], 0.4502, "Lifter.Lmt t=1");
+    // Lesson 2: twice the speed, and the force goes up drastically (49.0 -> 89.6 N).
+    let fast = BAR.replace("DriverVel = {40*pi/180};", "DriverVel = {80*pi/180};");
+    let fast = ok(run(
+        "hinged_bar.any",
+        &fast,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let fm = series(&fast, "Main.Model.Lifter.Fm");
+    near(fm[0], 49.0, "Lifter.Fm at 80 deg/s, t=0");
+    near(fm[10], 89.6, "Lifter.Fm at 80 deg/s, t=1");
+}
+
+/// R-1, one muscle: 44.96 -> 37.90 -> 31.13 N at t = 0 / 0.5 / 1.
+#[test]
+fn one_muscle_carries_the_link() {
+    let text = without(RECRUITMENT, "    AnyMuscleViaPoint M2 = {");
+    let result = ok(run(
+        "recruitment.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let m1 = series(&result, "Main.Model.M1.Fm");
+    for (step, reference) in [(0, 44.96), (5, 37.90), (10, 31.13)] {
+        near(m1[step], reference, "M1.Fm");
+    }
+}
+
+/// R-1, two muscles with the default criterion (MR_Polynomial, p = 3): the weaker one takes
+/// its share, M1 38.14 / 32.60 / 27.26 N and M2 10.74 / 8.90 / 7.11 N.
+#[test]
+fn two_muscles_share_the_load_by_the_cubic_criterion() {
+    let result = ok(run(
+        "recruitment.any",
+        RECRUITMENT,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let m1 = series(&result, "Main.Model.M1.Fm");
+    let m2 = series(&result, "Main.Model.M2.Fm");
+    for (step, first, second) in [(0, 38.14, 10.74), (5, 32.60, 8.90), (10, 27.26, 7.11)] {
+        near(m1[step], first, "M1.Fm");
+        near(m2[step], second, "M2.Fm");
+    }
+}
+
+/// R-1 with MR_Linear (lesson 2): the stronger muscle does everything, as if alone.
+#[test]
+fn the_linear_criterion_leaves_the_weaker_muscle_idle() {
+    let text = RECRUITMENT.replace(
+        "    Gravity = {0, -9.81, 0};",
+        "    Gravity = {0, -9.81, 0};\n    InverseDynamics.Criterion = { Type = MR_Linear; };",
+    );
+    let result = ok(run(
+        "recruitment.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let m1 = series(&result, "Main.Model.M1.Fm");
+    let m2 = series(&result, "Main.Model.M2.Fm");
+    for (step, reference) in [(0, 44.96), (5, 37.90), (10, 31.13)] {
+        near(m1[step], reference, "M1.Fm");
+        assert!(m2[step].abs() < 1e-6, "M2.Fm {}", m2[step]);
+    }
+}
+
+/// P-1: 12 DOF, 10 joint and 2 driver constraints, 12 reactions: the reactions carry the
+/// leg, AnyBody warns that the muscles are not loaded and notes that there are none.
+#[test]
+fn the_kick_is_carried_by_the_drivers() {
+    let result = ok(run(
+        "kick.any",
+        KICK,
+        "Main.Kick",
+        Operation::InverseDynamics,
+    ));
+    let info = result.model_information.as_ref().expect("information");
+    assert_eq!(
+        (info.dof, info.constraints.joints, info.constraints.drivers),
+        (12, 10, 2)
+    );
+    assert_eq!(info.reactions.active, 12);
+    assert_eq!(
+        rendered(&result),
+        [
+            "WARNING(OBJ.MCH.MUS1): kick.any(44): Kick: The muscles in the model are not loaded due to kinetically over-constrained mechanical system.",
+            "NOTICE(OBJ1): kick.any(44): Kick.InverseDynamics: No muscles or other recruited actuators in the model.",
+        ]
+    );
+    assert_eq!(result.steps, 50);
+    // The last step: both joints at 0, the leg straight down from the hip again.
+    let hip = &result.series["Main.Leg.Hip.Pos"];
+    assert!(hip[49][0].as_f64().expect("angle").abs() < 1e-9);
+}
