@@ -469,3 +469,75 @@ fn recruitment_and_muscle_lessons_reproduce_the_reference() {
         );
     }
 }
+
+/// The ligament lesson (semantics §6 M-7, M-8) on the real files: the messages, the force at
+/// the end of the motion, the calibrated slack length and the force after the calibration.
+#[test]
+fn ligament_lesson_reproduces_the_reference() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/Demo.Ligament.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.LigStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let messages: Vec<&str> = result
+            .messages
+            .iter()
+            .map(|m| m.rendered.as_str())
+            .collect();
+        assert_eq!(
+            messages,
+            [
+                "WARNING(OBJ.MCH.MUS1): Demo.Ligament.any(53): LigStudy: The muscles in the model are not loaded due to kinetically over-constrained mechanical system.",
+                "NOTICE(OBJ1): Demo.Ligament.any(53): LigStudy.InverseDynamics: No muscles or other recruited actuators in the model.",
+            ]
+        );
+        let fin = result.numbers("Main.LigModel.Lig.Fin").expect("Fin");
+        let pos = result.numbers("Main.LigModel.Lig.Pos").expect("Pos");
+        let last = fin.len() - 1;
+        println!(
+            "  Lig.Pos {:.4} -> {:.4}, Lig.Fin {:.1} -> {:.1}",
+            pos[0], pos[last], fin[0], fin[last]
+        );
+        assert_eq!(fin[0], 0.0);
+        near(pos[last], 1.8251, "Lig.Pos t=1");
+        near(fin[last], -2019.8, "Lig.Fin t=1");
+    }
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/Demo.Ligament.final.any") {
+        println!("{}", path.display());
+        let calibrated = run_file(&path, "Main.LigCali", Operation::LigamentLengthAdjustment);
+        assert_eq!(calibrated.status, RunStatus::Ok);
+        let l0 = calibrated.calibration["Main.LigModel.LigModel.L0"];
+        println!("  L0 1.300000 -> {l0:.6}");
+        assert!((l0 - 1.573132).abs() < 5e-7, "{l0}");
+        let mut files = MemoryFiles::new();
+        let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+        files.insert(&path.to_string_lossy(), &text);
+        let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
+        let cancel = AtomicBool::new(false);
+        let after = mech::run_calibrated(
+            &analysis,
+            "Main.LigStudy",
+            Operation::InverseDynamics,
+            &calibrated.calibration,
+            &cancel,
+            &mut |_, _| {},
+        );
+        assert_eq!(after.status, RunStatus::Ok);
+        let pos = after.numbers("Main.LigModel.Lig.Pos").expect("Pos");
+        let fin = after.numbers("Main.LigModel.Lig.Fin").expect("Fin");
+        let k = pos
+            .iter()
+            .position(|&p| p >= 1.775)
+            .expect("reaches 1.775 m");
+        let w = (1.775 - pos[k - 1]) / (pos[k] - pos[k - 1]);
+        let at = fin[k - 1] + w * (fin[k] - fin[k - 1]);
+        println!(
+            "  after calibration: Lig.Fin at Pos 1.775 = {at:.1} (reference about -580, D -588)"
+        );
+        assert!((at + 588.0).abs() < 0.005 * 588.0, "{at}");
+    }
+}

@@ -5,17 +5,19 @@
 //! * `hinged_bar.any` (M-1, M-2): a 1 kg bar lifted by one muscle;
 //! * `recruitment.any`: one link carried by one or two muscles, default criterion
 //!   (MR_Polynomial, p = 3) and MR_Linear;
-//! * `kick.any` (P-1): a two-segment leg moved by drivers with reactions.
+//! * `kick.any` (P-1): a two-segment leg moved by drivers with reactions;
+//! * `ligament.any` (M-7, M-8): a massless arm held by a ligament, and its calibration.
 
 use std::sync::atomic::AtomicBool;
 
 use engine::analysis::{Analysis, AnalysisOptions, analyze};
-use engine::mech::{self, Operation, RunResult, RunStatus};
+use engine::mech::{self, Calibration, Operation, RunResult, RunStatus};
 use engine::source::MemoryFiles;
 
 const BAR: &str = include_str!("../../tests/fixtures/mech/hinged_bar.any");
 const RECRUITMENT: &str = include_str!("../../tests/fixtures/mech/recruitment.any");
 const KICK: &str = include_str!("../../tests/fixtures/mech/kick.any");
+const LIGAMENT: &str = include_str!("../../tests/fixtures/mech/ligament.any");
 
 fn analyse(name: &str, text: &str) -> Analysis {
     let mut files = MemoryFiles::new();
@@ -206,4 +208,147 @@ fn the_kick_is_carried_by_the_drivers() {
     // The last step: both joints at 0, the leg straight down from the hip again.
     let hip = &result.series["Main.Leg.Hip.Pos"];
     assert!(hip[49][0].as_f64().expect("angle").abs() < 1e-9);
+}
+
+/// M-7: the arm is held by the driver's reaction (6 reactions for 6 DOF: MUS1), the
+/// ligament is slack at first (1.2071 m < 1.3 m) and pulls 2019.8 N at the end (1.8251 m).
+#[test]
+fn the_ligament_is_slack_then_pulls_by_its_linear_law() {
+    let result = ok(run(
+        "ligament.any",
+        LIGAMENT,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let info = result.model_information.as_ref().expect("information");
+    assert_eq!(
+        (info.dof, info.constraints.joints, info.constraints.drivers),
+        (6, 5, 1)
+    );
+    assert_eq!(info.reactions.active, 6);
+    assert_eq!(
+        rendered(&result),
+        [
+            "WARNING(OBJ.MCH.MUS1): ligament.any(36): Study: The muscles in the model are not loaded due to kinetically over-constrained mechanical system.",
+            "NOTICE(OBJ1): ligament.any(36): Study.InverseDynamics: No muscles or other recruited actuators in the model.",
+        ]
+    );
+    let pos = series(&result, "Main.Model.Band.Pos");
+    let fin = series(&result, "Main.Model.Band.Fin");
+    near(pos[0], 1.2071, "Band.Pos t=0");
+    assert_eq!(fin[0], 0.0);
+    near(pos[10], 1.8251, "Band.Pos t=1");
+    near(fin[10], -2019.8, "Band.Fin t=1");
+    // The driver's reaction balances the ligament's moment about the hinge.
+    let torque = &result.series["Main.Study.Turn.Reaction.Fout"];
+    assert!(torque[10][0].as_f64().expect("number").abs() > 100.0);
+}
+
+/// M-8: the calibration sets L0 to the length at −π/4, √0.75 + √0.5 = 1.573132 m; the
+/// smooth-start law (a0 = 0.5, no linear region) then gives about −588 N at 1.775 m.
+#[test]
+fn the_calibration_sets_the_slack_length_in_the_calibration_posture() {
+    let text = LIGAMENT.replace(
+        "      F1 = 1000;",
+        "      F1 = 1000; a0 = 0.5; a1 = 1.0; LinRegionOnOff = Off;",
+    );
+    let before = ok(run(
+        "ligament.any",
+        &text,
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    assert!(before.calibration.is_empty());
+    let calibrated = ok(run(
+        "ligament.any",
+        &text,
+        "Main.Calibration",
+        Operation::LigamentLengthAdjustment,
+    ));
+    let l0 = calibrated.calibration["Main.Model.Law.L0"];
+    assert!((l0 - (0.75f64.sqrt() + 0.5f64.sqrt())).abs() < 1e-9, "{l0}");
+    assert_eq!(
+        rendered(&calibrated),
+        [
+            "NOTICE: ligament.any(48): Calibration.LigamentLengthAdjustment: Main.Model.Law.L0 : 1.300000 -> 1.573132 (the length of Main.Model.Band in the calibration posture)"
+        ]
+    );
+    // The study after the calibration, finely stepped: Fin at 1.775 m by interpolation.
+    let fine = text.replace("    nStep = 11;", "    nStep = 101;");
+    let analysis = analyse("ligament.any", &fine);
+    let cancel = AtomicBool::new(false);
+    let after = ok(mech::run_calibrated(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &calibrated.calibration,
+        &cancel,
+        &mut |_, _| {},
+    ));
+    let pos = series(&after, "Main.Model.Band.Pos");
+    let fin = series(&after, "Main.Model.Band.Fin");
+    let k = pos
+        .iter()
+        .position(|&p| p >= 1.775)
+        .expect("reaches 1.775 m");
+    let w = (1.775 - pos[k - 1]) / (pos[k] - pos[k - 1]);
+    let at = fin[k - 1] + w * (fin[k] - fin[k - 1]);
+    assert!((at + 588.0).abs() < 0.005 * 588.0, "Fin at 1.775 m: {at}");
+}
+
+/// Without L0 the kinematics run; the inverse dynamics say what is missing; calibrating first
+/// fixes it. A calibration operation on a plain study is an error.
+#[test]
+fn an_unset_slack_length_waits_for_the_calibration() {
+    let text = LIGAMENT.replace("      L0 = 1.30;\n", "\n");
+    ok(run(
+        "ligament.any",
+        &text,
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    let failed = run(
+        "ligament.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    );
+    assert_eq!(failed.status, RunStatus::Failed);
+    assert!(
+        rendered(&failed).iter().any(|m| m.contains(
+            "Main.Model.Law : the slack length L0 is not set (LigamentLengthAdjustment sets it)"
+        )),
+        "{:#?}",
+        failed.messages
+    );
+    let calibration: Calibration = ok(run(
+        "ligament.any",
+        &text,
+        "Main.Calibration",
+        Operation::LigamentLengthAdjustment,
+    ))
+    .calibration;
+    let analysis = analyse("ligament.any", &text);
+    let cancel = AtomicBool::new(false);
+    ok(mech::run_calibrated(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &calibration,
+        &cancel,
+        &mut |_, _| {},
+    ));
+    let wrong = run(
+        "ligament.any",
+        &text,
+        "Main.Study",
+        Operation::LigamentLengthAdjustment,
+    );
+    assert_eq!(wrong.status, RunStatus::Failed);
+    assert_eq!(
+        rendered(&wrong),
+        [
+            "ERROR: ligament.any(36): Study.LigamentLengthAdjustment: LigamentLengthAdjustment is an operation of AnyBodyCalibrationStudy only"
+        ]
+    );
 }

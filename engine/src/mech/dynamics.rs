@@ -37,6 +37,8 @@ pub(crate) struct Equations {
     pub slots: Vec<Slot>,
     /// One column per muscle, at full strength.
     pub muscles: DMatrix<f64>,
+    /// Each ligament's tension (≥ 0).
+    pub ligaments: Vec<f64>,
 }
 
 /// The muscles' lengths and their rates at the current state.
@@ -126,6 +128,22 @@ pub(crate) fn equations(
             }
         }
     }
+    // Ligaments: a tension T along the path is the generalized force −T ∇L (it pulls the
+    // points together).
+    let mut ligaments = Vec::with_capacity(system.ligaments.len());
+    for ligament in &system.ligaments {
+        if ligament.law.l0.is_none() {
+            return Err(format!(
+                "{} : the slack length L0 is not set (LigamentLengthAdjustment sets it)",
+                ligament.law.name
+            ));
+        }
+        let length = kin::path_length(system, state, &ligament.points)
+            .map_err(|e| format!("{} : {e}", ligament.name))?;
+        let (tension, _) = ligament.law.tension(length.v);
+        q.axpy(-tension, &length.g, 1.0);
+        ligaments.push(tension);
+    }
     // Reaction columns.
     let mut columns = Vec::new();
     let mut slots = Vec::new();
@@ -177,6 +195,7 @@ pub(crate) fn equations(
         reactions,
         slots,
         muscles,
+        ligaments,
     })
 }
 

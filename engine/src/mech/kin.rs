@@ -272,6 +272,7 @@ pub(crate) fn measure(
                 })
                 .collect())
         }
+        Measure::PolyLine(points) => Ok(vec![plain(path_length(system, state, points)?)]),
         Measure::Org { parts, select } => {
             let mut all = Vec::new();
             for part in parts {

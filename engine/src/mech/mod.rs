@@ -26,10 +26,15 @@
 //!   (too few kinematic constraints, more reactions than degrees of freedom) as diagnostics
 //!   at the study's name, for [`crate::check`] to add.
 //!
+//! * [`run_calibrated`] runs with the values of earlier calibration runs
+//!   (`LigamentLengthAdjustment` of an `AnyBodyCalibrationStudy` sets each ligament's `L0`
+//!   and returns it in [`RunResult::calibration`]).
+//!
 //! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`; every
 //! node's `r`; each joint's and driver's `Pos` (angles continuous in time, not wrapped) and
-//! `Vel`; muscles' `Lmt` and `LmtDot`; after inverse dynamics, `Fm`, `Ft`, `Activity` and
-//! `Strength` of each muscle, the `Fout` of each reaction object
+//! `Vel`; muscles' `Lmt` and `LmtDot`; ligaments' `Pos` and `Vel`; after inverse dynamics,
+//! each ligament's `Fin` and `Fout`, `Fm`, `Ft`, `Activity` and `Strength` of each muscle,
+//! the `Fout` of each reaction object
 //! (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive components 0) and
 //! the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when the study has
 //! recruited actuators).
@@ -77,6 +82,13 @@ pub enum Operation {
     Kinematics,
     /// Kinematics, then equilibrium with muscle recruitment at every time step.
     InverseDynamics,
+    /// Calibration study: each ligament's slack length `L0` set to its length in the
+    /// calibration posture (the mean over the study's steps).
+    LigamentLengthAdjustment,
+    /// Calibration study: each muscle's tendon length `Lt0` set so that its fibre has the
+    /// optimal length `Lf0` in the calibration posture (mean origin–insertion length over the
+    /// study's steps).
+    TendonLengthAdjustment,
 }
 
 impl Operation {
@@ -87,6 +99,8 @@ impl Operation {
             "InitialConditions" | "SetInitialConditions" => Some(Operation::InitialConditions),
             "Kinematics" | "KinematicAnalysis" => Some(Operation::Kinematics),
             "InverseDynamics" | "InverseDynamicAnalysis" => Some(Operation::InverseDynamics),
+            "LigamentLengthAdjustment" => Some(Operation::LigamentLengthAdjustment),
+            "TendonLengthAdjustment" => Some(Operation::TendonLengthAdjustment),
             _ => None,
         }
     }
@@ -98,7 +112,17 @@ impl Operation {
             Operation::InitialConditions => "InitialConditions",
             Operation::Kinematics => "Kinematics",
             Operation::InverseDynamics => "InverseDynamics",
+            Operation::LigamentLengthAdjustment => "LigamentLengthAdjustment",
+            Operation::TendonLengthAdjustment => "TendonLengthAdjustment",
         }
+    }
+
+    /// Whether this is an operation of calibration studies only.
+    pub fn is_calibration(self) -> bool {
+        matches!(
+            self,
+            Operation::LigamentLengthAdjustment | Operation::TendonLengthAdjustment
+        )
     }
 }
 
@@ -167,7 +191,16 @@ pub struct RunResult {
     /// Output series: `"t"` and one per output, one value per step.
     #[serde(skip)]
     pub series: BTreeMap<String, Vec<Json>>,
+    /// What a calibration operation set (`Main.LigModel.LigModel.L0` → value), for the runs
+    /// that follow ([`run_calibrated`]); empty for the other operations.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub calibration: Calibration,
 }
+
+/// Calibrated values by absolute member name (`Main.Model.LigModel.L0`,
+/// `Main.Model.Muscle.Model.Lt0`): they override the model's values in later runs, as
+/// AnyBody keeps calibrated values in memory until the model is reloaded (semantics §2.7).
+pub type Calibration = BTreeMap<String, f64>;
 
 impl RunResult {
     /// The series `name`, as numbers (for scalar series).
@@ -253,6 +286,26 @@ pub fn run(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> RunResult {
+    run_calibrated(
+        analysis,
+        study_path,
+        operation,
+        &Calibration::new(),
+        cancel,
+        progress,
+    )
+}
+
+/// Runs `operation` with the values of earlier calibration runs in place of the model's
+/// (the `calibration` of their [`RunResult`]s, merged).
+pub fn run_calibrated(
+    analysis: &Analysis,
+    study_path: &str,
+    operation: Operation,
+    calibration: &Calibration,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> RunResult {
     let start = Instant::now();
     let catalog = catalog();
     let mut result = RunResult {
@@ -263,6 +316,7 @@ pub fn run(
         model_information: None,
         messages: Vec::new(),
         series: BTreeMap::new(),
+        calibration: Calibration::new(),
     };
     let model = &analysis.model;
     let study = find_object(model, catalog, study_path)
@@ -281,7 +335,8 @@ pub fn run(
         result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
         return result;
     };
-    let system = MechSystem::collect(model, catalog, study);
+    let mut system = MechSystem::collect(model, catalog, study);
+    system.calibrate(calibration);
     let info = ModelInformation::of(&system);
     let mut runner = Runner {
         analysis,
@@ -435,10 +490,29 @@ impl Runner<'_, '_> {
             }
             Kinematics::Determinate => {}
         }
+        let calibrating = self.operation.is_calibration();
+        if calibrating
+            && !self.catalog.is_subclass_of(
+                &self.analysis.model.object(self.study).class,
+                "AnyBodyCalibrationStudy",
+            )
+        {
+            self.error(
+                None,
+                format!(
+                    "{} is an operation of AnyBodyCalibrationStudy only",
+                    self.operation.name()
+                ),
+                None,
+            );
+            return;
+        }
         let times = match self.operation {
             Operation::InitialConditions => vec![self.system.settings.t_start],
             _ => self.system.settings.times(),
         };
+        // Sums of the lengths in the calibration postures.
+        let mut lengths = vec![0.0; self.system.ligaments.len()];
         let total = times.len();
         let mut state = State::initial(self.system);
         let dynamics = self.operation == Operation::InverseDynamics;
@@ -473,8 +547,55 @@ impl Runner<'_, '_> {
             if dynamics && !self.dynamics_step(&state, i, t) {
                 return;
             }
+            if calibrating {
+                for (sum, ligament) in lengths.iter_mut().zip(&self.system.ligaments) {
+                    match kin::path_length(self.system, &state, &ligament.points) {
+                        Ok(length) => *sum += length.v,
+                        Err(text) => {
+                            self.error(None, format!("{} : {text}", ligament.name), Some((i, t)));
+                            return;
+                        }
+                    }
+                }
+            }
             self.result.steps = i + 1;
             progress(i + 1, total);
+        }
+        if self.operation == Operation::LigamentLengthAdjustment {
+            self.adjust_ligaments(&lengths, total);
+        }
+    }
+
+    /// Sets each ligament's `L0` to its mean length over the calibration steps. Choice (**I**):
+    /// several ligaments sharing one model leave it the last one's length (AnyBody's rule is
+    /// not documented); the notice is ours (the reference records the tendon's text only).
+    fn adjust_ligaments(&mut self, sums: &[f64], steps: usize) {
+        if self.system.ligaments.is_empty() {
+            self.message(
+                MessageSeverity::Notice,
+                None,
+                true,
+                "No ligaments in the study: nothing to calibrate.".to_owned(),
+                None,
+            );
+            return;
+        }
+        for (ligament, sum) in self.system.ligaments.iter().zip(sums) {
+            let length = sum / steps.max(1) as f64;
+            let name = format!("{}.L0", ligament.law.name);
+            let before = match ligament.law.l0 {
+                Some(l0) => format!("{l0:.6}"),
+                None => "unset".to_owned(),
+            };
+            self.result.calibration.insert(name.clone(), length);
+            self.result.series.insert(name.clone(), vec![json!(length)]);
+            self.message(
+                MessageSeverity::Notice,
+                None,
+                true,
+                format!("{name} : {before} -> {length:.6} (the length of {} in the calibration posture)", ligament.name),
+                None,
+            );
         }
     }
 
@@ -560,6 +681,18 @@ impl Runner<'_, '_> {
             let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
             self.push(format!("{}.Pos", constraint.name), json!(pos));
             self.push(format!("{}.Vel", constraint.name), json!(vel));
+        }
+        for ligament in &self.system.ligaments {
+            match kin::path_length(self.system, state, &ligament.points) {
+                Ok(length) => {
+                    self.push(format!("{}.Pos", ligament.name), json!(length.v));
+                    self.push(format!("{}.Vel", ligament.name), json!(length.d));
+                }
+                Err(text) => {
+                    self.error(None, format!("{} : {text}", ligament.name), Some((i, t)));
+                    return false;
+                }
+            }
         }
         match dynamics::muscle_lengths(self.system, state) {
             Ok(lengths) => {
@@ -691,6 +824,12 @@ impl Runner<'_, '_> {
             }
         };
         self.record_forces(&equations.slots, &reactions, &activities);
+        // A ligament's Fin is the force on its length measure: negative, it resists
+        // stretching (semantics §4.3); Fout is the same for a passive element (**I**).
+        for (ligament, &tension) in system.ligaments.iter().zip(&equations.ligaments) {
+            self.push(format!("{}.Fin", ligament.name), json!(0.0 - tension));
+            self.push(format!("{}.Fout", ligament.name), json!(0.0 - tension));
+        }
         true
     }
 

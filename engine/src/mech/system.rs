@@ -153,6 +153,9 @@ pub enum Measure {
         /// Axes of the components.
         reference: LinearRef,
     },
+    /// The length of a path through the frames' origins (`AnyKinPLine`, and via-point muscles
+    /// and ligaments used as measures).
+    PolyLine(Vec<usize>),
     /// The components of several measures, concatenated, then selected (`MeasureOrganizer`).
     Org {
         /// The parts, in declaration order.
@@ -168,6 +171,7 @@ impl Measure {
         match self {
             Measure::Joint(geometry) => geometry.kind.coordinates(),
             Measure::Linear { .. } => 3,
+            Measure::PolyLine(_) => 1,
             Measure::Org { parts, select } => match select {
                 Some(select) => select.len(),
                 None => parts.iter().map(Measure::dimension).sum(),
@@ -198,6 +202,7 @@ impl Measure {
                 }
                 add(*to);
             }
+            Measure::PolyLine(points) => points.iter().for_each(|&f| add(f)),
             Measure::Org { parts, .. } => {
                 for part in parts {
                     part.collect_segments(frames, out);
@@ -432,6 +437,70 @@ pub struct Muscle {
     pub is_muscle: bool,
 }
 
+/// `AnyLigamentModelPol`: the force of a ligament of length `L` (semantics §4.3, **D**): with
+/// the strain `ε = (L − L0)/L0` and `x = ε/eps1`, zero for `ε ≤ 0`, then
+/// `F/F1 = a0·x + ((4 − 3a0 − a1)/2)·x² + ((a0 + a1 − 2)/2)·x⁴` up to `x = 1` (value, slope
+/// `a0·F1/eps1` at the slack point and `a1·F1/eps1` at `eps1` as the four conditions ask), and
+/// with `LinRegionOnOff = On` the straight line `1 + a1·(x − 1)` beyond; with `Off` the
+/// fourth-order polynomial goes on and diverges (T, Muscle modeling lesson 7).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LigamentLaw {
+    /// The model object.
+    pub object: ObjectId,
+    /// Its absolute name.
+    pub name: String,
+    /// Slack length; `None` when the model leaves it to `LigamentLengthAdjustment`.
+    pub l0: Option<f64>,
+    /// Strain at which the force is `f1`.
+    pub eps1: f64,
+    /// Force at `eps1`.
+    pub f1: f64,
+    /// Slope factor at the slack point.
+    pub a0: f64,
+    /// Slope factor at `eps1`.
+    pub a1: f64,
+    /// Whether the force goes on linearly beyond `eps1`.
+    pub lin_region: bool,
+}
+
+impl LigamentLaw {
+    /// The tension (≥ 0) at length `length` and its derivative with respect to the length.
+    pub fn tension(&self, length: f64) -> (f64, f64) {
+        let Some(l0) = self.l0.filter(|&l0| l0 > 0.0) else {
+            return (0.0, 0.0);
+        };
+        let x = (length - l0) / l0 / self.eps1;
+        if x <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let dx = 1.0 / (l0 * self.eps1);
+        let (a0, a1) = (self.a0, self.a1);
+        let (c2, c4) = ((4.0 - 3.0 * a0 - a1) / 2.0, (a0 + a1 - 2.0) / 2.0);
+        let (f, df) = if x > 1.0 && self.lin_region {
+            (1.0 + a1 * (x - 1.0), a1)
+        } else {
+            (
+                a0 * x + c2 * x * x + c4 * x.powi(4),
+                a0 + 2.0 * c2 * x + 4.0 * c4 * x.powi(3),
+            )
+        };
+        (self.f1 * f, self.f1 * df * dx)
+    }
+}
+
+/// A passive element on a path: `AnyLigamentViaPoint`.
+#[derive(Debug, Clone)]
+pub struct Ligament {
+    /// The object.
+    pub object: ObjectId,
+    /// Absolute name.
+    pub name: String,
+    /// The frames of the path, origin first.
+    pub points: Vec<usize>,
+    /// Its force law.
+    pub law: LigamentLaw,
+}
+
 /// The muscle recruitment criterion (`InverseDynamics.Criterion`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Criterion {
@@ -516,6 +585,8 @@ pub struct MechSystem {
     pub forces: Vec<Force>,
     /// Muscles and recruited actuators.
     pub muscles: Vec<Muscle>,
+    /// Ligaments.
+    pub ligaments: Vec<Ligament>,
     /// Study settings.
     pub settings: Settings,
     /// What could not be evaluated or is not supported.
@@ -531,6 +602,15 @@ impl MechSystem {
     /// The number of constraint equations.
     pub fn constraint_count(&self) -> usize {
         self.constraints.iter().map(Constraint::count).sum()
+    }
+
+    /// Puts calibrated values in place of the model's (`<ligament model>.L0`).
+    pub fn calibrate(&mut self, calibration: &std::collections::BTreeMap<String, f64>) {
+        for ligament in &mut self.ligaments {
+            if let Some(&l0) = calibration.get(&format!("{}.L0", ligament.law.name)) {
+                ligament.law.l0 = Some(l0);
+            }
+        }
     }
 
     /// Collects the system of `study` (an `AnyKinStudy` or derived).
@@ -552,6 +632,7 @@ impl MechSystem {
                 reaction_forces: Vec::new(),
                 forces: Vec::new(),
                 muscles: Vec::new(),
+                ligaments: Vec::new(),
                 settings: default_settings(),
                 problems: Vec::new(),
             },
@@ -953,10 +1034,12 @@ impl Collector<'_> {
             self.muscle(id);
             return;
         } else if self.is(id, "AnyLigament") {
-            let name = self.model.absolute_name(id);
-            self.problem(id, format!("{name} : ligaments are not supported yet"));
+            self.ligament(id);
             return;
-        } else if self.is(id, "AnyKinMeasure") || self.is(id, "AnyMuscleModel") {
+        } else if self.is(id, "AnyKinMeasure")
+            || self.is(id, "AnyMuscleModel")
+            || self.is(id, "AnyLigamentModel")
+        {
             // Measures and strength models act only through the objects that use them.
             return;
         }
@@ -1273,6 +1356,12 @@ impl Collector<'_> {
                 reference,
             });
         }
+        if self.class(id) == "AnyKinPLine"
+            || self.class(id) == "AnyMuscleViaPoint"
+            || self.class(id) == "AnyLigamentViaPoint"
+        {
+            return self.points(id).map(Measure::PolyLine);
+        }
         if self.is(id, "AnyKinMeasureOrg") && !self.is(id, "AnyKinEq") {
             let measures = self.inputs(id, "AnyKinMeasure");
             let mut parts = Vec::new();
@@ -1570,6 +1659,83 @@ impl Collector<'_> {
             path,
             strength,
             is_muscle,
+        });
+    }
+
+    /// The frames of a path (`AnyRefFrame` inputs in order), at least two.
+    fn points(&mut self, id: ObjectId) -> Option<Vec<usize>> {
+        let mut frames = Vec::new();
+        for point in self.inputs(id, "AnyRefFrame") {
+            frames.push(self.frame_of(point)?);
+        }
+        if frames.len() < 2 {
+            let name = self.model.absolute_name(id);
+            self.problem(id, format!("{name} : a path needs at least two points"));
+            return None;
+        }
+        Some(frames)
+    }
+
+    fn ligament(&mut self, id: ObjectId) {
+        let name = self.model.absolute_name(id);
+        let class = self.class(id);
+        if class != "AnyLigamentViaPoint" {
+            self.problem(id, format!("{name} : {class} is not supported yet"));
+            return;
+        }
+        let Some(points) = self.points(id) else {
+            return;
+        };
+        let models = self.inputs(id, "AnyLigamentModel");
+        let [model] = models.as_slice() else {
+            self.problem(id, format!("{name} : expected one ligament model"));
+            return;
+        };
+        let model = *model;
+        let model_class = self.class(model);
+        if model_class != "AnyLigamentModelPol" {
+            self.problem(
+                id,
+                format!("{name} : the ligament model {model_class} is not supported yet"),
+            );
+            return;
+        }
+        let model_name = self.model.absolute_name(model);
+        let l0 = self
+            .member(model, "L0")
+            .filter(|&m| !self.model.object(m).values.is_empty())
+            .map(|_| self.number_or(model, "L0", 0.0));
+        let required = |this: &mut Self, member: &str| -> f64 {
+            if this.member(model, member).is_none()
+                || this
+                    .member(model, member)
+                    .is_some_and(|m| this.model.object(m).values.is_empty())
+            {
+                this.problem(model, format!("{model_name}.{member} : missing"));
+                return 1.0;
+            }
+            this.number_or(model, member, 1.0)
+        };
+        let eps1 = required(self, "eps1");
+        let f1 = required(self, "F1");
+        if eps1 <= 0.0 {
+            self.problem(model, format!("{model_name}.eps1 : must be positive"));
+        }
+        let law = LigamentLaw {
+            object: model,
+            name: model_name,
+            l0,
+            eps1,
+            f1,
+            a0: self.number_or(model, "a0", 1.0),
+            a1: self.number_or(model, "a1", 1.0),
+            lin_region: self.number_or(model, "LinRegionOnOff", 1.0) != 0.0,
+        };
+        self.system.ligaments.push(Ligament {
+            object: id,
+            name,
+            points,
+            law,
         });
     }
 
