@@ -541,3 +541,44 @@ fn ligament_lesson_reproduces_the_reference() {
         assert!((at + 588.0).abs() < 0.005 * 588.0, "{at}");
     }
 }
+
+/// The slider cranks (semantics §6 S-2, E-1): 18 DOF, 17 joint and 1 driver constraints, 18
+/// reactions; the inverse dynamics of the AnyMechStudy solve for the reactions alone.
+#[test]
+fn slider_cranks_are_determinate_and_solve_their_reactions() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    for tail in [
+        "A_study_of_studies/Downloads/Demo.SliderCrank3D.any",
+        "The_mechanical_elements/Downloads/Demo.SliderCrank2D.any",
+    ] {
+        let Some(path) = find(&root, tail) else {
+            println!("{tail}: not in the corpus");
+            continue;
+        };
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.MechStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok, "{tail}");
+        assert!(result.messages.is_empty(), "{tail}");
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (
+                info.dof,
+                info.constraints.joints,
+                info.constraints.drivers,
+                info.constraints.total,
+                info.reactions.active
+            ),
+            (18, 17, 1, 18, 18),
+            "{tail}"
+        );
+        let torque = &result.series["Main.SliderCrank.Actuator.Reaction.Fout"];
+        println!(
+            "  {} steps in {:.1} ms; Actuator torque at t = 0: {}",
+            result.steps, result.elapsed_ms, torque[0][0]
+        );
+    }
+}

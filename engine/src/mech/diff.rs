@@ -65,6 +65,78 @@ impl Scalar {
         }
     }
 
+    /// `self − other`.
+    pub fn sub(&self, other: &Scalar) -> Scalar {
+        Scalar {
+            v: self.v - other.v,
+            g: &self.g - &other.g,
+            d: self.d - other.d,
+            c: self.c - other.c,
+        }
+    }
+
+    /// `k · self`.
+    pub fn scale(&self, k: f64) -> Scalar {
+        Scalar {
+            v: k * self.v,
+            g: &self.g * k,
+            d: k * self.d,
+            c: k * self.c,
+        }
+    }
+
+    /// `self · other`.
+    pub fn mul(&self, other: &Scalar) -> Scalar {
+        Scalar {
+            v: self.v * other.v,
+            g: &self.g * other.v + &other.g * self.v,
+            d: self.d * other.v + self.v * other.d,
+            c: self.c * other.v + 2.0 * self.d * other.d + self.v * other.c,
+        }
+    }
+
+    /// `f(self)` for a smooth `f` with its first and second derivatives at `self.v`.
+    pub fn chain(&self, f: f64, df: f64, ddf: f64) -> Scalar {
+        Scalar {
+            v: f,
+            g: &self.g * df,
+            d: df * self.d,
+            c: df * self.c + ddf * self.d * self.d,
+        }
+    }
+
+    /// `self / other`; `None` where `other` vanishes.
+    pub fn div(&self, other: &Scalar) -> Option<Scalar> {
+        let x = other.v;
+        if x == 0.0 {
+            return None;
+        }
+        Some(self.mul(&other.chain(1.0 / x, -1.0 / (x * x), 2.0 / (x * x * x))))
+    }
+
+    /// `asin(self)`; `None` at ±1, where it has no derivative.
+    pub fn asin(&self) -> Option<Scalar> {
+        let x = self.v;
+        let root = (1.0 - x * x).sqrt();
+        (root > 0.0).then(|| self.chain(x.asin(), 1.0 / root, x / (root * root * root)))
+    }
+
+    /// `acos(self)`; `None` at ±1.
+    pub fn acos(&self) -> Option<Scalar> {
+        let mut angle = self.asin()?.scale(-1.0);
+        angle.v += std::f64::consts::FRAC_PI_2;
+        Some(angle)
+    }
+
+    /// `√self`; `None` at and below 0.
+    pub fn sqrt(&self) -> Option<Scalar> {
+        let x = self.v;
+        (x > 0.0).then(|| {
+            let r = x.sqrt();
+            self.chain(r, 0.5 / r, -0.25 / (r * x))
+        })
+    }
+
     /// `atan2(y, x)` with its derivatives.
     pub fn atan2(y: &Scalar, x: &Scalar) -> Scalar {
         let rho = x.v * x.v + y.v * y.v;

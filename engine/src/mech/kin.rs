@@ -26,7 +26,9 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 
 use super::diff::{Scalar, Vec3};
-use super::system::{Body, Constraint, JointGeometry, JointKind, LinearRef, Measure, MechSystem};
+use super::system::{
+    Body, Constraint, JointGeometry, JointKind, LinearRef, Measure, MechSystem, RotationKind,
+};
 
 /// The positions, velocities and accelerations of every segment.
 #[derive(Debug, Clone)]
@@ -57,6 +59,16 @@ impl State {
             acc: vec![Vector3::zeros(); n],
             alpha: vec![Vector3::zeros(); n],
         }
+    }
+
+    /// The accelerations as one vector of the velocity coordinates.
+    pub fn accelerations(&self) -> DVector<f64> {
+        let mut a = DVector::zeros(6 * self.r.len());
+        for b in 0..self.r.len() {
+            a.fixed_rows_mut::<3>(6 * b).copy_from(&self.acc[b]);
+            a.fixed_rows_mut::<3>(6 * b + 3).copy_from(&self.alpha[b]);
+        }
+        a
     }
 
     fn set_velocities(&mut self, v: &DVector<f64>) {
@@ -217,7 +229,7 @@ pub(crate) fn joint_coordinates(
     geometry: &JointGeometry,
 ) -> Result<Vec<Component>, String> {
     let f = joint_frames(system, state, geometry);
-    let angle = |k: usize| {
+    let planar = |k: usize| {
         let (i, j) = cyclic(k);
         Component {
             s: Scalar::atan2(&f.a[j].dot(&f.b[i]), &f.a[i].dot(&f.b[i])),
@@ -225,14 +237,30 @@ pub(crate) fn joint_coordinates(
         }
     };
     match geometry.kind {
-        JointKind::Revolute { axis } => Ok(vec![angle(axis)]),
+        JointKind::Revolute { axis } => Ok(vec![planar(axis)]),
         JointKind::Prismatic { axis } => Ok(vec![plain(f.d.dot(&f.a[axis]))]),
-        JointKind::Cylindrical { axis } => Ok(vec![plain(f.d.dot(&f.a[axis])), angle(axis)]),
+        JointKind::Cylindrical { axis } => Ok(vec![plain(f.d.dot(&f.a[axis])), planar(axis)]),
         JointKind::Std => Ok(Vec::new()),
-        JointKind::Spherical | JointKind::Universal { .. } => Err(
-            "the coordinates of spherical and universal joints are not supported as a measure yet"
-                .to_owned(),
-        ),
+        // Choice (I): a spherical joint's coordinates are the Cardan angles z, y, x of the
+        // second frame relative to the first (the RotAxesAngles default).
+        JointKind::Spherical => {
+            let r = relative_rotation(system, state, Some(geometry.frames[0]), geometry.frames[1]);
+            Ok(rotation_angles(&r, [2, 1, 0])?
+                .into_iter()
+                .map(angle)
+                .collect())
+        }
+        // Choice (I): a universal joint's two coordinates are the rotation about the first
+        // frame's Axis1, then about the second frame's Axis2 (the middle rotation, about the
+        // axis perpendicular to both, is the one the joint removes).
+        JointKind::Universal { axis1, axis2 } => {
+            if axis1 == axis2 {
+                return Err("Axis1 and Axis2 of a universal joint must differ".to_owned());
+            }
+            let r = relative_rotation(system, state, Some(geometry.frames[0]), geometry.frames[1]);
+            let [first, _, last] = rotation_angles(&r, [axis1, 3 - axis1 - axis2, axis2])?;
+            Ok(vec![angle(first), angle(last)])
+        }
     }
 }
 
@@ -272,6 +300,12 @@ pub(crate) fn measure(
                 })
                 .collect())
         }
+        Measure::Rotational {
+            from,
+            to,
+            kind,
+            axes,
+        } => rotational(system, state, *from, *to, *kind, *axes),
         Measure::PolyLine(points) => Ok(vec![plain(path_length(system, state, points)?)]),
         Measure::Org { parts, select } => {
             let mut all = Vec::new();
@@ -292,6 +326,137 @@ pub(crate) fn measure(
                     .collect(),
                 None => Ok(all),
             }
+        }
+    }
+}
+
+/// The global axes of a frame, or the global axes themselves for `None`.
+fn axes_of(system: &MechSystem, state: &State, frame: Option<usize>) -> [Vec3; 3] {
+    let n = system.dof();
+    std::array::from_fn(|i| match frame {
+        Some(frame) => frame_axis(system, state, frame, i),
+        None => {
+            let mut e = Vector3::zeros();
+            e[i] = 1.0;
+            Vec3::constant(e, n)
+        }
+    })
+}
+
+/// The relative rotation `A₁ᵀ A₂` of two frames, entry by entry (`a_p · b_q`).
+fn relative_rotation(
+    system: &MechSystem,
+    state: &State,
+    from: Option<usize>,
+    to: usize,
+) -> [[Scalar; 3]; 3] {
+    let a = axes_of(system, state, from);
+    let b = axes_of(system, state, Some(to));
+    std::array::from_fn(|p| std::array::from_fn(|q| a[p].dot(&b[q])))
+}
+
+fn angle(s: Scalar) -> Component {
+    Component { s, angle: true }
+}
+
+/// `+1` when `(i, j)` is a cyclic pair of axes (x→y, y→z, z→x), else `−1`.
+fn parity(i: usize, j: usize) -> f64 {
+    if j == (i + 1) % 3 { 1.0 } else { -1.0 }
+}
+
+/// The angles of `R = R_i(θ₁) R_j(θ₂) R_k(θ₃)`, successive rotations about the turning frame's
+/// axes: Cardan angles when the three axes differ, proper Euler angles when `k = i`.
+fn rotation_angles(r: &[[Scalar; 3]; 3], [i, j, k]: [usize; 3]) -> Result<[Scalar; 3], String> {
+    let singular = || {
+        "the rotation is at a singular position of its angles (gimbal lock: the middle angle at ±90° for Cardan angles, 0 or 180° for Euler angles)".to_owned()
+    };
+    if i != k {
+        let e = parity(i, j);
+        let middle = r[i][k].scale(e).asin().ok_or_else(singular)?;
+        if middle.v.abs() > std::f64::consts::FRAC_PI_2 - 1e-9 {
+            return Err(singular());
+        }
+        let first = Scalar::atan2(&r[j][k].scale(-e), &r[k][k]);
+        let last = Scalar::atan2(&r[i][j].scale(-e), &r[i][i]);
+        Ok([first, middle, last])
+    } else {
+        let m = 3 - i - j;
+        let e = parity(i, j);
+        let middle = r[i][i].acos().ok_or_else(singular)?;
+        if middle.v < 1e-9 || middle.v > std::f64::consts::PI - 1e-9 {
+            return Err(singular());
+        }
+        let first = Scalar::atan2(&r[j][i], &r[m][i].scale(-e));
+        let last = Scalar::atan2(&r[i][j], &r[i][m].scale(e));
+        Ok([first, middle, last])
+    }
+}
+
+/// `AnyKinRotational`: the components of the orientation of `to` relative to `from`.
+fn rotational(
+    system: &MechSystem,
+    state: &State,
+    from: Option<usize>,
+    to: usize,
+    kind: RotationKind,
+    axes: [usize; 3],
+) -> Result<Vec<Component>, String> {
+    let r = relative_rotation(system, state, from, to);
+    let n = system.dof();
+    // The vector of R − Rᵀ: 2 sin θ times the rotation axis, in the first frame.
+    let skew_part = || {
+        [
+            r[2][1].sub(&r[1][2]),
+            r[0][2].sub(&r[2][0]),
+            r[1][0].sub(&r[0][1]),
+        ]
+    };
+    let trace = r[0][0].add(&r[1][1]).add(&r[2][2]);
+    match kind {
+        RotationKind::AxesAngles => Ok(rotation_angles(&r, axes)?.into_iter().map(angle).collect()),
+        RotationKind::Planar => Ok(axes
+            .iter()
+            .map(|&k| {
+                let (i, j) = cyclic(k);
+                angle(Scalar::atan2(&r[j][i], &r[i][i]))
+            })
+            .collect()),
+        RotationKind::Vector => {
+            // φ = θ / (2 sin θ) · vee(R − Rᵀ), with cos θ = (tr R − 1)/2; near θ = 0 the
+            // factor is the series 1/2 + θ²/12 ≈ 2/3 − cos θ / 6 (error O(θ⁴)).
+            let cos = trace.sub(&Scalar::constant(1.0, n)).scale(0.5);
+            let factor = if 1.0 - cos.v < 1e-6 {
+                cos.scale(-1.0 / 6.0).add(&Scalar::constant(2.0 / 3.0, n))
+            } else {
+                let theta = cos
+                    .acos()
+                    .ok_or_else(|| "the rotation vector is undefined at half a turn".to_owned())?;
+                if theta.v > std::f64::consts::PI - 1e-6 {
+                    return Err("the rotation vector is undefined at half a turn".to_owned());
+                }
+                let (sin, cos_theta) = theta.v.sin_cos();
+                let sine = theta.chain(sin, cos_theta, -sin);
+                theta
+                    .div(&sine.scale(2.0))
+                    .ok_or_else(|| "the rotation vector is undefined at half a turn".to_owned())?
+            };
+            Ok(skew_part().iter().map(|v| plain(v.mul(&factor))).collect())
+        }
+        RotationKind::EulerParam => {
+            // e₀ = ½ √(1 + tr R) ≥ 0, (e₁, e₂, e₃) = vee(R − Rᵀ) / (4 e₀).
+            let e0 = trace
+                .add(&Scalar::constant(1.0, n))
+                .sqrt()
+                .ok_or_else(|| "the Euler parameters are undefined at half a turn".to_owned())?
+                .scale(0.5);
+            let mut out = vec![plain(e0.clone())];
+            for v in skew_part() {
+                let e = v.div(&e0.scale(4.0)).ok_or_else(|| {
+                    "the Euler parameters are undefined at half a turn".to_owned()
+                })?;
+                out.push(plain(e));
+            }
+            Ok(out)
         }
     }
 }

@@ -347,7 +347,9 @@ pub fn run_calibrated(
         evaluator: Evaluator::new(model, catalog),
         result: &mut result,
         angles: vec![None; system.constraints.len()],
+        measure_angles: vec![None; system.measures.len()],
         warm: None,
+        recruits: true,
     };
     runner.run(&info, cancel, progress);
     result.model_information = Some(info);
@@ -365,8 +367,38 @@ struct Runner<'a, 'r> {
     result: &'r mut RunResult,
     /// The joints' and drivers' positions of the previous step, per constraint.
     angles: Vec<Option<Vec<f64>>>,
+    /// The measures' positions of the previous step, per measure.
+    measure_angles: Vec<Option<Vec<f64>>>,
     /// The previous step's recruitment multipliers, the start of the next step's.
     warm: Option<DVector<f64>>,
+    /// Whether the inverse dynamics recruit muscles (not in an `AnyMechStudy`).
+    recruits: bool,
+}
+
+/// The values of a measure's components, each angle within π of its previous value (or of
+/// `first(k)` at the first step), so that angles are continuous in time.
+fn continuous(
+    components: &[kin::Component],
+    previous: Option<&[f64]>,
+    first: impl Fn(usize) -> Option<f64>,
+) -> Vec<f64> {
+    components
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let near = match previous {
+                Some(previous) => previous.get(k).copied(),
+                None => first(k),
+            };
+            match near {
+                Some(near) if c.angle => {
+                    let turns = ((near - c.s.v) / std::f64::consts::TAU).round();
+                    c.s.v + turns * std::f64::consts::TAU
+                }
+                _ => c.s.v,
+            }
+        })
+        .collect()
 }
 
 fn vector_json(v: &Vector3<f64>) -> Json {
@@ -452,6 +484,25 @@ impl Runner<'_, '_> {
         self.result.series.entry(name).or_default().push(value);
     }
 
+    /// `Pos`, `Vel` and `Acc` of a measure: the velocity is the gradient along the motion, the
+    /// acceleration the gradient times the accelerations plus the convective part.
+    fn push_motion(
+        &mut self,
+        name: &str,
+        pos: Vec<f64>,
+        components: &[kin::Component],
+        accelerations: &DVector<f64>,
+    ) {
+        let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
+        let acc: Vec<f64> = components
+            .iter()
+            .map(|c| c.s.g.dot(accelerations) + c.s.c)
+            .collect();
+        self.push(format!("{name}.Pos"), json!(pos));
+        self.push(format!("{name}.Vel"), json!(vel));
+        self.push(format!("{name}.Acc"), json!(acc));
+    }
+
     fn run(
         &mut self,
         info: &ModelInformation,
@@ -516,7 +567,26 @@ impl Runner<'_, '_> {
         let total = times.len();
         let mut state = State::initial(self.system);
         let dynamics = self.operation == Operation::InverseDynamics;
-        if dynamics && info.statics != Statics::NeedsMuscles {
+        let class = self.analysis.model.object(self.study).class.clone();
+        if dynamics
+            && !self.catalog.is_subclass_of(&class, "AnyMechStudy")
+            && !self.catalog.is_subclass_of(&class, "AnyBodyStudy")
+            && !self
+                .catalog
+                .is_subclass_of(&class, "AnyBodyCalibrationStudy")
+        {
+            self.error(
+                None,
+                "InverseDynamics is not an operation of AnyKinStudy (an AnyMechStudy or AnyBodyStudy has it)"
+                    .to_owned(),
+                None,
+            );
+            return;
+        }
+        // Choice (I): an AnyMechStudy recruits nothing (semantics §2.1: muscles are known
+        // forces there), so the recruitment messages do not apply to it.
+        self.recruits = !self.catalog.is_subclass_of(&class, "AnyMechStudy");
+        if dynamics && self.recruits && info.statics != Statics::NeedsMuscles {
             // As many reactions as degrees of freedom (or more): the reactions carry every
             // load, with or without muscles (Kick1, Demo.Ligament: semantics §3.4).
             self.message(
@@ -527,7 +597,7 @@ impl Runner<'_, '_> {
                 None,
             );
         }
-        if dynamics && self.system.muscles.is_empty() {
+        if dynamics && self.recruits && self.system.muscles.is_empty() {
             self.message(
                 MessageSeverity::Notice,
                 Some("OBJ1"),
@@ -645,6 +715,7 @@ impl Runner<'_, '_> {
             let name = format!("{}.r", self.system.frames[frame].name);
             self.push(name, vector_json(&point.v));
         }
+        let accelerations = state.accelerations();
         for (index, constraint) in self.system.constraints.iter().enumerate() {
             let components = match (&constraint.joint, &constraint.measure) {
                 (Some(joint), _) => kin::joint_coordinates(self.system, state, joint),
@@ -657,30 +728,28 @@ impl Runner<'_, '_> {
             // Angles are continuous in time: each is taken within π of the previous step's
             // (of the prescribed value at the first step of a driver), not in (−π, π].
             let previous = self.angles.get(index).cloned().flatten();
-            let pos: Vec<f64> = components
-                .iter()
-                .enumerate()
-                .map(|(k, c)| {
-                    let near = match &previous {
-                        Some(previous) => previous.get(k).copied(),
-                        None if constraint.joint.is_none() => Some(constraint.motion.at(k, t).0),
-                        None => None,
-                    };
-                    match near {
-                        Some(near) if c.angle => {
-                            let turns = ((near - c.s.v) / std::f64::consts::TAU).round();
-                            c.s.v + turns * std::f64::consts::TAU
-                        }
-                        _ => c.s.v,
-                    }
-                })
-                .collect();
+            let first = |k: usize| {
+                constraint
+                    .joint
+                    .is_none()
+                    .then(|| constraint.motion.at(k, t).0)
+            };
+            let pos = continuous(&components, previous.as_deref(), first);
             if let Some(slot) = self.angles.get_mut(index) {
                 *slot = Some(pos.clone());
             }
-            let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
-            self.push(format!("{}.Pos", constraint.name), json!(pos));
-            self.push(format!("{}.Vel", constraint.name), json!(vel));
+            self.push_motion(&constraint.name, pos, &components, &accelerations);
+        }
+        for (index, (name, measure)) in self.system.measures.iter().enumerate() {
+            let Ok(components) = kin::measure(self.system, state, measure) else {
+                continue;
+            };
+            let previous = self.measure_angles.get(index).cloned().flatten();
+            let pos = continuous(&components, previous.as_deref(), |_| None);
+            if let Some(slot) = self.measure_angles.get_mut(index) {
+                *slot = Some(pos.clone());
+            }
+            self.push_motion(name, pos, &components, &accelerations);
         }
         for ligament in &self.system.ligaments {
             match kin::path_length(self.system, state, &ligament.points) {
@@ -745,7 +814,13 @@ impl Runner<'_, '_> {
         };
         let neq = equations.rhs.len();
         let nr = equations.reactions.ncols();
-        let nm = equations.muscles.ncols();
+        // In an AnyMechStudy the muscles are known forces (none here: their passive parts are
+        // not modelled), so only the reactions are unknown.
+        let nm = if self.recruits {
+            equations.muscles.ncols()
+        } else {
+            0
+        };
         let scale = equations.rhs.amax().max(1.0);
         let (reactions, activities) = if nm == 0 || nr >= neq {
             if nr + nm < neq || nm == 0 && nr < neq {
@@ -766,7 +841,7 @@ impl Runner<'_, '_> {
                 );
                 return false;
             }
-            (reactions, DVector::zeros(nm))
+            (reactions, DVector::zeros(equations.muscles.ncols()))
         } else {
             let settings = &system.settings;
             let mut solved = recruit::recruit(

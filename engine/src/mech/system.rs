@@ -128,6 +128,20 @@ pub struct JointGeometry {
     pub frames: [usize; 2],
 }
 
+/// The parameterisation of a rotational measure (`AnyKinRotational.Type`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RotationKind {
+    /// `RotAxesAngles`: three successive rotations about `Axis1`, `Axis2`, `Axis3` of the
+    /// turning frame (default z, y, x).
+    AxesAngles,
+    /// `RotVector`: the rotation vector, in the first frame's axes.
+    Vector,
+    /// `EulerParam`: the unit quaternion `e0, e1, e2, e3` (4 components).
+    EulerParam,
+    /// `PlanarAngles`: per axis `Axis1..3`, the planar angle of the turning frame about it.
+    Planar,
+}
+
 /// How the components of a linear measure are expressed (`AnyKinLinear.Ref`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LinearRef {
@@ -153,6 +167,17 @@ pub enum Measure {
         /// Axes of the components.
         reference: LinearRef,
     },
+    /// `AnyKinRotational`: the orientation of the second frame relative to the first.
+    Rotational {
+        /// The first frame, `None` for the global axes.
+        from: Option<usize>,
+        /// The second frame.
+        to: usize,
+        /// The parameterisation.
+        kind: RotationKind,
+        /// `Axis1`, `Axis2`, `Axis3`.
+        axes: [Axis; 3],
+    },
     /// The length of a path through the frames' origins (`AnyKinPLine`, and via-point muscles
     /// and ligaments used as measures).
     PolyLine(Vec<usize>),
@@ -171,6 +196,13 @@ impl Measure {
         match self {
             Measure::Joint(geometry) => geometry.kind.coordinates(),
             Measure::Linear { .. } => 3,
+            Measure::Rotational { kind, .. } => {
+                if *kind == RotationKind::EulerParam {
+                    4
+                } else {
+                    3
+                }
+            }
             Measure::PolyLine(_) => 1,
             Measure::Org { parts, select } => match select {
                 Some(select) => select.len(),
@@ -197,6 +229,12 @@ impl Measure {
         match self {
             Measure::Joint(geometry) => geometry.frames.iter().for_each(|&f| add(f)),
             Measure::Linear { from, to, .. } => {
+                if let Some(from) = from {
+                    add(*from);
+                }
+                add(*to);
+            }
+            Measure::Rotational { from, to, .. } => {
                 if let Some(from) = from {
                     add(*from);
                 }
@@ -585,6 +623,9 @@ pub struct MechSystem {
     pub forces: Vec<Force>,
     /// Muscles and recruited actuators.
     pub muscles: Vec<Muscle>,
+    /// Kinematic measures declared in the study's folders, by absolute name, for their
+    /// `Pos`, `Vel` and `Acc` outputs.
+    pub measures: Vec<(String, Measure)>,
     /// Ligaments.
     pub ligaments: Vec<Ligament>,
     /// Study settings.
@@ -632,6 +673,7 @@ impl MechSystem {
                 reaction_forces: Vec::new(),
                 forces: Vec::new(),
                 muscles: Vec::new(),
+                measures: Vec::new(),
                 ligaments: Vec::new(),
                 settings: default_settings(),
                 problems: Vec::new(),
@@ -1036,10 +1078,18 @@ impl Collector<'_> {
         } else if self.is(id, "AnyLigament") {
             self.ligament(id);
             return;
-        } else if self.is(id, "AnyKinMeasure")
-            || self.is(id, "AnyMuscleModel")
-            || self.is(id, "AnyLigamentModel")
-        {
+        } else if self.is(id, "AnyKinMeasure") {
+            // A measure acts only through the objects that use it; it is reported when it can
+            // be evaluated, and never fails the study (a drawing-only AnyKinPLine, an
+            // unsupported AnyKinCoM).
+            let problems = self.system.problems.len();
+            if let Some(measure) = self.measure_of(id) {
+                let name = self.model.absolute_name(id);
+                self.system.measures.push((name, measure));
+            }
+            self.system.problems.truncate(problems);
+            return;
+        } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
             // Measures and strength models act only through the objects that use them.
             return;
         }
@@ -1356,6 +1406,9 @@ impl Collector<'_> {
                 reference,
             });
         }
+        if self.is(id, "AnyKinRotational") {
+            return self.rotational(id);
+        }
         if self.class(id) == "AnyKinPLine"
             || self.class(id) == "AnyMuscleViaPoint"
             || self.class(id) == "AnyLigamentViaPoint"
@@ -1377,6 +1430,72 @@ impl Collector<'_> {
             format!("{name} : {class} is not supported as a kinematic measure yet"),
         );
         None
+    }
+
+    fn rotational(&mut self, id: ObjectId) -> Option<Measure> {
+        let name = self.model.absolute_name(id);
+        let mut indices = Vec::new();
+        for frame in self.inputs(id, "AnyRefFrame") {
+            indices.push(self.frame_of(frame)?);
+        }
+        let (from, to) = match indices.as_slice() {
+            [to] => (None, *to),
+            [from, to] => (Some(*from), *to),
+            _ => {
+                self.problem(id, format!("{name} : expected one or two reference frames"));
+                return None;
+            }
+        };
+        let kind = match self
+            .identifiers(id, "Type")
+            .and_then(|names| names.first().cloned())
+            .as_deref()
+        {
+            // Choice (U): the default type; RotAxesAngles is the one every tutorial names.
+            None | Some("RotAxesAngles") => RotationKind::AxesAngles,
+            Some("RotVector") => RotationKind::Vector,
+            Some("EulerParam") => RotationKind::EulerParam,
+            Some("PlanarAngles") => RotationKind::Planar,
+            Some(other) => {
+                self.problem(id, format!("{name}.Type : {other} is not a rotation type"));
+                return None;
+            }
+        };
+        // Default order z, y, x (semantics §1.4: "Standard rotational order = z,y,x").
+        let mut axes = [2, 1, 0];
+        for (k, member) in ["Axis1", "Axis2", "Axis3"].into_iter().enumerate() {
+            if let Some(value) = self.value(id, member) {
+                match axis_of(&value) {
+                    Some(axis) => axes[k] = axis,
+                    None => {
+                        self.problem(id, format!("{name}.{member} : expected x, y or z"));
+                        return None;
+                    }
+                }
+            }
+        }
+        if kind == RotationKind::AxesAngles && (axes[0] == axes[1] || axes[1] == axes[2]) {
+            self.problem(
+                id,
+                format!("{name} : two successive rotation axes are the same (Axis1, Axis2, Axis3)"),
+            );
+            return None;
+        }
+        if kind == RotationKind::Planar
+            && (axes[0] == axes[1] || axes[1] == axes[2] || axes[0] == axes[2])
+        {
+            self.problem(
+                id,
+                format!("{name} : PlanarAngles needs three different axes"),
+            );
+            return None;
+        }
+        Some(Measure::Rotational {
+            from,
+            to,
+            kind,
+            axes,
+        })
     }
 
     fn organizer(&mut self, id: ObjectId) -> Option<Vec<usize>> {
