@@ -582,3 +582,87 @@ fn slider_cranks_are_determinate_and_solve_their_reactions() {
         );
     }
 }
+
+/// The drivers lesson (semantics §6 E-2): the B-spline driver the study uses, then each of the
+/// other drivers of the file in its place (the lesson's commented lines, swapped in memory).
+#[test]
+// The file writes 3.14 and 6.28, not π and 2π; the formulas use them as written.
+#[allow(clippy::approx_constant)]
+fn drivers_lesson_runs_every_driver() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let Some(path) = find(&root, "The_mechanical_elements/Downloads/Demo.Drivers.any") else {
+        println!("Demo.Drivers.any: not in the corpus");
+        return;
+    };
+    println!("{}", path.display());
+    let result = run_file(&path, "Main.ArmModelStudy", Operation::Kinematics);
+    assert_eq!(result.status, RunStatus::Ok);
+    let info = result.model_information.as_ref().expect("information");
+    assert_eq!(
+        (info.dof, info.constraints.joints, info.constraints.drivers),
+        (6, 5, 1)
+    );
+    let angle = &result.series["Main.ModelDef.Jnts.Shoulder.Pos"];
+    println!(
+        "  InterPolDriver: Shoulder.Pos at t = 1: {}",
+        angle[angle.len() - 1][0]
+    );
+    let result = run_file(&path, "Main.ArmModelStudy", Operation::InverseDynamics);
+    let messages: Vec<&str> = result
+        .messages
+        .iter()
+        .map(|m| m.rendered.as_str())
+        .collect();
+    assert_eq!(messages.len(), 2, "{messages:#?}");
+    assert!(
+        messages[0].starts_with("NOTICE(OBJ1): Demo.Drivers.any("),
+        "{}",
+        messages[0]
+    );
+    assert!(messages[0].ends_with(
+        "ArmModelStudy.InverseDynamics: No muscles or other recruited actuators in the model."
+    ));
+    assert!(
+        messages[1].starts_with("ERROR(OBJ1): Demo.Drivers.any("),
+        "{}",
+        messages[1]
+    );
+    assert!(messages[1].ends_with(
+        "There are fewer unknown forces (muscles and reactions) than dynamic equations."
+    ));
+
+    let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+    let used = "  AnyKinEqInterPolDriver& Driver = .Drivers.InterPolDriver;";
+    assert!(text.contains(used), "the study line");
+    for (class, name, at_one) in [
+        ("AnyKinEqSimpleDriver", "SimpleDriver", 13.0),
+        ("AnyKinEqPolynomialDriver", "PolyDriver", -6.0),
+        (
+            "AnyKinEqFourierDriver",
+            "CosSinDriver",
+            3.14 * (std::f64::consts::TAU).sin(),
+        ),
+        (
+            "AnyKinEqFourierDriver",
+            "CosDriver",
+            6.28 * (std::f64::consts::TAU - 1.57).cos(),
+        ),
+        (
+            "AnyKinEqFourierDriver",
+            "SinDriver",
+            -3.14 * (std::f64::consts::TAU).sin(),
+        ),
+    ] {
+        let swapped = text.replace(used, &format!("  {class}& Driver = .Drivers.{name};"));
+        let result = run_text(&path, &swapped, "Main.ArmModelStudy", Operation::Kinematics);
+        assert_eq!(result.status, RunStatus::Ok, "{name}");
+        let angle = &result.series["Main.ModelDef.Jnts.Shoulder.Pos"];
+        let last = angle[angle.len() - 1][0].as_f64().expect("number");
+        println!("  {name}: Shoulder.Pos at t = 1: {last:.6} (formula {at_one:.6})");
+        assert!((last - at_one).abs() < 1e-9, "{name}");
+    }
+}

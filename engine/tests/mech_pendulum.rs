@@ -396,7 +396,7 @@ fn an_unreachable_position_fails_with_the_relaxation_message() {
 }
 
 /// What the model gets wrong is reported by the run, never a panic: an organizer index past
-/// the measure's components, a driver class not supported yet.
+/// the measure's components, a Fourier driver without its frequency.
 #[test]
 fn model_problems_fail_the_run_with_a_message() {
     let driver = "    AnyKinEqSimpleDriver Motion = {
@@ -439,7 +439,7 @@ fn model_problems_fail_the_run_with_a_message() {
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(
         result.messages[0].text,
-        "Main.Model.Motion : AnyKinEqFourierDriver is not supported yet"
+        "Main.Model.Motion.Freq : missing"
     );
     // Counting still works: the driver's one constraint is there.
     let info = result.model_information.expect("information");

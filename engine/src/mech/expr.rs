@@ -6,38 +6,44 @@
 use crate::catalog::Catalog;
 use crate::eval::{Evaluator, Value};
 use crate::model::ast::{BinaryOp, UnaryOp};
-use crate::model::{Expr, ExprKind, FrameId, Model, Resolution};
+use crate::model::{Expr, ExprKind, FrameId, Model, ObjectId, Resolution};
+use rustc_hash::FxHashMap;
+
+use super::interp::Interpolation;
 
 use super::system::mentions_time;
 
-/// Evaluates `expr`, read in `frame`, at time `t`.
-pub(crate) fn eval_at(
-    model: &Model,
-    catalog: &Catalog,
-    evaluator: &mut Evaluator<'_>,
-    expr: &Expr,
-    frame: FrameId,
-    t: f64,
-) -> Value {
-    eval(model, catalog, evaluator, expr, frame, t, 0)
+/// What an evaluation at a time needs besides the expression.
+pub(crate) struct Context<'c, 'e> {
+    /// The model the names resolve in.
+    pub model: &'c Model,
+    /// The class catalog.
+    pub catalog: &'c Catalog,
+    /// The load-time evaluator, for what does not depend on `t`.
+    pub evaluator: &'c mut Evaluator<'e>,
+    /// The interpolation functions the expressions call.
+    pub functions: &'c FxHashMap<ObjectId, Interpolation>,
+    /// The first reason a value could not be computed (an interpolation asked outside its
+    /// data), for the message.
+    pub error: Option<String>,
 }
 
-fn eval(
-    model: &Model,
-    catalog: &Catalog,
-    evaluator: &mut Evaluator<'_>,
-    expr: &Expr,
-    frame: FrameId,
-    t: f64,
-    depth: usize,
-) -> Value {
+/// Evaluates `expr`, read in `frame`, at time `t`.
+pub(crate) fn eval_at(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64) -> Value {
+    eval(context, expr, frame, t, 0)
+}
+
+fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, depth: usize) -> Value {
+    let model = context.model;
+    let catalog = context.catalog;
+    let functions = context.functions;
     if depth > 64 {
         return Value::Unknown;
     }
     if !mentions_time(model, catalog, expr, frame) {
-        return evaluator.eval(expr, frame);
+        return context.evaluator.eval(expr, frame);
     }
-    let mut sub = |e: &Expr| eval(model, catalog, evaluator, e, frame, t, depth + 1);
+    let mut sub = |e: &Expr| eval(context, e, frame, t, depth + 1);
     match &expr.kind {
         ExprKind::Path { dots, segments } => {
             if *dots == 0 && segments.len() == 1 && segments[0].name == "t" {
@@ -45,15 +51,7 @@ fn eval(
             }
             match model.resolve(frame, *dots, segments, catalog) {
                 Resolution::Object(id) => match Evaluator::winning_site(model, id) {
-                    Some(site) => eval(
-                        model,
-                        catalog,
-                        evaluator,
-                        &site.expr,
-                        site.frame,
-                        t,
-                        depth + 1,
-                    ),
+                    Some(site) => eval(context, &site.expr, site.frame, t, depth + 1),
                     None => Value::Unknown,
                 },
                 Resolution::Member { name, .. } | Resolution::Global(name) if name == "t" => {
@@ -92,10 +90,32 @@ fn eval(
             }
         }
         ExprKind::Call(callee, args) => {
-            let ExprKind::Path { dots: 0, segments } = &callee.kind else {
+            let ExprKind::Path { dots, segments } = &callee.kind else {
                 return Value::Unknown;
             };
-            if segments.len() != 1 {
+            // An interpolation function of the model: `force(t)` is its components at t.
+            if let Resolution::Object(id) = model.resolve(frame, *dots, segments, catalog)
+                && let Some(id) = model.follow(id, catalog)
+                && let Some(function) = functions.get(&id)
+            {
+                let values: Vec<Value> = args.iter().map(&mut sub).collect();
+                let [Value::Number(at)] = values.as_slice() else {
+                    return Value::Unknown;
+                };
+                return match function.at(*at) {
+                    Ok(values) => Value::Array(
+                        values
+                            .into_iter()
+                            .map(|(v, _, _)| Value::Number(v))
+                            .collect(),
+                    ),
+                    Err(text) => {
+                        context.error.get_or_insert(text);
+                        Value::Unknown
+                    }
+                };
+            }
+            if *dots != 0 || segments.len() != 1 {
                 return Value::Unknown;
             }
             let values: Vec<Value> = args.iter().map(&mut sub).collect();

@@ -497,18 +497,18 @@ pub(crate) fn constraint_equations(
         (None, Some(m)) => measure(system, state, m)?,
         (None, None) => Vec::new(),
     };
-    Ok(components
+    components
         .into_iter()
         .enumerate()
         .map(|(i, c)| {
             let target = if constraint.joint.is_some() {
                 (0.0, 0.0, 0.0)
             } else {
-                constraint.motion.at(i, t)
+                constraint.motion.at(i, t)?
             };
-            (c, target)
+            Ok((c, target))
         })
-        .collect())
+        .collect()
 }
 
 /// The stacked constraint equations.

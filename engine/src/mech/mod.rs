@@ -49,6 +49,7 @@ mod diff;
 mod dynamics;
 mod expr;
 pub mod info;
+mod interp;
 pub mod kin;
 mod recruit;
 pub mod system;
@@ -732,7 +733,8 @@ impl Runner<'_, '_> {
                 constraint
                     .joint
                     .is_none()
-                    .then(|| constraint.motion.at(k, t).0)
+                    .then(|| constraint.motion.at(k, t).ok().map(|m| m.0))
+                    .flatten()
             };
             let pos = continuous(&components, previous.as_deref(), first);
             if let Some(slot) = self.angles.get_mut(index) {
@@ -782,16 +784,18 @@ impl Runner<'_, '_> {
         match quantity {
             Quantity::Constant(values) => Ok(values.clone()),
             Quantity::Timed { expr, frame } => {
-                let value = expr::eval_at(
-                    &self.analysis.model,
-                    self.catalog,
-                    &mut self.evaluator,
-                    expr,
-                    *frame,
-                    t,
-                );
+                let mut context = expr::Context {
+                    model: &self.analysis.model,
+                    catalog: self.catalog,
+                    evaluator: &mut self.evaluator,
+                    functions: &self.system.functions,
+                    error: None,
+                };
+                let value = expr::eval_at(&mut context, expr, *frame, t);
+                let error = context.error;
                 match value {
-                    Value::Unknown => Err("an expression of t could not be evaluated".to_owned()),
+                    Value::Unknown => Err(error
+                        .unwrap_or_else(|| "an expression of t could not be evaluated".to_owned())),
                     value => system::numbers(&value)
                         .ok_or_else(|| "an expression of t is not numeric".to_owned()),
                 }

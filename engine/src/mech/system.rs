@@ -288,6 +288,10 @@ pub enum Motion {
     },
     /// `AnyKinEqPolynomialDriver`: `Σ PolyCoef[row][i] tⁱ`, one row per component.
     PolyCoef(Vec<Vec<f64>>),
+    /// `AnyKinEqFourierDriver`.
+    Fourier(super::interp::Fourier),
+    /// `AnyKinEqInterPolDriver`, or a driver function `AnyFunInterpol`.
+    Interpolated(super::interp::Interpolation),
     /// `AnyKinEq`: every component is held at zero.
     Zero,
     /// A driver whose motion is not supported yet (a [`Problem`] says so); counted in the
@@ -296,8 +300,17 @@ pub enum Motion {
 }
 
 impl Motion {
-    /// Position, velocity and acceleration of component `i` at time `t`.
-    pub fn at(&self, i: usize, t: f64) -> (f64, f64, f64) {
+    /// Position, velocity and acceleration of component `i` at time `t`; an interpolation
+    /// has none outside its data.
+    pub fn at(&self, i: usize, t: f64) -> Result<(f64, f64, f64), String> {
+        match self {
+            Motion::Fourier(series) => Ok(series.at(i, t)),
+            Motion::Interpolated(data) => Ok(data.at(t)?.get(i).copied().unwrap_or_default()),
+            _ => Ok(self.closed_form(i, t)),
+        }
+    }
+
+    fn closed_form(&self, i: usize, t: f64) -> (f64, f64, f64) {
         match self {
             Motion::Polynomial { pos, vel, acc } => {
                 let (p, v, a) = (
@@ -324,7 +337,7 @@ impl Motion {
                 }
                 (p, v, a)
             }
-            Motion::Zero | Motion::Unsupported => (0.0, 0.0, 0.0),
+            _ => (0.0, 0.0, 0.0),
         }
     }
 }
@@ -628,6 +641,8 @@ pub struct MechSystem {
     pub measures: Vec<(String, Measure)>,
     /// Ligaments.
     pub ligaments: Vec<Ligament>,
+    /// The `AnyFunInterpol` objects that expressions of `t` call (`force(t)`).
+    pub functions: FxHashMap<ObjectId, super::interp::Interpolation>,
     /// Study settings.
     pub settings: Settings,
     /// What could not be evaluated or is not supported.
@@ -675,6 +690,7 @@ impl MechSystem {
                 muscles: Vec::new(),
                 measures: Vec::new(),
                 ligaments: Vec::new(),
+                functions: FxHashMap::default(),
                 settings: default_settings(),
                 problems: Vec::new(),
             },
@@ -940,6 +956,7 @@ impl Collector<'_> {
             return Quantity::Constant(vec![0.0; size]);
         };
         if mentions_time(self.model, self.catalog, &site.expr, site.frame) {
+            self.collect_functions(&site.expr, site.frame, 0);
             return Quantity::Timed {
                 expr: site.expr,
                 frame: site.frame,
@@ -959,6 +976,56 @@ impl Collector<'_> {
                 );
                 Quantity::Constant(vec![0.0; size])
             }
+        }
+    }
+
+    /// Prepares the interpolation functions an expression calls, directly or through the
+    /// objects it names.
+    fn collect_functions(&mut self, expr: &Expr, frame: FrameId, depth: usize) {
+        if depth > 32 {
+            return;
+        }
+        match &expr.kind {
+            ExprKind::Path { dots, segments } => {
+                if let crate::model::Resolution::Object(id) =
+                    self.model.resolve(frame, *dots, segments, self.catalog)
+                    && let Some(site) = Evaluator::winning_site(self.model, id).cloned()
+                {
+                    self.collect_functions(&site.expr, site.frame, depth + 1);
+                }
+            }
+            ExprKind::Array(items) => {
+                for item in items {
+                    self.collect_functions(item, frame, depth + 1);
+                }
+            }
+            ExprKind::Unary(_, inner) | ExprKind::Transpose(inner) => {
+                self.collect_functions(inner, frame, depth + 1);
+            }
+            ExprKind::Binary(_, a, b) | ExprKind::Index(a, b) => {
+                self.collect_functions(a, frame, depth + 1);
+                self.collect_functions(b, frame, depth + 1);
+            }
+            ExprKind::Call(callee, args) => {
+                if let ExprKind::Path { dots, segments } = &callee.kind
+                    && let crate::model::Resolution::Object(id) =
+                        self.model.resolve(frame, *dots, segments, self.catalog)
+                    && let Some(id) = self.model.follow(id, self.catalog)
+                    && self.class(id) == "AnyFunInterpol"
+                    && !self.system.functions.contains_key(&id)
+                {
+                    match self.interpolation_of(id) {
+                        Ok(data) => {
+                            self.system.functions.insert(id, data);
+                        }
+                        Err(text) => self.problem(id, text),
+                    }
+                }
+                for arg in args {
+                    self.collect_functions(arg, frame, depth + 1);
+                }
+            }
+            _ => {}
         }
     }
 
@@ -1598,6 +1665,142 @@ impl Collector<'_> {
         }
     }
 
+    /// A matrix member written row by row (`A = {{0, 1}, {0, 2}};`), each row of numbers.
+    fn rows(&mut self, id: ObjectId, path: &str) -> Option<Vec<Vec<f64>>> {
+        match self.value(id, path)? {
+            Value::Array(rows) if rows.iter().all(|r| matches!(r, Value::Array(_))) => {
+                rows.iter().map(numbers).collect()
+            }
+            value => numbers(&value).map(|row| vec![row]),
+        }
+    }
+
+    /// `AnyKinEqFourierDriver`: `Type`, `Freq`, `A`, `B`.
+    fn fourier(&mut self, id: ObjectId, name: &str, count: usize) -> Motion {
+        use super::interp::{Fourier, FourierKind};
+        let kind = match self
+            .identifiers(id, "Type")
+            .and_then(|names| names.first().cloned())
+            .as_deref()
+        {
+            // Choice (U): the default form; CosSin is the first the tutorial lists.
+            None | Some("CosSin") => FourierKind::CosSin,
+            Some("Cos") => FourierKind::Cos,
+            Some("Sin") => FourierKind::Sin,
+            Some(other) => {
+                self.problem(
+                    id,
+                    format!("{name}.Type : {other} is not CosSin, Cos or Sin"),
+                );
+                return Motion::Unsupported;
+            }
+        };
+        if self.member(id, "Freq").is_none() {
+            self.problem(id, format!("{name}.Freq : missing"));
+            return Motion::Unsupported;
+        }
+        let freq = self.number_or(id, "Freq", 1.0);
+        let (Some(a), Some(b)) = (self.rows(id, "A"), self.rows(id, "B")) else {
+            self.problem(
+                id,
+                format!("{name} : A and B must be matrices of numbers known at load time"),
+            );
+            return Motion::Unsupported;
+        };
+        if a.len() != count || b.len() != count {
+            self.problem(
+                id,
+                format!(
+                    "{name} : A and B need one row per driven component ({count}), not {} and {}",
+                    a.len(),
+                    b.len()
+                ),
+            );
+            return Motion::Unsupported;
+        }
+        if a.iter().zip(&b).any(|(x, y)| x.len() != y.len()) {
+            self.problem(
+                id,
+                format!("{name} : A and B need as many harmonics in each row"),
+            );
+            return Motion::Unsupported;
+        }
+        Motion::Fourier(Fourier {
+            kind,
+            omega: std::f64::consts::TAU * freq,
+            a,
+            b,
+        })
+    }
+
+    /// `AnyKinEqInterPolDriver` or `AnyFunInterpol` (`id`): `Type`, `BsplineOrder`, `T`,
+    /// `Data` for a driver named `name` of `count` components.
+    fn interpolation(&mut self, id: ObjectId, name: &str, count: usize) -> Motion {
+        match self.interpolation_of(id) {
+            Ok(data) if data.dimension() == count => Motion::Interpolated(data),
+            Ok(data) => {
+                let own = self.model.absolute_name(id);
+                self.problem(
+                    id,
+                    format!(
+                        "{own}.Data : {} rows for the {count} components of {name}",
+                        data.dimension()
+                    ),
+                );
+                Motion::Unsupported
+            }
+            Err(text) => {
+                self.problem(id, text);
+                Motion::Unsupported
+            }
+        }
+    }
+
+    /// The interpolation an `AnyKinEqInterPolDriver` or `AnyFunInterpol` describes.
+    pub(crate) fn interpolation_of(
+        &mut self,
+        id: ObjectId,
+    ) -> Result<super::interp::Interpolation, String> {
+        use super::interp::{Interpolation, Scheme};
+        let name = self.model.absolute_name(id);
+        if self.member(id, "FileName").is_some() && self.member(id, "T").is_none() {
+            return Err(format!(
+                "{name}.FileName : interpolation data from a file is not supported yet (give T and Data)"
+            ));
+        }
+        let scheme = match self
+            .identifiers(id, "Type")
+            .and_then(|names| names.first().cloned())
+            .as_deref()
+        {
+            // Choice (U): the default scheme; the lesson says older versions interpolated
+            // piecewise linearly, Bspline is what the current tutorials set.
+            None | Some("Bspline") => {
+                // Choice (I): order 4 (cubic) when not given, the order the tutorials use.
+                let order = self.number_or(id, "BsplineOrder", 4.0);
+                if order < 2.0 || order.fract() != 0.0 {
+                    return Err(format!(
+                        "{name}.BsplineOrder : must be a whole number of at least 2"
+                    ));
+                }
+                Scheme::Bspline(order as usize)
+            }
+            Some("PiecewiseLinear") => Scheme::PiecewiseLinear,
+            Some(other) => {
+                return Err(format!(
+                    "{name}.Type : {other} is not supported (PiecewiseLinear or Bspline)"
+                ));
+            }
+        };
+        let times = self
+            .vector(id, "T")
+            .ok_or_else(|| format!("{name}.T : missing or not known at load time"))?;
+        let rows = self
+            .rows(id, "Data")
+            .ok_or_else(|| format!("{name}.Data : missing or not known at load time"))?;
+        Interpolation::new(scheme, times, rows).map_err(|e| format!("{name} : {e}"))
+    }
+
     /// The prescribed motion of a driver with `count` components.
     fn motion(&mut self, id: ObjectId, class: &str, count: usize) -> Motion {
         let name = self.model.absolute_name(id);
@@ -1605,6 +1808,8 @@ impl Collector<'_> {
             "AnyKinDriver" | "AnyKinMotion" => ("DriverPos0", "DriverVel0", "DriverAcc0"),
             "AnyKinEqSimpleDriver" => ("DriverPos", "DriverVel", "DriverAcc"),
             "AnyKinEqPolynomialDriver" => return self.poly_coef(id, &name, count),
+            "AnyKinEqFourierDriver" => return self.fourier(id, &name, count),
+            "AnyKinEqInterPolDriver" => return self.interpolation(id, &name, count),
             _ => {
                 self.problem(id, format!("{name} : {class} is not supported yet"));
                 return Motion::Unsupported;
@@ -1619,11 +1824,17 @@ impl Collector<'_> {
             // Σ PolyCoef[row][i] tⁱ (lesson 5 of Getting started, T).
             return self.poly_coef(*function, &name, count);
         }
+        if let [function] = functions.as_slice()
+            && self.class(*function) == "AnyFunInterpol"
+            && self.member(id, "DriverFunctions").is_none()
+        {
+            return self.interpolation(*function, &name, count);
+        }
         if !functions.is_empty() || self.member(id, "DriverFunctions").is_some() {
             self.problem(
                 id,
                 format!(
-                    "{name} : driver functions other than AnyFunPolynomial are not supported yet"
+                    "{name} : driver functions other than AnyFunPolynomial and AnyFunInterpol are not supported yet"
                 ),
             );
             return Motion::Unsupported;
