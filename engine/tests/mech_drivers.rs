@@ -218,7 +218,8 @@ fn piecewise_linear_interpolation_is_exact_between_the_points() {
     }
 }
 
-/// Data that end before the study does: AnyBody's text, the driver and the time step.
+/// Data that end before the study does: AnyBody's text, the driver (at whose line the
+/// message is) and the time step.
 #[test]
 fn a_time_outside_the_data_is_reported_at_its_step() {
     let text = DRIVERS.replace(
@@ -230,7 +231,7 @@ fn a_time_outside_the_data_is_reported_at_its_step() {
     let message = &result.messages[0];
     assert!(
         message.rendered.starts_with(
-            "ERROR: drivers.any(68): Study.Kinematics: Main.Drivers.Spline : Time, 't', has an invalid value for this interpolation (t = 0.80"
+            "ERROR: drivers.any(37): Study.Kinematics: Main.Drivers.Spline : Time, 't', has an invalid value for this interpolation (t = 0.80"
         ),
         "{}",
         message.rendered

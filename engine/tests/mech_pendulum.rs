@@ -376,10 +376,21 @@ fn an_unreachable_position_fails_with_the_relaxation_message() {
     );
     assert_eq!(result.status, RunStatus::Failed);
     let message = result.messages.last().expect("a message");
-    assert_eq!(
-        message.text,
-        "Failed to resolve kinematic constraints. Newton relaxation too small."
+    // AnyBody's text, then which constraint is furthest off; the message is at that
+    // driver's line.
+    assert!(
+        message
+            .text
+            .starts_with("Failed to resolve kinematic constraints. Newton relaxation too small. The largest error, "),
+        "{}",
+        message.text
     );
+    assert!(
+        message.text.ends_with(", is in Main.Model.Motion."),
+        "{}",
+        message.text
+    );
+    assert_eq!(message.object.as_deref(), Some("Main.Model.Motion"));
     // t = 0.1 · step; out of reach after t = 0.2.
     assert_eq!(message.step, Some(3));
     assert_eq!(result.steps, 3);
@@ -437,10 +448,7 @@ fn model_problems_fail_the_run_with_a_message() {
         &mut |_, _| {},
     );
     assert_eq!(result.status, RunStatus::Failed);
-    assert_eq!(
-        result.messages[0].text,
-        "Main.Model.Motion.Freq : missing"
-    );
+    assert_eq!(result.messages[0].text, "Main.Model.Motion.Freq : missing");
     // Counting still works: the driver's one constraint is there.
     let info = result.model_information.expect("information");
     assert_eq!(info.constraints.drivers, 1);

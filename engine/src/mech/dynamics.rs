@@ -41,23 +41,33 @@ pub(crate) struct Equations {
     pub ligaments: Vec<f64>,
 }
 
+/// A muscle's length and its rate at the current state.
+pub(crate) fn muscle_length(
+    system: &MechSystem,
+    state: &State,
+    muscle: &super::system::Muscle,
+) -> Result<Scalar, String> {
+    match &muscle.path {
+        Path::ViaPoints(points) => {
+            kin::path_length(system, state, points).map_err(|e| format!("{} : {e}", muscle.name))
+        }
+        Path::Measure { measure, .. } => kin::measure(system, state, measure)
+            .map_err(|e| format!("{} : {e}", muscle.name))
+            .and_then(|c| {
+                c.into_iter()
+                    .next()
+                    .map(|c| c.s)
+                    .ok_or_else(|| format!("{} : the measure has no component", muscle.name))
+            }),
+    }
+}
+
 /// The muscles' lengths and their rates at the current state.
 pub(crate) fn muscle_lengths(system: &MechSystem, state: &State) -> Result<Vec<Scalar>, String> {
     system
         .muscles
         .iter()
-        .map(|muscle| match &muscle.path {
-            Path::ViaPoints(points) => kin::path_length(system, state, points)
-                .map_err(|e| format!("{} : {e}", muscle.name)),
-            Path::Measure { measure, .. } => kin::measure(system, state, measure)
-                .map_err(|e| format!("{} : {e}", muscle.name))
-                .and_then(|c| {
-                    c.into_iter()
-                        .next()
-                        .map(|c| c.s)
-                        .ok_or_else(|| format!("{} : the measure has no component", muscle.name))
-                }),
-        })
+        .map(|muscle| muscle_length(system, state, muscle))
         .collect()
 }
 

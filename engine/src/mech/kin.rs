@@ -534,7 +534,7 @@ fn wrap(angle: f64) -> f64 {
     }
 }
 
-pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, String> {
+pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, KinError> {
     let m = system.constraint_count();
     let n = system.dof();
     let mut out = Rows {
@@ -544,9 +544,12 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, S
         acc_rhs: DVector::zeros(m),
     };
     let mut row = 0;
-    for constraint in &system.constraints {
-        let equations = constraint_equations(system, state, constraint, t)
-            .map_err(|e| format!("{} : {e}", constraint.name))?;
+    for (index, constraint) in system.constraints.iter().enumerate() {
+        let equations =
+            constraint_equations(system, state, constraint, t).map_err(|e| KinError::Measure {
+                constraint: index,
+                text: format!("{} : {e}", constraint.name),
+            })?;
         for (component, (p, v, a)) in equations {
             let error = component.s.v - p;
             out.phi[row] = if component.angle { wrap(error) } else { error };
@@ -559,35 +562,79 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, S
     Ok(out)
 }
 
-/// Why the kinematics failed.
+/// Why the kinematics failed. Each case names the constraint objects concerned (indices into
+/// [`MechSystem::constraints`]) for the detail of the message.
 #[derive(Debug, Clone, PartialEq)]
 pub enum KinError {
-    /// The Newton step had to be damped below the smallest relaxation.
-    Relaxation,
-    /// The iterations ran out with this error left.
-    Iterations(f64),
+    /// The Newton step had to be damped below the smallest relaxation; the constraint with
+    /// the largest error and that error.
+    Relaxation {
+        /// The worst constraint and its error.
+        worst: Option<(usize, f64)>,
+    },
+    /// The iterations ran out with this error left, largest at `worst`.
+    Iterations {
+        /// The largest error.
+        error: f64,
+        /// The worst constraint.
+        worst: Option<usize>,
+    },
     /// The Jacobian is singular: only `rank` of the equations are independent.
     Singular {
         /// The rank of the Jacobian.
         rank: usize,
+        /// The constraints holding the dependent equations.
+        dependent: Vec<usize>,
     },
-    /// A measure could not be evaluated.
-    Measure(String),
+    /// A measure of constraint `constraint` could not be evaluated.
+    Measure {
+        /// The constraint.
+        constraint: usize,
+        /// What went wrong, with its name.
+        text: String,
+    },
+}
+
+/// The constraint that owns equation `row`.
+fn owner(system: &MechSystem, row: usize) -> Option<usize> {
+    let mut first = 0;
+    for (index, constraint) in system.constraints.iter().enumerate() {
+        first += constraint.count();
+        if row < first {
+            return Some(index);
+        }
+    }
+    None
+}
+
+/// The constraint with the largest error, and the error.
+fn worst(system: &MechSystem, phi: &DVector<f64>) -> Option<(usize, f64)> {
+    let (row, error) = phi
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    Some((owner(system, row)?, error.abs()))
+}
+
+/// The constraints whose equations depend on the others': the equations left over when a
+/// rank-revealing QR of `Gᵀ` has taken the independent ones.
+fn singular(system: &MechSystem, jac: &DMatrix<f64>) -> KinError {
+    let elimination = super::recruit::Elimination::new(&jac.transpose());
+    let rank = elimination.rank;
+    let mut dependent: Vec<usize> = elimination
+        .dependent_columns()
+        .iter()
+        .filter_map(|&row| owner(system, row))
+        .collect();
+    dependent.sort_unstable();
+    dependent.dedup();
+    KinError::Singular { rank, dependent }
 }
 
 /// Converged when no equation is off by more than this (m or rad).
 const CONVERGED: f64 = 1e-12;
 /// The smallest Newton relaxation tried before giving up.
 const MIN_RELAXATION: f64 = 1.0 / 1024.0;
-
-fn rank(jac: &DMatrix<f64>) -> usize {
-    let svd = jac.clone().svd(false, false);
-    let largest = svd.singular_values.max();
-    svd.singular_values
-        .iter()
-        .filter(|&&s| s > largest * 1e-10)
-        .count()
-}
 
 /// Solves the positions at time `t` from the current state (a square system is assumed:
 /// as many equations as coordinates); returns the number of iterations.
@@ -599,23 +646,21 @@ pub fn solve_positions(
     max_iteration: usize,
 ) -> Result<usize, KinError> {
     state.rest();
-    let mut current = rows(system, state, t).map_err(KinError::Measure)?;
+    let mut current = rows(system, state, t)?;
     for iteration in 0..max_iteration {
         let error = current.phi.amax();
         if error < CONVERGED {
             return Ok(iteration);
         }
         let Some(delta) = current.jac.clone().lu().solve(&(-&current.phi)) else {
-            return Err(KinError::Singular {
-                rank: rank(&current.jac),
-            });
+            return Err(singular(system, &current.jac));
         };
         let merit = current.phi.norm();
         let mut factor = 1.0;
         loop {
             let mut trial = state.clone();
             trial.step(&delta, factor);
-            let next = rows(system, &trial, t).map_err(KinError::Measure)?;
+            let next = rows(system, &trial, t)?;
             let next_merit = next.phi.norm();
             if next_merit <= (1.0 - 1e-4 * factor) * merit || next.phi.amax() < CONVERGED {
                 *state = trial;
@@ -628,7 +673,9 @@ pub fn solve_positions(
                 if error <= tolerance && delta.amax() < 1e-10 {
                     return Ok(iteration);
                 }
-                return Err(KinError::Relaxation);
+                return Err(KinError::Relaxation {
+                    worst: worst(system, &current.phi),
+                });
             }
         }
     }
@@ -636,26 +683,25 @@ pub fn solve_positions(
     if error <= tolerance {
         Ok(max_iteration)
     } else {
-        Err(KinError::Iterations(error))
+        Err(KinError::Iterations {
+            error,
+            worst: worst(system, &current.phi).map(|w| w.0),
+        })
     }
 }
 
 /// Solves velocities and accelerations at the current positions.
 pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
     state.rest();
-    let at_rest = rows(system, state, t).map_err(KinError::Measure)?;
+    let at_rest = rows(system, state, t)?;
     let lu = at_rest.jac.clone().lu();
     let Some(v) = lu.solve(&at_rest.vel_rhs) else {
-        return Err(KinError::Singular {
-            rank: rank(&at_rest.jac),
-        });
+        return Err(singular(system, &at_rest.jac));
     };
     state.set_velocities(&v);
-    let moving = rows(system, state, t).map_err(KinError::Measure)?;
+    let moving = rows(system, state, t)?;
     let Some(a) = lu.solve(&moving.acc_rhs) else {
-        return Err(KinError::Singular {
-            rank: rank(&at_rest.jac),
-        });
+        return Err(singular(system, &at_rest.jac));
     };
     state.set_accelerations(&a);
     Ok(())

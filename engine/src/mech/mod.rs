@@ -170,6 +170,10 @@ pub struct Message {
     pub step: Option<usize>,
     /// The time it concerns.
     pub t: Option<f64>,
+    /// The object the message is about (absolute name), when it is about one rather than the
+    /// study; its line is the one `rendered` names.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object: Option<String>,
     /// The whole line as AnyBody prints it.
     pub rendered: String,
 }
@@ -327,6 +331,7 @@ pub fn run_calibrated(
         result.messages.push(Message {
             severity: MessageSeverity::Error,
             code: None,
+            object: None,
             rendered: format!("Error : {text}"),
             text,
             step: None,
@@ -351,6 +356,7 @@ pub fn run_calibrated(
         measure_angles: vec![None; system.measures.len()],
         warm: None,
         recruits: true,
+        subject: None,
     };
     runner.run(&info, cancel, progress);
     result.model_information = Some(info);
@@ -374,6 +380,8 @@ struct Runner<'a, 'r> {
     warm: Option<DVector<f64>>,
     /// Whether the inverse dynamics recruit muscles (not in an `AnyMechStudy`).
     recruits: bool,
+    /// The object the message being made is about, when not the study.
+    subject: Option<ObjectId>,
 }
 
 /// The values of a measure's components, each angle within π of its previous value (or of
@@ -415,9 +423,15 @@ fn matrix_json(m: &Matrix3<f64>) -> Json {
 }
 
 impl Runner<'_, '_> {
-    /// `file(line)` of the study's declaration.
+    /// `file(line)` of the declaration of the message's subject: the study, or the object an
+    /// error of ours is about.
     fn location(&self) -> String {
-        let object = self.analysis.model.object(self.study);
+        self.location_of(self.subject.unwrap_or(self.study))
+    }
+
+    /// `file(line)` of an object's declaration.
+    fn location_of(&self, id: ObjectId) -> String {
+        let object = self.analysis.model.object(id);
         let Some(range) = object.name_range.clone() else {
             return String::new();
         };
@@ -472,8 +486,17 @@ impl Runner<'_, '_> {
             text,
             step: step.map(|(i, _)| i),
             t: step.map(|(_, t)| t),
+            object: self.subject.map(|id| self.analysis.model.absolute_name(id)),
             rendered,
         });
+    }
+
+    /// An error of ours about one object: rendered at that object's line, so that an editor
+    /// shows it where the model must change.
+    fn error_about(&mut self, object: ObjectId, text: String, step: Option<(usize, f64)>) {
+        self.subject = Some(object);
+        self.error(None, text, step);
+        self.subject = None;
     }
 
     fn error(&mut self, code: Option<&str>, text: String, step: Option<(usize, f64)>) {
@@ -515,7 +538,7 @@ impl Runner<'_, '_> {
         }
         if !self.system.problems.is_empty() {
             for problem in self.system.problems.clone() {
-                self.error(None, problem.message, None);
+                self.error_about(problem.object, problem.message, None);
             }
             return;
         }
@@ -623,7 +646,9 @@ impl Runner<'_, '_> {
                     match kin::path_length(self.system, &state, &ligament.points) {
                         Ok(length) => *sum += length.v,
                         Err(text) => {
-                            self.error(None, format!("{} : {text}", ligament.name), Some((i, t)));
+                            let (object, text) =
+                                (ligament.object, format!("{} : {text}", ligament.name));
+                            self.error_about(object, text, Some((i, t)));
                             return;
                         }
                     }
@@ -682,23 +707,52 @@ impl Runner<'_, '_> {
         .and_then(|_| kin::solve_motion(self.system, state, t));
         if let Err(error) = solved {
             let n = self.system.segments.len();
-            let text = match error {
-                KinError::Relaxation => {
-                    "Failed to resolve kinematic constraints. Newton relaxation too small."
-                        .to_owned()
+            let constraints = &self.system.constraints;
+            let name = |c: usize| constraints[c].name.clone();
+            let (text, subject) = match error {
+                KinError::Relaxation { worst } => {
+                    let detail = worst
+                        .map(|(c, e)| format!(" The largest error, {e:.3e}, is in {}.", name(c)))
+                        .unwrap_or_default();
+                    (
+                        format!(
+                            "Failed to resolve kinematic constraints. Newton relaxation too small.{detail}"
+                        ),
+                        worst.map(|w| w.0),
+                    )
                 }
-                KinError::Iterations(error) => format!(
-                    "Failed to resolve kinematic constraints: the constraint error is {error:e} after {} iterations.",
-                    settings.max_iteration
+                KinError::Iterations { error, worst } => (
+                    format!(
+                        "Failed to resolve kinematic constraints: the constraint error is {error:e} after {} iterations{}.",
+                        settings.max_iteration,
+                        worst
+                            .map(|c| format!(", largest in {}", name(c)))
+                            .unwrap_or_default()
+                    ),
+                    worst,
                 ),
-                KinError::Singular { rank } => format!(
-                    "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns",
-                    rank + n,
-                    7 * n
-                ),
-                KinError::Measure(text) => text,
+                KinError::Singular { rank, dependent } => {
+                    let names: Vec<String> = dependent.iter().map(|&c| name(c)).collect();
+                    let detail = if names.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (dependent constraints in {})", names.join(", "))
+                    };
+                    (
+                        format!(
+                            "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns{detail}",
+                            rank + n,
+                            7 * n
+                        ),
+                        dependent.first().copied(),
+                    )
+                }
+                KinError::Measure { constraint, text } => (text, Some(constraint)),
             };
-            self.error(None, text, Some((i, t)));
+            match subject.map(|c| constraints[c].object) {
+                Some(object) => self.error_about(object, text, Some((i, t))),
+                None => self.error(None, text, Some((i, t))),
+            }
             return false;
         }
         self.push("t".to_owned(), json!(t));
@@ -760,21 +814,22 @@ impl Runner<'_, '_> {
                     self.push(format!("{}.Vel", ligament.name), json!(length.d));
                 }
                 Err(text) => {
-                    self.error(None, format!("{} : {text}", ligament.name), Some((i, t)));
+                    let (object, text) = (ligament.object, format!("{} : {text}", ligament.name));
+                    self.error_about(object, text, Some((i, t)));
                     return false;
                 }
             }
         }
-        match dynamics::muscle_lengths(self.system, state) {
-            Ok(lengths) => {
-                for (muscle, length) in self.system.muscles.iter().zip(lengths) {
+        for muscle in &self.system.muscles {
+            match dynamics::muscle_length(self.system, state, muscle) {
+                Ok(length) => {
                     self.push(format!("{}.Lmt", muscle.name), json!(length.v));
                     self.push(format!("{}.LmtDot", muscle.name), json!(length.d));
                 }
-            }
-            Err(text) => {
-                self.error(None, text, Some((i, t)));
-                return false;
+                Err(text) => {
+                    self.error_about(muscle.object, text, Some((i, t)));
+                    return false;
+                }
             }
         }
         true

@@ -129,6 +129,11 @@ impl Elimination {
         }
     }
 
+    /// The columns left out of the independent set (beyond the rank, in pivot order).
+    pub(crate) fn dependent_columns(&self) -> &[usize] {
+        &self.perm[self.rank..]
+    }
+
     /// `x ← Qᵀ x`.
     fn apply_qt(&self, x: &mut DVector<f64>) {
         for k in 0..self.betas.len() {
