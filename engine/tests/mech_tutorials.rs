@@ -352,3 +352,101 @@ fn an_unset_slack_length_waits_for_the_calibration() {
         ]
     );
 }
+
+/// The bar's muscle with a two-element model (semantics §4.2, M-5's parameters F0 200, Lf0 0.2,
+/// Lt0 0.3, Epsilon0 0.05, V0 −0.3): the force is still what the bar needs; the strength is
+/// F0·(2·Lm/Lf0 − 1)·(1 − LmDot/V0) with the unstretched tendon; the tendon stretches by
+/// Epsilon0·Ft/F0. A calibration study at the start posture then sets Lt0 = Lmt − Lf0.
+#[test]
+fn a_two_element_muscle_and_its_tendon_calibration() {
+    let model = "    AnyMuscleModel2ELin Constant = { F0 = 200; Lf0 = 0.2; Lt0 = 0.3; Epsilon0 = 0.05; V0 = -0.3; };";
+    let text = BAR.replace("    AnyMuscleModel Constant = { F0 = 100; };", model);
+    let result = ok(run(
+        "hinged_bar.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let fm = series(&result, "Main.Model.Lifter.Fm");
+    let strength = series(&result, "Main.Model.Lifter.Strength");
+    let lmt = series(&result, "Main.Model.Lifter.Lmt");
+    let lmt_dot = series(&result, "Main.Model.Lifter.LmtDot");
+    let lt = series(&result, "Main.Model.Lifter.Lt");
+    let lm = series(&result, "Main.Model.Lifter.Lm");
+    let activity = series(&result, "Main.Model.Lifter.Activity");
+    for (step, reference) in [(0, 49.025), (5, 49.077), (10, 49.930)] {
+        near(fm[step], reference, "Lifter.Fm");
+        let expected = 200.0 * (2.0 * (lmt[step] - 0.3) / 0.2 - 1.0) * (1.0 - lmt_dot[step] / -0.3);
+        assert!(
+            (strength[step] - expected).abs() < 1e-9,
+            "Strength {} vs {expected}",
+            strength[step]
+        );
+        assert!((activity[step] * strength[step] - fm[step]).abs() < 1e-9);
+        assert!((lt[step] - 0.3 * (1.0 + 0.05 * fm[step] / 200.0)).abs() < 1e-12);
+        assert!((lm[step] + lt[step] - lmt[step]).abs() < 1e-12);
+    }
+    // Calibration at the start posture (−10°).
+    let calibration_study = "  AnyBodyCalibrationStudy Calibration = {
+    AnyFolder &Model = .Model;
+    nStep = 1;
+    AnyKinEqSimpleDriver Hold = { AnyRevoluteJoint &Joint = Main.Model.Hinge; DriverPos = {-10*pi/180}; DriverVel = {0}; };
+  };
+};
+";
+    let end = text.rfind("};").expect("end of Main");
+    let text = format!("{}{calibration_study}", &text[..end]);
+    // The study's own driver would over-constrain the calibration: it moves into the study.
+    let driver_start = text
+        .find("    AnyKinEqSimpleDriver Lift = {")
+        .expect("driver");
+    let driver_end =
+        driver_start + text[driver_start..].find("    };\n").expect("end") + "    };\n".len();
+    let driver = text[driver_start..driver_end].replace(".Hinge;", "Main.Model.Hinge;");
+    let text = format!("{}{}", &text[..driver_start], &text[driver_end..]).replacen(
+        "    AnyFolder &Model = .Model;\n    InverseDynamics",
+        &format!("    AnyFolder &Model = .Model;\n{driver}    InverseDynamics"),
+        1,
+    );
+    let calibrated = ok(run(
+        "hinged_bar.any",
+        &text,
+        "Main.Calibration",
+        Operation::TendonLengthAdjustment,
+    ));
+    let lt0 = calibrated.calibration["Main.Model.Constant.Lt0"];
+    near(lt0, 0.5174 - 0.2, "Lt0");
+    let texts: Vec<&str> = calibrated
+        .messages
+        .iter()
+        .map(|m| m.text.as_str())
+        .collect();
+    assert_eq!(
+        texts[1..],
+        [
+            "The tendon/fiber length was calibrated successfully.",
+            "Design variables of the calibration model have been updated."
+        ]
+    );
+    let analysis = analyse("hinged_bar.any", &text);
+    let cancel = AtomicBool::new(false);
+    let after = ok(mech::run_calibrated(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &calibrated.calibration,
+        &cancel,
+        &mut |_, _| {},
+    ));
+    let lmt = series(&after, "Main.Model.Lifter.Lmt");
+    let strength = series(&after, "Main.Model.Lifter.Strength");
+    let lmt_dot = series(&after, "Main.Model.Lifter.LmtDot");
+    // At the calibration posture the unstretched fibre has its optimal length.
+    assert!((lmt[0] - lt0 - 0.2).abs() < 1e-12);
+    let expected = 200.0 * (1.0 - lmt_dot[0] / -0.3);
+    assert!(
+        (strength[0] - expected).abs() < 1e-9,
+        "{} vs {expected}",
+        strength[0]
+    );
+}

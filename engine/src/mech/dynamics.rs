@@ -39,6 +39,10 @@ pub(crate) struct Equations {
     pub muscles: DMatrix<f64>,
     /// Each ligament's tension (≥ 0).
     pub ligaments: Vec<f64>,
+    /// Each muscle's length and its rate.
+    pub lengths: Vec<(f64, f64)>,
+    /// Each muscle's strength at this state (the scale of its column).
+    pub strengths: Vec<f64>,
 }
 
 /// A muscle's length and its rate at the current state.
@@ -188,12 +192,15 @@ pub(crate) fn equations(
     // Muscle columns.
     let lengths = muscle_lengths(system, state)?;
     let mut muscle_columns = Vec::new();
+    let mut strengths = Vec::with_capacity(lengths.len());
     for (muscle, length) in system.muscles.iter().zip(&lengths) {
         let direction = match &muscle.path {
             Path::ViaPoints(_) => -1.0,
             Path::Measure { sign, .. } => *sign,
         };
-        muscle_columns.push(&length.g * (direction * muscle.strength));
+        let strength = muscle.state(length.v, length.d, 0.0).strength;
+        muscle_columns.push(&length.g * (direction * strength));
+        strengths.push(strength);
     }
     let muscles = if muscle_columns.is_empty() {
         DMatrix::zeros(n, 0)
@@ -206,6 +213,8 @@ pub(crate) fn equations(
         slots,
         muscles,
         ligaments,
+        lengths: lengths.iter().map(|l| (l.v, l.d)).collect(),
+        strengths,
     })
 }
 

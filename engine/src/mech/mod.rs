@@ -588,6 +588,7 @@ impl Runner<'_, '_> {
         };
         // Sums of the lengths in the calibration postures.
         let mut lengths = vec![0.0; self.system.ligaments.len()];
+        let mut muscle_lengths = vec![0.0; self.system.muscles.len()];
         let total = times.len();
         let mut state = State::initial(self.system);
         let dynamics = self.operation == Operation::InverseDynamics;
@@ -642,6 +643,11 @@ impl Runner<'_, '_> {
                 return;
             }
             if calibrating {
+                for (sum, muscle) in muscle_lengths.iter_mut().zip(&self.system.muscles) {
+                    if let Ok(length) = dynamics::muscle_length(self.system, &state, muscle) {
+                        *sum += length.v;
+                    }
+                }
                 for (sum, ligament) in lengths.iter_mut().zip(&self.system.ligaments) {
                     match kin::path_length(self.system, &state, &ligament.points) {
                         Ok(length) => *sum += length.v,
@@ -659,6 +665,50 @@ impl Runner<'_, '_> {
         }
         if self.operation == Operation::LigamentLengthAdjustment {
             self.adjust_ligaments(&lengths, total);
+        }
+        if self.operation == Operation::TendonLengthAdjustment {
+            self.adjust_tendons(&muscle_lengths, total);
+        }
+    }
+
+    /// Sets each muscle model's tendon length `Lt0` so that the fibre has its optimal length
+    /// `Lf0` at the mean origin–insertion length of the calibration steps, the tendon
+    /// unstretched (semantics §2.7; **I** for the unstretched tendon). Simple muscle models
+    /// have no tendon and are left alone (T).
+    fn adjust_tendons(&mut self, sums: &[f64], steps: usize) {
+        let mut calibrated = 0;
+        for (muscle, sum) in self.system.muscles.iter().zip(sums) {
+            let system::StrengthModel::TwoElement { name, lf0, lt0, .. } = &muscle.model else {
+                continue;
+            };
+            let length = sum / steps.max(1) as f64;
+            let value = length - lf0;
+            let key = format!("{name}.Lt0");
+            self.result.calibration.insert(key.clone(), value);
+            self.result.series.insert(key.clone(), vec![json!(value)]);
+            let text = format!(
+                "{key} : {lt0:.6} -> {value:.6} (fibre length Lf0 = {lf0} in the calibration posture of {})",
+                muscle.name
+            );
+            self.message(MessageSeverity::Notice, None, true, text, None);
+            calibrated += 1;
+        }
+        if calibrated > 0 {
+            // AnyBody's texts on success (semantics §2.7).
+            for text in [
+                "The tendon/fiber length was calibrated successfully.",
+                "Design variables of the calibration model have been updated.",
+            ] {
+                self.message(MessageSeverity::Notice, None, true, text.to_owned(), None);
+            }
+        } else {
+            self.message(
+                MessageSeverity::Notice,
+                None,
+                true,
+                "No muscle of the study has a tendon to calibrate.".to_owned(),
+                None,
+            );
         }
     }
 
@@ -957,7 +1007,7 @@ impl Runner<'_, '_> {
                 }
             }
         };
-        self.record_forces(&equations.slots, &reactions, &activities);
+        self.record_forces(&equations, &reactions, &activities);
         // A ligament's Fin is the force on its length measure: negative, it resists
         // stretching (semantics §4.3); Fout is the same for a passive element (**I**).
         for (ligament, &tension) in system.ligaments.iter().zip(&equations.ligaments) {
@@ -969,10 +1019,11 @@ impl Runner<'_, '_> {
 
     fn record_forces(
         &mut self,
-        slots: &[dynamics::Slot],
+        equations: &dynamics::Equations,
         reactions: &DVector<f64>,
         activities: &DVector<f64>,
     ) {
+        let slots = &equations.slots;
         let system = self.system;
         let mut constraint_forces: Vec<Vec<f64>> = system
             .constraints
@@ -998,13 +1049,22 @@ impl Runner<'_, '_> {
         }
         let mut max_muscle: f64 = 0.0;
         let mut max_actuator: f64 = 0.0;
-        for (muscle, &activity) in system.muscles.iter().zip(activities.iter()) {
-            let force = activity * muscle.strength;
+        for (k, (muscle, &activity)) in system.muscles.iter().zip(activities.iter()).enumerate() {
+            let strength = equations.strengths[k];
+            let force = activity * strength;
             let name = &muscle.name;
             self.push(format!("{name}.Fm"), json!(force));
             self.push(format!("{name}.Ft"), json!(force));
             self.push(format!("{name}.Activity"), json!(activity));
-            self.push(format!("{name}.Strength"), json!(muscle.strength));
+            self.push(format!("{name}.Strength"), json!(strength));
+            if matches!(muscle.model, system::StrengthModel::TwoElement { .. }) {
+                let (lmt, lmt_dot) = equations.lengths[k];
+                let state = muscle.state(lmt, lmt_dot, force);
+                self.push(format!("{name}.Lm"), json!(state.lm));
+                self.push(format!("{name}.Lt"), json!(state.lt));
+                self.push(format!("{name}.LmDot"), json!(state.lm_dot));
+                self.push(format!("{name}.Fp"), json!(0.0));
+            }
             if muscle.is_muscle {
                 max_muscle = max_muscle.max(activity);
             } else {

@@ -472,6 +472,80 @@ pub enum Path {
     },
 }
 
+/// How a muscle's strength follows its state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StrengthModel {
+    /// `AnyMuscleModel`, recruited actuators: constant.
+    Constant,
+    /// `AnyMuscleModel2ELin` (semantics §4.2): a contractile element in series with a linear
+    /// elastic tendon. The strength is `F0·(2·Lm/Lf0 − 1)·(1 − LmDot/V0)`, at least 0, with
+    /// the fibre length `Lm = Lmt − Lt0` of the unstretched tendon and `LmDot = LmtDot` (T:
+    /// the stretched fibre length is reported, not fed back). The tendon stretches
+    /// linearly, `Lt = Lt0·(1 + Epsilon0·Ft/F0)` (**I**).
+    TwoElement {
+        /// The model object.
+        object: ObjectId,
+        /// Its absolute name.
+        name: String,
+        /// Optimal fibre length (`Lf0`, old `Lfbar`).
+        lf0: f64,
+        /// Tendon slack length.
+        lt0: f64,
+        /// Tendon strain at `F0` (`Epsilon0`, old `Epsilonbar`).
+        epsilon0: f64,
+        /// Shortening speed at which the strength vanishes (negative).
+        v0: f64,
+    },
+}
+
+/// The state of a muscle's elements at one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleState {
+    /// The strength (the force at full activity).
+    pub strength: f64,
+    /// Fibre length.
+    pub lm: f64,
+    /// Tendon length.
+    pub lt: f64,
+    /// Fibre lengthening speed.
+    pub lm_dot: f64,
+}
+
+impl Muscle {
+    /// The strength and the element lengths at origin–insertion length `lmt`, its rate
+    /// `lmt_dot`, and fibre force `force` (for the tendon's stretch).
+    pub fn state(&self, lmt: f64, lmt_dot: f64, force: f64) -> MuscleState {
+        match &self.model {
+            StrengthModel::Constant => MuscleState {
+                strength: self.strength,
+                lm: 0.0,
+                lt: 0.0,
+                lm_dot: 0.0,
+            },
+            StrengthModel::TwoElement {
+                lf0,
+                lt0,
+                epsilon0,
+                v0,
+                ..
+            } => {
+                let f0 = self.strength;
+                let lm = lmt - lt0;
+                let length_factor = 2.0 * lm / lf0 - 1.0;
+                let speed_factor = 1.0 - lmt_dot / v0;
+                let strength = (f0 * length_factor * speed_factor).max(0.0);
+                let lt = lt0 * (1.0 + epsilon0 * force / f0);
+                MuscleState {
+                    strength,
+                    lm: lmt - lt,
+                    lt,
+                    lm_dot: lmt_dot,
+                }
+            }
+        }
+    }
+}
+
 /// A recruited force: a muscle or an actuator.
 #[derive(Debug, Clone)]
 pub struct Muscle {
@@ -481,8 +555,10 @@ pub struct Muscle {
     pub name: String,
     /// Its path.
     pub path: Path,
-    /// The strength (`F0` of a simple `AnyMuscleModel`, or `Strength`).
+    /// The nominal strength (`F0` of the muscle model, or `Strength`).
     pub strength: f64,
+    /// The strength model.
+    pub model: StrengthModel,
     /// Whether it counts in `MaxMuscleActivity` (muscles) or in
     /// `MaxRecruitedActuatorActivity` (recruited actuators).
     pub is_muscle: bool,
@@ -660,8 +736,16 @@ impl MechSystem {
         self.constraints.iter().map(Constraint::count).sum()
     }
 
-    /// Puts calibrated values in place of the model's (`<ligament model>.L0`).
+    /// Puts calibrated values in place of the model's (`<ligament model>.L0`,
+    /// `<muscle model>.Lt0`).
     pub fn calibrate(&mut self, calibration: &std::collections::BTreeMap<String, f64>) {
+        for muscle in &mut self.muscles {
+            if let StrengthModel::TwoElement { name, lt0, .. } = &mut muscle.model
+                && let Some(&value) = calibration.get(&format!("{name}.Lt0"))
+            {
+                *lt0 = value;
+            }
+        }
         for ligament in &mut self.ligaments {
             if let Some(&l0) = calibration.get(&format!("{}.L0", ligament.law.name)) {
                 ligament.law.l0 = Some(l0);
@@ -1974,11 +2058,21 @@ impl Collector<'_> {
         let strength = if is_muscle {
             self.muscle_strength(id)
         } else {
-            Some(self.number_or(id, "Strength", 0.0))
+            Some((self.number_or(id, "Strength", 0.0), StrengthModel::Constant))
         };
-        let Some(strength) = strength else {
+        let Some((strength, model)) = strength else {
             return;
         };
+        if matches!(model, StrengthModel::TwoElement { .. }) && !matches!(path, Path::ViaPoints(_))
+        {
+            self.problem(
+                id,
+                format!(
+                    "{name} : AnyMuscleModel2ELin needs a muscle with a path (a via-point muscle)"
+                ),
+            );
+            return;
+        }
         if strength <= 0.0 {
             self.problem(id, format!("{name} : the strength must be positive"));
             return;
@@ -1988,6 +2082,7 @@ impl Collector<'_> {
             name,
             path,
             strength,
+            model,
             is_muscle,
         });
     }
@@ -2069,7 +2164,7 @@ impl Collector<'_> {
         });
     }
 
-    fn muscle_strength(&mut self, id: ObjectId) -> Option<f64> {
+    fn muscle_strength(&mut self, id: ObjectId) -> Option<(f64, StrengthModel)> {
         let name = self.model.absolute_name(id);
         let mut models = self.inputs(id, "AnyMuscleModel");
         if models.is_empty()
@@ -2081,19 +2176,59 @@ impl Collector<'_> {
             self.problem(id, format!("{name} : expected one muscle model"));
             return None;
         };
-        let class = self.class(*model);
-        if class != "AnyMuscleModel" {
+        let model = *model;
+        let class = self.class(model);
+        if class != "AnyMuscleModel" && class != "AnyMuscleModel2ELin" {
             self.problem(
                 id,
                 format!("{name} : the strength model {class} is not supported yet"),
             );
             return None;
         }
-        if self.member(*model, "F0").is_none() {
-            let model_name = self.model.absolute_name(*model);
-            self.problem(*model, format!("{model_name}.F0 : missing"));
+        let model_name = self.model.absolute_name(model);
+        let set = |this: &Self, member: &str| {
+            this.member(model, member)
+                .is_some_and(|m| !this.model.object(m).values.is_empty())
+        };
+        if !set(self, "F0") {
+            self.problem(model, format!("{model_name}.F0 : missing"));
             return None;
         }
-        Some(self.number_or(*model, "F0", 0.0))
+        let f0 = self.number_or(model, "F0", 0.0);
+        if class == "AnyMuscleModel" {
+            return Some((f0, StrengthModel::Constant));
+        }
+        // The current names, or the v3 ones (Lfbar, Epsilonbar: semantics §0).
+        let read = |this: &mut Self, names: &[&str]| -> Option<f64> {
+            match names.iter().find(|n| set(this, n)) {
+                Some(member) => Some(this.number_or(model, member, 0.0)),
+                None => {
+                    this.problem(model, format!("{model_name}.{} : missing", names[0]));
+                    None
+                }
+            }
+        };
+        let lf0 = read(self, &["Lf0", "Lfbar"])?;
+        let lt0 = read(self, &["Lt0"])?;
+        let epsilon0 = read(self, &["Epsilon0", "Epsilonbar"])?;
+        let v0 = read(self, &["V0"])?;
+        if lf0 <= 0.0 || v0 == 0.0 {
+            self.problem(
+                model,
+                format!("{model_name} : Lf0 must be positive and V0 not zero"),
+            );
+            return None;
+        }
+        Some((
+            f0,
+            StrengthModel::TwoElement {
+                object: model,
+                name: model_name,
+                lf0,
+                lt0,
+                epsilon0,
+                v0,
+            },
+        ))
     }
 }
