@@ -450,3 +450,90 @@ fn a_two_element_muscle_and_its_tendon_calibration() {
         strength[0]
     );
 }
+
+fn with_criterion(criterion: &str) -> String {
+    RECRUITMENT.replace(
+        "    Gravity = {0, -9.81, 0};",
+        &format!("    Gravity = {{0, -9.81, 0}};\n{criterion}"),
+    )
+}
+
+/// MR_QuadraticAux (semantics §5): weight 0 is MR_Quadratic; with weight w the optimum of
+/// Σ aᵢ² + w Σ aᵢ on one degree of freedom has (2aᵢ + w)/kᵢ equal for the active muscles,
+/// kᵢ = Nᵢ·rᵢ their moments at full strength (rᵢ = −LmtDot/θ̇).
+#[test]
+fn the_auxiliary_criteria_and_the_v3_settings() {
+    let activity =
+        |result: &RunResult, m: &str| series(result, &format!("Main.Model.{m}.Activity"));
+    let quadratic = ok(run(
+        "recruitment.any",
+        &with_criterion("    InverseDynamics.Criterion.Type = MR_Quadratic;"),
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let aux0 = ok(run(
+        "recruitment.any",
+        &with_criterion(
+            "    InverseDynamics.Criterion = { Type = MR_QuadraticAux; AuxLinearTerm.Weight = 0; };",
+        ),
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    for m in ["M1", "M2"] {
+        let (a, b) = (activity(&quadratic, m), activity(&aux0, m));
+        assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12), "{m}");
+    }
+    let w = 0.1;
+    let aux = ok(run(
+        "recruitment.any",
+        &with_criterion(&format!(
+            "    InverseDynamics.Criterion = {{ Type = MR_QuadraticAux; AuxLinearTerm.Weight = {w}; }};"
+        )),
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let speed = 90f64.to_radians();
+    for step in [0, 5, 10] {
+        let ratio = |m: &str, strength: f64| {
+            let a = activity(&aux, m)[step];
+            let arm = -series(&aux, &format!("Main.Model.{m}.LmtDot"))[step] / speed;
+            assert!(a > 0.0, "{m} active");
+            (2.0 * a + w) / (strength * arm)
+        };
+        let (r1, r2) = (ratio("M1", 100.0), ratio("M2", 50.0));
+        assert!(
+            (r1 - r2).abs() < 1e-9 * r1.abs(),
+            "step {step}: {r1} vs {r2}"
+        );
+    }
+    // Min/max: both muscles at the same activity; MR_MinMaxAux with weights 0 and the v3
+    // RecruitmentSolver give the same.
+    let strict = ok(run(
+        "recruitment.any",
+        &with_criterion("    InverseDynamics.Criterion.Type = MR_MinMaxStrict;"),
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let (a1, a2) = (activity(&strict, "M1"), activity(&strict, "M2"));
+    assert!(
+        a1.iter().zip(&a2).all(|(x, y)| (x - y).abs() < 1e-7),
+        "{a1:?} {a2:?}"
+    );
+    for setting in [
+        "    InverseDynamics.Criterion = { Type = MR_MinMaxAux; AuxQuadraticTerm.Weight = 0; };",
+        "    RecruitmentSolver = MinMaxSimplex;",
+        "    RecruitmentSolver = MinMaxOOSolQP; RecruitmentQpPenalty = 1e-6;",
+    ] {
+        let other = ok(run(
+            "recruitment.any",
+            &with_criterion(setting),
+            "Main.Study",
+            Operation::InverseDynamics,
+        ));
+        let b1 = activity(&other, "M1");
+        assert!(
+            a1.iter().zip(&b1).all(|(x, y)| (x - y).abs() < 1e-5),
+            "{setting}: {a1:?} {b1:?}"
+        );
+    }
+}

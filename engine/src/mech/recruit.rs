@@ -226,10 +226,15 @@ pub(crate) fn recruit(
     let a = basis.tr_mul(muscles);
     let b = basis.tr_mul(rhs);
     let nm = muscles.ncols();
-    let criterion = match criterion {
-        Criterion::Polynomial { power } if power <= 1.0 => Criterion::Linear,
-        other => other,
+    // The criteria as the solvers see them: a polynomial (with an optional linear term), the
+    // linear one, or min/max (with optional penalties).
+    let (criterion, linear, quadratic) = match criterion {
+        Criterion::Polynomial { power } if power <= 1.0 => (Criterion::Linear, 0.0, 0.0),
+        Criterion::QuadraticAux { linear } => (Criterion::Polynomial { power: 2.0 }, linear, 0.0),
+        Criterion::MinMaxAux { linear, quadratic } => (Criterion::MinMax, linear, quadratic),
+        other => (other, 0.0, 0.0),
     };
+    let penalties = Penalties { linear, quadratic };
     let bound = upper_bound.then_some(1.0);
     let mut multipliers = None;
     let activities = if a.nrows() == 0 {
@@ -237,13 +242,13 @@ pub(crate) fn recruit(
         DVector::zeros(nm)
     } else if let Criterion::Polynomial { power } = criterion {
         let start = warm.map(|mu| basis.tr_mul(mu));
-        let newton = start.and_then(|mu| dual_newton(&a, &b, power, bound, mu));
+        let newton = start.and_then(|mu| dual_newton(&a, &b, power, linear, bound, mu));
         let (activities, mu) = match newton {
             Some(solved) => solved,
             None => {
-                let first = interior_point(&a, &b, criterion, upper_bound)?;
-                let mu = estimate_multipliers(&a, &first, power, bound);
-                dual_newton(&a, &b, power, bound, mu).unwrap_or((first, DVector::zeros(0)))
+                let first = interior_point(&a, &b, criterion, upper_bound, penalties)?;
+                let mu = estimate_multipliers(&a, &first, power, linear, bound);
+                dual_newton(&a, &b, power, linear, bound, mu).unwrap_or((first, DVector::zeros(0)))
             }
         };
         if mu.len() == a.nrows() {
@@ -251,7 +256,7 @@ pub(crate) fn recruit(
         }
         activities
     } else {
-        interior_point(&a, &b, criterion, upper_bound)?
+        interior_point(&a, &b, criterion, upper_bound, penalties)?
     };
     let y = rhs - muscles * &activities;
     Ok(Recruited {
@@ -259,6 +264,13 @@ pub(crate) fn recruit(
         activities,
         multipliers,
     })
+}
+
+/// Penalty terms added to a criterion: `linear·Σ aᵢ + quadratic·Σ aᵢ²`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Penalties {
+    linear: f64,
+    quadratic: f64,
 }
 
 /// Activity of one muscle minimising `aᵖ + c·a` on `[0, bound]`, and `|da/dc|`.
@@ -274,15 +286,16 @@ fn activity(c: f64, power: f64, bound: Option<f64>) -> (f64, f64) {
     }
 }
 
-/// The dual function and the activities at `mu`.
+/// The dual function and the activities at `mu`, for `Σ aᵢᵖ + linear·Σ aᵢ`.
 fn dual(
     a_mat: &DMatrix<f64>,
     b: &DVector<f64>,
     power: f64,
+    linear: f64,
     bound: Option<f64>,
     mu: &DVector<f64>,
 ) -> (f64, DVector<f64>, DVector<f64>) {
-    let c = a_mat.tr_mul(mu);
+    let c = a_mat.tr_mul(mu).add_scalar(linear);
     let mut activities = DVector::zeros(c.len());
     let mut weights = DVector::zeros(c.len());
     let mut value = -b.dot(mu);
@@ -301,13 +314,14 @@ fn dual_newton(
     a_mat: &DMatrix<f64>,
     b: &DVector<f64>,
     power: f64,
+    linear: f64,
     bound: Option<f64>,
     mut mu: DVector<f64>,
 ) -> Option<(DVector<f64>, DVector<f64>)> {
     let k = a_mat.nrows();
     let scale = b.amax().max(a_mat.amax()).max(f64::MIN_POSITIVE);
     let tolerance = 1e-12 * scale;
-    let (mut value, mut activities, mut weights) = dual(a_mat, b, power, bound, &mu);
+    let (mut value, mut activities, mut weights) = dual(a_mat, b, power, linear, bound, &mu);
     for _ in 0..60 {
         let gradient = a_mat * &activities - b;
         if gradient.amax() <= tolerance {
@@ -331,7 +345,8 @@ fn dual_newton(
         let mut t = 1.0;
         loop {
             let trial = &mu + &step * t;
-            let (next, next_activities, next_weights) = dual(a_mat, b, power, bound, &trial);
+            let (next, next_activities, next_weights) =
+                dual(a_mat, b, power, linear, bound, &trial);
             if next >= value + 1e-4 * t * slope || (next - value).abs() <= 1e-15 * value.abs() {
                 mu = trial;
                 value = next;
@@ -349,11 +364,12 @@ fn dual_newton(
 }
 
 /// Multipliers that make the free muscles of `activities` stationary, in the least-squares
-/// sense (`Aᵢᵀ μ = −p aᵢᵖ⁻¹`).
+/// sense (`Aᵢᵀ μ = −p aᵢᵖ⁻¹ − linear`).
 fn estimate_multipliers(
     a_mat: &DMatrix<f64>,
     activities: &DVector<f64>,
     power: f64,
+    linear: f64,
     bound: Option<f64>,
 ) -> DVector<f64> {
     let k = a_mat.nrows();
@@ -367,7 +383,7 @@ fn estimate_multipliers(
     let mut target = DVector::zeros(free.len());
     for (row, &i) in free.iter().enumerate() {
         system.row_mut(row).copy_from(&a_mat.column(i).transpose());
-        target[row] = -power * activities[i].powf(power - 1.0);
+        target[row] = -power * activities[i].powf(power - 1.0) - linear;
     }
     let svd = system.svd(true, true);
     let largest = svd.singular_values.max();
@@ -400,14 +416,15 @@ fn interior_point(
     rhs: &DVector<f64>,
     criterion: Criterion,
     upper_bound: bool,
+    penalties: Penalties,
 ) -> Result<DVector<f64>, RecruitError> {
     let neq = rhs.len();
     let nm = muscles.ncols();
     // Variables: activities, then τ (polynomial) or β (min/max).
     let extra = match criterion {
         Criterion::Polynomial { .. } => nm,
-        Criterion::Linear => 0,
         Criterion::MinMax => 1,
+        _ => 0,
     };
     let n = nm + extra;
     let mut t = (Vec::new(), Vec::new(), Vec::new());
@@ -468,11 +485,24 @@ fn interior_point(
     let mut q = vec![0.0; n];
     match criterion {
         Criterion::Polynomial { .. } => q[nm..].iter_mut().for_each(|c| *c = 1.0),
-        Criterion::Linear => q[..nm].iter_mut().for_each(|c| *c = 1.0),
         Criterion::MinMax => q[nm] = 1.0,
+        _ => q[..nm].iter_mut().for_each(|c| *c = 1.0),
     }
+    q[..nm].iter_mut().for_each(|c| *c += penalties.linear);
     let a = CscMatrix::new_from_triplets(row, n, t.0, t.1, t.2);
-    let p = CscMatrix::zeros((n, n));
+    // ½ xᵀ P x with P = 2·quadratic on the activities.
+    let p = if penalties.quadratic > 0.0 {
+        let diagonal: Vec<usize> = (0..nm).collect();
+        CscMatrix::new_from_triplets(
+            n,
+            n,
+            diagonal.clone(),
+            diagonal,
+            vec![2.0 * penalties.quadratic; nm],
+        )
+    } else {
+        CscMatrix::zeros((n, n))
+    };
     let settings = DefaultSettings {
         verbose: false,
         max_iter: 200,

@@ -640,6 +640,19 @@ pub enum Criterion {
     Linear,
     /// `MR_MinMaxStrict`: the largest activity.
     MinMax,
+    /// `MR_QuadraticAux`: `Σ aᵢ² + w·Σ aᵢ` (`AuxLinearTerm.Weight`).
+    QuadraticAux {
+        /// `w`.
+        linear: f64,
+    },
+    /// `MR_MinMaxAux`, and the v3 `RecruitmentSolver` with `RecruitmentLpPenalty` and
+    /// `RecruitmentQpPenalty`: `β + e₁·Σ aᵢ + e₂·Σ aᵢ²` with `aᵢ ≤ β`.
+    MinMaxAux {
+        /// `e₁`.
+        linear: f64,
+        /// `e₂` (`AuxQuadraticTerm.Weight`).
+        quadratic: f64,
+    },
 }
 
 /// The settings of the study.
@@ -1139,6 +1152,27 @@ impl Collector<'_> {
                 settings.max_iteration = max.max(1.0) as usize;
             }
         }
+        // The v3 settings (semantics §5): min/max with an optional linear penalty e₁
+        // (RecruitmentLpPenalty) and, for the QP solver only, a quadratic one e₂
+        // (RecruitmentQpPenalty). A Criterion, when given, decides.
+        let legacy = [
+            "RecruitmentSolver",
+            "RecruitmentLpPenalty",
+            "RecruitmentQpPenalty",
+        ];
+        if legacy.iter().any(|m| self.member(study, m).is_some()) {
+            let solver = self
+                .identifiers(study, "RecruitmentSolver")
+                .and_then(|names| names.first().cloned());
+            let quadratic = match solver.as_deref() {
+                Some("MinMaxOOSolQP") | None => self.number_or(study, "RecruitmentQpPenalty", 0.0),
+                _ => 0.0,
+            };
+            settings.criterion = Criterion::MinMaxAux {
+                linear: self.number_or(study, "RecruitmentLpPenalty", 0.0),
+                quadratic,
+            };
+        }
         for operation in ["InverseDynamics", "InverseDynamicAnalysis"] {
             let path = format!("{operation}.Criterion");
             if self.member(study, &path).is_none() {
@@ -1153,6 +1187,19 @@ impl Collector<'_> {
                 Some("MR_Quadratic") => Criterion::Polynomial { power: 2.0 },
                 Some("MR_Linear") => Criterion::Linear,
                 Some("MR_MinMaxStrict") => Criterion::MinMax,
+                // Choice (U): the weights default to 0 (MR_QuadraticAux with weight 0 is
+                // MR_Quadratic, T lesson 6).
+                Some("MR_QuadraticAux") => Criterion::QuadraticAux {
+                    linear: self.number_or(study, &format!("{path}.AuxLinearTerm.Weight"), 0.0),
+                },
+                Some("MR_MinMaxAux") => Criterion::MinMaxAux {
+                    linear: self.number_or(study, &format!("{path}.AuxLinearTerm.Weight"), 0.0),
+                    quadratic: self.number_or(
+                        study,
+                        &format!("{path}.AuxQuadraticTerm.Weight"),
+                        0.0,
+                    ),
+                },
                 Some(other) => {
                     let name = self.model.absolute_name(study);
                     self.problem(
