@@ -537,3 +537,56 @@ fn the_auxiliary_criteria_and_the_v3_settings() {
         );
     }
 }
+
+/// `AnyKinCoM` over a folder of segments and `AnyKinMeasureLinComb` over two joints, on the
+/// kicking leg: the centre of mass is the mass-weighted mean of the segments' (their origins
+/// are their centres of mass), with its velocity and acceleration; the combination is
+/// hip − knee + 0.5 with its rates.
+#[test]
+fn centre_of_mass_and_linear_combination_measures() {
+    let probes = "    AnyKinCoM Centre = { AnyFolder &All = Main.Leg; };
+    AnyKinMeasureLinComb Difference = {
+      AnyRevoluteJoint &A = .Hip;
+      AnyRevoluteJoint &B = .Knee;
+      Coef = {{1, -1}};
+      Const = {0.5};
+    };
+  };
+
+  AnyBodyStudy Kick = {";
+    let text = KICK.replacen("  };\n\n  AnyBodyStudy Kick = {", probes, 1);
+    let result = ok(run("kick.any", &text, "Main.Kick", Operation::Kinematics));
+    let vector = |name: &str, step: usize| -> Vec<f64> {
+        result.series[name][step]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect()
+    };
+    let (m1, m2) = (7.5, 3.5);
+    for step in [0, 13, 49] {
+        for (output, member) in [("Pos", "r"), ("Vel", "rDot"), ("Acc", "rDDot")] {
+            let centre = vector(&format!("Main.Leg.Centre.{output}"), step);
+            let thigh = vector(&format!("Main.Leg.Thigh.{member}"), step);
+            let shank = vector(&format!("Main.Leg.Shank.{member}"), step);
+            for k in 0..3 {
+                let expected = (m1 * thigh[k] + m2 * shank[k]) / (m1 + m2);
+                assert!(
+                    (centre[k] - expected).abs() < 1e-12,
+                    "{output}[{k}] at step {step}"
+                );
+            }
+        }
+        for output in ["Pos", "Vel", "Acc"] {
+            let difference = vector(&format!("Main.Leg.Difference.{output}"), step)[0];
+            let hip = vector(&format!("Main.Leg.Hip.{output}"), step)[0];
+            let knee = vector(&format!("Main.Leg.Knee.{output}"), step)[0];
+            let constant = if output == "Pos" { 0.5 } else { 0.0 };
+            assert!(
+                (difference - (hip - knee + constant)).abs() < 1e-12,
+                "{output} at step {step}"
+            );
+        }
+    }
+}

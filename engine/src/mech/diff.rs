@@ -218,6 +218,26 @@ impl Vec3 {
         }
     }
 
+    /// `self + k · other`.
+    pub fn add_scaled(&self, k: f64, other: &Vec3) -> Vec3 {
+        Vec3 {
+            v: self.v + other.v * k,
+            j: &self.j + &other.j * k,
+            d: self.d + other.d * k,
+            c: self.c + other.c * k,
+        }
+    }
+
+    /// The component `i` (0, 1, 2) of the vector, as a scalar.
+    pub fn scalar(&self, i: usize) -> Scalar {
+        Scalar {
+            v: self.v[i],
+            g: self.j.row(i).transpose(),
+            d: self.d[i],
+            c: self.c[i],
+        }
+    }
+
     /// `self · other`.
     pub fn dot(&self, other: &Vec3) -> Scalar {
         Scalar {
@@ -225,17 +245,6 @@ impl Vec3 {
             g: self.j.tr_mul(&other.v) + other.j.tr_mul(&self.v),
             d: self.d.dot(&other.v) + self.v.dot(&other.d),
             c: self.c.dot(&other.v) + 2.0 * self.d.dot(&other.d) + self.v.dot(&other.c),
-        }
-    }
-
-    /// The component `i` (0, 1, 2) of the vector.
-    #[cfg(test)]
-    pub fn component(&self, i: usize) -> Scalar {
-        Scalar {
-            v: self.v[i],
-            g: self.j.row(i).transpose(),
-            d: self.d[i],
-            c: self.c[i],
         }
     }
 
@@ -281,7 +290,7 @@ mod tests {
             let u = Vec3::body_vector(0, 6, &rot, &omega, &a);
             let q = Vec3::constant(Vector3::new(0.3, 0.2, 0.1), 6);
             let len = p.sub(&q).norm().expect("non-zero");
-            let angle = Scalar::atan2(&u.component(1), &u.component(0));
+            let angle = Scalar::atan2(&u.scalar(1), &u.scalar(0));
             (len, angle, p.dot(&u))
         };
         let h = 1e-4;

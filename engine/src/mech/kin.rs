@@ -307,6 +307,44 @@ pub(crate) fn measure(
             axes,
         } => rotational(system, state, *from, *to, *kind, *axes),
         Measure::PolyLine(points) => Ok(vec![plain(path_length(system, state, points)?)]),
+        Measure::CoM(segments) => {
+            let n = system.dof();
+            let mass: f64 = segments.iter().map(|&b| system.segments[b].mass).sum();
+            let mut centre = Vec3::constant(Vector3::zeros(), n);
+            for &b in segments {
+                let segment = &system.segments[b];
+                let point = Vec3::body_point(
+                    b,
+                    n,
+                    (&state.r[b], &state.rot[b], &state.vel[b], &state.omega[b]),
+                    &segment.s_com,
+                );
+                centre = centre.add_scaled(segment.mass / mass, &point);
+            }
+            Ok((0..3).map(|i| plain(centre.scalar(i))).collect())
+        }
+        Measure::LinComb {
+            parts,
+            coef,
+            constant,
+        } => {
+            let n = system.dof();
+            let mut all = Vec::new();
+            for part in parts {
+                all.extend(self::measure(system, state, part)?);
+            }
+            Ok(coef
+                .iter()
+                .zip(constant)
+                .map(|(row, &c)| {
+                    let mut sum = Scalar::constant(c, n);
+                    for (k, component) in row.iter().zip(&all) {
+                        sum = sum.add(&component.s.scale(*k));
+                    }
+                    plain(sum)
+                })
+                .collect())
+        }
         Measure::Org { parts, select } => {
             let mut all = Vec::new();
             for part in parts {

@@ -178,6 +178,17 @@ pub enum Measure {
         /// `Axis1`, `Axis2`, `Axis3`.
         axes: [Axis; 3],
     },
+    /// `AnyKinCoM`: the centre of mass of these segments, in global coordinates.
+    CoM(Vec<usize>),
+    /// `AnyKinMeasureLinComb`: `Coef · (the parts' components) + Const`.
+    LinComb {
+        /// The measures, concatenated.
+        parts: Vec<Measure>,
+        /// One row per output component.
+        coef: Vec<Vec<f64>>,
+        /// Added to each output component.
+        constant: Vec<f64>,
+    },
     /// The length of a path through the frames' origins (`AnyKinPLine`, and via-point muscles
     /// and ligaments used as measures).
     PolyLine(Vec<usize>),
@@ -204,6 +215,8 @@ impl Measure {
                 }
             }
             Measure::PolyLine(_) => 1,
+            Measure::CoM(_) => 3,
+            Measure::LinComb { coef, .. } => coef.len(),
             Measure::Org { parts, select } => match select {
                 Some(select) => select.len(),
                 None => parts.iter().map(Measure::dimension).sum(),
@@ -241,6 +254,12 @@ impl Measure {
                 add(*to);
             }
             Measure::PolyLine(points) => points.iter().for_each(|&f| add(f)),
+            Measure::CoM(segments) => out.extend(segments.iter().copied()),
+            Measure::LinComb { parts, .. } => {
+                for part in parts {
+                    part.collect_segments(frames, out);
+                }
+            }
             Measure::Org { parts, .. } => {
                 for part in parts {
                     part.collect_segments(frames, out);
@@ -1607,6 +1626,54 @@ impl Collector<'_> {
         if self.is(id, "AnyKinRotational") {
             return self.rotational(id);
         }
+        if self.class(id) == "AnyKinCoM" {
+            let mut segments = Vec::new();
+            self.segments_in(id, &mut segments, 0);
+            segments.sort_unstable();
+            segments.dedup();
+            let mass: f64 = segments.iter().map(|&b| self.system.segments[b].mass).sum();
+            if mass <= 0.0 {
+                self.problem(
+                    id,
+                    format!("{name} : the segments it refers to have no mass"),
+                );
+                return None;
+            }
+            return Some(Measure::CoM(segments));
+        }
+        if self.class(id) == "AnyKinMeasureLinComb" {
+            let mut parts = Vec::new();
+            for measure in self.inputs(id, "AnyKinMeasure") {
+                parts.push(self.measure_of(measure)?);
+            }
+            let total: usize = parts.iter().map(Measure::dimension).sum();
+            let Some(coef) = self.rows(id, "Coef") else {
+                self.problem(
+                    id,
+                    format!("{name}.Coef : missing or not known at load time"),
+                );
+                return None;
+            };
+            if coef.iter().any(|row| row.len() != total) {
+                self.problem(
+                    id,
+                    format!("{name}.Coef : each row needs {total} coefficients, one per component"),
+                );
+                return None;
+            }
+            let constant = self
+                .vector(id, "Const")
+                .unwrap_or_else(|| vec![0.0; coef.len()]);
+            if constant.len() != coef.len() {
+                self.problem(id, format!("{name}.Const : needs {} values", coef.len()));
+                return None;
+            }
+            return Some(Measure::LinComb {
+                parts,
+                coef,
+                constant,
+            });
+        }
         if self.class(id) == "AnyKinPLine"
             || self.class(id) == "AnyMuscleViaPoint"
             || self.class(id) == "AnyLigamentViaPoint"
@@ -1628,6 +1695,30 @@ impl Collector<'_> {
             format!("{name} : {class} is not supported as a kinematic measure yet"),
         );
         None
+    }
+
+    /// The segments an `AnyKinCoM` refers to: segments, and every segment inside the folders
+    /// it refers to.
+    fn segments_in(&mut self, id: ObjectId, out: &mut Vec<usize>, depth: usize) {
+        if depth > 16 {
+            return;
+        }
+        for child in self.model.object(id).children.clone() {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => match self.model.follow(child, self.catalog) {
+                    Some(target) => target,
+                    None => continue,
+                },
+                ObjectKind::Declared => child,
+                _ => continue,
+            };
+            if self.is(target, "AnySeg") {
+                out.push(self.segment_of(target));
+            } else if self.is(target, "AnyFolder") && !self.is(target, "AnyStudy") {
+                self.segments_in(target, out, depth + 1);
+            }
+        }
     }
 
     fn rotational(&mut self, id: ObjectId) -> Option<Measure> {
