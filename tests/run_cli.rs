@@ -65,3 +65,56 @@ fn a_model_with_errors_is_not_run_and_a_bad_operation_is_a_usage_error() {
     let bad = run_lsp_check(dir.path(), ["--run", "Main.S.Fly", "Broken.main.any"]);
     assert_eq!(bad.code, Some(2));
 }
+
+/// A run that fails in the kinematics (interpolation data ending before the study does) exits
+/// with 1 and reports AnyBody's text at the driver's line; a run with warnings exits with 0.
+#[test]
+fn run_messages_reach_the_report() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let drivers = std::fs::read_to_string(workspace_root().join("tests/fixtures/mech/drivers.any"))
+        .expect("fixture")
+        .replace(
+            "      T = {0.00, 0.25, 0.50, 1.01};",
+            "      T = {0.00, 0.25, 0.50, 0.80};",
+        );
+    std::fs::write(dir.path().join("drivers.any"), drivers).expect("written");
+    let run = run_lsp_check(
+        dir.path(),
+        [
+            "--run",
+            "Main.Study.Kinematics",
+            "--format",
+            "json",
+            "drivers.any",
+        ],
+    );
+    assert_eq!(run.code, Some(1), "{}\n{}", run.stdout, run.stderr);
+    let report: Value = serde_json::from_str(&run.stdout).expect("json on stdout");
+    assert_eq!(report["run"]["status"], "failed");
+    let messages = report["run"]["messages"].as_array().expect("messages");
+    let text = messages[0].as_str().expect("text");
+    assert!(
+        text.starts_with("ERROR: drivers.any(37): Study.Kinematics: Main.Drivers.Spline : Time, 't', has an invalid value for this interpolation"),
+        "{text}"
+    );
+    let kick = workspace_root().join("tests/fixtures/mech/kick.any");
+    let run = run_lsp_check(
+        dir.path(),
+        [
+            "--run",
+            "Main.Kick.InverseDynamics",
+            "--format",
+            "json",
+            kick.to_str().expect("utf-8 path"),
+        ],
+    );
+    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
+    let report: Value = serde_json::from_str(&run.stdout).expect("json on stdout");
+    assert_eq!(report["run"]["status"], "ok");
+    assert_eq!(report["run"]["steps"], 50);
+    let first = report["run"]["messages"][0].as_str().expect("text");
+    assert!(
+        first.starts_with("WARNING(OBJ.MCH.MUS1): kick.any(44): Kick:"),
+        "{first}"
+    );
+}
