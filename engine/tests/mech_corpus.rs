@@ -666,3 +666,61 @@ fn drivers_lesson_runs_every_driver() {
         assert!((last - at_one).abs() < 1e-9, "{name}");
     }
 }
+
+/// Shortest-path muscles over cylinders (semantics §6 M-4, F-1): the lesson-4 arm runs; with
+/// its first muscle's origin moved inside the cylinder (the lesson's mistake, made in memory)
+/// AnyBody's penetration warning; the knee of the force-dependent-kinematics lesson has 12
+/// DOF, 10 + 2 constraints and 11 reactions, and its quadriceps runs over the condyle (its
+/// length changes by the condyle's radius times the knee's rate).
+#[test]
+fn wrapping_lessons_run() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.5.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        assert!(result.messages.is_empty());
+        let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+        let inside = text.replacen("sRel = {0.0, 0.15, 0};", "sRel = {0.0, 0.1, 0};", 1);
+        let result = run_text(&path, &inside, "Main.MyStudy", Operation::Kinematics);
+        let first = result
+            .messages
+            .first()
+            .map(|m| m.rendered.clone())
+            .unwrap_or_default();
+        assert!(
+            first.starts_with("WARNING(OBJ.MCH.KIN7): MuscleDemo.5.any(")
+                && first.ends_with("Muscle1.SPLine: Penetration of surface: WrapSurf: Via-point 'M1Origin' on 'SPLine' is located below the wrapping surface'WrapSurf"),
+            "{first}"
+        );
+    }
+    if let Some(path) = find(
+        &root,
+        "ForceDependentKinematics/Downloads/DemoSimpleKnee.any",
+    ) {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.Study", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (
+                info.dof,
+                info.constraints.joints,
+                info.constraints.drivers,
+                info.reactions.active
+            ),
+            (12, 10, 2, 11)
+        );
+        let rate = result
+            .numbers("Main.MyModel.Quadriceps.LmtDot")
+            .expect("LmtDot");
+        let fm = result.numbers("Main.MyModel.Quadriceps.Fm").expect("Fm");
+        println!("  Quadriceps.Fm {:.1} -> {:.1} N", fm[0], fm[fm.len() - 1]);
+        let expected = -0.06 * std::f64::consts::PI / 30.0;
+        assert!(rate.iter().all(|r| (r - expected).abs() < 1e-9), "{rate:?}");
+    }
+}

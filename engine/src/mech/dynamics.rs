@@ -55,6 +55,9 @@ pub(crate) fn muscle_length(
         Path::ViaPoints(points) => {
             kin::path_length(system, state, points).map_err(|e| format!("{} : {e}", muscle.name))
         }
+        Path::Wrapped { points, surfaces } => kin::wrapped_length(system, state, points, surfaces)
+            .map(|(length, _)| length)
+            .map_err(|e| format!("{} : {e}", muscle.name)),
         Path::Measure { measure, .. } => kin::measure(system, state, measure)
             .map_err(|e| format!("{} : {e}", muscle.name))
             .and_then(|c| {
@@ -195,7 +198,7 @@ pub(crate) fn equations(
     let mut strengths = Vec::with_capacity(lengths.len());
     for (muscle, length) in system.muscles.iter().zip(&lengths) {
         let direction = match &muscle.path {
-            Path::ViaPoints(_) => -1.0,
+            Path::ViaPoints(_) | Path::Wrapped { .. } => -1.0,
             Path::Measure { sign, .. } => *sign,
         };
         let strength = muscle.state(length.v, length.d, 0.0).strength;

@@ -518,6 +518,165 @@ pub(crate) fn path_length(
     Ok(total)
 }
 
+/// The length of a shortest path: straight between consecutive points, wrapped over the
+/// cylinder between two of them where the straight line would cut it; with the first point
+/// found inside a cylinder (there the straight line is used, and the caller warns).
+///
+/// Over a cylinder the path is one straight line once the mantle is unrolled: with the 2-D
+/// shortest path around the circle (tangent, arc, tangent; the shorter way round) of planar
+/// length `s` and the axial rise `h`, the length is `√(s² + h²)`. Its gradient needs no
+/// derivative of the contact points (envelope theorem): moving an end point changes the length
+/// by the path's direction there, and moving the cylinder rigidly is moving both ends the
+/// other way. The convective term is not computed (0): a wrapped length is never driven.
+pub(crate) fn wrapped_length(
+    system: &MechSystem,
+    state: &State,
+    points: &[usize],
+    surfaces: &[Option<super::system::Cylinder>],
+) -> Result<(Scalar, Option<(usize, String)>), String> {
+    let n = system.dof();
+    let mut total = Scalar::constant(0.0, n);
+    let mut inside = None;
+    // Every point is checked against every surface of the path (AnyBody warns of an origin
+    // inside a surface the string only meets later).
+    for cylinder in surfaces.iter().flatten() {
+        let axes = frame_axes(system, state, cylinder.frame);
+        let origin = frame_point(system, state, cylinder.frame).v;
+        for &point in points {
+            let local = axes.transpose() * (frame_point(system, state, point).v - origin);
+            if inside.is_none() && local.xy().norm() < cylinder.radius {
+                inside = Some((point, cylinder.short.clone()));
+            }
+        }
+    }
+    for (k, pair) in points.windows(2).enumerate() {
+        let a = frame_point(system, state, pair[0]);
+        let b = frame_point(system, state, pair[1]);
+        let straight = || {
+            b.sub(&a)
+                .norm()
+                .ok_or_else(|| "two consecutive points of the path coincide".to_owned())
+        };
+        let piece = match surfaces.get(k).and_then(Option::as_ref) {
+            None => straight()?,
+            Some(cylinder) => match over_cylinder(system, state, &a, &b, cylinder) {
+                Wrap::Straight => straight()?,
+                Wrap::Inside(which) => {
+                    inside.get_or_insert((pair[which], cylinder.short.clone()));
+                    straight()?
+                }
+                Wrap::Over(length) => length,
+            },
+        };
+        total = total.add(&piece);
+    }
+    Ok((total, inside))
+}
+
+enum Wrap {
+    /// The straight line misses the cylinder.
+    Straight,
+    /// Point 0 or 1 lies inside it.
+    Inside(usize),
+    /// The wrapped length.
+    Over(Scalar),
+}
+
+fn over_cylinder(
+    system: &MechSystem,
+    state: &State,
+    a: &Vec3,
+    b: &Vec3,
+    cylinder: &super::system::Cylinder,
+) -> Wrap {
+    use std::f64::consts::TAU;
+    let n = system.dof();
+    let axes = frame_axes(system, state, cylinder.frame);
+    let origin = frame_point(system, state, cylinder.frame);
+    let p = axes.transpose() * (a.v - origin.v);
+    let q = axes.transpose() * (b.v - origin.v);
+    let radius = cylinder.radius;
+    let (rho_p, rho_q) = (p.xy().norm(), q.xy().norm());
+    if rho_p < radius {
+        return Wrap::Inside(0);
+    }
+    if rho_q < radius {
+        return Wrap::Inside(1);
+    }
+    let d = q.xy() - p.xy();
+    let cross = |u: nalgebra::Vector2<f64>, v: nalgebra::Vector2<f64>| u.x * v.y - u.y * v.x;
+    // The side the string must pass on, as the sense it turns round the axis: with a hint
+    // (InitWrapPosVectors), the hint's side; the string cannot cross the cylinder to the
+    // other side, so it wraps whenever the straight line would pass there or cut through.
+    // Without one, the straight line when it clears the cylinder, else the shorter way.
+    let hinted = cylinder.hint.map(|h| {
+        // Turning counter-clockwise keeps the axis on the left, the string (and the hint)
+        // on the right of it.
+        if cross(d, h.xy()) < 0.0 { 1.0 } else { -1.0 }
+    });
+    let along = if d.norm_squared() > 0.0 {
+        (-p.xy().dot(&d) / d.norm_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let clears = (p.xy() + d * along).norm() >= radius;
+    // The axis is on the left of the straight line for a counter-clockwise sense.
+    let axis_left = cross(d, -p.xy()) > 0.0;
+    match hinted {
+        Some(sense) if clears && (sense > 0.0) == axis_left => return Wrap::Straight,
+        None if clears => return Wrap::Straight,
+        _ => {}
+    }
+    let (alpha, beta) = (p.y.atan2(p.x), q.y.atan2(q.x));
+    let (gp, gq) = ((radius / rho_p).acos(), (radius / rho_q).acos());
+    let (lp, lq) = (
+        (rho_p * rho_p - radius * radius).max(0.0).sqrt(),
+        (rho_q * rho_q - radius * radius).max(0.0).sqrt(),
+    );
+    let arc = |sense: f64| {
+        let (t1, t2) = (alpha + sense * gp, beta - sense * gq);
+        ((sense * (t2 - t1)).rem_euclid(TAU), t1, t2)
+    };
+    let (ccw, cw) = (arc(1.0), arc(-1.0));
+    let take_ccw = match hinted {
+        Some(sense) => sense > 0.0,
+        None => ccw.0 <= cw.0,
+    };
+    let (sense, (angle, t1, t2)) = if take_ccw { (1.0, ccw) } else { (-1.0, cw) };
+    let planar = lp + radius * angle + lq;
+    let rise = q.z - p.z;
+    let length = (planar * planar + rise * rise).sqrt();
+    // The path's direction where it touches and where it leaves the mantle.
+    let direction = |theta: f64| {
+        let tangent = Vector3::new(-theta.sin(), theta.cos(), 0.0) * sense;
+        axes * (tangent * (planar / length) + Vector3::z() * (rise / length))
+    };
+    let (enter, leave) = (direction(t1), direction(t2));
+    // dL = −enter·(δa − δs(a)) + leave·(δb − δs(b)), δs(x) the motion of the cylinder's body
+    // at x.
+    let mut g = a.j.tr_mul(&(-enter)) + b.j.tr_mul(&leave);
+    let mut d_length = -enter.dot(&a.d) + leave.dot(&b.d);
+    if let Body::Segment(s) = system.frames[cylinder.frame].body {
+        for (point, weight) in [(a.v, -enter), (b.v, leave)] {
+            let local = state.rot[s].transpose() * (point - state.r[s]);
+            let carried = Vec3::body_point(
+                s,
+                n,
+                (&state.r[s], &state.rot[s], &state.vel[s], &state.omega[s]),
+                &local,
+            );
+            g -= carried.j.tr_mul(&weight);
+            d_length -= weight.dot(&carried.d);
+        }
+    }
+    Wrap::Over(Scalar {
+        v: length,
+        g,
+        d: d_length,
+        c: 0.0,
+    })
+}
+
 /// One constraint equation: its component and the prescribed position, velocity and
 /// acceleration.
 pub(crate) type Equation = (Component, (f64, f64, f64));

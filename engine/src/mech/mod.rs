@@ -357,6 +357,7 @@ pub fn run_calibrated(
         warm: None,
         recruits: true,
         subject: None,
+        penetrations: Vec::new(),
     };
     runner.run(&info, cancel, progress);
     result.model_information = Some(info);
@@ -382,6 +383,8 @@ struct Runner<'a, 'r> {
     recruits: bool,
     /// The object the message being made is about, when not the study.
     subject: Option<ObjectId>,
+    /// The muscles already warned of a point inside a wrapping surface.
+    penetrations: Vec<usize>,
 }
 
 /// The values of a measure's components, each angle within π of its previous value (or of
@@ -487,6 +490,30 @@ impl Runner<'_, '_> {
             step: step.map(|(i, _)| i),
             t: step.map(|(_, t)| t),
             object: self.subject.map(|id| self.analysis.model.absolute_name(id)),
+            rendered,
+        });
+    }
+
+    /// AnyBody's warning for a path point inside a wrapping surface (semantics §3.4, KIN7),
+    /// once per muscle, at the muscle's line; the path then runs straight there (**I**).
+    fn penetration(&mut self, muscle: &system::Muscle, point: usize, surface: &str) {
+        let frame = self.system.frames[point].object;
+        let point = &self.analysis.model.object(frame).name;
+        let short = &self.analysis.model.object(muscle.object).name;
+        let text = format!(
+            "Penetration of surface: {surface}: Via-point '{point}' on 'SPLine' is located below the wrapping surface'{surface}"
+        );
+        let rendered = format!(
+            "WARNING(OBJ.MCH.KIN7): {}: {short}.SPLine: {text}",
+            self.location_of(muscle.object)
+        );
+        self.result.messages.push(Message {
+            severity: MessageSeverity::Warning,
+            code: Some("OBJ.MCH.KIN7".to_owned()),
+            text,
+            step: None,
+            t: None,
+            object: Some(muscle.name.clone()),
             rendered,
         });
     }
@@ -870,7 +897,15 @@ impl Runner<'_, '_> {
                 }
             }
         }
-        for muscle in &self.system.muscles {
+        for (index, muscle) in self.system.muscles.iter().enumerate() {
+            if let system::Path::Wrapped { points, surfaces } = &muscle.path
+                && let Ok((_, Some((point, surface)))) =
+                    kin::wrapped_length(self.system, state, points, surfaces)
+                && !self.penetrations.contains(&index)
+            {
+                self.penetrations.push(index);
+                self.penetration(muscle, point, &surface);
+            }
             match dynamics::muscle_length(self.system, state, muscle) {
                 Ok(length) => {
                     self.push(format!("{}.Lmt", muscle.name), json!(length.v));

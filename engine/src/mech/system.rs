@@ -481,6 +481,15 @@ pub struct Force {
 pub enum Path {
     /// `AnyMuscleViaPoint`: straight lines through the frames' origins, origin first.
     ViaPoints(Vec<usize>),
+    /// `AnyMuscleShortestPath`: straight lines between the points, wrapping over a cylinder
+    /// where one lies between two points (`surfaces[k]` between `points[k]` and
+    /// `points[k + 1]`).
+    Wrapped {
+        /// The frames, origin first.
+        points: Vec<usize>,
+        /// The cylinder between each pair of consecutive points, if any.
+        surfaces: Vec<Option<Cylinder>>,
+    },
     /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on a one-component
     /// measure; `sign` is +1 for `NonNegative`, −1 for `NonPositive`.
     Measure {
@@ -563,6 +572,26 @@ impl Muscle {
             }
         }
     }
+}
+
+/// An `AnySurfCylinder` a shortest-path muscle wraps over: infinite along the z axis of the
+/// node holding it (**I**: the length and caps are not modelled, the string is assumed to
+/// meet the mantle).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cylinder {
+    /// The surface's name (`WrapSurf`).
+    pub short: String,
+    /// The frame (the node holding the surface).
+    pub frame: usize,
+    /// The radius.
+    pub radius: f64,
+    /// Where the string should pass: the mean of `SPLine.InitWrapPosVectors`, read in the
+    /// surface's frame (**I**: the reference names no frame; read so, the points of the
+    /// force-dependent-kinematics knee lie over the front of the condyle, where its
+    /// quadriceps must run to extend the knee, while read globally they lie by the hip).
+    /// The string keeps the hint's side of the cylinder; without a hint it runs straight
+    /// when it clears the cylinder and the shorter way round otherwise.
+    pub hint: Option<Vector3<f64>>,
 }
 
 /// A recruited force: a muscle or an actuator.
@@ -2160,6 +2189,10 @@ impl Collector<'_> {
                 }
                 Path::ViaPoints(frames)
             }
+            "AnyMuscleShortestPath" => match self.wrapped_path(id) {
+                Some(path) => path,
+                None => return,
+            },
             "AnyMuscleGeneric" | "AnyRecruitedActuator" => {
                 let Some(measure) = self.measures(id) else {
                     return;
@@ -2201,7 +2234,7 @@ impl Collector<'_> {
         let Some((strength, model)) = strength else {
             return;
         };
-        if matches!(model, StrengthModel::TwoElement { .. }) && !matches!(path, Path::ViaPoints(_))
+        if matches!(model, StrengthModel::TwoElement { .. }) && matches!(path, Path::Measure { .. })
         {
             self.problem(
                 id,
@@ -2223,6 +2256,83 @@ impl Collector<'_> {
             model,
             is_muscle,
         });
+    }
+
+    /// The points and wrapping surfaces of a shortest-path muscle, in declaration order.
+    fn wrapped_path(&mut self, id: ObjectId) -> Option<Path> {
+        let name = self.model.absolute_name(id);
+        let mut points = Vec::new();
+        let mut surfaces: Vec<Option<Cylinder>> = Vec::new();
+        let mut pending: Option<Cylinder> = None;
+        for child in self.model.object(id).children.clone() {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => match self.model.follow(child, self.catalog) {
+                    Some(target) => target,
+                    None => continue,
+                },
+                _ => continue,
+            };
+            if self.is(target, "AnySurface") {
+                let surface = self.model.absolute_name(target);
+                if self.class(target) != "AnySurfCylinder" {
+                    let class = self.class(target);
+                    self.problem(
+                        id,
+                        format!("{name} : wrapping over {class} is not supported yet ({surface})"),
+                    );
+                    return None;
+                }
+                if points.is_empty() || pending.is_some() {
+                    self.problem(
+                        id,
+                        format!("{name} : a wrapping surface must lie between two points, one surface at a time ({surface})"),
+                    );
+                    return None;
+                }
+                let parent = self.model.object(target).parent?;
+                let frame = self.frame_of(parent)?;
+                let radius = self.number_or(target, "Radius", 0.0);
+                if radius <= 0.0 {
+                    self.problem(target, format!("{surface}.Radius : must be positive"));
+                    return None;
+                }
+                pending = Some(Cylinder {
+                    short: self.model.object(target).name.clone(),
+                    frame,
+                    radius,
+                    hint: None,
+                });
+            } else if self.is(target, "AnyRefFrame") {
+                let frame = self.frame_of(target)?;
+                if !points.is_empty() {
+                    surfaces.push(pending.take());
+                }
+                points.push(frame);
+            }
+        }
+        if points.len() < 2 || pending.is_some() {
+            self.problem(
+                id,
+                format!(
+                    "{name} : a muscle needs at least two points, and a point after each surface"
+                ),
+            );
+            return None;
+        }
+        // The initial wrapping points, one row each.
+        if let Some(rows) = self.rows(id, "SPLine.InitWrapPosVectors")
+            && !rows.is_empty()
+            && rows.iter().all(|row| row.len() == 3)
+        {
+            let mean = rows.iter().fold(Vector3::zeros(), |sum, row| {
+                sum + Vector3::new(row[0], row[1], row[2])
+            }) / rows.len() as f64;
+            for cylinder in surfaces.iter_mut().flatten() {
+                cylinder.hint = Some(mean);
+            }
+        }
+        Some(Path::Wrapped { points, surfaces })
     }
 
     /// The frames of a path (`AnyRefFrame` inputs in order), at least two.

@@ -1,0 +1,193 @@
+//! `AnyMuscleShortestPath` over an `AnySurfCylinder` (semantics §4.1) on
+//! `tests/fixtures/mech/wrapping.any`: the length against the closed form of a string around
+//! a circle (tangent, arc, tangent) lifted by the axial offset, its rate against fourth-order
+//! differences, the force that balances a moment through the wrapped moment arm, and the
+//! penetration warning of a point inside the cylinder.
+
+use std::sync::atomic::AtomicBool;
+
+use engine::analysis::{AnalysisOptions, analyze};
+use engine::mech::{self, Operation, RunResult, RunStatus};
+use engine::source::MemoryFiles;
+
+const WRAP: &str = include_str!("../../tests/fixtures/mech/wrapping.any");
+
+fn run(text: &str, operation: Operation) -> RunResult {
+    let mut files = MemoryFiles::new();
+    files.insert("/m/wrapping.any", text);
+    let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {});
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    result
+}
+
+/// The shortest path from (0, −0.3, 0) to the tip at angle θ (0.5 m out, 0.1 m up the axis)
+/// outside a circle of radius 0.05 round the axis; and whether it touches the cylinder.
+fn closed_form(theta: f64) -> (f64, bool) {
+    let radius: f64 = 0.05;
+    let (a, b) = ([0.0, -0.3], [0.5 * theta.cos(), 0.5 * theta.sin()]);
+    let (ra, rb) = (0.3_f64, 0.5_f64);
+    let between = ((a[0] * b[0] + a[1] * b[1]) / (ra * rb)).acos();
+    let (ga, gb) = ((radius / ra).acos(), (radius / rb).acos());
+    let planar_straight = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+    let (planar, wraps) = if between > ga + gb {
+        (
+            (ra * ra - radius * radius).sqrt()
+                + (rb * rb - radius * radius).sqrt()
+                + radius * (between - ga - gb),
+            true,
+        )
+    } else {
+        (planar_straight, false)
+    };
+    ((planar * planar + 0.01).sqrt(), wraps)
+}
+
+#[test]
+fn the_wrapped_length_is_the_unrolled_string() {
+    let result = run(WRAP, Operation::InverseDynamics);
+    let times = result.numbers("t").expect("t");
+    let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    let lmt_dot = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot");
+    let fm = result.numbers("Main.Model.Wrapper.Fm").expect("Fm");
+    let (mut wrapped, mut straight) = (0, 0);
+    for (k, &t) in times.iter().enumerate() {
+        let theta = 1.65 + 0.95 * t;
+        let (length, wraps) = closed_form(theta);
+        assert!(
+            (lmt[k] - length).abs() < 1e-12,
+            "t = {t}: {} vs {length}",
+            lmt[k]
+        );
+        if wraps {
+            wrapped += 1;
+        } else {
+            straight += 1;
+        }
+        // Rate: fourth-order differences of the closed form, where the stencil does not
+        // straddle the point where the string leaves the cylinder (the length is only C¹
+        // there).
+        let h = 1e-3;
+        let f = |dt: f64| closed_form(1.65 + 0.95 * (t + dt));
+        let stencil: Vec<(f64, bool)> = [-2.0, -1.0, 1.0, 2.0].iter().map(|&m| f(m * h)).collect();
+        if stencil.iter().all(|&(_, w)| w == wraps) {
+            let rate = (-stencil[3].0 + 8.0 * stencil[2].0 - 8.0 * stencil[1].0 + stencil[0].0)
+                / (12.0 * h);
+            assert!(
+                (lmt_dot[k] - rate).abs() < 1e-8,
+                "LmtDot at t = {t}: {} vs {rate}",
+                lmt_dot[k]
+            );
+        }
+        // The massless bar: the muscle's moment −Fm·dL/dθ balances the −10 N·m.
+        let arm = lmt_dot[k] / 0.95;
+        assert!(
+            (fm[k] * arm + 10.0).abs() < 1e-8,
+            "t = {t}: Fm {} arm {arm}",
+            fm[k]
+        );
+    }
+    assert!(
+        wrapped > 3 && straight > 3,
+        "{wrapped} wrapped, {straight} straight"
+    );
+}
+
+#[test]
+fn a_point_inside_the_cylinder_is_warned_about() {
+    let text = WRAP.replace(
+        "      AnyRefNode Origin = { sRel = {0, -0.3, 0}; };",
+        "      AnyRefNode Origin = { sRel = {0, -0.03, 0}; };",
+    );
+    let result = run(&text, Operation::Kinematics);
+    let warnings: Vec<&str> = result
+        .messages
+        .iter()
+        .map(|m| m.rendered.as_str())
+        .collect();
+    assert_eq!(
+        warnings,
+        [
+            "WARNING(OBJ.MCH.KIN7): wrapping.any(31): Wrapper.SPLine: Penetration of surface: Drum: Via-point 'Origin' on 'SPLine' is located below the wrapping surface'Drum"
+        ]
+    );
+}
+
+/// The same cylinder carried by the bar (it turns about its own axis, which changes nothing):
+/// the same lengths, rates and forces, so the moving surface's share of the gradient is right.
+#[test]
+fn a_cylinder_on_the_moving_segment_gives_the_same_path() {
+    let fixed = run(WRAP, Operation::InverseDynamics);
+    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+    assert!(WRAP.contains(axle));
+    let text = WRAP
+        .replace(axle, "")
+        .replace(
+            "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
+            &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{axle}"),
+        )
+        .replace(".Ground.Axle.Drum", ".Bar.Axle.Drum");
+    let carried = run(&text, Operation::InverseDynamics);
+    for name in ["Lmt", "LmtDot", "Fm"] {
+        let a = fixed
+            .numbers(&format!("Main.Model.Wrapper.{name}"))
+            .expect("series");
+        let b = carried
+            .numbers(&format!("Main.Model.Wrapper.{name}"))
+            .expect("series");
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()), "{name}: {x} vs {y}");
+        }
+    }
+}
+
+/// A cylinder off the hinge's axis on the moving bar: the rate of the wrapped length is the
+/// derivative of the length (fourth-order differences over five close time points), so the
+/// moving surface's share of the gradient is right.
+#[test]
+fn an_off_axis_cylinder_on_the_bar_moves_the_path_consistently() {
+    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+    let moved = axle.replace("sRel = {0, 0, -0.2};", "sRel = {0.2, -0.03, -0.2};");
+    let h = 1e-3;
+    let mut wrapped = 0;
+    for centre in [0.05, 0.3, 0.6] {
+        let times: Vec<String> = (-2..=2)
+            .map(|k| format!("{}", centre + f64::from(k) * h))
+            .collect();
+        let text = WRAP
+            .replace(axle, "")
+            .replace(
+                "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
+                &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{moved}"),
+            )
+            .replace(".Ground.Axle.Drum", ".Bar.Axle.Drum")
+            .replace(
+                "    nStep = 21;",
+                &format!(
+                    "    tArrayOnOff = On;\n    tArray = {{{}}};",
+                    times.join(", ")
+                ),
+            );
+        let result = run(&text, Operation::Kinematics);
+        let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+        let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot")[2];
+        let expected = (-lmt[4] + 8.0 * lmt[3] - 8.0 * lmt[1] + lmt[0]) / (12.0 * h);
+        assert!(
+            (rate - expected).abs() < 1e-8,
+            "t = {centre}: {rate} vs {expected}"
+        );
+        let tip: Vec<f64> = result.series["Main.Model.Bar.Tip.r"][2]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        let straight = (tip[0].powi(2) + (tip[1] + 0.3).powi(2) + tip[2].powi(2)).sqrt();
+        if lmt[2] > straight + 1e-9 {
+            wrapped += 1;
+        }
+    }
+    assert!(wrapped > 0, "the cylinder is in the way at least once");
+}
