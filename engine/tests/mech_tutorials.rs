@@ -590,3 +590,73 @@ fn centre_of_mass_and_linear_combination_measures() {
         }
     }
 }
+
+/// `KinSolOverDeterminate` (semantics §2.5): the bar driven twice, −10° + 40°/s and
+/// −20° + 60°/s, both Soft (the drivers' default): the hinge takes the least-squares
+/// compromise, the mean, and its rate the mean rate; made Hard, the second driver wins
+/// exactly. The determinate solver refuses the seven constraints with AnyBody's KIN2.
+#[test]
+fn the_over_determinate_solver_balances_soft_drivers() {
+    let second = "    AnyKinEqSimpleDriver Second = {
+      AnyRevoluteJoint &Joint = .Hinge;
+      DriverPos = {-20*pi/180};
+      DriverVel = {60*pi/180};
+      Reaction.Type = {Off};
+    };
+    AnyMuscleModel Constant";
+    let text = BAR.replacen("    AnyMuscleModel Constant", second, 1);
+    let refused = run("hinged_bar.any", &text, "Main.Study", Operation::Kinematics);
+    assert_eq!(refused.status, RunStatus::Failed);
+    assert_eq!(
+        rendered(&refused),
+        [
+            "ERROR(OBJ.MCH.KIN2): hinged_bar.any(43): Study.Kinematics: Model is kinematically over-constrained"
+        ]
+    );
+    let solver = "    Gravity = {0, -9.81, 0};\n    Kinematics.SolverType = KinSolOverDeterminate;";
+    let text = text.replace("    Gravity = {0, -9.81, 0};", solver);
+    let result = ok(run(
+        "hinged_bar.any",
+        &text,
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    let times = result.numbers("t").expect("t");
+    let angle = |name: &str| -> Vec<f64> {
+        result.series[name]
+            .iter()
+            .map(|v| v[0].as_f64().expect("number"))
+            .collect()
+    };
+    let (pos, vel) = (angle("Main.Model.Hinge.Pos"), angle("Main.Model.Hinge.Vel"));
+    for (k, &t) in times.iter().enumerate() {
+        let mean = ((-10.0 + 40.0 * t) + (-20.0 + 60.0 * t)) / 2.0;
+        assert!(
+            (pos[k] - mean.to_radians()).abs() < 1e-9,
+            "t = {t}: {} vs {mean}°",
+            pos[k].to_degrees()
+        );
+        assert!((vel[k] - 50f64.to_radians()).abs() < 1e-9);
+    }
+    let hard = text.replace(
+        "      DriverVel = {60*pi/180};",
+        "      DriverVel = {60*pi/180};\n      CType = {Hard};",
+    );
+    let result = ok(run(
+        "hinged_bar.any",
+        &hard,
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    let pos: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect();
+    let times = result.numbers("t").expect("t");
+    for (k, &t) in times.iter().enumerate() {
+        assert!(
+            (pos[k] - (-20.0 + 60.0 * t).to_radians()).abs() < 1e-9,
+            "t = {t}"
+        );
+    }
+}

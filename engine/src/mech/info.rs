@@ -179,6 +179,10 @@ pub struct ModelInformation {
     pub other_list: Vec<ConstraintEntry>,
     /// List of reaction forces.
     pub reaction_list: Vec<ReactionEntry>,
+    /// Whether the study solves its kinematics with `KinSolOverDeterminate` (then more
+    /// constraints than degrees of freedom are expected, not a warning).
+    #[serde(skip)]
+    pub over_determinate: bool,
 }
 
 impl ModelInformation {
@@ -299,6 +303,7 @@ impl ModelInformation {
             driver_list,
             other_list,
             reaction_list,
+            over_determinate: system.settings.over_determinate,
         }
     }
 
@@ -314,6 +319,7 @@ impl ModelInformation {
             Kinematics::TooFew => out.push(format!(
                 "Model Warning: Study '{study}' contains too few kinematic constraints to be kinematically determinate."
             )),
+            Kinematics::TooMany if self.over_determinate => {}
             Kinematics::TooMany => out.push(format!(
                 "Model Warning: Study '{study}' contains too many kinematic constraints to be kinematically determinate."
             )),

@@ -718,6 +718,9 @@ pub(crate) struct Rows {
     pub vel_rhs: DVector<f64>,
     /// Right-hand side of the acceleration equations.
     pub acc_rhs: DVector<f64>,
+    /// Per row, whether it is solved exactly (`Hard`) or in the least-squares sense (`Soft`,
+    /// with the over-determinate solver only).
+    pub hard: Vec<bool>,
 }
 
 /// Wraps an angle difference to (−π, π].
@@ -739,6 +742,7 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, K
         jac: DMatrix::zeros(m, n),
         vel_rhs: DVector::zeros(m),
         acc_rhs: DVector::zeros(m),
+        hard: Vec::with_capacity(m),
     };
     let mut row = 0;
     for (index, constraint) in system.constraints.iter().enumerate() {
@@ -747,12 +751,18 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, K
                 constraint: index,
                 text: format!("{} : {e}", constraint.name),
             })?;
-        for (component, (p, v, a)) in equations {
+        for (k, (component, (p, v, a))) in equations.into_iter().enumerate() {
             let error = component.s.v - p;
             out.phi[row] = if component.angle { wrap(error) } else { error };
             out.jac.row_mut(row).copy_from(&component.s.g.transpose());
             out.vel_rhs[row] = v;
             out.acc_rhs[row] = a - component.s.c;
+            out.hard.push(
+                constraint
+                    .types
+                    .get(k)
+                    .is_none_or(|&kind| kind != super::system::ConstraintType::Soft),
+            );
             row += 1;
         }
     }
@@ -842,6 +852,9 @@ pub fn solve_positions(
     tolerance: f64,
     max_iteration: usize,
 ) -> Result<usize, KinError> {
+    if system.settings.over_determinate {
+        return least_squares_positions(system, state, t, tolerance, max_iteration);
+    }
     state.rest();
     let mut current = rows(system, state, t)?;
     for iteration in 0..max_iteration {
@@ -889,6 +902,9 @@ pub fn solve_positions(
 
 /// Solves velocities and accelerations at the current positions.
 pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
+    if system.settings.over_determinate {
+        return least_squares_motion(system, state, t);
+    }
     state.rest();
     let at_rest = rows(system, state, t)?;
     let lu = at_rest.jac.clone().lu();
@@ -900,6 +916,97 @@ pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<()
     let Some(a) = lu.solve(&moving.acc_rhs) else {
         return Err(singular(system, &at_rest.jac));
     };
+    state.set_accelerations(&a);
+    Ok(())
+}
+
+/// `min ½‖G_s x − b_s‖²` subject to `G_h x = b_h` (rows split by [`Rows::hard`]), from its
+/// optimality conditions; a tiny ridge on the soft block settles the directions no soft row
+/// sees (then the least-norm move).
+fn constrained_least_squares(
+    system: &MechSystem,
+    jac: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    hard: &[bool],
+) -> Result<DVector<f64>, KinError> {
+    let n = jac.ncols();
+    let hard_rows: Vec<usize> = (0..jac.nrows()).filter(|&r| hard[r]).collect();
+    let soft_rows: Vec<usize> = (0..jac.nrows()).filter(|&r| !hard[r]).collect();
+    let h = hard_rows.len();
+    let mut kkt = DMatrix::zeros(n + h, n + h);
+    let mut right = DVector::zeros(n + h);
+    for &r in &soft_rows {
+        let row = jac.row(r);
+        kkt.view_mut((0, 0), (n, n))
+            .ger(1.0, &row.transpose(), &row.transpose(), 1.0);
+        right.rows_mut(0, n).axpy(rhs[r], &row.transpose(), 1.0);
+    }
+    let scale = (kkt.trace() / n.max(1) as f64).max(1.0);
+    for i in 0..n {
+        kkt[(i, i)] += 1e-12 * scale;
+    }
+    for (k, &r) in hard_rows.iter().enumerate() {
+        let row = jac.row(r);
+        kkt.view_mut((n + k, 0), (1, n)).copy_from(&row);
+        kkt.view_mut((0, n + k), (n, 1)).copy_from(&row.transpose());
+        right[n + k] = rhs[r];
+    }
+    let solution = kkt
+        .lu()
+        .solve(&right)
+        .ok_or_else(|| singular(system, jac))?;
+    Ok(solution.rows(0, n).into_owned())
+}
+
+/// `KinSolOverDeterminate` (semantics §2.5): Hard constraints exact, Soft ones in the
+/// least-squares sense, by Gauss–Newton steps on the constrained problem.
+fn least_squares_positions(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    tolerance: f64,
+    max_iteration: usize,
+) -> Result<usize, KinError> {
+    state.rest();
+    let mut current = rows(system, state, t)?;
+    for iteration in 0..max_iteration {
+        let delta =
+            constrained_least_squares(system, &current.jac, &(-&current.phi), &current.hard)?;
+        let hard_error = (0..current.phi.len())
+            .filter(|&r| current.hard[r])
+            .map(|r| current.phi[r].abs())
+            .fold(0.0, f64::max);
+        if delta.amax() < 1e-12 && hard_error < tolerance {
+            return Ok(iteration);
+        }
+        state.step(&delta, 1.0);
+        current = rows(system, state, t)?;
+    }
+    let hard_error = (0..current.phi.len())
+        .filter(|&r| current.hard[r])
+        .map(|r| current.phi[r].abs())
+        .fold(0.0, f64::max);
+    if hard_error <= tolerance {
+        Ok(max_iteration)
+    } else {
+        Err(KinError::Iterations {
+            error: hard_error,
+            worst: worst(system, &current.phi).map(|w| w.0),
+        })
+    }
+}
+
+/// Velocities and accelerations of the over-determinate solver: the same constrained least
+/// squares on the velocity and acceleration equations (**I**: AnyBody differentiates the
+/// positions numerically, `ApproxVelAccPerturb`; these are the exact derivatives of the
+/// least-squares positions only when the soft constraints agree).
+fn least_squares_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
+    state.rest();
+    let at_rest = rows(system, state, t)?;
+    let v = constrained_least_squares(system, &at_rest.jac, &at_rest.vel_rhs, &at_rest.hard)?;
+    state.set_velocities(&v);
+    let moving = rows(system, state, t)?;
+    let a = constrained_least_squares(system, &moving.jac, &moving.acc_rhs, &moving.hard)?;
     state.set_accelerations(&a);
     Ok(())
 }

@@ -571,6 +571,8 @@ impl Runner<'_, '_> {
         }
         let n = self.system.segments.len();
         match info.kinematics {
+            // The over-determinate solver takes more constraints than coordinates.
+            Kinematics::TooMany if self.system.settings.over_determinate => {}
             Kinematics::TooMany => {
                 self.error(
                     Some("OBJ.MCH.KIN2"),

@@ -724,6 +724,9 @@ pub struct Settings {
     pub kinematic_tol: f64,
     /// Newton iterations allowed per step (`Kinematics.MaxIteration`); choice (**U**): 100.
     pub max_iteration: usize,
+    /// `SolverType = KinSolOverDeterminate` (of `Kinematics` or `InitialConditions`): Soft
+    /// constraints in the least-squares sense, more constraints than coordinates allowed.
+    pub over_determinate: bool,
 }
 
 impl Settings {
@@ -860,6 +863,7 @@ fn default_settings() -> Settings {
         upper_bound: true,
         kinematic_tol: 1e-6,
         max_iteration: 100,
+        over_determinate: false,
     }
 }
 
@@ -1192,6 +1196,14 @@ impl Collector<'_> {
             settings.t_array = self.vector(study, "tArray");
         }
         settings.gravity = self.vec3_or(study, "Gravity", Vector3::zeros());
+        for operation in ["Kinematics", "KinematicAnalysis", "InitialConditions"] {
+            let solver = self
+                .identifiers(study, &format!("{operation}.SolverType"))
+                .and_then(|names| names.first().cloned());
+            if solver.as_deref() == Some("KinSolOverDeterminate") {
+                settings.over_determinate = true;
+            }
+        }
         for operation in ["Kinematics", "KinematicAnalysis"] {
             if self.member(study, operation).is_some() {
                 settings.kinematic_tol =
