@@ -724,3 +724,112 @@ fn wrapping_lessons_run() {
         assert!(rate.iter().all(|r| (r - expected).abs() < 1e-9), "{rate:?}");
     }
 }
+
+/// The 2-D bike of the recruitment lessons (semantics §6 R-4): 10 segments, 16 via-point
+/// muscles, Fourier pedal drivers, AnyKinEq saddle constraints. Its counts, and the lessons'
+/// stated maxima with their edits made in memory: MR_Quadratic without bounds at 250 W about
+/// 0.47 (lesson 3); MR_MinMaxStrict at 650 W 88.2 % with SaddleHeight 0.63 and 83.5 % with
+/// 0.65 (lesson 5); MR_Polynomial at 550 W below the bounds, at 650 W on them (lesson 4); the
+/// overload warning MUS3 at 800 W (lesson 3).
+#[test]
+fn bike_lessons_reproduce_the_stated_maxima() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let Some(main) = find(&root, "MuscleRecruitment/material/Bike2D/Bike2D.main.any") else {
+        println!("Bike2D.main.any: not in the corpus");
+        return;
+    };
+    println!("{}", main.display());
+    let dir = main.parent().expect("folder");
+    let mut texts = Vec::new();
+    for entry in std::fs::read_dir(dir).expect("readable").flatten() {
+        let path = entry.path();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("any"))
+        {
+            let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+            texts.push((path, text));
+        }
+    }
+    let run = |criterion: &str, power: &str, saddle: &str| -> (RunResult, f64) {
+        let mut files = MemoryFiles::new();
+        for (path, text) in &texts {
+            let text = if *path == main {
+                let edited = text
+                    .replacen("Type = MR_MinMaxStrict;", criterion, 1)
+                    .replacen(
+                        "AnyVar MechOutput = 250;",
+                        &format!("AnyVar MechOutput = {power};"),
+                        1,
+                    )
+                    .replacen(
+                        "AnyVar SaddleHeight = 0.63;",
+                        &format!("AnyVar SaddleHeight = {saddle};"),
+                        1,
+                    );
+                assert!(
+                    edited.contains(criterion) && edited.contains(power),
+                    "edits apply"
+                );
+                edited
+            } else {
+                text.clone()
+            };
+            files.insert(&path.to_string_lossy(), &text);
+        }
+        let analysis = analyze(&files, &main.to_string_lossy(), &AnalysisOptions::default());
+        let cancel = AtomicBool::new(false);
+        let result = mech::run(
+            &analysis,
+            "Main.Bike2D.Study",
+            Operation::InverseDynamics,
+            &cancel,
+            &mut |_, _| {},
+        );
+        assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+        let max = result
+            .numbers("Main.Bike2D.Study.MaxMuscleActivity")
+            .expect("MaxMuscleActivity")
+            .into_iter()
+            .fold(0.0, f64::max);
+        println!(
+            "  {criterion} {power} W saddle {saddle}: max activity {max:.4} ({:.0} ms)",
+            result.elapsed_ms
+        );
+        (result, max)
+    };
+    let (result, max) = run("Type = MR_Quadratic; UpperBoundOnOff = Off;", "250", "0.63");
+    let info = result.model_information.as_ref().expect("information");
+    assert_eq!(
+        (
+            info.dof,
+            info.constraints.joints,
+            info.constraints.drivers,
+            info.constraints.other,
+            info.reactions.active
+        ),
+        (60, 45, 8, 7, 57)
+    );
+    assert!((max - 0.47).abs() < 0.005, "{max}");
+    let (_, max) = run("Type = MR_MinMaxStrict;", "650", "0.63");
+    assert!((max - 0.882).abs() < 0.0005 * 2.0, "{max}");
+    let (_, max) = run("Type = MR_MinMaxStrict;", "650", "0.65");
+    assert!((max - 0.835).abs() < 0.001, "{max}");
+    let (_, max) = run("Type = MR_Polynomial;", "550", "0.63");
+    assert!(max < 1.0, "{max}");
+    let (_, max) = run("Type = MR_Polynomial;", "650", "0.63");
+    assert!((max - 1.0).abs() < 1e-6, "{max}");
+    // Lesson 3: at 800 W the bounded quadratic criterion is overloaded (MUS3).
+    let (result, _) = run("Type = MR_Quadratic;", "800", "0.63");
+    let overloaded = result
+        .messages
+        .iter()
+        .filter(|m| m.rendered.starts_with("WARNING(OBJ.MCH.MUS3): Bike2D.main.any(77): Study.InverseDynamics: Overloaded muscle configuration."))
+        .count();
+    println!("  800 W: {overloaded} overloaded steps");
+    assert!(overloaded > 0);
+}
