@@ -134,3 +134,42 @@ fn the_motor_power_is_the_rate_of_the_mechanism_energy() {
         );
     }
 }
+
+/// The reported energies: the study's Emech changes at the rate of the motor's power
+/// (central differences over the 500 steps), and it is the sum of the segments' Ekin + Epot.
+#[test]
+fn the_reported_energies_follow_the_motor() {
+    let result = run(Operation::InverseDynamics);
+    let times = result.numbers("t").expect("t");
+    let emech = result.numbers("Main.Study.Emech").expect("Emech");
+    let torque: Vec<f64> = result.series["Main.Mechanism.Motor.Reaction.Fout"]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect();
+    let largest = torque
+        .iter()
+        .fold(0.0_f64, |m, t| m.max((t * MOTOR_SPEED).abs()));
+    for k in (1..times.len() - 1).step_by(37) {
+        let rate = (emech[k + 1] - emech[k - 1]) / (times[k + 1] - times[k - 1]);
+        let power = torque[k] * MOTOR_SPEED;
+        assert!(
+            (rate - power).abs() < 2e-3 * largest,
+            "t = {}: dE/dt {rate} vs {power}",
+            times[k]
+        );
+    }
+    for k in [0, 250] {
+        let sum: f64 = ["Crank", "Coupler", "Slider"]
+            .iter()
+            .map(|s| {
+                result
+                    .numbers(&format!("Main.Mechanism.{s}.Ekin"))
+                    .expect("Ekin")[k]
+                    + result
+                        .numbers(&format!("Main.Mechanism.{s}.Epot"))
+                        .expect("Epot")[k]
+            })
+            .sum();
+        assert!((sum - emech[k]).abs() < 1e-12 * (1.0 + sum.abs()));
+    }
+}

@@ -660,3 +660,44 @@ fn the_over_determinate_solver_balances_soft_drivers() {
         );
     }
 }
+
+/// The muscle's power: the only force doing work on the bar (the driver's reaction is off),
+/// so Pmt = −Fm·LmtDot is the rate of the bar's energy; Pmet is Pmt / 0.25 while the muscle
+/// shortens, and the study's Pmet their sum.
+#[test]
+fn the_muscle_power_lifts_the_bar() {
+    let result = ok(run(
+        "hinged_bar.any",
+        BAR,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let pmt = series(&result, "Main.Model.Lifter.Pmt");
+    let pmet = series(&result, "Main.Model.Lifter.Pmet");
+    let study = series(&result, "Main.Study.Pmet");
+    let vector = |name: &str, step: usize| -> nalgebra::Vector3<f64> {
+        let v: Vec<f64> = result.series[name][step]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        nalgebra::Vector3::new(v[0], v[1], v[2])
+    };
+    for step in [0, 5, 10] {
+        let v = vector("Main.Model.Bar.rDot", step);
+        let a = vector("Main.Model.Bar.rDDot", step);
+        let w = vector("Main.Model.Bar.omega", step);
+        let alpha = vector("Main.Model.Bar.omegaDot", step);
+        // Planar motion about z: ω·Jα = Jzz ω_z α_z.
+        let rate = v.dot(&a) + 0.03 * w.z * alpha.z + 9.81 * v.y;
+        assert!(
+            (pmt[step] - rate).abs() < 1e-9,
+            "step {step}: {} vs {rate}",
+            pmt[step]
+        );
+        assert!(pmt[step] > 0.0);
+        assert!((pmet[step] - pmt[step] / 0.25).abs() < 1e-12);
+        assert!((study[step] - pmet[step]).abs() < 1e-12);
+    }
+}

@@ -30,10 +30,12 @@
 //!   (`LigamentLengthAdjustment` of an `AnyBodyCalibrationStudy` sets each ligament's `L0`
 //!   and returns it in [`RunResult::calibration`]).
 //!
-//! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`; every
+//! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`, `Ekin`,
+//! `Epot` (and the study's `Ekin`, `Epot`, `Emech`); every
 //! node's `r`; each joint's and driver's `Pos` (angles continuous in time, not wrapped) and
 //! `Vel`; muscles' `Lmt` and `LmtDot`; ligaments' `Pos` and `Vel`; after inverse dynamics,
-//! each ligament's `Fin` and `Fout`, `Fm`, `Ft`, `Activity` and `Strength` of each muscle,
+//! each ligament's `Fin` and `Fout`, `Fm`, `Ft`, `Activity`, `Strength`, `Pmt` and `Pmet` of
+//! each muscle (and the study's `Pmet`),
 //! the `Fout` of each reaction object
 //! (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive components 0) and
 //! the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when the study has
@@ -385,6 +387,24 @@ struct Runner<'a, 'r> {
     subject: Option<ObjectId>,
     /// The muscles already warned of a point inside a wrapping surface.
     penetrations: Vec<usize>,
+}
+
+/// A segment's kinetic energy `½ m v_c² + ½ ω·J ω` and potential energy `−m g·r_c` (zero at
+/// the global origin), with `c` its centre of mass.
+fn energies(
+    segment: &system::Segment,
+    state: &State,
+    b: usize,
+    gravity: &Vector3<f64>,
+) -> (f64, f64) {
+    let arm = state.rot[b] * segment.s_com;
+    let centre = state.r[b] + arm;
+    let velocity = state.vel[b] + state.omega[b].cross(&arm);
+    let inertia = state.rot[b] * segment.inertia * state.rot[b].transpose();
+    let omega = &state.omega[b];
+    let kinetic =
+        0.5 * segment.mass * velocity.norm_squared() + 0.5 * omega.dot(&(inertia * omega));
+    (kinetic, -segment.mass * gravity.dot(&centre))
 }
 
 /// The values of a measure's components, each angle within π of its previous value (or of
@@ -835,6 +855,7 @@ impl Runner<'_, '_> {
             return false;
         }
         self.push("t".to_owned(), json!(t));
+        let (mut total_kinetic, mut total_potential) = (0.0, 0.0);
         for (b, segment) in self.system.segments.iter().enumerate() {
             let name = &segment.name;
             self.push(format!("{name}.r"), vector_json(&state.r[b]));
@@ -843,7 +864,20 @@ impl Runner<'_, '_> {
             self.push(format!("{name}.Axes"), matrix_json(&state.rot[b]));
             self.push(format!("{name}.omega"), vector_json(&state.omega[b]));
             self.push(format!("{name}.omegaDot"), vector_json(&state.alpha[b]));
+            let (kinetic, potential) = energies(segment, state, b, &self.system.settings.gravity);
+            self.push(format!("{name}.Ekin"), json!(kinetic));
+            self.push(format!("{name}.Epot"), json!(potential));
+            total_kinetic += kinetic;
+            total_potential += potential;
         }
+        // The study's totals (its Output folder's Ekin, Epot, Emech).
+        let study = &self.system.study_name;
+        self.push(format!("{study}.Ekin"), json!(total_kinetic));
+        self.push(format!("{study}.Epot"), json!(total_potential));
+        self.push(
+            format!("{study}.Emech"),
+            json!(total_kinetic + total_potential),
+        );
         for &frame in &self.system.output_frames {
             let point = kin::frame_point(self.system, state, frame);
             let name = format!("{}.r", self.system.frames[frame].name);
@@ -1086,6 +1120,7 @@ impl Runner<'_, '_> {
         }
         let mut max_muscle: f64 = 0.0;
         let mut max_actuator: f64 = 0.0;
+        let mut total_metabolic = 0.0;
         for (k, (muscle, &activity)) in system.muscles.iter().zip(activities.iter()).enumerate() {
             let strength = equations.strengths[k];
             let force = activity * strength;
@@ -1094,6 +1129,22 @@ impl Runner<'_, '_> {
             self.push(format!("{name}.Ft"), json!(force));
             self.push(format!("{name}.Activity"), json!(activity));
             self.push(format!("{name}.Strength"), json!(strength));
+            // Mechanical power of the muscle (positive when it shortens under load) and the
+            // metabolic estimate with efficiencies 25 % concentric and −120 % eccentric
+            // (semantics §4.2; **I** that the whole origin–insertion rate is the fibre's
+            // for the simple model).
+            let lengthening = equations.lengths[k].1;
+            let power = -force * lengthening;
+            let metabolic = if power >= 0.0 {
+                power / 0.25
+            } else {
+                power / -1.2
+            };
+            if muscle.is_muscle {
+                self.push(format!("{name}.Pmt"), json!(power));
+                self.push(format!("{name}.Pmet"), json!(metabolic));
+                total_metabolic += metabolic;
+            }
             if matches!(muscle.model, system::StrengthModel::TwoElement { .. }) {
                 let (lmt, lmt_dot) = equations.lengths[k];
                 let state = muscle.state(lmt, lmt_dot, force);
@@ -1110,6 +1161,9 @@ impl Runner<'_, '_> {
         }
         let study = &system.study_name;
         self.push(format!("{study}.MaxMuscleActivity"), json!(max_muscle));
+        if system.muscles.iter().any(|m| m.is_muscle) {
+            self.push(format!("{study}.Pmet"), json!(total_metabolic));
+        }
         if system.muscles.iter().any(|m| !m.is_muscle) {
             self.push(
                 format!("{study}.MaxRecruitedActuatorActivity"),
