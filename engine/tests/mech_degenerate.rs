@@ -128,3 +128,22 @@ fn a_muscle_without_moment_arm_fails_cleanly() {
         result.messages
     );
 }
+
+/// A study that reaches no segment has nothing to solve: its steps run, nothing panics.
+#[test]
+fn a_study_without_segments_runs_empty() {
+    let text = "Main = {\n  AnyFolder Empty = {};\n  AnyBodyStudy Study = {\n    AnyFolder &Model = .Empty;\n    nStep = 3;\n  };\n};\n";
+    let result = run(text, Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    assert_eq!(result.steps, 3);
+    assert_eq!(
+        result
+            .messages
+            .iter()
+            .map(|m| m.rendered.as_str())
+            .collect::<Vec<_>>(),
+        [
+            "NOTICE(OBJ1): hinged_bar.any(3): Study.InverseDynamics: No muscles or other recruited actuators in the model."
+        ]
+    );
+}

@@ -701,3 +701,107 @@ fn the_muscle_power_lifts_the_bar() {
         assert!((study[step] - pmet[step]).abs() < 1e-12);
     }
 }
+
+/// A spring-damper written as an expression of the state (semantics §1.6:
+/// `F = -10*.HingeJoint.Pos;`): on the massless bar without gravity, the driver's reaction is
+/// exactly the spring and damper torque it works against, 10 θ + 2 θ̇; the same through an
+/// `AnyKinLinear` spring on the tip.
+#[test]
+fn loads_may_read_the_measures_of_the_state() {
+    let spring = "    AnyForce Spring = {
+      AnyRevoluteJoint &Joint = .Hinge;
+      F = {-10*.Hinge.Pos[0] - 2*.Hinge.Vel[0]};
+    };
+    AnyForce Pull = {
+      AnyKinLinear Tip = { AnyRefFrame &A = ..Ground; AnyRefFrame &B = ..Bar.MuscleInsertion; Ref = -1; };
+      F = {-5*Tip.Pos[0], 0, 0};
+    };
+    AnyMuscleModel Constant";
+    let text = BAR
+        .replacen("    AnyMuscleModel Constant", spring, 1)
+        .replace(
+            "      Mass = 1;\n      Jii = {0.003, 0.03, 0.03};",
+            "      Mass = 0;\n      Jii = {0, 0, 0};",
+        )
+        .replace(
+            "      Reaction.Type = {Off};\n    };\n    AnyForce Spring",
+            "    };\n    AnyForce Spring",
+        )
+        .replace("    Gravity = {0, -9.81, 0};", "    Gravity = {0, 0, 0};");
+    let text = without(&text, "    AnyMuscleViaPoint Lifter = {");
+    let result = ok(run(
+        "hinged_bar.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let first = |name: &str| -> Vec<f64> {
+        result.series[name]
+            .iter()
+            .map(|v| v[0].as_f64().expect("number"))
+            .collect()
+    };
+    let (angle, rate, torque) = (
+        first("Main.Model.Hinge.Pos"),
+        first("Main.Model.Hinge.Vel"),
+        first("Main.Model.Lift.Reaction.Fout"),
+    );
+    let tip = &result.series["Main.Model.Bar.MuscleInsertion.r"];
+    for k in 0..angle.len() {
+        let (x, y) = (
+            tip[k][0].as_f64().expect("x"),
+            tip[k][1].as_f64().expect("y"),
+        );
+        // The pull −5x along global x at the tip (x, y) has the moment 5 x y about z.
+        let expected = 10.0 * angle[k] + 2.0 * rate[k] - 5.0 * x * y;
+        assert!(
+            (torque[k] - expected).abs() < 1e-9,
+            "step {k}: {} vs {expected}",
+            torque[k]
+        );
+    }
+}
+
+/// Settings copied from another study (the two-arm model of recruitment lesson 6:
+/// `InverseDynamics.Criterion.Type = MasterCriterion.Type;`): the copy follows the master's
+/// values, and a member the master leaves at its default keeps the default.
+#[test]
+fn settings_may_name_another_studys_settings() {
+    let copy = "  AnyBodyStudy Copy = {
+    AnyFolder &Model = .Model;
+    Gravity = .Study.Gravity;
+    nStep = 11;
+    AnyFolder &MasterCriterion = .Study.InverseDynamics.Criterion;
+    InverseDynamics.Criterion.Type = MasterCriterion.Type;
+    InverseDynamics.Criterion.Power = MasterCriterion.Power;
+    InverseDynamics.Criterion.UpperBoundOnOff = MasterCriterion.UpperBoundOnOff;
+  };
+};
+";
+    let text = with_criterion("    InverseDynamics.Criterion.Type = MR_Linear;");
+    let end = text.rfind("};").expect("end of Main");
+    let text = format!("{}{copy}", &text[..end]);
+    let master = ok(run(
+        "recruitment.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let copied = ok(run(
+        "recruitment.any",
+        &text,
+        "Main.Copy",
+        Operation::InverseDynamics,
+    ));
+    for m in ["M1", "M2"] {
+        let a = series(&master, &format!("Main.Model.{m}.Fm"));
+        let b = series(&copied, &format!("Main.Model.{m}.Fm"));
+        assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9), "{m}");
+    }
+    // MR_Linear: the weaker muscle idle in the copy too.
+    assert!(
+        series(&copied, "Main.Model.M2.Fm")
+            .iter()
+            .all(|f| f.abs() < 1e-6)
+    );
+}

@@ -11,7 +11,7 @@ use rustc_hash::FxHashMap;
 
 use super::interp::Interpolation;
 
-use super::system::mentions_time;
+use super::system::{state_output, varies};
 
 /// What an evaluation at a time needs besides the expression.
 pub(crate) struct Context<'c, 'e> {
@@ -23,6 +23,8 @@ pub(crate) struct Context<'c, 'e> {
     pub evaluator: &'c mut Evaluator<'e>,
     /// The interpolation functions the expressions call.
     pub functions: &'c FxHashMap<ObjectId, Interpolation>,
+    /// The `Pos` and `Vel` of the measures the expressions read, at the current state.
+    pub measures: &'c FxHashMap<ObjectId, (Vec<f64>, Vec<f64>)>,
     /// The first reason a value could not be computed (an interpolation asked outside its
     /// data), for the message.
     pub error: Option<String>,
@@ -40,7 +42,7 @@ fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, dept
     if depth > 64 {
         return Value::Unknown;
     }
-    if !mentions_time(model, catalog, expr, frame) {
+    if !varies(model, catalog, expr, frame) {
         return context.evaluator.eval(expr, frame);
     }
     let mut sub = |e: &Expr| eval(context, e, frame, t, depth + 1);
@@ -54,8 +56,21 @@ fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, dept
                     Some(site) => eval(context, &site.expr, site.frame, t, depth + 1),
                     None => Value::Unknown,
                 },
-                Resolution::Member { name, .. } | Resolution::Global(name) if name == "t" => {
+                Resolution::Member { ref name, .. } | Resolution::Global(ref name)
+                    if name == "t" =>
+                {
                     Value::Number(t)
+                }
+                resolution @ Resolution::Member { .. } => {
+                    match state_output(model, catalog, &resolution)
+                        .and_then(|(owner, vel)| Some((context.measures.get(&owner)?, vel)))
+                    {
+                        Some(((pos, rate), vel)) => {
+                            let values = if vel { rate } else { pos };
+                            Value::Array(values.iter().map(|&x| Value::Number(x)).collect())
+                        }
+                        None => Value::Unknown,
+                    }
                 }
                 _ => Value::Unknown,
             }

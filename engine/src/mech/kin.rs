@@ -852,6 +852,10 @@ pub fn solve_positions(
     tolerance: f64,
     max_iteration: usize,
 ) -> Result<usize, KinError> {
+    if system.dof() == 0 {
+        // No segment: nothing moves (an empty study runs its time steps).
+        return Ok(0);
+    }
     if system.settings.over_determinate {
         return least_squares_positions(system, state, t, tolerance, max_iteration);
     }
@@ -902,6 +906,9 @@ pub fn solve_positions(
 
 /// Solves velocities and accelerations at the current positions.
 pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
+    if system.dof() == 0 {
+        return Ok(());
+    }
     if system.settings.over_determinate {
         return least_squares_motion(system, state, t);
     }

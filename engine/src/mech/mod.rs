@@ -359,6 +359,7 @@ pub fn run_calibrated(
         warm: None,
         recruits: true,
         subject: None,
+        state_values: rustc_hash::FxHashMap::default(),
         penetrations: Vec::new(),
     };
     runner.run(&info, cancel, progress);
@@ -387,6 +388,8 @@ struct Runner<'a, 'r> {
     subject: Option<ObjectId>,
     /// The muscles already warned of a point inside a wrapping surface.
     penetrations: Vec<usize>,
+    /// `Pos` and `Vel` of the measures that loads read, at the current step.
+    state_values: rustc_hash::FxHashMap<ObjectId, (Vec<f64>, Vec<f64>)>,
 }
 
 /// A segment's kinetic energy `½ m v_c² + ½ ω·J ω` and potential energy `−m g·r_c` (zero at
@@ -660,7 +663,7 @@ impl Runner<'_, '_> {
         // Choice (I): an AnyMechStudy recruits nothing (semantics §2.1: muscles are known
         // forces there), so the recruitment messages do not apply to it.
         self.recruits = !self.catalog.is_subclass_of(&class, "AnyMechStudy");
-        if dynamics && self.recruits && info.statics != Statics::NeedsMuscles {
+        if dynamics && self.recruits && info.dof > 0 && info.statics != Statics::NeedsMuscles {
             // As many reactions as degrees of freedom (or more): the reactions carry every
             // load, with or without muscles (Kick1, Demo.Ligament: semantics §3.4).
             self.message(
@@ -965,6 +968,7 @@ impl Runner<'_, '_> {
                     catalog: self.catalog,
                     evaluator: &mut self.evaluator,
                     functions: &self.system.functions,
+                    measures: &self.state_values,
                     error: None,
                 };
                 let value = expr::eval_at(&mut context, expr, *frame, t);
@@ -981,6 +985,21 @@ impl Runner<'_, '_> {
 
     fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
         let system = self.system;
+        // What the loads read of the state (a spring's `lin.Pos`).
+        for (&owner, measure) in &system.state_measures {
+            match kin::measure(system, state, measure) {
+                Ok(components) => {
+                    let pos = components.iter().map(|c| c.s.v).collect();
+                    let vel = components.iter().map(|c| c.s.d).collect();
+                    self.state_values.insert(owner, (pos, vel));
+                }
+                Err(text) => {
+                    let name = self.analysis.model.absolute_name(owner);
+                    self.error_about(owner, format!("{name} : {text}"), Some((i, t)));
+                    return false;
+                }
+            }
+        }
         let equations = {
             let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
             dynamics::equations(system, state, t, &mut value)

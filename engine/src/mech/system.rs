@@ -783,6 +783,8 @@ pub struct MechSystem {
     pub ligaments: Vec<Ligament>,
     /// The `AnyFunInterpol` objects that expressions of `t` call (`force(t)`).
     pub functions: FxHashMap<ObjectId, super::interp::Interpolation>,
+    /// The measures whose `Pos` or `Vel` expressions read during the run (springs, dampers).
+    pub state_measures: FxHashMap<ObjectId, Measure>,
     /// Study settings.
     pub settings: Settings,
     /// What could not be evaluated or is not supported.
@@ -839,6 +841,7 @@ impl MechSystem {
                 measures: Vec::new(),
                 ligaments: Vec::new(),
                 functions: FxHashMap::default(),
+                state_measures: FxHashMap::default(),
                 settings: default_settings(),
                 problems: Vec::new(),
             },
@@ -937,8 +940,30 @@ fn orthonormal(m: &Matrix3<f64>) -> Matrix3<f64> {
     }
 }
 
-/// Whether an expression names the time `t` (directly or through the objects it refers to).
-pub(crate) fn mentions_time(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId) -> bool {
+/// The measure and output a `Pos` or `Vel` member names, when it is a kinematic measure's
+/// (`lin.Pos` in a spring's force), with whether it is the velocity.
+pub(crate) fn state_output(
+    model: &Model,
+    catalog: &Catalog,
+    resolution: &crate::model::Resolution,
+) -> Option<(ObjectId, bool)> {
+    let crate::model::Resolution::Member { owner, name, .. } = resolution else {
+        return None;
+    };
+    let owner = model.follow(*owner, catalog)?;
+    if !catalog.is_subclass_of(&model.object(owner).class, "AnyKinMeasure") {
+        return None;
+    }
+    match name.as_str() {
+        "Pos" => Some((owner, false)),
+        "Vel" => Some((owner, true)),
+        _ => None,
+    }
+}
+
+/// Whether an expression varies during a run: it names the time `t` or a kinematic measure's
+/// `Pos` or `Vel` (directly or through the objects it refers to).
+pub(crate) fn varies(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId) -> bool {
     fn walk(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId, depth: usize) -> bool {
         if depth > 32 {
             return false;
@@ -956,7 +981,9 @@ pub(crate) fn mentions_time(model: &Model, catalog: &Catalog, expr: &Expr, frame
                             None => false,
                         }
                     }
-                    crate::model::Resolution::Member { name, .. } => name == "t",
+                    ref resolution @ crate::model::Resolution::Member { ref name, .. } => {
+                        name == "t" || state_output(model, catalog, resolution).is_some()
+                    }
                     crate::model::Resolution::Global(name) => name == "t",
                     _ => false,
                 }
@@ -1016,7 +1043,27 @@ impl Collector<'_> {
     /// list (`{Hard, Soft}`).
     fn identifiers(&self, id: ObjectId, path: &str) -> Option<Vec<String>> {
         let member = self.member(id, path)?;
+        self.identifiers_of(member, 0)
+    }
+
+    /// The identifiers an object is set to, following a value that names another member
+    /// (`Type = MasterCriterion.Type;`); `None` when that member is left at its default.
+    fn identifiers_of(&self, member: ObjectId, depth: usize) -> Option<Vec<String>> {
+        if depth > 16 {
+            return None;
+        }
         let site = Evaluator::winning_site(self.model, member)?;
+        if let ExprKind::Path { dots, segments } = &site.expr.kind
+            && (*dots > 0 || segments.len() > 1)
+        {
+            return match self
+                .model
+                .resolve(site.frame, *dots, segments, self.catalog)
+            {
+                crate::model::Resolution::Object(target) => self.identifiers_of(target, depth + 1),
+                _ => None,
+            };
+        }
         fn names(expr: &Expr, out: &mut Vec<String>) -> bool {
             match &expr.kind {
                 ExprKind::Path { dots: 0, segments } if segments.len() == 1 => {
@@ -1031,10 +1078,43 @@ impl Collector<'_> {
         names(&site.expr, &mut out).then_some(out)
     }
 
+    /// Whether the member at `path` is set to another object's member that the model leaves at
+    /// its built-in default (`Power = MasterCriterion.Power;` with the master's unset): then
+    /// the default applies.
+    fn names_a_default(&self, id: ObjectId, path: &str) -> bool {
+        let Some(member) = self.member(id, path) else {
+            return false;
+        };
+        let mut current = member;
+        for _ in 0..16 {
+            let Some(site) = Evaluator::winning_site(self.model, current) else {
+                return false;
+            };
+            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+                return false;
+            };
+            match self
+                .model
+                .resolve(site.frame, *dots, segments, self.catalog)
+            {
+                crate::model::Resolution::Member { .. } => return true,
+                crate::model::Resolution::Object(target)
+                    if self.model.object(target).values.is_empty() =>
+                {
+                    return true;
+                }
+                crate::model::Resolution::Object(target) => current = target,
+                _ => return false,
+            }
+        }
+        false
+    }
+
     fn number_or(&mut self, id: ObjectId, path: &str, default: f64) -> f64 {
         match self.value(id, path) {
             None => default,
             Some(Value::Number(x)) => x,
+            Some(_) if self.names_a_default(id, path) => default,
             Some(_) => {
                 let name = self.model.absolute_name(id);
                 self.problem(
@@ -1104,7 +1184,7 @@ impl Collector<'_> {
         let Some(site) = Evaluator::winning_site(self.model, member).cloned() else {
             return Quantity::Constant(vec![0.0; size]);
         };
-        if mentions_time(self.model, self.catalog, &site.expr, site.frame) {
+        if varies(self.model, self.catalog, &site.expr, site.frame) {
             self.collect_functions(&site.expr, site.frame, 0);
             return Quantity::Timed {
                 expr: site.expr,
@@ -1136,8 +1216,14 @@ impl Collector<'_> {
         }
         match &expr.kind {
             ExprKind::Path { dots, segments } => {
-                if let crate::model::Resolution::Object(id) =
-                    self.model.resolve(frame, *dots, segments, self.catalog)
+                let resolution = self.model.resolve(frame, *dots, segments, self.catalog);
+                if let Some((owner, _)) = state_output(self.model, self.catalog, &resolution)
+                    && !self.system.state_measures.contains_key(&owner)
+                {
+                    if let Some(measure) = self.measure_of(owner) {
+                        self.system.state_measures.insert(owner, measure);
+                    }
+                } else if let crate::model::Resolution::Object(id) = resolution
                     && let Some(site) = Evaluator::winning_site(self.model, id).cloned()
                 {
                     self.collect_functions(&site.expr, site.frame, depth + 1);
