@@ -805,3 +805,64 @@ fn settings_may_name_another_studys_settings() {
             .all(|f| f.abs() < 1e-6)
     );
 }
+
+/// The v3 (2007) class and member names (semantics §0): `AnyViaPointMuscle`,
+/// `AnyGeneralMuscle` with `ForceDirection`, the operation `InverseDynamicAnalysis`; they run
+/// as the current ones.
+#[test]
+fn the_v3_names_run_as_the_current_ones() {
+    let current = ok(run(
+        "hinged_bar.any",
+        BAR,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let v3 = BAR.replace("AnyMuscleViaPoint Lifter", "AnyViaPointMuscle Lifter");
+    let (study, operation) =
+        mech::split_operation("Main.Study.InverseDynamicAnalysis").expect("v3 name");
+    let analysis = analyse("hinged_bar.any", &v3);
+    let cancel = AtomicBool::new(false);
+    let old = ok(mech::run(
+        &analysis,
+        study,
+        operation,
+        &cancel,
+        &mut |_, _| {},
+    ));
+    assert_eq!(
+        series(&current, "Main.Model.Lifter.Fm"),
+        series(&old, "Main.Model.Lifter.Fm")
+    );
+    // A generic muscle on the hinge lifting the bar: ForceDirection = 1 acts in the positive
+    // direction of the angle (NonNegative).
+    let generic = "    AnyGeneralMuscle Lifter = {
+      ForceDirection = 1;
+      AnyMuscleModel &Strength = .Constant;
+      AnyRevoluteJoint &Angle = .Hinge;
+    };";
+    let start = BAR
+        .find("    AnyMuscleViaPoint Lifter = {")
+        .expect("muscle");
+    let end = start + BAR[start..].find("\n    };").expect("end") + "\n    };".len();
+    let text = format!("{}{generic}{}", &BAR[..start], &BAR[end..]);
+    let result = ok(run(
+        "hinged_bar.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let fm = series(&result, "Main.Model.Lifter.Fm");
+    let angle: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect();
+    for (k, &theta) in angle.iter().enumerate() {
+        // The joint torque that holds the bar (centre of mass 0.5 m out) plus its inertia.
+        assert!(fm[k] > 0.0);
+        assert!(
+            (fm[k] - 9.81 * 0.5 * theta.cos()).abs() < 0.05,
+            "step {k}: {} N·m",
+            fm[k]
+        );
+    }
+}
