@@ -191,3 +191,40 @@ fn an_off_axis_cylinder_on_the_bar_moves_the_path_consistently() {
     }
     assert!(wrapped > 0, "the cylinder is in the way at least once");
 }
+
+/// The string keeps its side: the bar turns back past the point where both ways round are
+/// equally long (tip straight above the axis), and the string, caught on the left of the
+/// cylinder, wraps further instead of jumping to the shorter way; its rate has no jump.
+#[test]
+fn the_string_keeps_its_side_of_the_cylinder() {
+    let text = WRAP.replace("      DriverVel = {0.95};", "      DriverVel = {-0.6};");
+    let result = run(
+        &text.replace("      M = {0, 0, -10};", "      M = {0, 0, 10};"),
+        Operation::Kinematics,
+    );
+    let times = result.numbers("t").expect("t");
+    let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot");
+    let mut longer = 0;
+    for (k, &t) in times.iter().enumerate() {
+        let theta = 1.65 - 0.6 * t;
+        let (shortest, _) = closed_form(theta);
+        if theta < std::f64::consts::FRAC_PI_2 - 0.05 {
+            assert!(
+                lmt[k] > shortest + 1e-6,
+                "t = {t}: {} vs the shorter way {shortest}",
+                lmt[k]
+            );
+            longer += 1;
+        } else if theta > std::f64::consts::FRAC_PI_2 {
+            assert!((lmt[k] - shortest).abs() < 1e-12, "t = {t}");
+        }
+        if k > 0 {
+            assert!(
+                (rate[k] - rate[k - 1]).abs() < 0.01,
+                "a jump in LmtDot at t = {t}"
+            );
+        }
+    }
+    assert!(longer > 5);
+}

@@ -45,6 +45,8 @@ pub struct State {
     pub acc: Vec<Vector3<f64>>,
     /// Angular accelerations (global).
     pub alpha: Vec<Vector3<f64>>,
+    /// Per wrapping surface of a muscle (its `slot`), the side its string was on.
+    pub sides: Vec<Option<f64>>,
 }
 
 impl State {
@@ -58,6 +60,7 @@ impl State {
             omega: vec![Vector3::zeros(); n],
             acc: vec![Vector3::zeros(); n],
             alpha: vec![Vector3::zeros(); n],
+            sides: vec![None; system.wrap_slots],
         }
     }
 
@@ -560,12 +563,12 @@ pub(crate) fn wrapped_length(
         let piece = match surfaces.get(k).and_then(Option::as_ref) {
             None => straight()?,
             Some(cylinder) => match over_cylinder(system, state, &a, &b, cylinder) {
-                Wrap::Straight => straight()?,
+                Wrap::Straight(_) => straight()?,
                 Wrap::Inside(which) => {
                     inside.get_or_insert((pair[which], cylinder.short.clone()));
                     straight()?
                 }
-                Wrap::Over(length) => length,
+                Wrap::Over(length, _) => length,
             },
         };
         total = total.add(&piece);
@@ -573,13 +576,39 @@ pub(crate) fn wrapped_length(
     Ok((total, inside))
 }
 
+/// Records, for every wrapping surface, the side its string is on at the current positions,
+/// so that the next step keeps it there.
+pub(crate) fn update_sides(system: &MechSystem, state: &mut State) {
+    for muscle in &system.muscles {
+        let super::system::Path::Wrapped { points, surfaces } = &muscle.path else {
+            continue;
+        };
+        for (k, pair) in points.windows(2).enumerate() {
+            let Some(Some(cylinder)) = surfaces.get(k) else {
+                continue;
+            };
+            let a = frame_point(system, state, pair[0]);
+            let b = frame_point(system, state, pair[1]);
+            let side = match over_cylinder(system, state, &a, &b, cylinder) {
+                Wrap::Straight(side) | Wrap::Over(_, side) => Some(side),
+                Wrap::Inside(_) => None,
+            };
+            if let (Some(side), Some(slot)) = (side, state.sides.get_mut(cylinder.slot)) {
+                *slot = Some(side);
+            }
+        }
+    }
+}
+
+/// How a string meets a cylinder, with the side it is on (the sense it turns round the
+/// axis, ±1) for the next step.
 enum Wrap {
-    /// The straight line misses the cylinder.
-    Straight,
+    /// The straight line clears the cylinder.
+    Straight(f64),
     /// Point 0 or 1 lies inside it.
     Inside(usize),
     /// The wrapped length.
-    Over(Scalar),
+    Over(Scalar, f64),
 }
 
 fn over_cylinder(
@@ -605,15 +634,23 @@ fn over_cylinder(
     }
     let d = q.xy() - p.xy();
     let cross = |u: nalgebra::Vector2<f64>, v: nalgebra::Vector2<f64>| u.x * v.y - u.y * v.x;
-    // The side the string must pass on, as the sense it turns round the axis: with a hint
-    // (InitWrapPosVectors), the hint's side; the string cannot cross the cylinder to the
-    // other side, so it wraps whenever the straight line would pass there or cut through.
-    // Without one, the straight line when it clears the cylinder, else the shorter way.
-    let hinted = cylinder.hint.map(|h| {
-        // Turning counter-clockwise keeps the axis on the left, the string (and the hint)
-        // on the right of it.
-        if cross(d, h.xy()) < 0.0 { 1.0 } else { -1.0 }
-    });
+    // The side the string must pass on, as the sense it turns round the axis: the side it
+    // was on at the previous step (a string cannot cross the cylinder, so it stays there and
+    // wraps whenever the straight line would pass on the other side or cut through); at the
+    // first step the hint's side (InitWrapPosVectors), or without one the straight line
+    // when it clears the cylinder, else the shorter way.
+    let hinted = state
+        .sides
+        .get(cylinder.slot)
+        .copied()
+        .flatten()
+        .or_else(|| {
+            cylinder.hint.map(|h| {
+                // Turning counter-clockwise keeps the axis on the left, the string (and the
+                // hint) on the right of it.
+                if cross(d, h.xy()) < 0.0 { 1.0 } else { -1.0 }
+            })
+        });
     let along = if d.norm_squared() > 0.0 {
         (-p.xy().dot(&d) / d.norm_squared()).clamp(0.0, 1.0)
     } else {
@@ -622,9 +659,10 @@ fn over_cylinder(
     let clears = (p.xy() + d * along).norm() >= radius;
     // The axis is on the left of the straight line for a counter-clockwise sense.
     let axis_left = cross(d, -p.xy()) > 0.0;
+    let straight_side = if axis_left { 1.0 } else { -1.0 };
     match hinted {
-        Some(sense) if clears && (sense > 0.0) == axis_left => return Wrap::Straight,
-        None if clears => return Wrap::Straight,
+        Some(sense) if clears && (sense > 0.0) == axis_left => return Wrap::Straight(sense),
+        None if clears => return Wrap::Straight(straight_side),
         _ => {}
     }
     let (alpha, beta) = (p.y.atan2(p.x), q.y.atan2(q.x));
@@ -669,12 +707,15 @@ fn over_cylinder(
             d_length -= weight.dot(&carried.d);
         }
     }
-    Wrap::Over(Scalar {
-        v: length,
-        g,
-        d: d_length,
-        c: 0.0,
-    })
+    Wrap::Over(
+        Scalar {
+            v: length,
+            g,
+            d: d_length,
+            c: 0.0,
+        },
+        sense,
+    )
 }
 
 /// One constraint equation: its component and the prescribed position, velocity and

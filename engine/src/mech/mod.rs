@@ -857,6 +857,7 @@ impl Runner<'_, '_> {
             }
             return false;
         }
+        kin::update_sides(self.system, state);
         self.push("t".to_owned(), json!(t));
         let (mut total_kinetic, mut total_potential) = (0.0, 0.0);
         for (b, segment) in self.system.segments.iter().enumerate() {

@@ -585,6 +585,9 @@ pub struct Cylinder {
     pub frame: usize,
     /// The radius.
     pub radius: f64,
+    /// Its index among the wrapping surfaces of the study's muscles (for the side the string
+    /// keeps, [`super::kin::State::sides`]).
+    pub slot: usize,
     /// Where the string should pass: the mean of `SPLine.InitWrapPosVectors`, read in the
     /// surface's frame (**I**: the reference names no frame; read so, the points of the
     /// force-dependent-kinematics knee lie over the front of the condyle, where its
@@ -785,6 +788,9 @@ pub struct MechSystem {
     pub functions: FxHashMap<ObjectId, super::interp::Interpolation>,
     /// The measures whose `Pos` or `Vel` expressions read during the run (springs, dampers).
     pub state_measures: FxHashMap<ObjectId, Measure>,
+    /// The number of wrapping surfaces of the muscles (each a slot of the sides the strings
+    /// keep).
+    pub wrap_slots: usize,
     /// Study settings.
     pub settings: Settings,
     /// What could not be evaluated or is not supported.
@@ -842,6 +848,7 @@ impl MechSystem {
                 ligaments: Vec::new(),
                 functions: FxHashMap::default(),
                 state_measures: FxHashMap::default(),
+                wrap_slots: 0,
                 settings: default_settings(),
                 problems: Vec::new(),
             },
@@ -2399,8 +2406,10 @@ impl Collector<'_> {
                     short: self.model.object(target).name.clone(),
                     frame,
                     radius,
+                    slot: self.system.wrap_slots,
                     hint: None,
                 });
+                self.system.wrap_slots += 1;
             } else if self.is(target, "AnyRefFrame") {
                 let frame = self.frame_of(target)?;
                 if !points.is_empty() {
