@@ -255,6 +255,8 @@ pub(crate) fn recruit(
             multipliers = Some(&basis * mu);
         }
         activities
+    } else if criterion == Criterion::MinMax && linear == 0.0 && quadratic == 0.0 {
+        refined_min_max(&a, &b, upper_bound)?
     } else {
         interior_point(&a, &b, criterion, upper_bound, penalties)?
     };
@@ -389,6 +391,54 @@ fn estimate_multipliers(
     let largest = svd.singular_values.max();
     svd.solve(&target, 1e-12 * largest)
         .unwrap_or_else(|_| DVector::zeros(k))
+}
+
+/// `MR_MinMaxStrict` with the sub-maximal muscles settled (semantics §5, **I**: the scheme of
+/// Damsgaard, Rasmussen and Christensen 2001 as the reference reads it): the muscles at the
+/// envelope of the min/max solution keep their activity, and the min/max is repeated on the
+/// others, until every muscle is placed. Each level is the smallest largest activity the
+/// remaining muscles allow, so the result is unique where one LP's central solution is not.
+fn refined_min_max(
+    a_mat: &DMatrix<f64>,
+    b: &DVector<f64>,
+    upper_bound: bool,
+) -> Result<DVector<f64>, RecruitError> {
+    let nm = a_mat.ncols();
+    let none = Penalties::default();
+    let mut activities = interior_point(a_mat, b, Criterion::MinMax, upper_bound, none)?;
+    let mut free: Vec<usize> = (0..nm).collect();
+    let mut current: Vec<f64> = activities.iter().copied().collect();
+    let mut rhs = b.clone();
+    for _ in 0..nm {
+        let level = current.iter().copied().fold(0.0, f64::max);
+        if level <= 1e-12 {
+            break;
+        }
+        let tolerance = 1e-6 * level;
+        let (top, rest): (Vec<usize>, Vec<usize>) =
+            (0..free.len()).partition(|&k| current[k] >= level - tolerance);
+        for &k in &top {
+            activities[free[k]] = current[k];
+            rhs -= a_mat.column(free[k]) * current[k];
+        }
+        if rest.is_empty() {
+            break;
+        }
+        let columns: Vec<usize> = rest.iter().map(|&k| free[k]).collect();
+        let sub = a_mat.select_columns(&columns);
+        match interior_point(&sub, &rhs, Criterion::MinMax, upper_bound, none) {
+            Ok(next) => {
+                free = columns;
+                current = next.iter().copied().collect();
+                for (k, &i) in free.iter().enumerate() {
+                    activities[i] = current[k];
+                }
+            }
+            // Round-off made the rest infeasible: keep the last level's values.
+            Err(_) => break,
+        }
+    }
+    Ok(activities)
 }
 
 /// Builds the columns of `block` into a triplet list at `(row0, col0)`.
@@ -634,5 +684,28 @@ mod tests {
         assert_eq!(basis.ncols(), 1);
         assert!((basis[(2, 0)].abs() - 1.0).abs() < 1e-15);
         assert!((basis.transpose() * &reactions).amax() < 1e-15);
+    }
+
+    /// One muscle alone must carry the first equation at 0.8; the other two share the light
+    /// second one. One min/max leaves them anywhere below 0.8; the refinement gives them the
+    /// smallest common activity, 0.2 / (1 + 3).
+    #[test]
+    fn min_max_settles_the_sub_maximal_muscles() {
+        let reactions = DMatrix::zeros(2, 0);
+        let muscles = DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 3.0]);
+        let rhs = DVector::from_vec(vec![0.8, 0.2]);
+        let out =
+            recruit(&reactions, &muscles, &rhs, Criterion::MinMax, true, None).expect("solved");
+        assert!((out.activities[0] - 0.8).abs() < 1e-7);
+        assert!(
+            (out.activities[1] - 0.05).abs() < 1e-7,
+            "{}",
+            out.activities[1]
+        );
+        assert!(
+            (out.activities[2] - 0.05).abs() < 1e-7,
+            "{}",
+            out.activities[2]
+        );
     }
 }
