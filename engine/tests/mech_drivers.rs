@@ -270,6 +270,11 @@ fn interpolation_functions_drive_and_load() {
             100.0 - 300.0 * (t - 0.5)
         };
         // The tip is 3 m out: the driver holds the moment 3 cos θ · F against it.
+        let applied = &result.series["Main.Study.Push.RefFrameOutput.F"][k];
+        assert!(
+            (applied[1].as_f64().expect("number") - force).abs() < 1e-12,
+            "the load's output"
+        );
         let expected = -3.0 * angle.cos() * force;
         assert!(
             (torque[k] - expected).abs() < 1e-9 * (1.0 + expected.abs()),

@@ -753,6 +753,13 @@ fn loads_may_read_the_measures_of_the_state() {
             tip[k][1].as_f64().expect("y"),
         );
         // The pull −5x along global x at the tip (x, y) has the moment 5 x y about z.
+        let spring = result.series["Main.Model.Spring.Fout"][k][0]
+            .as_f64()
+            .expect("number");
+        assert!(
+            (spring + 10.0 * angle[k] + 2.0 * rate[k]).abs() < 1e-12,
+            "Spring.Fout"
+        );
         let expected = 10.0 * angle[k] + 2.0 * rate[k] - 5.0 * x * y;
         assert!(
             (torque[k] - expected).abs() < 1e-9,

@@ -43,6 +43,17 @@ pub(crate) struct Equations {
     pub lengths: Vec<(f64, f64)>,
     /// Each muscle's strength at this state (the scale of its column).
     pub strengths: Vec<f64>,
+    /// What each applied force of [`MechSystem::forces`] applies.
+    pub applied: Vec<Applied>,
+}
+
+/// What an applied force applies at one step, for its outputs.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Applied {
+    /// `AnyForce3D` / `AnyMoment3D`: the force and the moment, global, at the frame.
+    Wrench(Vector3<f64>, Vector3<f64>),
+    /// `AnyForce`: the generalized force, one entry per component.
+    Generalized(Vec<f64>),
 }
 
 /// A muscle's length and its rate at the current state.
@@ -103,7 +114,8 @@ pub(crate) fn equations(
         let moment = arm.cross(&force) - (inertia * alpha + omega.cross(&(inertia * omega)));
         add_wrench(&mut q, b, &force, &moment);
     }
-    // Applied loads.
+    // Applied loads, and what each applies for its outputs.
+    let mut applied = Vec::with_capacity(system.forces.len());
     for force in &system.forces {
         match &force.load {
             Load::Force {
@@ -111,11 +123,13 @@ pub(crate) fn equations(
                 global,
                 local,
             } => {
+                let f = vec3(value(global, t)?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                applied.push(Applied::Wrench(f, Vector3::zeros()));
+                // On the ground it loads nothing that moves.
                 let Body::Segment(b) = system.frames[*frame].body else {
                     continue;
                 };
-                let f = vec3(value(global, t)?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
                 let point = kin::frame_point(system, state, *frame).v;
                 let moment = (point - state.r[b]).cross(&f);
                 add_wrench(&mut q, b, &f, &moment);
@@ -125,11 +139,12 @@ pub(crate) fn equations(
                 global,
                 local,
             } => {
+                let m = vec3(value(global, t)?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                applied.push(Applied::Wrench(Vector3::zeros(), m));
                 let Body::Segment(b) = system.frames[*frame].body else {
                     continue;
                 };
-                let m = vec3(value(global, t)?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
                 add_wrench(&mut q, b, &Vector3::zeros(), &m);
             }
             Load::Generalized {
@@ -139,9 +154,10 @@ pub(crate) fn equations(
                 let components = kin::measure(system, state, measure)
                     .map_err(|e| format!("{} : {e}", force.name))?;
                 let amount = value(amount, t)?;
-                for (component, f) in components.iter().zip(amount) {
-                    q.axpy(f, &component.s.g, 1.0);
+                for (component, f) in components.iter().zip(&amount) {
+                    q.axpy(*f, &component.s.g, 1.0);
                 }
+                applied.push(Applied::Generalized(amount));
             }
         }
     }
@@ -218,6 +234,7 @@ pub(crate) fn equations(
         ligaments,
         lengths: lengths.iter().map(|l| (l.v, l.d)).collect(),
         strengths,
+        applied,
     })
 }
 

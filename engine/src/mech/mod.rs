@@ -34,7 +34,8 @@
 //! `Epot` (and the study's `Ekin`, `Epot`, `Emech`); every
 //! node's `r`; each joint's and driver's `Pos` (angles continuous in time, not wrapped) and
 //! `Vel`; muscles' `Lmt` and `LmtDot`; ligaments' `Pos` and `Vel`; after inverse dynamics,
-//! each ligament's `Fin` and `Fout`, `Fm`, `Ft`, `Activity`, `Strength`, `Pmt` and `Pmet` of
+//! each applied force's `RefFrameOutput.F` and `.M` (an `AnyForce`'s `Fout`), each ligament's
+//! `Fin` and `Fout`, `Fm`, `Ft`, `Activity`, `Strength`, `Pmt` and `Pmet` of
 //! each muscle (and the study's `Pmet`),
 //! the `Fout` of each reaction object
 //! (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive components 0) and
@@ -1099,6 +1100,19 @@ impl Runner<'_, '_> {
             }
         };
         self.record_forces(&equations, &reactions, &activities);
+        // The applied forces (semantics §1.6: AnyForce3D's RefFrameOutput.F; I: the moment
+        // as RefFrameOutput.M, and an AnyForce's Fout).
+        for (force, applied) in system.forces.iter().zip(&equations.applied) {
+            match applied {
+                dynamics::Applied::Wrench(f, m) => {
+                    self.push(format!("{}.RefFrameOutput.F", force.name), vector_json(f));
+                    self.push(format!("{}.RefFrameOutput.M", force.name), vector_json(m));
+                }
+                dynamics::Applied::Generalized(values) => {
+                    self.push(format!("{}.Fout", force.name), json!(values));
+                }
+            }
+        }
         // A ligament's Fin is the force on its length measure: negative, it resists
         // stretching (semantics §4.3); Fout is the same for a passive element (**I**).
         for (ligament, &tension) in system.ligaments.iter().zip(&equations.ligaments) {
