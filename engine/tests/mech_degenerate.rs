@@ -147,3 +147,23 @@ fn a_study_without_segments_runs_empty() {
         ]
     );
 }
+
+/// Force-dependent kinematics is not solved: asked for, it is a message at the joint whose
+/// constraint is ForceDep; not asked for, that constraint is kinematic like the others.
+#[test]
+fn force_dependent_kinematics_is_refused_clearly() {
+    let text = edit(
+        "      Axis = z;\n      AnyRefFrame &OnGround = .Ground;",
+        "      Axis = z; Constraints.CType = {Hard, Hard, ForceDep, Hard, Hard};\n      AnyRefFrame &OnGround = .Ground;",
+    );
+    let result = run(&text, Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    let asked = text.replace(
+        "    Gravity = {0, -9.81, 0};",
+        "    Gravity = {0, -9.81, 0}; InverseDynamics.ForceDepKinOnOff = On;",
+    );
+    assert_eq!(
+        failure(&run(&asked, Operation::InverseDynamics)),
+        "ERROR: hinged_bar.any(18): Study.InverseDynamics: Main.Model.Hinge : force-dependent kinematics (ForceDepKinOnOff with CType = ForceDep) is not supported yet"
+    );
+}

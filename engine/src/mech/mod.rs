@@ -618,6 +618,23 @@ impl Runner<'_, '_> {
             }
             Kinematics::Determinate => {}
         }
+        // Force-dependent kinematics (semantics §6 F-1) solves ForceDep constraints from
+        // the forces; without it they are kinematic constraints like the Hard ones (**I**).
+        if self.operation == Operation::InverseDynamics && self.system.settings.force_dependent {
+            let constrained = self
+                .system
+                .constraints
+                .iter()
+                .find(|c| c.types.contains(&system::ConstraintType::ForceDep));
+            if let Some(constraint) = constrained {
+                let text = format!(
+                    "{} : force-dependent kinematics (ForceDepKinOnOff with CType = ForceDep) is not supported yet",
+                    constraint.name
+                );
+                self.error_about(constraint.object, text, None);
+                return;
+            }
+        }
         let calibrating = self.operation.is_calibration();
         if calibrating
             && !self.catalog.is_subclass_of(

@@ -730,6 +730,8 @@ pub struct Settings {
     /// `SolverType = KinSolOverDeterminate` (of `Kinematics` or `InitialConditions`): Soft
     /// constraints in the least-squares sense, more constraints than coordinates allowed.
     pub over_determinate: bool,
+    /// `InverseDynamics.ForceDepKinOnOff = On`.
+    pub force_dependent: bool,
 }
 
 impl Settings {
@@ -874,6 +876,7 @@ fn default_settings() -> Settings {
         kinematic_tol: 1e-6,
         max_iteration: 100,
         over_determinate: false,
+        force_dependent: false,
     }
 }
 
@@ -1326,6 +1329,8 @@ impl Collector<'_> {
                 quadratic,
             };
         }
+        settings.force_dependent =
+            self.number_or(study, "InverseDynamics.ForceDepKinOnOff", 0.0) != 0.0;
         for operation in ["InverseDynamics", "InverseDynamicAnalysis"] {
             let path = format!("{operation}.Criterion");
             if self.member(study, &path).is_none() {
