@@ -396,3 +396,34 @@ fn generic_muscles_on_the_joints_carry_the_lesson_six_torques() {
         "MaxMuscleActivity",
     );
 }
+
+/// Joint-torque inverse dynamics with one `Bilateral` recruited actuator on both joint angles
+/// (an `AnyKinMeasureOrg` of two components, one force per component): the actuator's
+/// activities times its strength are the reference joint torques, as the drivers' reactions
+/// give them.
+#[test]
+fn a_two_component_actuator_carries_the_reference_joint_torques() {
+    let start = ARM.find("    AnyFolder Muscles = {").expect("muscles");
+    let end = ARM.find("    AnyFolder Loads = {").expect("loads");
+    let actuator = "    AnyRecruitedActuator Torques = {
+      Type = Bilateral;
+      Strength = 1000;
+      AnyKinMeasureOrg Angles = {
+        AnyRevoluteJoint &Shoulder = ..Jnts.Shoulder;
+        AnyRevoluteJoint &Elbow = ..Jnts.Elbow;
+      };
+    };
+
+";
+    let text = format!("{}{actuator}{}", &ARM[..start], &ARM[end..]);
+    let result = run(&text, Operation::InverseDynamics);
+    for (&step, (shoulder, elbow)) in
+        STEPS
+            .iter()
+            .zip([(40.93, 50.19), (49.47, 45.21), (39.07, 21.55)])
+    {
+        let fm = &result.series["Main.ArmModel.Torques.Fm"][step];
+        near(fm[0].as_f64().expect("number"), shoulder, "shoulder torque");
+        near(fm[1].as_f64().expect("number"), elbow, "elbow torque");
+    }
+}

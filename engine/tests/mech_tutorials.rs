@@ -873,3 +873,49 @@ fn the_v3_names_run_as_the_current_ones() {
         );
     }
 }
+
+/// A `Bilateral` recruited actuator on the bar's hinge acts either way: against gravity and
+/// a moment 20·cos 2πt that outgrows it, the actuator's signed activity times its strength is
+/// the torque the hinge needs.
+#[test]
+fn a_bilateral_actuator_acts_both_ways() {
+    let actuator = "    AnyRecruitedActuator Motor = {
+      Type = Bilateral;
+      Strength = 100;
+      AnyRevoluteJoint &Joint = .Hinge;
+    };
+    AnyMoment3D Twist = { AnySeg &On = .Bar; M = {0, 0, 20*cos(2*pi*t)}; };";
+    let start = BAR
+        .find("    AnyMuscleViaPoint Lifter = {")
+        .expect("muscle");
+    let end = start + BAR[start..].find("\n    };").expect("end") + "\n    };".len();
+    let text = format!("{}{actuator}{}", &BAR[..start], &BAR[end..]);
+    let result = ok(run(
+        "hinged_bar.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let activity = series(&result, "Main.Model.Motor.Activity");
+    let times = result.numbers("t").expect("t");
+    let angle: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect();
+    let (mut positive, mut negative) = (false, false);
+    for (k, &t) in times.iter().enumerate() {
+        // Gravity's moment about the hinge, the bar's inertia (constant speed: none), the
+        // applied moment: the actuator makes up the rest.
+        let needed = 9.81 * 0.5 * angle[k].cos() - 20.0 * (std::f64::consts::TAU * t).cos();
+        assert!(
+            (activity[k] * 100.0 - needed).abs() < 1e-6,
+            "t = {t}: {} vs {needed}",
+            activity[k] * 100.0
+        );
+        positive |= activity[k] > 0.01;
+        negative |= activity[k] < -0.01;
+    }
+    assert!(positive && negative);
+    let max = series(&result, "Main.Study.MaxRecruitedActuatorActivity");
+    assert!((max[0] - activity[0].abs()).abs() < 1e-12);
+}

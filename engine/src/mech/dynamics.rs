@@ -45,6 +45,9 @@ pub(crate) struct Equations {
     pub strengths: Vec<f64>,
     /// What each applied force of [`MechSystem::forces`] applies.
     pub applied: Vec<Applied>,
+    /// Per column of `muscles`: the muscle, the component of its measure, and the direction
+    /// (−1 for the second column of a bilateral actuator).
+    pub owners: Vec<(usize, usize, f64)>,
 }
 
 /// What an applied force applies at one step, for its outputs.
@@ -211,15 +214,36 @@ pub(crate) fn equations(
     // Muscle columns.
     let lengths = muscle_lengths(system, state)?;
     let mut muscle_columns = Vec::new();
+    let mut owners = Vec::new();
     let mut strengths = Vec::with_capacity(lengths.len());
-    for (muscle, length) in system.muscles.iter().zip(&lengths) {
-        let direction = match &muscle.path {
-            Path::ViaPoints(_) | Path::Wrapped { .. } => -1.0,
-            Path::Measure { sign, .. } => *sign,
-        };
+    for (index, (muscle, length)) in system.muscles.iter().zip(&lengths).enumerate() {
         let strength = muscle.state(length.v, length.d, 0.0).strength;
-        muscle_columns.push(&length.g * (direction * strength));
         strengths.push(strength);
+        match &muscle.path {
+            // A path pulls its points together: the force is −strength along ∇L.
+            Path::ViaPoints(_) | Path::Wrapped { .. } => {
+                muscle_columns.push(&length.g * -strength);
+                owners.push((index, 0, 1.0));
+            }
+            Path::Measure {
+                measure,
+                sign,
+                bilateral,
+            } => {
+                let components = kin::measure(system, state, measure)
+                    .map_err(|e| format!("{} : {e}", muscle.name))?;
+                for (k, component) in components.iter().enumerate() {
+                    muscle_columns.push(&component.s.g * (sign * strength));
+                    owners.push((index, k, 1.0));
+                    if *bilateral {
+                        // The other direction as its own unknown: at the optimum one of the
+                        // two is zero.
+                        muscle_columns.push(&component.s.g * (-sign * strength));
+                        owners.push((index, k, -1.0));
+                    }
+                }
+            }
+        }
     }
     let muscles = if muscle_columns.is_empty() {
         DMatrix::zeros(n, 0)
@@ -235,6 +259,7 @@ pub(crate) fn equations(
         lengths: lengths.iter().map(|l| (l.v, l.d)).collect(),
         strengths,
         applied,
+        owners,
     })
 }
 

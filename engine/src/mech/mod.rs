@@ -1172,10 +1172,40 @@ impl Runner<'_, '_> {
         let mut max_muscle: f64 = 0.0;
         let mut max_actuator: f64 = 0.0;
         let mut total_metabolic = 0.0;
-        for (k, (muscle, &activity)) in system.muscles.iter().zip(activities.iter()).enumerate() {
+        // Each muscle's activity per component: its columns' activities, a bilateral
+        // actuator's second column counted negative.
+        let mut per_muscle: Vec<Vec<f64>> = system
+            .muscles
+            .iter()
+            .map(|m| match &m.path {
+                system::Path::Measure { measure, .. } => vec![0.0; measure.dimension()],
+                _ => vec![0.0],
+            })
+            .collect();
+        for (&(m, component, direction), &a) in equations.owners.iter().zip(activities.iter()) {
+            per_muscle[m][component] += direction * a;
+        }
+        for (k, muscle) in system.muscles.iter().enumerate() {
             let strength = equations.strengths[k];
-            let force = activity * strength;
+            let values = &per_muscle[k];
             let name = &muscle.name;
+            let largest = values.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+            if muscle.is_muscle {
+                max_muscle = max_muscle.max(largest);
+            } else {
+                max_actuator = max_actuator.max(largest);
+            }
+            if values.len() != 1 {
+                // A force per component: vectors.
+                let forces: Vec<f64> = values.iter().map(|a| a * strength).collect();
+                self.push(format!("{name}.Fm"), json!(forces));
+                self.push(format!("{name}.Ft"), json!(forces));
+                self.push(format!("{name}.Activity"), json!(values));
+                self.push(format!("{name}.Strength"), json!(strength));
+                continue;
+            }
+            let activity = values[0];
+            let force = activity * strength;
             self.push(format!("{name}.Fm"), json!(force));
             self.push(format!("{name}.Ft"), json!(force));
             self.push(format!("{name}.Activity"), json!(activity));
@@ -1203,11 +1233,6 @@ impl Runner<'_, '_> {
                 self.push(format!("{name}.Lt"), json!(state.lt));
                 self.push(format!("{name}.LmDot"), json!(state.lm_dot));
                 self.push(format!("{name}.Fp"), json!(0.0));
-            }
-            if muscle.is_muscle {
-                max_muscle = max_muscle.max(activity);
-            } else {
-                max_actuator = max_actuator.max(activity);
             }
         }
         let study = &system.study_name;

@@ -490,13 +490,15 @@ pub enum Path {
         /// The cylinder between each pair of consecutive points, if any.
         surfaces: Vec<Option<Cylinder>>,
     },
-    /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on a one-component
-    /// measure; `sign` is +1 for `NonNegative`, −1 for `NonPositive`.
+    /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on each component of
+    /// a measure; `sign` is +1 for `NonNegative` (and `Bilateral`), −1 for `NonPositive`.
     Measure {
         /// The measure.
         measure: Measure,
         /// The direction the force may act in.
         sign: f64,
+        /// `Bilateral`: either direction, the activity signed.
+        bilateral: bool,
     },
 }
 
@@ -2307,29 +2309,35 @@ impl Collector<'_> {
                 let Some(measure) = self.measures(id) else {
                     return;
                 };
-                if measure.dimension() != 1 {
-                    self.problem(
-                        id,
-                        format!(
-                            "{name} : a measure of {} components is not supported yet (one expected)",
-                            measure.dimension()
-                        ),
-                    );
-                    return;
-                }
+                // One force per component of the measure (**I**: AnyBody's residual actuators
+                // on three-component measures act per component, each with the strength).
                 let mut sign = -1.0;
+                let mut bilateral = false;
                 if let Some(names) = self.identifiers(id, "Type") {
                     match names.first().map(String::as_str) {
                         Some("NonNegative") => sign = 1.0,
                         Some("NonPositive") => sign = -1.0,
+                        Some("Bilateral") => {
+                            sign = 1.0;
+                            bilateral = true;
+                        }
                         _ => {
-                            self.problem(id, format!("{name}.Type : not supported yet"));
+                            self.problem(
+                                id,
+                                format!(
+                                    "{name}.Type : NonPositive, NonNegative or Bilateral expected"
+                                ),
+                            );
                         }
                     }
                 } else if self.value(id, "ForceDirection") == Some(Value::Number(1.0)) {
                     sign = 1.0;
                 }
-                Path::Measure { measure, sign }
+                Path::Measure {
+                    measure,
+                    sign,
+                    bilateral,
+                }
             }
             _ => {
                 self.problem(id, format!("{name} : {class} is not supported yet"));
