@@ -283,3 +283,17 @@ fn interpolation_functions_drive_and_load() {
         );
     }
 }
+
+/// `DriverFunctions = {&Fun};`: the driver function given by pointer drives as the declared
+/// one does.
+#[test]
+fn a_driver_function_may_be_given_by_pointer() {
+    let driver =
+        "    AnyFunInterpol Angle = { Type = PiecewiseLinear; T = {0, 1}; Data = {{0.2, 1.2}}; };
+    AnyKinDriver Driver = {
+      AnyRevoluteJoint &Joint = Main.Arm.Hinge;
+      DriverFunctions = {&.Angle};
+    };";
+    let result = ok(run(&DRIVERS.replace(USED, driver), Operation::Kinematics));
+    follows(&result, |t| (0.2 + t, 1.0, 0.0), "DriverFunctions");
+}

@@ -2178,10 +2178,28 @@ impl Collector<'_> {
                 return Motion::Unsupported;
             }
         };
-        let functions = self.inputs(id, "AnyFunction");
+        let mut functions = self.inputs(id, "AnyFunction");
+        // `DriverFunctions = {&Fun};`: the functions by pointer.
+        if functions.is_empty()
+            && let Some(value) = self.value(id, "DriverFunctions")
+        {
+            let pointers = match value {
+                Value::Array(items) => items,
+                single => vec![single],
+            };
+            for item in pointers {
+                if let Value::Pointer(target) = item
+                    && let Some(target) = self.model.follow(target, self.catalog)
+                {
+                    functions.push(target);
+                }
+            }
+        }
+        let listed =
+            |this: &Self| this.member(id, "DriverFunctions").is_none() || functions.len() == 1;
         if let [function] = functions.as_slice()
             && self.class(*function) == "AnyFunPolynomial"
-            && self.member(id, "DriverFunctions").is_none()
+            && listed(self)
         {
             // A driver function replaces DriverPos0 and DriverVel0: the angle is
             // Σ PolyCoef[row][i] tⁱ (lesson 5 of Getting started, T).
@@ -2189,7 +2207,7 @@ impl Collector<'_> {
         }
         if let [function] = functions.as_slice()
             && self.class(*function) == "AnyFunInterpol"
-            && self.member(id, "DriverFunctions").is_none()
+            && listed(self)
         {
             return self.interpolation(*function, &name, count);
         }
