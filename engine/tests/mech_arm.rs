@@ -427,3 +427,31 @@ fn a_two_component_actuator_carries_the_reference_joint_torques() {
         near(fm[1].as_f64().expect("number"), elbow, "elbow torque");
     }
 }
+
+/// The arm in an `AnyMechStudy` (A study of studies, lesson 4): its muscles are known forces,
+/// not unknowns, so the reactions alone cannot hold the load and the analysis fails.
+#[test]
+fn the_arm_fails_as_a_mech_study() {
+    let text = ARM.replace("  AnyBodyStudy ArmStudy = {", "  AnyMechStudy ArmStudy = {");
+    let analysis = analyse(&text);
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.ArmStudy",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    let rendered: Vec<&str> = result
+        .messages
+        .iter()
+        .map(|m| m.rendered.as_str())
+        .collect();
+    assert_eq!(
+        rendered,
+        [
+            "ERROR(OBJ1): arm2d.any(124): ArmStudy.InverseDynamics: No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations."
+        ]
+    );
+}
