@@ -833,3 +833,36 @@ fn bike_lessons_reproduce_the_stated_maxima() {
     println!("  800 W: {overloaded} overloaded steps");
     assert!(overloaded > 0);
 }
+
+/// The kick with muscles (semantics §6 P-2, `Kick6.main.any`): four generic joint muscles,
+/// B-spline interpolation drivers of order 4 whose repeated first value starts the leg at
+/// rest, MR_MinMaxStrict. The lesson's objective, KickVel = −max(BallVel) with
+/// BallVel = 1.5·m·ẋ/(0.2 + m) of the shank, is "about −9" before optimisation.
+#[test]
+fn kick_with_muscles_reaches_the_lessons_ball_speed() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let Some(path) = find(&root, "Posture_and_movement/Snippets/Intro/Kick6.main.any") else {
+        println!("Kick6.main.any: not in the corpus");
+        return;
+    };
+    println!("{}", path.display());
+    let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok);
+    let speed: Vec<f64> = result.series["Main.MyModel.Shank.rDot"]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect();
+    let mass = 3.5;
+    let ball: Vec<f64> = speed
+        .iter()
+        .map(|v| 1.5 * mass * v / (0.2 + mass))
+        .collect();
+    let kick = -ball.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    println!("  KickVel {kick:.3} (lesson: about -9)");
+    assert!((kick + 9.0).abs() < 0.3, "{kick}");
+    assert!(ball[0].abs() < 1e-9, "the leg starts at rest");
+}
