@@ -455,3 +455,44 @@ fn the_arm_fails_as_a_mech_study() {
         ]
     );
 }
+
+/// The wrist's position as an `AnyKinLinear` from the shoulder (semantics §6 E-5, `Ref = 0`):
+/// with the arm's drivers (0.3245, −0.4634) at t = 0; with the drivers of the lesson's chart,
+/// −1.7 + 0.4 t and 1.5 + 0.7 t, x 0.3405 → 0.3556 and y −0.476 → −0.072, z 0.
+#[test]
+fn the_wrist_measure_follows_the_lessons_chart() {
+    let text = ARM.replace(
+        "    AnyFolder Loads = {",
+        "    AnyKinLinear WristPos = {
+      Ref = 0;
+      AnyRefNode &Shoulder = .GlobalRef.Shoulder;
+      AnyRefNode &Wrist = .Segs.ForeArm.HandNode;
+    };
+
+    AnyFolder Loads = {",
+    );
+    let pos = |result: &RunResult, step: usize| -> Vec<f64> {
+        result.series["Main.ArmModel.WristPos.Pos"][step]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect()
+    };
+    let result = run(&text, Operation::Kinematics);
+    let start = pos(&result, 0);
+    near(start[0], 0.3245, "WristPos x");
+    near(start[1], -0.4634, "WristPos y");
+    let chart = text
+        .replace("DriverPos = {-100*pi/180};", "DriverPos = {-1.7};")
+        .replace("DriverVel = {30*pi/180};", "DriverVel = {0.4};")
+        .replace("DriverPos = {90*pi/180};", "DriverPos = {1.5};")
+        .replace("DriverVel = {45*pi/180};", "DriverVel = {0.7};");
+    let result = run(&chart, Operation::Kinematics);
+    let (first, last) = (pos(&result, 0), pos(&result, 10));
+    near(first[0], 0.3405, "WristPos x t=0");
+    near(last[0], 0.3556, "WristPos x t=1");
+    near(first[1], -0.476, "WristPos y t=0");
+    near(last[1], -0.072, "WristPos y t=1");
+    assert!(first[2].abs() < 1e-12 && last[2].abs() < 1e-12);
+}
