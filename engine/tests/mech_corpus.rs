@@ -667,7 +667,7 @@ fn drivers_lesson_runs_every_driver() {
     }
 }
 
-/// Shortest-path muscles over cylinders (semantics §6 M-4, F-1): the lesson-4 arm runs; with
+/// Shortest-path muscles over cylinders (semantics §6 M-4, M-5, F-1): the lesson-4 arm runs; with
 /// its first muscle's origin moved inside the cylinder (the lesson's mistake, made in memory)
 /// AnyBody's penetration warning; the knee of the force-dependent-kinematics lesson has 12
 /// DOF, 10 + 2 constraints and 11 reactions, and its quadriceps runs over the condyle (its
@@ -697,6 +697,40 @@ fn wrapping_lessons_run() {
                 && first.ends_with("Muscle1.SPLine: Penetration of surface: WrapSurf: Via-point 'M1Origin' on 'SPLine' is located below the wrapping surface'WrapSurf"),
             "{first}"
         );
+    }
+    // M-5: the two-element muscle over the cylinder with the lesson's values (Lt0 0.5,
+    // V0 −8, no load; edits in memory): the chart's Lmt 0.835 → 0.665, Lm 0.333 → 0.160,
+    // LmDot −0.245 → −0.045 (read off the chart), and the strength of the reference's
+    // formula (about 450 N at t = 0; the chart's 355 is version-dependent, semantics §4.2).
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.5-2.any") {
+        println!("{}", path.display());
+        let text = engine::text::decode(&std::fs::read(&path).expect("readable"))
+            .replace("Lt0 = 0.3;", "Lt0 = 0.5;")
+            .replace("V0 = -0.3;", "V0 = -8;")
+            .replace("F = {-100, -100, 0};", "F = {0, 0, 0};");
+        let result = run_text(&path, &text, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let get = |member: &str| -> (f64, f64) {
+            let values = result
+                .numbers(&format!("Main.MyModel.Muscle1.{member}"))
+                .expect("series");
+            (values[0], values[values.len() - 1])
+        };
+        for (member, start, end) in [
+            ("Lmt", 0.835, 0.665),
+            ("Lm", 0.333, 0.160),
+            ("LmDot", -0.245, -0.045),
+        ] {
+            let (first, last) = get(member);
+            println!("  Muscle1.{member} {first:.4} -> {last:.4} (chart {start} -> {end})");
+            // 1 %, and half the chart's last printed digit.
+            let within = |x: f64, chart: f64| (x - chart).abs() <= 0.01 * chart.abs() + 5e-4;
+            assert!(within(first, start), "{member} {first}");
+            assert!(within(last, end), "{member} {last}");
+        }
+        let (strength, _) = get("Strength");
+        println!("  Muscle1.Strength at t = 0: {strength:.1} N");
+        assert!((strength - 450.0).abs() < 10.0, "{strength}");
     }
     if let Some(path) = find(
         &root,

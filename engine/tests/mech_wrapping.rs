@@ -228,3 +228,42 @@ fn the_string_keeps_its_side_of_the_cylinder() {
     }
     assert!(longer > 5);
 }
+
+/// Every surface of a muscle is an obstacle for every segment of its string: here the
+/// cylinder is listed between the via point and the tip, but the first segment (two ground
+/// points level with the axis, 0.01 m above it) would cut it, and wraps over its top.
+#[test]
+fn a_listed_surface_is_an_obstacle_for_every_segment() {
+    let text = WRAP
+        .replace(
+            "      AnyRefNode Origin = { sRel = {0, -0.3, 0}; };",
+            "      AnyRefNode Origin = { sRel = {-0.3, 0.01, 0}; };\n      AnyRefNode Pulley = { sRel = {0.3, 0.01, 0}; };",
+        )
+        .replace(
+            "      AnyRefNode &From = .Ground.Origin;\n      AnySurface &Over = .Ground.Axle.Drum;",
+            "      AnyRefNode &From = .Ground.Origin;\n      AnyRefNode &Via = .Ground.Pulley;\n      AnySurface &Over = .Ground.Axle.Drum;",
+        );
+    assert!(text.contains("&Via = .Ground.Pulley"));
+    let result = run(&text, Operation::Kinematics);
+    let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    let radius: f64 = 0.05;
+    let rho = (0.3f64 * 0.3 + 0.01 * 0.01).sqrt();
+    let between = std::f64::consts::PI - 2.0 * 0.01f64.atan2(0.3);
+    let first = 2.0 * (rho * rho - radius * radius).sqrt()
+        + radius * (between - 2.0 * (radius / rho).acos());
+    for (k, tip) in result.series["Main.Model.Bar.Tip.r"].iter().enumerate() {
+        let tip: Vec<f64> = tip
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        let second = ((tip[0] - 0.3).powi(2) + (tip[1] - 0.01).powi(2) + tip[2].powi(2)).sqrt();
+        assert!(
+            (lmt[k] - first - second).abs() < 1e-12,
+            "step {k}: {} vs {}",
+            lmt[k],
+            first + second
+        );
+    }
+}

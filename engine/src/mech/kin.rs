@@ -535,7 +535,7 @@ pub(crate) fn wrapped_length(
     system: &MechSystem,
     state: &State,
     points: &[usize],
-    surfaces: &[Option<super::system::Cylinder>],
+    surfaces: &[Vec<super::system::Cylinder>],
 ) -> Result<(Scalar, Option<(usize, String)>), String> {
     let n = system.dof();
     let mut total = Scalar::constant(0.0, n);
@@ -543,6 +543,7 @@ pub(crate) fn wrapped_length(
     // Every point is checked against every surface of the path (AnyBody warns of an origin
     // inside a surface the string only meets later).
     for cylinder in surfaces.iter().flatten() {
+        // (Each cylinder appears once per segment; checking it again is harmless.)
         let axes = frame_axes(system, state, cylinder.frame);
         let origin = frame_point(system, state, cylinder.frame).v;
         for &point in points {
@@ -560,16 +561,23 @@ pub(crate) fn wrapped_length(
                 .norm()
                 .ok_or_else(|| "two consecutive points of the path coincide".to_owned())
         };
-        let piece = match surfaces.get(k).and_then(Option::as_ref) {
-            None => straight()?,
-            Some(cylinder) => match over_cylinder(system, state, &a, &b, cylinder) {
-                Wrap::Straight(_) => straight()?,
+        // The first candidate the string wraps over (**I**: one surface per segment).
+        let mut piece = None;
+        for cylinder in surfaces.get(k).map(Vec::as_slice).unwrap_or_default() {
+            match over_cylinder(system, state, &a, &b, cylinder) {
+                Wrap::Straight(_) => {}
                 Wrap::Inside(which) => {
                     inside.get_or_insert((pair[which], cylinder.short.clone()));
-                    straight()?
                 }
-                Wrap::Over(length, _) => length,
-            },
+                Wrap::Over(length, _) => {
+                    piece = Some(length);
+                    break;
+                }
+            }
+        }
+        let piece = match piece {
+            Some(piece) => piece,
+            None => straight()?,
         };
         total = total.add(&piece);
     }
@@ -584,17 +592,22 @@ pub(crate) fn update_sides(system: &MechSystem, state: &mut State) {
             continue;
         };
         for (k, pair) in points.windows(2).enumerate() {
-            let Some(Some(cylinder)) = surfaces.get(k) else {
+            let Some(candidates) = surfaces.get(k) else {
                 continue;
             };
+            if candidates.is_empty() {
+                continue;
+            }
             let a = frame_point(system, state, pair[0]);
             let b = frame_point(system, state, pair[1]);
-            let side = match over_cylinder(system, state, &a, &b, cylinder) {
-                Wrap::Straight(side) | Wrap::Over(_, side) => Some(side),
-                Wrap::Inside(_) => None,
-            };
-            if let (Some(side), Some(slot)) = (side, state.sides.get_mut(cylinder.slot)) {
-                *slot = Some(side);
+            for cylinder in candidates {
+                let side = match over_cylinder(system, state, &a, &b, cylinder) {
+                    Wrap::Straight(side) | Wrap::Over(_, side) => Some(side),
+                    Wrap::Inside(_) => None,
+                };
+                if let (Some(side), Some(slot)) = (side, state.sides.get_mut(cylinder.slot)) {
+                    *slot = Some(side);
+                }
             }
         }
     }

@@ -481,14 +481,17 @@ pub struct Force {
 pub enum Path {
     /// `AnyMuscleViaPoint`: straight lines through the frames' origins, origin first.
     ViaPoints(Vec<usize>),
-    /// `AnyMuscleShortestPath`: straight lines between the points, wrapping over a cylinder
-    /// where one lies between two points (`surfaces[k]` between `points[k]` and
-    /// `points[k + 1]`).
+    /// `AnyMuscleShortestPath`: straight lines between the points, wrapping over the muscle's
+    /// cylinders where a straight line would cut one. Every surface of the muscle is an
+    /// obstacle for every segment of the string (`surfaces[k]`, between `points[k]` and
+    /// `points[k + 1]`, the one listed there first): **D**, the lesson-5 arm's fibre length
+    /// and its rate (0.333 m, −0.245 m/s at t = 0 on the chart) come out only so (0.3327,
+    /// −0.2431); with the cylinder on its listed segment alone, 0.328 and −0.202.
     Wrapped {
         /// The frames, origin first.
         points: Vec<usize>,
-        /// The cylinder between each pair of consecutive points, if any.
-        surfaces: Vec<Option<Cylinder>>,
+        /// Per segment, the cylinders it may wrap over, each with its own side memory.
+        surfaces: Vec<Vec<Cylinder>>,
     },
     /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on each component of
     /// a measure; `sign` is +1 for `NonNegative` (and `Bilateral`), −1 for `NonPositive`.
@@ -2398,7 +2401,8 @@ impl Collector<'_> {
     fn wrapped_path(&mut self, id: ObjectId) -> Option<Path> {
         let name = self.model.absolute_name(id);
         let mut points = Vec::new();
-        let mut surfaces: Vec<Option<Cylinder>> = Vec::new();
+        let mut placed: Vec<Option<Cylinder>> = Vec::new();
+        let mut all: Vec<Cylinder> = Vec::new();
         let mut pending: Option<Cylinder> = None;
         for child in self.model.object(id).children.clone() {
             let object = self.model.object(child);
@@ -2433,18 +2437,19 @@ impl Collector<'_> {
                     self.problem(target, format!("{surface}.Radius : must be positive"));
                     return None;
                 }
-                pending = Some(Cylinder {
+                let cylinder = Cylinder {
                     short: self.model.object(target).name.clone(),
                     frame,
                     radius,
-                    slot: self.system.wrap_slots,
+                    slot: 0,
                     hint: None,
-                });
-                self.system.wrap_slots += 1;
+                };
+                all.push(cylinder.clone());
+                pending = Some(cylinder);
             } else if self.is(target, "AnyRefFrame") {
                 let frame = self.frame_of(target)?;
                 if !points.is_empty() {
-                    surfaces.push(pending.take());
+                    placed.push(pending.take());
                 }
                 points.push(frame);
             }
@@ -2466,9 +2471,28 @@ impl Collector<'_> {
             let mean = rows.iter().fold(Vector3::zeros(), |sum, row| {
                 sum + Vector3::new(row[0], row[1], row[2])
             }) / rows.len() as f64;
-            for cylinder in surfaces.iter_mut().flatten() {
+            for cylinder in all.iter_mut().chain(placed.iter_mut().flatten()) {
                 cylinder.hint = Some(mean);
             }
+        }
+        // Each segment: the cylinder listed there first, then the muscle's others; each
+        // candidate keeps its own side.
+        let mut surfaces = Vec::with_capacity(placed.len());
+        for own in placed {
+            let mut candidates: Vec<Cylinder> = own.iter().cloned().collect();
+            for cylinder in &all {
+                if !candidates
+                    .iter()
+                    .any(|c| c.short == cylinder.short && c.frame == cylinder.frame)
+                {
+                    candidates.push(cylinder.clone());
+                }
+            }
+            for candidate in &mut candidates {
+                candidate.slot = self.system.wrap_slots;
+                self.system.wrap_slots += 1;
+            }
+            surfaces.push(candidates);
         }
         Some(Path::Wrapped { points, surfaces })
     }
