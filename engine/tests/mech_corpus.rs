@@ -731,6 +731,12 @@ fn wrapping_lessons_run() {
         let (strength, _) = get("Strength");
         println!("  Muscle1.Strength at t = 0: {strength:.1} N");
         assert!((strength - 450.0).abs() < 10.0, "{strength}");
+        // The second muscle, over the cylinder on the side its InitWrapPosVectors give:
+        // "Lmt rises 0.7 → 1.0 m" (T), 0.71 → 1.02 on the chart.
+        let lmt = result.numbers("Main.MyModel.Muscle2.Lmt").expect("Lmt");
+        let (first, last) = (lmt[0], lmt[lmt.len() - 1]);
+        println!("  Muscle2.Lmt {first:.4} -> {last:.4} (chart 0.71 -> 1.02)");
+        assert!((first - 0.71).abs() < 0.005 && (last - 1.02).abs() < 0.005);
     }
     if let Some(path) = find(
         &root,
