@@ -905,4 +905,12 @@ fn kick_with_muscles_reaches_the_lessons_ball_speed() {
     println!("  KickVel {kick:.3} (lesson: about -9)");
     assert!((kick + 9.0).abs() < 0.3, "{kick}");
     assert!(ball[0].abs() < 1e-9, "the leg starts at rest");
+    // The lesson's own AnyOutputFun BallVel gives the same series.
+    let own = result.numbers("Main.MyStudy.BallVel").expect("BallVel");
+    assert!(own.iter().zip(&ball).all(|(a, b)| (a - b).abs() < 1e-12));
+    let max = result.numbers("Main.MyStudy.MaxAct").expect("MaxAct");
+    let study = result
+        .numbers("Main.MyStudy.MaxMuscleActivity")
+        .expect("max");
+    assert_eq!(max, study);
 }

@@ -919,3 +919,41 @@ fn a_bilateral_actuator_acts_both_ways() {
     let max = series(&result, "Main.Study.MaxRecruitedActuatorActivity");
     assert!((max[0] - activity[0].abs()).abs() < 1e-12);
 }
+
+/// `AnyOutputFun` (semantics §2.3, the kick lesson's `BallVel`): its `Val` is evaluated at every
+/// step from the run's outputs, a segment's velocity, a node's position, the study's
+/// `MaxMuscleActivity`; the series is the function's name.
+#[test]
+fn output_functions_are_evaluated_at_every_step() {
+    let functions = "    AnyOutputFun BallVel = {
+      Val = 1.5*Main.Leg.Shank.Mass*Main.Leg.Shank.rDot[0]/(0.2 + Main.Leg.Shank.Mass);
+    };
+    AnyOutputFun FootHeight = { Val = Main.Leg.Shank.Distal.r[1]; };
+    AnyOutputFun MaxAct = { Val = .MaxMuscleActivity; };
+    nStep = 50;";
+    let text = KICK.replacen("    nStep = 50;", functions, 1);
+    let result = ok(run(
+        "kick.any",
+        &text,
+        "Main.Kick",
+        Operation::InverseDynamics,
+    ));
+    let ball = series(&result, "Main.Kick.BallVel");
+    let height = series(&result, "Main.Kick.FootHeight");
+    let max = series(&result, "Main.Kick.MaxAct");
+    assert_eq!(ball.len(), 50);
+    for k in 0..50 {
+        let speed = result.series["Main.Leg.Shank.rDot"][k][0]
+            .as_f64()
+            .expect("number");
+        assert!(
+            (ball[k] - 1.5 * 3.5 * speed / 3.7).abs() < 1e-12,
+            "BallVel at step {k}"
+        );
+        let foot = result.series["Main.Leg.Shank.Distal.r"][k][1]
+            .as_f64()
+            .expect("number");
+        assert!((height[k] - foot).abs() < 1e-15);
+        assert_eq!(max[k], 0.0);
+    }
+}

@@ -23,8 +23,8 @@ pub(crate) struct Context<'c, 'e> {
     pub evaluator: &'c mut Evaluator<'e>,
     /// The interpolation functions the expressions call.
     pub functions: &'c FxHashMap<ObjectId, Interpolation>,
-    /// The `Pos` and `Vel` of the measures the expressions read, at the current state.
-    pub measures: &'c FxHashMap<ObjectId, (Vec<f64>, Vec<f64>)>,
+    /// The run-time outputs the expressions read (object, member), at the current step.
+    pub outputs: &'c FxHashMap<(ObjectId, String), Value>,
     /// The first reason a value could not be computed (an interpolation asked outside its
     /// data), for the message.
     pub error: Option<String>,
@@ -61,17 +61,9 @@ fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, dept
                 {
                     Value::Number(t)
                 }
-                resolution @ Resolution::Member { .. } => {
-                    match state_output(model, catalog, &resolution)
-                        .and_then(|(owner, vel)| Some((context.measures.get(&owner)?, vel)))
-                    {
-                        Some(((pos, rate), vel)) => {
-                            let values = if vel { rate } else { pos };
-                            Value::Array(values.iter().map(|&x| Value::Number(x)).collect())
-                        }
-                        None => Value::Unknown,
-                    }
-                }
+                resolution @ Resolution::Member { .. } => state_output(model, catalog, &resolution)
+                    .and_then(|key| context.outputs.get(&key).cloned())
+                    .unwrap_or(Value::Unknown),
                 _ => Value::Unknown,
             }
         }

@@ -37,7 +37,8 @@
 //! each applied force's `RefFrameOutput.F` and `.M` (an `AnyForce`'s `Fout`), each ligament's
 //! `Fin` and `Fout`, `Fm`, `Ft`, `Activity`, `Strength`, `Pmt` and `Pmet` of
 //! each muscle (and the study's `Pmet`),
-//! the `Fout` of each reaction object
+//! each `AnyOutputFun`'s `Val` (the series is the function's name), the `Fout` of each
+//! reaction object
 //! (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive components 0) and
 //! the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when the study has
 //! recruited actuators).
@@ -361,6 +362,7 @@ pub fn run_calibrated(
         recruits: true,
         subject: None,
         state_values: rustc_hash::FxHashMap::default(),
+        last_max_activity: 0.0,
         penetrations: Vec::new(),
     };
     runner.run(&info, cancel, progress);
@@ -390,7 +392,9 @@ struct Runner<'a, 'r> {
     /// The muscles already warned of a point inside a wrapping surface.
     penetrations: Vec<usize>,
     /// `Pos` and `Vel` of the measures that loads read, at the current step.
-    state_values: rustc_hash::FxHashMap<ObjectId, (Vec<f64>, Vec<f64>)>,
+    state_values: rustc_hash::FxHashMap<(ObjectId, String), Value>,
+    /// The current step's `MaxMuscleActivity`, for the `AnyOutputFun`s that read it.
+    last_max_activity: f64,
 }
 
 /// A segment's kinetic energy `½ m v_c² + ½ ω·J ω` and potential energy `−m g·r_c` (zero at
@@ -435,6 +439,15 @@ fn continuous(
             }
         })
         .collect()
+}
+
+/// A value as JSON: numbers and nested arrays; what is not known is `null`.
+fn value_json(value: &Value) -> Json {
+    match value {
+        Value::Number(x) => json!(x),
+        Value::Array(items) => Json::Array(items.iter().map(value_json).collect()),
+        _ => Json::Null,
+    }
 }
 
 fn vector_json(v: &Vector3<f64>) -> Json {
@@ -712,6 +725,9 @@ impl Runner<'_, '_> {
             if dynamics && !self.dynamics_step(&state, i, t) {
                 return;
             }
+            if !self.output_functions(&state, i, t) {
+                return;
+            }
             if calibrating {
                 for (sum, muscle) in muscle_lengths.iter_mut().zip(&self.system.muscles) {
                     if let Ok(length) = dynamics::muscle_length(self.system, &state, muscle) {
@@ -987,7 +1003,7 @@ impl Runner<'_, '_> {
                     catalog: self.catalog,
                     evaluator: &mut self.evaluator,
                     functions: &self.system.functions,
-                    measures: &self.state_values,
+                    outputs: &self.state_values,
                     error: None,
                 };
                 let value = expr::eval_at(&mut context, expr, *frame, t);
@@ -1002,22 +1018,91 @@ impl Runner<'_, '_> {
         }
     }
 
+    /// The run-time outputs the expressions read, at the current state.
+    fn fill_outputs(&mut self, state: &State, i: usize, t: f64) -> bool {
+        let system = self.system;
+        for (owner, member) in &system.state_refs {
+            let number = |x: f64| Value::Number(x);
+            let vector =
+                |v: &Vector3<f64>| Value::Array(v.iter().map(|&x| Value::Number(x)).collect());
+            let value = if let Some(measure) = system.state_measures.get(owner) {
+                match kin::measure(system, state, measure) {
+                    Ok(components) => Value::Array(
+                        components
+                            .iter()
+                            .map(|c| number(if member == "Vel" { c.s.d } else { c.s.v }))
+                            .collect(),
+                    ),
+                    Err(text) => {
+                        let name = self.analysis.model.absolute_name(*owner);
+                        self.error_about(*owner, format!("{name} : {text}"), Some((i, t)));
+                        return false;
+                    }
+                }
+            } else if let Some(b) = system.segments.iter().position(|s| s.object == *owner) {
+                let (kinetic, potential) =
+                    energies(&system.segments[b], state, b, &system.settings.gravity);
+                match member.as_str() {
+                    "r" => vector(&state.r[b]),
+                    "rDot" => vector(&state.vel[b]),
+                    "rDDot" => vector(&state.acc[b]),
+                    "omega" => vector(&state.omega[b]),
+                    "omegaDot" => vector(&state.alpha[b]),
+                    "Axes" => Value::Array(
+                        (0..3)
+                            .map(|r| {
+                                Value::Array((0..3).map(|c| number(state.rot[b][(r, c)])).collect())
+                            })
+                            .collect(),
+                    ),
+                    "Ekin" => number(kinetic),
+                    _ => number(potential),
+                }
+            } else if let Some(frame) = system.frames.iter().position(|f| f.object == *owner) {
+                vector(&kin::frame_point(system, state, frame).v)
+            } else if member == "MaxMuscleActivity" {
+                number(self.last_max_activity)
+            } else {
+                Value::Unknown
+            };
+            self.state_values.insert((*owner, member.clone()), value);
+        }
+        true
+    }
+
+    /// Each `AnyOutputFun`'s `Val` at this step, as its series.
+    fn output_functions(&mut self, state: &State, i: usize, t: f64) -> bool {
+        if self.system.output_funs.is_empty() {
+            return true;
+        }
+        if !self.fill_outputs(state, i, t) {
+            return false;
+        }
+        for (name, expr, frame) in &self.system.output_funs {
+            let mut context = expr::Context {
+                model: &self.analysis.model,
+                catalog: self.catalog,
+                evaluator: &mut self.evaluator,
+                functions: &self.system.functions,
+                outputs: &self.state_values,
+                error: None,
+            };
+            let value = expr::eval_at(&mut context, expr, *frame, t);
+            let json = value_json(&value);
+            self.result
+                .series
+                .entry(name.clone())
+                .or_default()
+                .push(json);
+        }
+        true
+    }
+
     fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
         let system = self.system;
         // What the loads read of the state (a spring's `lin.Pos`).
-        for (&owner, measure) in &system.state_measures {
-            match kin::measure(system, state, measure) {
-                Ok(components) => {
-                    let pos = components.iter().map(|c| c.s.v).collect();
-                    let vel = components.iter().map(|c| c.s.d).collect();
-                    self.state_values.insert(owner, (pos, vel));
-                }
-                Err(text) => {
-                    let name = self.analysis.model.absolute_name(owner);
-                    self.error_about(owner, format!("{name} : {text}"), Some((i, t)));
-                    return false;
-                }
-            }
+        if !self.fill_outputs(state, i, t) {
+            return false;
         }
         let equations = {
             let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
@@ -1235,6 +1320,7 @@ impl Runner<'_, '_> {
                 self.push(format!("{name}.Fp"), json!(0.0));
             }
         }
+        self.last_max_activity = max_muscle;
         let study = &system.study_name;
         self.push(format!("{study}.MaxMuscleActivity"), json!(max_muscle));
         if system.muscles.iter().any(|m| m.is_muscle) {

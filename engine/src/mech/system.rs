@@ -795,6 +795,10 @@ pub struct MechSystem {
     pub functions: FxHashMap<ObjectId, super::interp::Interpolation>,
     /// The measures whose `Pos` or `Vel` expressions read during the run (springs, dampers).
     pub state_measures: FxHashMap<ObjectId, Measure>,
+    /// Every run-time output the expressions read (object, member).
+    pub state_refs: Vec<(ObjectId, String)>,
+    /// `AnyOutputFun` objects of the study: name, and their `Val` expression where it reads.
+    pub output_funs: Vec<(String, Expr, FrameId)>,
     /// The number of wrapping surfaces of the muscles (each a slot of the sides the strings
     /// keep).
     pub wrap_slots: usize,
@@ -855,6 +859,8 @@ impl MechSystem {
                 ligaments: Vec::new(),
                 functions: FxHashMap::default(),
                 state_measures: FxHashMap::default(),
+                state_refs: Vec::new(),
+                output_funs: Vec::new(),
                 wrap_slots: 0,
                 settings: default_settings(),
                 problems: Vec::new(),
@@ -955,25 +961,35 @@ fn orthonormal(m: &Matrix3<f64>) -> Matrix3<f64> {
     }
 }
 
-/// The measure and output a `Pos` or `Vel` member names, when it is a kinematic measure's
-/// (`lin.Pos` in a spring's force), with whether it is the velocity.
+/// What a run-time output member names: a kinematic measure's `Pos` or `Vel` (`lin.Pos` in a
+/// spring's force), a segment's `r`, `rDot`, `rDDot`, `omega`, `omegaDot`, `Axes`, `Ekin` or
+/// `Epot`, a node's `r`, or a study's `MaxMuscleActivity` (in an `AnyOutputFun`).
 pub(crate) fn state_output(
     model: &Model,
     catalog: &Catalog,
     resolution: &crate::model::Resolution,
-) -> Option<(ObjectId, bool)> {
+) -> Option<(ObjectId, String)> {
     let crate::model::Resolution::Member { owner, name, .. } = resolution else {
         return None;
     };
     let owner = model.follow(*owner, catalog)?;
-    if !catalog.is_subclass_of(&model.object(owner).class, "AnyKinMeasure") {
-        return None;
-    }
-    match name.as_str() {
-        "Pos" => Some((owner, false)),
-        "Vel" => Some((owner, true)),
-        _ => None,
-    }
+    let class = &model.object(owner).class;
+    let is = |ancestor: &str| catalog.is_subclass_of(class, ancestor);
+    let known = if is("AnySeg") {
+        matches!(
+            name.as_str(),
+            "r" | "rDot" | "rDDot" | "omega" | "omegaDot" | "Axes" | "Ekin" | "Epot"
+        )
+    } else if is("AnyRefNode") {
+        name == "r"
+    } else if is("AnyKinMeasure") {
+        matches!(name.as_str(), "Pos" | "Vel")
+    } else if is("AnyKinStudy") {
+        name == "MaxMuscleActivity"
+    } else {
+        false
+    };
+    known.then(|| (owner, name.clone()))
 }
 
 /// Whether an expression varies during a run: it names the time `t` or a kinematic measure's
@@ -1232,11 +1248,15 @@ impl Collector<'_> {
         match &expr.kind {
             ExprKind::Path { dots, segments } => {
                 let resolution = self.model.resolve(frame, *dots, segments, self.catalog);
-                if let Some((owner, _)) = state_output(self.model, self.catalog, &resolution)
-                    && !self.system.state_measures.contains_key(&owner)
-                {
-                    if let Some(measure) = self.measure_of(owner) {
+                if let Some((owner, member)) = state_output(self.model, self.catalog, &resolution) {
+                    if (member == "Pos" || member == "Vel")
+                        && !self.system.state_measures.contains_key(&owner)
+                        && let Some(measure) = self.measure_of(owner)
+                    {
                         self.system.state_measures.insert(owner, measure);
+                    }
+                    if !self.system.state_refs.contains(&(owner, member.clone())) {
+                        self.system.state_refs.push((owner, member));
                     }
                 } else if let crate::model::Resolution::Object(id) = resolution
                     && let Some(site) = Evaluator::winning_site(self.model, id).cloned()
@@ -1449,6 +1469,16 @@ impl Collector<'_> {
                 self.system.measures.push((name, measure));
             }
             self.system.problems.truncate(problems);
+            return;
+        } else if self.class(id) == "AnyOutputFun" {
+            // User outputs (semantics §2.3): `Val` evaluated at every step.
+            if let Some(member) = self.member(id, "Val")
+                && let Some(site) = Evaluator::winning_site(self.model, member).cloned()
+            {
+                self.collect_functions(&site.expr, site.frame, 0);
+                let name = self.model.absolute_name(id);
+                self.system.output_funs.push((name, site.expr, site.frame));
+            }
             return;
         } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
             // Measures and strength models act only through the objects that use them.
