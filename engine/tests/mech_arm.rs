@@ -396,3 +396,103 @@ fn generic_muscles_on_the_joints_carry_the_lesson_six_torques() {
         "MaxMuscleActivity",
     );
 }
+
+/// Joint-torque inverse dynamics with one `Bilateral` recruited actuator on both joint angles
+/// (an `AnyKinMeasureOrg` of two components, one force per component): the actuator's
+/// activities times its strength are the reference joint torques, as the drivers' reactions
+/// give them.
+#[test]
+fn a_two_component_actuator_carries_the_reference_joint_torques() {
+    let start = ARM.find("    AnyFolder Muscles = {").expect("muscles");
+    let end = ARM.find("    AnyFolder Loads = {").expect("loads");
+    let actuator = "    AnyRecruitedActuator Torques = {
+      Type = Bilateral;
+      Strength = 1000;
+      AnyKinMeasureOrg Angles = {
+        AnyRevoluteJoint &Shoulder = ..Jnts.Shoulder;
+        AnyRevoluteJoint &Elbow = ..Jnts.Elbow;
+      };
+    };
+
+";
+    let text = format!("{}{actuator}{}", &ARM[..start], &ARM[end..]);
+    let result = run(&text, Operation::InverseDynamics);
+    for (&step, (shoulder, elbow)) in
+        STEPS
+            .iter()
+            .zip([(40.93, 50.19), (49.47, 45.21), (39.07, 21.55)])
+    {
+        let fm = &result.series["Main.ArmModel.Torques.Fm"][step];
+        near(fm[0].as_f64().expect("number"), shoulder, "shoulder torque");
+        near(fm[1].as_f64().expect("number"), elbow, "elbow torque");
+    }
+}
+
+/// The arm in an `AnyMechStudy` (A study of studies, lesson 4): its muscles are known forces,
+/// not unknowns, so the reactions alone cannot hold the load and the analysis fails.
+#[test]
+fn the_arm_fails_as_a_mech_study() {
+    let text = ARM.replace("  AnyBodyStudy ArmStudy = {", "  AnyMechStudy ArmStudy = {");
+    let analysis = analyse(&text);
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.ArmStudy",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    let rendered: Vec<&str> = result
+        .messages
+        .iter()
+        .map(|m| m.rendered.as_str())
+        .collect();
+    assert_eq!(
+        rendered,
+        [
+            "ERROR(OBJ1): arm2d.any(124): ArmStudy.InverseDynamics: No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations."
+        ]
+    );
+}
+
+/// The wrist's position as an `AnyKinLinear` from the shoulder (semantics §6 E-5, `Ref = 0`):
+/// with the arm's drivers (0.3245, −0.4634) at t = 0; with the drivers of the lesson's chart,
+/// −1.7 + 0.4 t and 1.5 + 0.7 t, x 0.3405 → 0.3556 and y −0.476 → −0.072, z 0.
+#[test]
+fn the_wrist_measure_follows_the_lessons_chart() {
+    let text = ARM.replace(
+        "    AnyFolder Loads = {",
+        "    AnyKinLinear WristPos = {
+      Ref = 0;
+      AnyRefNode &Shoulder = .GlobalRef.Shoulder;
+      AnyRefNode &Wrist = .Segs.ForeArm.HandNode;
+    };
+
+    AnyFolder Loads = {",
+    );
+    let pos = |result: &RunResult, step: usize| -> Vec<f64> {
+        result.series["Main.ArmModel.WristPos.Pos"][step]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect()
+    };
+    let result = run(&text, Operation::Kinematics);
+    let start = pos(&result, 0);
+    near(start[0], 0.3245, "WristPos x");
+    near(start[1], -0.4634, "WristPos y");
+    let chart = text
+        .replace("DriverPos = {-100*pi/180};", "DriverPos = {-1.7};")
+        .replace("DriverVel = {30*pi/180};", "DriverVel = {0.4};")
+        .replace("DriverPos = {90*pi/180};", "DriverPos = {1.5};")
+        .replace("DriverVel = {45*pi/180};", "DriverVel = {0.7};");
+    let result = run(&chart, Operation::Kinematics);
+    let (first, last) = (pos(&result, 0), pos(&result, 10));
+    near(first[0], 0.3405, "WristPos x t=0");
+    near(last[0], 0.3556, "WristPos x t=1");
+    near(first[1], -0.476, "WristPos y t=0");
+    near(last[1], -0.072, "WristPos y t=1");
+    assert!(first[2].abs() < 1e-12 && last[2].abs() < 1e-12);
+}

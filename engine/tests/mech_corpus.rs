@@ -289,3 +289,628 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
         assert!(z.0.abs() < 1e-9 && z.1.abs() < 1e-9);
     }
 }
+
+/// Runs `text` as if it were the file at `path` (the tutorial file with a lesson's edit made in
+/// memory; nothing of it is stored).
+fn run_text(path: &Path, text: &str, study: &str, operation: Operation) -> RunResult {
+    let mut files = MemoryFiles::new();
+    files.insert(&path.to_string_lossy(), text);
+    let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
+    for message in &result.messages {
+        println!("  {}", message.rendered);
+    }
+    result
+}
+
+/// The step of `result` nearest to time `t`.
+fn step_at(result: &RunResult, t: f64) -> usize {
+    let times = result.numbers("t").expect("t");
+    (0..times.len())
+        .min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs()))
+        .unwrap_or(0)
+}
+
+/// The recruitment and muscle lessons (semantics §6 R-1, M-1, M-2, M-6, P-1) on the real files,
+/// with the lessons' own edits applied in memory where a lesson changes the file.
+#[test]
+fn recruitment_and_muscle_lessons_reproduce_the_reference() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let read = |path: &Path| engine::text::decode(&std::fs::read(path).expect("readable"));
+
+    // lesson 1 adds a second, weaker muscle M2 (origin 0.03 m above the hinge, F0 50);
+    // the default criterion shares the load, lesson 2's MR_Linear leaves M2 idle.
+    if let Some(path) = find(&root, "MuscleRecruitment/Downloads/Recruitment.any") {
+        println!("{}", path.display());
+        let text = read(&path);
+        let node = "      AnyRefNode M1 = {";
+        let muscle = "    AnyMuscleViaPoint M1 = {";
+        let two = text
+            .replacen(
+                node,
+                &format!("      AnyRefNode M2 = {{ sRel = {{0, 0.03, 0}}; }};\n{node}"),
+                1,
+            )
+            .replacen(
+                muscle,
+                &format!(
+                    "    AnyMuscleViaPoint M2 = {{ AnyMuscleModel Model = {{ F0 = 50; }}; AnyRefFrame &Ori = .GlobalRef.M2; AnyRefFrame &Ins = .Seg.M; }};\n{muscle}"
+                ),
+                1,
+            );
+        assert!(
+            two.contains("AnyMuscleViaPoint M2"),
+            "the lesson's edit applies"
+        );
+        let result = run_text(&path, &two, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let m1 = result.numbers("Main.MyModel.M1.Fm").expect("M1");
+        let m2 = result.numbers("Main.MyModel.M2.Fm").expect("M2");
+        for (t, first, second) in [(0.0, 38.14, 10.74), (0.5, 32.60, 8.90), (1.0, 27.26, 7.11)] {
+            let step = step_at(&result, t);
+            println!("  t = {t}: M1.Fm {:.3} M2.Fm {:.3}", m1[step], m2[step]);
+            near(m1[step], first, "M1.Fm, two muscles");
+            near(m2[step], second, "M2.Fm, two muscles");
+        }
+        let linear = two.replacen(
+            "    nStep = 1000;",
+            "    nStep = 1000;\n    InverseDynamics.Criterion = { Type = MR_Linear; };",
+            1,
+        );
+        let result = run_text(&path, &linear, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let m1 = result.numbers("Main.MyModel.M1.Fm").expect("M1");
+        let m2 = result.numbers("Main.MyModel.M2.Fm").expect("M2");
+        for (t, first) in [(0.0, 44.96), (0.5, 37.90), (1.0, 31.13)] {
+            let step = step_at(&result, t);
+            println!(
+                "  MR_Linear t = {t}: M1.Fm {:.3} M2.Fm {:.3}",
+                m1[step], m2[step]
+            );
+            near(m1[step], first, "M1.Fm, MR_Linear");
+            assert!(m2[step].abs() < 1e-6, "M2.Fm {}", m2[step]);
+        }
+    }
+
+    // M-2: the muscle's length.
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.1.any") {
+        let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+        let lmt = result.numbers("Main.MyModel.Muscle1.Lmt").expect("Lmt");
+        println!("  Muscle1.Lmt {:.4} -> {:.4}", lmt[0], lmt[lmt.len() - 1]);
+        near(lmt[0], 0.5174, "Muscle1.Lmt t=0");
+        near(lmt[lmt.len() - 1], 0.4502, "Muscle1.Lmt t=1");
+    }
+
+    // M-6: the arm without actuators, then with generic joint muscles acting the right way.
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.6.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.ArmStudy", Operation::InverseDynamics);
+        let messages: Vec<&str> = result
+            .messages
+            .iter()
+            .map(|m| m.rendered.as_str())
+            .collect();
+        assert_eq!(
+            messages,
+            [
+                "NOTICE(OBJ1): MuscleDemo.6.any(103): ArmStudy.InverseDynamics: No muscles or other recruited actuators in the model.",
+                "ERROR(OBJ1): MuscleDemo.6.any(103): ArmStudy.InverseDynamics: No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.",
+            ]
+        );
+    }
+    if let Some(path) = find(
+        &root,
+        "Muscle_modeling/Snippets/lesson6/snip.Muscles.main-3.any",
+    ) {
+        println!("{} with Type = NonNegative", path.display());
+        let text = read(&path).replace("//Type = NonPositive;", "Type = NonNegative;");
+        let result = run_text(&path, &text, "Main.ArmStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let shoulder = result
+            .numbers("Main.ArmModel.ShoulderTorque.Fm")
+            .expect("shoulder");
+        let elbow = result
+            .numbers("Main.ArmModel.ElbowTorque.Fm")
+            .expect("elbow");
+        for (t, s, e) in [
+            (0.0, 43.07, 49.93),
+            (0.5, 51.34, 47.86),
+            (1.0, 45.37, 31.68),
+        ] {
+            let step = step_at(&result, t);
+            println!(
+                "  t = {t}: ShoulderTorque.Fm {:.2} ElbowTorque.Fm {:.2}",
+                shoulder[step], elbow[step]
+            );
+            // The default 100 steps have no point at 0.5: the nearest is 0.4949.
+            let tolerance = if t == 0.5 { 0.01 } else { 0.005 };
+            assert!(
+                (shoulder[step] - s).abs() <= tolerance * s,
+                "shoulder {}",
+                shoulder[step]
+            );
+            assert!(
+                (elbow[step] - e).abs() <= tolerance * e,
+                "elbow {}",
+                elbow[step]
+            );
+        }
+    }
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.6.final.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.ArmStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (info.dof, info.constraints.joints, info.constraints.drivers),
+            (12, 10, 2)
+        );
+    }
+
+    // P-1: the kick's counts.
+    if let Some(path) = find(&root, "Posture_and_movement/Downloads/Kick1.any") {
+        let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (
+                info.dof,
+                info.constraints.joints,
+                info.constraints.drivers,
+                info.reactions.active
+            ),
+            (12, 10, 2, 12)
+        );
+    }
+}
+
+/// The ligament lesson (semantics §6 M-7, M-8) on the real files: the messages, the force at
+/// the end of the motion, the calibrated slack length and the force after the calibration.
+#[test]
+fn ligament_lesson_reproduces_the_reference() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/Demo.Ligament.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.LigStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let messages: Vec<&str> = result
+            .messages
+            .iter()
+            .map(|m| m.rendered.as_str())
+            .collect();
+        assert_eq!(
+            messages,
+            [
+                "WARNING(OBJ.MCH.MUS1): Demo.Ligament.any(53): LigStudy: The muscles in the model are not loaded due to kinetically over-constrained mechanical system.",
+                "NOTICE(OBJ1): Demo.Ligament.any(53): LigStudy.InverseDynamics: No muscles or other recruited actuators in the model.",
+            ]
+        );
+        let fin = result.numbers("Main.LigModel.Lig.Fin").expect("Fin");
+        let pos = result.numbers("Main.LigModel.Lig.Pos").expect("Pos");
+        let last = fin.len() - 1;
+        println!(
+            "  Lig.Pos {:.4} -> {:.4}, Lig.Fin {:.1} -> {:.1}",
+            pos[0], pos[last], fin[0], fin[last]
+        );
+        assert_eq!(fin[0], 0.0);
+        near(pos[last], 1.8251, "Lig.Pos t=1");
+        near(fin[last], -2019.8, "Lig.Fin t=1");
+    }
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/Demo.Ligament.final.any") {
+        println!("{}", path.display());
+        let calibrated = run_file(&path, "Main.LigCali", Operation::LigamentLengthAdjustment);
+        assert_eq!(calibrated.status, RunStatus::Ok);
+        let l0 = calibrated.calibration["Main.LigModel.LigModel.L0"];
+        println!("  L0 1.300000 -> {l0:.6}");
+        assert!((l0 - 1.573132).abs() < 5e-7, "{l0}");
+        let mut files = MemoryFiles::new();
+        let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+        files.insert(&path.to_string_lossy(), &text);
+        let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
+        let cancel = AtomicBool::new(false);
+        let after = mech::run_calibrated(
+            &analysis,
+            "Main.LigStudy",
+            Operation::InverseDynamics,
+            &calibrated.calibration,
+            &cancel,
+            &mut |_, _| {},
+        );
+        assert_eq!(after.status, RunStatus::Ok);
+        let pos = after.numbers("Main.LigModel.Lig.Pos").expect("Pos");
+        let fin = after.numbers("Main.LigModel.Lig.Fin").expect("Fin");
+        let k = pos
+            .iter()
+            .position(|&p| p >= 1.775)
+            .expect("reaches 1.775 m");
+        let w = (1.775 - pos[k - 1]) / (pos[k] - pos[k - 1]);
+        let at = fin[k - 1] + w * (fin[k] - fin[k - 1]);
+        println!(
+            "  after calibration: Lig.Fin at Pos 1.775 = {at:.1} (reference about -580, D -588)"
+        );
+        assert!((at + 588.0).abs() < 0.005 * 588.0, "{at}");
+    }
+}
+
+/// The slider cranks (semantics §6 S-2, E-1): 18 DOF, 17 joint and 1 driver constraints, 18
+/// reactions; the inverse dynamics of the AnyMechStudy solve for the reactions alone.
+#[test]
+fn slider_cranks_are_determinate_and_solve_their_reactions() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    for tail in [
+        "A_study_of_studies/Downloads/Demo.SliderCrank3D.any",
+        "The_mechanical_elements/Downloads/Demo.SliderCrank2D.any",
+    ] {
+        let Some(path) = find(&root, tail) else {
+            println!("{tail}: not in the corpus");
+            continue;
+        };
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.MechStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok, "{tail}");
+        assert!(result.messages.is_empty(), "{tail}");
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (
+                info.dof,
+                info.constraints.joints,
+                info.constraints.drivers,
+                info.constraints.total,
+                info.reactions.active
+            ),
+            (18, 17, 1, 18, 18),
+            "{tail}"
+        );
+        let torque = &result.series["Main.SliderCrank.Actuator.Reaction.Fout"];
+        println!(
+            "  {} steps in {:.1} ms; Actuator torque at t = 0: {}",
+            result.steps, result.elapsed_ms, torque[0][0]
+        );
+    }
+}
+
+/// The drivers lesson (semantics §6 E-2): the B-spline driver the study uses, then each of the
+/// other drivers of the file in its place (the lesson's commented lines, swapped in memory).
+#[test]
+// The file writes 3.14 and 6.28, not π and 2π; the formulas use them as written.
+#[allow(clippy::approx_constant)]
+fn drivers_lesson_runs_every_driver() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let Some(path) = find(&root, "The_mechanical_elements/Downloads/Demo.Drivers.any") else {
+        println!("Demo.Drivers.any: not in the corpus");
+        return;
+    };
+    println!("{}", path.display());
+    let result = run_file(&path, "Main.ArmModelStudy", Operation::Kinematics);
+    assert_eq!(result.status, RunStatus::Ok);
+    let info = result.model_information.as_ref().expect("information");
+    assert_eq!(
+        (info.dof, info.constraints.joints, info.constraints.drivers),
+        (6, 5, 1)
+    );
+    let angle = &result.series["Main.ModelDef.Jnts.Shoulder.Pos"];
+    println!(
+        "  InterPolDriver: Shoulder.Pos at t = 1: {}",
+        angle[angle.len() - 1][0]
+    );
+    let result = run_file(&path, "Main.ArmModelStudy", Operation::InverseDynamics);
+    let messages: Vec<&str> = result
+        .messages
+        .iter()
+        .map(|m| m.rendered.as_str())
+        .collect();
+    assert_eq!(messages.len(), 2, "{messages:#?}");
+    assert!(
+        messages[0].starts_with("NOTICE(OBJ1): Demo.Drivers.any("),
+        "{}",
+        messages[0]
+    );
+    assert!(messages[0].ends_with(
+        "ArmModelStudy.InverseDynamics: No muscles or other recruited actuators in the model."
+    ));
+    assert!(
+        messages[1].starts_with("ERROR(OBJ1): Demo.Drivers.any("),
+        "{}",
+        messages[1]
+    );
+    assert!(messages[1].ends_with(
+        "There are fewer unknown forces (muscles and reactions) than dynamic equations."
+    ));
+
+    let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+    let used = "  AnyKinEqInterPolDriver& Driver = .Drivers.InterPolDriver;";
+    assert!(text.contains(used), "the study line");
+    for (class, name, at_one) in [
+        ("AnyKinEqSimpleDriver", "SimpleDriver", 13.0),
+        ("AnyKinEqPolynomialDriver", "PolyDriver", -6.0),
+        (
+            "AnyKinEqFourierDriver",
+            "CosSinDriver",
+            3.14 * (std::f64::consts::TAU).sin(),
+        ),
+        (
+            "AnyKinEqFourierDriver",
+            "CosDriver",
+            6.28 * (std::f64::consts::TAU - 1.57).cos(),
+        ),
+        (
+            "AnyKinEqFourierDriver",
+            "SinDriver",
+            -3.14 * (std::f64::consts::TAU).sin(),
+        ),
+    ] {
+        let swapped = text.replace(used, &format!("  {class}& Driver = .Drivers.{name};"));
+        let result = run_text(&path, &swapped, "Main.ArmModelStudy", Operation::Kinematics);
+        assert_eq!(result.status, RunStatus::Ok, "{name}");
+        let angle = &result.series["Main.ModelDef.Jnts.Shoulder.Pos"];
+        let last = angle[angle.len() - 1][0].as_f64().expect("number");
+        println!("  {name}: Shoulder.Pos at t = 1: {last:.6} (formula {at_one:.6})");
+        assert!((last - at_one).abs() < 1e-9, "{name}");
+    }
+}
+
+/// Shortest-path muscles over cylinders (semantics §6 M-4, M-5, F-1): the lesson-4 arm runs; with
+/// its first muscle's origin moved inside the cylinder (the lesson's mistake, made in memory)
+/// AnyBody's penetration warning; the knee of the force-dependent-kinematics lesson has 12
+/// DOF, 10 + 2 constraints and 11 reactions, and its quadriceps runs over the condyle (its
+/// length changes by the condyle's radius times the knee's rate).
+#[test]
+fn wrapping_lessons_run() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.5.any") {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        assert!(result.messages.is_empty());
+        let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+        let inside = text.replacen("sRel = {0.0, 0.15, 0};", "sRel = {0.0, 0.1, 0};", 1);
+        let result = run_text(&path, &inside, "Main.MyStudy", Operation::Kinematics);
+        let first = result
+            .messages
+            .first()
+            .map(|m| m.rendered.clone())
+            .unwrap_or_default();
+        assert!(
+            first.starts_with("WARNING(OBJ.MCH.KIN7): MuscleDemo.5.any(")
+                && first.ends_with("Muscle1.SPLine: Penetration of surface: WrapSurf: Via-point 'M1Origin' on 'SPLine' is located below the wrapping surface'WrapSurf"),
+            "{first}"
+        );
+    }
+    // M-5: the two-element muscle over the cylinder with the lesson's values (Lt0 0.5,
+    // V0 −8, no load; edits in memory): the chart's Lmt 0.835 → 0.665, Lm 0.333 → 0.160,
+    // LmDot −0.245 → −0.045 (read off the chart), and the strength of the reference's
+    // formula (about 450 N at t = 0; the chart's 355 is version-dependent, semantics §4.2).
+    if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.5-2.any") {
+        println!("{}", path.display());
+        let text = engine::text::decode(&std::fs::read(&path).expect("readable"))
+            .replace("Lt0 = 0.3;", "Lt0 = 0.5;")
+            .replace("V0 = -0.3;", "V0 = -8;")
+            .replace("F = {-100, -100, 0};", "F = {0, 0, 0};");
+        let result = run_text(&path, &text, "Main.MyStudy", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let get = |member: &str| -> (f64, f64) {
+            let values = result
+                .numbers(&format!("Main.MyModel.Muscle1.{member}"))
+                .expect("series");
+            (values[0], values[values.len() - 1])
+        };
+        for (member, start, end) in [
+            ("Lmt", 0.835, 0.665),
+            ("Lm", 0.333, 0.160),
+            ("LmDot", -0.245, -0.045),
+        ] {
+            let (first, last) = get(member);
+            println!("  Muscle1.{member} {first:.4} -> {last:.4} (chart {start} -> {end})");
+            // 1 %, and half the chart's last printed digit.
+            let within = |x: f64, chart: f64| (x - chart).abs() <= 0.01 * chart.abs() + 5e-4;
+            assert!(within(first, start), "{member} {first}");
+            assert!(within(last, end), "{member} {last}");
+        }
+        let (strength, _) = get("Strength");
+        println!("  Muscle1.Strength at t = 0: {strength:.1} N");
+        assert!((strength - 450.0).abs() < 10.0, "{strength}");
+        // The second muscle, over the cylinder on the side its InitWrapPosVectors give:
+        // "Lmt rises 0.7 → 1.0 m" (T), 0.71 → 1.02 on the chart.
+        let lmt = result.numbers("Main.MyModel.Muscle2.Lmt").expect("Lmt");
+        let (first, last) = (lmt[0], lmt[lmt.len() - 1]);
+        println!("  Muscle2.Lmt {first:.4} -> {last:.4} (chart 0.71 -> 1.02)");
+        assert!((first - 0.71).abs() < 0.005 && (last - 1.02).abs() < 0.005);
+    }
+    if let Some(path) = find(
+        &root,
+        "ForceDependentKinematics/Downloads/DemoSimpleKnee.any",
+    ) {
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.Study", Operation::InverseDynamics);
+        assert_eq!(result.status, RunStatus::Ok);
+        let info = result.model_information.as_ref().expect("information");
+        assert_eq!(
+            (
+                info.dof,
+                info.constraints.joints,
+                info.constraints.drivers,
+                info.reactions.active
+            ),
+            (12, 10, 2, 11)
+        );
+        let rate = result
+            .numbers("Main.MyModel.Quadriceps.LmtDot")
+            .expect("LmtDot");
+        let fm = result.numbers("Main.MyModel.Quadriceps.Fm").expect("Fm");
+        println!("  Quadriceps.Fm {:.1} -> {:.1} N", fm[0], fm[fm.len() - 1]);
+        let expected = -0.06 * std::f64::consts::PI / 30.0;
+        assert!(rate.iter().all(|r| (r - expected).abs() < 1e-9), "{rate:?}");
+    }
+}
+
+/// The 2-D bike of the recruitment lessons (semantics §6 R-4): 10 segments, 16 via-point
+/// muscles, Fourier pedal drivers, AnyKinEq saddle constraints. Its counts, and the lessons'
+/// stated maxima with their edits made in memory: MR_Quadratic without bounds at 250 W about
+/// 0.47 (lesson 3); MR_MinMaxStrict at 650 W 88.2 % with SaddleHeight 0.63 and 83.5 % with
+/// 0.65 (lesson 5); MR_Polynomial at 550 W below the bounds, at 650 W on them (lesson 4); the
+/// overload warning MUS3 at 800 W (lesson 3).
+#[test]
+fn bike_lessons_reproduce_the_stated_maxima() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let Some(main) = find(&root, "MuscleRecruitment/material/Bike2D/Bike2D.main.any") else {
+        println!("Bike2D.main.any: not in the corpus");
+        return;
+    };
+    println!("{}", main.display());
+    let dir = main.parent().expect("folder");
+    let mut texts = Vec::new();
+    for entry in std::fs::read_dir(dir).expect("readable").flatten() {
+        let path = entry.path();
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("any"))
+        {
+            let text = engine::text::decode(&std::fs::read(&path).expect("readable"));
+            texts.push((path, text));
+        }
+    }
+    let run = |criterion: &str, power: &str, saddle: &str| -> (RunResult, f64) {
+        let mut files = MemoryFiles::new();
+        for (path, text) in &texts {
+            let text = if *path == main {
+                let edited = text
+                    .replacen("Type = MR_MinMaxStrict;", criterion, 1)
+                    .replacen(
+                        "AnyVar MechOutput = 250;",
+                        &format!("AnyVar MechOutput = {power};"),
+                        1,
+                    )
+                    .replacen(
+                        "AnyVar SaddleHeight = 0.63;",
+                        &format!("AnyVar SaddleHeight = {saddle};"),
+                        1,
+                    );
+                assert!(
+                    edited.contains(criterion) && edited.contains(power),
+                    "edits apply"
+                );
+                edited
+            } else {
+                text.clone()
+            };
+            files.insert(&path.to_string_lossy(), &text);
+        }
+        let analysis = analyze(&files, &main.to_string_lossy(), &AnalysisOptions::default());
+        let cancel = AtomicBool::new(false);
+        let result = mech::run(
+            &analysis,
+            "Main.Bike2D.Study",
+            Operation::InverseDynamics,
+            &cancel,
+            &mut |_, _| {},
+        );
+        assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+        let max = result
+            .numbers("Main.Bike2D.Study.MaxMuscleActivity")
+            .expect("MaxMuscleActivity")
+            .into_iter()
+            .fold(0.0, f64::max);
+        println!(
+            "  {criterion} {power} W saddle {saddle}: max activity {max:.4} ({:.0} ms)",
+            result.elapsed_ms
+        );
+        (result, max)
+    };
+    let (result, max) = run("Type = MR_Quadratic; UpperBoundOnOff = Off;", "250", "0.63");
+    let info = result.model_information.as_ref().expect("information");
+    assert_eq!(
+        (
+            info.dof,
+            info.constraints.joints,
+            info.constraints.drivers,
+            info.constraints.other,
+            info.reactions.active
+        ),
+        (60, 45, 8, 7, 57)
+    );
+    assert!((max - 0.47).abs() < 0.005, "{max}");
+    let (_, max) = run("Type = MR_MinMaxStrict;", "650", "0.63");
+    assert!((max - 0.882).abs() < 0.0005 * 2.0, "{max}");
+    let (_, max) = run("Type = MR_MinMaxStrict;", "650", "0.65");
+    assert!((max - 0.835).abs() < 0.001, "{max}");
+    let (_, max) = run("Type = MR_Polynomial;", "550", "0.63");
+    assert!(max < 1.0, "{max}");
+    let (_, max) = run("Type = MR_Polynomial;", "650", "0.63");
+    assert!((max - 1.0).abs() < 1e-6, "{max}");
+    // Lesson 3: at 800 W the bounded quadratic criterion is overloaded (MUS3).
+    let (result, _) = run("Type = MR_Quadratic;", "800", "0.63");
+    let overloaded = result
+        .messages
+        .iter()
+        .filter(|m| m.rendered.starts_with("WARNING(OBJ.MCH.MUS3): Bike2D.main.any(77): Study.InverseDynamics: Overloaded muscle configuration."))
+        .count();
+    println!("  800 W: {overloaded} overloaded steps");
+    assert!(overloaded > 0);
+}
+
+/// The kick with muscles (semantics §6 P-2, `Kick6.main.any`): four generic joint muscles,
+/// B-spline interpolation drivers of order 4 whose repeated first value starts the leg at
+/// rest, MR_MinMaxStrict. The lesson's objective, KickVel = −max(BallVel) with
+/// BallVel = 1.5·m·ẋ/(0.2 + m) of the shank, is "about −9" before optimisation.
+#[test]
+fn kick_with_muscles_reaches_the_lessons_ball_speed() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let Some(path) = find(&root, "Posture_and_movement/Snippets/Intro/Kick6.main.any") else {
+        println!("Kick6.main.any: not in the corpus");
+        return;
+    };
+    println!("{}", path.display());
+    let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok);
+    let speed: Vec<f64> = result.series["Main.MyModel.Shank.rDot"]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect();
+    let mass = 3.5;
+    let ball: Vec<f64> = speed
+        .iter()
+        .map(|v| 1.5 * mass * v / (0.2 + mass))
+        .collect();
+    let kick = -ball.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    println!("  KickVel {kick:.3} (lesson: about -9)");
+    assert!((kick + 9.0).abs() < 0.3, "{kick}");
+    assert!(ball[0].abs() < 1e-9, "the leg starts at rest");
+    // The lesson's own AnyOutputFun BallVel gives the same series.
+    let own = result.numbers("Main.MyStudy.BallVel").expect("BallVel");
+    assert!(own.iter().zip(&ball).all(|(a, b)| (a - b).abs() < 1e-12));
+    let max = result.numbers("Main.MyStudy.MaxAct").expect("MaxAct");
+    let study = result
+        .numbers("Main.MyStudy.MaxMuscleActivity")
+        .expect("max");
+    assert_eq!(max, study);
+}

@@ -37,6 +37,50 @@ pub(crate) struct Equations {
     pub slots: Vec<Slot>,
     /// One column per muscle, at full strength.
     pub muscles: DMatrix<f64>,
+    /// Each ligament's tension (≥ 0).
+    pub ligaments: Vec<f64>,
+    /// Each muscle's length and its rate.
+    pub lengths: Vec<(f64, f64)>,
+    /// Each muscle's strength at this state (the scale of its column).
+    pub strengths: Vec<f64>,
+    /// What each applied force of [`MechSystem::forces`] applies.
+    pub applied: Vec<Applied>,
+    /// Per column of `muscles`: the muscle, the component of its measure, and the direction
+    /// (−1 for the second column of a bilateral actuator).
+    pub owners: Vec<(usize, usize, f64)>,
+}
+
+/// What an applied force applies at one step, for its outputs.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Applied {
+    /// `AnyForce3D` / `AnyMoment3D`: the force and the moment, global, at the frame.
+    Wrench(Vector3<f64>, Vector3<f64>),
+    /// `AnyForce`: the generalized force, one entry per component.
+    Generalized(Vec<f64>),
+}
+
+/// A muscle's length and its rate at the current state.
+pub(crate) fn muscle_length(
+    system: &MechSystem,
+    state: &State,
+    muscle: &super::system::Muscle,
+) -> Result<Scalar, String> {
+    match &muscle.path {
+        Path::ViaPoints(points) => {
+            kin::path_length(system, state, points).map_err(|e| format!("{} : {e}", muscle.name))
+        }
+        Path::Wrapped { points, surfaces } => kin::wrapped_length(system, state, points, surfaces)
+            .map(|(length, _)| length)
+            .map_err(|e| format!("{} : {e}", muscle.name)),
+        Path::Measure { measure, .. } => kin::measure(system, state, measure)
+            .map_err(|e| format!("{} : {e}", muscle.name))
+            .and_then(|c| {
+                c.into_iter()
+                    .next()
+                    .map(|c| c.s)
+                    .ok_or_else(|| format!("{} : the measure has no component", muscle.name))
+            }),
+    }
 }
 
 /// The muscles' lengths and their rates at the current state.
@@ -44,18 +88,7 @@ pub(crate) fn muscle_lengths(system: &MechSystem, state: &State) -> Result<Vec<S
     system
         .muscles
         .iter()
-        .map(|muscle| match &muscle.path {
-            Path::ViaPoints(points) => kin::path_length(system, state, points)
-                .map_err(|e| format!("{} : {e}", muscle.name)),
-            Path::Measure { measure, .. } => kin::measure(system, state, measure)
-                .map_err(|e| format!("{} : {e}", muscle.name))
-                .and_then(|c| {
-                    c.into_iter()
-                        .next()
-                        .map(|c| c.s)
-                        .ok_or_else(|| format!("{} : the measure has no component", muscle.name))
-                }),
-        })
+        .map(|muscle| muscle_length(system, state, muscle))
         .collect()
 }
 
@@ -84,7 +117,8 @@ pub(crate) fn equations(
         let moment = arm.cross(&force) - (inertia * alpha + omega.cross(&(inertia * omega)));
         add_wrench(&mut q, b, &force, &moment);
     }
-    // Applied loads.
+    // Applied loads, and what each applies for its outputs.
+    let mut applied = Vec::with_capacity(system.forces.len());
     for force in &system.forces {
         match &force.load {
             Load::Force {
@@ -92,11 +126,13 @@ pub(crate) fn equations(
                 global,
                 local,
             } => {
+                let f = vec3(value(global, t)?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                applied.push(Applied::Wrench(f, Vector3::zeros()));
+                // On the ground it loads nothing that moves.
                 let Body::Segment(b) = system.frames[*frame].body else {
                     continue;
                 };
-                let f = vec3(value(global, t)?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
                 let point = kin::frame_point(system, state, *frame).v;
                 let moment = (point - state.r[b]).cross(&f);
                 add_wrench(&mut q, b, &f, &moment);
@@ -106,11 +142,12 @@ pub(crate) fn equations(
                 global,
                 local,
             } => {
+                let m = vec3(value(global, t)?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                applied.push(Applied::Wrench(Vector3::zeros(), m));
                 let Body::Segment(b) = system.frames[*frame].body else {
                     continue;
                 };
-                let m = vec3(value(global, t)?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
                 add_wrench(&mut q, b, &Vector3::zeros(), &m);
             }
             Load::Generalized {
@@ -120,11 +157,28 @@ pub(crate) fn equations(
                 let components = kin::measure(system, state, measure)
                     .map_err(|e| format!("{} : {e}", force.name))?;
                 let amount = value(amount, t)?;
-                for (component, f) in components.iter().zip(amount) {
-                    q.axpy(f, &component.s.g, 1.0);
+                for (component, f) in components.iter().zip(&amount) {
+                    q.axpy(*f, &component.s.g, 1.0);
                 }
+                applied.push(Applied::Generalized(amount));
             }
         }
+    }
+    // Ligaments: a tension T along the path is the generalized force −T ∇L (it pulls the
+    // points together).
+    let mut ligaments = Vec::with_capacity(system.ligaments.len());
+    for ligament in &system.ligaments {
+        if ligament.law.l0.is_none() {
+            return Err(format!(
+                "{} : the slack length L0 is not set (LigamentLengthAdjustment sets it)",
+                ligament.law.name
+            ));
+        }
+        let length = kin::path_length(system, state, &ligament.points)
+            .map_err(|e| format!("{} : {e}", ligament.name))?;
+        let (tension, _) = ligament.law.tension(length.v);
+        q.axpy(-tension, &length.g, 1.0);
+        ligaments.push(tension);
     }
     // Reaction columns.
     let mut columns = Vec::new();
@@ -160,12 +214,36 @@ pub(crate) fn equations(
     // Muscle columns.
     let lengths = muscle_lengths(system, state)?;
     let mut muscle_columns = Vec::new();
-    for (muscle, length) in system.muscles.iter().zip(&lengths) {
-        let direction = match &muscle.path {
-            Path::ViaPoints(_) => -1.0,
-            Path::Measure { sign, .. } => *sign,
-        };
-        muscle_columns.push(&length.g * (direction * muscle.strength));
+    let mut owners = Vec::new();
+    let mut strengths = Vec::with_capacity(lengths.len());
+    for (index, (muscle, length)) in system.muscles.iter().zip(&lengths).enumerate() {
+        let strength = muscle.state(length.v, length.d, 0.0).strength;
+        strengths.push(strength);
+        match &muscle.path {
+            // A path pulls its points together: the force is −strength along ∇L.
+            Path::ViaPoints(_) | Path::Wrapped { .. } => {
+                muscle_columns.push(&length.g * -strength);
+                owners.push((index, 0, 1.0));
+            }
+            Path::Measure {
+                measure,
+                sign,
+                bilateral,
+            } => {
+                let components = kin::measure(system, state, measure)
+                    .map_err(|e| format!("{} : {e}", muscle.name))?;
+                for (k, component) in components.iter().enumerate() {
+                    muscle_columns.push(&component.s.g * (sign * strength));
+                    owners.push((index, k, 1.0));
+                    if *bilateral {
+                        // The other direction as its own unknown: at the optimum one of the
+                        // two is zero.
+                        muscle_columns.push(&component.s.g * (-sign * strength));
+                        owners.push((index, k, -1.0));
+                    }
+                }
+            }
+        }
     }
     let muscles = if muscle_columns.is_empty() {
         DMatrix::zeros(n, 0)
@@ -177,6 +255,11 @@ pub(crate) fn equations(
         reactions,
         slots,
         muscles,
+        ligaments,
+        lengths: lengths.iter().map(|l| (l.v, l.d)).collect(),
+        strengths,
+        applied,
+        owners,
     })
 }
 

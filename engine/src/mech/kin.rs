@@ -26,7 +26,9 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 
 use super::diff::{Scalar, Vec3};
-use super::system::{Body, Constraint, JointGeometry, JointKind, LinearRef, Measure, MechSystem};
+use super::system::{
+    Body, Constraint, JointGeometry, JointKind, LinearRef, Measure, MechSystem, RotationKind,
+};
 
 /// The positions, velocities and accelerations of every segment.
 #[derive(Debug, Clone)]
@@ -43,6 +45,8 @@ pub struct State {
     pub acc: Vec<Vector3<f64>>,
     /// Angular accelerations (global).
     pub alpha: Vec<Vector3<f64>>,
+    /// Per wrapping surface of a muscle (its `slot`), the side its string was on.
+    pub sides: Vec<Option<f64>>,
 }
 
 impl State {
@@ -56,7 +60,18 @@ impl State {
             omega: vec![Vector3::zeros(); n],
             acc: vec![Vector3::zeros(); n],
             alpha: vec![Vector3::zeros(); n],
+            sides: vec![None; system.wrap_slots],
         }
+    }
+
+    /// The accelerations as one vector of the velocity coordinates.
+    pub fn accelerations(&self) -> DVector<f64> {
+        let mut a = DVector::zeros(6 * self.r.len());
+        for b in 0..self.r.len() {
+            a.fixed_rows_mut::<3>(6 * b).copy_from(&self.acc[b]);
+            a.fixed_rows_mut::<3>(6 * b + 3).copy_from(&self.alpha[b]);
+        }
+        a
     }
 
     fn set_velocities(&mut self, v: &DVector<f64>) {
@@ -217,7 +232,7 @@ pub(crate) fn joint_coordinates(
     geometry: &JointGeometry,
 ) -> Result<Vec<Component>, String> {
     let f = joint_frames(system, state, geometry);
-    let angle = |k: usize| {
+    let planar = |k: usize| {
         let (i, j) = cyclic(k);
         Component {
             s: Scalar::atan2(&f.a[j].dot(&f.b[i]), &f.a[i].dot(&f.b[i])),
@@ -225,14 +240,30 @@ pub(crate) fn joint_coordinates(
         }
     };
     match geometry.kind {
-        JointKind::Revolute { axis } => Ok(vec![angle(axis)]),
+        JointKind::Revolute { axis } => Ok(vec![planar(axis)]),
         JointKind::Prismatic { axis } => Ok(vec![plain(f.d.dot(&f.a[axis]))]),
-        JointKind::Cylindrical { axis } => Ok(vec![plain(f.d.dot(&f.a[axis])), angle(axis)]),
+        JointKind::Cylindrical { axis } => Ok(vec![plain(f.d.dot(&f.a[axis])), planar(axis)]),
         JointKind::Std => Ok(Vec::new()),
-        JointKind::Spherical | JointKind::Universal { .. } => Err(
-            "the coordinates of spherical and universal joints are not supported as a measure yet"
-                .to_owned(),
-        ),
+        // Choice (I): a spherical joint's coordinates are the Cardan angles z, y, x of the
+        // second frame relative to the first (the RotAxesAngles default).
+        JointKind::Spherical => {
+            let r = relative_rotation(system, state, Some(geometry.frames[0]), geometry.frames[1]);
+            Ok(rotation_angles(&r, [2, 1, 0])?
+                .into_iter()
+                .map(angle)
+                .collect())
+        }
+        // Choice (I): a universal joint's two coordinates are the rotation about the first
+        // frame's Axis1, then about the second frame's Axis2 (the middle rotation, about the
+        // axis perpendicular to both, is the one the joint removes).
+        JointKind::Universal { axis1, axis2 } => {
+            if axis1 == axis2 {
+                return Err("Axis1 and Axis2 of a universal joint must differ".to_owned());
+            }
+            let r = relative_rotation(system, state, Some(geometry.frames[0]), geometry.frames[1]);
+            let [first, _, last] = rotation_angles(&r, [axis1, 3 - axis1 - axis2, axis2])?;
+            Ok(vec![angle(first), angle(last)])
+        }
     }
 }
 
@@ -272,6 +303,51 @@ pub(crate) fn measure(
                 })
                 .collect())
         }
+        Measure::Rotational {
+            from,
+            to,
+            kind,
+            axes,
+        } => rotational(system, state, *from, *to, *kind, *axes),
+        Measure::PolyLine(points) => Ok(vec![plain(path_length(system, state, points)?)]),
+        Measure::CoM(segments) => {
+            let n = system.dof();
+            let mass: f64 = segments.iter().map(|&b| system.segments[b].mass).sum();
+            let mut centre = Vec3::constant(Vector3::zeros(), n);
+            for &b in segments {
+                let segment = &system.segments[b];
+                let point = Vec3::body_point(
+                    b,
+                    n,
+                    (&state.r[b], &state.rot[b], &state.vel[b], &state.omega[b]),
+                    &segment.s_com,
+                );
+                centre = centre.add_scaled(segment.mass / mass, &point);
+            }
+            Ok((0..3).map(|i| plain(centre.scalar(i))).collect())
+        }
+        Measure::LinComb {
+            parts,
+            coef,
+            constant,
+        } => {
+            let n = system.dof();
+            let mut all = Vec::new();
+            for part in parts {
+                all.extend(self::measure(system, state, part)?);
+            }
+            Ok(coef
+                .iter()
+                .zip(constant)
+                .map(|(row, &c)| {
+                    let mut sum = Scalar::constant(c, n);
+                    for (k, component) in row.iter().zip(&all) {
+                        sum = sum.add(&component.s.scale(*k));
+                    }
+                    plain(sum)
+                })
+                .collect())
+        }
         Measure::Org { parts, select } => {
             let mut all = Vec::new();
             for part in parts {
@@ -295,6 +371,137 @@ pub(crate) fn measure(
     }
 }
 
+/// The global axes of a frame, or the global axes themselves for `None`.
+fn axes_of(system: &MechSystem, state: &State, frame: Option<usize>) -> [Vec3; 3] {
+    let n = system.dof();
+    std::array::from_fn(|i| match frame {
+        Some(frame) => frame_axis(system, state, frame, i),
+        None => {
+            let mut e = Vector3::zeros();
+            e[i] = 1.0;
+            Vec3::constant(e, n)
+        }
+    })
+}
+
+/// The relative rotation `A₁ᵀ A₂` of two frames, entry by entry (`a_p · b_q`).
+fn relative_rotation(
+    system: &MechSystem,
+    state: &State,
+    from: Option<usize>,
+    to: usize,
+) -> [[Scalar; 3]; 3] {
+    let a = axes_of(system, state, from);
+    let b = axes_of(system, state, Some(to));
+    std::array::from_fn(|p| std::array::from_fn(|q| a[p].dot(&b[q])))
+}
+
+fn angle(s: Scalar) -> Component {
+    Component { s, angle: true }
+}
+
+/// `+1` when `(i, j)` is a cyclic pair of axes (x→y, y→z, z→x), else `−1`.
+fn parity(i: usize, j: usize) -> f64 {
+    if j == (i + 1) % 3 { 1.0 } else { -1.0 }
+}
+
+/// The angles of `R = R_i(θ₁) R_j(θ₂) R_k(θ₃)`, successive rotations about the turning frame's
+/// axes: Cardan angles when the three axes differ, proper Euler angles when `k = i`.
+fn rotation_angles(r: &[[Scalar; 3]; 3], [i, j, k]: [usize; 3]) -> Result<[Scalar; 3], String> {
+    let singular = || {
+        "the rotation is at a singular position of its angles (gimbal lock: the middle angle at ±90° for Cardan angles, 0 or 180° for Euler angles)".to_owned()
+    };
+    if i != k {
+        let e = parity(i, j);
+        let middle = r[i][k].scale(e).asin().ok_or_else(singular)?;
+        if middle.v.abs() > std::f64::consts::FRAC_PI_2 - 1e-9 {
+            return Err(singular());
+        }
+        let first = Scalar::atan2(&r[j][k].scale(-e), &r[k][k]);
+        let last = Scalar::atan2(&r[i][j].scale(-e), &r[i][i]);
+        Ok([first, middle, last])
+    } else {
+        let m = 3 - i - j;
+        let e = parity(i, j);
+        let middle = r[i][i].acos().ok_or_else(singular)?;
+        if middle.v < 1e-9 || middle.v > std::f64::consts::PI - 1e-9 {
+            return Err(singular());
+        }
+        let first = Scalar::atan2(&r[j][i], &r[m][i].scale(-e));
+        let last = Scalar::atan2(&r[i][j], &r[i][m].scale(e));
+        Ok([first, middle, last])
+    }
+}
+
+/// `AnyKinRotational`: the components of the orientation of `to` relative to `from`.
+fn rotational(
+    system: &MechSystem,
+    state: &State,
+    from: Option<usize>,
+    to: usize,
+    kind: RotationKind,
+    axes: [usize; 3],
+) -> Result<Vec<Component>, String> {
+    let r = relative_rotation(system, state, from, to);
+    let n = system.dof();
+    // The vector of R − Rᵀ: 2 sin θ times the rotation axis, in the first frame.
+    let skew_part = || {
+        [
+            r[2][1].sub(&r[1][2]),
+            r[0][2].sub(&r[2][0]),
+            r[1][0].sub(&r[0][1]),
+        ]
+    };
+    let trace = r[0][0].add(&r[1][1]).add(&r[2][2]);
+    match kind {
+        RotationKind::AxesAngles => Ok(rotation_angles(&r, axes)?.into_iter().map(angle).collect()),
+        RotationKind::Planar => Ok(axes
+            .iter()
+            .map(|&k| {
+                let (i, j) = cyclic(k);
+                angle(Scalar::atan2(&r[j][i], &r[i][i]))
+            })
+            .collect()),
+        RotationKind::Vector => {
+            // φ = θ / (2 sin θ) · vee(R − Rᵀ), with cos θ = (tr R − 1)/2; near θ = 0 the
+            // factor is the series 1/2 + θ²/12 ≈ 2/3 − cos θ / 6 (error O(θ⁴)).
+            let cos = trace.sub(&Scalar::constant(1.0, n)).scale(0.5);
+            let factor = if 1.0 - cos.v < 1e-6 {
+                cos.scale(-1.0 / 6.0).add(&Scalar::constant(2.0 / 3.0, n))
+            } else {
+                let theta = cos
+                    .acos()
+                    .ok_or_else(|| "the rotation vector is undefined at half a turn".to_owned())?;
+                if theta.v > std::f64::consts::PI - 1e-6 {
+                    return Err("the rotation vector is undefined at half a turn".to_owned());
+                }
+                let (sin, cos_theta) = theta.v.sin_cos();
+                let sine = theta.chain(sin, cos_theta, -sin);
+                theta
+                    .div(&sine.scale(2.0))
+                    .ok_or_else(|| "the rotation vector is undefined at half a turn".to_owned())?
+            };
+            Ok(skew_part().iter().map(|v| plain(v.mul(&factor))).collect())
+        }
+        RotationKind::EulerParam => {
+            // e₀ = ½ √(1 + tr R) ≥ 0, (e₁, e₂, e₃) = vee(R − Rᵀ) / (4 e₀).
+            let e0 = trace
+                .add(&Scalar::constant(1.0, n))
+                .sqrt()
+                .ok_or_else(|| "the Euler parameters are undefined at half a turn".to_owned())?
+                .scale(0.5);
+            let mut out = vec![plain(e0.clone())];
+            for v in skew_part() {
+                let e = v.div(&e0.scale(4.0)).ok_or_else(|| {
+                    "the Euler parameters are undefined at half a turn".to_owned()
+                })?;
+                out.push(plain(e));
+            }
+            Ok(out)
+        }
+    }
+}
+
 /// The length of a path through the origins of `points`.
 pub(crate) fn path_length(
     system: &MechSystem,
@@ -314,6 +521,216 @@ pub(crate) fn path_length(
     Ok(total)
 }
 
+/// The length of a shortest path: straight between consecutive points, wrapped over the
+/// cylinder between two of them where the straight line would cut it; with the first point
+/// found inside a cylinder (there the straight line is used, and the caller warns).
+///
+/// Over a cylinder the path is one straight line once the mantle is unrolled: with the 2-D
+/// shortest path around the circle (tangent, arc, tangent; the shorter way round) of planar
+/// length `s` and the axial rise `h`, the length is `√(s² + h²)`. Its gradient needs no
+/// derivative of the contact points (envelope theorem): moving an end point changes the length
+/// by the path's direction there, and moving the cylinder rigidly is moving both ends the
+/// other way. The convective term is not computed (0): a wrapped length is never driven.
+pub(crate) fn wrapped_length(
+    system: &MechSystem,
+    state: &State,
+    points: &[usize],
+    surfaces: &[Vec<super::system::Cylinder>],
+) -> Result<(Scalar, Option<(usize, String)>), String> {
+    let n = system.dof();
+    let mut total = Scalar::constant(0.0, n);
+    let mut inside = None;
+    // Every point is checked against every surface of the path (AnyBody warns of an origin
+    // inside a surface the string only meets later).
+    for cylinder in surfaces.iter().flatten() {
+        // (Each cylinder appears once per segment; checking it again is harmless.)
+        let axes = frame_axes(system, state, cylinder.frame);
+        let origin = frame_point(system, state, cylinder.frame).v;
+        for &point in points {
+            let local = axes.transpose() * (frame_point(system, state, point).v - origin);
+            if inside.is_none() && local.xy().norm() < cylinder.radius {
+                inside = Some((point, cylinder.short.clone()));
+            }
+        }
+    }
+    for (k, pair) in points.windows(2).enumerate() {
+        let a = frame_point(system, state, pair[0]);
+        let b = frame_point(system, state, pair[1]);
+        let straight = || {
+            b.sub(&a)
+                .norm()
+                .ok_or_else(|| "two consecutive points of the path coincide".to_owned())
+        };
+        // The first candidate the string wraps over (**I**: one surface per segment).
+        let mut piece = None;
+        for cylinder in surfaces.get(k).map(Vec::as_slice).unwrap_or_default() {
+            match over_cylinder(system, state, &a, &b, cylinder) {
+                Wrap::Straight(_) => {}
+                Wrap::Inside(which) => {
+                    inside.get_or_insert((pair[which], cylinder.short.clone()));
+                }
+                Wrap::Over(length, _) => {
+                    piece = Some(length);
+                    break;
+                }
+            }
+        }
+        let piece = match piece {
+            Some(piece) => piece,
+            None => straight()?,
+        };
+        total = total.add(&piece);
+    }
+    Ok((total, inside))
+}
+
+/// Records, for every wrapping surface, the side its string is on at the current positions,
+/// so that the next step keeps it there.
+pub(crate) fn update_sides(system: &MechSystem, state: &mut State) {
+    for muscle in &system.muscles {
+        let super::system::Path::Wrapped { points, surfaces } = &muscle.path else {
+            continue;
+        };
+        for (k, pair) in points.windows(2).enumerate() {
+            let Some(candidates) = surfaces.get(k) else {
+                continue;
+            };
+            if candidates.is_empty() {
+                continue;
+            }
+            let a = frame_point(system, state, pair[0]);
+            let b = frame_point(system, state, pair[1]);
+            for cylinder in candidates {
+                let side = match over_cylinder(system, state, &a, &b, cylinder) {
+                    Wrap::Straight(side) | Wrap::Over(_, side) => Some(side),
+                    Wrap::Inside(_) => None,
+                };
+                if let (Some(side), Some(slot)) = (side, state.sides.get_mut(cylinder.slot)) {
+                    *slot = Some(side);
+                }
+            }
+        }
+    }
+}
+
+/// How a string meets a cylinder, with the side it is on (the sense it turns round the
+/// axis, ±1) for the next step.
+enum Wrap {
+    /// The straight line clears the cylinder.
+    Straight(f64),
+    /// Point 0 or 1 lies inside it.
+    Inside(usize),
+    /// The wrapped length.
+    Over(Scalar, f64),
+}
+
+fn over_cylinder(
+    system: &MechSystem,
+    state: &State,
+    a: &Vec3,
+    b: &Vec3,
+    cylinder: &super::system::Cylinder,
+) -> Wrap {
+    use std::f64::consts::TAU;
+    let n = system.dof();
+    let axes = frame_axes(system, state, cylinder.frame);
+    let origin = frame_point(system, state, cylinder.frame);
+    let p = axes.transpose() * (a.v - origin.v);
+    let q = axes.transpose() * (b.v - origin.v);
+    let radius = cylinder.radius;
+    let (rho_p, rho_q) = (p.xy().norm(), q.xy().norm());
+    if rho_p < radius {
+        return Wrap::Inside(0);
+    }
+    if rho_q < radius {
+        return Wrap::Inside(1);
+    }
+    let d = q.xy() - p.xy();
+    let cross = |u: nalgebra::Vector2<f64>, v: nalgebra::Vector2<f64>| u.x * v.y - u.y * v.x;
+    // The side the string must pass on, as the sense it turns round the axis: the side it
+    // was on at the previous step (a string cannot cross the cylinder, so it stays there and
+    // wraps whenever the straight line would pass on the other side or cut through); at the
+    // first step the hint's side (InitWrapPosVectors), or without one the straight line
+    // when it clears the cylinder, else the shorter way.
+    let hinted = state
+        .sides
+        .get(cylinder.slot)
+        .copied()
+        .flatten()
+        .or_else(|| {
+            cylinder.hint.map(|h| {
+                // Turning counter-clockwise keeps the axis on the left, the string (and the
+                // hint) on the right of it.
+                if cross(d, h.xy()) < 0.0 { 1.0 } else { -1.0 }
+            })
+        });
+    let along = if d.norm_squared() > 0.0 {
+        (-p.xy().dot(&d) / d.norm_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let clears = (p.xy() + d * along).norm() >= radius;
+    // The axis is on the left of the straight line for a counter-clockwise sense.
+    let axis_left = cross(d, -p.xy()) > 0.0;
+    let straight_side = if axis_left { 1.0 } else { -1.0 };
+    match hinted {
+        Some(sense) if clears && (sense > 0.0) == axis_left => return Wrap::Straight(sense),
+        None if clears => return Wrap::Straight(straight_side),
+        _ => {}
+    }
+    let (alpha, beta) = (p.y.atan2(p.x), q.y.atan2(q.x));
+    let (gp, gq) = ((radius / rho_p).acos(), (radius / rho_q).acos());
+    let (lp, lq) = (
+        (rho_p * rho_p - radius * radius).max(0.0).sqrt(),
+        (rho_q * rho_q - radius * radius).max(0.0).sqrt(),
+    );
+    let arc = |sense: f64| {
+        let (t1, t2) = (alpha + sense * gp, beta - sense * gq);
+        ((sense * (t2 - t1)).rem_euclid(TAU), t1, t2)
+    };
+    let (ccw, cw) = (arc(1.0), arc(-1.0));
+    let take_ccw = match hinted {
+        Some(sense) => sense > 0.0,
+        None => ccw.0 <= cw.0,
+    };
+    let (sense, (angle, t1, t2)) = if take_ccw { (1.0, ccw) } else { (-1.0, cw) };
+    let planar = lp + radius * angle + lq;
+    let rise = q.z - p.z;
+    let length = (planar * planar + rise * rise).sqrt();
+    // The path's direction where it touches and where it leaves the mantle.
+    let direction = |theta: f64| {
+        let tangent = Vector3::new(-theta.sin(), theta.cos(), 0.0) * sense;
+        axes * (tangent * (planar / length) + Vector3::z() * (rise / length))
+    };
+    let (enter, leave) = (direction(t1), direction(t2));
+    // dL = −enter·(δa − δs(a)) + leave·(δb − δs(b)), δs(x) the motion of the cylinder's body
+    // at x.
+    let mut g = a.j.tr_mul(&(-enter)) + b.j.tr_mul(&leave);
+    let mut d_length = -enter.dot(&a.d) + leave.dot(&b.d);
+    if let Body::Segment(s) = system.frames[cylinder.frame].body {
+        for (point, weight) in [(a.v, -enter), (b.v, leave)] {
+            let local = state.rot[s].transpose() * (point - state.r[s]);
+            let carried = Vec3::body_point(
+                s,
+                n,
+                (&state.r[s], &state.rot[s], &state.vel[s], &state.omega[s]),
+                &local,
+            );
+            g -= carried.j.tr_mul(&weight);
+            d_length -= weight.dot(&carried.d);
+        }
+    }
+    Wrap::Over(
+        Scalar {
+            v: length,
+            g,
+            d: d_length,
+            c: 0.0,
+        },
+        sense,
+    )
+}
+
 /// One constraint equation: its component and the prescribed position, velocity and
 /// acceleration.
 pub(crate) type Equation = (Component, (f64, f64, f64));
@@ -331,18 +748,18 @@ pub(crate) fn constraint_equations(
         (None, Some(m)) => measure(system, state, m)?,
         (None, None) => Vec::new(),
     };
-    Ok(components
+    components
         .into_iter()
         .enumerate()
         .map(|(i, c)| {
             let target = if constraint.joint.is_some() {
                 (0.0, 0.0, 0.0)
             } else {
-                constraint.motion.at(i, t)
+                constraint.motion.at(i, t)?
             };
-            (c, target)
+            Ok((c, target))
         })
-        .collect())
+        .collect()
 }
 
 /// The stacked constraint equations.
@@ -355,6 +772,9 @@ pub(crate) struct Rows {
     pub vel_rhs: DVector<f64>,
     /// Right-hand side of the acceleration equations.
     pub acc_rhs: DVector<f64>,
+    /// Per row, whether it is solved exactly (`Hard`) or in the least-squares sense (`Soft`,
+    /// with the over-determinate solver only).
+    pub hard: Vec<bool>,
 }
 
 /// Wraps an angle difference to (−π, π].
@@ -368,7 +788,7 @@ fn wrap(angle: f64) -> f64 {
     }
 }
 
-pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, String> {
+pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, KinError> {
     let m = system.constraint_count();
     let n = system.dof();
     let mut out = Rows {
@@ -376,52 +796,106 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, S
         jac: DMatrix::zeros(m, n),
         vel_rhs: DVector::zeros(m),
         acc_rhs: DVector::zeros(m),
+        hard: Vec::with_capacity(m),
     };
     let mut row = 0;
-    for constraint in &system.constraints {
-        let equations = constraint_equations(system, state, constraint, t)
-            .map_err(|e| format!("{} : {e}", constraint.name))?;
-        for (component, (p, v, a)) in equations {
+    for (index, constraint) in system.constraints.iter().enumerate() {
+        let equations =
+            constraint_equations(system, state, constraint, t).map_err(|e| KinError::Measure {
+                constraint: index,
+                text: format!("{} : {e}", constraint.name),
+            })?;
+        for (k, (component, (p, v, a))) in equations.into_iter().enumerate() {
             let error = component.s.v - p;
             out.phi[row] = if component.angle { wrap(error) } else { error };
             out.jac.row_mut(row).copy_from(&component.s.g.transpose());
             out.vel_rhs[row] = v;
             out.acc_rhs[row] = a - component.s.c;
+            out.hard.push(
+                constraint
+                    .types
+                    .get(k)
+                    .is_none_or(|&kind| kind != super::system::ConstraintType::Soft),
+            );
             row += 1;
         }
     }
     Ok(out)
 }
 
-/// Why the kinematics failed.
+/// Why the kinematics failed. Each case names the constraint objects concerned (indices into
+/// [`MechSystem::constraints`]) for the detail of the message.
 #[derive(Debug, Clone, PartialEq)]
 pub enum KinError {
-    /// The Newton step had to be damped below the smallest relaxation.
-    Relaxation,
-    /// The iterations ran out with this error left.
-    Iterations(f64),
+    /// The Newton step had to be damped below the smallest relaxation; the constraint with
+    /// the largest error and that error.
+    Relaxation {
+        /// The worst constraint and its error.
+        worst: Option<(usize, f64)>,
+    },
+    /// The iterations ran out with this error left, largest at `worst`.
+    Iterations {
+        /// The largest error.
+        error: f64,
+        /// The worst constraint.
+        worst: Option<usize>,
+    },
     /// The Jacobian is singular: only `rank` of the equations are independent.
     Singular {
         /// The rank of the Jacobian.
         rank: usize,
+        /// The constraints holding the dependent equations.
+        dependent: Vec<usize>,
     },
-    /// A measure could not be evaluated.
-    Measure(String),
+    /// A measure of constraint `constraint` could not be evaluated.
+    Measure {
+        /// The constraint.
+        constraint: usize,
+        /// What went wrong, with its name.
+        text: String,
+    },
+}
+
+/// The constraint that owns equation `row`.
+fn owner(system: &MechSystem, row: usize) -> Option<usize> {
+    let mut first = 0;
+    for (index, constraint) in system.constraints.iter().enumerate() {
+        first += constraint.count();
+        if row < first {
+            return Some(index);
+        }
+    }
+    None
+}
+
+/// The constraint with the largest error, and the error.
+fn worst(system: &MechSystem, phi: &DVector<f64>) -> Option<(usize, f64)> {
+    let (row, error) = phi
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    Some((owner(system, row)?, error.abs()))
+}
+
+/// The constraints whose equations depend on the others': the equations left over when a
+/// rank-revealing QR of `Gᵀ` has taken the independent ones.
+fn singular(system: &MechSystem, jac: &DMatrix<f64>) -> KinError {
+    let elimination = super::recruit::Elimination::new(&jac.transpose());
+    let rank = elimination.rank;
+    let mut dependent: Vec<usize> = elimination
+        .dependent_columns()
+        .iter()
+        .filter_map(|&row| owner(system, row))
+        .collect();
+    dependent.sort_unstable();
+    dependent.dedup();
+    KinError::Singular { rank, dependent }
 }
 
 /// Converged when no equation is off by more than this (m or rad).
 const CONVERGED: f64 = 1e-12;
 /// The smallest Newton relaxation tried before giving up.
 const MIN_RELAXATION: f64 = 1.0 / 1024.0;
-
-fn rank(jac: &DMatrix<f64>) -> usize {
-    let svd = jac.clone().svd(false, false);
-    let largest = svd.singular_values.max();
-    svd.singular_values
-        .iter()
-        .filter(|&&s| s > largest * 1e-10)
-        .count()
-}
 
 /// Solves the positions at time `t` from the current state (a square system is assumed:
 /// as many equations as coordinates); returns the number of iterations.
@@ -432,24 +906,29 @@ pub fn solve_positions(
     tolerance: f64,
     max_iteration: usize,
 ) -> Result<usize, KinError> {
+    if system.dof() == 0 {
+        // No segment: nothing moves (an empty study runs its time steps).
+        return Ok(0);
+    }
+    if system.settings.over_determinate {
+        return least_squares_positions(system, state, t, tolerance, max_iteration);
+    }
     state.rest();
-    let mut current = rows(system, state, t).map_err(KinError::Measure)?;
+    let mut current = rows(system, state, t)?;
     for iteration in 0..max_iteration {
         let error = current.phi.amax();
         if error < CONVERGED {
             return Ok(iteration);
         }
         let Some(delta) = current.jac.clone().lu().solve(&(-&current.phi)) else {
-            return Err(KinError::Singular {
-                rank: rank(&current.jac),
-            });
+            return Err(singular(system, &current.jac));
         };
         let merit = current.phi.norm();
         let mut factor = 1.0;
         loop {
             let mut trial = state.clone();
             trial.step(&delta, factor);
-            let next = rows(system, &trial, t).map_err(KinError::Measure)?;
+            let next = rows(system, &trial, t)?;
             let next_merit = next.phi.norm();
             if next_merit <= (1.0 - 1e-4 * factor) * merit || next.phi.amax() < CONVERGED {
                 *state = trial;
@@ -462,7 +941,9 @@ pub fn solve_positions(
                 if error <= tolerance && delta.amax() < 1e-10 {
                     return Ok(iteration);
                 }
-                return Err(KinError::Relaxation);
+                return Err(KinError::Relaxation {
+                    worst: worst(system, &current.phi),
+                });
             }
         }
     }
@@ -470,27 +951,123 @@ pub fn solve_positions(
     if error <= tolerance {
         Ok(max_iteration)
     } else {
-        Err(KinError::Iterations(error))
+        Err(KinError::Iterations {
+            error,
+            worst: worst(system, &current.phi).map(|w| w.0),
+        })
     }
 }
 
 /// Solves velocities and accelerations at the current positions.
 pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
+    if system.dof() == 0 {
+        return Ok(());
+    }
+    if system.settings.over_determinate {
+        return least_squares_motion(system, state, t);
+    }
     state.rest();
-    let at_rest = rows(system, state, t).map_err(KinError::Measure)?;
+    let at_rest = rows(system, state, t)?;
     let lu = at_rest.jac.clone().lu();
     let Some(v) = lu.solve(&at_rest.vel_rhs) else {
-        return Err(KinError::Singular {
-            rank: rank(&at_rest.jac),
-        });
+        return Err(singular(system, &at_rest.jac));
     };
     state.set_velocities(&v);
-    let moving = rows(system, state, t).map_err(KinError::Measure)?;
+    let moving = rows(system, state, t)?;
     let Some(a) = lu.solve(&moving.acc_rhs) else {
-        return Err(KinError::Singular {
-            rank: rank(&at_rest.jac),
-        });
+        return Err(singular(system, &at_rest.jac));
     };
+    state.set_accelerations(&a);
+    Ok(())
+}
+
+/// `min ½‖G_s x − b_s‖²` subject to `G_h x = b_h` (rows split by [`Rows::hard`]), from its
+/// optimality conditions; a tiny ridge on the soft block settles the directions no soft row
+/// sees (then the least-norm move).
+fn constrained_least_squares(
+    system: &MechSystem,
+    jac: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    hard: &[bool],
+) -> Result<DVector<f64>, KinError> {
+    let n = jac.ncols();
+    let hard_rows: Vec<usize> = (0..jac.nrows()).filter(|&r| hard[r]).collect();
+    let soft_rows: Vec<usize> = (0..jac.nrows()).filter(|&r| !hard[r]).collect();
+    let h = hard_rows.len();
+    let mut kkt = DMatrix::zeros(n + h, n + h);
+    let mut right = DVector::zeros(n + h);
+    for &r in &soft_rows {
+        let row = jac.row(r);
+        kkt.view_mut((0, 0), (n, n))
+            .ger(1.0, &row.transpose(), &row.transpose(), 1.0);
+        right.rows_mut(0, n).axpy(rhs[r], &row.transpose(), 1.0);
+    }
+    let scale = (kkt.trace() / n.max(1) as f64).max(1.0);
+    for i in 0..n {
+        kkt[(i, i)] += 1e-12 * scale;
+    }
+    for (k, &r) in hard_rows.iter().enumerate() {
+        let row = jac.row(r);
+        kkt.view_mut((n + k, 0), (1, n)).copy_from(&row);
+        kkt.view_mut((0, n + k), (n, 1)).copy_from(&row.transpose());
+        right[n + k] = rhs[r];
+    }
+    let solution = kkt
+        .lu()
+        .solve(&right)
+        .ok_or_else(|| singular(system, jac))?;
+    Ok(solution.rows(0, n).into_owned())
+}
+
+/// `KinSolOverDeterminate` (semantics §2.5): Hard constraints exact, Soft ones in the
+/// least-squares sense, by Gauss–Newton steps on the constrained problem.
+fn least_squares_positions(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    tolerance: f64,
+    max_iteration: usize,
+) -> Result<usize, KinError> {
+    state.rest();
+    let mut current = rows(system, state, t)?;
+    for iteration in 0..max_iteration {
+        let delta =
+            constrained_least_squares(system, &current.jac, &(-&current.phi), &current.hard)?;
+        let hard_error = (0..current.phi.len())
+            .filter(|&r| current.hard[r])
+            .map(|r| current.phi[r].abs())
+            .fold(0.0, f64::max);
+        if delta.amax() < 1e-12 && hard_error < tolerance {
+            return Ok(iteration);
+        }
+        state.step(&delta, 1.0);
+        current = rows(system, state, t)?;
+    }
+    let hard_error = (0..current.phi.len())
+        .filter(|&r| current.hard[r])
+        .map(|r| current.phi[r].abs())
+        .fold(0.0, f64::max);
+    if hard_error <= tolerance {
+        Ok(max_iteration)
+    } else {
+        Err(KinError::Iterations {
+            error: hard_error,
+            worst: worst(system, &current.phi).map(|w| w.0),
+        })
+    }
+}
+
+/// Velocities and accelerations of the over-determinate solver: the same constrained least
+/// squares on the velocity and acceleration equations (**I**: AnyBody differentiates the
+/// positions numerically, `ApproxVelAccPerturb`; these are the exact derivatives of the
+/// least-squares positions only when the soft constraints agree).
+fn least_squares_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
+    state.rest();
+    let at_rest = rows(system, state, t)?;
+    let v = constrained_least_squares(system, &at_rest.jac, &at_rest.vel_rhs, &at_rest.hard)?;
+    state.set_velocities(&v);
+    let moving = rows(system, state, t)?;
+    let a = constrained_least_squares(system, &moving.jac, &moving.acc_rhs, &moving.hard)?;
     state.set_accelerations(&a);
     Ok(())
 }

@@ -26,10 +26,19 @@
 //!   (too few kinematic constraints, more reactions than degrees of freedom) as diagnostics
 //!   at the study's name, for [`crate::check`] to add.
 //!
-//! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`; every
+//! * [`run_calibrated`] runs with the values of earlier calibration runs
+//!   (`LigamentLengthAdjustment` of an `AnyBodyCalibrationStudy` sets each ligament's `L0`
+//!   and returns it in [`RunResult::calibration`]).
+//!
+//! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`, `Ekin`,
+//! `Epot` (and the study's `Ekin`, `Epot`, `Emech`); every
 //! node's `r`; each joint's and driver's `Pos` (angles continuous in time, not wrapped) and
-//! `Vel`; muscles' `Lmt` and `LmtDot`; after inverse dynamics, `Fm`, `Ft`, `Activity` and
-//! `Strength` of each muscle, the `Fout` of each reaction object
+//! `Vel`; muscles' `Lmt` and `LmtDot`; ligaments' `Pos` and `Vel`; after inverse dynamics,
+//! each applied force's `RefFrameOutput.F` and `.M` (an `AnyForce`'s `Fout`), each ligament's
+//! `Fin` and `Fout`, `Fm`, `Ft`, `Activity`, `Strength`, `Pmt` and `Pmet` of
+//! each muscle (and the study's `Pmet`),
+//! each `AnyOutputFun`'s `Val` (the series is the function's name), the `Fout` of each
+//! reaction object
 //! (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive components 0) and
 //! the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when the study has
 //! recruited actuators).
@@ -44,6 +53,7 @@ mod diff;
 mod dynamics;
 mod expr;
 pub mod info;
+mod interp;
 pub mod kin;
 mod recruit;
 pub mod system;
@@ -77,6 +87,13 @@ pub enum Operation {
     Kinematics,
     /// Kinematics, then equilibrium with muscle recruitment at every time step.
     InverseDynamics,
+    /// Calibration study: each ligament's slack length `L0` set to its length in the
+    /// calibration posture (the mean over the study's steps).
+    LigamentLengthAdjustment,
+    /// Calibration study: each muscle's tendon length `Lt0` set so that its fibre has the
+    /// optimal length `Lf0` in the calibration posture (mean origin–insertion length over the
+    /// study's steps).
+    TendonLengthAdjustment,
 }
 
 impl Operation {
@@ -87,6 +104,8 @@ impl Operation {
             "InitialConditions" | "SetInitialConditions" => Some(Operation::InitialConditions),
             "Kinematics" | "KinematicAnalysis" => Some(Operation::Kinematics),
             "InverseDynamics" | "InverseDynamicAnalysis" => Some(Operation::InverseDynamics),
+            "LigamentLengthAdjustment" => Some(Operation::LigamentLengthAdjustment),
+            "TendonLengthAdjustment" => Some(Operation::TendonLengthAdjustment),
             _ => None,
         }
     }
@@ -98,7 +117,17 @@ impl Operation {
             Operation::InitialConditions => "InitialConditions",
             Operation::Kinematics => "Kinematics",
             Operation::InverseDynamics => "InverseDynamics",
+            Operation::LigamentLengthAdjustment => "LigamentLengthAdjustment",
+            Operation::TendonLengthAdjustment => "TendonLengthAdjustment",
         }
+    }
+
+    /// Whether this is an operation of calibration studies only.
+    pub fn is_calibration(self) -> bool {
+        matches!(
+            self,
+            Operation::LigamentLengthAdjustment | Operation::TendonLengthAdjustment
+        )
     }
 }
 
@@ -145,6 +174,10 @@ pub struct Message {
     pub step: Option<usize>,
     /// The time it concerns.
     pub t: Option<f64>,
+    /// The object the message is about (absolute name), when it is about one rather than the
+    /// study; its line is the one `rendered` names.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object: Option<String>,
     /// The whole line as AnyBody prints it.
     pub rendered: String,
 }
@@ -167,7 +200,16 @@ pub struct RunResult {
     /// Output series: `"t"` and one per output, one value per step.
     #[serde(skip)]
     pub series: BTreeMap<String, Vec<Json>>,
+    /// What a calibration operation set (`Main.LigModel.LigModel.L0` → value), for the runs
+    /// that follow ([`run_calibrated`]); empty for the other operations.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub calibration: Calibration,
 }
+
+/// Calibrated values by absolute member name (`Main.Model.LigModel.L0`,
+/// `Main.Model.Muscle.Model.Lt0`): they override the model's values in later runs, as
+/// AnyBody keeps calibrated values in memory until the model is reloaded (semantics §2.7).
+pub type Calibration = BTreeMap<String, f64>;
 
 impl RunResult {
     /// The series `name`, as numbers (for scalar series).
@@ -253,6 +295,26 @@ pub fn run(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> RunResult {
+    run_calibrated(
+        analysis,
+        study_path,
+        operation,
+        &Calibration::new(),
+        cancel,
+        progress,
+    )
+}
+
+/// Runs `operation` with the values of earlier calibration runs in place of the model's
+/// (the `calibration` of their [`RunResult`]s, merged).
+pub fn run_calibrated(
+    analysis: &Analysis,
+    study_path: &str,
+    operation: Operation,
+    calibration: &Calibration,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> RunResult {
     let start = Instant::now();
     let catalog = catalog();
     let mut result = RunResult {
@@ -263,6 +325,7 @@ pub fn run(
         model_information: None,
         messages: Vec::new(),
         series: BTreeMap::new(),
+        calibration: Calibration::new(),
     };
     let model = &analysis.model;
     let study = find_object(model, catalog, study_path)
@@ -272,6 +335,7 @@ pub fn run(
         result.messages.push(Message {
             severity: MessageSeverity::Error,
             code: None,
+            object: None,
             rendered: format!("Error : {text}"),
             text,
             step: None,
@@ -281,7 +345,8 @@ pub fn run(
         result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
         return result;
     };
-    let system = MechSystem::collect(model, catalog, study);
+    let mut system = MechSystem::collect(model, catalog, study);
+    system.calibrate(calibration);
     let info = ModelInformation::of(&system);
     let mut runner = Runner {
         analysis,
@@ -292,6 +357,13 @@ pub fn run(
         evaluator: Evaluator::new(model, catalog),
         result: &mut result,
         angles: vec![None; system.constraints.len()],
+        measure_angles: vec![None; system.measures.len()],
+        warm: None,
+        recruits: true,
+        subject: None,
+        state_values: rustc_hash::FxHashMap::default(),
+        last_max_activity: 0.0,
+        penetrations: Vec::new(),
     };
     runner.run(&info, cancel, progress);
     result.model_information = Some(info);
@@ -309,6 +381,73 @@ struct Runner<'a, 'r> {
     result: &'r mut RunResult,
     /// The joints' and drivers' positions of the previous step, per constraint.
     angles: Vec<Option<Vec<f64>>>,
+    /// The measures' positions of the previous step, per measure.
+    measure_angles: Vec<Option<Vec<f64>>>,
+    /// The previous step's recruitment multipliers, the start of the next step's.
+    warm: Option<DVector<f64>>,
+    /// Whether the inverse dynamics recruit muscles (not in an `AnyMechStudy`).
+    recruits: bool,
+    /// The object the message being made is about, when not the study.
+    subject: Option<ObjectId>,
+    /// The muscles already warned of a point inside a wrapping surface.
+    penetrations: Vec<usize>,
+    /// `Pos` and `Vel` of the measures that loads read, at the current step.
+    state_values: rustc_hash::FxHashMap<(ObjectId, String), Value>,
+    /// The current step's `MaxMuscleActivity`, for the `AnyOutputFun`s that read it.
+    last_max_activity: f64,
+}
+
+/// A segment's kinetic energy `½ m v_c² + ½ ω·J ω` and potential energy `−m g·r_c` (zero at
+/// the global origin), with `c` its centre of mass.
+fn energies(
+    segment: &system::Segment,
+    state: &State,
+    b: usize,
+    gravity: &Vector3<f64>,
+) -> (f64, f64) {
+    let arm = state.rot[b] * segment.s_com;
+    let centre = state.r[b] + arm;
+    let velocity = state.vel[b] + state.omega[b].cross(&arm);
+    let inertia = state.rot[b] * segment.inertia * state.rot[b].transpose();
+    let omega = &state.omega[b];
+    let kinetic =
+        0.5 * segment.mass * velocity.norm_squared() + 0.5 * omega.dot(&(inertia * omega));
+    (kinetic, -segment.mass * gravity.dot(&centre))
+}
+
+/// The values of a measure's components, each angle within π of its previous value (or of
+/// `first(k)` at the first step), so that angles are continuous in time.
+fn continuous(
+    components: &[kin::Component],
+    previous: Option<&[f64]>,
+    first: impl Fn(usize) -> Option<f64>,
+) -> Vec<f64> {
+    components
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let near = match previous {
+                Some(previous) => previous.get(k).copied(),
+                None => first(k),
+            };
+            match near {
+                Some(near) if c.angle => {
+                    let turns = ((near - c.s.v) / std::f64::consts::TAU).round();
+                    c.s.v + turns * std::f64::consts::TAU
+                }
+                _ => c.s.v,
+            }
+        })
+        .collect()
+}
+
+/// A value as JSON: numbers and nested arrays; what is not known is `null`.
+fn value_json(value: &Value) -> Json {
+    match value {
+        Value::Number(x) => json!(x),
+        Value::Array(items) => Json::Array(items.iter().map(value_json).collect()),
+        _ => Json::Null,
+    }
 }
 
 fn vector_json(v: &Vector3<f64>) -> Json {
@@ -324,9 +463,15 @@ fn matrix_json(m: &Matrix3<f64>) -> Json {
 }
 
 impl Runner<'_, '_> {
-    /// `file(line)` of the study's declaration.
+    /// `file(line)` of the declaration of the message's subject: the study, or the object an
+    /// error of ours is about.
     fn location(&self) -> String {
-        let object = self.analysis.model.object(self.study);
+        self.location_of(self.subject.unwrap_or(self.study))
+    }
+
+    /// `file(line)` of an object's declaration.
+    fn location_of(&self, id: ObjectId) -> String {
+        let object = self.analysis.model.object(id);
         let Some(range) = object.name_range.clone() else {
             return String::new();
         };
@@ -381,8 +526,41 @@ impl Runner<'_, '_> {
             text,
             step: step.map(|(i, _)| i),
             t: step.map(|(_, t)| t),
+            object: self.subject.map(|id| self.analysis.model.absolute_name(id)),
             rendered,
         });
+    }
+
+    /// AnyBody's warning for a path point inside a wrapping surface (semantics §3.4, KIN7),
+    /// once per muscle, at the muscle's line; the path then runs straight there (**I**).
+    fn penetration(&mut self, muscle: &system::Muscle, point: usize, surface: &str) {
+        let frame = self.system.frames[point].object;
+        let point = &self.analysis.model.object(frame).name;
+        let short = &self.analysis.model.object(muscle.object).name;
+        let text = format!(
+            "Penetration of surface: {surface}: Via-point '{point}' on 'SPLine' is located below the wrapping surface'{surface}"
+        );
+        let rendered = format!(
+            "WARNING(OBJ.MCH.KIN7): {}: {short}.SPLine: {text}",
+            self.location_of(muscle.object)
+        );
+        self.result.messages.push(Message {
+            severity: MessageSeverity::Warning,
+            code: Some("OBJ.MCH.KIN7".to_owned()),
+            text,
+            step: None,
+            t: None,
+            object: Some(muscle.name.clone()),
+            rendered,
+        });
+    }
+
+    /// An error of ours about one object: rendered at that object's line, so that an editor
+    /// shows it where the model must change.
+    fn error_about(&mut self, object: ObjectId, text: String, step: Option<(usize, f64)>) {
+        self.subject = Some(object);
+        self.error(None, text, step);
+        self.subject = None;
     }
 
     fn error(&mut self, code: Option<&str>, text: String, step: Option<(usize, f64)>) {
@@ -392,6 +570,25 @@ impl Runner<'_, '_> {
 
     fn push(&mut self, name: String, value: Json) {
         self.result.series.entry(name).or_default().push(value);
+    }
+
+    /// `Pos`, `Vel` and `Acc` of a measure: the velocity is the gradient along the motion, the
+    /// acceleration the gradient times the accelerations plus the convective part.
+    fn push_motion(
+        &mut self,
+        name: &str,
+        pos: Vec<f64>,
+        components: &[kin::Component],
+        accelerations: &DVector<f64>,
+    ) {
+        let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
+        let acc: Vec<f64> = components
+            .iter()
+            .map(|c| c.s.g.dot(accelerations) + c.s.c)
+            .collect();
+        self.push(format!("{name}.Pos"), json!(pos));
+        self.push(format!("{name}.Vel"), json!(vel));
+        self.push(format!("{name}.Acc"), json!(acc));
     }
 
     fn run(
@@ -405,12 +602,14 @@ impl Runner<'_, '_> {
         }
         if !self.system.problems.is_empty() {
             for problem in self.system.problems.clone() {
-                self.error(None, problem.message, None);
+                self.error_about(problem.object, problem.message, None);
             }
             return;
         }
         let n = self.system.segments.len();
         match info.kinematics {
+            // The over-determinate solver takes more constraints than coordinates.
+            Kinematics::TooMany if self.system.settings.over_determinate => {}
             Kinematics::TooMany => {
                 self.error(
                     Some("OBJ.MCH.KIN2"),
@@ -432,14 +631,70 @@ impl Runner<'_, '_> {
             }
             Kinematics::Determinate => {}
         }
+        // Force-dependent kinematics (semantics §6 F-1) solves ForceDep constraints from
+        // the forces; without it they are kinematic constraints like the Hard ones (**I**).
+        if self.operation == Operation::InverseDynamics && self.system.settings.force_dependent {
+            let constrained = self
+                .system
+                .constraints
+                .iter()
+                .find(|c| c.types.contains(&system::ConstraintType::ForceDep));
+            if let Some(constraint) = constrained {
+                let text = format!(
+                    "{} : force-dependent kinematics (ForceDepKinOnOff with CType = ForceDep) is not supported yet",
+                    constraint.name
+                );
+                self.error_about(constraint.object, text, None);
+                return;
+            }
+        }
+        let calibrating = self.operation.is_calibration();
+        if calibrating
+            && !self.catalog.is_subclass_of(
+                &self.analysis.model.object(self.study).class,
+                "AnyBodyCalibrationStudy",
+            )
+        {
+            self.error(
+                None,
+                format!(
+                    "{} is an operation of AnyBodyCalibrationStudy only",
+                    self.operation.name()
+                ),
+                None,
+            );
+            return;
+        }
         let times = match self.operation {
             Operation::InitialConditions => vec![self.system.settings.t_start],
             _ => self.system.settings.times(),
         };
+        // Sums of the lengths in the calibration postures.
+        let mut lengths = vec![0.0; self.system.ligaments.len()];
+        let mut muscle_lengths = vec![0.0; self.system.muscles.len()];
         let total = times.len();
         let mut state = State::initial(self.system);
         let dynamics = self.operation == Operation::InverseDynamics;
-        if dynamics && info.statics != Statics::NeedsMuscles {
+        let class = self.analysis.model.object(self.study).class.clone();
+        if dynamics
+            && !self.catalog.is_subclass_of(&class, "AnyMechStudy")
+            && !self.catalog.is_subclass_of(&class, "AnyBodyStudy")
+            && !self
+                .catalog
+                .is_subclass_of(&class, "AnyBodyCalibrationStudy")
+        {
+            self.error(
+                None,
+                "InverseDynamics is not an operation of AnyKinStudy (an AnyMechStudy or AnyBodyStudy has it)"
+                    .to_owned(),
+                None,
+            );
+            return;
+        }
+        // Choice (I): an AnyMechStudy recruits nothing (semantics §2.1: muscles are known
+        // forces there), so the recruitment messages do not apply to it.
+        self.recruits = !self.catalog.is_subclass_of(&class, "AnyMechStudy");
+        if dynamics && self.recruits && info.dof > 0 && info.statics != Statics::NeedsMuscles {
             // As many reactions as degrees of freedom (or more): the reactions carry every
             // load, with or without muscles (Kick1, Demo.Ligament: semantics §3.4).
             self.message(
@@ -450,7 +705,7 @@ impl Runner<'_, '_> {
                 None,
             );
         }
-        if dynamics && self.system.muscles.is_empty() {
+        if dynamics && self.recruits && self.system.muscles.is_empty() {
             self.message(
                 MessageSeverity::Notice,
                 Some("OBJ1"),
@@ -470,8 +725,109 @@ impl Runner<'_, '_> {
             if dynamics && !self.dynamics_step(&state, i, t) {
                 return;
             }
+            if !self.output_functions(&state, i, t) {
+                return;
+            }
+            if calibrating {
+                for (sum, muscle) in muscle_lengths.iter_mut().zip(&self.system.muscles) {
+                    if let Ok(length) = dynamics::muscle_length(self.system, &state, muscle) {
+                        *sum += length.v;
+                    }
+                }
+                for (sum, ligament) in lengths.iter_mut().zip(&self.system.ligaments) {
+                    match kin::path_length(self.system, &state, &ligament.points) {
+                        Ok(length) => *sum += length.v,
+                        Err(text) => {
+                            let (object, text) =
+                                (ligament.object, format!("{} : {text}", ligament.name));
+                            self.error_about(object, text, Some((i, t)));
+                            return;
+                        }
+                    }
+                }
+            }
             self.result.steps = i + 1;
             progress(i + 1, total);
+        }
+        if self.operation == Operation::LigamentLengthAdjustment {
+            self.adjust_ligaments(&lengths, total);
+        }
+        if self.operation == Operation::TendonLengthAdjustment {
+            self.adjust_tendons(&muscle_lengths, total);
+        }
+    }
+
+    /// Sets each muscle model's tendon length `Lt0` so that the fibre has its optimal length
+    /// `Lf0` at the mean origin–insertion length of the calibration steps, the tendon
+    /// unstretched (semantics §2.7; **I** for the unstretched tendon). Simple muscle models
+    /// have no tendon and are left alone (T).
+    fn adjust_tendons(&mut self, sums: &[f64], steps: usize) {
+        let mut calibrated = 0;
+        for (muscle, sum) in self.system.muscles.iter().zip(sums) {
+            let system::StrengthModel::TwoElement { name, lf0, lt0, .. } = &muscle.model else {
+                continue;
+            };
+            let length = sum / steps.max(1) as f64;
+            let value = length - lf0;
+            let key = format!("{name}.Lt0");
+            self.result.calibration.insert(key.clone(), value);
+            self.result.series.insert(key.clone(), vec![json!(value)]);
+            let text = format!(
+                "{key} : {lt0:.6} -> {value:.6} (fibre length Lf0 = {lf0} in the calibration posture of {})",
+                muscle.name
+            );
+            self.message(MessageSeverity::Notice, None, true, text, None);
+            calibrated += 1;
+        }
+        if calibrated > 0 {
+            // AnyBody's texts on success (semantics §2.7).
+            for text in [
+                "The tendon/fiber length was calibrated successfully.",
+                "Design variables of the calibration model have been updated.",
+            ] {
+                self.message(MessageSeverity::Notice, None, true, text.to_owned(), None);
+            }
+        } else {
+            self.message(
+                MessageSeverity::Notice,
+                None,
+                true,
+                "No muscle of the study has a tendon to calibrate.".to_owned(),
+                None,
+            );
+        }
+    }
+
+    /// Sets each ligament's `L0` to its mean length over the calibration steps. Choice (**I**):
+    /// several ligaments sharing one model leave it the last one's length (AnyBody's rule is
+    /// not documented); the notice is ours (the reference records the tendon's text only).
+    fn adjust_ligaments(&mut self, sums: &[f64], steps: usize) {
+        if self.system.ligaments.is_empty() {
+            self.message(
+                MessageSeverity::Notice,
+                None,
+                true,
+                "No ligaments in the study: nothing to calibrate.".to_owned(),
+                None,
+            );
+            return;
+        }
+        for (ligament, sum) in self.system.ligaments.iter().zip(sums) {
+            let length = sum / steps.max(1) as f64;
+            let name = format!("{}.L0", ligament.law.name);
+            let before = match ligament.law.l0 {
+                Some(l0) => format!("{l0:.6}"),
+                None => "unset".to_owned(),
+            };
+            self.result.calibration.insert(name.clone(), length);
+            self.result.series.insert(name.clone(), vec![json!(length)]);
+            self.message(
+                MessageSeverity::Notice,
+                None,
+                true,
+                format!("{name} : {before} -> {length:.6} (the length of {} in the calibration posture)", ligament.name),
+                None,
+            );
         }
     }
 
@@ -487,26 +843,57 @@ impl Runner<'_, '_> {
         .and_then(|_| kin::solve_motion(self.system, state, t));
         if let Err(error) = solved {
             let n = self.system.segments.len();
-            let text = match error {
-                KinError::Relaxation => {
-                    "Failed to resolve kinematic constraints. Newton relaxation too small."
-                        .to_owned()
+            let constraints = &self.system.constraints;
+            let name = |c: usize| constraints[c].name.clone();
+            let (text, subject) = match error {
+                KinError::Relaxation { worst } => {
+                    let detail = worst
+                        .map(|(c, e)| format!(" The largest error, {e:.3e}, is in {}.", name(c)))
+                        .unwrap_or_default();
+                    (
+                        format!(
+                            "Failed to resolve kinematic constraints. Newton relaxation too small.{detail}"
+                        ),
+                        worst.map(|w| w.0),
+                    )
                 }
-                KinError::Iterations(error) => format!(
-                    "Failed to resolve kinematic constraints: the constraint error is {error:e} after {} iterations.",
-                    settings.max_iteration
+                KinError::Iterations { error, worst } => (
+                    format!(
+                        "Failed to resolve kinematic constraints: the constraint error is {error:e} after {} iterations{}.",
+                        settings.max_iteration,
+                        worst
+                            .map(|c| format!(", largest in {}", name(c)))
+                            .unwrap_or_default()
+                    ),
+                    worst,
                 ),
-                KinError::Singular { rank } => format!(
-                    "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns",
-                    rank + n,
-                    7 * n
-                ),
-                KinError::Measure(text) => text,
+                KinError::Singular { rank, dependent } => {
+                    let names: Vec<String> = dependent.iter().map(|&c| name(c)).collect();
+                    let detail = if names.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (dependent constraints in {})", names.join(", "))
+                    };
+                    (
+                        format!(
+                            "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns{detail}",
+                            rank + n,
+                            7 * n
+                        ),
+                        dependent.first().copied(),
+                    )
+                }
+                KinError::Measure { constraint, text } => (text, Some(constraint)),
             };
-            self.error(None, text, Some((i, t)));
+            match subject.map(|c| constraints[c].object) {
+                Some(object) => self.error_about(object, text, Some((i, t))),
+                None => self.error(None, text, Some((i, t))),
+            }
             return false;
         }
+        kin::update_sides(self.system, state);
         self.push("t".to_owned(), json!(t));
+        let (mut total_kinetic, mut total_potential) = (0.0, 0.0);
         for (b, segment) in self.system.segments.iter().enumerate() {
             let name = &segment.name;
             self.push(format!("{name}.r"), vector_json(&state.r[b]));
@@ -515,12 +902,26 @@ impl Runner<'_, '_> {
             self.push(format!("{name}.Axes"), matrix_json(&state.rot[b]));
             self.push(format!("{name}.omega"), vector_json(&state.omega[b]));
             self.push(format!("{name}.omegaDot"), vector_json(&state.alpha[b]));
+            let (kinetic, potential) = energies(segment, state, b, &self.system.settings.gravity);
+            self.push(format!("{name}.Ekin"), json!(kinetic));
+            self.push(format!("{name}.Epot"), json!(potential));
+            total_kinetic += kinetic;
+            total_potential += potential;
         }
+        // The study's totals (its Output folder's Ekin, Epot, Emech).
+        let study = &self.system.study_name;
+        self.push(format!("{study}.Ekin"), json!(total_kinetic));
+        self.push(format!("{study}.Epot"), json!(total_potential));
+        self.push(
+            format!("{study}.Emech"),
+            json!(total_kinetic + total_potential),
+        );
         for &frame in &self.system.output_frames {
             let point = kin::frame_point(self.system, state, frame);
             let name = format!("{}.r", self.system.frames[frame].name);
             self.push(name, vector_json(&point.v));
         }
+        let accelerations = state.accelerations();
         for (index, constraint) in self.system.constraints.iter().enumerate() {
             let components = match (&constraint.joint, &constraint.measure) {
                 (Some(joint), _) => kin::joint_coordinates(self.system, state, joint),
@@ -533,41 +934,61 @@ impl Runner<'_, '_> {
             // Angles are continuous in time: each is taken within π of the previous step's
             // (of the prescribed value at the first step of a driver), not in (−π, π].
             let previous = self.angles.get(index).cloned().flatten();
-            let pos: Vec<f64> = components
-                .iter()
-                .enumerate()
-                .map(|(k, c)| {
-                    let near = match &previous {
-                        Some(previous) => previous.get(k).copied(),
-                        None if constraint.joint.is_none() => Some(constraint.motion.at(k, t).0),
-                        None => None,
-                    };
-                    match near {
-                        Some(near) if c.angle => {
-                            let turns = ((near - c.s.v) / std::f64::consts::TAU).round();
-                            c.s.v + turns * std::f64::consts::TAU
-                        }
-                        _ => c.s.v,
-                    }
-                })
-                .collect();
+            let first = |k: usize| {
+                constraint
+                    .joint
+                    .is_none()
+                    .then(|| constraint.motion.at(k, t).ok().map(|m| m.0))
+                    .flatten()
+            };
+            let pos = continuous(&components, previous.as_deref(), first);
             if let Some(slot) = self.angles.get_mut(index) {
                 *slot = Some(pos.clone());
             }
-            let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
-            self.push(format!("{}.Pos", constraint.name), json!(pos));
-            self.push(format!("{}.Vel", constraint.name), json!(vel));
+            self.push_motion(&constraint.name, pos, &components, &accelerations);
         }
-        match dynamics::muscle_lengths(self.system, state) {
-            Ok(lengths) => {
-                for (muscle, length) in self.system.muscles.iter().zip(lengths) {
+        for (index, (name, measure)) in self.system.measures.iter().enumerate() {
+            let Ok(components) = kin::measure(self.system, state, measure) else {
+                continue;
+            };
+            let previous = self.measure_angles.get(index).cloned().flatten();
+            let pos = continuous(&components, previous.as_deref(), |_| None);
+            if let Some(slot) = self.measure_angles.get_mut(index) {
+                *slot = Some(pos.clone());
+            }
+            self.push_motion(name, pos, &components, &accelerations);
+        }
+        for ligament in &self.system.ligaments {
+            match kin::path_length(self.system, state, &ligament.points) {
+                Ok(length) => {
+                    self.push(format!("{}.Pos", ligament.name), json!(length.v));
+                    self.push(format!("{}.Vel", ligament.name), json!(length.d));
+                }
+                Err(text) => {
+                    let (object, text) = (ligament.object, format!("{} : {text}", ligament.name));
+                    self.error_about(object, text, Some((i, t)));
+                    return false;
+                }
+            }
+        }
+        for (index, muscle) in self.system.muscles.iter().enumerate() {
+            if let system::Path::Wrapped { points, surfaces } = &muscle.path
+                && let Ok((_, Some((point, surface)))) =
+                    kin::wrapped_length(self.system, state, points, surfaces)
+                && !self.penetrations.contains(&index)
+            {
+                self.penetrations.push(index);
+                self.penetration(muscle, point, &surface);
+            }
+            match dynamics::muscle_length(self.system, state, muscle) {
+                Ok(length) => {
                     self.push(format!("{}.Lmt", muscle.name), json!(length.v));
                     self.push(format!("{}.LmtDot", muscle.name), json!(length.d));
                 }
-            }
-            Err(text) => {
-                self.error(None, text, Some((i, t)));
-                return false;
+                Err(text) => {
+                    self.error_about(muscle.object, text, Some((i, t)));
+                    return false;
+                }
             }
         }
         true
@@ -577,16 +998,19 @@ impl Runner<'_, '_> {
         match quantity {
             Quantity::Constant(values) => Ok(values.clone()),
             Quantity::Timed { expr, frame } => {
-                let value = expr::eval_at(
-                    &self.analysis.model,
-                    self.catalog,
-                    &mut self.evaluator,
-                    expr,
-                    *frame,
-                    t,
-                );
+                let mut context = expr::Context {
+                    model: &self.analysis.model,
+                    catalog: self.catalog,
+                    evaluator: &mut self.evaluator,
+                    functions: &self.system.functions,
+                    outputs: &self.state_values,
+                    error: None,
+                };
+                let value = expr::eval_at(&mut context, expr, *frame, t);
+                let error = context.error;
                 match value {
-                    Value::Unknown => Err("an expression of t could not be evaluated".to_owned()),
+                    Value::Unknown => Err(error
+                        .unwrap_or_else(|| "an expression of t could not be evaluated".to_owned())),
                     value => system::numbers(&value)
                         .ok_or_else(|| "an expression of t is not numeric".to_owned()),
                 }
@@ -594,8 +1018,92 @@ impl Runner<'_, '_> {
         }
     }
 
+    /// The run-time outputs the expressions read, at the current state.
+    fn fill_outputs(&mut self, state: &State, i: usize, t: f64) -> bool {
+        let system = self.system;
+        for (owner, member) in &system.state_refs {
+            let number = |x: f64| Value::Number(x);
+            let vector =
+                |v: &Vector3<f64>| Value::Array(v.iter().map(|&x| Value::Number(x)).collect());
+            let value = if let Some(measure) = system.state_measures.get(owner) {
+                match kin::measure(system, state, measure) {
+                    Ok(components) => Value::Array(
+                        components
+                            .iter()
+                            .map(|c| number(if member == "Vel" { c.s.d } else { c.s.v }))
+                            .collect(),
+                    ),
+                    Err(text) => {
+                        let name = self.analysis.model.absolute_name(*owner);
+                        self.error_about(*owner, format!("{name} : {text}"), Some((i, t)));
+                        return false;
+                    }
+                }
+            } else if let Some(b) = system.segments.iter().position(|s| s.object == *owner) {
+                let (kinetic, potential) =
+                    energies(&system.segments[b], state, b, &system.settings.gravity);
+                match member.as_str() {
+                    "r" => vector(&state.r[b]),
+                    "rDot" => vector(&state.vel[b]),
+                    "rDDot" => vector(&state.acc[b]),
+                    "omega" => vector(&state.omega[b]),
+                    "omegaDot" => vector(&state.alpha[b]),
+                    "Axes" => Value::Array(
+                        (0..3)
+                            .map(|r| {
+                                Value::Array((0..3).map(|c| number(state.rot[b][(r, c)])).collect())
+                            })
+                            .collect(),
+                    ),
+                    "Ekin" => number(kinetic),
+                    _ => number(potential),
+                }
+            } else if let Some(frame) = system.frames.iter().position(|f| f.object == *owner) {
+                vector(&kin::frame_point(system, state, frame).v)
+            } else if member == "MaxMuscleActivity" {
+                number(self.last_max_activity)
+            } else {
+                Value::Unknown
+            };
+            self.state_values.insert((*owner, member.clone()), value);
+        }
+        true
+    }
+
+    /// Each `AnyOutputFun`'s `Val` at this step, as its series.
+    fn output_functions(&mut self, state: &State, i: usize, t: f64) -> bool {
+        if self.system.output_funs.is_empty() {
+            return true;
+        }
+        if !self.fill_outputs(state, i, t) {
+            return false;
+        }
+        for (name, expr, frame) in &self.system.output_funs {
+            let mut context = expr::Context {
+                model: &self.analysis.model,
+                catalog: self.catalog,
+                evaluator: &mut self.evaluator,
+                functions: &self.system.functions,
+                outputs: &self.state_values,
+                error: None,
+            };
+            let value = expr::eval_at(&mut context, expr, *frame, t);
+            let json = value_json(&value);
+            self.result
+                .series
+                .entry(name.clone())
+                .or_default()
+                .push(json);
+        }
+        true
+    }
+
     fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
         let system = self.system;
+        // What the loads read of the state (a spring's `lin.Pos`).
+        if !self.fill_outputs(state, i, t) {
+            return false;
+        }
         let equations = {
             let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
             dynamics::equations(system, state, t, &mut value)
@@ -609,7 +1117,13 @@ impl Runner<'_, '_> {
         };
         let neq = equations.rhs.len();
         let nr = equations.reactions.ncols();
-        let nm = equations.muscles.ncols();
+        // In an AnyMechStudy the muscles are known forces (none here: their passive parts are
+        // not modelled), so only the reactions are unknown.
+        let nm = if self.recruits {
+            equations.muscles.ncols()
+        } else {
+            0
+        };
         let scale = equations.rhs.amax().max(1.0);
         let (reactions, activities) = if nm == 0 || nr >= neq {
             if nr + nm < neq || nm == 0 && nr < neq {
@@ -630,7 +1144,7 @@ impl Runner<'_, '_> {
                 );
                 return false;
             }
-            (reactions, DVector::zeros(nm))
+            (reactions, DVector::zeros(equations.muscles.ncols()))
         } else {
             let settings = &system.settings;
             let mut solved = recruit::recruit(
@@ -639,6 +1153,7 @@ impl Runner<'_, '_> {
                 &equations.rhs,
                 settings.criterion,
                 settings.upper_bound,
+                self.warm.as_ref(),
             );
             if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
                 // Too weak: AnyBody warns and recruits by min/max without bounds for the step
@@ -649,6 +1164,7 @@ impl Runner<'_, '_> {
                     &equations.rhs,
                     system::Criterion::MinMax,
                     false,
+                    None,
                 );
                 if unbounded.is_ok() {
                     self.message(
@@ -662,7 +1178,10 @@ impl Runner<'_, '_> {
                 solved = unbounded;
             }
             match solved {
-                Ok(recruited) => (recruited.reactions, recruited.activities),
+                Ok(recruited) => {
+                    self.warm = recruited.multipliers;
+                    (recruited.reactions, recruited.activities)
+                }
                 Err(recruit::RecruitError::Infeasible) => {
                     self.error(
                         Some("OBJ.MCH.MUS4"),
@@ -682,16 +1201,36 @@ impl Runner<'_, '_> {
                 }
             }
         };
-        self.record_forces(&equations.slots, &reactions, &activities);
+        self.record_forces(&equations, &reactions, &activities);
+        // The applied forces (semantics §1.6: AnyForce3D's RefFrameOutput.F; I: the moment
+        // as RefFrameOutput.M, and an AnyForce's Fout).
+        for (force, applied) in system.forces.iter().zip(&equations.applied) {
+            match applied {
+                dynamics::Applied::Wrench(f, m) => {
+                    self.push(format!("{}.RefFrameOutput.F", force.name), vector_json(f));
+                    self.push(format!("{}.RefFrameOutput.M", force.name), vector_json(m));
+                }
+                dynamics::Applied::Generalized(values) => {
+                    self.push(format!("{}.Fout", force.name), json!(values));
+                }
+            }
+        }
+        // A ligament's Fin is the force on its length measure: negative, it resists
+        // stretching (semantics §4.3); Fout is the same for a passive element (**I**).
+        for (ligament, &tension) in system.ligaments.iter().zip(&equations.ligaments) {
+            self.push(format!("{}.Fin", ligament.name), json!(0.0 - tension));
+            self.push(format!("{}.Fout", ligament.name), json!(0.0 - tension));
+        }
         true
     }
 
     fn record_forces(
         &mut self,
-        slots: &[dynamics::Slot],
+        equations: &dynamics::Equations,
         reactions: &DVector<f64>,
         activities: &DVector<f64>,
     ) {
+        let slots = &equations.slots;
         let system = self.system;
         let mut constraint_forces: Vec<Vec<f64>> = system
             .constraints
@@ -717,21 +1256,76 @@ impl Runner<'_, '_> {
         }
         let mut max_muscle: f64 = 0.0;
         let mut max_actuator: f64 = 0.0;
-        for (muscle, &activity) in system.muscles.iter().zip(activities.iter()) {
-            let force = activity * muscle.strength;
+        let mut total_metabolic = 0.0;
+        // Each muscle's activity per component: its columns' activities, a bilateral
+        // actuator's second column counted negative.
+        let mut per_muscle: Vec<Vec<f64>> = system
+            .muscles
+            .iter()
+            .map(|m| match &m.path {
+                system::Path::Measure { measure, .. } => vec![0.0; measure.dimension()],
+                _ => vec![0.0],
+            })
+            .collect();
+        for (&(m, component, direction), &a) in equations.owners.iter().zip(activities.iter()) {
+            per_muscle[m][component] += direction * a;
+        }
+        for (k, muscle) in system.muscles.iter().enumerate() {
+            let strength = equations.strengths[k];
+            let values = &per_muscle[k];
             let name = &muscle.name;
+            let largest = values.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+            if muscle.is_muscle {
+                max_muscle = max_muscle.max(largest);
+            } else {
+                max_actuator = max_actuator.max(largest);
+            }
+            if values.len() != 1 {
+                // A force per component: vectors.
+                let forces: Vec<f64> = values.iter().map(|a| a * strength).collect();
+                self.push(format!("{name}.Fm"), json!(forces));
+                self.push(format!("{name}.Ft"), json!(forces));
+                self.push(format!("{name}.Activity"), json!(values));
+                self.push(format!("{name}.Strength"), json!(strength));
+                continue;
+            }
+            let activity = values[0];
+            let force = activity * strength;
             self.push(format!("{name}.Fm"), json!(force));
             self.push(format!("{name}.Ft"), json!(force));
             self.push(format!("{name}.Activity"), json!(activity));
-            self.push(format!("{name}.Strength"), json!(muscle.strength));
-            if muscle.is_muscle {
-                max_muscle = max_muscle.max(activity);
+            self.push(format!("{name}.Strength"), json!(strength));
+            // Mechanical power of the muscle (positive when it shortens under load) and the
+            // metabolic estimate with efficiencies 25 % concentric and −120 % eccentric
+            // (semantics §4.2; **I** that the whole origin–insertion rate is the fibre's
+            // for the simple model).
+            let lengthening = equations.lengths[k].1;
+            let power = -force * lengthening;
+            let metabolic = if power >= 0.0 {
+                power / 0.25
             } else {
-                max_actuator = max_actuator.max(activity);
+                power / -1.2
+            };
+            if muscle.is_muscle {
+                self.push(format!("{name}.Pmt"), json!(power));
+                self.push(format!("{name}.Pmet"), json!(metabolic));
+                total_metabolic += metabolic;
+            }
+            if matches!(muscle.model, system::StrengthModel::TwoElement { .. }) {
+                let (lmt, lmt_dot) = equations.lengths[k];
+                let state = muscle.state(lmt, lmt_dot, force);
+                self.push(format!("{name}.Lm"), json!(state.lm));
+                self.push(format!("{name}.Lt"), json!(state.lt));
+                self.push(format!("{name}.LmDot"), json!(state.lm_dot));
+                self.push(format!("{name}.Fp"), json!(0.0));
             }
         }
+        self.last_max_activity = max_muscle;
         let study = &system.study_name;
         self.push(format!("{study}.MaxMuscleActivity"), json!(max_muscle));
+        if system.muscles.iter().any(|m| m.is_muscle) {
+            self.push(format!("{study}.Pmet"), json!(total_metabolic));
+        }
         if system.muscles.iter().any(|m| !m.is_muscle) {
             self.push(
                 format!("{study}.MaxRecruitedActuatorActivity"),

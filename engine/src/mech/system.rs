@@ -128,6 +128,20 @@ pub struct JointGeometry {
     pub frames: [usize; 2],
 }
 
+/// The parameterisation of a rotational measure (`AnyKinRotational.Type`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RotationKind {
+    /// `RotAxesAngles`: three successive rotations about `Axis1`, `Axis2`, `Axis3` of the
+    /// turning frame (default z, y, x).
+    AxesAngles,
+    /// `RotVector`: the rotation vector, in the first frame's axes.
+    Vector,
+    /// `EulerParam`: the unit quaternion `e0, e1, e2, e3` (4 components).
+    EulerParam,
+    /// `PlanarAngles`: per axis `Axis1..3`, the planar angle of the turning frame about it.
+    Planar,
+}
+
 /// How the components of a linear measure are expressed (`AnyKinLinear.Ref`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LinearRef {
@@ -153,6 +167,31 @@ pub enum Measure {
         /// Axes of the components.
         reference: LinearRef,
     },
+    /// `AnyKinRotational`: the orientation of the second frame relative to the first.
+    Rotational {
+        /// The first frame, `None` for the global axes.
+        from: Option<usize>,
+        /// The second frame.
+        to: usize,
+        /// The parameterisation.
+        kind: RotationKind,
+        /// `Axis1`, `Axis2`, `Axis3`.
+        axes: [Axis; 3],
+    },
+    /// `AnyKinCoM`: the centre of mass of these segments, in global coordinates.
+    CoM(Vec<usize>),
+    /// `AnyKinMeasureLinComb`: `Coef · (the parts' components) + Const`.
+    LinComb {
+        /// The measures, concatenated.
+        parts: Vec<Measure>,
+        /// One row per output component.
+        coef: Vec<Vec<f64>>,
+        /// Added to each output component.
+        constant: Vec<f64>,
+    },
+    /// The length of a path through the frames' origins (`AnyKinPLine`, and via-point muscles
+    /// and ligaments used as measures).
+    PolyLine(Vec<usize>),
     /// The components of several measures, concatenated, then selected (`MeasureOrganizer`).
     Org {
         /// The parts, in declaration order.
@@ -168,6 +207,16 @@ impl Measure {
         match self {
             Measure::Joint(geometry) => geometry.kind.coordinates(),
             Measure::Linear { .. } => 3,
+            Measure::Rotational { kind, .. } => {
+                if *kind == RotationKind::EulerParam {
+                    4
+                } else {
+                    3
+                }
+            }
+            Measure::PolyLine(_) => 1,
+            Measure::CoM(_) => 3,
+            Measure::LinComb { coef, .. } => coef.len(),
             Measure::Org { parts, select } => match select {
                 Some(select) => select.len(),
                 None => parts.iter().map(Measure::dimension).sum(),
@@ -197,6 +246,19 @@ impl Measure {
                     add(*from);
                 }
                 add(*to);
+            }
+            Measure::Rotational { from, to, .. } => {
+                if let Some(from) = from {
+                    add(*from);
+                }
+                add(*to);
+            }
+            Measure::PolyLine(points) => points.iter().for_each(|&f| add(f)),
+            Measure::CoM(segments) => out.extend(segments.iter().copied()),
+            Measure::LinComb { parts, .. } => {
+                for part in parts {
+                    part.collect_segments(frames, out);
+                }
             }
             Measure::Org { parts, .. } => {
                 for part in parts {
@@ -245,6 +307,10 @@ pub enum Motion {
     },
     /// `AnyKinEqPolynomialDriver`: `Σ PolyCoef[row][i] tⁱ`, one row per component.
     PolyCoef(Vec<Vec<f64>>),
+    /// `AnyKinEqFourierDriver`.
+    Fourier(super::interp::Fourier),
+    /// `AnyKinEqInterPolDriver`, or a driver function `AnyFunInterpol`.
+    Interpolated(super::interp::Interpolation),
     /// `AnyKinEq`: every component is held at zero.
     Zero,
     /// A driver whose motion is not supported yet (a [`Problem`] says so); counted in the
@@ -253,8 +319,17 @@ pub enum Motion {
 }
 
 impl Motion {
-    /// Position, velocity and acceleration of component `i` at time `t`.
-    pub fn at(&self, i: usize, t: f64) -> (f64, f64, f64) {
+    /// Position, velocity and acceleration of component `i` at time `t`; an interpolation
+    /// has none outside its data.
+    pub fn at(&self, i: usize, t: f64) -> Result<(f64, f64, f64), String> {
+        match self {
+            Motion::Fourier(series) => Ok(series.at(i, t)),
+            Motion::Interpolated(data) => Ok(data.at(t)?.get(i).copied().unwrap_or_default()),
+            _ => Ok(self.closed_form(i, t)),
+        }
+    }
+
+    fn closed_form(&self, i: usize, t: f64) -> (f64, f64, f64) {
         match self {
             Motion::Polynomial { pos, vel, acc } => {
                 let (p, v, a) = (
@@ -281,7 +356,7 @@ impl Motion {
                 }
                 (p, v, a)
             }
-            Motion::Zero | Motion::Unsupported => (0.0, 0.0, 0.0),
+            _ => (0.0, 0.0, 0.0),
         }
     }
 }
@@ -406,14 +481,125 @@ pub struct Force {
 pub enum Path {
     /// `AnyMuscleViaPoint`: straight lines through the frames' origins, origin first.
     ViaPoints(Vec<usize>),
-    /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on a one-component
-    /// measure; `sign` is +1 for `NonNegative`, −1 for `NonPositive`.
+    /// `AnyMuscleShortestPath`: straight lines between the points, wrapping over the muscle's
+    /// cylinders where a straight line would cut one. Every surface of the muscle is an
+    /// obstacle for every segment of the string (`surfaces[k]`, between `points[k]` and
+    /// `points[k + 1]`, the one listed there first): **D**, the lesson-5 arm's fibre length
+    /// and its rate (0.333 m, −0.245 m/s at t = 0 on the chart) come out only so (0.3327,
+    /// −0.2431); with the cylinder on its listed segment alone, 0.328 and −0.202.
+    Wrapped {
+        /// The frames, origin first.
+        points: Vec<usize>,
+        /// Per segment, the cylinders it may wrap over, each with its own side memory.
+        surfaces: Vec<Vec<Cylinder>>,
+    },
+    /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on each component of
+    /// a measure; `sign` is +1 for `NonNegative` (and `Bilateral`), −1 for `NonPositive`.
     Measure {
         /// The measure.
         measure: Measure,
         /// The direction the force may act in.
         sign: f64,
+        /// `Bilateral`: either direction, the activity signed.
+        bilateral: bool,
     },
+}
+
+/// How a muscle's strength follows its state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StrengthModel {
+    /// `AnyMuscleModel`, recruited actuators: constant.
+    Constant,
+    /// `AnyMuscleModel2ELin` (semantics §4.2): a contractile element in series with a linear
+    /// elastic tendon. The strength is `F0·(2·Lm/Lf0 − 1)·(1 − LmDot/V0)`, at least 0, with
+    /// the fibre length `Lm = Lmt − Lt0` of the unstretched tendon and `LmDot = LmtDot` (T:
+    /// the stretched fibre length is reported, not fed back). The tendon stretches
+    /// linearly, `Lt = Lt0·(1 + Epsilon0·Ft/F0)` (**I**).
+    TwoElement {
+        /// The model object.
+        object: ObjectId,
+        /// Its absolute name.
+        name: String,
+        /// Optimal fibre length (`Lf0`, old `Lfbar`).
+        lf0: f64,
+        /// Tendon slack length.
+        lt0: f64,
+        /// Tendon strain at `F0` (`Epsilon0`, old `Epsilonbar`).
+        epsilon0: f64,
+        /// Shortening speed at which the strength vanishes (negative).
+        v0: f64,
+    },
+}
+
+/// The state of a muscle's elements at one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuscleState {
+    /// The strength (the force at full activity).
+    pub strength: f64,
+    /// Fibre length.
+    pub lm: f64,
+    /// Tendon length.
+    pub lt: f64,
+    /// Fibre lengthening speed.
+    pub lm_dot: f64,
+}
+
+impl Muscle {
+    /// The strength and the element lengths at origin–insertion length `lmt`, its rate
+    /// `lmt_dot`, and fibre force `force` (for the tendon's stretch).
+    pub fn state(&self, lmt: f64, lmt_dot: f64, force: f64) -> MuscleState {
+        match &self.model {
+            StrengthModel::Constant => MuscleState {
+                strength: self.strength,
+                lm: 0.0,
+                lt: 0.0,
+                lm_dot: 0.0,
+            },
+            StrengthModel::TwoElement {
+                lf0,
+                lt0,
+                epsilon0,
+                v0,
+                ..
+            } => {
+                let f0 = self.strength;
+                let lm = lmt - lt0;
+                let length_factor = 2.0 * lm / lf0 - 1.0;
+                let speed_factor = 1.0 - lmt_dot / v0;
+                let strength = (f0 * length_factor * speed_factor).max(0.0);
+                let lt = lt0 * (1.0 + epsilon0 * force / f0);
+                MuscleState {
+                    strength,
+                    lm: lmt - lt,
+                    lt,
+                    lm_dot: lmt_dot,
+                }
+            }
+        }
+    }
+}
+
+/// An `AnySurfCylinder` a shortest-path muscle wraps over: infinite along the z axis of the
+/// node holding it (**I**: the length and caps are not modelled, the string is assumed to
+/// meet the mantle).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cylinder {
+    /// The surface's name (`WrapSurf`).
+    pub short: String,
+    /// The frame (the node holding the surface).
+    pub frame: usize,
+    /// The radius.
+    pub radius: f64,
+    /// Its index among the wrapping surfaces of the study's muscles (for the side the string
+    /// keeps, [`super::kin::State::sides`]).
+    pub slot: usize,
+    /// Where the string should pass: the mean of `SPLine.InitWrapPosVectors`, read in the
+    /// surface's frame (**I**: the reference names no frame; read so, the points of the
+    /// force-dependent-kinematics knee lie over the front of the condyle, where its
+    /// quadriceps must run to extend the knee, while read globally they lie by the hip).
+    /// The string keeps the hint's side of the cylinder; without a hint it runs straight
+    /// when it clears the cylinder and the shorter way round otherwise.
+    pub hint: Option<Vector3<f64>>,
 }
 
 /// A recruited force: a muscle or an actuator.
@@ -425,11 +611,77 @@ pub struct Muscle {
     pub name: String,
     /// Its path.
     pub path: Path,
-    /// The strength (`F0` of a simple `AnyMuscleModel`, or `Strength`).
+    /// The nominal strength (`F0` of the muscle model, or `Strength`).
     pub strength: f64,
+    /// The strength model.
+    pub model: StrengthModel,
     /// Whether it counts in `MaxMuscleActivity` (muscles) or in
     /// `MaxRecruitedActuatorActivity` (recruited actuators).
     pub is_muscle: bool,
+}
+
+/// `AnyLigamentModelPol`: the force of a ligament of length `L` (semantics §4.3, **D**): with
+/// the strain `ε = (L − L0)/L0` and `x = ε/eps1`, zero for `ε ≤ 0`, then
+/// `F/F1 = a0·x + ((4 − 3a0 − a1)/2)·x² + ((a0 + a1 − 2)/2)·x⁴` up to `x = 1` (value, slope
+/// `a0·F1/eps1` at the slack point and `a1·F1/eps1` at `eps1` as the four conditions ask), and
+/// with `LinRegionOnOff = On` the straight line `1 + a1·(x − 1)` beyond; with `Off` the
+/// fourth-order polynomial goes on and diverges (T, Muscle modeling lesson 7).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LigamentLaw {
+    /// The model object.
+    pub object: ObjectId,
+    /// Its absolute name.
+    pub name: String,
+    /// Slack length; `None` when the model leaves it to `LigamentLengthAdjustment`.
+    pub l0: Option<f64>,
+    /// Strain at which the force is `f1`.
+    pub eps1: f64,
+    /// Force at `eps1`.
+    pub f1: f64,
+    /// Slope factor at the slack point.
+    pub a0: f64,
+    /// Slope factor at `eps1`.
+    pub a1: f64,
+    /// Whether the force goes on linearly beyond `eps1`.
+    pub lin_region: bool,
+}
+
+impl LigamentLaw {
+    /// The tension (≥ 0) at length `length` and its derivative with respect to the length.
+    pub fn tension(&self, length: f64) -> (f64, f64) {
+        let Some(l0) = self.l0.filter(|&l0| l0 > 0.0) else {
+            return (0.0, 0.0);
+        };
+        let x = (length - l0) / l0 / self.eps1;
+        if x <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let dx = 1.0 / (l0 * self.eps1);
+        let (a0, a1) = (self.a0, self.a1);
+        let (c2, c4) = ((4.0 - 3.0 * a0 - a1) / 2.0, (a0 + a1 - 2.0) / 2.0);
+        let (f, df) = if x > 1.0 && self.lin_region {
+            (1.0 + a1 * (x - 1.0), a1)
+        } else {
+            (
+                a0 * x + c2 * x * x + c4 * x.powi(4),
+                a0 + 2.0 * c2 * x + 4.0 * c4 * x.powi(3),
+            )
+        };
+        (self.f1 * f, self.f1 * df * dx)
+    }
+}
+
+/// A passive element on a path: `AnyLigamentViaPoint`.
+#[derive(Debug, Clone)]
+pub struct Ligament {
+    /// The object.
+    pub object: ObjectId,
+    /// Absolute name.
+    pub name: String,
+    /// The frames of the path, origin first.
+    pub points: Vec<usize>,
+    /// Its force law.
+    pub law: LigamentLaw,
 }
 
 /// The muscle recruitment criterion (`InverseDynamics.Criterion`).
@@ -444,6 +696,19 @@ pub enum Criterion {
     Linear,
     /// `MR_MinMaxStrict`: the largest activity.
     MinMax,
+    /// `MR_QuadraticAux`: `Σ aᵢ² + w·Σ aᵢ` (`AuxLinearTerm.Weight`).
+    QuadraticAux {
+        /// `w`.
+        linear: f64,
+    },
+    /// `MR_MinMaxAux`, and the v3 `RecruitmentSolver` with `RecruitmentLpPenalty` and
+    /// `RecruitmentQpPenalty`: `β + e₁·Σ aᵢ + e₂·Σ aᵢ²` with `aᵢ ≤ β`.
+    MinMaxAux {
+        /// `e₁`.
+        linear: f64,
+        /// `e₂` (`AuxQuadraticTerm.Weight`).
+        quadratic: f64,
+    },
 }
 
 /// The settings of the study.
@@ -467,6 +732,11 @@ pub struct Settings {
     pub kinematic_tol: f64,
     /// Newton iterations allowed per step (`Kinematics.MaxIteration`); choice (**U**): 100.
     pub max_iteration: usize,
+    /// `SolverType = KinSolOverDeterminate` (of `Kinematics` or `InitialConditions`): Soft
+    /// constraints in the least-squares sense, more constraints than coordinates allowed.
+    pub over_determinate: bool,
+    /// `InverseDynamics.ForceDepKinOnOff = On`.
+    pub force_dependent: bool,
 }
 
 impl Settings {
@@ -516,6 +786,22 @@ pub struct MechSystem {
     pub forces: Vec<Force>,
     /// Muscles and recruited actuators.
     pub muscles: Vec<Muscle>,
+    /// Kinematic measures declared in the study's folders, by absolute name, for their
+    /// `Pos`, `Vel` and `Acc` outputs.
+    pub measures: Vec<(String, Measure)>,
+    /// Ligaments.
+    pub ligaments: Vec<Ligament>,
+    /// The `AnyFunInterpol` objects that expressions of `t` call (`force(t)`).
+    pub functions: FxHashMap<ObjectId, super::interp::Interpolation>,
+    /// The measures whose `Pos` or `Vel` expressions read during the run (springs, dampers).
+    pub state_measures: FxHashMap<ObjectId, Measure>,
+    /// Every run-time output the expressions read (object, member).
+    pub state_refs: Vec<(ObjectId, String)>,
+    /// `AnyOutputFun` objects of the study: name, and their `Val` expression where it reads.
+    pub output_funs: Vec<(String, Expr, FrameId)>,
+    /// The number of wrapping surfaces of the muscles (each a slot of the sides the strings
+    /// keep).
+    pub wrap_slots: usize,
     /// Study settings.
     pub settings: Settings,
     /// What could not be evaluated or is not supported.
@@ -531,6 +817,23 @@ impl MechSystem {
     /// The number of constraint equations.
     pub fn constraint_count(&self) -> usize {
         self.constraints.iter().map(Constraint::count).sum()
+    }
+
+    /// Puts calibrated values in place of the model's (`<ligament model>.L0`,
+    /// `<muscle model>.Lt0`).
+    pub fn calibrate(&mut self, calibration: &std::collections::BTreeMap<String, f64>) {
+        for muscle in &mut self.muscles {
+            if let StrengthModel::TwoElement { name, lt0, .. } = &mut muscle.model
+                && let Some(&value) = calibration.get(&format!("{name}.Lt0"))
+            {
+                *lt0 = value;
+            }
+        }
+        for ligament in &mut self.ligaments {
+            if let Some(&l0) = calibration.get(&format!("{}.L0", ligament.law.name)) {
+                ligament.law.l0 = Some(l0);
+            }
+        }
     }
 
     /// Collects the system of `study` (an `AnyKinStudy` or derived).
@@ -552,6 +855,13 @@ impl MechSystem {
                 reaction_forces: Vec::new(),
                 forces: Vec::new(),
                 muscles: Vec::new(),
+                measures: Vec::new(),
+                ligaments: Vec::new(),
+                functions: FxHashMap::default(),
+                state_measures: FxHashMap::default(),
+                state_refs: Vec::new(),
+                output_funs: Vec::new(),
+                wrap_slots: 0,
                 settings: default_settings(),
                 problems: Vec::new(),
             },
@@ -576,6 +886,8 @@ fn default_settings() -> Settings {
         upper_bound: true,
         kinematic_tol: 1e-6,
         max_iteration: 100,
+        over_determinate: false,
+        force_dependent: false,
     }
 }
 
@@ -649,8 +961,40 @@ fn orthonormal(m: &Matrix3<f64>) -> Matrix3<f64> {
     }
 }
 
-/// Whether an expression names the time `t` (directly or through the objects it refers to).
-pub(crate) fn mentions_time(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId) -> bool {
+/// What a run-time output member names: a kinematic measure's `Pos` or `Vel` (`lin.Pos` in a
+/// spring's force), a segment's `r`, `rDot`, `rDDot`, `omega`, `omegaDot`, `Axes`, `Ekin` or
+/// `Epot`, a node's `r`, or a study's `MaxMuscleActivity` (in an `AnyOutputFun`).
+pub(crate) fn state_output(
+    model: &Model,
+    catalog: &Catalog,
+    resolution: &crate::model::Resolution,
+) -> Option<(ObjectId, String)> {
+    let crate::model::Resolution::Member { owner, name, .. } = resolution else {
+        return None;
+    };
+    let owner = model.follow(*owner, catalog)?;
+    let class = &model.object(owner).class;
+    let is = |ancestor: &str| catalog.is_subclass_of(class, ancestor);
+    let known = if is("AnySeg") {
+        matches!(
+            name.as_str(),
+            "r" | "rDot" | "rDDot" | "omega" | "omegaDot" | "Axes" | "Ekin" | "Epot"
+        )
+    } else if is("AnyRefNode") {
+        name == "r"
+    } else if is("AnyKinMeasure") {
+        matches!(name.as_str(), "Pos" | "Vel")
+    } else if is("AnyKinStudy") {
+        name == "MaxMuscleActivity"
+    } else {
+        false
+    };
+    known.then(|| (owner, name.clone()))
+}
+
+/// Whether an expression varies during a run: it names the time `t` or a kinematic measure's
+/// `Pos` or `Vel` (directly or through the objects it refers to).
+pub(crate) fn varies(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId) -> bool {
     fn walk(model: &Model, catalog: &Catalog, expr: &Expr, frame: FrameId, depth: usize) -> bool {
         if depth > 32 {
             return false;
@@ -668,7 +1012,9 @@ pub(crate) fn mentions_time(model: &Model, catalog: &Catalog, expr: &Expr, frame
                             None => false,
                         }
                     }
-                    crate::model::Resolution::Member { name, .. } => name == "t",
+                    ref resolution @ crate::model::Resolution::Member { ref name, .. } => {
+                        name == "t" || state_output(model, catalog, resolution).is_some()
+                    }
                     crate::model::Resolution::Global(name) => name == "t",
                     _ => false,
                 }
@@ -728,7 +1074,27 @@ impl Collector<'_> {
     /// list (`{Hard, Soft}`).
     fn identifiers(&self, id: ObjectId, path: &str) -> Option<Vec<String>> {
         let member = self.member(id, path)?;
+        self.identifiers_of(member, 0)
+    }
+
+    /// The identifiers an object is set to, following a value that names another member
+    /// (`Type = MasterCriterion.Type;`); `None` when that member is left at its default.
+    fn identifiers_of(&self, member: ObjectId, depth: usize) -> Option<Vec<String>> {
+        if depth > 16 {
+            return None;
+        }
         let site = Evaluator::winning_site(self.model, member)?;
+        if let ExprKind::Path { dots, segments } = &site.expr.kind
+            && (*dots > 0 || segments.len() > 1)
+        {
+            return match self
+                .model
+                .resolve(site.frame, *dots, segments, self.catalog)
+            {
+                crate::model::Resolution::Object(target) => self.identifiers_of(target, depth + 1),
+                _ => None,
+            };
+        }
         fn names(expr: &Expr, out: &mut Vec<String>) -> bool {
             match &expr.kind {
                 ExprKind::Path { dots: 0, segments } if segments.len() == 1 => {
@@ -743,10 +1109,43 @@ impl Collector<'_> {
         names(&site.expr, &mut out).then_some(out)
     }
 
+    /// Whether the member at `path` is set to another object's member that the model leaves at
+    /// its built-in default (`Power = MasterCriterion.Power;` with the master's unset): then
+    /// the default applies.
+    fn names_a_default(&self, id: ObjectId, path: &str) -> bool {
+        let Some(member) = self.member(id, path) else {
+            return false;
+        };
+        let mut current = member;
+        for _ in 0..16 {
+            let Some(site) = Evaluator::winning_site(self.model, current) else {
+                return false;
+            };
+            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+                return false;
+            };
+            match self
+                .model
+                .resolve(site.frame, *dots, segments, self.catalog)
+            {
+                crate::model::Resolution::Member { .. } => return true,
+                crate::model::Resolution::Object(target)
+                    if self.model.object(target).values.is_empty() =>
+                {
+                    return true;
+                }
+                crate::model::Resolution::Object(target) => current = target,
+                _ => return false,
+            }
+        }
+        false
+    }
+
     fn number_or(&mut self, id: ObjectId, path: &str, default: f64) -> f64 {
         match self.value(id, path) {
             None => default,
             Some(Value::Number(x)) => x,
+            Some(_) if self.names_a_default(id, path) => default,
             Some(_) => {
                 let name = self.model.absolute_name(id);
                 self.problem(
@@ -816,7 +1215,8 @@ impl Collector<'_> {
         let Some(site) = Evaluator::winning_site(self.model, member).cloned() else {
             return Quantity::Constant(vec![0.0; size]);
         };
-        if mentions_time(self.model, self.catalog, &site.expr, site.frame) {
+        if varies(self.model, self.catalog, &site.expr, site.frame) {
+            self.collect_functions(&site.expr, site.frame, 0);
             return Quantity::Timed {
                 expr: site.expr,
                 frame: site.frame,
@@ -839,6 +1239,66 @@ impl Collector<'_> {
         }
     }
 
+    /// Prepares the interpolation functions an expression calls, directly or through the
+    /// objects it names.
+    fn collect_functions(&mut self, expr: &Expr, frame: FrameId, depth: usize) {
+        if depth > 32 {
+            return;
+        }
+        match &expr.kind {
+            ExprKind::Path { dots, segments } => {
+                let resolution = self.model.resolve(frame, *dots, segments, self.catalog);
+                if let Some((owner, member)) = state_output(self.model, self.catalog, &resolution) {
+                    if (member == "Pos" || member == "Vel")
+                        && !self.system.state_measures.contains_key(&owner)
+                        && let Some(measure) = self.measure_of(owner)
+                    {
+                        self.system.state_measures.insert(owner, measure);
+                    }
+                    if !self.system.state_refs.contains(&(owner, member.clone())) {
+                        self.system.state_refs.push((owner, member));
+                    }
+                } else if let crate::model::Resolution::Object(id) = resolution
+                    && let Some(site) = Evaluator::winning_site(self.model, id).cloned()
+                {
+                    self.collect_functions(&site.expr, site.frame, depth + 1);
+                }
+            }
+            ExprKind::Array(items) => {
+                for item in items {
+                    self.collect_functions(item, frame, depth + 1);
+                }
+            }
+            ExprKind::Unary(_, inner) | ExprKind::Transpose(inner) => {
+                self.collect_functions(inner, frame, depth + 1);
+            }
+            ExprKind::Binary(_, a, b) | ExprKind::Index(a, b) => {
+                self.collect_functions(a, frame, depth + 1);
+                self.collect_functions(b, frame, depth + 1);
+            }
+            ExprKind::Call(callee, args) => {
+                if let ExprKind::Path { dots, segments } = &callee.kind
+                    && let crate::model::Resolution::Object(id) =
+                        self.model.resolve(frame, *dots, segments, self.catalog)
+                    && let Some(id) = self.model.follow(id, self.catalog)
+                    && self.class(id) == "AnyFunInterpol"
+                    && !self.system.functions.contains_key(&id)
+                {
+                    match self.interpolation_of(id) {
+                        Ok(data) => {
+                            self.system.functions.insert(id, data);
+                        }
+                        Err(text) => self.problem(id, text),
+                    }
+                }
+                for arg in args {
+                    self.collect_functions(arg, frame, depth + 1);
+                }
+            }
+            _ => {}
+        }
+    }
+
     fn settings(&mut self, study: ObjectId) -> Settings {
         let mut settings = default_settings();
         settings.t_start = self.number_or(study, "tStart", 0.0);
@@ -857,6 +1317,14 @@ impl Collector<'_> {
             settings.t_array = self.vector(study, "tArray");
         }
         settings.gravity = self.vec3_or(study, "Gravity", Vector3::zeros());
+        for operation in ["Kinematics", "KinematicAnalysis", "InitialConditions"] {
+            let solver = self
+                .identifiers(study, &format!("{operation}.SolverType"))
+                .and_then(|names| names.first().cloned());
+            if solver.as_deref() == Some("KinSolOverDeterminate") {
+                settings.over_determinate = true;
+            }
+        }
         for operation in ["Kinematics", "KinematicAnalysis"] {
             if self.member(study, operation).is_some() {
                 settings.kinematic_tol =
@@ -865,6 +1333,29 @@ impl Collector<'_> {
                 settings.max_iteration = max.max(1.0) as usize;
             }
         }
+        // The v3 settings (semantics §5): min/max with an optional linear penalty e₁
+        // (RecruitmentLpPenalty) and, for the QP solver only, a quadratic one e₂
+        // (RecruitmentQpPenalty). A Criterion, when given, decides.
+        let legacy = [
+            "RecruitmentSolver",
+            "RecruitmentLpPenalty",
+            "RecruitmentQpPenalty",
+        ];
+        if legacy.iter().any(|m| self.member(study, m).is_some()) {
+            let solver = self
+                .identifiers(study, "RecruitmentSolver")
+                .and_then(|names| names.first().cloned());
+            let quadratic = match solver.as_deref() {
+                Some("MinMaxOOSolQP") | None => self.number_or(study, "RecruitmentQpPenalty", 0.0),
+                _ => 0.0,
+            };
+            settings.criterion = Criterion::MinMaxAux {
+                linear: self.number_or(study, "RecruitmentLpPenalty", 0.0),
+                quadratic,
+            };
+        }
+        settings.force_dependent =
+            self.number_or(study, "InverseDynamics.ForceDepKinOnOff", 0.0) != 0.0;
         for operation in ["InverseDynamics", "InverseDynamicAnalysis"] {
             let path = format!("{operation}.Criterion");
             if self.member(study, &path).is_none() {
@@ -879,6 +1370,19 @@ impl Collector<'_> {
                 Some("MR_Quadratic") => Criterion::Polynomial { power: 2.0 },
                 Some("MR_Linear") => Criterion::Linear,
                 Some("MR_MinMaxStrict") => Criterion::MinMax,
+                // Choice (U): the weights default to 0 (MR_QuadraticAux with weight 0 is
+                // MR_Quadratic, T lesson 6).
+                Some("MR_QuadraticAux") => Criterion::QuadraticAux {
+                    linear: self.number_or(study, &format!("{path}.AuxLinearTerm.Weight"), 0.0),
+                },
+                Some("MR_MinMaxAux") => Criterion::MinMaxAux {
+                    linear: self.number_or(study, &format!("{path}.AuxLinearTerm.Weight"), 0.0),
+                    quadratic: self.number_or(
+                        study,
+                        &format!("{path}.AuxQuadraticTerm.Weight"),
+                        0.0,
+                    ),
+                },
                 Some(other) => {
                     let name = self.model.absolute_name(study);
                     self.problem(
@@ -953,10 +1457,30 @@ impl Collector<'_> {
             self.muscle(id);
             return;
         } else if self.is(id, "AnyLigament") {
-            let name = self.model.absolute_name(id);
-            self.problem(id, format!("{name} : ligaments are not supported yet"));
+            self.ligament(id);
             return;
-        } else if self.is(id, "AnyKinMeasure") || self.is(id, "AnyMuscleModel") {
+        } else if self.is(id, "AnyKinMeasure") {
+            // A measure acts only through the objects that use it; it is reported when it can
+            // be evaluated, and never fails the study (a drawing-only AnyKinPLine, an
+            // unsupported AnyKinCoM).
+            let problems = self.system.problems.len();
+            if let Some(measure) = self.measure_of(id) {
+                let name = self.model.absolute_name(id);
+                self.system.measures.push((name, measure));
+            }
+            self.system.problems.truncate(problems);
+            return;
+        } else if self.class(id) == "AnyOutputFun" {
+            // User outputs (semantics §2.3): `Val` evaluated at every step.
+            if let Some(member) = self.member(id, "Val")
+                && let Some(site) = Evaluator::winning_site(self.model, member).cloned()
+            {
+                self.collect_functions(&site.expr, site.frame, 0);
+                let name = self.model.absolute_name(id);
+                self.system.output_funs.push((name, site.expr, site.frame));
+            }
+            return;
+        } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
             // Measures and strength models act only through the objects that use them.
             return;
         }
@@ -1273,6 +1797,63 @@ impl Collector<'_> {
                 reference,
             });
         }
+        if self.is(id, "AnyKinRotational") {
+            return self.rotational(id);
+        }
+        if self.class(id) == "AnyKinCoM" {
+            let mut segments = Vec::new();
+            self.segments_in(id, &mut segments, 0);
+            segments.sort_unstable();
+            segments.dedup();
+            let mass: f64 = segments.iter().map(|&b| self.system.segments[b].mass).sum();
+            if mass <= 0.0 {
+                self.problem(
+                    id,
+                    format!("{name} : the segments it refers to have no mass"),
+                );
+                return None;
+            }
+            return Some(Measure::CoM(segments));
+        }
+        if self.class(id) == "AnyKinMeasureLinComb" {
+            let mut parts = Vec::new();
+            for measure in self.inputs(id, "AnyKinMeasure") {
+                parts.push(self.measure_of(measure)?);
+            }
+            let total: usize = parts.iter().map(Measure::dimension).sum();
+            let Some(coef) = self.rows(id, "Coef") else {
+                self.problem(
+                    id,
+                    format!("{name}.Coef : missing or not known at load time"),
+                );
+                return None;
+            };
+            if coef.iter().any(|row| row.len() != total) {
+                self.problem(
+                    id,
+                    format!("{name}.Coef : each row needs {total} coefficients, one per component"),
+                );
+                return None;
+            }
+            let constant = self
+                .vector(id, "Const")
+                .unwrap_or_else(|| vec![0.0; coef.len()]);
+            if constant.len() != coef.len() {
+                self.problem(id, format!("{name}.Const : needs {} values", coef.len()));
+                return None;
+            }
+            return Some(Measure::LinComb {
+                parts,
+                coef,
+                constant,
+            });
+        }
+        if self.class(id) == "AnyKinPLine"
+            || self.class(id) == "AnyMuscleViaPoint"
+            || self.class(id) == "AnyLigamentViaPoint"
+        {
+            return self.points(id).map(Measure::PolyLine);
+        }
         if self.is(id, "AnyKinMeasureOrg") && !self.is(id, "AnyKinEq") {
             let measures = self.inputs(id, "AnyKinMeasure");
             let mut parts = Vec::new();
@@ -1288,6 +1869,96 @@ impl Collector<'_> {
             format!("{name} : {class} is not supported as a kinematic measure yet"),
         );
         None
+    }
+
+    /// The segments an `AnyKinCoM` refers to: segments, and every segment inside the folders
+    /// it refers to.
+    fn segments_in(&mut self, id: ObjectId, out: &mut Vec<usize>, depth: usize) {
+        if depth > 16 {
+            return;
+        }
+        for child in self.model.object(id).children.clone() {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => match self.model.follow(child, self.catalog) {
+                    Some(target) => target,
+                    None => continue,
+                },
+                ObjectKind::Declared => child,
+                _ => continue,
+            };
+            if self.is(target, "AnySeg") {
+                out.push(self.segment_of(target));
+            } else if self.is(target, "AnyFolder") && !self.is(target, "AnyStudy") {
+                self.segments_in(target, out, depth + 1);
+            }
+        }
+    }
+
+    fn rotational(&mut self, id: ObjectId) -> Option<Measure> {
+        let name = self.model.absolute_name(id);
+        let mut indices = Vec::new();
+        for frame in self.inputs(id, "AnyRefFrame") {
+            indices.push(self.frame_of(frame)?);
+        }
+        let (from, to) = match indices.as_slice() {
+            [to] => (None, *to),
+            [from, to] => (Some(*from), *to),
+            _ => {
+                self.problem(id, format!("{name} : expected one or two reference frames"));
+                return None;
+            }
+        };
+        let kind = match self
+            .identifiers(id, "Type")
+            .and_then(|names| names.first().cloned())
+            .as_deref()
+        {
+            // Choice (U): the default type; RotAxesAngles is the one every tutorial names.
+            None | Some("RotAxesAngles") => RotationKind::AxesAngles,
+            Some("RotVector") => RotationKind::Vector,
+            Some("EulerParam") => RotationKind::EulerParam,
+            Some("PlanarAngles") => RotationKind::Planar,
+            Some(other) => {
+                self.problem(id, format!("{name}.Type : {other} is not a rotation type"));
+                return None;
+            }
+        };
+        // Default order z, y, x (semantics §1.4: "Standard rotational order = z,y,x").
+        let mut axes = [2, 1, 0];
+        for (k, member) in ["Axis1", "Axis2", "Axis3"].into_iter().enumerate() {
+            if let Some(value) = self.value(id, member) {
+                match axis_of(&value) {
+                    Some(axis) => axes[k] = axis,
+                    None => {
+                        self.problem(id, format!("{name}.{member} : expected x, y or z"));
+                        return None;
+                    }
+                }
+            }
+        }
+        if kind == RotationKind::AxesAngles && (axes[0] == axes[1] || axes[1] == axes[2]) {
+            self.problem(
+                id,
+                format!("{name} : two successive rotation axes are the same (Axis1, Axis2, Axis3)"),
+            );
+            return None;
+        }
+        if kind == RotationKind::Planar
+            && (axes[0] == axes[1] || axes[1] == axes[2] || axes[0] == axes[2])
+        {
+            self.problem(
+                id,
+                format!("{name} : PlanarAngles needs three different axes"),
+            );
+            return None;
+        }
+        Some(Measure::Rotational {
+            from,
+            to,
+            kind,
+            axes,
+        })
     }
 
     fn organizer(&mut self, id: ObjectId) -> Option<Vec<usize>> {
@@ -1390,6 +2061,142 @@ impl Collector<'_> {
         }
     }
 
+    /// A matrix member written row by row (`A = {{0, 1}, {0, 2}};`), each row of numbers.
+    fn rows(&mut self, id: ObjectId, path: &str) -> Option<Vec<Vec<f64>>> {
+        match self.value(id, path)? {
+            Value::Array(rows) if rows.iter().all(|r| matches!(r, Value::Array(_))) => {
+                rows.iter().map(numbers).collect()
+            }
+            value => numbers(&value).map(|row| vec![row]),
+        }
+    }
+
+    /// `AnyKinEqFourierDriver`: `Type`, `Freq`, `A`, `B`.
+    fn fourier(&mut self, id: ObjectId, name: &str, count: usize) -> Motion {
+        use super::interp::{Fourier, FourierKind};
+        let kind = match self
+            .identifiers(id, "Type")
+            .and_then(|names| names.first().cloned())
+            .as_deref()
+        {
+            // Choice (U): the default form; CosSin is the first the tutorial lists.
+            None | Some("CosSin") => FourierKind::CosSin,
+            Some("Cos") => FourierKind::Cos,
+            Some("Sin") => FourierKind::Sin,
+            Some(other) => {
+                self.problem(
+                    id,
+                    format!("{name}.Type : {other} is not CosSin, Cos or Sin"),
+                );
+                return Motion::Unsupported;
+            }
+        };
+        if self.member(id, "Freq").is_none() {
+            self.problem(id, format!("{name}.Freq : missing"));
+            return Motion::Unsupported;
+        }
+        let freq = self.number_or(id, "Freq", 1.0);
+        let (Some(a), Some(b)) = (self.rows(id, "A"), self.rows(id, "B")) else {
+            self.problem(
+                id,
+                format!("{name} : A and B must be matrices of numbers known at load time"),
+            );
+            return Motion::Unsupported;
+        };
+        if a.len() != count || b.len() != count {
+            self.problem(
+                id,
+                format!(
+                    "{name} : A and B need one row per driven component ({count}), not {} and {}",
+                    a.len(),
+                    b.len()
+                ),
+            );
+            return Motion::Unsupported;
+        }
+        if a.iter().zip(&b).any(|(x, y)| x.len() != y.len()) {
+            self.problem(
+                id,
+                format!("{name} : A and B need as many harmonics in each row"),
+            );
+            return Motion::Unsupported;
+        }
+        Motion::Fourier(Fourier {
+            kind,
+            omega: std::f64::consts::TAU * freq,
+            a,
+            b,
+        })
+    }
+
+    /// `AnyKinEqInterPolDriver` or `AnyFunInterpol` (`id`): `Type`, `BsplineOrder`, `T`,
+    /// `Data` for a driver named `name` of `count` components.
+    fn interpolation(&mut self, id: ObjectId, name: &str, count: usize) -> Motion {
+        match self.interpolation_of(id) {
+            Ok(data) if data.dimension() == count => Motion::Interpolated(data),
+            Ok(data) => {
+                let own = self.model.absolute_name(id);
+                self.problem(
+                    id,
+                    format!(
+                        "{own}.Data : {} rows for the {count} components of {name}",
+                        data.dimension()
+                    ),
+                );
+                Motion::Unsupported
+            }
+            Err(text) => {
+                self.problem(id, text);
+                Motion::Unsupported
+            }
+        }
+    }
+
+    /// The interpolation an `AnyKinEqInterPolDriver` or `AnyFunInterpol` describes.
+    pub(crate) fn interpolation_of(
+        &mut self,
+        id: ObjectId,
+    ) -> Result<super::interp::Interpolation, String> {
+        use super::interp::{Interpolation, Scheme};
+        let name = self.model.absolute_name(id);
+        if self.member(id, "FileName").is_some() && self.member(id, "T").is_none() {
+            return Err(format!(
+                "{name}.FileName : interpolation data from a file is not supported yet (give T and Data)"
+            ));
+        }
+        let scheme = match self
+            .identifiers(id, "Type")
+            .and_then(|names| names.first().cloned())
+            .as_deref()
+        {
+            // Choice (U): the default scheme; the lesson says older versions interpolated
+            // piecewise linearly, Bspline is what the current tutorials set.
+            None | Some("Bspline") => {
+                // Choice (I): order 4 (cubic) when not given, the order the tutorials use.
+                let order = self.number_or(id, "BsplineOrder", 4.0);
+                if order < 2.0 || order.fract() != 0.0 {
+                    return Err(format!(
+                        "{name}.BsplineOrder : must be a whole number of at least 2"
+                    ));
+                }
+                Scheme::Bspline(order as usize)
+            }
+            Some("PiecewiseLinear") => Scheme::PiecewiseLinear,
+            Some(other) => {
+                return Err(format!(
+                    "{name}.Type : {other} is not supported (PiecewiseLinear or Bspline)"
+                ));
+            }
+        };
+        let times = self
+            .vector(id, "T")
+            .ok_or_else(|| format!("{name}.T : missing or not known at load time"))?;
+        let rows = self
+            .rows(id, "Data")
+            .ok_or_else(|| format!("{name}.Data : missing or not known at load time"))?;
+        Interpolation::new(scheme, times, rows).map_err(|e| format!("{name} : {e}"))
+    }
+
     /// The prescribed motion of a driver with `count` components.
     fn motion(&mut self, id: ObjectId, class: &str, count: usize) -> Motion {
         let name = self.model.absolute_name(id);
@@ -1397,25 +2204,51 @@ impl Collector<'_> {
             "AnyKinDriver" | "AnyKinMotion" => ("DriverPos0", "DriverVel0", "DriverAcc0"),
             "AnyKinEqSimpleDriver" => ("DriverPos", "DriverVel", "DriverAcc"),
             "AnyKinEqPolynomialDriver" => return self.poly_coef(id, &name, count),
+            "AnyKinEqFourierDriver" => return self.fourier(id, &name, count),
+            "AnyKinEqInterPolDriver" => return self.interpolation(id, &name, count),
             _ => {
                 self.problem(id, format!("{name} : {class} is not supported yet"));
                 return Motion::Unsupported;
             }
         };
-        let functions = self.inputs(id, "AnyFunction");
+        let mut functions = self.inputs(id, "AnyFunction");
+        // `DriverFunctions = {&Fun};`: the functions by pointer.
+        if functions.is_empty()
+            && let Some(value) = self.value(id, "DriverFunctions")
+        {
+            let pointers = match value {
+                Value::Array(items) => items,
+                single => vec![single],
+            };
+            for item in pointers {
+                if let Value::Pointer(target) = item
+                    && let Some(target) = self.model.follow(target, self.catalog)
+                {
+                    functions.push(target);
+                }
+            }
+        }
+        let listed =
+            |this: &Self| this.member(id, "DriverFunctions").is_none() || functions.len() == 1;
         if let [function] = functions.as_slice()
             && self.class(*function) == "AnyFunPolynomial"
-            && self.member(id, "DriverFunctions").is_none()
+            && listed(self)
         {
             // A driver function replaces DriverPos0 and DriverVel0: the angle is
             // Σ PolyCoef[row][i] tⁱ (lesson 5 of Getting started, T).
             return self.poly_coef(*function, &name, count);
         }
+        if let [function] = functions.as_slice()
+            && self.class(*function) == "AnyFunInterpol"
+            && listed(self)
+        {
+            return self.interpolation(*function, &name, count);
+        }
         if !functions.is_empty() || self.member(id, "DriverFunctions").is_some() {
             self.problem(
                 id,
                 format!(
-                    "{name} : driver functions other than AnyFunPolynomial are not supported yet"
+                    "{name} : driver functions other than AnyFunPolynomial and AnyFunInterpol are not supported yet"
                 ),
             );
             return Motion::Unsupported;
@@ -1519,33 +2352,43 @@ impl Collector<'_> {
                 }
                 Path::ViaPoints(frames)
             }
+            "AnyMuscleShortestPath" => match self.wrapped_path(id) {
+                Some(path) => path,
+                None => return,
+            },
             "AnyMuscleGeneric" | "AnyRecruitedActuator" => {
                 let Some(measure) = self.measures(id) else {
                     return;
                 };
-                if measure.dimension() != 1 {
-                    self.problem(
-                        id,
-                        format!(
-                            "{name} : a measure of {} components is not supported yet (one expected)",
-                            measure.dimension()
-                        ),
-                    );
-                    return;
-                }
+                // One force per component of the measure (**I**: AnyBody's residual actuators
+                // on three-component measures act per component, each with the strength).
                 let mut sign = -1.0;
+                let mut bilateral = false;
                 if let Some(names) = self.identifiers(id, "Type") {
                     match names.first().map(String::as_str) {
                         Some("NonNegative") => sign = 1.0,
                         Some("NonPositive") => sign = -1.0,
+                        Some("Bilateral") => {
+                            sign = 1.0;
+                            bilateral = true;
+                        }
                         _ => {
-                            self.problem(id, format!("{name}.Type : not supported yet"));
+                            self.problem(
+                                id,
+                                format!(
+                                    "{name}.Type : NonPositive, NonNegative or Bilateral expected"
+                                ),
+                            );
                         }
                     }
                 } else if self.value(id, "ForceDirection") == Some(Value::Number(1.0)) {
                     sign = 1.0;
                 }
-                Path::Measure { measure, sign }
+                Path::Measure {
+                    measure,
+                    sign,
+                    bilateral,
+                }
             }
             _ => {
                 self.problem(id, format!("{name} : {class} is not supported yet"));
@@ -1555,11 +2398,21 @@ impl Collector<'_> {
         let strength = if is_muscle {
             self.muscle_strength(id)
         } else {
-            Some(self.number_or(id, "Strength", 0.0))
+            Some((self.number_or(id, "Strength", 0.0), StrengthModel::Constant))
         };
-        let Some(strength) = strength else {
+        let Some((strength, model)) = strength else {
             return;
         };
+        if matches!(model, StrengthModel::TwoElement { .. }) && matches!(path, Path::Measure { .. })
+        {
+            self.problem(
+                id,
+                format!(
+                    "{name} : AnyMuscleModel2ELin needs a muscle with a path (a via-point muscle)"
+                ),
+            );
+            return;
+        }
         if strength <= 0.0 {
             self.problem(id, format!("{name} : the strength must be positive"));
             return;
@@ -1569,11 +2422,189 @@ impl Collector<'_> {
             name,
             path,
             strength,
+            model,
             is_muscle,
         });
     }
 
-    fn muscle_strength(&mut self, id: ObjectId) -> Option<f64> {
+    /// The points and wrapping surfaces of a shortest-path muscle, in declaration order.
+    fn wrapped_path(&mut self, id: ObjectId) -> Option<Path> {
+        let name = self.model.absolute_name(id);
+        let mut points = Vec::new();
+        let mut placed: Vec<Option<Cylinder>> = Vec::new();
+        let mut all: Vec<Cylinder> = Vec::new();
+        let mut pending: Option<Cylinder> = None;
+        for child in self.model.object(id).children.clone() {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => match self.model.follow(child, self.catalog) {
+                    Some(target) => target,
+                    None => continue,
+                },
+                _ => continue,
+            };
+            if self.is(target, "AnySurface") {
+                let surface = self.model.absolute_name(target);
+                if self.class(target) != "AnySurfCylinder" {
+                    let class = self.class(target);
+                    self.problem(
+                        id,
+                        format!("{name} : wrapping over {class} is not supported yet ({surface})"),
+                    );
+                    return None;
+                }
+                if points.is_empty() || pending.is_some() {
+                    self.problem(
+                        id,
+                        format!("{name} : a wrapping surface must lie between two points, one surface at a time ({surface})"),
+                    );
+                    return None;
+                }
+                let parent = self.model.object(target).parent?;
+                let frame = self.frame_of(parent)?;
+                let radius = self.number_or(target, "Radius", 0.0);
+                if radius <= 0.0 {
+                    self.problem(target, format!("{surface}.Radius : must be positive"));
+                    return None;
+                }
+                let cylinder = Cylinder {
+                    short: self.model.object(target).name.to_string(),
+                    frame,
+                    radius,
+                    slot: 0,
+                    hint: None,
+                };
+                all.push(cylinder.clone());
+                pending = Some(cylinder);
+            } else if self.is(target, "AnyRefFrame") {
+                let frame = self.frame_of(target)?;
+                if !points.is_empty() {
+                    placed.push(pending.take());
+                }
+                points.push(frame);
+            }
+        }
+        if points.len() < 2 || pending.is_some() {
+            self.problem(
+                id,
+                format!(
+                    "{name} : a muscle needs at least two points, and a point after each surface"
+                ),
+            );
+            return None;
+        }
+        // The initial wrapping points, one row each.
+        if let Some(rows) = self.rows(id, "SPLine.InitWrapPosVectors")
+            && !rows.is_empty()
+            && rows.iter().all(|row| row.len() == 3)
+        {
+            let mean = rows.iter().fold(Vector3::zeros(), |sum, row| {
+                sum + Vector3::new(row[0], row[1], row[2])
+            }) / rows.len() as f64;
+            for cylinder in all.iter_mut().chain(placed.iter_mut().flatten()) {
+                cylinder.hint = Some(mean);
+            }
+        }
+        // Each segment: the cylinder listed there first, then the muscle's others; each
+        // candidate keeps its own side.
+        let mut surfaces = Vec::with_capacity(placed.len());
+        for own in placed {
+            let mut candidates: Vec<Cylinder> = own.iter().cloned().collect();
+            for cylinder in &all {
+                if !candidates
+                    .iter()
+                    .any(|c| c.short == cylinder.short && c.frame == cylinder.frame)
+                {
+                    candidates.push(cylinder.clone());
+                }
+            }
+            for candidate in &mut candidates {
+                candidate.slot = self.system.wrap_slots;
+                self.system.wrap_slots += 1;
+            }
+            surfaces.push(candidates);
+        }
+        Some(Path::Wrapped { points, surfaces })
+    }
+
+    /// The frames of a path (`AnyRefFrame` inputs in order), at least two.
+    fn points(&mut self, id: ObjectId) -> Option<Vec<usize>> {
+        let mut frames = Vec::new();
+        for point in self.inputs(id, "AnyRefFrame") {
+            frames.push(self.frame_of(point)?);
+        }
+        if frames.len() < 2 {
+            let name = self.model.absolute_name(id);
+            self.problem(id, format!("{name} : a path needs at least two points"));
+            return None;
+        }
+        Some(frames)
+    }
+
+    fn ligament(&mut self, id: ObjectId) {
+        let name = self.model.absolute_name(id);
+        let class = self.class(id);
+        if class != "AnyLigamentViaPoint" {
+            self.problem(id, format!("{name} : {class} is not supported yet"));
+            return;
+        }
+        let Some(points) = self.points(id) else {
+            return;
+        };
+        let models = self.inputs(id, "AnyLigamentModel");
+        let [model] = models.as_slice() else {
+            self.problem(id, format!("{name} : expected one ligament model"));
+            return;
+        };
+        let model = *model;
+        let model_class = self.class(model);
+        if model_class != "AnyLigamentModelPol" {
+            self.problem(
+                id,
+                format!("{name} : the ligament model {model_class} is not supported yet"),
+            );
+            return;
+        }
+        let model_name = self.model.absolute_name(model);
+        let l0 = self
+            .member(model, "L0")
+            .filter(|&m| !self.model.object(m).values.is_empty())
+            .map(|_| self.number_or(model, "L0", 0.0));
+        let required = |this: &mut Self, member: &str| -> f64 {
+            if this.member(model, member).is_none()
+                || this
+                    .member(model, member)
+                    .is_some_and(|m| this.model.object(m).values.is_empty())
+            {
+                this.problem(model, format!("{model_name}.{member} : missing"));
+                return 1.0;
+            }
+            this.number_or(model, member, 1.0)
+        };
+        let eps1 = required(self, "eps1");
+        let f1 = required(self, "F1");
+        if eps1 <= 0.0 {
+            self.problem(model, format!("{model_name}.eps1 : must be positive"));
+        }
+        let law = LigamentLaw {
+            object: model,
+            name: model_name,
+            l0,
+            eps1,
+            f1,
+            a0: self.number_or(model, "a0", 1.0),
+            a1: self.number_or(model, "a1", 1.0),
+            lin_region: self.number_or(model, "LinRegionOnOff", 1.0) != 0.0,
+        };
+        self.system.ligaments.push(Ligament {
+            object: id,
+            name,
+            points,
+            law,
+        });
+    }
+
+    fn muscle_strength(&mut self, id: ObjectId) -> Option<(f64, StrengthModel)> {
         let name = self.model.absolute_name(id);
         let mut models = self.inputs(id, "AnyMuscleModel");
         if models.is_empty()
@@ -1585,19 +2616,59 @@ impl Collector<'_> {
             self.problem(id, format!("{name} : expected one muscle model"));
             return None;
         };
-        let class = self.class(*model);
-        if class != "AnyMuscleModel" {
+        let model = *model;
+        let class = self.class(model);
+        if class != "AnyMuscleModel" && class != "AnyMuscleModel2ELin" {
             self.problem(
                 id,
                 format!("{name} : the strength model {class} is not supported yet"),
             );
             return None;
         }
-        if self.member(*model, "F0").is_none() {
-            let model_name = self.model.absolute_name(*model);
-            self.problem(*model, format!("{model_name}.F0 : missing"));
+        let model_name = self.model.absolute_name(model);
+        let set = |this: &Self, member: &str| {
+            this.member(model, member)
+                .is_some_and(|m| !this.model.object(m).values.is_empty())
+        };
+        if !set(self, "F0") {
+            self.problem(model, format!("{model_name}.F0 : missing"));
             return None;
         }
-        Some(self.number_or(*model, "F0", 0.0))
+        let f0 = self.number_or(model, "F0", 0.0);
+        if class == "AnyMuscleModel" {
+            return Some((f0, StrengthModel::Constant));
+        }
+        // The current names, or the v3 ones (Lfbar, Epsilonbar: semantics §0).
+        let read = |this: &mut Self, names: &[&str]| -> Option<f64> {
+            match names.iter().find(|n| set(this, n)) {
+                Some(member) => Some(this.number_or(model, member, 0.0)),
+                None => {
+                    this.problem(model, format!("{model_name}.{} : missing", names[0]));
+                    None
+                }
+            }
+        };
+        let lf0 = read(self, &["Lf0", "Lfbar"])?;
+        let lt0 = read(self, &["Lt0"])?;
+        let epsilon0 = read(self, &["Epsilon0", "Epsilonbar"])?;
+        let v0 = read(self, &["V0"])?;
+        if lf0 <= 0.0 || v0 == 0.0 {
+            self.problem(
+                model,
+                format!("{model_name} : Lf0 must be positive and V0 not zero"),
+            );
+            return None;
+        }
+        Some((
+            f0,
+            StrengthModel::TwoElement {
+                object: model,
+                name: model_name,
+                lf0,
+                lt0,
+                epsilon0,
+                v0,
+            },
+        ))
     }
 }

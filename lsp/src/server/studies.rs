@@ -30,6 +30,9 @@ pub struct Runs {
     running: HashMap<String, Arc<AtomicBool>>,
     /// For the next progress token.
     counter: u64,
+    /// Per main file, the values the calibration runs set (tendon and ligament lengths): later
+    /// runs of that model use them, as AnyBody keeps them in the loaded model.
+    calibration: HashMap<String, mech::Calibration>,
     /// The Mechanical System Information of each study, by (main file, study), with the
     /// analysis it was made from (a weak pointer: it only tells whether that is still the one).
     information: HashMap<(String, String), CachedInformation>,
@@ -308,7 +311,7 @@ pub async fn run_operation(
         )
     })?;
     let study = study.to_owned();
-    let (main, analysis, token, cancel, progress_support, refresh_support) = {
+    let (main, analysis, token, cancel, progress_support, refresh_support, calibration) = {
         let mut state = lock(state);
         let (main, analysis) =
             model_of(&state, &path).ok_or_else(|| format!("{path} is in no analysed model"))?;
@@ -316,6 +319,12 @@ pub async fn run_operation(
         let token = NumberOrString::String(format!("anyscript/run/{}", state.runs.counter));
         let cancel = Arc::new(AtomicBool::new(false));
         state.runs.running.insert(token_key(&token), cancel.clone());
+        let calibration = state
+            .runs
+            .calibration
+            .get(&main)
+            .cloned()
+            .unwrap_or_default();
         (
             main,
             analysis,
@@ -323,6 +332,7 @@ pub async fn run_operation(
             cancel,
             state.work_done_progress,
             state.code_lens_refresh,
+            calibration,
         )
     };
     let _cancel_on_drop = CancelOnDrop(cancel.clone());
@@ -352,9 +362,16 @@ pub async fn run_operation(
         let flag = cancel.clone();
         let task = tokio::task::spawn_blocking(move || {
             std::panic::catch_unwind(AssertUnwindSafe(|| {
-                mech::run(&analysis, &study, operation, &flag, &mut |step, total| {
-                    let _ = steps_sender.send((step, total));
-                })
+                mech::run_calibrated(
+                    &analysis,
+                    &study,
+                    operation,
+                    &calibration,
+                    &flag,
+                    &mut |step, total| {
+                        let _ = steps_sender.send((step, total));
+                    },
+                )
             }))
         });
         let mut shown = None;
@@ -384,6 +401,14 @@ pub async fn run_operation(
     {
         let mut state = lock(state);
         state.runs.running.remove(&token_key(&token));
+        if !result.calibration.is_empty() {
+            state
+                .runs
+                .calibration
+                .entry(main.clone())
+                .or_default()
+                .extend(result.calibration.clone());
+        }
         state
             .runs
             .last
@@ -415,8 +440,10 @@ fn failed_before_running(operation_path: &str, errors: usize) -> RunResult {
             text,
             step: None,
             t: None,
+            object: None,
         }],
         series: Default::default(),
+        calibration: Default::default(),
     }
 }
 
