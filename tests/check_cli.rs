@@ -424,3 +424,29 @@ fn syntax_only_also_renders_sarif_and_anybody() {
         3
     );
 }
+
+#[test]
+fn a_study_with_too_few_constraints_gets_anybodys_load_warning() {
+    let model = "\
+Main = {
+  AnyFixedRefFrame Ground = {};
+  AnySeg Free = { Mass = 1; Jii = {0.1, 0.1, 0.1}; };
+  AnyBodyStudy Study = {
+    AnyFolder &Model = .Free;
+  };
+};
+";
+    let dir = fixture(&[("Free.main.any", model)]);
+    let run = check(dir.path(), &["--format", "json", "Free.main.any"]);
+    assert_eq!(run.code, Some(0), "{run:?}");
+    let output = json(&run);
+    let diagnostics = output["diagnostics"].as_array().expect("array");
+    assert_eq!(diagnostics.len(), 1, "{run:?}");
+    assert_eq!(diagnostics[0]["code"], "kinematically-indeterminate");
+    assert_eq!(diagnostics[0]["severity"], "warning");
+    assert_eq!(diagnostics[0]["line"], 4);
+    assert_eq!(
+        diagnostics[0]["message"],
+        "Model Warning: Study 'Main.Study' contains too few kinematic constraints to be kinematically determinate."
+    );
+}

@@ -269,6 +269,11 @@ pub fn load_diagnostics(analysis: &Analysis) -> Vec<Diagnostic> {
             continue;
         };
         let system = MechSystem::collect(model, catalog, ObjectId(index as u32));
+        if !system.problems.is_empty() {
+            // Something in the study is not supported yet: the counts would be guesses, and a
+            // warning from them a false alarm.
+            continue;
+        }
         let info = ModelInformation::of(&system);
         for text in info.load_warnings() {
             let code = if text.contains("reaction forces") {

@@ -481,6 +481,32 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
         let anybody = anybody_line(&finding, &finding.location.file, line).to_lowercase();
         findings.push((finding, anybody));
     }
+    // AnyBody's load-time model warnings (too few kinematic constraints, more reactions than
+    // degrees of freedom), for a model that loads; a panic in the mechanics is no reason to
+    // lose the check.
+    if analysis.error_count() == 0 {
+        let load = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            engine::mech::load_diagnostics(&analysis)
+        }))
+        .unwrap_or_default();
+        for diagnostic in load {
+            let file = analysis.file(diagnostic.file);
+            let finding = Finding {
+                location: Location {
+                    file: file.path.clone(),
+                    range: diagnostic.range.clone(),
+                },
+                severity: diagnostic.severity,
+                code: diagnostic.code,
+                message: diagnostic.message.clone(),
+                related: Vec::new(),
+                object: "Main".to_owned(),
+            };
+            let line = file.lines.line_col(diagnostic.range.start).line;
+            let anybody = anybody_line(&finding, &finding.location.file, line).to_lowercase();
+            findings.push((finding, anybody));
+        }
+    }
 
     // The header: drop ignored errors, then take out the expected ones.
     if let Some(header) = header {
