@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use engine::source::{FileProvider, normalize_path};
 use ropey::Rope;
+use serde_json::Value;
 use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
 
 use super::text::{Encoding, rope_offset};
@@ -65,6 +66,16 @@ impl Document {
 pub fn path_of_uri(uri: &Uri) -> Option<String> {
     let path = uri.to_file_path()?;
     Some(normalize_path(&path.to_string_lossy()))
+}
+
+/// The `uri` of a command's JSON argument (`{"uri": ..., ...}`).
+pub fn argument_uri(argument: &Value) -> Option<Uri> {
+    serde_json::from_value(argument.get("uri")?.clone()).ok()
+}
+
+/// The normalised path of the `uri` of a command's JSON argument.
+pub fn argument_path(argument: &Value) -> Option<String> {
+    path_of_uri(&argument_uri(argument)?)
 }
 
 /// The `file:` URI of a normalised path.

@@ -85,7 +85,7 @@ fn locate(state: &State, uri: &Uri, position: Position) -> Option<(String, usize
 
 /// `anyscript.objectName {"uri", "position"}`: the absolute name at a position, or null.
 pub fn object_name(state: &State, argument: &Value) -> Option<Value> {
-    let uri: Uri = serde_json::from_value(argument.get("uri")?.clone()).ok()?;
+    let uri = super::documents::argument_uri(argument)?;
     let position: Position = serde_json::from_value(argument.get("position")?.clone()).ok()?;
     let (path, offset) = locate(state, &uri, position)?;
     let analysis = state.analysis_of(&path)?;

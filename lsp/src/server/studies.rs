@@ -18,7 +18,7 @@ use serde_json::{Value, json};
 use tower_lsp_server::Client;
 use tower_lsp_server::ls_types::*;
 
-use super::documents::path_of_uri;
+use super::documents::{argument_path, path_of_uri};
 use super::{State, lock, text};
 
 /// What the server keeps of study runs.
@@ -205,12 +205,7 @@ pub fn code_lenses(state: &std::sync::Mutex<State>, uri: &Uri) -> Vec<CodeLens> 
 
 /// `anyscript.modelInformation {"uri", "study"}`: the Mechanical System Information object.
 pub fn model_information(state: &State, argument: &Value) -> Option<Value> {
-    let path = argument
-        .get("uri")
-        .and_then(Value::as_str)?
-        .parse::<Uri>()
-        .ok()
-        .and_then(|uri| path_of_uri(&uri))?;
+    let path = argument_path(argument)?;
     let study = argument.get("study").and_then(Value::as_str)?;
     let (_, analysis) = model_of(state, &path)?;
     serde_json::to_value(information(&analysis, study)?).ok()
@@ -219,12 +214,7 @@ pub fn model_information(state: &State, argument: &Value) -> Option<Value> {
 /// `anyscript.studyOutput {"uri", "operation", "names"}`: series of the last run of the
 /// operation (all of them when `names` is absent), with `t`.
 pub fn study_output(state: &State, argument: &Value) -> Option<Value> {
-    let path = argument
-        .get("uri")
-        .and_then(Value::as_str)?
-        .parse::<Uri>()
-        .ok()
-        .and_then(|uri| path_of_uri(&uri))?;
+    let path = argument_path(argument)?;
     let operation = argument.get("operation").and_then(Value::as_str)?;
     let (main, _) = model_of(state, &path)?;
     let result = state.runs.last.get(&(main, operation.to_owned()))?;
@@ -294,12 +284,8 @@ pub async fn run_operation(
     state: &Arc<std::sync::Mutex<State>>,
     argument: &Value,
 ) -> Result<Value, String> {
-    let path = argument
-        .get("uri")
-        .and_then(Value::as_str)
-        .and_then(|uri| uri.parse::<Uri>().ok())
-        .and_then(|uri| path_of_uri(&uri))
-        .ok_or("anyscript.runOperation needs {\"uri\", \"operation\"}")?;
+    let path =
+        argument_path(argument).ok_or("anyscript.runOperation needs {\"uri\", \"operation\"}")?;
     let operation_path = argument
         .get("operation")
         .and_then(Value::as_str)

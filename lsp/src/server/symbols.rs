@@ -10,7 +10,7 @@ use serde_json::{Value, json};
 use tower_lsp_server::ls_types::*;
 
 use super::State;
-use super::documents::path_of_uri;
+use super::documents::{argument_path, path_of_uri};
 use super::navigation::{lsp_location, lsp_range};
 use super::text::{self, Encoding};
 
@@ -151,8 +151,7 @@ fn tree_json(analysis: &Analysis, node: ModelNode, encoding: Encoding) -> Value 
 /// `Main` down: `{"name", "class", "absoluteName", "kind", "uri", "range", "children"}` (and
 /// `"target"`, the absolute name a reference stands for); null when no model holds it.
 pub fn model_tree(state: &State, argument: &Value) -> Option<Value> {
-    let uri: Uri = serde_json::from_value(argument.get("uri")?.clone()).ok()?;
-    let path = path_of_uri(&uri)?;
+    let path = argument_path(argument)?;
     let analysis = state.analysis_of(&path)?;
     let tree = symbols::model_tree(&analysis);
     Some(tree_json(&analysis, tree, state.encoding()))
