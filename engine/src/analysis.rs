@@ -137,18 +137,44 @@ pub fn analyze_after(
         }
         None => crate::syntax::parse(&unit.text),
     };
-    let model = Model::build(&tree, &unit.text, catalog());
-    let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
-    let diagnostics = merged(&unit.diagnostics, found);
-    Analysis {
-        unit,
-        tree,
-        model: Arc::new(model),
-        diagnostics,
-        options: options.clone(),
-        main_path: main_path.to_owned(),
-        checks,
-        reuse: Reuse::Full,
+    Settings { options, main_path }.built(unit, tree, Reuse::Full)
+}
+
+/// What an analysis was asked for with.
+#[derive(Clone, Copy)]
+struct Settings<'a> {
+    options: &'a AnalysisOptions,
+    main_path: &'a str,
+}
+
+impl Settings<'_> {
+    /// The analysis of `unit` parsed as `tree`: the model built and checked in full.
+    fn built(self, unit: Unit, tree: Tree, reuse: Reuse) -> Analysis {
+        let model = Model::build(&tree, &unit.text, catalog());
+        let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
+        let diagnostics = merged(&unit.diagnostics, found);
+        self.assembled(unit, tree, Arc::new(model), diagnostics, checks, reuse)
+    }
+
+    fn assembled(
+        self,
+        unit: Unit,
+        tree: Tree,
+        model: Arc<Model>,
+        diagnostics: Vec<Diagnostic>,
+        checks: CheckState,
+        reuse: Reuse,
+    ) -> Analysis {
+        Analysis {
+            unit,
+            tree,
+            model,
+            diagnostics,
+            options: self.options.clone(),
+            main_path: self.main_path.to_owned(),
+            checks,
+            reuse,
+        }
     }
 }
 
@@ -179,6 +205,7 @@ fn reanalyze_one_file(
     if previous.options != *options || previous.main_path != main_path {
         return None;
     }
+    let settings = Settings { options, main_path };
     let mut changed = None;
     for (index, file) in previous.unit.files.iter().enumerate() {
         if file.path.starts_with('<') {
@@ -195,16 +222,14 @@ fn reanalyze_one_file(
     }
     let Some((file, text)) = changed else {
         // Nothing changed (a save, a re-open): the previous analysis stands.
-        return Some(Analysis {
-            unit: previous.unit.clone(),
-            tree: previous.tree.clone(),
-            model: Arc::clone(&previous.model),
-            diagnostics: previous.diagnostics.clone(),
-            options: options.clone(),
-            main_path: main_path.to_owned(),
-            checks: previous.checks.clone(),
-            reuse: Reuse::UnitUnchanged,
-        });
+        return Some(settings.assembled(
+            previous.unit.clone(),
+            previous.tree.clone(),
+            Arc::clone(&previous.model),
+            previous.diagnostics.clone(),
+            previous.checks.clone(),
+            Reuse::UnitUnchanged,
+        ));
     };
     let spliced = preprocess::splice::splice(&previous.unit, file, text)?;
     let unit = spliced.unit;
@@ -217,23 +242,21 @@ fn reanalyze_one_file(
             .iter()
             .map(|d| shift_diagnostic(d, file, &file_edit))
             .collect();
-        return Some(Analysis {
+        return Some(settings.assembled(
             unit,
-            tree: previous.tree.clone(),
-            model: Arc::clone(&previous.model),
+            previous.tree.clone(),
+            Arc::clone(&previous.model),
             diagnostics,
-            options: options.clone(),
-            main_path: main_path.to_owned(),
-            checks: previous.checks.shifted(file, &file_edit),
-            reuse: Reuse::UnitUnchanged,
-        });
+            previous.checks.shifted(file, &file_edit),
+            Reuse::UnitUnchanged,
+        ));
     }
     let unit_edits = spliced.unit_edits;
     let mut edited = previous.tree.clone();
-    for edit in &unit_edits {
+    for (edit, moved) in with_moves(&unit_edits) {
         // Each edit is in the offsets the ones before it made: the text before it is the new
         // text's, the text it removed the old one's.
-        let old_start = old_offset(&unit_edits, edit, edit.start);
+        let old_start = edit.start.saturating_add_signed(-moved);
         let removed = &previous.unit.text[old_start..old_start + (edit.old_end - edit.start)];
         edited.edit(&crate::syntax::input_edit(
             &unit.text[..edit.start],
@@ -244,23 +267,8 @@ fn reanalyze_one_file(
     let tree = crate::syntax::SyntaxParser::new().parse_after(&unit.text, &edited);
     let patched = value_edits(previous, &edited, &tree, &unit.text, &unit_edits)
         .and_then(|replaced| previous.model.with_values_replaced(replaced, &unit_edits));
-    let full = |unit: Unit, tree: Tree| {
-        let model = Model::build(&tree, &unit.text, catalog());
-        let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
-        let diagnostics = merged(&unit.diagnostics, found);
-        Analysis {
-            unit,
-            tree,
-            model: Arc::new(model),
-            diagnostics,
-            options: options.clone(),
-            main_path: main_path.to_owned(),
-            checks,
-            reuse: Reuse::PatchedUnit,
-        }
-    };
     let Some((model, changed_objects)) = patched else {
-        return Some(full(unit, tree));
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
     };
     let Some((found, checks)) = crate::check::recheck_value(
         &unit,
@@ -273,30 +281,27 @@ fn reanalyze_one_file(
         &unit_edits,
         &changed_objects,
     ) else {
-        return Some(full(unit, tree));
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
     };
     let diagnostics = merged(&unit.diagnostics, found);
-    Some(Analysis {
+    Some(settings.assembled(
         unit,
         tree,
-        model: Arc::new(model),
+        Arc::new(model),
         diagnostics,
-        options: options.clone(),
-        main_path: main_path.to_owned(),
         checks,
-        reuse: Reuse::PatchedValue,
-    })
+        Reuse::PatchedValue,
+    ))
 }
 
-/// The offset in the old text of `offset`, a position of `edit` (one of `edits`, applied one
-/// after the other): the edits before it moved it by their deltas.
-fn old_offset(edits: &[TextEdit], edit: &TextEdit, offset: usize) -> usize {
-    let moved: isize = edits
-        .iter()
-        .take_while(|other| !std::ptr::eq(*other, edit))
-        .map(TextEdit::delta)
-        .sum();
-    offset.saturating_add_signed(-moved)
+/// Each of `edits` (applied one after the other) with how far the edits before it moved the
+/// offsets: its old-text offsets are its own minus that.
+fn with_moves(edits: &[TextEdit]) -> impl Iterator<Item = (&TextEdit, isize)> {
+    edits.iter().scan(0isize, |moved, edit| {
+        let before = *moved;
+        *moved += edit.delta();
+        Some((edit, before))
+    })
 }
 
 /// If every unit edit stays inside the value of one statement (the same statement before and
@@ -311,9 +316,9 @@ fn value_edits(
 ) -> Option<Vec<(std::ops::Range<u32>, crate::model::Expr)>> {
     let mut replaced = Vec::with_capacity(edits.len());
     let mut value_ranges = Vec::with_capacity(edits.len());
-    for edit in edits {
-        let old_start = old_offset(edits, edit, edit.start);
-        let old_end = old_offset(edits, edit, edit.old_end);
+    for (edit, moved) in with_moves(edits) {
+        let old_start = edit.start.saturating_add_signed(-moved);
+        let old_end = edit.old_end.saturating_add_signed(-moved);
         let (old_statement, old_value) = value_statement(&previous.tree, old_start, old_end)?;
         let (new_statement, new_value) = value_statement(tree, edit.start, edit.new_end)?;
         // Where an old offset of this statement is in the new text.
