@@ -312,18 +312,19 @@ fn patch(
     file_edit: TextEdit,
     replacements: Vec<Replacement<'_>>,
 ) -> Spliced {
-    let in_file = |id: FileId, range: &std::ops::Range<usize>| {
+    // A range of a file moves only in the edited file.
+    let in_file = |id: FileId, range: &mut std::ops::Range<usize>| {
         if id == file {
-            file_edit.shift_range(range.clone())
-        } else {
-            range.clone()
+            *range = file_edit.shift_range(range.clone());
         }
     };
-    let shift_entry = |entry: &MapEntry| {
+    // A map entry after the unit text moved by `delta`.
+    let moved = |entry: &MapEntry, delta: isize| {
         let mut entry = *entry;
         if entry.file == file {
             entry.source_start = file_edit.shift_start(entry.source_start as usize) as u32;
         }
+        entry.unit_start = (entry.unit_start as isize + delta) as u32;
         entry
     };
     let entries = previous.map.entries();
@@ -343,11 +344,7 @@ fn patch(
         map.extend(
             entries[entries_done..window.entries.start]
                 .iter()
-                .map(|entry| {
-                    let mut entry = shift_entry(entry);
-                    entry.unit_start = (entry.unit_start as isize + delta) as u32;
-                    entry
-                }),
+                .map(|entry| moved(entry, delta)),
         );
         let piece_start = text.len();
         let narrow = replacement.narrow;
@@ -369,111 +366,72 @@ fn patch(
     }
     let delta = text.len() as isize - text_done as isize;
     text.push_str(&previous.text[text_done..]);
-    map.extend(entries[entries_done..].iter().map(|entry| {
-        let mut entry = shift_entry(entry);
-        entry.unit_start = (entry.unit_start as isize + delta) as u32;
-        entry
-    }));
-    let files = previous
-        .files
-        .iter()
-        .enumerate()
-        .map(|(index, source)| {
-            if index == file.0 as usize {
-                SourceFile {
-                    path: source.path.clone(),
-                    lines: LineIndex::new(&new_text),
-                    text: new_text.clone(),
-                }
-            } else {
-                SourceFile {
-                    path: source.path.clone(),
-                    text: source.text.clone(),
-                    lines: source.lines.clone(),
-                }
-            }
-        })
-        .collect();
+    map.extend(
+        entries[entries_done..]
+            .iter()
+            .map(|entry| moved(entry, delta)),
+    );
+    let mut files = previous.files.clone();
+    files[file.0 as usize] = SourceFile {
+        path: previous.file(file).path.clone(),
+        lines: LineIndex::new(&new_text),
+        text: new_text,
+    };
+    let mut expansions = previous.expansions.clone();
+    for expansion in &mut expansions {
+        in_file(expansion.file, &mut expansion.range);
+    }
+    let mut includes = previous.includes.clone();
+    for include in &mut includes {
+        in_file(include.from, &mut include.range);
+    }
+    let mut macros = previous.macros.clone();
+    for info in &mut macros {
+        if let Some(id) = info.file {
+            in_file(id, &mut info.range);
+        }
+    }
+    let mut paths = previous.paths.clone();
+    for info in &mut paths {
+        if let Some(id) = info.file {
+            in_file(id, &mut info.range);
+        }
+    }
+    let mut templates = previous.templates.clone();
+    for info in &mut templates {
+        in_file(info.file, &mut info.range);
+    }
+    let mut inactive = previous.inactive.clone();
+    for (id, range) in &mut inactive {
+        in_file(*id, range);
+    }
+    let mut unbalanced_braces = previous.unbalanced_braces.clone();
+    for entry in &mut unbalanced_braces {
+        if let Some(range) = &mut entry.extra_close {
+            in_file(entry.file, range);
+        }
+        if let Some((close, open)) = &mut entry.misaligned {
+            in_file(entry.file, close);
+            in_file(entry.file, open);
+        }
+    }
     let unit = Unit {
         files,
         main: previous.main,
         text,
         map: SourceMap { entries: map },
-        expansions: previous
-            .expansions
-            .iter()
-            .map(|expansion| {
-                let mut expansion = expansion.clone();
-                expansion.range = in_file(expansion.file, &expansion.range);
-                expansion
-            })
-            .collect(),
-        includes: previous
-            .includes
-            .iter()
-            .map(|include| {
-                let mut include = include.clone();
-                include.range = in_file(include.from, &include.range);
-                include
-            })
-            .collect(),
-        macros: previous
-            .macros
-            .iter()
-            .map(|info| {
-                let mut info = info.clone();
-                if let Some(id) = info.file {
-                    info.range = in_file(id, &info.range);
-                }
-                info
-            })
-            .collect(),
-        paths: previous
-            .paths
-            .iter()
-            .map(|info| {
-                let mut info = info.clone();
-                if let Some(id) = info.file {
-                    info.range = in_file(id, &info.range);
-                }
-                info
-            })
-            .collect(),
-        templates: previous
-            .templates
-            .iter()
-            .map(|info| {
-                let mut info = info.clone();
-                info.range = in_file(info.file, &info.range);
-                info
-            })
-            .collect(),
-        inactive: previous
-            .inactive
-            .iter()
-            .map(|(id, range)| (*id, in_file(*id, range)))
-            .collect(),
+        expansions,
+        includes,
+        macros,
+        paths,
+        templates,
+        inactive,
         diagnostics: previous
             .diagnostics
             .iter()
             .map(|d| shift_diagnostic(d, file, &file_edit))
             .collect(),
-        unbalanced_braces: previous
-            .unbalanced_braces
-            .iter()
-            .map(|entry| super::UnbalancedBraces {
-                file: entry.file,
-                extra_close: entry
-                    .extra_close
-                    .as_ref()
-                    .map(|range| in_file(entry.file, range)),
-                open_at_end: entry.open_at_end,
-                misaligned: entry
-                    .misaligned
-                    .as_ref()
-                    .map(|(a, b)| (in_file(entry.file, a), in_file(entry.file, b))),
-            })
-            .collect(),
+        unbalanced_braces,
     };
     Spliced {
         unit,
