@@ -48,6 +48,30 @@ pub struct CheckState {
 }
 
 impl CheckState {
+    /// The state of checks that stopped at the syntax gate or at a fatal message.
+    fn gated() -> CheckState {
+        CheckState {
+            gated: true,
+            ..CheckState::default()
+        }
+    }
+
+    /// With `reads` complete: the reverse index, and every diagnostic (the checker's own, then
+    /// the kept ones).
+    fn finish(mut self, checker: Checker<'_>) -> (Vec<Diagnostic>, CheckState) {
+        self.readers = self.reads.iter().map(|&(a, b)| (b, a)).collect();
+        self.readers.sort_unstable();
+        let mut out = checker.out;
+        out.extend(self.objects.iter().map(|(_, d)| d.clone()));
+        out.extend(self.expressions.iter().map(|(_, d)| d.clone()));
+        out.extend(evaluation_diagnostics(
+            checker.unit,
+            &checker.syntax_ranges,
+            &self.evaluation,
+        ));
+        (out, self)
+    }
+
     /// The same findings after an edit of `file` that left the unit text as it was.
     pub fn shifted(&self, file: FileId, edit: &TextEdit) -> CheckState {
         let shift = |(id, d): &(ObjectId, Diagnostic)| (*id, shift_diagnostic(d, file, edit));
@@ -75,20 +99,12 @@ pub fn check_keeping_state(
         // The parse could not close the top level: the braces do not balance from the first
         // error on, so which body a statement is in, and with it every name, is a guess. Only
         // the syntax errors are reported (AnyBody too stops at a syntax error).
-        let state = CheckState {
-            gated: true,
-            ..CheckState::default()
-        };
-        return (checker.out, state);
+        return (checker.out, CheckState::gated());
     }
     if checker.fatal_messages() {
         // AnyBody stops loading at a fatal message raised while it reads the model: nothing
         // after it is reported.
-        let state = CheckState {
-            gated: true,
-            ..CheckState::default()
-        };
-        return (checker.out, state);
+        return (checker.out, CheckState::gated());
     }
     checker.findings();
     let mut state = CheckState::default();
@@ -105,18 +121,7 @@ pub fn check_keeping_state(
     evaluator.record_reads();
     state.evaluation = evaluator.check_all();
     state.reads = evaluator.take_reads();
-    state.readers = state.reads.iter().map(|&(a, b)| (b, a)).collect();
-    state.readers.sort_unstable();
-    let syntax_ranges = std::mem::take(&mut checker.syntax_ranges);
-    let mut out = checker.out;
-    out.extend(state.objects.iter().map(|(_, d)| d.clone()));
-    out.extend(state.expressions.iter().map(|(_, d)| d.clone()));
-    out.extend(evaluation_diagnostics(
-        unit,
-        &syntax_ranges,
-        &state.evaluation,
-    ));
-    (out, state)
+    state.finish(checker)
 }
 
 /// The checks after an edit that replaced the value of `changed` and nothing else (the model
@@ -227,18 +232,7 @@ pub fn recheck_value(
         .collect();
     state.reads.sort_unstable();
     state.reads.dedup();
-    state.readers = state.reads.iter().map(|&(a, b)| (b, a)).collect();
-    state.readers.sort_unstable();
-    let syntax_ranges = std::mem::take(&mut checker.syntax_ranges);
-    let mut out = checker.out;
-    out.extend(state.objects.iter().map(|(_, d)| d.clone()));
-    out.extend(state.expressions.iter().map(|(_, d)| d.clone()));
-    out.extend(evaluation_diagnostics(
-        unit,
-        &syntax_ranges,
-        &state.evaluation,
-    ));
-    Some((out, state))
+    Some(state.finish(checker))
 }
 
 /// The evaluation problems as diagnostics, except those in a value with a syntax error in it:
