@@ -101,7 +101,7 @@ pub fn check_keeping_state(
         // the syntax errors are reported (AnyBody too stops at a syntax error).
         return (checker.out, CheckState::gated());
     }
-    if checker.fatal_messages() {
+    if checker.fatal_messages_among((0..model.objects().len()).map(|i| ObjectId(i as u32))) {
         // AnyBody stops loading at a fatal message raised while it reads the model: nothing
         // after it is reported.
         return (checker.out, CheckState::gated());
@@ -150,7 +150,30 @@ pub fn recheck_value(
     if tree.root_node().is_error() || checker.braces_misplaced {
         return None;
     }
-    if checker.fatal_messages() {
+    // Everything whose value can change with the edited one.
+    let mut affected: Vec<ObjectId> = changed.to_vec();
+    let mut seen: rustc_hash::FxHashSet<ObjectId> = affected.iter().copied().collect();
+    let mut next = 0;
+    while let Some(&read) = affected.get(next) {
+        next += 1;
+        let from = previous.readers.partition_point(|&(r, _)| r < read);
+        for &(_, reader) in previous.readers[from..]
+            .iter()
+            .take_while(|(r, _)| *r == read)
+        {
+            if seen.insert(reader) {
+                affected.push(reader);
+            }
+        }
+    }
+    affected.sort_unstable();
+    // The previous checks found no fatal message (they would have stopped): one can appear
+    // only where a value changed, in a message that holds the changed or affected object.
+    let messages = affected
+        .iter()
+        .filter_map(|&id| model.object(id).parent)
+        .collect::<Vec<_>>();
+    if checker.fatal_messages_among(messages.into_iter()) {
         return None;
     }
     checker.findings();
@@ -180,23 +203,6 @@ pub fn recheck_value(
             .expressions
             .extend(checker.tagged(id, |checker| checker.expressions_of(id)));
     }
-    // Everything whose value can change with the edited one.
-    let mut affected: Vec<ObjectId> = changed.to_vec();
-    let mut seen: rustc_hash::FxHashSet<ObjectId> = affected.iter().copied().collect();
-    let mut next = 0;
-    while let Some(&read) = affected.get(next) {
-        next += 1;
-        let from = previous.readers.partition_point(|&(r, _)| r < read);
-        for &(_, reader) in previous.readers[from..]
-            .iter()
-            .take_while(|(r, _)| *r == read)
-        {
-            if seen.insert(reader) {
-                affected.push(reader);
-            }
-        }
-    }
-    affected.sort_unstable();
     let mut evaluator = Evaluator::new(model, catalog);
     evaluator.record_reads();
     let fresh = evaluator.check_objects(affected.iter().copied());
@@ -1272,18 +1278,18 @@ impl<'a> Checker<'a> {
     }
 
     /// `AnyMessage`s that stop the load: `Type = MSG_ErrorFatal` with `TriggerPreProcess = On`
-    /// (AMMR's body model reports forbidden combinations of its switches so). Each is an
-    /// error with its message; returns whether there was one.
-    fn fatal_messages(&mut self) -> bool {
+    /// (AMMR's body model reports forbidden combinations of its switches so), among the
+    /// objects `ids`. Each is an error with its message; returns whether there was one.
+    fn fatal_messages_among(&mut self, ids: impl Iterator<Item = ObjectId>) -> bool {
         let mut evaluator = Evaluator::new(self.model, self.catalog);
         let mut fatal = Vec::new();
-        for (index, object) in self.model.objects().iter().enumerate() {
+        for id in ids {
+            let object = self.model.object(id);
             if object.kind != ObjectKind::Declared
                 || !self.catalog.is_subclass_of(&object.class, "AnyMessage")
             {
                 continue;
             }
-            let id = ObjectId(index as u32);
             let member = |name: &str| {
                 let child = self.model.child(id, name)?;
                 Evaluator::winning_site(self.model, child)

@@ -411,6 +411,22 @@ fn a_value_edit_is_patched_and_matches_a_fresh_analysis() {
         differences(&twice, &analyze(&memory, "/m/main.any", &options)),
         Vec::<String>::new()
     );
+    // A message made fatal by a value edit stops the checks, as a fresh analysis does.
+    let warned = files["/m/main.any"].replace(
+        "  AnyFolder Params = {",
+        "  AnyMessage Note = { TriggerPreProcess = On; Type = MSG_Warning; Message = \"x\"; };\n  AnyFolder Params = {",
+    );
+    memory.insert("/m/main.any", &warned);
+    let noted = analyze_after(&memory, "/m/main.any", &options, Some(&twice));
+    memory.insert(
+        "/m/main.any",
+        &warned.replace("MSG_Warning", "MSG_ErrorFatal"),
+    );
+    let fatal = analyze_after(&memory, "/m/main.any", &options, Some(&noted));
+    let fresh = analyze(&memory, "/m/main.any", &options);
+    assert_eq!(differences(&fatal, &fresh), Vec::<String>::new());
+    assert!(fresh.diagnostics.iter().any(|d| d.code == "fatal-message"));
+    memory.insert("/m/main.any", &edited);
     let commented = edited.replace("// read by the segments", "// read by both segments");
     memory.insert("/m/main.any", &commented);
     let third = analyze_after(&memory, "/m/main.any", &options, Some(&twice));

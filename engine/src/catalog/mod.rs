@@ -365,6 +365,9 @@ pub struct Catalog {
     function_index: HashMap<String, usize>,
     constants: Vec<ConstantInfo>,
     constant_index: HashMap<String, usize>,
+    /// Per class, the indices of the class (after a deprecated alias) and all its bases: asked
+    /// of every object of a model on each check, so made once.
+    ancestor_sets: Vec<Vec<usize>>,
 }
 
 impl Catalog {
@@ -389,7 +392,7 @@ impl Catalog {
         }
         let function_index = unique_index(&data.functions, |f| &f.name, "function")?;
         let constant_index = unique_index(&data.constants, |c| &c.name, "constant")?;
-        Ok(Catalog {
+        let mut catalog = Catalog {
             classes: data.classes,
             class_index,
             lowercase_index,
@@ -398,7 +401,19 @@ impl Catalog {
             function_index,
             constants: data.constants,
             constant_index,
-        })
+            ancestor_sets: Vec::new(),
+        };
+        catalog.ancestor_sets = catalog
+            .classes
+            .iter()
+            .map(|class| {
+                catalog
+                    .ancestors(&class.name)
+                    .filter_map(|ancestor| catalog.class_index.get(&ancestor.name).copied())
+                    .collect()
+            })
+            .collect();
+        Ok(catalog)
     }
 
     /// The class named exactly `name` (case-sensitive). A deprecated alias is returned as its
@@ -438,10 +453,13 @@ impl Catalog {
     /// Whether `class` is `ancestor` or derives from it through its bases (and extra bases).
     /// Deprecated aliases are followed on both sides; unknown names are never subclasses.
     pub fn is_subclass_of(&self, class: &str, ancestor: &str) -> bool {
-        let Some((target, _)) = self.canonical_class(ancestor) else {
+        let (Some((target, _)), Some(&start)) =
+            (self.canonical_class(ancestor), self.class_index.get(class))
+        else {
             return false;
         };
-        self.ancestors(class).any(|c| c.name == target.name)
+        let target = self.class_index.get(&target.name).copied();
+        target.is_some_and(|target| self.ancestor_sets[start].contains(&target))
     }
 
     /// The class itself (after following a deprecated alias), then its bases, nearest first
