@@ -449,8 +449,9 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
     };
 
     let path_of = |id: FileId| analysis.file(id).path.clone();
-    let mut findings: Vec<(Finding, String)> = Vec::new();
-    for (index, diagnostic) in analysis.diagnostics.iter().enumerate() {
+    // A diagnostic as a finding about `object`, with its line in AnyBody's format (which the
+    // header's patterns match).
+    let finding_of = |diagnostic: &engine::diagnostics::Diagnostic, object: String| {
         let file = analysis.file(diagnostic.file);
         let finding = Finding {
             location: Location {
@@ -471,15 +472,20 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
                     message: related.message.clone(),
                 })
                 .collect(),
-            object: objects
-                .get(index)
-                .cloned()
-                .flatten()
-                .unwrap_or_else(|| "Main".to_owned()),
+            object,
         };
         let line = file.lines.line_col(diagnostic.range.start).line;
         let anybody = anybody_line(&finding, &finding.location.file, line).to_lowercase();
-        findings.push((finding, anybody));
+        (finding, anybody)
+    };
+    let mut findings: Vec<(Finding, String)> = Vec::new();
+    for (index, diagnostic) in analysis.diagnostics.iter().enumerate() {
+        let object = objects
+            .get(index)
+            .cloned()
+            .flatten()
+            .unwrap_or_else(|| "Main".to_owned());
+        findings.push(finding_of(diagnostic, object));
     }
     // AnyBody's load-time model warnings (too few kinematic constraints, more reactions than
     // degrees of freedom), for a model that loads; a panic in the mechanics is no reason to
@@ -489,22 +495,8 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
             engine::mech::load_diagnostics(&analysis)
         }))
         .unwrap_or_default();
-        for diagnostic in load {
-            let file = analysis.file(diagnostic.file);
-            let finding = Finding {
-                location: Location {
-                    file: file.path.clone(),
-                    range: diagnostic.range.clone(),
-                },
-                severity: diagnostic.severity,
-                code: diagnostic.code,
-                message: diagnostic.message.clone(),
-                related: Vec::new(),
-                object: "Main".to_owned(),
-            };
-            let line = file.lines.line_col(diagnostic.range.start).line;
-            let anybody = anybody_line(&finding, &finding.location.file, line).to_lowercase();
-            findings.push((finding, anybody));
+        for diagnostic in &load {
+            findings.push(finding_of(diagnostic, "Main".to_owned()));
         }
     }
 
