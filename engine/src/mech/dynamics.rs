@@ -43,6 +43,9 @@ pub(crate) struct Equations {
     pub lengths: Vec<(f64, f64)>,
     /// Each muscle's strength at this state (the scale of its column).
     pub strengths: Vec<f64>,
+    /// Each muscle's force at zero activity (`Ft0`, the passive pull of a three-element
+    /// muscle; 0 for the others), applied as a known load.
+    pub passive: Vec<f64>,
     /// What each applied force of [`MechSystem::forces`] applies.
     pub applied: Vec<Applied>,
     /// Per column of `muscles`: the muscle, the component of its measure, and the direction
@@ -216,9 +219,14 @@ pub(crate) fn equations(
     let mut muscle_columns = Vec::new();
     let mut owners = Vec::new();
     let mut strengths = Vec::with_capacity(lengths.len());
+    let mut passive = Vec::with_capacity(lengths.len());
     for (index, (muscle, length)) in system.muscles.iter().zip(&lengths).enumerate() {
-        let strength = muscle.state(length.v, length.d, 0.0).strength;
+        let strength = muscle.strength_at(length.v, length.d);
         strengths.push(strength);
+        let pull = muscle.passive_force(length.v);
+        // Like a ligament, the passive pull draws the path's points together.
+        q.axpy(-pull, &length.g, 1.0);
+        passive.push(pull);
         match &muscle.path {
             // A path pulls its points together: the force is −strength along ∇L.
             Path::ViaPoints(_) | Path::Wrapped { .. } => {
@@ -258,6 +266,7 @@ pub(crate) fn equations(
         ligaments,
         lengths: lengths.iter().map(|l| (l.v, l.d)).collect(),
         strengths,
+        passive,
         applied,
         owners,
     })

@@ -52,6 +52,7 @@
 mod diff;
 mod dynamics;
 mod expr;
+pub mod hill;
 pub mod info;
 mod interp;
 pub mod kin;
@@ -769,11 +770,19 @@ impl Runner<'_, '_> {
     fn adjust_tendons(&mut self, sums: &[f64], steps: usize) {
         let mut calibrated = 0;
         for (muscle, sum) in self.system.muscles.iter().zip(sums) {
-            let system::StrengthModel::TwoElement { name, lf0, lt0, .. } = &muscle.model else {
-                continue;
+            // The fibre at its optimal length `Lf0` takes `Lf0·cos Gamma0` of the line of
+            // action in a pennate muscle.
+            let (name, lf0, lt0, along) = match &muscle.model {
+                system::StrengthModel::TwoElement { name, lf0, lt0, .. } => {
+                    (name, *lf0, *lt0, *lf0)
+                }
+                system::StrengthModel::ThreeElement { name, law, .. } => {
+                    (name, law.lf0, law.lt0, law.lf0 * law.gamma0.cos())
+                }
+                system::StrengthModel::Constant => continue,
             };
             let length = sum / steps.max(1) as f64;
-            let value = length - lf0;
+            let value = length - along;
             let key = format!("{name}.Lt0");
             self.result.calibration.insert(key.clone(), value);
             self.result.series.insert(key.clone(), vec![json!(value)]);
@@ -1295,6 +1304,18 @@ impl Runner<'_, '_> {
                 continue;
             }
             let activity = values[0];
+            if let system::StrengthModel::ThreeElement { law, .. } = &muscle.model {
+                let metabolic = self.three_element_outputs(
+                    name,
+                    law,
+                    equations.lengths[k],
+                    activity,
+                    strength,
+                    equations.passive[k],
+                );
+                total_metabolic += metabolic;
+                continue;
+            }
             let force = activity * strength;
             self.push(format!("{name}.Fm"), json!(force));
             self.push(format!("{name}.Ft"), json!(force));
@@ -1337,5 +1358,53 @@ impl Runner<'_, '_> {
                 json!(max_actuator),
             );
         }
+    }
+
+    /// The outputs of a three-element muscle recruited at `activity` (semantics §4.2 and
+    /// [`hill`]): the tendon force is the passive pull plus activity × strength, and the
+    /// elements are evaluated where the tendon carrying it has stretched to. Returns the
+    /// metabolic estimate.
+    fn three_element_outputs(
+        &mut self,
+        name: &str,
+        law: &hill::ThreeElementLaw,
+        (lmt, lmt_dot): (f64, f64),
+        activity: f64,
+        strength: f64,
+        passive: f64,
+    ) -> f64 {
+        let ft = passive + activity * strength;
+        let state = law.corrected(lmt, lmt_dot, ft);
+        // The CE works at the unit's speed (the tendon's rate of stretch is not computed,
+        // **I**); efficiencies as for the other muscles.
+        let fibre_power = -state.fm * lmt_dot;
+        let metabolic = if fibre_power >= 0.0 {
+            fibre_power / 0.25
+        } else {
+            fibre_power / -1.2
+        };
+        for (member, value) in [
+            ("Fm", state.fm),
+            ("Ft", ft),
+            ("Fp", state.fp),
+            ("Activity", activity),
+            ("CorrectedActivity", state.activity),
+            ("Strength", strength),
+            ("Ft0", passive),
+            ("Ft0Grad", strength),
+            ("Lm", state.lm),
+            ("Lt", state.lt),
+            ("LmDot", lmt_dot),
+            ("PennationAngle", state.pennation),
+            ("EPOTt", state.tendon_energy),
+            ("EPOTp", state.parallel_energy),
+            ("EPOTmt", state.tendon_energy + state.parallel_energy),
+            ("Pm", fibre_power),
+            ("Pmt", -ft * lmt_dot),
+            ("Pmet", metabolic),
+        ] {
+            self.push(format!("{name}.{member}"), json!(value));
+        }
+        metabolic
     }
 }

@@ -18,6 +18,7 @@
 use nalgebra::{Matrix3, Vector3};
 use rustc_hash::{FxHashMap, FxHashSet};
 
+use super::hill::ThreeElementLaw;
 use crate::catalog::Catalog;
 use crate::eval::{Evaluator, Value};
 use crate::model::{Expr, ExprKind, FrameId, Model, ObjectId, ObjectKind};
@@ -529,6 +530,16 @@ pub enum StrengthModel {
         /// Shortening speed at which the strength vanishes (negative).
         v0: f64,
     },
+    /// `AnyMuscleModel3E`: contractile, parallel-elastic and tendon elements
+    /// ([`super::hill`]).
+    ThreeElement {
+        /// The model object.
+        object: ObjectId,
+        /// Its absolute name.
+        name: String,
+        /// Its parameters.
+        law: ThreeElementLaw,
+    },
 }
 
 /// The state of a muscle's elements at one step.
@@ -545,6 +556,24 @@ pub struct MuscleState {
 }
 
 impl Muscle {
+    /// The strength at origin–insertion length `lmt` and rate `lmt_dot`: the scale of the
+    /// muscle's recruitment column.
+    pub fn strength_at(&self, lmt: f64, lmt_dot: f64) -> f64 {
+        match &self.model {
+            StrengthModel::ThreeElement { law, .. } => law.strength(lmt, lmt_dot),
+            _ => self.state(lmt, lmt_dot, 0.0).strength,
+        }
+    }
+
+    /// The force the muscle carries at zero activity (`Ft0`): the passive pull of a
+    /// three-element muscle, 0 for the other models.
+    pub fn passive_force(&self, lmt: f64) -> f64 {
+        match &self.model {
+            StrengthModel::ThreeElement { law, .. } => law.passive_force(lmt),
+            _ => 0.0,
+        }
+    }
+
     /// The strength and the element lengths at origin–insertion length `lmt`, its rate
     /// `lmt_dot`, and fibre force `force` (for the tendon's stretch).
     pub fn state(&self, lmt: f64, lmt_dot: f64, force: f64) -> MuscleState {
@@ -572,6 +601,15 @@ impl Muscle {
                     strength,
                     lm: lmt - lt,
                     lt,
+                    lm_dot: lmt_dot,
+                }
+            }
+            StrengthModel::ThreeElement { law, .. } => {
+                let state = law.corrected(lmt, lmt_dot, force);
+                MuscleState {
+                    strength: law.strength(lmt, lmt_dot),
+                    lm: state.lm,
+                    lt: state.lt,
                     lm_dot: lmt_dot,
                 }
             }
@@ -823,9 +861,12 @@ impl MechSystem {
     /// `<muscle model>.Lt0`).
     pub fn calibrate(&mut self, calibration: &std::collections::BTreeMap<String, f64>) {
         for muscle in &mut self.muscles {
-            if let StrengthModel::TwoElement { name, lt0, .. } = &mut muscle.model
-                && let Some(&value) = calibration.get(&format!("{name}.Lt0"))
-            {
+            let (name, lt0) = match &mut muscle.model {
+                StrengthModel::TwoElement { name, lt0, .. } => (name, lt0),
+                StrengthModel::ThreeElement { name, law, .. } => (name, &mut law.lt0),
+                StrengthModel::Constant => continue,
+            };
+            if let Some(&value) = calibration.get(&format!("{name}.Lt0")) {
                 *lt0 = value;
             }
         }
@@ -2403,13 +2444,17 @@ impl Collector<'_> {
         let Some((strength, model)) = strength else {
             return;
         };
-        if matches!(model, StrengthModel::TwoElement { .. }) && matches!(path, Path::Measure { .. })
+        let with_tendon = match &model {
+            StrengthModel::TwoElement { .. } => Some("AnyMuscleModel2ELin"),
+            StrengthModel::ThreeElement { .. } => Some("AnyMuscleModel3E"),
+            StrengthModel::Constant => None,
+        };
+        if let Some(class) = with_tendon
+            && matches!(path, Path::Measure { .. })
         {
             self.problem(
                 id,
-                format!(
-                    "{name} : AnyMuscleModel2ELin needs a muscle with a path (a via-point muscle)"
-                ),
+                format!("{name} : {class} needs a muscle with a path (a via-point muscle)"),
             );
             return;
         }
@@ -2604,6 +2649,75 @@ impl Collector<'_> {
         });
     }
 
+    /// An `AnyMuscleModel3E`: the defaults are those of the class template (Muscle modeling
+    /// lesson 5: `Epsilon0` 0.05, `Gamma0` 0, `Jt` = `Jpe` = 3, `K1` 2, `K2` 8, `PEFactor` 5);
+    /// `Fcfast` has none.
+    fn three_element(
+        &mut self,
+        model: ObjectId,
+        model_name: String,
+        f0: f64,
+        lf0: f64,
+        lt0: f64,
+    ) -> Option<(f64, StrengthModel)> {
+        let set = |this: &Self, member: &str| {
+            this.member(model, member)
+                .is_some_and(|m| !this.model.object(m).values.is_empty())
+        };
+        let either = |this: &mut Self, names: [&str; 2], default: f64| match names
+            .iter()
+            .find(|n| set(this, n))
+        {
+            Some(member) => this.number_or(model, member, default),
+            None => default,
+        };
+        let gamma0 = either(self, ["Gamma0", "Gammabar"], 0.0);
+        let epsilon0 = either(self, ["Epsilon0", "Epsilonbar"], 0.05);
+        if !set(self, "Fcfast") {
+            self.problem(model, format!("{model_name}.Fcfast : missing"));
+            return None;
+        }
+        let fc_fast = self.number_or(model, "Fcfast", 0.0);
+        let (k1, k2) = (
+            self.number_or(model, "K1", 2.0),
+            self.number_or(model, "K2", 8.0),
+        );
+        let law = ThreeElementLaw {
+            f0,
+            lf0,
+            lt0,
+            gamma0,
+            epsilon0,
+            jt: self.number_or(model, "Jt", 3.0),
+            jpe: self.number_or(model, "Jpe", 3.0),
+            pe_factor: self.number_or(model, "PEFactor", 5.0),
+            v_max: lf0 * (k1 + k2 * fc_fast),
+        };
+        let invalid = if lf0 <= 0.0 || lt0 <= 0.0 {
+            Some("Lf0 and Lt0 must be positive")
+        } else if epsilon0 <= 0.0 {
+            Some("Epsilon0 must be positive")
+        } else if law.pe_factor <= 1.0 {
+            Some("PEFactor must be greater than 1")
+        } else if !(0.0..std::f64::consts::FRAC_PI_2).contains(&gamma0) {
+            Some("Gamma0 must lie in [0, pi/2)")
+        } else {
+            None
+        };
+        if let Some(text) = invalid {
+            self.problem(model, format!("{model_name} : {text}"));
+            return None;
+        }
+        Some((
+            f0,
+            StrengthModel::ThreeElement {
+                object: model,
+                name: model_name,
+                law,
+            },
+        ))
+    }
+
     fn muscle_strength(&mut self, id: ObjectId) -> Option<(f64, StrengthModel)> {
         let name = self.model.absolute_name(id);
         let mut models = self.inputs(id, "AnyMuscleModel");
@@ -2618,7 +2732,10 @@ impl Collector<'_> {
         };
         let model = *model;
         let class = self.class(model);
-        if class != "AnyMuscleModel" && class != "AnyMuscleModel2ELin" {
+        if !matches!(
+            class.as_str(),
+            "AnyMuscleModel" | "AnyMuscleModel2ELin" | "AnyMuscleModel3E"
+        ) {
             self.problem(
                 id,
                 format!("{name} : the strength model {class} is not supported yet"),
@@ -2650,6 +2767,9 @@ impl Collector<'_> {
         };
         let lf0 = read(self, &["Lf0", "Lfbar"])?;
         let lt0 = read(self, &["Lt0"])?;
+        if class == "AnyMuscleModel3E" {
+            return self.three_element(model, model_name, f0, lf0, lt0);
+        }
         let epsilon0 = read(self, &["Epsilon0", "Epsilonbar"])?;
         let v0 = read(self, &["V0"])?;
         if lf0 <= 0.0 || v0 == 0.0 {
