@@ -118,3 +118,68 @@ fn run_messages_reach_the_report() {
         "{first}"
     );
 }
+
+#[test]
+fn a_calibration_carries_over_to_the_operations_after_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let output = dir.path().join("out.json");
+    let fixture = workspace_root().join("tests/fixtures/mech/three_element.any");
+    let run = run_lsp_check(
+        dir.path(),
+        [
+            "--run",
+            "Main.Calibration.TendonLengthAdjustment",
+            "--run",
+            "Main.Study.InverseDynamics",
+            "--format",
+            "json",
+            "--output",
+            output.to_str().expect("utf-8 path"),
+            fixture.to_str().expect("utf-8 path"),
+        ],
+    );
+    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
+    let report: Value = serde_json::from_str(&run.stdout).expect("json on stdout");
+    let runs = report["runs"].as_array().expect("both runs listed");
+    assert_eq!(runs.len(), 2);
+    assert_eq!(
+        runs[0]["operation"],
+        "Main.Calibration.TendonLengthAdjustment"
+    );
+    assert_eq!(report["run"]["operation"], "Main.Study.InverseDynamics");
+    assert_eq!(report["run"]["status"], "ok");
+    // The fixture's bar is held at 0.1 rad for the calibration: the tendon takes the path
+    // there less the fibre's optimal length along the line, Lf0·cos Gamma0.
+    let calibrated = (0.25 + 0.24 * 0.1f64.sin()).sqrt() - 0.2 * 0.2f64.cos();
+    let series: Value =
+        serde_json::from_str(&std::fs::read_to_string(&output).expect("output written"))
+            .expect("json");
+    let tendon = series["Main.Model.Muscle.Lt"].as_array().expect("series");
+    assert!(!tendon.is_empty());
+    for lt in tendon {
+        let lt = lt.as_f64().expect("number");
+        assert!(
+            lt >= calibrated && lt < calibrated * 1.04,
+            "{lt} vs {calibrated}"
+        );
+    }
+
+    // A failed operation stops the ones after it.
+    let run = run_lsp_check(
+        dir.path(),
+        [
+            "--run",
+            "Main.Missing.Kinematics",
+            "--run",
+            "Main.Study.InverseDynamics",
+            fixture.to_str().expect("utf-8 path"),
+        ],
+    );
+    assert_eq!(run.code, Some(1), "{}\n{}", run.stdout, run.stderr);
+    assert!(
+        run.stdout
+            .contains("Main.Study.InverseDynamics: not run: an operation before it failed"),
+        "{}",
+        run.stdout
+    );
+}

@@ -79,11 +79,15 @@ pub struct Args {
 
     /// After a clean load, run this study operation, e.g. Main.ArmStudy.InverseDynamics
     /// (InitialConditions, Kinematics, InverseDynamics, ...); its messages are reported like
-    /// the load's.
+    /// the load's. Repeatable: the operations run in order, each with the values the
+    /// calibration operations before it set (as AnyBody keeps them until the model is
+    /// reloaded), e.g. --run Main.CalibrationStudy.TendonLengthAdjustment --run
+    /// Main.ArmStudy.InverseDynamics; a failed operation stops the ones after it.
     #[arg(long, value_name = "OPERATION")]
-    pub run: Option<String>,
+    pub run: Vec<String>,
 
-    /// With --run: write the study's Output series (.json or .csv).
+    /// With --run: write the study's Output series (.json or .csv); of the last operation when
+    /// several run.
     #[arg(long, value_name = "FILE", requires = "run")]
     pub output: Option<PathBuf>,
 
@@ -254,7 +258,7 @@ pub fn run(args: &Args) -> Status {
 
 /// Runs `lsp-check` with `args`, writing results to `out` and problems to `err`.
 pub fn run_to(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
-    if args.run.is_some() {
+    if !args.run.is_empty() {
         return study::run(args, out, err);
     }
     if args.syntax_only {

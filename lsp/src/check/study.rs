@@ -1,6 +1,7 @@
-//! `lsp-check --run OPERATION [--output FILE]`: load one model, and when it loads without
-//! errors run one operation of one of its studies with the engine's mechanics, reporting the
-//! outcome in the chosen format and writing the study's output series.
+//! `lsp-check --run OPERATION [--run OPERATION ...] [--output FILE]`: load one model, and when
+//! it loads without errors run the operations of its studies in order with the engine's
+//! mechanics (each with the calibrated values of the ones before), reporting the outcomes in
+//! the chosen format and writing the last one's output series.
 
 use std::io::Write;
 use std::sync::atomic::AtomicBool;
@@ -19,19 +20,24 @@ fn split_operation(text: &str) -> Option<(String, Operation)> {
     Some((study.to_owned(), Operation::from_name(operation)?))
 }
 
-/// Runs `--run`.
+/// Runs `--run` (each of them, in order).
 pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
-    let Some(operation_text) = args.run.as_deref() else {
+    let mut operations = Vec::new();
+    for operation_text in &args.run {
+        let Some(operation) = split_operation(operation_text) else {
+            let _ = writeln!(
+                err,
+                "lsp-check: --run {operation_text}: expected STUDY.OPERATION, e.g. Main.ArmStudy.InverseDynamics \
+                 (operations: ModelInformation, InitialConditions, Kinematics, InverseDynamics, \
+                 TendonLengthAdjustment, LigamentLengthAdjustment)"
+            );
+            return Status::Failure;
+        };
+        operations.push((operation_text.as_str(), operation));
+    }
+    if operations.is_empty() {
         return Status::Failure;
-    };
-    let Some((study, operation)) = split_operation(operation_text) else {
-        let _ = writeln!(
-            err,
-            "lsp-check: --run {operation_text}: expected STUDY.OPERATION, e.g. Main.ArmStudy.InverseDynamics \
-             (operations: ModelInformation, InitialConditions, Kinematics, InverseDynamics)"
-        );
-        return Status::Failure;
-    };
+    }
     let [path] = args.paths.as_slice() else {
         let _ = writeln!(err, "lsp-check: --run takes exactly one main file");
         return Status::Failure;
@@ -96,26 +102,50 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
         .filter(|f| !f.path.starts_with('<'))
         .count();
 
-    let result: Option<RunResult> = if errors == 0 {
+    // Each operation with what the calibrations before it set; a failure stops the rest.
+    let mut results: Vec<RunResult> = Vec::new();
+    if errors == 0 {
         let cancel = AtomicBool::new(false);
-        let mut progress = |_done: usize, _total: usize| {};
-        Some(mech::run(
-            &analysis,
-            &study,
-            operation,
-            &cancel,
-            &mut progress,
-        ))
-    } else {
-        None
-    };
+        let mut calibration = mech::Calibration::new();
+        for (_, (study, operation)) in &operations {
+            let mut progress = |_done: usize, _total: usize| {};
+            let result = mech::run_calibrated(
+                &analysis,
+                study,
+                *operation,
+                &calibration,
+                &cancel,
+                &mut progress,
+            );
+            calibration.extend(result.calibration.clone());
+            let failed = result.status != RunStatus::Ok;
+            results.push(result);
+            if failed {
+                break;
+            }
+        }
+    }
+    let not_run: Vec<&str> = operations[results.len()..]
+        .iter()
+        .map(|(text, _)| *text)
+        .collect();
 
-    if let (Some(result), Some(output)) = (&result, &args.output)
+    if let (Some(result), Some(output)) = (results.last(), &args.output)
         && let Err(error) = write_output(result, output)
     {
         let _ = writeln!(err, "lsp-check: {}: {error}", output.display());
         return Status::Failure;
     }
+    let skipped = |text: &str| {
+        if errors > 0 {
+            format!(
+                "{text}: not run: the model has {errors} error{} (Model loading skipped)",
+                if errors == 1 { "" } else { "s" }
+            )
+        } else {
+            format!("{text}: not run: an operation before it failed")
+        }
+    };
 
     match args.format {
         Format::Json => {
@@ -123,21 +153,35 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
                 "diagnostics": diagnostics,
                 "summary": {"files": files_count, "errors": errors, "warnings": warnings},
             });
-            let run = match &result {
-                Some(result) => json!({
-                    "operation": result.operation,
-                    "status": match result.status { RunStatus::Ok => "ok", _ => "failed" },
-                    "steps": result.steps,
-                    "elapsed_ms": result.elapsed_ms,
-                    "model_information": result.model_information,
-                    "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
-                }),
-                None => json!({
-                    "operation": operation_text, "status": "failed", "steps": 0, "elapsed_ms": 0.0,
-                    "model_information": null,
-                    "messages": ["Model loading skipped: the model has errors"],
-                }),
-            };
+            let mut runs: Vec<Value> = results
+                .iter()
+                .map(|result| {
+                    json!({
+                        "operation": result.operation,
+                        "status": match result.status { RunStatus::Ok => "ok", _ => "failed" },
+                        "steps": result.steps,
+                        "elapsed_ms": result.elapsed_ms,
+                        "model_information": result.model_information,
+                        "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            runs.extend(not_run.iter().map(|text| {
+                let message = if errors > 0 {
+                    "Model loading skipped: the model has errors"
+                } else {
+                    "Not run: an operation before it failed"
+                };
+                json!({
+                    "operation": text, "status": "failed", "steps": 0, "elapsed_ms": 0.0,
+                    "model_information": null, "messages": [message],
+                })
+            }));
+            // `run` is the last operation, as when one runs; `runs` lists them all.
+            let run = runs.last().cloned().unwrap_or(Value::Null);
+            if runs.len() > 1 {
+                object["runs"] = Value::Array(runs);
+            }
             object["run"] = run;
             let _ = writeln!(out, "{object}");
         }
@@ -156,34 +200,29 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
                     d.message
                 );
             }
-            match &result {
-                Some(result) => {
-                    for message in &result.messages {
-                        let _ = writeln!(out, "{}", message.rendered);
-                    }
-                    let outcome = match result.status {
-                        RunStatus::Ok => "ok",
-                        RunStatus::Failed => "failed",
-                        RunStatus::Cancelled => "cancelled",
-                    };
-                    let _ = writeln!(
-                        out,
-                        "{}: {outcome}, {} steps in {:.1} ms",
-                        result.operation, result.steps, result.elapsed_ms
-                    );
+            for result in &results {
+                for message in &result.messages {
+                    let _ = writeln!(out, "{}", message.rendered);
                 }
-                None => {
-                    let _ = writeln!(
-                        out,
-                        "{operation_text}: not run: the model has {errors} error{} (Model loading skipped)",
-                        if errors == 1 { "" } else { "s" }
-                    );
-                }
+                let outcome = match result.status {
+                    RunStatus::Ok => "ok",
+                    RunStatus::Failed => "failed",
+                    RunStatus::Cancelled => "cancelled",
+                };
+                let _ = writeln!(
+                    out,
+                    "{}: {outcome}, {} steps in {:.1} ms",
+                    result.operation, result.steps, result.elapsed_ms
+                );
+            }
+            for text in &not_run {
+                let _ = writeln!(out, "{}", skipped(text));
             }
         }
     }
     let failed = errors > 0
-        || result.as_ref().is_none_or(|r| r.status != RunStatus::Ok)
+        || !not_run.is_empty()
+        || results.iter().any(|r| r.status != RunStatus::Ok)
         || analysis
             .diagnostics
             .iter()
