@@ -189,3 +189,46 @@ fn ammr_tests_folder_report() {
         runs.len() - failed
     );
 }
+
+/// The AMMR rat hind-limb model drives its joints with B-spline interpolation drivers whose
+/// tables are text files (`FileName = "..\Input\Drivers\*.txt"`): its kinematics run from the
+/// command line with those tables.
+#[test]
+fn an_ammr_model_runs_its_kinematics_from_data_files() {
+    let Some(corpus) = std::env::var_os("ANYSCRIPT_CORPUS").map(PathBuf::from) else {
+        println!("ANYSCRIPT_CORPUS is not set: corpus check skipped");
+        return;
+    };
+    let ammr = corpus.join("AnyBody+ammr");
+    let main = ammr.join("Application/Beta/UlmRatHindlimbModel/UlmRatHindLimbModel.Main.any");
+    if !main.is_file() {
+        println!("{} is not in the corpus: skipped", main.display());
+        return;
+    }
+    let install = tempfile::tempdir().expect("temporary directory");
+    link_dir(&ammr, &install.path().join("AMMR")).expect("link AMMR into the install folder");
+    let output = install.path().join("kinematics.json");
+    let run = anyscript_tests::run_lsp_check(
+        install.path(),
+        [
+            "-p".to_owned(),
+            format!("ANYBODY_PATH_INSTALLDIR={}", install.path().display()),
+            "--run".to_owned(),
+            "Main.Study.Kinematics".to_owned(),
+            "--output".to_owned(),
+            output.display().to_string(),
+            main.display().to_string(),
+        ],
+    );
+    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
+    let last = run.stdout.lines().last().unwrap_or_default();
+    println!("{last}");
+    assert!(
+        last.starts_with("Main.Study.Kinematics: ok, 200 steps"),
+        "{last}"
+    );
+    let series: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&output).expect("output written"))
+            .expect("json");
+    assert_eq!(series["t"].as_array().map(Vec::len), Some(200));
+}

@@ -149,6 +149,33 @@ fn a_missing_include_resolves_when_the_file_is_created() {
 }
 
 #[test]
+fn a_missing_data_file_is_an_error_until_the_file_appears() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Table.main.any");
+    std::fs::write(
+        &main,
+        "Main = {\n  AnyFunInterpol Curve = {\n    Type = PiecewiseLinear;\n    FileName = \"Data\\curve.txt\";\n  };\n};\n",
+    )
+    .expect("main");
+    let mut client = LspClient::start();
+    client.initialize(dir.path(), false, Value::Null);
+    let uri = client.open(&main, 1);
+    let before = client.diagnostics(&uri, Some(1));
+    // Line 4 of the file (LSP lines count from 0).
+    assert_eq!(codes(&before), ["3:data-file-not-found"], "{before:#?}");
+    std::fs::create_dir_all(dir.path().join("Data")).expect("dir");
+    let table = dir.path().join("Data/curve.txt");
+    std::fs::write(&table, "0 0\n1 2\n").expect("table");
+    client.notify(
+        "workspace/didChangeWatchedFiles",
+        json!({"changes": [{"uri": file_uri(&table), "type": 1}]}),
+    );
+    let after = client.diagnostics(&uri, None);
+    assert!(after.is_empty(), "{after:#?}");
+    client.shutdown();
+}
+
+#[test]
 fn bad_input_gets_an_error_or_is_ignored_and_the_server_keeps_serving() {
     let dir = example_dir();
     let mut client = LspClient::start();

@@ -10,6 +10,7 @@ use tree_sitter::{Node, Tree};
 
 use crate::catalog::catalog;
 use crate::check::CheckState;
+use crate::datafile::{DataFiles, read_data_files};
 use crate::diagnostics::{Diagnostic, Severity};
 use crate::edit::TextEdit;
 use crate::model::Model;
@@ -34,6 +35,8 @@ pub struct Analysis {
     pub model: Arc<Model>,
     /// Every diagnostic, in file order.
     pub diagnostics: Vec<Diagnostic>,
+    /// The data files the model reads (interpolation tables), read through the provider.
+    pub data_files: Arc<DataFiles>,
     /// The settings it was made with.
     options: AnalysisOptions,
     /// The main file's path as it was asked for (the unit has the spelling that exists).
@@ -137,7 +140,19 @@ pub fn analyze_after(
         }
         None => crate::syntax::parse(&unit.text),
     };
-    Settings { options, main_path }.built(unit, tree, Reuse::Full)
+    Settings {
+        options,
+        main_path,
+        provider,
+    }
+    .built(unit, tree, Reuse::Full)
+}
+
+/// What the checks of a model found, and what they keep.
+struct Found {
+    diagnostics: Vec<Diagnostic>,
+    data_files: Arc<DataFiles>,
+    checks: CheckState,
 }
 
 /// What an analysis was asked for with.
@@ -145,6 +160,7 @@ pub fn analyze_after(
 struct Settings<'a> {
     options: &'a AnalysisOptions,
     main_path: &'a str,
+    provider: &'a dyn FileProvider,
 }
 
 impl Settings<'_> {
@@ -152,8 +168,14 @@ impl Settings<'_> {
     fn built(self, unit: Unit, tree: Tree, reuse: Reuse) -> Analysis {
         let model = Model::build(&tree, &unit.text, catalog());
         let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
-        let diagnostics = merged(&unit.diagnostics, found);
-        self.assembled(unit, tree, Arc::new(model), diagnostics, checks, reuse)
+        let (data_files, unreadable) = read_data_files(self.provider, &unit, &model, catalog());
+        let diagnostics = merged(&unit.diagnostics, found, unreadable);
+        let found = Found {
+            diagnostics,
+            data_files: Arc::new(data_files),
+            checks,
+        };
+        self.assembled(unit, tree, Arc::new(model), found, reuse)
     }
 
     fn assembled(
@@ -161,15 +183,20 @@ impl Settings<'_> {
         unit: Unit,
         tree: Tree,
         model: Arc<Model>,
-        diagnostics: Vec<Diagnostic>,
-        checks: CheckState,
+        found: Found,
         reuse: Reuse,
     ) -> Analysis {
+        let Found {
+            diagnostics,
+            data_files,
+            checks,
+        } = found;
         Analysis {
             unit,
             tree,
             model,
             diagnostics,
+            data_files,
             options: self.options.clone(),
             main_path: self.main_path.to_owned(),
             checks,
@@ -178,10 +205,16 @@ impl Settings<'_> {
     }
 }
 
-/// The preprocessor's diagnostics and the checks', in file order, without repeats.
-fn merged(preprocessor: &[Diagnostic], checks: Vec<Diagnostic>) -> Vec<Diagnostic> {
+/// The preprocessor's diagnostics, the checks' and the unreadable data files', in file order,
+/// without repeats.
+fn merged(
+    preprocessor: &[Diagnostic],
+    checks: Vec<Diagnostic>,
+    data_files: Vec<Diagnostic>,
+) -> Vec<Diagnostic> {
     let mut diagnostics = preprocessor.to_vec();
     diagnostics.extend(checks);
+    diagnostics.extend(data_files);
     diagnostics.sort_by(|a, b| {
         (a.file, a.range.start, a.range.end, a.code).cmp(&(
             b.file,
@@ -205,7 +238,11 @@ fn reanalyze_one_file(
     if previous.options != *options || previous.main_path != main_path {
         return None;
     }
-    let settings = Settings { options, main_path };
+    let settings = Settings {
+        options,
+        main_path,
+        provider,
+    };
     let mut changed = None;
     for (index, file) in previous.unit.files.iter().enumerate() {
         if file.path.starts_with('<') {
@@ -226,8 +263,11 @@ fn reanalyze_one_file(
             previous.unit.clone(),
             previous.tree.clone(),
             Arc::clone(&previous.model),
-            previous.diagnostics.clone(),
-            previous.checks.clone(),
+            Found {
+                diagnostics: previous.diagnostics.clone(),
+                data_files: Arc::clone(&previous.data_files),
+                checks: previous.checks.clone(),
+            },
             Reuse::UnitUnchanged,
         ));
     };
@@ -246,8 +286,11 @@ fn reanalyze_one_file(
             unit,
             previous.tree.clone(),
             Arc::clone(&previous.model),
-            diagnostics,
-            previous.checks.shifted(file, &file_edit),
+            Found {
+                diagnostics,
+                data_files: Arc::clone(&previous.data_files),
+                checks: previous.checks.shifted(file, &file_edit),
+            },
             Reuse::UnitUnchanged,
         ));
     }
@@ -283,13 +326,17 @@ fn reanalyze_one_file(
     ) else {
         return Some(settings.built(unit, tree, Reuse::PatchedUnit));
     };
-    let diagnostics = merged(&unit.diagnostics, found);
+    let (data_files, unreadable) = read_data_files(provider, &unit, &model, catalog());
+    let diagnostics = merged(&unit.diagnostics, found, unreadable);
     Some(settings.assembled(
         unit,
         tree,
         Arc::new(model),
-        diagnostics,
-        checks,
+        Found {
+            diagnostics,
+            data_files: Arc::new(data_files),
+            checks,
+        },
         Reuse::PatchedValue,
     ))
 }

@@ -148,6 +148,28 @@ impl<'a> Evaluator<'a> {
             })
     }
 
+    /// The class default of an unassigned member, where the catalog gives it as a number or a
+    /// list of numbers (`sCoM` of a segment is `{0,0,0}`); unknown otherwise.
+    fn class_default(&self, id: ObjectId) -> Value {
+        let object = self.model.object(id);
+        if object.kind != ObjectKind::Member {
+            return Value::Unknown;
+        }
+        let Some(parent) = object.parent else {
+            return Value::Unknown;
+        };
+        self.member_default(&self.model.object(parent).class, &object.name)
+    }
+
+    /// The default of member `name` of `class`, where the catalog gives it as numbers.
+    fn member_default(&self, class: &str, name: &str) -> Value {
+        self.catalog
+            .member(class, name)
+            .and_then(|found| found.member.default.as_deref())
+            .and_then(numeric_literal)
+            .unwrap_or(Value::Unknown)
+    }
+
     /// The value of object `id`.
     pub fn object_value(&mut self, id: ObjectId) -> Value {
         if let (Some(reads), Some(&reader)) = (&mut self.reads, self.active.last()) {
@@ -177,7 +199,9 @@ impl<'a> Evaluator<'a> {
             return Value::Unknown;
         }
         let Some(site) = Self::winning_site(self.model, id) else {
-            return Value::Unknown;
+            let value = self.class_default(id);
+            self.memo.insert(id, value.clone());
+            return value;
         };
         let (expr, frame) = (&site.expr, site.frame);
         if self.depth > MAX_DEPTH {
@@ -275,11 +299,16 @@ impl<'a> Evaluator<'a> {
                 match self.model.resolve(frame, *dots, segments, self.catalog) {
                     Resolution::Object(id) => {
                         let object = self.model.object(id);
-                        if object.values.is_empty() {
+                        if !object.values.is_empty() {
+                            self.object_value(id)
+                        } else if let Value::Unknown = self.class_default(id) {
                             Value::Pointer(id)
                         } else {
-                            self.object_value(id)
+                            self.class_default(id)
                         }
+                    }
+                    Resolution::Member { owner, name, .. } => {
+                        self.member_default(&self.model.object(owner).class, &name)
                     }
                     Resolution::Global(name) => constant(&name),
                     _ => Value::Unknown,
@@ -743,6 +772,34 @@ fn builtin(name: &str, args: &[Value]) -> Value {
     }
 }
 
+/// A number or a brace list of numbers (`{0,0,0}`, `{{1,0},{0,1}}`), as the catalog writes
+/// defaults; `None` for anything else.
+fn numeric_literal(text: &str) -> Option<Value> {
+    fn list(text: &str) -> Option<(Value, &str)> {
+        let text = text.trim_start();
+        if let Some(mut rest) = text.strip_prefix('{') {
+            let mut items = Vec::new();
+            loop {
+                rest = rest.trim_start();
+                if let Some(after) = rest.strip_prefix('}') {
+                    return Some((Value::Array(items), after));
+                }
+                let (item, after) = list(rest)?;
+                items.push(item);
+                rest = after.trim_start();
+                rest = rest.strip_prefix(',').unwrap_or(rest);
+            }
+        }
+        let end = text
+            .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E')))
+            .unwrap_or(text.len());
+        let number = text[..end].parse::<f64>().ok()?;
+        Some((Value::Number(number), &text[end..]))
+    }
+    let (value, rest) = list(text)?;
+    rest.trim().is_empty().then_some(value)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -787,6 +844,36 @@ mod tests {
         assert!((r[1].as_number().unwrap() - 1.0).abs() < 1e-12);
         assert_eq!(value_of(source, "Main.p").0, Value::Number(-4.0));
         assert_eq!(value_of(source, "Main.i").0, Value::Number(10.0));
+    }
+
+    #[test]
+    fn an_unset_member_reads_as_its_class_default() {
+        let source = "Main = {
+            AnySeg Bone = {
+                Mass = 1;
+                AnyRefNode CoM = { sRel = .sCoM; };
+            };
+            AnyVec3 Moved = Bone.sCoM + {1, 0, 0};
+        };";
+        let zeros = Value::Array(vec![Value::Number(0.0); 3]);
+        assert_eq!(value_of(source, "Main.Bone.CoM.sRel").0, zeros);
+        assert_eq!(
+            value_of(source, "Main.Moved").0,
+            Value::Array(vec![
+                Value::Number(1.0),
+                Value::Number(0.0),
+                Value::Number(0.0)
+            ])
+        );
+        assert_eq!(
+            numeric_literal("{{1, 0}, {0, 1}}"),
+            Some(Value::Array(vec![
+                Value::Array(vec![Value::Number(1.0), Value::Number(0.0)]),
+                Value::Array(vec![Value::Number(0.0), Value::Number(1.0)]),
+            ]))
+        );
+        assert_eq!(numeric_literal("Off"), None);
+        assert_eq!(numeric_literal("{0, 0"), None);
     }
 
     #[test]

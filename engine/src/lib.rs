@@ -9,6 +9,7 @@
 pub mod analysis;
 pub mod catalog;
 pub mod check;
+pub mod datafile;
 pub mod diagnostics;
 pub mod edit;
 pub mod eval;

@@ -251,6 +251,9 @@ fn differences(incremental: &Analysis, fresh: &Analysis) -> Vec<String> {
             first.map(|i| &fresh.model.objects()[i])
         ));
     }
+    if incremental.data_files != fresh.data_files {
+        out.push("data files differ".to_owned());
+    }
     if incremental.model.findings != fresh.model.findings {
         out.push("model findings differ".to_owned());
     }

@@ -297,3 +297,77 @@ fn a_driver_function_may_be_given_by_pointer() {
     let result = ok(run(&DRIVERS.replace(USED, driver), Operation::Kinematics));
     follows(&result, |t| (0.2 + t, 1.0, 0.0), "DriverFunctions");
 }
+
+/// The spline driver with its table in a file (`FileName`, relative to the model's folder,
+/// Windows separators as AMMR writes them): the same motion as with `T` and `Data`.
+#[test]
+fn interpolation_data_may_come_from_a_file() {
+    let inline = "      T = {0.00, 0.25, 0.50, 1.01};\n      Data = {{0.00, 0.00, 3.14, 6.28}};\n";
+    assert!(DRIVERS.contains(inline));
+    let from_file = DRIVERS.replacen(inline, "      FileName = \"Input\\angle.txt\";\n", 1);
+    let table = "t\tangle\n0.00\t0.00\n0.25\t0.00\n0.50\t3.14\n1.01\t6.28\n";
+    let analyse = |table: Option<&str>| {
+        let mut files = MemoryFiles::new();
+        files.insert("/m/drivers.any", &from_file);
+        if let Some(table) = table {
+            files.insert("/m/Input/angle.txt", table);
+        }
+        analyze(&files, "/m/drivers.any", &AnalysisOptions::default())
+    };
+    let cancel = AtomicBool::new(false);
+    let analysis = analyse(Some(table));
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let read = ok(mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    ));
+    let written = ok(run(DRIVERS, Operation::Kinematics));
+    for member in ["Pos", "Vel", "Acc"] {
+        let name = format!("Main.Arm.Hinge.{member}");
+        assert_eq!(first(&read, &name), first(&written, &name), "{name}");
+    }
+
+    // A missing file is a load error at the statement; a ragged one a run error naming it.
+    let missing = analyse(None);
+    let line = from_file
+        .lines()
+        .position(|l| l.contains("FileName"))
+        .expect("the statement")
+        + 1;
+    let found: Vec<(usize, &str, &str)> = missing
+        .diagnostics
+        .iter()
+        .filter(|d| d.severity == engine::diagnostics::Severity::Error)
+        .map(|d| {
+            let at = missing.file(d.file).lines.line_col(d.range.start);
+            (at.line as usize, d.code, d.message.as_str())
+        })
+        .collect();
+    assert_eq!(
+        found,
+        vec![(
+            line,
+            "data-file-not-found",
+            "'Input\\angle.txt' : cannot open the data file /m/Input/angle.txt"
+        )]
+    );
+    let ragged = analyse(Some("0 0\n0.25 0 1\n"));
+    let result = mech::run(
+        &ragged,
+        "Main.Study",
+        Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    assert!(
+        result.messages.iter().any(|m| m
+            .rendered
+            .ends_with("/m/Input/angle.txt: line 2: 2 values where the first row has 1")),
+        "{:#?}",
+        result.messages
+    );
+}

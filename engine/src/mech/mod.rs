@@ -244,7 +244,7 @@ pub fn model_information(analysis: &Analysis, study_path: &str) -> Option<ModelI
     if !catalog.is_subclass_of(&analysis.model.object(study).class, "AnyKinStudy") {
         return None;
     }
-    let system = MechSystem::collect(&analysis.model, catalog, study);
+    let system = MechSystem::collect(&analysis.model, catalog, &analysis.data_files, study);
     Some(ModelInformation::of(&system))
 }
 
@@ -269,7 +269,8 @@ pub fn load_diagnostics(analysis: &Analysis) -> Vec<Diagnostic> {
         else {
             continue;
         };
-        let system = MechSystem::collect(model, catalog, ObjectId(index as u32));
+        let system =
+            MechSystem::collect(model, catalog, &analysis.data_files, ObjectId(index as u32));
         if !system.problems.is_empty() {
             // Something in the study is not supported yet: the counts would be guesses, and a
             // warning from them a false alarm.
@@ -351,7 +352,7 @@ pub fn run_calibrated(
         result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
         return result;
     };
-    let mut system = MechSystem::collect(model, catalog, study);
+    let mut system = MechSystem::collect(model, catalog, &analysis.data_files, study);
     system.calibrate(calibration);
     let info = ModelInformation::of(&system);
     let mut runner = Runner {

@@ -20,6 +20,7 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 use super::hill::ThreeElementLaw;
 use crate::catalog::Catalog;
+use crate::datafile::{DataFiles, table_columns};
 use crate::eval::{Evaluator, Value};
 use crate::model::{Expr, ExprKind, FrameId, Model, ObjectId, ObjectKind};
 
@@ -878,10 +879,16 @@ impl MechSystem {
     }
 
     /// Collects the system of `study` (an `AnyKinStudy` or derived).
-    pub fn collect(model: &Model, catalog: &Catalog, study: ObjectId) -> MechSystem {
+    pub fn collect(
+        model: &Model,
+        catalog: &Catalog,
+        data_files: &DataFiles,
+        study: ObjectId,
+    ) -> MechSystem {
         let mut collector = Collector {
             model,
             catalog,
+            data_files,
             eval: Evaluator::new(model, catalog),
             visited: FxHashSet::default(),
             frame_index: FxHashMap::default(),
@@ -933,6 +940,8 @@ fn default_settings() -> Settings {
 }
 
 struct Collector<'a> {
+    /// The model's data files (interpolation tables).
+    data_files: &'a DataFiles,
     model: &'a Model,
     catalog: &'a Catalog,
     eval: Evaluator<'a>,
@@ -1455,8 +1464,12 @@ impl Collector<'_> {
                 let Some(target) = self.model.follow(id, self.catalog) else {
                     return;
                 };
-                // A reference to a frame or a measure is an input of its owner, not a member.
-                if self.is(target, "AnyRefFrame") && !self.is(target, "AnySeg") {
+                // A reference to a frame or a measure is an input of its owner, not a member;
+                // one to a member object (`&Joint.Constraints.Reaction`) names a part of an
+                // object the study reaches by its own declaration or not at all.
+                if self.is(target, "AnyRefFrame") && !self.is(target, "AnySeg")
+                    || self.model.object(target).kind == ObjectKind::Member
+                {
                     return;
                 }
                 self.visit_object(target);
@@ -1523,6 +1536,11 @@ impl Collector<'_> {
             return;
         } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
             // Measures and strength models act only through the objects that use them.
+            return;
+        } else if self.class(id).starts_with("AnyForceMomentMeasure") {
+            // Output only: the forces it sums are members of the study in their own right,
+            // and reaching them through it would add nothing (its own F and M are not
+            // computed yet).
             return;
         }
         let children = self.model.object(id).children.clone();
@@ -2200,11 +2218,7 @@ impl Collector<'_> {
     ) -> Result<super::interp::Interpolation, String> {
         use super::interp::{Interpolation, Scheme};
         let name = self.model.absolute_name(id);
-        if self.member(id, "FileName").is_some() && self.member(id, "T").is_none() {
-            return Err(format!(
-                "{name}.FileName : interpolation data from a file is not supported yet (give T and Data)"
-            ));
-        }
+
         let scheme = match self
             .identifiers(id, "Type")
             .and_then(|names| names.first().cloned())
@@ -2229,12 +2243,28 @@ impl Collector<'_> {
                 ));
             }
         };
-        let times = self
-            .vector(id, "T")
-            .ok_or_else(|| format!("{name}.T : missing or not known at load time"))?;
-        let rows = self
-            .rows(id, "Data")
-            .ok_or_else(|| format!("{name}.Data : missing or not known at load time"))?;
+        // `FileName` (when `T` is not given) names a table of the time and the components.
+        let from_file = self
+            .member(id, "FileName")
+            .filter(|_| self.member(id, "T").is_none())
+            .and_then(|member| self.data_files.get(&member));
+        let (times, rows) = match from_file {
+            Some(file) => {
+                let text = file.text.as_deref().ok_or_else(|| {
+                    format!("{name}.FileName : cannot open the data file {}", file.path)
+                })?;
+                table_columns(text).map_err(|e| format!("{name}.FileName : {}: {e}", file.path))?
+            }
+            None => {
+                let times = self
+                    .vector(id, "T")
+                    .ok_or_else(|| format!("{name}.T : missing or not known at load time"))?;
+                let rows = self
+                    .rows(id, "Data")
+                    .ok_or_else(|| format!("{name}.Data : missing or not known at load time"))?;
+                (times, rows)
+            }
+        };
         Interpolation::new(scheme, times, rows).map_err(|e| format!("{name} : {e}"))
     }
 

@@ -320,7 +320,9 @@ impl Backend {
                         // A newer analysis of this model is on its way.
                         continue;
                     }
-                    for file in &files {
+                    // The data files too, so that a change to one re-analyses the model.
+                    let data_files = analysis.data_files.values().map(|data| &data.path);
+                    for file in files.iter().chain(data_files) {
                         let mains = state.mains_of_file.entry(file.clone()).or_default();
                         if !mains.contains(&main) {
                             mains.push(main.clone());
@@ -636,8 +638,12 @@ impl LanguageServer for Backend {
             .changes
             .iter()
             .filter_map(|change| {
-                let edited_in_place = change.typ == FileChangeType::CHANGED;
-                Some((path_of_uri(&change.uri)?, edited_in_place))
+                let path = path_of_uri(&change.uri)?;
+                // A data file (an interpolation table) is read by the analysis, not spliced
+                // into it: a change to one needs a fresh analysis.
+                let source = path.to_ascii_lowercase().ends_with(".any");
+                let edited_in_place = change.typ == FileChangeType::CHANGED && source;
+                Some((path, edited_in_place))
             })
             .collect();
         for (path, edited_in_place) in changes {

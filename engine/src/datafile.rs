@@ -1,0 +1,174 @@
+//! Data files a model reads for its mechanics: the `FileName` of interpolation drivers and
+//! functions (`AnyKinEqInterPolDriver`, `AnyFunInterpol`), whose table replaces `T` and
+//! `Data`.
+//!
+//! The analysis reads them through its [`FileProvider`] (the engine does no IO of its own) and
+//! keeps their text, so that a study runs from the analysis alone; a file that cannot be read
+//! is an error at the `FileName` value, at load time, as AnyBody reports it.
+//!
+//! The table (**I**, as the AMMR files that use it are written): one row per time, the time
+//! first, then one column per component; numbers separated by blanks, tabs, commas or
+//! semicolons; lines that do not start with a number (a header of column names, comments) are
+//! skipped.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use crate::catalog::Catalog;
+use crate::diagnostics::Diagnostic;
+use crate::eval::{Evaluator, Value};
+use crate::model::{Model, ObjectId};
+use crate::preprocess::Unit;
+use crate::source::{FileProvider, SourceDb, join_path, parent_dir};
+
+/// The classes whose `FileName` is an interpolation table.
+const TABLE_CLASSES: [&str; 2] = ["AnyKinEqInterPolDriver", "AnyFunInterpol"];
+
+/// A data file of the model.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DataFile {
+    /// The path it was looked for at (resolved like an include: relative to the folder of
+    /// the file holding the `FileName` statement).
+    pub path: String,
+    /// Its text; `None` when it could not be read.
+    pub text: Option<Arc<str>>,
+}
+
+/// The data files of a model, by the `FileName` member object that names each.
+pub type DataFiles = BTreeMap<ObjectId, DataFile>;
+
+/// Reads the data files `model` names, with an error for each one that cannot be read.
+pub(crate) fn read_data_files(
+    provider: &dyn FileProvider,
+    unit: &Unit,
+    model: &Model,
+    catalog: &Catalog,
+) -> (DataFiles, Vec<Diagnostic>) {
+    let mut files = DataFiles::new();
+    let mut diagnostics = Vec::new();
+    let mut evaluator = None;
+    let mut sources = SourceDb::new(provider);
+    // Few distinct classes, many objects: each class is looked up once.
+    let mut is_table: rustc_hash::FxHashMap<&str, bool> = rustc_hash::FxHashMap::default();
+    for (index, object) in model.objects().iter().enumerate() {
+        let table = *is_table.entry(&object.class).or_insert_with(|| {
+            TABLE_CLASSES
+                .iter()
+                .any(|class| catalog.is_subclass_of(&object.class, class))
+        });
+        if !table {
+            continue;
+        }
+        let Some(member) = model.child(ObjectId(index as u32), "FileName") else {
+            continue;
+        };
+        let Some(site) = model.object(member).values.last() else {
+            continue;
+        };
+        let evaluator = evaluator.get_or_insert_with(|| Evaluator::new(model, catalog));
+        let Value::Str(name) = evaluator.object_value(member) else {
+            continue;
+        };
+        let statement = site.statement.start as usize..site.statement.end as usize;
+        let Some(location) = unit.source_location(statement) else {
+            continue;
+        };
+        let holder = &unit.file(location.file).path;
+        let path = join_path(parent_dir(holder), &name);
+        let resolved = sources.resolve(&path);
+        let text = resolved.as_deref().and_then(|path| provider.read(path));
+        if text.is_none() {
+            diagnostics.push(Diagnostic::error(
+                location.file,
+                location.range.clone(),
+                "data-file-not-found",
+                format!("'{name}' : cannot open the data file {path}"),
+            ));
+        }
+        files.insert(
+            member,
+            DataFile {
+                path: resolved.unwrap_or(path),
+                text,
+            },
+        );
+    }
+    (files, diagnostics)
+}
+
+/// The time column and one row per other column of an interpolation table.
+pub fn table_columns(text: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), String> {
+    let mut times = Vec::new();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (number, line) in text.lines().enumerate() {
+        let fields: Vec<&str> = line
+            .split(|c: char| c.is_whitespace() || c == ',' || c == ';')
+            .filter(|field| !field.is_empty())
+            .collect();
+        let Some(first) = fields.first() else {
+            continue;
+        };
+        if first.parse::<f64>().is_err() {
+            continue;
+        }
+        let mut values = Vec::with_capacity(fields.len());
+        for field in &fields {
+            values.push(
+                field
+                    .parse::<f64>()
+                    .map_err(|_| format!("line {}: '{field}' is not a number", number + 1))?,
+            );
+        }
+        if values.len() < 2 {
+            return Err(format!(
+                "line {}: a time and at least one value are needed",
+                number + 1
+            ));
+        }
+        if rows.is_empty() {
+            rows = vec![Vec::new(); values.len() - 1];
+        } else if rows.len() != values.len() - 1 {
+            return Err(format!(
+                "line {}: {} values where the first row has {}",
+                number + 1,
+                values.len() - 1,
+                rows.len()
+            ));
+        }
+        times.push(values[0]);
+        for (row, value) in rows.iter_mut().zip(&values[1..]) {
+            row.push(*value);
+        }
+    }
+    if times.is_empty() {
+        return Err("no rows of numbers".to_owned());
+    }
+    Ok((times, rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_with_a_header_gives_its_columns() {
+        let text = "t\tX\tY\n0 1 2\n0.5, 3, 4\n1;5;6\n\n";
+        let (times, rows) = table_columns(text).expect("a table");
+        assert_eq!(times, vec![0.0, 0.5, 1.0]);
+        assert_eq!(rows, vec![vec![1.0, 3.0, 5.0], vec![2.0, 4.0, 6.0]]);
+    }
+
+    #[test]
+    fn ragged_and_empty_tables_are_errors_with_the_line() {
+        assert_eq!(
+            table_columns("0 1 2\n1 3\n"),
+            Err("line 2: 1 values where the first row has 2".to_owned())
+        );
+        assert_eq!(
+            table_columns("0 1\n1 x\n"),
+            Err("line 2: 'x' is not a number".to_owned())
+        );
+        assert!(table_columns("header only\n").is_err());
+        assert!(table_columns("0\n").is_err());
+    }
+}
