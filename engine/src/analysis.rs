@@ -10,7 +10,7 @@ use tree_sitter::{Node, Tree};
 
 use crate::catalog::catalog;
 use crate::check::CheckState;
-use crate::datafile::{DataFiles, read_data_files};
+use crate::datafile::{DATA_FILE_NOT_FOUND, DataFiles, read_data_files};
 use crate::diagnostics::{Diagnostic, Severity};
 use crate::edit::TextEdit;
 use crate::model::Model;
@@ -326,7 +326,22 @@ fn reanalyze_one_file(
     ) else {
         return Some(settings.built(unit, tree, Reuse::PatchedUnit));
     };
-    let (data_files, unreadable) = read_data_files(provider, &unit, &model, catalog());
+    // Only an edit of a `FileName` can change which data files the model reads.
+    let names_a_file = changed_objects
+        .iter()
+        .any(|&id| &*model.object(id).name == "FileName");
+    let (data_files, unreadable) = if names_a_file {
+        let (files, unreadable) = read_data_files(provider, &unit, &model, catalog());
+        (Arc::new(files), unreadable)
+    } else {
+        let unreadable = previous
+            .diagnostics
+            .iter()
+            .filter(|d| d.code == DATA_FILE_NOT_FOUND)
+            .map(|d| shift_diagnostic(d, file, &file_edit))
+            .collect();
+        (Arc::clone(&previous.data_files), unreadable)
+    };
     let diagnostics = merged(&unit.diagnostics, found, unreadable);
     Some(settings.assembled(
         unit,
@@ -334,7 +349,7 @@ fn reanalyze_one_file(
         Arc::new(model),
         Found {
             diagnostics,
-            data_files: Arc::new(data_files),
+            data_files,
             checks,
         },
         Reuse::PatchedValue,
@@ -441,6 +456,37 @@ mod tests {
         );
         assert_eq!(again.diagnostics, fresh.diagnostics);
         assert_eq!(again.error_count(), 1);
+    }
+
+    #[test]
+    fn data_files_follow_edits_like_a_fresh_analysis() {
+        let main = "Main = {\n  AnyVar a = 1;\n  AnyFunInterpol F = {\n    Type = PiecewiseLinear;\n    FileName = \"one.txt\";\n  };\n};\n";
+        let options = AnalysisOptions::default();
+        let mut files = MemoryFiles::new();
+        files.insert("/m/main.any", main);
+        files.insert("/m/two.txt", "0 1\n1 2\n");
+        let mut previous = analyze(&files, "/m/main.any", &options);
+        assert_eq!(previous.error_count(), 1, "{:#?}", previous.diagnostics);
+        // A value elsewhere (the previous data files and their error stay, moved), then the
+        // file's name (read again), then back.
+        for text in [
+            main.replacen("a = 1;", "a = 12345;", 1),
+            main.replacen("a = 1;", "a = 12345;", 1)
+                .replacen("one.txt", "two.txt", 1),
+            main.replacen("one.txt", "two.txt", 1),
+        ] {
+            files.insert("/m/main.any", &text);
+            let again = analyze_after(&files, "/m/main.any", &options, Some(&previous));
+            let fresh = analyze(&files, "/m/main.any", &options);
+            assert_eq!(again.diagnostics, fresh.diagnostics, "{text}");
+            assert_eq!(again.data_files, fresh.data_files, "{text}");
+            assert_eq!(again.reuse(), Reuse::PatchedValue, "{text}");
+            previous = again;
+        }
+        assert_eq!(previous.error_count(), 0);
+        let table = previous.data_files.values().next().expect("one table");
+        assert_eq!(table.path, "/m/two.txt");
+        assert!(table.text.is_some());
     }
 
     #[test]

@@ -24,6 +24,9 @@ use crate::source::{FileProvider, SourceDb, join_path, parent_dir};
 /// The classes whose `FileName` is an interpolation table.
 const TABLE_CLASSES: [&str; 2] = ["AnyKinEqInterPolDriver", "AnyFunInterpol"];
 
+/// The code of the error for a data file that cannot be read.
+pub const DATA_FILE_NOT_FOUND: &str = "data-file-not-found";
+
 /// A data file of the model.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DataFile {
@@ -81,7 +84,7 @@ pub(crate) fn read_data_files(
             diagnostics.push(Diagnostic::error(
                 location.file,
                 location.range.clone(),
-                "data-file-not-found",
+                DATA_FILE_NOT_FOUND,
                 format!("'{name}' : cannot open the data file {path}"),
             ));
         }

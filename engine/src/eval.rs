@@ -163,6 +163,9 @@ impl<'a> Evaluator<'a> {
 
     /// The default of member `name` of `class`, where the catalog gives it as numbers.
     fn member_default(&self, class: &str, name: &str) -> Value {
+        if !self.catalog.may_have_default(name) {
+            return Value::Unknown;
+        }
         self.catalog
             .member(class, name)
             .and_then(|found| found.member.default.as_deref())
@@ -301,10 +304,11 @@ impl<'a> Evaluator<'a> {
                         let object = self.model.object(id);
                         if !object.values.is_empty() {
                             self.object_value(id)
-                        } else if let Value::Unknown = self.class_default(id) {
-                            Value::Pointer(id)
                         } else {
-                            self.class_default(id)
+                            match self.class_default(id) {
+                                Value::Unknown => Value::Pointer(id),
+                                default => default,
+                            }
                         }
                     }
                     Resolution::Member { owner, name, .. } => {

@@ -368,6 +368,9 @@ pub struct Catalog {
     /// Per class, the indices of the class (after a deprecated alias) and all its bases: asked
     /// of every object of a model on each check, so made once.
     ancestor_sets: Vec<Vec<usize>>,
+    /// The names of the members that have a default on some class: the evaluator asks for a
+    /// default on every read of an unset member, and most have none.
+    defaulted_members: std::collections::HashSet<String>,
 }
 
 impl Catalog {
@@ -402,7 +405,15 @@ impl Catalog {
             constants: data.constants,
             constant_index,
             ancestor_sets: Vec::new(),
+            defaulted_members: Default::default(),
         };
+        catalog.defaulted_members = catalog
+            .classes
+            .iter()
+            .flat_map(|class| &class.members)
+            .filter(|member| member.default.is_some())
+            .map(|member| member.name.clone())
+            .collect();
         catalog.ancestor_sets = catalog
             .classes
             .iter()
@@ -479,6 +490,12 @@ impl Catalog {
             }
         }
         order.into_iter()
+    }
+
+    /// Whether some class gives member `name` a default (a quick test before
+    /// [`Catalog::member`]).
+    pub fn may_have_default(&self, name: &str) -> bool {
+        self.defaulted_members.contains(name)
     }
 
     /// The member `member` of `class`, declared on the class or a base, also under a
