@@ -224,3 +224,51 @@ fn a_model_with_errors_is_not_run() {
     assert!(bad.get("error").is_some(), "{bad:#}");
     client.shutdown();
 }
+
+#[test]
+fn a_runs_messages_show_at_their_lines_until_the_model_changes() {
+    // Ten times the load: the muscles cannot carry it, and every step warns (MUS3).
+    let (dir, main) = arm_model(|model| model.replace("F = {0, -100, 0};", "F = {0, -1000, 0};"));
+    let study_line = std::fs::read_to_string(&main)
+        .expect("model")
+        .lines()
+        .position(|line| line.contains("AnyBodyStudy ArmStudy"))
+        .expect("the study");
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let response = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.InverseDynamics"}]}),
+    );
+    assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
+    let published = client.wait_for("textDocument/publishDiagnostics", |m| {
+        m["params"]["uri"] == json!(uri)
+            && m["params"]["diagnostics"]
+                .as_array()
+                .is_some_and(|d| !d.is_empty())
+    });
+    let diagnostics = published["params"]["diagnostics"].as_array().expect("list");
+    assert_eq!(diagnostics.len(), 1, "{diagnostics:#?}");
+    let warning = &diagnostics[0];
+    assert_eq!(warning["code"], json!("study-run"));
+    assert_eq!(warning["severity"], json!(2));
+    assert_eq!(warning["range"]["start"]["line"], json!(study_line));
+    let text = warning["message"].as_str().unwrap_or("");
+    assert!(
+        text.starts_with(
+            "Main.ArmStudy.InverseDynamics(OBJ.MCH.MUS3): Overloaded muscle configuration. ("
+        ) && text.contains("time steps, the first at t = 0)"),
+        "{text}"
+    );
+    // An edit makes a new analysis: the run's places are gone with the old one.
+    let edited = std::fs::read_to_string(&main)
+        .expect("model")
+        .replace("-1000", "-900");
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": edited}]}),
+    );
+    assert!(client.diagnostics(&uri, Some(2)).is_empty());
+    client.shutdown();
+}

@@ -69,9 +69,10 @@ use serde_json::{Value as Json, json};
 
 use crate::analysis::Analysis;
 use crate::catalog::{Catalog, catalog};
-use crate::diagnostics::Diagnostic;
+use crate::diagnostics::{Diagnostic, Severity};
 use crate::eval::{Evaluator, Value};
 use crate::model::{Model, ObjectId};
+use crate::source::FileId;
 
 pub use info::{Kinematics, ModelInformation, Statics};
 use kin::{KinError, State};
@@ -181,6 +182,10 @@ pub struct Message {
     pub object: Option<String>,
     /// The whole line as AnyBody prints it.
     pub rendered: String,
+    /// Where it points in the analysed files: the declaration of its object, or of the study
+    /// (the place `rendered` names).
+    #[serde(skip)]
+    pub place: Option<(FileId, std::ops::Range<usize>)>,
 }
 
 /// The outcome of [`run`].
@@ -246,6 +251,60 @@ pub fn model_information(analysis: &Analysis, study_path: &str) -> Option<ModelI
     }
     let system = MechSystem::collect(&analysis.model, catalog, &analysis.data_files, study);
     Some(ModelInformation::of(&system))
+}
+
+/// The code of the diagnostics [`run_diagnostics`] makes.
+pub const RUN_MESSAGE: &str = "study-run";
+
+/// A run's messages as diagnostics at the places they name, for an editor to show where the
+/// model must change: one per place and text, with the number of time steps it came at (a
+/// warning such as MUS3 may come at every step).
+pub fn run_diagnostics(result: &RunResult) -> Vec<Diagnostic> {
+    let mut grouped: Vec<(&Message, usize)> = Vec::new();
+    for message in &result.messages {
+        if message.place.is_none() {
+            continue;
+        }
+        match grouped.iter_mut().find(|(seen, _)| {
+            seen.place == message.place
+                && seen.severity == message.severity
+                && seen.code == message.code
+                && seen.text == message.text
+        }) {
+            Some((_, count)) => *count += 1,
+            None => grouped.push((message, 1)),
+        }
+    }
+    grouped
+        .into_iter()
+        .filter_map(|(message, count)| {
+            let (file, range) = message.place.clone()?;
+            let head = match &message.code {
+                Some(code) => format!("{}({code})", result.operation),
+                None => result.operation.clone(),
+            };
+            let when = match (count, message.t) {
+                (1, Some(t)) => format!(" (t = {t})"),
+                (1, None) => String::new(),
+                (n, Some(t)) => format!(" ({n} time steps, the first at t = {t})"),
+                (n, None) => format!(" ({n} times)"),
+            };
+            let severity = match message.severity {
+                MessageSeverity::Error => Severity::Error,
+                MessageSeverity::Warning => Severity::Warning,
+                MessageSeverity::Notice => Severity::Info,
+            };
+            Some(Diagnostic {
+                severity,
+                ..Diagnostic::error(
+                    file,
+                    range,
+                    RUN_MESSAGE,
+                    format!("{head}: {}{when}", message.text),
+                )
+            })
+        })
+        .collect()
 }
 
 /// The load-time warnings of every study of the model, at each study's name: too few (or too
@@ -347,6 +406,7 @@ pub fn run_calibrated(
             text,
             step: None,
             t: None,
+            place: None,
         });
         result.status = RunStatus::Failed;
         result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -478,21 +538,23 @@ impl Runner<'_, '_> {
 
     /// `file(line)` of an object's declaration.
     fn location_of(&self, id: ObjectId) -> String {
-        let object = self.analysis.model.object(id);
-        let Some(range) = object.name_range.clone() else {
+        let Some((file, range)) = self.place_of(id) else {
             return String::new();
         };
-        let Some(location) = self
+        let file = self.analysis.file(file);
+        let name = crate::source::file_name(&file.path);
+        let line = file.lines.line_col(range.start).line;
+        format!("{name}({line})")
+    }
+
+    /// The written place of an object's declared name.
+    fn place_of(&self, id: ObjectId) -> Option<(FileId, std::ops::Range<usize>)> {
+        let range = self.analysis.model.object(id).name_range.clone()?;
+        let location = self
             .analysis
             .unit
-            .source_location(range.start as usize..range.end as usize)
-        else {
-            return String::new();
-        };
-        let file = self.analysis.file(location.file);
-        let name = crate::source::file_name(&file.path);
-        let line = file.lines.line_col(location.range.start).line;
-        format!("{name}({line})")
+            .source_location(range.start as usize..range.end as usize)?;
+        Some((location.file, location.range))
     }
 
     fn message(
@@ -535,6 +597,7 @@ impl Runner<'_, '_> {
             t: step.map(|(_, t)| t),
             object: self.subject.map(|id| self.analysis.model.absolute_name(id)),
             rendered,
+            place: self.place_of(self.subject.unwrap_or(self.study)),
         });
     }
 
@@ -559,6 +622,7 @@ impl Runner<'_, '_> {
             t: None,
             object: Some(muscle.name.clone()),
             rendered,
+            place: self.place_of(muscle.object),
         });
     }
 

@@ -361,7 +361,7 @@ impl Backend {
 }
 
 /// Diagnostics of each of `files` over every model that holds it, ready to publish.
-fn diagnostics_for(
+pub(crate) fn diagnostics_for(
     state: &mut State,
     files: &[String],
 ) -> Vec<(Uri, Vec<Diagnostic>, Option<i32>)> {
@@ -379,7 +379,13 @@ fn diagnostics_for(
             let Some(file_id) = analysis.unit.file_by_path(file) else {
                 continue;
             };
-            for d in analysis.diagnostics.iter().filter(|d| d.file == file_id) {
+            let from_run = studies::run_diagnostics(state, &main, analysis);
+            for d in analysis
+                .diagnostics
+                .iter()
+                .chain(from_run)
+                .filter(|d| d.file == file_id)
+            {
                 let key = (d.range.clone(), d.code, d.message.clone());
                 if !seen.insert(key) {
                     continue;

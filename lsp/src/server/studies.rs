@@ -36,6 +36,27 @@ pub struct Runs {
     /// The Mechanical System Information of each study, by (main file, study), with the
     /// analysis it was made from (a weak pointer: it only tells whether that is still the one).
     information: HashMap<(String, String), CachedInformation>,
+    /// Per main file, the messages of its last run as diagnostics, with the analysis they
+    /// point into: shown while that analysis stands, dropped with it (an edit moves them).
+    diagnostics: HashMap<String, (Weak<Analysis>, Vec<engine::diagnostics::Diagnostic>)>,
+}
+
+/// The diagnostics of the last run of `main`, if they point into `analysis`.
+pub fn run_diagnostics<'s>(
+    state: &'s State,
+    main: &str,
+    analysis: &Arc<Analysis>,
+) -> &'s [engine::diagnostics::Diagnostic] {
+    match state.runs.diagnostics.get(main) {
+        Some((made_from, diagnostics))
+            if made_from
+                .upgrade()
+                .is_some_and(|current| Arc::ptr_eq(&current, analysis)) =>
+        {
+            diagnostics
+        }
+        _ => &[],
+    }
 }
 
 /// A study's Mechanical System Information, and the analysis it was made from.
@@ -384,7 +405,7 @@ pub async fn run_operation(
         result
     };
     let answer = answer(&result, &operation_path);
-    {
+    let publications = {
         let mut state = lock(state);
         state.runs.running.remove(&token_key(&token));
         if !result.calibration.is_empty() {
@@ -395,10 +416,29 @@ pub async fn run_operation(
                 .or_default()
                 .extend(result.calibration.clone());
         }
+        // The run's messages at their places, replacing the previous run's.
+        let files = state
+            .models
+            .get(&main)
+            .map(|entry| (entry.analysis.clone(), entry.files.clone()));
+        let publications = match files {
+            Some((current, files)) => {
+                state.runs.diagnostics.insert(
+                    main.clone(),
+                    (Arc::downgrade(&current), mech::run_diagnostics(&result)),
+                );
+                super::diagnostics_for(&mut state, &files)
+            }
+            None => Vec::new(),
+        };
         state
             .runs
             .last
             .insert((main, operation_path), Arc::new(result));
+        publications
+    };
+    for (uri, diagnostics, version) in publications {
+        client.publish_diagnostics(uri, diagnostics, version).await;
     }
     if refresh_support {
         let _ = client.code_lens_refresh().await;
@@ -427,6 +467,7 @@ fn failed_before_running(operation_path: &str, errors: usize) -> RunResult {
             step: None,
             t: None,
             object: None,
+            place: None,
         }],
         series: Default::default(),
         calibration: Default::default(),
