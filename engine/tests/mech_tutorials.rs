@@ -957,3 +957,37 @@ fn output_functions_are_evaluated_at_every_step() {
         assert_eq!(max[k], 0.0);
     }
 }
+
+/// Variables of the study that follow the motion (the tutorials' hand-written checks in
+/// `InverseDynamics = {...}`) are reported at every step; constant ones and settings are not.
+#[test]
+fn the_studys_own_variables_are_outputs_at_every_step() {
+    let text = BAR.replacen(
+        "    nStep = 11;\n",
+        "    nStep = 11;\n    AnyVar Scale = 2;\n    InverseDynamics = {\n      AnyVar Degrees = Main.Model.Hinge.Pos[0]*180/pi;\n      AnyVec3 Tip = Main.Model.Bar.MuscleInsertion.r*.Scale;\n      AnyVar Clock = 10*t;\n    };\n",
+        1,
+    );
+    assert_ne!(text, BAR);
+    let result = ok(run(
+        "bar.any",
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+    ));
+    let times = series(&result, "t");
+    let degrees = series(&result, "Main.Study.InverseDynamics.Degrees");
+    let clock = series(&result, "Main.Study.InverseDynamics.Clock");
+    let insertion = &result.series["Main.Model.Bar.MuscleInsertion.r"];
+    let tip = &result.series["Main.Study.InverseDynamics.Tip"];
+    for (i, &t) in times.iter().enumerate() {
+        near(degrees[i], -10.0 + 40.0 * t, "Degrees");
+        near(clock[i], 10.0 * t, "Clock");
+        for k in 0..3 {
+            let expected = 2.0 * insertion[i][k].as_f64().expect("number");
+            let actual = tip[i][k].as_f64().expect("number");
+            assert!((actual - expected).abs() < 1e-12, "Tip[{k}] at {t}");
+        }
+    }
+    assert!(!result.series.contains_key("Main.Study.Scale"));
+    assert!(!result.series.contains_key("Main.Study.nStep"));
+}

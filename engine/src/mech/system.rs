@@ -919,6 +919,7 @@ impl MechSystem {
         for &child in &model.object(study).children {
             collector.visit(child);
         }
+        collector.study_variables(study);
         collector.system
     }
 }
@@ -1080,6 +1081,37 @@ pub(crate) fn varies(model: &Model, catalog: &Catalog, expr: &Expr, frame: Frame
 }
 
 impl Collector<'_> {
+    /// The study's own variables whose values follow the motion or the time, such as the
+    /// hand-written checks of `InverseDynamics = { AnyVec3 M = ...; };`: reported at every step
+    /// like an `AnyOutputFun`'s `Val` (semantics §2.3; **I** that the study's folders are where
+    /// such derived outputs live, as the tutorials write them).
+    fn study_variables(&mut self, study: ObjectId) {
+        let mut stack: Vec<ObjectId> = self.model.object(study).children.clone();
+        stack.reverse();
+        while let Some(id) = stack.pop() {
+            let object = self.model.object(id);
+            if !matches!(object.kind, ObjectKind::Declared | ObjectKind::Member)
+                || self.is(id, "AnyStudy")
+            {
+                continue;
+            }
+            stack.extend(object.children.iter().rev().copied());
+            // Settings (tEnd, Gravity) are members; only declared variables are outputs.
+            if object.kind != ObjectKind::Declared || object.values.is_empty() {
+                continue;
+            }
+            let Some(site) = Evaluator::winning_site(self.model, id).cloned() else {
+                continue;
+            };
+            if !varies(self.model, self.catalog, &site.expr, site.frame) {
+                continue;
+            }
+            self.collect_functions(&site.expr, site.frame, 0);
+            let name = self.model.absolute_name(id);
+            self.system.output_funs.push((name, site.expr, site.frame));
+        }
+    }
+
     fn problem(&mut self, object: ObjectId, message: String) {
         let problem = Problem { object, message };
         if !self.system.problems.contains(&problem) {
