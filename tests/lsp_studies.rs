@@ -272,3 +272,51 @@ fn a_runs_messages_show_at_their_lines_until_the_model_changes() {
     assert!(client.diagnostics(&uri, Some(2)).is_empty());
     client.shutdown();
 }
+
+#[test]
+fn load_time_model_warnings_reach_the_editor_and_go_when_fixed() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Free.main.any");
+    let free = "Main = {\n  AnyFolder Model = {\n    AnySeg Floating = { Mass = 1; Jii = {1, 1, 1}; };\n  };\n  AnyBodyStudy Study = {\n    AnyFolder &Model = .Model;\n  };\n};\n";
+    std::fs::write(&main, free).expect("model");
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    // The analysis first, then, once the model has stayed as it is, AnyBody's load warning.
+    let published = client.wait_for("textDocument/publishDiagnostics", |m| {
+        m["params"]["uri"] == json!(uri)
+            && m["params"]["diagnostics"]
+                .as_array()
+                .is_some_and(|d| !d.is_empty())
+    });
+    let diagnostics = published["params"]["diagnostics"].as_array().expect("list");
+    assert_eq!(diagnostics.len(), 1, "{diagnostics:#?}");
+    assert_eq!(diagnostics[0]["code"], json!("kinematically-indeterminate"));
+    assert_eq!(diagnostics[0]["range"]["start"]["line"], json!(4));
+    // Held to the ground by a weld inside the studied folder: the warning goes.
+    let fixed = free.replace(
+        "  };\n  AnyBodyStudy Study",
+        "    AnyFixedRefFrame Ground = {};\n    AnyStdJoint Weld = {\n      AnyFixedRefFrame &Base = .Ground;\n      AnySeg &Body = .Floating;\n    };\n  };\n  AnyBodyStudy Study",
+    );
+    assert_ne!(fixed, free);
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": fixed}]}),
+    );
+    let settled = client.settled_diagnostics(&uri, std::time::Duration::from_millis(1500));
+    assert_eq!(settled, Some(Vec::new()));
+    // Welded outside it, the study still sees a free segment: the warning is back.
+    let outside = free.replace(
+        "  AnyBodyStudy Study",
+        "  AnyFixedRefFrame Ground = {};\n  AnyStdJoint Weld = {\n    AnyFixedRefFrame &Base = .Ground;\n    AnySeg &Body = .Model.Floating;\n  };\n  AnyBodyStudy Study",
+    );
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 3}, "contentChanges": [{"text": outside}]}),
+    );
+    let settled = client
+        .settled_diagnostics(&uri, std::time::Duration::from_millis(1500))
+        .expect("published");
+    assert_eq!(settled.len(), 1, "{settled:#?}");
+    assert_eq!(settled[0]["code"], json!("kinematically-indeterminate"));
+    client.shutdown();
+}

@@ -255,6 +255,38 @@ impl LspClient {
         }
     }
 
+    /// The last diagnostics published for `uri` once the server has been silent for `quiet`
+    /// (earlier ones, and any left in the backlog, are dropped); `None` if none came.
+    pub fn settled_diagnostics(&mut self, uri: &str, quiet: Duration) -> Option<Vec<Value>> {
+        let is_publish = |message: &Value| {
+            message.get("method") == Some(&json!("textDocument/publishDiagnostics"))
+                && message["params"]["uri"] == json!(uri)
+        };
+        let mut last = None;
+        self.backlog.retain(|message| {
+            if is_publish(message) {
+                last = Some(message.clone());
+                false
+            } else {
+                true
+            }
+        });
+        while let Some(message) = self.receive(Instant::now() + quiet) {
+            if is_publish(&message) {
+                last = Some(message);
+            } else {
+                self.answer_server_request(&message);
+                self.backlog.push_back(message);
+            }
+        }
+        last.map(|message| {
+            message["params"]["diagnostics"]
+                .as_array()
+                .cloned()
+                .unwrap_or_default()
+        })
+    }
+
     /// The server's process id (to read its memory use).
     pub fn pid(&self) -> u32 {
         self.child.id()

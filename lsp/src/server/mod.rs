@@ -352,6 +352,15 @@ impl Backend {
                 // Freed only now: a big model takes tens of milliseconds to free, which must not
                 // hold up publishing or the lock.
                 drop(replaced);
+                if analysis.error_count() == 0 {
+                    studies::schedule_load_warnings(
+                        client.clone(),
+                        state.clone(),
+                        main.clone(),
+                        generation,
+                        analysis.clone(),
+                    );
+                }
             }
             if !holds_path {
                 publish_syntax_only(&client, &state, &path, encoding).await;
@@ -380,9 +389,11 @@ pub(crate) fn diagnostics_for(
                 continue;
             };
             let from_run = studies::run_diagnostics(state, &main, analysis);
+            let at_load = studies::load_warnings(state, &main, analysis);
             for d in analysis
                 .diagnostics
                 .iter()
+                .chain(at_load)
                 .chain(from_run)
                 .filter(|d| d.file == file_id)
             {

@@ -39,6 +39,85 @@ pub struct Runs {
     /// Per main file, the messages of its last run as diagnostics, with the analysis they
     /// point into: shown while that analysis stands, dropped with it (an edit moves them).
     diagnostics: HashMap<String, (Weak<Analysis>, Vec<engine::diagnostics::Diagnostic>)>,
+    /// Per main file, AnyBody's load-time model warnings (too few constraints, too many
+    /// reactions), with the analysis they were made from.
+    load: HashMap<String, (Weak<Analysis>, Vec<engine::diagnostics::Diagnostic>)>,
+}
+
+/// How long a model must stay unedited before its load-time warnings are worked out: they
+/// collect every study's mechanical system, which a keystroke should not wait for.
+const LOAD_WARNINGS_DELAY: std::time::Duration = std::time::Duration::from_millis(300);
+
+/// The load-time warnings of `main`, if they were made from `analysis`.
+pub fn load_warnings<'s>(
+    state: &'s State,
+    main: &str,
+    analysis: &Arc<Analysis>,
+) -> &'s [engine::diagnostics::Diagnostic] {
+    match state.runs.load.get(main) {
+        Some((made_from, warnings))
+            if made_from
+                .upgrade()
+                .is_some_and(|current| Arc::ptr_eq(&current, analysis)) =>
+        {
+            warnings
+        }
+        _ => &[],
+    }
+}
+
+/// Works out the load-time warnings of a model that loads without errors, once it has stayed
+/// as it is for [`LOAD_WARNINGS_DELAY`], and publishes its files again when they change what
+/// is shown.
+pub fn schedule_load_warnings(
+    client: Client,
+    state: Arc<std::sync::Mutex<State>>,
+    main: String,
+    generation: u64,
+    analysis: Arc<Analysis>,
+) {
+    tokio::spawn(async move {
+        tokio::time::sleep(LOAD_WARNINGS_DELAY).await;
+        let current = |state: &State| state.generation.get(&main).copied() == Some(generation);
+        if !current(&lock(&state)) {
+            return;
+        }
+        let made_from = analysis.clone();
+        let Ok(warnings) =
+            tokio::task::spawn_blocking(move || mech::load_diagnostics(&made_from)).await
+        else {
+            return;
+        };
+        let publications = {
+            let mut state = lock(&state);
+            if !current(&state) {
+                return;
+            }
+            let shown_before = state
+                .runs
+                .load
+                .get(&main)
+                .map(|(_, before)| before.clone())
+                .unwrap_or_default();
+            let unchanged = shown_before == warnings;
+            state
+                .runs
+                .load
+                .insert(main.clone(), (Arc::downgrade(&analysis), warnings));
+            if unchanged && shown_before.is_empty() {
+                return;
+            }
+            let files = state
+                .models
+                .get(&main)
+                .map(|entry| entry.files.clone())
+                .unwrap_or_default();
+            super::diagnostics_for(&mut state, &files)
+        };
+        for (uri, diagnostics, version) in publications {
+            client.publish_diagnostics(uri, diagnostics, version).await;
+        }
+    });
 }
 
 /// The diagnostics of the last run of `main`, if they point into `analysis`.
