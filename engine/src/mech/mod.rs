@@ -1281,6 +1281,7 @@ impl Runner<'_, '_> {
             }
         };
         self.record_forces(&equations, &reactions, &activities);
+        self.record_force_measures(state, &equations, &reactions, &activities);
         // The applied forces (semantics §1.6: AnyForce3D's RefFrameOutput.F; I: the moment
         // as RefFrameOutput.M, and an AnyForce's Fout).
         for (force, applied) in system.forces.iter().zip(&equations.applied) {
@@ -1301,6 +1302,105 @@ impl Runner<'_, '_> {
             self.push(format!("{}.Fout", ligament.name), json!(0.0 - tension));
         }
         true
+    }
+
+    /// Each `AnyForceMomentMeasure`'s `F` and `M` at this step ([`system::ForceMeasure`]).
+    fn record_force_measures(
+        &mut self,
+        state: &State,
+        equations: &dynamics::Equations,
+        reactions: &DVector<f64>,
+        activities: &DVector<f64>,
+    ) {
+        use system::{Body, ForcePart, Load};
+        let system = self.system;
+        for measure in &system.force_measures {
+            let mut force = Vector3::zeros();
+            let mut moment = Vector3::zeros();
+            // The generalized force of the parts that act through the coordinates.
+            let mut q = DVector::zeros(system.dof());
+            for &part in &measure.parts {
+                match part {
+                    ForcePart::Applied(k) => {
+                        match (&system.forces[k].load, &equations.applied[k]) {
+                            (
+                                Load::Force { frame, .. } | Load::Moment { frame, .. },
+                                dynamics::Applied::Wrench(f, m),
+                            ) if system.frames[*frame].body == measure.body => {
+                                let point = kin::frame_point(system, state, *frame).v;
+                                force += f;
+                                moment += m + point.cross(f);
+                            }
+                            (
+                                Load::Generalized { measure: kinds, .. },
+                                dynamics::Applied::Generalized(amounts),
+                            ) => {
+                                if let Ok(components) = kin::measure(system, state, kinds) {
+                                    for (component, amount) in components.iter().zip(amounts) {
+                                        q.axpy(*amount, &component.s.g, 1.0);
+                                    }
+                                }
+                            }
+                            _ => {}
+                        }
+                    }
+                    ForcePart::Constraint(c) | ForcePart::ReactionForce(c) => {
+                        for (j, slot) in equations.slots.iter().enumerate() {
+                            let listed = match (part, slot) {
+                                (ForcePart::Constraint(_), dynamics::Slot::Constraint(i, _))
+                                | (
+                                    ForcePart::ReactionForce(_),
+                                    dynamics::Slot::ReactionForce(i, _),
+                                ) => *i == c,
+                                _ => false,
+                            };
+                            if listed {
+                                q.axpy(reactions[j], &equations.reactions.column(j), 1.0);
+                            }
+                        }
+                    }
+                    ForcePart::Muscle(m) => {
+                        for (j, &(owner, _, _)) in equations.owners.iter().enumerate() {
+                            if owner == m {
+                                q.axpy(activities[j], &equations.muscles.column(j), 1.0);
+                            }
+                        }
+                        // A three-element muscle's passive pull, along its column.
+                        let (passive, strength) = (equations.passive[m], equations.strengths[m]);
+                        if passive != 0.0
+                            && strength > 0.0
+                            && let Some(j) = equations.owners.iter().position(|o| o.0 == m)
+                        {
+                            q.axpy(passive / strength, &equations.muscles.column(j), 1.0);
+                        }
+                    }
+                }
+            }
+            // Each segment's share: the force, and the moment about its origin taken to the
+            // global origin; the ground takes the opposite of what the parts apply to the
+            // segments.
+            let share = |b: usize| {
+                let f: Vector3<f64> = q.fixed_rows::<3>(6 * b).into();
+                let m: Vector3<f64> = q.fixed_rows::<3>(6 * b + 3).into();
+                (f, m + state.r[b].cross(&f))
+            };
+            match measure.body {
+                Body::Segment(b) => {
+                    let (f, m) = share(b);
+                    force += f;
+                    moment += m;
+                }
+                Body::Ground => {
+                    for b in 0..system.segments.len() {
+                        let (f, m) = share(b);
+                        force -= f;
+                        moment -= m;
+                    }
+                }
+            }
+            self.push(format!("{}.F", measure.name), vector_json(&force));
+            self.push(format!("{}.M", measure.name), vector_json(&moment));
+        }
     }
 
     fn record_forces(

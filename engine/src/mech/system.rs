@@ -507,6 +507,33 @@ pub enum Path {
     },
 }
 
+/// `AnyForceMomentMeasure`: the listed forces' action on the body of a frame, as one force
+/// and one moment about the global origin, in global coordinates (semantics §1.6 and §6 E-3:
+/// **I**, the body is the frame's, "the loads applied to the referred reference frame", and the
+/// moment is about the global origin, where the lesson's own hand-written check takes it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceMeasure {
+    /// Absolute name.
+    pub name: String,
+    /// The body whose loads it sums.
+    pub body: Body,
+    /// The listed forces the study has.
+    pub parts: Vec<ForcePart>,
+}
+
+/// One force an [`ForceMeasure`] sums.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForcePart {
+    /// [`MechSystem::forces`] index.
+    Applied(usize),
+    /// The reactions of [`MechSystem::constraints`] index.
+    Constraint(usize),
+    /// [`MechSystem::reaction_forces`] index.
+    ReactionForce(usize),
+    /// [`MechSystem::muscles`] index.
+    Muscle(usize),
+}
+
 /// How a muscle's strength follows its state.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StrengthModel {
@@ -838,6 +865,8 @@ pub struct MechSystem {
     pub state_refs: Vec<(ObjectId, String)>,
     /// `AnyOutputFun` objects of the study: name, and their `Val` expression where it reads.
     pub output_funs: Vec<(String, Expr, FrameId)>,
+    /// The `AnyForceMomentMeasure`s.
+    pub force_measures: Vec<ForceMeasure>,
     /// The number of wrapping surfaces of the muscles (each a slot of the sides the strings
     /// keep).
     pub wrap_slots: usize,
@@ -893,6 +922,7 @@ impl MechSystem {
             visited: FxHashSet::default(),
             frame_index: FxHashMap::default(),
             segment_index: FxHashMap::default(),
+            pending_measures: Vec::new(),
             system: MechSystem {
                 study,
                 study_name: model.absolute_name(study),
@@ -909,6 +939,7 @@ impl MechSystem {
                 state_measures: FxHashMap::default(),
                 state_refs: Vec::new(),
                 output_funs: Vec::new(),
+                force_measures: Vec::new(),
                 wrap_slots: 0,
                 settings: default_settings(),
                 problems: Vec::new(),
@@ -920,6 +951,7 @@ impl MechSystem {
             collector.visit(child);
         }
         collector.study_variables(study);
+        collector.force_measures();
         collector.system
     }
 }
@@ -949,6 +981,8 @@ struct Collector<'a> {
     visited: FxHashSet<ObjectId>,
     frame_index: FxHashMap<ObjectId, usize>,
     segment_index: FxHashMap<ObjectId, usize>,
+    /// The `AnyForceMomentMeasure`s met, resolved once every force is collected.
+    pending_measures: Vec<ObjectId>,
     system: MechSystem,
 }
 
@@ -1081,6 +1115,104 @@ pub(crate) fn varies(model: &Model, catalog: &Catalog, expr: &Expr, frame: Frame
 }
 
 impl Collector<'_> {
+    /// Resolves each `AnyForceMomentMeasure`: the body of its frame, and which of the study's
+    /// forces it lists (a listed force the study does not have adds nothing).
+    fn force_measures(&mut self) {
+        for id in std::mem::take(&mut self.pending_measures) {
+            let name = self.model.absolute_name(id);
+            let mut body = None;
+            let mut parts = Vec::new();
+            for &child in &self.model.object(id).children.clone() {
+                if self.model.object(child).kind != ObjectKind::Reference {
+                    continue;
+                }
+                let Some(target) = self.model.follow(child, self.catalog) else {
+                    // A reaction that the model never names otherwise
+                    // (`&Joint.Constraints.Reaction`) has no object: match it by name.
+                    if let Some(target_name) = self.reference_name(child)
+                        && let Some(c) = self
+                            .system
+                            .constraints
+                            .iter()
+                            .position(|c| c.reaction_name == target_name)
+                    {
+                        parts.push(ForcePart::Constraint(c));
+                    }
+                    continue;
+                };
+                if body.is_none()
+                    && self.is(target, "AnyRefFrame")
+                    && !self.is(target, "AnyForceBase")
+                {
+                    body = self
+                        .frame_of(target)
+                        .map(|frame| self.system.frames[frame].body);
+                    continue;
+                }
+                let target_name = self.model.absolute_name(target);
+                let part =
+                    if let Some(k) = self.system.forces.iter().position(|f| f.object == target) {
+                        Some(ForcePart::Applied(k))
+                    } else if let Some(c) = self
+                        .system
+                        .constraints
+                        .iter()
+                        .position(|c| c.object == target || c.reaction_name == target_name)
+                    {
+                        Some(ForcePart::Constraint(c))
+                    } else if let Some(r) = self
+                        .system
+                        .reaction_forces
+                        .iter()
+                        .position(|r| r.object == target)
+                    {
+                        Some(ForcePart::ReactionForce(r))
+                    } else {
+                        self.system
+                            .muscles
+                            .iter()
+                            .position(|m| m.object == target)
+                            .map(ForcePart::Muscle)
+                    };
+                parts.extend(part);
+            }
+            if let Some(body) = body {
+                self.system
+                    .force_measures
+                    .push(ForceMeasure { name, body, parts });
+            }
+        }
+    }
+
+    /// The absolute name a reference points at, also when that is a member of a built-in
+    /// class with no object of its own.
+    fn reference_name(&self, reference: ObjectId) -> Option<String> {
+        let site = Evaluator::winning_site(self.model, reference)?;
+        let inner = match &site.expr.kind {
+            ExprKind::Pointer(inner) => inner.as_ref(),
+            _ => &site.expr,
+        };
+        let ExprKind::Path { dots, segments } = &inner.kind else {
+            return None;
+        };
+        // The longest part of the path that names an object, and the member names after it
+        // (`Constraints.Reaction` of a joint are members with no objects).
+        (1..=segments.len()).rev().find_map(|known| {
+            let crate::model::Resolution::Object(id) =
+                self.model
+                    .resolve(site.frame, *dots, &segments[..known], self.catalog)
+            else {
+                return None;
+            };
+            let mut name = self.model.absolute_name(id);
+            for segment in &segments[known..] {
+                name.push('.');
+                name.push_str(&segment.name);
+            }
+            Some(name)
+        })
+    }
+
     /// The study's own variables whose values follow the motion or the time, such as the
     /// hand-written checks of `InverseDynamics = { AnyVec3 M = ...; };`: reported at every step
     /// like an `AnyOutputFun`'s `Val` (semantics §2.3; **I** that the study's folders are where
@@ -1571,8 +1703,11 @@ impl Collector<'_> {
             return;
         } else if self.class(id).starts_with("AnyForceMomentMeasure") {
             // Output only: the forces it sums are members of the study in their own right,
-            // and reaching them through it would add nothing (its own F and M are not
-            // computed yet).
+            // and reaching them through it would add nothing. `AnyForceMomentMeasure2`
+            // (segments and force lists by search) is not computed yet.
+            if self.class(id) == "AnyForceMomentMeasure" {
+                self.pending_measures.push(id);
+            }
             return;
         }
         let children = self.model.object(id).children.clone();

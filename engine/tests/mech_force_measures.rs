@@ -1,0 +1,91 @@
+//! `AnyForceMomentMeasure` on a model written for these tests
+//! (`tests/fixtures/mech/force_measures.any`): a massless two-link arm loaded at its tip. The
+//! measure on the tip must be the loads' resultant about the global origin; the ground's share
+//! of the shoulder joint and its driver must, by statics, be the same; the joint alone lacks
+//! the driver's moment about the joint axis.
+
+use std::sync::atomic::AtomicBool;
+
+use engine::analysis::{AnalysisOptions, analyze};
+use engine::mech::{self, Operation, RunResult, RunStatus};
+use engine::source::MemoryFiles;
+use nalgebra::{Matrix3, Vector3};
+
+const MODEL: &str = include_str!("../../tests/fixtures/mech/force_measures.any");
+
+fn run() -> RunResult {
+    let mut files = MemoryFiles::new();
+    files.insert("/m/force_measures.any", MODEL);
+    let analysis = analyze(&files, "/m/force_measures.any", &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    result
+}
+
+fn vectors(result: &RunResult, name: &str) -> Vec<Vector3<f64>> {
+    result.series[name]
+        .iter()
+        .map(|v| {
+            Vector3::new(
+                v[0].as_f64().expect("x"),
+                v[1].as_f64().expect("y"),
+                v[2].as_f64().expect("z"),
+            )
+        })
+        .collect()
+}
+
+fn close(actual: &Vector3<f64>, expected: &Vector3<f64>, what: &str) {
+    assert!(
+        (actual - expected).norm() <= 1e-9 * expected.norm().max(1.0),
+        "{what}: {actual:?} vs {expected:?}"
+    );
+}
+
+#[test]
+fn the_measures_sum_the_loads_on_their_bodies() {
+    let result = run();
+    let tip = vectors(&result, "Main.Arm.Fore.Tip.r");
+    let axes: Vec<Matrix3<f64>> = result.series["Main.Arm.Fore.Axes"]
+        .iter()
+        .map(|m| Matrix3::from_fn(|i, j| m[i][j].as_f64().expect("number")))
+        .collect();
+    let (tip_force, tip_moment) = (
+        vectors(&result, "Main.Study.AtTip.F"),
+        vectors(&result, "Main.Study.AtTip.M"),
+    );
+    let (ground_force, ground_moment) = (
+        vectors(&result, "Main.Study.GroundHolds.F"),
+        vectors(&result, "Main.Study.GroundHolds.M"),
+    );
+    let (joint_force, joint_moment) = (
+        vectors(&result, "Main.Study.JointHolds.F"),
+        vectors(&result, "Main.Study.JointHolds.M"),
+    );
+    assert_eq!(tip.len(), 11);
+    for i in 0..tip.len() {
+        // The global push, the carried load in the forearm's axes, and the twist.
+        let force = Vector3::new(1.0, -2.0, 0.0) + axes[i] * Vector3::new(0.0, -1.0, 0.0);
+        let moment = Vector3::new(0.0, 0.0, 0.5) + tip[i].cross(&force);
+        close(&tip_force[i], &force, "tip force");
+        close(&tip_moment[i], &moment, "tip moment");
+        // Massless links: the ground holds what the tip carries.
+        close(&ground_force[i], &force, "ground force");
+        close(&ground_moment[i], &moment, "ground moment");
+        // The joint alone: all of it but the driver's moment about the joint's axis.
+        close(&joint_force[i], &force, "joint force");
+        close(
+            &joint_moment[i],
+            &Vector3::new(moment.x, moment.y, 0.0),
+            "joint moment",
+        );
+    }
+}
