@@ -27,8 +27,11 @@
 //!   at the study's name, for [`crate::check`] to add.
 //!
 //! * [`run_calibrated`] runs with the values of earlier calibration runs
-//!   (`LigamentLengthAdjustment` of an `AnyBodyCalibrationStudy` sets each ligament's `L0`
-//!   and returns it in [`RunResult::calibration`]).
+//!   (`LigamentLengthAdjustment` of an `AnyBodyCalibrationStudy` sets each ligament's `L0`,
+//!   `TendonLengthAdjustment` each two- or three-element muscle model's `Lt0`, and returns
+//!   them in [`RunResult::calibration`]).
+//! * [`run_diagnostics`] turns a run's messages into diagnostics at the objects they name,
+//!   for an editor.
 //!
 //! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`, `Ekin`,
 //! `Epot` (and the study's `Ekin`, `Epot`, `Emech`); every
@@ -37,7 +40,11 @@
 //! each applied force's `RefFrameOutput.F` and `.M` (an `AnyForce`'s `Fout`), each ligament's
 //! `Fin` and `Fout`, `Fm`, `Ft`, `Activity`, `Strength`, `Pmt` and `Pmet` of
 //! each muscle (and the study's `Pmet`),
-//! each `AnyOutputFun`'s `Val` (the series is the function's name), the `Fout` of each
+//! a three-element muscle's `Fp`, `Lm`, `Lt`, `CorrectedActivity`, `Ft0`, `PennationAngle`,
+//! elastic energies and powers ([`hill`]),
+//! each `AnyForceMomentMeasure`'s `F` and `M`,
+//! each `AnyOutputFun`'s `Val` (the series is the function's name), each of the study's own
+//! variables that depend on the state or the time, the `Fout` of each
 //! reaction object
 //! (`<joint>.Constraints.Reaction.Fout`, `<driver>.Reaction.Fout`, inactive components 0) and
 //! the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when the study has
