@@ -38,10 +38,10 @@ pub struct Runs {
     information: HashMap<(String, String), CachedInformation>,
     /// Per main file, the messages of its last run as diagnostics, with the analysis they
     /// point into: shown while that analysis stands, dropped with it (an edit moves them).
-    diagnostics: HashMap<String, (Weak<Analysis>, Vec<engine::diagnostics::Diagnostic>)>,
+    diagnostics: KeptDiagnostics,
     /// Per main file, AnyBody's load-time model warnings (too few constraints, too many
     /// reactions), with the analysis they were made from.
-    load: HashMap<String, (Weak<Analysis>, Vec<engine::diagnostics::Diagnostic>)>,
+    load: KeptDiagnostics,
 }
 
 /// How long a model must stay unedited before its load-time warnings are worked out: they
@@ -54,16 +54,7 @@ pub fn load_warnings<'s>(
     main: &str,
     analysis: &Arc<Analysis>,
 ) -> &'s [engine::diagnostics::Diagnostic] {
-    match state.runs.load.get(main) {
-        Some((made_from, warnings))
-            if made_from
-                .upgrade()
-                .is_some_and(|current| Arc::ptr_eq(&current, analysis)) =>
-        {
-            warnings
-        }
-        _ => &[],
-    }
+    made_from(&state.runs.load, main, analysis)
 }
 
 /// Works out the load-time warnings of a model that loads without errors, once it has stayed
@@ -120,13 +111,17 @@ pub fn schedule_load_warnings(
     });
 }
 
-/// The diagnostics of the last run of `main`, if they point into `analysis`.
-pub fn run_diagnostics<'s>(
-    state: &'s State,
+/// Diagnostics kept per main file with the analysis they point into.
+type KeptDiagnostics = HashMap<String, (Weak<Analysis>, Vec<engine::diagnostics::Diagnostic>)>;
+
+/// What `kept` holds for `main`, if it was made from `analysis` (nothing once a newer analysis
+/// replaced it: its places may have moved).
+fn made_from<'s>(
+    kept: &'s KeptDiagnostics,
     main: &str,
     analysis: &Arc<Analysis>,
 ) -> &'s [engine::diagnostics::Diagnostic] {
-    match state.runs.diagnostics.get(main) {
+    match kept.get(main) {
         Some((made_from, diagnostics))
             if made_from
                 .upgrade()
@@ -136,6 +131,15 @@ pub fn run_diagnostics<'s>(
         }
         _ => &[],
     }
+}
+
+/// The diagnostics of the last run of `main`, if they point into `analysis`.
+pub fn run_diagnostics<'s>(
+    state: &'s State,
+    main: &str,
+    analysis: &Arc<Analysis>,
+) -> &'s [engine::diagnostics::Diagnostic] {
+    made_from(&state.runs.diagnostics, main, analysis)
 }
 
 /// A study's Mechanical System Information, and the analysis it was made from.
