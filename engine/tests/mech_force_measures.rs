@@ -89,3 +89,38 @@ fn the_measures_sum_the_loads_on_their_bodies() {
         );
     }
 }
+
+#[test]
+fn a_measure_not_computed_yet_is_a_notice_at_its_line() {
+    let text = MODEL.replacen(
+        "    AnyForceMomentMeasure JointHolds = {",
+        "    AnyForceMomentMeasure2 Net = {\n      AnyRefFrame &ref = Main.Ground;\n    };\n    AnyForceMomentMeasure JointHolds = {",
+        1,
+    );
+    let line = text
+        .lines()
+        .position(|l| l.contains("AnyForceMomentMeasure2 Net"))
+        .expect("the measure")
+        + 1;
+    let mut files = MemoryFiles::new();
+    files.insert("/m/force_measures.any", &text);
+    let analysis = analyze(&files, "/m/force_measures.any", &AnalysisOptions::default());
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    let expected = format!(
+        "NOTICE: force_measures.any({line}): Study.InverseDynamics: Main.Study.Net : AnyForceMomentMeasure2 is not computed yet: its outputs are missing"
+    );
+    assert!(
+        result.messages.iter().any(|m| m.rendered == expected),
+        "{expected}\n{:#?}",
+        result.messages
+    );
+    assert!(result.series.contains_key("Main.Study.AtTip.M"));
+}

@@ -440,6 +440,14 @@ pub fn run_calibrated(
         penetrations: Vec::new(),
     };
     runner.run(&info, cancel, progress);
+    if operation == Operation::InverseDynamics {
+        // Say which outputs are missing, at their objects, rather than leave them out unseen.
+        for (id, text) in &system.not_computed {
+            runner.subject = Some(*id);
+            runner.message(MessageSeverity::Notice, None, true, text.clone(), None);
+            runner.subject = None;
+        }
+    }
     result.model_information = Some(info);
     result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
     result

@@ -874,6 +874,9 @@ pub struct MechSystem {
     pub settings: Settings,
     /// What could not be evaluated or is not supported.
     pub problems: Vec<Problem>,
+    /// Output-only objects of the study that are not computed yet (their outputs are
+    /// missing, the run is not affected), with the reason.
+    pub not_computed: Vec<(ObjectId, String)>,
 }
 
 impl MechSystem {
@@ -940,6 +943,7 @@ impl MechSystem {
                 state_refs: Vec::new(),
                 output_funs: Vec::new(),
                 force_measures: Vec::new(),
+                not_computed: Vec::new(),
                 wrap_slots: 0,
                 settings: default_settings(),
                 problems: Vec::new(),
@@ -1707,6 +1711,13 @@ impl Collector<'_> {
             // (segments and force lists by search) is not computed yet.
             if self.class(id) == "AnyForceMomentMeasure" {
                 self.pending_measures.push(id);
+            } else {
+                let name = self.model.absolute_name(id);
+                let class = self.class(id);
+                self.system.not_computed.push((
+                    id,
+                    format!("{name} : {class} is not computed yet: its outputs are missing"),
+                ));
             }
             return;
         }
