@@ -106,6 +106,21 @@ pub enum Operation {
 }
 
 impl Operation {
+    /// Every operation, in the order a user lists them.
+    pub const ALL: [Operation; 6] = [
+        Operation::ModelInformation,
+        Operation::InitialConditions,
+        Operation::Kinematics,
+        Operation::InverseDynamics,
+        Operation::TendonLengthAdjustment,
+        Operation::LigamentLengthAdjustment,
+    ];
+
+    /// The current names of [`Operation::ALL`], for a message: `ModelInformation, ...`.
+    pub fn names() -> String {
+        Operation::ALL.map(Operation::name).join(", ")
+    }
+
     /// The operation named `name` (current or v3 name).
     pub fn from_name(name: &str) -> Option<Operation> {
         match name {

@@ -14,22 +14,16 @@ use serde_json::{Value, json};
 use super::disk::{DiskFiles, engine_path};
 use super::{Args, Format, Status, parse_define, parse_path_macro};
 
-/// Splits `Main.ArmStudy.InverseDynamics` into the study and the operation.
-fn split_operation(text: &str) -> Option<(String, Operation)> {
-    let (study, operation) = text.rsplit_once('.')?;
-    Some((study.to_owned(), Operation::from_name(operation)?))
-}
-
 /// Runs `--run` (each of them, in order).
 pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     let mut operations = Vec::new();
     for operation_text in &args.run {
-        let Some(operation) = split_operation(operation_text) else {
+        let Some(operation) = mech::split_operation(operation_text) else {
             let _ = writeln!(
                 err,
                 "lsp-check: --run {operation_text}: expected STUDY.OPERATION, e.g. Main.ArmStudy.InverseDynamics \
-                 (operations: ModelInformation, InitialConditions, Kinematics, InverseDynamics, \
-                 TendonLengthAdjustment, LigamentLengthAdjustment)"
+                 (operations: {})",
+                Operation::names()
             );
             return Status::Failure;
         };

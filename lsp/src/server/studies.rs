@@ -397,7 +397,8 @@ pub async fn run_operation(
         .to_owned();
     let (study, operation) = mech::split_operation(&operation_path).ok_or_else(|| {
         format!(
-            "{operation_path}: expected STUDY.OPERATION (operations: ModelInformation, InitialConditions, Kinematics, InverseDynamics)"
+            "{operation_path}: expected STUDY.OPERATION (operations: {})",
+            mech::Operation::names()
         )
     })?;
     let study = study.to_owned();
