@@ -221,7 +221,7 @@ pub(crate) fn equations(
     let mut strengths = Vec::with_capacity(lengths.len());
     let mut passive = Vec::with_capacity(lengths.len());
     for (index, (muscle, length)) in system.muscles.iter().zip(&lengths).enumerate() {
-        let strength = muscle.strength_at(length.v, length.d);
+        let strength = muscle.state(length.v, length.d, 0.0).strength;
         strengths.push(strength);
         let pull = muscle.passive_force(length.v);
         // Like a ligament, the passive pull draws the path's points together.

@@ -538,6 +538,17 @@ fn continuous(
         .collect()
 }
 
+/// The metabolic estimate of a muscle doing mechanical power `power` (positive when it
+/// shortens under load): efficiencies of 25 % concentric and −120 % eccentric, isometric
+/// cost ignored (semantics §4.2).
+fn metabolic_rate(power: f64) -> f64 {
+    if power >= 0.0 {
+        power / 0.25
+    } else {
+        power / -1.2
+    }
+}
+
 /// A value as JSON: numbers and nested arrays; what is not known is `null`.
 fn value_json(value: &Value) -> Json {
     match value {
@@ -1522,11 +1533,7 @@ impl Runner<'_, '_> {
             // for the simple model).
             let lengthening = equations.lengths[k].1;
             let power = -force * lengthening;
-            let metabolic = if power >= 0.0 {
-                power / 0.25
-            } else {
-                power / -1.2
-            };
+            let metabolic = metabolic_rate(power);
             if muscle.is_muscle {
                 self.push(format!("{name}.Pmt"), json!(power));
                 self.push(format!("{name}.Pmet"), json!(metabolic));
@@ -1573,11 +1580,7 @@ impl Runner<'_, '_> {
         // The CE works at the unit's speed (the tendon's rate of stretch is not computed,
         // **I**); efficiencies as for the other muscles.
         let fibre_power = -state.fm * lmt_dot;
-        let metabolic = if fibre_power >= 0.0 {
-            fibre_power / 0.25
-        } else {
-            fibre_power / -1.2
-        };
+        let metabolic = metabolic_rate(fibre_power);
         for (member, value) in [
             ("Fm", state.fm),
             ("Ft", ft),

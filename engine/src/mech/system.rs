@@ -584,15 +584,6 @@ pub struct MuscleState {
 }
 
 impl Muscle {
-    /// The strength at origin–insertion length `lmt` and rate `lmt_dot`: the scale of the
-    /// muscle's recruitment column.
-    pub fn strength_at(&self, lmt: f64, lmt_dot: f64) -> f64 {
-        match &self.model {
-            StrengthModel::ThreeElement { law, .. } => law.strength(lmt, lmt_dot),
-            _ => self.state(lmt, lmt_dot, 0.0).strength,
-        }
-    }
-
     /// The force the muscle carries at zero activity (`Ft0`): the passive pull of a
     /// three-element muscle, 0 for the other models.
     pub fn passive_force(&self, lmt: f64) -> f64 {
