@@ -259,3 +259,27 @@ fn invalid_parameters_are_reported_at_the_model() {
         );
     }
 }
+
+#[test]
+fn a_force_measure_of_the_muscle_holds_the_moment_on_the_bar() {
+    // On the massless bar the muscle's pull, passive part included, balances the 5 N·m moment:
+    // about the hinge (the global origin) its moment is −5 N·m at every step.
+    let text = MODEL.replacen(
+        "    nStep = 25;\n  };",
+        "    nStep = 25;\n    AnyForceMomentMeasure OnBar = {\n      AnySeg &Bar = Main.Model.Bar;\n      AnyMuscleViaPoint &Muscle = Main.Model.Muscle;\n    };\n  };",
+        1,
+    );
+    assert_ne!(text, MODEL);
+    let result = run(
+        &text,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &Calibration::new(),
+    );
+    let passive = series(&result, "Ft0");
+    assert!(passive.iter().any(|&f| f > 1.0), "{passive:?}");
+    for (i, moment) in result.series["Main.Study.OnBar.M"].iter().enumerate() {
+        let z = moment[2].as_f64().expect("number");
+        assert!((z + 5.0).abs() < 1e-6, "step {i}: {z}");
+    }
+}

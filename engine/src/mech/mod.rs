@@ -1385,17 +1385,13 @@ impl Runner<'_, '_> {
                             _ => {}
                         }
                     }
-                    ForcePart::Constraint(c) | ForcePart::ReactionForce(c) => {
+                    ForcePart::Constraint(_) | ForcePart::ReactionForce(_) => {
                         for (j, slot) in equations.slots.iter().enumerate() {
-                            let listed = match (part, slot) {
-                                (ForcePart::Constraint(_), dynamics::Slot::Constraint(i, _))
-                                | (
-                                    ForcePart::ReactionForce(_),
-                                    dynamics::Slot::ReactionForce(i, _),
-                                ) => *i == c,
-                                _ => false,
+                            let owner = match *slot {
+                                dynamics::Slot::Constraint(i, _) => ForcePart::Constraint(i),
+                                dynamics::Slot::ReactionForce(i, _) => ForcePart::ReactionForce(i),
                             };
-                            if listed {
+                            if owner == part {
                                 q.axpy(reactions[j], &equations.reactions.column(j), 1.0);
                             }
                         }
@@ -1406,13 +1402,14 @@ impl Runner<'_, '_> {
                                 q.axpy(activities[j], &equations.muscles.column(j), 1.0);
                             }
                         }
-                        // A three-element muscle's passive pull, along its column.
-                        let (passive, strength) = (equations.passive[m], equations.strengths[m]);
+                        // A three-element muscle's passive pull: −Ft0 along ∇L, as the
+                        // equations apply it.
+                        let passive = equations.passive[m];
                         if passive != 0.0
-                            && strength > 0.0
-                            && let Some(j) = equations.owners.iter().position(|o| o.0 == m)
+                            && let Ok(length) =
+                                dynamics::muscle_length(system, state, &system.muscles[m])
                         {
-                            q.axpy(passive / strength, &equations.muscles.column(j), 1.0);
+                            q.axpy(-passive, &length.g, 1.0);
                         }
                     }
                 }

@@ -1121,55 +1121,26 @@ impl Collector<'_> {
                 if self.model.object(child).kind != ObjectKind::Reference {
                     continue;
                 }
-                let Some(target) = self.model.follow(child, self.catalog) else {
-                    // A reaction that the model never names otherwise
-                    // (`&Joint.Constraints.Reaction`) has no object: match it by name.
-                    if let Some(target_name) = self.reference_name(child)
-                        && let Some(c) = self
-                            .system
-                            .constraints
-                            .iter()
-                            .position(|c| c.reaction_name == target_name)
-                    {
-                        parts.push(ForcePart::Constraint(c));
-                    }
-                    continue;
-                };
-                if body.is_none()
-                    && self.is(target, "AnyRefFrame")
-                    && !self.is(target, "AnyForceBase")
+                let target = self.model.follow(child, self.catalog);
+                if let Some(frame) = target
+                    && body.is_none()
+                    && self.is(frame, "AnyRefFrame")
+                    && !self.is(frame, "AnyForceBase")
                 {
                     body = self
-                        .frame_of(target)
+                        .frame_of(frame)
                         .map(|frame| self.system.frames[frame].body);
                     continue;
                 }
-                let target_name = self.model.absolute_name(target);
-                let part =
-                    if let Some(k) = self.system.forces.iter().position(|f| f.object == target) {
-                        Some(ForcePart::Applied(k))
-                    } else if let Some(c) = self
-                        .system
-                        .constraints
-                        .iter()
-                        .position(|c| c.object == target || c.reaction_name == target_name)
-                    {
-                        Some(ForcePart::Constraint(c))
-                    } else if let Some(r) = self
-                        .system
-                        .reaction_forces
-                        .iter()
-                        .position(|r| r.object == target)
-                    {
-                        Some(ForcePart::ReactionForce(r))
-                    } else {
-                        self.system
-                            .muscles
-                            .iter()
-                            .position(|m| m.object == target)
-                            .map(ForcePart::Muscle)
-                    };
-                parts.extend(part);
+                // A reaction the model names only by its path (`&Joint.Constraints.Reaction`)
+                // has no object; its name still finds it.
+                let listed = match target {
+                    Some(target) => Some(self.model.absolute_name(target)),
+                    None => self.reference_name(child),
+                };
+                if let Some(listed) = listed {
+                    parts.extend(self.force_part(target, &listed));
+                }
             }
             if let Some(body) = body {
                 self.system
@@ -1177,6 +1148,39 @@ impl Collector<'_> {
                     .push(ForceMeasure { name, body, parts });
             }
         }
+    }
+
+    /// Which of the system's forces is the object `target` (or, with no object, the one named
+    /// `name`).
+    fn force_part(&self, target: Option<ObjectId>, name: &str) -> Option<ForcePart> {
+        let is = |object: ObjectId| Some(object) == target;
+        let system = &self.system;
+        system
+            .forces
+            .iter()
+            .position(|f| is(f.object))
+            .map(ForcePart::Applied)
+            .or_else(|| {
+                system
+                    .constraints
+                    .iter()
+                    .position(|c| is(c.object) || c.reaction_name == name)
+                    .map(ForcePart::Constraint)
+            })
+            .or_else(|| {
+                system
+                    .reaction_forces
+                    .iter()
+                    .position(|r| is(r.object))
+                    .map(ForcePart::ReactionForce)
+            })
+            .or_else(|| {
+                system
+                    .muscles
+                    .iter()
+                    .position(|m| is(m.object))
+                    .map(ForcePart::Muscle)
+            })
     }
 
     /// The absolute name a reference points at, also when that is a member of a built-in
