@@ -1264,6 +1264,17 @@ impl Collector<'_> {
     }
 
     /// The child `name` of `id`, following a dotted path (`Constraints.Reaction.Type`).
+    /// Whether the member at `path` of `id` is assigned in the model.
+    fn assigned(&self, id: ObjectId, path: &str) -> bool {
+        self.member(id, path)
+            .is_some_and(|m| !self.model.object(m).values.is_empty())
+    }
+
+    /// The first of `names` (a member and its old spellings) that `id` assigns.
+    fn first_assigned<'n>(&self, id: ObjectId, names: &[&'n str]) -> Option<&'n str> {
+        names.iter().copied().find(|name| self.assigned(id, name))
+    }
+
     fn member(&self, id: ObjectId, path: &str) -> Option<ObjectId> {
         let mut current = id;
         for name in path.split('.') {
@@ -2815,15 +2826,10 @@ impl Collector<'_> {
         }
         let model_name = self.model.absolute_name(model);
         let l0 = self
-            .member(model, "L0")
-            .filter(|&m| !self.model.object(m).values.is_empty())
-            .map(|_| self.number_or(model, "L0", 0.0));
+            .assigned(model, "L0")
+            .then(|| self.number_or(model, "L0", 0.0));
         let required = |this: &mut Self, member: &str| -> f64 {
-            if this.member(model, member).is_none()
-                || this
-                    .member(model, member)
-                    .is_some_and(|m| this.model.object(m).values.is_empty())
-            {
+            if !this.assigned(model, member) {
                 this.problem(model, format!("{model_name}.{member} : missing"));
                 return 1.0;
             }
@@ -2863,20 +2869,15 @@ impl Collector<'_> {
         lf0: f64,
         lt0: f64,
     ) -> Option<(f64, StrengthModel)> {
-        let set = |this: &Self, member: &str| {
-            this.member(model, member)
-                .is_some_and(|m| !this.model.object(m).values.is_empty())
-        };
-        let either = |this: &mut Self, names: [&str; 2], default: f64| match names
-            .iter()
-            .find(|n| set(this, n))
+        let either = |this: &mut Self, names: [&str; 2], default: f64| match this
+            .first_assigned(model, &names)
         {
             Some(member) => this.number_or(model, member, default),
             None => default,
         };
         let gamma0 = either(self, ["Gamma0", "Gammabar"], 0.0);
         let epsilon0 = either(self, ["Epsilon0", "Epsilonbar"], 0.05);
-        if !set(self, "Fcfast") {
+        if !self.assigned(model, "Fcfast") {
             self.problem(model, format!("{model_name}.Fcfast : missing"));
             return None;
         }
@@ -2946,11 +2947,7 @@ impl Collector<'_> {
             return None;
         }
         let model_name = self.model.absolute_name(model);
-        let set = |this: &Self, member: &str| {
-            this.member(model, member)
-                .is_some_and(|m| !this.model.object(m).values.is_empty())
-        };
-        if !set(self, "F0") {
+        if !self.assigned(model, "F0") {
             self.problem(model, format!("{model_name}.F0 : missing"));
             return None;
         }
@@ -2960,7 +2957,7 @@ impl Collector<'_> {
         }
         // The current names, or the v3 ones (Lfbar, Epsilonbar: semantics §0).
         let read = |this: &mut Self, names: &[&str]| -> Option<f64> {
-            match names.iter().find(|n| set(this, n)) {
+            match this.first_assigned(model, names) {
                 Some(member) => Some(this.number_or(model, member, 0.0)),
                 None => {
                     this.problem(model, format!("{model_name}.{} : missing", names[0]));
