@@ -1711,15 +1711,16 @@ impl Collector<'_> {
         } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
             // Measures and strength models act only through the objects that use them.
             return;
-        } else if self.class(id).starts_with("AnyForceMomentMeasure") {
+        } else if let class = self.class(id)
+            && class.starts_with("AnyForceMomentMeasure")
+        {
             // Output only: the forces it sums are members of the study in their own right,
             // and reaching them through it would add nothing. `AnyForceMomentMeasure2`
             // (segments and force lists by search) is not computed yet.
-            if self.class(id) == "AnyForceMomentMeasure" {
+            if class == "AnyForceMomentMeasure" {
                 self.pending_measures.push(id);
             } else {
                 let name = self.model.absolute_name(id);
-                let class = self.class(id);
                 self.system.not_computed.push((
                     id,
                     format!("{name} : {class} is not computed yet: its outputs are missing"),
@@ -2402,7 +2403,6 @@ impl Collector<'_> {
     ) -> Result<super::interp::Interpolation, String> {
         use super::interp::{Interpolation, Scheme};
         let name = self.model.absolute_name(id);
-
         let scheme = match self
             .identifiers(id, "Type")
             .and_then(|names| names.first().cloned())
