@@ -113,10 +113,20 @@ impl ThreeElementLaw {
         ((j * x).exp_m1() / scale, ((j * x).exp_m1() / j - x) / scale)
     }
 
+    /// The tendon's strain in units of `Epsilon0` at length `lt`.
+    fn tendon_strain(&self, lt: f64) -> f64 {
+        (lt - self.lt0) / (self.lt0 * self.epsilon0)
+    }
+
+    /// The fibre's stretch beyond `Lf0`, in units of `(PEFactor − 1)·Lf0`, at CE length `lm`.
+    fn parallel_stretch(&self, lm: f64) -> f64 {
+        let (fibre, _) = self.fibre(lm);
+        (fibre / self.lf0 - 1.0) / (self.pe_factor - 1.0)
+    }
+
     /// The tendon force at length `lt`.
     pub fn tendon_force(&self, lt: f64) -> f64 {
-        let x = (lt - self.lt0) / (self.lt0 * self.epsilon0);
-        self.f0 * Self::elastic(self.jt, x).0
+        self.f0 * Self::elastic(self.jt, self.tendon_strain(lt)).0
     }
 
     /// The tendon length that carries `ft` (the slack length for `ft ≤ 0`).
@@ -134,9 +144,7 @@ impl ThreeElementLaw {
 
     /// The parallel-element force at CE length `lm`.
     pub fn parallel_force(&self, lm: f64) -> f64 {
-        let (fibre, _) = self.fibre(lm);
-        let u = (fibre / self.lf0 - 1.0) / (self.pe_factor - 1.0);
-        self.f0 * Self::elastic(self.jpe, u).0
+        self.f0 * Self::elastic(self.jpe, self.parallel_stretch(lm)).0
     }
 
     /// The strength along the line of action at CE length `lm` and lengthening speed
@@ -201,20 +209,15 @@ impl ThreeElementLaw {
         let lt = self.tendon_length(ft);
         let lm = lmt - lt;
         let (_, pennation) = self.fibre(lm.max(0.0));
-        let fp = if lm > 0.0 {
-            self.parallel_force(lm)
-        } else {
-            0.0
-        };
+        let (parallel, parallel_integral) =
+            Self::elastic(self.jpe, self.parallel_stretch(lm.max(0.0)));
+        let fp = if lm > 0.0 { self.f0 * parallel } else { 0.0 };
         let fm = ft - fp;
         let strength = self.strength_at(lm, lmt_dot);
         let activity = if strength > 0.0 { fm / strength } else { 0.0 };
-        let x = (lt - self.lt0) / (self.lt0 * self.epsilon0);
-        let tendon_energy = self.f0 * self.lt0 * self.epsilon0 * Self::elastic(self.jt, x).1;
-        let (fibre, _) = self.fibre(lm.max(0.0));
-        let u = (fibre / self.lf0 - 1.0) / (self.pe_factor - 1.0);
-        let parallel_energy =
-            self.f0 * self.lf0 * (self.pe_factor - 1.0) * Self::elastic(self.jpe, u).1;
+        let tendon_energy =
+            self.f0 * self.lt0 * self.epsilon0 * Self::elastic(self.jt, self.tendon_strain(lt)).1;
+        let parallel_energy = self.f0 * self.lf0 * (self.pe_factor - 1.0) * parallel_integral;
         ThreeElementState {
             lm,
             lt,
