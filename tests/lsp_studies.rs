@@ -33,6 +33,21 @@ fn titles(lenses: &Value) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// The first non-empty diagnostics published for `uri` (earlier empty ones stay in the
+/// client's backlog).
+fn first_diagnostics(client: &mut LspClient, uri: &str) -> Vec<Value> {
+    let published = client.wait_for("textDocument/publishDiagnostics", |m| {
+        m["params"]["uri"] == json!(uri)
+            && m["params"]["diagnostics"]
+                .as_array()
+                .is_some_and(|d| !d.is_empty())
+    });
+    published["params"]["diagnostics"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default()
+}
+
 /// The tutorial arm (our fixture) as a main file in a temporary folder, with `edit` applied.
 fn arm_model(edit: impl Fn(String) -> String) -> (tempfile::TempDir, std::path::PathBuf) {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -242,13 +257,7 @@ fn a_runs_messages_show_at_their_lines_until_the_model_changes() {
         json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.InverseDynamics"}]}),
     );
     assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
-    let published = client.wait_for("textDocument/publishDiagnostics", |m| {
-        m["params"]["uri"] == json!(uri)
-            && m["params"]["diagnostics"]
-                .as_array()
-                .is_some_and(|d| !d.is_empty())
-    });
-    let diagnostics = published["params"]["diagnostics"].as_array().expect("list");
+    let diagnostics = first_diagnostics(&mut client, &uri);
     assert_eq!(diagnostics.len(), 1, "{diagnostics:#?}");
     let warning = &diagnostics[0];
     assert_eq!(warning["code"], json!("study-run"));
@@ -282,13 +291,7 @@ fn load_time_model_warnings_reach_the_editor_and_go_when_fixed() {
     let mut client = client_on(dir.path());
     let uri = client.open(&main, 1);
     // The analysis first, then, once the model has stayed as it is, AnyBody's load warning.
-    let published = client.wait_for("textDocument/publishDiagnostics", |m| {
-        m["params"]["uri"] == json!(uri)
-            && m["params"]["diagnostics"]
-                .as_array()
-                .is_some_and(|d| !d.is_empty())
-    });
-    let diagnostics = published["params"]["diagnostics"].as_array().expect("list");
+    let diagnostics = first_diagnostics(&mut client, &uri);
     assert_eq!(diagnostics.len(), 1, "{diagnostics:#?}");
     assert_eq!(diagnostics[0]["code"], json!("kinematically-indeterminate"));
     assert_eq!(diagnostics[0]["range"]["start"]["line"], json!(4));

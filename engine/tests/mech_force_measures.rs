@@ -13,9 +13,9 @@ use nalgebra::{Matrix3, Vector3};
 
 const MODEL: &str = include_str!("../../tests/fixtures/mech/force_measures.any");
 
-fn run() -> RunResult {
+fn run(text: &str) -> RunResult {
     let mut files = MemoryFiles::new();
-    files.insert("/m/force_measures.any", MODEL);
+    files.insert("/m/force_measures.any", text);
     let analysis = analyze(&files, "/m/force_measures.any", &AnalysisOptions::default());
     assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
     let cancel = AtomicBool::new(false);
@@ -52,7 +52,7 @@ fn close(actual: &Vector3<f64>, expected: &Vector3<f64>, what: &str) {
 
 #[test]
 fn the_measures_sum_the_loads_on_their_bodies() {
-    let result = run();
+    let result = run(MODEL);
     let tip = vectors(&result, "Main.Arm.Fore.Tip.r");
     let axes: Vec<Matrix3<f64>> = result.series["Main.Arm.Fore.Axes"]
         .iter()
@@ -102,18 +102,7 @@ fn a_measure_not_computed_yet_is_a_notice_at_its_line() {
         .position(|l| l.contains("AnyForceMomentMeasure2 Net"))
         .expect("the measure")
         + 1;
-    let mut files = MemoryFiles::new();
-    files.insert("/m/force_measures.any", &text);
-    let analysis = analyze(&files, "/m/force_measures.any", &AnalysisOptions::default());
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    let result = run(&text);
     let expected = format!(
         "NOTICE: force_measures.any({line}): Study.InverseDynamics: Main.Study.Net : AnyForceMomentMeasure2 is not computed yet: its outputs are missing"
     );
