@@ -98,12 +98,7 @@ pub fn schedule_load_warnings(
             if unchanged && shown_before.is_empty() {
                 return;
             }
-            let files = state
-                .models
-                .get(&main)
-                .map(|entry| entry.files.clone())
-                .unwrap_or_default();
-            super::diagnostics_for(&mut state, &files)
+            publications_of(&mut state, &main)
         };
         for (uri, diagnostics, version) in publications {
             client.publish_diagnostics(uri, diagnostics, version).await;
@@ -131,6 +126,16 @@ fn made_from<'s>(
         }
         _ => &[],
     }
+}
+
+/// The diagnostics of every file of the model of `main`, ready to publish.
+fn publications_of(state: &mut State, main: &str) -> Vec<(Uri, Vec<Diagnostic>, Option<i32>)> {
+    let files = state
+        .models
+        .get(main)
+        .map(|entry| entry.files.clone())
+        .unwrap_or_default();
+    super::diagnostics_for(state, &files)
 }
 
 /// The diagnostics of the last run of `main`, if they point into `analysis`.
@@ -427,6 +432,8 @@ pub async fn run_operation(
         )
     };
     let _cancel_on_drop = CancelOnDrop(cancel.clone());
+    // The run's messages point into this analysis; an edit during the run replaces it.
+    let ran_on = Arc::downgrade(&analysis);
     let errors = analysis.error_count();
     let result = if errors > 0 {
         // AnyBody runs nothing of a model that did not load.
@@ -501,20 +508,11 @@ pub async fn run_operation(
                 .extend(result.calibration.clone());
         }
         // The run's messages at their places, replacing the previous run's.
-        let files = state
-            .models
-            .get(&main)
-            .map(|entry| (entry.analysis.clone(), entry.files.clone()));
-        let publications = match files {
-            Some((current, files)) => {
-                state.runs.diagnostics.insert(
-                    main.clone(),
-                    (Arc::downgrade(&current), mech::run_diagnostics(&result)),
-                );
-                super::diagnostics_for(&mut state, &files)
-            }
-            None => Vec::new(),
-        };
+        state
+            .runs
+            .diagnostics
+            .insert(main.clone(), (ran_on, mech::run_diagnostics(&result)));
+        let publications = publications_of(&mut state, &main);
         state
             .runs
             .last
