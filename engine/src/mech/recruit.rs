@@ -411,7 +411,9 @@ fn refined_min_max(
     let mut rhs = b.clone();
     for _ in 0..nm {
         let level = current.iter().copied().fold(0.0, f64::max);
-        if level <= 1e-12 {
+        // A level no higher than the solver's accuracy is zero: settling it would ask a few
+        // muscles to balance the round-off of the others, at any activity.
+        if level <= 1e-9 {
             break;
         }
         let tolerance = 1e-6 * level;
@@ -427,6 +429,9 @@ fn refined_min_max(
         let columns: Vec<usize> = rest.iter().map(|&k| free[k]).collect();
         let sub = a_mat.select_columns(&columns);
         match interior_point(&sub, &rhs, Criterion::MinMax, upper_bound, none) {
+            // Each level is the smallest largest activity of fewer muscles, so it cannot
+            // rise: a higher one is round-off of the fixed muscles, and the last level stays.
+            Ok(next) if next.max() > level * (1.0 + 1e-6) + 1e-9 => break,
             Ok(next) => {
                 free = columns;
                 current = next.iter().copied().collect();
@@ -707,5 +712,41 @@ mod tests {
             "{}",
             out.activities[2]
         );
+    }
+
+    /// Two joints, each with an antagonist pair (a kick at the instant the knee moment
+    /// changes sign): once the loaded muscles are settled the others are at zero, and
+    /// settling those must not ask one of them to balance the round-off of the rest
+    /// (it once came out at 1.06).
+    #[test]
+    fn min_max_leaves_the_unloaded_muscles_at_zero() {
+        let reactions = DMatrix::zeros(2, 0);
+        let muscles = DMatrix::from_row_slice(
+            2,
+            4,
+            &[
+                209.57640854512513,
+                -226.7399937277,
+                -497.6267804891286,
+                211.98541551522447,
+                -7.779251637569567,
+                8.416345521680867,
+                565.3099387806296,
+                -240.81795226034043,
+            ],
+        );
+        let rhs = DVector::from_vec(vec![17.37176472643727, -22.66104885756689]);
+        let out =
+            recruit(&reactions, &muscles, &rhs, Criterion::MinMax, true, None).expect("solved");
+        let level = out.activities.max();
+        assert!(
+            (level - out.activities[3]).abs() < 1e-9,
+            "{}",
+            out.activities
+        );
+        assert!(level < 0.1, "{}", out.activities);
+        assert!(out.activities[2] < 1e-6, "{}", out.activities);
+        let residual = &muscles * &out.activities - &rhs;
+        assert!(residual.amax() < 1e-6, "{residual}");
     }
 }
