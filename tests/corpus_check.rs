@@ -232,3 +232,86 @@ fn an_ammr_model_runs_its_kinematics_from_data_files() {
             .expect("json");
     assert_eq!(series["t"].as_array().map(Vec::len), Some(200));
 }
+
+/// The bike's design studies (semantics §6 PS-1, AnyBody/tutorials:Parameter_studies_and_
+/// optimization lessons 1 and 2): the parameter study analyses the whole 10 × 10 grid of saddle
+/// heights and positions with its two measures; the optimisation with the seat-distance
+/// constraint lowers the metabolism and ends on the constraint, which no accepted design
+/// violates ("At no point in time, does the constraint value become negative").
+#[test]
+fn the_bike_design_studies_run_from_the_tutorial_files() {
+    let Some(corpus) = std::env::var_os("ANYSCRIPT_CORPUS").map(PathBuf::from) else {
+        println!("ANYSCRIPT_CORPUS is not set: corpus check skipped");
+        return;
+    };
+    let ammr = corpus.join("AnyBody+ammr");
+    let main = corpus
+        .join("AnyBody+tutorials/Parameter_studies_and_optimization/lesson3/BikeModel2D.main.any");
+    if !main.is_file() || !ammr.is_dir() {
+        println!("{} or AMMR is not in the corpus: skipped", main.display());
+        return;
+    }
+    let install = tempfile::tempdir().expect("temporary directory");
+    link_dir(&ammr, &install.path().join("AMMR")).expect("link AMMR into the install folder");
+    let run = |operation: &str| {
+        let output = install.path().join("design.json");
+        let run = anyscript_tests::run_lsp_check(
+            install.path(),
+            [
+                "-p".to_owned(),
+                format!("ANYBODY_PATH_INSTALLDIR={}", install.path().display()),
+                "--run".to_owned(),
+                operation.to_owned(),
+                "--output".to_owned(),
+                output.display().to_string(),
+                main.display().to_string(),
+            ],
+        );
+        assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
+        println!("{}", run.stdout.trim_end());
+        let series: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&output).expect("output written"))
+                .expect("json");
+        move |name: &str| -> Vec<f64> {
+            series[name]
+                .as_array()
+                .unwrap_or_else(|| panic!("{name} in the output"))
+                .iter()
+                .map(|v| {
+                    v.as_f64()
+                        .unwrap_or_else(|| panic!("{name}: {v} is not a number"))
+                })
+                .collect()
+        }
+    };
+
+    let grid = run("Main.ParamStudy.ParameterStudy");
+    let (height, position) = (
+        grid("Main.ParamStudy.SaddleHeight.Val"),
+        grid("Main.ParamStudy.SaddlePos.Val"),
+    );
+    assert_eq!(height.len(), 100);
+    assert!((height[0] - 0.57).abs() < 1e-12 && (height[99] - 0.65).abs() < 1e-12);
+    assert!((position[0] + 0.22).abs() < 1e-12 && (position[9] + 0.12).abs() < 1e-12);
+    let activity = grid("Main.ParamStudy.MaxAct.Val");
+    let metabolism = grid("Main.ParamStudy.Metab.Val");
+    assert!(
+        activity.iter().all(|a| (0.0..1.0).contains(a)),
+        "{activity:?}"
+    );
+    assert!(metabolism.iter().all(|m| *m > 0.0), "{metabolism:?}");
+    // The designs differ: the saddle moves the hip.
+    let spread = metabolism.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - metabolism.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(spread > 1.0, "{spread}");
+
+    let optimum = run("Main.OptStudy.Optimization");
+    let metabolism = optimum("Main.OptStudy.Metab.Val");
+    let distance = optimum("Main.OptStudy.SeatDist.Val");
+    assert!(
+        metabolism[metabolism.len() - 1] < metabolism[0],
+        "{metabolism:?}"
+    );
+    assert!(distance.iter().all(|d| *d >= -1e-6), "{distance:?}");
+    assert!(distance[distance.len() - 1].abs() < 1e-4, "{distance:?}");
+}

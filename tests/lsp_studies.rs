@@ -323,3 +323,47 @@ fn load_time_model_warnings_reach_the_editor_and_go_when_fixed() {
     assert_eq!(settled[0]["code"], json!("kinematically-indeterminate"));
     client.shutdown();
 }
+
+/// A parameter and an optimisation study (our own fixture) get one lens each, for their one
+/// operation; the optimisation runs from it and its lens then tells how many designs it took.
+#[test]
+fn design_studies_have_their_operation_lens() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = dir.path().join("Design.main.any");
+    std::fs::copy(
+        workspace_root().join("tests/fixtures/mech/design.any"),
+        &main,
+    )
+    .expect("fixture");
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    let all = titles(&lenses["result"]);
+    assert_eq!(
+        all[all.len() - 2..],
+        ["▶ ParameterStudy".to_owned(), "▶ Optimization".to_owned()]
+    );
+    let optimise = lenses["result"]
+        .as_array()
+        .and_then(|lenses| lenses.last())
+        .map(|lens| lens["command"].clone())
+        .expect("the optimisation lens");
+    let response = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": optimise["arguments"]}),
+    );
+    assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
+    client.wait_for("workspace/codeLens/refresh", |_| true);
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    let last = titles(&lenses["result"]).pop().expect("lenses");
+    assert!(last.starts_with("✓ Optimization: "), "{last}");
+    assert!(last.contains(" designs in "), "{last}");
+    client.shutdown();
+}

@@ -183,3 +183,59 @@ fn a_calibration_carries_over_to_the_operations_after_it() {
         run.stdout
     );
 }
+
+/// A design study from the command line: the parameter study's grid and the optimisation's
+/// path are the output series, one element per design; the optimum of our own arm fixture is
+/// known in closed form (`tests/fixtures/mech/design.any`).
+#[test]
+fn design_studies_run_and_write_one_row_per_design() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let output = dir.path().join("designs.csv");
+    let fixture = workspace_root().join("tests/fixtures/mech/design.any");
+    let run = run_lsp_check(
+        dir.path(),
+        [
+            "--run",
+            "Main.Grid.ParameterStudy",
+            "--run",
+            "Main.Farthest.Optimization",
+            "--format",
+            "json",
+            "--output",
+            output.to_str().expect("utf-8 path"),
+            fixture.to_str().expect("utf-8 path"),
+        ],
+    );
+    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
+    let report: Value = serde_json::from_str(&run.stdout).expect("json on stdout");
+    let runs = report["runs"].as_array().expect("two runs");
+    assert_eq!(runs[0]["operation"], "Main.Grid.ParameterStudy");
+    assert_eq!(runs[0]["steps"], 6);
+    assert_eq!(runs[1]["status"], "ok");
+    let notice = runs[1]["messages"]
+        .as_array()
+        .and_then(|messages| messages.last())
+        .and_then(Value::as_str)
+        .expect("the closing notice");
+    assert!(
+        notice.starts_with("NOTICE: design.any(81): Farthest.Optimization: Optimization converged"),
+        "{notice}"
+    );
+    // The last run's series, as CSV: a header, then one row per design.
+    let csv = std::fs::read_to_string(&output).expect("output written");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let column = header
+        .iter()
+        .position(|name| *name == "Main.Farthest.Reach.Val")
+        .expect("Reach column");
+    let last = lines
+        .last()
+        .expect("rows")
+        .split(',')
+        .nth(column)
+        .expect("cell");
+    let reach: f64 = last.parse().expect("number");
+    let expected = (0.5 * 200.0 - 2.0 * 9.81 * 0.3) / 50.0;
+    assert!((reach - expected).abs() < 1e-4, "{reach} vs {expected}");
+}

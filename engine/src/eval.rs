@@ -51,7 +51,8 @@ impl Value {
         }
     }
 
-    fn as_number(&self) -> Option<f64> {
+    /// The number, if this is one.
+    pub fn as_number(&self) -> Option<f64> {
         match self {
             Value::Number(value) => Some(*value),
             _ => None,
@@ -97,6 +98,10 @@ pub struct Evaluator<'a> {
     depth: usize,
     /// (reader, read) for every value read while another was evaluated, when asked for.
     reads: Option<Vec<(ObjectId, ObjectId)>>,
+    /// What calling an object gives (`..Study.MaxAct()`: the output function's series).
+    call_values: HashMap<ObjectId, Value>,
+    /// Values of members no statement assigns (a study's `tArray` after its run).
+    member_values: HashMap<(ObjectId, String), Value>,
 }
 
 const MAX_DEPTH: usize = 200;
@@ -112,7 +117,28 @@ impl<'a> Evaluator<'a> {
             problems: Vec::new(),
             depth: 0,
             reads: None,
+            call_values: HashMap::default(),
+            member_values: HashMap::default(),
         }
+    }
+
+    /// Gives object `id` the value `value` in place of its expression's, for everything
+    /// evaluated from now on (a design variable's value in a parameter or optimisation
+    /// study). Call it before anything reads `id`: values already read are not recomputed.
+    pub fn set_value(&mut self, id: ObjectId, value: Value) {
+        self.memo.insert(id, value);
+    }
+
+    /// Makes the call `f()` of object `id` give `value` (an `AnyOutputFun` after its study
+    /// ran: the series it recorded).
+    pub fn set_call_value(&mut self, id: ObjectId, value: Value) {
+        self.call_values.insert(id, value);
+    }
+
+    /// Gives member `name` of `owner`, which no statement assigns, the value `value` (a
+    /// study's `tArray` after its run).
+    pub fn set_member_value(&mut self, owner: ObjectId, name: &str, value: Value) {
+        self.member_values.insert((owner, name.to_owned()), value);
     }
 
     /// Records from now on which object's value reads which (see [`Self::take_reads`]).
@@ -312,7 +338,10 @@ impl<'a> Evaluator<'a> {
                         }
                     }
                     Resolution::Member { owner, name, .. } => {
-                        self.member_default(&self.model.object(owner).class, &name)
+                        match self.member_values.get(&(owner, name.clone())) {
+                            Some(value) => value.clone(),
+                            None => self.member_default(&self.model.object(owner).class, &name),
+                        }
                     }
                     Resolution::Global(name) => constant(&name),
                     _ => Value::Unknown,
@@ -386,6 +415,15 @@ impl<'a> Evaluator<'a> {
     }
 
     fn call(&mut self, callee: &Expr, args: &[Expr], frame: FrameId, range: Range<u32>) -> Value {
+        if !self.call_values.is_empty()
+            && let ExprKind::Path { dots, segments } = &callee.kind
+            && args.is_empty()
+            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
+            && let Some(id) = self.model.follow(id, self.catalog)
+            && let Some(value) = self.call_values.get(&id)
+        {
+            return value.clone();
+        }
         let ExprKind::Path { dots: 0, segments } = &callee.kind else {
             for arg in args {
                 self.eval(arg, frame);
@@ -659,6 +697,17 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             };
             Value::Number(result)
         }
+        // The trapezoidal integral of samples `f` over the abscissae `t` (**I**: the rule is
+        // not documented; trapezoids are exact for the piecewise-linear series of a study).
+        "secint" => match (args.first().and_then(vector), args.get(1).and_then(vector)) {
+            (Some(f), Some(t)) if f.len() == t.len() && !f.is_empty() => Value::Number(
+                f.windows(2)
+                    .zip(t.windows(2))
+                    .map(|(f, t)| 0.5 * (f[0] + f[1]) * (t[1] - t[0]))
+                    .sum(),
+            ),
+            _ => Value::Unknown,
+        },
         "vnorm" => match args.first().and_then(vector) {
             Some(v) => Value::Number(v.iter().map(|x| x * x).sum::<f64>().sqrt()),
             None => Value::Unknown,
@@ -896,5 +945,39 @@ mod tests {
                 "function-arguments"
             ]
         );
+    }
+
+    /// What a design study gives the evaluator after an analysis: a design variable's value
+    /// in place of the model's, an output function's series for its call, a study's `tArray`.
+    #[test]
+    fn provided_values_replace_the_models() {
+        let source = "Main = {
+            AnyVar Height = 0.6;
+            AnyVar Seat = Height + 0.1;
+            AnyBodyStudy Study = {
+                AnyOutputFun Power = { Val = 1; };
+            };
+            AnyVar Work = secint(Study.Power(), Study.tArray);
+            AnyVar Peak = max(Main.Study.Power());
+        };";
+        let tree = crate::syntax::parse(source);
+        let model = Model::build(&tree, source, catalog());
+        let id = |path: &str| {
+            path.split('.').skip(1).fold(model.root(), |id, name| {
+                model.child(id, name).expect("exists")
+            })
+        };
+        let numbers = |xs: &[f64]| Value::Array(xs.iter().copied().map(Value::Number).collect());
+        let mut evaluator = Evaluator::new(&model, catalog());
+        evaluator.set_value(id("Main.Height"), Value::Number(0.5));
+        evaluator.set_call_value(id("Main.Study.Power"), numbers(&[0.0, 2.0, 2.0]));
+        evaluator.set_member_value(id("Main.Study"), "tArray", numbers(&[0.0, 1.0, 3.0]));
+        assert_eq!(evaluator.object_value(id("Main.Seat")), Value::Number(0.6));
+        assert_eq!(evaluator.object_value(id("Main.Work")), Value::Number(5.0));
+        assert_eq!(evaluator.object_value(id("Main.Peak")), Value::Number(2.0));
+        // Without them, the model's own values.
+        let mut plain = Evaluator::new(&model, catalog());
+        assert_eq!(plain.object_value(id("Main.Seat")), Value::Number(0.7));
+        assert_eq!(plain.object_value(id("Main.Work")), Value::Unknown);
     }
 }

@@ -915,6 +915,51 @@ fn kick_with_muscles_reaches_the_lessons_ball_speed() {
     assert_eq!(max, study);
 }
 
+/// The kick's optimisation (semantics §6 P-2, intro.md:282-288 and 331-346): with the one
+/// design variable Knee4 the ball speed goes from about 9 to about 12.4 m/s; with four, to
+/// "a little over 13". Every iterate keeps the largest activity at or below 1 (the lesson's
+/// constraint) within the optimiser's tolerance.
+#[test]
+fn kick_optimisation_reaches_the_lessons_ball_speed() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    for (file, lower, upper) in [
+        ("Kick5.main.any", -12.4 * 1.005, -12.4 * 0.995),
+        ("Kick6.main.any", f64::NEG_INFINITY, -13.0),
+    ] {
+        let Some(path) = find(
+            &root,
+            &format!("Posture_and_movement/Snippets/Intro/{file}"),
+        ) else {
+            println!("{file}: not in the corpus");
+            continue;
+        };
+        println!("{}", path.display());
+        let result = run_file(&path, "Main.OptStudy", Operation::Optimization);
+        assert_eq!(result.status, RunStatus::Ok);
+        let kick = result
+            .numbers("Main.OptStudy.KickVel.Val")
+            .expect("KickVel");
+        let activity = result
+            .numbers("Main.OptStudy.MaxActivity.Val")
+            .expect("MaxActivity");
+        let (first, last) = (kick[0], kick[kick.len() - 1]);
+        println!(
+            "  KickVel {first:.3} -> {last:.3} in {} designs",
+            kick.len()
+        );
+        assert!((first + 9.1).abs() < 0.1, "{first}");
+        assert!(
+            (lower..=upper).contains(&last),
+            "{last} not in {lower}..={upper}"
+        );
+        assert!(activity[activity.len() - 1] <= 1e-5, "{activity:?}");
+    }
+}
+
 /// Within `tolerance` (relative) of a value read off a lesson chart.
 fn near_chart(actual: f64, chart: f64, tolerance: f64, what: &str) {
     println!("  {what}: {actual:.4} (chart {chart})");

@@ -32,6 +32,9 @@
 //!   them in [`RunResult::calibration`]).
 //! * [`run_diagnostics`] turns a run's messages into diagnostics at the objects they name,
 //!   for an editor.
+//! * The same entry points run a design study's operation (`Main.OptStudy.Optimization`,
+//!   `Main.ParamStudy.ParameterStudy`): `steps` counts the designs analysed,
+//!   `series` has one element per design (`t` counts them), `model_information` is absent.
 //!
 //! Outputs per step: every segment's `r`, `rDot`, `rDDot`, `Axes`, `omega`, `omegaDot`, `Ekin`,
 //! `Epot` (and the study's `Ekin`, `Epot`, `Emech`); every
@@ -56,6 +59,7 @@
 //!
 //! The mechanics does no IO and never runs anything outside the engine.
 
+mod design;
 mod diff;
 mod dynamics;
 mod expr;
@@ -63,6 +67,7 @@ pub mod hill;
 pub mod info;
 mod interp;
 pub mod kin;
+mod optimize;
 mod recruit;
 pub mod system;
 
@@ -103,17 +108,25 @@ pub enum Operation {
     /// optimal length `Lf0` in the calibration posture (mean origin–insertion length over the
     /// study's steps).
     TendonLengthAdjustment,
+    /// Parameter study (`AnyParamStudy`): the study's analysis at every point of the grid of
+    /// its design variables, and the design measures of each.
+    ParameterStudy,
+    /// Optimisation study (`AnyOptStudy`): the design variables that minimise the objective
+    /// measure under the constraint measures.
+    Optimization,
 }
 
 impl Operation {
     /// Every operation, in the order a user lists them.
-    pub const ALL: [Operation; 6] = [
+    pub const ALL: [Operation; 8] = [
         Operation::ModelInformation,
         Operation::InitialConditions,
         Operation::Kinematics,
         Operation::InverseDynamics,
         Operation::TendonLengthAdjustment,
         Operation::LigamentLengthAdjustment,
+        Operation::ParameterStudy,
+        Operation::Optimization,
     ];
 
     /// The current names of [`Operation::ALL`], for a message: `ModelInformation, ...`.
@@ -130,6 +143,8 @@ impl Operation {
             "InverseDynamics" | "InverseDynamicAnalysis" => Some(Operation::InverseDynamics),
             "LigamentLengthAdjustment" => Some(Operation::LigamentLengthAdjustment),
             "TendonLengthAdjustment" => Some(Operation::TendonLengthAdjustment),
+            "ParameterStudy" => Some(Operation::ParameterStudy),
+            "Optimization" => Some(Operation::Optimization),
             _ => None,
         }
     }
@@ -143,6 +158,8 @@ impl Operation {
             Operation::InverseDynamics => "InverseDynamics",
             Operation::LigamentLengthAdjustment => "LigamentLengthAdjustment",
             Operation::TendonLengthAdjustment => "TendonLengthAdjustment",
+            Operation::ParameterStudy => "ParameterStudy",
+            Operation::Optimization => "Optimization",
         }
     }
 
@@ -152,6 +169,11 @@ impl Operation {
             self,
             Operation::LigamentLengthAdjustment | Operation::TendonLengthAdjustment
         )
+    }
+
+    /// Whether this is an operation of design studies (`AnyParamStudy`, `AnyOptStudy`).
+    pub fn is_design(self) -> bool {
+        matches!(self, Operation::ParameterStudy | Operation::Optimization)
     }
 }
 
@@ -403,6 +425,40 @@ pub fn run_calibrated(
     cancel: &AtomicBool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> RunResult {
+    run_design_point(
+        analysis,
+        study_path,
+        operation,
+        calibration,
+        &[],
+        cancel,
+        progress,
+    )
+}
+
+/// Values that replace those of the model's objects in a run: the design variables of a
+/// parameter or optimisation study at one point of its design space.
+pub(crate) type DesignPoint = [(ObjectId, Value)];
+
+/// An evaluator of `model` with the values of `design` in place of the model's.
+fn evaluator_at<'a>(model: &'a Model, catalog: &'a Catalog, design: &DesignPoint) -> Evaluator<'a> {
+    let mut evaluator = Evaluator::new(model, catalog);
+    for (id, value) in design {
+        evaluator.set_value(*id, value.clone());
+    }
+    evaluator
+}
+
+/// [`run_calibrated`] with the values of `design` in place of the model's.
+pub(crate) fn run_design_point(
+    analysis: &Analysis,
+    study_path: &str,
+    operation: Operation,
+    calibration: &Calibration,
+    design: &DesignPoint,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> RunResult {
     let start = Instant::now();
     let catalog = catalog();
     let mut result = RunResult {
@@ -416,8 +472,10 @@ pub fn run_calibrated(
         calibration: Calibration::new(),
     };
     let model = &analysis.model;
-    let study = find_object(model, catalog, study_path)
-        .filter(|&id| catalog.is_subclass_of(&model.object(id).class, "AnyKinStudy"));
+    let study = find_object(model, catalog, study_path).filter(|&id| {
+        let class = &model.object(id).class;
+        catalog.is_subclass_of(class, "AnyKinStudy") || catalog.is_subclass_of(class, "AnyDesStudy")
+    });
     let Some(study) = study else {
         let text = format!("{study_path} : Unresolved object.");
         result.messages.push(Message {
@@ -434,7 +492,26 @@ pub fn run_calibrated(
         result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
         return result;
     };
-    let mut system = MechSystem::collect(model, catalog, &analysis.data_files, study);
+    if catalog.is_subclass_of(&model.object(study).class, "AnyDesStudy") || operation.is_design() {
+        design::run(
+            analysis,
+            study,
+            operation,
+            calibration,
+            cancel,
+            progress,
+            &mut result,
+        );
+        result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+        return result;
+    }
+    let mut system = MechSystem::collect_with(
+        model,
+        catalog,
+        &analysis.data_files,
+        study,
+        evaluator_at(model, catalog, design),
+    );
     system.calibrate(calibration);
     let info = ModelInformation::of(&system);
     let mut runner = Runner {
@@ -443,7 +520,7 @@ pub fn run_calibrated(
         system: &system,
         study,
         operation,
-        evaluator: Evaluator::new(model, catalog),
+        evaluator: evaluator_at(model, catalog, design),
         result: &mut result,
         angles: vec![None; system.constraints.len()],
         measure_angles: vec![None; system.measures.len()],
@@ -466,6 +543,32 @@ pub fn run_calibrated(
     result.model_information = Some(info);
     result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
     result
+}
+
+/// `file(line)` of an object's declaration, as AnyBody's messages name it.
+fn location_of(analysis: &Analysis, id: ObjectId) -> String {
+    let Some((file, range)) = place_of(analysis, id) else {
+        return String::new();
+    };
+    let file = analysis.file(file);
+    let name = crate::source::file_name(&file.path);
+    let line = file.lines.line_col(range.start).line;
+    format!("{name}({line})")
+}
+
+/// The written place of an object's declared name, or of the name a member is assigned
+/// under (`nStep = {2, 3};`).
+fn place_of(analysis: &Analysis, id: ObjectId) -> Option<(FileId, std::ops::Range<usize>)> {
+    let model = &analysis.model;
+    let range = model
+        .object(id)
+        .name_range
+        .clone()
+        .or_else(|| Evaluator::winning_site(model, id).map(|site| site.target.clone()))?;
+    let location = analysis
+        .unit
+        .source_location(range.start as usize..range.end as usize)?;
+    Some((location.file, location.range))
 }
 
 struct Runner<'a, 'r> {
@@ -558,6 +661,15 @@ fn value_json(value: &Value) -> Json {
     }
 }
 
+/// The value a series element holds (numbers and arrays of them).
+fn json_value(json: &Json) -> Value {
+    match json {
+        Json::Number(number) => number.as_f64().map_or(Value::Unknown, Value::Number),
+        Json::Array(items) => Value::Array(items.iter().map(json_value).collect()),
+        _ => Value::Unknown,
+    }
+}
+
 fn vector_json(v: &Vector3<f64>) -> Json {
     json!([v.x, v.y, v.z])
 }
@@ -579,23 +691,12 @@ impl Runner<'_, '_> {
 
     /// `file(line)` of an object's declaration.
     fn location_of(&self, id: ObjectId) -> String {
-        let Some((file, range)) = self.place_of(id) else {
-            return String::new();
-        };
-        let file = self.analysis.file(file);
-        let name = crate::source::file_name(&file.path);
-        let line = file.lines.line_col(range.start).line;
-        format!("{name}({line})")
+        location_of(self.analysis, id)
     }
 
     /// The written place of an object's declared name.
     fn place_of(&self, id: ObjectId) -> Option<(FileId, std::ops::Range<usize>)> {
-        let range = self.analysis.model.object(id).name_range.clone()?;
-        let location = self
-            .analysis
-            .unit
-            .source_location(range.start as usize..range.end as usize)?;
-        Some((location.file, location.range))
+        place_of(self.analysis, id)
     }
 
     fn message(
@@ -1145,7 +1246,9 @@ impl Runner<'_, '_> {
             let number = |x: f64| Value::Number(x);
             let vector =
                 |v: &Vector3<f64>| Value::Array(v.iter().map(|&x| Value::Number(x)).collect());
-            let value = if let Some(measure) = system.state_measures.get(owner) {
+            let measured = matches!(member.as_str(), "Pos" | "Vel");
+            let value = if let Some(measure) = system.state_measures.get(owner).filter(|_| measured)
+            {
                 match kin::measure(system, state, measure) {
                     Ok(components) => Value::Array(
                         components
@@ -1183,7 +1286,15 @@ impl Runner<'_, '_> {
             } else if member == "MaxMuscleActivity" {
                 number(self.last_max_activity)
             } else {
-                Value::Unknown
+                // A muscle's or ligament's output: its value of this step, once the step has
+                // recorded it (not yet while the loads of the step are being made).
+                let name = format!("{}.{member}", self.analysis.model.absolute_name(*owner));
+                match self.result.series.get(&name) {
+                    Some(series) if series.len() == i + 1 => {
+                        series.last().map_or(Value::Unknown, json_value)
+                    }
+                    _ => Value::Unknown,
+                }
             };
             self.state_values.insert((*owner, member.clone()), value);
         }

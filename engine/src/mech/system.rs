@@ -908,11 +908,28 @@ impl MechSystem {
         data_files: &DataFiles,
         study: ObjectId,
     ) -> MechSystem {
+        Self::collect_with(
+            model,
+            catalog,
+            data_files,
+            study,
+            Evaluator::new(model, catalog),
+        )
+    }
+
+    /// [`Self::collect`] with the values `eval` gives (a design study's variables set).
+    pub fn collect_with<'a>(
+        model: &'a Model,
+        catalog: &'a Catalog,
+        data_files: &'a DataFiles,
+        study: ObjectId,
+        eval: Evaluator<'a>,
+    ) -> MechSystem {
         let mut collector = Collector {
             model,
             catalog,
             data_files,
-            eval: Evaluator::new(model, catalog),
+            eval,
             visited: FxHashSet::default(),
             frame_index: FxHashMap::default(),
             segment_index: FxHashMap::default(),
@@ -1062,7 +1079,14 @@ pub(crate) fn state_output(
         )
     } else if is("AnyRefNode") {
         name == "r"
+    } else if is("AnyRecruitedForce") && muscle_output(name) {
+        // What inverse dynamics gives of a muscle or actuator at each step (a study's
+        // `Pmet_total = r.Ham.Pmet + ...;` for an output function).
+        true
+    } else if is("AnyLigament") && matches!(name.as_str(), "Fin" | "Fout") {
+        true
     } else if is("AnyKinMeasure") {
+        // Muscles and ligaments are measures too (their `Pos` and `Vel`).
         matches!(name.as_str(), "Pos" | "Vel")
     } else if is("AnyKinStudy") {
         name == "MaxMuscleActivity"
@@ -1070,6 +1094,25 @@ pub(crate) fn state_output(
         false
     };
     known.then(|| (owner, name.clone()))
+}
+
+/// The outputs of a muscle or recruited actuator that inverse dynamics computes per step.
+fn muscle_output(name: &str) -> bool {
+    matches!(
+        name,
+        "Fm" | "Ft"
+            | "Fp"
+            | "Fout"
+            | "Activity"
+            | "CorrectedActivity"
+            | "Strength"
+            | "Pmet"
+            | "Pmt"
+            | "Lmt"
+            | "LmtDot"
+            | "Lm"
+            | "Lt"
+    )
 }
 
 /// Whether an expression varies during a run: it names the time `t` or a kinematic measure's

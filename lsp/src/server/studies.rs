@@ -153,6 +153,12 @@ type CachedInformation = (Weak<Analysis>, Option<Arc<ModelInformation>>);
 /// The operations a study of `class` offers, in the order a user runs them.
 fn operations(class: &str) -> Vec<Operation> {
     let catalog = catalog();
+    if catalog.is_subclass_of(class, "AnyParamStudy") {
+        return vec![Operation::ParameterStudy];
+    }
+    if catalog.is_subclass_of(class, "AnyOptStudy") {
+        return vec![Operation::Optimization];
+    }
     let mut operations = vec![Operation::InitialConditions, Operation::Kinematics];
     if catalog.is_subclass_of(class, "AnyMechStudy")
         || catalog.is_subclass_of(class, "AnyBodyStudy")
@@ -176,7 +182,8 @@ fn studies_in(analysis: &Analysis, path: &str) -> Vec<(ObjectId, String, std::op
         .enumerate()
         .filter(|(_, object)| {
             object.kind == ObjectKind::Declared
-                && catalog.is_subclass_of(&object.class, "AnyKinStudy")
+                && (catalog.is_subclass_of(&object.class, "AnyKinStudy")
+                    || catalog.is_subclass_of(&object.class, "AnyDesStudy"))
         })
         .filter_map(|(index, object)| {
             let range = object.name_range.clone()?;
@@ -214,12 +221,18 @@ fn operation_title(operation: Operation, last: Option<&RunResult>) -> String {
     let Some(result) = last else {
         return format!("▶ {name}");
     };
+    // A design study's steps are the designs it analysed.
+    let unit = if operation.is_design() {
+        "designs"
+    } else {
+        "steps"
+    };
     match result.status {
         RunStatus::Ok => format!(
-            "✓ {name}: {} steps in {:.0} ms",
+            "✓ {name}: {} {unit} in {:.0} ms",
             result.steps, result.elapsed_ms
         ),
-        RunStatus::Cancelled => format!("■ {name}: cancelled after {} steps", result.steps),
+        RunStatus::Cancelled => format!("■ {name}: cancelled after {} {unit}", result.steps),
         RunStatus::Failed => {
             let error = result
                 .messages
