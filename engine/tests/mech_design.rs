@@ -6,7 +6,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use engine::analysis::{AnalysisOptions, analyze};
+use engine::analysis::{Analysis, AnalysisOptions, analyze};
 use engine::mech::{self, MessageSeverity, Operation, RunResult, RunStatus};
 use engine::source::MemoryFiles;
 
@@ -14,13 +14,24 @@ const MODEL: &str = include_str!("../../tests/fixtures/mech/design.any");
 
 const G: f64 = 9.81;
 
-fn run(text: &str, study: &str, operation: Operation) -> RunResult {
+/// `text` as the file `design.any`, analysed; it must load without errors.
+fn analysis_of(text: &str) -> Analysis {
     let mut files = MemoryFiles::new();
     files.insert("/m/design.any", text);
     let analysis = analyze(&files, "/m/design.any", &AnalysisOptions::default());
     assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    analysis
+}
+
+fn run(text: &str, study: &str, operation: Operation) -> RunResult {
     let cancel = AtomicBool::new(false);
-    mech::run(&analysis, study, operation, &cancel, &mut |_, _| {})
+    mech::run(
+        &analysis_of(text),
+        study,
+        operation,
+        &cancel,
+        &mut |_, _| {},
+    )
 }
 
 /// The muscle's activity with the load `f1` (the weight's y component) at `reach`.
@@ -172,17 +183,7 @@ fn a_measure_without_a_value_is_null_and_said_once() {
         "AnyDesMeasure Torque = { Val = mean(..Study.Nothing); };",
         1,
     );
-    let mut files = MemoryFiles::new();
-    files.insert("/m/design.any", &text);
-    let analysis = analyze(&files, "/m/design.any", &AnalysisOptions::default());
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Grid",
-        Operation::ParameterStudy,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = run(&text, "Main.Grid", Operation::ParameterStudy);
     assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
     assert!(
         result.series["Main.Grid.Torque.Val"]
@@ -209,9 +210,7 @@ fn a_measure_without_a_value_is_null_and_said_once() {
 
 #[test]
 fn a_cancelled_design_study_stops() {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/design.any", MODEL);
-    let analysis = analyze(&files, "/m/design.any", &AnalysisOptions::default());
+    let analysis = analysis_of(MODEL);
     let cancel = AtomicBool::new(false);
     let mut calls = 0;
     let result = mech::run(
