@@ -267,3 +267,146 @@ fn a_listed_surface_is_an_obstacle_for_every_segment() {
         );
     }
 }
+
+/// The fixture's string over a sphere of radius 0.1 at the hinge instead of the cylinder:
+/// in the plane through the two ends and the centre, tangent, great-circle arc, tangent.
+fn over_sphere(theta: f64) -> (f64, bool) {
+    let r = 0.1;
+    let a = nalgebra::Vector3::new(0.0, -0.3, 0.0);
+    let b = nalgebra::Vector3::new(0.5 * theta.cos(), 0.5 * theta.sin(), 0.1);
+    let arc = a.angle(&b) - (r / a.norm()).acos() - (r / b.norm()).acos();
+    if arc > 0.0 {
+        let ends = (a.norm_squared() - r * r).sqrt() + (b.norm_squared() - r * r).sqrt();
+        (ends + r * arc, true)
+    } else {
+        ((b - a).norm(), false)
+    }
+}
+
+const SPHERE: &str = "      AnyRefNode Axle = {\n        sRel = {0, 0, 0};\n        AnySurfSphere Ball = { Radius = 0.1; };\n      };\n";
+
+#[test]
+fn a_string_over_a_sphere_follows_the_great_circle() {
+    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+    let text = WRAP
+        .replace(axle, SPHERE)
+        .replace(".Ground.Axle.Drum", ".Ground.Axle.Ball")
+        .replace("SPLine.StringMesh = 20;", "SPLine.StringMesh = 40;");
+    let result = run(&text, Operation::InverseDynamics);
+    let times = result.numbers("t").expect("t");
+    let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    let lmt_dot = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot");
+    let fm = result.numbers("Main.Model.Wrapper.Fm").expect("Fm");
+    let (mut wrapped, mut straight) = (0, 0);
+    for (k, &t) in times.iter().enumerate() {
+        let theta = 1.65 + 0.95 * t;
+        let (length, wraps) = over_sphere(theta);
+        // The string's chords over the arc are a little shorter than the arc.
+        assert!(
+            (lmt[k] - length).abs() < 1e-7,
+            "t = {t}: {} vs {length}",
+            lmt[k]
+        );
+        if wraps {
+            wrapped += 1;
+        } else {
+            straight += 1;
+        }
+        let h = 1e-4;
+        let f = |dt: f64| over_sphere(1.65 + 0.95 * (t + dt));
+        let stencil: Vec<(f64, bool)> = [-2.0, -1.0, 1.0, 2.0].iter().map(|&m| f(m * h)).collect();
+        if stencil.iter().all(|&(_, w)| w == wraps) {
+            let rate = (-stencil[3].0 + 8.0 * stencil[2].0 - 8.0 * stencil[1].0 + stencil[0].0)
+                / (12.0 * h);
+            assert!(
+                (lmt_dot[k] - rate).abs() < 1e-5,
+                "LmtDot at t = {t}: {} vs {rate}",
+                lmt_dot[k]
+            );
+        }
+        let arm = lmt_dot[k] / 0.95;
+        assert!((fm[k] * arm + 10.0).abs() < 1e-8, "t = {t}");
+    }
+    assert!(
+        wrapped > 3 && straight > 3,
+        "{wrapped} wrapped, {straight} straight"
+    );
+}
+
+/// An ellipsoid off the axis on the moving bar: the rate of the wrapped length is the
+/// derivative of the length (fourth-order differences of our own lengths at five close time
+/// points), so the end directions and the moving surface's share of the gradient are right.
+#[test]
+fn an_ellipsoid_on_the_moving_bar_moves_the_path_consistently() {
+    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+    let egg = "      AnyRefNode Axle = {\n        sRel = {0.2, -0.06, 0.02};\n        ARel = RotMat(0.4, z);\n        AnySurfEllipsoid Egg = { Radius = {0.06, 0.09, 0.15}; };\n      };\n";
+    let h = 1e-3;
+    let mut wrapped = 0;
+    for centre in [0.05, 0.3, 0.6] {
+        let times: Vec<String> = (-2..=2)
+            .map(|k| format!("{}", centre + f64::from(k) * h))
+            .collect();
+        let text = WRAP
+            .replace(axle, "")
+            .replace(
+                "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
+                &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{egg}"),
+            )
+            .replace(".Ground.Axle.Drum", ".Bar.Axle.Egg")
+            .replace(
+                "    nStep = 21;",
+                &format!(
+                    "    tArrayOnOff = On;\n    tArray = {{{}}};",
+                    times.join(", ")
+                ),
+            );
+        let result = run(&text, Operation::Kinematics);
+        let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+        let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot")[2];
+        let expected = (-lmt[4] + 8.0 * lmt[3] - 8.0 * lmt[1] + lmt[0]) / (12.0 * h);
+        assert!(
+            (rate - expected).abs() < 1e-6,
+            "t = {centre}: {rate} vs {expected}"
+        );
+        let tip: Vec<f64> = result.series["Main.Model.Bar.Tip.r"][2]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        let straight = (tip[0].powi(2) + (tip[1] + 0.3).powi(2) + tip[2].powi(2)).sqrt();
+        println!(
+            "t = {centre}: rate {rate} vs {expected}, Lmt {} straight {straight}",
+            lmt[2]
+        );
+        if lmt[2] > straight + 1e-9 {
+            wrapped += 1;
+        }
+    }
+    assert!(wrapped > 0, "the ellipsoid is in the way at least once");
+}
+
+#[test]
+fn an_ellipsoid_needs_three_positive_semi_axes() {
+    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+    let flat = "      AnyRefNode Axle = {\n        AnySurfEllipsoid Egg = { Radius = {0.06, 0, 0.15}; };\n      };\n";
+    let text = WRAP
+        .replace(axle, flat)
+        .replace(".Ground.Axle.Drum", ".Ground.Axle.Egg");
+    let mut files = MemoryFiles::new();
+    files.insert("/m/wrapping.any", &text);
+    let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    assert_eq!(
+        result.messages[0].rendered,
+        "ERROR: wrapping.any(11): Study.Kinematics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive"
+    );
+}

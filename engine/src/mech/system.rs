@@ -484,7 +484,7 @@ pub enum Path {
     /// `AnyMuscleViaPoint`: straight lines through the frames' origins, origin first.
     ViaPoints(Vec<usize>),
     /// `AnyMuscleShortestPath`: straight lines between the points, wrapping over the muscle's
-    /// cylinders where a straight line would cut one. Every surface of the muscle is an
+    /// surfaces (cylinders, spheres, ellipsoids) where a straight line would cut one. Every surface of the muscle is an
     /// obstacle for every segment of the string (`surfaces[k]`, between `points[k]` and
     /// `points[k + 1]`, the one listed there first): **D**, the lesson-5 arm's fibre length
     /// and its rate (0.333 m, −0.245 m/s at t = 0 on the chart) come out only so (0.3327,
@@ -492,8 +492,8 @@ pub enum Path {
     Wrapped {
         /// The frames, origin first.
         points: Vec<usize>,
-        /// Per segment, the cylinders it may wrap over, each with its own side memory.
-        surfaces: Vec<Vec<Cylinder>>,
+        /// Per segment, the surfaces it may wrap over, each with its own side memory.
+        surfaces: Vec<Vec<WrapSurface>>,
     },
     /// `AnyMuscleGeneric` / `AnyRecruitedActuator`: a generalized force on each component of
     /// a measure; `sign` is +1 for `NonNegative` (and `Bilateral`), −1 for `NonPositive`.
@@ -636,17 +636,38 @@ impl Muscle {
     }
 }
 
-/// An `AnySurfCylinder` a shortest-path muscle wraps over: infinite along the z axis of the
-/// node holding it (**I**: the length and caps are not modelled, the string is assumed to
-/// meet the mantle).
+/// The shape of a wrapping surface, in its own frame.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Cylinder {
+pub enum Shape {
+    /// `AnySurfCylinder`: infinite along the z axis (**I**: the length and caps are not
+    /// modelled, the string is assumed to meet the mantle).
+    Cylinder {
+        /// The radius.
+        radius: f64,
+    },
+    /// `AnySurfEllipsoid` (semi-axes `Radius` along x, y, z) and `AnySurfSphere` (all three
+    /// the `Radius`).
+    Ellipsoid {
+        /// The semi-axes.
+        radii: Vector3<f64>,
+    },
+}
+
+/// A surface a shortest-path muscle wraps over.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrapSurface {
     /// The surface's name (`WrapSurf`).
     pub short: String,
     /// The frame (the node holding the surface).
     pub frame: usize,
-    /// The radius.
-    pub radius: f64,
+    /// The surface's place in that frame (its `sRel` and `ARel`).
+    pub offset: Vector3<f64>,
+    /// See `offset`.
+    pub rotation: Matrix3<f64>,
+    /// Its shape.
+    pub shape: Shape,
+    /// The number of points of the string over a curved surface (`SPLine.StringMesh`).
+    pub mesh: usize,
     /// Its index among the wrapping surfaces of the study's muscles (for the side the string
     /// keeps, [`super::kin::State::sides`]).
     pub slot: usize,
@@ -657,6 +678,16 @@ pub struct Cylinder {
     /// The string keeps the hint's side of the cylinder; without a hint it runs straight
     /// when it clears the cylinder and the shorter way round otherwise.
     pub hint: Option<Vector3<f64>>,
+}
+
+impl WrapSurface {
+    /// Whether `local` (a point in the surface's frame) lies inside the surface.
+    pub fn contains(&self, local: &Vector3<f64>) -> bool {
+        match &self.shape {
+            Shape::Cylinder { radius } => local.xy().norm() < *radius,
+            Shape::Ellipsoid { radii } => local.component_div(radii).norm_squared() < 1.0,
+        }
+    }
 }
 
 /// A recruited force: a muscle or an actuator.
@@ -2733,9 +2764,11 @@ impl Collector<'_> {
     fn wrapped_path(&mut self, id: ObjectId) -> Option<Path> {
         let name = self.model.absolute_name(id);
         let mut points = Vec::new();
-        let mut placed: Vec<Option<Cylinder>> = Vec::new();
-        let mut all: Vec<Cylinder> = Vec::new();
-        let mut pending: Option<Cylinder> = None;
+        let mut placed: Vec<Option<WrapSurface>> = Vec::new();
+        let mut all: Vec<WrapSurface> = Vec::new();
+        let mut pending: Option<WrapSurface> = None;
+        // AnyBody's default mesh of the string is not documented (**I**: 20 points).
+        let mesh = (self.number_or(id, "SPLine.StringMesh", 20.0).round() as usize).clamp(4, 400);
         for child in self.model.object(id).children.clone() {
             let object = self.model.object(child);
             let target = match object.kind {
@@ -2747,14 +2780,7 @@ impl Collector<'_> {
             };
             if self.is(target, "AnySurface") {
                 let surface = self.model.absolute_name(target);
-                if self.class(target) != "AnySurfCylinder" {
-                    let class = self.class(target);
-                    self.problem(
-                        id,
-                        format!("{name} : wrapping over {class} is not supported yet ({surface})"),
-                    );
-                    return None;
-                }
+                let class = self.class(target);
                 if points.is_empty() || pending.is_some() {
                     self.problem(
                         id,
@@ -2762,17 +2788,55 @@ impl Collector<'_> {
                     );
                     return None;
                 }
+                let shape = match class.as_str() {
+                    "AnySurfCylinder" => {
+                        let radius = self.number_or(target, "Radius", 0.0);
+                        if radius <= 0.0 {
+                            self.problem(target, format!("{surface}.Radius : must be positive"));
+                            return None;
+                        }
+                        Shape::Cylinder { radius }
+                    }
+                    "AnySurfSphere" => {
+                        let radius = self.number_or(target, "Radius", 0.0);
+                        if radius <= 0.0 {
+                            self.problem(target, format!("{surface}.Radius : must be positive"));
+                            return None;
+                        }
+                        Shape::Ellipsoid {
+                            radii: Vector3::repeat(radius),
+                        }
+                    }
+                    "AnySurfEllipsoid" => {
+                        let radii = self.vec3_or(target, "Radius", Vector3::zeros());
+                        if radii.min() <= 0.0 {
+                            self.problem(
+                                target,
+                                format!("{surface}.Radius : the three semi-axes must be positive"),
+                            );
+                            return None;
+                        }
+                        Shape::Ellipsoid { radii }
+                    }
+                    _ => {
+                        self.problem(
+                            id,
+                            format!(
+                                "{name} : wrapping over {class} is not supported yet ({surface})"
+                            ),
+                        );
+                        return None;
+                    }
+                };
                 let parent = self.model.object(target).parent?;
                 let frame = self.frame_of(parent)?;
-                let radius = self.number_or(target, "Radius", 0.0);
-                if radius <= 0.0 {
-                    self.problem(target, format!("{surface}.Radius : must be positive"));
-                    return None;
-                }
-                let cylinder = Cylinder {
+                let cylinder = WrapSurface {
                     short: self.model.object(target).name.to_string(),
                     frame,
-                    radius,
+                    offset: self.vec3_or(target, "sRel", Vector3::zeros()),
+                    rotation: self.mat3_or(target, "ARel"),
+                    shape,
+                    mesh,
                     slot: 0,
                     hint: None,
                 };
@@ -2811,7 +2875,7 @@ impl Collector<'_> {
         // candidate keeps its own side.
         let mut surfaces = Vec::with_capacity(placed.len());
         for own in placed {
-            let mut candidates: Vec<Cylinder> = own.iter().cloned().collect();
+            let mut candidates: Vec<WrapSurface> = own.iter().cloned().collect();
             for cylinder in &all {
                 if !candidates
                     .iter()
