@@ -90,8 +90,75 @@ fn the_measures_sum_the_loads_on_their_bodies() {
     }
 }
 
+/// `AnyForceMomentMeasure2` measures at the elbow, inserted into the fixture's study.
+const ELBOW_MEASURES: &str = "
+    AnyForceMomentMeasure2 TipLoads = {
+      RefPoint = &Main.Arm.Fore.Base;
+      IncludeSegments = {&Main.Arm.Fore};
+      IncludeForces = {&Main.Loads.Push, &Main.Loads.Carried, &Main.Loads.Twist};
+    };
+    AnyForceMomentMeasure2 ForearmBalance = {
+      AnyRefNode &Elbow = Main.Arm.Fore.Base;
+      AnySeg &Forearm = Main.Arm.Fore;
+      AnyForce3D &Push = Main.Loads.Push;
+      AnyForce3D &Carried = Main.Loads.Carried;
+      AnyMoment3D &Twist = Main.Loads.Twist;
+      AnyReacForce &Joint = Main.Arm.Elbow.Constraints.Reaction;
+      AnyReacForce &Driver = Main.Motion.Reaction;
+      IncludeGravity = On;
+      IncludeInertiaForces = On;
+    };
+";
+
+fn with_elbow_measures(text: &str) -> String {
+    let anchor = "    AnyForceMomentMeasure JointHolds = {";
+    assert!(text.contains(anchor));
+    text.replacen(anchor, &format!("{ELBOW_MEASURES}{anchor}"), 1)
+}
+
+/// About the elbow, the listed tip loads on the forearm: their resultant, and its moment
+/// about the elbow's current position (not the origin's).
 #[test]
-fn a_measure_not_computed_yet_is_a_notice_at_its_line() {
+fn a_second_measure_takes_its_moment_about_its_point() {
+    let result = run(&with_elbow_measures(MODEL));
+    let tip = vectors(&result, "Main.Arm.Fore.Tip.r");
+    let elbow = vectors(&result, "Main.Arm.Fore.Base.r");
+    let axes: Vec<Matrix3<f64>> = result.series["Main.Arm.Fore.Axes"]
+        .iter()
+        .map(|m| Matrix3::from_fn(|i, j| m[i][j].as_f64().expect("number")))
+        .collect();
+    let force = vectors(&result, "Main.Study.TipLoads.F");
+    let moment = vectors(&result, "Main.Study.TipLoads.M");
+    for i in 0..tip.len() {
+        let expected = Vector3::new(1.0, -2.0, 0.0) + axes[i] * Vector3::new(0.0, -1.0, 0.0);
+        close(&force[i], &expected, "force");
+        let about_elbow = Vector3::new(0.0, 0.0, 0.5) + (tip[i] - elbow[i]).cross(&expected);
+        close(&moment[i], &about_elbow, "moment about the elbow");
+    }
+}
+
+/// Every load on the forearm, with its weight and inertia forces (d'Alembert), balances: the
+/// measure is zero at every step, also with a massive forearm that the motion accelerates.
+#[test]
+fn everything_on_a_segment_with_its_inertia_balances() {
+    let massive = MODEL.replacen(
+        "    AnySeg Fore = {\n      Mass = 0;\n      Jii = {0, 0, 0};",
+        "    AnySeg Fore = {\n      Mass = 2;\n      Jii = {0.01, 0.1, 0.12};\n      sCoM = {0.05, 0.01, 0};",
+        1,
+    );
+    assert_ne!(massive, MODEL);
+    for text in [MODEL.to_owned(), massive] {
+        let result = run(&with_elbow_measures(&text));
+        for name in ["F", "M"] {
+            for v in vectors(&result, &format!("Main.Study.ForearmBalance.{name}")) {
+                assert!(v.norm() < 1e-9, "{name}: {v:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_second_measure_without_segments_is_a_notice_at_its_line() {
     let text = MODEL.replacen(
         "    AnyForceMomentMeasure JointHolds = {",
         "    AnyForceMomentMeasure2 Net = {\n      AnyRefFrame &ref = Main.Ground;\n    };\n    AnyForceMomentMeasure JointHolds = {",
@@ -104,7 +171,7 @@ fn a_measure_not_computed_yet_is_a_notice_at_its_line() {
         + 1;
     let result = run(&text);
     let expected = format!(
-        "NOTICE: force_measures.any({line}): Study.InverseDynamics: Main.Study.Net : AnyForceMomentMeasure2 is not computed yet: its outputs are missing"
+        "NOTICE: force_measures.any({line}): Study.InverseDynamics: Main.Study.Net : lists no segment (IncludeSegments): its outputs are missing"
     );
     assert!(
         result.messages.iter().any(|m| m.rendered == expected),
@@ -112,4 +179,21 @@ fn a_measure_not_computed_yet_is_a_notice_at_its_line() {
         result.messages
     );
     assert!(result.series.contains_key("Main.Study.AtTip.M"));
+}
+
+/// Segments found by a search are not followed yet: a notice says so, at the measure.
+#[test]
+fn a_second_measure_listing_by_search_is_a_notice() {
+    let text = MODEL.replacen(
+        "    AnyForceMomentMeasure JointHolds = {",
+        "    AnyForceMomentMeasure2 Searched = {\n      AnyObjectPtr Found = ObjSearch(\"Main.Arm.*\", \"AnySeg\");\n      IncludeSegments = Found;\n    };\n    AnyForceMomentMeasure JointHolds = {",
+        1,
+    );
+    let result = run(&text);
+    assert!(
+        result.messages.iter().any(|m| m.text
+            == "Main.Study.Searched.IncludeSegments : only pointers written out are followed (not a search such as ObjSearch): its outputs are missing"),
+        "{:#?}",
+        result.messages
+    );
 }

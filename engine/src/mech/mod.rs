@@ -1478,7 +1478,7 @@ impl Runner<'_, '_> {
                             (
                                 Load::Force { frame, .. } | Load::Moment { frame, .. },
                                 dynamics::Applied::Wrench(f, m),
-                            ) if system.frames[*frame].body == measure.body => {
+                            ) if measure.bodies.contains(&system.frames[*frame].body) => {
                                 let point = kin::frame_point(system, state, *frame).v;
                                 force += f;
                                 moment += m + point.cross(f);
@@ -1533,19 +1533,49 @@ impl Runner<'_, '_> {
                 let m: Vector3<f64> = q.fixed_rows::<3>(6 * b + 3).into();
                 (f, m + state.r[b].cross(&f))
             };
-            match measure.body {
-                Body::Segment(b) => {
-                    let (f, m) = share(b);
-                    force += f;
-                    moment += m;
-                }
-                Body::Ground => {
-                    for b in 0..system.segments.len() {
+            for body in &measure.bodies {
+                match *body {
+                    Body::Segment(b) => {
                         let (f, m) = share(b);
-                        force -= f;
-                        moment -= m;
+                        force += f;
+                        moment += m;
+                    }
+                    Body::Ground => {
+                        for b in 0..system.segments.len() {
+                            let (f, m) = share(b);
+                            force -= f;
+                            moment -= m;
+                        }
                     }
                 }
+            }
+            // The included segments' own weight and inertia forces, at their centres of mass.
+            for body in &measure.bodies {
+                let Body::Segment(b) = *body else {
+                    continue;
+                };
+                let segment = &system.segments[b];
+                let arm = state.rot[b] * segment.s_com;
+                let centre = state.r[b] + arm;
+                if measure.gravity {
+                    let weight = system.settings.gravity * segment.mass;
+                    force += weight;
+                    moment += centre.cross(&weight);
+                }
+                if measure.inertia {
+                    let (omega, alpha) = (&state.omega[b], &state.alpha[b]);
+                    let acceleration =
+                        state.acc[b] + alpha.cross(&arm) + omega.cross(&omega.cross(&arm));
+                    let inertia = state.rot[b] * segment.inertia * state.rot[b].transpose();
+                    let f = -acceleration * segment.mass;
+                    force += f;
+                    moment +=
+                        centre.cross(&f) - (inertia * alpha + omega.cross(&(inertia * omega)));
+                }
+            }
+            if let Some(frame) = measure.about {
+                let point = kin::frame_point(system, state, frame).v;
+                moment -= point.cross(&force);
             }
             self.push(format!("{}.F", measure.name), vector_json(&force));
             self.push(format!("{}.M", measure.name), vector_json(&moment));

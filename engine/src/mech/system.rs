@@ -507,18 +507,30 @@ pub enum Path {
     },
 }
 
-/// `AnyForceMomentMeasure`: the listed forces' action on the body of a frame, as one force
-/// and one moment about the global origin, in global coordinates (semantics §1.6 and §6 E-3:
-/// **I**, the body is the frame's, "the loads applied to the referred reference frame", and the
-/// moment is about the global origin, where the lesson's own hand-written check takes it).
+/// `AnyForceMomentMeasure` and `AnyForceMomentMeasure2`: the listed forces' action on some
+/// bodies, as one force and one moment, in global coordinates.
+///
+/// `AnyForceMomentMeasure` (semantics §1.6 and §6 E-3, **I**): the body is its frame's, "the
+/// loads applied to the referred reference frame", and the moment is about the global origin,
+/// where the lesson's own hand-written check takes it. `AnyForceMomentMeasure2` (AMMR's net
+/// joint moments, **I** from its members): the bodies are its `IncludeSegments` (or the
+/// segments it refers to), the moment is about its `RefPoint` (or the other frame it refers
+/// to), and the included segments' weight and inertia forces count when `IncludeGravity` and
+/// `IncludeInertiaForces` are on (off by default).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForceMeasure {
     /// Absolute name.
     pub name: String,
-    /// The body whose loads it sums.
-    pub body: Body,
+    /// The bodies whose loads it sums.
+    pub bodies: Vec<Body>,
+    /// The frame the moment is taken about; the global origin when `None`.
+    pub about: Option<usize>,
     /// The listed forces the study has.
     pub parts: Vec<ForcePart>,
+    /// Whether the included segments' weights count.
+    pub gravity: bool,
+    /// Whether the included segments' inertia forces (`−m a`, `−(J α + ω × J ω)`) count.
+    pub inertia: bool,
 }
 
 /// One force an [`ForceMeasure`] sums.
@@ -1185,11 +1197,14 @@ pub(crate) fn varies(model: &Model, catalog: &Catalog, expr: &Expr, frame: Frame
 
 impl Collector<'_> {
     /// Resolves each `AnyForceMomentMeasure`: the body of its frame, and which of the study's
-    /// forces it lists (a listed force the study does not have adds nothing).
+    /// forces it lists (a listed force the study does not have adds nothing); and each
+    /// `AnyForceMomentMeasure2`: its segments, its point and its forces.
     fn force_measures(&mut self) {
         for id in std::mem::take(&mut self.pending_measures) {
             let name = self.model.absolute_name(id);
-            let mut body = None;
+            let second = self.class(id) == "AnyForceMomentMeasure2";
+            let mut bodies = Vec::new();
+            let mut about = None;
             let mut parts = Vec::new();
             for &child in &self.model.object(id).children.clone() {
                 if self.model.object(child).kind != ObjectKind::Reference {
@@ -1197,13 +1212,16 @@ impl Collector<'_> {
                 }
                 let target = self.model.follow(child, self.catalog);
                 if let Some(frame) = target
-                    && body.is_none()
                     && self.is(frame, "AnyRefFrame")
                     && !self.is(frame, "AnyForceBase")
                 {
-                    body = self
-                        .frame_of(frame)
-                        .map(|frame| self.system.frames[frame].body);
+                    if second && self.is(frame, "AnySeg") {
+                        bodies.extend(self.body_of(frame));
+                    } else if second && about.is_none() {
+                        about = self.frame_of(frame);
+                    } else if !second && bodies.is_empty() {
+                        bodies.extend(self.body_of(frame));
+                    }
                     continue;
                 }
                 // A reaction the model names only by its path (`&Joint.Constraints.Reaction`)
@@ -1216,11 +1234,122 @@ impl Collector<'_> {
                     parts.extend(self.force_part(target, &listed));
                 }
             }
-            if let Some(body) = body {
-                self.system
-                    .force_measures
-                    .push(ForceMeasure { name, body, parts });
+            let (mut gravity, mut inertia) = (false, false);
+            if second {
+                let lists = ["IncludeSegments", "IncludeForces", "RefPoint"]
+                    .map(|member| (member, self.pointers(id, member)));
+                if let Some((member, _)) = lists.iter().find(|(_, list)| list.is_none()) {
+                    let text = format!(
+                        "{name}.{member} : only pointers written out are followed (not a search such as ObjSearch): its outputs are missing"
+                    );
+                    self.system.not_computed.push((id, text));
+                    continue;
+                }
+                let [segments, forces, point] = lists.map(|(_, list)| list.unwrap_or_default());
+                for (target, _) in segments {
+                    if let Some(target) = target {
+                        bodies.extend(self.body_of(target));
+                    }
+                }
+                for (target, listed) in forces {
+                    parts.extend(self.force_part(target, &listed));
+                }
+                if let Some((Some(point), _)) = point.into_iter().next() {
+                    about = self.frame_of(point);
+                }
+                gravity = self.number_or(id, "IncludeGravity", 0.0) != 0.0;
+                inertia = self.number_or(id, "IncludeInertiaForces", 0.0) != 0.0;
             }
+            bodies.dedup();
+            if bodies.is_empty() {
+                let text = if second {
+                    format!("{name} : lists no segment (IncludeSegments): its outputs are missing")
+                } else {
+                    format!("{name} : refers to no frame: its outputs are missing")
+                };
+                self.system.not_computed.push((id, text));
+                continue;
+            }
+            self.system.force_measures.push(ForceMeasure {
+                name,
+                bodies,
+                about,
+                parts,
+                gravity,
+                inertia,
+            });
+        }
+    }
+
+    /// The body of a frame.
+    fn body_of(&mut self, frame: ObjectId) -> Option<Body> {
+        self.frame_of(frame)
+            .map(|frame| self.system.frames[frame].body)
+    }
+
+    /// The objects (or, for members without one, the absolute names) that a member holding
+    /// pointers points at: `IncludeForces = {&.Constraints.Reaction, &.Muscle};`, or one
+    /// pointer (`RefPoint = &.Node;`). Empty when the member is not set; `None` when it is set
+    /// to something else than pointers written out (a search: `ObjSearch(...)`).
+    fn pointers(&self, id: ObjectId, member: &str) -> Option<Vec<(Option<ObjectId>, String)>> {
+        let Some(site) = self
+            .member(id, member)
+            .and_then(|member| Evaluator::winning_site(self.model, member))
+        else {
+            return Some(Vec::new());
+        };
+        let mut out = Vec::new();
+        self.pointed(&site.expr, site.frame, 0, &mut out)?;
+        Some(out)
+    }
+
+    /// What `expr` points at, into `out`: pointers (`&.Muscle`), arrays of them, and the
+    /// pointer variables that hold them (`AnyObjectPtr List = {&.A, &.B};`); `None` for
+    /// anything else.
+    fn pointed(
+        &self,
+        expr: &Expr,
+        frame: FrameId,
+        depth: usize,
+        out: &mut Vec<(Option<ObjectId>, String)>,
+    ) -> Option<()> {
+        if depth > 16 {
+            return None;
+        }
+        match &expr.kind {
+            ExprKind::Array(items) => {
+                for item in items {
+                    self.pointed(item, frame, depth + 1, out)?;
+                }
+                Some(())
+            }
+            ExprKind::Pointer(inner) => {
+                let name = self.path_name(inner, frame)?;
+                let object = match &inner.kind {
+                    ExprKind::Path { dots, segments } => {
+                        match self.model.resolve(frame, *dots, segments, self.catalog) {
+                            crate::model::Resolution::Object(object) => {
+                                self.model.follow(object, self.catalog)
+                            }
+                            _ => None,
+                        }
+                    }
+                    _ => None,
+                };
+                out.push((object, name));
+                Some(())
+            }
+            ExprKind::Path { dots, segments } => {
+                let crate::model::Resolution::Object(object) =
+                    self.model.resolve(frame, *dots, segments, self.catalog)
+                else {
+                    return None;
+                };
+                let object = self.model.follow(object, self.catalog)?;
+                let site = Evaluator::winning_site(self.model, object)?;
+                self.pointed(&site.expr, site.frame, depth + 1, out)
+            }
+            _ => None,
         }
     }
 
@@ -1261,9 +1390,15 @@ impl Collector<'_> {
     /// class with no object of its own.
     fn reference_name(&self, reference: ObjectId) -> Option<String> {
         let site = Evaluator::winning_site(self.model, reference)?;
-        let inner = match &site.expr.kind {
+        self.path_name(&site.expr, site.frame)
+    }
+
+    /// The absolute name a path (or a pointer to one) read in `frame` names, also when it
+    /// ends in members with no objects.
+    fn path_name(&self, expr: &Expr, frame: FrameId) -> Option<String> {
+        let inner = match &expr.kind {
             ExprKind::Pointer(inner) => inner.as_ref(),
-            _ => &site.expr,
+            _ => expr,
         };
         let ExprKind::Path { dots, segments } = &inner.kind else {
             return None;
@@ -1273,7 +1408,7 @@ impl Collector<'_> {
         (1..=segments.len()).rev().find_map(|known| {
             let crate::model::Resolution::Object(id) =
                 self.model
-                    .resolve(site.frame, *dots, &segments[..known], self.catalog)
+                    .resolve(frame, *dots, &segments[..known], self.catalog)
             else {
                 return None;
             };
@@ -1789,9 +1924,8 @@ impl Collector<'_> {
             && class.starts_with("AnyForceMomentMeasure")
         {
             // Output only: the forces it sums are members of the study in their own right,
-            // and reaching them through it would add nothing. `AnyForceMomentMeasure2`
-            // (segments and force lists by search) is not computed yet.
-            if class == "AnyForceMomentMeasure" {
+            // and reaching them through it would add nothing.
+            if class == "AnyForceMomentMeasure" || class == "AnyForceMomentMeasure2" {
                 self.pending_measures.push(id);
             } else {
                 let name = self.model.absolute_name(id);
