@@ -161,6 +161,18 @@ fn design_study_mistakes_are_reported_at_their_objects() {
             "ERROR: design.any(95): Farthest.Optimization: Main.Farthest.Strong.Type : EqualToZero constraints are not handled",
         ),
         (
+            ("nStep = {2, 3};", "nStep = {100000, 100000};"),
+            "Main.Grid",
+            Operation::ParameterStudy,
+            "ERROR: design.any(63): Grid.ParameterStudy: nStep asks for more than 1000000 designs",
+        ),
+        (
+            ("Val = Main.Weight.F[1];", "Val = Main.Weight.F[3];"),
+            "Main.Grid",
+            Operation::ParameterStudy,
+            "ERROR: design.any(69): Grid.ParameterStudy: Main.Grid.Load.Val : Main.Weight.F[3] is not a number of Main.Weight.F (a vector of 3 elements)",
+        ),
+        (
             ("AnyParamStudy Grid", "AnyOptStudy Grid"),
             "Main.Grid",
             Operation::ParameterStudy,

@@ -662,6 +662,18 @@ fn variable(
             "{name}.Val : must name a value the model assigns (Val = Main.Model.Driver.Data[0][2];), to vary it"
         ));
     };
+    // The element must exist for the variable to set it (`Data[0][7]` of a 5-point driver
+    // does not).
+    let whole = evaluator.object_value(target);
+    if with_element(&whole, &indices, 0.0).is_none() {
+        let at: String = indices.iter().map(|i| format!("[{i}]")).collect();
+        return Err(format!(
+            "{name}.Val : {}{at} is not a number of {} ({})",
+            model.absolute_name(target),
+            model.absolute_name(target),
+            whole.describe()
+        ));
+    }
     let initial = evaluator
         .eval(&site.expr, site.frame)
         .as_number()
@@ -765,15 +777,31 @@ fn grid_steps(
         }
         _ => None,
     };
-    if steps.is_none() {
+    let subject = model.child(study, "nStep");
+    let Some(steps) = steps else {
         let text = format!(
             "nStep must give one whole number of values (1 or more) per design variable: {n} of them"
         );
-        let subject = model.child(study, "nStep");
         report.error(subject, text);
+        return None;
+    };
+    // Each design is an analysis: a grid beyond this is a mistake, not a plan.
+    let total = steps
+        .iter()
+        .try_fold(1_usize, |total, &k| total.checked_mul(k))
+        .filter(|&total| total <= MAX_DESIGNS);
+    if total.is_none() {
+        let text = format!(
+            "nStep asks for more than {MAX_DESIGNS} designs, each an analysis of the model"
+        );
+        report.error(subject, text);
+        return None;
     }
-    steps
+    Some(steps)
 }
+
+/// The most designs a parameter study may ask for.
+const MAX_DESIGNS: usize = 1_000_000;
 
 fn number(analysis: &Analysis, catalog: &Catalog, study: ObjectId, member: &str) -> Option<f64> {
     let model = &analysis.model;
