@@ -242,3 +242,30 @@ fn a_cancelled_design_study_stops() {
     assert_eq!(result.steps, 2);
     assert_eq!(calls, 2);
 }
+
+/// A parameter study reports what the analyses of its designs say, each text once: here the
+/// one design of the grid that overloads the weakened muscle.
+#[test]
+fn a_parameter_study_reports_its_designs_messages_once() {
+    let weak = MODEL.replacen(
+        "AnyMuscleModel Model = { F0 = 200; };",
+        "AnyMuscleModel Model = { F0 = 60; };",
+        1,
+    );
+    assert_ne!(weak, MODEL);
+    let result = run(&weak, "Main.Grid", Operation::ParameterStudy);
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    let overloads = result
+        .messages
+        .iter()
+        .filter(|m| m.code.as_deref() == Some("OBJ.MCH.MUS3"))
+        .count();
+    assert_eq!(overloads, 1, "{:#?}", result.messages);
+    // Only (Reach 0.6, Load -100) asks more than the strength: (5.886 + 60) / 60 > 1.
+    let peak = result.numbers("Main.Grid.Peak.Val").expect("Peak");
+    assert_eq!(
+        peak.iter().filter(|&&a| a > 1.0 - 1e-9).count(),
+        1,
+        "{peak:?}"
+    );
+}

@@ -113,6 +113,7 @@ pub(super) fn run(
         study,
         operation,
         result,
+        held: None,
     };
     let class = analysis.model.object(study).class.clone();
     let expected = match operation {
@@ -273,11 +274,23 @@ fn optimization(
         .collect();
     // The measures' values of every design evaluated, by scaled design, so that the record
     // of an accepted iterate does not analyse it again.
-    let mut seen: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    // With the messages of its analyses: an optimisation reports those of the design it ends
+    // at (a trial design's overloaded muscles are not the outcome's).
+    let mut seen: Vec<(Vec<f64>, Vec<f64>, Vec<Message>)> = Vec::new();
+    let mut failed: Vec<Message> = Vec::new();
     let mut evaluations = 0;
     let budget = max_iterations * (2 * variables.len() + 3);
     let mut problem = |u: &[f64]| -> Result<Vec<f64>, Failure> {
-        let measured = evaluate(&scale(u), report)?;
+        report.held = Some(Vec::new());
+        let measured = evaluate(&scale(u), report);
+        let messages = report.held.take().unwrap_or_default();
+        let measured = match measured {
+            Ok(measured) => measured,
+            Err(failure) => {
+                failed = messages;
+                return Err(failure);
+            }
+        };
         // The objective and the constraints must be numbers; a recorded measure need not.
         let mut values = Vec::with_capacity(measured.len());
         for (measure, value) in design.measures.iter().zip(measured) {
@@ -296,7 +309,7 @@ fn optimization(
         progress(evaluations.min(budget), budget);
         let mut g = vec![values[objective]];
         g.extend(constraints.iter().map(|&(i, sign)| sign * values[i]));
-        seen.push((u.to_vec(), values));
+        seen.push((u.to_vec(), values, messages));
         Ok(g)
     };
     let mut path: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
@@ -304,7 +317,7 @@ fn optimization(
         path.push((u.to_vec(), Vec::new()))
     });
     for (u, values) in &mut path {
-        if let Some((_, measured)) = seen.iter().rev().find(|(seen_u, _)| seen_u == u) {
+        if let Some((_, measured, _)) = seen.iter().rev().find(|(seen_u, ..)| seen_u == u) {
             *values = measured.clone();
         }
     }
@@ -320,6 +333,7 @@ fn optimization(
             return;
         }
         Err(failure) => {
+            report.absorb(&failed);
             let text = if path.is_empty() {
                 format!(
                     "the analysis of the initial design failed: {}",
@@ -336,6 +350,9 @@ fn optimization(
             return;
         }
     };
+    if let Some((_, _, messages)) = seen.iter().rev().find(|(u, ..)| *u == outcome.u) {
+        report.absorb(messages);
+    }
     let x = scale(&outcome.u);
     let objective_measure = &design.measures[objective];
     let summary = format!(
@@ -374,8 +391,8 @@ fn optimization(
 }
 
 /// The last design evaluated (where a failure happened).
-fn seen_last(seen: &[(Vec<f64>, Vec<f64>)]) -> Vec<f64> {
-    seen.last().map(|(u, _)| u.clone()).unwrap_or_default()
+fn seen_last(seen: &[(Vec<f64>, Vec<f64>, Vec<Message>)]) -> Vec<f64> {
+    seen.last().map(|(u, ..)| u.clone()).unwrap_or_default()
 }
 
 /// `(Hip3 = 0.1, Knee4 = -1.2)`.
@@ -417,7 +434,7 @@ fn evaluate(
             cancel,
             &mut |_, _| {},
         );
-        report.absorb(&run);
+        report.absorb(&run.messages);
         match run.status {
             RunStatus::Ok => {}
             RunStatus::Cancelled => {
@@ -815,6 +832,8 @@ struct Reporter<'a, 'r> {
     study: ObjectId,
     operation: Operation,
     result: &'r mut RunResult,
+    /// Where the analyses' messages go instead of the result, while set.
+    held: Option<Vec<Message>>,
 }
 
 impl Reporter<'_, '_> {
@@ -857,9 +876,13 @@ impl Reporter<'_, '_> {
     }
 
     /// Keeps the warnings and errors of an analysis, each text once (an optimisation runs the
-    /// same model many times).
-    fn absorb(&mut self, run: &RunResult) {
-        for message in &run.messages {
+    /// same model many times); into `held` while that is set.
+    fn absorb(&mut self, messages: &[Message]) {
+        if let Some(held) = &mut self.held {
+            held.extend(messages.iter().cloned());
+            return;
+        }
+        for message in messages {
             if message.severity == MessageSeverity::Notice {
                 continue;
             }
