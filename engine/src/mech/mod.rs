@@ -351,50 +351,89 @@ pub fn run_diagnostics(result: &RunResult) -> Vec<Diagnostic> {
         .collect()
 }
 
-/// The load-time warnings of every study of the model, at each study's name: too few (or too
-/// many) kinematic constraints, more reactions than degrees of freedom (semantics §3.4).
-pub fn load_diagnostics(analysis: &Analysis) -> Vec<Diagnostic> {
+/// A study's Mechanical System Information, and whether the engine supports every part of
+/// its system (when not, the counts are guesses, and load-time warnings from them would be
+/// false alarms).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyInformation {
+    /// The Mechanical System Information.
+    pub info: ModelInformation,
+    /// Whether the whole system was collected without problems.
+    pub supported: bool,
+}
+
+/// The studies of the model that have a mechanical system (declared `AnyKinStudy`s and
+/// derived), with their absolute names, in declaration order.
+pub fn studies(analysis: &Analysis) -> Vec<(ObjectId, String)> {
     let catalog = catalog();
     let model = &analysis.model;
-    let mut out = Vec::new();
-    for (index, object) in model.objects().iter().enumerate() {
-        if object.kind != crate::model::ObjectKind::Declared
-            || !catalog.is_subclass_of(&object.class, "AnyKinStudy")
-        {
-            continue;
-        }
-        let Some(range) = object.name_range.clone() else {
-            continue;
-        };
-        let Some(location) = analysis
-            .unit
-            .source_location(range.start as usize..range.end as usize)
-        else {
-            continue;
-        };
-        let system =
-            MechSystem::collect(model, catalog, &analysis.data_files, ObjectId(index as u32));
-        if !system.problems.is_empty() {
-            // Something in the study is not supported yet: the counts would be guesses, and a
-            // warning from them a false alarm.
-            continue;
-        }
-        let info = ModelInformation::of(&system);
-        for text in info.load_warnings() {
+    model
+        .objects()
+        .iter()
+        .enumerate()
+        .filter(|(_, object)| {
+            object.kind == crate::model::ObjectKind::Declared
+                && catalog.is_subclass_of(&object.class, "AnyKinStudy")
+        })
+        .map(|(index, _)| {
+            let id = ObjectId(index as u32);
+            (id, model.absolute_name(id))
+        })
+        .collect()
+}
+
+/// The [`StudyInformation`] of the study `study` (one of [`studies`]).
+pub fn study_information(analysis: &Analysis, study: ObjectId) -> StudyInformation {
+    let system = MechSystem::collect(&analysis.model, catalog(), &analysis.data_files, study);
+    StudyInformation {
+        info: ModelInformation::of(&system),
+        supported: system.problems.is_empty(),
+    }
+}
+
+/// The load-time warnings of one study, at its name: too few (or too many) kinematic
+/// constraints, more reactions than degrees of freedom (semantics §3.4); none for a study
+/// the engine does not fully support.
+pub fn study_load_diagnostics(
+    analysis: &Analysis,
+    study: ObjectId,
+    information: &StudyInformation,
+) -> Vec<Diagnostic> {
+    if !information.supported {
+        return Vec::new();
+    }
+    let Some(range) = analysis.model.object(study).name_range.clone() else {
+        return Vec::new();
+    };
+    let Some(location) = analysis
+        .unit
+        .source_location(range.start as usize..range.end as usize)
+    else {
+        return Vec::new();
+    };
+    information
+        .info
+        .load_warnings()
+        .into_iter()
+        .map(|text| {
             let code = if text.contains("reaction forces") {
                 "statically-indeterminate"
             } else {
                 "kinematically-indeterminate"
             };
-            out.push(Diagnostic::warning(
-                location.file,
-                location.range.clone(),
-                code,
-                text,
-            ));
-        }
-    }
-    out
+            Diagnostic::warning(location.file, location.range.clone(), code, text)
+        })
+        .collect()
+}
+
+/// The load-time warnings of every study of the model ([`study_load_diagnostics`]).
+pub fn load_diagnostics(analysis: &Analysis) -> Vec<Diagnostic> {
+    studies(analysis)
+        .into_iter()
+        .flat_map(|(study, _)| {
+            study_load_diagnostics(analysis, study, &study_information(analysis, study))
+        })
+        .collect()
 }
 
 /// Runs `operation` of the study at `study_path`.

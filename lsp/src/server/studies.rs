@@ -12,7 +12,7 @@ use std::sync::{Arc, Weak};
 
 use engine::analysis::Analysis;
 use engine::catalog::catalog;
-use engine::mech::{self, ModelInformation, Operation, RunResult, RunStatus};
+use engine::mech::{self, ModelInformation, Operation, RunResult, RunStatus, StudyInformation};
 use engine::model::{ObjectId, ObjectKind};
 use serde_json::{Value, json};
 use tower_lsp_server::Client;
@@ -73,14 +73,44 @@ pub fn schedule_load_warnings(
         if !current(&lock(&state)) {
             return;
         }
+        // The studies' information the lenses already made from this analysis is reused, and
+        // what is made here is kept for them.
+        let studies = mech::studies(&analysis);
+        let cached: Vec<Option<Option<Arc<StudyInformation>>>> = {
+            let state = lock(&state);
+            studies
+                .iter()
+                .map(|(_, study)| cached_information(&state, &main, study, &analysis))
+                .collect()
+        };
         let made_from = analysis.clone();
-        let Ok(warnings) =
-            tokio::task::spawn_blocking(move || mech::load_diagnostics(&made_from)).await
+        let Ok((made, warnings)) = tokio::task::spawn_blocking(move || {
+            let mut made = Vec::new();
+            let mut warnings = Vec::new();
+            for ((id, study), cached) in studies.into_iter().zip(cached) {
+                let info = match cached {
+                    Some(info) => info,
+                    None => {
+                        let info = information(&made_from, id).map(Arc::new);
+                        made.push((study, info.clone()));
+                        info
+                    }
+                };
+                if let Some(info) = info {
+                    warnings.extend(mech::study_load_diagnostics(&made_from, id, &info));
+                }
+            }
+            (made, warnings)
+        })
+        .await
         else {
             return;
         };
         let publications = {
             let mut state = lock(&state);
+            for (study, info) in made {
+                cache_information(&mut state, &main, &study, &analysis, info);
+            }
             if !current(&state) {
                 return;
             }
@@ -148,7 +178,7 @@ pub fn run_diagnostics<'s>(
 }
 
 /// A study's Mechanical System Information, and the analysis it was made from.
-type CachedInformation = (Weak<Analysis>, Option<Arc<ModelInformation>>);
+type CachedInformation = (Weak<Analysis>, Option<Arc<StudyInformation>>);
 
 /// The operations a study of `class` offers, in the order a user runs them.
 fn operations(class: &str) -> Vec<Operation> {
@@ -196,14 +226,47 @@ fn studies_in(analysis: &Analysis, path: &str) -> Vec<(ObjectId, String, std::op
         .collect()
 }
 
-/// The Mechanical System Information of a study; `None` if it cannot be made (a panic in the
-/// mechanics is caught: the editor must keep working).
-fn information(analysis: &Analysis, study: &str) -> Option<ModelInformation> {
+/// The Mechanical System Information of a study; `None` for a study with no mechanical
+/// system (a design study), or if it cannot be made (a panic in the mechanics is caught: the
+/// editor must keep working).
+fn information(analysis: &Analysis, study: ObjectId) -> Option<StudyInformation> {
+    let class = &analysis.model.object(study).class;
+    if !catalog().is_subclass_of(class, "AnyKinStudy") {
+        return None;
+    }
     std::panic::catch_unwind(AssertUnwindSafe(|| {
-        mech::model_information(analysis, study)
+        mech::study_information(analysis, study)
     }))
     .ok()
-    .flatten()
+}
+
+/// What the cache holds of `study` of `main`, if it was made from `analysis`.
+fn cached_information(
+    state: &State,
+    main: &str,
+    study: &str,
+    analysis: &Arc<Analysis>,
+) -> Option<Option<Arc<StudyInformation>>> {
+    state
+        .runs
+        .information
+        .get(&(main.to_owned(), study.to_owned()))
+        .filter(|(made_from, _)| Weak::ptr_eq(made_from, &Arc::downgrade(analysis)))
+        .map(|(_, info)| info.clone())
+}
+
+/// Keeps `info` of `study` of `main`, made from `analysis`.
+fn cache_information(
+    state: &mut State,
+    main: &str,
+    study: &str,
+    analysis: &Arc<Analysis>,
+    info: Option<Arc<StudyInformation>>,
+) {
+    state.runs.information.insert(
+        (main.to_owned(), study.to_owned()),
+        (Arc::downgrade(analysis), info),
+    );
 }
 
 /// `12 DOF · 12 constraints (joints 10, drivers 2, other 0) · 10 reactions`.
@@ -271,23 +334,15 @@ pub fn code_lenses(state: &std::sync::Mutex<State>, uri: &Uri) -> Vec<CodeLens> 
         return Vec::new();
     };
     let source = analysis.file(file);
-    let studies: Vec<(ObjectId, String, Range, Option<Arc<ModelInformation>>)> =
+    let studies: Vec<(ObjectId, String, Range, Option<Arc<StudyInformation>>)> =
         studies_in(&analysis, &path)
             .into_iter()
             .map(|(id, study, range)| {
                 let range = text::text_range(&source.text, &source.lines, range, encoding);
-                let cached = lock(state)
-                    .runs
-                    .information
-                    .get(&(main.clone(), study.clone()))
-                    .filter(|(made_from, _)| Weak::ptr_eq(made_from, &Arc::downgrade(&analysis)))
-                    .map(|(_, info)| info.clone());
+                let cached = cached_information(&lock(state), &main, &study, &analysis);
                 let info = cached.unwrap_or_else(|| {
-                    let info = information(&analysis, &study).map(Arc::new);
-                    lock(state).runs.information.insert(
-                        (main.clone(), study.clone()),
-                        (Arc::downgrade(&analysis), info.clone()),
-                    );
+                    let info = information(&analysis, id).map(Arc::new);
+                    cache_information(&mut lock(state), &main, &study, &analysis, info.clone());
                     info
                 });
                 (id, study, range, info)
@@ -307,7 +362,7 @@ pub fn code_lenses(state: &std::sync::Mutex<State>, uri: &Uri) -> Vec<CodeLens> 
         };
         if let Some(info) = info {
             lenses.push(lens(
-                summary(&info),
+                summary(&info.info),
                 "anyscript.modelInformation",
                 json!({"uri": uri, "study": study}),
             ));
@@ -329,8 +384,15 @@ pub fn code_lenses(state: &std::sync::Mutex<State>, uri: &Uri) -> Vec<CodeLens> 
 pub fn model_information(state: &State, argument: &Value) -> Option<Value> {
     let path = argument_path(argument)?;
     let study = argument.get("study").and_then(Value::as_str)?;
-    let (_, analysis) = model_of(state, &path)?;
-    serde_json::to_value(information(&analysis, study)?).ok()
+    let (main, analysis) = model_of(state, &path)?;
+    let info = match cached_information(state, &main, study, &analysis) {
+        Some(cached) => cached?,
+        None => Arc::new(information(
+            &analysis,
+            mech::find_object(&analysis.model, catalog(), study)?,
+        )?),
+    };
+    serde_json::to_value(&info.info).ok()
 }
 
 /// `anyscript.studyOutput {"uri", "operation", "names"}`: series of the last run of the
