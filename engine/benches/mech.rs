@@ -6,7 +6,10 @@
 //!   via point), target under 3 s;
 //! * `growth`: the chain with 10, 20 and 30 segments (10 muscles per joint) at 25 steps, for
 //!   the growth with coordinates; the growth with steps is linear by construction (every step
-//!   is the same work).
+//!   is the same work);
+//! * `wrapping`: the one-muscle wrapping fixture (`tests/fixtures/mech/wrapping.any`) over its
+//!   cylinder (closed form), a sphere and an ellipsoid (a string of 20 points placed by
+//!   L-BFGS from the last step's), 100 steps: the cost of a curved surface.
 //!
 //! The model is analysed once, outside the measurement: the benchmark measures the run.
 //! `cargo bench -p engine --bench mech`.
@@ -25,6 +28,7 @@ mod chain;
 use chain::chain;
 
 const ARM: &str = include_str!("../../tests/fixtures/mech/arm2d.any");
+const WRAP: &str = include_str!("../../tests/fixtures/mech/wrapping.any");
 
 fn analyse(text: &str) -> Analysis {
     let mut files = MemoryFiles::new();
@@ -70,6 +74,33 @@ fn inverse_dynamics(c: &mut Criterion) {
         });
     }
     growth.finish();
+
+    let drum = "AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };";
+    assert!(WRAP.contains(drum));
+    let mut wrapping = c.benchmark_group("wrapping_100_steps");
+    // The curved surfaces sit at the hinge, where the string wraps over them for the first
+    // part of the motion (as the sphere test of `mech_wrapping.rs` checks).
+    for (name, surface, centre) in [
+        ("cylinder", drum, "sRel = {0, 0, -0.2};"),
+        (
+            "sphere",
+            "AnySurfSphere Drum = { Radius = 0.1; };",
+            "sRel = {0, 0, 0};",
+        ),
+        (
+            "ellipsoid",
+            "AnySurfEllipsoid Drum = { Radius = {0.08, 0.1, 0.3}; };",
+            "sRel = {0, 0, 0};",
+        ),
+    ] {
+        let text = WRAP
+            .replace(drum, surface)
+            .replace("sRel = {0, 0, -0.2};", centre)
+            .replace("nStep = 21;", "nStep = 100;");
+        let analysis = analyse(&text);
+        wrapping.bench_function(name, |b| b.iter(|| black_box(run(&analysis, "Main.Study"))));
+    }
+    wrapping.finish();
 }
 
 criterion_group!(benches, inverse_dynamics);

@@ -926,9 +926,13 @@ fn shortest_string(
             }
             alphas.push(alpha);
         }
-        let gamma = history
-            .back()
-            .map_or(1e-2 * scale, |(s, y, _)| dot(s, y) / dot(y, y));
+        // The initial inverse Hessian: the string's stiffness is a path Laplacian over the
+        // points (its condition grows with the mesh squared), so its inverse, scaled by the
+        // last step's curvature, makes the iterations independent of the mesh.
+        let gamma = history.back().map_or(1e-2 * scale * m as f64, |(s, y, _)| {
+            dot(s, y) / dot(y, &laplacian_solve(y, m))
+        });
+        r = laplacian_solve(&r, m);
         for ri in r.iter_mut() {
             *ri *= gamma;
         }
@@ -986,6 +990,46 @@ fn shortest_string(
         }
     }
     decode(&z)
+}
+
+/// `L⁻¹ v` for the unknowns of [`shortest_string`] (φ₁, three coordinates per inner point,
+/// φ_m), with `L` the path Laplacian `tridiag(−1, 2, −1)` of the `m` points: the inner points'
+/// coordinates, each coordinate apart, by Thomas's algorithm; the two end angles are the
+/// chain's ends and keep their own scale.
+fn laplacian_solve(v: &[f64], m: usize) -> Vec<f64> {
+    let mut out = v.to_vec();
+    let inner = m.saturating_sub(2);
+    if inner == 0 {
+        return out;
+    }
+    for k in 0..3 {
+        let at = |i: usize| 3 * i + 1 + k;
+        // Forward sweep of tridiag(−1, 2, −1).
+        let mut c = vec![0.0; inner];
+        let mut d = vec![0.0; inner];
+        for i in 0..inner {
+            let (lower, diagonal, upper) = (-1.0, 2.0, -1.0);
+            let denominator = if i == 0 {
+                diagonal
+            } else {
+                diagonal - lower * c[i - 1]
+            };
+            c[i] = upper / denominator;
+            d[i] = if i == 0 {
+                v[at(i)] / denominator
+            } else {
+                (v[at(i)] - lower * d[i - 1]) / denominator
+            };
+        }
+        for i in (0..inner).rev() {
+            out[at(i)] = if i + 1 == inner {
+                d[i]
+            } else {
+                d[i] - c[i] * out[at(i + 1)]
+            };
+        }
+    }
+    out
 }
 
 /// The length of a string from `a` to `b` wrapped over a surface on the body of `frame`, as a
