@@ -98,6 +98,36 @@ pub(crate) fn muscle_lengths(system: &MechSystem, state: &State) -> Result<Vec<S
 /// Evaluates a quantity at `t`.
 pub(crate) type TimeEval<'e> = dyn FnMut(&Quantity, f64) -> Result<Vec<f64>, String> + 'e;
 
+/// A segment's own loads at the current state: its weight and its inertia force, both at its
+/// centre of mass, and its inertia moment.
+pub(crate) struct BodyLoads {
+    /// From the segment's origin to its centre of mass (global).
+    pub arm: Vector3<f64>,
+    /// `m g`.
+    pub weight: Vector3<f64>,
+    /// `−m a_c`.
+    pub inertia_force: Vector3<f64>,
+    /// `−(J α + ω × J ω)`, `J` about the centre of mass (global).
+    pub inertia_moment: Vector3<f64>,
+}
+
+/// The [`BodyLoads`] of segment `b`.
+pub(crate) fn body_loads(system: &MechSystem, state: &State, b: usize) -> BodyLoads {
+    let segment = &system.segments[b];
+    let rot = &state.rot[b];
+    let arm = rot * segment.s_com;
+    let omega = &state.omega[b];
+    let alpha = &state.alpha[b];
+    let a_com = state.acc[b] + alpha.cross(&arm) + omega.cross(&omega.cross(&arm));
+    let inertia = rot * segment.inertia * rot.transpose();
+    BodyLoads {
+        arm,
+        weight: system.settings.gravity * segment.mass,
+        inertia_force: -a_com * segment.mass,
+        inertia_moment: -(inertia * alpha + omega.cross(&(inertia * omega))),
+    }
+}
+
 /// Assembles the equations at the current state (positions, velocities and accelerations
 /// solved).
 pub(crate) fn equations(
@@ -109,15 +139,10 @@ pub(crate) fn equations(
     let n = system.dof();
     let mut q = DVector::zeros(n);
     // Gravity and inertia.
-    for (b, segment) in system.segments.iter().enumerate() {
-        let rot = &state.rot[b];
-        let arm = rot * segment.s_com;
-        let omega = &state.omega[b];
-        let alpha = &state.alpha[b];
-        let a_com = state.acc[b] + alpha.cross(&arm) + omega.cross(&omega.cross(&arm));
-        let inertia = rot * segment.inertia * rot.transpose();
-        let force = segment.mass * (system.settings.gravity - a_com);
-        let moment = arm.cross(&force) - (inertia * alpha + omega.cross(&(inertia * omega)));
+    for b in 0..system.segments.len() {
+        let loads = body_loads(system, state, b);
+        let force = loads.weight + loads.inertia_force;
+        let moment = loads.arm.cross(&force) + loads.inertia_moment;
         add_wrench(&mut q, b, &force, &moment);
     }
     // Applied loads, and what each applies for its outputs.

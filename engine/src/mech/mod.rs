@@ -1593,23 +1593,15 @@ impl Runner<'_, '_> {
                 let Body::Segment(b) = *body else {
                     continue;
                 };
-                let segment = &system.segments[b];
-                let arm = state.rot[b] * segment.s_com;
-                let centre = state.r[b] + arm;
+                let loads = dynamics::body_loads(system, state, b);
+                let centre = state.r[b] + loads.arm;
                 if measure.gravity {
-                    let weight = system.settings.gravity * segment.mass;
-                    force += weight;
-                    moment += centre.cross(&weight);
+                    force += loads.weight;
+                    moment += centre.cross(&loads.weight);
                 }
                 if measure.inertia {
-                    let (omega, alpha) = (&state.omega[b], &state.alpha[b]);
-                    let acceleration =
-                        state.acc[b] + alpha.cross(&arm) + omega.cross(&omega.cross(&arm));
-                    let inertia = state.rot[b] * segment.inertia * state.rot[b].transpose();
-                    let f = -acceleration * segment.mass;
-                    force += f;
-                    moment +=
-                        centre.cross(&f) - (inertia * alpha + omega.cross(&(inertia * omega)));
+                    force += loads.inertia_force;
+                    moment += centre.cross(&loads.inertia_force) + loads.inertia_moment;
                 }
             }
             if let Some(frame) = measure.about {
