@@ -362,8 +362,9 @@ pub struct StudyInformation {
     pub supported: bool,
 }
 
-/// The studies of the model that have a mechanical system (declared `AnyKinStudy`s and
-/// derived), with their absolute names, in declaration order.
+/// The studies the model declares, with their absolute names, in declaration order: those
+/// with a mechanical system (`AnyKinStudy` and derived) and the design studies
+/// (`AnyParamStudy`, `AnyOptStudy`).
 pub fn studies(analysis: &Analysis) -> Vec<(ObjectId, String)> {
     let catalog = catalog();
     let model = &analysis.model;
@@ -373,7 +374,8 @@ pub fn studies(analysis: &Analysis) -> Vec<(ObjectId, String)> {
         .enumerate()
         .filter(|(_, object)| {
             object.kind == crate::model::ObjectKind::Declared
-                && catalog.is_subclass_of(&object.class, "AnyKinStudy")
+                && (catalog.is_subclass_of(&object.class, "AnyKinStudy")
+                    || catalog.is_subclass_of(&object.class, "AnyDesStudy"))
         })
         .map(|(index, _)| {
             let id = ObjectId(index as u32);
@@ -382,13 +384,18 @@ pub fn studies(analysis: &Analysis) -> Vec<(ObjectId, String)> {
         .collect()
 }
 
-/// The [`StudyInformation`] of the study `study` (one of [`studies`]).
-pub fn study_information(analysis: &Analysis, study: ObjectId) -> StudyInformation {
-    let system = MechSystem::collect(&analysis.model, catalog(), &analysis.data_files, study);
-    StudyInformation {
+/// The [`StudyInformation`] of the study `study` (one of [`studies`]); `None` for a design
+/// study, which has no mechanical system of its own.
+pub fn study_information(analysis: &Analysis, study: ObjectId) -> Option<StudyInformation> {
+    let catalog = catalog();
+    if !catalog.is_subclass_of(&analysis.model.object(study).class, "AnyKinStudy") {
+        return None;
+    }
+    let system = MechSystem::collect(&analysis.model, catalog, &analysis.data_files, study);
+    Some(StudyInformation {
         info: ModelInformation::of(&system),
         supported: system.problems.is_empty(),
-    }
+    })
 }
 
 /// The load-time warnings of one study, at its name: too few (or too many) kinematic
@@ -430,9 +437,8 @@ pub fn study_load_diagnostics(
 pub fn load_diagnostics(analysis: &Analysis) -> Vec<Diagnostic> {
     studies(analysis)
         .into_iter()
-        .flat_map(|(study, _)| {
-            study_load_diagnostics(analysis, study, &study_information(analysis, study))
-        })
+        .filter_map(|(study, _)| Some((study, study_information(analysis, study)?)))
+        .flat_map(|(study, information)| study_load_diagnostics(analysis, study, &information))
         .collect()
 }
 

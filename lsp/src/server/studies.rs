@@ -13,7 +13,7 @@ use std::sync::{Arc, Weak};
 use engine::analysis::Analysis;
 use engine::catalog::catalog;
 use engine::mech::{self, ModelInformation, Operation, RunResult, RunStatus, StudyInformation};
-use engine::model::{ObjectId, ObjectKind};
+use engine::model::ObjectId;
 use serde_json::{Value, json};
 use tower_lsp_server::Client;
 use tower_lsp_server::ls_types::*;
@@ -204,24 +204,15 @@ fn studies_in(analysis: &Analysis, path: &str) -> Vec<(ObjectId, String, std::op
     let Some(file) = analysis.unit.file_by_path(path) else {
         return Vec::new();
     };
-    let catalog = catalog();
     let model = &analysis.model;
-    model
-        .objects()
-        .iter()
-        .enumerate()
-        .filter(|(_, object)| {
-            object.kind == ObjectKind::Declared
-                && (catalog.is_subclass_of(&object.class, "AnyKinStudy")
-                    || catalog.is_subclass_of(&object.class, "AnyDesStudy"))
-        })
-        .filter_map(|(index, object)| {
-            let range = object.name_range.clone()?;
+    mech::studies(analysis)
+        .into_iter()
+        .filter_map(|(id, name)| {
+            let range = model.object(id).name_range.clone()?;
             let location = analysis
                 .unit
                 .source_location(range.start as usize..range.end as usize)?;
-            let id = ObjectId(index as u32);
-            (location.file == file).then(|| (id, model.absolute_name(id), location.range))
+            (location.file == file).then_some((id, name, location.range))
         })
         .collect()
 }
@@ -230,14 +221,11 @@ fn studies_in(analysis: &Analysis, path: &str) -> Vec<(ObjectId, String, std::op
 /// system (a design study), or if it cannot be made (a panic in the mechanics is caught: the
 /// editor must keep working).
 fn information(analysis: &Analysis, study: ObjectId) -> Option<StudyInformation> {
-    let class = &analysis.model.object(study).class;
-    if !catalog().is_subclass_of(class, "AnyKinStudy") {
-        return None;
-    }
     std::panic::catch_unwind(AssertUnwindSafe(|| {
         mech::study_information(analysis, study)
     }))
     .ok()
+    .flatten()
 }
 
 /// What the cache holds of `study` of `main`, if it was made from `analysis`.
