@@ -50,7 +50,9 @@ struct Variable {
     target: ObjectId,
     /// The element of that value it sets (`[0][2]`), empty for the whole value.
     indices: Vec<usize>,
-    /// Its value in the model as written.
+    /// The target's value in the model as written.
+    whole: Value,
+    /// Its value in the model as written (the element of `whole`).
     initial: f64,
     min: f64,
     max: f64,
@@ -421,7 +423,7 @@ fn evaluate(
     report: &mut Reporter<'_, '_>,
 ) -> Result<Vec<Result<f64, String>>, Failure> {
     let model = &analysis.model;
-    let point = design_point(model, catalog, design, x);
+    let point = design_point(design, x);
     let mut calibration = calibration.clone();
     let mut evaluator = evaluator_at(model, catalog, &point);
     for (study_path, operation) in &design.operations {
@@ -514,19 +516,13 @@ fn provide_outputs(
 
 /// The model's values with the variables at `x`: each target's value with its element set,
 /// and each variable's own `Val`.
-fn design_point(
-    model: &Model,
-    catalog: &Catalog,
-    design: &Design,
-    x: &[f64],
-) -> Vec<(ObjectId, Value)> {
-    let mut base = Evaluator::new(model, catalog);
+fn design_point(design: &Design, x: &[f64]) -> Vec<(ObjectId, Value)> {
     let mut point: Vec<(ObjectId, Value)> = Vec::new();
     for (variable, &value) in design.variables.iter().zip(x) {
         let slot = match point.iter().position(|(id, _)| *id == variable.target) {
             Some(slot) => slot,
             None => {
-                point.push((variable.target, base.object_value(variable.target)));
+                point.push((variable.target, variable.whole.clone()));
                 point.len() - 1
             }
         };
@@ -538,6 +534,15 @@ fn design_point(
         }
     }
     point
+}
+
+/// The number at `indices` of `value`.
+fn element(value: &Value, indices: &[usize]) -> Option<f64> {
+    match (indices.split_first(), value) {
+        (None, Value::Number(x)) => Some(*x),
+        (Some((&first, rest)), Value::Array(items)) => element(items.get(first)?, rest),
+        _ => None,
+    }
 }
 
 /// `value` with the element at `indices` set to `x`.
@@ -679,27 +684,22 @@ fn variable(
             "{name}.Val : must name a value the model assigns (Val = Main.Model.Driver.Data[0][2];), to vary it"
         ));
     };
-    // The element must exist for the variable to set it (`Data[0][7]` of a 5-point driver
-    // does not).
+    // The element must be a number for the variable to set it (`Data[0][7]` of a 5-point
+    // driver is none).
     let whole = evaluator.object_value(target);
-    if with_element(&whole, &indices, 0.0).is_none() {
+    let Some(initial) = element(&whole, &indices) else {
+        let target = model.absolute_name(target);
         let at: String = indices.iter().map(|i| format!("[{i}]")).collect();
+        let of = if indices.is_empty() {
+            String::new()
+        } else {
+            format!(" of {target}")
+        };
         return Err(format!(
-            "{name}.Val : {}{at} is not a number of {} ({})",
-            model.absolute_name(target),
-            model.absolute_name(target),
+            "{name}.Val : {target}{at} is not a number{of} ({})",
             whole.describe()
         ));
-    }
-    let initial = evaluator
-        .eval(&site.expr, site.frame)
-        .as_number()
-        .ok_or_else(|| {
-            format!(
-                "{name}.Val : {} is not a number",
-                model.absolute_name(target)
-            )
-        })?;
+    };
     let bound = |evaluator: &mut Evaluator<'_>, member: &str| -> Result<f64, String> {
         model
             .child(object, member)
@@ -717,6 +717,7 @@ fn variable(
         val,
         target,
         indices,
+        whole,
         initial,
         min,
         max,
