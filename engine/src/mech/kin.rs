@@ -773,7 +773,7 @@ fn string_over_ellipsoid(
                 .collect()
         }
     };
-    let points = shortest_string(p, q, points, &metric);
+    let points = shortest_string(p, q, points, radii, &metric);
     let first = points[0];
     let last = points[points.len() - 1];
     let inner: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
@@ -838,7 +838,8 @@ impl Horizon {
     }
 }
 
-/// The points on the ellipsoid that make the shortest string `p → points → q`.
+/// The points on the ellipsoid of semi-axes `radii` (`metric` their inverse squares) that make
+/// the shortest string `p → points → q`.
 ///
 /// The first and last points lie on the horizons of `p` and `q` (where a straight end is
 /// tangent, as it is on the shortest string: a point beyond it would let the end cut through
@@ -851,11 +852,11 @@ fn shortest_string(
     p: &Vector3<f64>,
     q: &Vector3<f64>,
     start: Vec<Vector3<f64>>,
+    radii: &Vector3<f64>,
     metric: &Vector3<f64>,
 ) -> Vec<Vector3<f64>> {
     let m = start.len().max(3);
-    let radii = metric.map(|k| 1.0 / k.sqrt());
-    let (from, to) = (Horizon::seen_from(p, &radii), Horizon::seen_from(q, &radii));
+    let (from, to) = (Horizon::seen_from(p, radii), Horizon::seen_from(q, radii));
     // The unknowns: φ₁, the free vectors of the inner points, φ_m.
     let decode = |z: &[f64]| -> Vec<Vector3<f64>> {
         let mut x = Vec::with_capacity(m);
