@@ -286,15 +286,11 @@ pub fn find_object(model: &Model, catalog: &Catalog, path: &str) -> Option<Objec
     model.follow(current, catalog)
 }
 
-/// The Mechanical System Information of the study at `study_path`, if it is a study.
+/// The Mechanical System Information of the study at `study_path`, if it is a study with a
+/// mechanical system.
 pub fn model_information(analysis: &Analysis, study_path: &str) -> Option<ModelInformation> {
-    let catalog = catalog();
-    let study = find_object(&analysis.model, catalog, study_path)?;
-    if !catalog.is_subclass_of(&analysis.model.object(study).class, "AnyKinStudy") {
-        return None;
-    }
-    let system = MechSystem::collect(&analysis.model, catalog, &analysis.data_files, study);
-    Some(ModelInformation::of(&system))
+    let study = find_object(&analysis.model, catalog(), study_path)?;
+    Some(study_information(analysis, study)?.info)
 }
 
 /// The code of the diagnostics [`run_diagnostics`] makes.
