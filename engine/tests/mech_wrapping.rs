@@ -45,9 +45,27 @@ fn closed_form(theta: f64) -> (f64, bool) {
     ((planar * planar + 0.01).sqrt(), wraps)
 }
 
-#[test]
-fn the_wrapped_length_is_the_unrolled_string() {
-    let result = run(WRAP, Operation::InverseDynamics);
+/// Tolerances of [`follows_closed_form`].
+struct Tolerances {
+    /// On the length.
+    length: f64,
+    /// The time step of the differences the rate is checked against.
+    step: f64,
+    /// On the rate.
+    rate: f64,
+}
+
+/// Checks a run of the fixture (the bar turning from 1.65 rad at 0.95 rad/s) against the
+/// closed form of its string's length at each bar angle: the length; its rate against
+/// fourth-order differences of the closed form, where the stencil does not straddle the point
+/// where the string leaves the surface (the length is only C¹ there); the massless bar's
+/// balance, the muscle's moment −Fm·dL/dθ against the −10 N·m. The string must both wrap and
+/// run straight more than three times.
+fn follows_closed_form(
+    result: &RunResult,
+    closed_form: fn(f64) -> (f64, bool),
+    tolerance: Tolerances,
+) {
     let times = result.numbers("t").expect("t");
     let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
     let lmt_dot = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot");
@@ -57,7 +75,7 @@ fn the_wrapped_length_is_the_unrolled_string() {
         let theta = 1.65 + 0.95 * t;
         let (length, wraps) = closed_form(theta);
         assert!(
-            (lmt[k] - length).abs() < 1e-12,
+            (lmt[k] - length).abs() < tolerance.length,
             "t = {t}: {} vs {length}",
             lmt[k]
         );
@@ -66,22 +84,18 @@ fn the_wrapped_length_is_the_unrolled_string() {
         } else {
             straight += 1;
         }
-        // Rate: fourth-order differences of the closed form, where the stencil does not
-        // straddle the point where the string leaves the cylinder (the length is only C¹
-        // there).
-        let h = 1e-3;
+        let h = tolerance.step;
         let f = |dt: f64| closed_form(1.65 + 0.95 * (t + dt));
         let stencil: Vec<(f64, bool)> = [-2.0, -1.0, 1.0, 2.0].iter().map(|&m| f(m * h)).collect();
         if stencil.iter().all(|&(_, w)| w == wraps) {
             let rate = (-stencil[3].0 + 8.0 * stencil[2].0 - 8.0 * stencil[1].0 + stencil[0].0)
                 / (12.0 * h);
             assert!(
-                (lmt_dot[k] - rate).abs() < 1e-8,
+                (lmt_dot[k] - rate).abs() < tolerance.rate,
                 "LmtDot at t = {t}: {} vs {rate}",
                 lmt_dot[k]
             );
         }
-        // The massless bar: the muscle's moment −Fm·dL/dθ balances the −10 N·m.
         let arm = lmt_dot[k] / 0.95;
         assert!(
             (fm[k] * arm + 10.0).abs() < 1e-8,
@@ -93,6 +107,17 @@ fn the_wrapped_length_is_the_unrolled_string() {
         wrapped > 3 && straight > 3,
         "{wrapped} wrapped, {straight} straight"
     );
+}
+
+#[test]
+fn the_wrapped_length_is_the_unrolled_string() {
+    let result = run(WRAP, Operation::InverseDynamics);
+    let tolerance = Tolerances {
+        length: 1e-12,
+        step: 1e-3,
+        rate: 1e-8,
+    };
+    follows_closed_form(&result, closed_form, tolerance);
 }
 
 #[test]
@@ -293,44 +318,13 @@ fn a_string_over_a_sphere_follows_the_great_circle() {
         .replace(".Ground.Axle.Drum", ".Ground.Axle.Ball")
         .replace("SPLine.StringMesh = 20;", "SPLine.StringMesh = 40;");
     let result = run(&text, Operation::InverseDynamics);
-    let times = result.numbers("t").expect("t");
-    let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
-    let lmt_dot = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot");
-    let fm = result.numbers("Main.Model.Wrapper.Fm").expect("Fm");
-    let (mut wrapped, mut straight) = (0, 0);
-    for (k, &t) in times.iter().enumerate() {
-        let theta = 1.65 + 0.95 * t;
-        let (length, wraps) = over_sphere(theta);
-        // The string's chords over the arc are a little shorter than the arc.
-        assert!(
-            (lmt[k] - length).abs() < 1e-7,
-            "t = {t}: {} vs {length}",
-            lmt[k]
-        );
-        if wraps {
-            wrapped += 1;
-        } else {
-            straight += 1;
-        }
-        let h = 1e-4;
-        let f = |dt: f64| over_sphere(1.65 + 0.95 * (t + dt));
-        let stencil: Vec<(f64, bool)> = [-2.0, -1.0, 1.0, 2.0].iter().map(|&m| f(m * h)).collect();
-        if stencil.iter().all(|&(_, w)| w == wraps) {
-            let rate = (-stencil[3].0 + 8.0 * stencil[2].0 - 8.0 * stencil[1].0 + stencil[0].0)
-                / (12.0 * h);
-            assert!(
-                (lmt_dot[k] - rate).abs() < 1e-5,
-                "LmtDot at t = {t}: {} vs {rate}",
-                lmt_dot[k]
-            );
-        }
-        let arm = lmt_dot[k] / 0.95;
-        assert!((fm[k] * arm + 10.0).abs() < 1e-8, "t = {t}");
-    }
-    assert!(
-        wrapped > 3 && straight > 3,
-        "{wrapped} wrapped, {straight} straight"
-    );
+    // The string's chords over the arc are a little shorter than the arc.
+    let tolerance = Tolerances {
+        length: 1e-7,
+        step: 1e-4,
+        rate: 1e-5,
+    };
+    follows_closed_form(&result, over_sphere, tolerance);
 }
 
 /// An ellipsoid off the axis on the moving bar: the rate of the wrapped length is the
