@@ -8,25 +8,40 @@ fn fixture() -> std::path::PathBuf {
     workspace_root().join("tests/fixtures/mech/arm2d.any")
 }
 
+/// Runs `operations` (in order) on `model` with the JSON report and the last run's series
+/// written to `output`; they must all succeed. The report.
+fn run_to_output(
+    dir: &std::path::Path,
+    model: &std::path::Path,
+    operations: &[&str],
+    output: &std::path::Path,
+) -> Value {
+    let mut args: Vec<&str> = Vec::new();
+    for operation in operations {
+        args.extend(["--run", operation]);
+    }
+    args.extend([
+        "--format",
+        "json",
+        "--output",
+        output.to_str().expect("utf-8 path"),
+        model.to_str().expect("utf-8 path"),
+    ]);
+    let run = run_lsp_check(dir, args);
+    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
+    serde_json::from_str(&run.stdout).expect("json on stdout")
+}
+
 #[test]
 fn inverse_dynamics_runs_and_writes_the_output_series() {
     let dir = tempfile::tempdir().expect("temp dir");
     let output = dir.path().join("out.json");
-    let fixture = fixture();
-    let run = run_lsp_check(
+    let report = run_to_output(
         dir.path(),
-        [
-            "--run",
-            "Main.ArmStudy.InverseDynamics",
-            "--format",
-            "json",
-            "--output",
-            output.to_str().expect("utf-8 path"),
-            fixture.to_str().expect("utf-8 path"),
-        ],
+        &fixture(),
+        &["Main.ArmStudy.InverseDynamics"],
+        &output,
     );
-    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
-    let report: Value = serde_json::from_str(&run.stdout).expect("json on stdout");
     assert_eq!(report["run"]["status"], "ok");
     assert_eq!(
         report["run"]["model_information"]["constraints"]["total"],
@@ -124,22 +139,15 @@ fn a_calibration_carries_over_to_the_operations_after_it() {
     let dir = tempfile::tempdir().expect("temp dir");
     let output = dir.path().join("out.json");
     let fixture = workspace_root().join("tests/fixtures/mech/three_element.any");
-    let run = run_lsp_check(
+    let report = run_to_output(
         dir.path(),
-        [
-            "--run",
+        &fixture,
+        &[
             "Main.Calibration.TendonLengthAdjustment",
-            "--run",
             "Main.Study.InverseDynamics",
-            "--format",
-            "json",
-            "--output",
-            output.to_str().expect("utf-8 path"),
-            fixture.to_str().expect("utf-8 path"),
         ],
+        &output,
     );
-    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
-    let report: Value = serde_json::from_str(&run.stdout).expect("json on stdout");
     let runs = report["runs"].as_array().expect("both runs listed");
     assert_eq!(runs.len(), 2);
     assert_eq!(
@@ -192,22 +200,12 @@ fn design_studies_run_and_write_one_row_per_design() {
     let dir = tempfile::tempdir().expect("temp dir");
     let output = dir.path().join("designs.csv");
     let fixture = workspace_root().join("tests/fixtures/mech/design.any");
-    let run = run_lsp_check(
+    let report = run_to_output(
         dir.path(),
-        [
-            "--run",
-            "Main.Grid.ParameterStudy",
-            "--run",
-            "Main.Farthest.Optimization",
-            "--format",
-            "json",
-            "--output",
-            output.to_str().expect("utf-8 path"),
-            fixture.to_str().expect("utf-8 path"),
-        ],
+        &fixture,
+        &["Main.Grid.ParameterStudy", "Main.Farthest.Optimization"],
+        &output,
     );
-    assert_eq!(run.code, Some(0), "{}\n{}", run.stdout, run.stderr);
-    let report: Value = serde_json::from_str(&run.stdout).expect("json on stdout");
     let runs = report["runs"].as_array().expect("two runs");
     assert_eq!(runs[0]["operation"], "Main.Grid.ParameterStudy");
     assert_eq!(runs[0]["steps"], 6);
