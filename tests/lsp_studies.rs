@@ -21,6 +21,14 @@ fn client_on(dir: &std::path::Path) -> LspClient {
     client
 }
 
+/// The response to `textDocument/codeLens` on `uri`.
+fn code_lenses(client: &mut LspClient, uri: &str) -> Value {
+    client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    )
+}
+
 fn titles(lenses: &Value) -> Vec<String> {
     lenses
         .as_array()
@@ -64,10 +72,7 @@ fn the_bundled_example_has_its_study_lenses() {
     let mut client = client_on(&dir);
     let uri = client.open(&dir.join("Arm2D.main.any"), 1);
     assert!(client.diagnostics(&uri, Some(1)).is_empty());
-    let lenses = client.request(
-        "textDocument/codeLens",
-        json!({"textDocument": {"uri": uri}}),
-    );
+    let lenses = code_lenses(&mut client, &uri);
     assert_eq!(
         titles(&lenses["result"]),
         [
@@ -87,10 +92,7 @@ fn a_study_shows_its_system_and_runs_from_its_lens() {
     let uri = client.open(&main, 1);
     assert!(client.diagnostics(&uri, Some(1)).is_empty());
 
-    let lenses = client.request(
-        "textDocument/codeLens",
-        json!({"textDocument": {"uri": uri}}),
-    );
+    let lenses = code_lenses(&mut client, &uri);
     assert_eq!(
         titles(&lenses["result"]),
         [
@@ -145,10 +147,7 @@ fn a_study_shows_its_system_and_runs_from_its_lens() {
     assert!((peak - 0.952).abs() < 0.01, "peak activity {peak}");
     client.wait_for("workspace/codeLens/refresh", |_| true);
 
-    let lenses = client.request(
-        "textDocument/codeLens",
-        json!({"textDocument": {"uri": uri}}),
-    );
+    let lenses = code_lenses(&mut client, &uri);
     let after = titles(&lenses["result"]);
     assert!(
         after[3].starts_with("✓ InverseDynamics: 11 steps in "),
@@ -202,10 +201,7 @@ fn a_run_stops_when_its_progress_is_cancelled() {
         json!("cancelled"),
         "{response:#}"
     );
-    let lenses = client.request(
-        "textDocument/codeLens",
-        json!({"textDocument": {"uri": uri}}),
-    );
+    let lenses = code_lenses(&mut client, &uri);
     let after = titles(&lenses["result"]);
     assert!(after[2].starts_with("■ Kinematics: cancelled"), "{after:?}");
     client.shutdown();
@@ -338,10 +334,7 @@ fn design_studies_have_their_operation_lens() {
     let mut client = client_on(dir.path());
     let uri = client.open(&main, 1);
     assert!(client.diagnostics(&uri, Some(1)).is_empty());
-    let lenses = client.request(
-        "textDocument/codeLens",
-        json!({"textDocument": {"uri": uri}}),
-    );
+    let lenses = code_lenses(&mut client, &uri);
     let all = titles(&lenses["result"]);
     assert_eq!(
         all[all.len() - 2..],
@@ -358,10 +351,7 @@ fn design_studies_have_their_operation_lens() {
     );
     assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
     client.wait_for("workspace/codeLens/refresh", |_| true);
-    let lenses = client.request(
-        "textDocument/codeLens",
-        json!({"textDocument": {"uri": uri}}),
-    );
+    let lenses = code_lenses(&mut client, &uri);
     let last = titles(&lenses["result"]).pop().expect("lenses");
     assert!(last.starts_with("✓ Optimization: "), "{last}");
     assert!(last.contains(" designs in "), "{last}");
