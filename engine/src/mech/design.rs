@@ -840,11 +840,7 @@ struct Reporter<'a, 'r> {
 impl Reporter<'_, '_> {
     fn message_at(&mut self, severity: MessageSeverity, subject: Option<ObjectId>, text: String) {
         let study = &self.analysis.model.object(self.study).name;
-        let label = match severity {
-            MessageSeverity::Error => "ERROR",
-            MessageSeverity::Warning => "WARNING",
-            MessageSeverity::Notice => "NOTICE",
-        };
+        let label = severity.label();
         let at = subject.unwrap_or(self.study);
         let rendered = format!(
             "{label}: {}: {study}.{}: {text}",

@@ -207,6 +207,17 @@ pub enum MessageSeverity {
     Notice,
 }
 
+impl MessageSeverity {
+    /// The word AnyBody's message lines start with: `ERROR`, `WARNING`, `NOTICE`.
+    pub fn label(self) -> &'static str {
+        match self {
+            MessageSeverity::Error => "ERROR",
+            MessageSeverity::Warning => "WARNING",
+            MessageSeverity::Notice => "NOTICE",
+        }
+    }
+}
+
 /// A message of a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Message {
@@ -754,11 +765,7 @@ impl Runner<'_, '_> {
         } else {
             study.to_string()
         };
-        let label = match severity {
-            MessageSeverity::Error => "ERROR",
-            MessageSeverity::Warning => "WARNING",
-            MessageSeverity::Notice => "NOTICE",
-        };
+        let label = severity.label();
         let head = match code {
             Some(code) => format!("{label}({code})"),
             None => label.to_owned(),
