@@ -7,6 +7,7 @@
 //! lines and columns at the edges.
 
 pub mod analysis;
+pub mod c3d;
 pub mod catalog;
 pub mod check;
 pub mod datafile;
