@@ -17,6 +17,9 @@ impl FileProvider for Disk {
         let bytes = std::fs::read(path).ok()?;
         Some(Arc::from(engine::text::decode(&bytes)))
     }
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
+        std::fs::read(path).ok().map(Arc::from)
+    }
     fn list_dir(&self, path: &str) -> Option<Vec<String>> {
         let entries = std::fs::read_dir(if path.is_empty() { "." } else { path }).ok()?;
         Some(

@@ -22,6 +22,9 @@ impl FileProvider for Edited {
         }
         Disk.read(path)
     }
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
+        Disk.read_bytes(path)
+    }
     fn list_dir(&self, path: &str) -> Option<Vec<String>> {
         Disk.list_dir(path)
     }
@@ -34,6 +37,9 @@ impl FileProvider for Disk {
     fn read(&self, path: &str) -> Option<Arc<str>> {
         let bytes = std::fs::read(path).ok()?;
         Some(Arc::from(engine::text::decode(&bytes)))
+    }
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
+        std::fs::read(path).ok().map(Arc::from)
     }
     fn list_dir(&self, path: &str) -> Option<Vec<String>> {
         let entries = std::fs::read_dir(if path.is_empty() { "." } else { path }).ok()?;

@@ -14,6 +14,7 @@ pub mod datafile;
 pub mod diagnostics;
 pub mod edit;
 pub mod eval;
+pub mod filter;
 pub mod format;
 pub mod ide;
 pub mod mech;

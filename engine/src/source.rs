@@ -22,6 +22,10 @@ pub trait FileProvider: Send + Sync {
     /// it is not a directory. Used to match names case-insensitively.
     fn list_dir(&self, path: &str) -> Option<Vec<String>>;
 
+    /// The bytes of the file at `path` as stored, for binary data files (C3D); `None` if there
+    /// is none. Open editor buffers are text, so a provider may read these from disk alone.
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>>;
+
     /// Whether a file or directory exists at `path` (for `#ifpathexists`).
     fn exists(&self, path: &str) -> bool {
         self.read(path).is_some() || self.list_dir(path).is_some()
@@ -33,6 +37,7 @@ pub trait FileProvider: Send + Sync {
 #[derive(Debug, Default, Clone)]
 pub struct MemoryFiles {
     files: HashMap<String, Arc<str>>,
+    binaries: HashMap<String, Arc<[u8]>>,
 }
 
 impl MemoryFiles {
@@ -44,6 +49,12 @@ impl MemoryFiles {
     /// Adds (or replaces) the file at `path`, which is normalised first.
     pub fn insert(&mut self, path: &str, text: &str) {
         self.files.insert(normalize_path(path), Arc::from(text));
+    }
+
+    /// Adds (or replaces) a binary file at `path` (a C3D file), read by
+    /// [`FileProvider::read_bytes`] only.
+    pub fn insert_bytes(&mut self, path: &str, bytes: &[u8]) {
+        self.binaries.insert(normalize_path(path), Arc::from(bytes));
     }
 
     /// Builds a tree from one fixture string in rust-analyzer's multi-file convention: each file
@@ -73,6 +84,13 @@ impl FileProvider for MemoryFiles {
         self.files.get(path).cloned()
     }
 
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
+        self.binaries
+            .get(path)
+            .cloned()
+            .or_else(|| self.files.get(path).map(|text| Arc::from(text.as_bytes())))
+    }
+
     fn list_dir(&self, path: &str) -> Option<Vec<String>> {
         let prefix = if path.ends_with('/') {
             path.to_owned()
@@ -82,6 +100,7 @@ impl FileProvider for MemoryFiles {
         let mut names: Vec<String> = self
             .files
             .keys()
+            .chain(self.binaries.keys())
             .filter_map(|file| file.strip_prefix(&prefix))
             .map(|rest| rest.split('/').next().unwrap_or(rest).to_owned())
             .collect();

@@ -73,6 +73,11 @@ impl FileProvider for DiskFiles {
         listing
     }
 
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
+        // Binary data files are read once per model and not shared with the text cache.
+        std::fs::read(os_path(path)).ok().map(Arc::from)
+    }
+
     fn exists(&self, path: &str) -> bool {
         os_path(path).exists()
     }

@@ -228,6 +228,10 @@ impl FileProvider for Lister<'_> {
         Some(Arc::from(engine::text::decode(&bytes)))
     }
 
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
+        std::fs::read(path).ok().map(Arc::from)
+    }
+
     fn list_dir(&self, path: &str) -> Option<Vec<String>> {
         let dir = if path.is_empty() { "." } else { path };
         let entries = std::fs::read_dir(dir).ok()?;

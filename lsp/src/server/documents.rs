@@ -130,6 +130,10 @@ impl FileProvider for Overlay {
         Some(names)
     }
 
+    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
+        std::fs::read(path).ok().map(Arc::from)
+    }
+
     fn exists(&self, path: &str) -> bool {
         self.buffers.contains_key(path) || std::path::Path::new(path).exists()
     }
