@@ -13,7 +13,8 @@ use crate::check::CheckState;
 use crate::datafile::{DATA_FILE_NOT_FOUND, DataFiles, read_data_files};
 use crate::diagnostics::{Diagnostic, Severity};
 use crate::edit::TextEdit;
-use crate::model::Model;
+use crate::mocap::{C3D_UNREADABLE, add_c3d_objects};
+use crate::model::{Model, ObjectId};
 use crate::preprocess::splice::shift_diagnostic;
 use crate::preprocess::{self, Unit};
 use crate::source::{FileId, FileProvider, SourceFile};
@@ -37,6 +38,9 @@ pub struct Analysis {
     pub diagnostics: Vec<Diagnostic>,
     /// The data files the model reads (interpolation tables), read through the provider.
     pub data_files: Arc<DataFiles>,
+    /// The objects whose values shaped the objects made from C3D files (sorted): editing one
+    /// means analysing in full.
+    c3d_inputs: Arc<Vec<ObjectId>>,
     /// The settings it was made with.
     options: AnalysisOptions,
     /// The main file's path as it was asked for (the unit has the spelling that exists).
@@ -152,6 +156,7 @@ pub fn analyze_after(
 struct Found {
     diagnostics: Vec<Diagnostic>,
     data_files: Arc<DataFiles>,
+    c3d_inputs: Arc<Vec<ObjectId>>,
     checks: CheckState,
 }
 
@@ -166,13 +171,17 @@ struct Settings<'a> {
 impl Settings<'_> {
     /// The analysis of `unit` parsed as `tree`: the model built and checked in full.
     fn built(self, unit: Unit, tree: Tree, reuse: Reuse) -> Analysis {
-        let model = Model::build(&tree, &unit.text, catalog());
+        let mut model = Model::build(&tree, &unit.text, catalog());
+        // The objects made from C3D files go in before the checks, which resolve names in them.
+        let made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
         let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
-        let (data_files, unreadable) = read_data_files(self.provider, &unit, &model, catalog());
+        let (data_files, mut unreadable) = read_data_files(self.provider, &unit, &model, catalog());
+        unreadable.extend(made.diagnostics);
         let diagnostics = merged(&unit.diagnostics, found, unreadable);
         let found = Found {
             diagnostics,
             data_files: Arc::new(data_files),
+            c3d_inputs: Arc::new(made.inputs),
             checks,
         };
         self.assembled(unit, tree, Arc::new(model), found, reuse)
@@ -189,6 +198,7 @@ impl Settings<'_> {
         let Found {
             diagnostics,
             data_files,
+            c3d_inputs,
             checks,
         } = found;
         Analysis {
@@ -197,6 +207,7 @@ impl Settings<'_> {
             model,
             diagnostics,
             data_files,
+            c3d_inputs,
             options: self.options.clone(),
             main_path: self.main_path.to_owned(),
             checks,
@@ -266,6 +277,7 @@ fn reanalyze_one_file(
             Found {
                 diagnostics: previous.diagnostics.clone(),
                 data_files: Arc::clone(&previous.data_files),
+                c3d_inputs: Arc::clone(&previous.c3d_inputs),
                 checks: previous.checks.clone(),
             },
             Reuse::UnitUnchanged,
@@ -289,6 +301,7 @@ fn reanalyze_one_file(
             Found {
                 diagnostics,
                 data_files: Arc::clone(&previous.data_files),
+                c3d_inputs: Arc::clone(&previous.c3d_inputs),
                 checks: previous.checks.shifted(file, &file_edit),
             },
             Reuse::UnitUnchanged,
@@ -313,6 +326,9 @@ fn reanalyze_one_file(
     let Some((model, changed_objects)) = patched else {
         return Some(settings.built(unit, tree, Reuse::PatchedUnit));
     };
+    if crate::mocap::touches(&previous.c3d_inputs, &changed_objects) {
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
+    }
     let Some((found, checks)) = crate::check::recheck_value(
         &unit,
         &tree,
@@ -330,6 +346,10 @@ fn reanalyze_one_file(
     let names_a_file = changed_objects
         .iter()
         .any(|&id| &*model.object(id).name == "FileName");
+    if names_a_file && !previous.c3d_inputs.is_empty() {
+        // The C3D files' findings are made with the objects: all again.
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
+    }
     let (data_files, unreadable) = if names_a_file {
         let (files, unreadable) = read_data_files(provider, &unit, &model, catalog());
         (Arc::new(files), unreadable)
@@ -337,7 +357,7 @@ fn reanalyze_one_file(
         let unreadable = previous
             .diagnostics
             .iter()
-            .filter(|d| d.code == DATA_FILE_NOT_FOUND)
+            .filter(|d| d.code == DATA_FILE_NOT_FOUND || d.code == C3D_UNREADABLE)
             .map(|d| shift_diagnostic(d, file, &file_edit))
             .collect();
         (Arc::clone(&previous.data_files), unreadable)
@@ -350,6 +370,7 @@ fn reanalyze_one_file(
         Found {
             diagnostics,
             data_files,
+            c3d_inputs: Arc::clone(&previous.c3d_inputs),
             checks,
         },
         Reuse::PatchedValue,

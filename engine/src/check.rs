@@ -376,7 +376,8 @@ impl<'a> Checker<'a> {
         match object.kind {
             ObjectKind::Declared | ObjectKind::Reference => self.declared(id),
             ObjectKind::Member => self.member(id),
-            ObjectKind::Global | ObjectKind::Root => {}
+            // Made from a data file: no statement of the user's to check.
+            ObjectKind::Global | ObjectKind::Root | ObjectKind::Generated => {}
         }
         self.double_initialization(id);
     }

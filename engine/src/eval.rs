@@ -13,7 +13,9 @@ use std::ops::Range;
 
 use crate::catalog::Catalog;
 use crate::model::ast::{BinaryOp, UnaryOp};
-use crate::model::{Expr, ExprKind, FrameId, Model, ObjectId, ObjectKind, Resolution, ValueSite};
+use crate::model::{
+    Expr, ExprKind, FrameId, Model, ObjectId, ObjectKind, Resolution, Segment, ValueSite,
+};
 
 /// A value.
 #[derive(Debug, Clone, PartialEq)]
@@ -199,6 +201,48 @@ impl<'a> Evaluator<'a> {
             .unwrap_or(Value::Unknown)
     }
 
+    /// The default of a member of a member that the model does not set
+    /// (`Kinematics.ApproxVelAccPerturb` of a study that sets nothing of its `Kinematics`):
+    /// the path past the last object, `owner`, walked through the catalog's member classes.
+    fn nested_member_default(
+        &self,
+        frame: FrameId,
+        dots: u32,
+        segments: &[Segment],
+        owner: ObjectId,
+    ) -> Value {
+        let class = &self.model.object(owner).class;
+        for split in (0..segments.len()).rev() {
+            let reaches_owner = if split == 0 {
+                let mut scope = Some(frame);
+                for _ in 0..dots {
+                    scope = scope.and_then(|f| self.model.frame(f).parent);
+                }
+                scope.is_some_and(|f| self.model.frame(f).object == owner)
+            } else {
+                self.model
+                    .resolve(frame, dots, &segments[..split], self.catalog)
+                    == Resolution::Object(owner)
+            };
+            if !reaches_owner {
+                continue;
+            }
+            let rest: Vec<&str> = segments[split..].iter().map(|s| s.name.as_str()).collect();
+            if rest.len() < 2 {
+                return Value::Unknown;
+            }
+            let Ok(found) = self.catalog.member_path(class, &rest.join(".")) else {
+                return Value::Unknown;
+            };
+            return found
+                .last()
+                .and_then(|last| last.member.default.as_deref())
+                .and_then(numeric_literal)
+                .unwrap_or(Value::Unknown);
+        }
+        Value::Unknown
+    }
+
     /// The value of object `id`.
     pub fn object_value(&mut self, id: ObjectId) -> Value {
         if let (Some(reads), Some(&reader)) = (&mut self.reads, self.active.last()) {
@@ -344,6 +388,9 @@ impl<'a> Evaluator<'a> {
                         }
                     }
                     Resolution::Global(name) => constant(&name),
+                    Resolution::Unverified { owner } => {
+                        self.nested_member_default(frame, *dots, segments, owner)
+                    }
                     _ => Value::Unknown,
                 }
             }

@@ -18,6 +18,7 @@ pub mod filter;
 pub mod format;
 pub mod ide;
 pub mod mech;
+pub mod mocap;
 pub mod model;
 pub mod preprocess;
 pub mod source;

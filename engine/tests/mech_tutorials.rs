@@ -610,7 +610,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
     assert_eq!(
         rendered(&refused),
         [
-            "ERROR(OBJ.MCH.KIN2): hinged_bar.any(43): Study.Kinematics: Model is kinematically over-constrained"
+            "ERROR(OBJ.MCH.KIN2): hinged_bar.any(43): Study.InitialConditions: Model is kinematically over-constrained"
         ]
     );
     let solver = "    Gravity = {0, -9.81, 0};\n    Kinematics.SolverType = KinSolOverDeterminate;";

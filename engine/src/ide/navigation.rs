@@ -618,6 +618,12 @@ pub fn prepare_rename(
         ObjectKind::Root | ObjectKind::Global => {
             return Err("`Main` is the root of every model: it cannot be renamed".to_owned());
         }
+        ObjectKind::Generated => {
+            return Err(format!(
+                "`{}` is made from a data file the model reads: its name comes from the file",
+                object.name
+            ));
+        }
     }
     let at_range = occurrence.unit_range.start as usize..occurrence.unit_range.end as usize;
     let at = analysis

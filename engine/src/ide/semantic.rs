@@ -235,7 +235,7 @@ impl Classifier<'_> {
                     ObjectKind::Root | ObjectKind::Global => {
                         (TokenType::Object, modifiers::DEFAULT_LIBRARY)
                     }
-                    ObjectKind::Declared => (TokenType::Object, 0),
+                    ObjectKind::Declared | ObjectKind::Generated => (TokenType::Object, 0),
                 }
             }
         }

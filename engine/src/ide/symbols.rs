@@ -385,7 +385,7 @@ fn model_node(analysis: &Analysis, id: ObjectId, depth: usize) -> ModelNode {
         ObjectKind::Member => SymbolKind::Member,
         ObjectKind::Root | ObjectKind::Global => SymbolKind::Folder,
         ObjectKind::Reference => SymbolKind::Reference,
-        ObjectKind::Declared => class_kind(&object.class, false),
+        ObjectKind::Declared | ObjectKind::Generated => class_kind(&object.class, false),
     };
     let target = (object.kind == ObjectKind::Reference)
         .then(|| model.follow(id, catalog()))

@@ -96,6 +96,9 @@ struct Failure {
     cancelled: bool,
 }
 
+/// The soft constraints' errors of the analysis of one design, or why it failed.
+type SoftResiduals<'f> = dyn FnMut(&[f64], &mut Reporter<'_, '_>) -> Result<Vec<f64>, Failure> + 'f;
+
 /// The measures of one design, each a number or why not; or why the analysis failed.
 type Measured = Result<Vec<Result<f64, String>>, Failure>;
 
@@ -121,6 +124,7 @@ pub(super) fn run(
     let expected = match operation {
         Operation::ParameterStudy => "AnyParamStudy",
         Operation::Optimization => "AnyOptStudy",
+        Operation::ParameterOptimization => "AnyOptKinStudy",
         _ => "AnyKinStudy",
     };
     if !catalog.is_subclass_of(&class, expected) {
@@ -131,9 +135,26 @@ pub(super) fn run(
         report.error(None, text);
         return;
     }
-    let Some(design) = collect(analysis, catalog, study, &mut report) else {
+    let bounds_required = operation != Operation::ParameterOptimization;
+    let Some(design) = collect(analysis, catalog, study, bounds_required, &mut report) else {
         return;
     };
+    let max_iterations = number(analysis, catalog, study, "MaxIterationStep")
+        .filter(|n| *n >= 1.0)
+        .map_or(DEFAULT_MAX_ITERATIONS, |n| n as usize);
+    if operation == Operation::ParameterOptimization {
+        let mut residuals = |x: &[f64], report: &mut Reporter<'_, '_>| {
+            soft_residuals(analysis, &design, x, calibration, cancel, report)
+        };
+        parameter_optimization(
+            &design,
+            max_iterations,
+            &mut residuals,
+            progress,
+            &mut report,
+        );
+        return;
+    }
     let mut analyse = |x: &[f64], report: &mut Reporter<'_, '_>| {
         evaluate(analysis, catalog, &design, x, calibration, cancel, report)
     };
@@ -145,9 +166,6 @@ pub(super) fn run(
             parameter_study(&design, &steps, &mut analyse, cancel, progress, &mut report);
         }
         _ => {
-            let max_iterations = number(analysis, catalog, study, "MaxIterationStep")
-                .filter(|n| *n >= 1.0)
-                .map_or(DEFAULT_MAX_ITERATIONS, |n| n as usize);
             optimization(&design, max_iterations, &mut analyse, progress, &mut report);
         }
     }
@@ -392,6 +410,177 @@ fn optimization(
     }
 }
 
+/// The kinematic parameter identification of an `AnyOptKinStudy`: the variables that minimise
+/// the sum over every time step of the squared errors of the soft constraints (the markers)
+/// that the over-determinate solver leaves (the least-squares problem of Andersen et al.
+/// 2009, solved over the variables with each step's positions re-solved at every design).
+///
+/// The objective reported is half that sum: lesson 4's chart goes "from about 0.27 to about
+/// 0.01" where the sum goes from 0.53 to 0.018, and with a marker's position freed as well
+/// "the residual ... is now less than 0.001" (half the sum is 0.0009 there).
+///
+/// Variables the markers cannot determine (lesson 4's second freed marker: the segment may
+/// turn about the line through the two fixed points) leave a direction in which the fit does
+/// not change; the study warns of it, with the variables involved.
+fn parameter_optimization(
+    design: &Design,
+    max_iterations: usize,
+    residuals: &mut SoftResiduals<'_>,
+    progress: &mut dyn FnMut(usize, usize),
+    report: &mut Reporter<'_, '_>,
+) {
+    let x0: Vec<f64> = design.variables.iter().map(|v| v.initial).collect();
+    let lower: Vec<f64> = design.variables.iter().map(|v| v.min).collect();
+    let upper: Vec<f64> = design.variables.iter().map(|v| v.max).collect();
+    let budget = max_iterations * (2 * design.variables.len() + 2);
+    let mut evaluations = 0;
+    let mut path: Vec<(Vec<f64>, f64)> = Vec::new();
+    let mut problem = |x: &[f64]| -> Result<Vec<f64>, Failure> {
+        report.held = Some(Vec::new());
+        let outcome = residuals(x, report);
+        report.held = None;
+        evaluations += 1;
+        progress(evaluations.min(budget), budget);
+        outcome
+    };
+    let fit = optimize::least_squares(
+        &x0,
+        &lower,
+        &upper,
+        max_iterations,
+        &mut problem,
+        &mut |x, cost| path.push((x.to_vec(), cost)),
+    );
+    let objective_name = format!(
+        "{}.Objective",
+        report.analysis.model.absolute_name(report.study)
+    );
+    for (k, (x, cost)) in path.iter().enumerate() {
+        report.record(design, k, x, &[]);
+        report
+            .result
+            .series
+            .entry(objective_name.clone())
+            .or_default()
+            .push(json!(cost / 2.0));
+    }
+    report.result.steps = path.len();
+    let fit = match fit {
+        Ok(fit) => fit,
+        Err(failure) if failure.cancelled => {
+            report.result.status = RunStatus::Cancelled;
+            return;
+        }
+        Err(failure) => {
+            let text = match path.last() {
+                None => format!(
+                    "the kinematic analysis of the initial design failed: {}",
+                    failure.text
+                ),
+                Some((x, _)) => format!(
+                    "the kinematic analysis failed near {}: {}",
+                    describe(design, x),
+                    failure.text
+                ),
+            };
+            report.error(None, text);
+            return;
+        }
+    };
+    let summary = format!(
+        "{} after {} iterations: objective {} (from {}) at {}",
+        if fit.converged {
+            "ParameterOptimization converged"
+        } else {
+            "ParameterOptimization stopped at MaxIterationStep"
+        },
+        fit.iterations,
+        fit.cost / 2.0,
+        path.first().map_or(f64::NAN, |(_, cost)| cost / 2.0),
+        describe(design, &fit.x)
+    );
+    let severity = if fit.converged {
+        MessageSeverity::Notice
+    } else {
+        MessageSeverity::Warning
+    };
+    report.message(severity, summary);
+    if let Some(free) = &fit.undetermined {
+        let names: Vec<&str> = free
+            .iter()
+            .map(|&j| {
+                let name = &design.variables[j].name;
+                name.rsplit('.').next().unwrap_or(name)
+            })
+            .collect();
+        report.message(
+            MessageSeverity::Warning,
+            format!(
+                "the markers do not determine the design variables: changing {} together leaves the fit as it is, so the result is one of many (fix some of them)",
+                names.join(", ")
+            ),
+        );
+    }
+}
+
+/// Analyses the model with the variables at `x`: the soft constraints' errors of every step
+/// of every operation, one after the other.
+fn soft_residuals(
+    analysis: &Analysis,
+    design: &Design,
+    x: &[f64],
+    calibration: &Calibration,
+    cancel: &AtomicBool,
+    report: &mut Reporter<'_, '_>,
+) -> Result<Vec<f64>, Failure> {
+    let point = design_point(design, x);
+    let mut calibration = calibration.clone();
+    let mut all = Vec::new();
+    let mut soft = false;
+    for (study_path, operation) in &design.operations {
+        let run = run_design_point(
+            analysis,
+            study_path,
+            *operation,
+            &calibration,
+            &point,
+            cancel,
+            &mut |_, _| {},
+        );
+        report.absorb(&run.messages);
+        match run.status {
+            RunStatus::Ok => {}
+            RunStatus::Cancelled => {
+                return Err(Failure {
+                    text: "cancelled".to_owned(),
+                    cancelled: true,
+                });
+            }
+            RunStatus::Failed => {
+                let text = run
+                    .messages
+                    .iter()
+                    .find(|m| m.severity == MessageSeverity::Error)
+                    .map_or_else(|| "failed".to_owned(), |m| m.text.clone());
+                return Err(Failure {
+                    text: format!("{}: {text}", run.operation),
+                    cancelled: false,
+                });
+            }
+        }
+        soft |= !run.soft_residuals.is_empty();
+        all.extend(run.soft_residuals.iter().flatten().copied());
+        calibration.extend(run.calibration.clone());
+    }
+    if !soft {
+        return Err(Failure {
+            text: "the analysis has no soft constraints to fit: ParameterOptimization needs Kinematics.SolverType = KinSolOverDeterminate and marker drivers (AnyKinDriverMarker)".to_owned(),
+            cancelled: false,
+        });
+    }
+    Ok(all)
+}
+
 /// The last design evaluated (where a failure happened).
 fn seen_last(seen: &[(Vec<f64>, Vec<f64>, Vec<Message>)]) -> Vec<f64> {
     seen.last().map(|(u, ..)| u.clone()).unwrap_or_default()
@@ -565,6 +754,7 @@ fn collect(
     analysis: &Analysis,
     catalog: &Catalog,
     study: ObjectId,
+    bounds_required: bool,
     report: &mut Reporter<'_, '_>,
 ) -> Option<Design> {
     let model = &analysis.model;
@@ -604,7 +794,7 @@ fn collect(
         };
         let class = &model.object(object).class;
         if catalog.is_subclass_of(class, "AnyDesVar") {
-            match variable(model, catalog, &mut evaluator, object) {
+            match variable(model, catalog, &mut evaluator, object, bounds_required) {
                 Ok(variable) => design.variables.push(variable),
                 Err(text) => {
                     report.error(Some(object), text);
@@ -653,6 +843,7 @@ fn variable(
     catalog: &Catalog,
     evaluator: &mut Evaluator<'_>,
     object: ObjectId,
+    bounds_required: bool,
 ) -> Result<Variable, String> {
     let name = model.absolute_name(object);
     let val = model.child(object, "Val");
@@ -700,15 +891,23 @@ fn variable(
             whole.describe()
         ));
     };
-    let bound = |evaluator: &mut Evaluator<'_>, member: &str| -> Result<f64, String> {
-        model
-            .child(object, member)
-            .map(|id| evaluator.object_value(id))
-            .and_then(|value| value.as_number())
+    // An AnyOptKinStudy's variables need no bounds (Motion capture lesson 4 sets none).
+    let bound = |evaluator: &mut Evaluator<'_>, member: &str, open: f64| -> Result<f64, String> {
+        let Some(id) = model.child(object, member) else {
+            if !bounds_required {
+                return Ok(open);
+            }
+            return Err(format!(
+                "{name}.{member} : the bound is not set to a number"
+            ));
+        };
+        evaluator
+            .object_value(id)
+            .as_number()
             .ok_or_else(|| format!("{name}.{member} : the bound is not set to a number"))
     };
-    let min = bound(evaluator, "Min")?;
-    let max = bound(evaluator, "Max")?;
+    let min = bound(evaluator, "Min", f64::NEG_INFINITY)?;
+    let max = bound(evaluator, "Max", f64::INFINITY)?;
     if min > max {
         return Err(format!("{name} : Min ({min}) is larger than Max ({max})"));
     }

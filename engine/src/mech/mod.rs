@@ -114,11 +114,15 @@ pub enum Operation {
     /// Optimisation study (`AnyOptStudy`): the design variables that minimise the objective
     /// measure under the constraint measures.
     Optimization,
+    /// Kinematic parameter identification (`AnyOptKinStudy`): the design variables (joint
+    /// and marker positions) that make the soft constraints of its kinematic analysis, the
+    /// markers, fit best over the whole motion.
+    ParameterOptimization,
 }
 
 impl Operation {
     /// Every operation, in the order a user lists them.
-    pub const ALL: [Operation; 8] = [
+    pub const ALL: [Operation; 9] = [
         Operation::ModelInformation,
         Operation::InitialConditions,
         Operation::Kinematics,
@@ -127,6 +131,7 @@ impl Operation {
         Operation::LigamentLengthAdjustment,
         Operation::ParameterStudy,
         Operation::Optimization,
+        Operation::ParameterOptimization,
     ];
 
     /// The current names of [`Operation::ALL`], for a message: `ModelInformation, ...`.
@@ -145,6 +150,7 @@ impl Operation {
             "TendonLengthAdjustment" => Some(Operation::TendonLengthAdjustment),
             "ParameterStudy" => Some(Operation::ParameterStudy),
             "Optimization" => Some(Operation::Optimization),
+            "ParameterOptimization" => Some(Operation::ParameterOptimization),
             _ => None,
         }
     }
@@ -160,6 +166,7 @@ impl Operation {
             Operation::TendonLengthAdjustment => "TendonLengthAdjustment",
             Operation::ParameterStudy => "ParameterStudy",
             Operation::Optimization => "Optimization",
+            Operation::ParameterOptimization => "ParameterOptimization",
         }
     }
 
@@ -171,9 +178,13 @@ impl Operation {
         )
     }
 
-    /// Whether this is an operation of design studies (`AnyParamStudy`, `AnyOptStudy`).
+    /// Whether this is an operation of design studies (`AnyParamStudy`, `AnyOptStudy`,
+    /// `AnyOptKinStudy`).
     pub fn is_design(self) -> bool {
-        matches!(self, Operation::ParameterStudy | Operation::Optimization)
+        matches!(
+            self,
+            Operation::ParameterStudy | Operation::Optimization | Operation::ParameterOptimization
+        )
     }
 }
 
@@ -265,6 +276,10 @@ pub struct RunResult {
     /// that follow ([`run_calibrated`]); empty for the other operations.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub calibration: Calibration,
+    /// With the over-determinate solver: per time step, the errors of the soft constraints
+    /// the solver left (what `AnyOptKinStudy` minimises); empty otherwise.
+    #[serde(skip)]
+    pub soft_residuals: Vec<Vec<f64>>,
 }
 
 /// Calibrated values by absolute member name (`Main.Model.LigModel.L0`,
@@ -522,6 +537,7 @@ pub(crate) fn run_design_point(
         messages: Vec::new(),
         series: BTreeMap::new(),
         calibration: Calibration::new(),
+        soft_residuals: Vec::new(),
     };
     let model = &analysis.model;
     let study = find_object(model, catalog, study_path).filter(|&id| {
@@ -872,11 +888,17 @@ impl Runner<'_, '_> {
             // The over-determinate solver takes more constraints than coordinates.
             Kinematics::TooMany if self.system.settings.over_determinate => {}
             Kinematics::TooMany => {
+                // AnyBody finds it in the initial conditions that every kinematic operation
+                // starts with: running Kinematics reports `MyStudy.InitialConditions`
+                // (Motion capture lesson 2).
+                let operation =
+                    std::mem::replace(&mut self.operation, Operation::InitialConditions);
                 self.error(
                     Some("OBJ.MCH.KIN2"),
                     "Model is kinematically over-constrained".to_owned(),
                     None,
                 );
+                self.operation = operation;
                 return;
             }
             Kinematics::TooFew => {
@@ -1161,6 +1183,14 @@ impl Runner<'_, '_> {
             return false;
         }
         kin::update_sides(self.system, state);
+        if self.system.settings.over_determinate
+            && let Ok(rows) = kin::rows(self.system, state, t)
+        {
+            let soft = (0..rows.phi.len()).filter(|&r| !rows.hard[r]);
+            self.result
+                .soft_residuals
+                .push(soft.map(|r| rows.phi[r]).collect());
+        }
         self.push("t".to_owned(), json!(t));
         let (mut total_kinetic, mut total_potential) = (0.0, 0.0);
         for (b, segment) in self.system.segments.iter().enumerate() {

@@ -277,6 +277,166 @@ fn update_hessian(b: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>) {
     *b += &r * r.transpose() / sr - &bs * bs.transpose() / sbs;
 }
 
+/// How a least-squares fit ([`least_squares`]) ended.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Fit {
+    /// The best design found.
+    pub x: Vec<f64>,
+    /// `Σ rᵢ²` there.
+    pub cost: f64,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Whether it converged (otherwise the iteration limit was reached).
+    pub converged: bool,
+    /// When the residuals do not determine the variables (the Jacobian at the end has a
+    /// direction that changes them by less than a millionth of the strongest): the variables
+    /// that direction moves, by index.
+    pub undetermined: Option<Vec<usize>>,
+}
+
+/// The residuals at a design, or why they cannot be had.
+pub(crate) type Residuals<'f, E> = dyn FnMut(&[f64]) -> Result<Vec<f64>, E> + 'f;
+
+/// Relative decrease of `Σ r²` below which a least-squares fit has converged.
+const FIT_TOLERANCE: f64 = 1e-12;
+
+/// Minimises `Σ rᵢ(x)²` over `lower ≤ x ≤ upper` (bounds may be infinite) from `x0`, the
+/// Levenberg–Marquardt way (Nocedal & Wright, ch. 10; **I**, AnyBody's algorithm for
+/// `AnyOptKinStudy` is that of Andersen et al. 2009, whose details the tutorials do not give):
+/// a Jacobian by central differences, steps from `(JᵀJ + λ·diag JᵀJ) δ = −Jᵀr` clamped to the
+/// bounds, λ lowered after a step that lowers the sum and raised otherwise. A trial design whose
+/// residuals cannot be had counts as a step that failed. `accepted` is told every design the
+/// iterations move to (the start first). The first failed evaluation at the start or for a
+/// Jacobian ends it with that failure.
+pub(crate) fn least_squares<E>(
+    x0: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    max_iterations: usize,
+    r: &mut Residuals<'_, E>,
+    accepted: &mut dyn FnMut(&[f64], f64),
+) -> Result<Fit, E> {
+    let n = x0.len();
+    let clamp = |x: &mut [f64]| {
+        for ((x, lo), hi) in x.iter_mut().zip(lower).zip(upper) {
+            *x = x.clamp(*lo, *hi);
+        }
+    };
+    let mut x = x0.to_vec();
+    clamp(&mut x);
+    let mut residuals = DVector::from_vec(r(&x)?);
+    let mut cost = residuals.norm_squared();
+    accepted(&x, cost);
+    let mut lambda = 1e-3;
+    let mut last_normal = DMatrix::zeros(0, 0);
+    for iteration in 0..max_iterations {
+        // Central differences, each step a hundred-thousandth of the variable's size (at
+        // least a micrometre for a coordinate near zero).
+        let mut jacobian = DMatrix::zeros(residuals.len(), n);
+        for j in 0..n {
+            let h = 1e-5 * x[j].abs().max(0.1);
+            let (mut ahead, mut behind) = (x.clone(), x.clone());
+            ahead[j] += h;
+            behind[j] -= h;
+            let (fa, fb) = (r(&ahead)?, r(&behind)?);
+            for (i, (a, b)) in fa.iter().zip(&fb).enumerate().take(residuals.len()) {
+                jacobian[(i, j)] = (a - b) / (2.0 * h);
+            }
+        }
+        let normal = jacobian.transpose() * &jacobian;
+        let gradient = jacobian.transpose() * &residuals;
+        let mut improved = None;
+        for _ in 0..20 {
+            let mut damped = normal.clone();
+            for j in 0..n {
+                damped[(j, j)] += lambda * normal[(j, j)].max(1e-12);
+            }
+            let Some(step) = damped.lu().solve(&(-&gradient)) else {
+                lambda *= 4.0;
+                continue;
+            };
+            let mut trial: Vec<f64> = x.iter().zip(step.iter()).map(|(x, d)| x + d).collect();
+            clamp(&mut trial);
+            match r(&trial) {
+                Ok(values) if values.len() == residuals.len() => {
+                    let trial_residuals = DVector::from_vec(values);
+                    let trial_cost = trial_residuals.norm_squared();
+                    if trial_cost < cost {
+                        lambda = (lambda / 3.0).max(1e-12);
+                        improved = Some((trial, trial_residuals, trial_cost));
+                        break;
+                    }
+                }
+                // A design the analysis cannot assemble is a step too far.
+                _ => {}
+            }
+            lambda *= 4.0;
+        }
+        let Some((trial, trial_residuals, trial_cost)) = improved else {
+            // No step along the damped directions lowers the sum: a (local) minimum.
+            return Ok(Fit {
+                undetermined: undetermined(&normal),
+                x,
+                cost,
+                iterations: iteration + 1,
+                converged: true,
+            });
+        };
+        let decrease = cost - trial_cost;
+        let moved = trial
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(0.1))
+            .fold(0.0, f64::max);
+        x = trial;
+        residuals = trial_residuals;
+        cost = trial_cost;
+        accepted(&x, cost);
+        if decrease <= FIT_TOLERANCE * cost.max(f64::MIN_POSITIVE) || moved < 1e-10 {
+            return Ok(Fit {
+                undetermined: undetermined(&normal),
+                x,
+                cost,
+                iterations: iteration + 1,
+                converged: true,
+            });
+        }
+        last_normal = normal;
+    }
+    Ok(Fit {
+        undetermined: undetermined(&last_normal),
+        x,
+        cost,
+        iterations: max_iterations,
+        converged: false,
+    })
+}
+
+/// The variables along the weakest direction of `JᵀJ`, when it is weaker than a millionth of
+/// the strongest in `J`'s own scale (a singular value ratio of 1e-6).
+fn undetermined(normal: &DMatrix<f64>) -> Option<Vec<usize>> {
+    if normal.nrows() == 0 {
+        return None;
+    }
+    let eigen = normal.clone().symmetric_eigen();
+    let strongest = eigen.eigenvalues.amax();
+    let (weakest, value) = eigen
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
+    if strongest <= 0.0 || *value > 1e-12 * strongest {
+        return None;
+    }
+    let direction = eigen.eigenvectors.column(weakest);
+    let largest = direction.amax();
+    Some(
+        (0..direction.len())
+            .filter(|&j| direction[j].abs() > 0.1 * largest)
+            .collect(),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -363,5 +523,53 @@ mod tests {
             &mut |_, _| {},
         );
         assert!(matches!(result, Err("no")));
+    }
+
+    #[test]
+    fn least_squares_fits_an_exponential() {
+        // y = 2 e^(−1.5 t) sampled exactly: the fit finds (2, 1.5) from (1, 1).
+        let times: Vec<f64> = (0..20).map(|k| k as f64 * 0.1).collect();
+        let mut residuals = |x: &[f64]| -> Result<Vec<f64>, ()> {
+            Ok(times
+                .iter()
+                .map(|t| x[0] * (-x[1] * t).exp() - 2.0 * (-1.5 * t).exp())
+                .collect())
+        };
+        let inf = f64::INFINITY;
+        let mut path = Vec::new();
+        let fit = least_squares(
+            &[1.0, 1.0],
+            &[-inf; 2],
+            &[inf; 2],
+            100,
+            &mut residuals,
+            &mut |x, c| path.push((x.to_vec(), c)),
+        )
+        .expect("no failure");
+        assert!(fit.converged);
+        assert!(
+            (fit.x[0] - 2.0).abs() < 1e-7 && (fit.x[1] - 1.5).abs() < 1e-7,
+            "{fit:?}"
+        );
+        assert!(fit.cost < 1e-14);
+        // Every accepted design lowers the sum.
+        assert!(path.windows(2).all(|w| w[1].1 < w[0].1));
+    }
+
+    #[test]
+    fn least_squares_keeps_to_its_bounds_and_steps_around_failures() {
+        // Minimum at x = 3, bound at 2; designs above 2.5 cannot be analysed.
+        let mut residuals = |x: &[f64]| -> Result<Vec<f64>, &str> {
+            if x[0] > 2.5 {
+                return Err("cannot be assembled");
+            }
+            Ok(vec![x[0] - 3.0, 0.5 * (x[0] - 3.0)])
+        };
+        let fit = least_squares(&[0.0], &[-1.0], &[2.0], 50, &mut residuals, &mut |_, _| {})
+            .expect("the start can be analysed");
+        assert!((fit.x[0] - 2.0).abs() < 1e-12, "{fit:?}");
+        let fails_at_start =
+            least_squares(&[2.7], &[-5.0], &[5.0], 50, &mut residuals, &mut |_, _| {});
+        assert_eq!(fails_at_start, Err("cannot be assembled"));
     }
 }

@@ -1842,7 +1842,11 @@ impl Collector<'_> {
     fn visit(&mut self, id: ObjectId) {
         let object = self.model.object(id);
         match object.kind {
-            ObjectKind::Member | ObjectKind::Global | ObjectKind::Root => return,
+            // Nothing mechanical is made from a data file (an AnyInputC3D's folders hold
+            // values and functions, which their users read).
+            ObjectKind::Member | ObjectKind::Global | ObjectKind::Root | ObjectKind::Generated => {
+                return;
+            }
             ObjectKind::Reference => {
                 let Some(target) = self.model.follow(id, self.catalog) else {
                     return;
@@ -1868,6 +1872,9 @@ impl Collector<'_> {
             return;
         }
         if self.is(id, "AnyStudy") {
+            return;
+        }
+        if self.has_dangling_reference(id) {
             return;
         }
         if self.is(id, "AnySeg") {
@@ -2064,6 +2071,57 @@ impl Collector<'_> {
 
     /// The reference and declared children of `id` whose (followed) class derives from
     /// `ancestor`, in declaration order, as their targets.
+    /// Whether a mechanical element has a reference that leads to no object (reported): the
+    /// load checks cannot tell for members of objects whose class builds them (an
+    /// `AnyInputC3D`'s markers), and skipping it would run the element without its input.
+    fn has_dangling_reference(&mut self, id: ObjectId) -> bool {
+        const ELEMENTS: [&str; 12] = [
+            "AnySeg",
+            "AnyJoint",
+            "AnyKinEqDriver",
+            "AnyKinDriver",
+            "AnyKinEq",
+            "AnyReacForce",
+            "AnyForce3D",
+            "AnyMoment3D",
+            "AnyForce",
+            "AnyMuscle",
+            "AnyRecruitedActuator",
+            "AnyLigament",
+        ];
+        if !ELEMENTS.iter().any(|class| self.is(id, class)) {
+            return false;
+        }
+        let dangling: Vec<ObjectId> = self
+            .model
+            .object(id)
+            .children
+            .iter()
+            .copied()
+            .filter(|&child| {
+                self.model.object(child).kind == ObjectKind::Reference
+                    && self.model.follow(child, self.catalog).is_none()
+            })
+            .collect();
+        for &child in &dangling {
+            let target = self
+                .model
+                .object(child)
+                .values
+                .first()
+                .map(|site| describe_path(&site.expr))
+                .unwrap_or_default();
+            self.problem(
+                child,
+                format!(
+                    "{} : the reference {target} leads to no object of the model",
+                    self.model.absolute_name(child)
+                ),
+            );
+        }
+        !dangling.is_empty()
+    }
+
     fn inputs(&self, id: ObjectId, ancestor: &str) -> Vec<ObjectId> {
         let mut out = Vec::new();
         for &child in &self.model.object(id).children {
@@ -2450,7 +2508,12 @@ impl Collector<'_> {
     }
 
     fn driver(&mut self, id: ObjectId, role: ConstraintRole) {
-        let Some(measure) = self.measures(id) else {
+        let measure = if self.is(id, "AnyKinDriverMarker") {
+            self.marker_measure(id)
+        } else {
+            self.measures(id)
+        };
+        let Some(measure) = measure else {
             return;
         };
         let count = measure.dimension();
@@ -2462,8 +2525,9 @@ impl Collector<'_> {
             self.motion(id, &class, count)
         };
         // AnyKinMotion is AnyKinDriver with reactions Off (semantics §1.5, T); AnyKinEq has
-        // reactions On (I).
-        let reaction_default = class != "AnyKinMotion";
+        // reactions On (I). A marker's pull is no force of the body either (I): a marker
+        // driver's reactions are Off.
+        let reaction_default = class != "AnyKinMotion" && class != "AnyKinDriverMarker";
         let reactions = self.reaction_types(id, "Reaction.Type", count, reaction_default);
         // Choice (I, semantics §1.5): drivers are Soft by default (AMS 8 lists the arm's
         // AnyKinMotion drivers as (1:0,1,0)); AnyKinEq is Hard.
@@ -2486,6 +2550,39 @@ impl Collector<'_> {
             reactions,
             types,
         });
+    }
+
+    /// The measure of an `AnyKinDriverMarker`: the global position of its frame (Motion
+    /// capture lesson 2: "Driving from GlobalRef is default"), in global axes unless
+    /// `Linear.Ref` names the frame's own.
+    fn marker_measure(&mut self, id: ObjectId) -> Option<Measure> {
+        let name = self.model.absolute_name(id);
+        let frames = self.inputs(id, "AnyRefFrame");
+        let [frame] = frames.as_slice() else {
+            self.problem(
+                id,
+                format!(
+                    "{name} : expected one reference frame, the point that follows the marker ({} given)",
+                    frames.len()
+                ),
+            );
+            return None;
+        };
+        if self.member(id, "WeightFun").is_some() {
+            self.problem(
+                id,
+                format!("{name}.WeightFun : weighted marker drivers are not supported yet"),
+            );
+            return None;
+        }
+        let to = self.frame_of(*frame)?;
+        // With one frame the measure's first frame is the global one, so `Linear.Ref = 0`
+        // (as AMMR writes it) is the global axes as well.
+        Some(Measure::Linear {
+            from: None,
+            to,
+            reference: LinearRef::Global,
+        })
     }
 
     /// `PolyCoef` of `id` (a polynomial driver or function): one row of coefficients per
@@ -2664,7 +2761,9 @@ impl Collector<'_> {
     fn motion(&mut self, id: ObjectId, class: &str, count: usize) -> Motion {
         let name = self.model.absolute_name(id);
         let (pos, vel, acc) = match class {
-            "AnyKinDriver" | "AnyKinMotion" => ("DriverPos0", "DriverVel0", "DriverAcc0"),
+            "AnyKinDriver" | "AnyKinMotion" | "AnyKinDriverMarker" => {
+                ("DriverPos0", "DriverVel0", "DriverAcc0")
+            }
             "AnyKinEqSimpleDriver" => ("DriverPos", "DriverVel", "DriverAcc"),
             "AnyKinEqPolynomialDriver" => return self.poly_coef(id, &name, count),
             "AnyKinEqFourierDriver" => return self.fourier(id, &name, count),
@@ -3231,5 +3330,16 @@ impl Collector<'_> {
                 v0,
             },
         ))
+    }
+}
+
+/// A path expression as written (`..Leg.R1`), for messages.
+fn describe_path(expr: &Expr) -> String {
+    match &expr.kind {
+        ExprKind::Path { dots, segments } => {
+            let names: Vec<&str> = segments.iter().map(|s| s.name.as_str()).collect();
+            format!("{}{}", ".".repeat(*dots as usize), names.join("."))
+        }
+        _ => "(not a name)".to_owned(),
     }
 }

@@ -48,6 +48,9 @@ pub enum ObjectKind {
     /// A member of a built-in class that the model assigns or re-opens without declaring it
     /// (`Mass = 2;`, `viewRefFrame = {...};`).
     Member,
+    /// Made from a data file the model reads, not written in any file: the header, marker
+    /// trajectories and parameters of an `AnyInputC3D` (see [`crate::mocap`]).
+    Generated,
 }
 
 /// One value given to an object: its declaration's initialiser or an assignment.
@@ -480,6 +483,47 @@ impl Model {
         } else {
             Lookup::Unverified
         }
+    }
+
+    /// Adds a [`ObjectKind::Generated`] object `name` of class `class` under `parent`, with
+    /// `value` (a literal) as its value if it has one. `site` is the unit range of the
+    /// statement that made it (the `FileName` of the data file): its value, and anything
+    /// reported about it, points there.
+    pub fn add_generated(
+        &mut self,
+        parent: ObjectId,
+        name: &str,
+        class: &str,
+        value: Option<Expr>,
+        site: Range<u32>,
+    ) -> ObjectId {
+        let mut object = Object::new(name, class, ObjectKind::Generated, Some(parent));
+        object.statement = Some(site.clone());
+        object.has_body = value.is_none();
+        let id = self.add_child(parent, object);
+        let frame = self.add_frame(id, None);
+        let object = self.object_mut(id);
+        object.frame = Some(frame);
+        if let Some(expr) = value {
+            object.values.push(ValueSite {
+                expr,
+                frame,
+                optional: false,
+                var: false,
+                class_default: false,
+                statement: site.clone(),
+                target: site,
+                declaration: true,
+            });
+        }
+        id
+    }
+
+    /// Whether any object was made from a data file ([`Self::add_generated`]).
+    pub fn has_generated(&self) -> bool {
+        self.objects
+            .iter()
+            .any(|object| object.kind == ObjectKind::Generated)
     }
 
     fn add_object(&mut self, object: Object) -> ObjectId {

@@ -616,6 +616,7 @@ fn failed_before_running(operation_path: &str, errors: usize) -> RunResult {
         }],
         series: Default::default(),
         calibration: Default::default(),
+        soft_residuals: Vec::new(),
     }
 }
 
