@@ -84,6 +84,12 @@ impl FileProvider for MemoryFiles {
         self.files.get(path).cloned()
     }
 
+    fn exists(&self, path: &str) -> bool {
+        self.files.contains_key(path)
+            || self.binaries.contains_key(path)
+            || self.list_dir(path).is_some()
+    }
+
     fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
         self.binaries
             .get(path)
