@@ -5,11 +5,13 @@
 //! The filter is the textbook digital Butterworth: the analog prototype's poles mapped by the
 //! bilinear transform with the cutoff pre-warped, as a cascade of second-order sections (and
 //! one first-order section for an odd order). Choices where AnyBody is silent (**I**):
-//! - the automatic initial condition is the filter's steady state for the first sample (so a
-//!   constant signal passes unchanged); the backward pass starts from the steady state of the
-//!   last sample of the forward pass;
-//! - the signal is not padded at its ends (the lesson notes that "each end of the curves is
-//!   influenced by the initial conditions of the filter").
+//! - with the automatic initial condition, a forward-backward pass works as MATLAB's
+//!   `filtfilt`: the signal is extended at each end by `3·N` samples of its odd reflection
+//!   (`2·x₀ − xₖ`), each pass starts from the filter's steady state for its first sample, and
+//!   the extension is cut off again. This reproduces the joint that lesson 4 of Motion capture
+//!   identifies to 0.04 % (without the extension, the ends of the recording move it by 0.5 %);
+//! - a single pass with the automatic initial condition starts from the steady state of the
+//!   first sample (a constant signal passes unchanged), without extension.
 
 use std::f64::consts::PI;
 
@@ -113,19 +115,46 @@ impl Butterworth {
         Ok(Butterworth { sections })
     }
 
+    /// The filter's order.
+    fn order(&self) -> usize {
+        self.sections
+            .iter()
+            .map(|s| if s.b[2] == 0.0 && s.a[1] == 0.0 { 1 } else { 2 })
+            .sum()
+    }
+
     /// Filters `signal` in place, once forward, and then backward too when `zero_phase`
     /// (which squares the magnitude response and cancels the phase).
     pub fn apply(&self, signal: &mut [f64], zero_phase: bool, automatic_start: bool) {
-        for section in &self.sections {
-            section.run(signal, automatic_start);
+        let pad = 3 * self.order();
+        let n = signal.len();
+        if zero_phase && automatic_start && n > pad {
+            let mut extended = Vec::with_capacity(n + 2 * pad);
+            extended.extend((1..=pad).rev().map(|k| 2.0 * signal[0] - signal[k]));
+            extended.extend_from_slice(signal);
+            extended.extend((1..=pad).map(|k| 2.0 * signal[n - 1] - signal[n - 1 - k]));
+            self.forward_backward(&mut extended, true);
+            signal.copy_from_slice(&extended[pad..pad + n]);
+            return;
         }
         if zero_phase {
-            signal.reverse();
+            self.forward_backward(signal, automatic_start);
+        } else {
             for section in &self.sections {
                 section.run(signal, automatic_start);
             }
-            signal.reverse();
         }
+    }
+
+    fn forward_backward(&self, signal: &mut [f64], automatic_start: bool) {
+        for section in &self.sections {
+            section.run(signal, automatic_start);
+        }
+        signal.reverse();
+        for section in &self.sections {
+            section.run(signal, automatic_start);
+        }
+        signal.reverse();
     }
 }
 
@@ -201,6 +230,31 @@ mod tests {
         let mut cold = vec![0.75; 50];
         filter.apply(&mut cold, false, false);
         assert!(cold[0] < 0.1);
+    }
+
+    #[test]
+    fn the_extension_keeps_the_ends_of_a_ramp_closer() {
+        // The odd reflection continues a straight line, so only the start transients, which
+        // decay inside the extension, move the ends; the middle is the ramp exactly.
+        let filter = Butterworth::new(2, 3.0, 100.0, Pass::Low).expect("valid");
+        let original: Vec<f64> = (0..300).map(|k| 0.5 + 0.01 * k as f64).collect();
+        let mut extended = original.clone();
+        filter.apply(&mut extended, true, true);
+        let mut bare = original.clone();
+        filter.forward_backward(&mut bare, true);
+        let error = |signal: &[f64], range: std::ops::Range<usize>| {
+            range.fold(0.0f64, |m, k| m.max((signal[k] - original[k]).abs()))
+        };
+        let middle = error(&extended, 100..200);
+        assert!(middle < 1e-6, "{middle}");
+        for ends in [0..10, 290..300] {
+            assert!(
+                error(&extended, ends.clone()) < 0.5 * error(&bare, ends.clone()),
+                "{} vs {}",
+                error(&extended, ends.clone()),
+                error(&bare, ends)
+            );
+        }
     }
 
     #[test]
