@@ -253,7 +253,7 @@ fn a_missing_or_broken_file_is_an_error_at_its_file_name() {
         assert_eq!(errors.len(), 1, "{:#?}", analysis.diagnostics);
         assert_eq!(errors[0].message, text);
         let line = engine::text::LineIndex::new(&analysis.file(errors[0].file).text)
-            .line_col(errors[0].range.start as usize)
+            .line_col(errors[0].range.start)
             .line;
         assert_eq!(line, 22, "FileName's line");
     }
