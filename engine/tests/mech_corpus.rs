@@ -44,6 +44,12 @@ fn run_file(main: &Path, study: &str, operation: Operation) -> RunResult {
         {
             let bytes = std::fs::read(&path).expect("readable");
             files.insert(&path.to_string_lossy(), &engine::text::decode(&bytes));
+        } else if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
+        {
+            let bytes = std::fs::read(&path).expect("readable");
+            files.insert_bytes(&path.to_string_lossy(), &bytes);
         }
     }
     let analysis = analyze(&files, &main.to_string_lossy(), &AnalysisOptions::default());
@@ -1094,4 +1100,85 @@ fn three_element_lessons_follow_the_charts() {
         assert!(fp.iter().all(|&f| f == 0.0), "{fp:?}");
         assert!(ft_after.iter().zip(&ft_before).all(|(a, b)| a < b));
     }
+}
+
+/// Motion capture lessons 2 and 4 (semantics §6 C-2, C-3): markers drive the pendulum with
+/// the over-determinate solver, and the parameter identification finds the joint the lesson
+/// saved (`Jointx 1.574794116582883e-02`, `Jointy 4.907819352974451e-01`, `Jointz
+/// 6.507036792142557e-04`) with the objective going "from about 0.27 to about 0.01"; with a
+/// marker's position freed too, "less than 0.001".
+#[test]
+fn motion_capture_lessons_reproduce_the_reference() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let lesson = |name: &str| {
+        find(&root, &format!("Motion_Capture_Movement/Snippets/{name}"))
+            .unwrap_or_else(|| panic!("{name} in the corpus"))
+    };
+    let pendulum = run_file(
+        &lesson("lesson2/snip.Pendulum.main-8.any"),
+        "Main.MyStudy",
+        Operation::Kinematics,
+    );
+    assert_eq!(pendulum.status, RunStatus::Ok);
+    assert_eq!(pendulum.steps, 100);
+    // One marker, three soft constraints, on a one-degree-of-freedom pendulum.
+    assert!(pendulum.soft_residuals.iter().all(|step| step.len() == 3));
+    let over = run_file(
+        &lesson("lesson2/snip.Pendulum.main-5.any"),
+        "Main.MyStudy",
+        Operation::Kinematics,
+    );
+    let kin2: Vec<&str> = over.messages.iter().map(|m| m.rendered.as_str()).collect();
+    assert!(
+        kin2.iter().any(|m| m.starts_with("ERROR(OBJ.MCH.KIN2)")
+            && m.ends_with("MyStudy.InitialConditions: Model is kinematically over-constrained")),
+        "{kin2:?}"
+    );
+
+    let joint = run_file(
+        &lesson("lesson4/snip.Multiple.main-6.any"),
+        "Main.OptKinStudy",
+        Operation::ParameterOptimization,
+    );
+    assert_eq!(joint.status, RunStatus::Ok);
+    let last = |name: &str| {
+        let series = joint.numbers(name).unwrap_or_else(|| panic!("{name}"));
+        series[series.len() - 1]
+    };
+    near(
+        last("Main.OptKinStudy.Jointx.Val"),
+        1.574794116582883e-02,
+        "Jointx",
+    );
+    near(
+        last("Main.OptKinStudy.Jointy.Val"),
+        4.907819352974451e-01,
+        "Jointy",
+    );
+    near(
+        last("Main.OptKinStudy.Jointz.Val"),
+        6.507036792142557e-04,
+        "Jointz",
+    );
+    let objective = joint
+        .numbers("Main.OptKinStudy.Objective")
+        .expect("objective");
+    println!("objective {objective:?}");
+    assert!((objective[0] - 0.27).abs() < 0.01, "{}", objective[0]);
+    assert!((objective[objective.len() - 1] - 0.01).abs() < 0.002);
+
+    let with_marker = run_file(
+        &lesson("lesson4/snip.Multiple.main-7.any"),
+        "Main.OptKinStudy",
+        Operation::ParameterOptimization,
+    );
+    assert_eq!(with_marker.status, RunStatus::Ok);
+    let objective = with_marker
+        .numbers("Main.OptKinStudy.Objective")
+        .expect("objective");
+    assert!(objective[objective.len() - 1] < 0.001, "{objective:?}");
 }
