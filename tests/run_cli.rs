@@ -237,3 +237,63 @@ fn design_studies_run_and_write_one_row_per_design() {
     let expected = (0.5 * 200.0 - 2.0 * 9.81 * 0.3) / 50.0;
     assert!((reach - expected).abs() < 1e-4, "{reach} vs {expected}");
 }
+
+/// A motion-capture model from disk: `lsp-check` reads the binary C3D file beside it, and
+/// the parameter identification finds where the hinge is (the file is written here, with
+/// the markers of a bar swinging about a hinge 0.4 m above its centre; the model says 0.45).
+#[test]
+fn parameter_optimization_reads_the_c3d_file_beside_the_model() {
+    use engine::c3d::{C3d, Processor};
+    let dir = tempfile::tempdir().expect("temp dir");
+    let model = dir.path().join("mocap.any");
+    std::fs::copy(
+        workspace_root().join("tests/fixtures/mech/mocap.any"),
+        &model,
+    )
+    .expect("fixture copied");
+    let track = |node: [f64; 3]| -> Vec<Option<[f64; 3]>> {
+        (1..=300)
+            .map(|k| {
+                let (s, c) = (0.6 * (1.5 * k as f64 / 100.0).sin()).sin_cos();
+                let d = [node[0], node[1] - 0.4, node[2]];
+                Some([c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]])
+            })
+            .collect()
+    };
+    let c3d = C3d {
+        processor: Processor::Intel,
+        first_frame: 1,
+        last_frame: 300,
+        frame_rate: 100.0,
+        analog_per_frame: 0,
+        max_gap: 0,
+        labels: vec!["Tip".into(), "Mid".into()],
+        descriptions: Vec::new(),
+        units: None,
+        points: vec![track([0.02, -0.3, 0.01]), track([-0.03, 0.1, -0.02])],
+        analog_labels: Vec::new(),
+        analog: Vec::new(),
+        parameters: Vec::new(),
+    };
+    std::fs::write(dir.path().join("swing.c3d"), c3d.to_bytes()).expect("C3D written");
+    let output = dir.path().join("fit.json");
+    let report = run_to_output(
+        dir.path(),
+        &model,
+        &["Main.Fit.ParameterOptimization"],
+        &output,
+    );
+    let converged = report["run"]["messages"]
+        .as_array()
+        .expect("the run's messages")
+        .iter()
+        .filter_map(Value::as_str)
+        .any(|m| m.contains("Fit.ParameterOptimization: ParameterOptimization converged"));
+    assert!(converged, "{report:#}");
+    let series: Value =
+        serde_json::from_str(&std::fs::read_to_string(&output).expect("output")).expect("json");
+    let hinge = series["Main.Fit.HingeY.Val"].as_array().expect("HingeY");
+    assert_eq!(hinge[0].as_f64(), Some(0.45));
+    let found = hinge[hinge.len() - 1].as_f64().expect("a number");
+    assert!((found - 0.4).abs() < 1e-4, "{found}");
+}

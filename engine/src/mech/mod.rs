@@ -386,7 +386,7 @@ pub struct StudyInformation {
 
 /// The studies the model declares, with their absolute names, in declaration order: those
 /// with a mechanical system (`AnyKinStudy` and derived) and the design studies
-/// (`AnyParamStudy`, `AnyOptStudy`).
+/// (`AnyParamStudy`, `AnyOptStudy`, `AnyOptKinStudy`).
 pub fn studies(analysis: &Analysis) -> Vec<(ObjectId, String)> {
     let catalog = catalog();
     let model = &analysis.model;

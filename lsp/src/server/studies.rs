@@ -189,6 +189,9 @@ fn operations(class: &str) -> Vec<Operation> {
     if catalog.is_subclass_of(class, "AnyOptStudy") {
         return vec![Operation::Optimization];
     }
+    if catalog.is_subclass_of(class, "AnyOptKinStudy") {
+        return vec![Operation::ParameterOptimization];
+    }
     let mut operations = vec![Operation::InitialConditions, Operation::Kinematics];
     if catalog.is_subclass_of(class, "AnyMechStudy")
         || catalog.is_subclass_of(class, "AnyBodyStudy")
