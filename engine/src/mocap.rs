@@ -6,7 +6,7 @@
 //!   `tEnd` are computed from) and `NoAnalogSamplesPer3DFrame`;
 //! - `Points.Markers.<label>.PosInterpol`: each marker's trajectory as an `AnyFunInterpol`
 //!   of time, filtered by the object's `Filter`, which `AnyKinDriverMarker` and
-//!   `AnyKinMotion` drive points with;
+//!   `AnyKinMotion` drive points with, and `Pos`, its samples (one row per frame);
 //! - `Groups.<group>.<parameter>.Data`: the file's parameters (force-plate corners, events).
 //!
 //! Choices where the tutorials are silent (**I**):
@@ -114,12 +114,17 @@ pub(crate) fn add_c3d_objects(
                 continue;
             };
             for folder in folders {
+                // The markers are exactly the file's labels; every other folder may have
+                // members AnyBody makes and this does not.
+                let closed = folder == "Markers";
                 parent = match model.child(parent, folder) {
                     Some(existing) => existing,
-                    None => model.add_generated(parent, folder, "AnyFolder", None, site.clone()),
+                    None => {
+                        model.add_generated(parent, folder, "AnyFolder", None, site.clone(), closed)
+                    }
                 };
             }
-            model.add_generated(parent, name, item.class, item.value, site.clone());
+            model.add_generated(parent, name, item.class, item.value, site.clone(), false);
         }
     }
     made.inputs.sort_unstable();
@@ -445,6 +450,20 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
                 filter.apply(row, *zero_phase, *automatic);
             }
         }
+        // The samples the trajectory interpolates, one row per frame (**I**: AMMR reads a
+        // marker's `Pos` as its positions).
+        add(
+            &["Points", "Markers", marker.as_str(), "Pos"],
+            "AnyMatrix",
+            Some(literal(
+                ExprKind::Array(
+                    (0..times.len())
+                        .map(|k| vector(&[rows[0][k], rows[1][k], rows[2][k]], site))
+                        .collect(),
+                ),
+                site,
+            )),
+        );
         let function = ["Points", "Markers", marker.as_str(), "PosInterpol"];
         add(&function, "AnyFunInterpol", None);
         let member = |last: &'static str| {

@@ -51,7 +51,7 @@ fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, dept
             if *dots == 0 && segments.len() == 1 && segments[0].name == "t" {
                 return Value::Number(t);
             }
-            match model.resolve(frame, *dots, segments, catalog) {
+            match super::system::resolve_state(model, catalog, frame, *dots, segments) {
                 Resolution::Object(id) => match Evaluator::winning_site(model, id) {
                     Some(site) => eval(context, &site.expr, site.frame, t, depth + 1),
                     None => Value::Unknown,

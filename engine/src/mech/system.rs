@@ -1101,6 +1101,63 @@ fn orthonormal(m: &Matrix3<f64>) -> Matrix3<f64> {
     }
 }
 
+/// The joint whose built-in `Linear` measure the reference `id` names
+/// (`AnyKinLinear &lin = Main.Model.KneeJoint.Linear;`): a measure every joint has, which the
+/// model never writes out, so the reference has no object to lead to.
+pub(crate) fn joint_linear_reference(
+    model: &Model,
+    catalog: &Catalog,
+    id: ObjectId,
+) -> Option<ObjectId> {
+    let object = model.object(id);
+    if object.kind != ObjectKind::Reference {
+        return None;
+    }
+    let site = object.values.first()?;
+    let ExprKind::Path { dots, segments } = &site.expr.kind else {
+        return None;
+    };
+    let (last, owner) = segments.split_last()?;
+    if last.name != "Linear" || owner.is_empty() {
+        return None;
+    }
+    match model.resolve(site.frame, *dots, owner, catalog) {
+        crate::model::Resolution::Object(joint)
+            if catalog.is_subclass_of(&model.object(joint).class, "AnyJoint") =>
+        {
+            Some(joint)
+        }
+        _ => None,
+    }
+}
+
+/// Resolves a path as the run-time expressions read it: as [`Model::resolve`], except that
+/// `lin.Pos`, where `lin` refers to a joint's built-in `Linear` measure, is that measure's
+/// member (with the reference standing for the measure).
+pub(crate) fn resolve_state(
+    model: &Model,
+    catalog: &Catalog,
+    frame: FrameId,
+    dots: u32,
+    segments: &[crate::model::Segment],
+) -> crate::model::Resolution {
+    let resolution = model.resolve(frame, dots, segments, catalog);
+    if let crate::model::Resolution::Unverified { owner } = resolution
+        && let [.., last] = segments
+        && matches!(last.name.as_str(), "Pos" | "Vel")
+        && joint_linear_reference(model, catalog, owner).is_some()
+        && model.resolve_path_inner(frame, dots, &segments[..segments.len() - 1], catalog, false)
+            == crate::model::Resolution::Object(owner)
+    {
+        return crate::model::Resolution::Member {
+            owner,
+            name: last.name.clone(),
+            ty: "AnyVector".to_owned(),
+        };
+    }
+    resolution
+}
+
 /// What a run-time output member names: a kinematic measure's `Pos` or `Vel` (`lin.Pos` in a
 /// spring's force), a segment's `r`, `rDot`, `rDDot`, `omega`, `omegaDot`, `Axes`, `Ekin` or
 /// `Epot`, a node's `r`, or a study's `MaxMuscleActivity` (in an `AnyOutputFun`).
@@ -1112,6 +1169,10 @@ pub(crate) fn state_output(
     let crate::model::Resolution::Member { owner, name, .. } = resolution else {
         return None;
     };
+    if joint_linear_reference(model, catalog, *owner).is_some() {
+        // The reference stands for the joint's `Linear` measure ([`resolve_state`]).
+        return matches!(name.as_str(), "Pos" | "Vel").then(|| (*owner, name.clone()));
+    }
     let owner = model.follow(*owner, catalog)?;
     let class = &model.object(owner).class;
     let is = |ancestor: &str| catalog.is_subclass_of(class, ancestor);
@@ -1171,7 +1232,7 @@ pub(crate) fn varies(model: &Model, catalog: &Catalog, expr: &Expr, frame: Frame
                 if *dots == 0 && segments.len() == 1 && segments[0].name == "t" {
                     return true;
                 }
-                match model.resolve(frame, *dots, segments, catalog) {
+                match resolve_state(model, catalog, frame, *dots, segments) {
                     crate::model::Resolution::Object(id) => {
                         match Evaluator::winning_site(model, id) {
                             Some(site) => walk(model, catalog, &site.expr, site.frame, depth + 1),
@@ -1680,7 +1741,7 @@ impl Collector<'_> {
         }
         match &expr.kind {
             ExprKind::Path { dots, segments } => {
-                let resolution = self.model.resolve(frame, *dots, segments, self.catalog);
+                let resolution = resolve_state(self.model, self.catalog, frame, *dots, segments);
                 if let Some((owner, member)) = state_output(self.model, self.catalog, &resolution) {
                     if (member == "Pos" || member == "Vel")
                         && !self.system.state_measures.contains_key(&owner)
@@ -2071,6 +2132,25 @@ impl Collector<'_> {
 
     /// The reference and declared children of `id` whose (followed) class derives from
     /// `ancestor`, in declaration order, as their targets.
+    /// The joint whose built-in `Linear` measure the reference `child` names
+    /// (`AnyKinLinear &lin = Main.Model.KneeJoint.Linear;`, the FDK lessons).
+    fn joint_linear_target(&self, child: ObjectId) -> Option<ObjectId> {
+        joint_linear_reference(self.model, self.catalog, child)
+    }
+
+    /// A joint's `Linear` measure: the position of its second frame from its first, in the
+    /// first frame's axes (**I**: as the joint's translational constraints measure it; the FDK
+    /// knee lists the shank first so that x runs along the tibial plateau).
+    fn joint_linear(&mut self, joint: ObjectId) -> Option<Measure> {
+        let geometry = self.joint_geometry(joint)?;
+        let [from, to] = geometry.frames;
+        Some(Measure::Linear {
+            from: Some(from),
+            to,
+            reference: LinearRef::Frame(0),
+        })
+    }
+
     /// Whether a mechanical element has a reference that leads to no object (reported): the
     /// load checks cannot tell for members of objects whose class builds them (an
     /// `AnyInputC3D`'s markers), and skipping it would run the element without its input.
@@ -2101,23 +2181,38 @@ impl Collector<'_> {
             .filter(|&child| {
                 self.model.object(child).kind == ObjectKind::Reference
                     && self.model.follow(child, self.catalog).is_none()
+                    && self.joint_linear_target(child).is_none()
             })
             .collect();
         for &child in &dangling {
-            let target = self
-                .model
-                .object(child)
-                .values
-                .first()
-                .map(|site| describe_path(&site.expr))
-                .unwrap_or_default();
-            self.problem(
-                child,
-                format!(
-                    "{} : the reference {target} leads to no object of the model",
-                    self.model.absolute_name(child)
+            let Some(site) = self.model.object(child).values.first() else {
+                continue;
+            };
+            let target = describe_path(&site.expr);
+            let built_in = match &site.expr.kind {
+                ExprKind::Path { dots, segments } => {
+                    match self
+                        .model
+                        .resolve(site.frame, *dots, segments, self.catalog)
+                    {
+                        crate::model::Resolution::Member { owner, name, .. } => {
+                            Some((self.model.absolute_name(owner), name, self.class(owner)))
+                        }
+                        _ => None,
+                    }
+                }
+                _ => None,
+            };
+            let name = self.model.absolute_name(child);
+            let message = match built_in {
+                // `AnyKinLinear &lin = .KneeJoint.Linear;`: a part every object of the class
+                // has, which the model never writes out.
+                Some((owner, member, class)) => format!(
+                    "{name} : the reference to {owner}.{member}, a built-in member of {class}, is not supported yet"
                 ),
-            );
+                None => format!("{name} : the reference {target} leads to no object of the model"),
+            };
+            self.problem(child, message);
         }
         !dangling.is_empty()
     }
@@ -2276,6 +2371,9 @@ impl Collector<'_> {
 
     /// The measure an object stands for.
     fn measure_of(&mut self, id: ObjectId) -> Option<Measure> {
+        if let Some(joint) = self.joint_linear_target(id) {
+            return self.joint_linear(joint);
+        }
         let name = self.model.absolute_name(id);
         if self.is(id, "AnyJoint") {
             return self.joint_geometry(id).map(Measure::Joint);
@@ -2479,10 +2577,26 @@ impl Collector<'_> {
     /// The measures of a driver, `AnyKinEq`, `AnyReacForce` or `AnyForce`, concatenated and
     /// organised.
     fn measures(&mut self, id: ObjectId) -> Option<Measure> {
-        let inputs = self.inputs(id, "AnyKinMeasure");
         let mut parts = Vec::new();
-        for input in inputs {
-            parts.push(self.measure_of(input)?);
+        for &child in &self.model.object(id).children.clone() {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => self.model.follow(child, self.catalog),
+                ObjectKind::Declared => Some(child),
+                _ => None,
+            };
+            match target {
+                Some(target) if self.is(target, "AnyKinMeasure") => {
+                    parts.push(self.measure_of(target)?);
+                }
+                Some(_) => {}
+                None if object.kind == ObjectKind::Reference => {
+                    if let Some(joint) = self.joint_linear_target(child) {
+                        parts.push(self.joint_linear(joint)?);
+                    }
+                }
+                None => {}
+            }
         }
         if parts.is_empty() {
             let name = self.model.absolute_name(id);

@@ -106,6 +106,10 @@ pub struct Object {
     pub reopen_frames: Vec<FrameId>,
     /// The frame the declaration stands in (where a reference's target resolves).
     pub frame: Option<FrameId>,
+    /// For a [`ObjectKind::Generated`] object: whether its children are all it has (the
+    /// markers of a C3D file are exactly its labels). Otherwise AnyBody may give it members
+    /// that were not made, and a name not found in it is not an error.
+    pub closed: bool,
 }
 
 /// A frame: an object as the text reaches it, with the frame it was reached from.
@@ -478,6 +482,9 @@ impl Model {
                 ty: "AnyVar".to_owned(),
             };
         }
+        if entry.kind == ObjectKind::Generated && !entry.closed {
+            return Lookup::Unverified;
+        }
         if catalog.member_list_complete(&class.name) {
             Lookup::None
         } else {
@@ -488,7 +495,8 @@ impl Model {
     /// Adds a [`ObjectKind::Generated`] object `name` of class `class` under `parent`, with
     /// `value` (a literal) as its value if it has one. `site` is the unit range of the
     /// statement that made it (the `FileName` of the data file): its value, and anything
-    /// reported about it, points there.
+    /// reported about it, points there. `closed`: its children will be all it has
+    /// ([`Object::closed`]).
     pub fn add_generated(
         &mut self,
         parent: ObjectId,
@@ -496,10 +504,12 @@ impl Model {
         class: &str,
         value: Option<Expr>,
         site: Range<u32>,
+        closed: bool,
     ) -> ObjectId {
         let mut object = Object::new(name, class, ObjectKind::Generated, Some(parent));
         object.statement = Some(site.clone());
         object.has_body = value.is_none();
+        object.closed = closed;
         let id = self.add_child(parent, object);
         let frame = self.add_frame(id, None);
         let object = self.object_mut(id);
@@ -591,6 +601,7 @@ impl Object {
             reopened: Vec::new(),
             reopen_frames: Vec::new(),
             frame: None,
+            closed: false,
         }
     }
 }
