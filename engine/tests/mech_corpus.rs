@@ -1182,3 +1182,43 @@ fn motion_capture_lessons_reproduce_the_reference() {
         .expect("objective");
     assert!(objective[objective.len() - 1] < 0.001, "{objective:?}");
 }
+
+/// Force-dependent kinematics (semantics §6 F-1): the FDK knee of lesson 3
+/// (`DemoSimpleKnee2.any`). Its chart of `KneeJoint.Linear.Pos`: the normal give (y) from
+/// about +0.0025 at t = 1 to "about 3,5 cm" (the chart ends near −0.0365 at t = 10), the
+/// sliding (x) about 0.0012 at the start, at most about 0.0018, near 0 at the end. The
+/// tolerances are the chart's reading.
+#[test]
+fn force_dependent_knee_gives_the_lessons_deformation() {
+    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+        return;
+    };
+    let root = PathBuf::from(root);
+    let main = find(
+        &root,
+        "ForceDependentKinematics/Downloads/DemoSimpleKnee2.any",
+    )
+    .expect("DemoSimpleKnee2.any in the corpus");
+    let result = run_file(&main, "Main.Study", Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok);
+    assert_eq!(result.steps, 100);
+    let give: Vec<Vec<f64>> = result.series["Main.MyModel.KneeJoint.Linear.Pos"]
+        .iter()
+        .map(|step| {
+            step.as_array()
+                .expect("a vector")
+                .iter()
+                .map(|x| x.as_f64().expect("a number"))
+                .collect()
+        })
+        .collect();
+    let (first, last) = (&give[0], &give[give.len() - 1]);
+    println!("Linear.Pos at t = 1: {first:?}, at t = 10: {last:?}");
+    assert!((first[1] - 0.0025).abs() < 0.0005, "{first:?}");
+    assert!((last[1] + 0.0365).abs() < 0.001, "{last:?}");
+    assert!((first[0] - 0.0012).abs() < 0.0003, "{first:?}");
+    let sliding = give.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
+    assert!((sliding - 0.0018).abs() < 0.0003, "{sliding}");
+    assert!(last[0].abs() < 0.0005);
+}

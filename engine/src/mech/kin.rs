@@ -51,6 +51,9 @@ pub struct State {
     /// Per wrapping surface of a muscle, the points of its string over a curved surface at
     /// the last step (in the surface's frame), where the next step's search starts.
     pub strings: Vec<Option<Vec<Vector3<f64>>>>,
+    /// Force-dependent kinematics: per `ForceDep` equation row, the value its measure is held
+    /// at in this step (the iteration of [`super::Runner`] chooses them); empty otherwise.
+    pub force_dependent: Vec<(usize, f64)>,
 }
 
 impl State {
@@ -66,6 +69,7 @@ impl State {
             alpha: vec![Vector3::zeros(); n],
             sides: vec![None; system.wrap_slots],
             strings: vec![None; system.wrap_slots],
+            force_dependent: Vec::new(),
         }
     }
 
@@ -1245,6 +1249,13 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, K
                     .is_none_or(|&kind| kind != super::system::ConstraintType::Soft),
             );
             row += 1;
+        }
+    }
+    // Force-dependent rows hold their measure at the value the FDK iteration chose; it is
+    // quasi-static (**I**): the value's rates are taken as zero within the step.
+    for &(row, value) in &state.force_dependent {
+        if row < m {
+            out.phi[row] -= value;
         }
     }
     Ok(out)

@@ -75,7 +75,7 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use nalgebra::{DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::Serialize;
 use serde_json::{Value as Json, json};
 
@@ -582,6 +582,11 @@ pub(crate) fn run_design_point(
     );
     system.calibrate(calibration);
     let info = ModelInformation::of(&system);
+    let fdk = if operation == Operation::InverseDynamics && system.settings.force_dependent {
+        ForceDependent::prepare(&mut system)
+    } else {
+        None
+    };
     let mut runner = Runner {
         analysis,
         catalog,
@@ -598,6 +603,7 @@ pub(crate) fn run_design_point(
         state_values: rustc_hash::FxHashMap::default(),
         last_max_activity: 0.0,
         penetrations: Vec::new(),
+        fdk,
     };
     runner.run(&info, cancel, progress);
     if operation == Operation::InverseDynamics {
@@ -663,6 +669,55 @@ struct Runner<'a, 'r> {
     state_values: rustc_hash::FxHashMap<(ObjectId, String), Value>,
     /// The current step's `MaxMuscleActivity`, for the `AnyOutputFun`s that read it.
     last_max_activity: f64,
+    /// Force-dependent kinematics, when the inverse dynamics does it.
+    fdk: Option<ForceDependent>,
+}
+
+/// Force-dependent kinematics (semantics §6 F-1, `InverseDynamics.ForceDepKinOnOff = On`):
+/// each `ForceDep` row of a constraint is held at a value chosen at every step so that the
+/// reaction it would need vanishes; the loads that depend on the motion (the knee's springs)
+/// then carry what the reaction would. Its reaction is an unknown of the equilibrium while the
+/// values are sought, and zero at the solution.
+///
+/// Choices where AnyBody is silent (**I**): Newton's method on the rows' reactions with a
+/// forward-difference Jacobian, halving the step until the residual falls, to
+/// [`FDK_TOLERANCE`]; quasi-static within a step (the held values' rates are zero); each step
+/// starts from the last one's values, the first from zero.
+struct ForceDependent {
+    /// Per `ForceDep` row: its equation row, its constraint and the component.
+    rows: Vec<(usize, usize, usize)>,
+    /// The values of the last step.
+    values: Vec<f64>,
+}
+
+/// The largest reaction (N or N·m) a force-dependent row may be left with.
+const FDK_TOLERANCE: f64 = 1e-3;
+
+/// Newton iterations per step of the force-dependent kinematics.
+const FDK_MAX_ITERATIONS: usize = 50;
+
+impl ForceDependent {
+    /// The `ForceDep` rows of `system`, whose reactions it turns on (as unknowns of the
+    /// iteration); `None` when there are none.
+    fn prepare(system: &mut MechSystem) -> Option<ForceDependent> {
+        let mut rows = Vec::new();
+        let mut row = 0;
+        for (index, constraint) in system.constraints.iter_mut().enumerate() {
+            for k in 0..constraint.count() {
+                if constraint.types.get(k) == Some(&system::ConstraintType::ForceDep) {
+                    rows.push((row, index, k));
+                    if let Some(reaction) = constraint.reactions.get_mut(k) {
+                        *reaction = true;
+                    }
+                }
+                row += 1;
+            }
+        }
+        (!rows.is_empty()).then(|| ForceDependent {
+            values: vec![0.0; rows.len()],
+            rows,
+        })
+    }
 }
 
 /// A segment's kinetic energy `½ m v_c² + ½ ω·J ω` and potential energy `−m g·r_c` (zero at
@@ -883,6 +938,13 @@ impl Runner<'_, '_> {
             }
             return;
         }
+        if self.operation == Operation::InverseDynamics && !self.system.unsupported_loads.is_empty()
+        {
+            for (object, text) in self.system.unsupported_loads.clone() {
+                self.error_about(object, text, None);
+            }
+            return;
+        }
         let n = self.system.segments.len();
         match info.kinematics {
             // The over-determinate solver takes more constraints than coordinates.
@@ -913,23 +975,6 @@ impl Runner<'_, '_> {
                 return;
             }
             Kinematics::Determinate => {}
-        }
-        // Force-dependent kinematics (semantics §6 F-1) solves ForceDep constraints from
-        // the forces; without it they are kinematic constraints like the Hard ones (**I**).
-        if self.operation == Operation::InverseDynamics && self.system.settings.force_dependent {
-            let constrained = self
-                .system
-                .constraints
-                .iter()
-                .find(|c| c.types.contains(&system::ConstraintType::ForceDep));
-            if let Some(constraint) = constrained {
-                let text = format!(
-                    "{} : force-dependent kinematics (ForceDepKinOnOff with CType = ForceDep) is not supported yet",
-                    constraint.name
-                );
-                self.error_about(constraint.object, text, None);
-                return;
-            }
         }
         let calibrating = self.operation.is_calibration();
         if calibrating
@@ -1000,6 +1045,9 @@ impl Runner<'_, '_> {
         for (i, &t) in times.iter().enumerate() {
             if cancel.load(Ordering::Relaxed) {
                 self.result.status = RunStatus::Cancelled;
+                return;
+            }
+            if dynamics && self.fdk.is_some() && !self.force_dependent_step(&mut state, i, t) {
                 return;
             }
             if !self.kinematics_step(&mut state, i, t) {
@@ -1245,6 +1293,26 @@ impl Runner<'_, '_> {
                 *slot = Some(pos.clone());
             }
             self.push_motion(&constraint.name, pos, &components, &accelerations);
+            // The joint's built-in `Linear` measure, where force-dependent rows let it move
+            // (FDK lesson 3 charts `KneeJoint.Linear.Pos`).
+            if let Some(joint) = &constraint.joint
+                && self
+                    .fdk
+                    .as_ref()
+                    .is_some_and(|fdk| fdk.rows.iter().any(|&(_, c, _)| c == index))
+            {
+                let [from, to] = joint.frames;
+                let linear = system::Measure::Linear {
+                    from: Some(from),
+                    to,
+                    reference: system::LinearRef::Frame(0),
+                };
+                if let Ok(components) = kin::measure(self.system, state, &linear) {
+                    let pos = components.iter().map(|c| c.s.v).collect();
+                    let name = format!("{}.Linear", constraint.name);
+                    self.push_motion(&name, pos, &components, &accelerations);
+                }
+            }
         }
         for (index, (name, measure)) in self.system.measures.iter().enumerate() {
             let Ok(components) = kin::measure(self.system, state, measure) else {
@@ -1405,6 +1473,164 @@ impl Runner<'_, '_> {
                 .push(json);
         }
         true
+    }
+
+    /// Finds the values of the force-dependent rows at this step ([`ForceDependent`]) and
+    /// leaves them in `state` for the step's kinematics and dynamics.
+    fn force_dependent_step(&mut self, state: &mut State, i: usize, t: f64) -> bool {
+        let Some(mut fdk) = self.fdk.take() else {
+            return true;
+        };
+        let outcome = self.solve_force_dependent(&mut fdk, state, i, t);
+        self.fdk = Some(fdk);
+        match outcome {
+            Ok(()) => true,
+            // Already reported (a load that cannot be evaluated).
+            Err(text) if text.is_empty() => false,
+            Err(text) => {
+                self.error(None, text, Some((i, t)));
+                false
+            }
+        }
+    }
+
+    fn solve_force_dependent(
+        &mut self,
+        fdk: &mut ForceDependent,
+        state: &mut State,
+        i: usize,
+        t: f64,
+    ) -> Result<(), String> {
+        let n = fdk.rows.len();
+        let mut values = fdk.values.clone();
+        let mut residual = self.force_dependent_residual(fdk, &values, state, i, t)?;
+        let mut converged = residual.amax() < FDK_TOLERANCE;
+        for _ in 0..FDK_MAX_ITERATIONS {
+            if converged {
+                break;
+            }
+            let mut jacobian = DMatrix::zeros(n, n);
+            for j in 0..n {
+                let h = 1e-7 * values[j].abs().max(1e-2);
+                let mut probe = values.clone();
+                probe[j] += h;
+                let moved = self.force_dependent_residual(fdk, &probe, state, i, t)?;
+                jacobian.set_column(j, &((moved - &residual) / h));
+            }
+            let Some(step) = jacobian.lu().solve(&(-&residual)) else {
+                return Err("Force-dependent kinematics failed: the reactions of the ForceDep constraints do not change with their positions (nothing in the model acts along them)".to_owned());
+            };
+            let mut relaxation = 1.0;
+            let mut accepted = false;
+            while relaxation >= 1.0 / 64.0 {
+                let trial: Vec<f64> = values
+                    .iter()
+                    .zip(step.iter())
+                    .map(|(v, d)| v + relaxation * d)
+                    .collect();
+                if let Ok(trial_residual) = self.force_dependent_residual(fdk, &trial, state, i, t)
+                    && trial_residual.amax() < residual.amax()
+                {
+                    values = trial;
+                    residual = trial_residual;
+                    accepted = true;
+                    break;
+                }
+                relaxation /= 2.0;
+            }
+            if !accepted {
+                break;
+            }
+            converged = residual.amax() < FDK_TOLERANCE;
+        }
+        if !converged {
+            let worst = residual
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .map(|(k, r)| (fdk.rows[k].1, r.abs()));
+            let detail = worst.map_or_else(String::new, |(c, r)| {
+                format!(
+                    " The largest residual, {r:.3e}, is in {}.",
+                    self.system.constraints[c].name
+                )
+            });
+            return Err(format!(
+                "Force-dependent kinematics failed to converge: the ForceDep reactions stay above the tolerance {FDK_TOLERANCE}.{detail}"
+            ));
+        }
+        // The state of the solution (the last residual may have been a trial).
+        self.force_dependent_residual(fdk, &values, state, i, t)?;
+        fdk.values = values;
+        Ok(())
+    }
+
+    /// The reactions the force-dependent rows need with their measures held at `values`:
+    /// the kinematics solved there and the equilibrium with the muscles recruited.
+    fn force_dependent_residual(
+        &mut self,
+        fdk: &ForceDependent,
+        values: &[f64],
+        state: &mut State,
+        i: usize,
+        t: f64,
+    ) -> Result<DVector<f64>, String> {
+        let system = self.system;
+        state.force_dependent = fdk
+            .rows
+            .iter()
+            .zip(values)
+            .map(|(&(row, _, _), &value)| (row, value))
+            .collect();
+        let settings = &system.settings;
+        kin::solve_positions(system, state, t, settings.kinematic_tol, settings.max_iteration)
+            .and_then(|_| kin::solve_motion(system, state, t))
+            .map_err(|_| {
+                "Force-dependent kinematics failed: the model cannot be assembled at the positions the iteration tried".to_owned()
+            })?;
+        kin::update_sides(system, state);
+        if !self.fill_outputs(state, i, t) {
+            return Err(String::new());
+        }
+        let equations = {
+            let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
+            dynamics::equations(system, state, t, &mut value)?
+        };
+        let nm = if self.recruits {
+            equations.muscles.ncols()
+        } else {
+            0
+        };
+        let reactions = if nm == 0 || equations.reactions.ncols() >= equations.rhs.len() {
+            dynamics::solve_reactions(&equations.reactions, &equations.rhs).0
+        } else {
+            let recruit = |criterion, bounded| {
+                recruit::recruit(
+                    &equations.reactions,
+                    &equations.muscles,
+                    &equations.rhs,
+                    criterion,
+                    bounded,
+                    self.warm.as_ref(),
+                )
+            };
+            let solved = recruit(settings.criterion, settings.upper_bound)
+                .or_else(|_| recruit(system::Criterion::MinMax, false))
+                .map_err(|_| {
+                    "Force-dependent kinematics failed: no muscle recruitment at the positions the iteration tried".to_owned()
+                })?;
+            solved.reactions
+        };
+        Ok(DVector::from_iterator(
+            fdk.rows.len(),
+            fdk.rows.iter().map(|&(_, c, k)| {
+                equations
+                    .slots
+                    .iter()
+                    .position(|slot| *slot == dynamics::Slot::Constraint(c, k))
+                    .map_or(0.0, |column| reactions[column])
+            }),
+        ))
     }
 
     fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {

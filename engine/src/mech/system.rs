@@ -911,6 +911,9 @@ pub struct MechSystem {
     /// Output-only objects of the study that are not computed yet (their outputs are
     /// missing, the run is not affected), with the reason.
     pub not_computed: Vec<(ObjectId, String)>,
+    /// Loads of the system that are not supported yet: the kinematics does not need them,
+    /// the inverse dynamics would be wrong without them (reported there as errors).
+    pub unsupported_loads: Vec<(ObjectId, String)>,
 }
 
 impl MechSystem {
@@ -995,6 +998,7 @@ impl MechSystem {
                 output_funs: Vec::new(),
                 force_measures: Vec::new(),
                 not_computed: Vec::new(),
+                unsupported_loads: Vec::new(),
                 wrap_slots: 0,
                 settings: default_settings(),
                 problems: Vec::new(),
@@ -1987,6 +1991,15 @@ impl Collector<'_> {
             return;
         } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
             // Measures and strength models act only through the objects that use them.
+            return;
+        } else if self.is(id, "AnyForceSurfaceContact") {
+            // A load of the system: running without it would be a wrong result, not a
+            // smaller one.
+            let name = self.model.absolute_name(id);
+            self.system.unsupported_loads.push((
+                id,
+                format!("{name} : contact forces between surfaces (AnyForceSurfaceContact) are not supported yet"),
+            ));
             return;
         } else if let class = self.class(id)
             && class.starts_with("AnyForceMomentMeasure")
