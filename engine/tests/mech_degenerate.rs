@@ -148,10 +148,11 @@ fn a_study_without_segments_runs_empty() {
     );
 }
 
-/// Force-dependent kinematics is not solved: asked for, it is a message at the joint whose
-/// constraint is ForceDep; not asked for, that constraint is kinematic like the others.
+/// Force-dependent kinematics on a row nothing pulls along (the planar bar's z translation):
+/// the row stays where it is and the run is sound; not asked for, the row is kinematic like
+/// the others.
 #[test]
-fn force_dependent_kinematics_is_refused_clearly() {
+fn a_force_dependent_row_with_nothing_to_balance_stays_put() {
     let text = edit(
         "      Axis = z;\n      AnyRefFrame &OnGround = .Ground;",
         "      Axis = z; Constraints.CType = {Hard, Hard, ForceDep, Hard, Hard};\n      AnyRefFrame &OnGround = .Ground;",
@@ -162,8 +163,9 @@ fn force_dependent_kinematics_is_refused_clearly() {
         "    Gravity = {0, -9.81, 0};",
         "    Gravity = {0, -9.81, 0}; InverseDynamics.ForceDepKinOnOff = On;",
     );
-    assert_eq!(
-        failure(&run(&asked, Operation::InverseDynamics)),
-        "ERROR: hinged_bar.any(18): Study.InverseDynamics: Main.Model.Hinge : force-dependent kinematics (ForceDepKinOnOff with CType = ForceDep) is not supported yet"
-    );
+    let result = run(&asked, Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    for step in &result.series["Main.Model.Hinge.Linear.Pos"] {
+        assert!(step[2].as_f64().expect("z").abs() < 1e-12, "{step}");
+    }
 }
