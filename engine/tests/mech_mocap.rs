@@ -294,3 +294,41 @@ fn a_trajectory_reference_that_leads_nowhere_fails_the_run() {
         ]
     );
 }
+
+#[test]
+fn an_edit_of_what_shaped_the_markers_makes_them_again() {
+    use engine::analysis::{Reuse, analyze_after};
+    let mut files = MemoryFiles::new();
+    files.insert("/m/mocap.any", MODEL);
+    files.insert_bytes("/m/swing.c3d", &swing());
+    let options = AnalysisOptions::default();
+    let first = analyze(&files, "/m/mocap.any", &options);
+    let data = |analysis: &Analysis| {
+        value_of(
+            analysis,
+            "Main.Model.C3D.Points.Markers.Tip.PosInterpol.Data",
+        )
+    };
+    // An edit elsewhere patches the model and keeps the markers.
+    files.insert("/m/mocap.any", &MODEL.replace("Mass = 1;", "Mass = 2;"));
+    let mass = analyze_after(&files, "/m/mocap.any", &options, Some(&first));
+    assert_eq!(mass.reuse(), Reuse::PatchedValue);
+    assert_eq!(data(&mass), data(&first));
+    // The filter's cutoff shapes the trajectories: they are made again.
+    files.insert(
+        "/m/mocap.any",
+        &MODEL
+            .replace("Mass = 1;", "Mass = 2;")
+            .replace("Fc = {20};", "Fc = {2};"),
+    );
+    let cutoff = analyze_after(&files, "/m/mocap.any", &options, Some(&mass));
+    assert_ne!(cutoff.reuse(), Reuse::PatchedValue);
+    assert_ne!(data(&cutoff), data(&mass));
+    let fresh = analysis_with(
+        &MODEL
+            .replace("Mass = 1;", "Mass = 2;")
+            .replace("Fc = {20};", "Fc = {2};"),
+        Some(&swing()),
+    );
+    assert_eq!(data(&cutoff), data(&fresh));
+}
