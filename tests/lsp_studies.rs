@@ -357,3 +357,36 @@ fn design_studies_have_their_operation_lens() {
     assert!(last.contains(" designs in "), "{last}");
     client.shutdown();
 }
+
+/// A parameter identification (our motion-capture fixture, with its C3D file written beside
+/// it) gets its lens, and runs from it in the editor.
+#[test]
+fn a_parameter_identification_has_its_lens_and_runs() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let main = anyscript_tests::mocap::write_mocap_model(dir.path());
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let lenses = code_lenses(&mut client, &uri);
+    let all = titles(&lenses["result"]);
+    assert_eq!(
+        all.last().map(String::as_str),
+        Some("▶ ParameterOptimization"),
+        "{all:?}"
+    );
+    let identify = lenses["result"]
+        .as_array()
+        .and_then(|lenses| lenses.last())
+        .map(|lens| lens["command"].clone())
+        .expect("the identification lens");
+    let response = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": identify["arguments"]}),
+    );
+    assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
+    client.wait_for("workspace/codeLens/refresh", |_| true);
+    let lenses = code_lenses(&mut client, &uri);
+    let last = titles(&lenses["result"]).pop().expect("lenses");
+    assert!(last.starts_with("✓ ParameterOptimization: "), "{last}");
+    client.shutdown();
+}

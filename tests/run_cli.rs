@@ -243,39 +243,8 @@ fn design_studies_run_and_write_one_row_per_design() {
 /// the markers of a bar swinging about a hinge 0.4 m above its centre; the model says 0.45).
 #[test]
 fn parameter_optimization_reads_the_c3d_file_beside_the_model() {
-    use engine::c3d::{C3d, Processor};
     let dir = tempfile::tempdir().expect("temp dir");
-    let model = dir.path().join("mocap.any");
-    std::fs::copy(
-        workspace_root().join("tests/fixtures/mech/mocap.any"),
-        &model,
-    )
-    .expect("fixture copied");
-    let track = |node: [f64; 3]| -> Vec<Option<[f64; 3]>> {
-        (1..=300)
-            .map(|k| {
-                let (s, c) = (0.6 * (1.5 * k as f64 / 100.0).sin()).sin_cos();
-                let d = [node[0], node[1] - 0.4, node[2]];
-                Some([c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]])
-            })
-            .collect()
-    };
-    let c3d = C3d {
-        processor: Processor::Intel,
-        first_frame: 1,
-        last_frame: 300,
-        frame_rate: 100.0,
-        analog_per_frame: 0,
-        max_gap: 0,
-        labels: vec!["Tip".into(), "Mid".into()],
-        descriptions: Vec::new(),
-        units: None,
-        points: vec![track([0.02, -0.3, 0.01]), track([-0.03, 0.1, -0.02])],
-        analog_labels: Vec::new(),
-        analog: Vec::new(),
-        parameters: Vec::new(),
-    };
-    std::fs::write(dir.path().join("swing.c3d"), c3d.to_bytes()).expect("C3D written");
+    let model = anyscript_tests::mocap::write_mocap_model(dir.path());
     let output = dir.path().join("fit.json");
     let report = run_to_output(
         dir.path(),

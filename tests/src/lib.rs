@@ -8,6 +8,7 @@
 //! `<target>/<profile>/lsp-check`. Set `LSP_CHECK_BIN` to test another binary instead.
 
 pub mod lsp;
+pub mod mocap;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
