@@ -332,3 +332,59 @@ fn an_edit_of_what_shaped_the_markers_makes_them_again() {
     );
     assert_eq!(data(&cutoff), data(&fresh));
 }
+
+/// The error of each marker per step (its three components' norm), unweighted.
+fn marker_errors(result: &RunResult, marker: usize, weight: f64) -> Vec<f64> {
+    result
+        .soft_residuals
+        .iter()
+        .map(|step| {
+            let rows = &step[3 * marker..3 * marker + 3];
+            rows.iter().map(|r| r * r).sum::<f64>().sqrt() / weight.sqrt()
+        })
+        .collect()
+}
+
+#[test]
+fn a_heavier_marker_is_followed_more_closely() {
+    // With the middle marker's node 5 cm off its place on the bar, the two markers cannot
+    // both sit on their nodes: the angle is a compromise, and a weight of 100 on the tip's
+    // pulls it to the tip.
+    let off = MODEL
+        .replace("sRel = {0, 0.45, 0};", "sRel = {0, 0.4, 0};")
+        .replace("sRel = {-0.03, 0.1, -0.02};", "sRel = {0.02, 0.1, -0.02};");
+    let plain = run(&off, "Main.Study.Kinematics");
+    let weighted = off.replace(
+        "    AnyKinDriverMarker TipMarker = {",
+        "    AnyFunConst TipWeight = { Value = {100, 100, 100}; };\n    AnyKinDriverMarker TipMarker = {\n      WeightFun = {&.TipWeight};",
+    );
+    let heavy = run(&weighted, "Main.Study.Kinematics");
+    assert_eq!(heavy.status, RunStatus::Ok, "{:#?}", heavy.messages);
+    let mean = |errors: Vec<f64>| errors.iter().sum::<f64>() / errors.len() as f64;
+    let (tip, tip_heavy) = (
+        mean(marker_errors(&plain, 0, 1.0)),
+        mean(marker_errors(&heavy, 0, 100.0)),
+    );
+    let (mid, mid_heavy) = (
+        mean(marker_errors(&plain, 1, 1.0)),
+        mean(marker_errors(&heavy, 1, 1.0)),
+    );
+    assert!(tip_heavy < 0.2 * tip, "tip {tip} -> {tip_heavy}");
+    assert!(mid_heavy > mid, "mid {mid} -> {mid_heavy}");
+}
+
+#[test]
+fn weights_that_vary_in_time_are_refused_clearly() {
+    let varying = MODEL.replace(
+        "    AnyKinDriverMarker TipMarker = {",
+        "    AnyFunInterpol TipWeight = { Type = PiecewiseLinear; T = {0, 4}; Data = {{1, 2}, {1, 2}, {1, 2}}; };\n    AnyKinDriverMarker TipMarker = {\n      WeightFun = {&.TipWeight};",
+    );
+    let result = run(&varying, "Main.Study.Kinematics");
+    assert_eq!(result.status, RunStatus::Failed);
+    assert!(
+        result.messages.iter().any(|m| m.text
+            == "Main.Model.TipMarker.WeightFun : weights that vary in time (AnyFunInterpol) are not supported yet: only AnyFunConst"),
+        "{:#?}",
+        rendered(&result)
+    );
+}

@@ -1238,10 +1238,14 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, K
             })?;
         for (k, (component, (p, v, a))) in equations.into_iter().enumerate() {
             let error = component.s.v - p;
-            out.phi[row] = if component.angle { wrap(error) } else { error };
-            out.jac.row_mut(row).copy_from(&component.s.g.transpose());
-            out.vel_rhs[row] = v;
-            out.acc_rhs[row] = a - component.s.c;
+            // A weighted row counts `w·error²` in the least squares: scaled by √w.
+            let scale = constraint.weights.get(k).map_or(1.0, |w| w.sqrt());
+            out.phi[row] = scale * if component.angle { wrap(error) } else { error };
+            out.jac
+                .row_mut(row)
+                .copy_from(&(scale * component.s.g.transpose()));
+            out.vel_rhs[row] = scale * v;
+            out.acc_rhs[row] = scale * (a - component.s.c);
             out.hard.push(
                 constraint
                     .types

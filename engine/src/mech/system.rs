@@ -386,6 +386,9 @@ pub struct Constraint {
     pub reactions: Vec<bool>,
     /// Per constraint equation, its type.
     pub types: Vec<ConstraintType>,
+    /// Per constraint equation, its weight in the over-determinate solver's least squares
+    /// (an `AnyKinDriverMarker`'s `WeightFun`); empty when all are 1.
+    pub weights: Vec<f64>,
     /// Absolute name of the reaction object (`...Constraints.Reaction`, `...Reaction`).
     pub reaction_name: String,
 }
@@ -2324,6 +2327,7 @@ impl Collector<'_> {
             motion: Motion::Zero,
             reactions,
             types,
+            weights: Vec::new(),
         });
     }
 
@@ -2664,6 +2668,14 @@ impl Collector<'_> {
             ConstraintType::Hard
         };
         let types = self.constraint_types(id, "CType", count, default_type);
+        let weights = if self.is(id, "AnyKinDriverMarker") {
+            match self.marker_weights(id, count) {
+                Some(weights) => weights,
+                None => return,
+            }
+        } else {
+            Vec::new()
+        };
         self.system.constraints.push(Constraint {
             object: id,
             reaction_name: format!("{name}.Reaction"),
@@ -2676,6 +2688,7 @@ impl Collector<'_> {
             motion,
             reactions,
             types,
+            weights,
         });
     }
 
@@ -2695,13 +2708,6 @@ impl Collector<'_> {
             );
             return None;
         };
-        if self.member(id, "WeightFun").is_some() {
-            self.problem(
-                id,
-                format!("{name}.WeightFun : weighted marker drivers are not supported yet"),
-            );
-            return None;
-        }
         let to = self.frame_of(*frame)?;
         // With one frame the measure's first frame is the global one, so `Linear.Ref = 0`
         // (as AMMR writes it) is the global axes as well.
@@ -2710,6 +2716,58 @@ impl Collector<'_> {
             to,
             reference: LinearRef::Global,
         })
+    }
+
+    /// The weights of a marker driver's components (`WeightFun = {&.WeightFun};`, an
+    /// `AnyFunConst` with one `Value` per component, as AMMR's marker classes write it); empty
+    /// when not set. `None` after reporting what cannot be used.
+    fn marker_weights(&mut self, id: ObjectId, count: usize) -> Option<Vec<f64>> {
+        let name = self.model.absolute_name(id);
+        let Some(value) = self.value(id, "WeightFun") else {
+            return Some(Vec::new());
+        };
+        let pointers = match value {
+            Value::Array(items) => items,
+            single => vec![single],
+        };
+        let functions: Vec<ObjectId> = pointers
+            .iter()
+            .filter_map(|item| match item {
+                Value::Pointer(target) => self.model.follow(*target, self.catalog),
+                _ => None,
+            })
+            .collect();
+        let [function] = functions.as_slice() else {
+            self.problem(
+                id,
+                format!(
+                    "{name}.WeightFun : expected one pointer to a weight function ({{&.WeightFun}})"
+                ),
+            );
+            return None;
+        };
+        if self.class(*function) != "AnyFunConst" {
+            self.problem(
+                id,
+                format!(
+                    "{name}.WeightFun : weights that vary in time ({}) are not supported yet: only AnyFunConst",
+                    self.class(*function)
+                ),
+            );
+            return None;
+        }
+        match self.vector(*function, "Value") {
+            Some(weights) if weights.len() == count && weights.iter().all(|w| *w >= 0.0) => {
+                Some(weights)
+            }
+            _ => {
+                self.problem(
+                    id,
+                    format!("{name}.WeightFun : expected {count} weights of at least 0 known at load time"),
+                );
+                None
+            }
+        }
     }
 
     /// `PolyCoef` of `id` (a polynomial driver or function): one row of coefficients per
