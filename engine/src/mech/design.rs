@@ -533,45 +533,21 @@ fn soft_residuals(
     cancel: &AtomicBool,
     report: &mut Reporter<'_, '_>,
 ) -> Result<Vec<f64>, Failure> {
-    let point = design_point(design, x);
-    let mut calibration = calibration.clone();
     let mut all = Vec::new();
     let mut soft = false;
-    for (study_path, operation) in &design.operations {
-        let run = run_design_point(
-            analysis,
-            study_path,
-            *operation,
-            &calibration,
-            &point,
-            cancel,
-            &mut |_, _| {},
-        );
-        report.absorb(&run.messages);
-        match run.status {
-            RunStatus::Ok => {}
-            RunStatus::Cancelled => {
-                return Err(Failure {
-                    text: "cancelled".to_owned(),
-                    cancelled: true,
-                });
-            }
-            RunStatus::Failed => {
-                let text = run
-                    .messages
-                    .iter()
-                    .find(|m| m.severity == MessageSeverity::Error)
-                    .map_or_else(|| "failed".to_owned(), |m| m.text.clone());
-                return Err(Failure {
-                    text: format!("{}: {text}", run.operation),
-                    cancelled: false,
-                });
-            }
-        }
-        soft |= !run.soft_residuals.is_empty();
-        all.extend(run.soft_residuals.iter().flatten().copied());
-        calibration.extend(run.calibration.clone());
-    }
+    let point = design_point(design, x);
+    run_analyses(
+        analysis,
+        design,
+        &point,
+        calibration,
+        cancel,
+        report,
+        &mut |_, run| {
+            soft |= !run.soft_residuals.is_empty();
+            all.extend(run.soft_residuals.iter().flatten().copied());
+        },
+    )?;
     if !soft {
         return Err(Failure {
             text: "the analysis has no soft constraints to fit: ParameterOptimization needs Kinematics.SolverType = KinSolOverDeterminate and marker drivers (AnyKinDriverMarker)".to_owned(),
@@ -613,15 +589,63 @@ fn evaluate(
 ) -> Result<Vec<Result<f64, String>>, Failure> {
     let model = &analysis.model;
     let point = design_point(design, x);
-    let mut calibration = calibration.clone();
     let mut evaluator = evaluator_at(model, catalog, &point);
+    run_analyses(
+        analysis,
+        design,
+        &point,
+        calibration,
+        cancel,
+        report,
+        &mut |study_path, run| {
+            provide_outputs(model, catalog, study_path, run, &mut evaluator);
+        },
+    )?;
+    Ok(design
+        .measures
+        .iter()
+        .map(|measure| {
+            let value = evaluator.eval(&measure.expr, measure.frame);
+            match value.as_number() {
+                Some(number) if number.is_finite() => Ok(number),
+                Some(number) => Err(format!(
+                    "{}.Val is {number} after the analysis",
+                    measure.name
+                )),
+                None if value == Value::Unknown => Err(format!(
+                    "{}.Val has no value after the analysis: it reads something the analysis does not compute",
+                    measure.name
+                )),
+                None => Err(format!(
+                    "{}.Val is not a number after the analysis ({})",
+                    measure.name,
+                    value.describe()
+                )),
+            }
+        })
+        .collect())
+}
+
+/// Runs the design study's `Analysis` operations in order with the model's values at `point`, each
+/// with the calibration the ones before it set, and gives each run to `each`; the first run
+/// that fails or is cancelled ends it.
+fn run_analyses(
+    analysis: &Analysis,
+    design: &Design,
+    point: &[(ObjectId, Value)],
+    calibration: &Calibration,
+    cancel: &AtomicBool,
+    report: &mut Reporter<'_, '_>,
+    each: &mut dyn FnMut(&str, &RunResult),
+) -> Result<(), Failure> {
+    let mut calibration = calibration.clone();
     for (study_path, operation) in &design.operations {
         let run = run_design_point(
             analysis,
             study_path,
             *operation,
             &calibration,
-            &point,
+            point,
             cancel,
             &mut |_, _| {},
         );
@@ -647,31 +671,9 @@ fn evaluate(
             }
         }
         calibration.extend(run.calibration.clone());
-        provide_outputs(model, catalog, study_path, &run, &mut evaluator);
+        each(study_path, &run);
     }
-    Ok(design
-        .measures
-        .iter()
-        .map(|measure| {
-            let value = evaluator.eval(&measure.expr, measure.frame);
-            match value.as_number() {
-                Some(number) if number.is_finite() => Ok(number),
-                Some(number) => Err(format!(
-                    "{}.Val is {number} after the analysis",
-                    measure.name
-                )),
-                None if value == Value::Unknown => Err(format!(
-                    "{}.Val has no value after the analysis: it reads something the analysis does not compute",
-                    measure.name
-                )),
-                None => Err(format!(
-                    "{}.Val is not a number after the analysis ({})",
-                    measure.name,
-                    value.describe()
-                )),
-            }
-        })
-        .collect())
+    Ok(())
 }
 
 /// What the measures read of a run: each `AnyOutputFun`'s series as the value of calling it,
