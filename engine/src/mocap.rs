@@ -142,7 +142,6 @@ fn plan(
     made: &mut Made,
 ) -> Option<(ObjectId, Range<u32>, Vec<Planned>)> {
     let member = model.child(object, "FileName")?;
-    made.inputs.push(member);
     let site = model.object(member).values.last()?;
     let Value::Str(name) = evaluator.object_value(member) else {
         return None;

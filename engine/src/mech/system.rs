@@ -2148,12 +2148,6 @@ impl Collector<'_> {
 
     /// The reference and declared children of `id` whose (followed) class derives from
     /// `ancestor`, in declaration order, as their targets.
-    /// The joint whose built-in `Linear` measure the reference `child` names
-    /// (`AnyKinLinear &lin = Main.Model.KneeJoint.Linear;`, the FDK lessons).
-    fn joint_linear_target(&self, child: ObjectId) -> Option<ObjectId> {
-        joint_linear_reference(self.model, self.catalog, child)
-    }
-
     /// A joint's `Linear` measure: the position of its second frame from its first, in the
     /// first frame's axes (**I**: as the joint's translational constraints measure it; the FDK
     /// knee lists the shank first so that x runs along the tibial plateau).
@@ -2197,7 +2191,7 @@ impl Collector<'_> {
             .filter(|&child| {
                 self.model.object(child).kind == ObjectKind::Reference
                     && self.model.follow(child, self.catalog).is_none()
-                    && self.joint_linear_target(child).is_none()
+                    && joint_linear_reference(self.model, self.catalog, child).is_none()
             })
             .collect();
         for &child in &dangling {
@@ -2388,7 +2382,7 @@ impl Collector<'_> {
 
     /// The measure an object stands for.
     fn measure_of(&mut self, id: ObjectId) -> Option<Measure> {
-        if let Some(joint) = self.joint_linear_target(id) {
+        if let Some(joint) = joint_linear_reference(self.model, self.catalog, id) {
             return self.joint_linear(joint);
         }
         let name = self.model.absolute_name(id);
@@ -2608,7 +2602,7 @@ impl Collector<'_> {
                 }
                 Some(_) => {}
                 None if object.kind == ObjectKind::Reference => {
-                    if let Some(joint) = self.joint_linear_target(child) {
+                    if let Some(joint) = joint_linear_reference(self.model, self.catalog, child) {
                         parts.push(self.joint_linear(joint)?);
                     }
                 }
