@@ -41,6 +41,24 @@ fn titles(lenses: &Value) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// Runs the operation of the last lens in `lenses` (the response for `uri`), which must
+/// succeed; the title of the last lens once the server has refreshed them.
+fn run_last_lens(client: &mut LspClient, uri: &str, lenses: &Value) -> String {
+    let command = lenses["result"]
+        .as_array()
+        .and_then(|lenses| lenses.last())
+        .map(|lens| lens["command"].clone())
+        .expect("a lens with an operation");
+    let response = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": command["arguments"]}),
+    );
+    assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
+    client.wait_for("workspace/codeLens/refresh", |_| true);
+    let lenses = code_lenses(client, uri);
+    titles(&lenses["result"]).pop().expect("lenses")
+}
+
 /// The first non-empty diagnostics published for `uri` (earlier empty ones stay in the
 /// client's backlog).
 fn first_diagnostics(client: &mut LspClient, uri: &str) -> Vec<Value> {
@@ -340,19 +358,7 @@ fn design_studies_have_their_operation_lens() {
         all[all.len() - 2..],
         ["▶ ParameterStudy".to_owned(), "▶ Optimization".to_owned()]
     );
-    let optimise = lenses["result"]
-        .as_array()
-        .and_then(|lenses| lenses.last())
-        .map(|lens| lens["command"].clone())
-        .expect("the optimisation lens");
-    let response = client.request(
-        "workspace/executeCommand",
-        json!({"command": "anyscript.runOperation", "arguments": optimise["arguments"]}),
-    );
-    assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
-    client.wait_for("workspace/codeLens/refresh", |_| true);
-    let lenses = code_lenses(&mut client, &uri);
-    let last = titles(&lenses["result"]).pop().expect("lenses");
+    let last = run_last_lens(&mut client, &uri, &lenses);
     assert!(last.starts_with("✓ Optimization: "), "{last}");
     assert!(last.contains(" designs in "), "{last}");
     client.shutdown();
@@ -374,19 +380,7 @@ fn a_parameter_identification_has_its_lens_and_runs() {
         Some("▶ ParameterOptimization"),
         "{all:?}"
     );
-    let identify = lenses["result"]
-        .as_array()
-        .and_then(|lenses| lenses.last())
-        .map(|lens| lens["command"].clone())
-        .expect("the identification lens");
-    let response = client.request(
-        "workspace/executeCommand",
-        json!({"command": "anyscript.runOperation", "arguments": identify["arguments"]}),
-    );
-    assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
-    client.wait_for("workspace/codeLens/refresh", |_| true);
-    let lenses = code_lenses(&mut client, &uri);
-    let last = titles(&lenses["result"]).pop().expect("lenses");
+    let last = run_last_lens(&mut client, &uri, &lenses);
     assert!(last.starts_with("✓ ParameterOptimization: "), "{last}");
     client.shutdown();
 }

@@ -14,6 +14,15 @@ use engine::analysis::{AnalysisOptions, analyze};
 use engine::mech::{self, Operation, RunResult, RunStatus};
 use engine::source::MemoryFiles;
 
+/// The corpus folder of `ANYSCRIPT_CORPUS`; `None`, saying the test is skipped, without it.
+fn corpus_root() -> Option<PathBuf> {
+    let root = std::env::var_os("ANYSCRIPT_CORPUS");
+    if root.is_none() {
+        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    }
+    root.map(PathBuf::from)
+}
+
 fn find(root: &Path, tail: &str) -> Option<PathBuf> {
     let mut stack = vec![root.to_path_buf()];
     while let Some(dir) = stack.pop() {
@@ -129,11 +138,9 @@ fn near(actual: f64, reference: f64, what: &str) {
 
 #[test]
 fn tutorial_arm_models_reproduce_the_reference() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let demo = find(
         &root,
         "A_Getting_started_anyscript/Downloads/demo.arm2d.any",
@@ -181,11 +188,9 @@ fn tutorial_arm_models_reproduce_the_reference() {
 /// crank's accelerations to the chart's resolution.
 #[test]
 fn tutorial_models_give_the_lessons_messages_and_numbers() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let messages = |result: &RunResult| -> Vec<String> {
         result.messages.iter().map(|m| m.rendered.clone()).collect()
     };
@@ -323,11 +328,9 @@ fn step_at(result: &RunResult, t: f64) -> usize {
 /// with the lessons' own edits applied in memory where a lesson changes the file.
 #[test]
 fn recruitment_and_muscle_lessons_reproduce_the_reference() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let read = |path: &Path| engine::text::decode(&std::fs::read(path).expect("readable"));
 
     // lesson 1 adds a second, weaker muscle M2 (origin 0.03 m above the hinge, F0 50);
@@ -480,11 +483,9 @@ fn recruitment_and_muscle_lessons_reproduce_the_reference() {
 /// the end of the motion, the calibrated slack length and the force after the calibration.
 #[test]
 fn ligament_lesson_reproduces_the_reference() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     if let Some(path) = find(&root, "Muscle_modeling/Downloads/Demo.Ligament.any") {
         println!("{}", path.display());
         let result = run_file(&path, "Main.LigStudy", Operation::InverseDynamics);
@@ -552,11 +553,9 @@ fn ligament_lesson_reproduces_the_reference() {
 /// reactions; the inverse dynamics of the AnyMechStudy solve for the reactions alone.
 #[test]
 fn slider_cranks_are_determinate_and_solve_their_reactions() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     for tail in [
         "A_study_of_studies/Downloads/Demo.SliderCrank3D.any",
         "The_mechanical_elements/Downloads/Demo.SliderCrank2D.any",
@@ -595,11 +594,9 @@ fn slider_cranks_are_determinate_and_solve_their_reactions() {
 // The file writes 3.14 and 6.28, not π and 2π; the formulas use them as written.
 #[allow(clippy::approx_constant)]
 fn drivers_lesson_runs_every_driver() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let Some(path) = find(&root, "The_mechanical_elements/Downloads/Demo.Drivers.any") else {
         println!("Demo.Drivers.any: not in the corpus");
         return;
@@ -680,11 +677,9 @@ fn drivers_lesson_runs_every_driver() {
 /// length changes by the condyle's radius times the knee's rate).
 #[test]
 fn wrapping_lessons_run() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.5.any") {
         println!("{}", path.display());
         let result = run_file(&path, "Main.MyStudy", Operation::InverseDynamics);
@@ -779,11 +774,9 @@ fn wrapping_lessons_run() {
 /// overload warning MUS3 at 800 W (lesson 3).
 #[test]
 fn bike_lessons_reproduce_the_stated_maxima() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let Some(main) = find(&root, "MuscleRecruitment/material/Bike2D/Bike2D.main.any") else {
         println!("Bike2D.main.any: not in the corpus");
         return;
@@ -886,11 +879,9 @@ fn bike_lessons_reproduce_the_stated_maxima() {
 /// BallVel = 1.5·m·ẋ/(0.2 + m) of the shank, is "about −9" before optimisation.
 #[test]
 fn kick_with_muscles_reaches_the_lessons_ball_speed() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let Some(path) = find(&root, "Posture_and_movement/Snippets/Intro/Kick6.main.any") else {
         println!("Kick6.main.any: not in the corpus");
         return;
@@ -927,11 +918,9 @@ fn kick_with_muscles_reaches_the_lessons_ball_speed() {
 /// constraint) within the optimiser's tolerance.
 #[test]
 fn kick_optimisation_reaches_the_lessons_ball_speed() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     for (file, lower, upper) in [
         ("Kick5.main.any", -12.4 * 1.005, -12.4 * 0.995),
         ("Kick6.main.any", f64::NEG_INFINITY, -13.0),
@@ -982,11 +971,9 @@ fn near_chart(actual: f64, chart: f64, tolerance: f64, what: &str) {
 /// lengths to 2 %, the strength and activity to 6 %, the parallel force to 7 %.
 #[test]
 fn three_element_lessons_follow_the_charts() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let read = |path: &Path| engine::text::decode(&std::fs::read(path).expect("readable"));
     if let Some(path) = find(
         &root,
@@ -1109,11 +1096,9 @@ fn three_element_lessons_follow_the_charts() {
 /// marker's position freed too, "less than 0.001".
 #[test]
 fn motion_capture_lessons_reproduce_the_reference() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let lesson = |name: &str| {
         find(&root, &format!("Motion_Capture_Movement/Snippets/{name}"))
             .unwrap_or_else(|| panic!("{name} in the corpus"))
@@ -1190,11 +1175,9 @@ fn motion_capture_lessons_reproduce_the_reference() {
 /// tolerances are the chart's reading.
 #[test]
 fn force_dependent_knee_gives_the_lessons_deformation() {
-    let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
-        println!("ANYSCRIPT_CORPUS is not set: mechanics corpus test skipped");
+    let Some(root) = corpus_root() else {
         return;
     };
-    let root = PathBuf::from(root);
     let main = find(
         &root,
         "ForceDependentKinematics/Downloads/DemoSimpleKnee2.any",
