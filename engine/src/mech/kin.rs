@@ -221,6 +221,10 @@ pub(crate) fn joint_constraints(
             out
         }
         JointKind::Spherical => position(&[0, 1, 2]),
+        JointKind::TransSpherical { axis, .. } => {
+            let (i, j) = cyclic(axis);
+            position(&[i, j])
+        }
         JointKind::Universal { axis1, axis2 } => {
             let mut out = position(&[0, 1, 2]);
             out.push(plain(f.a[axis1].dot(&f.b[axis2])));
@@ -261,6 +265,14 @@ pub(crate) fn joint_coordinates(
                 .into_iter()
                 .map(angle)
                 .collect())
+        }
+        // Choice (I): the slide along the axis first (as for a cylindrical joint), then the
+        // orientation angles of the second frame relative to the first.
+        JointKind::TransSpherical { axis, orientation } => {
+            let r = relative_rotation(system, state, Some(geometry.frames[0]), geometry.frames[1]);
+            let mut out = vec![plain(f.d.dot(&f.a[axis]))];
+            out.extend(rotation_angles(&r, orientation)?.into_iter().map(angle));
+            Ok(out)
         }
         // Choice (I): a universal joint's two coordinates are the rotation about the first
         // frame's Axis1, then about the second frame's Axis2 (the middle rotation, about the

@@ -100,6 +100,15 @@ pub enum JointKind {
         /// Axis of the second frame.
         axis2: Axis,
     },
+    /// `AnyTransSphericalJoint`: the second frame's origin slides on the line through the
+    /// first frame's origin along `axis`, and turns freely (2 constraints). Choice (I): the
+    /// reference gives only the counts; this is the point-on-line joint they describe.
+    TransSpherical {
+        /// The line's direction, an axis of the first frame.
+        axis: Axis,
+        /// The rotation axes of the orientation coordinates (`Orientation.Axis1..3`).
+        orientation: [Axis; 3],
+    },
     /// Rigid connection (6 constraints).
     Std,
 }
@@ -111,6 +120,7 @@ impl JointKind {
             JointKind::Revolute { .. } | JointKind::Prismatic { .. } => 5,
             JointKind::Cylindrical { .. } | JointKind::Universal { .. } => 4,
             JointKind::Spherical => 3,
+            JointKind::TransSpherical { .. } => 2,
             JointKind::Std => 6,
         }
     }
@@ -2275,6 +2285,11 @@ impl Collector<'_> {
                 axis1: axis(self, "Axis1", 2),
                 axis2: axis(self, "Axis2", 0),
             },
+            // Choice (I): z when Axis is not given, as for the other joints.
+            "AnyTransSphericalJoint" => JointKind::TransSpherical {
+                axis: axis(self, "Axis", 2),
+                orientation: self.joint_orientation(id)?,
+            },
             "AnyStdJoint" => JointKind::Std,
             _ => {
                 self.problem(id, format!("{name} : {class} is not supported yet"));
@@ -2512,6 +2527,43 @@ impl Collector<'_> {
                 self.segments_in(target, out, depth + 1);
             }
         }
+    }
+
+    /// The rotation axes of a joint's `Orientation` (RotAxesAngles, default z, y, x).
+    fn joint_orientation(&mut self, id: ObjectId) -> Option<[Axis; 3]> {
+        let name = self.model.absolute_name(id);
+        if let Some(kind) = self
+            .identifiers(id, "Orientation.Type")
+            .and_then(|names| names.first().cloned())
+            && kind != "RotAxesAngles"
+        {
+            self.problem(
+                id,
+                format!("{name}.Orientation.Type : only RotAxesAngles is supported yet for joint coordinates, not {kind}"),
+            );
+            return None;
+        }
+        let mut axes = [2, 1, 0];
+        for (k, member) in ["Axis1", "Axis2", "Axis3"].into_iter().enumerate() {
+            let path = format!("Orientation.{member}");
+            if let Some(value) = self.value(id, &path) {
+                match axis_of(&value) {
+                    Some(axis) => axes[k] = axis,
+                    None => {
+                        self.problem(id, format!("{name}.{path} : expected x, y or z"));
+                        return None;
+                    }
+                }
+            }
+        }
+        if axes[0] == axes[1] || axes[1] == axes[2] {
+            self.problem(
+                id,
+                format!("{name}.Orientation : two successive rotation axes are the same (Axis1, Axis2, Axis3)"),
+            );
+            return None;
+        }
+        Some(axes)
     }
 
     fn rotational(&mut self, id: ObjectId) -> Option<Measure> {
