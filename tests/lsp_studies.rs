@@ -384,3 +384,40 @@ fn a_parameter_identification_has_its_lens_and_runs() {
     assert!(last.starts_with("✓ ParameterOptimization: "), "{last}");
     client.shutdown();
 }
+
+#[test]
+fn a_run_from_the_editor_writes_the_studys_output_files() {
+    let (dir, main) = arm_model(|model| {
+        model.replace(
+            "    nStep = 11;\n",
+            "    nStep = 11;\n    AnyOutputFile Activity = {\n      FileName = \"activity.csv\";\n      \
+             AnyVar MaxAct = .MaxMuscleActivity;\n    };\n",
+        )
+    });
+    let mut client = client_on(dir.path());
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let response = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.InverseDynamics"}]}),
+    );
+    assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
+    // The notice sits at the file object, and the file is there.
+    let diagnostics = first_diagnostics(&mut client, &uri);
+    let notice = diagnostics
+        .iter()
+        .find(|d| d["message"].as_str().is_some_and(|m| m.contains("wrote")))
+        .unwrap_or_else(|| panic!("{diagnostics:#?}"));
+    assert!(
+        notice["message"].as_str().is_some_and(
+            |m| m.contains("Main.ArmStudy.Activity : wrote") && m.contains("(11 rows)")
+        ),
+        "{notice:#}"
+    );
+    let text = std::fs::read_to_string(dir.path().join("activity.csv")).expect("the file");
+    assert!(
+        text.contains("Main.ArmStudy.t,Main.ArmStudy.Activity.MaxAct\n"),
+        "{text}"
+    );
+    client.shutdown();
+}

@@ -266,3 +266,59 @@ fn parameter_optimization_reads_the_c3d_file_beside_the_model() {
     let found = hinge[hinge.len() - 1].as_f64().expect("a number");
     assert!((found - 0.4).abs() < 1e-4, "{found}");
 }
+
+#[test]
+fn a_studys_output_file_is_written_beside_the_file_that_names_it() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let text = std::fs::read_to_string(fixture()).expect("fixture").replace(
+        "    nStep = 11;\n",
+        "    nStep = 11;\n    AnyOutputFile Activity = {\n      FileName = \"Output/activity.txt\";\n      \
+         Header = { TitleSectionOnOff = Off; ConstSectionOnOff = Off; VarSectionOnOff = Off; };\n      \
+         AnyVar MaxAct = .MaxMuscleActivity;\n    };\n",
+    );
+    let model = dir.path().join("arm2d.any");
+    std::fs::write(&model, text).expect("model");
+    std::fs::create_dir(dir.path().join("Output")).expect("Output folder");
+    let output = dir.path().join("out.json");
+    let report = run_to_output(
+        dir.path(),
+        &model,
+        &["Main.ArmStudy.InverseDynamics"],
+        &output,
+    );
+    let written = dir.path().join("Output/activity.txt");
+    assert_eq!(
+        report["run"]["output_files"][0]["rows"].as_u64(),
+        Some(11),
+        "{report:#}"
+    );
+    let file = std::fs::read_to_string(&written).expect("the output file");
+    let mut lines = file.lines();
+    assert_eq!(
+        lines.next(),
+        Some("Main.ArmStudy.t,Main.ArmStudy.Activity.MaxAct")
+    );
+    let first: Vec<f64> = lines
+        .next()
+        .expect("a row")
+        .split(',')
+        .map(|field| field.trim().parse().expect("a number"))
+        .collect();
+    // demo.arm2d with the 100 N load: MaxMuscleActivity 0.845 at t = 0.
+    assert_eq!(first[0], 0.0);
+    assert!((first[1] - 0.845).abs() < 5e-4, "{first:?}");
+
+    // A folder that does not exist is a warning of the run, not a failure.
+    std::fs::remove_dir_all(dir.path().join("Output")).expect("remove");
+    let report = run_to_output(
+        dir.path(),
+        &model,
+        &["Main.ArmStudy.InverseDynamics"],
+        &output,
+    );
+    let messages = report["run"]["messages"].to_string();
+    assert!(
+        messages.contains("Main.ArmStudy.Activity : cannot write"),
+        "{report:#}"
+    );
+}

@@ -41,8 +41,9 @@ fn find(root: &Path, tail: &str) -> Option<PathBuf> {
     None
 }
 
-/// Reads every `.any` file of the main file's folder into memory (the engine does no IO).
-fn run_file(main: &Path, study: &str, operation: Operation) -> RunResult {
+/// Reads every `.any` file of the main file's folder into memory (the engine does no IO)
+/// and analyses the model.
+fn analyse_file(main: &Path) -> engine::analysis::Analysis {
     let mut files = MemoryFiles::new();
     let dir = main.parent().expect("a folder");
     for entry in std::fs::read_dir(dir).expect("readable").flatten() {
@@ -70,8 +71,20 @@ fn run_file(main: &Path, study: &str, operation: Operation) -> RunResult {
             diagnostic.message
         );
     }
+    analysis
+}
+
+fn run_file(main: &Path, study: &str, operation: Operation) -> RunResult {
+    run_analysis(&analyse_file(main), study, operation)
+}
+
+fn run_analysis(
+    analysis: &engine::analysis::Analysis,
+    study: &str,
+    operation: Operation,
+) -> RunResult {
     let cancel = AtomicBool::new(false);
-    let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
+    let result = mech::run(analysis, study, operation, &cancel, &mut |_, _| {});
     for message in &result.messages {
         println!("  {}", message.rendered);
     }
@@ -1204,4 +1217,52 @@ fn force_dependent_knee_gives_the_lessons_deformation() {
     let sliding = give.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
     assert!((sliding - 0.0018).abs() < 0.0003, "{sliding}");
     assert!(last[0].abs() < 0.0005);
+}
+
+#[test]
+fn output_file_lesson_writes_both_files() {
+    let Some(root) = corpus_root() else {
+        return;
+    };
+    let main = find(&root, "Interface_features/Downloads/Demo.OutputFile.any").expect("lesson");
+    let analysis = analyse_file(&main);
+    let result = run_analysis(&analysis, "Main.ArmStudy", Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok);
+    let made = mech::output_file::output_files(&analysis, &result);
+    assert!(made.problems.is_empty(), "{:#?}", made.problems);
+    let [first, second] = made.files.as_slice() else {
+        panic!("two files: {:#?}", made.files);
+    };
+    assert!(first.path.ends_with("Downloads/out1.csv"), "{}", first.path);
+    assert!(
+        second.path.ends_with("Downloads/out2.csv"),
+        "{}",
+        second.path
+    );
+    assert_eq!((first.rows, second.rows), (100, 100));
+    // out1: t, MaxAct and the 2 x 4 x 3 tensor whose last row is {1, 2, 3} * MaxAct.
+    let names = |text: &str, separator: char| -> Vec<String> {
+        let line = text.lines().find(|l| !l.starts_with('#')).expect("names");
+        line.split(separator).map(str::to_owned).collect()
+    };
+    assert_eq!(names(&first.text, ',').len(), 2 + 24);
+    let row: Vec<f64> = first
+        .text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .nth(1)
+        .expect("a row")
+        .split(',')
+        .map(|f| f.trim().parse().expect("a number"))
+        .collect();
+    assert!((row[1] * 3.0 - row[13]).abs() < 1e-12, "{row:?}");
+    // out2 (SepSign ";"): Activity and Ft of the eight muscles.
+    let columns = names(&second.text, ';');
+    assert_eq!(columns.len(), 1 + 16, "{columns:?}");
+    for muscle in MUSCLES {
+        for member in ["Activity", "Ft"] {
+            let column = format!("Main.ArmModel.Muscles.{muscle}.{member}");
+            assert!(columns.contains(&column), "{column} in {columns:?}");
+        }
+    }
 }

@@ -68,6 +68,7 @@ pub mod info;
 mod interp;
 pub mod kin;
 mod optimize;
+pub mod output_file;
 mod recruit;
 pub mod system;
 

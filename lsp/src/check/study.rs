@@ -98,6 +98,8 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
 
     // Each operation with what the calibrations before it set; a failure stops the rest.
     let mut results: Vec<RunResult> = Vec::new();
+    // Per run: the files its study's AnyOutputFile objects wrote, and their problems.
+    let mut written: Vec<crate::output_files::Written> = Vec::new();
     if errors == 0 {
         let cancel = AtomicBool::new(false);
         let mut calibration = mech::Calibration::new();
@@ -113,6 +115,7 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
             );
             calibration.extend(result.calibration.clone());
             let failed = result.status != RunStatus::Ok;
+            written.push(crate::output_files::write(&analysis, &result));
             results.push(result);
             if failed {
                 break;
@@ -149,15 +152,23 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
             });
             let mut runs: Vec<Value> = results
                 .iter()
-                .map(|result| {
-                    json!({
+                .zip(&written)
+                .map(|(result, files)| {
+                    let mut run = json!({
                         "operation": result.operation,
                         "status": match result.status { RunStatus::Ok => "ok", _ => "failed" },
                         "steps": result.steps,
                         "elapsed_ms": result.elapsed_ms,
                         "model_information": result.model_information,
-                        "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
-                    })
+                        "messages": result.messages.iter().map(|m| m.rendered.clone())
+                            .chain(files.messages.iter().map(|m| m.rendered.clone())).collect::<Vec<_>>(),
+                    });
+                    if !files.files.is_empty() {
+                        run["output_files"] = Value::Array(files.files.iter().map(|(path, rows)| {
+                            json!({"path": path, "rows": rows})
+                        }).collect());
+                    }
+                    run
                 })
                 .collect();
             runs.extend(not_run.iter().map(|text| {
@@ -194,8 +205,11 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
                     d.message
                 );
             }
-            for result in &results {
+            for (result, files) in results.iter().zip(&written) {
                 for message in &result.messages {
+                    let _ = writeln!(out, "{}", message.rendered);
+                }
+                for message in &files.messages {
                     let _ = writeln!(out, "{}", message.rendered);
                 }
                 let outcome = match result.status {

@@ -526,7 +526,7 @@ pub async fn run_operation(
         let flag = cancel.clone();
         let task = tokio::task::spawn_blocking(move || {
             std::panic::catch_unwind(AssertUnwindSafe(|| {
-                mech::run_calibrated(
+                let mut result = mech::run_calibrated(
                     &analysis,
                     &study,
                     operation,
@@ -535,7 +535,11 @@ pub async fn run_operation(
                     &mut |step, total| {
                         let _ = steps_sender.send((step, total));
                     },
-                )
+                );
+                // The study's AnyOutputFile files, as AnyBody writes them when it runs.
+                let written = crate::output_files::write(&analysis, &result);
+                result.messages.extend(written.messages);
+                result
             }))
         });
         let mut shown = None;
