@@ -1,6 +1,7 @@
 //! Data files a model reads for its mechanics: the `FileName` of interpolation drivers and
 //! functions (`AnyKinEqInterPolDriver`, `AnyFunInterpol`), whose table replaces `T` and
-//! `Data`.
+//! `Data`, and of STL surfaces (`AnySurfSTL`, read as bytes: the file may be binary; a name
+//! without an extension gets `.stl`, as AnyBody reads it).
 //!
 //! The analysis reads them through its [`FileProvider`] (the engine does no IO of its own) and
 //! keeps their text, so that a study runs from the analysis alone; a file that cannot be read
@@ -24,6 +25,9 @@ use crate::source::{FileProvider, SourceDb, join_path, parent_dir};
 /// The classes whose `FileName` is an interpolation table.
 const TABLE_CLASSES: [&str; 2] = ["AnyKinEqInterPolDriver", "AnyFunInterpol"];
 
+/// The classes whose `FileName` is a binary file (an STL surface).
+const BINARY_CLASSES: [&str; 1] = ["AnySurfSTL"];
+
 /// The code of the error for a data file that cannot be read.
 pub const DATA_FILE_NOT_FOUND: &str = "data-file-not-found";
 
@@ -33,8 +37,11 @@ pub struct DataFile {
     /// The path it was looked for at (resolved like an include: relative to the folder of
     /// the file holding the `FileName` statement).
     pub path: String,
-    /// Its text; `None` when it could not be read.
+    /// Its text; `None` when it could not be read, or is read as bytes.
     pub text: Option<Arc<str>>,
+    /// Its bytes, for the classes read so (`AnySurfSTL`); `None` otherwise or when it could
+    /// not be read.
+    pub bytes: Option<Arc<[u8]>>,
 }
 
 /// The data files of a model, by the `FileName` member object that names each.
@@ -52,14 +59,18 @@ pub(crate) fn read_data_files(
     let mut evaluator = None;
     let mut sources = SourceDb::new(provider);
     // Few distinct classes, many objects: each class is looked up once.
-    let mut is_table: rustc_hash::FxHashMap<&str, bool> = rustc_hash::FxHashMap::default();
+    // Per class: whether its FileName is a table, a binary file, or neither.
+    let mut kinds: rustc_hash::FxHashMap<&str, (bool, bool)> = rustc_hash::FxHashMap::default();
     for (index, object) in model.objects().iter().enumerate() {
-        let table = *is_table.entry(&object.class).or_insert_with(|| {
-            TABLE_CLASSES
-                .iter()
-                .any(|class| catalog.is_subclass_of(&object.class, class))
+        let (table, binary) = *kinds.entry(&object.class).or_insert_with(|| {
+            let any = |classes: &[&str]| {
+                classes
+                    .iter()
+                    .any(|class| catalog.is_subclass_of(&object.class, class))
+            };
+            (any(&TABLE_CLASSES), any(&BINARY_CLASSES))
         });
-        if !table {
+        if !table && !binary {
             continue;
         }
         let Some(member) = model.child(ObjectId(index as u32), "FileName") else {
@@ -77,10 +88,26 @@ pub(crate) fn read_data_files(
             continue;
         };
         let holder = &unit.file(location.file).path;
-        let path = join_path(parent_dir(holder), &name);
-        let resolved = sources.resolve(&path);
-        let text = resolved.as_deref().and_then(|path| provider.read(path));
-        if text.is_none() {
+        let mut path = join_path(parent_dir(holder), &name);
+        let mut resolved = sources.resolve(&path);
+        if binary && resolved.is_none() && !crate::source::file_name(&path).contains('.') {
+            path.push_str(".stl");
+            resolved = sources.resolve(&path);
+        }
+        let (text, bytes) = if binary {
+            (
+                None,
+                resolved
+                    .as_deref()
+                    .and_then(|path| provider.read_bytes(path)),
+            )
+        } else {
+            (
+                resolved.as_deref().and_then(|path| provider.read(path)),
+                None,
+            )
+        };
+        if text.is_none() && bytes.is_none() {
             diagnostics.push(Diagnostic::error(
                 location.file,
                 location.range.clone(),
@@ -93,6 +120,7 @@ pub(crate) fn read_data_files(
             DataFile {
                 path: resolved.unwrap_or(path),
                 text,
+                bytes,
             },
         );
     }

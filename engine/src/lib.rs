@@ -22,5 +22,6 @@ pub mod mocap;
 pub mod model;
 pub mod preprocess;
 pub mod source;
+pub mod stl;
 pub mod syntax;
 pub mod text;

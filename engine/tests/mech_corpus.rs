@@ -56,7 +56,7 @@ fn analyse_file(main: &Path) -> engine::analysis::Analysis {
             files.insert(&path.to_string_lossy(), &engine::text::decode(&bytes));
         } else if path
             .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("c3d"))
+            .is_some_and(|e| e.eq_ignore_ascii_case("c3d") || e.eq_ignore_ascii_case("stl"))
         {
             let bytes = std::fs::read(&path).expect("readable");
             files.insert_bytes(&path.to_string_lossy(), &bytes);
@@ -1265,4 +1265,41 @@ fn output_file_lesson_writes_both_files() {
             assert!(columns.contains(&column), "{column} in {columns:?}");
         }
     }
+}
+
+/// FDK lesson 4: the knee's contact between the femoral and tibial STL surfaces. The lesson
+/// states no numbers: "the tibial plateau slides along the femoral condyle and the reference
+/// frames defined in the knee centers stay close to each other with minimal penetration"
+/// (with the springs alone, lesson 3, the knee opens by about 3.5 cm).
+#[test]
+fn knee_contact_keeps_the_knee_centres_together() {
+    let Some(root) = corpus_root() else {
+        return;
+    };
+    let main = find(
+        &root,
+        "ForceDependentKinematics/Downloads/DemoSimpleKnee4.any",
+    )
+    .expect("lesson");
+    let result = run_file(&main, "Main.Study", Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok);
+    assert_eq!(result.steps, 100);
+    let gap = &result.series["Main.MyModel.KneeJoint.Linear.Pos"];
+    let widest = gap
+        .iter()
+        .flat_map(|p| {
+            p.as_array()
+                .expect("a vector")
+                .iter()
+                .map(|c| c.as_f64().expect("a number").abs())
+        })
+        .fold(0.0, f64::max);
+    println!("knee centres at most {widest} m apart");
+    assert!(widest < 0.01, "{widest}");
+    let volume = result
+        .numbers("Main.MyModel.ContactForce.PenetrationVolume")
+        .expect("volume");
+    assert!(volume.iter().all(|v| *v > 0.0));
+    let force = &result.series["Main.MyModel.ContactForce.Fout"][99];
+    println!("contact force at t = 10: {force}");
 }

@@ -60,6 +60,8 @@ pub(crate) enum Applied {
     Wrench(Vector3<f64>, Vector3<f64>),
     /// `AnyForce`: the generalized force, one entry per component.
     Generalized(Vec<f64>),
+    /// `AnyForceSurfaceContact`: the force on the slave at the centre of pressure.
+    Contact(super::contact::ContactForce),
 }
 
 /// A muscle's length and its rate at the current state.
@@ -189,6 +191,18 @@ pub(crate) fn equations(
                     q.axpy(*f, &component.s.g, 1.0);
                 }
                 applied.push(Applied::Generalized(amount));
+            }
+            Load::Contact(contact) => {
+                let touch = contact.force(system, state);
+                // The slave is pushed out, the master back, both at the centre of pressure.
+                for (frame, sign) in [(contact.slave.frame, 1.0), (contact.master.frame, -1.0)] {
+                    if let Body::Segment(b) = system.frames[frame].body {
+                        let f = touch.force * sign;
+                        let moment = (touch.point - state.r[b]).cross(&f);
+                        add_wrench(&mut q, b, &f, &moment);
+                    }
+                }
+                applied.push(Applied::Contact(touch));
             }
         }
     }

@@ -59,6 +59,7 @@
 //!
 //! The mechanics does no IO and never runs anything outside the engine.
 
+pub mod contact;
 mod design;
 mod diff;
 mod dynamics;
@@ -689,10 +690,23 @@ struct ForceDependent {
     rows: Vec<(usize, usize, usize)>,
     /// The values of the last step.
     values: Vec<f64>,
+    /// The largest reaction of the last equilibrium solved (N or N·m): the scale a stalled
+    /// iteration's residual is measured against.
+    scale: f64,
 }
 
 /// The largest reaction (N or N·m) a force-dependent row may be left with.
 const FDK_TOLERANCE: f64 = 1e-3;
+
+/// When the iteration stalls above [`FDK_TOLERANCE`], the step is kept, with a warning, if
+/// the residual is below this, or below [`FDK_STALLED_FRACTION`] of the step's largest
+/// reaction (**I**). Contact between meshes makes the reactions jump by small amounts as
+/// the nearest points jump, which no step size resolves; the FDK lesson says AnyBody, too,
+/// often cannot reach the tolerance there.
+const FDK_STALLED_TOLERANCE: f64 = 0.1;
+
+/// See [`FDK_STALLED_TOLERANCE`].
+const FDK_STALLED_FRACTION: f64 = 0.01;
 
 /// Newton iterations per step of the force-dependent kinematics.
 const FDK_MAX_ITERATIONS: usize = 50;
@@ -717,6 +731,7 @@ impl ForceDependent {
         (!rows.is_empty()).then(|| ForceDependent {
             values: vec![0.0; rows.len()],
             rows,
+            scale: 0.0,
         })
     }
 }
@@ -1512,7 +1527,7 @@ impl Runner<'_, '_> {
             }
             let mut jacobian = DMatrix::zeros(n, n);
             for j in 0..n {
-                let h = 1e-7 * values[j].abs().max(1e-2);
+                let h = 1e-6 * values[j].abs().max(1.0);
                 let mut probe = values.clone();
                 probe[j] += h;
                 let moved = self.force_dependent_residual(fdk, &probe, state, i, t)?;
@@ -1556,9 +1571,20 @@ impl Runner<'_, '_> {
                     self.system.constraints[c].name
                 )
             });
-            return Err(format!(
-                "Force-dependent kinematics failed to converge: the ForceDep reactions stay above the tolerance {FDK_TOLERANCE}.{detail}"
-            ));
+            if residual.amax() >= FDK_STALLED_TOLERANCE.max(FDK_STALLED_FRACTION * fdk.scale) {
+                return Err(format!(
+                    "Force-dependent kinematics failed to converge: the ForceDep reactions stay above the tolerance {FDK_TOLERANCE}.{detail}"
+                ));
+            }
+            self.message(
+                MessageSeverity::Warning,
+                None,
+                true,
+                format!(
+                    "Force-dependent kinematics did not reach the tolerance {FDK_TOLERANCE} at time step {i} (t = {t}); the step is kept.{detail}"
+                ),
+                Some((i, t)),
+            );
         }
         // The state of the solution (the last residual may have been a trial).
         self.force_dependent_residual(fdk, &values, state, i, t)?;
@@ -1570,7 +1596,7 @@ impl Runner<'_, '_> {
     /// the kinematics solved there and the equilibrium with the muscles recruited.
     fn force_dependent_residual(
         &mut self,
-        fdk: &ForceDependent,
+        fdk: &mut ForceDependent,
         values: &[f64],
         state: &mut State,
         i: usize,
@@ -1622,6 +1648,7 @@ impl Runner<'_, '_> {
                 })?;
             solved.reactions
         };
+        fdk.scale = reactions.amax();
         Ok(DVector::from_iterator(
             fdk.rows.len(),
             fdk.rows.iter().map(|&(_, c, k)| {
@@ -1750,6 +1777,19 @@ impl Runner<'_, '_> {
                 dynamics::Applied::Generalized(values) => {
                     self.push(format!("{}.Fout", force.name), json!(values));
                 }
+                // Choice (U), the reference names no outputs: the force on the slave
+                // (global), where it acts, and the penetration volume.
+                dynamics::Applied::Contact(touch) => {
+                    self.push(format!("{}.Fout", force.name), vector_json(&touch.force));
+                    self.push(
+                        format!("{}.CenterOfPressure", force.name),
+                        vector_json(&touch.point),
+                    );
+                    self.push(
+                        format!("{}.PenetrationVolume", force.name),
+                        json!(touch.volume),
+                    );
+                }
             }
         }
         // A ligament's Fin is the force on its length measure: negative, it resists
@@ -1787,6 +1827,16 @@ impl Runner<'_, '_> {
                                 let point = kin::frame_point(system, state, *frame).v;
                                 force += f;
                                 moment += m + point.cross(f);
+                            }
+                            (Load::Contact(contact), dynamics::Applied::Contact(touch)) => {
+                                for (frame, sign) in
+                                    [(contact.slave.frame, 1.0), (contact.master.frame, -1.0)]
+                                {
+                                    if measure.bodies.contains(&system.frames[frame].body) {
+                                        force += touch.force * sign;
+                                        moment += touch.point.cross(&(touch.force * sign));
+                                    }
+                                }
                             }
                             (
                                 Load::Generalized { measure: kinds, .. },

@@ -478,6 +478,8 @@ pub enum Load {
         /// One entry per component.
         value: Quantity,
     },
+    /// `AnyForceSurfaceContact`: the pressure between two STL surfaces that penetrate.
+    Contact(Box<super::contact::Contact>),
 }
 
 /// An applied force.
@@ -924,8 +926,9 @@ pub struct MechSystem {
     /// Output-only objects of the study that are not computed yet (their outputs are
     /// missing, the run is not affected), with the reason.
     pub not_computed: Vec<(ObjectId, String)>,
-    /// Loads of the system that are not supported yet: the kinematics does not need them,
-    /// the inverse dynamics would be wrong without them (reported there as errors).
+    /// Loads of the system that cannot be applied (not supported yet, or broken: a contact
+    /// whose STL file cannot be read): the kinematics does not need them, the inverse
+    /// dynamics would be wrong without them (reported there as errors).
     pub unsupported_loads: Vec<(ObjectId, String)>,
 }
 
@@ -2006,13 +2009,7 @@ impl Collector<'_> {
             // Measures and strength models act only through the objects that use them.
             return;
         } else if self.is(id, "AnyForceSurfaceContact") {
-            // A load of the system: running without it would be a wrong result, not a
-            // smaller one.
-            let name = self.model.absolute_name(id);
-            self.system.unsupported_loads.push((
-                id,
-                format!("{name} : contact forces between surfaces (AnyForceSurfaceContact) are not supported yet"),
-            ));
+            self.surface_contact(id);
             return;
         } else if let class = self.class(id)
             && class.starts_with("AnyForceMomentMeasure")
@@ -3111,6 +3108,122 @@ impl Collector<'_> {
             name,
             load,
         });
+    }
+
+    /// `AnyForceSurfaceContact`: the master and the slave STL surface, and the module.
+    fn surface_contact(&mut self, id: ObjectId) {
+        let name = self.model.absolute_name(id);
+        let surfaces = self.inputs(id, "AnySurface");
+        let [master, slave] = surfaces[..] else {
+            self.load_problem(
+                id,
+                format!(
+                    "{name} : a contact needs two surfaces (master, then slave), {} given",
+                    surfaces.len()
+                ),
+            );
+            return;
+        };
+        let module = self.number_or(id, "PressureModule", f64::NAN);
+        if module.is_nan() || module <= 0.0 {
+            self.load_problem(
+                id,
+                format!("{name}.PressureModule : must be a positive number known at load time"),
+            );
+            return;
+        }
+        let (Some(master), Some(slave)) = (self.stl_surface(master), self.stl_surface(slave))
+        else {
+            return;
+        };
+        self.system.forces.push(Force {
+            object: id,
+            name,
+            load: Load::Contact(Box::new(super::contact::Contact::new(
+                master, slave, module,
+            ))),
+        });
+    }
+
+    /// An `AnySurfSTL` with its mesh read and scaled, on the frame that holds it.
+    fn stl_surface(&mut self, id: ObjectId) -> Option<super::contact::ContactSurface> {
+        let name = self.model.absolute_name(id);
+        let class = self.class(id);
+        if class != "AnySurfSTL" {
+            self.load_problem(
+                id,
+                format!("{name} : contact over {class} is not supported yet (only AnySurfSTL)"),
+            );
+            return None;
+        }
+        let transformed = self
+            .model
+            .object(id)
+            .children
+            .iter()
+            .any(|&child| self.is(child, "AnyFunTransform3D"));
+        if transformed {
+            self.load_problem(
+                id,
+                format!("{name} : a surface moved by an AnyFunTransform3D is not supported yet"),
+            );
+            return None;
+        }
+        let file = self
+            .member(id, "FileName")
+            .and_then(|member| self.data_files.get(&member));
+        let Some(file) = file else {
+            self.load_problem(
+                id,
+                format!("{name}.FileName : missing or not known at load time"),
+            );
+            return None;
+        };
+        let Some(bytes) = file.bytes.clone() else {
+            self.load_problem(
+                id,
+                format!("{name}.FileName : cannot open the STL file {}", file.path),
+            );
+            return None;
+        };
+        let path = file.path.clone();
+        let mut mesh = match crate::stl::Mesh::parse(&bytes) {
+            Ok(mesh) => mesh,
+            Err(e) => {
+                self.load_problem(id, format!("{name}.FileName : {path}: {e}"));
+                return None;
+            }
+        };
+        let scale = self.vec3_or(id, "ScaleXYZ", Vector3::repeat(1.0));
+        if scale.iter().any(|s| *s == 0.0 || !s.is_finite()) {
+            self.load_problem(
+                id,
+                format!("{name}.ScaleXYZ : must be three non-zero numbers"),
+            );
+            return None;
+        }
+        for vertex in &mut mesh.vertices {
+            *vertex = vertex.component_mul(&scale);
+        }
+        // A mirroring scale turns the triangles inside out: keep the normals outward.
+        if scale.iter().filter(|s| **s < 0.0).count() % 2 == 1 {
+            for triangle in &mut mesh.triangles {
+                triangle.swap(1, 2);
+            }
+        }
+        let parent = self.model.object(id).parent?;
+        let frame = self.frame_of(parent)?;
+        Some(super::contact::ContactSurface {
+            name,
+            frame,
+            mesh: std::sync::Arc::new(mesh),
+        })
+    }
+
+    /// A load that cannot be applied: inverse dynamics stops at it, kinematics runs without
+    /// it (it changes no position).
+    fn load_problem(&mut self, object: ObjectId, message: String) {
+        self.system.unsupported_loads.push((object, message));
     }
 
     fn generalized_force(&mut self, id: ObjectId) {
