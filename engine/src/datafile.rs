@@ -1,7 +1,8 @@
 //! Data files a model reads for its mechanics: the `FileName` of interpolation drivers and
 //! functions (`AnyKinEqInterPolDriver`, `AnyFunInterpol`), whose table replaces `T` and
 //! `Data`, and of STL surfaces (`AnySurfSTL`, read as bytes: the file may be binary; a name
-//! without an extension gets `.stl`, as AnyBody reads it).
+//! without an extension is looked for as `.stl`, then as AnyBody's `.anysurf3` and
+//! `.anysurf`).
 //!
 //! The analysis reads them through its [`FileProvider`] (the engine does no IO of its own) and
 //! keeps their text, so that a study runs from the analysis alone; a file that cannot be read
@@ -90,9 +91,20 @@ pub(crate) fn read_data_files(
         let holder = &unit.file(location.file).path;
         let mut path = join_path(parent_dir(holder), &name);
         let mut resolved = sources.resolve(&path);
+        // A surface named without an extension is an STL file or AnyBody's own AnySurf
+        // format (which AMMR ships), as AnyBody looks for them.
         if binary && resolved.is_none() && !crate::source::file_name(&path).contains('.') {
-            path.push_str(".stl");
-            resolved = sources.resolve(&path);
+            let stem = path.clone();
+            for extension in [".stl", ".anysurf3", ".anysurf"] {
+                path = format!("{stem}{extension}");
+                resolved = sources.resolve(&path);
+                if resolved.is_some() {
+                    break;
+                }
+            }
+            if resolved.is_none() {
+                path = format!("{stem}.stl");
+            }
         }
         let (text, bytes) = if binary {
             (
@@ -107,7 +119,17 @@ pub(crate) fn read_data_files(
                 None,
             )
         };
-        if text.is_none() && bytes.is_none() {
+        if binary && bytes.is_none() {
+            // Choice (I): a warning, not AnyBody's load error. A surface is needed only by
+            // the mechanics that use it (a contact reports it when it runs), and snapshots of
+            // model repositories often leave large binary files out.
+            diagnostics.push(Diagnostic::warning(
+                location.file,
+                location.range.clone(),
+                DATA_FILE_NOT_FOUND,
+                format!("'{name}' : cannot open the surface file {path}"),
+            ));
+        } else if text.is_none() && bytes.is_none() {
             diagnostics.push(Diagnostic::error(
                 location.file,
                 location.range.clone(),

@@ -2,7 +2,7 @@
 //! block whose force-dependent height is set by the contact of two flat STL plates. For flat
 //! plates the penetration volume is the sole's area times the depth, so the block sinks by
 //! exactly `m g / (PressureModule · area)`; and the mistakes (a surface that is not an STL,
-//! a file that is not one) are errors at their objects.
+//! a file that is not one, a file that is missing) are reported at their objects.
 
 use std::sync::atomic::AtomicBool;
 
@@ -152,16 +152,30 @@ fn contact_mistakes_are_errors_at_their_objects() {
         "{:#?}",
         result.messages
     );
-    // A file that is missing is a load error at its name.
+    // A file that is missing is a warning at its name (snapshots of model repositories
+    // leave large binary files out), and the run that needs it stops there.
     let mut files = MemoryFiles::new();
     files.insert("/m/contact.any", MODEL);
     let analysis = analyze(&files, "/m/contact.any", &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
     assert!(
         analysis
             .diagnostics
             .iter()
-            .any(|d| d.code == "data-file-not-found" && d.message.contains("floor.stl")),
+            .any(|d| d.code == "data-file-not-found"
+                && d.severity == engine::diagnostics::Severity::Warning
+                && d.message
+                    .contains("cannot open the surface file /m/floor.stl")),
         "{:#?}",
         analysis.diagnostics
+    );
+    let result = run(&analysis, Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Failed);
+    assert!(
+        result.messages.iter().any(|m| m
+            .rendered
+            .contains("Top.FileName : cannot open the STL file /m/floor.stl")),
+        "{:#?}",
+        result.messages
     );
 }

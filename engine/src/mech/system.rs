@@ -3187,6 +3187,13 @@ impl Collector<'_> {
             return None;
         };
         let path = file.path.clone();
+        if path.to_ascii_lowercase().contains(".anysurf") {
+            self.load_problem(
+                id,
+                format!("{name}.FileName : {path}: AnySurf files are not supported yet, only STL"),
+            );
+            return None;
+        }
         let mut mesh = match crate::stl::Mesh::parse(&bytes) {
             Ok(mesh) => mesh,
             Err(e) => {
