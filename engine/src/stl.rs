@@ -56,6 +56,24 @@ impl Mesh {
     pub fn corners(&self, k: usize) -> [Vector3<f64>; 3] {
         self.triangles[k].map(|i| self.vertices[i as usize])
     }
+
+    /// The mesh as a binary STL file (single precision, normals left zero as readers
+    /// recompute them from the corners), for fixtures; `header` goes in the 80-byte header.
+    pub fn to_binary(&self, header: &str) -> Vec<u8> {
+        let mut bytes: Vec<u8> = header.bytes().take(80).collect();
+        bytes.resize(80, b' ');
+        bytes.extend((self.triangles.len() as u32).to_le_bytes());
+        for k in 0..self.triangles.len() {
+            bytes.extend([0u8; 12]);
+            for corner in self.corners(k) {
+                for c in corner.iter() {
+                    bytes.extend((*c as f32).to_le_bytes());
+                }
+            }
+            bytes.extend([0u8; 2]);
+        }
+        bytes
+    }
 }
 
 /// A binary file may also start with `solid`: it is ASCII only when its size is not the one
@@ -163,37 +181,21 @@ mod tests {
         facet normal 0 0 1\n outer loop\n  vertex 0 0 0\n  vertex 1 1 0\n  vertex 0 1 0\n endloop\nendfacet\n\
         endsolid square\n";
 
-    fn binary(triangles: &[[[f32; 3]; 3]]) -> Vec<u8> {
-        let mut bytes = b"solid but binary".to_vec();
-        bytes.resize(80, b' ');
-        bytes.extend((triangles.len() as u32).to_le_bytes());
-        for triangle in triangles {
-            bytes.extend([0u8; 12]);
-            for corner in triangle {
-                for c in corner {
-                    bytes.extend(c.to_le_bytes());
-                }
-            }
-            bytes.extend([0u8; 2]);
-        }
-        bytes
-    }
-
     #[test]
     fn ascii_and_binary_files_give_the_same_mesh() {
         let ascii = Mesh::parse(SQUARE.as_bytes()).expect("ascii");
         assert_eq!(ascii.vertices.len(), 4);
         assert_eq!(ascii.triangles, vec![[0, 1, 2], [0, 2, 3]]);
-        let bytes = binary(&[
-            [[0., 0., 0.], [1., 0., 0.], [1., 1., 0.]],
-            [[0., 0., 0.], [1., 1., 0.], [0., 1., 0.]],
-        ]);
+        // A binary file may start with `solid` too.
+        let bytes = ascii.to_binary("solid but binary");
         assert_eq!(Mesh::parse(&bytes).expect("binary"), ascii);
     }
 
     #[test]
     fn broken_files_are_errors_not_panics() {
-        let bytes = binary(&[[[0., 0., 0.], [1., 0., 0.], [1., 1., 0.]]]);
+        let bytes = Mesh::parse(SQUARE.as_bytes())
+            .expect("ascii")
+            .to_binary("square");
         for end in 0..bytes.len() {
             let _ = Mesh::parse(&bytes[..end]);
         }
