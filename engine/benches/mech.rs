@@ -9,7 +9,10 @@
 //!   is the same work);
 //! * `wrapping`: the one-muscle wrapping fixture (`tests/fixtures/mech/wrapping.any`) over its
 //!   cylinder (closed form), a sphere and an ellipsoid (a string of 20 points placed by
-//!   L-BFGS from the last step's), 100 steps: the cost of a curved surface.
+//!   L-BFGS from the last step's), 100 steps: the cost of a curved surface;
+//! * `contact`: the resting block of `tests/fixtures/mech/contact.any` with finer plates (the
+//!   sole 30 × 30 cells, 961 vertices; the floor 40 × 40, 3,200 triangles), its height found by
+//!   force-dependent kinematics at each of 100 steps: the cost of a surface contact.
 //!
 //! The model is analysed once, outside the measurement: the benchmark measures the run.
 //! `cargo bench -p engine --bench mech`.
@@ -26,9 +29,13 @@ use engine::source::MemoryFiles;
 #[path = "common/chain.rs"]
 mod chain;
 use chain::chain;
+#[path = "common/plate.rs"]
+mod plate;
+use plate::plate;
 
 const ARM: &str = include_str!("../../tests/fixtures/mech/arm2d.any");
 const WRAP: &str = include_str!("../../tests/fixtures/mech/wrapping.any");
+const CONTACT: &str = include_str!("../../tests/fixtures/mech/contact.any");
 
 fn analyse(text: &str) -> Analysis {
     let mut files = MemoryFiles::new();
@@ -101,6 +108,22 @@ fn inverse_dynamics(c: &mut Criterion) {
         wrapping.bench_function(name, |b| b.iter(|| black_box(run(&analysis, "Main.Study"))));
     }
     wrapping.finish();
+
+    let mut files = MemoryFiles::new();
+    files.insert(
+        "/bench/contact.any",
+        &CONTACT.replace("nStep = 3;", "nStep = 100;"),
+    );
+    files.insert_bytes("/bench/floor.stl", &plate(40, 0.2, true));
+    files.insert_bytes("/bench/sole.stl", &plate(30, 0.1, false));
+    let contact = analyze(&files, "/bench/contact.any", &AnalysisOptions::default());
+    assert_eq!(contact.error_count(), 0, "{:#?}", contact.diagnostics);
+    let mut group = c.benchmark_group("contact_fdk_100_steps");
+    group.sample_size(10);
+    group.bench_function("plates", |b| {
+        b.iter(|| black_box(run(&contact, "Main.Study")))
+    });
+    group.finish();
 }
 
 criterion_group!(benches, inverse_dynamics);

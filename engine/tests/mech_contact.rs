@@ -9,39 +9,12 @@ use std::sync::atomic::AtomicBool;
 use engine::analysis::{Analysis, AnalysisOptions, analyze};
 use engine::mech::{self, Operation, RunResult, RunStatus};
 use engine::source::MemoryFiles;
-use engine::stl::Mesh;
-use nalgebra::Vector3;
 
 const MODEL: &str = include_str!("../../tests/fixtures/mech/contact.any");
 
-/// A binary STL of a square plate of `n × n` cells in the x-z plane at height 0, its
-/// normal +y (`up`) or −y.
-fn plate(n: usize, size: f64, up: bool) -> Vec<u8> {
-    let step = size / n as f64;
-    let mut mesh = Mesh::default();
-    for i in 0..=n {
-        for j in 0..=n {
-            mesh.vertices.push(Vector3::new(
-                -size / 2.0 + step * i as f64,
-                0.0,
-                -size / 2.0 + step * j as f64,
-            ));
-        }
-    }
-    let at = |i: usize, j: usize| (i * (n + 1) + j) as u32;
-    for i in 0..n {
-        for j in 0..n {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            // (b − a) × (c − a) points down (x × z = −y).
-            if up {
-                mesh.triangles.extend([[a, c, b], [a, d, c]]);
-            } else {
-                mesh.triangles.extend([[a, b, c], [a, c, d]]);
-            }
-        }
-    }
-    mesh.to_binary("plate written by the engine's contact test")
-}
+#[path = "../benches/common/plate.rs"]
+mod plate;
+use plate::plate;
 
 fn analyse(text: &str, floor: &[u8]) -> Analysis {
     let mut files = MemoryFiles::new();
