@@ -404,3 +404,41 @@ fn an_ellipsoid_needs_three_positive_semi_axes() {
         "ERROR: wrapping.any(11): Study.Kinematics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive"
     );
 }
+
+/// An `AnyKinSPLine` through the muscle's points and surface is the muscle's length as a
+/// measure: its `Pos` and `Vel` are the muscle's `Lmt` and `LmtDot` at every step; and a
+/// driver on it holds the bar where the string has the driven length.
+#[test]
+fn a_wrapping_string_measures_the_muscles_length() {
+    let text = WRAP.replace(
+        "    AnyMoment3D Twist = {",
+        "    AnyKinSPLine String = {\n      AnyRefNode &From = .Ground.Origin;\n      \
+         AnySurface &Over = .Ground.Axle.Drum;\n      AnyRefNode &To = .Bar.Tip;\n      \
+         StringMesh = 20;\n    };\n    AnyMoment3D Twist = {",
+    );
+    let result = run(&text, Operation::Kinematics);
+    let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot");
+    let pos: Vec<f64> = result.series["Main.Model.String.Pos"]
+        .iter()
+        .map(|p| p[0].as_f64().expect("a number"))
+        .collect();
+    let vel: Vec<f64> = result.series["Main.Model.String.Vel"]
+        .iter()
+        .map(|p| p[0].as_f64().expect("a number"))
+        .collect();
+    assert_eq!(pos.len(), 21);
+    for step in 0..21 {
+        assert!((pos[step] - lmt[step]).abs() < 1e-12, "step {step}");
+        assert!((vel[step] - rate[step]).abs() < 1e-10, "step {step}");
+    }
+    // Driven by its length, the string turns the bar to where the string is 0.6 m long.
+    let driven = text
+        .replace(
+            "      AnyRevoluteJoint &Joint = .Hinge;\n      DriverPos = {1.65};\n      DriverVel = {0.95};",
+            "      AnyKinSPLine &Length = .String;\n      DriverPos = {0.6};\n      DriverVel = {0};",
+        );
+    let result = run(&driven, Operation::Kinematics);
+    let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    assert!(lmt.iter().all(|l| (l - 0.6).abs() < 1e-9), "{lmt:?}");
+}

@@ -331,6 +331,10 @@ pub(crate) fn measure(
             axes,
         } => rotational(system, state, *from, *to, *kind, *axes),
         Measure::PolyLine(points) => Ok(vec![plain(path_length(system, state, points)?)]),
+        // A point inside a surface is the muscles' KIN7 warning, not a failure of the length.
+        Measure::Wrapped { points, surfaces } => Ok(vec![plain(
+            wrapped_length(system, state, points, surfaces)?.0,
+        )]),
         Measure::CoM(segments) => {
             let n = system.dof();
             let mass: f64 = segments.iter().map(|&b| system.segments[b].mass).sum();
@@ -607,10 +611,7 @@ pub(crate) fn wrapped_length(
 /// Records, for every wrapping surface, the side its string is on at the current positions,
 /// so that the next step keeps it there.
 pub(crate) fn update_sides(system: &MechSystem, state: &mut State) {
-    for muscle in &system.muscles {
-        let super::system::Path::Wrapped { points, surfaces } = &muscle.path else {
-            continue;
-        };
+    for (points, surfaces) in &system.wrapped_strings {
         for (k, pair) in points.windows(2).enumerate() {
             let Some(candidates) = surfaces.get(k) else {
                 continue;

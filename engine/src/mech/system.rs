@@ -204,6 +204,14 @@ pub enum Measure {
     /// The length of a path through the frames' origins (`AnyKinPLine`, and via-point muscles
     /// and ligaments used as measures).
     PolyLine(Vec<usize>),
+    /// The length of a string through the frames' origins that wraps over surfaces
+    /// (`AnyKinSPLine`, and shortest-path muscles used as measures), as [`Path::Wrapped`].
+    Wrapped {
+        /// The frames, first to last.
+        points: Vec<usize>,
+        /// Per segment of the string, the surfaces it may wrap over.
+        surfaces: Vec<Vec<WrapSurface>>,
+    },
     /// The components of several measures, concatenated, then selected (`MeasureOrganizer`).
     Org {
         /// The parts, in declaration order.
@@ -226,7 +234,7 @@ impl Measure {
                     3
                 }
             }
-            Measure::PolyLine(_) => 1,
+            Measure::PolyLine(_) | Measure::Wrapped { .. } => 1,
             Measure::CoM(_) => 3,
             Measure::LinComb { coef, .. } => coef.len(),
             Measure::Org { parts, select } => match select {
@@ -265,7 +273,9 @@ impl Measure {
                 }
                 add(*to);
             }
-            Measure::PolyLine(points) => points.iter().for_each(|&f| add(f)),
+            Measure::PolyLine(points) | Measure::Wrapped { points, .. } => {
+                points.iter().for_each(|&f| add(f))
+            }
             Measure::CoM(segments) => out.extend(segments.iter().copied()),
             Measure::LinComb { parts, .. } => {
                 for part in parts {
@@ -916,9 +926,12 @@ pub struct MechSystem {
     pub output_funs: Vec<(String, Expr, FrameId)>,
     /// The `AnyForceMomentMeasure`s.
     pub force_measures: Vec<ForceMeasure>,
-    /// The number of wrapping surfaces of the muscles (each a slot of the sides the strings
-    /// keep).
+    /// The number of wrapping surfaces of the muscles and wrapping measures (each a slot of
+    /// the sides the strings keep).
     pub wrap_slots: usize,
+    /// Every wrapped string of the system (muscles' and measures'), whose sides each step
+    /// records for the next ([`super::kin::update_sides`]).
+    pub wrapped_strings: Vec<(Vec<usize>, Vec<Vec<WrapSurface>>)>,
     /// Study settings.
     pub settings: Settings,
     /// What could not be evaluated or is not supported.
@@ -1016,6 +1029,7 @@ impl MechSystem {
                 not_computed: Vec::new(),
                 unsupported_loads: Vec::new(),
                 wrap_slots: 0,
+                wrapped_strings: Vec::new(),
                 settings: default_settings(),
                 problems: Vec::new(),
             },
@@ -2485,6 +2499,17 @@ impl Collector<'_> {
         {
             return self.points(id).map(Measure::PolyLine);
         }
+        if self.class(id) == "AnyKinSPLine" || self.class(id) == "AnyMuscleShortestPath" {
+            let settings = if self.class(id) == "AnyKinSPLine" {
+                ""
+            } else {
+                "SPLine."
+            };
+            return match self.wrapped_path_with(id, settings)? {
+                Path::Wrapped { points, surfaces } => Some(Measure::Wrapped { points, surfaces }),
+                _ => None,
+            };
+        }
         if self.is(id, "AnyKinMeasureOrg") && !self.is(id, "AnyKinEq") {
             let measures = self.inputs(id, "AnyKinMeasure");
             let mut parts = Vec::new();
@@ -3346,13 +3371,23 @@ impl Collector<'_> {
 
     /// The points and wrapping surfaces of a shortest-path muscle, in declaration order.
     fn wrapped_path(&mut self, id: ObjectId) -> Option<Path> {
+        self.wrapped_path_with(id, "SPLine.")
+    }
+
+    /// [`Self::wrapped_path`] with the string's settings (`StringMesh`,
+    /// `InitWrapPosVectors`) under `settings` (`SPLine.` in a muscle, none in an
+    /// `AnyKinSPLine`).
+    fn wrapped_path_with(&mut self, id: ObjectId, settings: &str) -> Option<Path> {
         let name = self.model.absolute_name(id);
         let mut points = Vec::new();
         let mut placed: Vec<Option<WrapSurface>> = Vec::new();
         let mut all: Vec<WrapSurface> = Vec::new();
         let mut pending: Option<WrapSurface> = None;
         // AnyBody's default mesh of the string is not documented (**I**: 20 points).
-        let mesh = (self.number_or(id, "SPLine.StringMesh", 20.0).round() as usize).clamp(4, 400);
+        let mesh = (self
+            .number_or(id, &format!("{settings}StringMesh"), 20.0)
+            .round() as usize)
+            .clamp(4, 400);
         for child in self.model.object(id).children.clone() {
             let object = self.model.object(child);
             let target = match object.kind {
@@ -3444,7 +3479,7 @@ impl Collector<'_> {
             return None;
         }
         // The initial wrapping points, one row each.
-        if let Some(rows) = self.rows(id, "SPLine.InitWrapPosVectors")
+        if let Some(rows) = self.rows(id, &format!("{settings}InitWrapPosVectors"))
             && !rows.is_empty()
             && rows.iter().all(|row| row.len() == 3)
         {
@@ -3474,6 +3509,9 @@ impl Collector<'_> {
             }
             surfaces.push(candidates);
         }
+        self.system
+            .wrapped_strings
+            .push((points.clone(), surfaces.clone()));
         Some(Path::Wrapped { points, surfaces })
     }
 
