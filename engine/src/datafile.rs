@@ -21,7 +21,7 @@ use crate::diagnostics::Diagnostic;
 use crate::eval::{Evaluator, Value};
 use crate::model::{Model, ObjectId};
 use crate::preprocess::Unit;
-use crate::source::{FileProvider, SourceDb, join_path, parent_dir};
+use crate::source::{FileProvider, SourceDb};
 
 /// The classes whose `FileName` is an interpolation table.
 const TABLE_CLASSES: [&str; 2] = ["AnyKinEqInterPolDriver", "AnyFunInterpol"];
@@ -85,11 +85,9 @@ pub(crate) fn read_data_files(
             continue;
         };
         let statement = site.statement.start as usize..site.statement.end as usize;
-        let Some(location) = unit.source_location(statement) else {
+        let Some((location, mut path)) = unit.path_beside(statement, &name) else {
             continue;
         };
-        let holder = &unit.file(location.file).path;
-        let mut path = join_path(parent_dir(holder), &name);
         let mut resolved = sources.resolve(&path);
         // A surface named without an extension is an STL file or AnyBody's own AnySurf
         // format (which AMMR ships), as AnyBody looks for them.

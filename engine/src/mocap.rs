@@ -38,7 +38,7 @@ use crate::eval::{Evaluator, Value};
 use crate::filter::{Butterworth, Pass};
 use crate::model::{Expr, ExprKind, Model, ObjectId, Segment};
 use crate::preprocess::Unit;
-use crate::source::{FileProvider, SourceDb, join_path, parent_dir};
+use crate::source::{FileProvider, SourceDb};
 
 /// The code of the error for a C3D file that cannot be read or used.
 pub const C3D_UNREADABLE: &str = "c3d-unreadable";
@@ -147,9 +147,8 @@ fn plan(
         return None;
     };
     let statement = site.statement.clone();
-    let location = unit.source_location(statement.start as usize..statement.end as usize)?;
-    let holder = &unit.file(location.file).path;
-    let path = join_path(parent_dir(holder), &name);
+    let (location, path) =
+        unit.path_beside(statement.start as usize..statement.end as usize, &name)?;
     let resolved = sources.resolve(&path);
     let Some(bytes) = resolved
         .as_deref()
@@ -192,12 +191,6 @@ fn plan(
     ))
 }
 
-/// A member's object under `object` by its dotted path, if the model has it.
-fn member_at(model: &Model, object: ObjectId, path: &str) -> Option<ObjectId> {
-    path.split('.')
-        .try_fold(object, |owner, name| model.child(owner, name))
-}
-
 /// The identifier a member is set to (`Type = LowPass;`), if it is set to one.
 fn identifier(model: &Model, member: ObjectId) -> Option<String> {
     let site = Evaluator::winning_site(model, member)?;
@@ -213,13 +206,15 @@ fn settings(
     object: ObjectId,
     frame_rate: f64,
 ) -> Result<Settings, String> {
-    let unique =
-        match member_at(model, object, "MakeNameUniqueStr").map(|m| evaluator.object_value(m)) {
-            Some(Value::Str(text)) => text,
-            _ => "_".to_owned(),
-        };
+    let unique = match model
+        .member_at(object, "MakeNameUniqueStr")
+        .map(|m| evaluator.object_value(m))
+    {
+        Some(Value::Str(text)) => text,
+        _ => "_".to_owned(),
+    };
     let mut number = |path: &str, default: f64| -> Result<f64, String> {
-        let Some(member) = member_at(model, object, path) else {
+        let Some(member) = model.member_at(object, path) else {
             return Ok(default);
         };
         let value = evaluator.object_value(member);
@@ -237,7 +232,10 @@ fn settings(
     let zero_phase = number("Filter.FilterForwardBackwardOnOff", 1.0)? != 0.0;
     let automatic = number("Filter.AutomaticInitialConditionOnOff", 1.0)? != 0.0;
     let spline_order = number("MarkerBsplineOrder", 4.0)?;
-    let pass = match member_at(model, object, "Filter.Type").and_then(|m| identifier(model, m)) {
+    let pass = match model
+        .member_at(object, "Filter.Type")
+        .and_then(|m| identifier(model, m))
+    {
         None => Pass::Low,
         Some(name) if name == "LowPass" => Pass::Low,
         Some(name) if name == "HighPass" => Pass::High,
@@ -252,7 +250,8 @@ fn settings(
     }
     let filter = Butterworth::new(order as usize, cutoff, frame_rate, pass)
         .map_err(|e| format!("Filter: {e}"))?;
-    let spline_order = match member_at(model, object, "MarkerInterPolType")
+    let spline_order = match model
+        .member_at(object, "MarkerInterPolType")
         .and_then(|m| identifier(model, m))
         .as_deref()
     {

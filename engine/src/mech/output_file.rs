@@ -29,7 +29,7 @@ use serde_json::Value as Json;
 use crate::analysis::Analysis;
 use crate::eval::{Evaluator, Value};
 use crate::model::{ExprKind, ObjectId, ObjectKind, Resolution};
-use crate::source::{FileId, join_path, parent_dir};
+use crate::source::{FileId, join_path};
 
 use super::{Message, MessageSeverity, RunResult, catalog, find_object, location_of, place_of};
 
@@ -138,18 +138,13 @@ fn warning(analysis: &Analysis, id: ObjectId, text: String) -> Message {
     }
 }
 
-fn member(analysis: &Analysis, id: ObjectId, path: &str) -> Option<ObjectId> {
-    path.split('.')
-        .try_fold(id, |at, name| analysis.model.child(at, name))
-}
-
 fn string_member(
     analysis: &Analysis,
     evaluator: &mut Evaluator<'_>,
     id: ObjectId,
     path: &str,
 ) -> Option<String> {
-    let member = member(analysis, id, path)?;
+    let member = analysis.model.member_at(id, path)?;
     match evaluator.object_value(member) {
         Value::Str(text) => Some(text),
         _ => None,
@@ -163,7 +158,7 @@ fn switch(
     path: &str,
     default: bool,
 ) -> bool {
-    let Some(member) = member(analysis, id, path) else {
+    let Some(member) = analysis.model.member_at(id, path) else {
         return default;
     };
     if analysis.model.object(member).values.is_empty() {
@@ -193,18 +188,21 @@ fn output_file(
     let catalog = catalog();
     let name = model.absolute_name(id);
     let mut warnings = Vec::new();
-    let file_member =
-        member(analysis, id, "FileName").ok_or("no FileName: there is nowhere to write")?;
+    let file_member = analysis
+        .model
+        .member_at(id, "FileName")
+        .ok_or("no FileName: there is nowhere to write")?;
     let Value::Str(file_name) = evaluator.object_value(file_member) else {
         return Err("FileName : expected a string known at load time".to_owned());
     };
     let site = Evaluator::winning_site(model, file_member).ok_or("FileName is not set")?;
-    let holder = analysis
+    let path = analysis
         .unit
-        .source_location(site.statement.start as usize..site.statement.end as usize)
-        .map(|location| analysis.file(location.file).path.clone())
-        .unwrap_or_default();
-    let path = join_path(parent_dir(&holder), &file_name);
+        .path_beside(
+            site.statement.start as usize..site.statement.end as usize,
+            &file_name,
+        )
+        .map_or_else(|| join_path("", &file_name), |(_, path)| path);
     let separator = string_member(analysis, evaluator, id, "SepSign").unwrap_or(",".to_owned());
 
     let mut columns: Vec<Column> = Vec::new();
@@ -228,7 +226,7 @@ fn output_file(
         }
     }
     // The pointers of `Values`.
-    if let Some(values) = member(analysis, id, "Values")
+    if let Some(values) = analysis.model.member_at(id, "Values")
         && let Some(site) = Evaluator::winning_site(model, values)
     {
         let items = match &site.expr.kind {
@@ -285,7 +283,7 @@ fn output_file(
         }
     }
     // The outputs `Search` finds: absolute names, with or without `Main.`.
-    if let Some(search) = member(analysis, id, "Search") {
+    if let Some(search) = analysis.model.member_at(id, "Search") {
         let patterns = match evaluator.object_value(search) {
             Value::Str(one) => vec![one],
             Value::Array(items) => items

@@ -266,6 +266,13 @@ impl Model {
         self.root.unwrap_or(ObjectId(0))
     }
 
+    /// The member under `object` reached by a dotted path of child names (`Header.TitleSectionOnOff`),
+    /// if the model has it; references are not followed.
+    pub fn member_at(&self, object: ObjectId, path: &str) -> Option<ObjectId> {
+        path.split('.')
+            .try_fold(object, |owner, name| self.child(owner, name))
+    }
+
     /// The child of `object` named `name`, if declared (references not followed).
     pub fn child(&self, object: ObjectId, name: &str) -> Option<ObjectId> {
         if let Some(&child) = self.children.get(&(object, name_hash(name)))

@@ -265,6 +265,20 @@ impl Unit {
             .map(|index| FileId(index as u32))
     }
 
+    /// The path a file name written in the statement at `statement` (unit range) names,
+    /// relative to the folder of the file the statement is written in, as AnyBody reads a
+    /// `FileName`; with where the statement is written.
+    pub fn path_beside(
+        &self,
+        statement: Range<usize>,
+        name: &str,
+    ) -> Option<(SourceLocation, String)> {
+        let location = self.source_location(statement)?;
+        let holder = &self.file(location.file).path;
+        let path = crate::source::join_path(crate::source::parent_dir(holder), name);
+        Some((location, path))
+    }
+
     /// The place in the original files a range of the unit text stands for: the first token's
     /// file, from its start to the end of the last token of that file in the range. A token from
     /// a macro or template maps to the outermost use that produced it, in the file where the
