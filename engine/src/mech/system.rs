@@ -2499,12 +2499,12 @@ impl Collector<'_> {
         {
             return self.points(id).map(Measure::PolyLine);
         }
-        if self.class(id) == "AnyKinSPLine" || self.class(id) == "AnyMuscleShortestPath" {
-            let settings = if self.class(id) == "AnyKinSPLine" {
-                ""
-            } else {
-                "SPLine."
-            };
+        let settings = match self.class(id).as_str() {
+            "AnyKinSPLine" => Some(""),
+            "AnyMuscleShortestPath" => Some("SPLine."),
+            _ => None,
+        };
+        if let Some(settings) = settings {
             return match self.wrapped_path_with(id, settings)? {
                 Path::Wrapped { points, surfaces } => Some(Measure::Wrapped { points, surfaces }),
                 _ => None,
@@ -2551,6 +2551,27 @@ impl Collector<'_> {
         }
     }
 
+    /// The members `Axis1`, `Axis2`, `Axis3` under `prefix` (`Orientation.` in a joint, none
+    /// in an `AnyKinRotational`); default order z, y, x (semantics §1.4: "Standard rotational
+    /// order = z,y,x").
+    fn rotation_axes(&mut self, id: ObjectId, prefix: &str) -> Option<[Axis; 3]> {
+        let mut axes = [2, 1, 0];
+        for (k, member) in ["Axis1", "Axis2", "Axis3"].into_iter().enumerate() {
+            let path = format!("{prefix}{member}");
+            if let Some(value) = self.value(id, &path) {
+                match axis_of(&value) {
+                    Some(axis) => axes[k] = axis,
+                    None => {
+                        let name = self.model.absolute_name(id);
+                        self.problem(id, format!("{name}.{path} : expected x, y or z"));
+                        return None;
+                    }
+                }
+            }
+        }
+        Some(axes)
+    }
+
     /// The rotation axes of a joint's `Orientation` (RotAxesAngles, default z, y, x).
     fn joint_orientation(&mut self, id: ObjectId) -> Option<[Axis; 3]> {
         let name = self.model.absolute_name(id);
@@ -2565,19 +2586,7 @@ impl Collector<'_> {
             );
             return None;
         }
-        let mut axes = [2, 1, 0];
-        for (k, member) in ["Axis1", "Axis2", "Axis3"].into_iter().enumerate() {
-            let path = format!("Orientation.{member}");
-            if let Some(value) = self.value(id, &path) {
-                match axis_of(&value) {
-                    Some(axis) => axes[k] = axis,
-                    None => {
-                        self.problem(id, format!("{name}.{path} : expected x, y or z"));
-                        return None;
-                    }
-                }
-            }
-        }
+        let axes = self.rotation_axes(id, "Orientation.")?;
         if axes[0] == axes[1] || axes[1] == axes[2] {
             self.problem(
                 id,
@@ -2617,19 +2626,7 @@ impl Collector<'_> {
                 return None;
             }
         };
-        // Default order z, y, x (semantics §1.4: "Standard rotational order = z,y,x").
-        let mut axes = [2, 1, 0];
-        for (k, member) in ["Axis1", "Axis2", "Axis3"].into_iter().enumerate() {
-            if let Some(value) = self.value(id, member) {
-                match axis_of(&value) {
-                    Some(axis) => axes[k] = axis,
-                    None => {
-                        self.problem(id, format!("{name}.{member} : expected x, y or z"));
-                        return None;
-                    }
-                }
-            }
-        }
+        let axes = self.rotation_axes(id, "")?;
         if kind == RotationKind::AxesAngles && (axes[0] == axes[1] || axes[1] == axes[2]) {
             self.problem(
                 id,
