@@ -90,6 +90,12 @@ impl Contact {
         }
     }
 
+    /// The frames the contact force acts on, each with the sign it takes the force with: the
+    /// slave is pushed out (+), the master back (−), both at the centre of pressure.
+    pub fn sides(&self) -> [(usize, f64); 2] {
+        [(self.slave.frame, 1.0), (self.master.frame, -1.0)]
+    }
+
     /// The contact force at the state's positions.
     pub fn force(&self, system: &MechSystem, state: &State) -> ContactForce {
         let (master_axes, master_origin) = pose(system, state, self.master.frame);

@@ -194,8 +194,7 @@ pub(crate) fn equations(
             }
             Load::Contact(contact) => {
                 let touch = contact.force(system, state);
-                // The slave is pushed out, the master back, both at the centre of pressure.
-                for (frame, sign) in [(contact.slave.frame, 1.0), (contact.master.frame, -1.0)] {
+                for (frame, sign) in contact.sides() {
                     if let Body::Segment(b) = system.frames[frame].body {
                         let f = touch.force * sign;
                         let moment = (touch.point - state.r[b]).cross(&f);

@@ -690,9 +690,6 @@ struct ForceDependent {
     rows: Vec<(usize, usize, usize)>,
     /// The values of the last step.
     values: Vec<f64>,
-    /// The largest reaction of the last equilibrium solved (N or N·m): the scale a stalled
-    /// iteration's residual is measured against.
-    scale: f64,
 }
 
 /// The largest reaction (N or N·m) a force-dependent row may be left with.
@@ -731,7 +728,6 @@ impl ForceDependent {
         (!rows.is_empty()).then(|| ForceDependent {
             values: vec![0.0; rows.len()],
             rows,
-            scale: 0.0,
         })
     }
 }
@@ -1519,7 +1515,9 @@ impl Runner<'_, '_> {
     ) -> Result<(), String> {
         let n = fdk.rows.len();
         let mut values = fdk.values.clone();
-        let mut residual = self.force_dependent_residual(fdk, &values, state, i, t)?;
+        // With the residual, the largest reaction of its equilibrium: the scale a stalled
+        // iteration's residual is measured against.
+        let (mut residual, mut scale) = self.force_dependent_residual(fdk, &values, state, i, t)?;
         let mut converged = residual.amax() < FDK_TOLERANCE;
         for _ in 0..FDK_MAX_ITERATIONS {
             if converged {
@@ -1530,7 +1528,7 @@ impl Runner<'_, '_> {
                 let h = 1e-6 * values[j].abs().max(1.0);
                 let mut probe = values.clone();
                 probe[j] += h;
-                let moved = self.force_dependent_residual(fdk, &probe, state, i, t)?;
+                let (moved, _) = self.force_dependent_residual(fdk, &probe, state, i, t)?;
                 jacobian.set_column(j, &((moved - &residual) / h));
             }
             let Some(step) = jacobian.lu().solve(&(-&residual)) else {
@@ -1544,11 +1542,13 @@ impl Runner<'_, '_> {
                     .zip(step.iter())
                     .map(|(v, d)| v + relaxation * d)
                     .collect();
-                if let Ok(trial_residual) = self.force_dependent_residual(fdk, &trial, state, i, t)
+                if let Ok((trial_residual, trial_scale)) =
+                    self.force_dependent_residual(fdk, &trial, state, i, t)
                     && trial_residual.amax() < residual.amax()
                 {
                     values = trial;
                     residual = trial_residual;
+                    scale = trial_scale;
                     accepted = true;
                     break;
                 }
@@ -1571,7 +1571,7 @@ impl Runner<'_, '_> {
                     self.system.constraints[c].name
                 )
             });
-            if residual.amax() >= FDK_STALLED_TOLERANCE.max(FDK_STALLED_FRACTION * fdk.scale) {
+            if residual.amax() >= FDK_STALLED_TOLERANCE.max(FDK_STALLED_FRACTION * scale) {
                 return Err(format!(
                     "Force-dependent kinematics failed to converge: the ForceDep reactions stay above the tolerance {FDK_TOLERANCE}.{detail}"
                 ));
@@ -1592,16 +1592,17 @@ impl Runner<'_, '_> {
         Ok(())
     }
 
-    /// The reactions the force-dependent rows need with their measures held at `values`:
-    /// the kinematics solved there and the equilibrium with the muscles recruited.
+    /// The reactions the force-dependent rows need with their measures held at `values`
+    /// (the kinematics solved there and the equilibrium with the muscles recruited), and the
+    /// largest reaction of that equilibrium.
     fn force_dependent_residual(
         &mut self,
-        fdk: &mut ForceDependent,
+        fdk: &ForceDependent,
         values: &[f64],
         state: &mut State,
         i: usize,
         t: f64,
-    ) -> Result<DVector<f64>, String> {
+    ) -> Result<(DVector<f64>, f64), String> {
         let system = self.system;
         state.force_dependent = fdk
             .rows
@@ -1648,8 +1649,7 @@ impl Runner<'_, '_> {
                 })?;
             solved.reactions
         };
-        fdk.scale = reactions.amax();
-        Ok(DVector::from_iterator(
+        let rows = DVector::from_iterator(
             fdk.rows.len(),
             fdk.rows.iter().map(|&(_, c, k)| {
                 equations
@@ -1658,7 +1658,8 @@ impl Runner<'_, '_> {
                     .position(|slot| *slot == dynamics::Slot::Constraint(c, k))
                     .map_or(0.0, |column| reactions[column])
             }),
-        ))
+        );
+        Ok((rows, reactions.amax()))
     }
 
     fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
@@ -1829,9 +1830,7 @@ impl Runner<'_, '_> {
                                 moment += m + point.cross(f);
                             }
                             (Load::Contact(contact), dynamics::Applied::Contact(touch)) => {
-                                for (frame, sign) in
-                                    [(contact.slave.frame, 1.0), (contact.master.frame, -1.0)]
-                                {
+                                for (frame, sign) in contact.sides() {
                                     if measure.bodies.contains(&system.frames[frame].body) {
                                         force += touch.force * sign;
                                         moment += touch.point.cross(&(touch.force * sign));
