@@ -98,14 +98,15 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
 
     // Each operation with what the calibrations before it set; a failure stops the rest.
     let mut results: Vec<RunResult> = Vec::new();
-    // Per run: the files its study's AnyOutputFile objects wrote, and their problems.
-    let mut written: Vec<crate::output_files::Written> = Vec::new();
+    // Per run: the files its study's AnyOutputFile objects wrote (their messages join the
+    // run's, as in the server).
+    let mut written: Vec<Vec<(String, usize)>> = Vec::new();
     if errors == 0 {
         let cancel = AtomicBool::new(false);
         let mut calibration = mech::Calibration::new();
         for (_, (study, operation)) in &operations {
             let mut progress = |_done: usize, _total: usize| {};
-            let result = mech::run_calibrated(
+            let mut result = mech::run_calibrated(
                 &analysis,
                 study,
                 *operation,
@@ -115,7 +116,9 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
             );
             calibration.extend(result.calibration.clone());
             let failed = result.status != RunStatus::Ok;
-            written.push(crate::output_files::write(&analysis, &result));
+            let files = crate::output_files::write(&analysis, &result);
+            result.messages.extend(files.messages);
+            written.push(files.files);
             results.push(result);
             if failed {
                 break;
@@ -160,11 +163,10 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
                         "steps": result.steps,
                         "elapsed_ms": result.elapsed_ms,
                         "model_information": result.model_information,
-                        "messages": result.messages.iter().map(|m| m.rendered.clone())
-                            .chain(files.messages.iter().map(|m| m.rendered.clone())).collect::<Vec<_>>(),
+                        "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
                     });
-                    if !files.files.is_empty() {
-                        run["output_files"] = Value::Array(files.files.iter().map(|(path, rows)| {
+                    if !files.is_empty() {
+                        run["output_files"] = Value::Array(files.iter().map(|(path, rows)| {
                             json!({"path": path, "rows": rows})
                         }).collect());
                     }
@@ -205,11 +207,8 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
                     d.message
                 );
             }
-            for (result, files) in results.iter().zip(&written) {
+            for result in &results {
                 for message in &result.messages {
-                    let _ = writeln!(out, "{}", message.rendered);
-                }
-                for message in &files.messages {
                     let _ = writeln!(out, "{}", message.rendered);
                 }
                 let outcome = match result.status {
