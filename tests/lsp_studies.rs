@@ -59,6 +59,14 @@ fn run_last_lens(client: &mut LspClient, uri: &str, lenses: &Value) -> String {
     titles(&lenses["result"]).pop().expect("lenses")
 }
 
+/// Runs `operation` of the model open as `uri` with `anyscript.runOperation`; the response.
+fn run_operation(client: &mut LspClient, uri: &str, operation: &str) -> Value {
+    client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": operation}]}),
+    )
+}
+
 /// The first non-empty diagnostics published for `uri` (earlier empty ones stay in the
 /// client's backlog).
 fn first_diagnostics(client: &mut LspClient, uri: &str) -> Vec<Value> {
@@ -236,10 +244,7 @@ fn a_model_with_errors_is_not_run() {
     let mut client = client_on(dir.path());
     let uri = client.open(&main, 1);
     assert!(!client.diagnostics(&uri, Some(1)).is_empty());
-    let response = client.request(
-        "workspace/executeCommand",
-        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.InverseDynamics"}]}),
-    );
+    let response = run_operation(&mut client, &uri, "Main.ArmStudy.InverseDynamics");
     assert_eq!(response["result"]["status"], json!("failed"));
     let message = response["result"]["messages"][0]["text"]
         .as_str()
@@ -266,10 +271,7 @@ fn a_runs_messages_show_at_their_lines_until_the_model_changes() {
     let mut client = client_on(dir.path());
     let uri = client.open(&main, 1);
     assert!(client.diagnostics(&uri, Some(1)).is_empty());
-    let response = client.request(
-        "workspace/executeCommand",
-        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.InverseDynamics"}]}),
-    );
+    let response = run_operation(&mut client, &uri, "Main.ArmStudy.InverseDynamics");
     assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
     let diagnostics = first_diagnostics(&mut client, &uri);
     assert_eq!(diagnostics.len(), 1, "{diagnostics:#?}");
@@ -397,10 +399,7 @@ fn a_run_from_the_editor_writes_the_studys_output_files() {
     let mut client = client_on(dir.path());
     let uri = client.open(&main, 1);
     assert!(client.diagnostics(&uri, Some(1)).is_empty());
-    let response = client.request(
-        "workspace/executeCommand",
-        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.InverseDynamics"}]}),
-    );
+    let response = run_operation(&mut client, &uri, "Main.ArmStudy.InverseDynamics");
     assert_eq!(response["result"]["status"], json!("ok"), "{response:#}");
     // The notice sits at the file object, and the file is there.
     let diagnostics = first_diagnostics(&mut client, &uri);
