@@ -164,14 +164,10 @@ fn switch(
     if analysis.model.object(member).values.is_empty() {
         return default;
     }
+    // `On` and `Off` evaluate to 1 and 0.
     match evaluator.object_value(member) {
         Value::Number(value) => value != 0.0,
-        _ => match Evaluator::winning_site(&analysis.model, member).map(|site| &site.expr.kind) {
-            Some(ExprKind::Path { segments, .. }) => {
-                !matches!(segments.last().map(|s| s.name.as_str()), Some("Off"))
-            }
-            _ => default,
-        },
+        _ => default,
     }
 }
 
