@@ -71,8 +71,6 @@ pub struct ContactForce {
     pub point: Vector3<f64>,
     /// The penetration volume.
     pub volume: f64,
-    /// The number of slave vertices in contact.
-    pub vertices: usize,
 }
 
 impl Contact {
@@ -106,7 +104,6 @@ impl Contact {
         let mut force = Vector3::zeros();
         let mut weighted_points = Vector3::zeros();
         let mut volume = 0.0;
-        let mut vertices = 0;
         for (k, vertex) in self.master.mesh.vertices.iter().enumerate() {
             let x = to_slave * vertex + shift;
             if !self.tree.bounds.contains(&x) {
@@ -132,7 +129,6 @@ impl Contact {
             }
             let w = depth * self.master_areas[k] * (behind / depth) * facing;
             volume += w;
-            vertices += 1;
             force += normal * (self.module * w);
             weighted_points += x * w;
         }
@@ -141,14 +137,12 @@ impl Contact {
                 force: Vector3::zeros(),
                 point: slave_origin,
                 volume: 0.0,
-                vertices: 0,
             };
         }
         ContactForce {
             force: slave_axes * force,
             point: slave_axes * (weighted_points / volume) + slave_origin,
             volume,
-            vertices,
         }
     }
 }
