@@ -8,8 +8,13 @@
 //! mistakes are reported (a division by zero, a function given the wrong number of arguments, a
 //! vector of the wrong length for a member that must be a 3-vector, a value defined by itself).
 
+mod transform;
+
 use rustc_hash::FxHashMap as HashMap;
 use std::ops::Range;
+use std::sync::Arc;
+
+pub use transform::{Kernel, LandmarkMode, Transform};
 
 use crate::catalog::Catalog;
 use crate::model::ast::{BinaryOp, UnaryOp};
@@ -104,6 +109,9 @@ pub struct Evaluator<'a> {
     call_values: HashMap<ObjectId, Value>,
     /// Values of members no statement assigns (a study's `tArray` after its run).
     member_values: HashMap<(ObjectId, String), Value>,
+    /// The transformations of `AnyFunTransform3D` objects, once built (`None`: not known at
+    /// load time).
+    transforms: HashMap<ObjectId, Option<Arc<Transform>>>,
 }
 
 const MAX_DEPTH: usize = 200;
@@ -121,6 +129,7 @@ impl<'a> Evaluator<'a> {
             reads: None,
             call_values: HashMap::default(),
             member_values: HashMap::default(),
+            transforms: HashMap::default(),
         }
     }
 
@@ -471,6 +480,15 @@ impl<'a> Evaluator<'a> {
         {
             return value.clone();
         }
+        if let ExprKind::Path { dots, segments } = &callee.kind
+            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
+            && let Some(target) = self.model.follow(id, self.catalog)
+            && self
+                .catalog
+                .is_subclass_of(&self.model.object(target).class, "AnyFunTransform3D")
+        {
+            return self.transform_call(target, args, frame, range);
+        }
         let ExprKind::Path { dots: 0, segments } = &callee.kind else {
             for arg in args {
                 self.eval(arg, frame);
@@ -691,6 +709,37 @@ fn rot_mat(angle: f64, axis: f64) -> Option<Value> {
     Some(from_matrix(rows))
 }
 
+/// `RotMat(p0, p1, p2)`: the axes (as columns) of the frame with its x axis from `p0` towards
+/// `p1`, its y axis in the plane of the three points on the side of `p2`, and z = x × y. **(I)**
+/// The manual's wording is not at hand; this is the reading under which AMMR's anatomical
+/// frames come out as the ISB frames its comments name (the thigh's
+/// `RotMat(hip, knee centre, medial epicondyle)·RotMat(π/2,x)·RotMat(π/2,z)` gives X anterior,
+/// Y from knee to hip, Z lateral). Points in a line give no frame.
+fn frame_from_points(p0: &[f64], p1: &[f64], p2: &[f64]) -> Option<Value> {
+    let difference = |a: &[f64], b: &[f64]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let unit = |a: [f64; 3]| {
+        let norm = dot(&a, &a).sqrt();
+        (norm > 1e-300 && norm.is_finite()).then(|| a.map(|c| c / norm))
+    };
+    let x = unit(difference(p1, p0))?;
+    let towards = difference(p2, p0);
+    let along = dot(&towards, &x);
+    let y = unit([
+        towards[0] - along * x[0],
+        towards[1] - along * x[1],
+        towards[2] - along * x[2],
+    ])?;
+    let z = [
+        x[1] * y[2] - x[2] * y[1],
+        x[2] * y[0] - x[0] * y[2],
+        x[0] * y[1] - x[1] * y[0],
+    ];
+    Some(from_matrix(
+        (0..3).map(|row| vec![x[row], y[row], z[row]]).collect(),
+    ))
+}
+
 /// The built-in functions evaluated at load time; the rest are `Unknown`.
 fn builtin(name: &str, args: &[Value]) -> Value {
     let number = |index: usize| args.get(index).and_then(Value::as_number);
@@ -769,6 +818,15 @@ fn builtin(name: &str, args: &[Value]) -> Value {
         },
         "RotMat" if args.len() == 2 => match (number(0), number(1)) {
             (Some(angle), Some(axis)) => rot_mat(angle, axis).unwrap_or(Value::Unknown),
+            _ => Value::Unknown,
+        },
+        "RotMat" if args.len() == 3 => match (
+            args[0].shape().as_deref() == Some(&[3]),
+            args.iter().map(vector).collect::<Option<Vec<_>>>(),
+        ) {
+            (true, Some(points)) if points.iter().all(|p| p.len() == 3) => {
+                frame_from_points(&points[0], &points[1], &points[2]).unwrap_or(Value::Unknown)
+            }
             _ => Value::Unknown,
         },
         "iffun" => match number(0) {
@@ -864,6 +922,112 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             }
             Value::Array(items)
         }
+        "sinh" => unary(f64::sinh),
+        "cosh" => unary(f64::cosh),
+        "tanh" => unary(f64::tanh),
+        "bool" => unary(|x| f64::from(u8::from(x != 0.0))),
+        "mult" => match (args.first(), args.get(1)) {
+            (Some(a), Some(b)) => zip_numbers(a, b, &|x, y| x * y),
+            _ => Value::Unknown,
+        },
+        "div" => match (args.first(), args.get(1)) {
+            (Some(a), Some(b)) => zip_numbers(a, b, &|x, y| x / y),
+            _ => Value::Unknown,
+        },
+        "diag" => match args.first().and_then(vector) {
+            Some(v) => from_matrix(
+                (0..v.len())
+                    .map(|i| {
+                        (0..v.len())
+                            .map(|j| if i == j { v[i] } else { 0.0 })
+                            .collect()
+                    })
+                    .collect(),
+            ),
+            None => Value::Unknown,
+        },
+        "diagonal" => match args.first().and_then(matrix) {
+            Some(m) if m.iter().all(|row| row.len() == m[0].len()) => from_vector(
+                (0..m.len().min(m.first().map_or(0, Vec::len)))
+                    .map(|i| m[i][i])
+                    .collect(),
+            ),
+            _ => Value::Unknown,
+        },
+        "normalize" if args.len() == 1 => match args.first().and_then(vector) {
+            Some(v) => {
+                let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if norm > 0.0 {
+                    from_vector(v.iter().map(|x| x / norm).collect())
+                } else {
+                    Value::Unknown
+                }
+            }
+            None => Value::Unknown,
+        },
+        "skewmat3d" => match args.first().and_then(vector).as_deref() {
+            Some(&[x, y, z]) => {
+                from_matrix(vec![vec![0.0, -z, y], vec![z, 0.0, -x], vec![-y, x, 0.0]])
+            }
+            _ => Value::Unknown,
+        },
+        "transpose" if args.len() == 1 => args.first().cloned().map_or(Value::Unknown, transpose),
+        "flatten" => {
+            let mut items = Vec::new();
+            match args.first() {
+                Some(value) if flatten(value, &mut items) => from_vector(items),
+                _ => Value::Unknown,
+            }
+        }
+        "prod" if args.len() == 1 => {
+            let mut items = Vec::new();
+            match args.first() {
+                Some(value) if flatten(value, &mut items) => Value::Number(items.iter().product()),
+                _ => Value::Unknown,
+            }
+        }
+        "argmax" | "argmin" if args.len() == 1 => match args.first().and_then(vector) {
+            Some(v) if !v.is_empty() => {
+                let mut best = 0;
+                for (i, x) in v.iter().enumerate() {
+                    let better = if name == "argmax" {
+                        *x > v[best]
+                    } else {
+                        *x < v[best]
+                    };
+                    if better {
+                        best = i;
+                    }
+                }
+                Value::Number(best as f64)
+            }
+            _ => Value::Unknown,
+        },
+        "ones" => {
+            let sizes: Option<Vec<f64>> = args.iter().map(Value::as_number).collect();
+            match sizes {
+                Some(sizes)
+                    if !sizes.is_empty()
+                        && sizes.iter().all(|n| *n >= 0.0 && n.fract() == 0.0)
+                        && sizes.iter().product::<f64>() <= 1e7 =>
+                {
+                    sizes.iter().rev().fold(Value::Number(1.0), |inner, n| {
+                        Value::Array(vec![inner; *n as usize])
+                    })
+                }
+                _ => Value::Unknown,
+            }
+        }
+        "DimOf" => match args.first().and_then(Value::shape) {
+            Some(shape) => Value::Number(shape.len() as f64),
+            None => Value::Unknown,
+        },
+        "SizesOf" => match args.first().and_then(Value::shape) {
+            Some(shape) => from_vector(shape.iter().map(|n| *n as f64).collect()),
+            None => Value::Unknown,
+        },
+        // The value itself: a design variable only matters to the studies that vary it.
+        "DesignVar" => args.first().cloned().unwrap_or(Value::Unknown),
         "strval" => match number(0) {
             Some(x) => Value::Str(format!("{x}")),
             None => Value::Unknown,
@@ -1026,5 +1190,95 @@ mod tests {
         let mut plain = Evaluator::new(&model, catalog());
         assert_eq!(plain.object_value(id("Main.Seat")), Value::Number(0.7));
         assert_eq!(plain.object_value(id("Main.Work")), Value::Unknown);
+    }
+
+    fn numbers(value: &Value) -> Vec<f64> {
+        let mut out = Vec::new();
+        assert!(flatten(value, &mut out), "not numbers: {value:?}");
+        out
+    }
+
+    fn assert_close(value: &Value, expected: &[f64]) {
+        let got = numbers(value);
+        assert_eq!(got.len(), expected.len(), "{got:?} vs {expected:?}");
+        for (a, b) in got.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-9, "{got:?} vs {expected:?}");
+        }
+    }
+
+    /// AMMR's scaling: a segment's nodes are `.Scale(p)`, where `Scale` chains linear maps
+    /// through `PreTransforms` (by pointer, through references and object pointers).
+    #[test]
+    fn transformations_are_called_like_functions() {
+        let source = "Main = {
+            AnyVar Factor = DesignVar(2);
+            AnyFunTransform3DLin Stretch = { ScaleMat = diag({.Factor, 1, 1}); Offset = {1, 0, 0}; };
+            AnyFunTransform3DLin Lift = { ScaleMat = {{1,0,0},{0,1,0},{0,0,1}}; Offset = {0, 0, 5}; };
+            AnyFunTransform3D &Alias = Stretch;
+            AnyFolder Config = { AnyObjectPtr Chosen = &.Lift; };
+            AnyFunTransform3D Chain = { PreTransforms = {&.Alias, .Config.Chosen}; };
+            AnyFunTransform3DIdentity Same = {};
+            AnyVec3 p = Chain({1, 2, 3});
+            AnyMatrix ps = Chain({{0, 0, 0}, {1, 1, 1}});
+            AnyVec3 q = Same({1, 2, 3});
+            AnyMat33 Frame = RotMat({0,0,0}, {0,2,0}, {5,1,0});
+        };";
+        assert_close(&value_of(source, "Main.p").0, &[4.0, 2.0, 8.0]);
+        assert_close(
+            &value_of(source, "Main.ps").0,
+            &[2.0, 0.0, 5.0, 4.0, 1.0, 6.0],
+        );
+        assert_close(&value_of(source, "Main.q").0, &[1.0, 2.0, 3.0]);
+        // x towards p1 (global y), y towards p2 in the plane (global x), z = x × y.
+        assert_close(
+            &value_of(source, "Main.Frame").0,
+            &[0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0],
+        );
+    }
+
+    #[test]
+    fn fitted_transformations_match_their_landmarks() {
+        let source = "Main = {
+            AnyMatrix From = {{0,0,0},{1,0,0},{0,1,0},{0,0,1},{0.3,0.2,0.4}};
+            AnyMatrix To = From*2 + {{0,0,1},{0,0,1},{0,0,1},{0,0,1},{0,0,1}};
+            AnyFunTransform3DLin2 Affine = { Points0 = .From; Points1 = .To; Mode = VTK_LANDMARK_AFFINE; };
+            AnyFunTransform3DRBF Warp = {
+                PreTransforms = {&.Affine};
+                Points0 = .From; Points1 = .To + {{0,0.1,0},{0,0,0},{0,0,0},{0,0,0},{0,0,0}};
+                PolynomDegree = 1; RBFDef.Type = RBF_Triharmonic;
+                BoundingBoxOnOff = On; BoundingBox.ScaleXYZ = {3, 3, 3};
+            };
+            AnyVec3 a = Affine({1, 1, 1});
+            AnyVec3 w = Warp({0, 0, 0});
+            AnyFunTransform3DLin2 Flat = {
+                Points0 = {{0,0,0},{1,0,0},{0,1,0},{1,1,0}}; Points1 = Points0; Mode = VTK_LANDMARK_AFFINE;
+            };
+            AnyVec3 f = Flat({0, 0, 0});
+        };";
+        assert_close(&value_of(source, "Main.a").0, &[2.0, 2.0, 3.0]);
+        assert_close(&value_of(source, "Main.w").0, &[0.0, 0.1, 1.0]);
+        let (flat, problems) = value_of(source, "Main.f");
+        assert_eq!(flat, Value::Unknown);
+        let fit = problems
+            .iter()
+            .find(|p| p.code == "transform-fit")
+            .expect("a fit problem");
+        assert!(fit.message.contains("Main.Flat"), "{}", fit.message);
+    }
+
+    /// A transformation this engine does not compute is unknown, not an error; so is a chain
+    /// that loops.
+    #[test]
+    fn transformations_not_computed_are_unknown() {
+        let source = "Main = {
+            AnyFunTransform3DSTL Surface = {};
+            AnyVec3 s = Surface({1, 2, 3});
+            AnyFunTransform3D Loop = { PreTransforms = {&.Loop}; };
+            AnyVec3 l = Loop({1, 2, 3});
+        };";
+        let (value, problems) = value_of(source, "Main.s");
+        assert_eq!(value, Value::Unknown);
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(value_of(source, "Main.l").0, Value::Unknown);
     }
 }
