@@ -172,7 +172,8 @@ fn without_the_shoulder_driver_the_study_has_too_few_constraints() {
     let file = analysis.file(diagnostics[0].file);
     assert_eq!(&file.text[diagnostics[0].range.clone()], "ArmStudy");
 
-    // Running it fails at once, with the older AnyBody's text (7 coordinates per segment).
+    // Running it fails at once, with the older AnyBody's text (7 coordinates per segment),
+    // and our detail: the joint whose coordinate nothing drives.
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let result = mech::run(
         &analysis,
@@ -184,7 +185,7 @@ fn without_the_shoulder_driver_the_study_has_too_few_constraints() {
     assert_eq!(result.status, mech::RunStatus::Failed);
     assert_eq!(
         result.messages[0].text,
-        "Model is kinematically indeterminate : Position analysis failed : 13 independent constraints and 14 unknowns"
+        "Model is kinematically indeterminate : Position analysis failed : 13 independent constraints and 14 unknowns (free to move: Shoulder)"
     );
 }
 
@@ -255,4 +256,52 @@ fn a_study_counts_only_what_it_reaches() {
     assert_eq!((info.constraints.joints, info.constraints.drivers), (10, 0));
     assert!(mech::model_information(&analysis, "Main.ArmModel").is_none());
     assert!(mech::model_information(&analysis, "Main.Nothing").is_none());
+}
+
+/// A joint declared inside its driver (AMMR's box lift holds each hand on the box so) is a
+/// joint of the system, not only the driver's measure; and the driver's built-in `nDim`
+/// sizes its `CType` and, read from inside `Reaction`, its reaction types.
+#[test]
+fn a_joint_declared_inside_its_driver_is_counted() {
+    let text = replace(
+        ARM,
+        "      AnyRevoluteJoint Shoulder = {
+        Axis = z;
+        AnyRefNode &Ground = ..GlobalRef.Shoulder;
+        AnyRefNode &Upper = ..Segs.UpperArm.ShoulderNode;
+      };
+",
+        "",
+    );
+    let text = replace(
+        &text,
+        SHOULDER_DRIVER,
+        "      AnyKinEqSimpleDriver ShoulderMotion = {
+        AnyRevoluteJoint Shoulder = {
+          Axis = z;
+          AnyRefNode &Ground = ...GlobalRef.Shoulder;
+          AnyRefNode &Upper = ...Segs.UpperArm.ShoulderNode;
+        };
+        DriverPos = {-100*pi/180};
+        DriverVel = {30*pi/180};
+        CType = repmat(nDim, Hard);
+        Reaction = { Type = repmat(nDim, Off); };
+      };
+",
+    );
+    let analysis = analyse(&text);
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let info = mech::model_information(&analysis, "Main.ArmStudy").expect("a study");
+    assert_eq!((info.constraints.joints, info.constraints.drivers), (10, 2));
+    assert_eq!((info.reactions.active, info.reactions.total), (10, 12));
+    assert_eq!(info.kinematics, Kinematics::Determinate);
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.ArmStudy",
+        mech::Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, mech::RunStatus::Ok, "{:#?}", result.messages);
 }

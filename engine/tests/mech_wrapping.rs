@@ -391,6 +391,20 @@ fn an_ellipsoid_needs_three_positive_semi_axes() {
     files.insert("/m/wrapping.any", &text);
     let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
     let cancel = AtomicBool::new(false);
+    // The inverse dynamics needs the muscle, so it stops at the surface.
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    assert_eq!(
+        result.messages[0].rendered,
+        "ERROR: wrapping.any(11): Study.InverseDynamics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive"
+    );
+    // The kinematics does not: it runs, and says what it left out.
     let result = mech::run(
         &analysis,
         "Main.Study",
@@ -398,10 +412,12 @@ fn an_ellipsoid_needs_three_positive_semi_axes() {
         &cancel,
         &mut |_, _| {},
     );
-    assert_eq!(result.status, RunStatus::Failed);
-    assert_eq!(
-        result.messages[0].rendered,
-        "ERROR: wrapping.any(11): Study.Kinematics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive"
+    assert_eq!(result.status, RunStatus::Ok);
+    assert!(
+        result.messages.iter().any(|m| m.rendered
+            == "NOTICE: wrapping.any(11): Study.Kinematics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive (the kinematics does not need it; InverseDynamics stops at it)"),
+        "{:#?}",
+        result.messages
     );
 }
 
@@ -441,4 +457,67 @@ fn a_wrapping_string_measures_the_muscles_length() {
     let result = run(&driven, Operation::Kinematics);
     let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
     assert!(lmt.iter().all(|l| (l - 0.6).abs() < 1e-9), "{lmt:?}");
+}
+
+/// `SPLine.StringSurfaceMap` says which surfaces each segment of the string wraps over, so
+/// the surfaces may be listed after the points (AMMR's psoas and biceps): listed last with the
+/// map on, the string is the one listed between its points; with the map off it runs
+/// straight through the drum; a map of the wrong size is an error at the muscle.
+#[test]
+fn a_string_surface_map_places_the_surfaces() {
+    let between = run(WRAP, Operation::InverseDynamics);
+    let listed_last = |map: &str| {
+        WRAP.replace(
+            "      AnySurface &Over = .Ground.Axle.Drum;\n      AnyRefNode &To = .Bar.Tip;\n",
+            &format!(
+                "      AnyRefNode &To = .Bar.Tip;\n      AnySurface &Over = .Ground.Axle.Drum;\n      SPLine.StringSurfaceMap = {map};\n"
+            ),
+        )
+    };
+    assert_ne!(listed_last("{{On}}"), WRAP);
+    let mapped = run(&listed_last("{{On}}"), Operation::InverseDynamics);
+    let expected = between.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    let got = mapped.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    assert_eq!(expected.len(), got.len());
+    for (a, b) in expected.iter().zip(&got) {
+        assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+    // Off: the straight distance from (0, -0.3, 0) to the tip, (0.5 cos θ, 0.5 sin θ, 0.1).
+    let straight = run(&listed_last("{{Off}}"), Operation::InverseDynamics);
+    let times = straight.numbers("t").expect("t");
+    let lengths = straight.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+    let mut shorter = 0;
+    for (k, &t) in times.iter().enumerate() {
+        let theta: f64 = 1.65 + 0.95 * t;
+        let d = ((0.5 * theta.cos()).powi(2) + (0.5 * theta.sin() + 0.3).powi(2) + 0.01).sqrt();
+        assert!(
+            (lengths[k] - d).abs() < 1e-9,
+            "t = {t}: {} vs {d}",
+            lengths[k]
+        );
+        if d < expected[k] - 1e-6 {
+            shorter += 1;
+        }
+    }
+    assert!(shorter > 3, "the drum is in the way at first");
+    // Two rows for a string of one segment.
+    let mut files = MemoryFiles::new();
+    files.insert("/m/wrapping.any", &listed_last("{{On}, {Off}}"));
+    let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Failed);
+    assert!(
+        result.messages[0]
+            .text
+            .contains("Main.Model.Wrapper.SPLine.StringSurfaceMap : expected 1 rows"),
+        "{:#?}",
+        result.messages
+    );
 }

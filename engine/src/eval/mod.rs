@@ -398,6 +398,23 @@ impl<'a> Evaluator<'a> {
                     }
                     Resolution::Global(name) => constant(&name),
                     Resolution::Unverified { owner } => {
+                        // A plain name read in an object of a class known in part may be a
+                        // member of an enclosing object that the run has given a value
+                        // (`Reaction = {Type = repmat(nDim, Off);};` reads the driver's nDim).
+                        if *dots == 0
+                            && let [segment] = segments.as_slice()
+                            && !self.member_values.is_empty()
+                        {
+                            let mut scope = Some(owner);
+                            while let Some(current) = scope {
+                                if let Some(value) =
+                                    self.member_values.get(&(current, segment.name.clone()))
+                                {
+                                    return value.clone();
+                                }
+                                scope = self.model.object(current).parent;
+                            }
+                        }
                         self.nested_member_default(frame, *dots, segments, owner)
                     }
                     _ => Value::Unknown,
@@ -423,6 +440,17 @@ impl<'a> Evaluator<'a> {
             ExprKind::Binary(op, left, right) => {
                 let a = self.eval(left, frame);
                 let b = self.eval(right, frame);
+                // `a*b'` of two vectors is a row times a column: their inner product
+                // (`cross(d1, d2)*d'` is a sign test in AMMR). Without the `'` the product
+                // stays element-wise.
+                if *op == BinaryOp::Mul
+                    && matches!(right.kind, ExprKind::Transpose(_))
+                    && let (Some(x), Some(y)) = (vector(&a), vector(&b))
+                    && x.len() == y.len()
+                    && a.shape().is_some_and(|s| s.len() == 1)
+                {
+                    return Value::Number(x.iter().zip(&y).map(|(p, q)| p * q).sum());
+                }
                 self.binary(*op, a, b, right.range.clone())
             }
             ExprKind::Transpose(inner) => transpose(self.eval(inner, frame)),
@@ -709,6 +737,38 @@ fn rot_mat(angle: f64, axis: f64) -> Option<Value> {
     Some(from_matrix(rows))
 }
 
+/// The numbers `items` (row-major) as an array of shape `sizes`.
+fn shaped(items: &[f64], sizes: &[usize]) -> Value {
+    match sizes.split_first() {
+        None => items.first().map_or(Value::Unknown, |x| Value::Number(*x)),
+        Some((&count, rest)) => {
+            let stride: usize = rest.iter().product();
+            Value::Array(
+                (0..count)
+                    .map(|i| shaped(&items[i * stride..(i + 1) * stride], rest))
+                    .collect(),
+            )
+        }
+    }
+}
+
+/// `zeros(n, m, ...)` and `ones(...)`: an array of the given sizes filled with `value`.
+fn filled(args: &[Value], value: f64) -> Value {
+    let sizes: Option<Vec<f64>> = args.iter().map(Value::as_number).collect();
+    match sizes {
+        Some(sizes)
+            if !sizes.is_empty()
+                && sizes.iter().all(|n| *n >= 0.0 && n.fract() == 0.0)
+                && sizes.iter().product::<f64>() <= 1e7 =>
+        {
+            sizes.iter().rev().fold(Value::Number(value), |inner, n| {
+                Value::Array(vec![inner; *n as usize])
+            })
+        }
+        _ => Value::Unknown,
+    }
+}
+
 /// `RotMat(p0, p1, p2)`: the axes (as columns) of the frame with its x axis from `p0` towards
 /// `p1`, its y axis in the plane of the three points on the side of `p2`, and z = x × y. **(I)**
 /// The manual's wording is not at hand; this is the reading under which AMMR's anatomical
@@ -804,10 +864,41 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             ),
             _ => Value::Unknown,
         },
-        "vnorm" => match args.first().and_then(vector) {
-            Some(v) => Value::Number(v.iter().map(|x| x * x).sum::<f64>().sqrt()),
-            None => Value::Unknown,
-        },
+        "vnorm" => {
+            let power = match args.get(1) {
+                None => 2.0,
+                Some(p) => match p.as_number() {
+                    Some(p) if p >= 1.0 => p,
+                    _ => return Value::Unknown,
+                },
+            };
+            let norm = |v: &[f64]| {
+                v.iter()
+                    .map(|x| x.abs().powf(power))
+                    .sum::<f64>()
+                    .powf(1.0 / power)
+            };
+            match args.first() {
+                Some(value) if value.shape().is_some_and(|s| s.len() == 1) => {
+                    vector(value).map_or(Value::Unknown, |v| Value::Number(norm(&v)))
+                }
+                // A matrix: the norm of each column. **(I)** AMMR's ellipsoids take their
+                // `Radius` as `vnorm(P)` of a matrix whose columns are the scaled semi-axes.
+                Some(value) => match matrix(value) {
+                    Some(rows)
+                        if !rows.is_empty() && rows.iter().all(|r| r.len() == rows[0].len()) =>
+                    {
+                        from_vector(
+                            (0..rows[0].len())
+                                .map(|j| norm(&rows.iter().map(|r| r[j]).collect::<Vec<_>>()))
+                                .collect(),
+                        )
+                    }
+                    _ => Value::Unknown,
+                },
+                None => Value::Unknown,
+            }
+        }
         "cross" => match (args.first().and_then(vector), args.get(1).and_then(vector)) {
             (Some(a), Some(b)) if a.len() == 3 && b.len() == 3 => from_vector(vec![
                 a[1] * b[2] - a[2] * b[1],
@@ -873,16 +964,39 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             }
             _ => Value::Unknown,
         },
-        "zeros" => match (number(0), number(1)) {
-            (Some(m), Some(n)) if m >= 0.0 && n >= 0.0 && m * n <= 1e6 => {
-                from_matrix(vec![vec![0.0; n as usize]; m as usize])
-            }
-            _ => Value::Unknown,
-        },
-        "iarr" => match (number(0), number(1)) {
+        "zeros" => filled(args, 0.0),
+        "iarr" if args.len() == 2 => match (number(0), number(1)) {
             (Some(a), Some(b)) if b - a <= 1e6 => {
                 let (a, b) = (a as i64, b as i64);
                 from_vector((a..=b).map(|i| i as f64).collect())
+            }
+            _ => Value::Unknown,
+        },
+        // `iarr(first, step, last)`, as a range `first:step:last`: AMMR's
+        // `iarr(0, 3, 17) + 2` picks the z component of six spherical joints (2, 5, ..., 17).
+        "iarr" => match (number(0), number(1), number(2)) {
+            (Some(first), Some(step), Some(last))
+                if step != 0.0 && ((last - first) / step) <= 1e6 =>
+            {
+                let count = ((last - first) / step).floor();
+                if count < 0.0 {
+                    Value::Array(Vec::new())
+                } else {
+                    from_vector(
+                        (0..=count as i64)
+                            .map(|k| first + step * k as f64)
+                            .collect(),
+                    )
+                }
+            }
+            _ => Value::Unknown,
+        },
+        // `farr(first, step, count)`.
+        "farr" => match (number(0), number(1), number(2)) {
+            (Some(first), Some(step), Some(count))
+                if (0.0..=1e7).contains(&count) && count.fract() == 0.0 =>
+            {
+                from_vector((0..count as i64).map(|k| first + step * k as f64).collect())
             }
             _ => Value::Unknown,
         },
@@ -900,9 +1014,37 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             }
             _ => Value::Unknown,
         },
-        "repmat" => match (number(0), args.get(1)) {
-            (Some(n), Some(item)) if (0.0..=1e6).contains(&n) => {
+        "repmat" if args.len() == 2 => match (number(0), args.get(1)) {
+            (Some(n), Some(item)) if (0.0..=1e6).contains(&n) && n.fract() == 0.0 => {
                 Value::Array(vec![item.clone(); n as usize])
+            }
+            _ => Value::Unknown,
+        },
+        // `repmat(m, n, a)`: m × n copies of `a`, then every dimension of size one dropped.
+        // **(I)** This is the one reading that fits all of AMMR's uses: `repmat(5,1,{{x,y,z}})`
+        // is 5×3, and `repmat(1,3,v)` of a 3-vector is 3×3 with v in each row (the ellipsoid
+        // axes `diag(r) + repmat(1,3,origin)` are points in rows).
+        "repmat" if args.len() == 3 => match (number(0), number(1), args.get(2)) {
+            (Some(m), Some(n), Some(item))
+                if m >= 0.0 && n >= 0.0 && m.fract() == 0.0 && n.fract() == 0.0 && m * n <= 1e6 =>
+            {
+                let mut items = Vec::new();
+                match item.shape() {
+                    Some(shape) if flatten(item, &mut items) => {
+                        let copies = (m * n) as usize;
+                        let all: Vec<f64> =
+                            (0..copies).flat_map(|_| items.iter().copied()).collect();
+                        let mut sizes = vec![m as usize, n as usize];
+                        sizes.extend(shape);
+                        let kept: Vec<usize> = sizes.iter().copied().filter(|s| *s != 1).collect();
+                        if kept.contains(&0) || all.is_empty() {
+                            Value::Array(Vec::new())
+                        } else {
+                            shaped(&all, &kept)
+                        }
+                    }
+                    _ => Value::Unknown,
+                }
             }
             _ => Value::Unknown,
         },
@@ -1003,21 +1145,76 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             }
             _ => Value::Unknown,
         },
-        "ones" => {
-            let sizes: Option<Vec<f64>> = args.iter().map(Value::as_number).collect();
-            match sizes {
-                Some(sizes)
-                    if !sizes.is_empty()
-                        && sizes.iter().all(|n| *n >= 0.0 && n.fract() == 0.0)
-                        && sizes.iter().product::<f64>() <= 1e7 =>
-                {
-                    sizes.iter().rev().fold(Value::Number(1.0), |inner, n| {
-                        Value::Array(vec![inner; *n as usize])
-                    })
+        "ones" => filled(args, 1.0),
+        "set_union" | "set_intersection" | "set_difference" => {
+            match (args.first().and_then(vector), args.get(1).and_then(vector)) {
+                (Some(a), Some(b)) => {
+                    let mut out: Vec<f64> = Vec::new();
+                    let chosen: Vec<f64> = match name {
+                        "set_union" => a.iter().chain(&b).copied().collect(),
+                        "set_intersection" => a.iter().filter(|x| b.contains(x)).copied().collect(),
+                        _ => a.iter().filter(|x| !b.contains(x)).copied().collect(),
+                    };
+                    for x in chosen {
+                        if !out.contains(&x) {
+                            out.push(x);
+                        }
+                    }
+                    // AnyBody's sets come out sorted, as numpy's do. (I)
+                    out.sort_by(f64::total_cmp);
+                    from_vector(out)
                 }
                 _ => Value::Unknown,
             }
         }
+        "unique" => match args.first().and_then(vector) {
+            Some(mut v) => {
+                v.sort_by(f64::total_cmp);
+                v.dedup();
+                from_vector(v)
+            }
+            None => Value::Unknown,
+        },
+        "nonzeros" => match args.first().and_then(vector) {
+            Some(v) => from_vector(v.into_iter().filter(|x| *x != 0.0).collect()),
+            None => Value::Unknown,
+        },
+        "reshape" => {
+            let mut items = Vec::new();
+            match (args.first(), args.get(1).and_then(vector)) {
+                (Some(value), Some(sizes))
+                    if flatten(value, &mut items)
+                        && !sizes.is_empty()
+                        && sizes.iter().all(|n| *n >= 0.0 && n.fract() == 0.0)
+                        && sizes.iter().product::<f64>() == items.len() as f64 =>
+                {
+                    let sizes: Vec<usize> = sizes.iter().map(|n| *n as usize).collect();
+                    shaped(&items, &sizes)
+                }
+                _ => Value::Unknown,
+            }
+        }
+        "flip" if args.len() == 1 => match args.first() {
+            Some(Value::Array(items)) => Value::Array(items.iter().rev().cloned().collect()),
+            _ => Value::Unknown,
+        },
+        "take" if args.len() == 2 => match (args.first(), args.get(1)) {
+            (Some(Value::Array(items)), Some(index)) => {
+                let pick = |i: &Value| match i.as_number() {
+                    Some(i) if i >= 0.0 && i.fract() == 0.0 => items.get(i as usize).cloned(),
+                    _ => None,
+                };
+                match index {
+                    Value::Array(indices) => indices
+                        .iter()
+                        .map(pick)
+                        .collect::<Option<Vec<_>>>()
+                        .map_or(Value::Unknown, Value::Array),
+                    single => pick(single).unwrap_or(Value::Unknown),
+                }
+            }
+            _ => Value::Unknown,
+        },
         "DimOf" => match args.first().and_then(Value::shape) {
             Some(shape) => Value::Number(shape.len() as f64),
             None => Value::Unknown,
@@ -1280,5 +1477,41 @@ mod tests {
         assert_eq!(value, Value::Unknown);
         assert!(problems.is_empty(), "{problems:?}");
         assert_eq!(value_of(source, "Main.l").0, Value::Unknown);
+    }
+
+    /// The array built-ins AMMR's bodies read at load time, each as AMMR uses it.
+    #[test]
+    fn array_built_ins_as_ammr_uses_them() {
+        let source = "Main = {
+            AnyIntArray Picked = iarr(0, 3, 17) + 2;
+            AnyIntArray Dependent = set_difference(iarr(0, 5), {1, 4});
+            AnyFloat Steps = farr(0.5, 0.25, 3);
+            AnyFloat Rows = repmat(1, 3, {1, 2, 3});
+            AnyFloat Column = repmat(5, 1, {{7, 8, 9}});
+            AnyFloat Lengths = vnorm({{3, 0}, {4, 1}});
+            AnyVar Dot = {1, 2, 3}*{4, 5, 6}';
+            AnyFloat Each = {1, 2, 3}*{4, 5, 6};
+            AnyFloat Grid = reshape({1, 2, 3, 4, 5, 6}, {2, 3});
+            AnyFloat Zero = zeros(3);
+            AnyFloat Chosen = take({10, 20, 30}, {2, 0});
+        };";
+        assert_close(
+            &value_of(source, "Main.Picked").0,
+            &[2.0, 5.0, 8.0, 11.0, 14.0, 17.0],
+        );
+        assert_close(&value_of(source, "Main.Dependent").0, &[0.0, 2.0, 3.0, 5.0]);
+        assert_close(&value_of(source, "Main.Steps").0, &[0.5, 0.75, 1.0]);
+        assert_close(
+            &value_of(source, "Main.Rows").0,
+            &[1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0, 2.0, 3.0],
+        );
+        assert_eq!(value_of(source, "Main.Rows").0.shape(), Some(vec![3, 3]));
+        assert_eq!(value_of(source, "Main.Column").0.shape(), Some(vec![5, 3]));
+        assert_close(&value_of(source, "Main.Lengths").0, &[5.0, 1.0]);
+        assert_eq!(value_of(source, "Main.Dot").0, Value::Number(32.0));
+        assert_close(&value_of(source, "Main.Each").0, &[4.0, 10.0, 18.0]);
+        assert_eq!(value_of(source, "Main.Grid").0.shape(), Some(vec![2, 3]));
+        assert_close(&value_of(source, "Main.Zero").0, &[0.0, 0.0, 0.0]);
+        assert_close(&value_of(source, "Main.Chosen").0, &[30.0, 10.0]);
     }
 }

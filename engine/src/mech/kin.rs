@@ -335,6 +335,9 @@ pub(crate) fn measure(
         Measure::Wrapped { points, surfaces } => Ok(vec![plain(
             wrapped_length(system, state, points, surfaces)?.0,
         )]),
+        Measure::PointSurface { point, surface } => Ok(vec![plain(point_surface_distance(
+            system, state, *point, surface,
+        )?)]),
         Measure::CoM(segments) => {
             let n = system.dof();
             let mass: f64 = segments.iter().map(|&b| system.segments[b].mass).sum();
@@ -662,6 +665,87 @@ fn surface_frame(
     let axes = frame_axes(system, state, surface.frame);
     let origin = frame_point(system, state, surface.frame).v + axes * surface.offset;
     (axes * surface.rotation, origin)
+}
+
+/// The surface's origin and axes, global, with their derivatives.
+fn surface_frame_moving(
+    system: &MechSystem,
+    state: &State,
+    surface: &WrapSurface,
+) -> (Vec3, [Vec3; 3]) {
+    let n = system.dof();
+    let f = &system.frames[surface.frame];
+    let origin_local = f.s + f.axes * surface.offset;
+    let axes_local = f.axes * surface.rotation;
+    match f.body {
+        Body::Ground => (
+            Vec3::constant(origin_local, n),
+            std::array::from_fn(|i| Vec3::constant(axes_local.column(i).into_owned(), n)),
+        ),
+        Body::Segment(b) => (
+            Vec3::body_point(
+                b,
+                n,
+                (&state.r[b], &state.rot[b], &state.vel[b], &state.omega[b]),
+                &origin_local,
+            ),
+            std::array::from_fn(|i| {
+                Vec3::body_vector(
+                    b,
+                    n,
+                    &state.rot[b],
+                    &state.omega[b],
+                    &axes_local.column(i).into_owned(),
+                )
+            }),
+        ),
+    }
+}
+
+/// `AnyKinPointSurface`: how far the frame's origin lies outside the surface, negative
+/// inside. **(I)** The reference gives no formula; the measure here is the surface's implicit
+/// function divided by its gradient's length: the exact distance for a sphere and a
+/// cylinder (radial, the cylinder unbounded along its axis), the distance to first order for
+/// an ellipsoid. Its gradient on the surface is the outward unit normal, so a reaction on it
+/// is a force in newtons along the normal.
+fn point_surface_distance(
+    system: &MechSystem,
+    state: &State,
+    point: usize,
+    surface: &WrapSurface,
+) -> Result<Scalar, String> {
+    let (origin, axes) = surface_frame_moving(system, state, surface);
+    let d = frame_point(system, state, point).sub(&origin);
+    let local: [Scalar; 3] = std::array::from_fn(|i| d.dot(&axes[i]));
+    let at_centre = || {
+        format!(
+            "the point is at the centre of {}, where no direction is outward",
+            surface.short
+        )
+    };
+    match &surface.shape {
+        Shape::Cylinder { radius } => {
+            let radial = local[0].mul(&local[0]).add(&local[1].mul(&local[1]));
+            let radial = radial.sqrt().ok_or_else(at_centre)?;
+            Ok(radial.sub(&Scalar::constant(*radius, system.dof())))
+        }
+        Shape::Ellipsoid { radii } => {
+            let n = system.dof();
+            // q = Σ (pᵢ/rᵢ)², g² = Σ pᵢ²/rᵢ⁴: the implicit function √q − 1 over its
+            // gradient's length g/√q.
+            let mut q = Scalar::constant(0.0, n);
+            let mut g2 = Scalar::constant(0.0, n);
+            for (p, r) in local.iter().zip(radii.iter()) {
+                let square = p.mul(p);
+                q = q.add(&square.scale(1.0 / (r * r)));
+                g2 = g2.add(&square.scale(1.0 / (r * r * r * r)));
+            }
+            let root = q.sqrt().ok_or_else(at_centre)?;
+            let gradient = g2.sqrt().ok_or_else(at_centre)?;
+            let implicit = root.sub(&Scalar::constant(1.0, n));
+            implicit.mul(&root).div(&gradient).ok_or_else(at_centre)
+        }
+    }
 }
 
 fn over_surface(

@@ -608,6 +608,23 @@ pub(crate) fn run_design_point(
         fdk,
     };
     runner.run(&info, cancel, progress);
+    if matches!(
+        operation,
+        Operation::InitialConditions | Operation::Kinematics
+    ) {
+        // Loads the run could do without are still said, once each, at their objects.
+        for (id, text) in &system.unsupported_loads {
+            runner.subject = Some(*id);
+            runner.message(
+                MessageSeverity::Notice,
+                None,
+                true,
+                format!("{text} (the kinematics does not need it; InverseDynamics stops at it)"),
+                None,
+            );
+            runner.subject = None;
+        }
+    }
     if operation == Operation::InverseDynamics {
         // Say which outputs are missing, at their objects, rather than leave them out unseen.
         for (id, text) in &system.not_computed {
@@ -619,6 +636,87 @@ pub(crate) fn run_design_point(
     result.model_information = Some(info);
     result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
     result
+}
+
+/// Our detail on a kinematically indeterminate system: what can still move when every
+/// constraint holds (in the load-time positions). Joint coordinates that change along a free
+/// motion name the joint a driver is missing on; a free segment with no joint is named
+/// itself. ` (free to move: NeckJnt, Box (translation and rotation), ...)`, the freest first;
+/// empty when the constraints cannot be evaluated there.
+fn free_motions(system: &MechSystem, t: f64) -> String {
+    let state = State::initial(system);
+    let Ok(rows) = kin::rows(system, &state, t) else {
+        return String::new();
+    };
+    let eigen = rows.jac.tr_mul(&rows.jac).symmetric_eigen();
+    let largest = eigen
+        .eigenvalues
+        .iter()
+        .fold(0.0_f64, |m, x| m.max(x.abs()));
+    let threshold = 1e-10 * largest.max(1.0);
+    let free: Vec<usize> = (0..eigen.eigenvalues.len())
+        .filter(|&k| eigen.eigenvalues[k].abs() <= threshold)
+        .collect();
+    if free.is_empty() {
+        return String::new();
+    }
+    let motion = |k: usize| eigen.eigenvectors.column(k);
+    const MOVES: f64 = 1e-6;
+    // (how much it moves, name)
+    let mut movers: Vec<(f64, String)> = Vec::new();
+    let mut jointed = vec![false; system.segments.len()];
+    for constraint in &system.constraints {
+        let Some(geometry) = &constraint.joint else {
+            continue;
+        };
+        for &frame in &geometry.frames {
+            if let system::Body::Segment(b) = system.frames[frame].body {
+                jointed[b] = true;
+            }
+        }
+        let Ok(coordinates) = kin::joint_coordinates(system, &state, geometry) else {
+            continue;
+        };
+        let amount: f64 = free
+            .iter()
+            .map(|&k| {
+                coordinates
+                    .iter()
+                    .map(|c| c.s.g.dot(&motion(k)).powi(2))
+                    .sum::<f64>()
+            })
+            .sum();
+        if amount > MOVES {
+            movers.push((amount, constraint.short.clone()));
+        }
+    }
+    for (b, segment) in system.segments.iter().enumerate() {
+        if jointed[b] {
+            continue;
+        }
+        let (mut translation, mut rotation) = (0.0, 0.0);
+        for &k in &free {
+            translation += motion(k).rows(6 * b, 3).norm_squared();
+            rotation += motion(k).rows(6 * b + 3, 3).norm_squared();
+        }
+        let how = match (translation > MOVES, rotation > MOVES) {
+            (true, true) => "translation and rotation",
+            (true, false) => "translation",
+            (false, true) => "rotation",
+            (false, false) => continue,
+        };
+        movers.push((translation + rotation, format!("{} ({how})", segment.short)));
+    }
+    if movers.is_empty() {
+        return String::new();
+    }
+    movers.sort_by(|a, b| b.0.total_cmp(&a.0));
+    const SHOWN: usize = 8;
+    let mut names: Vec<String> = movers.iter().take(SHOWN).map(|(_, n)| n.clone()).collect();
+    if movers.len() > SHOWN {
+        names.push(format!("and {} more", movers.len() - SHOWN));
+    }
+    format!(" (free to move: {})", names.join(", "))
 }
 
 /// `file(line)` of an object's declaration, as AnyBody's messages name it.
@@ -950,7 +1048,11 @@ impl Runner<'_, '_> {
             }
             return;
         }
-        if self.operation == Operation::InverseDynamics && !self.system.unsupported_loads.is_empty()
+        // The calibrations adjust the muscles and ligaments, so they need them all too.
+        if !matches!(
+            self.operation,
+            Operation::InitialConditions | Operation::Kinematics
+        ) && !self.system.unsupported_loads.is_empty()
         {
             for (object, text) in self.system.unsupported_loads.clone() {
                 self.error_about(object, text, None);
@@ -979,9 +1081,10 @@ impl Runner<'_, '_> {
                 // Text of AnyBody's older versions (tutorial Motion_Capture_Movement/intro.md),
                 // which count 7 coordinates and one normalisation per segment.
                 let text = format!(
-                    "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns",
+                    "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns{}",
                     info.constraints.total + n,
-                    7 * n
+                    7 * n,
+                    free_motions(self.system, self.system.settings.t_start)
                 );
                 self.error(None, text, None);
                 return;

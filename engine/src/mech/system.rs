@@ -212,6 +212,14 @@ pub enum Measure {
         /// Per segment of the string, the surfaces it may wrap over.
         surfaces: Vec<Vec<WrapSurface>>,
     },
+    /// `AnyKinPointSurface`: how far a frame's origin lies outside a surface (negative
+    /// inside), one component.
+    PointSurface {
+        /// The frame whose origin is measured.
+        point: usize,
+        /// The surface.
+        surface: WrapSurface,
+    },
     /// The components of several measures, concatenated, then selected (`MeasureOrganizer`).
     Org {
         /// The parts, in declaration order.
@@ -234,7 +242,7 @@ impl Measure {
                     3
                 }
             }
-            Measure::PolyLine(_) | Measure::Wrapped { .. } => 1,
+            Measure::PolyLine(_) | Measure::Wrapped { .. } | Measure::PointSurface { .. } => 1,
             Measure::CoM(_) => 3,
             Measure::LinComb { coef, .. } => coef.len(),
             Measure::Org { parts, select } => match select {
@@ -273,8 +281,14 @@ impl Measure {
                 }
                 add(*to);
             }
-            Measure::PolyLine(points) | Measure::Wrapped { points, .. } => {
-                points.iter().for_each(|&f| add(f))
+            Measure::PolyLine(points) => points.iter().for_each(|&f| add(f)),
+            Measure::Wrapped { points, surfaces } => {
+                points.iter().for_each(|&f| add(f));
+                surfaces.iter().flatten().for_each(|s| add(s.frame));
+            }
+            Measure::PointSurface { point, surface } => {
+                add(*point);
+                add(surface.frame);
             }
             Measure::CoM(segments) => out.extend(segments.iter().copied()),
             Measure::LinComb { parts, .. } => {
@@ -1933,6 +1947,23 @@ impl Collector<'_> {
         settings
     }
 
+    /// The joints and drivers declared inside a driver are constraints of the system too, not
+    /// only its measures: `AnyKinEqSimpleDriver RHBoxDriver = {AnyRevoluteJoint RHBox = {...};
+    /// ...};` (AMMR's box lift) holds the hand on the box with the joint's five constraints
+    /// and drives the sixth. The measures declared there are the study's measures as well
+    /// (their `Pos`, `Vel` and `Acc` are output).
+    fn visit_declared_kinematics(&mut self, id: ObjectId) {
+        for child in self.model.object(id).children.clone() {
+            if self.model.object(child).kind == ObjectKind::Declared
+                && (self.is(child, "AnyJoint")
+                    || self.is(child, "AnyKinEq")
+                    || self.is(child, "AnyKinMeasure"))
+            {
+                self.visit_object(child);
+            }
+        }
+    }
+
     /// Visits a child of the study or of a folder the study reaches.
     fn visit(&mut self, id: ObjectId) {
         let object = self.model.object(id);
@@ -1979,24 +2010,26 @@ impl Collector<'_> {
             return;
         } else if self.is(id, "AnyKinEqDriver") || self.is(id, "AnyKinDriver") {
             self.driver(id, ConstraintRole::Driver);
+            self.visit_declared_kinematics(id);
             return;
         } else if self.is(id, "AnyKinEq") {
             self.driver(id, ConstraintRole::Other);
+            self.visit_declared_kinematics(id);
             return;
         } else if self.is(id, "AnyReacForce") {
             self.reaction_force(id);
             return;
         } else if self.is(id, "AnyForce3D") || self.is(id, "AnyMoment3D") {
-            self.force3d(id);
+            self.as_load(id, Self::force3d);
             return;
         } else if self.is(id, "AnyForce") {
-            self.generalized_force(id);
+            self.as_load(id, Self::generalized_force);
             return;
         } else if self.is(id, "AnyMuscle") || self.is(id, "AnyRecruitedActuator") {
-            self.muscle(id);
+            self.as_load(id, Self::muscle);
             return;
         } else if self.is(id, "AnyLigament") {
-            self.ligament(id);
+            self.as_load(id, Self::ligament);
             return;
         } else if self.is(id, "AnyKinMeasure") {
             // A measure acts only through the objects that use it; it is reported when it can
@@ -2510,6 +2543,24 @@ impl Collector<'_> {
                 _ => None,
             };
         }
+        if self.class(id) == "AnyKinPointSurface" {
+            let frames = self.inputs(id, "AnyRefFrame");
+            let surfaces = self.inputs(id, "AnySurface");
+            let (&[point], &[surface]) = (frames.as_slice(), surfaces.as_slice()) else {
+                self.problem(
+                    id,
+                    format!(
+                        "{name} : expected one reference frame and one surface ({} and {} given)",
+                        frames.len(),
+                        surfaces.len()
+                    ),
+                );
+                return None;
+            };
+            let point = self.frame_of(point)?;
+            let surface = self.wrap_surface(id, surface, 0)?;
+            return Some(Measure::PointSurface { point, surface });
+        }
         if self.is(id, "AnyKinMeasureOrg") && !self.is(id, "AnyKinEq") {
             let measures = self.inputs(id, "AnyKinMeasure");
             let mut parts = Vec::new();
@@ -2713,6 +2764,9 @@ impl Collector<'_> {
             return;
         };
         let count = measure.dimension();
+        // `CType = repmat(nDim, Soft);` (AMMR's drivers): the built-in member is the count.
+        self.eval
+            .set_member_value(id, "nDim", Value::Number(count as f64));
         let name = self.model.absolute_name(id);
         let class = self.class(id);
         let motion = if role == ConstraintRole::Other {
@@ -3093,6 +3147,20 @@ impl Collector<'_> {
             return;
         };
         let count = measure.dimension();
+        // `Type = NonNegative;` (AMMR's scapula on the thorax): a reaction that can only push.
+        // The kinematics does not need it; the recruitment has no one-sided reactions yet.
+        if let Some(names) = self.identifiers(id, "Type")
+            && names
+                .iter()
+                .any(|n| n == "NonNegative" || n == "NonPositive")
+        {
+            let name = self.model.absolute_name(id);
+            self.load_problem(
+                id,
+                format!("{name}.Type : one-sided reactions (NonNegative, NonPositive) are not supported yet in inverse dynamics"),
+            );
+            return;
+        }
         let active = self.reaction_types(id, "Type", count, true);
         self.system.reaction_forces.push(ReactionForce {
             object: id,
@@ -3249,6 +3317,26 @@ impl Collector<'_> {
         })
     }
 
+    /// Collects the load `id` (a force, muscle or ligament) with `collect`. What it cannot
+    /// collect makes it a load that cannot be applied, not a problem of the system: the
+    /// kinematics does not need it (a load changes no position), the inverse dynamics stops
+    /// at it. (A muscle used as a measure is collected again as a measure, where a problem
+    /// does count.)
+    fn as_load(&mut self, id: ObjectId, collect: fn(&mut Self, ObjectId)) {
+        let before = self.system.problems.len();
+        collect(self, id);
+        for problem in self.system.problems.split_off(before) {
+            if !self
+                .system
+                .unsupported_loads
+                .iter()
+                .any(|(object, message)| *object == problem.object && *message == problem.message)
+            {
+                self.load_problem(problem.object, problem.message);
+            }
+        }
+    }
+
     /// A load that cannot be applied: inverse dynamics stops at it, kinematics runs without
     /// it (it changes no position).
     fn load_problem(&mut self, object: ObjectId, message: String) {
@@ -3380,11 +3468,19 @@ impl Collector<'_> {
         let mut placed: Vec<Option<WrapSurface>> = Vec::new();
         let mut all: Vec<WrapSurface> = Vec::new();
         let mut pending: Option<WrapSurface> = None;
-        // AnyBody's default mesh of the string is not documented (**I**: 20 points).
-        let mesh = (self
-            .number_or(id, &format!("{settings}StringMesh"), 20.0)
-            .round() as usize)
-            .clamp(4, 400);
+        // AnyBody's default mesh of the string is not documented (**I**: 20 points). AMMR
+        // gives some strings a list (`{.StringMesh, 3, 3, 3}`); one mesh serves every surface
+        // here, so the list's largest is taken (**I**: the finest it asks for).
+        let mesh_path = format!("{settings}StringMesh");
+        let mesh = match self.value(id, &mesh_path) {
+            Some(Value::Array(items)) if !items.is_empty() => items
+                .iter()
+                .map(Value::as_number)
+                .try_fold(0.0_f64, |most, x| x.map(|x| most.max(x)))
+                .unwrap_or_else(|| self.number_or(id, &mesh_path, 20.0)),
+            _ => self.number_or(id, &mesh_path, 20.0),
+        };
+        let mesh = (mesh.round() as usize).clamp(4, 400);
         for child in self.model.object(id).children.clone() {
             let object = self.model.object(child);
             let target = match object.kind {
@@ -3395,69 +3491,14 @@ impl Collector<'_> {
                 _ => continue,
             };
             if self.is(target, "AnySurface") {
-                let surface = self.model.absolute_name(target);
-                let class = self.class(target);
+                let surface = self.wrap_surface(id, target, mesh)?;
+                all.push(surface.clone());
+                // A surface listed between two points belongs to that segment first; one
+                // listed before the first point or after the last serves every segment.
                 if points.is_empty() || pending.is_some() {
-                    self.problem(
-                        id,
-                        format!("{name} : a wrapping surface must lie between two points, one surface at a time ({surface})"),
-                    );
-                    return None;
+                    continue;
                 }
-                let shape = match class.as_str() {
-                    "AnySurfCylinder" => {
-                        let radius = self.number_or(target, "Radius", 0.0);
-                        if radius <= 0.0 {
-                            self.problem(target, format!("{surface}.Radius : must be positive"));
-                            return None;
-                        }
-                        Shape::Cylinder { radius }
-                    }
-                    "AnySurfSphere" => {
-                        let radius = self.number_or(target, "Radius", 0.0);
-                        if radius <= 0.0 {
-                            self.problem(target, format!("{surface}.Radius : must be positive"));
-                            return None;
-                        }
-                        Shape::Ellipsoid {
-                            radii: Vector3::repeat(radius),
-                        }
-                    }
-                    "AnySurfEllipsoid" => {
-                        let radii = self.vec3_or(target, "Radius", Vector3::zeros());
-                        if radii.min() <= 0.0 {
-                            self.problem(
-                                target,
-                                format!("{surface}.Radius : the three semi-axes must be positive"),
-                            );
-                            return None;
-                        }
-                        Shape::Ellipsoid { radii }
-                    }
-                    _ => {
-                        self.problem(
-                            id,
-                            format!(
-                                "{name} : wrapping over {class} is not supported yet ({surface})"
-                            ),
-                        );
-                        return None;
-                    }
-                };
-                let parent = self.model.object(target).parent?;
-                let frame = self.frame_of(parent)?;
-                let cylinder = WrapSurface {
-                    short: self.model.object(target).name.to_string(),
-                    frame,
-                    offset: self.vec3_or(target, "sRel", Vector3::zeros()),
-                    rotation: self.mat3_or(target, "ARel"),
-                    shape,
-                    mesh,
-                    slot: 0,
-                    hint: None,
-                };
-                all.push(cylinder.clone());
-                pending = Some(cylinder);
+                pending = Some(surface);
             } else if self.is(target, "AnyRefFrame") {
                 let frame = self.frame_of(target)?;
                 if !points.is_empty() {
@@ -3466,13 +3507,41 @@ impl Collector<'_> {
                 points.push(frame);
             }
         }
-        if points.len() < 2 || pending.is_some() {
-            self.problem(
-                id,
-                format!(
-                    "{name} : a muscle needs at least two points, and a point after each surface"
-                ),
-            );
+        // `StringSurfaceMap`: one row per segment of the string (between two consecutive
+        // points), one On/Off column per surface in the order declared; the surfaces may then
+        // be listed after all the points (AMMR's psoas).
+        let map_path = format!("{settings}StringSurfaceMap");
+        let surface_map = match self.value(id, &map_path) {
+            None => None,
+            Some(_) => {
+                let segments = points.len().saturating_sub(1);
+                match self.rows(id, &map_path) {
+                    Some(rows)
+                        if points.len() >= 2
+                            && rows.len() == segments
+                            && rows.iter().all(|row| row.len() == all.len()) =>
+                    {
+                        Some(
+                            rows.iter()
+                                .map(|row| row.iter().map(|on| *on != 0.0).collect::<Vec<_>>())
+                                .collect::<Vec<_>>(),
+                        )
+                    }
+                    _ => {
+                        self.problem(
+                            id,
+                            format!(
+                                "{name}.{map_path} : expected {segments} rows (one per segment between two points) of {} On/Off values (one per surface)",
+                                all.len()
+                            ),
+                        );
+                        return None;
+                    }
+                }
+            }
+        };
+        if points.len() < 2 {
+            self.problem(id, format!("{name} : a muscle needs at least two points"));
             return None;
         }
         // The initial wrapping points, one row each.
@@ -3487,8 +3556,29 @@ impl Collector<'_> {
                 cylinder.hint = Some(mean);
             }
         }
-        // Each segment: the cylinder listed there first, then the muscle's others; each
-        // candidate keeps its own side.
+        // Each segment: the surfaces its row of the map switches on; without a map, the
+        // cylinder listed there first, then the muscle's others. Each candidate keeps its own
+        // side.
+        if let Some(map) = surface_map {
+            let mut surfaces = Vec::with_capacity(map.len());
+            for row in map {
+                let mut candidates: Vec<WrapSurface> = all
+                    .iter()
+                    .zip(&row)
+                    .filter(|(_, on)| **on)
+                    .map(|(surface, _)| surface.clone())
+                    .collect();
+                for candidate in &mut candidates {
+                    candidate.slot = self.system.wrap_slots;
+                    self.system.wrap_slots += 1;
+                }
+                surfaces.push(candidates);
+            }
+            self.system
+                .wrapped_strings
+                .push((points.clone(), surfaces.clone()));
+            return Some(Path::Wrapped { points, surfaces });
+        }
         let mut surfaces = Vec::with_capacity(placed.len());
         for own in placed {
             let mut candidates: Vec<WrapSurface> = own.iter().cloned().collect();
@@ -3510,6 +3600,69 @@ impl Collector<'_> {
             .wrapped_strings
             .push((points.clone(), surfaces.clone()));
         Some(Path::Wrapped { points, surfaces })
+    }
+
+    /// The wrapping surface `target` of the string of `owner`, with `mesh` points where the
+    /// string lies on it; `None` after reporting what cannot be used.
+    fn wrap_surface(
+        &mut self,
+        owner: ObjectId,
+        target: ObjectId,
+        mesh: usize,
+    ) -> Option<WrapSurface> {
+        let name = self.model.absolute_name(owner);
+        let surface = self.model.absolute_name(target);
+        let class = self.class(target);
+        let shape = match class.as_str() {
+            "AnySurfCylinder" => {
+                let radius = self.number_or(target, "Radius", 0.0);
+                if radius <= 0.0 {
+                    self.problem(target, format!("{surface}.Radius : must be positive"));
+                    return None;
+                }
+                Shape::Cylinder { radius }
+            }
+            "AnySurfSphere" => {
+                let radius = self.number_or(target, "Radius", 0.0);
+                if radius <= 0.0 {
+                    self.problem(target, format!("{surface}.Radius : must be positive"));
+                    return None;
+                }
+                Shape::Ellipsoid {
+                    radii: Vector3::repeat(radius),
+                }
+            }
+            "AnySurfEllipsoid" => {
+                let radii = self.vec3_or(target, "Radius", Vector3::zeros());
+                if radii.min() <= 0.0 {
+                    self.problem(
+                        target,
+                        format!("{surface}.Radius : the three semi-axes must be positive"),
+                    );
+                    return None;
+                }
+                Shape::Ellipsoid { radii }
+            }
+            _ => {
+                self.problem(
+                    owner,
+                    format!("{name} : wrapping over {class} is not supported yet ({surface})"),
+                );
+                return None;
+            }
+        };
+        let parent = self.model.object(target).parent?;
+        let frame = self.frame_of(parent)?;
+        Some(WrapSurface {
+            short: self.model.object(target).name.to_string(),
+            frame,
+            offset: self.vec3_or(target, "sRel", Vector3::zeros()),
+            rotation: self.mat3_or(target, "ARel"),
+            shape,
+            mesh,
+            slot: 0,
+            hint: None,
+        })
     }
 
     /// The frames of a path (`AnyRefFrame` inputs in order), at least two.
