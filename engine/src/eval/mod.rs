@@ -451,6 +451,21 @@ impl<'a> Evaluator<'a> {
                 {
                     return Value::Number(x.iter().zip(&y).map(|(p, q)| p * q).sum());
                 }
+                // `v'*M` with M of one row: a column times a row, their outer product (AMMR's
+                // `NewCoordSys_sRel'*{Unit_Array}` repeats a point once per column).
+                if *op == BinaryOp::Mul
+                    && a.shape().is_some_and(|s| s.len() == 1)
+                    && b.shape().is_some_and(|s| s.len() == 2 && s[0] == 1)
+                    && self.is_column(left, frame)
+                    && let (Some(column), Some(rows)) = (vector(&a), matrix(&b))
+                {
+                    return from_matrix(
+                        column
+                            .iter()
+                            .map(|x| rows[0].iter().map(|y| x * y).collect())
+                            .collect(),
+                    );
+                }
                 self.binary(*op, a, b, right.range.clone())
             }
             ExprKind::Transpose(inner) => transpose(self.eval(inner, frame)),
@@ -466,6 +481,27 @@ impl<'a> Evaluator<'a> {
             }
             ExprKind::Call(callee, args) => self.call(callee, args, frame, expr.range.clone()),
             _ => Value::Unknown,
+        }
+    }
+
+    /// Whether `expr` is a vector transposed into a column (`v'`, also scaled: `k*v'`,
+    /// `-v'`): AnyScript's vectors have no orientation until `'` gives them one.
+    fn is_column(&mut self, expr: &Expr, frame: FrameId) -> bool {
+        match &expr.kind {
+            ExprKind::Transpose(inner) => {
+                !matches!(inner.kind, ExprKind::Transpose(_))
+                    && self
+                        .eval(inner, frame)
+                        .shape()
+                        .is_some_and(|s| s.len() == 1)
+            }
+            ExprKind::Unary(UnaryOp::Neg | UnaryOp::Plus, inner) => self.is_column(inner, frame),
+            ExprKind::Binary(BinaryOp::Mul | BinaryOp::Div, left, right) => {
+                let scalar = |this: &mut Self, e: &Expr| this.eval(e, frame).as_number().is_some();
+                (self.is_column(left, frame) && scalar(self, right))
+                    || (scalar(self, left) && self.is_column(right, frame))
+            }
+            _ => false,
         }
     }
 
@@ -1494,6 +1530,8 @@ mod tests {
             AnyFloat Grid = reshape({1, 2, 3, 4, 5, 6}, {2, 3});
             AnyFloat Zero = zeros(3);
             AnyFloat Chosen = take({10, 20, 30}, {2, 0});
+            AnyFloat Outer = ({1, 2}'*{{1, 1, 1}})';
+            AnyFloat Scaled = (2*{0, 1}'*{{1, 1}})';
         };";
         assert_close(
             &value_of(source, "Main.Picked").0,
@@ -1513,5 +1551,11 @@ mod tests {
         assert_eq!(value_of(source, "Main.Grid").0.shape(), Some(vec![2, 3]));
         assert_close(&value_of(source, "Main.Zero").0, &[0.0, 0.0, 0.0]);
         assert_close(&value_of(source, "Main.Chosen").0, &[30.0, 10.0]);
+        // A point repeated once per row, as AMMR's foot nodes are made.
+        assert_close(
+            &value_of(source, "Main.Outer").0,
+            &[1.0, 2.0, 1.0, 2.0, 1.0, 2.0],
+        );
+        assert_close(&value_of(source, "Main.Scaled").0, &[0.0, 2.0, 0.0, 2.0]);
     }
 }

@@ -335,6 +335,20 @@ pub(crate) fn measure(
         Measure::Wrapped { points, surfaces } => Ok(vec![plain(
             wrapped_length(system, state, points, surfaces)?.0,
         )]),
+        Measure::FunComb { parts, functions } => {
+            let mut inputs = Vec::new();
+            for part in parts {
+                inputs.extend(crate::mech::kin::measure(system, state, part)?);
+            }
+            inputs
+                .iter()
+                .zip(functions)
+                .map(|(input, function)| {
+                    let (f, df, ddf) = function.at(input.s.v)?[0];
+                    Ok(plain(input.s.chain(f, df, ddf)))
+                })
+                .collect()
+        }
         Measure::PointSurface { point, surface } => Ok(vec![plain(point_surface_distance(
             system, state, *point, surface,
         )?)]),
@@ -568,15 +582,18 @@ pub(crate) fn wrapped_length(
     let n = system.dof();
     let mut total = Scalar::constant(0.0, n);
     let mut inside = None;
-    // Every point is checked against every surface of the path (AnyBody warns of an origin
-    // inside a surface the string only meets later).
-    for surface in surfaces.iter().flatten() {
-        // (Each surface appears once per segment; checking it again is harmless.)
-        let (axes, origin) = surface_frame(system, state, surface);
-        for &point in points {
-            let local = axes.transpose() * (frame_point(system, state, point).v - origin);
-            if inside.is_none() && surface.contains(&local) {
-                inside = Some((point, surface.short.clone()));
+    // Each segment's end points are checked against every surface the segment may wrap
+    // over (AnyBody warns of an origin inside a surface the string only meets later; without
+    // a StringSurfaceMap every surface is a candidate of every segment). A point inside a
+    // surface that its segments do not use is no penetration.
+    for (k, candidates) in surfaces.iter().enumerate() {
+        for surface in candidates {
+            let (axes, origin) = surface_frame(system, state, surface);
+            for &point in points.iter().skip(k).take(2) {
+                let local = axes.transpose() * (frame_point(system, state, point).v - origin);
+                if inside.is_none() && surface.contains(&local) {
+                    inside = Some((point, surface.short.clone()));
+                }
             }
         }
     }
@@ -1291,6 +1308,7 @@ pub(crate) fn constraint_equations(
 }
 
 /// The stacked constraint equations.
+#[derive(Clone)]
 pub(crate) struct Rows {
     /// Φ.
     pub phi: DVector<f64>,
@@ -1480,9 +1498,20 @@ pub fn solve_positions(
                 if error <= tolerance && delta.amax() < 1e-10 {
                     return Ok(iteration);
                 }
-                return Err(KinError::Relaxation {
-                    worst: worst(system, &current.phi),
-                });
+                // Far from the solution the Newton direction may not lower the error at all
+                // (a body's start guess half a turn off). Levenberg–Marquardt steps always
+                // can; once they have, Newton goes on from there.
+                match levenberg_marquardt(system, state, t, &current)? {
+                    Some(better) => {
+                        current = better;
+                        break;
+                    }
+                    None => {
+                        return Err(KinError::Relaxation {
+                            worst: worst(system, &current.phi),
+                        });
+                    }
+                }
             }
         }
     }
@@ -1495,6 +1524,54 @@ pub fn solve_positions(
             worst: worst(system, &current.phi).map(|w| w.0),
         })
     }
+}
+
+/// Up to [`LM_STEPS`] Levenberg–Marquardt steps, `(JᵀJ + μ·diag(JᵀJ) + μ·I) δ = −JᵀΦ`, from
+/// `current` (the rows at `state`), each kept only if it lowers ‖Φ‖, with μ lowered after a
+/// success and raised after a failure. Returns the rows at the improved state when the error
+/// fell to half its start, `None` when it could not.
+fn levenberg_marquardt(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    current: &Rows,
+) -> Result<Option<Rows>, KinError> {
+    const LM_STEPS: usize = 60;
+    let start = current.phi.norm();
+    let mut rows_now = current.clone();
+    let mut merit = start;
+    let mut damping = 1e-3;
+    for _ in 0..LM_STEPS {
+        let normal = rows_now.jac.tr_mul(&rows_now.jac);
+        let gradient = rows_now.jac.tr_mul(&rows_now.phi);
+        let mut damped = normal.clone();
+        for i in 0..damped.nrows() {
+            damped[(i, i)] += damping * (normal[(i, i)] + 1.0);
+        }
+        let Some(delta) = damped.cholesky().map(|c| c.solve(&(-&gradient))) else {
+            damping *= 10.0;
+            continue;
+        };
+        let mut trial = state.clone();
+        trial.step(&delta, 1.0);
+        let next = rows(system, &trial, t)?;
+        let next_merit = next.phi.norm();
+        if next_merit < merit {
+            *state = trial;
+            rows_now = next;
+            merit = next_merit;
+            damping = (damping / 3.0).max(1e-12);
+            if merit <= 0.5 * start {
+                return Ok(Some(rows_now));
+            }
+        } else {
+            damping *= 4.0;
+            if damping > 1e12 {
+                break;
+            }
+        }
+    }
+    Ok(None)
 }
 
 /// Solves velocities and accelerations at the current positions.

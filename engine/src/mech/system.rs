@@ -212,6 +212,15 @@ pub enum Measure {
         /// Per segment of the string, the surfaces it may wrap over.
         surfaces: Vec<Vec<WrapSurface>>,
     },
+    /// `AnyKinMeasureFunComb1`: each component of the measures put through its own function
+    /// (`Functions`, `AnyFunInterpol`s of one component, read with the component as their
+    /// argument): AMMR's shoulder rhythm gears the humerus elevation so.
+    FunComb {
+        /// The measures, concatenated.
+        parts: Vec<Measure>,
+        /// One function per component.
+        functions: Vec<super::interp::Interpolation>,
+    },
     /// `AnyKinPointSurface`: how far a frame's origin lies outside a surface (negative
     /// inside), one component.
     PointSurface {
@@ -243,6 +252,7 @@ impl Measure {
                 }
             }
             Measure::PolyLine(_) | Measure::Wrapped { .. } | Measure::PointSurface { .. } => 1,
+            Measure::FunComb { functions, .. } => functions.len(),
             Measure::CoM(_) => 3,
             Measure::LinComb { coef, .. } => coef.len(),
             Measure::Org { parts, select } => match select {
@@ -289,6 +299,11 @@ impl Measure {
             Measure::PointSurface { point, surface } => {
                 add(*point);
                 add(surface.frame);
+            }
+            Measure::FunComb { parts, .. } => {
+                for part in parts {
+                    part.collect_segments(frames, out);
+                }
             }
             Measure::CoM(segments) => out.extend(segments.iter().copied()),
             Measure::LinComb { parts, .. } => {
@@ -2542,6 +2557,71 @@ impl Collector<'_> {
                 Path::Wrapped { points, surfaces } => Some(Measure::Wrapped { points, surfaces }),
                 _ => None,
             };
+        }
+        if self.class(id) == "AnyKinMeasureFunComb1" {
+            let measures = self.inputs(id, "AnyKinMeasure");
+            let mut parts = Vec::new();
+            for measure in measures {
+                parts.push(self.measure_of(measure)?);
+            }
+            let count: usize = parts.iter().map(Measure::dimension).sum();
+            let pointers = match self.value(id, "Functions") {
+                Some(Value::Array(items)) => items,
+                Some(single @ Value::Pointer(_)) => vec![single],
+                _ => {
+                    self.problem(
+                        id,
+                        format!(
+                            "{name}.Functions : expected a list of functions known at load time"
+                        ),
+                    );
+                    return None;
+                }
+            };
+            let mut functions = Vec::new();
+            for pointer in pointers {
+                let Value::Pointer(target) = pointer else {
+                    self.problem(
+                        id,
+                        format!("{name}.Functions : expected pointers to functions"),
+                    );
+                    return None;
+                };
+                let target = self.model.follow(target, self.catalog)?;
+                if self.class(target) != "AnyFunInterpol" {
+                    let class = self.class(target);
+                    self.problem(
+                        id,
+                        format!("{name}.Functions : a {class} is not supported yet as a measure's function (AnyFunInterpol is)"),
+                    );
+                    return None;
+                }
+                match self.interpolation_of(target) {
+                    Ok(function) if function.dimension() == 1 => functions.push(function),
+                    Ok(_) => {
+                        self.problem(
+                            id,
+                            format!("{name}.Functions : each function must have one component"),
+                        );
+                        return None;
+                    }
+                    Err(text) => {
+                        self.problem(target, text);
+                        return None;
+                    }
+                }
+            }
+            if functions.len() != count {
+                self.problem(
+                    id,
+                    format!(
+                        "{name}.Functions : {} functions for the {count} components of its measures (one each)",
+                        functions.len()
+                    ),
+                );
+                return None;
+            }
+            return Some(Measure::FunComb { parts, functions });
         }
         if self.class(id) == "AnyKinPointSurface" {
             let frames = self.inputs(id, "AnyRefFrame");

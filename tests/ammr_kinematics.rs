@@ -1,0 +1,123 @@
+//! AMMR's full human body through the mechanics: the kinematics of the StandingLift example
+//! (73 segments: scaled legs, spine with its rhythms, shoulders with the scapula held on the
+//! thorax ellipsoid, hands on a box that moves up and across) runs every step, and its
+//! positions keep what the drivers ask: the hands on the box, the heels and toes on the
+//! floor, the centre of mass where it is driven.
+//!
+//! The model is licensed and not part of this repository: set `ANYSCRIPT_CORPUS` to the folder
+//! that holds `AnyBody+ammr`. Without it the test says so and passes. Run it with `--release`
+//! to be quick (about 5 s; a debug build takes a minute or more).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use anyscript_lsp::check::disk::{DiskFiles, engine_path};
+use engine::analysis::{AnalysisOptions, analyze};
+use engine::mech::{self, Operation, RunResult, RunStatus};
+
+#[cfg(unix)]
+fn link_dir(target: &Path, link: &Path) -> std::io::Result<()> {
+    std::os::unix::fs::symlink(target, link)
+}
+
+#[cfg(windows)]
+fn link_dir(target: &Path, link: &Path) -> std::io::Result<()> {
+    std::os::windows::fs::symlink_dir(target, link)
+}
+
+fn vector(result: &RunResult, name: &str, step: usize) -> [f64; 3] {
+    let row = result
+        .series
+        .get(name)
+        .unwrap_or_else(|| panic!("no series {name}"));
+    std::array::from_fn(|i| row[step][i].as_f64().expect("number"))
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+#[test]
+fn the_standing_lift_kinematics_keeps_its_drivers() {
+    let Some(corpus) = std::env::var_os("ANYSCRIPT_CORPUS").map(PathBuf::from) else {
+        println!("ANYSCRIPT_CORPUS is not set: the AMMR kinematics test is skipped");
+        return;
+    };
+    let ammr = corpus.join("AnyBody+ammr");
+    assert!(
+        ammr.is_dir(),
+        "ANYSCRIPT_CORPUS={} has no AnyBody+ammr folder",
+        corpus.display()
+    );
+    let install = tempfile::tempdir().expect("temporary directory");
+    link_dir(&ammr, &install.path().join("AMMR")).expect("link AMMR into the install folder");
+    let mut options = AnalysisOptions::default();
+    options.preprocess.paths.push((
+        "ANYBODY_PATH_INSTALLDIR".to_owned(),
+        engine_path(install.path()).expect("the install folder exists"),
+    ));
+    let main = engine_path(&ammr.join("Application/Examples/StandingLift/StandingLift.main.any"))
+        .expect("StandingLift exists");
+    let analysis = analyze(&DiskFiles::new(), &main, &options);
+    assert_eq!(analysis.error_count(), 0, "the model loads cleanly");
+
+    let information = mech::model_information(&analysis, "Main.Study").expect("a study");
+    println!("StandingLift: {}", information.summary());
+    assert_eq!(information.segments, 73);
+    assert_eq!(information.dof, information.constraints.total);
+
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    let times = result.numbers("t").expect("t");
+    assert_eq!(times.len(), 30);
+    println!("30 steps in {:.0} ms", result.elapsed_ms);
+
+    let body = "Main.HumanModel.BodyModel";
+    let drivers = "Main.Model.ModelEnvironmentConnection.Drivers";
+    let box_frame = "Main.Model.EnvironmentModel.Box";
+    for step in 0..times.len() {
+        // Each hand's glove is held on its handle of the box (a revolute joint inside the
+        // hand's driver).
+        for (side, handle) in [("Right", "Right"), ("Left", "Left")] {
+            let glove = vector(
+                &result,
+                &format!("{body}.{side}.ShoulderArm.Seg.Glove.r"),
+                step,
+            );
+            let handle = vector(&result, &format!("{box_frame}.{handle}.r"), step);
+            assert!(
+                distance(glove, handle) < 1e-6,
+                "step {step}: {side} hand off the box"
+            );
+        }
+        // Toes and heels on the floor (y of the measure from the global frame).
+        for side in ["R", "L"] {
+            let toe = vector(
+                &result,
+                &format!("{drivers}.{side}ToeGroundConstraint.ToePos.Pos"),
+                step,
+            );
+            let heel = vector(
+                &result,
+                &format!("{drivers}.{side}HeelGroundConstraint.HeelPos.Pos"),
+                step,
+            );
+            assert!(
+                toe[1].abs() < 1e-8 && heel[1].abs() < 1e-8,
+                "step {step}: {side} foot lifts"
+            );
+        }
+    }
+    // The centre of mass moves across with the box, from z = -0.05 to 0.05 (its driver).
+    let com = |step| vector(&result, &format!("{drivers}.CoMDriver.CoM.Pos"), step);
+    assert!((com(0)[0] - 0.1).abs() < 1e-8 && (com(0)[2] + 0.05).abs() < 1e-8);
+    let last = times.len() - 1;
+    assert!((com(last)[0] - 0.1).abs() < 1e-8 && (com(last)[2] - 0.05).abs() < 1e-8);
+}
