@@ -178,3 +178,90 @@ fn the_driver_delivers_the_power_of_the_spin() {
         close(global.norm(), 3.0 * 9.81, 1e-9, "weight");
     }
 }
+
+/// Near half a turn the rotation vector is taken from the quaternion (the θ / (2 sin θ) form
+/// loses its digits there): turning through 150° to 178°, its value is still the rotation's
+/// scaled axis and its rate the derivative of its value.
+#[test]
+fn the_rotation_vector_holds_up_near_half_a_turn() {
+    let (pos, vel) = ([2.55, 0.3, -0.2], [0.5, 0.05, 0.05]);
+    let relative = |t: f64| {
+        rot(2, pos[0] + vel[0] * t) * rot(1, pos[1] + vel[1] * t) * rot(0, pos[2] + vel[2] * t)
+    };
+    let text = BODY
+        .replace(
+            "DriverPos = {0.2, -0.3, 0.4};",
+            "DriverPos = {2.55, 0.3, -0.2};",
+        )
+        .replace(
+            "DriverVel = {0.9, 0.5, -0.7};",
+            "DriverVel = {0.5, 0.05, 0.05};",
+        );
+    let result = run(&text, Operation::Kinematics);
+    let times = result.numbers("t").expect("t");
+    let mut past_the_switch = 0;
+    for (step, &t) in times.iter().enumerate() {
+        let r = relative(t);
+        let phi = Rotation3::from_matrix_unchecked(r).scaled_axis();
+        if phi.norm() > 2.7 {
+            past_the_switch += 1;
+        }
+        let got = vector(&result, "Main.Model.Probes.Vector.Pos", step);
+        for k in 0..3 {
+            close(got[k], phi[k], 1e-9, &format!("RotVector at t = {t}"));
+        }
+    }
+    assert!(past_the_switch >= 5, "{past_the_switch} steps past 155°");
+    // Differences around t = 0.8 (about 172°).
+    let h = 1e-3;
+    let points: Vec<String> = (-2..=2)
+        .map(|k| format!("{}", 0.8 + f64::from(k) * h))
+        .collect();
+    let text = text.replace(
+        "    nStep = 21;",
+        &format!(
+            "    tArrayOnOff = On;\n    tArray = {{{}}};",
+            points.join(", ")
+        ),
+    );
+    let result = run(&text, Operation::Kinematics);
+    let angle = Rotation3::from_matrix_unchecked(relative(0.8)).angle();
+    assert!(angle > 2.9, "{angle}");
+    let pos: Vec<Vec<f64>> = (0..5)
+        .map(|s| vector(&result, "Main.Model.Probes.Vector.Pos", s))
+        .collect();
+    let vel = vector(&result, "Main.Model.Probes.Vector.Vel", 2);
+    let acc = vector(&result, "Main.Model.Probes.Vector.Acc", 2);
+    for k in 0..3 {
+        let p = |s: usize| pos[s][k];
+        let d = (-p(4) + 8.0 * p(3) - 8.0 * p(1) + p(0)) / (12.0 * h);
+        let dd = (-p(4) + 16.0 * p(3) - 30.0 * p(2) + 16.0 * p(1) - p(0)) / (12.0 * h * h);
+        close(vel[k], d, 1e-8, &format!("Vel[{k}]"));
+        close(acc[k], dd, 1e-5, &format!("Acc[{k}]"));
+    }
+}
+
+/// Cardan angles name each orientation twice, (a, b, c) and (a + π, π − b, c + π); a driver
+/// asking for a middle angle past 90° (AMMR's push-up turns the hands by `{0, pi, 0}`) gets
+/// the orientation it names.
+#[test]
+fn a_driver_may_ask_for_the_other_cardan_branch() {
+    let (pos, vel) = ([0.1, 2.8, 0.2], [0.2, 0.1, -0.1]);
+    let text = BODY
+        .replace(
+            "DriverPos = {0.2, -0.3, 0.4};",
+            "DriverPos = {0.1, 2.8, 0.2};",
+        )
+        .replace(
+            "DriverVel = {0.9, 0.5, -0.7};",
+            "DriverVel = {0.2, 0.1, -0.1};",
+        );
+    let result = run(&text, Operation::Kinematics);
+    let pivot = rot(0, 0.3);
+    for (step, &t) in result.numbers("t").expect("t").iter().enumerate() {
+        let a: Vec<f64> = (0..3).map(|k| pos[k] + vel[k] * t).collect();
+        let r = rot(2, a[0]) * rot(1, a[1]) * rot(0, a[2]);
+        let axes = matrix(&result, "Main.Model.Body.Axes", step);
+        assert!((axes - pivot * r).amax() < 1e-9, "Axes at t = {t}");
+    }
+}

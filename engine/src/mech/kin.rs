@@ -475,6 +475,54 @@ fn rotation_angles(r: &[[Scalar; 3]; 3], [i, j, k]: [usize; 3]) -> Result<[Scala
     }
 }
 
+/// The rotation vector θ·n of `r` far from the identity (θ past about 154°), from its unit
+/// quaternion (w, v) by Shepperd's choice of the largest component, taken with w ≥ 0 so that
+/// θ = 2·atan2(|v|, w) ≤ π: there `θ / (2 sin θ) · vee(R − Rᵀ)` loses every digit (both factors
+/// go to 0 and ∞), while this form stays exact up to and at half a turn, where it takes one
+/// of the two equal answers ±π·n.
+fn rotation_vector_near_half_turn(r: &[[Scalar; 3]; 3], n: usize) -> Result<[Scalar; 3], String> {
+    let one = Scalar::constant(1.0, n);
+    let largest = (0..3)
+        .max_by(|&a, &b| r[a][a].v.total_cmp(&r[b][b].v))
+        .unwrap_or(0);
+    let (j, k) = ((largest + 1) % 3, (largest + 2) % 3);
+    // 4·v_largest² = 1 + R_ll − R_jj − R_kk.
+    let big = one
+        .add(&r[largest][largest])
+        .sub(&r[j][j])
+        .sub(&r[k][k])
+        .sqrt()
+        .ok_or_else(|| "the rotation vector is undefined for this orientation matrix".to_owned())?
+        .scale(0.5);
+    let quarter = |value: Scalar| {
+        value.div(&big.scale(4.0)).ok_or_else(|| {
+            "the rotation vector is undefined for this orientation matrix".to_owned()
+        })
+    };
+    let mut w = quarter(r[k][j].sub(&r[j][k]))?;
+    let mut v: [Scalar; 3] = [one.scale(0.0), one.scale(0.0), one.scale(0.0)];
+    v[largest] = big.clone();
+    v[j] = quarter(r[largest][j].add(&r[j][largest]))?;
+    v[k] = quarter(r[largest][k].add(&r[k][largest]))?;
+    if w.v < 0.0 {
+        w = w.scale(-1.0);
+        for component in &mut v {
+            *component = component.scale(-1.0);
+        }
+    }
+    let length = v[0]
+        .mul(&v[0])
+        .add(&v[1].mul(&v[1]))
+        .add(&v[2].mul(&v[2]))
+        .sqrt()
+        .ok_or_else(|| "the rotation vector is undefined for this orientation matrix".to_owned())?;
+    let factor = Scalar::atan2(&length, &w)
+        .scale(2.0)
+        .div(&length)
+        .ok_or_else(|| "the rotation vector is undefined for this orientation matrix".to_owned())?;
+    Ok(v.map(|component| component.mul(&factor)))
+}
+
 /// `AnyKinRotational`: the components of the orientation of `to` relative to `from`.
 fn rotational(
     system: &MechSystem,
@@ -508,6 +556,9 @@ fn rotational(
             // φ = θ / (2 sin θ) · vee(R − Rᵀ), with cos θ = (tr R − 1)/2; near θ = 0 the
             // factor is the series 1/2 + θ²/12 ≈ 2/3 − cos θ / 6 (error O(θ⁴)).
             let cos = trace.sub(&Scalar::constant(1.0, n)).scale(0.5);
+            if cos.v < -0.9 {
+                return rotation_vector_near_half_turn(&r, n).map(|phi| phi.map(plain).to_vec());
+            }
             let factor = if 1.0 - cos.v < 1e-6 {
                 cos.scale(-1.0 / 6.0).add(&Scalar::constant(2.0 / 3.0, n))
             } else {
@@ -1293,7 +1344,7 @@ pub(crate) fn constraint_equations(
         (None, Some(m)) => measure(system, state, m)?,
         (None, None) => Vec::new(),
     };
-    components
+    let mut equations: Vec<Equation> = components
         .into_iter()
         .enumerate()
         .map(|(i, c)| {
@@ -1304,7 +1355,51 @@ pub(crate) fn constraint_equations(
             };
             Ok((c, target))
         })
-        .collect()
+        .collect::<Result<_, String>>()?;
+    if constraint.measure.as_ref().is_some_and(is_whole_cardan) {
+        closer_cardan_branch(&mut equations);
+    }
+    Ok(equations)
+}
+
+/// Whether a driver's measure is the three Cardan angles of one `AnyKinRotational`, in
+/// order (directly or through an organiser that keeps them all).
+fn is_whole_cardan(measure: &Measure) -> bool {
+    match measure {
+        Measure::Rotational {
+            kind: RotationKind::AxesAngles,
+            axes,
+            ..
+        } => axes[0] != axes[2],
+        Measure::Org { parts, select } => {
+            matches!(parts.as_slice(), [part] if is_whole_cardan(part))
+                && select.as_ref().is_none_or(|s| s.as_slice() == [0, 1, 2])
+        }
+        _ => false,
+    }
+}
+
+/// Cardan angles name each orientation twice: (a, b, c) and (a + π, π − b, c + π). The
+/// measure gives the first, with the middle angle in [−π/2, π/2]; a driver may ask for the
+/// other (AMMR's push-up turns the hand by `{0, pi, 0}`). The equations take the one closer
+/// to the driver's values (I: the reference does not say how AnyBody picks).
+fn closer_cardan_branch(equations: &mut [Equation]) {
+    let [first, middle, last] = equations else {
+        return;
+    };
+    let pi = std::f64::consts::PI;
+    let miss = |values: [f64; 3], targets: [f64; 3]| -> f64 {
+        (0..3).map(|k| wrap(values[k] - targets[k]).powi(2)).sum()
+    };
+    let targets = [first.1.0, middle.1.0, last.1.0];
+    let values = [first.0.s.v, middle.0.s.v, last.0.s.v];
+    let other = [values[0] + pi, pi - values[1], values[2] + pi];
+    if miss(other, targets) + 1e-12 < miss(values, targets) {
+        first.0.s.v += pi;
+        middle.0.s = middle.0.s.scale(-1.0);
+        middle.0.s.v += pi;
+        last.0.s.v += pi;
+    }
 }
 
 /// The stacked constraint equations.
@@ -1471,7 +1566,18 @@ pub fn solve_positions(
         return least_squares_positions(system, state, t, tolerance, max_iteration);
     }
     state.rest();
-    let mut current = rows(system, state, t)?;
+    let mut current = match rows(system, state, t) {
+        Ok(current) => current,
+        // The start guess sits where a measure has no derivative (Cardan angles in gimbal
+        // lock at the load-time axes, as AMMR's push-up hands are): every body turned by a
+        // microradian starts off that point, and where Newton starts does not change the
+        // solution it finds.
+        Err(KinError::Measure { .. }) => {
+            nudge(state);
+            rows(system, state, t)?
+        }
+        Err(error) => return Err(error),
+    };
     for iteration in 0..max_iteration {
         let error = current.phi.amax();
         if error < CONVERGED {
@@ -1523,6 +1629,15 @@ pub fn solve_positions(
             error,
             worst: worst(system, &current.phi).map(|w| w.0),
         })
+    }
+}
+
+/// Turns every body by 1e-6 rad about a fixed skew axis (one no model lines its frames up
+/// with).
+fn nudge(state: &mut State) {
+    let turn = nalgebra::Rotation3::new(Vector3::new(1.0, 2.0, 3.0).normalize() * 1e-6);
+    for rot in &mut state.rot {
+        *rot = turn.matrix() * *rot;
     }
 }
 
