@@ -458,6 +458,7 @@ impl<'a> Evaluator<'a> {
                     && b.shape().is_some_and(|s| s.len() == 2 && s[0] == 1)
                     && self.is_column(left, frame)
                     && let (Some(column), Some(rows)) = (vector(&a), matrix(&b))
+                    && column.len() * rows[0].len() <= 10_000_000
                 {
                     return from_matrix(
                         column
@@ -773,6 +774,15 @@ fn rot_mat(angle: f64, axis: f64) -> Option<Value> {
     Some(from_matrix(rows))
 }
 
+/// How many numbers a value holds (1 for anything that is not an array), to keep the
+/// built-ins that copy values from making arrays no model needs.
+fn element_count(value: &Value) -> f64 {
+    match value {
+        Value::Array(items) => items.iter().map(element_count).sum(),
+        _ => 1.0,
+    }
+}
+
 /// The numbers `items` (row-major) as an array of shape `sizes`.
 fn shaped(items: &[f64], sizes: &[usize]) -> Value {
     match sizes.split_first() {
@@ -1051,7 +1061,11 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             _ => Value::Unknown,
         },
         "repmat" if args.len() == 2 => match (number(0), args.get(1)) {
-            (Some(n), Some(item)) if (0.0..=1e6).contains(&n) && n.fract() == 0.0 => {
+            (Some(n), Some(item))
+                if (0.0..=1e6).contains(&n)
+                    && n.fract() == 0.0
+                    && n * element_count(item) <= 1e7 =>
+            {
                 Value::Array(vec![item.clone(); n as usize])
             }
             _ => Value::Unknown,
@@ -1066,7 +1080,9 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             {
                 let mut items = Vec::new();
                 match item.shape() {
-                    Some(shape) if flatten(item, &mut items) => {
+                    Some(shape)
+                        if m * n * element_count(item) <= 1e7 && flatten(item, &mut items) =>
+                    {
                         let copies = (m * n) as usize;
                         let all: Vec<f64> =
                             (0..copies).flat_map(|_| items.iter().copied()).collect();
@@ -1113,7 +1129,7 @@ fn builtin(name: &str, args: &[Value]) -> Value {
             _ => Value::Unknown,
         },
         "diag" => match args.first().and_then(vector) {
-            Some(v) => from_matrix(
+            Some(v) if v.len() <= 3000 => from_matrix(
                 (0..v.len())
                     .map(|i| {
                         (0..v.len())
@@ -1122,7 +1138,7 @@ fn builtin(name: &str, args: &[Value]) -> Value {
                     })
                     .collect(),
             ),
-            None => Value::Unknown,
+            _ => Value::Unknown,
         },
         "diagonal" => match args.first().and_then(matrix) {
             Some(m) if m.iter().all(|row| row.len() == m[0].len()) => from_vector(

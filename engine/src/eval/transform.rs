@@ -190,6 +190,9 @@ impl Transform {
     ) -> Result<Transform, String> {
         let mut moved = self.source_points(source, target)?;
         let mut target = target.to_vec();
+        if moved.is_empty() {
+            return Err("Points0 has no points".to_owned());
+        }
         if let Some(bounding_box) = bounding_box {
             let corners = box_points(&moved, &bounding_box);
             moved.extend(corners.iter().copied());
@@ -387,6 +390,11 @@ fn radial_basis_fit(
         ));
     }
     let n = source.len();
+    if n > 3000 {
+        return Err(format!(
+            "{n} landmarks (with the bounding box's) are more than the 3000 a radial-basis warp here solves for"
+        ));
+    }
     let size = n + terms;
     let mut system = DMatrix::zeros(size, size);
     for i in 0..n {
@@ -584,6 +592,20 @@ mod tests {
                 .then_landmark_fit(&points(), &points()[..3], LandmarkMode::RigidBody)
                 .is_err()
         );
+        let boxed = Some(BoundingBox {
+            scale: [2.0; 3],
+            divisions: [1; 3],
+        });
+        assert!(
+            Transform::identity()
+                .then_radial_basis(&[], &[], Kernel::Triharmonic, None, boxed)
+                .is_err()
+        );
+        assert!(
+            Transform::identity()
+                .then_landmark_fit(&[], &[], LandmarkMode::Affine)
+                .is_err()
+        );
     }
 }
 
@@ -764,9 +786,10 @@ mod from_model {
             let divisions = match self.set_member(id, "BoundingBox.DivisionFactorXYZ") {
                 Some(value) => {
                     let parts: [f64; 3] = to_vector3(&value)?.into();
-                    if parts
-                        .iter()
-                        .any(|n| *n < 1.0 || n.fract() != 0.0 || *n > 1000.0)
+                    // At most some ten thousand extra landmarks: the warp solves a dense system
+                    // of their number.
+                    if parts.iter().any(|n| *n < 1.0 || n.fract() != 0.0)
+                        || parts.iter().map(|n| n + 1.0).product::<f64>() > 10_000.0
                     {
                         return None;
                     }
