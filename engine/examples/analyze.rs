@@ -2,36 +2,15 @@
 //! A developer's tool: `cargo run --release -p engine --example analyze -- MAIN.any...`
 //! (`ANYBODY_INSTALLDIR` sets the path macro of the same name; `VERBOSE` prints warnings too.)
 
+mod common;
+
 use std::collections::BTreeMap;
-use std::sync::Arc;
 use std::time::Instant;
 
+use common::Disk;
 use engine::analysis::{AnalysisOptions, analyze};
 use engine::diagnostics::Severity;
-use engine::source::{FileProvider, normalize_path};
-
-struct Disk;
-
-impl FileProvider for Disk {
-    fn read(&self, path: &str) -> Option<Arc<str>> {
-        let bytes = std::fs::read(path).ok()?;
-        Some(Arc::from(engine::text::decode(&bytes)))
-    }
-    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
-        std::fs::read(path).ok().map(Arc::from)
-    }
-    fn list_dir(&self, path: &str) -> Option<Vec<String>> {
-        let entries = std::fs::read_dir(if path.is_empty() { "." } else { path }).ok()?;
-        Some(
-            entries
-                .filter_map(|e| e.ok()?.file_name().into_string().ok())
-                .collect(),
-        )
-    }
-    fn exists(&self, path: &str) -> bool {
-        std::path::Path::new(path).exists()
-    }
-}
+use engine::source::normalize_path;
 
 fn main() {
     let verbose = std::env::var("VERBOSE").is_ok();

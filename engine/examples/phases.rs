@@ -2,12 +2,13 @@
 //! a re-analysis after one number of the model changed (and how much of the first it reused).
 //! `cargo run --release -p engine --example phases -- MAIN.any`
 
+mod common;
+
 use std::sync::Arc;
 use std::time::Instant;
 
+use common::Disk;
 use engine::source::{FileProvider, normalize_path};
-
-struct Disk;
 
 /// The disk, with one file's text replaced.
 struct Edited {
@@ -30,27 +31,6 @@ impl FileProvider for Edited {
     }
     fn exists(&self, path: &str) -> bool {
         Disk.exists(path)
-    }
-}
-
-impl FileProvider for Disk {
-    fn read(&self, path: &str) -> Option<Arc<str>> {
-        let bytes = std::fs::read(path).ok()?;
-        Some(Arc::from(engine::text::decode(&bytes)))
-    }
-    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
-        std::fs::read(path).ok().map(Arc::from)
-    }
-    fn list_dir(&self, path: &str) -> Option<Vec<String>> {
-        let entries = std::fs::read_dir(if path.is_empty() { "." } else { path }).ok()?;
-        Some(
-            entries
-                .filter_map(|e| e.ok()?.file_name().into_string().ok())
-                .collect(),
-        )
-    }
-    fn exists(&self, path: &str) -> bool {
-        std::path::Path::new(path).exists()
     }
 }
 

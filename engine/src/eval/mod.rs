@@ -752,7 +752,8 @@ fn transpose(value: Value) -> Value {
     }
 }
 
-fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
+/// Appends the numbers of `value` (row-major) to `out`; `false` when it holds anything else.
+pub(crate) fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
     match value {
         Value::Number(x) => {
             out.push(*x);

@@ -1112,21 +1112,10 @@ fn axis_of(value: &Value) -> Option<Axis> {
     }
 }
 
-fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
-    match value {
-        Value::Number(x) => {
-            out.push(*x);
-            true
-        }
-        Value::Array(items) => items.iter().all(|item| flatten(item, out)),
-        _ => false,
-    }
-}
-
 /// The numbers of a value (a number or an array of any shape), row by row.
 pub(crate) fn numbers(value: &Value) -> Option<Vec<f64>> {
     let mut out = Vec::new();
-    flatten(value, &mut out).then_some(out)
+    crate::eval::flatten(value, &mut out).then_some(out)
 }
 
 fn vec3(value: &Value) -> Option<Vector3<f64>> {
