@@ -37,11 +37,12 @@ fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
 }
 
-#[test]
-fn the_standing_lift_kinematics_keeps_its_drivers() {
+/// The analysis of the AMMR main file at `relative`, with the install folder AnyBody would
+/// have; `None` (saying so) without `ANYSCRIPT_CORPUS`.
+fn ammr_model(relative: &str) -> Option<engine::analysis::Analysis> {
     let Some(corpus) = std::env::var_os("ANYSCRIPT_CORPUS").map(PathBuf::from) else {
         println!("ANYSCRIPT_CORPUS is not set: the AMMR kinematics test is skipped");
-        return;
+        return None;
     };
     let ammr = corpus.join("AnyBody+ammr");
     assert!(
@@ -56,10 +57,18 @@ fn the_standing_lift_kinematics_keeps_its_drivers() {
         "ANYBODY_PATH_INSTALLDIR".to_owned(),
         engine_path(install.path()).expect("the install folder exists"),
     ));
-    let main = engine_path(&ammr.join("Application/Examples/StandingLift/StandingLift.main.any"))
-        .expect("StandingLift exists");
+    let main = engine_path(&ammr.join(relative)).expect("the main file exists");
     let analysis = analyze(&DiskFiles::new(), &main, &options);
-    assert_eq!(analysis.error_count(), 0, "the model loads cleanly");
+    assert_eq!(analysis.error_count(), 0, "{relative} loads cleanly");
+    Some(analysis)
+}
+
+#[test]
+fn the_standing_lift_kinematics_keeps_its_drivers() {
+    let Some(analysis) = ammr_model("Application/Examples/StandingLift/StandingLift.main.any")
+    else {
+        return;
+    };
 
     let information = mech::model_information(&analysis, "Main.Study").expect("a study");
     println!("StandingLift: {}", information.summary());
@@ -120,4 +129,43 @@ fn the_standing_lift_kinematics_keeps_its_drivers() {
     assert!((com(0)[0] - 0.1).abs() < 1e-8 && (com(0)[2] + 0.05).abs() < 1e-8);
     let last = times.len() - 1;
     assert!((com(last)[0] - 0.1).abs() < 1e-8 && (com(last)[2] - 0.05).abs() < 1e-8);
+}
+
+/// AMMR's StandingModel: the whole body (hands and fingers too) held by its mannequin's weak
+/// drivers (weighted by their `WeightFun`) with the over-determinate solver, its centre of mass
+/// (every segment of the body, found by `ObjSearchRecursive`) held over the feet by a
+/// constant driver function.
+#[test]
+fn the_standing_model_stands() {
+    let Some(analysis) = ammr_model("Application/Examples/StandingModel/StandingModel.Main.any")
+    else {
+        return;
+    };
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::Kinematics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    println!(
+        "StandingModel: {} steps in {:.0} ms",
+        result.numbers("t").expect("t").len(),
+        result.elapsed_ms
+    );
+    let com = vector(
+        &result,
+        "Main.HumanModel.BodyModel.Interface.CenterOfMass.Pos",
+        0,
+    );
+    // The driver holds x and z at Main.Model.CenterOfMassXZ, {0, 0} by default, against the
+    // mannequin's weak drivers (weight 0.01 to its 1, both soft): within a few millimetres.
+    assert!(com[0].abs() < 5e-3 && com[2].abs() < 5e-3, "{com:?}");
+    assert!(
+        com[1] > 0.8 && com[1] < 1.3,
+        "the centre of mass stands at {} m",
+        com[1]
+    );
 }

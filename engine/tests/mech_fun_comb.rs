@@ -1,4 +1,4 @@
-//! `AnyKinMeasureFunComb1`: a measure put through a function of itself (AMMR's shoulder rhythm
+//! Functions in measures and drivers. `AnyKinMeasureFunComb1`: a measure put through a function of itself (AMMR's shoulder rhythm
 //! gears the humerus elevation through an `AnyFunInterpol` of the elevation angle). On a hinge
 //! driven at a constant rate, the geared measure must be the function of the angle, its rate the
 //! function's slope times the angle's rate, and a driver on the geared measure must hold the
@@ -84,5 +84,22 @@ fn a_driver_on_the_geared_measure_sets_the_angle() {
             -geared / 2.0
         };
         assert!((angle - expected).abs() < 1e-10, "{angle} vs {expected}");
+    }
+}
+
+/// An `AnyKinDriver` whose function is an `AnyFunConst` holds the measure at its `Value`
+/// (AMMR's StandingModel holds the body's centre of mass over the feet so).
+#[test]
+fn a_constant_driver_function_holds_the_measure() {
+    let result = run(
+        "AnyKinDriver Still = { AnyRevoluteJoint &j = .Hinge; AnyFunConst Position = { Value = {0.7}; }; };",
+    );
+    for step in 0..5 {
+        let angle = first(&result, "Main.Model.Hinge.Pos", step);
+        let rate = first(&result, "Main.Model.Hinge.Vel", step);
+        assert!(
+            (angle - 0.7).abs() < 1e-12 && rate.abs() < 1e-12,
+            "{angle} {rate}"
+        );
     }
 }

@@ -638,6 +638,30 @@ fn the_over_determinate_solver_balances_soft_drivers() {
         );
         assert!((vel[k] - 50f64.to_radians()).abs() < 1e-9);
     }
+    // Weighed by `WeightFun` (AMMR's weak mannequin drivers): the weighted mean.
+    let weighed = text.replace(
+        "      DriverVel = {60*pi/180};",
+        "      DriverVel = {60*pi/180};\n      AnyFunConst Weak = { Value = {0.25}; };\n      WeightFun = {&Weak};",
+    );
+    assert_ne!(weighed, text);
+    let result = ok(run(
+        "hinged_bar.any",
+        &weighed,
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    let pos: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect();
+    for (k, &t) in result.numbers("t").expect("t").iter().enumerate() {
+        let mean = ((-10.0 + 40.0 * t) + 0.25 * (-20.0 + 60.0 * t)) / 1.25;
+        assert!(
+            (pos[k] - mean.to_radians()).abs() < 1e-9,
+            "t = {t}: {} vs {mean}°",
+            pos[k].to_degrees()
+        );
+    }
     let hard = text.replace(
         "      DriverVel = {60*pi/180};",
         "      DriverVel = {60*pi/180};\n      CType = {Hard};",

@@ -485,6 +485,59 @@ impl<'a> Evaluator<'a> {
         }
     }
 
+    /// `ObjSearchRecursive(&folder, "pattern" [, "Class" [, depth]])`: pointers to the objects
+    /// declared below the folder (depth first, in declaration order) whose names match the
+    /// pattern (`*` and `?` wildcards) and whose class is the class or derives from it; `depth`
+    /// levels at most when given. References are not followed (what they name is found where
+    /// it is declared, if it is below the folder at all).
+    fn search_recursive(&self, args: &[Value]) -> Value {
+        let (Some(Value::Pointer(folder)), Some(Value::Str(pattern))) = (args.first(), args.get(1))
+        else {
+            return Value::Unknown;
+        };
+        let class = match args.get(2) {
+            None => None,
+            Some(Value::Str(class)) => Some(class.as_str()),
+            Some(_) => return Value::Unknown,
+        };
+        let depth = match args.get(3) {
+            None => usize::MAX,
+            Some(value) => match value.as_number() {
+                Some(d) if d >= 0.0 => d as usize,
+                _ => return Value::Unknown,
+            },
+        };
+        let Some(folder) = self.model.follow(*folder, self.catalog) else {
+            return Value::Unknown;
+        };
+        let mut found = Vec::new();
+        let mut stack: Vec<(ObjectId, usize)> = vec![(folder, 0)];
+        while let Some((id, level)) = stack.pop() {
+            if level < depth {
+                let children = &self.model.object(id).children;
+                for &child in children.iter().rev() {
+                    let object = self.model.object(child);
+                    if matches!(object.kind, ObjectKind::Declared | ObjectKind::Generated) {
+                        stack.push((child, level + 1));
+                    }
+                }
+            }
+            // Pre-order: an object before what it holds; the folder itself is not a result.
+            if id != folder {
+                let object = self.model.object(id);
+                if glob_match(pattern, &object.name)
+                    && class.is_none_or(|c| self.catalog.is_subclass_of(&object.class, c))
+                {
+                    found.push(Value::Pointer(id));
+                }
+            }
+            if found.len() > 1_000_000 {
+                return Value::Unknown;
+            }
+        }
+        Value::Array(found)
+    }
+
     /// Whether `expr` is a vector transposed into a column (`v'`, also scaled: `k*v'`,
     /// `-v'`): AnyScript's vectors have no orientation until `'` gives them one.
     fn is_column(&mut self, expr: &Expr, frame: FrameId) -> bool {
@@ -597,6 +650,9 @@ impl<'a> Evaluator<'a> {
             return Value::Unknown;
         }
         let values: Vec<Value> = args.iter().map(|arg| self.eval(arg, frame)).collect();
+        if name == "ObjSearchRecursive" {
+            return self.search_recursive(&values);
+        }
         builtin(name, &values)
     }
 }
@@ -784,6 +840,30 @@ fn element_count(value: &Value) -> f64 {
     }
 }
 
+/// Whether `name` matches `pattern`, where `*` stands for any run of characters and `?` for
+/// one.
+fn glob_match(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    let (mut i, mut j) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while j < n.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some((i, j));
+            i += 1;
+        } else if let Some((si, sj)) = star {
+            i = si + 1;
+            j = sj + 1;
+            star = Some((si, sj + 1));
+        } else {
+            return false;
+        }
+    }
+    p[i..].iter().all(|c| *c == '*')
+}
+
 /// The numbers `items` (row-major) as an array of shape `sizes`.
 fn shaped(items: &[f64], sizes: &[usize]) -> Value {
     match sizes.split_first() {
@@ -926,6 +1006,8 @@ fn builtin(name: &str, args: &[Value]) -> Value {
                     .powf(1.0 / power)
             };
             match args.first() {
+                // A number is a vector of one (AMMR's finger bones: `vnorm(a[1] - b[1], 2)`).
+                Some(Value::Number(x)) => Value::Number(x.abs()),
                 Some(value) if value.shape().is_some_and(|s| s.len() == 1) => {
                     vector(value).map_or(Value::Unknown, |v| Value::Number(norm(&v)))
                 }
@@ -1542,6 +1624,7 @@ mod tests {
             AnyFloat Rows = repmat(1, 3, {1, 2, 3});
             AnyFloat Column = repmat(5, 1, {{7, 8, 9}});
             AnyFloat Lengths = vnorm({{3, 0}, {4, 1}});
+            AnyVar Single = vnorm(-2, 2);
             AnyVar Dot = {1, 2, 3}*{4, 5, 6}';
             AnyFloat Each = {1, 2, 3}*{4, 5, 6};
             AnyFloat Grid = reshape({1, 2, 3, 4, 5, 6}, {2, 3});
@@ -1563,6 +1646,7 @@ mod tests {
         assert_eq!(value_of(source, "Main.Rows").0.shape(), Some(vec![3, 3]));
         assert_eq!(value_of(source, "Main.Column").0.shape(), Some(vec![5, 3]));
         assert_close(&value_of(source, "Main.Lengths").0, &[5.0, 1.0]);
+        assert_eq!(value_of(source, "Main.Single").0, Value::Number(2.0));
         assert_eq!(value_of(source, "Main.Dot").0, Value::Number(32.0));
         assert_close(&value_of(source, "Main.Each").0, &[4.0, 10.0, 18.0]);
         assert_eq!(value_of(source, "Main.Grid").0.shape(), Some(vec![2, 3]));
@@ -1574,5 +1658,48 @@ mod tests {
             &[1.0, 2.0, 1.0, 2.0, 1.0, 2.0],
         );
         assert_close(&value_of(source, "Main.Scaled").0, &[0.0, 2.0, 0.0, 2.0]);
+    }
+
+    /// `ObjSearchRecursive` (AMMR's body centre of mass takes every segment of the body so):
+    /// the objects declared below the folder, depth first, filtered by name and class.
+    #[test]
+    fn a_recursive_search_finds_the_declared_objects() {
+        let source = "Main = {
+            AnyFolder Body = {
+                AnySeg Thigh = { AnyRefNode Knee = {}; };
+                AnyFolder Arm = { AnySeg Hand = {}; AnySeg Thumb = {}; };
+                AnySeg &Again = Thigh;
+            };
+            AnyObjectPtrArray Segs = ObjSearchRecursive(&Body, \"*\", \"AnySeg\");
+            AnyObjectPtrArray Th = ObjSearchRecursive(&Body, \"Th*\");
+            AnyObjectPtrArray Top = ObjSearchRecursive(&Body, \"*\", \"AnySeg\", 1);
+            AnyObjectPtrArray None = ObjSearchRecursive(&Body, \"H?nd?\");
+        };";
+        let tree = crate::syntax::parse(source);
+        let model = Model::build(&tree, source, catalog());
+        let names = |path: &str| -> Vec<String> {
+            let Value::Array(items) = value_of(source, path).0 else {
+                panic!("not a list: {path}")
+            };
+            items
+                .iter()
+                .map(|item| match item {
+                    Value::Pointer(id) => model.absolute_name(*id),
+                    other => panic!("not a pointer: {other:?}"),
+                })
+                .collect()
+        };
+        assert_eq!(
+            names("Main.Segs"),
+            [
+                "Main.Body.Thigh",
+                "Main.Body.Arm.Hand",
+                "Main.Body.Arm.Thumb"
+            ]
+        );
+        assert_eq!(names("Main.Th"), ["Main.Body.Thigh", "Main.Body.Arm.Thumb"]);
+        assert_eq!(names("Main.Top"), ["Main.Body.Thigh"]);
+        assert!(names("Main.None").is_empty());
+        assert!(glob_match("a*b?c", "aXXbYc") && !glob_match("a*b?c", "aXXbc"));
     }
 }

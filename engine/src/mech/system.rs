@@ -2485,6 +2485,32 @@ impl Collector<'_> {
         if self.class(id) == "AnyKinCoM" {
             let mut segments = Vec::new();
             self.segments_in(id, &mut segments, 0);
+            // `RefFrames = ObjSearchRecursive(&...BodyModel, "*", "AnySeg");` (AMMR's body
+            // centre of mass): the segments the list points to, and those in its folders.
+            if let Some(value) = self.value(id, "RefFrames") {
+                let pointers = match value {
+                    Value::Array(items) => items,
+                    single => vec![single],
+                };
+                for pointer in pointers {
+                    let target = match pointer {
+                        Value::Pointer(target) => self.model.follow(target, self.catalog),
+                        _ => None,
+                    };
+                    let Some(target) = target else {
+                        self.problem(
+                            id,
+                            format!("{name}.RefFrames : expected pointers to segments or folders known at load time"),
+                        );
+                        return None;
+                    };
+                    if self.is(target, "AnySeg") {
+                        segments.push(self.segment_of(target));
+                    } else if self.is(target, "AnyFolder") {
+                        self.segments_in(target, &mut segments, 1);
+                    }
+                }
+            }
             segments.sort_unstable();
             segments.dedup();
             let mass: f64 = segments.iter().map(|&b| self.system.segments[b].mass).sum();
@@ -2862,7 +2888,13 @@ impl Collector<'_> {
                 None => return,
             }
         } else {
-            Vec::new()
+            // Any other driver's `WeightFun` weighs its rows in the over-determinate solver
+            // too (AMMR's mannequin drivers are weak, 0.01, against the centre of mass's 1).
+            // Weights this engine cannot read leave the rows unweighted, as before (I).
+            let problems = self.system.problems.len();
+            let weights = self.marker_weights(id, count).unwrap_or_default();
+            self.system.problems.truncate(problems);
+            weights
         };
         self.system.constraints.push(Constraint {
             object: id,
@@ -3146,7 +3178,23 @@ impl Collector<'_> {
                 return Motion::Unsupported;
             }
         };
-        let mut functions = self.inputs(id, "AnyFunction");
+        // The functions it holds, except its weight functions (`WeightFun = {&Weak};`).
+        let weight_functions: Vec<ObjectId> = match self.value(id, "WeightFun") {
+            Some(Value::Array(items)) => items,
+            Some(single) => vec![single],
+            None => Vec::new(),
+        }
+        .into_iter()
+        .filter_map(|item| match item {
+            Value::Pointer(target) => self.model.follow(target, self.catalog),
+            _ => None,
+        })
+        .collect();
+        let mut functions: Vec<ObjectId> = self
+            .inputs(id, "AnyFunction")
+            .into_iter()
+            .filter(|f| !weight_functions.contains(f))
+            .collect();
         // `DriverFunctions = {&Fun};`: the functions by pointer.
         if functions.is_empty()
             && let Some(value) = self.value(id, "DriverFunctions")
@@ -3179,11 +3227,45 @@ impl Collector<'_> {
         {
             return self.interpolation(*function, &name, count);
         }
+        if let [function] = functions.as_slice()
+            && self.class(*function) == "AnyFunConst"
+            && listed(self)
+        {
+            // A constant position (AMMR's centre-of-mass driver: `AnyFunConst Position =
+            // {Value = Main.Model.CenterOfMassXZ;};`), at rest.
+            let function = *function;
+            return match self.vector(function, "Value") {
+                Some(value) if value.len() == count => Motion::Polynomial {
+                    pos: value,
+                    vel: vec![0.0; count],
+                    acc: vec![0.0; count],
+                },
+                Some(value) => {
+                    let own = self.model.absolute_name(function);
+                    self.problem(
+                        function,
+                        format!(
+                            "{own}.Value : {} values for a measure of {count} components",
+                            value.len()
+                        ),
+                    );
+                    Motion::Unsupported
+                }
+                None => {
+                    let own = self.model.absolute_name(function);
+                    self.problem(
+                        function,
+                        format!("{own}.Value : missing or not known at load time"),
+                    );
+                    Motion::Unsupported
+                }
+            };
+        }
         if !functions.is_empty() || self.member(id, "DriverFunctions").is_some() {
             self.problem(
                 id,
                 format!(
-                    "{name} : driver functions other than AnyFunPolynomial and AnyFunInterpol are not supported yet"
+                    "{name} : driver functions other than AnyFunPolynomial, AnyFunInterpol and AnyFunConst are not supported yet"
                 ),
             );
             return Motion::Unsupported;
