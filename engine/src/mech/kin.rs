@@ -481,6 +481,7 @@ fn rotation_angles(r: &[[Scalar; 3]; 3], [i, j, k]: [usize; 3]) -> Result<[Scala
 /// go to 0 and ∞), while this form stays exact up to and at half a turn, where it takes one
 /// of the two equal answers ±π·n.
 fn rotation_vector_near_half_turn(r: &[[Scalar; 3]; 3], n: usize) -> Result<[Scalar; 3], String> {
+    let undefined = || "the rotation vector is undefined for this orientation matrix".to_owned();
     let one = Scalar::constant(1.0, n);
     let largest = (0..3)
         .max_by(|&a, &b| r[a][a].v.total_cmp(&r[b][b].v))
@@ -492,15 +493,11 @@ fn rotation_vector_near_half_turn(r: &[[Scalar; 3]; 3], n: usize) -> Result<[Sca
         .sub(&r[j][j])
         .sub(&r[k][k])
         .sqrt()
-        .ok_or_else(|| "the rotation vector is undefined for this orientation matrix".to_owned())?
+        .ok_or_else(undefined)?
         .scale(0.5);
-    let quarter = |value: Scalar| {
-        value.div(&big.scale(4.0)).ok_or_else(|| {
-            "the rotation vector is undefined for this orientation matrix".to_owned()
-        })
-    };
+    let quarter = |value: Scalar| value.div(&big.scale(4.0)).ok_or_else(undefined);
     let mut w = quarter(r[k][j].sub(&r[j][k]))?;
-    let mut v: [Scalar; 3] = [one.scale(0.0), one.scale(0.0), one.scale(0.0)];
+    let mut v: [Scalar; 3] = std::array::from_fn(|_| Scalar::constant(0.0, n));
     v[largest] = big.clone();
     v[j] = quarter(r[largest][j].add(&r[j][largest]))?;
     v[k] = quarter(r[largest][k].add(&r[k][largest]))?;
@@ -515,11 +512,11 @@ fn rotation_vector_near_half_turn(r: &[[Scalar; 3]; 3], n: usize) -> Result<[Sca
         .add(&v[1].mul(&v[1]))
         .add(&v[2].mul(&v[2]))
         .sqrt()
-        .ok_or_else(|| "the rotation vector is undefined for this orientation matrix".to_owned())?;
+        .ok_or_else(undefined)?;
     let factor = Scalar::atan2(&length, &w)
         .scale(2.0)
         .div(&length)
-        .ok_or_else(|| "the rotation vector is undefined for this orientation matrix".to_owned())?;
+        .ok_or_else(undefined)?;
     Ok(v.map(|component| component.mul(&factor)))
 }
 
@@ -735,39 +732,26 @@ fn surface_frame(
     (axes * surface.rotation, origin)
 }
 
-/// The surface's origin and axes, global, with their derivatives.
+/// The surface's origin and axes, global, with their derivatives: [`surface_frame`] built
+/// from the holding frame's moving origin and axes.
 fn surface_frame_moving(
     system: &MechSystem,
     state: &State,
     surface: &WrapSurface,
 ) -> (Vec3, [Vec3; 3]) {
-    let n = system.dof();
-    let f = &system.frames[surface.frame];
-    let origin_local = f.s + f.axes * surface.offset;
-    let axes_local = f.axes * surface.rotation;
-    match f.body {
-        Body::Ground => (
-            Vec3::constant(origin_local, n),
-            std::array::from_fn(|i| Vec3::constant(axes_local.column(i).into_owned(), n)),
-        ),
-        Body::Segment(b) => (
-            Vec3::body_point(
-                b,
-                n,
-                (&state.r[b], &state.rot[b], &state.vel[b], &state.omega[b]),
-                &origin_local,
-            ),
-            std::array::from_fn(|i| {
-                Vec3::body_vector(
-                    b,
-                    n,
-                    &state.rot[b],
-                    &state.omega[b],
-                    &axes_local.column(i).into_owned(),
-                )
-            }),
-        ),
+    let frame: [Vec3; 3] = std::array::from_fn(|i| frame_axis(system, state, surface.frame, i));
+    let mut origin = frame_point(system, state, surface.frame);
+    for (i, axis) in frame.iter().enumerate() {
+        origin = origin.add_scaled(surface.offset[i], axis);
     }
+    let axes = std::array::from_fn(|j| {
+        let mut axis = Vec3::constant(Vector3::zeros(), system.dof());
+        for (i, frame_axis) in frame.iter().enumerate() {
+            axis = axis.add_scaled(surface.rotation[(i, j)], frame_axis);
+        }
+        axis
+    });
+    (origin, axes)
 }
 
 /// `AnyKinPointSurface`: how far the frame's origin lies outside the surface, negative
