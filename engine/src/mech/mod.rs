@@ -172,6 +172,12 @@ impl Operation {
         }
     }
 
+    /// Whether the operation only moves the model (`InitialConditions`, `Kinematics`): it runs
+    /// without the loads it cannot apply, which every other operation needs.
+    pub fn is_kinematic(self) -> bool {
+        matches!(self, Operation::InitialConditions | Operation::Kinematics)
+    }
+
     /// Whether this is an operation of calibration studies only.
     pub fn is_calibration(self) -> bool {
         matches!(
@@ -608,10 +614,7 @@ pub(crate) fn run_design_point(
         fdk,
     };
     runner.run(&info, cancel, progress);
-    if matches!(
-        operation,
-        Operation::InitialConditions | Operation::Kinematics
-    ) {
+    if operation.is_kinematic() {
         // Loads the run could do without are still said, once each, at their objects.
         for (id, text) in &system.unsupported_loads {
             runner.subject = Some(*id);
@@ -1049,11 +1052,7 @@ impl Runner<'_, '_> {
             return;
         }
         // The calibrations adjust the muscles and ligaments, so they need them all too.
-        if !matches!(
-            self.operation,
-            Operation::InitialConditions | Operation::Kinematics
-        ) && !self.system.unsupported_loads.is_empty()
-        {
+        if !self.operation.is_kinematic() && !self.system.unsupported_loads.is_empty() {
             for (object, text) in self.system.unsupported_loads.clone() {
                 self.error_about(object, text, None);
             }
