@@ -1616,6 +1616,26 @@ impl Collector<'_> {
         Some(self.eval.object_value(member))
     }
 
+    /// What the value of member `path` of `id` points to, item by item (one pointer or a list
+    /// of them, written out or made by a search such as `ObjSearchRecursive`), references
+    /// followed; `None` for an item that is no pointer to an object. `None` when the model
+    /// does not set the member.
+    fn pointed_values(&mut self, id: ObjectId, path: &str) -> Option<Vec<Option<ObjectId>>> {
+        let items = match self.value(id, path)? {
+            Value::Array(items) => items,
+            single => vec![single],
+        };
+        Some(
+            items
+                .into_iter()
+                .map(|item| match item {
+                    Value::Pointer(target) => self.model.follow(target, self.catalog),
+                    _ => None,
+                })
+                .collect(),
+        )
+    }
+
     /// The identifier a member is set to (`Type = MR_Quadratic;`), or each identifier of a
     /// list (`{Hard, Soft}`).
     fn identifiers(&self, id: ObjectId, path: &str) -> Option<Vec<String>> {
@@ -2487,16 +2507,8 @@ impl Collector<'_> {
             self.segments_in(id, &mut segments, 0);
             // `RefFrames = ObjSearchRecursive(&...BodyModel, "*", "AnySeg");` (AMMR's body
             // centre of mass): the segments the list points to, and those in its folders.
-            if let Some(value) = self.value(id, "RefFrames") {
-                let pointers = match value {
-                    Value::Array(items) => items,
-                    single => vec![single],
-                };
-                for pointer in pointers {
-                    let target = match pointer {
-                        Value::Pointer(target) => self.model.follow(target, self.catalog),
-                        _ => None,
-                    };
+            if let Some(pointed) = self.pointed_values(id, "RefFrames") {
+                for target in pointed {
                     let Some(target) = target else {
                         self.problem(
                             id,
@@ -2943,20 +2955,10 @@ impl Collector<'_> {
     /// when not set. `None` after reporting what cannot be used.
     fn marker_weights(&mut self, id: ObjectId, count: usize) -> Option<Vec<f64>> {
         let name = self.model.absolute_name(id);
-        let Some(value) = self.value(id, "WeightFun") else {
+        let Some(pointed) = self.pointed_values(id, "WeightFun") else {
             return Some(Vec::new());
         };
-        let pointers = match value {
-            Value::Array(items) => items,
-            single => vec![single],
-        };
-        let functions: Vec<ObjectId> = pointers
-            .iter()
-            .filter_map(|item| match item {
-                Value::Pointer(target) => self.model.follow(*target, self.catalog),
-                _ => None,
-            })
-            .collect();
+        let functions: Vec<ObjectId> = pointed.into_iter().flatten().collect();
         let [function] = functions.as_slice() else {
             self.problem(
                 id,
@@ -3179,17 +3181,12 @@ impl Collector<'_> {
             }
         };
         // The functions it holds, except its weight functions (`WeightFun = {&Weak};`).
-        let weight_functions: Vec<ObjectId> = match self.value(id, "WeightFun") {
-            Some(Value::Array(items)) => items,
-            Some(single) => vec![single],
-            None => Vec::new(),
-        }
-        .into_iter()
-        .filter_map(|item| match item {
-            Value::Pointer(target) => self.model.follow(target, self.catalog),
-            _ => None,
-        })
-        .collect();
+        let weight_functions: Vec<ObjectId> = self
+            .pointed_values(id, "WeightFun")
+            .into_iter()
+            .flatten()
+            .flatten()
+            .collect();
         let mut functions: Vec<ObjectId> = self
             .inputs(id, "AnyFunction")
             .into_iter()
@@ -3197,19 +3194,9 @@ impl Collector<'_> {
             .collect();
         // `DriverFunctions = {&Fun};`: the functions by pointer.
         if functions.is_empty()
-            && let Some(value) = self.value(id, "DriverFunctions")
+            && let Some(pointed) = self.pointed_values(id, "DriverFunctions")
         {
-            let pointers = match value {
-                Value::Array(items) => items,
-                single => vec![single],
-            };
-            for item in pointers {
-                if let Value::Pointer(target) = item
-                    && let Some(target) = self.model.follow(target, self.catalog)
-                {
-                    functions.push(target);
-                }
-            }
+            functions.extend(pointed.into_iter().flatten());
         }
         let listed =
             |this: &Self| this.member(id, "DriverFunctions").is_none() || functions.len() == 1;
