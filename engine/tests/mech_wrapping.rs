@@ -12,13 +12,19 @@ use engine::source::MemoryFiles;
 
 const WRAP: &str = include_str!("../../tests/fixtures/mech/wrapping.any");
 
-fn run(text: &str, operation: Operation) -> RunResult {
+/// Runs `operation` of the study of `text`, whatever comes of it.
+fn attempt(text: &str, operation: Operation) -> (engine::analysis::Analysis, RunResult) {
     let mut files = MemoryFiles::new();
     files.insert("/m/wrapping.any", text);
     let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
     let cancel = AtomicBool::new(false);
     let result = mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {});
+    (analysis, result)
+}
+
+fn run(text: &str, operation: Operation) -> RunResult {
+    let (analysis, result) = attempt(text, operation);
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
     assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
     result
 }
@@ -387,31 +393,15 @@ fn an_ellipsoid_needs_three_positive_semi_axes() {
     let text = WRAP
         .replace(axle, flat)
         .replace(".Ground.Axle.Drum", ".Ground.Axle.Egg");
-    let mut files = MemoryFiles::new();
-    files.insert("/m/wrapping.any", &text);
-    let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
-    let cancel = AtomicBool::new(false);
     // The inverse dynamics needs the muscle, so it stops at the surface.
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let (_, result) = attempt(&text, Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(
         result.messages[0].rendered,
         "ERROR: wrapping.any(11): Study.InverseDynamics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive"
     );
     // The kinematics does not: it runs, and says what it left out.
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let (_, result) = attempt(&text, Operation::Kinematics);
     assert_eq!(result.status, RunStatus::Ok);
     assert!(
         result.messages.iter().any(|m| m.rendered
@@ -501,17 +491,7 @@ fn a_string_surface_map_places_the_surfaces() {
     }
     assert!(shorter > 3, "the drum is in the way at first");
     // Two rows for a string of one segment.
-    let mut files = MemoryFiles::new();
-    files.insert("/m/wrapping.any", &listed_last("{{On}, {Off}}"));
-    let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let (_, result) = attempt(&listed_last("{{On}, {Off}}"), Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
         result.messages[0]
