@@ -49,6 +49,14 @@ fn series(result: &RunResult, name: &str) -> Vec<f64> {
         .unwrap_or_else(|| panic!("no series {name}"))
 }
 
+/// The first component at every step of a vector series (a measure's `Pos`).
+fn first_components(result: &RunResult, name: &str) -> Vec<f64> {
+    result.series[name]
+        .iter()
+        .map(|v| v[0].as_f64().expect("number"))
+        .collect()
+}
+
 /// Within 0.5 % of the reference.
 fn near(actual: f64, reference: f64, what: &str) {
     assert!(
@@ -622,12 +630,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
         Operation::Kinematics,
     ));
     let times = result.numbers("t").expect("t");
-    let angle = |name: &str| -> Vec<f64> {
-        result.series[name]
-            .iter()
-            .map(|v| v[0].as_f64().expect("number"))
-            .collect()
-    };
+    let angle = |name: &str| first_components(&result, name);
     let (pos, vel) = (angle("Main.Model.Hinge.Pos"), angle("Main.Model.Hinge.Vel"));
     for (k, &t) in times.iter().enumerate() {
         let mean = ((-10.0 + 40.0 * t) + (-20.0 + 60.0 * t)) / 2.0;
@@ -650,10 +653,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
         "Main.Study",
         Operation::Kinematics,
     ));
-    let pos: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
-        .iter()
-        .map(|v| v[0].as_f64().expect("number"))
-        .collect();
+    let pos = first_components(&result, "Main.Model.Hinge.Pos");
     for (k, &t) in result.numbers("t").expect("t").iter().enumerate() {
         let mean = ((-10.0 + 40.0 * t) + 0.25 * (-20.0 + 60.0 * t)) / 1.25;
         assert!(
@@ -672,10 +672,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
         "Main.Study",
         Operation::Kinematics,
     ));
-    let pos: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
-        .iter()
-        .map(|v| v[0].as_f64().expect("number"))
-        .collect();
+    let pos = first_components(&result, "Main.Model.Hinge.Pos");
     let times = result.numbers("t").expect("t");
     for (k, &t) in times.iter().enumerate() {
         assert!(
@@ -759,12 +756,7 @@ fn loads_may_read_the_measures_of_the_state() {
         "Main.Study",
         Operation::InverseDynamics,
     ));
-    let first = |name: &str| -> Vec<f64> {
-        result.series[name]
-            .iter()
-            .map(|v| v[0].as_f64().expect("number"))
-            .collect()
-    };
+    let first = |name: &str| first_components(&result, name);
     let (angle, rate, torque) = (
         first("Main.Model.Hinge.Pos"),
         first("Main.Model.Hinge.Vel"),
@@ -883,10 +875,7 @@ fn the_v3_names_run_as_the_current_ones() {
         Operation::InverseDynamics,
     ));
     let fm = series(&result, "Main.Model.Lifter.Fm");
-    let angle: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
-        .iter()
-        .map(|v| v[0].as_f64().expect("number"))
-        .collect();
+    let angle = first_components(&result, "Main.Model.Hinge.Pos");
     for (k, &theta) in angle.iter().enumerate() {
         // The joint torque that holds the bar (centre of mass 0.5 m out) plus its inertia.
         assert!(fm[k] > 0.0);
@@ -922,10 +911,7 @@ fn a_bilateral_actuator_acts_both_ways() {
     ));
     let activity = series(&result, "Main.Model.Motor.Activity");
     let times = result.numbers("t").expect("t");
-    let angle: Vec<f64> = result.series["Main.Model.Hinge.Pos"]
-        .iter()
-        .map(|v| v[0].as_f64().expect("number"))
-        .collect();
+    let angle = first_components(&result, "Main.Model.Hinge.Pos");
     let (mut positive, mut negative) = (false, false);
     for (k, &t) in times.iter().enumerate() {
         // Gravity's moment about the hinge, the bar's inertia (constant speed: none), the
