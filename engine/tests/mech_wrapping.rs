@@ -386,6 +386,79 @@ fn an_ellipsoid_on_the_moving_bar_moves_the_path_consistently() {
     assert!(wrapped > 0, "the ellipsoid is in the way at least once");
 }
 
+/// A torus whose centre circle has shrunk to a point is a sphere: the string over it follows
+/// the sphere's closed form (to the size of the circle left and the chords of the mesh).
+#[test]
+fn a_torus_round_a_point_is_a_sphere() {
+    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+    let ring = "      AnyRefNode Axle = {\n        sRel = {0, 0, 0};\n        AnySurfTorus Ring = { MajorRadius = 1e-7; MinorRadius = 0.1; };\n      };\n";
+    let text = WRAP
+        .replace(axle, ring)
+        .replace(".Ground.Axle.Drum", ".Ground.Axle.Ring")
+        .replace("SPLine.StringMesh = 20;", "SPLine.StringMesh = 40;");
+    let result = run(&text, Operation::InverseDynamics);
+    let tolerance = Tolerances {
+        length: 2e-6,
+        step: 1e-4,
+        rate: 1e-4,
+    };
+    follows_closed_form(&result, over_sphere, tolerance);
+}
+
+/// A torus off the axis on the moving bar, the string over its tube: the rate of the wrapped
+/// length is the derivative of the length (fourth-order differences of our own lengths), so
+/// the end directions and the moving surface's share of the gradient are right.
+#[test]
+fn a_torus_on_the_moving_bar_moves_the_path_consistently() {
+    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+    let ring = "      AnyRefNode Axle = {\n        sRel = {0.25, 0.0, 0.0};\n        ARel = RotMat(0.5*pi, x);\n        AnySurfTorus Ring = { MajorRadius = 0.12; MinorRadius = 0.04; };\n      };\n";
+    let h = 1e-3;
+    let mut wrapped = 0;
+    for centre in [0.05, 0.3, 0.6, 0.9] {
+        let times: Vec<String> = (-2..=2)
+            .map(|k| format!("{}", centre + f64::from(k) * h))
+            .collect();
+        let text = WRAP
+            .replace(axle, "")
+            .replace(
+                "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
+                &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{ring}"),
+            )
+            .replace(".Ground.Axle.Drum", ".Bar.Axle.Ring")
+            .replace("SPLine.StringMesh = 20;", "SPLine.StringMesh = 30;")
+            .replace(
+                "    nStep = 21;",
+                &format!(
+                    "    tArrayOnOff = On;\n    tArray = {{{}}};",
+                    times.join(", ")
+                ),
+            );
+        let result = run(&text, Operation::Kinematics);
+        let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
+        let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot")[2];
+        let expected = (-lmt[4] + 8.0 * lmt[3] - 8.0 * lmt[1] + lmt[0]) / (12.0 * h);
+        assert!(
+            (rate - expected).abs() < 1e-5,
+            "t = {centre}: {rate} vs {expected}"
+        );
+        let tip: Vec<f64> = result.series["Main.Model.Bar.Tip.r"][2]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        let straight = (tip[0].powi(2) + (tip[1] + 0.3).powi(2) + tip[2].powi(2)).sqrt();
+        println!(
+            "t = {centre}: rate {rate} vs {expected}, Lmt {} straight {straight}",
+            lmt[2]
+        );
+        if lmt[2] > straight + 1e-6 {
+            wrapped += 1;
+        }
+    }
+    assert!(wrapped > 1, "the torus is in the way more than once");
+}
+
 #[test]
 fn an_ellipsoid_needs_three_positive_semi_axes() {
     let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";

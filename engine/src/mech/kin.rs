@@ -30,6 +30,7 @@ use super::system::{
     Body, Constraint, JointGeometry, JointKind, LinearRef, Measure, MechSystem, RotationKind,
     Shape, WrapSurface,
 };
+use super::torus::{Torus, WrappedString, string_over_torus};
 
 /// The positions, velocities and accelerations of every segment.
 #[derive(Debug, Clone)]
@@ -797,6 +798,21 @@ fn point_surface_distance(
             let implicit = root.sub(&Scalar::constant(1.0, n));
             implicit.mul(&root).div(&gradient).ok_or_else(at_centre)
         }
+        Shape::Torus { major, minor } => {
+            // The exact distance: from the tube's centre circle, less the tube's radius.
+            let n = system.dof();
+            let rho = local[0].mul(&local[0]).add(&local[1].mul(&local[1]));
+            let rho = rho.sqrt().ok_or_else(|| {
+                format!(
+                    "the point is on the axis of {}, where no direction is outward",
+                    surface.short
+                )
+            })?;
+            let across = rho.sub(&Scalar::constant(*major, n));
+            let tube = across.mul(&across).add(&local[2].mul(&local[2]));
+            let tube = tube.sqrt().ok_or_else(at_centre)?;
+            Ok(tube.sub(&Scalar::constant(*minor, n)))
+        }
     }
 }
 
@@ -810,7 +826,47 @@ fn over_surface(
     match &surface.shape {
         Shape::Cylinder { radius } => over_cylinder(system, state, a, b, surface, *radius),
         Shape::Ellipsoid { radii } => over_ellipsoid(system, state, a, b, surface, radii),
+        Shape::Torus { major, minor } => over_torus(system, state, a, b, surface, *major, *minor),
     }
+}
+
+/// The string over a torus ([`super::torus`]), warm-started from the last step's string.
+fn over_torus(
+    system: &MechSystem,
+    state: &State,
+    a: &Vec3,
+    b: &Vec3,
+    surface: &WrapSurface,
+    major: f64,
+    minor: f64,
+) -> Wrap {
+    let torus = Torus { major, minor };
+    let (axes, origin) = surface_frame(system, state, surface);
+    let p = axes.transpose() * (a.v - origin);
+    let q = axes.transpose() * (b.v - origin);
+    if torus.contains(&p) {
+        return Wrap::Inside(0);
+    }
+    if torus.contains(&q) {
+        return Wrap::Inside(1);
+    }
+    let warm = state.strings.get(surface.slot).and_then(Option::as_ref);
+    let Some(string) = string_over_torus(&p, &q, &torus, surface.hint, warm, surface.mesh) else {
+        return Wrap::Straight(1.0);
+    };
+    Wrap::OverString(
+        wrapped_scalar(
+            system,
+            state,
+            a,
+            b,
+            surface.frame,
+            axes * string.enter,
+            axes * string.leave,
+            string.length,
+        ),
+        string.points,
+    )
 }
 
 /// The string over an ellipsoid (a sphere too): a straight line when it clears the surface;
@@ -862,18 +918,6 @@ fn over_ellipsoid(
     )
 }
 
-/// A string wrapped over an ellipsoid, in the ellipsoid's frame.
-struct EllipsoidString {
-    /// Its whole length, straight ends included.
-    length: f64,
-    /// The points on the surface.
-    points: Vec<Vector3<f64>>,
-    /// The unit direction where it leaves the first end.
-    enter: Vector3<f64>,
-    /// The unit direction where it reaches the second end.
-    leave: Vector3<f64>,
-}
-
 /// The shortest string from `p` to `q` (outside the ellipsoid of semi-axes `radii` at the
 /// origin) over the ellipsoid; `None` when the straight line clears it. The search starts from
 /// `warm` (the last step's points) or bulges the chord out on the side of `hint`.
@@ -884,7 +928,7 @@ fn string_over_ellipsoid(
     hint: Option<Vector3<f64>>,
     warm: Option<&Vec<Vector3<f64>>>,
     mesh: usize,
-) -> Option<EllipsoidString> {
+) -> Option<WrappedString> {
     let metric = Vector3::new(
         1.0 / (radii.x * radii.x),
         1.0 / (radii.y * radii.y),
@@ -930,7 +974,7 @@ fn string_over_ellipsoid(
     let first = points[0];
     let last = points[points.len() - 1];
     let inner: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    Some(EllipsoidString {
+    Some(WrappedString {
         length: (first - p).norm() + inner + (q - last).norm(),
         enter: (first - p).normalize(),
         leave: (q - last).normalize(),

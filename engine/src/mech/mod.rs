@@ -72,6 +72,7 @@ mod optimize;
 pub mod output_file;
 mod recruit;
 pub mod system;
+mod torus;
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};

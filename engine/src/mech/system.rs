@@ -717,6 +717,14 @@ pub enum Shape {
         /// The semi-axes.
         radii: Vector3<f64>,
     },
+    /// `AnySurfTorus`: the tube of radius `MinorRadius` round the circle of radius
+    /// `MajorRadius` in the xy-plane ([`super::torus`]).
+    Torus {
+        /// `MajorRadius`.
+        major: f64,
+        /// `MinorRadius`.
+        minor: f64,
+    },
 }
 
 /// A surface a shortest-path muscle wraps over.
@@ -752,6 +760,11 @@ impl WrapSurface {
         match &self.shape {
             Shape::Cylinder { radius } => local.xy().norm() < *radius,
             Shape::Ellipsoid { radii } => local.component_div(radii).norm_squared() < 1.0,
+            Shape::Torus { major, minor } => super::torus::Torus {
+                major: *major,
+                minor: *minor,
+            }
+            .contains(local),
         }
     }
 }
@@ -3780,6 +3793,18 @@ impl Collector<'_> {
                     return None;
                 }
                 Shape::Ellipsoid { radii }
+            }
+            "AnySurfTorus" => {
+                let major = self.number_or(target, "MajorRadius", 0.0);
+                let minor = self.number_or(target, "MinorRadius", 0.0);
+                if major <= 0.0 || minor <= 0.0 {
+                    self.problem(
+                        target,
+                        format!("{surface} : MajorRadius and MinorRadius must be positive"),
+                    );
+                    return None;
+                }
+                Shape::Torus { major, minor }
             }
             _ => {
                 self.problem(
