@@ -16,7 +16,8 @@ use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::diff::Scalar;
 use super::kin::{self, State};
-use super::system::{Body, Load, MechSystem, Path, Quantity};
+use super::recruit::{self, RecruitError};
+use super::system::{Body, Criterion, Load, MechSystem, Path, Quantity};
 
 /// The reaction unknowns: which constraint (or `AnyReacForce`) and which component.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,6 +36,13 @@ pub(crate) struct Equations {
     pub reactions: DMatrix<f64>,
     /// What each reaction column is.
     pub slots: Vec<Slot>,
+    /// One column per one-sided reaction (`AnyReacForce` with `Type = NonNegative` or
+    /// `NonPositive`): the gradient times the sense it may act in, so that it acts with a
+    /// value of at least 0. Recruited with the muscles; [`Equations::absorb_one_sided`] then
+    /// makes them reactions like the others.
+    pub one_sided: DMatrix<f64>,
+    /// What each one-sided column is, and its sense.
+    pub one_sided_slots: Vec<(Slot, f64)>,
     /// One column per muscle, at full strength.
     pub muscles: DMatrix<f64>,
     /// Each ligament's tension (≥ 0).
@@ -237,16 +245,32 @@ pub(crate) fn equations(
             }
         }
     }
+    let mut one_sided_columns = Vec::new();
+    let mut one_sided_slots = Vec::new();
     for (index, force) in system.reaction_forces.iter().enumerate() {
         let components = kin::measure(system, state, &force.measure)
             .map_err(|e| format!("{} : {e}", force.name))?;
         for (k, component) in components.into_iter().enumerate() {
-            if force.active.get(k).copied().unwrap_or(false) {
-                columns.push(component.s.g);
-                slots.push(Slot::ReactionForce(index, k));
+            if !force.active.get(k).copied().unwrap_or(false) {
+                continue;
+            }
+            match force.one_sided.get(k).copied().flatten() {
+                Some(sense) => {
+                    one_sided_columns.push(&component.s.g * sense);
+                    one_sided_slots.push((Slot::ReactionForce(index, k), sense));
+                }
+                None => {
+                    columns.push(component.s.g);
+                    slots.push(Slot::ReactionForce(index, k));
+                }
             }
         }
     }
+    let one_sided = if one_sided_columns.is_empty() {
+        DMatrix::zeros(n, 0)
+    } else {
+        DMatrix::from_columns(&one_sided_columns)
+    };
     let reactions = if columns.is_empty() {
         DMatrix::zeros(n, 0)
     } else {
@@ -300,6 +324,8 @@ pub(crate) fn equations(
         rhs: -q,
         reactions,
         slots,
+        one_sided,
+        one_sided_slots,
         muscles,
         ligaments,
         lengths: lengths.iter().map(|l| (l.v, l.d)).collect(),
@@ -307,6 +333,129 @@ pub(crate) fn equations(
         passive,
         applied,
         owners,
+    })
+}
+
+impl Equations {
+    /// Makes the one-sided reactions, solved at `values` (each at least 0, in its sense),
+    /// reactions like the others: their columns (in the measure's direction) join
+    /// `reactions` and their slots `slots`. Returns `reactions` extended with their values in
+    /// the measure's direction, which is what the reaction outputs report.
+    pub(crate) fn absorb_one_sided(
+        &mut self,
+        reactions: &DVector<f64>,
+        values: &[f64],
+    ) -> DVector<f64> {
+        let count = self.one_sided_slots.len();
+        if count == 0 {
+            return reactions.clone();
+        }
+        let (rows, free) = self.reactions.shape();
+        let mut matrix = DMatrix::zeros(rows, free + count);
+        matrix.columns_mut(0, free).copy_from(&self.reactions);
+        let mut all = DVector::zeros(free + count);
+        all.rows_mut(0, free).copy_from(reactions);
+        for (k, &(slot, sense)) in self.one_sided_slots.iter().enumerate() {
+            matrix
+                .column_mut(free + k)
+                .copy_from(&(self.one_sided.column(k) * sense));
+            all[free + k] = sense * values.get(k).copied().unwrap_or(0.0);
+            self.slots.push(slot);
+        }
+        self.reactions = matrix;
+        self.one_sided = DMatrix::zeros(rows, 0);
+        self.one_sided_slots.clear();
+        all
+    }
+}
+
+/// How much stronger than the strongest recruited force a one-sided reaction is recruited
+/// (**I**: AnyBody's handling of `NonNegative` reactions is not documented). It is an
+/// unbounded actuator of the recruitment whose cost is negligible: under `MR_Polynomial` with
+/// power 3, `10⁻¹²` of a muscle's at the same force; its activity never nears an upper bound
+/// or a min/max level.
+const ONE_SIDED_STRENGTH: f64 = 1e4;
+
+/// A recruitment of [`Equations`].
+pub(crate) struct Recruitment {
+    /// The free reactions.
+    pub reactions: DVector<f64>,
+    /// The muscles' activities (zero when the muscles are not recruited).
+    pub activities: DVector<f64>,
+    /// The one-sided reactions, each at least 0 in its sense.
+    pub one_sided: Vec<f64>,
+    /// See [`recruit::Recruited::multipliers`].
+    pub multipliers: Option<DVector<f64>>,
+}
+
+/// Whether [`recruit_equations`] has anything to recruit: muscles (when `with_muscles`) or
+/// one-sided reactions.
+pub(crate) fn recruits_anything(equations: &Equations, with_muscles: bool) -> bool {
+    with_muscles && equations.muscles.ncols() > 0 || equations.one_sided.ncols() > 0
+}
+
+/// Recruits the muscles (when `with_muscles`; an `AnyMechStudy` takes them as known) and the
+/// one-sided reactions ([`ONE_SIDED_STRENGTH`]) of `equations`.
+pub(crate) fn recruit_equations(
+    equations: &Equations,
+    with_muscles: bool,
+    criterion: Criterion,
+    upper_bound: bool,
+    warm: Option<&DVector<f64>>,
+) -> Result<Recruitment, RecruitError> {
+    let nm = if with_muscles {
+        equations.muscles.ncols()
+    } else {
+        0
+    };
+    let no = equations.one_sided.ncols();
+    let strongest = equations
+        .strengths
+        .iter()
+        .copied()
+        .filter(|_| with_muscles)
+        .fold(1e3, f64::max);
+    let strong = ONE_SIDED_STRENGTH * strongest;
+    let combined;
+    let columns = if no == 0 && with_muscles {
+        &equations.muscles
+    } else {
+        let rows = equations.rhs.len();
+        let mut matrix = DMatrix::zeros(rows, nm + no);
+        if nm > 0 {
+            matrix.columns_mut(0, nm).copy_from(&equations.muscles);
+        }
+        if no > 0 {
+            matrix
+                .columns_mut(nm, no)
+                .copy_from(&(&equations.one_sided * strong));
+        }
+        combined = matrix;
+        &combined
+    };
+    let solved = recruit::recruit(
+        &equations.reactions,
+        columns,
+        &equations.rhs,
+        criterion,
+        upper_bound,
+        warm,
+    )?;
+    let mut activities = DVector::zeros(equations.muscles.ncols());
+    activities
+        .rows_mut(0, nm)
+        .copy_from(&solved.activities.rows(0, nm));
+    let one_sided = solved
+        .activities
+        .iter()
+        .skip(nm)
+        .map(|a| a * strong)
+        .collect();
+    Ok(Recruitment {
+        reactions: solved.reactions,
+        activities,
+        one_sided,
+        multipliers: solved.multipliers,
     })
 }
 

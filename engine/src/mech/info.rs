@@ -284,7 +284,22 @@ impl ModelInformation {
             std::cmp::Ordering::Equal => Kinematics::Determinate,
             std::cmp::Ordering::Greater => Kinematics::TooMany,
         };
-        let statics = match reactions.active.cmp(&dof) {
+        // One-sided reactions (`Type = NonNegative`) cannot carry every load, so only the free
+        // ones decide whether the reactions alone balance the model (**I**: AnyBody's rule
+        // for them is not documented; they are listed and counted as reactions above).
+        let one_sided: usize = system
+            .reaction_forces
+            .iter()
+            .map(|force| {
+                force
+                    .active
+                    .iter()
+                    .zip(&force.one_sided)
+                    .filter(|(on, sense)| **on && sense.is_some())
+                    .count()
+            })
+            .sum();
+        let statics = match (reactions.active - one_sided).cmp(&dof) {
             std::cmp::Ordering::Less => Statics::NeedsMuscles,
             std::cmp::Ordering::Equal => Statics::Determinate,
             std::cmp::Ordering::Greater => Statics::Indeterminate,

@@ -1727,19 +1727,15 @@ impl Runner<'_, '_> {
             let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
             dynamics::equations(system, state, t, &mut value)?
         };
-        let nm = if self.recruits {
-            equations.muscles.ncols()
-        } else {
-            0
-        };
-        let reactions = if nm == 0 || equations.reactions.ncols() >= equations.rhs.len() {
+        let mut equations = equations;
+        let recruits = dynamics::recruits_anything(&equations, self.recruits);
+        let reactions = if !recruits || equations.reactions.ncols() >= equations.rhs.len() {
             dynamics::solve_reactions(&equations.reactions, &equations.rhs).0
         } else {
             let recruit = |criterion, bounded| {
-                recruit::recruit(
-                    &equations.reactions,
-                    &equations.muscles,
-                    &equations.rhs,
+                dynamics::recruit_equations(
+                    &equations,
+                    self.recruits,
                     criterion,
                     bounded,
                     self.warm.as_ref(),
@@ -1750,7 +1746,7 @@ impl Runner<'_, '_> {
                 .map_err(|_| {
                     "Force-dependent kinematics failed: no muscle recruitment at the positions the iteration tried".to_owned()
                 })?;
-            solved.reactions
+            equations.absorb_one_sided(&solved.reactions, &solved.one_sided)
         };
         let rows = DVector::from_iterator(
             fdk.rows.len(),
@@ -1775,7 +1771,7 @@ impl Runner<'_, '_> {
             let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
             dynamics::equations(system, state, t, &mut value)
         };
-        let equations = match equations {
+        let mut equations = match equations {
             Ok(equations) => equations,
             Err(text) => {
                 self.error(None, text, Some((i, t)));
@@ -1785,15 +1781,16 @@ impl Runner<'_, '_> {
         let neq = equations.rhs.len();
         let nr = equations.reactions.ncols();
         // In an AnyMechStudy the muscles are known forces (none here: their passive parts are
-        // not modelled), so only the reactions are unknown.
+        // not modelled), so only the reactions are unknown (the one-sided ones recruited).
         let nm = if self.recruits {
             equations.muscles.ncols()
         } else {
             0
-        };
+        } + equations.one_sided.ncols();
+        let recruits = dynamics::recruits_anything(&equations, self.recruits);
         let scale = equations.rhs.amax().max(1.0);
-        let (reactions, activities) = if nm == 0 || nr >= neq {
-            if nr + nm < neq || nm == 0 && nr < neq {
+        let (reactions, activities) = if !recruits || nr >= neq {
+            if nr + nm < neq || !recruits && nr < neq {
                 self.error(
                     Some("OBJ1"),
                     "No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.".to_owned(),
@@ -1811,13 +1808,14 @@ impl Runner<'_, '_> {
                 );
                 return false;
             }
+            let no = equations.one_sided.ncols();
+            let reactions = equations.absorb_one_sided(&reactions, &vec![0.0; no]);
             (reactions, DVector::zeros(equations.muscles.ncols()))
         } else {
             let settings = &system.settings;
-            let mut solved = recruit::recruit(
-                &equations.reactions,
-                &equations.muscles,
-                &equations.rhs,
+            let mut solved = dynamics::recruit_equations(
+                &equations,
+                self.recruits,
                 settings.criterion,
                 settings.upper_bound,
                 self.warm.as_ref(),
@@ -1825,10 +1823,9 @@ impl Runner<'_, '_> {
             if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
                 // Too weak: AnyBody warns and recruits by min/max without bounds for the step
                 // (semantics §5).
-                let unbounded = recruit::recruit(
-                    &equations.reactions,
-                    &equations.muscles,
-                    &equations.rhs,
+                let unbounded = dynamics::recruit_equations(
+                    &equations,
+                    self.recruits,
                     system::Criterion::MinMax,
                     false,
                     None,
@@ -1847,7 +1844,20 @@ impl Runner<'_, '_> {
             match solved {
                 Ok(recruited) => {
                     self.warm = recruited.multipliers;
-                    (recruited.reactions, recruited.activities)
+                    let reactions =
+                        equations.absorb_one_sided(&recruited.reactions, &recruited.one_sided);
+                    (reactions, recruited.activities)
+                }
+                Err(recruit::RecruitError::Infeasible)
+                    if !self.recruits || equations.muscles.ncols() == 0 =>
+                {
+                    self.error(
+                        None,
+                        "No solution found: the reactions cannot balance the loads, as the one-sided ones (NonNegative, NonPositive) may only act one way."
+                            .to_owned(),
+                        Some((i, t)),
+                    );
+                    return false;
                 }
                 Err(recruit::RecruitError::Infeasible) => {
                     self.error(

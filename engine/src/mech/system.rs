@@ -473,6 +473,9 @@ pub struct ReactionForce {
     pub measure: Measure,
     /// Per component, whether it is active.
     pub active: Vec<bool>,
+    /// Per component, the sense a one-sided reaction acts in (`Type = NonNegative`: +1,
+    /// `NonPositive`: −1); `None` for a free one.
+    pub one_sided: Vec<Option<f64>>,
 }
 
 /// A value that may depend on time.
@@ -3299,25 +3302,46 @@ impl Collector<'_> {
         };
         let count = measure.dimension();
         // `Type = NonNegative;` (AMMR's scapula on the thorax): a reaction that can only push.
-        // The kinematics does not need it; the recruitment has no one-sided reactions yet.
-        if let Some(names) = self.identifiers(id, "Type")
-            && names
+        let one_sided_type = self.identifiers(id, "Type").filter(|names| {
+            names
                 .iter()
                 .any(|n| n == "NonNegative" || n == "NonPositive")
-        {
-            let name = self.model.absolute_name(id);
-            self.load_problem(
-                id,
-                format!("{name}.Type : one-sided reactions (NonNegative, NonPositive) are not supported yet in inverse dynamics"),
-            );
-            return;
-        }
-        let active = self.reaction_types(id, "Type", count, true);
+        });
+        let (active, one_sided) = match one_sided_type {
+            Some(names) => {
+                let parse = |name: &str| match name {
+                    "On" => Some((true, None)),
+                    "Off" => Some((false, None)),
+                    "NonNegative" => Some((true, Some(1.0))),
+                    "NonPositive" => Some((true, Some(-1.0))),
+                    _ => None,
+                };
+                let parsed: Option<Vec<(bool, Option<f64>)>> =
+                    names.iter().map(|n| parse(n)).collect();
+                match parsed {
+                    Some(types) if types.len() == count => types.into_iter().unzip(),
+                    Some(types) if types.len() == 1 => (0..count).map(|_| types[0]).unzip(),
+                    _ => {
+                        let name = self.model.absolute_name(id);
+                        self.problem(
+                            id,
+                            format!("{name}.Type : expected {count} values of On, Off, NonNegative or NonPositive"),
+                        );
+                        return;
+                    }
+                }
+            }
+            None => (
+                self.reaction_types(id, "Type", count, true),
+                vec![None; count],
+            ),
+        };
         self.system.reaction_forces.push(ReactionForce {
             object: id,
             name: self.model.absolute_name(id),
             measure,
             active,
+            one_sided,
         });
     }
 
