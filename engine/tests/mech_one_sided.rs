@@ -137,3 +137,27 @@ fn a_floor_alone_cannot_hold_a_lifted_block() {
         "ERROR: one_sided.any(34): Study.InverseDynamics: No solution found: the reactions cannot balance the loads, as the one-sided ones (NonNegative, NonPositive) may only act one way. (time step 2, t = 0.5)"
     );
 }
+
+/// A `Type` chosen by `iffun` at load time (AMMR's support actuators:
+/// `Type = iffun(eqfun(.DirectionOfForce, 1), NonNegative, NonPositive);`) takes the branch its
+/// condition picks. Here it picks NonNegative (not the default NonPositive) for the actuator
+/// under a ceiling, so the balance is the one of the turned-over block.
+#[test]
+fn a_type_chosen_by_iffun_takes_the_picked_branch() {
+    let text = BLOCK.replace("Type = NonNegative;", "Type = NonPositive;").replace(
+        "      Strength = 500;\n      Type = NonPositive;",
+        "      Strength = 500;\n      AnyVar DirectionOfForce = 1;\n      Type = iffun(eqfun(DirectionOfForce, 1), NonNegative, NonPositive);",
+    );
+    assert!(text.contains("iffun"));
+    let result = run(&text);
+    let push = result.numbers("Main.Model.Pull.Fm").expect("Fm");
+    let times = result.numbers("t").expect("t");
+    for (k, &t) in times.iter().enumerate() {
+        let expected = (98.1 - 200.0 * t).max(0.0);
+        assert!(
+            (push[k] - expected).abs() < 1e-6 * 98.1,
+            "t = {t}: {}",
+            push[k]
+        );
+    }
+}

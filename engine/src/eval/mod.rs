@@ -928,7 +928,7 @@ fn frame_from_points(p0: &[f64], p1: &[f64], p2: &[f64]) -> Option<Value> {
 }
 
 /// The built-in functions evaluated at load time; the rest are `Unknown`.
-fn builtin(name: &str, args: &[Value]) -> Value {
+pub(crate) fn builtin(name: &str, args: &[Value]) -> Value {
     let number = |index: usize| args.get(index).and_then(Value::as_number);
     let unary = |f: fn(f64) -> f64| match args.first() {
         Some(value) => map_numbers(value, &f),

@@ -17,7 +17,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use super::diff::Scalar;
 use super::kin::{self, State};
 use super::recruit::{self, RecruitError};
-use super::system::{Body, Criterion, Load, MechSystem, Path, Quantity};
+use super::system::{Body, Criterion, Load, MechSystem, Path, Quantity, StrengthModel};
 
 /// The reaction unknowns: which constraint (or `AnyReacForce`) and which component.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,14 +158,16 @@ pub(crate) fn equations(
     // Applied loads, and what each applies for its outputs.
     let mut applied = Vec::with_capacity(system.forces.len());
     for force in &system.forces {
+        let named =
+            |result: Result<Vec<f64>, String>| result.map_err(|e| format!("{} : {e}", force.name));
         match &force.load {
             Load::Force {
                 frame,
                 global,
                 local,
             } => {
-                let f = vec3(value(global, t)?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                let f = vec3(named(value(global, t))?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(named(value(local, t))?)?;
                 applied.push(Applied::Wrench(f, Vector3::zeros()));
                 // On the ground it loads nothing that moves.
                 let Body::Segment(b) = system.frames[*frame].body else {
@@ -180,8 +182,8 @@ pub(crate) fn equations(
                 global,
                 local,
             } => {
-                let m = vec3(value(global, t)?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(value(local, t)?)?;
+                let m = vec3(named(value(global, t))?)?
+                    + kin::frame_axes(system, state, *frame) * vec3(named(value(local, t))?)?;
                 applied.push(Applied::Wrench(Vector3::zeros(), m));
                 let Body::Segment(b) = system.frames[*frame].body else {
                     continue;
@@ -194,7 +196,7 @@ pub(crate) fn equations(
             } => {
                 let components = kin::measure(system, state, measure)
                     .map_err(|e| format!("{} : {e}", force.name))?;
-                let amount = value(amount, t)?;
+                let amount = named(value(amount, t))?;
                 for (component, f) in components.iter().zip(&amount) {
                     q.axpy(*f, &component.s.g, 1.0);
                 }
@@ -283,7 +285,16 @@ pub(crate) fn equations(
     let mut strengths = Vec::with_capacity(lengths.len());
     let mut passive = Vec::with_capacity(lengths.len());
     for (index, (muscle, length)) in system.muscles.iter().zip(&lengths).enumerate() {
-        let strength = muscle.state(length.v, length.d, 0.0).strength;
+        let strength = match &muscle.model {
+            // Choice (I): a negative strength recruits nothing, as zero does.
+            StrengthModel::Varying(quantity) => value(quantity, t)
+                .map_err(|e| format!("{}.Strength : {e}", muscle.name))?
+                .first()
+                .copied()
+                .unwrap_or(0.0)
+                .max(0.0),
+            _ => muscle.state(length.v, length.d, 0.0).strength,
+        };
         strengths.push(strength);
         let pull = muscle.passive_force(length.v);
         // Like a ligament, the passive pull draws the path's points together.
@@ -374,7 +385,7 @@ impl Equations {
 /// unbounded actuator of the recruitment whose cost is negligible: under `MR_Polynomial` with
 /// power 3, `10⁻¹²` of a muscle's at the same force; its activity never nears an upper bound
 /// or a min/max level.
-const ONE_SIDED_STRENGTH: f64 = 1e4;
+const ONE_SIDED_STRENGTH: f64 = 10.0;
 
 /// A recruitment of [`Equations`].
 pub(crate) struct Recruitment {
@@ -445,6 +456,13 @@ pub(crate) fn recruit_equations(
     activities
         .rows_mut(0, nm)
         .copy_from(&solved.activities.rows(0, nm));
+    // A force of no strength at this step (a contact off its surface) acts with no activity,
+    // whatever the criterion left free (min/max leaves it anywhere below the level).
+    for (j, &(owner, _, _)) in equations.owners.iter().enumerate().take(nm) {
+        if equations.strengths[owner] == 0.0 {
+            activities[j] = 0.0;
+        }
+    }
     let one_sided = solved
         .activities
         .iter()

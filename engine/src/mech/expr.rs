@@ -84,7 +84,14 @@ fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, dept
                 BinaryOp::Mul => multiply(&a, &b),
                 BinaryOp::Div => zip(&a, &b, &|x, y| x / y),
                 BinaryOp::Pow => zip(&a, &b, &f64::powf),
-                _ => Value::Unknown,
+                BinaryOp::Eq => zip(&a, &b, &|x, y| truth(x == y)),
+                BinaryOp::Ne => zip(&a, &b, &|x, y| truth(x != y)),
+                BinaryOp::Lt => zip(&a, &b, &|x, y| truth(x < y)),
+                BinaryOp::Gt => zip(&a, &b, &|x, y| truth(x > y)),
+                BinaryOp::Le => zip(&a, &b, &|x, y| truth(x <= y)),
+                BinaryOp::Ge => zip(&a, &b, &|x, y| truth(x >= y)),
+                BinaryOp::And => zip(&a, &b, &|x, y| truth(x != 0.0 && y != 0.0)),
+                BinaryOp::Or => zip(&a, &b, &|x, y| truth(x != 0.0 || y != 0.0)),
             }
         }
         ExprKind::Index(object, index) => {
@@ -122,32 +129,57 @@ fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, dept
                     }
                 };
             }
+            // A polynomial of the model: component k of `f(x)` is Σᵢ PolyCoef[k][i]·xⁱ.
+            if let Resolution::Object(id) = model.resolve(frame, *dots, segments, catalog)
+                && let Some(id) = model.follow(id, catalog)
+                && catalog
+                    .canonical_class(&model.object(id).class)
+                    .is_some_and(|(info, _)| info.name == "AnyFunPolynomial")
+            {
+                let values: Vec<Value> = args.iter().map(&mut sub).collect();
+                let [Value::Number(x)] = values.as_slice() else {
+                    return Value::Unknown;
+                };
+                let Some(member) = model.child(id, "PolyCoef") else {
+                    return Value::Unknown;
+                };
+                return polynomial(&context.evaluator.object_value(member), *x);
+            }
             if *dots != 0 || segments.len() != 1 {
                 return Value::Unknown;
             }
+            // The built-in functions, as at load time, on the values of this step.
             let values: Vec<Value> = args.iter().map(&mut sub).collect();
-            let f: fn(f64) -> f64 = match segments[0].name.as_str() {
-                "sin" => f64::sin,
-                "cos" => f64::cos,
-                "tan" => f64::tan,
-                "asin" => f64::asin,
-                "acos" => f64::acos,
-                "atan" => f64::atan,
-                "exp" => f64::exp,
-                "log" => f64::ln,
-                "sqrt" => f64::sqrt,
-                "abs" => f64::abs,
-                "pow" if values.len() == 2 => return zip(&values[0], &values[1], &f64::powf),
-                "atan2" if values.len() == 2 => return zip(&values[0], &values[1], &f64::atan2),
-                _ => return Value::Unknown,
-            };
-            match values.as_slice() {
-                [value] => map(value, &f),
-                _ => Value::Unknown,
-            }
+            crate::eval::builtin(&segments[0].name, &values)
         }
         _ => Value::Unknown,
     }
+}
+
+/// `Σᵢ cᵢ xⁱ` for each row `c` of `coefficients`.
+fn polynomial(coefficients: &Value, x: f64) -> Value {
+    let Value::Array(rows) = coefficients else {
+        return Value::Unknown;
+    };
+    let mut out = Vec::with_capacity(rows.len());
+    for row in rows {
+        let Value::Array(cells) = row else {
+            return Value::Unknown;
+        };
+        let mut sum = 0.0;
+        for cell in cells.iter().rev() {
+            let Value::Number(c) = cell else {
+                return Value::Unknown;
+            };
+            sum = sum * x + c;
+        }
+        out.push(Value::Number(sum));
+    }
+    Value::Array(out)
+}
+
+fn truth(condition: bool) -> f64 {
+    f64::from(u8::from(condition))
 }
 
 fn map(value: &Value, f: &dyn Fn(f64) -> f64) -> Value {

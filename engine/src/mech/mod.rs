@@ -1219,7 +1219,7 @@ impl Runner<'_, '_> {
                 system::StrengthModel::ThreeElement { name, law, .. } => {
                     (name, law.lf0, law.lt0, law.lf0 * law.gamma0.cos())
                 }
-                system::StrengthModel::Constant => continue,
+                system::StrengthModel::Constant | system::StrengthModel::Varying(_) => continue,
             };
             let length = sum / steps.max(1) as f64;
             let value = length - along;

@@ -223,9 +223,49 @@ pub(crate) fn recruit(
 ) -> Result<Recruited, RecruitError> {
     let elimination = Elimination::new(reactions);
     let basis = elimination.null_basis();
-    let a = basis.tr_mul(muscles);
-    let b = basis.tr_mul(rhs);
+    let full = basis.tr_mul(muscles);
     let nm = muscles.ncols();
+    // The solvers see a conditioned copy of the reduced problem: without the muscles that
+    // act on none of its equations (their columns are round-off, as for a muscle whose
+    // segments the reactions hold; they stay at zero activity), and each equation divided by
+    // the length of its row (the same feasible activities; the multipliers scale back).
+    // Measured against the muscles' own columns, so that a muscle whose every moment arm
+    // vanishes is dropped even when it is the only one.
+    let largest = (0..nm)
+        .map(|j| muscles.column(j).norm())
+        .fold(0.0_f64, f64::max);
+    let acting: Vec<usize> = (0..nm)
+        .filter(|&j| full.column(j).norm() > 1e-10 * largest)
+        .collect();
+    let mut a = full.select_columns(&acting);
+    let mut b = basis.tr_mul(rhs);
+    // A row of round-off (an equation no muscle reaches) keeps its scale: dividing by its
+    // length would blow its load up.
+    let longest = (0..a.nrows())
+        .map(|i| a.row(i).norm())
+        .fold(0.0_f64, f64::max);
+    let row_scale: DVector<f64> = DVector::from_iterator(
+        a.nrows(),
+        (0..a.nrows()).map(|i| {
+            let norm = a.row(i).norm();
+            if norm > 1e-12 * longest {
+                1.0 / norm
+            } else {
+                1.0
+            }
+        }),
+    );
+    for i in 0..a.nrows() {
+        a.row_mut(i).scale_mut(row_scale[i]);
+        b[i] *= row_scale[i];
+    }
+    let spread = |reduced: DVector<f64>| -> DVector<f64> {
+        let mut out = DVector::zeros(nm);
+        for (k, &j) in acting.iter().enumerate() {
+            out[j] = reduced[k];
+        }
+        out
+    };
     // The criteria as the solvers see them: a polynomial (with an optional linear term), the
     // linear one, or min/max (with optional penalties).
     let (criterion, linear, quadratic) = match criterion {
@@ -240,8 +280,13 @@ pub(crate) fn recruit(
     let activities = if a.nrows() == 0 {
         // The reactions carry every load: no muscle needs to act.
         DVector::zeros(nm)
+    } else if acting.is_empty() {
+        if b.amax() > 0.0 {
+            return Err(RecruitError::Infeasible);
+        }
+        DVector::zeros(nm)
     } else if let Criterion::Polynomial { power } = criterion {
-        let start = warm.map(|mu| basis.tr_mul(mu));
+        let start = warm.map(|mu| basis.tr_mul(mu).component_div(&row_scale));
         let newton = start.and_then(|mu| dual_newton(&a, &b, power, linear, bound, mu));
         let (activities, mu) = match newton {
             Some(solved) => solved,
@@ -252,13 +297,13 @@ pub(crate) fn recruit(
             }
         };
         if mu.len() == a.nrows() {
-            multipliers = Some(&basis * mu);
+            multipliers = Some(&basis * mu.component_mul(&row_scale));
         }
-        activities
+        spread(activities)
     } else if criterion == Criterion::MinMax && linear == 0.0 && quadratic == 0.0 {
-        refined_min_max(&a, &b, upper_bound)?
+        spread(refined_min_max(&a, &b, upper_bound)?)
     } else {
-        interior_point(&a, &b, criterion, upper_bound, penalties)?
+        spread(interior_point(&a, &b, criterion, upper_bound, penalties)?)
     };
     let y = rhs - muscles * &activities;
     Ok(Recruited {
@@ -577,6 +622,29 @@ fn interior_point(
         )),
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
             Err(RecruitError::Infeasible)
+        }
+        // Stalled short of the strict tolerances (large models): the point is taken when it
+        // balances the loads, within the bounds; the polynomial criterion's Newton polish
+        // then certifies the optimum.
+        status @ (SolverStatus::InsufficientProgress
+        | SolverStatus::MaxIterations
+        | SolverStatus::NumericalError) => {
+            let activities = DVector::from_iterator(
+                nm,
+                solution.x[..nm].iter().map(|&a| {
+                    if upper_bound {
+                        a.clamp(0.0, 1.0)
+                    } else {
+                        a.max(0.0)
+                    }
+                }),
+            );
+            let residual = (muscles * &activities - rhs).amax();
+            if solution.x.iter().all(|x| x.is_finite()) && residual <= 1e-6 * rhs.amax().max(1.0) {
+                Ok(activities)
+            } else {
+                Err(RecruitError::Failed(format!("{status:?}")))
+            }
         }
         status => Err(RecruitError::Failed(format!("{status:?}"))),
     }

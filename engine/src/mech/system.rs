@@ -608,6 +608,10 @@ pub enum ForcePart {
 pub enum StrengthModel {
     /// `AnyMuscleModel`, recruited actuators: constant.
     Constant,
+    /// A recruited actuator whose `Strength` follows time or the state (AMMR's conditional
+    /// contacts: the floor's strength is zero when the foot is off it), evaluated at each
+    /// step; a step where it is zero recruits nothing of it.
+    Varying(Quantity),
     /// `AnyMuscleModel2ELin` (semantics §4.2): a contractile element in series with a linear
     /// elastic tendon. The strength is `F0·(2·Lm/Lf0 − 1)·(1 − LmDot/V0)`, at least 0, with
     /// the fibre length `Lm = Lmt − Lt0` of the unstretched tendon and `LmDot = LmtDot` (T:
@@ -666,7 +670,7 @@ impl Muscle {
     /// `lmt_dot`, and fibre force `force` (for the tendon's stretch).
     pub fn state(&self, lmt: f64, lmt_dot: f64, force: f64) -> MuscleState {
         match &self.model {
-            StrengthModel::Constant => MuscleState {
+            StrengthModel::Constant | StrengthModel::Varying(_) => MuscleState {
                 strength: self.strength,
                 lm: 0.0,
                 lt: 0.0,
@@ -1008,7 +1012,7 @@ impl MechSystem {
             let (name, lt0) = match &mut muscle.model {
                 StrengthModel::TwoElement { name, lt0, .. } => (name, lt0),
                 StrengthModel::ThreeElement { name, law, .. } => (name, &mut law.lt0),
-                StrengthModel::Constant => continue,
+                StrengthModel::Constant | StrengthModel::Varying(_) => continue,
             };
             if let Some(&value) = calibration.get(&format!("{name}.Lt0")) {
                 *lt0 = value;
@@ -1654,41 +1658,69 @@ impl Collector<'_> {
 
     /// The identifier a member is set to (`Type = MR_Quadratic;`), or each identifier of a
     /// list (`{Hard, Soft}`).
-    fn identifiers(&self, id: ObjectId, path: &str) -> Option<Vec<String>> {
+    fn identifiers(&mut self, id: ObjectId, path: &str) -> Option<Vec<String>> {
         let member = self.member(id, path)?;
         self.identifiers_of(member, 0)
     }
 
     /// The identifiers an object is set to, following a value that names another member
-    /// (`Type = MasterCriterion.Type;`); `None` when that member is left at its default.
-    fn identifiers_of(&self, member: ObjectId, depth: usize) -> Option<Vec<String>> {
+    /// (`Type = MasterCriterion.Type;`) and choosing by the load-time condition of an
+    /// `iffun` (`Type = iffun(eqfun(.DirectionOfForce, 1), NonNegative, NonPositive);`, as
+    /// AMMR's support actuators); `None` when that member is left at its default.
+    fn identifiers_of(&mut self, member: ObjectId, depth: usize) -> Option<Vec<String>> {
         if depth > 16 {
             return None;
         }
-        let site = Evaluator::winning_site(self.model, member)?;
-        if let ExprKind::Path { dots, segments } = &site.expr.kind
-            && (*dots > 0 || segments.len() > 1)
-        {
-            return match self
-                .model
-                .resolve(site.frame, *dots, segments, self.catalog)
-            {
-                crate::model::Resolution::Object(target) => self.identifiers_of(target, depth + 1),
-                _ => None,
-            };
-        }
-        fn names(expr: &Expr, out: &mut Vec<String>) -> bool {
-            match &expr.kind {
-                ExprKind::Path { dots: 0, segments } if segments.len() == 1 => {
-                    out.push(segments[0].name.clone());
-                    true
-                }
-                ExprKind::Array(items) => items.iter().all(|item| names(item, out)),
-                _ => false,
-            }
-        }
+        let site = Evaluator::winning_site(self.model, member)?.clone();
         let mut out = Vec::new();
-        names(&site.expr, &mut out).then_some(out)
+        self.names(&site.expr, site.frame, depth, &mut out)
+            .then_some(out)
+    }
+
+    /// The identifiers `expr` (read in `frame`) names, into `out`; false when it is no
+    /// identifier, list of them, reference to them or `iffun` choosing between them.
+    fn names(&mut self, expr: &Expr, frame: FrameId, depth: usize, out: &mut Vec<String>) -> bool {
+        if depth > 16 {
+            return false;
+        }
+        match &expr.kind {
+            ExprKind::Path { dots: 0, segments } if segments.len() == 1 => {
+                out.push(segments[0].name.clone());
+                true
+            }
+            ExprKind::Path { dots, segments } => {
+                match self.model.resolve(frame, *dots, segments, self.catalog) {
+                    crate::model::Resolution::Object(target) => {
+                        match self.identifiers_of(target, depth + 1) {
+                            Some(names) => {
+                                out.extend(names);
+                                true
+                            }
+                            None => false,
+                        }
+                    }
+                    _ => false,
+                }
+            }
+            ExprKind::Array(items) => items
+                .iter()
+                .all(|item| self.names(item, frame, depth + 1, out)),
+            ExprKind::Call(callee, args) if args.len() == 3 => {
+                let is_iffun = matches!(&callee.kind, ExprKind::Path { dots: 0, segments }
+                    if segments.len() == 1 && segments[0].name == "iffun");
+                if !is_iffun {
+                    return false;
+                }
+                match self.eval.eval(&args[0], frame) {
+                    Value::Number(condition) => {
+                        let chosen = if condition != 0.0 { &args[1] } else { &args[2] };
+                        self.names(chosen, frame, depth + 1, out)
+                    }
+                    _ => false,
+                }
+            }
+            _ => false,
+        }
     }
 
     /// Whether the member at `path` is set to another object's member that the model leaves at
@@ -3596,7 +3628,12 @@ impl Collector<'_> {
         let strength = if is_muscle {
             self.muscle_strength(id)
         } else {
-            Some((self.number_or(id, "Strength", 0.0), StrengthModel::Constant))
+            match self.quantity(id, "Strength", 1) {
+                timed @ Quantity::Timed { .. } => Some((1.0, StrengthModel::Varying(timed))),
+                Quantity::Constant(_) => {
+                    Some((self.number_or(id, "Strength", 0.0), StrengthModel::Constant))
+                }
+            }
         };
         let Some((strength, model)) = strength else {
             return;
@@ -3604,7 +3641,7 @@ impl Collector<'_> {
         let with_tendon = match &model {
             StrengthModel::TwoElement { .. } => Some("AnyMuscleModel2ELin"),
             StrengthModel::ThreeElement { .. } => Some("AnyMuscleModel3E"),
-            StrengthModel::Constant => None,
+            StrengthModel::Constant | StrengthModel::Varying(_) => None,
         };
         if let Some(class) = with_tendon
             && matches!(path, Path::Measure { .. })
