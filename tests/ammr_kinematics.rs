@@ -169,3 +169,52 @@ fn the_standing_model_stands() {
         com[1]
     );
 }
+
+/// AMMR's StandingModel through the inverse dynamics: the whole body's muscles (about a
+/// thousand, wrapping over cylinders, ellipsoids and tori; the scapula held on the thorax by
+/// one-sided reactions; the glenohumeral joint by pushing actuators; the feet on the floor by
+/// contacts whose strength follows the posture) recruited by `MR_Polynomial`. Quiet standing
+/// asks little of the muscles, most of the calves (the body's weight falls in front of the
+/// ankles), and the same of both sides.
+#[test]
+fn the_standing_model_stands_on_its_muscles() {
+    let Some(analysis) = ammr_model("Application/Examples/StandingModel/StandingModel.Main.any")
+    else {
+        return;
+    };
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    println!(
+        "StandingModel inverse dynamics: {} steps in {:.0} ms",
+        result.numbers("t").expect("t").len(),
+        result.elapsed_ms
+    );
+    let activity = result
+        .numbers("Main.Study.MaxMuscleActivity")
+        .expect("activity")[0];
+    assert!(
+        activity > 0.01 && activity < 0.5,
+        "the largest activity of quiet standing is {activity}"
+    );
+    let force = |name: &str| -> f64 {
+        result
+            .numbers(&format!("Main.HumanModel.BodyModel.{name}.Fm"))
+            .unwrap_or_else(|| panic!("no {name}.Fm"))[0]
+    };
+    let (right, left) = (
+        force("Right.Leg.Mus.GastrocnemiusMedialis1"),
+        force("Left.Leg.Mus.GastrocnemiusMedialis1"),
+    );
+    assert!(right > 50.0 && left > 50.0, "calves {right} N and {left} N");
+    assert!(
+        (right - left).abs() < 0.05 * right.max(left),
+        "calves {right} N and {left} N"
+    );
+}
