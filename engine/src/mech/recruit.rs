@@ -518,6 +518,15 @@ fn interior_point(
     upper_bound: bool,
     penalties: Penalties,
 ) -> Result<DVector<f64>, RecruitError> {
+    if criterion == (Criterion::Polynomial { power: 2.0 }) {
+        // Σ aᵢ² is a quadratic objective: clarabel's QP, without the power cones (exact,
+        // and better conditioned than the cone of exponent ½ on large models).
+        let quadratic = Penalties {
+            linear: penalties.linear - 1.0,
+            quadratic: penalties.quadratic + 1.0,
+        };
+        return interior_point(muscles, rhs, Criterion::Linear, upper_bound, quadratic);
+    }
     let neq = rhs.len();
     let nm = muscles.ncols();
     // Variables: activities, then τ (polynomial) or β (min/max).
