@@ -9,7 +9,8 @@
 //!   is the same work);
 //! * `wrapping`: the one-muscle wrapping fixture (`tests/fixtures/mech/wrapping.any`) over its
 //!   cylinder (closed form), a sphere and an ellipsoid (a string of 20 points placed by
-//!   L-BFGS from the last step's), 100 steps: the cost of a curved surface;
+//!   L-BFGS from the last step's) and a torus (20 free points, active-set Newton), 100 steps:
+//!   the cost of a curved surface;
 //! * `contact`: the resting block of `tests/fixtures/mech/contact.any` with finer plates (the
 //!   sole 30 × 30 cells, 961 vertices; the floor 40 × 40, 3,200 triangles), its height found by
 //!   force-dependent kinematics at each of 100 steps: the cost of a surface contact.
@@ -97,6 +98,11 @@ fn inverse_dynamics(c: &mut Criterion) {
         (
             "ellipsoid",
             "AnySurfEllipsoid Drum = { Radius = {0.08, 0.1, 0.3}; };",
+            "sRel = {0, 0, 0};",
+        ),
+        (
+            "torus",
+            "AnySurfTorus Drum = { MajorRadius = 0.05; MinorRadius = 0.04; };",
             "sRel = {0, 0, 0};",
         ),
     ] {

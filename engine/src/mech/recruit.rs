@@ -290,11 +290,24 @@ pub(crate) fn recruit(
         let newton = start.and_then(|mu| dual_newton(&a, &b, power, linear, bound, mu));
         let (activities, mu) = match newton {
             Some(solved) => solved,
-            None => {
-                let first = interior_point(&a, &b, criterion, upper_bound, penalties)?;
-                let mu = estimate_multipliers(&a, &first, power, linear, bound);
-                dual_newton(&a, &b, power, linear, bound, mu).unwrap_or((first, DVector::zeros(0)))
-            }
+            None => match interior_point(&a, &b, criterion, upper_bound, penalties) {
+                Ok(first) => {
+                    let mu = estimate_multipliers(&a, &first, power, linear, bound);
+                    dual_newton(&a, &b, power, linear, bound, mu)
+                        .unwrap_or((first, DVector::zeros(0)))
+                }
+                // The power cones stalled (large, badly scaled models): the quadratic
+                // criterion's solution (a QP, better conditioned) starts the Newton method,
+                // whose vanishing residual certifies the optimum; without it the step fails.
+                Err(RecruitError::Failed(status)) if power != 2.0 => {
+                    let quadratic = Criterion::Polynomial { power: 2.0 };
+                    let start = interior_point(&a, &b, quadratic, upper_bound, penalties)?;
+                    let mu = estimate_multipliers(&a, &start, power, linear, bound);
+                    dual_newton(&a, &b, power, linear, bound, mu)
+                        .ok_or(RecruitError::Failed(status))?
+                }
+                Err(error) => return Err(error),
+            },
         };
         if mu.len() == a.nrows() {
             multipliers = Some(&basis * mu.component_mul(&row_scale));
@@ -368,11 +381,26 @@ fn dual_newton(
     let k = a_mat.nrows();
     let scale = b.amax().max(a_mat.amax()).max(f64::MIN_POSITIVE);
     let tolerance = 1e-12 * scale;
+    // Where round-off stops the iterations short of `tolerance` (large models, activities at
+    // their bounds), the best iterate is kept: a residual below 1e-10 of the scale still
+    // certifies the optimum.
+    let mut best: Option<(f64, DVector<f64>, DVector<f64>)> = None;
+    let settled = |best: Option<(f64, DVector<f64>, DVector<f64>)>| {
+        best.filter(|(residual, _, _)| *residual <= 1e-10 * scale)
+            .map(|(_, activities, mu)| (activities, mu))
+    };
     let (mut value, mut activities, mut weights) = dual(a_mat, b, power, linear, bound, &mu);
-    for _ in 0..60 {
+    for _ in 0..500 {
         let gradient = a_mat * &activities - b;
-        if gradient.amax() <= tolerance {
+        let residual = gradient.amax();
+        if residual <= tolerance {
             return Some((activities, mu));
+        }
+        if best
+            .as_ref()
+            .is_none_or(|(lowest, _, _)| residual < *lowest)
+        {
+            best = Some((residual, activities.clone(), mu.clone()));
         }
         // Hessian of −D: A W Aᵀ, regularised where no free muscle spans a direction.
         let mut weighted = a_mat.clone();
@@ -403,11 +431,11 @@ fn dual_newton(
             }
             t *= 0.5;
             if t < 1e-12 {
-                return None;
+                return settled(best);
             }
         }
     }
-    None
+    settled(best)
 }
 
 /// Multipliers that make the free muscles of `activities` stationary, in the least-squares
@@ -612,51 +640,58 @@ fn interior_point(
     } else {
         CscMatrix::zeros((n, n))
     };
-    let settings = DefaultSettings {
-        verbose: false,
-        max_iter: 200,
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
-        ..DefaultSettings::default()
-    };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| RecruitError::Failed(e.to_string()))?;
-    solver.solve();
-    let solution = &solver.solution;
-    match solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(DVector::from_iterator(
-            nm,
-            solution.x[..nm].iter().map(|&a| a.max(0.0)),
-        )),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            Err(RecruitError::Infeasible)
-        }
-        // Stalled short of the strict tolerances (large models): the point is taken when it
-        // balances the loads, within the bounds; the polynomial criterion's Newton polish
-        // then certifies the optimum.
-        status @ (SolverStatus::InsufficientProgress
-        | SolverStatus::MaxIterations
-        | SolverStatus::NumericalError) => {
-            let activities = DVector::from_iterator(
-                nm,
-                solution.x[..nm].iter().map(|&a| {
-                    if upper_bound {
-                        a.clamp(0.0, 1.0)
-                    } else {
-                        a.max(0.0)
-                    }
-                }),
-            );
-            let residual = (muscles * &activities - rhs).amax();
-            if solution.x.iter().all(|x| x.is_finite()) && residual <= 1e-6 * rhs.amax().max(1.0) {
-                Ok(activities)
-            } else {
+    // Strict tolerances first; a solver that stalls short of them (large, badly scaled
+    // models) is run again to clarabel's own, and its point taken when it balances the loads
+    // within the bounds (the polynomial criterion's Newton polish then certifies the optimum).
+    let mut outcome = Err(RecruitError::Failed("not run".to_owned()));
+    for tolerance in [1e-10, 1e-8] {
+        let settings = DefaultSettings {
+            verbose: false,
+            max_iter: 200,
+            tol_gap_abs: tolerance,
+            tol_gap_rel: tolerance,
+            tol_feas: tolerance,
+            ..DefaultSettings::default()
+        };
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+            .map_err(|e| RecruitError::Failed(e.to_string()))?;
+        solver.solve();
+        let solution = &solver.solution;
+        outcome = match solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                return Ok(DVector::from_iterator(
+                    nm,
+                    solution.x[..nm].iter().map(|&a| a.max(0.0)),
+                ));
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return Err(RecruitError::Infeasible);
+            }
+            status @ (SolverStatus::InsufficientProgress
+            | SolverStatus::MaxIterations
+            | SolverStatus::NumericalError) => {
+                let activities = DVector::from_iterator(
+                    nm,
+                    solution.x[..nm].iter().map(|&a| {
+                        if upper_bound {
+                            a.clamp(0.0, 1.0)
+                        } else {
+                            a.max(0.0)
+                        }
+                    }),
+                );
+                let residual = (muscles * &activities - rhs).amax();
+                if solution.x.iter().all(|x| x.is_finite())
+                    && residual <= 1e-6 * rhs.amax().max(1.0)
+                {
+                    return Ok(activities);
+                }
                 Err(RecruitError::Failed(format!("{status:?}")))
             }
-        }
-        status => Err(RecruitError::Failed(format!("{status:?}"))),
+            status => return Err(RecruitError::Failed(format!("{status:?}"))),
+        };
     }
+    outcome
 }
 
 #[cfg(test)]
