@@ -106,3 +106,35 @@ fn the_reaction_is_the_normal_force() {
         "{reaction} vs {expected}"
     );
 }
+
+/// A measure listing several frames has one component per frame, in order (AMMR's facet
+/// joints list 12 points against one surface): each equals the one-frame measure of that
+/// frame.
+#[test]
+fn several_frames_measure_one_component_each() {
+    let extra = "      AnyRefNode Tip = { sRel = {0, 0, 0}; };\n      AnyRefNode Side = { sRel = {0.05, 0.02, 0.03}; };";
+    let measures = "  AnyBodyStudy Study = {";
+    let text = FIXTURE
+        .replace("GAP", "0")
+        .replace("      AnyRefNode Tip = { sRel = {0, 0, 0}; };", extra)
+        .replace(
+            measures,
+            "  AnyKinPointSurface Both = {\n    AnyRefFrame &First = .Model.Bead.Tip;\n    AnyRefFrame &Second = .Model.Bead.Side;\n    AnySurface &Surface = .Model.Ground.Centre.Shell;\n  };\n  AnyKinPointSurface SideAlone = {\n    AnyRefFrame &Point = .Model.Bead.Side;\n    AnySurface &Surface = .Model.Ground.Centre.Shell;\n  };\n  AnyBodyStudy Study = {\n    AnyKinPointSurface &Both = .Both;\n    AnyKinPointSurface &SideAlone = .SideAlone;",
+        );
+    let result = run(&text, Operation::Kinematics);
+    let both = &result.series["Main.Both.Pos"];
+    let side = &result.series["Main.SideAlone.Pos"];
+    let tip = &result.series["Main.Model.OnShell.Gap.Pos"];
+    for step in 0..both.len() {
+        let both: Vec<f64> = both[step]
+            .as_array()
+            .expect("array")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        assert_eq!(both.len(), 2);
+        assert!((both[0] - tip[step][0].as_f64().expect("number")).abs() < 1e-12);
+        assert!((both[1] - side[step][0].as_f64().expect("number")).abs() < 1e-12);
+        assert!(both[1].abs() > 1e-3, "the side node is off the shell");
+    }
+}

@@ -350,9 +350,10 @@ pub(crate) fn measure(
                 })
                 .collect()
         }
-        Measure::PointSurface { point, surface } => Ok(vec![plain(point_surface_distance(
-            system, state, *point, surface,
-        )?)]),
+        Measure::PointSurface { points, surface } => points
+            .iter()
+            .map(|&point| point_surface_distance(system, state, point, surface).map(plain))
+            .collect(),
         Measure::CoM(segments) => {
             let n = system.dof();
             let mass: f64 = segments.iter().map(|&b| system.segments[b].mass).sum();

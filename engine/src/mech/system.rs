@@ -221,11 +221,11 @@ pub enum Measure {
         /// One function per component.
         functions: Vec<super::interp::Interpolation>,
     },
-    /// `AnyKinPointSurface`: how far a frame's origin lies outside a surface (negative
-    /// inside), one component.
+    /// `AnyKinPointSurface`: how far each frame's origin lies outside a surface (negative
+    /// inside), one component per frame in declaration order (AMMR's facet joints list 12).
     PointSurface {
-        /// The frame whose origin is measured.
-        point: usize,
+        /// The frames whose origins are measured.
+        points: Vec<usize>,
         /// The surface.
         surface: WrapSurface,
     },
@@ -251,7 +251,8 @@ impl Measure {
                     3
                 }
             }
-            Measure::PolyLine(_) | Measure::Wrapped { .. } | Measure::PointSurface { .. } => 1,
+            Measure::PolyLine(_) | Measure::Wrapped { .. } => 1,
+            Measure::PointSurface { points, .. } => points.len(),
             Measure::FunComb { functions, .. } => functions.len(),
             Measure::CoM(_) => 3,
             Measure::LinComb { coef, .. } => coef.len(),
@@ -296,8 +297,8 @@ impl Measure {
                 points.iter().for_each(|&f| add(f));
                 surfaces.iter().flatten().for_each(|s| add(s.frame));
             }
-            Measure::PointSurface { point, surface } => {
-                add(*point);
+            Measure::PointSurface { points, surface } => {
+                points.iter().for_each(|&f| add(f));
                 add(surface.frame);
             }
             Measure::FunComb { parts, .. } => {
@@ -2701,20 +2702,30 @@ impl Collector<'_> {
         if self.class(id) == "AnyKinPointSurface" {
             let frames = self.inputs(id, "AnyRefFrame");
             let surfaces = self.inputs(id, "AnySurface");
-            let (&[point], &[surface]) = (frames.as_slice(), surfaces.as_slice()) else {
+            let &[surface] = surfaces.as_slice() else {
                 self.problem(
                     id,
                     format!(
-                        "{name} : expected one reference frame and one surface ({} and {} given)",
+                        "{name} : expected reference frames and one surface ({} and {} given)",
                         frames.len(),
                         surfaces.len()
                     ),
                 );
                 return None;
             };
-            let point = self.frame_of(point)?;
+            if frames.is_empty() {
+                self.problem(
+                    id,
+                    format!("{name} : expected at least one reference frame to measure"),
+                );
+                return None;
+            }
+            let mut points = Vec::with_capacity(frames.len());
+            for frame in frames {
+                points.push(self.frame_of(frame)?);
+            }
             let surface = self.wrap_surface(id, surface, 0)?;
-            return Some(Measure::PointSurface { point, surface });
+            return Some(Measure::PointSurface { points, surface });
         }
         if self.is(id, "AnyKinMeasureOrg") && !self.is(id, "AnyKinEq") {
             let measures = self.inputs(id, "AnyKinMeasure");
