@@ -842,32 +842,9 @@ fn over_torus(
     minor: f64,
 ) -> Wrap {
     let torus = Torus { major, minor };
-    let (axes, origin) = surface_frame(system, state, surface);
-    let p = axes.transpose() * (a.v - origin);
-    let q = axes.transpose() * (b.v - origin);
-    if torus.contains(&p) {
-        return Wrap::Inside(0);
-    }
-    if torus.contains(&q) {
-        return Wrap::Inside(1);
-    }
-    let warm = state.strings.get(surface.slot).and_then(Option::as_ref);
-    let Some(string) = string_over_torus(&p, &q, &torus, surface.hint, warm, surface.mesh) else {
-        return Wrap::Straight(1.0);
-    };
-    Wrap::OverString(
-        wrapped_scalar(
-            system,
-            state,
-            a,
-            b,
-            surface.frame,
-            axes * string.enter,
-            axes * string.leave,
-            string.length,
-        ),
-        string.points,
-    )
+    over_curved(system, state, a, b, surface, |p, q, warm| {
+        string_over_torus(p, q, &torus, surface.hint, warm, surface.mesh)
+    })
 }
 
 /// The string over an ellipsoid (a sphere too): a straight line when it clears the surface;
@@ -884,6 +861,27 @@ fn over_ellipsoid(
     surface: &WrapSurface,
     radii: &Vector3<f64>,
 ) -> Wrap {
+    over_curved(system, state, a, b, surface, |p, q, warm| {
+        let warm = warm.filter(|points| points.len() == surface.mesh);
+        string_over_ellipsoid(p, q, radii, surface.hint, warm, surface.mesh)
+    })
+}
+
+/// The string from `a` to `b` over a curved surface: inside when an end is, else the string
+/// `place` puts in the surface's frame from the two ends and the last step's points
+/// (straight when it returns none), as a length with its gradient and rate.
+fn over_curved(
+    system: &MechSystem,
+    state: &State,
+    a: &Vec3,
+    b: &Vec3,
+    surface: &WrapSurface,
+    place: impl FnOnce(
+        &Vector3<f64>,
+        &Vector3<f64>,
+        Option<&Vec<Vector3<f64>>>,
+    ) -> Option<WrappedString>,
+) -> Wrap {
     let (axes, origin) = surface_frame(system, state, surface);
     let p = axes.transpose() * (a.v - origin);
     let q = axes.transpose() * (b.v - origin);
@@ -893,17 +891,10 @@ fn over_ellipsoid(
     if surface.contains(&q) {
         return Wrap::Inside(1);
     }
-    let warm = state
-        .strings
-        .get(surface.slot)
-        .and_then(Option::as_ref)
-        .filter(|points| points.len() == surface.mesh);
-    let Some(string) = string_over_ellipsoid(&p, &q, radii, surface.hint, warm, surface.mesh)
-    else {
+    let warm = state.strings.get(surface.slot).and_then(Option::as_ref);
+    let Some(string) = place(&p, &q, warm) else {
         return Wrap::Straight(1.0);
     };
-    let enter = axes * string.enter;
-    let leave = axes * string.leave;
     Wrap::OverString(
         wrapped_scalar(
             system,
@@ -911,8 +902,8 @@ fn over_ellipsoid(
             a,
             b,
             surface.frame,
-            enter,
-            leave,
+            axes * string.enter,
+            axes * string.leave,
             string.length,
         ),
         string.points,
@@ -972,15 +963,7 @@ fn string_over_ellipsoid(
         }
     };
     let points = shortest_string(p, q, points, radii, &metric);
-    let first = points[0];
-    let last = points[points.len() - 1];
-    let inner: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    Some(WrappedString {
-        length: (first - p).norm() + inner + (q - last).norm(),
-        enter: (first - p).normalize(),
-        leave: (q - last).normalize(),
-        points,
-    })
+    Some(WrappedString::through(p, q, points))
 }
 
 /// The point of the ellipsoid `xᵀ diag(metric) x = 1` on the ray from its centre through `y`.

@@ -28,6 +28,23 @@ pub(crate) struct WrappedString {
     pub leave: Vector3<f64>,
 }
 
+impl WrappedString {
+    /// The string `p → points → q` (at least one point): its length and its directions at the
+    /// two ends (the chord's where an end coincides with its neighbouring point).
+    pub fn through(p: &Vector3<f64>, q: &Vector3<f64>, points: Vec<Vector3<f64>>) -> Self {
+        let first = points[0];
+        let last = points[points.len() - 1];
+        let inner: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        let chord = || (q - p).normalize();
+        WrappedString {
+            length: (first - p).norm() + inner + (q - last).norm(),
+            enter: (first - p).try_normalize(0.0).unwrap_or_else(chord),
+            leave: (q - last).try_normalize(0.0).unwrap_or_else(chord),
+            points,
+        }
+    }
+}
+
 /// A torus round the z axis.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Torus {
@@ -66,11 +83,17 @@ impl Torus {
     /// `x` when it lies outside the tube, else the nearest point of the tube's surface, on the
     /// side of `side` (an offset from the centre circle) when `x` is on the centre circle.
     fn outside(&self, x: &Vector3<f64>, side: &Vector3<f64>) -> Vector3<f64> {
-        let (centre, offset) = self.centre_of(x);
-        let distance = offset.norm();
-        if distance >= self.minor {
+        if self.clearance(x) >= 0.0 {
             return *x;
         }
+        self.onto(x, side)
+    }
+
+    /// The point of the tube's surface nearest to `x`, on the side of `side` (an offset from
+    /// the centre circle) when `x` is on the centre circle.
+    fn onto(&self, x: &Vector3<f64>, side: &Vector3<f64>) -> Vector3<f64> {
+        let (centre, offset) = self.centre_of(x);
+        let distance = offset.norm();
         let direction = if distance > 1e-12 * self.minor {
             offset / distance
         } else {
@@ -146,21 +169,7 @@ pub(crate) fn string_over_torus(
             solve(p, q, chord_outside(p, q, mesh, torus, &side), torus)
         }
     };
-    let first = points[0];
-    let last = points[points.len() - 1];
-    let inner: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    let enter = (first - p)
-        .try_normalize(0.0)
-        .unwrap_or_else(|| (q - p).normalize());
-    let leave = (q - last)
-        .try_normalize(0.0)
-        .unwrap_or_else(|| (q - p).normalize());
-    Some(WrappedString {
-        length: (first - p).norm() + inner + (q - last).norm(),
-        enter,
-        leave,
-        points,
-    })
+    Some(WrappedString::through(p, q, points))
 }
 
 /// `count` points evenly along the chord, those inside the tube put on its surface, all on the
@@ -190,10 +199,9 @@ fn chord_outside(
 }
 
 /// The string from `points`: relaxed with the spacing they have, then re-spaced so that the
-/// mesh lies where the string touches the tube (see [`relax`]): the first piece runs from `p`
-/// to the last free point before the first contact, the last from the first free point after
-/// the last contact to `q`, and the mesh evenly between. Each round re-measures the contact;
-/// the rounds stop when it no longer moves.
+/// mesh lies where the string touches the tube (see [`relax`] and [`contact_spacing`]: the
+/// straight ends run to their tangent points, the mesh evenly between). Each round
+/// re-measures the contact; the rounds stop when the spacing no longer moves.
 fn solve(
     p: &Vector3<f64>,
     q: &Vector3<f64>,
@@ -220,12 +228,21 @@ fn solve(
     points
 }
 
-/// The lengths of the pieces of the polygon `p → points → q`.
-fn piece_lengths(p: &Vector3<f64>, q: &Vector3<f64>, points: &[Vector3<f64>]) -> Vec<f64> {
+/// The polygon `p → points → q`.
+fn polygon(p: &Vector3<f64>, q: &Vector3<f64>, points: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     let mut polygon = Vec::with_capacity(points.len() + 2);
     polygon.push(*p);
     polygon.extend_from_slice(points);
     polygon.push(*q);
+    polygon
+}
+
+/// The lengths of the pieces of the polygon `p → points → q`.
+fn piece_lengths(p: &Vector3<f64>, q: &Vector3<f64>, points: &[Vector3<f64>]) -> Vec<f64> {
+    lengths_of(&polygon(p, q, points))
+}
+
+fn lengths_of(polygon: &[Vector3<f64>]) -> Vec<f64> {
     polygon.windows(2).map(|w| (w[1] - w[0]).norm()).collect()
 }
 
@@ -272,11 +289,8 @@ fn resample_at(
     points: &[Vector3<f64>],
     pieces: &[f64],
 ) -> Vec<Vector3<f64>> {
-    let mut polygon = Vec::with_capacity(points.len() + 2);
-    polygon.push(*p);
-    polygon.extend_from_slice(points);
-    polygon.push(*q);
-    let lengths: Vec<f64> = polygon.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+    let polygon = polygon(p, q, points);
+    let lengths = lengths_of(&polygon);
     let total: f64 = lengths.iter().sum();
     let scale = total / pieces.iter().sum::<f64>().max(1e-300);
     let mut out = Vec::with_capacity(pieces.len().saturating_sub(1));
@@ -335,7 +349,7 @@ fn relax(
                 (points[i] - before) * weights[i] - (after - points[i]) * weights[i + 1]
             })
             .collect();
-        let normals: Vec<Option<Vector3<f64>>> = (0..m)
+        let mut normals: Vec<Option<Vector3<f64>>> = (0..m)
             .map(|i| {
                 touching[i]
                     .then(|| torus.centre_of(&points[i]).1.try_normalize(1e-300))
@@ -349,20 +363,19 @@ fn relax(
                 && gradient[i].dot(&n) < -1e-12 * gradient[i].norm().max(1e-300)
             {
                 touching[i] = false;
+                normals[i] = None;
                 released = true;
             }
         }
-        let normals: Vec<Option<Vector3<f64>>> =
-            (0..m).map(|i| normals[i].filter(|_| touching[i])).collect();
         let step = chain_step(&weights, &gradient, &normals);
         let largest = step.iter().fold(0.0_f64, |most, d| most.max(d.norm()));
         for i in 0..m {
             let moved = points[i] + step[i];
+            let side = torus.centre_of(&points[i]).1;
             points[i] = if touching[i] {
-                let (centre, offset) = torus.centre_of(&moved);
-                centre + offset.try_normalize(1e-300).unwrap_or(offset) * torus.minor
+                torus.onto(&moved, &side)
             } else {
-                let placed = torus.outside(&moved, &torus.centre_of(&points[i]).1);
+                let placed = torus.outside(&moved, &side);
                 if placed != moved {
                     touching[i] = true;
                 }
