@@ -161,3 +161,37 @@ fn a_type_chosen_by_iffun_takes_the_picked_branch() {
         );
     }
 }
+
+/// A strength that is neither a number at load time nor an expression of the state is
+/// reported once, at the member, before the positive-strength check.
+#[test]
+fn an_unknown_strength_is_reported_once() {
+    let text = BLOCK.replace(
+        "      Strength = 500;",
+        "      Strength = 100 + 500*transf3D({0, 0, 0}, &Main.Model.Ground)[0];",
+    );
+    let mut files = MemoryFiles::new();
+    files.insert("/m/one_sided.any", text.as_str());
+    let analysis = analyze(&files, "/m/one_sided.any", &AnalysisOptions::default());
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(
+        &analysis,
+        "Main.Study",
+        Operation::InverseDynamics,
+        &cancel,
+        &mut |_, _| {},
+    );
+    let about: Vec<&str> = result
+        .messages
+        .iter()
+        .map(|m| m.rendered.as_str())
+        .filter(|m| m.contains("Main.Model.Pull"))
+        .collect();
+    assert_eq!(
+        about,
+        [
+            "ERROR: one_sided.any(28): Study.InverseDynamics: Main.Model.Pull.Strength : the value must be a number known at load time",
+            "ERROR: one_sided.any(28): Study.InverseDynamics: Main.Model.Pull : the strength must be positive",
+        ]
+    );
+}

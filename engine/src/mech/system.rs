@@ -1822,20 +1822,31 @@ impl Collector<'_> {
         }
     }
 
+    /// Member `path` of `id` as an expression of time or the state (its interpolation
+    /// functions prepared); `None` when it is unset or does not vary.
+    fn timed(&mut self, id: ObjectId, path: &str) -> Option<Quantity> {
+        let member = self.member(id, path)?;
+        let site = Evaluator::winning_site(self.model, member)?.clone();
+        if !varies(self.model, self.catalog, &site.expr, site.frame) {
+            return None;
+        }
+        self.collect_functions(&site.expr, site.frame, 0);
+        Some(Quantity::Timed {
+            expr: site.expr,
+            frame: site.frame,
+        })
+    }
+
     /// A value that may depend on time.
     fn quantity(&mut self, id: ObjectId, path: &str, size: usize) -> Quantity {
+        if let Some(timed) = self.timed(id, path) {
+            return timed;
+        }
         let Some(member) = self.member(id, path) else {
             return Quantity::Constant(vec![0.0; size]);
         };
-        let Some(site) = Evaluator::winning_site(self.model, member).cloned() else {
+        if Evaluator::winning_site(self.model, member).is_none() {
             return Quantity::Constant(vec![0.0; size]);
-        };
-        if varies(self.model, self.catalog, &site.expr, site.frame) {
-            self.collect_functions(&site.expr, site.frame, 0);
-            return Quantity::Timed {
-                expr: site.expr,
-                frame: site.frame,
-            };
         }
         let value = self.eval.object_value(member);
         match numbers(&value) {
@@ -3639,11 +3650,10 @@ impl Collector<'_> {
         let strength = if is_muscle {
             self.muscle_strength(id)
         } else {
-            match self.quantity(id, "Strength", 1) {
-                timed @ Quantity::Timed { .. } => Some((1.0, StrengthModel::Varying(timed))),
-                Quantity::Constant(_) => {
-                    Some((self.number_or(id, "Strength", 0.0), StrengthModel::Constant))
-                }
+            // Evaluated once: as an expression of the state, or as a number at load time.
+            match self.timed(id, "Strength") {
+                Some(timed) => Some((1.0, StrengthModel::Varying(timed))),
+                None => Some((self.number_or(id, "Strength", 0.0), StrengthModel::Constant)),
             }
         };
         let Some((strength, model)) = strength else {
