@@ -268,16 +268,8 @@ pub(crate) fn equations(
             }
         }
     }
-    let one_sided = if one_sided_columns.is_empty() {
-        DMatrix::zeros(n, 0)
-    } else {
-        DMatrix::from_columns(&one_sided_columns)
-    };
-    let reactions = if columns.is_empty() {
-        DMatrix::zeros(n, 0)
-    } else {
-        DMatrix::from_columns(&columns)
-    };
+    let one_sided = matrix_of_columns(n, &one_sided_columns);
+    let reactions = matrix_of_columns(n, &columns);
     // Muscle columns.
     let lengths = muscle_lengths(system, state)?;
     let mut muscle_columns = Vec::new();
@@ -326,11 +318,7 @@ pub(crate) fn equations(
             }
         }
     }
-    let muscles = if muscle_columns.is_empty() {
-        DMatrix::zeros(n, 0)
-    } else {
-        DMatrix::from_columns(&muscle_columns)
-    };
+    let muscles = matrix_of_columns(n, &muscle_columns);
     Ok(Equations {
         rhs: -q,
         reactions,
@@ -362,18 +350,15 @@ impl Equations {
             return reactions.clone();
         }
         let (rows, free) = self.reactions.shape();
-        let mut matrix = DMatrix::zeros(rows, free + count);
-        matrix.columns_mut(0, free).copy_from(&self.reactions);
+        let mut measured = self.one_sided.clone();
         let mut all = DVector::zeros(free + count);
         all.rows_mut(0, free).copy_from(reactions);
         for (k, &(slot, sense)) in self.one_sided_slots.iter().enumerate() {
-            matrix
-                .column_mut(free + k)
-                .copy_from(&(self.one_sided.column(k) * sense));
+            measured.column_mut(k).scale_mut(sense);
             all[free + k] = sense * values.get(k).copied().unwrap_or(0.0);
             self.slots.push(slot);
         }
-        self.reactions = matrix;
+        self.reactions = side_by_side(&self.reactions, &measured);
         self.one_sided = DMatrix::zeros(rows, 0);
         self.one_sided_slots.clear();
         all
@@ -382,9 +367,10 @@ impl Equations {
 
 /// How much stronger than the strongest recruited force a one-sided reaction is recruited
 /// (**I**: AnyBody's handling of `NonNegative` reactions is not documented). It is an
-/// unbounded actuator of the recruitment whose cost is negligible: under `MR_Polynomial` with
-/// power 3, `10⁻¹²` of a muscle's at the same force; its activity never nears an upper bound
-/// or a min/max level.
+/// unbounded actuator of the recruitment whose cost is small: under `MR_Polynomial` with
+/// power 3, `10⁻³` of the strongest recruited force's at the same force, far less of a
+/// muscle's; its activity never nears an upper bound or a min/max level. (10⁴ made the
+/// reduced problem of a full AMMR body too badly scaled for the interior point.)
 const ONE_SIDED_STRENGTH: f64 = 10.0;
 
 /// A recruitment of [`Equations`].
@@ -431,17 +417,8 @@ pub(crate) fn recruit_equations(
     let columns = if no == 0 && with_muscles {
         &equations.muscles
     } else {
-        let rows = equations.rhs.len();
-        let mut matrix = DMatrix::zeros(rows, nm + no);
-        if nm > 0 {
-            matrix.columns_mut(0, nm).copy_from(&equations.muscles);
-        }
-        if no > 0 {
-            matrix
-                .columns_mut(nm, no)
-                .copy_from(&(&equations.one_sided * strong));
-        }
-        combined = matrix;
+        let muscles = equations.muscles.columns(0, nm).into_owned();
+        combined = side_by_side(&muscles, &(&equations.one_sided * strong));
         &combined
     };
     let solved = recruit::recruit(
@@ -475,6 +452,24 @@ pub(crate) fn recruit_equations(
         one_sided,
         multipliers: solved.multipliers,
     })
+}
+
+/// The matrix of `columns` (each `rows` long); `rows × 0` when there are none.
+fn matrix_of_columns(rows: usize, columns: &[DVector<f64>]) -> DMatrix<f64> {
+    if columns.is_empty() {
+        DMatrix::zeros(rows, 0)
+    } else {
+        DMatrix::from_columns(columns)
+    }
+}
+
+/// `left` and `right` side by side.
+fn side_by_side(left: &DMatrix<f64>, right: &DMatrix<f64>) -> DMatrix<f64> {
+    let (rows, l) = left.shape();
+    let mut matrix = DMatrix::zeros(rows, l + right.ncols());
+    matrix.columns_mut(0, l).copy_from(left);
+    matrix.columns_mut(l, right.ncols()).copy_from(right);
+    matrix
 }
 
 fn add_wrench(q: &mut DVector<f64>, b: usize, force: &Vector3<f64>, moment: &Vector3<f64>) {

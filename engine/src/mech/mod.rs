@@ -1723,11 +1723,10 @@ impl Runner<'_, '_> {
         if !self.fill_outputs(state, i, t) {
             return Err(String::new());
         }
-        let equations = {
+        let mut equations = {
             let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
             dynamics::equations(system, state, t, &mut value)?
         };
-        let mut equations = equations;
         let recruits = dynamics::recruits_anything(&equations, self.recruits);
         let reactions = if !recruits || equations.reactions.ncols() >= equations.rhs.len() {
             dynamics::solve_reactions(&equations.reactions, &equations.rhs).0
@@ -1808,8 +1807,8 @@ impl Runner<'_, '_> {
                 );
                 return false;
             }
-            let no = equations.one_sided.ncols();
-            let reactions = equations.absorb_one_sided(&reactions, &vec![0.0; no]);
+            // The reactions carry every load: the one-sided ones at zero.
+            let reactions = equations.absorb_one_sided(&reactions, &[]);
             (reactions, DVector::zeros(equations.muscles.ncols()))
         } else {
             let settings = &system.settings;

@@ -241,13 +241,11 @@ pub(crate) fn recruit(
     let mut b = basis.tr_mul(rhs);
     // A row of round-off (an equation no muscle reaches) keeps its scale: dividing by its
     // length would blow its load up.
-    let longest = (0..a.nrows())
-        .map(|i| a.row(i).norm())
-        .fold(0.0_f64, f64::max);
+    let row_norms: Vec<f64> = (0..a.nrows()).map(|i| a.row(i).norm()).collect();
+    let longest = row_norms.iter().copied().fold(0.0_f64, f64::max);
     let row_scale: DVector<f64> = DVector::from_iterator(
         a.nrows(),
-        (0..a.nrows()).map(|i| {
-            let norm = a.row(i).norm();
+        row_norms.iter().map(|&norm| {
             if norm > 1e-12 * longest {
                 1.0 / norm
             } else {
@@ -643,7 +641,7 @@ fn interior_point(
     // Strict tolerances first; a solver that stalls short of them (large, badly scaled
     // models) is run again to clarabel's own, and its point taken when it balances the loads
     // within the bounds (the polynomial criterion's Newton polish then certifies the optimum).
-    let mut outcome = Err(RecruitError::Failed("not run".to_owned()));
+    let mut stalled = String::new();
     for tolerance in [1e-10, 1e-8] {
         let settings = DefaultSettings {
             verbose: false,
@@ -657,7 +655,7 @@ fn interior_point(
             .map_err(|e| RecruitError::Failed(e.to_string()))?;
         solver.solve();
         let solution = &solver.solution;
-        outcome = match solution.status {
+        match solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {
                 return Ok(DVector::from_iterator(
                     nm,
@@ -686,12 +684,12 @@ fn interior_point(
                 {
                     return Ok(activities);
                 }
-                Err(RecruitError::Failed(format!("{status:?}")))
+                stalled = format!("{status:?}");
             }
             status => return Err(RecruitError::Failed(format!("{status:?}"))),
-        };
+        }
     }
-    outcome
+    Err(RecruitError::Failed(stalled))
 }
 
 #[cfg(test)]
