@@ -12,6 +12,9 @@ use engine::source::MemoryFiles;
 
 const WRAP: &str = include_str!("../../tests/fixtures/mech/wrapping.any");
 
+/// The fixture's cylinder on the hinge's axis, as the variants replace it.
+const AXLE: &str = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
+
 /// Runs `operation` of the study of `text`, whatever comes of it.
 fn attempt(text: &str, operation: Operation) -> (engine::analysis::Analysis, RunResult) {
     let mut files = MemoryFiles::new();
@@ -151,13 +154,12 @@ fn a_point_inside_the_cylinder_is_warned_about() {
 #[test]
 fn a_cylinder_on_the_moving_segment_gives_the_same_path() {
     let fixed = run(WRAP, Operation::InverseDynamics);
-    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
-    assert!(WRAP.contains(axle));
+    assert!(WRAP.contains(AXLE));
     let text = WRAP
-        .replace(axle, "")
+        .replace(AXLE, "")
         .replace(
             "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
-            &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{axle}"),
+            &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{AXLE}"),
         )
         .replace(".Ground.Axle.Drum", ".Bar.Axle.Drum");
     let carried = run(&text, Operation::InverseDynamics);
@@ -179,8 +181,7 @@ fn a_cylinder_on_the_moving_segment_gives_the_same_path() {
 /// moving surface's share of the gradient is right.
 #[test]
 fn an_off_axis_cylinder_on_the_bar_moves_the_path_consistently() {
-    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
-    let moved = axle.replace("sRel = {0, 0, -0.2};", "sRel = {0.2, -0.03, -0.2};");
+    let moved = AXLE.replace("sRel = {0, 0, -0.2};", "sRel = {0.2, -0.03, -0.2};");
     let h = 1e-3;
     let mut wrapped = 0;
     for centre in [0.05, 0.3, 0.6] {
@@ -188,7 +189,7 @@ fn an_off_axis_cylinder_on_the_bar_moves_the_path_consistently() {
             .map(|k| format!("{}", centre + f64::from(k) * h))
             .collect();
         let text = WRAP
-            .replace(axle, "")
+            .replace(AXLE, "")
             .replace(
                 "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
                 &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{moved}"),
@@ -318,9 +319,8 @@ const SPHERE: &str = "      AnyRefNode Axle = {\n        sRel = {0, 0, 0};\n    
 
 #[test]
 fn a_string_over_a_sphere_follows_the_great_circle() {
-    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
     let text = WRAP
-        .replace(axle, SPHERE)
+        .replace(AXLE, SPHERE)
         .replace(".Ground.Axle.Drum", ".Ground.Axle.Ball")
         .replace("SPLine.StringMesh = 20;", "SPLine.StringMesh = 40;");
     let result = run(&text, Operation::InverseDynamics);
@@ -333,26 +333,36 @@ fn a_string_over_a_sphere_follows_the_great_circle() {
     follows_closed_form(&result, over_sphere, tolerance);
 }
 
-/// An ellipsoid off the axis on the moving bar: the rate of the wrapped length is the
-/// derivative of the length (fourth-order differences of our own lengths at five close time
-/// points), so the end directions and the moving surface's share of the gradient are right.
-#[test]
-fn an_ellipsoid_on_the_moving_bar_moves_the_path_consistently() {
-    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
-    let egg = "      AnyRefNode Axle = {\n        sRel = {0.2, -0.06, 0.02};\n        ARel = RotMat(0.4, z);\n        AnySurfEllipsoid Egg = { Radius = {0.06, 0.09, 0.15}; };\n      };\n";
+/// The fixture with its cylinder replaced by `node` (a node holding `surface`) on the moving
+/// bar and `mesh` points on the string, run at five close time points round each of
+/// `centres`: the rate of the wrapped length at the middle point must be the derivative of the
+/// length (fourth-order differences of our own lengths) within `tolerance`. Returns how many
+/// centres wrap (the length beyond the straight line by more than `gap`).
+fn rate_matches_differences(
+    node: &str,
+    surface: &str,
+    mesh: usize,
+    centres: &[f64],
+    tolerance: f64,
+    gap: f64,
+) -> usize {
     let h = 1e-3;
     let mut wrapped = 0;
-    for centre in [0.05, 0.3, 0.6] {
+    for &centre in centres {
         let times: Vec<String> = (-2..=2)
             .map(|k| format!("{}", centre + f64::from(k) * h))
             .collect();
         let text = WRAP
-            .replace(axle, "")
+            .replace(AXLE, "")
             .replace(
                 "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
-                &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{egg}"),
+                &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{node}"),
             )
-            .replace(".Ground.Axle.Drum", ".Bar.Axle.Egg")
+            .replace(".Ground.Axle.Drum", &format!(".Bar.Axle.{surface}"))
+            .replace(
+                "SPLine.StringMesh = 20;",
+                &format!("SPLine.StringMesh = {mesh};"),
+            )
             .replace(
                 "    nStep = 21;",
                 &format!(
@@ -365,7 +375,7 @@ fn an_ellipsoid_on_the_moving_bar_moves_the_path_consistently() {
         let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot")[2];
         let expected = (-lmt[4] + 8.0 * lmt[3] - 8.0 * lmt[1] + lmt[0]) / (12.0 * h);
         assert!(
-            (rate - expected).abs() < 1e-6,
+            (rate - expected).abs() < tolerance,
             "t = {centre}: {rate} vs {expected}"
         );
         let tip: Vec<f64> = result.series["Main.Model.Bar.Tip.r"][2]
@@ -379,10 +389,20 @@ fn an_ellipsoid_on_the_moving_bar_moves_the_path_consistently() {
             "t = {centre}: rate {rate} vs {expected}, Lmt {} straight {straight}",
             lmt[2]
         );
-        if lmt[2] > straight + 1e-9 {
+        if lmt[2] > straight + gap {
             wrapped += 1;
         }
     }
+    wrapped
+}
+
+/// An ellipsoid off the axis on the moving bar: the rate of the wrapped length is the
+/// derivative of the length (fourth-order differences of our own lengths at five close time
+/// points), so the end directions and the moving surface's share of the gradient are right.
+#[test]
+fn an_ellipsoid_on_the_moving_bar_moves_the_path_consistently() {
+    let egg = "      AnyRefNode Axle = {\n        sRel = {0.2, -0.06, 0.02};\n        ARel = RotMat(0.4, z);\n        AnySurfEllipsoid Egg = { Radius = {0.06, 0.09, 0.15}; };\n      };\n";
+    let wrapped = rate_matches_differences(egg, "Egg", 20, &[0.05, 0.3, 0.6], 1e-6, 1e-9);
     assert!(wrapped > 0, "the ellipsoid is in the way at least once");
 }
 
@@ -390,10 +410,9 @@ fn an_ellipsoid_on_the_moving_bar_moves_the_path_consistently() {
 /// the sphere's closed form (to the size of the circle left and the chords of the mesh).
 #[test]
 fn a_torus_round_a_point_is_a_sphere() {
-    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
     let ring = "      AnyRefNode Axle = {\n        sRel = {0, 0, 0};\n        AnySurfTorus Ring = { MajorRadius = 1e-7; MinorRadius = 0.1; };\n      };\n";
     let text = WRAP
-        .replace(axle, ring)
+        .replace(AXLE, ring)
         .replace(".Ground.Axle.Drum", ".Ground.Axle.Ring")
         .replace("SPLine.StringMesh = 20;", "SPLine.StringMesh = 40;");
     let result = run(&text, Operation::InverseDynamics);
@@ -410,61 +429,16 @@ fn a_torus_round_a_point_is_a_sphere() {
 /// the end directions and the moving surface's share of the gradient are right.
 #[test]
 fn a_torus_on_the_moving_bar_moves_the_path_consistently() {
-    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
     let ring = "      AnyRefNode Axle = {\n        sRel = {0.25, 0.0, 0.0};\n        ARel = RotMat(0.5*pi, x);\n        AnySurfTorus Ring = { MajorRadius = 0.12; MinorRadius = 0.04; };\n      };\n";
-    let h = 1e-3;
-    let mut wrapped = 0;
-    for centre in [0.05, 0.3, 0.6, 0.9] {
-        let times: Vec<String> = (-2..=2)
-            .map(|k| format!("{}", centre + f64::from(k) * h))
-            .collect();
-        let text = WRAP
-            .replace(axle, "")
-            .replace(
-                "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
-                &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{ring}"),
-            )
-            .replace(".Ground.Axle.Drum", ".Bar.Axle.Ring")
-            .replace("SPLine.StringMesh = 20;", "SPLine.StringMesh = 30;")
-            .replace(
-                "    nStep = 21;",
-                &format!(
-                    "    tArrayOnOff = On;\n    tArray = {{{}}};",
-                    times.join(", ")
-                ),
-            );
-        let result = run(&text, Operation::Kinematics);
-        let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
-        let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot")[2];
-        let expected = (-lmt[4] + 8.0 * lmt[3] - 8.0 * lmt[1] + lmt[0]) / (12.0 * h);
-        assert!(
-            (rate - expected).abs() < 1e-5,
-            "t = {centre}: {rate} vs {expected}"
-        );
-        let tip: Vec<f64> = result.series["Main.Model.Bar.Tip.r"][2]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect();
-        let straight = (tip[0].powi(2) + (tip[1] + 0.3).powi(2) + tip[2].powi(2)).sqrt();
-        println!(
-            "t = {centre}: rate {rate} vs {expected}, Lmt {} straight {straight}",
-            lmt[2]
-        );
-        if lmt[2] > straight + 1e-6 {
-            wrapped += 1;
-        }
-    }
+    let wrapped = rate_matches_differences(ring, "Ring", 30, &[0.05, 0.3, 0.6, 0.9], 1e-5, 1e-6);
     assert!(wrapped > 1, "the torus is in the way more than once");
 }
 
 #[test]
 fn an_ellipsoid_needs_three_positive_semi_axes() {
-    let axle = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n        AnySurfCylinder Drum = { Radius = 0.05; Length = 0.4; };\n      };\n";
     let flat = "      AnyRefNode Axle = {\n        AnySurfEllipsoid Egg = { Radius = {0.06, 0, 0.15}; };\n      };\n";
     let text = WRAP
-        .replace(axle, flat)
+        .replace(AXLE, flat)
         .replace(".Ground.Axle.Drum", ".Ground.Axle.Egg");
     // The inverse dynamics needs the muscle, so it stops at the surface.
     let (_, result) = attempt(&text, Operation::InverseDynamics);
