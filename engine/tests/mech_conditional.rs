@@ -3,33 +3,14 @@
 //! switched on by the block's height shares the weight with a hand once the block touches it,
 //! and carries nothing before.
 
-use std::sync::atomic::AtomicBool;
+mod common;
 
-use engine::analysis::{AnalysisOptions, analyze};
-use engine::mech::{self, Operation, RunResult, RunStatus};
-use engine::source::MemoryFiles;
+use engine::mech::{Operation, RunResult};
 
 const CONTACT: &str = include_str!("../../tests/fixtures/mech/conditional_contact.any");
 
 fn run(text: &str) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/conditional_contact.any", text);
-    let analysis = analyze(
-        &files,
-        "/m/conditional_contact.any",
-        &AnalysisOptions::default(),
-    );
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::run("conditional_contact.any", text, Operation::InverseDynamics)
 }
 
 /// The weight is 98.1 N. In contact, `MR_Polynomial` (power 3) shares it as the optimality

@@ -4,41 +4,15 @@
 //! step has one answer: the floor carries what is left of the weight, the actuator what the
 //! lift exceeds it by.
 
-use std::sync::atomic::AtomicBool;
+mod common;
 
-use engine::analysis::{AnalysisOptions, analyze};
-use engine::mech::{self, Operation, RunResult, RunStatus};
-use engine::source::MemoryFiles;
+use common::first_components;
+use engine::mech::{Operation, RunResult, RunStatus};
 
 const BLOCK: &str = include_str!("../../tests/fixtures/mech/one_sided.any");
 
 fn run(text: &str) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/one_sided.any", text);
-    let analysis = analyze(&files, "/m/one_sided.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
-}
-
-fn first_components(result: &RunResult, name: &str) -> Vec<f64> {
-    result.series[name]
-        .iter()
-        .map(|v| {
-            v.as_array()
-                .and_then(|a| a.first())
-                .and_then(|x| x.as_f64())
-                .expect("a number")
-        })
-        .collect()
+    common::run("one_sided.any", text, Operation::InverseDynamics)
 }
 
 #[test]
@@ -111,17 +85,7 @@ fn a_floor_alone_cannot_hold_a_lifted_block() {
         "",
     );
     assert!(!text.contains("AnyRecruitedActuator"));
-    let mut files = MemoryFiles::new();
-    files.insert("/m/one_sided.any", text.as_str());
-    let analysis = analyze(&files, "/m/one_sided.any", &AnalysisOptions::default());
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let (_, result) = common::attempt("one_sided.any", &text, Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed, "{:#?}", result.messages);
     // Steps t = 0 and 0.25 (lift 0 and 50 N) are held; t = 0.5 (100 N) is not.
     let floor = first_components(&result, "Main.Model.Floor.Fout");
@@ -170,17 +134,7 @@ fn an_unknown_strength_is_reported_once() {
         "      Strength = 500;",
         "      Strength = 100 + 500*transf3D({0, 0, 0}, &Main.Model.Ground)[0];",
     );
-    let mut files = MemoryFiles::new();
-    files.insert("/m/one_sided.any", text.as_str());
-    let analysis = analyze(&files, "/m/one_sided.any", &AnalysisOptions::default());
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let (_, result) = common::attempt("one_sided.any", &text, Operation::InverseDynamics);
     let about: Vec<&str> = result
         .messages
         .iter()
