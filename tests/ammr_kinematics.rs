@@ -131,30 +131,30 @@ fn the_standing_lift_kinematics_keeps_its_drivers() {
     assert!((com(last)[0] - 0.1).abs() < 1e-8 && (com(last)[2] - 0.05).abs() < 1e-8);
 }
 
+/// `operation` of AMMR's StandingModel, which must run to its end; `None` without the corpus.
+fn standing_model(operation: Operation) -> Option<RunResult> {
+    let analysis = ammr_model("Application/Examples/StandingModel/StandingModel.Main.any")?;
+    let cancel = AtomicBool::new(false);
+    let result = mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {});
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    println!(
+        "StandingModel {}: {} steps in {:.0} ms",
+        operation.name(),
+        result.numbers("t").expect("t").len(),
+        result.elapsed_ms
+    );
+    Some(result)
+}
+
 /// AMMR's StandingModel: the whole body (hands and fingers too) held by its mannequin's weak
 /// drivers (weighted by their `WeightFun`) with the over-determinate solver, its centre of mass
 /// (every segment of the body, found by `ObjSearchRecursive`) held over the feet by a
 /// constant driver function.
 #[test]
 fn the_standing_model_stands() {
-    let Some(analysis) = ammr_model("Application/Examples/StandingModel/StandingModel.Main.any")
-    else {
+    let Some(result) = standing_model(Operation::Kinematics) else {
         return;
     };
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    println!(
-        "StandingModel: {} steps in {:.0} ms",
-        result.numbers("t").expect("t").len(),
-        result.elapsed_ms
-    );
     let com = vector(
         &result,
         "Main.HumanModel.BodyModel.Interface.CenterOfMass.Pos",
@@ -178,24 +178,9 @@ fn the_standing_model_stands() {
 /// ankles), and the same of both sides.
 #[test]
 fn the_standing_model_stands_on_its_muscles() {
-    let Some(analysis) = ammr_model("Application/Examples/StandingModel/StandingModel.Main.any")
-    else {
+    let Some(result) = standing_model(Operation::InverseDynamics) else {
         return;
     };
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    println!(
-        "StandingModel inverse dynamics: {} steps in {:.0} ms",
-        result.numbers("t").expect("t").len(),
-        result.elapsed_ms
-    );
     let activity = result
         .numbers("Main.Study.MaxMuscleActivity")
         .expect("activity")[0];
