@@ -2508,17 +2508,32 @@ impl Collector<'_> {
             "ForceDep" => Some(ConstraintType::ForceDep),
             _ => None,
         };
-        let parsed: Option<Vec<ConstraintType>> = names.iter().map(|n| parse(n)).collect();
+        self.per_component(id, path, &names, count, "Hard, Soft or ForceDep", parse)
+            .unwrap_or_else(|| vec![default; count])
+    }
+
+    /// What each component's identifier of `names` (member `path` of `id`) means: one per
+    /// component, or one for all; `None` after reporting anything else.
+    fn per_component<T: Clone>(
+        &mut self,
+        id: ObjectId,
+        path: &str,
+        names: &[String],
+        count: usize,
+        allowed: &str,
+        parse: impl Fn(&str) -> Option<T>,
+    ) -> Option<Vec<T>> {
+        let parsed: Option<Vec<T>> = names.iter().map(|n| parse(n)).collect();
         match parsed {
-            Some(types) if types.len() == count => types,
-            Some(types) if types.len() == 1 => vec![types[0]; count],
+            Some(values) if values.len() == count => Some(values),
+            Some(values) if values.len() == 1 => Some(vec![values[0].clone(); count]),
             _ => {
                 let name = self.model.absolute_name(id);
                 self.problem(
                     id,
-                    format!("{name}.{path} : expected {count} values of Hard, Soft or ForceDep"),
+                    format!("{name}.{path} : expected {count} values of {allowed}"),
                 );
-                vec![default; count]
+                None
             }
         }
     }
@@ -3370,20 +3385,12 @@ impl Collector<'_> {
                     "NonPositive" => Some((true, Some(-1.0))),
                     _ => None,
                 };
-                let parsed: Option<Vec<(bool, Option<f64>)>> =
-                    names.iter().map(|n| parse(n)).collect();
-                match parsed {
-                    Some(types) if types.len() == count => types.into_iter().unzip(),
-                    Some(types) if types.len() == 1 => (0..count).map(|_| types[0]).unzip(),
-                    _ => {
-                        let name = self.model.absolute_name(id);
-                        self.problem(
-                            id,
-                            format!("{name}.Type : expected {count} values of On, Off, NonNegative or NonPositive"),
-                        );
-                        return;
-                    }
-                }
+                let allowed = "On, Off, NonNegative or NonPositive";
+                let Some(types) = self.per_component(id, "Type", &names, count, allowed, parse)
+                else {
+                    return;
+                };
+                types.into_iter().unzip()
             }
             None => (
                 self.reaction_types(id, "Type", count, true),
