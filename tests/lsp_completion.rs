@@ -113,7 +113,7 @@ fn after_dot_dot_segs_exactly_the_segments() {
 #[test]
 fn after_any_re_the_any_re_classes() {
     let catalog: Value = serde_json::from_str(
-        &std::fs::read_to_string(workspace_root().join("engine/src/catalog/classes.json"))
+        &std::fs::read_to_string(workspace_root().join("engine/model/src/catalog/classes.json"))
             .expect("the catalog data"),
     )
     .expect("valid JSON");

@@ -1,27 +1,24 @@
-//! The AnyScript analysis engine. Today it holds the file parse ([`syntax`]) and the text
-//! helpers that every layer shares ([`text`]); the preprocessor, model, evaluation and mechanics
-//! layers of `DESIGN.md` grow on top of them.
+//! The AnyScript engine as one namespace: a facade over the layer crates, so that the front ends
+//! (`lsp-check`, `anyscript-lsp`), the benchmarks and the examples name every layer the same way.
 //!
-//! The engine does no IO: callers hand it text (or bytes to [`text::decode`]) and get plain
+//! The layers, each a crate of its own (ARCHITECTURE.md gives their rules):
+//! `anyscript-syntax` ([`text`], [`source`], [`diagnostics`], [`edit`], [`syntax`]: the file
+//! parse), `anyscript-formats` ([`c3d`], [`stl`], [`filter`]), `anyscript-model` ([`preprocess`],
+//! [`model`], [`catalog`], [`eval`], [`check`], [`datafile`], [`mocap`], [`analysis`]),
+//! `anyscript-fmt` ([`format`]), `anyscript-ide` ([`ide`]) and `anyscript-mech` ([`mech`]).
+//!
+//! The engine does no IO: callers hand it text through a [`source::FileProvider`] and get plain
 //! data back. Positions inside the engine are byte offsets; [`text::LineIndex`] converts them to
 //! lines and columns at the edges.
 
-pub mod analysis;
-pub mod c3d;
-pub mod catalog;
-pub mod check;
-pub mod datafile;
-pub mod diagnostics;
-pub mod edit;
-pub mod eval;
-pub mod filter;
-pub mod format;
-pub mod ide;
-pub mod mech;
-pub mod mocap;
-pub mod model;
-pub mod preprocess;
-pub mod source;
-pub mod stl;
-pub mod syntax;
-pub mod text;
+pub use anyscript_formats::{c3d, filter, stl};
+pub use anyscript_model::{analysis, catalog, check, datafile, eval, mocap, model, preprocess};
+pub use anyscript_syntax::parse as syntax;
+pub use anyscript_syntax::{diagnostics, edit, source, text};
+
+/// The formatter (the `anyscript-fmt` crate).
+pub use anyscript_fmt as format;
+/// Editor queries (the `anyscript-ide` crate).
+pub use anyscript_ide as ide;
+/// The mechanics of studies (the `anyscript-mech` crate).
+pub use anyscript_mech as mech;

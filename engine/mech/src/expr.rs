@@ -1,0 +1,236 @@
+//! Values of expressions of the time `t` (`F = {0, -100*cos(2*pi*t), 0};`), evaluated at each
+//! time step. What does not depend on `t` is left to [`anyscript_model::eval::Evaluator`]; this covers
+//! the arithmetic, indexing and the elementary functions that time-varying loads use. Anything
+//! else is `Unknown`, and the run reports it.
+
+use anyscript_model::catalog::Catalog;
+use anyscript_model::eval::{Evaluator, Value};
+use anyscript_model::model::ast::{BinaryOp, UnaryOp};
+use anyscript_model::model::{Expr, ExprKind, FrameId, Model, ObjectId, Resolution};
+use rustc_hash::FxHashMap;
+
+use super::interp::Interpolation;
+
+use super::system::{state_output, varies};
+
+/// What an evaluation at a time needs besides the expression.
+pub(crate) struct Context<'c, 'e> {
+    /// The model the names resolve in.
+    pub model: &'c Model,
+    /// The class catalog.
+    pub catalog: &'c Catalog,
+    /// The load-time evaluator, for what does not depend on `t`.
+    pub evaluator: &'c mut Evaluator<'e>,
+    /// The interpolation functions the expressions call.
+    pub functions: &'c FxHashMap<ObjectId, Interpolation>,
+    /// The run-time outputs the expressions read (object, member), at the current step.
+    pub outputs: &'c FxHashMap<(ObjectId, String), Value>,
+    /// The first reason a value could not be computed (an interpolation asked outside its
+    /// data), for the message.
+    pub error: Option<String>,
+}
+
+/// Evaluates `expr`, read in `frame`, at time `t`.
+pub(crate) fn eval_at(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64) -> Value {
+    eval(context, expr, frame, t, 0)
+}
+
+fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, depth: usize) -> Value {
+    let model = context.model;
+    let catalog = context.catalog;
+    let functions = context.functions;
+    if depth > 64 {
+        return Value::Unknown;
+    }
+    if !varies(model, catalog, expr, frame) {
+        return context.evaluator.eval(expr, frame);
+    }
+    let mut sub = |e: &Expr| eval(context, e, frame, t, depth + 1);
+    match &expr.kind {
+        ExprKind::Path { dots, segments } => {
+            if *dots == 0 && segments.len() == 1 && segments[0].name == "t" {
+                return Value::Number(t);
+            }
+            match super::system::resolve_state(model, catalog, frame, *dots, segments) {
+                Resolution::Object(id) => match Evaluator::winning_site(model, id) {
+                    Some(site) => eval(context, &site.expr, site.frame, t, depth + 1),
+                    None => Value::Unknown,
+                },
+                Resolution::Member { ref name, .. } | Resolution::Global(ref name)
+                    if name == "t" =>
+                {
+                    Value::Number(t)
+                }
+                resolution @ Resolution::Member { .. } => state_output(model, catalog, &resolution)
+                    .and_then(|key| context.outputs.get(&key).cloned())
+                    .unwrap_or(Value::Unknown),
+                _ => Value::Unknown,
+            }
+        }
+        ExprKind::Array(items) => Value::Array(items.iter().map(&mut sub).collect()),
+        ExprKind::Unary(op, inner) => {
+            let value = sub(inner);
+            match op {
+                UnaryOp::Plus => value,
+                UnaryOp::Neg => map(&value, &|x| -x),
+                UnaryOp::Not => map(&value, &|x| f64::from(u8::from(x == 0.0))),
+            }
+        }
+        ExprKind::Binary(op, a, b) => {
+            let (a, b) = (sub(a), sub(b));
+            match op {
+                BinaryOp::Add => zip(&a, &b, &|x, y| x + y),
+                BinaryOp::Sub => zip(&a, &b, &|x, y| x - y),
+                BinaryOp::Mul => multiply(&a, &b),
+                BinaryOp::Div => zip(&a, &b, &|x, y| x / y),
+                BinaryOp::Pow => zip(&a, &b, &f64::powf),
+                BinaryOp::Eq => zip(&a, &b, &|x, y| truth(x == y)),
+                BinaryOp::Ne => zip(&a, &b, &|x, y| truth(x != y)),
+                BinaryOp::Lt => zip(&a, &b, &|x, y| truth(x < y)),
+                BinaryOp::Gt => zip(&a, &b, &|x, y| truth(x > y)),
+                BinaryOp::Le => zip(&a, &b, &|x, y| truth(x <= y)),
+                BinaryOp::Ge => zip(&a, &b, &|x, y| truth(x >= y)),
+                BinaryOp::And => zip(&a, &b, &|x, y| truth(x != 0.0 && y != 0.0)),
+                BinaryOp::Or => zip(&a, &b, &|x, y| truth(x != 0.0 || y != 0.0)),
+            }
+        }
+        ExprKind::Index(object, index) => {
+            let value = sub(object);
+            match (value, sub(index)) {
+                (Value::Array(items), Value::Number(i)) if i >= 0.0 && i.fract() == 0.0 => {
+                    items.get(i as usize).cloned().unwrap_or(Value::Unknown)
+                }
+                _ => Value::Unknown,
+            }
+        }
+        ExprKind::Call(callee, args) => {
+            let ExprKind::Path { dots, segments } = &callee.kind else {
+                return Value::Unknown;
+            };
+            // An interpolation function of the model: `force(t)` is its components at t.
+            if let Resolution::Object(id) = model.resolve(frame, *dots, segments, catalog)
+                && let Some(id) = model.follow(id, catalog)
+                && let Some(function) = functions.get(&id)
+            {
+                let values: Vec<Value> = args.iter().map(&mut sub).collect();
+                let [Value::Number(at)] = values.as_slice() else {
+                    return Value::Unknown;
+                };
+                return match function.at(*at) {
+                    Ok(values) => Value::Array(
+                        values
+                            .into_iter()
+                            .map(|(v, _, _)| Value::Number(v))
+                            .collect(),
+                    ),
+                    Err(text) => {
+                        context.error.get_or_insert(text);
+                        Value::Unknown
+                    }
+                };
+            }
+            // A polynomial of the model: component k of `f(x)` is Σᵢ PolyCoef[k][i]·xⁱ.
+            if let Resolution::Object(id) = model.resolve(frame, *dots, segments, catalog)
+                && let Some(id) = model.follow(id, catalog)
+                && catalog
+                    .canonical_class(&model.object(id).class)
+                    .is_some_and(|(info, _)| info.name == "AnyFunPolynomial")
+            {
+                let values: Vec<Value> = args.iter().map(&mut sub).collect();
+                let [Value::Number(x)] = values.as_slice() else {
+                    return Value::Unknown;
+                };
+                let Some(member) = model.child(id, "PolyCoef") else {
+                    return Value::Unknown;
+                };
+                return polynomial(&context.evaluator.object_value(member), *x);
+            }
+            if *dots != 0 || segments.len() != 1 {
+                return Value::Unknown;
+            }
+            // The built-in functions, as at load time, on the values of this step.
+            let values: Vec<Value> = args.iter().map(&mut sub).collect();
+            anyscript_model::eval::builtin(&segments[0].name, &values)
+        }
+        _ => Value::Unknown,
+    }
+}
+
+/// `Σᵢ cᵢ xⁱ` for each row `c` of `coefficients`.
+fn polynomial(coefficients: &Value, x: f64) -> Value {
+    let Value::Array(rows) = coefficients else {
+        return Value::Unknown;
+    };
+    let mut out = Vec::with_capacity(rows.len());
+    for row in rows {
+        let Value::Array(cells) = row else {
+            return Value::Unknown;
+        };
+        let mut sum = 0.0;
+        for cell in cells.iter().rev() {
+            let Value::Number(c) = cell else {
+                return Value::Unknown;
+            };
+            sum = sum * x + c;
+        }
+        out.push(Value::Number(sum));
+    }
+    Value::Array(out)
+}
+
+fn truth(condition: bool) -> f64 {
+    f64::from(u8::from(condition))
+}
+
+fn map(value: &Value, f: &dyn Fn(f64) -> f64) -> Value {
+    match value {
+        Value::Number(x) => Value::Number(f(*x)),
+        Value::Array(items) => Value::Array(items.iter().map(|item| map(item, f)).collect()),
+        _ => Value::Unknown,
+    }
+}
+
+fn zip(a: &Value, b: &Value, f: &dyn Fn(f64, f64) -> f64) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => Value::Number(f(*x, *y)),
+        (Value::Array(items), Value::Number(_)) => {
+            Value::Array(items.iter().map(|item| zip(item, b, f)).collect())
+        }
+        (Value::Number(_), Value::Array(items)) => {
+            Value::Array(items.iter().map(|item| zip(a, item, f)).collect())
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            Value::Array(x.iter().zip(y).map(|(p, q)| zip(p, q, f)).collect())
+        }
+        _ => Value::Unknown,
+    }
+}
+
+/// `*` for numbers and vectors (element-wise), and a matrix times a vector.
+fn multiply(a: &Value, b: &Value) -> Value {
+    match (a.shape().as_deref(), b.shape().as_deref()) {
+        (Some([_, k]), Some([k2])) if k == k2 => {
+            let (Value::Array(rows), Value::Array(v)) = (a, b) else {
+                return Value::Unknown;
+            };
+            Value::Array(
+                rows.iter()
+                    .map(|row| match row {
+                        Value::Array(cells) => {
+                            let mut sum = 0.0;
+                            for (cell, x) in cells.iter().zip(v) {
+                                match (cell, x) {
+                                    (Value::Number(p), Value::Number(q)) => sum += p * q,
+                                    _ => return Value::Unknown,
+                                }
+                            }
+                            Value::Number(sum)
+                        }
+                        _ => Value::Unknown,
+                    })
+                    .collect(),
+            )
+        }
+        _ => zip(a, b, &|x, y| x * y),
+    }
+}

@@ -1,0 +1,27 @@
+//! Integration tests of the mechanics, one binary: each module runs one kind of model (the
+//! fixtures are our own models under the repository's `tests/fixtures/mech/`).
+
+mod common;
+mod mech_3e;
+mod mech_arm;
+mod mech_bike;
+mod mech_chain;
+mod mech_conditional;
+mod mech_contact;
+mod mech_corpus;
+mod mech_degenerate;
+mod mech_design;
+mod mech_drivers;
+mod mech_fdk;
+mod mech_force_measures;
+mod mech_fun_comb;
+mod mech_joints;
+mod mech_msi;
+mod mech_one_sided;
+mod mech_output_file;
+mod mech_pendulum;
+mod mech_point_surface;
+mod mech_rotational;
+mod mech_slider_crank;
+mod mech_tutorials;
+mod mech_wrapping;

@@ -1,0 +1,85 @@
+//! Force-dependent kinematics on a model written for these tests (`tests/fixtures/mech/
+//! fdk.any`): a bar hung by a hinge whose translations are held by springs, where the give of
+//! the hinge is known in closed form; and what a user gets when FDK cannot work.
+
+use std::sync::atomic::AtomicBool;
+
+use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
+use anyscript_model::analysis::{AnalysisOptions, analyze};
+use anyscript_syntax::source::MemoryFiles;
+
+const MODEL: &str = include_str!("../../../../tests/fixtures/mech/fdk.any");
+
+fn run(text: &str, operation: Operation) -> RunResult {
+    let mut files = MemoryFiles::new();
+    files.insert("/m/fdk.any", text);
+    let analysis = analyze(&files, "/m/fdk.any", &AnalysisOptions::default());
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    mech::run(
+        &analysis,
+        "Main.Study",
+        operation,
+        &AtomicBool::new(false),
+        &mut |_, _| {},
+    )
+}
+
+fn series(result: &RunResult, name: &str) -> Vec<Vec<f64>> {
+    result.series[name]
+        .iter()
+        .map(|step| {
+            step.as_array()
+                .expect("a vector per step")
+                .iter()
+                .map(|x| x.as_f64().expect("a number"))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_hinge_gives_way_until_the_springs_carry_the_loads() {
+    let result = run(MODEL, Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    assert_eq!(result.steps, 5);
+    let give = series(&result, "Main.Model.Hinge.Linear.Pos");
+    for pos in &give {
+        assert!((pos[0] - 10.0 / 2000.0).abs() < 1e-6, "{pos:?}");
+        assert!((pos[1] + 2.0 * 9.81 / 4000.0).abs() < 1e-6, "{pos:?}");
+        assert!(pos[2].abs() < 1e-12);
+    }
+    // The springs carry the push and the weight; the force-dependent rows carry nothing.
+    let springs = series(&result, "Main.Model.Springs.Fout");
+    assert!((springs[0][0] + 10.0).abs() < 1e-2 && (springs[0][1] - 19.62).abs() < 1e-2);
+    let reactions = series(&result, "Main.Model.Hinge.Constraints.Reaction.Fout");
+    assert!(
+        reactions[0][0].abs() < 1e-3 && reactions[0][1].abs() < 1e-3,
+        "{reactions:?}"
+    );
+}
+
+#[test]
+fn without_force_dependent_kinematics_the_rows_are_rigid() {
+    // The rows are kinematic constraints then, and with their reactions off nothing holds the
+    // bar up: the equilibrium has no solution.
+    let rigid = MODEL.replace("InverseDynamics.ForceDepKinOnOff = On;", "");
+    let result = run(&rigid, Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Failed);
+    let kinematics = run(MODEL, Operation::Kinematics);
+    assert_eq!(kinematics.status, RunStatus::Ok);
+    let angle = series(&kinematics, "Main.Model.Hinge.Pos");
+    assert!(angle.iter().all(|a| a[0].abs() < 1e-12));
+}
+
+#[test]
+fn nothing_along_a_force_dependent_row_is_an_error_not_a_hang() {
+    // No spring: the reactions of the rows do not change with their positions.
+    let loose = MODEL.replace(
+        "F = {-2000*lin.Pos[0], -4000*lin.Pos[1], 0};",
+        "F = {0, 0, 0};",
+    );
+    let result = run(&loose, Operation::InverseDynamics);
+    assert_eq!(result.status, RunStatus::Failed);
+    let text = &result.messages.last().expect("an error").rendered;
+    assert!(text.contains("Force-dependent kinematics failed"), "{text}");
+}

@@ -1,0 +1,557 @@
+//! The engine's entry point: analyse one model from its main file. Preprocess, parse the unit,
+//! build the model, run the checks; every diagnostic points into the original files.
+//!
+//! [`analyze`] is what the CLI and the server call; everything it needs to read comes through the
+//! [`FileProvider`].
+
+use std::sync::Arc;
+
+use tree_sitter::{Node, Tree};
+
+use crate::catalog::catalog;
+use crate::check::CheckState;
+use crate::datafile::{DATA_FILE_NOT_FOUND, DataFiles, read_data_files};
+use crate::mocap::{C3D_UNREADABLE, add_c3d_objects};
+use crate::model::{Model, ObjectId};
+use crate::preprocess::splice::shift_diagnostic;
+use crate::preprocess::{self, Unit};
+use anyscript_syntax::diagnostics::{Diagnostic, Severity};
+use anyscript_syntax::edit::TextEdit;
+use anyscript_syntax::source::{FileId, FileProvider, SourceFile};
+
+/// Settings of one analysis.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AnalysisOptions {
+    /// Defines and path macros given by the host.
+    pub preprocess: preprocess::Options,
+}
+
+/// One analysed model.
+pub struct Analysis {
+    /// The preprocessed unit, with its files and source map.
+    pub unit: Unit,
+    /// The parse of the unit text.
+    pub tree: Tree,
+    /// The model tree (shared with the re-analysis after an edit that leaves it as it is).
+    pub model: Arc<Model>,
+    /// Every diagnostic, in file order.
+    pub diagnostics: Vec<Diagnostic>,
+    /// The data files the model reads (interpolation tables), read through the provider.
+    pub data_files: Arc<DataFiles>,
+    /// The objects whose values shaped the objects made from C3D files (sorted): editing one
+    /// means analysing in full.
+    c3d_inputs: Arc<Vec<ObjectId>>,
+    /// The settings it was made with.
+    options: AnalysisOptions,
+    /// The main file's path as it was asked for (the unit has the spelling that exists).
+    main_path: String,
+    /// What the checks keep for the next re-analysis.
+    checks: CheckState,
+    /// How much of the previous analysis it reused.
+    reuse: Reuse,
+}
+
+/// How a re-analysis was made from the previous one (for logs, tests and benchmarks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Reuse {
+    /// Preprocessed, parsed, built and checked from scratch (the unit parse may still reuse
+    /// the previous tree).
+    Full,
+    /// The unit was patched from the previous one and re-parsed from the edit; the model was
+    /// built and checked in full.
+    PatchedUnit,
+    /// The unit and the model were patched, and only the objects that the edited value can
+    /// reach were checked again.
+    PatchedValue,
+    /// The edit left the unit text as it was (a comment, blanks, an inactive branch): only
+    /// places in the edited file moved.
+    UnitUnchanged,
+}
+
+impl Analysis {
+    /// The file with id `id`.
+    pub fn file(&self, id: FileId) -> &SourceFile {
+        self.unit.file(id)
+    }
+
+    /// How much of the previous analysis this one reused.
+    pub fn reuse(&self) -> Reuse {
+        self.reuse
+    }
+
+    /// The number of errors.
+    pub fn error_count(&self) -> usize {
+        self.diagnostics
+            .iter()
+            .filter(|d| d.severity == Severity::Error)
+            .count()
+    }
+
+    /// The number of warnings.
+    pub fn warning_count(&self) -> usize {
+        self.diagnostics
+            .iter()
+            .filter(|d| d.severity == Severity::Warning)
+            .count()
+    }
+}
+
+/// Analyses the model whose main file is at `main_path` (normalised, absolute).
+pub fn analyze(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+) -> Analysis {
+    analyze_after(provider, main_path, options, None)
+}
+
+/// Analyses again after a change, reusing the previous analysis of the same main file.
+///
+/// When one file changed and the change stays inside ordinary code (no directive, brace, macro
+/// or template name; see [`preprocess::splice`]), the unit is patched instead of preprocessed
+/// again, and the unit parse is re-done incrementally from the edit. When the edit also stays
+/// inside one value that is not a reference's, the model is patched
+/// ([`Model::with_values_replaced`]) and only the objects that the value can reach are checked
+/// again ([`crate::check::recheck_value`]). Anything else is analysed in full, with the unit
+/// parse still re-done incrementally over the span of the unit that differs. Either way the
+/// result is the analysis [`analyze`] would give (tests compare the two on random edits).
+///
+/// Files are compared by their text: the previous analysis is taken to hold for files it did
+/// not read. After a file was created or deleted (an include that was missing may now resolve,
+/// an `#ifpathexists` may decide otherwise), pass no previous analysis.
+pub fn analyze_after(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+    previous: Option<&Analysis>,
+) -> Analysis {
+    if let Some(previous) = previous
+        && let Some(analysis) = reanalyze_one_file(provider, main_path, options, previous)
+    {
+        return analysis;
+    }
+    let unit = preprocess::preprocess(provider, main_path, &options.preprocess);
+    let tree = match previous {
+        Some(previous) if previous.unit.text == unit.text => previous.tree.clone(),
+        Some(previous) => {
+            let edit = TextEdit::between(&previous.unit.text, &unit.text);
+            let input = anyscript_syntax::parse::replace_edit(
+                &previous.unit.text,
+                edit.start..edit.old_end,
+                &unit.text[edit.start..edit.new_end],
+            );
+            anyscript_syntax::parse::SyntaxParser::new().reparse(&unit.text, &previous.tree, &input)
+        }
+        None => anyscript_syntax::parse::parse(&unit.text),
+    };
+    Settings {
+        options,
+        main_path,
+        provider,
+    }
+    .built(unit, tree, Reuse::Full)
+}
+
+/// What the checks of a model found, and what they keep.
+struct Found {
+    diagnostics: Vec<Diagnostic>,
+    data_files: Arc<DataFiles>,
+    c3d_inputs: Arc<Vec<ObjectId>>,
+    checks: CheckState,
+}
+
+/// What an analysis was asked for with.
+#[derive(Clone, Copy)]
+struct Settings<'a> {
+    options: &'a AnalysisOptions,
+    main_path: &'a str,
+    provider: &'a dyn FileProvider,
+}
+
+impl Settings<'_> {
+    /// The analysis of `unit` parsed as `tree`: the model built and checked in full.
+    fn built(self, unit: Unit, tree: Tree, reuse: Reuse) -> Analysis {
+        let mut model = Model::build(&tree, &unit.text, catalog());
+        // The objects made from C3D files go in before the checks, which resolve names in them.
+        let made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
+        let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
+        let (data_files, mut unreadable) = read_data_files(self.provider, &unit, &model, catalog());
+        unreadable.extend(made.diagnostics);
+        let diagnostics = merged(&unit.diagnostics, found, unreadable);
+        let found = Found {
+            diagnostics,
+            data_files: Arc::new(data_files),
+            c3d_inputs: Arc::new(made.inputs),
+            checks,
+        };
+        self.assembled(unit, tree, Arc::new(model), found, reuse)
+    }
+
+    fn assembled(
+        self,
+        unit: Unit,
+        tree: Tree,
+        model: Arc<Model>,
+        found: Found,
+        reuse: Reuse,
+    ) -> Analysis {
+        let Found {
+            diagnostics,
+            data_files,
+            c3d_inputs,
+            checks,
+        } = found;
+        Analysis {
+            unit,
+            tree,
+            model,
+            diagnostics,
+            data_files,
+            c3d_inputs,
+            options: self.options.clone(),
+            main_path: self.main_path.to_owned(),
+            checks,
+            reuse,
+        }
+    }
+}
+
+/// The preprocessor's diagnostics, the checks' and the unreadable data files', in file order,
+/// without repeats.
+fn merged(
+    preprocessor: &[Diagnostic],
+    checks: Vec<Diagnostic>,
+    data_files: Vec<Diagnostic>,
+) -> Vec<Diagnostic> {
+    let mut diagnostics = preprocessor.to_vec();
+    diagnostics.extend(checks);
+    diagnostics.extend(data_files);
+    diagnostics.sort_by(|a, b| {
+        (a.file, a.range.start, a.range.end, a.code).cmp(&(
+            b.file,
+            b.range.start,
+            b.range.end,
+            b.code,
+        ))
+    });
+    diagnostics.dedup();
+    diagnostics
+}
+
+/// The re-analysis after an edit of one file, patched from `previous`; `None` when the edit
+/// needs a full analysis (or more than one file changed).
+fn reanalyze_one_file(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+    previous: &Analysis,
+) -> Option<Analysis> {
+    if previous.options != *options || previous.main_path != main_path {
+        return None;
+    }
+    let settings = Settings {
+        options,
+        main_path,
+        provider,
+    };
+    let mut changed = None;
+    for (index, file) in previous.unit.files.iter().enumerate() {
+        if file.path.starts_with('<') {
+            continue;
+        }
+        let text = provider.read(&file.path)?;
+        if Arc::ptr_eq(&text, &file.text) || *text == *file.text {
+            continue;
+        }
+        if changed.is_some() {
+            return None;
+        }
+        changed = Some((FileId(index as u32), text));
+    }
+    let Some((file, text)) = changed else {
+        // Nothing changed (a save, a re-open): the previous analysis stands.
+        return Some(settings.assembled(
+            previous.unit.clone(),
+            previous.tree.clone(),
+            Arc::clone(&previous.model),
+            Found {
+                diagnostics: previous.diagnostics.clone(),
+                data_files: Arc::clone(&previous.data_files),
+                c3d_inputs: Arc::clone(&previous.c3d_inputs),
+                checks: previous.checks.clone(),
+            },
+            Reuse::UnitUnchanged,
+        ));
+    };
+    let spliced = preprocess::splice::splice(&previous.unit, file, text)?;
+    let unit = spliced.unit;
+    let file_edit = spliced.file_edit;
+    if spliced.unit_edits.is_empty() {
+        // A comment, blanks or an inactive branch: the unit text, and with it the tree, the
+        // model and every check, is the same; only the places in the file move.
+        let diagnostics = previous
+            .diagnostics
+            .iter()
+            .map(|d| shift_diagnostic(d, file, &file_edit))
+            .collect();
+        return Some(settings.assembled(
+            unit,
+            previous.tree.clone(),
+            Arc::clone(&previous.model),
+            Found {
+                diagnostics,
+                data_files: Arc::clone(&previous.data_files),
+                c3d_inputs: Arc::clone(&previous.c3d_inputs),
+                checks: previous.checks.shifted(file, &file_edit),
+            },
+            Reuse::UnitUnchanged,
+        ));
+    }
+    let unit_edits = spliced.unit_edits;
+    let mut edited = previous.tree.clone();
+    for (edit, moved) in with_moves(&unit_edits) {
+        // Each edit is in the offsets the ones before it made: the text before it is the new
+        // text's, the text it removed the old one's.
+        let old_start = edit.start.saturating_add_signed(-moved);
+        let removed = &previous.unit.text[old_start..old_start + (edit.old_end - edit.start)];
+        edited.edit(&anyscript_syntax::parse::input_edit(
+            &unit.text[..edit.start],
+            removed,
+            &unit.text[edit.start..edit.new_end],
+        ));
+    }
+    let tree = anyscript_syntax::parse::SyntaxParser::new().parse_after(&unit.text, &edited);
+    let patched = value_edits(previous, &edited, &tree, &unit.text, &unit_edits)
+        .and_then(|replaced| previous.model.with_values_replaced(replaced, &unit_edits));
+    let Some((model, changed_objects)) = patched else {
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
+    };
+    if crate::mocap::touches(&previous.c3d_inputs, &changed_objects) {
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
+    }
+    let Some((found, checks)) = crate::check::recheck_value(
+        &unit,
+        &tree,
+        &model,
+        catalog(),
+        &previous.checks,
+        file,
+        &file_edit,
+        &unit_edits,
+        &changed_objects,
+    ) else {
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
+    };
+    // Only an edit of a `FileName` can change which data files the model reads.
+    let names_a_file = changed_objects
+        .iter()
+        .any(|&id| &*model.object(id).name == "FileName");
+    if names_a_file && !previous.c3d_inputs.is_empty() {
+        // The C3D files' findings are made with the objects: all again.
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
+    }
+    let (data_files, unreadable) = if names_a_file {
+        let (files, unreadable) = read_data_files(provider, &unit, &model, catalog());
+        (Arc::new(files), unreadable)
+    } else {
+        let unreadable = previous
+            .diagnostics
+            .iter()
+            .filter(|d| d.code == DATA_FILE_NOT_FOUND || d.code == C3D_UNREADABLE)
+            .map(|d| shift_diagnostic(d, file, &file_edit))
+            .collect();
+        (Arc::clone(&previous.data_files), unreadable)
+    };
+    let diagnostics = merged(&unit.diagnostics, found, unreadable);
+    Some(settings.assembled(
+        unit,
+        tree,
+        Arc::new(model),
+        Found {
+            diagnostics,
+            data_files,
+            c3d_inputs: Arc::clone(&previous.c3d_inputs),
+            checks,
+        },
+        Reuse::PatchedValue,
+    ))
+}
+
+/// Each of `edits` (applied one after the other) with how far the edits before it moved the
+/// offsets: its old-text offsets are its own minus that.
+fn with_moves(edits: &[TextEdit]) -> impl Iterator<Item = (&TextEdit, isize)> {
+    edits.iter().scan(0isize, |moved, edit| {
+        let before = *moved;
+        *moved += edit.delta();
+        Some((edit, before))
+    })
+}
+
+/// If every unit edit stays inside the value of one statement (the same statement before and
+/// after, its value no body, and the syntax around the values unchanged): each old statement's
+/// unit range with its new value as an expression.
+fn value_edits(
+    previous: &Analysis,
+    edited: &Tree,
+    tree: &Tree,
+    text: &str,
+    edits: &[TextEdit],
+) -> Option<Vec<(std::ops::Range<u32>, crate::model::Expr)>> {
+    let mut replaced = Vec::with_capacity(edits.len());
+    let mut value_ranges = Vec::with_capacity(edits.len());
+    for (edit, moved) in with_moves(edits) {
+        let old_start = edit.start.saturating_add_signed(-moved);
+        let old_end = edit.old_end.saturating_add_signed(-moved);
+        let (old_statement, old_value) = value_statement(&previous.tree, old_start, old_end)?;
+        let (new_statement, new_value) = value_statement(tree, edit.start, edit.new_end)?;
+        // Where an old offset of this statement is in the new text.
+        let moved = |old: usize, after_edit: bool| {
+            let shift = edit.start as isize - old_start as isize;
+            old.checked_add_signed(shift + if after_edit { edit.delta() } else { 0 })
+        };
+        if old_statement.kind() != new_statement.kind()
+            || moved(old_statement.start_byte(), false) != Some(new_statement.start_byte())
+            || moved(old_value.start_byte(), false) != Some(new_value.start_byte())
+            || moved(old_statement.end_byte(), true) != Some(new_statement.end_byte())
+            || moved(old_value.end_byte(), true) != Some(new_value.end_byte())
+        {
+            return None;
+        }
+        value_ranges.push(new_value.byte_range());
+        let statement = old_statement.start_byte() as u32..old_statement.end_byte() as u32;
+        replaced.push((statement, crate::model::value_expr(new_value, text)));
+    }
+    let inside_a_value = |changed: tree_sitter::Range| {
+        value_ranges
+            .iter()
+            .any(|value| value.start <= changed.start_byte && changed.end_byte <= value.end)
+    };
+    if !edited.changed_ranges(tree).all(inside_a_value) {
+        return None;
+    }
+    Some(replaced)
+}
+
+/// The innermost declaration or assignment around `start..end` whose value holds it, with that
+/// value; `None` if the innermost statement's value does not hold it or is a body.
+fn value_statement(tree: &Tree, start: usize, end: usize) -> Option<(Node<'_>, Node<'_>)> {
+    let mut node = tree.root_node().descendant_for_byte_range(start, end)?;
+    loop {
+        if matches!(node.kind(), "declaration" | "assignment") {
+            break;
+        }
+        if node.kind() == "body" {
+            return None;
+        }
+        node = node.parent()?;
+    }
+    let value = node.child_by_field_name("value")?;
+    if matches!(value.kind(), "body" | "default_value")
+        || value.start_byte() > start
+        || value.end_byte() < end
+    {
+        return None;
+    }
+    Some((node, value))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use anyscript_syntax::source::MemoryFiles;
+
+    #[test]
+    fn reanalysis_reuses_the_unit_parse_and_agrees_with_a_fresh_one() {
+        let before =
+            "//- /m/main.any\nMain = { AnyFolder F = { AnyVar a = 1; AnyVar b = a; }; };\n";
+        let after = "//- /m/main.any\nMain = { AnyFolder F = { AnyVar a = 1; AnyVar b = q; }; };\n";
+        let options = AnalysisOptions::default();
+        let first = analyze(&MemoryFiles::from_fixture(before), "/m/main.any", &options);
+        assert_eq!(first.error_count(), 0);
+        let files = MemoryFiles::from_fixture(after);
+        let again = analyze_after(&files, "/m/main.any", &options, Some(&first));
+        let fresh = analyze(&files, "/m/main.any", &options);
+        assert_eq!(
+            again.tree.root_node().to_sexp(),
+            fresh.tree.root_node().to_sexp()
+        );
+        assert_eq!(again.diagnostics, fresh.diagnostics);
+        assert_eq!(again.error_count(), 1);
+    }
+
+    #[test]
+    fn data_files_follow_edits_like_a_fresh_analysis() {
+        let main = "Main = {\n  AnyVar a = 1;\n  AnyFunInterpol F = {\n    Type = PiecewiseLinear;\n    FileName = \"one.txt\";\n  };\n};\n";
+        let options = AnalysisOptions::default();
+        let mut files = MemoryFiles::new();
+        files.insert("/m/main.any", main);
+        files.insert("/m/two.txt", "0 1\n1 2\n");
+        let mut previous = analyze(&files, "/m/main.any", &options);
+        assert_eq!(previous.error_count(), 1, "{:#?}", previous.diagnostics);
+        // A value elsewhere (the previous data files and their error stay, moved), then the
+        // file's name (read again), then back.
+        for text in [
+            main.replacen("a = 1;", "a = 12345;", 1),
+            main.replacen("a = 1;", "a = 12345;", 1)
+                .replacen("one.txt", "two.txt", 1),
+            main.replacen("one.txt", "two.txt", 1),
+        ] {
+            files.insert("/m/main.any", &text);
+            let again = analyze_after(&files, "/m/main.any", &options, Some(&previous));
+            let fresh = analyze(&files, "/m/main.any", &options);
+            assert_eq!(again.diagnostics, fresh.diagnostics, "{text}");
+            assert_eq!(again.data_files, fresh.data_files, "{text}");
+            assert_eq!(again.reuse(), Reuse::PatchedValue, "{text}");
+            previous = again;
+        }
+        assert_eq!(previous.error_count(), 0);
+        let table = previous.data_files.values().next().expect("one table");
+        assert_eq!(table.path, "/m/two.txt");
+        assert!(table.text.is_some());
+    }
+
+    #[test]
+    fn a_fatal_message_at_load_stops_the_checks() {
+        let fixture = r#"//- /m/main.any
+#define FORBID (Why) AnyMessage Forbidden = { TriggerPreProcess = On; Type = MSG_ErrorFatal; Message = Why; };
+Main = {
+  AnyFolder Body = {
+    FORBID ("This combination is not allowed")
+  };
+  AnyVar Broken = .Nowhere;
+};
+"#;
+        let analysis = analyze(
+            &MemoryFiles::from_fixture(fixture),
+            "/m/main.any",
+            &AnalysisOptions::default(),
+        );
+        let found: Vec<(&str, &str)> = analysis
+            .diagnostics
+            .iter()
+            .map(|d| (d.code, d.message.as_str()))
+            .collect();
+        assert_eq!(
+            found,
+            [(
+                "fatal-message",
+                "Main.Body.Forbidden : This combination is not allowed"
+            )]
+        );
+        // A warning-only message, or one not raised at load, is no fatal error.
+        let quiet = fixture.replace("MSG_ErrorFatal", "MSG_Warning");
+        let analysis = analyze(
+            &MemoryFiles::from_fixture(&quiet),
+            "/m/main.any",
+            &AnalysisOptions::default(),
+        );
+        assert_eq!(
+            analysis
+                .diagnostics
+                .iter()
+                .map(|d| d.code)
+                .collect::<Vec<_>>(),
+            ["unresolved-object"]
+        );
+    }
+}

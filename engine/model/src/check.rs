@@ -1,0 +1,1349 @@
+//! The checks: syntax errors of the unit parse, what the model could not place, and the rules
+//! of AnyScript that the model and the class catalog decide (unknown classes and members,
+//! obligatory members, read-only members, references of the wrong class, folders assigned
+//! without `&`, double initialisation, names that do not resolve). Every finding becomes one
+//! [`Diagnostic`] at the place in the original files that the user wrote.
+//!
+//! Messages use AnyBody's own words where the reference records them
+//! (`Obligatory initialization of member : AnyVec3 Jii is missing.`, `t : Initialization
+//! denied.`, `Folder assignment expected for this object.`).
+
+use std::collections::HashSet;
+use std::ops::Range;
+
+use tree_sitter::Tree;
+
+use crate::catalog::{Catalog, MemberKind, closest, levenshtein};
+use crate::eval::{Evaluator, Problem};
+use crate::model::{ExprKind, Finding, Model, ObjectId, ObjectKind, Resolution, is_global_name};
+use crate::preprocess::Unit;
+use crate::preprocess::splice::shift_diagnostic;
+use anyscript_syntax::diagnostics::{Diagnostic, Severity};
+use anyscript_syntax::edit::TextEdit;
+use anyscript_syntax::source::FileId;
+
+/// Every diagnostic of one analysed unit (the preprocessor's come separately, from the unit).
+pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<Diagnostic> {
+    check_keeping_state(unit, tree, model, catalog).0
+}
+
+/// What the checks found, kept by the object each finding is about, so that a re-analysis
+/// after an edit of one value re-checks only the objects the value can reach
+/// ([`recheck_value`]).
+#[derive(Debug, Clone, Default)]
+pub struct CheckState {
+    /// The syntax gate closed (the top level did not parse): only syntax errors were reported.
+    gated: bool,
+    /// Findings about each object's declaration or assignments (classes, members, obligatory
+    /// members, references, double initialisation).
+    objects: Vec<(ObjectId, Diagnostic)>,
+    /// Names in each object's values that do not resolve.
+    expressions: Vec<(ObjectId, Diagnostic)>,
+    /// Evaluation problems, in unit ranges, before the ones inside syntax errors are dropped.
+    evaluation: Vec<Problem>,
+    /// Which object's value reads which: (reader, read), sorted.
+    reads: Vec<(ObjectId, ObjectId)>,
+    /// The same pairs as (read, reader), sorted.
+    readers: Vec<(ObjectId, ObjectId)>,
+}
+
+impl CheckState {
+    /// The state of checks that stopped at the syntax gate or at a fatal message.
+    fn gated() -> CheckState {
+        CheckState {
+            gated: true,
+            ..CheckState::default()
+        }
+    }
+
+    /// With `reads` complete: the reverse index, and every diagnostic (the checker's own, then
+    /// the kept ones).
+    fn finish(mut self, checker: Checker<'_>) -> (Vec<Diagnostic>, CheckState) {
+        self.readers = self.reads.iter().map(|&(a, b)| (b, a)).collect();
+        self.readers.sort_unstable();
+        let mut out = checker.out;
+        out.extend(self.objects.iter().map(|(_, d)| d.clone()));
+        out.extend(self.expressions.iter().map(|(_, d)| d.clone()));
+        out.extend(evaluation_diagnostics(
+            checker.unit,
+            &checker.syntax_ranges,
+            &self.evaluation,
+        ));
+        (out, self)
+    }
+
+    /// The same findings after an edit of `file` that left the unit text as it was.
+    pub fn shifted(&self, file: FileId, edit: &TextEdit) -> CheckState {
+        let shift = |(id, d): &(ObjectId, Diagnostic)| (*id, shift_diagnostic(d, file, edit));
+        CheckState {
+            gated: self.gated,
+            objects: self.objects.iter().map(shift).collect(),
+            expressions: self.expressions.iter().map(shift).collect(),
+            evaluation: self.evaluation.clone(),
+            reads: self.reads.clone(),
+            readers: self.readers.clone(),
+        }
+    }
+}
+
+/// [`check`], also returning the state that [`recheck_value`] starts from.
+pub fn check_keeping_state(
+    unit: &Unit,
+    tree: &Tree,
+    model: &Model,
+    catalog: &Catalog,
+) -> (Vec<Diagnostic>, CheckState) {
+    let mut checker = Checker::new(unit, model, catalog);
+    checker.syntax(tree);
+    if tree.root_node().is_error() || checker.braces_misplaced {
+        // The parse could not close the top level: the braces do not balance from the first
+        // error on, so which body a statement is in, and with it every name, is a guess. Only
+        // the syntax errors are reported (AnyBody too stops at a syntax error).
+        return (checker.out, CheckState::gated());
+    }
+    if checker.fatal_messages_among((0..model.objects().len()).map(|i| ObjectId(i as u32))) {
+        // AnyBody stops loading at a fatal message raised while it reads the model: nothing
+        // after it is reported.
+        return (checker.out, CheckState::gated());
+    }
+    checker.findings();
+    let mut state = CheckState::default();
+    for index in 0..model.objects().len() {
+        let id = ObjectId(index as u32);
+        state
+            .objects
+            .extend(checker.tagged(id, |checker| checker.object(id)));
+        state
+            .expressions
+            .extend(checker.tagged(id, |checker| checker.expressions_of(id)));
+    }
+    let mut evaluator = Evaluator::new(model, catalog);
+    evaluator.record_reads();
+    state.evaluation = evaluator.check_all();
+    state.reads = evaluator.take_reads();
+    state.finish(checker)
+}
+
+/// The checks after an edit that replaced the value of `changed` and nothing else (the model
+/// is the previous one patched, see [`Model::with_values_replaced`]): findings about other
+/// objects are kept and moved, the changed objects are checked again, and so is every object
+/// whose value reads one, directly or through others. `file_edit` is the edit of `file`;
+/// `unit_edits` those of the unit text (one per inclusion of the file). `None` when the previous checks stopped at the syntax
+/// gate (there is nothing to keep).
+#[allow(clippy::too_many_arguments)]
+pub fn recheck_value(
+    unit: &Unit,
+    tree: &Tree,
+    model: &Model,
+    catalog: &Catalog,
+    previous: &CheckState,
+    file: FileId,
+    file_edit: &TextEdit,
+    unit_edits: &[TextEdit],
+    changed: &[ObjectId],
+) -> Option<(Vec<Diagnostic>, CheckState)> {
+    if previous.gated {
+        return None;
+    }
+    let mut checker = Checker::new(unit, model, catalog);
+    checker.syntax(tree);
+    if tree.root_node().is_error() || checker.braces_misplaced {
+        return None;
+    }
+    // Everything whose value can change with the edited one.
+    let mut affected: Vec<ObjectId> = changed.to_vec();
+    let mut seen: rustc_hash::FxHashSet<ObjectId> = affected.iter().copied().collect();
+    let mut next = 0;
+    while let Some(&read) = affected.get(next) {
+        next += 1;
+        let from = previous.readers.partition_point(|&(r, _)| r < read);
+        for &(_, reader) in previous.readers[from..]
+            .iter()
+            .take_while(|(r, _)| *r == read)
+        {
+            if seen.insert(reader) {
+                affected.push(reader);
+            }
+        }
+    }
+    affected.sort_unstable();
+    // The previous checks found no fatal message (they would have stopped): one can appear
+    // only where a value changed, in a message that holds the changed or affected object.
+    let messages = affected
+        .iter()
+        .filter_map(|&id| model.object(id).parent)
+        .collect::<Vec<_>>();
+    if checker.fatal_messages_among(messages.into_iter()) {
+        return None;
+    }
+    checker.findings();
+    let shift = |(id, d): &(ObjectId, Diagnostic)| (*id, shift_diagnostic(d, file, file_edit));
+    let mut state = CheckState {
+        objects: previous
+            .objects
+            .iter()
+            .filter(|(id, _)| !changed.contains(id))
+            .map(shift)
+            .collect(),
+        ..CheckState::default()
+    };
+    for &id in changed {
+        state
+            .objects
+            .extend(checker.tagged(id, |checker| checker.object(id)));
+    }
+    state.expressions = previous
+        .expressions
+        .iter()
+        .filter(|(id, _)| !changed.contains(id))
+        .map(shift)
+        .collect();
+    for &id in changed {
+        state
+            .expressions
+            .extend(checker.tagged(id, |checker| checker.expressions_of(id)));
+    }
+    let mut evaluator = Evaluator::new(model, catalog);
+    evaluator.record_reads();
+    let fresh = evaluator.check_objects(affected.iter().copied());
+    state.evaluation = previous
+        .evaluation
+        .iter()
+        .filter(|problem| !problem.owner.is_some_and(|owner| seen.contains(&owner)))
+        .map(|problem| Problem {
+            range: unit_edits
+                .iter()
+                .fold(problem.range.clone(), |range, edit| {
+                    edit.shift_range32(range)
+                }),
+            ..problem.clone()
+        })
+        .chain(
+            fresh
+                .into_iter()
+                .filter(|problem| problem.owner.is_none_or(|owner| seen.contains(&owner))),
+        )
+        .collect();
+    state.reads = previous
+        .reads
+        .iter()
+        .copied()
+        .filter(|(reader, _)| !seen.contains(reader))
+        .chain(
+            evaluator
+                .take_reads()
+                .into_iter()
+                .filter(|(reader, _)| seen.contains(reader)),
+        )
+        .collect();
+    state.reads.sort_unstable();
+    state.reads.dedup();
+    Some(state.finish(checker))
+}
+
+/// The evaluation problems as diagnostics, except those in a value with a syntax error in it:
+/// such a value is not what the user wrote (`{0.005 0.01, 0.01}` parses as two elements), the
+/// syntax error is the one to report.
+fn evaluation_diagnostics(
+    unit: &Unit,
+    syntax_ranges: &[Range<u32>],
+    problems: &[Problem],
+) -> Vec<Diagnostic> {
+    problems
+        .iter()
+        .filter(|problem| {
+            !syntax_ranges
+                .iter()
+                .any(|error| error.start <= problem.range.end && problem.range.start <= error.end)
+        })
+        .filter_map(|problem| {
+            let location =
+                unit.source_location(problem.range.start as usize..problem.range.end as usize)?;
+            Some(Diagnostic {
+                file: location.file,
+                range: location.range,
+                severity: Severity::Error,
+                code: problem.code,
+                message: problem.message.clone(),
+                related: Vec::new(),
+            })
+        })
+        .collect()
+}
+
+struct Checker<'a> {
+    unit: &'a Unit,
+    model: &'a Model,
+    catalog: &'a Catalog,
+    out: Vec<Diagnostic>,
+    /// Unit ranges of the syntax errors (empty at a missing token).
+    syntax_ranges: Vec<Range<u32>>,
+    /// A '}' too many or too few was found in a file: the bodies are not what the user wrote.
+    braces_misplaced: bool,
+    /// Every name an object of the model has, and every member name of the catalog (made when
+    /// first needed).
+    known_names: std::cell::OnceCell<HashSet<&'a str>>,
+}
+
+/// One syntax error of the unit parse: a missing token (empty range) or text the grammar could
+/// not place.
+enum ParseError {
+    Missing(Range<u32>, String),
+    Unexpected(Range<u32>, String),
+    /// The unit ends with a '{' open.
+    Eof(Range<u32>),
+}
+
+/// The syntax errors below `node`, an ERROR node that stands for the whole unit: the errors the
+/// parse recovered from inside it, as [`anyscript_syntax::parse::syntax_errors`] lists them for a tree.
+fn errors_below(node: tree_sitter::Node<'_>, text: &str, out: &mut Vec<ParseError>) {
+    let mut cursor = node.walk();
+    for child in node.children(&mut cursor) {
+        let range = child.start_byte() as u32..child.end_byte() as u32;
+        if child.is_missing() {
+            out.push(ParseError::Missing(range, child.kind().to_owned()));
+        } else if child.is_error() {
+            let token = first_token(child).unwrap_or(child);
+            let token_text = text.get(token.byte_range()).unwrap_or_default();
+            let first_line = token_text.lines().next().unwrap_or_default().trim();
+            let message = if first_line.is_empty() {
+                "syntax error".to_owned()
+            } else {
+                format!(
+                    "unexpected '{}'",
+                    first_line.chars().take(30).collect::<String>()
+                )
+            };
+            out.push(ParseError::Unexpected(range, message));
+        } else if child.has_error() {
+            errors_below(child, text, out);
+        }
+    }
+}
+
+/// The first leaf of `node` that is neither empty nor an extra.
+fn first_token(node: tree_sitter::Node<'_>) -> Option<tree_sitter::Node<'_>> {
+    if node.child_count() == 0 {
+        return (!node.is_extra() && node.start_byte() < node.end_byte()).then_some(node);
+    }
+    let mut cursor = node.walk();
+    let children: Vec<_> = node.children(&mut cursor).collect();
+    children.into_iter().find_map(first_token)
+}
+
+/// A readable name for a MISSING node's kind.
+fn missing_name(kind: &str) -> String {
+    if kind.ends_with("_token1") || kind.ends_with("_token2") || kind.contains("path") {
+        return "a name".to_owned();
+    }
+    match kind {
+        "identifier" | "type_identifier" => "a name".to_owned(),
+        "number" => "a number".to_owned(),
+        _ if kind.chars().all(|c| !c.is_alphanumeric() || c == '_') || kind.len() <= 3 => {
+            format!("'{kind}'")
+        }
+        _ => kind.replace('_', " "),
+    }
+}
+
+impl<'a> Checker<'a> {
+    fn new(unit: &'a Unit, model: &'a Model, catalog: &'a Catalog) -> Self {
+        Checker {
+            unit,
+            model,
+            catalog,
+            out: Vec::new(),
+            syntax_ranges: Vec::new(),
+            braces_misplaced: false,
+            known_names: std::cell::OnceCell::new(),
+        }
+    }
+
+    /// Runs `check` and takes what it emitted, tagged with `id`.
+    fn tagged(
+        &mut self,
+        id: ObjectId,
+        check: impl FnOnce(&mut Self),
+    ) -> Vec<(ObjectId, Diagnostic)> {
+        let before = self.out.len();
+        check(self);
+        self.out.drain(before..).map(|d| (id, d)).collect()
+    }
+
+    /// The checks of one object's declaration or assignments.
+    fn object(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        match object.kind {
+            ObjectKind::Declared | ObjectKind::Reference => self.declared(id),
+            ObjectKind::Member => self.member(id),
+            // Made from a data file: no statement of the user's to check.
+            ObjectKind::Global | ObjectKind::Root | ObjectKind::Generated => {}
+        }
+        self.double_initialization(id);
+    }
+
+    fn emit(
+        &mut self,
+        range: Range<u32>,
+        severity: Severity,
+        code: &'static str,
+        message: String,
+    ) -> Option<&mut Diagnostic> {
+        let location = self
+            .unit
+            .source_location(range.start as usize..range.end as usize)?;
+        self.out.push(Diagnostic {
+            file: location.file,
+            range: location.range,
+            severity,
+            code,
+            message,
+            related: Vec::new(),
+        });
+        self.out.last_mut()
+    }
+
+    fn relate(&mut self, range: Range<u32>, message: &str) {
+        let Some(location) = self
+            .unit
+            .source_location(range.start as usize..range.end as usize)
+        else {
+            return;
+        };
+        if let Some(last) = self.out.last_mut() {
+            last.related.push(anyscript_syntax::diagnostics::Related {
+                file: location.file,
+                range: location.range,
+                message: message.to_owned(),
+            });
+        }
+    }
+
+    fn syntax(&mut self, tree: &Tree) {
+        let text = &self.unit.text;
+        let root = tree.root_node();
+        let mut errors = Vec::new();
+        if root.is_error() {
+            // The top level is one ERROR node: an error inside made the parse lose count of the
+            // braces (the ERROR's own first token, `Main`, is no mistake). Report the errors
+            // inside it; if there are none, a '{' is never closed.
+            errors_below(root, text, &mut errors);
+            if errors.is_empty() {
+                let end = text.trim_end().len() as u32;
+                errors.push(ParseError::Eof(end.saturating_sub(1)..end));
+            }
+        } else {
+            for error in anyscript_syntax::parse::syntax_errors(tree, text) {
+                let range = error.range.start as u32..error.range.end as u32;
+                errors.push(match error.kind {
+                    anyscript_syntax::parse::SyntaxErrorKind::Missing(kind) => {
+                        ParseError::Missing(range, kind)
+                    }
+                    anyscript_syntax::parse::SyntaxErrorKind::Error => {
+                        ParseError::Unexpected(range, error.message)
+                    }
+                });
+            }
+        }
+        self.place_brace_errors(&mut errors);
+        for error in errors {
+            let (range, message) = match error {
+                ParseError::Eof(range) => (range, "'EOF' unexpected: a '}' is missing".to_owned()),
+                ParseError::Missing(range, kind) => {
+                    (range, format!("{} expected here", missing_name(&kind)))
+                }
+                ParseError::Unexpected(range, _)
+                    if text
+                        .get(range.start as usize..)
+                        .is_some_and(|rest| rest.starts_with("/*")) =>
+                {
+                    // The lexer leaves the `/*` of a comment that is never closed.
+                    (
+                        range.start..range.start + 2,
+                        "Unterminated comment: this '/*' is never closed with '*/'".to_owned(),
+                    )
+                }
+                ParseError::Unexpected(range, message) => match self.skipped_brace(&range) {
+                    // `F0 = 300 };`: the parse skipped the '}' rather than invent the ';' that
+                    // is missing before it.
+                    Some(before) => (before..before, "';' expected here".to_owned()),
+                    None => (range, message),
+                },
+            };
+            self.syntax_ranges.push(range.clone());
+            // A missing token is empty: point at the end of the token before it.
+            let range = if range.is_empty() && range.start > 0 {
+                range.start - 1..range.start
+            } else {
+                range
+            };
+            self.emit(range, Severity::Error, "syntax-error", message);
+        }
+    }
+
+    /// A '}' too many or too few shows in the unit parse only where the braces run out, often
+    /// at the end of the main file. The file that does not balance its own braces is where
+    /// the mistake is (the corpus has no file that does not, so it is a sure sign): report it
+    /// there instead, and leave the names alone (the bodies are not what the user wrote).
+    fn place_brace_errors(&mut self, errors: &mut Vec<ParseError>) {
+        if self.unit.unbalanced_braces.is_empty() {
+            return;
+        }
+        let text = &self.unit.text;
+        let is_brace_error = |error: &ParseError| match error {
+            ParseError::Eof(_) => true,
+            ParseError::Unexpected(range, _) => text
+                .get(range.start as usize..range.end as usize)
+                .is_some_and(|found| {
+                    found.contains('}')
+                        && found
+                            .chars()
+                            .all(|c| matches!(c, '}' | ';') || c.is_whitespace())
+                }),
+            ParseError::Missing(..) => false,
+        };
+        if !errors.iter().any(is_brace_error) {
+            return;
+        }
+        let range_of = |error: &ParseError| match error {
+            ParseError::Eof(range)
+            | ParseError::Missing(range, _)
+            | ParseError::Unexpected(range, _) => range.clone(),
+        };
+        let others: Vec<FileId> = errors
+            .iter()
+            .filter(|error| !is_brace_error(error))
+            .filter_map(|error| {
+                let range = range_of(error);
+                self.unit
+                    .source_location(range.start as usize..range.end as usize)
+                    .map(|location| location.file)
+            })
+            .collect();
+        let mut placed = Vec::new();
+        for entry in &self.unit.unbalanced_braces {
+            if others.contains(&entry.file) {
+                continue;
+            }
+            let line_of =
+                |range: &Range<usize>| self.unit.file(entry.file).lines.line_col(range.start).line;
+            let (range, message) = match (&entry.extra_close, &entry.misaligned) {
+                // A '}' too many: the first '}' indented unlike the '{' it closes is the one.
+                (Some(_), Some((close, open))) => (
+                    close.clone(),
+                    format!(
+                        "'}}' too many: by count it closes the '{{' of line {}, which is indented otherwise",
+                        line_of(open)
+                    ),
+                ),
+                (Some(close), None) => (
+                    close.clone(),
+                    "'}' too many: it closes a body this file did not open".to_owned(),
+                ),
+                // A '}' missing: the '{' that the first misaligned '}' closes by count is the
+                // one left open.
+                (None, Some((close, open))) => (
+                    open.clone(),
+                    format!(
+                        "'{{' not closed: a '}}' is missing in this body (the '}}' of line {} closes it by count, but is indented as an outer one)",
+                        line_of(close)
+                    ),
+                ),
+                (None, None) => {
+                    let file_text = &self.unit.file(entry.file).text;
+                    let end = file_text.trim_end().len();
+                    let count = entry.open_at_end;
+                    let what = if count == 1 {
+                        "a '{' that is not closed: a '}' is missing".to_owned()
+                    } else {
+                        format!("{count} '{{' that are not closed: '}}' are missing")
+                    };
+                    (
+                        end.saturating_sub(1)..end,
+                        format!("The file ends with {what}"),
+                    )
+                }
+            };
+            placed.push(Diagnostic::error(
+                entry.file,
+                range,
+                "syntax-error",
+                message,
+            ));
+        }
+        if placed.is_empty() {
+            return;
+        }
+        errors.retain(|error| !is_brace_error(error));
+        self.out.extend(placed);
+        self.braces_misplaced = true;
+    }
+
+    /// If the unexpected text at `range` is a lone '}' that follows a value, the end of that
+    /// value: the ';' before the '}' is what is missing.
+    fn skipped_brace(&self, range: &Range<u32>) -> Option<u32> {
+        let text = &self.unit.text;
+        if text.get(range.start as usize..range.end as usize)?.trim() != "}" {
+            return None;
+        }
+        let before = text.get(..range.start as usize)?.trim_end();
+        let last = before.chars().next_back()?;
+        (!matches!(last, ';' | '{' | '}' | ',')).then_some(before.len() as u32)
+    }
+
+    fn findings(&mut self) {
+        for finding in &self.model.findings {
+            match finding {
+                Finding::Duplicate { first, second } => {
+                    let object = self.model.object(*first);
+                    let owner = object
+                        .parent
+                        .map(|parent| self.model.absolute_name(parent))
+                        .unwrap_or_default();
+                    let message = format!("'{}' is already declared in {owner}", object.name);
+                    let first_range = object.name_range.clone();
+                    self.emit(
+                        second.clone(),
+                        Severity::Error,
+                        "duplicate-declaration",
+                        message,
+                    );
+                    if let Some(first_range) = first_range {
+                        self.relate(first_range, "first declared here");
+                    }
+                }
+                Finding::UnresolvedTarget {
+                    range,
+                    name,
+                    name_range,
+                    within,
+                } => {
+                    // A class with built-in members that are all known: the name is no member.
+                    // A plain folder has no built-in members, only the objects the model declares
+                    // in it, so a name missing there is an unresolved object.
+                    let complete_class = within
+                        .and_then(|owner| self.model.class_of(owner, self.catalog))
+                        .filter(|class| {
+                            self.catalog.member_list_complete(&class.name)
+                                && !self.catalog.members(&class.name).is_empty()
+                        });
+                    let suggestion = within.and_then(|owner| self.suggest(owner, name));
+                    let hint = suggestion
+                        .map(|s| format!(" Did you mean '{s}'?"))
+                        .unwrap_or_default();
+                    match complete_class {
+                        Some(class)
+                            if within.is_some_and(|owner| {
+                                self.model.object(owner).kind != ObjectKind::Global
+                            }) =>
+                        {
+                            let message = format!(
+                                "'{name}' is not a member of class '{}'.{hint}",
+                                class.name
+                            );
+                            self.emit(
+                                name_range.clone(),
+                                Severity::Error,
+                                "unknown-member",
+                                message,
+                            );
+                        }
+                        _ => {
+                            // The path as written, up to the name that failed.
+                            let written = self
+                                .unit
+                                .text
+                                .get(range.start as usize..name_range.end as usize)
+                                .filter(|text| !text.is_empty() && range.start <= name_range.start)
+                                .unwrap_or(name);
+                            let message = format!("{written} : Unresolved object.{hint}");
+                            self.emit(
+                                name_range.clone(),
+                                Severity::Error,
+                                "unresolved-object",
+                                message,
+                            );
+                        }
+                    }
+                }
+                Finding::UnknownMacro { range, name } => {
+                    // `Mass 1.5;`: the name is the start of a statement the parse could not
+                    // read, whose syntax error follows on the same line.
+                    let line_end = self.unit.text[range.end as usize..]
+                        .find('\n')
+                        .map_or(self.unit.text.len(), |at| range.end as usize + at)
+                        as u32;
+                    if self
+                        .syntax_ranges
+                        .iter()
+                        .any(|error| range.start <= error.start && error.start <= line_end)
+                    {
+                        continue;
+                    }
+                    let message = format!(
+                        "'{name}' is not a defined macro, and a name or call alone is no statement"
+                    );
+                    self.emit(range.clone(), Severity::Error, "unknown-macro", message);
+                }
+                Finding::Placeholder { range, text } => {
+                    self.placeholder(range.clone(), text);
+                }
+                Finding::ImplicitFolder { range, name } => {
+                    let message = format!(
+                        "'{name}' is not declared, so this makes a new folder; declare it with 'AnyFolder {name} = {{...}};' to say so"
+                    );
+                    self.emit(range.clone(), Severity::Warning, "implicit-folder", message);
+                }
+            }
+        }
+    }
+
+    fn placeholder(&mut self, range: Range<u32>, text: &str) {
+        let message = format!(
+            "'{text}' is a placeholder left by the class inserter: replace it with a name or value"
+        );
+        self.emit(range, Severity::Error, "placeholder", message);
+    }
+
+    /// The name among the children of `owner` and the members of its class closest to `name`.
+    fn suggest(&self, owner: ObjectId, name: &str) -> Option<String> {
+        let object = self.model.object(owner);
+        let mut candidates: Vec<String> = object
+            .children
+            .iter()
+            .map(|&child| self.model.object(child).name.to_string())
+            .collect();
+        if let Some(class) = self.model.class_of(owner, self.catalog) {
+            candidates.extend(
+                self.catalog
+                    .members(&class.name)
+                    .into_iter()
+                    .map(|(_, member)| member.name.clone()),
+            );
+        }
+        closest(name, candidates.iter().map(String::as_str)).map(str::to_owned)
+    }
+
+    fn declared(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        let Some(name_range) = object.name_range.clone() else {
+            return;
+        };
+        let class_name = object.class.clone();
+        if is_global_name(&object.name, self.catalog) {
+            let message = format!(
+                "'{}' hides the built-in name '{}' in this scope",
+                object.name, object.name
+            );
+            self.emit(
+                name_range.clone(),
+                Severity::Warning,
+                "shadows-builtin",
+                message,
+            );
+        }
+        let class = match self.catalog.canonical_class(&class_name) {
+            Some((class, Some(old))) => {
+                let message = format!("'{old}' is the old name of class '{}'", class.name);
+                if let Some(range) = self.class_range(id) {
+                    self.emit(range, Severity::Warning, "deprecated-class", message);
+                }
+                Some(class)
+            }
+            Some((class, None)) => Some(class),
+            None => {
+                if !class_name.starts_with('<') {
+                    let hint = match self.catalog.class_case_insensitive(&class_name) {
+                        Some(found) => format!(
+                            " Did you mean '{}'? Class names are case-sensitive.",
+                            found.name
+                        ),
+                        // A class template of the model is a class too (`AxisNod` for the
+                        // template `AxisNode`).
+                        None => closest(
+                            &class_name,
+                            self.unit
+                                .templates
+                                .iter()
+                                .map(|template| template.name.as_str()),
+                        )
+                        .map(|s| format!(" Did you mean the class template '{s}'?"))
+                        .or_else(|| {
+                            self.catalog
+                                .suggest_class(&class_name)
+                                .map(|s| format!(" Did you mean '{s}'?"))
+                        })
+                        .unwrap_or_default(),
+                    };
+                    let message = format!("Unknown class '{class_name}'.{hint}");
+                    if let Some(range) = self.class_range(id) {
+                        self.emit(range, Severity::Error, "unknown-class", message);
+                    }
+                }
+                None
+            }
+        };
+        let Some(class) = class else {
+            return;
+        };
+        let object = self.model.object(id);
+        if object.kind == ObjectKind::Reference {
+            self.reference_class(id, &class.name);
+            return;
+        }
+        // `AnyFolder Copy = Original;`: a folder is given an expression instead of a body.
+        let expression_value = object
+            .values
+            .iter()
+            .find(|site| site.declaration && !site.class_default);
+        if class.value_class.is_none()
+            && class.folder_like
+            && !object.has_body
+            && matches!(
+                expression_value.map(|site| &site.expr.kind),
+                Some(ExprKind::Path { .. })
+            )
+        {
+            self.emit(
+                name_range.clone(),
+                Severity::Error,
+                "folder-assignment-expected",
+                "Folder assignment expected for this object. Write 'Type &Name = ...;' to refer to another object.".to_owned(),
+            );
+        }
+        if class.value_class.is_some() && object.values.is_empty() && object.required && !object.var
+        {
+            // `AnyVar x;` outside a class template: it never gets a value.
+            let message = format!(
+                "Obligatory initialization of member : {} {} is missing.",
+                class.name, object.name
+            );
+            self.emit(
+                name_range.clone(),
+                Severity::Error,
+                "obligatory-member-missing",
+                message,
+            );
+        }
+        if class.value_class.is_none() {
+            self.obligatory_members(id, &class.name, name_range);
+        }
+    }
+
+    fn class_range(&self, id: ObjectId) -> Option<Range<u32>> {
+        let object = self.model.object(id);
+        let statement = object.statement.clone()?;
+        let name = object.name_range.clone()?;
+        // The class is the first word of the statement, after an optional `#var`.
+        let text = self
+            .unit
+            .text
+            .get(statement.start as usize..name.start as usize)?;
+        let mut offset = statement.start as usize;
+        let mut rest = text;
+        if let Some(after) = rest.trim_start().strip_prefix("#var") {
+            offset += rest.len() - after.len();
+            rest = after;
+        }
+        let trimmed = rest.trim_start();
+        offset += rest.len() - trimmed.len();
+        let length = trimmed
+            .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == '#'))
+            .unwrap_or(trimmed.len());
+        Some(offset as u32..(offset + length) as u32)
+    }
+
+    fn obligatory_members(&mut self, id: ObjectId, class: &str, name_range: Range<u32>) {
+        // A body with a syntax error in it may hold the member in the statement the parse
+        // could not read.
+        if let Some(statement) = self.model.object(id).statement.clone()
+            && self
+                .syntax_ranges
+                .iter()
+                .any(|error| statement.start <= error.start && error.start <= statement.end)
+        {
+            return;
+        }
+        let required: Vec<(String, String, Vec<String>)> = self
+            .catalog
+            .members(class)
+            .into_iter()
+            .filter(|(_, member)| member.kind == MemberKind::Obligatory)
+            .map(|(_, member)| {
+                let aliases = member
+                    .aliases
+                    .iter()
+                    .map(|alias| alias.name.clone())
+                    .collect();
+                (member.name.clone(), member.ty.clone(), aliases)
+            })
+            .collect();
+        // A segment with `UseInertiaObjects = On` takes its mass and inertia from its inertia
+        // objects (AMMR's CoM and inertia helpers rely on it): they are not obligatory then.
+        let inertia_objects = self
+            .model
+            .child(id, "UseInertiaObjects")
+            .and_then(|child| self.model.object(child).values.first())
+            .is_some_and(|site| match &site.expr.kind {
+                ExprKind::Path { segments, .. } => segments.len() == 1 && segments[0].name == "On",
+                ExprKind::Number(value) => *value != 0.0,
+                _ => false,
+            });
+        for (member, ty, aliases) in required {
+            if inertia_objects && matches!(member.as_str(), "Mass" | "Jii") {
+                continue;
+            }
+            // The member may be given under an old spelling (`Epsilonbar` for `Epsilon0`).
+            let given = std::iter::once(&member).chain(&aliases).any(|name| {
+                self.model.child(id, name).is_some_and(|child| {
+                    let child = self.model.object(child);
+                    !child.values.is_empty() || child.has_body || !child.reopened.is_empty()
+                })
+            });
+            if !given {
+                let message =
+                    format!("Obligatory initialization of member : {ty} {member} is missing.");
+                self.emit(
+                    name_range.clone(),
+                    Severity::Error,
+                    "obligatory-member-missing",
+                    message,
+                );
+            }
+        }
+    }
+
+    fn reference_class(&mut self, id: ObjectId, class: &str) {
+        let Some(target) = self.model.follow(id, self.catalog) else {
+            self.reference_cycle(id);
+            return;
+        };
+        if target == id {
+            return;
+        }
+        let Some(target_class) = self.model.class_of(target, self.catalog) else {
+            return;
+        };
+        if self.model.object(target).kind == ObjectKind::Member {
+            return;
+        }
+        if self.catalog.is_subclass_of(&target_class.name, class) {
+            return;
+        }
+        let Some(range) = self.model.object(id).name_range.clone() else {
+            return;
+        };
+        let message = format!(
+            "Reference of class '{class}' cannot refer to an object of class '{}'",
+            target_class.name
+        );
+        self.emit(range, Severity::Error, "reference-class", message);
+    }
+
+    /// A reference that does not follow: if its chain comes back to itself, say so.
+    fn reference_cycle(&mut self, id: ObjectId) {
+        let mut seen = vec![id];
+        let mut current = id;
+        loop {
+            let object = self.model.object(current);
+            let Some(site) = object.values.first() else {
+                return;
+            };
+            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+                return;
+            };
+            match self
+                .model
+                .resolve_path_inner(site.frame, *dots, segments, self.catalog, false)
+            {
+                Resolution::Object(next)
+                    if self.model.object(next).kind == ObjectKind::Reference =>
+                {
+                    if next == id {
+                        let Some(range) = self.model.object(id).name_range.clone() else {
+                            return;
+                        };
+                        let chain: Vec<String> = seen
+                            .iter()
+                            .map(|&o| self.model.object(o).name.to_string())
+                            .collect();
+                        let message = format!(
+                            "{} : the references refer to each other in a cycle ({} -> {})",
+                            self.model.object(id).name,
+                            chain.join(" -> "),
+                            self.model.object(id).name
+                        );
+                        self.emit(range, Severity::Error, "reference-cycle", message);
+                        return;
+                    }
+                    if seen.contains(&next) {
+                        return;
+                    }
+                    seen.push(next);
+                    current = next;
+                }
+                _ => return,
+            }
+        }
+    }
+
+    fn member(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        let Some(owner) = object.parent else {
+            return;
+        };
+        let Some(owner_class) = self.model.class_of(owner, self.catalog) else {
+            return;
+        };
+        let first_site = object
+            .values
+            .first()
+            .map(|site| site.target.clone())
+            .or_else(|| object.reopened.first().cloned());
+        let Some(site) = first_site else {
+            return;
+        };
+        let name = object.name.clone();
+        // The assigned name is the last segment of the left side.
+        let site = self.last_segment(site, &name);
+        match self.catalog.member(&owner_class.name, &name) {
+            Some(found) => {
+                if found.member.kind == MemberKind::Output && !object.values.is_empty() {
+                    self.emit(
+                        site.clone(),
+                        Severity::Error,
+                        "initialization-denied",
+                        format!("{name} : Initialization denied."),
+                    );
+                }
+                if let Some(alias) = found.alias_used.filter(|alias| alias.deprecated) {
+                    let message = format!(
+                        "'{}' is the old name of member '{}' of '{}'",
+                        alias.name, found.member.name, found.declared_in.name
+                    );
+                    self.emit(site, Severity::Warning, "deprecated-member", message);
+                }
+            }
+            None => {
+                let suggestion = self.catalog.suggest_member(&owner_class.name, &name);
+                let hint = suggestion
+                    .map(|s| format!(" Did you mean '{s}'?"))
+                    .unwrap_or_default();
+                let message = format!(
+                    "'{name}' is not among the known members of class '{}', which the catalog knows only in part.{hint}",
+                    owner_class.name
+                );
+                self.emit(
+                    site,
+                    Severity::Warning,
+                    "unknown-member-unverified",
+                    message,
+                );
+            }
+        }
+    }
+
+    fn last_segment(&self, range: Range<u32>, name: &str) -> Range<u32> {
+        let text = self
+            .unit
+            .text
+            .get(range.start as usize..range.end as usize)
+            .unwrap_or("");
+        match text.rfind(name) {
+            Some(offset) => {
+                let start = range.start + offset as u32;
+                start..start + name.len() as u32
+            }
+            None => range,
+        }
+    }
+
+    /// Every name an object of the model has, and every member name of the catalog.
+    fn known_names(&self) -> &HashSet<&'a str> {
+        self.known_names.get_or_init(|| {
+            let mut known_names: HashSet<&str> = self
+                .model
+                .objects()
+                .iter()
+                .map(|object| &*object.name)
+                .collect();
+            for class in self.catalog.classes() {
+                for (_, member) in self.catalog.members(&class.name) {
+                    known_names.insert(member.name.as_str());
+                    known_names.extend(member.aliases.iter().map(|alias| alias.name.as_str()));
+                }
+            }
+            known_names
+        })
+    }
+
+    /// Names used in the values of one object: every path must resolve.
+    fn expressions_of(&mut self, id: ObjectId) {
+        let mut problems: Vec<(Range<u32>, Severity, &'static str, String)> = Vec::new();
+        let object = self.model.object(id);
+        {
+            for site in &object.values {
+                let frame = site.frame;
+                site.expr.walk(&mut |expr| {
+                    match &expr.kind {
+                        ExprKind::Path { dots, segments } => {
+                            match self.model.resolve(frame, *dots, segments, self.catalog) {
+                                Resolution::NotFound { segment, within } => {
+                                    let Some(failed) = segments.get(segment) else {
+                                        return;
+                                    };
+                                    let suggestion = within.and_then(|owner| self.suggest(owner, &failed.name));
+                                    let hint = suggestion
+                                        .map(|s| format!(" Did you mean '{s}'?"))
+                                        .unwrap_or_default();
+                                    let written: String = segments[..=segment]
+                                        .iter()
+                                        .map(|s| s.name.as_str())
+                                        .collect::<Vec<_>>()
+                                        .join(".");
+                                    let prefix = ".".repeat(*dots as usize);
+                                    let place = within
+                                        .filter(|&owner| self.model.object(owner).kind != ObjectKind::Global)
+                                        .map(|owner| {
+                                            let class = &self.model.object(owner).class;
+                                            format!(" (looked in {}, {class})", self.model.absolute_name(owner))
+                                        })
+                                        .unwrap_or_default();
+                                    problems.push((
+                                        failed.range.clone(),
+                                        Severity::Error,
+                                        "unresolved-object",
+                                        format!("{prefix}{written} : Unresolved object.{hint}{place}"),
+                                    ));
+                                }
+                                Resolution::Unverified { owner } => {
+                                    // A member that the catalog does not know on a class it
+                                    // knows in part: it may be a built-in member (an output),
+                                    // or a typo of a declared name. A near miss of a declared
+                                    // name is worth a warning; the catalog cannot prove more.
+                                    if let Some(problem) = self.enclosing_scope_name(frame, *dots, segments, owner) {
+                                        problems.push(problem);
+                                        return;
+                                    }
+                                    if let Some(problem) = self.misspelled_macro(frame, *dots, segments, owner, self.known_names()) {
+                                        problems.push(problem);
+                                        return;
+                                    }
+                                    let Some(segment) = segments.iter().rev().find(|segment| {
+                                        self.model.child(owner, &segment.name).is_none()
+                                    }) else {
+                                        return;
+                                    };
+                                    let known_member = self
+                                        .model
+                                        .class_of(owner, self.catalog)
+                                        .is_some_and(|class| self.catalog.member(&class.name, &segment.name).is_some());
+                                    if known_member {
+                                        return;
+                                    }
+                                    let object = self.model.object(owner);
+                                    let near = object.children.iter().map(|&child| &self.model.object(child).name).find(|child_name| {
+                                        child_name.len() >= 4
+                                            && ***child_name != *segment.name
+                                            && (child_name.eq_ignore_ascii_case(&segment.name)
+                                                || levenshtein(child_name, &segment.name) <= 2)
+                                    });
+                                    if let Some(near) = near {
+                                        let class = &object.class;
+                                        problems.push((
+                                            segment.range.clone(),
+                                            Severity::Warning,
+                                            "possible-typo",
+                                            format!(
+                                                "'{}' is neither declared in {} nor a known member of {class}. Did you mean '{near}'?",
+                                                segment.name,
+                                                self.model.absolute_name(owner)
+                                            ),
+                                        ));
+                                    }
+                                }
+                                _ => {}
+                            }
+                        }
+                        ExprKind::Placeholder(text) => problems.push((
+                            expr.range.clone(),
+                            Severity::Error,
+                            "placeholder",
+                            format!(
+                                "'{text}' is a placeholder left by the class inserter: replace it with a name or value"
+                            ),
+                        )),
+                        _ => {}
+                    }
+                });
+            }
+        }
+        for (range, severity, code, message) in problems {
+            self.emit(range, severity, code, message);
+        }
+    }
+
+    /// A plain name that is not declared in the object it is read in, whose class the catalog
+    /// knows only in part, but is declared in an object the text encloses it in: AnyScript
+    /// does not look there (language.md 5.2), so the dots are likely forgotten.
+    fn enclosing_scope_name(
+        &self,
+        frame: crate::model::FrameId,
+        dots: u32,
+        segments: &[crate::model::Segment],
+        owner: ObjectId,
+    ) -> Option<(Range<u32>, Severity, &'static str, String)> {
+        let first = segments.first()?;
+        if dots != 0 || self.model.frame(frame).object != owner {
+            return None;
+        }
+        if self.model.child(owner, &first.name).is_some() {
+            return None;
+        }
+        let known_member = self
+            .model
+            .class_of(owner, self.catalog)
+            .is_some_and(|class| self.catalog.member(&class.name, &first.name).is_some());
+        if known_member {
+            return None;
+        }
+        let mut up = self.model.frame(frame).parent;
+        let mut levels = 1;
+        while let Some(outer) = up {
+            let object = self.model.frame(outer).object;
+            if self.model.object(object).kind == ObjectKind::Global {
+                return None;
+            }
+            if let Some(found) = self.model.child(object, &first.name) {
+                let object = self.model.object(owner);
+                let message = format!(
+                    "'{}' is neither declared in {} nor a known member of {}; AnyScript does not look it up in enclosing objects. {} is {levels} level{} up: write '{}{}'",
+                    first.name,
+                    self.model.absolute_name(owner),
+                    object.class,
+                    self.model.absolute_name(found),
+                    if levels == 1 { "" } else { "s" },
+                    ".".repeat(levels),
+                    first.name,
+                );
+                return Some((
+                    first.range.clone(),
+                    Severity::Warning,
+                    "possible-typo",
+                    message,
+                ));
+            }
+            up = self.model.frame(outer).parent;
+            levels += 1;
+        }
+        None
+    }
+
+    /// A plain name read in an object whose class the catalog knows only in part, that no
+    /// object of the model is called and no class of the catalog has as a member, and that is
+    /// a defined macro's name in another case or with a slip (`deg2rad(30)` for `DEG2RAD`):
+    /// macros are expanded before this, so the macro was meant. (Without such a macro the name
+    /// may still be a built-in member the catalog lacks: measures' `nDim` is one.)
+    fn misspelled_macro(
+        &self,
+        frame: crate::model::FrameId,
+        dots: u32,
+        segments: &[crate::model::Segment],
+        owner: ObjectId,
+        known_names: &HashSet<&str>,
+    ) -> Option<(Range<u32>, Severity, &'static str, String)> {
+        let first = segments.first()?;
+        if dots != 0
+            || self.model.frame(frame).object != owner
+            || known_names.contains(first.name.as_str())
+        {
+            return None;
+        }
+        let names = self.unit.macros.iter().map(|info| info.name.as_str());
+        let macro_name = closest(&first.name, names).filter(|name| name.len() >= 4)?;
+        let case = if macro_name.eq_ignore_ascii_case(&first.name) {
+            " Macro names are case-sensitive."
+        } else {
+            ""
+        };
+        let message = format!(
+            "{} : Unresolved object. Did you mean the macro '{macro_name}'?{case}",
+            first.name
+        );
+        Some((
+            first.range.clone(),
+            Severity::Error,
+            "unresolved-object",
+            message,
+        ))
+    }
+
+    /// `AnyMessage`s that stop the load: `Type = MSG_ErrorFatal` with `TriggerPreProcess = On`
+    /// (AMMR's body model reports forbidden combinations of its switches so), among the
+    /// objects `ids`. Each is an error with its message; returns whether there was one.
+    fn fatal_messages_among(&mut self, ids: impl Iterator<Item = ObjectId>) -> bool {
+        let mut evaluator = Evaluator::new(self.model, self.catalog);
+        let mut fatal = Vec::new();
+        for id in ids {
+            let object = self.model.object(id);
+            if object.kind != ObjectKind::Declared
+                || !self.catalog.is_subclass_of(&object.class, "AnyMessage")
+            {
+                continue;
+            }
+            let member = |name: &str| {
+                let child = self.model.child(id, name)?;
+                Evaluator::winning_site(self.model, child)
+            };
+            let is_fatal = member("Type").is_some_and(|site| {
+                matches!(&site.expr.kind, ExprKind::Path { segments, .. }
+                    if segments.last().is_some_and(|s| &*s.name == "MSG_ErrorFatal"))
+            });
+            let Some(trigger) = self.model.child(id, "TriggerPreProcess") else {
+                continue;
+            };
+            let at_load = matches!(evaluator.object_value(trigger), crate::eval::Value::Number(v) if v != 0.0);
+            if !is_fatal || !at_load {
+                continue;
+            }
+            let text = match self
+                .model
+                .child(id, "Message")
+                .map(|m| evaluator.object_value(m))
+            {
+                Some(crate::eval::Value::Str(text)) => text,
+                _ => String::new(),
+            };
+            if let Some(range) = object.name_range.clone() {
+                fatal.push((range, format!("{} : {text}", self.model.absolute_name(id))));
+            }
+        }
+        let found = !fatal.is_empty();
+        for (range, message) in fatal {
+            self.emit(range, Severity::Error, "fatal-message", message);
+        }
+        found
+    }
+
+    /// An object given two plain values.
+    fn double_initialization(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        let plain: Vec<&crate::model::ValueSite> = object
+            .values
+            .iter()
+            .filter(|site| !site.optional && !site.var && !site.class_default)
+            .collect();
+        if plain.len() > 1 && object.kind != ObjectKind::Reference {
+            let first = plain[0].target.clone();
+            let second = plain[1].target.clone();
+            let name = object.name.clone();
+            self.emit(
+                second,
+                Severity::Error,
+                "double-initialization",
+                format!("{name} : Double initialization: the object already has a value"),
+            );
+            self.relate(first, "first initialized here");
+        }
+    }
+}

@@ -1,0 +1,1705 @@
+//! Evaluation of load-time constants: numbers, strings, vectors, matrices and tensors, the
+//! arithmetic of AnyScript with broadcasting, `'` and `^`, references to other objects, and the
+//! built-in functions that models use at load time. Values are computed lazily, once per object,
+//! with cycle detection.
+//!
+//! What cannot be known before a study runs (a segment's position, a measure's value) evaluates
+//! to [`Value::Unknown`], and so does anything this evaluator does not model; only definite
+//! mistakes are reported (a division by zero, a function given the wrong number of arguments, a
+//! vector of the wrong length for a member that must be a 3-vector, a value defined by itself).
+
+mod transform;
+
+use rustc_hash::FxHashMap as HashMap;
+use std::ops::Range;
+use std::sync::Arc;
+
+pub use transform::{Kernel, LandmarkMode, Transform};
+
+use crate::catalog::Catalog;
+use crate::model::ast::{BinaryOp, UnaryOp};
+use crate::model::{
+    Expr, ExprKind, FrameId, Model, ObjectId, ObjectKind, Resolution, Segment, ValueSite,
+};
+
+/// A value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// A number (integers too).
+    Number(f64),
+    /// A string.
+    Str(String),
+    /// A vector, or a matrix as a vector of rows, or a tensor of any rank.
+    Array(Vec<Value>),
+    /// A pointer to an object (`&Main.Study`).
+    Pointer(ObjectId),
+    /// Not known at load time.
+    Unknown,
+}
+
+impl Value {
+    /// The shape of a numeric array: `[]` for a number, `[3]` for a 3-vector, `[3, 3]` for a
+    /// matrix; `None` for ragged arrays, strings and unknowns.
+    pub fn shape(&self) -> Option<Vec<usize>> {
+        match self {
+            Value::Number(_) => Some(Vec::new()),
+            Value::Array(items) => {
+                let first = items.first().map_or(Some(Vec::new()), Value::shape)?;
+                for item in items.iter().skip(1) {
+                    if item.shape()? != first {
+                        return None;
+                    }
+                }
+                let mut shape = vec![items.len()];
+                shape.extend(first);
+                Some(shape)
+            }
+            _ => None,
+        }
+    }
+
+    /// The number, if this is one.
+    pub fn as_number(&self) -> Option<f64> {
+        match self {
+            Value::Number(value) => Some(*value),
+            _ => None,
+        }
+    }
+
+    /// A short description for messages: `a number`, `a vector of 2 elements`, `a 2x3 matrix`.
+    pub fn describe(&self) -> String {
+        match self.shape() {
+            Some(shape) if shape.is_empty() => "a number".to_owned(),
+            Some(shape) if shape.len() == 1 => format!("a vector of {} elements", shape[0]),
+            Some(shape) if shape.len() == 2 => format!("a {}x{} matrix", shape[0], shape[1]),
+            Some(shape) => format!("an array of shape {shape:?}"),
+            None => match self {
+                Value::Str(_) => "a string".to_owned(),
+                Value::Pointer(_) => "an object pointer".to_owned(),
+                _ => "a value".to_owned(),
+            },
+        }
+    }
+}
+
+/// A definite mistake found while evaluating.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// Unit range of the expression at fault.
+    pub range: Range<u32>,
+    /// Stable code.
+    pub code: &'static str,
+    /// Message.
+    pub message: String,
+    /// The object whose value holds the expression at fault.
+    pub owner: Option<ObjectId>,
+}
+
+/// Evaluates the values of a model's objects.
+pub struct Evaluator<'a> {
+    model: &'a Model,
+    catalog: &'a Catalog,
+    memo: HashMap<ObjectId, Value>,
+    active: Vec<ObjectId>,
+    problems: Vec<Problem>,
+    depth: usize,
+    /// (reader, read) for every value read while another was evaluated, when asked for.
+    reads: Option<Vec<(ObjectId, ObjectId)>>,
+    /// What calling an object gives (`..Study.MaxAct()`: the output function's series).
+    call_values: HashMap<ObjectId, Value>,
+    /// Values of members no statement assigns (a study's `tArray` after its run).
+    member_values: HashMap<(ObjectId, String), Value>,
+    /// The transformations of `AnyFunTransform3D` objects, once built (`None`: not known at
+    /// load time).
+    transforms: HashMap<ObjectId, Option<Arc<Transform>>>,
+}
+
+const MAX_DEPTH: usize = 200;
+
+impl<'a> Evaluator<'a> {
+    /// An evaluator over `model`.
+    pub fn new(model: &'a Model, catalog: &'a Catalog) -> Self {
+        Evaluator {
+            model,
+            catalog,
+            memo: HashMap::default(),
+            active: Vec::new(),
+            problems: Vec::new(),
+            depth: 0,
+            reads: None,
+            call_values: HashMap::default(),
+            member_values: HashMap::default(),
+            transforms: HashMap::default(),
+        }
+    }
+
+    /// Gives object `id` the value `value` in place of its expression's, for everything
+    /// evaluated from now on (a design variable's value in a parameter or optimisation
+    /// study). Call it before anything reads `id`: values already read are not recomputed.
+    pub fn set_value(&mut self, id: ObjectId, value: Value) {
+        self.memo.insert(id, value);
+    }
+
+    /// Makes the call `f()` of object `id` give `value` (an `AnyOutputFun` after its study
+    /// ran: the series it recorded).
+    pub fn set_call_value(&mut self, id: ObjectId, value: Value) {
+        self.call_values.insert(id, value);
+    }
+
+    /// Gives member `name` of `owner`, which no statement assigns, the value `value` (a
+    /// study's `tArray` after its run).
+    pub fn set_member_value(&mut self, owner: ObjectId, name: &str, value: Value) {
+        self.member_values.insert((owner, name.to_owned()), value);
+    }
+
+    /// Records from now on which object's value reads which (see [`Self::take_reads`]).
+    pub fn record_reads(&mut self) {
+        self.reads.get_or_insert_with(Vec::new);
+    }
+
+    /// The (reader, read) pairs recorded, sorted and without repeats.
+    pub fn take_reads(&mut self) -> Vec<(ObjectId, ObjectId)> {
+        let mut reads = self.reads.take().unwrap_or_default();
+        reads.sort_unstable();
+        reads.dedup();
+        reads
+    }
+
+    /// The site whose value an object takes: the first plain `=`, else a `#var` default (the
+    /// last one), else the first `??=`.
+    pub fn winning_site(model: &Model, id: ObjectId) -> Option<&ValueSite> {
+        let values = &model.object(id).values;
+        values
+            .iter()
+            .find(|site| !site.optional && !site.var && !site.class_default)
+            .or_else(|| {
+                values
+                    .iter()
+                    .rev()
+                    .find(|site| site.var && !site.class_default)
+            })
+            .or_else(|| {
+                values
+                    .iter()
+                    .find(|site| site.optional && !site.class_default)
+            })
+    }
+
+    /// The class default of an unassigned member, where the catalog gives it as a number or a
+    /// list of numbers (`sCoM` of a segment is `{0,0,0}`); unknown otherwise.
+    fn class_default(&self, id: ObjectId) -> Value {
+        let object = self.model.object(id);
+        if object.kind != ObjectKind::Member {
+            return Value::Unknown;
+        }
+        let Some(parent) = object.parent else {
+            return Value::Unknown;
+        };
+        self.member_default(&self.model.object(parent).class, &object.name)
+    }
+
+    /// The default of member `name` of `class`, where the catalog gives it as numbers.
+    fn member_default(&self, class: &str, name: &str) -> Value {
+        if !self.catalog.may_have_default(name) {
+            return Value::Unknown;
+        }
+        self.catalog
+            .member(class, name)
+            .and_then(|found| found.member.default.as_deref())
+            .and_then(numeric_literal)
+            .unwrap_or(Value::Unknown)
+    }
+
+    /// The default of a member of a member that the model does not set
+    /// (`Kinematics.ApproxVelAccPerturb` of a study that sets nothing of its `Kinematics`):
+    /// the path past the last object, `owner`, walked through the catalog's member classes.
+    fn nested_member_default(
+        &self,
+        frame: FrameId,
+        dots: u32,
+        segments: &[Segment],
+        owner: ObjectId,
+    ) -> Value {
+        let class = &self.model.object(owner).class;
+        for split in (0..segments.len()).rev() {
+            let reaches_owner = if split == 0 {
+                let mut scope = Some(frame);
+                for _ in 0..dots {
+                    scope = scope.and_then(|f| self.model.frame(f).parent);
+                }
+                scope.is_some_and(|f| self.model.frame(f).object == owner)
+            } else {
+                self.model
+                    .resolve(frame, dots, &segments[..split], self.catalog)
+                    == Resolution::Object(owner)
+            };
+            if !reaches_owner {
+                continue;
+            }
+            let rest: Vec<&str> = segments[split..].iter().map(|s| s.name.as_str()).collect();
+            if rest.len() < 2 {
+                return Value::Unknown;
+            }
+            let Ok(found) = self.catalog.member_path(class, &rest.join(".")) else {
+                return Value::Unknown;
+            };
+            return found
+                .last()
+                .and_then(|last| last.member.default.as_deref())
+                .and_then(numeric_literal)
+                .unwrap_or(Value::Unknown);
+        }
+        Value::Unknown
+    }
+
+    /// The value of object `id`.
+    pub fn object_value(&mut self, id: ObjectId) -> Value {
+        if let (Some(reads), Some(&reader)) = (&mut self.reads, self.active.last()) {
+            reads.push((reader, id));
+        }
+        if let Some(value) = self.memo.get(&id) {
+            return value.clone();
+        }
+        let object = self.model.object(id);
+        if object.kind == ObjectKind::Reference {
+            return match self.model.follow(id, self.catalog) {
+                Some(target) if target != id => self.object_value(target),
+                _ => Value::Unknown,
+            };
+        }
+        if self.active.contains(&id) {
+            if let Some(site) = Self::winning_site(self.model, id) {
+                let name = self.model.absolute_name(id);
+                self.problem_of(
+                    Some(id),
+                    site.expr.range.clone(),
+                    "eval-cycle",
+                    format!("{name} : the value depends on itself"),
+                );
+            }
+            self.memo.insert(id, Value::Unknown);
+            return Value::Unknown;
+        }
+        let Some(site) = Self::winning_site(self.model, id) else {
+            let value = self.class_default(id);
+            self.memo.insert(id, value.clone());
+            return value;
+        };
+        let (expr, frame) = (&site.expr, site.frame);
+        if self.depth > MAX_DEPTH {
+            return Value::Unknown;
+        }
+        self.active.push(id);
+        self.depth += 1;
+        let value = self.eval(expr, frame);
+        self.depth -= 1;
+        self.active.pop();
+        self.memo.insert(id, value.clone());
+        value
+    }
+
+    fn problem(&mut self, range: Range<u32>, code: &'static str, message: String) {
+        self.problem_of(self.active.last().copied(), range, code, message);
+    }
+
+    fn problem_of(
+        &mut self,
+        owner: Option<ObjectId>,
+        range: Range<u32>,
+        code: &'static str,
+        message: String,
+    ) {
+        let problem = Problem {
+            range,
+            code,
+            message,
+            owner,
+        };
+        if !self.problems.contains(&problem) {
+            self.problems.push(problem);
+        }
+    }
+
+    /// Evaluates every object and checks the shapes of vector and matrix members; returns the
+    /// problems found.
+    pub fn check_all(&mut self) -> Vec<Problem> {
+        let ids = (0..self.model.objects().len()).map(|index| ObjectId(index as u32));
+        self.check_objects(ids)
+    }
+
+    /// [`Self::check_all`] for the objects `ids` only (in the order given; the values they
+    /// read are evaluated too, and their problems reported as well).
+    pub fn check_objects(&mut self, ids: impl Iterator<Item = ObjectId>) -> Vec<Problem> {
+        for id in ids {
+            let object = self.model.object(id);
+            if object.values.is_empty() || object.kind == ObjectKind::Reference {
+                continue;
+            }
+            let value = self.object_value(id);
+            let expected = match &*object.class {
+                "AnyVec3" => Some(vec![3]),
+                "AnyMat33" => Some(vec![3, 3]),
+                _ => None,
+            };
+            let (Some(expected), Some(shape)) = (expected, value.shape()) else {
+                continue;
+            };
+            if shape != expected
+                && let Some(site) = Self::winning_site(self.model, id)
+            {
+                let what = if expected.len() == 1 {
+                    "a 3-vector"
+                } else {
+                    "a 3x3 matrix"
+                };
+                let message = format!(
+                    "{} : expected {what} ({}), got {}",
+                    object.name,
+                    object.class,
+                    value.describe()
+                );
+                self.problem_of(
+                    Some(id),
+                    site.expr.range.clone(),
+                    "wrong-dimension",
+                    message,
+                );
+            }
+        }
+        std::mem::take(&mut self.problems)
+    }
+
+    /// Evaluates an expression read in `frame`.
+    pub fn eval(&mut self, expr: &Expr, frame: FrameId) -> Value {
+        match &expr.kind {
+            ExprKind::Number(value) => Value::Number(*value),
+            ExprKind::Str(text) => Value::Str(text.clone()),
+            ExprKind::Array(items) => {
+                Value::Array(items.iter().map(|item| self.eval(item, frame)).collect())
+            }
+            ExprKind::Path { dots, segments } => {
+                match self.model.resolve(frame, *dots, segments, self.catalog) {
+                    Resolution::Object(id) => {
+                        let object = self.model.object(id);
+                        if !object.values.is_empty() {
+                            self.object_value(id)
+                        } else {
+                            match self.class_default(id) {
+                                Value::Unknown => Value::Pointer(id),
+                                default => default,
+                            }
+                        }
+                    }
+                    Resolution::Member { owner, name, .. } => {
+                        match self.member_values.get(&(owner, name.clone())) {
+                            Some(value) => value.clone(),
+                            None => self.member_default(&self.model.object(owner).class, &name),
+                        }
+                    }
+                    Resolution::Global(name) => constant(&name),
+                    Resolution::Unverified { owner } => {
+                        // A plain name read in an object of a class known in part may be a
+                        // member of an enclosing object that the run has given a value
+                        // (`Reaction = {Type = repmat(nDim, Off);};` reads the driver's nDim).
+                        if *dots == 0
+                            && let [segment] = segments.as_slice()
+                            && !self.member_values.is_empty()
+                        {
+                            let mut scope = Some(owner);
+                            while let Some(current) = scope {
+                                if let Some(value) =
+                                    self.member_values.get(&(current, segment.name.clone()))
+                                {
+                                    return value.clone();
+                                }
+                                scope = self.model.object(current).parent;
+                            }
+                        }
+                        self.nested_member_default(frame, *dots, segments, owner)
+                    }
+                    _ => Value::Unknown,
+                }
+            }
+            ExprKind::Pointer(inner) => match &inner.kind {
+                ExprKind::Path { dots, segments } => {
+                    match self.model.resolve(frame, *dots, segments, self.catalog) {
+                        Resolution::Object(id) => Value::Pointer(id),
+                        _ => Value::Unknown,
+                    }
+                }
+                _ => Value::Unknown,
+            },
+            ExprKind::Unary(op, inner) => {
+                let value = self.eval(inner, frame);
+                match op {
+                    UnaryOp::Plus => value,
+                    UnaryOp::Neg => map_numbers(&value, &|x| -x),
+                    UnaryOp::Not => map_numbers(&value, &|x| f64::from(u8::from(x == 0.0))),
+                }
+            }
+            ExprKind::Binary(op, left, right) => {
+                let a = self.eval(left, frame);
+                let b = self.eval(right, frame);
+                // `a*b'` of two vectors is a row times a column: their inner product
+                // (`cross(d1, d2)*d'` is a sign test in AMMR). Without the `'` the product
+                // stays element-wise.
+                if *op == BinaryOp::Mul
+                    && matches!(right.kind, ExprKind::Transpose(_))
+                    && let (Some(x), Some(y)) = (vector(&a), vector(&b))
+                    && x.len() == y.len()
+                    && a.shape().is_some_and(|s| s.len() == 1)
+                {
+                    return Value::Number(x.iter().zip(&y).map(|(p, q)| p * q).sum());
+                }
+                // `v'*M` with M of one row: a column times a row, their outer product (AMMR's
+                // `NewCoordSys_sRel'*{Unit_Array}` repeats a point once per column).
+                if *op == BinaryOp::Mul
+                    && a.shape().is_some_and(|s| s.len() == 1)
+                    && b.shape().is_some_and(|s| s.len() == 2 && s[0] == 1)
+                    && self.is_column(left, frame)
+                    && let (Some(column), Some(rows)) = (vector(&a), matrix(&b))
+                    && column.len() * rows[0].len() <= 10_000_000
+                {
+                    return from_matrix(
+                        column
+                            .iter()
+                            .map(|x| rows[0].iter().map(|y| x * y).collect())
+                            .collect(),
+                    );
+                }
+                self.binary(*op, a, b, right.range.clone())
+            }
+            ExprKind::Transpose(inner) => transpose(self.eval(inner, frame)),
+            ExprKind::Index(object, index) => {
+                let value = self.eval(object, frame);
+                let index = self.eval(index, frame);
+                match (value, index.as_number()) {
+                    (Value::Array(items), Some(i)) if i >= 0.0 && i.fract() == 0.0 => {
+                        items.get(i as usize).cloned().unwrap_or(Value::Unknown)
+                    }
+                    _ => Value::Unknown,
+                }
+            }
+            ExprKind::Call(callee, args) => self.call(callee, args, frame, expr.range.clone()),
+            _ => Value::Unknown,
+        }
+    }
+
+    /// `ObjSearchRecursive(&folder, "pattern" [, "Class" [, depth]])`: pointers to the objects
+    /// declared below the folder (depth first, in declaration order) whose names match the
+    /// pattern (`*` and `?` wildcards) and whose class is the class or derives from it; `depth`
+    /// levels at most when given. References are not followed (what they name is found where
+    /// it is declared, if it is below the folder at all).
+    fn search_recursive(&self, args: &[Value]) -> Value {
+        let (Some(Value::Pointer(folder)), Some(Value::Str(pattern))) = (args.first(), args.get(1))
+        else {
+            return Value::Unknown;
+        };
+        let class = match args.get(2) {
+            None => None,
+            Some(Value::Str(class)) => Some(class.as_str()),
+            Some(_) => return Value::Unknown,
+        };
+        let depth = match args.get(3) {
+            None => usize::MAX,
+            Some(value) => match value.as_number() {
+                Some(d) if d >= 0.0 => d as usize,
+                _ => return Value::Unknown,
+            },
+        };
+        let Some(folder) = self.model.follow(*folder, self.catalog) else {
+            return Value::Unknown;
+        };
+        let mut found = Vec::new();
+        let mut stack: Vec<(ObjectId, usize)> = vec![(folder, 0)];
+        while let Some((id, level)) = stack.pop() {
+            if level < depth {
+                let children = &self.model.object(id).children;
+                for &child in children.iter().rev() {
+                    let object = self.model.object(child);
+                    if matches!(object.kind, ObjectKind::Declared | ObjectKind::Generated) {
+                        stack.push((child, level + 1));
+                    }
+                }
+            }
+            // Pre-order: an object before what it holds; the folder itself is not a result.
+            if id != folder {
+                let object = self.model.object(id);
+                if glob_match(pattern, &object.name)
+                    && class.is_none_or(|c| self.catalog.is_subclass_of(&object.class, c))
+                {
+                    found.push(Value::Pointer(id));
+                }
+            }
+            if found.len() > 1_000_000 {
+                return Value::Unknown;
+            }
+        }
+        Value::Array(found)
+    }
+
+    /// Whether `expr` is a vector transposed into a column (`v'`, also scaled: `k*v'`,
+    /// `-v'`): AnyScript's vectors have no orientation until `'` gives them one.
+    fn is_column(&mut self, expr: &Expr, frame: FrameId) -> bool {
+        match &expr.kind {
+            ExprKind::Transpose(inner) => {
+                !matches!(inner.kind, ExprKind::Transpose(_))
+                    && self
+                        .eval(inner, frame)
+                        .shape()
+                        .is_some_and(|s| s.len() == 1)
+            }
+            ExprKind::Unary(UnaryOp::Neg | UnaryOp::Plus, inner) => self.is_column(inner, frame),
+            ExprKind::Binary(BinaryOp::Mul | BinaryOp::Div, left, right) => {
+                let scalar = |this: &mut Self, e: &Expr| this.eval(e, frame).as_number().is_some();
+                (self.is_column(left, frame) && scalar(self, right))
+                    || (scalar(self, left) && self.is_column(right, frame))
+            }
+            _ => false,
+        }
+    }
+
+    fn binary(&mut self, op: BinaryOp, a: Value, b: Value, right: Range<u32>) -> Value {
+        match op {
+            BinaryOp::Add => {
+                if let (Value::Str(x), Value::Str(y)) = (&a, &b) {
+                    return Value::Str(format!("{x}{y}"));
+                }
+                zip_numbers(&a, &b, &|x, y| x + y)
+            }
+            BinaryOp::Sub => zip_numbers(&a, &b, &|x, y| x - y),
+            BinaryOp::Mul => multiply(&a, &b),
+            BinaryOp::Div => {
+                if b.as_number() == Some(0.0) && a.shape().is_some() {
+                    self.problem(right, "division-by-zero", "Division by zero".to_owned());
+                    return Value::Unknown;
+                }
+                zip_numbers(&a, &b, &|x, y| x / y)
+            }
+            BinaryOp::Pow => zip_numbers(&a, &b, &f64::powf),
+            BinaryOp::Eq => compare(&a, &b, |o| o == std::cmp::Ordering::Equal),
+            BinaryOp::Ne => compare(&a, &b, |o| o != std::cmp::Ordering::Equal),
+            BinaryOp::Lt => compare(&a, &b, |o| o == std::cmp::Ordering::Less),
+            BinaryOp::Gt => compare(&a, &b, |o| o == std::cmp::Ordering::Greater),
+            BinaryOp::Le => compare(&a, &b, |o| o != std::cmp::Ordering::Greater),
+            BinaryOp::Ge => compare(&a, &b, |o| o != std::cmp::Ordering::Less),
+            BinaryOp::And => zip_numbers(&a, &b, &|x, y| f64::from(u8::from(x != 0.0 && y != 0.0))),
+            BinaryOp::Or => zip_numbers(&a, &b, &|x, y| f64::from(u8::from(x != 0.0 || y != 0.0))),
+        }
+    }
+
+    fn call(&mut self, callee: &Expr, args: &[Expr], frame: FrameId, range: Range<u32>) -> Value {
+        if !self.call_values.is_empty()
+            && let ExprKind::Path { dots, segments } = &callee.kind
+            && args.is_empty()
+            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
+            && let Some(id) = self.model.follow(id, self.catalog)
+            && let Some(value) = self.call_values.get(&id)
+        {
+            return value.clone();
+        }
+        if let ExprKind::Path { dots, segments } = &callee.kind
+            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
+            && let Some(target) = self.model.follow(id, self.catalog)
+            && self
+                .catalog
+                .is_subclass_of(&self.model.object(target).class, "AnyFunTransform3D")
+        {
+            return self.transform_call(target, args, frame, range);
+        }
+        let ExprKind::Path { dots: 0, segments } = &callee.kind else {
+            for arg in args {
+                self.eval(arg, frame);
+            }
+            return Value::Unknown;
+        };
+        if segments.len() != 1 {
+            return Value::Unknown;
+        }
+        let name = segments[0].name.as_str();
+        // A name the model declares (an AnyFunInterpol, an AnySearchFun) is called at run time.
+        if !matches!(
+            self.model.resolve(frame, 0, segments, self.catalog),
+            Resolution::Global(_)
+        ) {
+            return Value::Unknown;
+        }
+        let Some(info) = self.catalog.function(name) else {
+            return Value::Unknown;
+        };
+        let count = args.len() as u32;
+        if !info.accepts(count) {
+            let expected = match info.max_args {
+                Some(max) if max == info.min_args => format!("{max}"),
+                Some(max) => format!("{} to {max}", info.min_args),
+                None => format!("at least {}", info.min_args),
+            };
+            let noun = if expected == "1" {
+                "argument"
+            } else {
+                "arguments"
+            };
+            self.problem(
+                range,
+                "function-arguments",
+                format!(
+                    "{name} takes {expected} {noun}, {count} given: {}",
+                    info.signature
+                ),
+            );
+            return Value::Unknown;
+        }
+        let values: Vec<Value> = args.iter().map(|arg| self.eval(arg, frame)).collect();
+        if name == "ObjSearchRecursive" {
+            return self.search_recursive(&values);
+        }
+        builtin(name, &values)
+    }
+}
+
+fn constant(name: &str) -> Value {
+    match name {
+        "pi" => Value::Number(std::f64::consts::PI),
+        "On" => Value::Number(1.0),
+        "Off" => Value::Number(0.0),
+        "x" => Value::Number(0.0),
+        "y" => Value::Number(1.0),
+        "z" => Value::Number(2.0),
+        _ => Value::Unknown,
+    }
+}
+
+fn map_numbers(value: &Value, f: &dyn Fn(f64) -> f64) -> Value {
+    match value {
+        Value::Number(x) => Value::Number(f(*x)),
+        Value::Array(items) => {
+            Value::Array(items.iter().map(|item| map_numbers(item, f)).collect())
+        }
+        _ => Value::Unknown,
+    }
+}
+
+/// Element-wise with broadcasting of numbers over arrays; arrays of different lengths give
+/// `Unknown` (AnyBody would report them at load time, but the evaluator does not know every
+/// rule, and a false alarm is worse than a miss).
+fn zip_numbers(a: &Value, b: &Value, f: &dyn Fn(f64, f64) -> f64) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => Value::Number(f(*x, *y)),
+        (Value::Array(items), Value::Number(_)) => {
+            Value::Array(items.iter().map(|item| zip_numbers(item, b, f)).collect())
+        }
+        (Value::Number(_), Value::Array(items)) => {
+            Value::Array(items.iter().map(|item| zip_numbers(a, item, f)).collect())
+        }
+        (Value::Array(left), Value::Array(right)) if left.len() == right.len() => Value::Array(
+            left.iter()
+                .zip(right)
+                .map(|(x, y)| zip_numbers(x, y, f))
+                .collect(),
+        ),
+        _ => Value::Unknown,
+    }
+}
+
+fn compare(a: &Value, b: &Value, test: impl Fn(std::cmp::Ordering) -> bool) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => match x.partial_cmp(y) {
+            Some(ordering) => Value::Number(f64::from(u8::from(test(ordering)))),
+            None => Value::Unknown,
+        },
+        (Value::Str(x), Value::Str(y)) => Value::Number(f64::from(u8::from(test(x.cmp(y))))),
+        _ => Value::Unknown,
+    }
+}
+
+fn matrix(value: &Value) -> Option<Vec<Vec<f64>>> {
+    let Value::Array(rows) = value else {
+        return None;
+    };
+    rows.iter()
+        .map(|row| match row {
+            Value::Array(cells) => cells.iter().map(Value::as_number).collect(),
+            _ => None,
+        })
+        .collect()
+}
+
+fn vector(value: &Value) -> Option<Vec<f64>> {
+    match value {
+        Value::Array(items) => items.iter().map(Value::as_number).collect(),
+        _ => None,
+    }
+}
+
+fn from_matrix(rows: Vec<Vec<f64>>) -> Value {
+    Value::Array(
+        rows.into_iter()
+            .map(|row| Value::Array(row.into_iter().map(Value::Number).collect()))
+            .collect(),
+    )
+}
+
+fn from_vector(items: Vec<f64>) -> Value {
+    Value::Array(items.into_iter().map(Value::Number).collect())
+}
+
+/// `*`: scalar times anything, matrix times matrix or vector, vector times matrix, and
+/// element-wise for vectors of one length.
+fn multiply(a: &Value, b: &Value) -> Value {
+    let (sa, sb) = (a.shape(), b.shape());
+    match (sa.as_deref(), sb.as_deref()) {
+        (Some([]), _) | (_, Some([])) => zip_numbers(a, b, &|x, y| x * y),
+        (Some([_, k]), Some([k2, _])) if k == k2 => {
+            let (Some(m), Some(n)) = (matrix(a), matrix(b)) else {
+                return Value::Unknown;
+            };
+            let columns = n.first().map_or(0, Vec::len);
+            from_matrix(
+                m.iter()
+                    .map(|row| {
+                        (0..columns)
+                            .map(|j| row.iter().zip(&n).map(|(x, r)| x * r[j]).sum())
+                            .collect()
+                    })
+                    .collect(),
+            )
+        }
+        (Some([_, k]), Some([k2])) if k == k2 => {
+            let (Some(m), Some(v)) = (matrix(a), vector(b)) else {
+                return Value::Unknown;
+            };
+            from_vector(
+                m.iter()
+                    .map(|row| row.iter().zip(&v).map(|(x, y)| x * y).sum())
+                    .collect(),
+            )
+        }
+        (Some([k]), Some([k2, _])) if k == k2 => {
+            let (Some(v), Some(m)) = (vector(a), matrix(b)) else {
+                return Value::Unknown;
+            };
+            let columns = m.first().map_or(0, Vec::len);
+            from_vector(
+                (0..columns)
+                    .map(|j| v.iter().zip(&m).map(|(x, row)| x * row[j]).sum())
+                    .collect(),
+            )
+        }
+        (Some([k]), Some([k2])) if k == k2 => zip_numbers(a, b, &|x, y| x * y),
+        _ => Value::Unknown,
+    }
+}
+
+fn transpose(value: Value) -> Value {
+    match matrix(&value) {
+        Some(rows) if !rows.is_empty() => {
+            let columns = rows[0].len();
+            if rows.iter().any(|row| row.len() != columns) {
+                return Value::Unknown;
+            }
+            from_matrix(
+                (0..columns)
+                    .map(|j| rows.iter().map(|row| row[j]).collect())
+                    .collect(),
+            )
+        }
+        // A vector transposed stays a vector: AnyScript does not tell rows from columns.
+        _ => value,
+    }
+}
+
+/// Appends the numbers of `value` (row-major) to `out`; `false` when it holds anything else.
+pub fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
+    match value {
+        Value::Number(x) => {
+            out.push(*x);
+            true
+        }
+        Value::Array(items) => items.iter().all(|item| flatten(item, out)),
+        _ => false,
+    }
+}
+
+fn rot_mat(angle: f64, axis: f64) -> Option<Value> {
+    let (s, c) = angle.sin_cos();
+    let rows = match axis as i64 {
+        0 => vec![vec![1.0, 0.0, 0.0], vec![0.0, c, -s], vec![0.0, s, c]],
+        1 => vec![vec![c, 0.0, s], vec![0.0, 1.0, 0.0], vec![-s, 0.0, c]],
+        2 => vec![vec![c, -s, 0.0], vec![s, c, 0.0], vec![0.0, 0.0, 1.0]],
+        _ => return None,
+    };
+    Some(from_matrix(rows))
+}
+
+/// How many numbers a value holds (1 for anything that is not an array), to keep the
+/// built-ins that copy values from making arrays no model needs.
+fn element_count(value: &Value) -> f64 {
+    match value {
+        Value::Array(items) => items.iter().map(element_count).sum(),
+        _ => 1.0,
+    }
+}
+
+/// Whether `name` matches `pattern`, where `*` stands for any run of characters and `?` for
+/// one.
+fn glob_match(pattern: &str, name: &str) -> bool {
+    let (p, n): (Vec<char>, Vec<char>) = (pattern.chars().collect(), name.chars().collect());
+    let (mut i, mut j) = (0, 0);
+    let mut star: Option<(usize, usize)> = None;
+    while j < n.len() {
+        if i < p.len() && (p[i] == '?' || p[i] == n[j]) {
+            i += 1;
+            j += 1;
+        } else if i < p.len() && p[i] == '*' {
+            star = Some((i, j));
+            i += 1;
+        } else if let Some((si, sj)) = star {
+            i = si + 1;
+            j = sj + 1;
+            star = Some((si, sj + 1));
+        } else {
+            return false;
+        }
+    }
+    p[i..].iter().all(|c| *c == '*')
+}
+
+/// The numbers `items` (row-major) as an array of shape `sizes`.
+fn shaped(items: &[f64], sizes: &[usize]) -> Value {
+    match sizes.split_first() {
+        None => items.first().map_or(Value::Unknown, |x| Value::Number(*x)),
+        Some((&count, rest)) => {
+            let stride: usize = rest.iter().product();
+            Value::Array(
+                (0..count)
+                    .map(|i| shaped(&items[i * stride..(i + 1) * stride], rest))
+                    .collect(),
+            )
+        }
+    }
+}
+
+/// `zeros(n, m, ...)` and `ones(...)`: an array of the given sizes filled with `value`.
+fn filled(args: &[Value], value: f64) -> Value {
+    let sizes: Option<Vec<f64>> = args.iter().map(Value::as_number).collect();
+    match sizes {
+        Some(sizes)
+            if !sizes.is_empty()
+                && sizes.iter().all(|n| *n >= 0.0 && n.fract() == 0.0)
+                && sizes.iter().product::<f64>() <= 1e7 =>
+        {
+            sizes.iter().rev().fold(Value::Number(value), |inner, n| {
+                Value::Array(vec![inner; *n as usize])
+            })
+        }
+        _ => Value::Unknown,
+    }
+}
+
+/// `RotMat(p0, p1, p2)`: the axes (as columns) of the frame with its x axis from `p0` towards
+/// `p1`, its y axis in the plane of the three points on the side of `p2`, and z = x × y. **(I)**
+/// The manual's wording is not at hand; this is the reading under which AMMR's anatomical
+/// frames come out as the ISB frames its comments name (the thigh's
+/// `RotMat(hip, knee centre, medial epicondyle)·RotMat(π/2,x)·RotMat(π/2,z)` gives X anterior,
+/// Y from knee to hip, Z lateral). Points in a line give no frame.
+fn frame_from_points(p0: &[f64], p1: &[f64], p2: &[f64]) -> Option<Value> {
+    let difference = |a: &[f64], b: &[f64]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let unit = |a: [f64; 3]| {
+        let norm = dot(&a, &a).sqrt();
+        (norm > 1e-300 && norm.is_finite()).then(|| a.map(|c| c / norm))
+    };
+    let x = unit(difference(p1, p0))?;
+    let towards = difference(p2, p0);
+    let along = dot(&towards, &x);
+    let y = unit([
+        towards[0] - along * x[0],
+        towards[1] - along * x[1],
+        towards[2] - along * x[2],
+    ])?;
+    let z = [
+        x[1] * y[2] - x[2] * y[1],
+        x[2] * y[0] - x[0] * y[2],
+        x[0] * y[1] - x[1] * y[0],
+    ];
+    Some(from_matrix(
+        (0..3).map(|row| vec![x[row], y[row], z[row]]).collect(),
+    ))
+}
+
+/// The built-in functions evaluated at load time; the rest are `Unknown`.
+pub fn builtin(name: &str, args: &[Value]) -> Value {
+    let number = |index: usize| args.get(index).and_then(Value::as_number);
+    let unary = |f: fn(f64) -> f64| match args.first() {
+        Some(value) => map_numbers(value, &f),
+        None => Value::Unknown,
+    };
+    let truth = |value: bool| Value::Number(f64::from(u8::from(value)));
+    match name {
+        "sin" => unary(f64::sin),
+        "cos" => unary(f64::cos),
+        "tan" => unary(f64::tan),
+        "asin" => unary(f64::asin),
+        "acos" => unary(f64::acos),
+        "atan" => unary(f64::atan),
+        "sqrt" => unary(f64::sqrt),
+        "abs" => unary(f64::abs),
+        "exp" => unary(f64::exp),
+        "log" => unary(f64::ln),
+        "log10" => unary(f64::log10),
+        "round" => unary(f64::round),
+        "floor" => unary(f64::floor),
+        "ceil" => unary(f64::ceil),
+        "atan2" => match (number(0), number(1)) {
+            (Some(y), Some(x)) => Value::Number(y.atan2(x)),
+            _ => Value::Unknown,
+        },
+        "pow" => match (args.first(), args.get(1)) {
+            (Some(a), Some(b)) => zip_numbers(a, b, &f64::powf),
+            _ => Value::Unknown,
+        },
+        "max" | "min" | "sum" | "mean" => {
+            // A matrix argument: which dimension AnyBody reduces is not documented, so the
+            // value stays unknown rather than guessed.
+            if args
+                .iter()
+                .any(|arg| arg.shape().is_some_and(|shape| shape.len() > 1))
+            {
+                return Value::Unknown;
+            }
+            let mut items = Vec::new();
+            let all_known = args.iter().all(|arg| flatten(arg, &mut items));
+            if !all_known || items.is_empty() {
+                return Value::Unknown;
+            }
+            let result = match name {
+                "max" => items.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                "min" => items.iter().copied().fold(f64::INFINITY, f64::min),
+                "sum" => items.iter().sum(),
+                _ => items.iter().sum::<f64>() / items.len() as f64,
+            };
+            Value::Number(result)
+        }
+        // The trapezoidal integral of samples `f` over the abscissae `t` (**I**: the rule is
+        // not documented; trapezoids are exact for the piecewise-linear series of a study).
+        "secint" => match (args.first().and_then(vector), args.get(1).and_then(vector)) {
+            (Some(f), Some(t)) if f.len() == t.len() && !f.is_empty() => Value::Number(
+                f.windows(2)
+                    .zip(t.windows(2))
+                    .map(|(f, t)| 0.5 * (f[0] + f[1]) * (t[1] - t[0]))
+                    .sum(),
+            ),
+            _ => Value::Unknown,
+        },
+        "vnorm" => {
+            let power = match args.get(1) {
+                None => 2.0,
+                Some(p) => match p.as_number() {
+                    Some(p) if p >= 1.0 => p,
+                    _ => return Value::Unknown,
+                },
+            };
+            let norm = |v: &[f64]| {
+                v.iter()
+                    .map(|x| x.abs().powf(power))
+                    .sum::<f64>()
+                    .powf(1.0 / power)
+            };
+            match args.first() {
+                // A number is a vector of one (AMMR's finger bones: `vnorm(a[1] - b[1], 2)`).
+                Some(Value::Number(x)) => Value::Number(x.abs()),
+                Some(value) if value.shape().is_some_and(|s| s.len() == 1) => {
+                    vector(value).map_or(Value::Unknown, |v| Value::Number(norm(&v)))
+                }
+                // A matrix: the norm of each column. **(I)** AMMR's ellipsoids take their
+                // `Radius` as `vnorm(P)` of a matrix whose columns are the scaled semi-axes.
+                Some(value) => match matrix(value) {
+                    Some(rows)
+                        if !rows.is_empty() && rows.iter().all(|r| r.len() == rows[0].len()) =>
+                    {
+                        from_vector(
+                            (0..rows[0].len())
+                                .map(|j| norm(&rows.iter().map(|r| r[j]).collect::<Vec<_>>()))
+                                .collect(),
+                        )
+                    }
+                    _ => Value::Unknown,
+                },
+                None => Value::Unknown,
+            }
+        }
+        "cross" => match (args.first().and_then(vector), args.get(1).and_then(vector)) {
+            (Some(a), Some(b)) if a.len() == 3 && b.len() == 3 => from_vector(vec![
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]),
+            _ => Value::Unknown,
+        },
+        "RotMat" if args.len() == 2 => match (number(0), number(1)) {
+            (Some(angle), Some(axis)) => rot_mat(angle, axis).unwrap_or(Value::Unknown),
+            _ => Value::Unknown,
+        },
+        "RotMat" if args.len() == 3 => match (
+            args[0].shape().as_deref() == Some(&[3]),
+            args.iter().map(vector).collect::<Option<Vec<_>>>(),
+        ) {
+            (true, Some(points)) if points.iter().all(|p| p.len() == 3) => {
+                frame_from_points(&points[0], &points[1], &points[2]).unwrap_or(Value::Unknown)
+            }
+            _ => Value::Unknown,
+        },
+        "iffun" => match number(0) {
+            Some(condition) => args
+                .get(if condition != 0.0 { 1 } else { 2 })
+                .cloned()
+                .unwrap_or(Value::Unknown),
+            None => Value::Unknown,
+        },
+        "eqfun" | "neqfun" | "gtfun" | "ltfun" | "gteqfun" | "lteqfun" => {
+            let (Some(a), Some(b)) = (args.first(), args.get(1)) else {
+                return Value::Unknown;
+            };
+            let test = |x: f64, y: f64| -> f64 {
+                let result = match name {
+                    "eqfun" => x == y,
+                    "neqfun" => x != y,
+                    "gtfun" => x > y,
+                    "ltfun" => x < y,
+                    "gteqfun" => x >= y,
+                    _ => x <= y,
+                };
+                f64::from(u8::from(result))
+            };
+            zip_numbers(a, b, &test)
+        }
+        "andfun" => match (number(0), number(1)) {
+            (Some(a), Some(b)) => truth(a != 0.0 && b != 0.0),
+            _ => Value::Unknown,
+        },
+        "orfun" => match (number(0), number(1)) {
+            (Some(a), Some(b)) => truth(a != 0.0 || b != 0.0),
+            _ => Value::Unknown,
+        },
+        "not" => unary(|x| f64::from(u8::from(x == 0.0))),
+        "eye" => match number(0) {
+            Some(n) if (0.0..=1000.0).contains(&n) => {
+                let n = n as usize;
+                from_matrix(
+                    (0..n)
+                        .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
+                        .collect(),
+                )
+            }
+            _ => Value::Unknown,
+        },
+        "zeros" => filled(args, 0.0),
+        "iarr" if args.len() == 2 => match (number(0), number(1)) {
+            (Some(a), Some(b)) if b - a <= 1e6 => {
+                let (a, b) = (a as i64, b as i64);
+                from_vector((a..=b).map(|i| i as f64).collect())
+            }
+            _ => Value::Unknown,
+        },
+        // `iarr(first, step, last)`, as a range `first:step:last`: AMMR's
+        // `iarr(0, 3, 17) + 2` picks the z component of six spherical joints (2, 5, ..., 17).
+        "iarr" => match (number(0), number(1), number(2)) {
+            (Some(first), Some(step), Some(last))
+                if step != 0.0 && ((last - first) / step) <= 1e6 =>
+            {
+                let count = ((last - first) / step).floor();
+                if count < 0.0 {
+                    Value::Array(Vec::new())
+                } else {
+                    from_vector(
+                        (0..=count as i64)
+                            .map(|k| first + step * k as f64)
+                            .collect(),
+                    )
+                }
+            }
+            _ => Value::Unknown,
+        },
+        // `farr(first, step, count)`.
+        "farr" => match (number(0), number(1), number(2)) {
+            (Some(first), Some(step), Some(count))
+                if (0.0..=1e7).contains(&count) && count.fract() == 0.0 =>
+            {
+                from_vector((0..count as i64).map(|k| first + step * k as f64).collect())
+            }
+            _ => Value::Unknown,
+        },
+        "linspace" => match (number(0), number(1), number(2)) {
+            (Some(a), Some(b), Some(n)) if (1.0..=1e6).contains(&n) => {
+                let n = n as usize;
+                if n == 1 {
+                    return from_vector(vec![a]);
+                }
+                from_vector(
+                    (0..n)
+                        .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                        .collect(),
+                )
+            }
+            _ => Value::Unknown,
+        },
+        "repmat" if args.len() == 2 => match (number(0), args.get(1)) {
+            (Some(n), Some(item))
+                if (0.0..=1e6).contains(&n)
+                    && n.fract() == 0.0
+                    && n * element_count(item) <= 1e7 =>
+            {
+                Value::Array(vec![item.clone(); n as usize])
+            }
+            _ => Value::Unknown,
+        },
+        // `repmat(m, n, a)`: m × n copies of `a`, then every dimension of size one dropped.
+        // **(I)** This is the one reading that fits all of AMMR's uses: `repmat(5,1,{{x,y,z}})`
+        // is 5×3, and `repmat(1,3,v)` of a 3-vector is 3×3 with v in each row (the ellipsoid
+        // axes `diag(r) + repmat(1,3,origin)` are points in rows).
+        "repmat" if args.len() == 3 => match (number(0), number(1), args.get(2)) {
+            (Some(m), Some(n), Some(item))
+                if m >= 0.0 && n >= 0.0 && m.fract() == 0.0 && n.fract() == 0.0 && m * n <= 1e6 =>
+            {
+                let mut items = Vec::new();
+                match item.shape() {
+                    Some(shape)
+                        if m * n * element_count(item) <= 1e7 && flatten(item, &mut items) =>
+                    {
+                        let copies = (m * n) as usize;
+                        let all: Vec<f64> =
+                            (0..copies).flat_map(|_| items.iter().copied()).collect();
+                        let mut sizes = vec![m as usize, n as usize];
+                        sizes.extend(shape);
+                        let kept: Vec<usize> = sizes.iter().copied().filter(|s| *s != 1).collect();
+                        if kept.contains(&0) || all.is_empty() {
+                            Value::Array(Vec::new())
+                        } else {
+                            shaped(&all, &kept)
+                        }
+                    }
+                    _ => Value::Unknown,
+                }
+            }
+            _ => Value::Unknown,
+        },
+        "NumElemOf" => match args.first() {
+            Some(Value::Array(items)) => Value::Number(items.len() as f64),
+            Some(Value::Number(_)) => Value::Number(1.0),
+            _ => Value::Unknown,
+        },
+        "arrcat" => {
+            let mut items = Vec::new();
+            for arg in args {
+                match arg {
+                    Value::Array(part) => items.extend(part.iter().cloned()),
+                    Value::Unknown => return Value::Unknown,
+                    other => items.push(other.clone()),
+                }
+            }
+            Value::Array(items)
+        }
+        "sinh" => unary(f64::sinh),
+        "cosh" => unary(f64::cosh),
+        "tanh" => unary(f64::tanh),
+        "bool" => unary(|x| f64::from(u8::from(x != 0.0))),
+        "mult" => match (args.first(), args.get(1)) {
+            (Some(a), Some(b)) => zip_numbers(a, b, &|x, y| x * y),
+            _ => Value::Unknown,
+        },
+        "div" => match (args.first(), args.get(1)) {
+            (Some(a), Some(b)) => zip_numbers(a, b, &|x, y| x / y),
+            _ => Value::Unknown,
+        },
+        "diag" => match args.first().and_then(vector) {
+            Some(v) if v.len() <= 3000 => from_matrix(
+                (0..v.len())
+                    .map(|i| {
+                        (0..v.len())
+                            .map(|j| if i == j { v[i] } else { 0.0 })
+                            .collect()
+                    })
+                    .collect(),
+            ),
+            _ => Value::Unknown,
+        },
+        "diagonal" => match args.first().and_then(matrix) {
+            Some(m) if m.iter().all(|row| row.len() == m[0].len()) => from_vector(
+                (0..m.len().min(m.first().map_or(0, Vec::len)))
+                    .map(|i| m[i][i])
+                    .collect(),
+            ),
+            _ => Value::Unknown,
+        },
+        "normalize" if args.len() == 1 => match args.first().and_then(vector) {
+            Some(v) => {
+                let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if norm > 0.0 {
+                    from_vector(v.iter().map(|x| x / norm).collect())
+                } else {
+                    Value::Unknown
+                }
+            }
+            None => Value::Unknown,
+        },
+        "skewmat3d" => match args.first().and_then(vector).as_deref() {
+            Some(&[x, y, z]) => {
+                from_matrix(vec![vec![0.0, -z, y], vec![z, 0.0, -x], vec![-y, x, 0.0]])
+            }
+            _ => Value::Unknown,
+        },
+        "transpose" if args.len() == 1 => args.first().cloned().map_or(Value::Unknown, transpose),
+        "flatten" => {
+            let mut items = Vec::new();
+            match args.first() {
+                Some(value) if flatten(value, &mut items) => from_vector(items),
+                _ => Value::Unknown,
+            }
+        }
+        "prod" if args.len() == 1 => {
+            let mut items = Vec::new();
+            match args.first() {
+                Some(value) if flatten(value, &mut items) => Value::Number(items.iter().product()),
+                _ => Value::Unknown,
+            }
+        }
+        "argmax" | "argmin" if args.len() == 1 => match args.first().and_then(vector) {
+            Some(v) if !v.is_empty() => {
+                let mut best = 0;
+                for (i, x) in v.iter().enumerate() {
+                    let better = if name == "argmax" {
+                        *x > v[best]
+                    } else {
+                        *x < v[best]
+                    };
+                    if better {
+                        best = i;
+                    }
+                }
+                Value::Number(best as f64)
+            }
+            _ => Value::Unknown,
+        },
+        "ones" => filled(args, 1.0),
+        "set_union" | "set_intersection" | "set_difference" => {
+            match (args.first().and_then(vector), args.get(1).and_then(vector)) {
+                (Some(a), Some(b)) => {
+                    let mut out: Vec<f64> = Vec::new();
+                    let chosen: Vec<f64> = match name {
+                        "set_union" => a.iter().chain(&b).copied().collect(),
+                        "set_intersection" => a.iter().filter(|x| b.contains(x)).copied().collect(),
+                        _ => a.iter().filter(|x| !b.contains(x)).copied().collect(),
+                    };
+                    for x in chosen {
+                        if !out.contains(&x) {
+                            out.push(x);
+                        }
+                    }
+                    // AnyBody's sets come out sorted, as numpy's do. (I)
+                    out.sort_by(f64::total_cmp);
+                    from_vector(out)
+                }
+                _ => Value::Unknown,
+            }
+        }
+        "unique" => match args.first().and_then(vector) {
+            Some(mut v) => {
+                v.sort_by(f64::total_cmp);
+                v.dedup();
+                from_vector(v)
+            }
+            None => Value::Unknown,
+        },
+        "nonzeros" => match args.first().and_then(vector) {
+            Some(v) => from_vector(v.into_iter().filter(|x| *x != 0.0).collect()),
+            None => Value::Unknown,
+        },
+        "reshape" => {
+            let mut items = Vec::new();
+            match (args.first(), args.get(1).and_then(vector)) {
+                (Some(value), Some(sizes))
+                    if flatten(value, &mut items)
+                        && !sizes.is_empty()
+                        && sizes.iter().all(|n| *n >= 0.0 && n.fract() == 0.0)
+                        && sizes.iter().product::<f64>() == items.len() as f64 =>
+                {
+                    let sizes: Vec<usize> = sizes.iter().map(|n| *n as usize).collect();
+                    shaped(&items, &sizes)
+                }
+                _ => Value::Unknown,
+            }
+        }
+        "flip" if args.len() == 1 => match args.first() {
+            Some(Value::Array(items)) => Value::Array(items.iter().rev().cloned().collect()),
+            _ => Value::Unknown,
+        },
+        "take" if args.len() == 2 => match (args.first(), args.get(1)) {
+            (Some(Value::Array(items)), Some(index)) => {
+                let pick = |i: &Value| match i.as_number() {
+                    Some(i) if i >= 0.0 && i.fract() == 0.0 => items.get(i as usize).cloned(),
+                    _ => None,
+                };
+                match index {
+                    Value::Array(indices) => indices
+                        .iter()
+                        .map(pick)
+                        .collect::<Option<Vec<_>>>()
+                        .map_or(Value::Unknown, Value::Array),
+                    single => pick(single).unwrap_or(Value::Unknown),
+                }
+            }
+            _ => Value::Unknown,
+        },
+        "DimOf" => match args.first().and_then(Value::shape) {
+            Some(shape) => Value::Number(shape.len() as f64),
+            None => Value::Unknown,
+        },
+        "SizesOf" => match args.first().and_then(Value::shape) {
+            Some(shape) => from_vector(shape.iter().map(|n| *n as f64).collect()),
+            None => Value::Unknown,
+        },
+        // The value itself: a design variable only matters to the studies that vary it.
+        "DesignVar" => args.first().cloned().unwrap_or(Value::Unknown),
+        "strval" => match number(0) {
+            Some(x) => Value::Str(format!("{x}")),
+            None => Value::Unknown,
+        },
+        _ => Value::Unknown,
+    }
+}
+
+/// A number or a brace list of numbers (`{0,0,0}`, `{{1,0},{0,1}}`), as the catalog writes
+/// defaults; `None` for anything else.
+fn numeric_literal(text: &str) -> Option<Value> {
+    fn list(text: &str) -> Option<(Value, &str)> {
+        let text = text.trim_start();
+        if let Some(mut rest) = text.strip_prefix('{') {
+            let mut items = Vec::new();
+            loop {
+                rest = rest.trim_start();
+                if let Some(after) = rest.strip_prefix('}') {
+                    return Some((Value::Array(items), after));
+                }
+                let (item, after) = list(rest)?;
+                items.push(item);
+                rest = after.trim_start();
+                rest = rest.strip_prefix(',').unwrap_or(rest);
+            }
+        }
+        let end = text
+            .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E')))
+            .unwrap_or(text.len());
+        let number = text[..end].parse::<f64>().ok()?;
+        Some((Value::Number(number), &text[end..]))
+    }
+    let (value, rest) = list(text)?;
+    rest.trim().is_empty().then_some(value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catalog::catalog;
+
+    fn value_of(source: &str, path: &str) -> (Value, Vec<Problem>) {
+        let tree = anyscript_syntax::parse::parse(source);
+        let model = Model::build(&tree, source, catalog());
+        let mut id = model.root();
+        for name in path.split('.').skip(1) {
+            id = model.child(id, name).expect("object exists");
+        }
+        let mut evaluator = Evaluator::new(&model, catalog());
+        let value = evaluator.object_value(id);
+        (value, evaluator.check_all())
+    }
+
+    #[test]
+    fn arithmetic_broadcasting_and_references() {
+        let source = "Main = {
+            AnyVar a = 2;
+            AnyVar b = 2*a + 1;
+            AnyVec3 v = {1, 2, 3}*a;
+            AnyMat33 M = RotMat(pi/2, z);
+            AnyVec3 r = M*{1, 0, 0};
+            AnyVar n = vnorm(v);
+            AnyVar p = -2^2;
+            AnyVar i = iffun(eqfun(a, 2), 10, 20);
+        };";
+        assert_eq!(value_of(source, "Main.b").0, Value::Number(5.0));
+        assert_eq!(
+            value_of(source, "Main.v").0,
+            Value::Array(vec![
+                Value::Number(2.0),
+                Value::Number(4.0),
+                Value::Number(6.0)
+            ])
+        );
+        let Value::Array(r) = value_of(source, "Main.r").0 else {
+            panic!("not an array")
+        };
+        assert!((r[1].as_number().unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(value_of(source, "Main.p").0, Value::Number(-4.0));
+        assert_eq!(value_of(source, "Main.i").0, Value::Number(10.0));
+    }
+
+    #[test]
+    fn an_unset_member_reads_as_its_class_default() {
+        let source = "Main = {
+            AnySeg Bone = {
+                Mass = 1;
+                AnyRefNode CoM = { sRel = .sCoM; };
+            };
+            AnyVec3 Moved = Bone.sCoM + {1, 0, 0};
+        };";
+        let zeros = Value::Array(vec![Value::Number(0.0); 3]);
+        assert_eq!(value_of(source, "Main.Bone.CoM.sRel").0, zeros);
+        assert_eq!(
+            value_of(source, "Main.Moved").0,
+            Value::Array(vec![
+                Value::Number(1.0),
+                Value::Number(0.0),
+                Value::Number(0.0)
+            ])
+        );
+        assert_eq!(
+            numeric_literal("{{1, 0}, {0, 1}}"),
+            Some(Value::Array(vec![
+                Value::Array(vec![Value::Number(1.0), Value::Number(0.0)]),
+                Value::Array(vec![Value::Number(0.0), Value::Number(1.0)]),
+            ]))
+        );
+        assert_eq!(numeric_literal("Off"), None);
+        assert_eq!(numeric_literal("{0, 0"), None);
+    }
+
+    #[test]
+    fn definite_mistakes_are_problems() {
+        let (_, problems) = value_of(
+            "Main = { AnyVar a = 1/0; AnyVec3 v = {1, 2}; AnyVar c = c + 1; AnyVar s = sin(1, 2); };",
+            "Main.a",
+        );
+        let codes: Vec<_> = problems.iter().map(|p| p.code).collect();
+        assert_eq!(
+            codes,
+            [
+                "division-by-zero",
+                "wrong-dimension",
+                "eval-cycle",
+                "function-arguments"
+            ]
+        );
+    }
+
+    /// What a design study gives the evaluator after an analysis: a design variable's value
+    /// in place of the model's, an output function's series for its call, a study's `tArray`.
+    #[test]
+    fn provided_values_replace_the_models() {
+        let source = "Main = {
+            AnyVar Height = 0.6;
+            AnyVar Seat = Height + 0.1;
+            AnyBodyStudy Study = {
+                AnyOutputFun Power = { Val = 1; };
+            };
+            AnyVar Work = secint(Study.Power(), Study.tArray);
+            AnyVar Peak = max(Main.Study.Power());
+        };";
+        let tree = anyscript_syntax::parse::parse(source);
+        let model = Model::build(&tree, source, catalog());
+        let id = |path: &str| {
+            path.split('.').skip(1).fold(model.root(), |id, name| {
+                model.child(id, name).expect("exists")
+            })
+        };
+        let numbers = |xs: &[f64]| Value::Array(xs.iter().copied().map(Value::Number).collect());
+        let mut evaluator = Evaluator::new(&model, catalog());
+        evaluator.set_value(id("Main.Height"), Value::Number(0.5));
+        evaluator.set_call_value(id("Main.Study.Power"), numbers(&[0.0, 2.0, 2.0]));
+        evaluator.set_member_value(id("Main.Study"), "tArray", numbers(&[0.0, 1.0, 3.0]));
+        assert_eq!(evaluator.object_value(id("Main.Seat")), Value::Number(0.6));
+        assert_eq!(evaluator.object_value(id("Main.Work")), Value::Number(5.0));
+        assert_eq!(evaluator.object_value(id("Main.Peak")), Value::Number(2.0));
+        // Without them, the model's own values.
+        let mut plain = Evaluator::new(&model, catalog());
+        assert_eq!(plain.object_value(id("Main.Seat")), Value::Number(0.7));
+        assert_eq!(plain.object_value(id("Main.Work")), Value::Unknown);
+    }
+
+    fn numbers(value: &Value) -> Vec<f64> {
+        let mut out = Vec::new();
+        assert!(flatten(value, &mut out), "not numbers: {value:?}");
+        out
+    }
+
+    fn assert_close(value: &Value, expected: &[f64]) {
+        let got = numbers(value);
+        assert_eq!(got.len(), expected.len(), "{got:?} vs {expected:?}");
+        for (a, b) in got.iter().zip(expected) {
+            assert!((a - b).abs() < 1e-9, "{got:?} vs {expected:?}");
+        }
+    }
+
+    /// AMMR's scaling: a segment's nodes are `.Scale(p)`, where `Scale` chains linear maps
+    /// through `PreTransforms` (by pointer, through references and object pointers).
+    #[test]
+    fn transformations_are_called_like_functions() {
+        let source = "Main = {
+            AnyVar Factor = DesignVar(2);
+            AnyFunTransform3DLin Stretch = { ScaleMat = diag({.Factor, 1, 1}); Offset = {1, 0, 0}; };
+            AnyFunTransform3DLin Lift = { ScaleMat = {{1,0,0},{0,1,0},{0,0,1}}; Offset = {0, 0, 5}; };
+            AnyFunTransform3D &Alias = Stretch;
+            AnyFolder Config = { AnyObjectPtr Chosen = &.Lift; };
+            AnyFunTransform3D Chain = { PreTransforms = {&.Alias, .Config.Chosen}; };
+            AnyFunTransform3DIdentity Same = {};
+            AnyVec3 p = Chain({1, 2, 3});
+            AnyMatrix ps = Chain({{0, 0, 0}, {1, 1, 1}});
+            AnyVec3 q = Same({1, 2, 3});
+            AnyMat33 Frame = RotMat({0,0,0}, {0,2,0}, {5,1,0});
+        };";
+        assert_close(&value_of(source, "Main.p").0, &[4.0, 2.0, 8.0]);
+        assert_close(
+            &value_of(source, "Main.ps").0,
+            &[2.0, 0.0, 5.0, 4.0, 1.0, 6.0],
+        );
+        assert_close(&value_of(source, "Main.q").0, &[1.0, 2.0, 3.0]);
+        // x towards p1 (global y), y towards p2 in the plane (global x), z = x × y.
+        assert_close(
+            &value_of(source, "Main.Frame").0,
+            &[0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0],
+        );
+    }
+
+    #[test]
+    fn fitted_transformations_match_their_landmarks() {
+        let source = "Main = {
+            AnyMatrix From = {{0,0,0},{1,0,0},{0,1,0},{0,0,1},{0.3,0.2,0.4}};
+            AnyMatrix To = From*2 + {{0,0,1},{0,0,1},{0,0,1},{0,0,1},{0,0,1}};
+            AnyFunTransform3DLin2 Affine = { Points0 = .From; Points1 = .To; Mode = VTK_LANDMARK_AFFINE; };
+            AnyFunTransform3DRBF Warp = {
+                PreTransforms = {&.Affine};
+                Points0 = .From; Points1 = .To + {{0,0.1,0},{0,0,0},{0,0,0},{0,0,0},{0,0,0}};
+                PolynomDegree = 1; RBFDef.Type = RBF_Triharmonic;
+                BoundingBoxOnOff = On; BoundingBox.ScaleXYZ = {3, 3, 3};
+            };
+            AnyVec3 a = Affine({1, 1, 1});
+            AnyVec3 w = Warp({0, 0, 0});
+            AnyFunTransform3DLin2 Flat = {
+                Points0 = {{0,0,0},{1,0,0},{0,1,0},{1,1,0}}; Points1 = Points0; Mode = VTK_LANDMARK_AFFINE;
+            };
+            AnyVec3 f = Flat({0, 0, 0});
+        };";
+        assert_close(&value_of(source, "Main.a").0, &[2.0, 2.0, 3.0]);
+        assert_close(&value_of(source, "Main.w").0, &[0.0, 0.1, 1.0]);
+        let (flat, problems) = value_of(source, "Main.f");
+        assert_eq!(flat, Value::Unknown);
+        let fit = problems
+            .iter()
+            .find(|p| p.code == "transform-fit")
+            .expect("a fit problem");
+        assert!(fit.message.contains("Main.Flat"), "{}", fit.message);
+    }
+
+    /// A transformation this engine does not compute is unknown, not an error; so is a chain
+    /// that loops.
+    #[test]
+    fn transformations_not_computed_are_unknown() {
+        let source = "Main = {
+            AnyFunTransform3DSTL Surface = {};
+            AnyVec3 s = Surface({1, 2, 3});
+            AnyFunTransform3D Loop = { PreTransforms = {&.Loop}; };
+            AnyVec3 l = Loop({1, 2, 3});
+        };";
+        let (value, problems) = value_of(source, "Main.s");
+        assert_eq!(value, Value::Unknown);
+        assert!(problems.is_empty(), "{problems:?}");
+        assert_eq!(value_of(source, "Main.l").0, Value::Unknown);
+    }
+
+    /// The array built-ins AMMR's bodies read at load time, each as AMMR uses it.
+    #[test]
+    fn array_built_ins_as_ammr_uses_them() {
+        let source = "Main = {
+            AnyIntArray Picked = iarr(0, 3, 17) + 2;
+            AnyIntArray Dependent = set_difference(iarr(0, 5), {1, 4});
+            AnyFloat Steps = farr(0.5, 0.25, 3);
+            AnyFloat Rows = repmat(1, 3, {1, 2, 3});
+            AnyFloat Column = repmat(5, 1, {{7, 8, 9}});
+            AnyFloat Lengths = vnorm({{3, 0}, {4, 1}});
+            AnyVar Single = vnorm(-2, 2);
+            AnyVar Dot = {1, 2, 3}*{4, 5, 6}';
+            AnyFloat Each = {1, 2, 3}*{4, 5, 6};
+            AnyFloat Grid = reshape({1, 2, 3, 4, 5, 6}, {2, 3});
+            AnyFloat Zero = zeros(3);
+            AnyFloat Chosen = take({10, 20, 30}, {2, 0});
+            AnyFloat Outer = ({1, 2}'*{{1, 1, 1}})';
+            AnyFloat Scaled = (2*{0, 1}'*{{1, 1}})';
+        };";
+        assert_close(
+            &value_of(source, "Main.Picked").0,
+            &[2.0, 5.0, 8.0, 11.0, 14.0, 17.0],
+        );
+        assert_close(&value_of(source, "Main.Dependent").0, &[0.0, 2.0, 3.0, 5.0]);
+        assert_close(&value_of(source, "Main.Steps").0, &[0.5, 0.75, 1.0]);
+        assert_close(
+            &value_of(source, "Main.Rows").0,
+            &[1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0, 2.0, 3.0],
+        );
+        assert_eq!(value_of(source, "Main.Rows").0.shape(), Some(vec![3, 3]));
+        assert_eq!(value_of(source, "Main.Column").0.shape(), Some(vec![5, 3]));
+        assert_close(&value_of(source, "Main.Lengths").0, &[5.0, 1.0]);
+        assert_eq!(value_of(source, "Main.Single").0, Value::Number(2.0));
+        assert_eq!(value_of(source, "Main.Dot").0, Value::Number(32.0));
+        assert_close(&value_of(source, "Main.Each").0, &[4.0, 10.0, 18.0]);
+        assert_eq!(value_of(source, "Main.Grid").0.shape(), Some(vec![2, 3]));
+        assert_close(&value_of(source, "Main.Zero").0, &[0.0, 0.0, 0.0]);
+        assert_close(&value_of(source, "Main.Chosen").0, &[30.0, 10.0]);
+        // A point repeated once per row, as AMMR's foot nodes are made.
+        assert_close(
+            &value_of(source, "Main.Outer").0,
+            &[1.0, 2.0, 1.0, 2.0, 1.0, 2.0],
+        );
+        assert_close(&value_of(source, "Main.Scaled").0, &[0.0, 2.0, 0.0, 2.0]);
+    }
+
+    /// `ObjSearchRecursive` (AMMR's body centre of mass takes every segment of the body so):
+    /// the objects declared below the folder, depth first, filtered by name and class.
+    #[test]
+    fn a_recursive_search_finds_the_declared_objects() {
+        let source = "Main = {
+            AnyFolder Body = {
+                AnySeg Thigh = { AnyRefNode Knee = {}; };
+                AnyFolder Arm = { AnySeg Hand = {}; AnySeg Thumb = {}; };
+                AnySeg &Again = Thigh;
+            };
+            AnyObjectPtrArray Segs = ObjSearchRecursive(&Body, \"*\", \"AnySeg\");
+            AnyObjectPtrArray Th = ObjSearchRecursive(&Body, \"Th*\");
+            AnyObjectPtrArray Top = ObjSearchRecursive(&Body, \"*\", \"AnySeg\", 1);
+            AnyObjectPtrArray None = ObjSearchRecursive(&Body, \"H?nd?\");
+        };";
+        let tree = anyscript_syntax::parse::parse(source);
+        let model = Model::build(&tree, source, catalog());
+        let names = |path: &str| -> Vec<String> {
+            let Value::Array(items) = value_of(source, path).0 else {
+                panic!("not a list: {path}")
+            };
+            items
+                .iter()
+                .map(|item| match item {
+                    Value::Pointer(id) => model.absolute_name(*id),
+                    other => panic!("not a pointer: {other:?}"),
+                })
+                .collect()
+        };
+        assert_eq!(
+            names("Main.Segs"),
+            [
+                "Main.Body.Thigh",
+                "Main.Body.Arm.Hand",
+                "Main.Body.Arm.Thumb"
+            ]
+        );
+        assert_eq!(names("Main.Th"), ["Main.Body.Thigh", "Main.Body.Arm.Thumb"]);
+        assert_eq!(names("Main.Top"), ["Main.Body.Thigh"]);
+        assert!(names("Main.None").is_empty());
+        assert!(glob_match("a*b?c", "aXXbYc") && !glob_match("a*b?c", "aXXbc"));
+    }
+}

@@ -1,0 +1,21 @@
+//! The AnyScript front end: from a main file to a checked model.
+//!
+//! - [`preprocess`]: the include graph, `#path`, `#define`, conditionals and class templates,
+//!   giving the *unit* (the main file's preprocessed text) with a source map back to files;
+//! - [`model`]: the model tree built from the unit parse, with names resolved per AnyScript's
+//!   scoping;
+//! - [`catalog`]: the built-in classes, functions and constants;
+//! - [`eval`]: load-time values of expressions, lazily and with cycle detection;
+//! - [`check`]: the diagnostics of every layer;
+//! - [`datafile`] and [`mocap`]: the data files and C3D inputs a model reads at load time;
+//! - [`analysis`]: the API: [`analysis::analyze`] and the incremental
+//!   [`analysis::analyze_after`].
+
+pub mod analysis;
+pub mod catalog;
+pub mod check;
+pub mod datafile;
+pub mod eval;
+pub mod mocap;
+pub mod model;
+pub mod preprocess;

@@ -1,0 +1,563 @@
+//! What an `AnyInputC3D` makes of its C3D file: the objects AnyBody shows under it in the
+//! model tree, made when the model loads so that the rest of the model can use them like any
+//! other object (Motion capture lesson 2):
+//!
+//! - `Header`: `FirstFrameNo`, `LastFrameNo`, `VideoFrameRate` (which the study's `tStart` and
+//!   `tEnd` are computed from) and `NoAnalogSamplesPer3DFrame`;
+//! - `Points.Markers.<label>.PosInterpol`: each marker's trajectory as an `AnyFunInterpol`
+//!   of time, filtered by the object's `Filter`, which `AnyKinDriverMarker` and
+//!   `AnyKinMotion` drive points with, and `Pos`, its samples (one row per frame);
+//! - `Groups.<group>.<parameter>.Data`: the file's parameters (force-plate corners, events).
+//!
+//! Choices where the tutorials are silent (**I**):
+//! - frame `k` is at time `k / VideoFrameRate`: the lessons end the study at
+//!   `LastFrameNo / VideoFrameRate − 2·ApproxVelAccPerturb`, inside the data only so;
+//! - positions are the stored values times `PointsScaleFactor` (default 1, the file's units);
+//! - invalid samples (a negative residual) are filled by linear interpolation between the
+//!   valid samples around them, held at the ends, before the filter;
+//! - the trajectory is a B-spline of order `MarkerBsplineOrder` (default 4, as the current
+//!   class template shows) through the filtered samples, or piecewise linear when
+//!   `MarkerInterPolType = PiecewiseLinear`;
+//! - a label that is no AnyScript name has its other characters replaced by `_` (and a `_` put
+//!   before a leading digit); a label met twice gets `MakeNameUniqueStr` (default `_`) and a
+//!   number appended.
+//!
+//! `ConstructModelOnOff` would also build a small body per marker, driven along its
+//! trajectory; those bodies move on their own and change the motion of nothing else, so they
+//! are not built (**U**: the Mechanical System Information of AnyBody counts them).
+
+use std::collections::HashSet;
+use std::ops::Range;
+use std::sync::Arc;
+
+use crate::catalog::Catalog;
+use crate::datafile::DATA_FILE_NOT_FOUND;
+use crate::eval::{Evaluator, Value};
+use crate::model::{Expr, ExprKind, Model, ObjectId, Segment};
+use crate::preprocess::Unit;
+use anyscript_formats::c3d::{C3d, ParameterValue};
+use anyscript_formats::filter::{Butterworth, Pass};
+use anyscript_syntax::diagnostics::Diagnostic;
+use anyscript_syntax::source::{FileProvider, SourceDb};
+
+/// The code of the error for a C3D file that cannot be read or used.
+pub const C3D_UNREADABLE: &str = "c3d-unreadable";
+
+/// The class whose objects read C3D files.
+const C3D_CLASS: &str = "AnyInputC3D";
+
+/// One object to add: its place under the `AnyInputC3D` object, its class and its value.
+struct Planned {
+    path: Vec<String>,
+    class: &'static str,
+    value: Option<Expr>,
+}
+
+/// The settings of an `AnyInputC3D` that shape its trajectories.
+struct Settings {
+    scale: f64,
+    filter: Option<(Butterworth, bool, bool)>,
+    spline_order: Option<usize>,
+    unique: String,
+}
+
+/// What making the objects found.
+pub(crate) struct Made {
+    /// The objects whose values the made objects depend on (an edit of one of them means
+    /// making them again).
+    pub inputs: Vec<ObjectId>,
+    /// Files that could not be read, settings that cannot be used.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+/// Adds to `model` the objects of every `AnyInputC3D` whose file reads.
+pub(crate) fn add_c3d_objects(
+    provider: &dyn FileProvider,
+    unit: &Unit,
+    model: &mut Model,
+    catalog: &Catalog,
+) -> Made {
+    let inputs_of: Vec<ObjectId> = (0..model.objects().len())
+        .map(|index| ObjectId(index as u32))
+        .filter(|&id| catalog.is_subclass_of(&model.object(id).class, C3D_CLASS))
+        .collect();
+    let mut made = Made {
+        inputs: Vec::new(),
+        diagnostics: Vec::new(),
+    };
+    if inputs_of.is_empty() {
+        return made;
+    }
+    let mut plans = Vec::new();
+    {
+        let mut evaluator = Evaluator::new(model, catalog);
+        evaluator.record_reads();
+        let mut sources = SourceDb::new(provider);
+        for &object in &inputs_of {
+            // Every member of the object shapes what it makes.
+            let mut stack = vec![object];
+            while let Some(id) = stack.pop() {
+                made.inputs.push(id);
+                stack.extend(model.object(id).children.iter().copied());
+            }
+            if let Some(plan) = plan(model, unit, &mut evaluator, &mut sources, object, &mut made) {
+                plans.push(plan);
+            }
+        }
+        made.inputs
+            .extend(evaluator.take_reads().into_iter().map(|(_, read)| read));
+    }
+    for (object, site, planned) in plans {
+        for item in planned {
+            let mut parent = object;
+            let Some((name, folders)) = item.path.split_last() else {
+                continue;
+            };
+            for folder in folders {
+                // The markers are exactly the file's labels; every other folder may have
+                // members AnyBody makes and this does not.
+                let closed = folder == "Markers";
+                parent = match model.child(parent, folder) {
+                    Some(existing) => existing,
+                    None => {
+                        model.add_generated(parent, folder, "AnyFolder", None, site.clone(), closed)
+                    }
+                };
+            }
+            model.add_generated(parent, name, item.class, item.value, site.clone(), false);
+        }
+    }
+    made.inputs.sort_unstable();
+    made.inputs.dedup();
+    made
+}
+
+/// The objects one `AnyInputC3D` makes, with the unit range of its `FileName` statement.
+fn plan(
+    model: &Model,
+    unit: &Unit,
+    evaluator: &mut Evaluator<'_>,
+    sources: &mut SourceDb<'_>,
+    object: ObjectId,
+    made: &mut Made,
+) -> Option<(ObjectId, Range<u32>, Vec<Planned>)> {
+    let member = model.child(object, "FileName")?;
+    let site = model.object(member).values.last()?;
+    let Value::Str(name) = evaluator.object_value(member) else {
+        return None;
+    };
+    let statement = site.statement.clone();
+    let (location, path) =
+        unit.path_beside(statement.start as usize..statement.end as usize, &name)?;
+    let resolved = sources.resolve(&path);
+    let Some(bytes) = resolved
+        .as_deref()
+        .and_then(|path| sources.provider().read_bytes(path))
+    else {
+        made.diagnostics.push(Diagnostic::error(
+            location.file,
+            location.range,
+            DATA_FILE_NOT_FOUND,
+            format!("'{name}' : cannot open the data file {path}"),
+        ));
+        return None;
+    };
+    let fail = |made: &mut Made, message: String| {
+        made.diagnostics.push(Diagnostic::error(
+            location.file,
+            location.range.clone(),
+            C3D_UNREADABLE,
+            format!("'{name}' : {message}"),
+        ));
+    };
+    let c3d = match C3d::parse(&bytes) {
+        Ok(c3d) => c3d,
+        Err(e) => {
+            fail(made, format!("not a readable C3D file: {e}"));
+            return None;
+        }
+    };
+    let settings = match settings(model, evaluator, object, c3d.frame_rate) {
+        Ok(settings) => settings,
+        Err(message) => {
+            fail(made, message);
+            return None;
+        }
+    };
+    Some((
+        object,
+        statement.clone(),
+        planned(&c3d, &settings, &statement),
+    ))
+}
+
+/// The identifier a member is set to (`Type = LowPass;`), if it is set to one.
+fn identifier(model: &Model, member: ObjectId) -> Option<String> {
+    let site = Evaluator::winning_site(model, member)?;
+    match &site.expr.kind {
+        ExprKind::Path { segments, .. } => segments.last().map(|s| s.name.clone()),
+        _ => None,
+    }
+}
+
+fn settings(
+    model: &Model,
+    evaluator: &mut Evaluator<'_>,
+    object: ObjectId,
+    frame_rate: f64,
+) -> Result<Settings, String> {
+    let unique = match model
+        .member_at(object, "MakeNameUniqueStr")
+        .map(|m| evaluator.object_value(m))
+    {
+        Some(Value::Str(text)) => text,
+        _ => "_".to_owned(),
+    };
+    let mut number = |path: &str, default: f64| -> Result<f64, String> {
+        let Some(member) = model.member_at(object, path) else {
+            return Ok(default);
+        };
+        let value = evaluator.object_value(member);
+        match value {
+            Value::Number(x) => Ok(x),
+            Value::Array(items) if items.len() == 1 => items[0]
+                .as_number()
+                .ok_or_else(|| format!("{path} must be a number known at load time")),
+            _ => Err(format!("{path} must be a number known at load time")),
+        }
+    };
+    let scale = number("PointsScaleFactor", 1.0)?;
+    let order = number("Filter.N", 2.0)?;
+    let cutoff = number("Filter.Fc", 10.0)?;
+    let zero_phase = number("Filter.FilterForwardBackwardOnOff", 1.0)? != 0.0;
+    let automatic = number("Filter.AutomaticInitialConditionOnOff", 1.0)? != 0.0;
+    let spline_order = number("MarkerBsplineOrder", 4.0)?;
+    let pass = match model
+        .member_at(object, "Filter.Type")
+        .and_then(|m| identifier(model, m))
+    {
+        None => Pass::Low,
+        Some(name) if name == "LowPass" => Pass::Low,
+        Some(name) if name == "HighPass" => Pass::High,
+        Some(other) => {
+            return Err(format!(
+                "Filter.Type {other} is not supported (LowPass, HighPass)"
+            ));
+        }
+    };
+    if order.fract() != 0.0 || order < 1.0 {
+        return Err(format!("Filter.N = {order} is not a positive whole number"));
+    }
+    let filter = Butterworth::new(order as usize, cutoff, frame_rate, pass)
+        .map_err(|e| format!("Filter: {e}"))?;
+    let spline_order = match model
+        .member_at(object, "MarkerInterPolType")
+        .and_then(|m| identifier(model, m))
+        .as_deref()
+    {
+        None | Some("Bspline") => {
+            if spline_order.fract() != 0.0 || !(2.0..=20.0).contains(&spline_order) {
+                return Err(format!(
+                    "MarkerBsplineOrder = {spline_order} is not a whole number from 2 to 20"
+                ));
+            }
+            Some(spline_order as usize)
+        }
+        Some("PiecewiseLinear") => None,
+        Some(other) => {
+            return Err(format!(
+                "MarkerInterPolType {other} is not supported (Bspline, PiecewiseLinear)"
+            ));
+        }
+    };
+    // `MarkerFilterIndex = -1` (as `AnalogFilterIndex` shows) means no filter.
+    let filtered = number("MarkerFilterIndex", 0.0)? >= 0.0;
+    Ok(Settings {
+        scale,
+        filter: filtered.then_some((filter, zero_phase, automatic)),
+        spline_order,
+        unique,
+    })
+}
+
+/// `label` as an AnyScript name.
+fn object_name(label: &str) -> String {
+    let mut name: String = label
+        .trim()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if name.is_empty() || name.starts_with(|c: char| c.is_ascii_digit()) {
+        name.insert(0, '_');
+    }
+    name
+}
+
+/// Names for `labels`, made unique with `suffix` and a count.
+fn unique_names(labels: &[String], suffix: &str) -> Vec<String> {
+    let mut seen = HashSet::new();
+    labels
+        .iter()
+        .map(|label| {
+            let base = object_name(label);
+            let mut name = base.clone();
+            let mut count = 1;
+            while !seen.insert(name.clone()) {
+                name = format!("{base}{suffix}{count}");
+                count += 1;
+            }
+            name
+        })
+        .collect()
+}
+
+fn literal(kind: ExprKind, site: &Range<u32>) -> Expr {
+    Expr {
+        kind,
+        range: site.clone(),
+    }
+}
+
+fn number(x: f64, site: &Range<u32>) -> Expr {
+    literal(ExprKind::Number(x), site)
+}
+
+fn vector(values: &[f64], site: &Range<u32>) -> Expr {
+    literal(
+        ExprKind::Array(values.iter().map(|&x| number(x, site)).collect()),
+        site,
+    )
+}
+
+fn name(text: &str, site: &Range<u32>) -> Expr {
+    literal(
+        ExprKind::Path {
+            dots: 0,
+            segments: vec![Segment {
+                name: text.to_owned(),
+                range: site.clone(),
+            }],
+        },
+        site,
+    )
+}
+
+/// A parameter's values as nested arrays, the last stored dimension outermost (AMMR indexes
+/// `CORNERS.Data[plate][corner][axis]`, stored axis fastest).
+fn nested(values: &[f64], dimensions: &[usize], site: &Range<u32>) -> Expr {
+    match dimensions.split_last() {
+        None => number(values.first().copied().unwrap_or(0.0), site),
+        Some((_, [])) => vector(values, site),
+        Some((&outer, inner)) => {
+            let stride: usize = inner.iter().product();
+            literal(
+                ExprKind::Array(
+                    (0..outer)
+                        .map(|k| {
+                            let part = values.get(k * stride..(k + 1) * stride).unwrap_or(&[]);
+                            nested(part, inner, site)
+                        })
+                        .collect(),
+                ),
+                site,
+            )
+        }
+    }
+}
+
+/// One marker's samples with its gaps filled (linearly, held at the ends); `None` when it has
+/// no valid sample at all.
+fn filled(samples: &[Option<[f64; 3]>]) -> Option<Vec<[f64; 3]>> {
+    let valid: Vec<usize> = (0..samples.len())
+        .filter(|&k| samples[k].is_some())
+        .collect();
+    let (&first, &last) = (valid.first()?, valid.last()?);
+    let mut out = Vec::with_capacity(samples.len());
+    let mut next = 0;
+    for k in 0..samples.len() {
+        if let Some(xyz) = samples[k] {
+            out.push(xyz);
+            continue;
+        }
+        while next < valid.len() && valid[next] < k {
+            next += 1;
+        }
+        let value = if k < first {
+            samples[first]?
+        } else if k > last {
+            samples[last]?
+        } else {
+            let (a, b) = (valid[next - 1], valid[next]);
+            let (pa, pb) = (samples[a]?, samples[b]?);
+            let w = (k - a) as f64 / (b - a) as f64;
+            [0, 1, 2].map(|i| pa[i] + w * (pb[i] - pa[i]))
+        };
+        out.push(value);
+    }
+    Some(out)
+}
+
+fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
+    let mut out = Vec::new();
+    let mut add = |path: &[&str], class: &'static str, value: Option<Expr>| {
+        out.push(Planned {
+            path: path.iter().map(|s| (*s).to_owned()).collect(),
+            class,
+            value,
+        });
+    };
+    add(
+        &["Header", "FirstFrameNo"],
+        "AnyInt",
+        Some(number(c3d.first_frame as f64, site)),
+    );
+    add(
+        &["Header", "LastFrameNo"],
+        "AnyInt",
+        Some(number(c3d.last_frame as f64, site)),
+    );
+    add(
+        &["Header", "VideoFrameRate"],
+        "AnyVar",
+        Some(number(c3d.frame_rate, site)),
+    );
+    add(
+        &["Header", "NoAnalogSamplesPer3DFrame"],
+        "AnyInt",
+        Some(number(c3d.analog_per_frame as f64, site)),
+    );
+    let times: Vec<f64> = (c3d.first_frame..=c3d.last_frame)
+        .map(|frame| frame as f64 / c3d.frame_rate)
+        .collect();
+    let names = unique_names(&c3d.labels, &settings.unique);
+    for (samples, marker) in c3d.points.iter().zip(&names) {
+        let Some(samples) = filled(samples) else {
+            continue;
+        };
+        let mut rows: Vec<Vec<f64>> = (0..3)
+            .map(|axis| samples.iter().map(|p| p[axis] * settings.scale).collect())
+            .collect();
+        if let Some((filter, zero_phase, automatic)) = &settings.filter {
+            for row in &mut rows {
+                filter.apply(row, *zero_phase, *automatic);
+            }
+        }
+        // The samples the trajectory interpolates, one row per frame (**I**: AMMR reads a
+        // marker's `Pos` as its positions).
+        add(
+            &["Points", "Markers", marker.as_str(), "Pos"],
+            "AnyMatrix",
+            Some(literal(
+                ExprKind::Array(
+                    (0..times.len())
+                        .map(|k| vector(&[rows[0][k], rows[1][k], rows[2][k]], site))
+                        .collect(),
+                ),
+                site,
+            )),
+        );
+        let function = ["Points", "Markers", marker.as_str(), "PosInterpol"];
+        add(&function, "AnyFunInterpol", None);
+        let member = |last: &'static str| {
+            let mut path = function.to_vec();
+            path.push(last);
+            path
+        };
+        match settings.spline_order {
+            Some(order) => {
+                add(&member("Type"), "AnyEnum", Some(name("Bspline", site)));
+                add(
+                    &member("BsplineOrder"),
+                    "AnyInt",
+                    Some(number(order as f64, site)),
+                );
+            }
+            None => add(
+                &member("Type"),
+                "AnyEnum",
+                Some(name("PiecewiseLinear", site)),
+            ),
+        }
+        add(&member("T"), "AnyVector", Some(vector(&times, site)));
+        add(
+            &member("Data"),
+            "AnyMatrix",
+            Some(literal(
+                ExprKind::Array(rows.iter().map(|row| vector(row, site)).collect()),
+                site,
+            )),
+        );
+    }
+    let mut groups_seen = HashSet::new();
+    for parameter in &c3d.parameters {
+        let (group, parameter_name) = (object_name(&parameter.group), object_name(&parameter.name));
+        // A parameter met twice keeps its first value.
+        if !groups_seen.insert((group.clone(), parameter_name.clone())) {
+            continue;
+        }
+        let value = match &parameter.value {
+            ParameterValue::Numbers(values) => nested(values, &parameter.dimensions, site),
+            ParameterValue::Text(texts) if texts.len() == 1 && parameter.dimensions.len() <= 1 => {
+                literal(ExprKind::Str(texts[0].clone()), site)
+            }
+            ParameterValue::Text(texts) => literal(
+                ExprKind::Array(
+                    texts
+                        .iter()
+                        .map(|text| literal(ExprKind::Str(text.clone()), site))
+                        .collect(),
+                ),
+                site,
+            ),
+        };
+        add(
+            &["Groups", group.as_str(), parameter_name.as_str(), "Data"],
+            "AnyVar",
+            Some(value),
+        );
+    }
+    out
+}
+
+/// Whether an edit of `changed` can change what [`add_c3d_objects`] made from `inputs`.
+pub(crate) fn touches(inputs: &Arc<Vec<ObjectId>>, changed: &[ObjectId]) -> bool {
+    changed.iter().any(|id| inputs.binary_search(id).is_ok())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_become_unique_anyscript_names() {
+        let labels = ["L000", "LASI:1", "3rd", "L000", "L000", ""].map(String::from);
+        assert_eq!(
+            unique_names(&labels, "_"),
+            ["L000", "LASI_1", "_3rd", "L000_1", "L000_2", "_"]
+        );
+    }
+
+    #[test]
+    fn gaps_are_filled_linearly_and_held_at_the_ends() {
+        let samples = [
+            None,
+            Some([0.0, 0.0, 0.0]),
+            None,
+            None,
+            Some([3.0, 6.0, -3.0]),
+            None,
+        ];
+        let filled = filled(&samples).expect("valid samples");
+        assert_eq!(filled[0], [0.0; 3]);
+        assert_eq!(filled[2], [1.0, 2.0, -1.0]);
+        assert_eq!(filled[3], [2.0, 4.0, -2.0]);
+        assert_eq!(filled[5], [3.0, 6.0, -3.0]);
+        assert!(super::filled(&[None, None]).is_none());
+    }
+}
