@@ -119,7 +119,7 @@ fn every_ammr_main_file_loads_without_errors() {
 /// every test header): prints one line per test run, `ok` or `FAILED` with its first errors. Many
 /// of these tests also run a study, which `lsp-check` does not, and some expect errors that only
 /// AnyBody's solvers produce; so this is a report, not a gate. Run it with
-/// `cargo test --release -p anyscript-tests --test corpus_check -- --ignored --nocapture`.
+/// `cargo test --release -p anyscript-tests --test it corpus_check -- --ignored --nocapture`.
 #[test]
 #[ignore = "a report over AMMR's Tests folder (minutes); run with --ignored"]
 fn ammr_tests_folder_report() {

@@ -1,0 +1,16 @@
+//! End-to-end tests of `lsp-check` and `anyscript-lsp`, one binary: each module one front or
+//! one client (the command line's modes, the server's features, headless Neovim) or one corpus
+//! check (`ANYSCRIPT_CORPUS`).
+
+mod ammr_kinematics;
+mod check_cli;
+mod corpus_check;
+mod corpus_syntax;
+mod lsp_completion;
+mod lsp_navigation;
+mod lsp_server;
+mod lsp_standing_model;
+mod lsp_studies;
+mod neovim;
+mod run_cli;
+mod syntax_cli;
