@@ -1,8 +1,8 @@
 //! Loading a full-body model: AMMR's `Application/Examples/StandingModel` analysed cold
 //! (preprocess, unit parse, model, resolution, checks), and each phase on its own.
 //!
-//! The model is licensed and not in the repository: set `ANYSCRIPT_CORPUS` to the folder laid
-//! out by `../shared/tools/corpus` (it holds `AnyBody+ammr`). Without it the benchmark says so
+//! The model is licensed and not in the repository: set `ANYSCRIPT_CORPUS` to a folder that
+//! holds the model repository as `AnyBody+ammr/`. Without it the benchmark says so
 //! and measures nothing. Run with `ANYSCRIPT_CORPUS=... cargo bench -p anyscript-model --bench load`.
 
 // The binaries (`anyscript-lsp`, `lsp-check`) allocate with mimalloc; so does this benchmark.
