@@ -31,9 +31,6 @@ use nalgebra::{Matrix3, Vector3};
 
 use anyscript_formats::stl::Mesh;
 
-use super::kin::State;
-use super::system::{Body, MechSystem};
-
 /// An STL surface placed on a frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactSurface {
@@ -94,10 +91,13 @@ impl Contact {
         [(self.slave.frame, 1.0), (self.master.frame, -1.0)]
     }
 
-    /// The contact force at the state's positions.
-    pub fn force(&self, system: &MechSystem, state: &State) -> ContactForce {
-        let (master_axes, master_origin) = pose(system, state, self.master.frame);
-        let (slave_axes, slave_origin) = pose(system, state, self.slave.frame);
+    /// The contact force with the master's and the slave's frames at these poses (global
+    /// axes and origin).
+    pub fn force(
+        &self,
+        (master_axes, master_origin): (Matrix3<f64>, Vector3<f64>),
+        (slave_axes, slave_origin): (Matrix3<f64>, Vector3<f64>),
+    ) -> ContactForce {
         // Master vertices and normals in the slave's frame: x = Sᵀ (M v + m − s).
         let to_slave = slave_axes.transpose() * master_axes;
         let shift = slave_axes.transpose() * (master_origin - slave_origin);
@@ -144,15 +144,6 @@ impl Contact {
             point: slave_axes * (weighted_points / volume) + slave_origin,
             volume,
         }
-    }
-}
-
-/// A frame's global axes and origin at the state (values only).
-fn pose(system: &MechSystem, state: &State, frame: usize) -> (Matrix3<f64>, Vector3<f64>) {
-    let f = &system.frames[frame];
-    match f.body {
-        Body::Ground => (f.axes, f.s),
-        Body::Segment(b) => (state.rot[b] * f.axes, state.r[b] + state.rot[b] * f.s),
     }
 }
 

@@ -203,7 +203,10 @@ pub(crate) fn equations(
                 applied.push(Applied::Generalized(amount));
             }
             Load::Contact(contact) => {
-                let touch = contact.force(system, state);
+                let touch = contact.force(
+                    state.pose(system, contact.master.frame),
+                    state.pose(system, contact.slave.frame),
+                );
                 for (frame, sign) in contact.sides() {
                     if let Body::Segment(b) = system.frames[frame].body {
                         let f = touch.force * sign;
@@ -484,26 +487,4 @@ fn vec3(values: Vec<f64>) -> Result<Vector3<f64>, String> {
         [x, y, z] => Ok(Vector3::new(*x, *y, *z)),
         _ => Err(format!("expected 3 values, got {}", values.len())),
     }
-}
-
-/// Solves `R λ = rhs` for the reactions alone: exactly when square and regular, else the
-/// least-squares solution of least norm (**I** for statically indeterminate systems, where
-/// AnyBody's choice is not documented). Returns the reactions and the residual norm.
-pub(crate) fn solve_reactions(reactions: &DMatrix<f64>, rhs: &DVector<f64>) -> (DVector<f64>, f64) {
-    if reactions.ncols() == 0 {
-        return (DVector::zeros(0), rhs.norm());
-    }
-    if reactions.is_square()
-        && let Some(x) = reactions.clone().lu().solve(rhs)
-    {
-        let residual = (reactions * &x - rhs).norm();
-        return (x, residual);
-    }
-    let svd = reactions.clone().svd(true, true);
-    let largest = svd.singular_values.max();
-    let x = svd
-        .solve(rhs, largest * 1e-12)
-        .unwrap_or_else(|_| DVector::zeros(reactions.ncols()));
-    let residual = (reactions * &x - rhs).norm();
-    (x, residual)
 }

@@ -58,6 +58,19 @@
 //! study's declaration.
 //!
 //! The mechanics does no IO and never runs anything outside the engine.
+//!
+//! # Layers
+//!
+//! Each module uses only modules above it in this list (a unit test reads the sources and
+//! fails on a cycle):
+//!
+//! 1. leaves: `diff` (dual numbers), `interp`, `hill`, `torus`, `linalg` (the reactions' QR
+//!    and least squares), `optimize`, `contact` (surface geometry and its force at given poses);
+//! 2. `system`: the mechanical system's types and their collection from the model;
+//! 3. `state`: the kinematic state of a system; `expr`: expressions over it;
+//! 4. `kin`: constraints, measures and the kinematic solvers;
+//! 5. `recruit`: muscle recruitment; `dynamics`: the equations of motion and their solution;
+//! 6. `info`, `design`, `output_file` and the crate root: the public API and the time loop.
 
 pub mod contact;
 mod design;
@@ -68,9 +81,13 @@ pub mod hill;
 pub mod info;
 mod interp;
 pub mod kin;
+#[cfg(test)]
+mod layers;
+mod linalg;
 mod optimize;
 pub mod output_file;
 mod recruit;
+mod state;
 pub mod system;
 mod torus;
 
@@ -1729,7 +1746,7 @@ impl Runner<'_, '_> {
         };
         let recruits = dynamics::recruits_anything(&equations, self.recruits);
         let reactions = if !recruits || equations.reactions.ncols() >= equations.rhs.len() {
-            dynamics::solve_reactions(&equations.reactions, &equations.rhs).0
+            linalg::solve_reactions(&equations.reactions, &equations.rhs).0
         } else {
             let recruit = |criterion, bounded| {
                 dynamics::recruit_equations(
@@ -1798,7 +1815,7 @@ impl Runner<'_, '_> {
                 return false;
             }
             let (reactions, residual) =
-                dynamics::solve_reactions(&equations.reactions, &equations.rhs);
+                linalg::solve_reactions(&equations.reactions, &equations.rhs);
             if residual > 1e-8 * scale {
                 self.error(
                     None,

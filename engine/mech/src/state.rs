@@ -1,0 +1,99 @@
+//! The kinematic state of a system: every segment's position, velocity and acceleration, and
+//! what the solvers carry from one step to the next. It sits just above the system's types.
+
+use nalgebra::{DVector, Matrix3, Rotation3, Vector3};
+
+use super::system::{Body, MechSystem};
+
+/// A frame's global axes and origin.
+pub type Pose = (Matrix3<f64>, Vector3<f64>);
+
+/// The positions, velocities and accelerations of every segment.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// Origins.
+    pub r: Vec<Vector3<f64>>,
+    /// Axes (columns), orthonormal.
+    pub rot: Vec<Matrix3<f64>>,
+    /// Velocities of the origins.
+    pub vel: Vec<Vector3<f64>>,
+    /// Angular velocities (global).
+    pub omega: Vec<Vector3<f64>>,
+    /// Accelerations of the origins.
+    pub acc: Vec<Vector3<f64>>,
+    /// Angular accelerations (global).
+    pub alpha: Vec<Vector3<f64>>,
+    /// Per wrapping surface of a muscle (its `slot`), the side its string was on.
+    pub sides: Vec<Option<f64>>,
+    /// Per wrapping surface of a muscle, the points of its string over a curved surface at
+    /// the last step (in the surface's frame), where the next step's search starts.
+    pub strings: Vec<Option<Vec<Vector3<f64>>>>,
+    /// Force-dependent kinematics: per `ForceDep` equation row, the value its measure is held
+    /// at in this step (the iteration of [`crate::Runner`] chooses them); empty otherwise.
+    pub force_dependent: Vec<(usize, f64)>,
+}
+
+impl State {
+    /// The load-time state: `r0`, `Axes0`, at rest.
+    pub fn initial(system: &MechSystem) -> State {
+        let n = system.segments.len();
+        State {
+            r: system.segments.iter().map(|s| s.r0).collect(),
+            rot: system.segments.iter().map(|s| s.axes0).collect(),
+            vel: vec![Vector3::zeros(); n],
+            omega: vec![Vector3::zeros(); n],
+            acc: vec![Vector3::zeros(); n],
+            alpha: vec![Vector3::zeros(); n],
+            sides: vec![None; system.wrap_slots],
+            strings: vec![None; system.wrap_slots],
+            force_dependent: Vec::new(),
+        }
+    }
+
+    /// The accelerations as one vector of the velocity coordinates.
+    pub fn accelerations(&self) -> DVector<f64> {
+        let mut a = DVector::zeros(6 * self.r.len());
+        for b in 0..self.r.len() {
+            a.fixed_rows_mut::<3>(6 * b).copy_from(&self.acc[b]);
+            a.fixed_rows_mut::<3>(6 * b + 3).copy_from(&self.alpha[b]);
+        }
+        a
+    }
+
+    pub(crate) fn set_velocities(&mut self, v: &DVector<f64>) {
+        for b in 0..self.r.len() {
+            self.vel[b] = v.fixed_rows::<3>(6 * b).into_owned();
+            self.omega[b] = v.fixed_rows::<3>(6 * b + 3).into_owned();
+        }
+    }
+
+    pub(crate) fn set_accelerations(&mut self, a: &DVector<f64>) {
+        for b in 0..self.r.len() {
+            self.acc[b] = a.fixed_rows::<3>(6 * b).into_owned();
+            self.alpha[b] = a.fixed_rows::<3>(6 * b + 3).into_owned();
+        }
+    }
+
+    pub(crate) fn step(&mut self, delta: &DVector<f64>, factor: f64) {
+        for b in 0..self.r.len() {
+            self.r[b] += delta.fixed_rows::<3>(6 * b) * factor;
+            let turn = Rotation3::new(delta.fixed_rows::<3>(6 * b + 3) * factor);
+            self.rot[b] = turn.into_inner() * self.rot[b];
+        }
+    }
+
+    pub(crate) fn rest(&mut self) {
+        for w in self.vel.iter_mut().chain(self.omega.iter_mut()) {
+            *w = Vector3::zeros();
+        }
+    }
+
+    /// A frame's global axes and origin at this state (values only).
+    pub fn pose(&self, system: &MechSystem, frame: usize) -> Pose {
+        let f = &system.frames[frame];
+        match f.body {
+            Body::Ground => (f.axes, f.s),
+            Body::Segment(b) => (self.rot[b] * f.axes, self.r[b] + self.rot[b] * f.s),
+        }
+    }
+}
