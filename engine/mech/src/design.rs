@@ -30,11 +30,15 @@ use anyscript_model::catalog::{Catalog, catalog};
 use anyscript_model::eval::{Evaluator, Value};
 use anyscript_model::model::{Expr, ExprKind, FrameId, Model, ObjectId, Resolution};
 
-use super::optimize::{self, FEASIBILITY_TOLERANCE};
-use super::{
-    Calibration, Message, MessageSeverity, Operation, RunResult, RunStatus, evaluator_at,
-    json_value, location_of, place_of, run_design_point,
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use super::api::{
+    Calibration, Message, MessageSeverity, Operation, RunResult, RunStatus, find_object,
+    location_of, place_of,
 };
+use super::optimize::{self, FEASIBILITY_TOLERANCE};
+use super::runner::{self, DesignPoint, evaluator_at, json_value};
 
 /// AnyOptStudy's iteration limit when `MaxIterationStep` is not set (**I**: the default is
 /// not documented).
@@ -245,24 +249,8 @@ fn optimization(
     progress: &mut dyn FnMut(usize, usize),
     report: &mut Reporter<'_, '_>,
 ) {
-    let objectives: Vec<usize> = (0..design.measures.len())
-        .filter(|&i| design.measures[i].role == Role::Objective)
-        .collect();
-    let objective = match objectives.as_slice() {
-        [one] => *one,
-        [] => {
-            report.error(
-                None,
-                "no AnyDesMeasure with Type = ObjectiveFun: there is nothing to minimise"
-                    .to_owned(),
-            );
-            return;
-        }
-        [_, second, ..] => {
-            let text = "a second AnyDesMeasure with Type = ObjectiveFun: an optimisation minimises one objective".to_owned();
-            report.error(Some(design.measures[*second].object), text);
-            return;
-        }
+    let Some(objective) = objective_of(design, report) else {
+        return;
     };
     let constraints: Vec<(usize, f64)> = design
         .measures
@@ -373,7 +361,49 @@ fn optimization(
     if let Some((_, _, messages)) = seen.iter().rev().find(|(u, ..)| *u == outcome.u) {
         report.absorb(messages);
     }
-    let x = scale(&outcome.u);
+    report_optimum(
+        design,
+        objective,
+        &constraints,
+        &outcome,
+        &scale(&outcome.u),
+        report,
+    );
+}
+
+/// The one objective measure of an optimisation; an error when there is none or a second.
+fn objective_of(design: &Design, report: &mut Reporter<'_, '_>) -> Option<usize> {
+    let objectives: Vec<usize> = (0..design.measures.len())
+        .filter(|&i| design.measures[i].role == Role::Objective)
+        .collect();
+    match objectives.as_slice() {
+        [one] => Some(*one),
+        [] => {
+            report.error(
+                None,
+                "no AnyDesMeasure with Type = ObjectiveFun: there is nothing to minimise"
+                    .to_owned(),
+            );
+            None
+        }
+        [_, second, ..] => {
+            let text = "a second AnyDesMeasure with Type = ObjectiveFun: an optimisation minimises one objective".to_owned();
+            report.error(Some(design.measures[*second].object), text);
+            None
+        }
+    }
+}
+
+/// Says where the optimisation ended (`x`, the scaled design of `outcome`) and which
+/// constraints the optimum violates.
+fn report_optimum(
+    design: &Design,
+    objective: usize,
+    constraints: &[(usize, f64)],
+    outcome: &optimize::Outcome,
+    x: &[f64],
+    report: &mut Reporter<'_, '_>,
+) {
     let objective_measure = &design.measures[objective];
     let summary = format!(
         "{} after {} iterations: {} = {} at {}",
@@ -385,7 +415,7 @@ fn optimization(
         outcome.iterations,
         objective_measure.name,
         outcome.values[0],
-        describe(design, &x)
+        describe(design, x)
     );
     let severity = if outcome.converged {
         MessageSeverity::Notice
@@ -686,17 +716,16 @@ fn provide_outputs(
     evaluator: &mut Evaluator<'_>,
 ) {
     for (name, series) in &run.series {
-        let Some(id) = super::find_object(model, catalog, name) else {
+        let Some(id) = find_object(model, catalog, name) else {
             continue;
         };
         if catalog.is_subclass_of(&model.object(id).class, "AnyOutputFun") {
             evaluator.set_call_value(id, Value::Array(series.iter().map(json_value).collect()));
         }
     }
-    if let (Some(study), Some(times)) = (
-        super::find_object(model, catalog, study_path),
-        run.series.get("t"),
-    ) {
+    if let (Some(study), Some(times)) =
+        (find_object(model, catalog, study_path), run.series.get("t"))
+    {
         evaluator.set_member_value(
             study,
             "tArray",
@@ -1126,4 +1155,78 @@ impl Reporter<'_, '_> {
                 .push(value.map_or(Json::Null, |v| json!(v)));
         }
     }
+}
+
+/// [`crate::run_calibrated`] with the values of `design` in place of the model's: a design
+/// study's operation here, any other study's by the [`runner`]. It lives beside the design
+/// studies because their analyses are runs at design points too.
+pub(crate) fn run_design_point(
+    analysis: &Analysis,
+    study_path: &str,
+    operation: Operation,
+    calibration: &Calibration,
+    design: &DesignPoint,
+    cancel: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> RunResult {
+    let start = Instant::now();
+    let catalog = catalog();
+    let mut result = RunResult {
+        operation: format!("{study_path}.{}", operation.name()),
+        status: RunStatus::Ok,
+        steps: 0,
+        elapsed_ms: 0.0,
+        model_information: None,
+        messages: Vec::new(),
+        series: BTreeMap::new(),
+        calibration: Calibration::new(),
+        soft_residuals: Vec::new(),
+    };
+    let model = &analysis.model;
+    let study = find_object(model, catalog, study_path).filter(|&id| {
+        let class = &model.object(id).class;
+        catalog.is_subclass_of(class, "AnyKinStudy") || catalog.is_subclass_of(class, "AnyDesStudy")
+    });
+    let Some(study) = study else {
+        let text = format!("{study_path} : Unresolved object.");
+        result.messages.push(Message {
+            severity: MessageSeverity::Error,
+            code: None,
+            object: None,
+            rendered: format!("Error : {text}"),
+            text,
+            step: None,
+            t: None,
+            place: None,
+        });
+        result.status = RunStatus::Failed;
+        result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+        return result;
+    };
+    if catalog.is_subclass_of(&model.object(study).class, "AnyDesStudy") || operation.is_design() {
+        run(
+            analysis,
+            study,
+            operation,
+            calibration,
+            cancel,
+            progress,
+            &mut result,
+        );
+        result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+        return result;
+    }
+    runner::run_study(
+        analysis,
+        catalog,
+        study,
+        operation,
+        calibration,
+        design,
+        cancel,
+        progress,
+        &mut result,
+    );
+    result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+    result
 }

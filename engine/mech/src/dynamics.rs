@@ -79,12 +79,13 @@ pub(crate) fn muscle_length(
     muscle: &super::system::Muscle,
 ) -> Result<Scalar, String> {
     match &muscle.path {
-        Path::ViaPoints(points) => {
-            kin::path_length(system, state, points).map_err(|e| format!("{} : {e}", muscle.name))
-        }
-        Path::Wrapped { points, surfaces } => kin::wrapped_length(system, state, points, surfaces)
-            .map(|(length, _)| length)
+        Path::ViaPoints(points) => crate::wrapping::path_length(system, state, points)
             .map_err(|e| format!("{} : {e}", muscle.name)),
+        Path::Wrapped { points, surfaces } => {
+            crate::wrapping::wrapped_length(system, state, points, surfaces)
+                .map(|(length, _)| length)
+                .map_err(|e| format!("{} : {e}", muscle.name))
+        }
         Path::Measure { measure, .. } => kin::measure(system, state, measure)
             .map_err(|e| format!("{} : {e}", muscle.name))
             .and_then(|c| {
@@ -155,85 +156,8 @@ pub(crate) fn equations(
         let moment = loads.arm.cross(&force) + loads.inertia_moment;
         add_wrench(&mut q, b, &force, &moment);
     }
-    // Applied loads, and what each applies for its outputs.
-    let mut applied = Vec::with_capacity(system.forces.len());
-    for force in &system.forces {
-        let named =
-            |result: Result<Vec<f64>, String>| result.map_err(|e| format!("{} : {e}", force.name));
-        match &force.load {
-            Load::Force {
-                frame,
-                global,
-                local,
-            } => {
-                let f = vec3(named(value(global, t))?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(named(value(local, t))?)?;
-                applied.push(Applied::Wrench(f, Vector3::zeros()));
-                // On the ground it loads nothing that moves.
-                let Body::Segment(b) = system.frames[*frame].body else {
-                    continue;
-                };
-                let point = kin::frame_point(system, state, *frame).v;
-                let moment = (point - state.r[b]).cross(&f);
-                add_wrench(&mut q, b, &f, &moment);
-            }
-            Load::Moment {
-                frame,
-                global,
-                local,
-            } => {
-                let m = vec3(named(value(global, t))?)?
-                    + kin::frame_axes(system, state, *frame) * vec3(named(value(local, t))?)?;
-                applied.push(Applied::Wrench(Vector3::zeros(), m));
-                let Body::Segment(b) = system.frames[*frame].body else {
-                    continue;
-                };
-                add_wrench(&mut q, b, &Vector3::zeros(), &m);
-            }
-            Load::Generalized {
-                measure,
-                value: amount,
-            } => {
-                let components = kin::measure(system, state, measure)
-                    .map_err(|e| format!("{} : {e}", force.name))?;
-                let amount = named(value(amount, t))?;
-                for (component, f) in components.iter().zip(&amount) {
-                    q.axpy(*f, &component.s.g, 1.0);
-                }
-                applied.push(Applied::Generalized(amount));
-            }
-            Load::Contact(contact) => {
-                let touch = contact.force(
-                    state.pose(system, contact.master.frame),
-                    state.pose(system, contact.slave.frame),
-                );
-                for (frame, sign) in contact.sides() {
-                    if let Body::Segment(b) = system.frames[frame].body {
-                        let f = touch.force * sign;
-                        let moment = (touch.point - state.r[b]).cross(&f);
-                        add_wrench(&mut q, b, &f, &moment);
-                    }
-                }
-                applied.push(Applied::Contact(touch));
-            }
-        }
-    }
-    // Ligaments: a tension T along the path is the generalized force −T ∇L (it pulls the
-    // points together).
-    let mut ligaments = Vec::with_capacity(system.ligaments.len());
-    for ligament in &system.ligaments {
-        if ligament.law.l0.is_none() {
-            return Err(format!(
-                "{} : the slack length L0 is not set (LigamentLengthAdjustment sets it)",
-                ligament.law.name
-            ));
-        }
-        let length = kin::path_length(system, state, &ligament.points)
-            .map_err(|e| format!("{} : {e}", ligament.name))?;
-        let (tension, _) = ligament.law.tension(length.v);
-        q.axpy(-tension, &length.g, 1.0);
-        ligaments.push(tension);
-    }
+    let applied = applied_loads(system, state, t, value, &mut q)?;
+    let ligaments = ligament_tensions(system, state, &mut q)?;
     // Reaction columns.
     let mut columns = Vec::new();
     let mut slots = Vec::new();
@@ -336,6 +260,107 @@ pub(crate) fn equations(
         applied,
         owners,
     })
+}
+
+/// Adds the applied loads to the generalized forces `q`, and gives what each applies (for its
+/// outputs).
+fn applied_loads(
+    system: &MechSystem,
+    state: &State,
+    t: f64,
+    value: &mut TimeEval<'_>,
+    q: &mut DVector<f64>,
+) -> Result<Vec<Applied>, String> {
+    let mut applied = Vec::with_capacity(system.forces.len());
+    for force in &system.forces {
+        let named =
+            |result: Result<Vec<f64>, String>| result.map_err(|e| format!("{} : {e}", force.name));
+        match &force.load {
+            Load::Force {
+                frame,
+                global,
+                local,
+            } => {
+                let f = vec3(named(value(global, t))?)?
+                    + crate::state::frame_axes(system, state, *frame)
+                        * vec3(named(value(local, t))?)?;
+                applied.push(Applied::Wrench(f, Vector3::zeros()));
+                // On the ground it loads nothing that moves.
+                let Body::Segment(b) = system.frames[*frame].body else {
+                    continue;
+                };
+                let point = crate::state::frame_point(system, state, *frame).v;
+                let moment = (point - state.r[b]).cross(&f);
+                add_wrench(q, b, &f, &moment);
+            }
+            Load::Moment {
+                frame,
+                global,
+                local,
+            } => {
+                let m = vec3(named(value(global, t))?)?
+                    + crate::state::frame_axes(system, state, *frame)
+                        * vec3(named(value(local, t))?)?;
+                applied.push(Applied::Wrench(Vector3::zeros(), m));
+                let Body::Segment(b) = system.frames[*frame].body else {
+                    continue;
+                };
+                add_wrench(q, b, &Vector3::zeros(), &m);
+            }
+            Load::Generalized {
+                measure,
+                value: amount,
+            } => {
+                let components = kin::measure(system, state, measure)
+                    .map_err(|e| format!("{} : {e}", force.name))?;
+                let amount = named(value(amount, t))?;
+                for (component, f) in components.iter().zip(&amount) {
+                    q.axpy(*f, &component.s.g, 1.0);
+                }
+                applied.push(Applied::Generalized(amount));
+            }
+            Load::Contact(contact) => {
+                let touch = contact.force(
+                    state.pose(system, contact.master.frame),
+                    state.pose(system, contact.slave.frame),
+                );
+                for (frame, sign) in contact.sides() {
+                    if let Body::Segment(b) = system.frames[frame].body {
+                        let f = touch.force * sign;
+                        let moment = (touch.point - state.r[b]).cross(&f);
+                        add_wrench(q, b, &f, &moment);
+                    }
+                }
+                applied.push(Applied::Contact(touch));
+            }
+        }
+    }
+    Ok(applied)
+}
+
+/// Adds the ligaments' tensions to the generalized forces `q`, and gives them.
+fn ligament_tensions(
+    system: &MechSystem,
+    state: &State,
+    q: &mut DVector<f64>,
+) -> Result<Vec<f64>, String> {
+    // Ligaments: a tension T along the path is the generalized force −T ∇L (it pulls the
+    // points together).
+    let mut ligaments = Vec::with_capacity(system.ligaments.len());
+    for ligament in &system.ligaments {
+        if ligament.law.l0.is_none() {
+            return Err(format!(
+                "{} : the slack length L0 is not set (LigamentLengthAdjustment sets it)",
+                ligament.law.name
+            ));
+        }
+        let length = crate::wrapping::path_length(system, state, &ligament.points)
+            .map_err(|e| format!("{} : {e}", ligament.name))?;
+        let (tension, _) = ligament.law.tension(length.v);
+        q.axpy(-tension, &length.g, 1.0);
+        ligaments.push(tension);
+    }
+    Ok(ligaments)
 }
 
 impl Equations {

@@ -35,19 +35,46 @@ fn sources(dir: &Path, prefix: &[String], out: &mut Vec<(Vec<String>, PathBuf)>)
     }
 }
 
-/// The code of a file without its comments and its unit tests (whose `super` is the file).
+/// The code of a file without its comments, its string literals and its unit tests (whose
+/// `super` is the file).
 fn code_of(text: &str) -> String {
     let text = text
         .split("#[cfg(test)]\nmod tests")
         .next()
         .unwrap_or_default();
-    text.lines()
-        .map(|line| match line.find("//") {
-            Some(at) => &line[..at],
-            None => line,
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
+    let mut code = String::with_capacity(text.len());
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '/' if chars.peek() == Some(&'/') => {
+                for c in chars.by_ref() {
+                    if c == '\n' {
+                        code.push('\n');
+                        break;
+                    }
+                }
+            }
+            // A quote as a character literal starts no string.
+            '\'' if chars.peek() == Some(&'"') => {
+                chars.next();
+                chars.next();
+            }
+            '"' => {
+                while let Some(c) = chars.next() {
+                    match c {
+                        '\\' => {
+                            chars.next();
+                        }
+                        '"' => break,
+                        _ => {}
+                    }
+                }
+                code.push_str("\"\"");
+            }
+            _ => code.push(c),
+        }
+    }
+    code
 }
 
 fn is_ident(c: char) -> bool {
@@ -129,8 +156,10 @@ fn references(module: &[String], code: &str) -> Vec<Vec<String>> {
     found
 }
 
-/// The edges between top-level modules: `from` uses something of `to`.
-fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
+/// The edges between top-level modules (`from` uses something of `to`), and the items of the
+/// crate root that a module uses (`module: item`): the root only declares and re-exports, so
+/// that it can sit on top of every layer.
+fn module_graph() -> (BTreeMap<String, BTreeSet<String>>, Vec<String>) {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
     sources(&src, &[], &mut files);
@@ -139,6 +168,7 @@ fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
         .filter_map(|(module, _)| module.first().cloned())
         .collect();
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut root_items = Vec::new();
     for (module, path) in &files {
         let Some(from) = module.first() else {
             continue;
@@ -146,15 +176,18 @@ fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
         let text = fs::read_to_string(path).expect("a source file is readable");
         let edges = graph.entry(from.clone()).or_default();
         for reference in references(module, &code_of(&text)) {
-            if let Some(to) = reference.first()
-                && to != from
-                && top.contains(to)
-            {
-                edges.insert(to.clone());
+            match reference.as_slice() {
+                [to, ..] if to != from && top.contains(to) => {
+                    edges.insert(to.clone());
+                }
+                [item] if !top.contains(item) && item != "*" => {
+                    root_items.push(format!("{from}: {item}"));
+                }
+                _ => {}
             }
         }
     }
-    graph
+    (graph, root_items)
 }
 
 /// A cycle of the graph, if it has one (depth-first search, each module's path kept).
@@ -191,7 +224,11 @@ fn find_cycle(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>>
 
 #[test]
 fn the_modules_form_no_cycle() {
-    let graph = module_graph();
+    let (graph, root_items) = module_graph();
+    assert!(
+        root_items.is_empty(),
+        "modules use the crate root: {root_items:?}"
+    );
     assert!(graph.len() > 10, "the sources were found: {graph:?}");
     if let Some(cycle) = find_cycle(&graph) {
         panic!("module cycle: {}", cycle.join(" -> "));

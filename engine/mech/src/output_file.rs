@@ -31,7 +31,9 @@ use anyscript_model::eval::{Evaluator, Value};
 use anyscript_model::model::{ExprKind, ObjectId, ObjectKind, Resolution};
 use anyscript_syntax::source::{FileId, join_path};
 
-use super::{Message, MessageSeverity, RunResult, catalog, find_object, location_of, place_of};
+use anyscript_model::catalog::catalog;
+
+use super::api::{Message, MessageSeverity, RunResult, find_object, location_of, place_of};
 
 /// One file an `AnyOutputFile` of the study asks for, with the text the run gives it.
 #[derive(Debug, Clone, PartialEq)]
@@ -181,7 +183,6 @@ fn output_file(
     result: &RunResult,
 ) -> Result<Made, String> {
     let model = &analysis.model;
-    let catalog = catalog();
     let name = model.absolute_name(id);
     let mut warnings = Vec::new();
     let file_member = analysis
@@ -202,137 +203,9 @@ fn output_file(
     let separator = string_member(analysis, evaluator, id, "SepSign").unwrap_or(",".to_owned());
 
     let mut columns: Vec<Column> = Vec::new();
-    // The file's own variables, in declaration order.
-    for &child in &model.object(id).children {
-        let object = model.object(child);
-        if object.kind != ObjectKind::Declared || object.values.is_empty() {
-            continue;
-        }
-        let short = object.name.to_string();
-        let key = model.absolute_name(child);
-        if result.series.contains_key(&key) {
-            columns.push(Column::Series { name: short, key });
-        } else {
-            match evaluator.object_value(child) {
-                Value::Unknown | Value::Str(_) | Value::Pointer(_) => {
-                    warnings.push(format!("{short} : its value is not known, left out"));
-                }
-                value => columns.push(Column::Constant { name: short, value }),
-            }
-        }
-    }
-    // The pointers of `Values`.
-    if let Some(values) = analysis.model.member_at(id, "Values")
-        && let Some(site) = Evaluator::winning_site(model, values)
-    {
-        let items = match &site.expr.kind {
-            ExprKind::Array(items) => items.iter().collect(),
-            _ => vec![&site.expr],
-        };
-        let mut taken: Vec<String> = columns.iter().map(column_name).map(str::to_owned).collect();
-        for item in items {
-            let ExprKind::Pointer(target) = &item.kind else {
-                warnings.push("Values : expected pointers (&name.member), left out".to_owned());
-                continue;
-            };
-            let ExprKind::Path { dots, segments } = &target.kind else {
-                warnings.push("Values : expected pointers (&name.member), left out".to_owned());
-                continue;
-            };
-            let written = segments
-                .iter()
-                .map(|s| s.name.as_str())
-                .collect::<Vec<_>>()
-                .join(".");
-            let (key, owner, member_name) =
-                match super::system::resolve_state(model, catalog, site.frame, *dots, segments) {
-                    Resolution::Member { owner, name, .. } => {
-                        let owner = model.follow(owner, catalog).unwrap_or(owner);
-                        let key = format!("{}.{name}", model.absolute_name(owner));
-                        (key, model.object(owner).name.to_string(), Some(name))
-                    }
-                    Resolution::Object(target) => {
-                        let target = model.follow(target, catalog).unwrap_or(target);
-                        (
-                            model.absolute_name(target),
-                            model.object(target).name.to_string(),
-                            None,
-                        )
-                    }
-                    _ => {
-                        warnings.push(format!("Values : '{written}' names no output, left out"));
-                        continue;
-                    }
-                };
-            if !result.series.contains_key(&key) {
-                warnings.push(format!(
-                    "Values : '{written}' is not an output of this run, left out"
-                ));
-                continue;
-            }
-            let column = match member_name {
-                Some(member) if taken.contains(&owner) => format!("{owner}.{member}"),
-                _ => owner,
-            };
-            taken.push(column.clone());
-            columns.push(Column::Series { name: column, key });
-        }
-    }
-    // The outputs `Search` finds: absolute names, with or without `Main.`.
-    if let Some(search) = analysis.model.member_at(id, "Search") {
-        let patterns = match evaluator.object_value(search) {
-            Value::Str(one) => vec![one],
-            Value::Array(items) => items
-                .into_iter()
-                .filter_map(|item| match item {
-                    Value::Str(text) => Some(text),
-                    _ => None,
-                })
-                .collect(),
-            _ => {
-                warnings.push("Search : expected strings known at load time".to_owned());
-                Vec::new()
-            }
-        };
-        for pattern in patterns {
-            let full = if pattern.starts_with("Main.") {
-                pattern.clone()
-            } else {
-                format!("Main.{pattern}")
-            };
-            // In the model's order of the objects, as the model tree lists them.
-            let mut found: Vec<(u32, &String)> = result
-                .series
-                .keys()
-                .filter(|key| *key != "t" && glob(&full, key))
-                .filter(|key| {
-                    !columns
-                        .iter()
-                        .any(|c| matches!(c, Column::Series { key: k, .. } if k == *key))
-                })
-                .map(|key| {
-                    let owner = key
-                        .rsplit_once('.')
-                        .map_or(key.as_str(), |(owner, _)| owner);
-                    let order = find_object(model, catalog, owner).map_or(u32::MAX, |id| id.0);
-                    (order, key)
-                })
-                .collect();
-            found.sort();
-            let none = found.is_empty();
-            for (_, key) in found {
-                columns.push(Column::Series {
-                    name: key.clone(),
-                    key: key.clone(),
-                });
-            }
-            if none {
-                warnings.push(format!(
-                    "Search : '{pattern}' matches no output of this run"
-                ));
-            }
-        }
-    }
+    own_columns(analysis, evaluator, id, result, &mut columns, &mut warnings);
+    values_columns(analysis, id, result, &mut columns, &mut warnings);
+    search_columns(analysis, evaluator, id, result, &mut columns, &mut warnings);
 
     let title = switch(analysis, evaluator, id, "Header.TitleSectionOnOff", true);
     let constants = switch(analysis, evaluator, id, "Header.ConstSectionOnOff", true);
@@ -429,6 +302,172 @@ fn output_file(
         },
         warnings,
     ))
+}
+
+/// The columns of the file's own variables, in declaration order: series, or constants.
+fn own_columns(
+    analysis: &Analysis,
+    evaluator: &mut Evaluator<'_>,
+    id: ObjectId,
+    result: &RunResult,
+    columns: &mut Vec<Column>,
+    warnings: &mut Vec<String>,
+) {
+    let model = &analysis.model;
+    for &child in &model.object(id).children {
+        let object = model.object(child);
+        if object.kind != ObjectKind::Declared || object.values.is_empty() {
+            continue;
+        }
+        let short = object.name.to_string();
+        let key = model.absolute_name(child);
+        if result.series.contains_key(&key) {
+            columns.push(Column::Series { name: short, key });
+        } else {
+            match evaluator.object_value(child) {
+                Value::Unknown | Value::Str(_) | Value::Pointer(_) => {
+                    warnings.push(format!("{short} : its value is not known, left out"));
+                }
+                value => columns.push(Column::Constant { name: short, value }),
+            }
+        }
+    }
+}
+
+/// The columns of the pointers of `Values`, each named by its object (and member when two
+/// objects' names clash).
+fn values_columns(
+    analysis: &Analysis,
+    id: ObjectId,
+    result: &RunResult,
+    columns: &mut Vec<Column>,
+    warnings: &mut Vec<String>,
+) {
+    let model = &analysis.model;
+    let catalog = catalog();
+    if let Some(values) = analysis.model.member_at(id, "Values")
+        && let Some(site) = Evaluator::winning_site(model, values)
+    {
+        let items = match &site.expr.kind {
+            ExprKind::Array(items) => items.iter().collect(),
+            _ => vec![&site.expr],
+        };
+        let mut taken: Vec<String> = columns.iter().map(column_name).map(str::to_owned).collect();
+        for item in items {
+            let ExprKind::Pointer(target) = &item.kind else {
+                warnings.push("Values : expected pointers (&name.member), left out".to_owned());
+                continue;
+            };
+            let ExprKind::Path { dots, segments } = &target.kind else {
+                warnings.push("Values : expected pointers (&name.member), left out".to_owned());
+                continue;
+            };
+            let written = segments
+                .iter()
+                .map(|s| s.name.as_str())
+                .collect::<Vec<_>>()
+                .join(".");
+            let (key, owner, member_name) =
+                match super::system::resolve_state(model, catalog, site.frame, *dots, segments) {
+                    Resolution::Member { owner, name, .. } => {
+                        let owner = model.follow(owner, catalog).unwrap_or(owner);
+                        let key = format!("{}.{name}", model.absolute_name(owner));
+                        (key, model.object(owner).name.to_string(), Some(name))
+                    }
+                    Resolution::Object(target) => {
+                        let target = model.follow(target, catalog).unwrap_or(target);
+                        (
+                            model.absolute_name(target),
+                            model.object(target).name.to_string(),
+                            None,
+                        )
+                    }
+                    _ => {
+                        warnings.push(format!("Values : '{written}' names no output, left out"));
+                        continue;
+                    }
+                };
+            if !result.series.contains_key(&key) {
+                warnings.push(format!(
+                    "Values : '{written}' is not an output of this run, left out"
+                ));
+                continue;
+            }
+            let column = match member_name {
+                Some(member) if taken.contains(&owner) => format!("{owner}.{member}"),
+                _ => owner,
+            };
+            taken.push(column.clone());
+            columns.push(Column::Series { name: column, key });
+        }
+    }
+}
+
+/// The columns of the outputs `Search` finds: absolute names, with or without `Main.`.
+fn search_columns(
+    analysis: &Analysis,
+    evaluator: &mut Evaluator<'_>,
+    id: ObjectId,
+    result: &RunResult,
+    columns: &mut Vec<Column>,
+    warnings: &mut Vec<String>,
+) {
+    let model = &analysis.model;
+    let catalog = catalog();
+    if let Some(search) = analysis.model.member_at(id, "Search") {
+        let patterns = match evaluator.object_value(search) {
+            Value::Str(one) => vec![one],
+            Value::Array(items) => items
+                .into_iter()
+                .filter_map(|item| match item {
+                    Value::Str(text) => Some(text),
+                    _ => None,
+                })
+                .collect(),
+            _ => {
+                warnings.push("Search : expected strings known at load time".to_owned());
+                Vec::new()
+            }
+        };
+        for pattern in patterns {
+            let full = if pattern.starts_with("Main.") {
+                pattern.clone()
+            } else {
+                format!("Main.{pattern}")
+            };
+            // In the model's order of the objects, as the model tree lists them.
+            let mut found: Vec<(u32, &String)> = result
+                .series
+                .keys()
+                .filter(|key| *key != "t" && glob(&full, key))
+                .filter(|key| {
+                    !columns
+                        .iter()
+                        .any(|c| matches!(c, Column::Series { key: k, .. } if k == *key))
+                })
+                .map(|key| {
+                    let owner = key
+                        .rsplit_once('.')
+                        .map_or(key.as_str(), |(owner, _)| owner);
+                    let order = find_object(model, catalog, owner).map_or(u32::MAX, |id| id.0);
+                    (order, key)
+                })
+                .collect();
+            found.sort();
+            let none = found.is_empty();
+            for (_, key) in found {
+                columns.push(Column::Series {
+                    name: key.clone(),
+                    key: key.clone(),
+                });
+            }
+            if none {
+                warnings.push(format!(
+                    "Search : '{pattern}' matches no output of this run"
+                ));
+            }
+        }
+    }
 }
 
 fn column_name(column: &Column) -> &str {

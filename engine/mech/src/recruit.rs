@@ -375,23 +375,14 @@ fn push_block(
     }
 }
 
-/// The reduced problem `A a = b` by clarabel's interior point.
-fn interior_point(
+/// The constraints of the interior-point problem (equilibrium, bounds, and the cones of the
+/// criterion) as `A x + s = b`, `s` in the cones, and the number of variables `x`.
+fn conic_constraints(
     muscles: &DMatrix<f64>,
     rhs: &DVector<f64>,
     criterion: Criterion,
     upper_bound: bool,
-    penalties: Penalties,
-) -> Result<DVector<f64>, RecruitError> {
-    if criterion == (Criterion::Polynomial { power: 2.0 }) {
-        // Σ aᵢ² is a quadratic objective: clarabel's QP, without the power cones (exact,
-        // and better conditioned than the cone of exponent ½ on large models).
-        let quadratic = Penalties {
-            linear: penalties.linear - 1.0,
-            quadratic: penalties.quadratic + 1.0,
-        };
-        return interior_point(muscles, rhs, Criterion::Linear, upper_bound, quadratic);
-    }
+) -> (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>, usize) {
     let neq = rhs.len();
     let nm = muscles.ncols();
     // Variables: activities, then τ (polynomial) or β (min/max).
@@ -456,6 +447,29 @@ fn interior_point(
             cones.push(SupportedConeT::PowerConeT(1.0 / power));
         }
     }
+    let a = CscMatrix::new_from_triplets(row, n, t.0, t.1, t.2);
+    (a, b, cones, n)
+}
+
+/// The reduced problem `A a = b` by clarabel's interior point.
+fn interior_point(
+    muscles: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    criterion: Criterion,
+    upper_bound: bool,
+    penalties: Penalties,
+) -> Result<DVector<f64>, RecruitError> {
+    if criterion == (Criterion::Polynomial { power: 2.0 }) {
+        // Σ aᵢ² is a quadratic objective: clarabel's QP, without the power cones (exact,
+        // and better conditioned than the cone of exponent ½ on large models).
+        let quadratic = Penalties {
+            linear: penalties.linear - 1.0,
+            quadratic: penalties.quadratic + 1.0,
+        };
+        return interior_point(muscles, rhs, Criterion::Linear, upper_bound, quadratic);
+    }
+    let nm = muscles.ncols();
+    let (a, b, cones, n) = conic_constraints(muscles, rhs, criterion, upper_bound);
     let mut q = vec![0.0; n];
     match criterion {
         Criterion::Polynomial { .. } => q[nm..].iter_mut().for_each(|c| *c = 1.0),
@@ -463,7 +477,6 @@ fn interior_point(
         _ => q[..nm].iter_mut().for_each(|c| *c = 1.0),
     }
     q[..nm].iter_mut().for_each(|c| *c += penalties.linear);
-    let a = CscMatrix::new_from_triplets(row, n, t.0, t.1, t.2);
     // ½ xᵀ P x with P = 2·quadratic on the activities.
     let p = if penalties.quadratic > 0.0 {
         let diagonal: Vec<usize> = (0..nm).collect();

@@ -3,6 +3,7 @@
 
 use nalgebra::{DVector, Matrix3, Rotation3, Vector3};
 
+use super::diff::Vec3;
 use super::system::{Body, MechSystem};
 
 /// A frame's global axes and origin.
@@ -95,5 +96,40 @@ impl State {
             Body::Ground => (f.axes, f.s),
             Body::Segment(b) => (self.rot[b] * f.axes, self.r[b] + self.rot[b] * f.s),
         }
+    }
+}
+
+/// The origin of a frame.
+pub(crate) fn frame_point(system: &MechSystem, state: &State, frame: usize) -> Vec3 {
+    let n = system.dof();
+    let f = &system.frames[frame];
+    match f.body {
+        Body::Ground => Vec3::constant(f.s, n),
+        Body::Segment(b) => Vec3::body_point(
+            b,
+            n,
+            (&state.r[b], &state.rot[b], &state.vel[b], &state.omega[b]),
+            &f.s,
+        ),
+    }
+}
+
+/// Axis `axis` (0, 1, 2) of a frame, global.
+pub(crate) fn frame_axis(system: &MechSystem, state: &State, frame: usize, axis: usize) -> Vec3 {
+    let n = system.dof();
+    let f = &system.frames[frame];
+    let local = f.axes.column(axis).into_owned();
+    match f.body {
+        Body::Ground => Vec3::constant(local, n),
+        Body::Segment(b) => Vec3::body_vector(b, n, &state.rot[b], &state.omega[b], &local),
+    }
+}
+
+/// The global axes of a frame, as a matrix (columns).
+pub fn frame_axes(system: &MechSystem, state: &State, frame: usize) -> Matrix3<f64> {
+    let f = &system.frames[frame];
+    match f.body {
+        Body::Ground => f.axes,
+        Body::Segment(b) => state.rot[b] * f.axes,
     }
 }

@@ -1,0 +1,172 @@
+//! One inverse-dynamics time step: equilibrium, recruitment and the reactions.
+
+use nalgebra::DVector;
+use serde_json::json;
+
+use crate::api::MessageSeverity;
+use crate::runner::Runner;
+use crate::runner::record::vector_json;
+use crate::state::State;
+use crate::system::Quantity;
+use crate::{dynamics, linalg, recruit, system};
+
+impl Runner<'_, '_> {
+    pub(super) fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
+        let system = self.system;
+        // What the loads read of the state (a spring's `lin.Pos`).
+        if !self.fill_outputs(state, i, t) {
+            return false;
+        }
+        let equations = {
+            let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
+            dynamics::equations(system, state, t, &mut value)
+        };
+        let mut equations = match equations {
+            Ok(equations) => equations,
+            Err(text) => {
+                self.error(None, text, Some((i, t)));
+                return false;
+            }
+        };
+        let neq = equations.rhs.len();
+        let nr = equations.reactions.ncols();
+        // In an AnyMechStudy the muscles are known forces (none here: their passive parts are
+        // not modelled), so only the reactions are unknown (the one-sided ones recruited).
+        let nm = if self.recruits {
+            equations.muscles.ncols()
+        } else {
+            0
+        } + equations.one_sided.ncols();
+        let recruits = dynamics::recruits_anything(&equations, self.recruits);
+        let scale = equations.rhs.amax().max(1.0);
+        let (reactions, activities) = if !recruits || nr >= neq {
+            if nr + nm < neq || !recruits && nr < neq {
+                self.error(
+                    Some("OBJ1"),
+                    "No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.".to_owned(),
+                    Some((i, t)),
+                );
+                return false;
+            }
+            let (reactions, residual) =
+                linalg::solve_reactions(&equations.reactions, &equations.rhs);
+            if residual > 1e-8 * scale {
+                self.error(
+                    None,
+                    format!("No solution found: the reactions cannot balance the loads (residual {residual:e})."),
+                    Some((i, t)),
+                );
+                return false;
+            }
+            // The reactions carry every load: the one-sided ones at zero.
+            let reactions = equations.absorb_one_sided(&reactions, &[]);
+            (reactions, DVector::zeros(equations.muscles.ncols()))
+        } else {
+            let settings = &system.settings;
+            let mut solved = dynamics::recruit_equations(
+                &equations,
+                self.recruits,
+                settings.criterion,
+                settings.upper_bound,
+                self.warm.as_ref(),
+            );
+            if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
+                // Too weak: AnyBody warns and recruits by min/max without bounds for the step
+                // (semantics §5).
+                let unbounded = dynamics::recruit_equations(
+                    &equations,
+                    self.recruits,
+                    system::Criterion::MinMax,
+                    false,
+                    None,
+                );
+                if unbounded.is_ok() {
+                    self.message(
+                        MessageSeverity::Warning,
+                        Some("OBJ.MCH.MUS3"),
+                        true,
+                        "Overloaded muscle configuration.".to_owned(),
+                        Some((i, t)),
+                    );
+                }
+                solved = unbounded;
+            }
+            match solved {
+                Ok(recruited) => {
+                    self.warm = recruited.multipliers;
+                    let reactions =
+                        equations.absorb_one_sided(&recruited.reactions, &recruited.one_sided);
+                    (reactions, recruited.activities)
+                }
+                Err(recruit::RecruitError::Infeasible)
+                    if !self.recruits || equations.muscles.ncols() == 0 =>
+                {
+                    self.error(
+                        None,
+                        "No solution found: the reactions cannot balance the loads, as the one-sided ones (NonNegative, NonPositive) may only act one way."
+                            .to_owned(),
+                        Some((i, t)),
+                    );
+                    return false;
+                }
+                Err(recruit::RecruitError::Infeasible) => {
+                    self.error(
+                        Some("OBJ.MCH.MUS4"),
+                        "Muscle recruitment solver: infeasible problem with upper bounds"
+                            .to_owned(),
+                        Some((i, t)),
+                    );
+                    return false;
+                }
+                Err(recruit::RecruitError::Failed(status)) => {
+                    self.error(
+                        None,
+                        format!("Muscle recruitment solver failed ({status})."),
+                        Some((i, t)),
+                    );
+                    return false;
+                }
+            }
+        };
+        self.record_forces(&equations, &reactions, &activities);
+        self.record_force_measures(state, &equations, &reactions, &activities);
+        self.record_applied(&equations);
+        true
+    }
+
+    /// The applied forces' outputs and the ligaments' forces of the step's equations.
+    fn record_applied(&mut self, equations: &dynamics::Equations) {
+        // The applied forces (semantics §1.6: AnyForce3D's RefFrameOutput.F; I: the moment
+        // as RefFrameOutput.M, and an AnyForce's Fout).
+        for (force, applied) in self.system.forces.iter().zip(&equations.applied) {
+            match applied {
+                dynamics::Applied::Wrench(f, m) => {
+                    self.push(format!("{}.RefFrameOutput.F", force.name), vector_json(f));
+                    self.push(format!("{}.RefFrameOutput.M", force.name), vector_json(m));
+                }
+                dynamics::Applied::Generalized(values) => {
+                    self.push(format!("{}.Fout", force.name), json!(values));
+                }
+                // Choice (U), the reference names no outputs: the force on the slave
+                // (global), where it acts, and the penetration volume.
+                dynamics::Applied::Contact(touch) => {
+                    self.push(format!("{}.Fout", force.name), vector_json(&touch.force));
+                    self.push(
+                        format!("{}.CenterOfPressure", force.name),
+                        vector_json(&touch.point),
+                    );
+                    self.push(
+                        format!("{}.PenetrationVolume", force.name),
+                        json!(touch.volume),
+                    );
+                }
+            }
+        }
+        // A ligament's Fin is the force on its length measure: negative, it resists
+        // stretching (semantics §4.3); Fout is the same for a passive element (**I**).
+        for (ligament, &tension) in self.system.ligaments.iter().zip(&equations.ligaments) {
+            self.push(format!("{}.Fin", ligament.name), json!(0.0 - tension));
+            self.push(format!("{}.Fout", ligament.name), json!(0.0 - tension));
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! One kinematic time step: positions, velocities and accelerations, and their failures.
+
+use serde_json::json;
+
+use crate::kin::KinError;
+use crate::runner::Runner;
+use crate::runner::record::{continuous, energies, matrix_json, vector_json};
+use crate::state::State;
+use crate::{dynamics, kin, system};
+
+impl Runner<'_, '_> {
+    pub(super) fn kinematics_step(&mut self, state: &mut State, i: usize, t: f64) -> bool {
+        if !self.solve_kinematics(state, i, t) {
+            return false;
+        }
+        crate::wrapping::update_sides(self.system, state);
+        if self.system.settings.over_determinate
+            && let Ok(rows) = kin::rows(self.system, state, t)
+        {
+            let soft = (0..rows.phi.len()).filter(|&r| !rows.hard[r]);
+            self.result
+                .soft_residuals
+                .push(soft.map(|r| rows.phi[r]).collect());
+        }
+        self.record_segments(state, t);
+        self.record_constraints_and_measures(state, t);
+        self.record_paths(state, i, t)
+    }
+
+    /// Solves positions, velocities and accelerations at `t`; a failure is an error naming the
+    /// constraint it is in, if any.
+    fn solve_kinematics(&mut self, state: &mut State, i: usize, t: f64) -> bool {
+        let settings = &self.system.settings;
+        let solved = kin::solve_positions(
+            self.system,
+            state,
+            t,
+            settings.kinematic_tol,
+            settings.max_iteration,
+        )
+        .and_then(|_| kin::solve_motion(self.system, state, t));
+        if let Err(error) = solved {
+            let n = self.system.segments.len();
+            let constraints = &self.system.constraints;
+            let name = |c: usize| constraints[c].name.clone();
+            let (text, subject) = match error {
+                KinError::Relaxation { worst } => {
+                    let detail = worst
+                        .map(|(c, e)| format!(" The largest error, {e:.3e}, is in {}.", name(c)))
+                        .unwrap_or_default();
+                    (
+                        format!(
+                            "Failed to resolve kinematic constraints. Newton relaxation too small.{detail}"
+                        ),
+                        worst.map(|w| w.0),
+                    )
+                }
+                KinError::Iterations { error, worst } => (
+                    format!(
+                        "Failed to resolve kinematic constraints: the constraint error is {error:e} after {} iterations{}.",
+                        settings.max_iteration,
+                        worst
+                            .map(|c| format!(", largest in {}", name(c)))
+                            .unwrap_or_default()
+                    ),
+                    worst,
+                ),
+                KinError::Singular { rank, dependent } => {
+                    let names: Vec<String> = dependent.iter().map(|&c| name(c)).collect();
+                    let detail = if names.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (dependent constraints in {})", names.join(", "))
+                    };
+                    (
+                        format!(
+                            "Model is kinematically indeterminate : Position analysis failed : {} independent constraints and {} unknowns{detail}",
+                            rank + n,
+                            7 * n
+                        ),
+                        dependent.first().copied(),
+                    )
+                }
+                KinError::Measure { constraint, text } => (text, Some(constraint)),
+            };
+            match subject.map(|c| constraints[c].object) {
+                Some(object) => self.error_about(object, text, Some((i, t))),
+                None => self.error(None, text, Some((i, t))),
+            }
+            return false;
+        }
+        true
+    }
+
+    /// The time, each segment's state and energies, the study's totals and the output frames'
+    /// positions.
+    fn record_segments(&mut self, state: &State, t: f64) {
+        self.push("t".to_owned(), json!(t));
+        let (mut total_kinetic, mut total_potential) = (0.0, 0.0);
+        for (b, segment) in self.system.segments.iter().enumerate() {
+            let name = &segment.name;
+            self.push(format!("{name}.r"), vector_json(&state.r[b]));
+            self.push(format!("{name}.rDot"), vector_json(&state.vel[b]));
+            self.push(format!("{name}.rDDot"), vector_json(&state.acc[b]));
+            self.push(format!("{name}.Axes"), matrix_json(&state.rot[b]));
+            self.push(format!("{name}.omega"), vector_json(&state.omega[b]));
+            self.push(format!("{name}.omegaDot"), vector_json(&state.alpha[b]));
+            let (kinetic, potential) = energies(segment, state, b, &self.system.settings.gravity);
+            self.push(format!("{name}.Ekin"), json!(kinetic));
+            self.push(format!("{name}.Epot"), json!(potential));
+            total_kinetic += kinetic;
+            total_potential += potential;
+        }
+        // The study's totals (its Output folder's Ekin, Epot, Emech).
+        let study = &self.system.study_name;
+        self.push(format!("{study}.Ekin"), json!(total_kinetic));
+        self.push(format!("{study}.Epot"), json!(total_potential));
+        self.push(
+            format!("{study}.Emech"),
+            json!(total_kinetic + total_potential),
+        );
+        for &frame in &self.system.output_frames {
+            let point = crate::state::frame_point(self.system, state, frame);
+            let name = format!("{}.r", self.system.frames[frame].name);
+            self.push(name, vector_json(&point.v));
+        }
+    }
+
+    /// `Pos`, `Vel` and `Acc` of every joint, driver and measure, angles continuous in time.
+    fn record_constraints_and_measures(&mut self, state: &State, t: f64) {
+        let accelerations = state.accelerations();
+        for (index, constraint) in self.system.constraints.iter().enumerate() {
+            let components = match (&constraint.joint, &constraint.measure) {
+                (Some(joint), _) => kin::joint_coordinates(self.system, state, joint),
+                (None, Some(measure)) => kin::measure(self.system, state, measure),
+                (None, None) => continue,
+            };
+            let Ok(components) = components else {
+                continue;
+            };
+            // Angles are continuous in time: each is taken within π of the previous step's
+            // (of the prescribed value at the first step of a driver), not in (−π, π].
+            let previous = self.angles.get(index).cloned().flatten();
+            let first = |k: usize| {
+                constraint
+                    .joint
+                    .is_none()
+                    .then(|| constraint.motion.at(k, t).ok().map(|m| m.0))
+                    .flatten()
+            };
+            let pos = continuous(&components, previous.as_deref(), first);
+            if let Some(slot) = self.angles.get_mut(index) {
+                *slot = Some(pos.clone());
+            }
+            self.push_motion(&constraint.name, pos, &components, &accelerations);
+            // The joint's built-in `Linear` measure, where force-dependent rows let it move
+            // (FDK lesson 3 charts `KneeJoint.Linear.Pos`).
+            if let Some(joint) = &constraint.joint
+                && self
+                    .fdk
+                    .as_ref()
+                    .is_some_and(|fdk| fdk.rows.iter().any(|&(_, c, _)| c == index))
+            {
+                let [from, to] = joint.frames;
+                let linear = system::Measure::Linear {
+                    from: Some(from),
+                    to,
+                    reference: system::LinearRef::Frame(0),
+                };
+                if let Ok(components) = kin::measure(self.system, state, &linear) {
+                    let pos = components.iter().map(|c| c.s.v).collect();
+                    let name = format!("{}.Linear", constraint.name);
+                    self.push_motion(&name, pos, &components, &accelerations);
+                }
+            }
+        }
+        for (index, (name, measure)) in self.system.measures.iter().enumerate() {
+            let Ok(components) = kin::measure(self.system, state, measure) else {
+                continue;
+            };
+            let previous = self.measure_angles.get(index).cloned().flatten();
+            let pos = continuous(&components, previous.as_deref(), |_| None);
+            if let Some(slot) = self.measure_angles.get_mut(index) {
+                *slot = Some(pos.clone());
+            }
+            self.push_motion(name, pos, &components, &accelerations);
+        }
+    }
+
+    /// Ligaments' and muscles' lengths and rates (and the warning of a path point inside a
+    /// wrapping surface); a path that cannot be measured fails the step.
+    fn record_paths(&mut self, state: &State, i: usize, t: f64) -> bool {
+        for ligament in &self.system.ligaments {
+            match crate::wrapping::path_length(self.system, state, &ligament.points) {
+                Ok(length) => {
+                    self.push(format!("{}.Pos", ligament.name), json!(length.v));
+                    self.push(format!("{}.Vel", ligament.name), json!(length.d));
+                }
+                Err(text) => {
+                    let (object, text) = (ligament.object, format!("{} : {text}", ligament.name));
+                    self.error_about(object, text, Some((i, t)));
+                    return false;
+                }
+            }
+        }
+        for (index, muscle) in self.system.muscles.iter().enumerate() {
+            if let system::Path::Wrapped { points, surfaces } = &muscle.path
+                && let Ok((_, Some((point, surface)))) =
+                    crate::wrapping::wrapped_length(self.system, state, points, surfaces)
+                && !self.penetrations.contains(&index)
+            {
+                self.penetrations.push(index);
+                self.penetration(muscle, point, &surface);
+            }
+            match dynamics::muscle_length(self.system, state, muscle) {
+                Ok(length) => {
+                    self.push(format!("{}.Lmt", muscle.name), json!(length.v));
+                    self.push(format!("{}.LmtDot", muscle.name), json!(length.d));
+                }
+                Err(text) => {
+                    self.error_about(muscle.object, text, Some((i, t)));
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}

@@ -1,0 +1,497 @@
+//! Output recording: the series each step adds (states, measures, forces, muscles).
+
+use anyscript_model::eval::Value;
+use nalgebra::{DVector, Matrix3, Vector3};
+use serde_json::{Value as Json, json};
+
+use crate::runner::Runner;
+use crate::state::State;
+use crate::{dynamics, expr, hill, kin, system};
+
+/// A segment's kinetic energy `½ m v_c² + ½ ω·J ω` and potential energy `−m g·r_c` (zero at
+/// the global origin), with `c` its centre of mass.
+pub(super) fn energies(
+    segment: &system::Segment,
+    state: &State,
+    b: usize,
+    gravity: &Vector3<f64>,
+) -> (f64, f64) {
+    let arm = state.rot[b] * segment.s_com;
+    let centre = state.r[b] + arm;
+    let velocity = state.vel[b] + state.omega[b].cross(&arm);
+    let inertia = state.rot[b] * segment.inertia * state.rot[b].transpose();
+    let omega = &state.omega[b];
+    let kinetic =
+        0.5 * segment.mass * velocity.norm_squared() + 0.5 * omega.dot(&(inertia * omega));
+    (kinetic, -segment.mass * gravity.dot(&centre))
+}
+
+/// The values of a measure's components, each angle within π of its previous value (or of
+/// `first(k)` at the first step), so that angles are continuous in time.
+pub(super) fn continuous(
+    components: &[kin::Component],
+    previous: Option<&[f64]>,
+    first: impl Fn(usize) -> Option<f64>,
+) -> Vec<f64> {
+    components
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let near = match previous {
+                Some(previous) => previous.get(k).copied(),
+                None => first(k),
+            };
+            match near {
+                Some(near) if c.angle => {
+                    let turns = ((near - c.s.v) / std::f64::consts::TAU).round();
+                    c.s.v + turns * std::f64::consts::TAU
+                }
+                _ => c.s.v,
+            }
+        })
+        .collect()
+}
+
+/// The metabolic estimate of a muscle doing mechanical power `power` (positive when it
+/// shortens under load): efficiencies of 25 % concentric and −120 % eccentric, isometric
+/// cost ignored (semantics §4.2).
+pub(super) fn metabolic_rate(power: f64) -> f64 {
+    if power >= 0.0 {
+        power / 0.25
+    } else {
+        power / -1.2
+    }
+}
+
+/// A value as JSON: numbers and nested arrays; what is not known is `null`.
+pub(super) fn value_json(value: &Value) -> Json {
+    match value {
+        Value::Number(x) => json!(x),
+        Value::Array(items) => Json::Array(items.iter().map(value_json).collect()),
+        _ => Json::Null,
+    }
+}
+
+/// The value a series element holds (numbers and arrays of them).
+pub(crate) fn json_value(json: &Json) -> Value {
+    match json {
+        Json::Number(number) => number.as_f64().map_or(Value::Unknown, Value::Number),
+        Json::Array(items) => Value::Array(items.iter().map(json_value).collect()),
+        _ => Value::Unknown,
+    }
+}
+
+pub(super) fn vector_json(v: &Vector3<f64>) -> Json {
+    json!([v.x, v.y, v.z])
+}
+
+pub(super) fn matrix_json(m: &Matrix3<f64>) -> Json {
+    json!([
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]]
+    ])
+}
+
+impl Runner<'_, '_> {
+    pub(super) fn push(&mut self, name: String, value: Json) {
+        self.result.series.entry(name).or_default().push(value);
+    }
+
+    /// `Pos`, `Vel` and `Acc` of a measure: the velocity is the gradient along the motion, the
+    /// acceleration the gradient times the accelerations plus the convective part.
+    pub(super) fn push_motion(
+        &mut self,
+        name: &str,
+        pos: Vec<f64>,
+        components: &[kin::Component],
+        accelerations: &DVector<f64>,
+    ) {
+        let vel: Vec<f64> = components.iter().map(|c| c.s.d).collect();
+        let acc: Vec<f64> = components
+            .iter()
+            .map(|c| c.s.g.dot(accelerations) + c.s.c)
+            .collect();
+        self.push(format!("{name}.Pos"), json!(pos));
+        self.push(format!("{name}.Vel"), json!(vel));
+        self.push(format!("{name}.Acc"), json!(acc));
+    }
+
+    /// The run-time outputs the expressions read, at the current state.
+    pub(super) fn fill_outputs(&mut self, state: &State, i: usize, t: f64) -> bool {
+        let system = self.system;
+        for (owner, member) in &system.state_refs {
+            let number = |x: f64| Value::Number(x);
+            let vector =
+                |v: &Vector3<f64>| Value::Array(v.iter().map(|&x| Value::Number(x)).collect());
+            let measured = matches!(member.as_str(), "Pos" | "Vel");
+            let value = if let Some(measure) = system.state_measures.get(owner).filter(|_| measured)
+            {
+                match kin::measure(system, state, measure) {
+                    Ok(components) => Value::Array(
+                        components
+                            .iter()
+                            .map(|c| number(if member == "Vel" { c.s.d } else { c.s.v }))
+                            .collect(),
+                    ),
+                    Err(text) => {
+                        let name = self.analysis.model.absolute_name(*owner);
+                        self.error_about(*owner, format!("{name} : {text}"), Some((i, t)));
+                        return false;
+                    }
+                }
+            } else if let Some(b) = system.segments.iter().position(|s| s.object == *owner) {
+                let (kinetic, potential) =
+                    energies(&system.segments[b], state, b, &system.settings.gravity);
+                match member.as_str() {
+                    "r" => vector(&state.r[b]),
+                    "rDot" => vector(&state.vel[b]),
+                    "rDDot" => vector(&state.acc[b]),
+                    "omega" => vector(&state.omega[b]),
+                    "omegaDot" => vector(&state.alpha[b]),
+                    "Axes" => Value::Array(
+                        (0..3)
+                            .map(|r| {
+                                Value::Array((0..3).map(|c| number(state.rot[b][(r, c)])).collect())
+                            })
+                            .collect(),
+                    ),
+                    "Ekin" => number(kinetic),
+                    _ => number(potential),
+                }
+            } else if let Some(frame) = system.frames.iter().position(|f| f.object == *owner) {
+                vector(&crate::state::frame_point(system, state, frame).v)
+            } else if member == "MaxMuscleActivity" {
+                number(self.last_max_activity)
+            } else {
+                // A muscle's or ligament's output: its value of this step, once the step has
+                // recorded it (not yet while the loads of the step are being made).
+                let name = format!("{}.{member}", self.analysis.model.absolute_name(*owner));
+                match self.result.series.get(&name) {
+                    Some(series) if series.len() == i + 1 => {
+                        series.last().map_or(Value::Unknown, json_value)
+                    }
+                    _ => Value::Unknown,
+                }
+            };
+            self.state_values.insert((*owner, member.clone()), value);
+        }
+        true
+    }
+
+    /// Each `AnyOutputFun`'s `Val` at this step, as its series.
+    pub(super) fn output_functions(&mut self, state: &State, i: usize, t: f64) -> bool {
+        if self.system.output_funs.is_empty() {
+            return true;
+        }
+        if !self.fill_outputs(state, i, t) {
+            return false;
+        }
+        for (name, expr, frame) in &self.system.output_funs {
+            let mut context = expr::Context {
+                model: &self.analysis.model,
+                catalog: self.catalog,
+                evaluator: &mut self.evaluator,
+                functions: &self.system.functions,
+                outputs: &self.state_values,
+                error: None,
+            };
+            let value = expr::eval_at(&mut context, expr, *frame, t);
+            let json = value_json(&value);
+            self.result
+                .series
+                .entry(name.clone())
+                .or_default()
+                .push(json);
+        }
+        true
+    }
+
+    /// Each `AnyForceMomentMeasure`'s `F` and `M` at this step ([`system::ForceMeasure`]).
+    pub(super) fn record_force_measures(
+        &mut self,
+        state: &State,
+        equations: &dynamics::Equations,
+        reactions: &DVector<f64>,
+        activities: &DVector<f64>,
+    ) {
+        use system::{Body, ForcePart, Load};
+        let system = self.system;
+        for measure in &system.force_measures {
+            let mut force = Vector3::zeros();
+            let mut moment = Vector3::zeros();
+            // The generalized force of the parts that act through the coordinates.
+            let mut q = DVector::zeros(system.dof());
+            for &part in &measure.parts {
+                match part {
+                    ForcePart::Applied(k) => {
+                        match (&system.forces[k].load, &equations.applied[k]) {
+                            (
+                                Load::Force { frame, .. } | Load::Moment { frame, .. },
+                                dynamics::Applied::Wrench(f, m),
+                            ) if measure.bodies.contains(&system.frames[*frame].body) => {
+                                let point = crate::state::frame_point(system, state, *frame).v;
+                                force += f;
+                                moment += m + point.cross(f);
+                            }
+                            (Load::Contact(contact), dynamics::Applied::Contact(touch)) => {
+                                for (frame, sign) in contact.sides() {
+                                    if measure.bodies.contains(&system.frames[frame].body) {
+                                        force += touch.force * sign;
+                                        moment += touch.point.cross(&(touch.force * sign));
+                                    }
+                                }
+                            }
+                            (
+                                Load::Generalized { measure: kinds, .. },
+                                dynamics::Applied::Generalized(amounts),
+                            ) => {
+                                if let Ok(components) = kin::measure(system, state, kinds) {
+                                    for (component, amount) in components.iter().zip(amounts) {
+                                        q.axpy(*amount, &component.s.g, 1.0);
+                                    }
+                                }
+                            }
+                            _ => {}
+                        }
+                    }
+                    ForcePart::Constraint(_) | ForcePart::ReactionForce(_) => {
+                        for (j, slot) in equations.slots.iter().enumerate() {
+                            let owner = match *slot {
+                                dynamics::Slot::Constraint(i, _) => ForcePart::Constraint(i),
+                                dynamics::Slot::ReactionForce(i, _) => ForcePart::ReactionForce(i),
+                            };
+                            if owner == part {
+                                q.axpy(reactions[j], &equations.reactions.column(j), 1.0);
+                            }
+                        }
+                    }
+                    ForcePart::Muscle(m) => {
+                        for (j, &(owner, _, _)) in equations.owners.iter().enumerate() {
+                            if owner == m {
+                                q.axpy(activities[j], &equations.muscles.column(j), 1.0);
+                            }
+                        }
+                        // A three-element muscle's passive pull: −Ft0 along ∇L, as the
+                        // equations apply it.
+                        let passive = equations.passive[m];
+                        if passive != 0.0
+                            && let Ok(length) =
+                                dynamics::muscle_length(system, state, &system.muscles[m])
+                        {
+                            q.axpy(-passive, &length.g, 1.0);
+                        }
+                    }
+                }
+            }
+            // Each segment's share: the force, and the moment about its origin taken to the
+            // global origin; the ground takes the opposite of what the parts apply to the
+            // segments.
+            let share = |b: usize| {
+                let f: Vector3<f64> = q.fixed_rows::<3>(6 * b).into();
+                let m: Vector3<f64> = q.fixed_rows::<3>(6 * b + 3).into();
+                (f, m + state.r[b].cross(&f))
+            };
+            for body in &measure.bodies {
+                match *body {
+                    Body::Segment(b) => {
+                        let (f, m) = share(b);
+                        force += f;
+                        moment += m;
+                    }
+                    Body::Ground => {
+                        for b in 0..system.segments.len() {
+                            let (f, m) = share(b);
+                            force -= f;
+                            moment -= m;
+                        }
+                    }
+                }
+            }
+            // The included segments' own weight and inertia forces, at their centres of mass.
+            for body in &measure.bodies {
+                let Body::Segment(b) = *body else {
+                    continue;
+                };
+                let loads = dynamics::body_loads(system, state, b);
+                let centre = state.r[b] + loads.arm;
+                if measure.gravity {
+                    force += loads.weight;
+                    moment += centre.cross(&loads.weight);
+                }
+                if measure.inertia {
+                    force += loads.inertia_force;
+                    moment += centre.cross(&loads.inertia_force) + loads.inertia_moment;
+                }
+            }
+            if let Some(frame) = measure.about {
+                let point = crate::state::frame_point(system, state, frame).v;
+                moment -= point.cross(&force);
+            }
+            self.push(format!("{}.F", measure.name), vector_json(&force));
+            self.push(format!("{}.M", measure.name), vector_json(&moment));
+        }
+    }
+
+    pub(super) fn record_forces(
+        &mut self,
+        equations: &dynamics::Equations,
+        reactions: &DVector<f64>,
+        activities: &DVector<f64>,
+    ) {
+        let slots = &equations.slots;
+        let system = self.system;
+        let mut constraint_forces: Vec<Vec<f64>> = system
+            .constraints
+            .iter()
+            .map(|c| vec![0.0; c.count()])
+            .collect();
+        let mut reaction_forces: Vec<Vec<f64>> = system
+            .reaction_forces
+            .iter()
+            .map(|r| vec![0.0; r.active.len()])
+            .collect();
+        for (slot, &value) in slots.iter().zip(reactions.iter()) {
+            match *slot {
+                dynamics::Slot::Constraint(c, k) => constraint_forces[c][k] = value,
+                dynamics::Slot::ReactionForce(r, k) => reaction_forces[r][k] = value,
+            }
+        }
+        for (constraint, forces) in system.constraints.iter().zip(constraint_forces) {
+            self.push(format!("{}.Fout", constraint.reaction_name), json!(forces));
+        }
+        for (force, values) in system.reaction_forces.iter().zip(reaction_forces) {
+            self.push(format!("{}.Fout", force.name), json!(values));
+        }
+        let mut max_muscle: f64 = 0.0;
+        let mut max_actuator: f64 = 0.0;
+        let mut total_metabolic = 0.0;
+        // Each muscle's activity per component: its columns' activities, a bilateral
+        // actuator's second column counted negative.
+        let mut per_muscle: Vec<Vec<f64>> = system
+            .muscles
+            .iter()
+            .map(|m| match &m.path {
+                system::Path::Measure { measure, .. } => vec![0.0; measure.dimension()],
+                _ => vec![0.0],
+            })
+            .collect();
+        for (&(m, component, direction), &a) in equations.owners.iter().zip(activities.iter()) {
+            per_muscle[m][component] += direction * a;
+        }
+        for (k, muscle) in system.muscles.iter().enumerate() {
+            let strength = equations.strengths[k];
+            let values = &per_muscle[k];
+            let name = &muscle.name;
+            let largest = values.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+            if muscle.is_muscle {
+                max_muscle = max_muscle.max(largest);
+            } else {
+                max_actuator = max_actuator.max(largest);
+            }
+            if values.len() != 1 {
+                // A force per component: vectors.
+                let forces: Vec<f64> = values.iter().map(|a| a * strength).collect();
+                self.push(format!("{name}.Fm"), json!(forces));
+                self.push(format!("{name}.Ft"), json!(forces));
+                self.push(format!("{name}.Activity"), json!(values));
+                self.push(format!("{name}.Strength"), json!(strength));
+                continue;
+            }
+            let activity = values[0];
+            if let system::StrengthModel::ThreeElement { law, .. } = &muscle.model {
+                let metabolic = self.three_element_outputs(
+                    name,
+                    law,
+                    equations.lengths[k],
+                    activity,
+                    strength,
+                    equations.passive[k],
+                );
+                total_metabolic += metabolic;
+                continue;
+            }
+            let force = activity * strength;
+            self.push(format!("{name}.Fm"), json!(force));
+            self.push(format!("{name}.Ft"), json!(force));
+            self.push(format!("{name}.Activity"), json!(activity));
+            self.push(format!("{name}.Strength"), json!(strength));
+            // Mechanical power of the muscle (positive when it shortens under load) and the
+            // metabolic estimate with efficiencies 25 % concentric and −120 % eccentric
+            // (semantics §4.2; **I** that the whole origin–insertion rate is the fibre's
+            // for the simple model).
+            let lengthening = equations.lengths[k].1;
+            let power = -force * lengthening;
+            let metabolic = metabolic_rate(power);
+            if muscle.is_muscle {
+                self.push(format!("{name}.Pmt"), json!(power));
+                self.push(format!("{name}.Pmet"), json!(metabolic));
+                total_metabolic += metabolic;
+            }
+            if matches!(muscle.model, system::StrengthModel::TwoElement { .. }) {
+                let (lmt, lmt_dot) = equations.lengths[k];
+                let state = muscle.state(lmt, lmt_dot, force);
+                self.push(format!("{name}.Lm"), json!(state.lm));
+                self.push(format!("{name}.Lt"), json!(state.lt));
+                self.push(format!("{name}.LmDot"), json!(state.lm_dot));
+                self.push(format!("{name}.Fp"), json!(0.0));
+            }
+        }
+        self.last_max_activity = max_muscle;
+        let study = &system.study_name;
+        self.push(format!("{study}.MaxMuscleActivity"), json!(max_muscle));
+        if system.muscles.iter().any(|m| m.is_muscle) {
+            self.push(format!("{study}.Pmet"), json!(total_metabolic));
+        }
+        if system.muscles.iter().any(|m| !m.is_muscle) {
+            self.push(
+                format!("{study}.MaxRecruitedActuatorActivity"),
+                json!(max_actuator),
+            );
+        }
+    }
+
+    /// The outputs of a three-element muscle recruited at `activity` (semantics §4.2 and
+    /// [`hill`]): the tendon force is the passive pull plus activity × strength, and the
+    /// elements are evaluated where the tendon carrying it has stretched to. Returns the
+    /// metabolic estimate.
+    pub(super) fn three_element_outputs(
+        &mut self,
+        name: &str,
+        law: &hill::ThreeElementLaw,
+        (lmt, lmt_dot): (f64, f64),
+        activity: f64,
+        strength: f64,
+        passive: f64,
+    ) -> f64 {
+        let ft = passive + activity * strength;
+        let state = law.corrected(lmt, lmt_dot, ft);
+        // The CE works at the unit's speed (the tendon's rate of stretch is not computed,
+        // **I**); efficiencies as for the other muscles.
+        let fibre_power = -state.fm * lmt_dot;
+        let metabolic = metabolic_rate(fibre_power);
+        for (member, value) in [
+            ("Fm", state.fm),
+            ("Ft", ft),
+            ("Fp", state.fp),
+            ("Activity", activity),
+            ("CorrectedActivity", state.activity),
+            ("Strength", strength),
+            ("Ft0", passive),
+            ("Ft0Grad", strength),
+            ("Lm", state.lm),
+            ("Lt", state.lt),
+            ("LmDot", lmt_dot),
+            ("PennationAngle", state.pennation),
+            ("EPOTt", state.tendon_energy),
+            ("EPOTp", state.parallel_energy),
+            ("EPOTmt", state.tendon_energy + state.parallel_energy),
+            ("Pm", fibre_power),
+            ("Pmt", -ft * lmt_dot),
+            ("Pmet", metabolic),
+        ] {
+            self.push(format!("{name}.{member}"), json!(value));
+        }
+        metabolic
+    }
+}

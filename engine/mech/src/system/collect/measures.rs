@@ -1,0 +1,462 @@
+//! Kinematic measures (linear, rotational, combined, markers) as [`Measure`]s.
+
+use anyscript_model::eval::Value;
+use anyscript_model::model::{ObjectId, ObjectKind};
+
+use super::{Collector, joint_linear_reference};
+use crate::system::{LinearRef, Measure, Path, RotationKind};
+
+impl Collector<'_> {
+    /// The measure an object stands for.
+    pub(super) fn measure_of(&mut self, id: ObjectId) -> Option<Measure> {
+        if let Some(joint) = joint_linear_reference(self.model, self.catalog, id) {
+            return self.joint_linear(joint);
+        }
+        let name = self.model.absolute_name(id);
+        if self.is(id, "AnyJoint") {
+            return self.joint_geometry(id).map(Measure::Joint);
+        }
+        if self.is(id, "AnyKinLinear") {
+            return self.linear_measure(id, &name);
+        }
+        if self.is(id, "AnyKinRotational") {
+            return self.rotational(id);
+        }
+        if self.class(id) == "AnyKinCoM" {
+            return self.centre_of_mass(id, &name);
+        }
+        if self.class(id) == "AnyKinMeasureLinComb" {
+            return self.linear_combination(id, &name);
+        }
+        if self.class(id) == "AnyKinPLine"
+            || self.class(id) == "AnyMuscleViaPoint"
+            || self.class(id) == "AnyLigamentViaPoint"
+        {
+            return self.points(id).map(Measure::PolyLine);
+        }
+        let settings = match self.class(id).as_str() {
+            "AnyKinSPLine" => Some(""),
+            "AnyMuscleShortestPath" => Some("SPLine."),
+            _ => None,
+        };
+        if let Some(settings) = settings {
+            return match self.wrapped_path_with(id, settings)? {
+                Path::Wrapped { points, surfaces } => Some(Measure::Wrapped { points, surfaces }),
+                _ => None,
+            };
+        }
+        if self.class(id) == "AnyKinMeasureFunComb1" {
+            return self.function_combination(id, &name);
+        }
+        if self.class(id) == "AnyKinPointSurface" {
+            return self.point_surface(id, &name);
+        }
+        if self.is(id, "AnyKinMeasureOrg") && !self.is(id, "AnyKinEq") {
+            let measures = self.inputs(id, "AnyKinMeasure");
+            let mut parts = Vec::new();
+            for measure in measures {
+                parts.push(self.measure_of(measure)?);
+            }
+            let select = self.organizer(id);
+            return Some(Measure::Org { parts, select });
+        }
+        let class = self.class(id);
+        self.problem(
+            id,
+            format!("{name} : {class} is not supported as a kinematic measure yet"),
+        );
+        None
+    }
+
+    /// An `AnyKinLinear`: one frame's origin seen from another's (or from the global frame).
+    fn linear_measure(&mut self, id: ObjectId, name: &str) -> Option<Measure> {
+        let frames = self.inputs(id, "AnyRefFrame");
+        let mut indices = Vec::new();
+        for frame in frames {
+            indices.push(self.frame_of(frame)?);
+        }
+        // Choice (U in the reference): Ref = 0 (the first frame's axes) by default.
+        let reference = self.number_or(id, "Ref", 0.0);
+        let (from, to) = match indices.as_slice() {
+            [to] => (None, *to),
+            [from, to] => (Some(*from), *to),
+            _ => {
+                self.problem(id, format!("{name} : expected one or two reference frames"));
+                return None;
+            }
+        };
+        let reference = if reference < 0.0 || from.is_none() {
+            LinearRef::Global
+        } else {
+            LinearRef::Frame(reference as usize)
+        };
+        Some(Measure::Linear {
+            from,
+            to,
+            reference,
+        })
+    }
+
+    /// An `AnyKinCoM`: the centre of mass of the segments it refers to.
+    fn centre_of_mass(&mut self, id: ObjectId, name: &str) -> Option<Measure> {
+        let mut segments = Vec::new();
+        self.segments_in(id, &mut segments, 0);
+        // `RefFrames = ObjSearchRecursive(&...BodyModel, "*", "AnySeg");` (AMMR's body
+        // centre of mass): the segments the list points to, and those in its folders.
+        if let Some(pointed) = self.pointed_values(id, "RefFrames") {
+            for target in pointed {
+                let Some(target) = target else {
+                    self.problem(
+                        id,
+                        format!("{name}.RefFrames : expected pointers to segments or folders known at load time"),
+                    );
+                    return None;
+                };
+                if self.is(target, "AnySeg") {
+                    segments.push(self.segment_of(target));
+                } else if self.is(target, "AnyFolder") {
+                    self.segments_in(target, &mut segments, 1);
+                }
+            }
+        }
+        segments.sort_unstable();
+        segments.dedup();
+        let mass: f64 = segments.iter().map(|&b| self.system.segments[b].mass).sum();
+        if mass <= 0.0 {
+            self.problem(
+                id,
+                format!("{name} : the segments it refers to have no mass"),
+            );
+            return None;
+        }
+        Some(Measure::CoM(segments))
+    }
+
+    /// An `AnyKinMeasureLinComb`: `Coef` times its measures' components, plus `Const`.
+    fn linear_combination(&mut self, id: ObjectId, name: &str) -> Option<Measure> {
+        let mut parts = Vec::new();
+        for measure in self.inputs(id, "AnyKinMeasure") {
+            parts.push(self.measure_of(measure)?);
+        }
+        let total: usize = parts.iter().map(Measure::dimension).sum();
+        let Some(coef) = self.rows(id, "Coef") else {
+            self.problem(
+                id,
+                format!("{name}.Coef : missing or not known at load time"),
+            );
+            return None;
+        };
+        if coef.iter().any(|row| row.len() != total) {
+            self.problem(
+                id,
+                format!("{name}.Coef : each row needs {total} coefficients, one per component"),
+            );
+            return None;
+        }
+        let constant = self
+            .vector(id, "Const")
+            .unwrap_or_else(|| vec![0.0; coef.len()]);
+        if constant.len() != coef.len() {
+            self.problem(id, format!("{name}.Const : needs {} values", coef.len()));
+            return None;
+        }
+        Some(Measure::LinComb {
+            parts,
+            coef,
+            constant,
+        })
+    }
+
+    /// An `AnyKinMeasureFunComb1`: one interpolation function of each component of its measures.
+    fn function_combination(&mut self, id: ObjectId, name: &str) -> Option<Measure> {
+        let measures = self.inputs(id, "AnyKinMeasure");
+        let mut parts = Vec::new();
+        for measure in measures {
+            parts.push(self.measure_of(measure)?);
+        }
+        let count: usize = parts.iter().map(Measure::dimension).sum();
+        let pointers = match self.value(id, "Functions") {
+            Some(Value::Array(items)) => items,
+            Some(single @ Value::Pointer(_)) => vec![single],
+            _ => {
+                self.problem(
+                    id,
+                    format!("{name}.Functions : expected a list of functions known at load time"),
+                );
+                return None;
+            }
+        };
+        let mut functions = Vec::new();
+        for pointer in pointers {
+            let Value::Pointer(target) = pointer else {
+                self.problem(
+                    id,
+                    format!("{name}.Functions : expected pointers to functions"),
+                );
+                return None;
+            };
+            let target = self.model.follow(target, self.catalog)?;
+            if self.class(target) != "AnyFunInterpol" {
+                let class = self.class(target);
+                self.problem(
+                    id,
+                    format!("{name}.Functions : a {class} is not supported yet as a measure's function (AnyFunInterpol is)"),
+                );
+                return None;
+            }
+            match self.interpolation_of(target) {
+                Ok(function) if function.dimension() == 1 => functions.push(function),
+                Ok(_) => {
+                    self.problem(
+                        id,
+                        format!("{name}.Functions : each function must have one component"),
+                    );
+                    return None;
+                }
+                Err(text) => {
+                    self.problem(target, text);
+                    return None;
+                }
+            }
+        }
+        if functions.len() != count {
+            self.problem(
+                id,
+                format!(
+                    "{name}.Functions : {} functions for the {count} components of its measures (one each)",
+                    functions.len()
+                ),
+            );
+            return None;
+        }
+        Some(Measure::FunComb { parts, functions })
+    }
+
+    /// An `AnyKinPointSurface`: the distances of frames' origins to a surface.
+    fn point_surface(&mut self, id: ObjectId, name: &str) -> Option<Measure> {
+        let frames = self.inputs(id, "AnyRefFrame");
+        let surfaces = self.inputs(id, "AnySurface");
+        let &[surface] = surfaces.as_slice() else {
+            self.problem(
+                id,
+                format!(
+                    "{name} : expected reference frames and one surface ({} and {} given)",
+                    frames.len(),
+                    surfaces.len()
+                ),
+            );
+            return None;
+        };
+        if frames.is_empty() {
+            self.problem(
+                id,
+                format!("{name} : expected at least one reference frame to measure"),
+            );
+            return None;
+        }
+        let mut points = Vec::with_capacity(frames.len());
+        for frame in frames {
+            points.push(self.frame_of(frame)?);
+        }
+        let surface = self.wrap_surface(id, surface, 0)?;
+        Some(Measure::PointSurface { points, surface })
+    }
+
+    /// The segments an `AnyKinCoM` refers to: segments, and every segment inside the folders
+    /// it refers to.
+    pub(super) fn segments_in(&mut self, id: ObjectId, out: &mut Vec<usize>, depth: usize) {
+        if depth > 16 {
+            return;
+        }
+        for child in self.model.object(id).children.clone() {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => match self.model.follow(child, self.catalog) {
+                    Some(target) => target,
+                    None => continue,
+                },
+                ObjectKind::Declared => child,
+                _ => continue,
+            };
+            if self.is(target, "AnySeg") {
+                out.push(self.segment_of(target));
+            } else if self.is(target, "AnyFolder") && !self.is(target, "AnyStudy") {
+                self.segments_in(target, out, depth + 1);
+            }
+        }
+    }
+
+    pub(super) fn rotational(&mut self, id: ObjectId) -> Option<Measure> {
+        let name = self.model.absolute_name(id);
+        let mut indices = Vec::new();
+        for frame in self.inputs(id, "AnyRefFrame") {
+            indices.push(self.frame_of(frame)?);
+        }
+        let (from, to) = match indices.as_slice() {
+            [to] => (None, *to),
+            [from, to] => (Some(*from), *to),
+            _ => {
+                self.problem(id, format!("{name} : expected one or two reference frames"));
+                return None;
+            }
+        };
+        let kind = match self
+            .identifiers(id, "Type")
+            .and_then(|names| names.first().cloned())
+            .as_deref()
+        {
+            // Choice (U): the default type; RotAxesAngles is the one every tutorial names.
+            None | Some("RotAxesAngles") => RotationKind::AxesAngles,
+            Some("RotVector") => RotationKind::Vector,
+            Some("EulerParam") => RotationKind::EulerParam,
+            Some("PlanarAngles") => RotationKind::Planar,
+            Some(other) => {
+                self.problem(id, format!("{name}.Type : {other} is not a rotation type"));
+                return None;
+            }
+        };
+        let axes = self.rotation_axes(id, "")?;
+        if kind == RotationKind::AxesAngles && (axes[0] == axes[1] || axes[1] == axes[2]) {
+            self.problem(
+                id,
+                format!("{name} : two successive rotation axes are the same (Axis1, Axis2, Axis3)"),
+            );
+            return None;
+        }
+        if kind == RotationKind::Planar
+            && (axes[0] == axes[1] || axes[1] == axes[2] || axes[0] == axes[2])
+        {
+            self.problem(
+                id,
+                format!("{name} : PlanarAngles needs three different axes"),
+            );
+            return None;
+        }
+        Some(Measure::Rotational {
+            from,
+            to,
+            kind,
+            axes,
+        })
+    }
+
+    pub(super) fn organizer(&mut self, id: ObjectId) -> Option<Vec<usize>> {
+        let values = self.vector(id, "MeasureOrganizer")?;
+        Some(values.iter().map(|&x| x.max(0.0) as usize).collect())
+    }
+
+    /// The measures of a driver, `AnyKinEq`, `AnyReacForce` or `AnyForce`, concatenated and
+    /// organised.
+    pub(super) fn measures(&mut self, id: ObjectId) -> Option<Measure> {
+        let mut parts = Vec::new();
+        for &child in &self.model.object(id).children.clone() {
+            let object = self.model.object(child);
+            let target = match object.kind {
+                ObjectKind::Reference => self.model.follow(child, self.catalog),
+                ObjectKind::Declared => Some(child),
+                _ => None,
+            };
+            match target {
+                Some(target) if self.is(target, "AnyKinMeasure") => {
+                    parts.push(self.measure_of(target)?);
+                }
+                Some(_) => {}
+                None if object.kind == ObjectKind::Reference => {
+                    if let Some(joint) = joint_linear_reference(self.model, self.catalog, child) {
+                        parts.push(self.joint_linear(joint)?);
+                    }
+                }
+                None => {}
+            }
+        }
+        if parts.is_empty() {
+            let name = self.model.absolute_name(id);
+            self.problem(id, format!("{name} : no kinematic measure given"));
+            return None;
+        }
+        let select = self.organizer(id);
+        let total: usize = parts.iter().map(Measure::dimension).sum();
+        if let Some(select) = &select
+            && select.iter().any(|&i| i >= total)
+        {
+            let name = self.model.absolute_name(id);
+            self.problem(
+                id,
+                format!("{name}.MeasureOrganizer : an index exceeds the {total} components"),
+            );
+            return None;
+        }
+        if select.is_none() && parts.len() == 1 {
+            return parts.pop();
+        }
+        Some(Measure::Org { parts, select })
+    }
+
+    /// The measure of an `AnyKinDriverMarker`: the global position of its frame (Motion
+    /// capture lesson 2: "Driving from GlobalRef is default"), in global axes unless
+    /// `Linear.Ref` names the frame's own.
+    pub(super) fn marker_measure(&mut self, id: ObjectId) -> Option<Measure> {
+        let name = self.model.absolute_name(id);
+        let frames = self.inputs(id, "AnyRefFrame");
+        let [frame] = frames.as_slice() else {
+            self.problem(
+                id,
+                format!(
+                    "{name} : expected one reference frame, the point that follows the marker ({} given)",
+                    frames.len()
+                ),
+            );
+            return None;
+        };
+        let to = self.frame_of(*frame)?;
+        // With one frame the measure's first frame is the global one, so `Linear.Ref = 0`
+        // (as AMMR writes it) is the global axes as well.
+        Some(Measure::Linear {
+            from: None,
+            to,
+            reference: LinearRef::Global,
+        })
+    }
+
+    /// The weights of a marker driver's components (`WeightFun = {&.WeightFun};`, an
+    /// `AnyFunConst` with one `Value` per component, as AMMR's marker classes write it); empty
+    /// when not set. `None` after reporting what cannot be used.
+    pub(super) fn marker_weights(&mut self, id: ObjectId, count: usize) -> Option<Vec<f64>> {
+        let name = self.model.absolute_name(id);
+        let Some(pointed) = self.pointed_values(id, "WeightFun") else {
+            return Some(Vec::new());
+        };
+        let functions: Vec<ObjectId> = pointed.into_iter().flatten().collect();
+        let [function] = functions.as_slice() else {
+            self.problem(
+                id,
+                format!(
+                    "{name}.WeightFun : expected one pointer to a weight function ({{&.WeightFun}})"
+                ),
+            );
+            return None;
+        };
+        if self.class(*function) != "AnyFunConst" {
+            self.problem(
+                id,
+                format!(
+                    "{name}.WeightFun : weights that vary in time ({}) are not supported yet: only AnyFunConst",
+                    self.class(*function)
+                ),
+            );
+            return None;
+        }
+        match self.vector(*function, "Value") {
+            Some(weights) if weights.len() == count && weights.iter().all(|w| *w >= 0.0) => {
+                Some(weights)
+            }
+            _ => {
+                self.problem(
+                    id,
+                    format!("{name}.WeightFun : expected {count} weights of at least 0 known at load time"),
+                );
+                None
+            }
+        }
+    }
+}

@@ -1,0 +1,280 @@
+//! The walk over a study's members and the study's own settings and variables.
+
+use anyscript_model::eval::Evaluator;
+use anyscript_model::model::{ObjectId, ObjectKind};
+use nalgebra::Vector3;
+
+use super::{Collector, default_settings, varies};
+use crate::system::{ConstraintRole, Criterion, Settings};
+
+impl Collector<'_> {
+    /// The study's own variables whose values follow the motion or the time, such as the
+    /// hand-written checks of `InverseDynamics = { AnyVec3 M = ...; };`: reported at every step
+    /// like an `AnyOutputFun`'s `Val` (semantics §2.3; **I** that the study's folders are where
+    /// such derived outputs live, as the tutorials write them).
+    pub(super) fn study_variables(&mut self, study: ObjectId) {
+        let mut stack: Vec<ObjectId> = self.model.object(study).children.clone();
+        stack.reverse();
+        while let Some(id) = stack.pop() {
+            let object = self.model.object(id);
+            if !matches!(object.kind, ObjectKind::Declared | ObjectKind::Member)
+                || self.is(id, "AnyStudy")
+            {
+                continue;
+            }
+            stack.extend(object.children.iter().rev().copied());
+            // Settings (tEnd, Gravity) are members; only declared variables are outputs.
+            if object.kind != ObjectKind::Declared || object.values.is_empty() {
+                continue;
+            }
+            let Some(site) = Evaluator::winning_site(self.model, id).cloned() else {
+                continue;
+            };
+            if !varies(self.model, self.catalog, &site.expr, site.frame) {
+                continue;
+            }
+            self.collect_functions(&site.expr, site.frame, 0);
+            let name = self.model.absolute_name(id);
+            self.system.output_funs.push((name, site.expr, site.frame));
+        }
+    }
+
+    pub(super) fn settings(&mut self, study: ObjectId) -> Settings {
+        let mut settings = default_settings();
+        settings.t_start = self.number_or(study, "tStart", 0.0);
+        settings.t_end = self.number_or(study, "tEnd", 1.0);
+        let n_step = self.number_or(study, "nStep", 100.0);
+        if n_step >= 1.0 && n_step.fract() == 0.0 {
+            settings.n_step = n_step as usize;
+        } else {
+            let name = self.model.absolute_name(study);
+            self.problem(
+                study,
+                format!("{name}.nStep : must be a whole number of at least 1"),
+            );
+        }
+        if self.number_or(study, "tArrayOnOff", 0.0) != 0.0 {
+            settings.t_array = self.vector(study, "tArray");
+        }
+        settings.gravity = self.vec3_or(study, "Gravity", Vector3::zeros());
+        for operation in ["Kinematics", "KinematicAnalysis", "InitialConditions"] {
+            let solver = self
+                .identifiers(study, &format!("{operation}.SolverType"))
+                .and_then(|names| names.first().cloned());
+            if solver.as_deref() == Some("KinSolOverDeterminate") {
+                settings.over_determinate = true;
+            }
+        }
+        for operation in ["Kinematics", "KinematicAnalysis"] {
+            if self.member(study, operation).is_some() {
+                settings.kinematic_tol =
+                    self.number_or(study, &format!("{operation}.KinematicTol"), 1e-6);
+                let max = self.number_or(study, &format!("{operation}.MaxIteration"), 100.0);
+                settings.max_iteration = max.max(1.0) as usize;
+            }
+        }
+        // The v3 settings (semantics §5): min/max with an optional linear penalty e₁
+        // (RecruitmentLpPenalty) and, for the QP solver only, a quadratic one e₂
+        // (RecruitmentQpPenalty). A Criterion, when given, decides.
+        let legacy = [
+            "RecruitmentSolver",
+            "RecruitmentLpPenalty",
+            "RecruitmentQpPenalty",
+        ];
+        if legacy.iter().any(|m| self.member(study, m).is_some()) {
+            let solver = self
+                .identifiers(study, "RecruitmentSolver")
+                .and_then(|names| names.first().cloned());
+            let quadratic = match solver.as_deref() {
+                Some("MinMaxOOSolQP") | None => self.number_or(study, "RecruitmentQpPenalty", 0.0),
+                _ => 0.0,
+            };
+            settings.criterion = Criterion::MinMaxAux {
+                linear: self.number_or(study, "RecruitmentLpPenalty", 0.0),
+                quadratic,
+            };
+        }
+        settings.force_dependent =
+            self.number_or(study, "InverseDynamics.ForceDepKinOnOff", 0.0) != 0.0;
+        for operation in ["InverseDynamics", "InverseDynamicAnalysis"] {
+            let path = format!("{operation}.Criterion");
+            if self.member(study, &path).is_none() {
+                continue;
+            }
+            let kind = self
+                .identifiers(study, &format!("{path}.Type"))
+                .and_then(|names| names.first().cloned());
+            let power = self.number_or(study, &format!("{path}.Power"), 3.0);
+            settings.criterion = match kind.as_deref() {
+                None | Some("MR_Polynomial") => Criterion::Polynomial { power },
+                Some("MR_Quadratic") => Criterion::Polynomial { power: 2.0 },
+                Some("MR_Linear") => Criterion::Linear,
+                Some("MR_MinMaxStrict") => Criterion::MinMax,
+                // Choice (U): the weights default to 0 (MR_QuadraticAux with weight 0 is
+                // MR_Quadratic, T lesson 6).
+                Some("MR_QuadraticAux") => Criterion::QuadraticAux {
+                    linear: self.number_or(study, &format!("{path}.AuxLinearTerm.Weight"), 0.0),
+                },
+                Some("MR_MinMaxAux") => Criterion::MinMaxAux {
+                    linear: self.number_or(study, &format!("{path}.AuxLinearTerm.Weight"), 0.0),
+                    quadratic: self.number_or(
+                        study,
+                        &format!("{path}.AuxQuadraticTerm.Weight"),
+                        0.0,
+                    ),
+                },
+                Some(other) => {
+                    let name = self.model.absolute_name(study);
+                    self.problem(
+                        study,
+                        format!("{name}.{path}.Type : {other} is not supported yet"),
+                    );
+                    Criterion::Polynomial { power }
+                }
+            };
+            if !(1.0..=5.0).contains(&power) {
+                let name = self.model.absolute_name(study);
+                self.problem(
+                    study,
+                    format!("{name}.{path}.Power : must lie between 1 and 5"),
+                );
+            }
+            settings.upper_bound =
+                self.number_or(study, &format!("{path}.UpperBoundOnOff"), 1.0) != 0.0;
+        }
+        settings
+    }
+
+    /// The joints and drivers declared inside a driver are constraints of the system too, not
+    /// only its measures: `AnyKinEqSimpleDriver RHBoxDriver = {AnyRevoluteJoint RHBox = {...};
+    /// ...};` (AMMR's box lift) holds the hand on the box with the joint's five constraints
+    /// and drives the sixth. The measures declared there are the study's measures as well
+    /// (their `Pos`, `Vel` and `Acc` are output).
+    pub(super) fn visit_declared_kinematics(&mut self, id: ObjectId) {
+        for child in self.model.object(id).children.clone() {
+            if self.model.object(child).kind == ObjectKind::Declared
+                && (self.is(child, "AnyJoint")
+                    || self.is(child, "AnyKinEq")
+                    || self.is(child, "AnyKinMeasure"))
+            {
+                self.visit_object(child);
+            }
+        }
+    }
+
+    /// Visits a child of the study or of a folder the study reaches.
+    pub(super) fn visit(&mut self, id: ObjectId) {
+        let object = self.model.object(id);
+        match object.kind {
+            // Nothing mechanical is made from a data file (an AnyInputC3D's folders hold
+            // values and functions, which their users read).
+            ObjectKind::Member | ObjectKind::Global | ObjectKind::Root | ObjectKind::Generated => {
+                return;
+            }
+            ObjectKind::Reference => {
+                let Some(target) = self.model.follow(id, self.catalog) else {
+                    return;
+                };
+                // A reference to a frame or a measure is an input of its owner, not a member;
+                // one to a member object (`&Joint.Constraints.Reaction`) names a part of an
+                // object the study reaches by its own declaration or not at all.
+                if self.is(target, "AnyRefFrame") && !self.is(target, "AnySeg")
+                    || self.model.object(target).kind == ObjectKind::Member
+                {
+                    return;
+                }
+                self.visit_object(target);
+                return;
+            }
+            ObjectKind::Declared => {}
+        }
+        self.visit_object(id);
+    }
+
+    pub(super) fn visit_object(&mut self, id: ObjectId) {
+        if !self.visited.insert(id) {
+            return;
+        }
+        if self.is(id, "AnyStudy") {
+            return;
+        }
+        if self.has_dangling_reference(id) {
+            return;
+        }
+        if self.is(id, "AnySeg") {
+            self.segment(id);
+        } else if self.is(id, "AnyJoint") {
+            self.joint(id);
+            return;
+        } else if self.is(id, "AnyKinEqDriver") || self.is(id, "AnyKinDriver") {
+            self.driver(id, ConstraintRole::Driver);
+            self.visit_declared_kinematics(id);
+            return;
+        } else if self.is(id, "AnyKinEq") {
+            self.driver(id, ConstraintRole::Other);
+            self.visit_declared_kinematics(id);
+            return;
+        } else if self.is(id, "AnyReacForce") {
+            self.reaction_force(id);
+            return;
+        } else if self.is(id, "AnyForce3D") || self.is(id, "AnyMoment3D") {
+            self.as_load(id, Self::force3d);
+            return;
+        } else if self.is(id, "AnyForce") {
+            self.as_load(id, Self::generalized_force);
+            return;
+        } else if self.is(id, "AnyMuscle") || self.is(id, "AnyRecruitedActuator") {
+            self.as_load(id, Self::muscle);
+            return;
+        } else if self.is(id, "AnyLigament") {
+            self.as_load(id, Self::ligament);
+            return;
+        } else if self.is(id, "AnyKinMeasure") {
+            // A measure acts only through the objects that use it; it is reported when it can
+            // be evaluated, and never fails the study (a drawing-only AnyKinPLine, an
+            // unsupported AnyKinCoM).
+            let problems = self.system.problems.len();
+            if let Some(measure) = self.measure_of(id) {
+                let name = self.model.absolute_name(id);
+                self.system.measures.push((name, measure));
+            }
+            self.system.problems.truncate(problems);
+            return;
+        } else if self.class(id) == "AnyOutputFun" {
+            // User outputs (semantics §2.3): `Val` evaluated at every step.
+            if let Some(member) = self.member(id, "Val")
+                && let Some(site) = Evaluator::winning_site(self.model, member).cloned()
+            {
+                self.collect_functions(&site.expr, site.frame, 0);
+                let name = self.model.absolute_name(id);
+                self.system.output_funs.push((name, site.expr, site.frame));
+            }
+            return;
+        } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
+            // Measures and strength models act only through the objects that use them.
+            return;
+        } else if self.is(id, "AnyForceSurfaceContact") {
+            self.surface_contact(id);
+            return;
+        } else if let class = self.class(id)
+            && class.starts_with("AnyForceMomentMeasure")
+        {
+            // Output only: the forces it sums are members of the study in their own right,
+            // and reaching them through it would add nothing.
+            if class == "AnyForceMomentMeasure" || class == "AnyForceMomentMeasure2" {
+                self.pending_measures.push(id);
+            } else {
+                let name = self.model.absolute_name(id);
+                self.system.not_computed.push((
+                    id,
+                    format!("{name} : {class} is not computed yet: its outputs are missing"),
+                ));
+            }
+            return;
+        }
+        let children = self.model.object(id).children.clone();
+        for child in children {
+            self.visit(child);
+        }
+    }
+}
