@@ -617,7 +617,8 @@ mod from_model {
     use nalgebra::{Matrix3, Vector3};
 
     use super::{BoundingBox, Kernel, LandmarkMode, Transform};
-    use crate::eval::{Evaluator, Value, matrix, vector};
+    use crate::eval::values::{matrix, vector};
+    use crate::eval::{Evaluator, Value};
     use crate::model::{Expr, ExprKind, FrameId, ObjectId, Resolution};
 
     /// How deep `PreTransforms` may nest (a chain that loops stops here as unknown).

@@ -1,0 +1,45 @@
+//! Conditions and comparisons, as 1 for true and 0 for false.
+
+use super::math::{binary, unary};
+use super::{Builtin, number, truth};
+use crate::eval::Value;
+
+/// The logical functions.
+pub(super) const FUNCTIONS: &[Builtin] = &[
+    Builtin::fixed("iffun", 3, |args| match number(args, 0) {
+        Some(condition) => args
+            .get(if condition != 0.0 { 1 } else { 2 })
+            .cloned()
+            .unwrap_or(Value::Unknown),
+        None => Value::Unknown,
+    }),
+    Builtin::fixed("eqfun", 2, |args| comparison(args, |x, y| x == y)),
+    Builtin::fixed("neqfun", 2, |args| comparison(args, |x, y| x != y)),
+    Builtin::fixed("gtfun", 2, |args| comparison(args, |x, y| x > y)),
+    Builtin::fixed("ltfun", 2, |args| comparison(args, |x, y| x < y)),
+    Builtin::fixed("gteqfun", 2, |args| comparison(args, |x, y| x >= y)),
+    Builtin::fixed("lteqfun", 2, |args| comparison(args, |x, y| x <= y)),
+    Builtin::fixed("andfun", 2, |args| {
+        match (number(args, 0), number(args, 1)) {
+            (Some(a), Some(b)) => truth(a != 0.0 && b != 0.0),
+            _ => Value::Unknown,
+        }
+    }),
+    Builtin::fixed("orfun", 2, |args| {
+        match (number(args, 0), number(args, 1)) {
+            (Some(a), Some(b)) => truth(a != 0.0 || b != 0.0),
+            _ => Value::Unknown,
+        }
+    }),
+    Builtin::fixed("not", 1, |args| {
+        unary(args, |x| f64::from(u8::from(x == 0.0)))
+    }),
+    Builtin::fixed("bool", 1, |args| {
+        unary(args, |x| f64::from(u8::from(x != 0.0)))
+    }),
+];
+
+/// `test` of the first two arguments, element-wise with broadcasting.
+fn comparison(args: &[Value], test: fn(f64, f64) -> bool) -> Value {
+    binary(args, |x, y| f64::from(u8::from(test(x, y))))
+}

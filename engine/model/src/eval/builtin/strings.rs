@@ -1,0 +1,12 @@
+//! Strings made from values.
+
+use super::{Builtin, number};
+use crate::eval::Value;
+
+/// The string functions.
+pub(super) const FUNCTIONS: &[Builtin] = &[Builtin::between("strval", 1, 2, |args| {
+    match number(args, 0) {
+        Some(x) => Value::Str(format!("{x}")),
+        None => Value::Unknown,
+    }
+})];

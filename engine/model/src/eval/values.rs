@@ -1,0 +1,163 @@
+//! Arithmetic on values: element-wise operations with broadcasting, matrix products, and the
+//! conversions between values and plain vectors and matrices that the built-ins and the
+//! transformations compute with.
+
+use super::Value;
+
+/// `f` applied to every number of `value`; `Unknown` when it holds anything else.
+pub(super) fn map_numbers(value: &Value, f: &dyn Fn(f64) -> f64) -> Value {
+    match value {
+        Value::Number(x) => Value::Number(f(*x)),
+        Value::Array(items) => {
+            Value::Array(items.iter().map(|item| map_numbers(item, f)).collect())
+        }
+        _ => Value::Unknown,
+    }
+}
+
+/// Element-wise with broadcasting of numbers over arrays; arrays of different lengths give
+/// `Unknown` (AnyBody would report them at load time, but the evaluator does not know every
+/// rule, and a false alarm is worse than a miss).
+pub(super) fn zip_numbers(a: &Value, b: &Value, f: &dyn Fn(f64, f64) -> f64) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => Value::Number(f(*x, *y)),
+        (Value::Array(items), Value::Number(_)) => {
+            Value::Array(items.iter().map(|item| zip_numbers(item, b, f)).collect())
+        }
+        (Value::Number(_), Value::Array(items)) => {
+            Value::Array(items.iter().map(|item| zip_numbers(a, item, f)).collect())
+        }
+        (Value::Array(left), Value::Array(right)) if left.len() == right.len() => Value::Array(
+            left.iter()
+                .zip(right)
+                .map(|(x, y)| zip_numbers(x, y, f))
+                .collect(),
+        ),
+        _ => Value::Unknown,
+    }
+}
+
+/// A comparison of two numbers or two strings, as 1 or 0.
+pub(super) fn compare(a: &Value, b: &Value, test: impl Fn(std::cmp::Ordering) -> bool) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => match x.partial_cmp(y) {
+            Some(ordering) => Value::Number(f64::from(u8::from(test(ordering)))),
+            None => Value::Unknown,
+        },
+        (Value::Str(x), Value::Str(y)) => Value::Number(f64::from(u8::from(test(x.cmp(y))))),
+        _ => Value::Unknown,
+    }
+}
+
+/// The rows of a matrix of numbers.
+pub(super) fn matrix(value: &Value) -> Option<Vec<Vec<f64>>> {
+    let Value::Array(rows) = value else {
+        return None;
+    };
+    rows.iter()
+        .map(|row| match row {
+            Value::Array(cells) => cells.iter().map(Value::as_number).collect(),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The numbers of a vector.
+pub(super) fn vector(value: &Value) -> Option<Vec<f64>> {
+    match value {
+        Value::Array(items) => items.iter().map(Value::as_number).collect(),
+        _ => None,
+    }
+}
+
+/// A matrix value from its rows.
+pub(super) fn from_matrix(rows: Vec<Vec<f64>>) -> Value {
+    Value::Array(
+        rows.into_iter()
+            .map(|row| Value::Array(row.into_iter().map(Value::Number).collect()))
+            .collect(),
+    )
+}
+
+/// A vector value from its numbers.
+pub(super) fn from_vector(items: Vec<f64>) -> Value {
+    Value::Array(items.into_iter().map(Value::Number).collect())
+}
+
+/// `*`: scalar times anything, matrix times matrix or vector, vector times matrix, and
+/// element-wise for vectors of one length.
+pub(super) fn multiply(a: &Value, b: &Value) -> Value {
+    let (sa, sb) = (a.shape(), b.shape());
+    match (sa.as_deref(), sb.as_deref()) {
+        (Some([]), _) | (_, Some([])) => zip_numbers(a, b, &|x, y| x * y),
+        (Some([_, k]), Some([k2, _])) if k == k2 => {
+            let (Some(m), Some(n)) = (matrix(a), matrix(b)) else {
+                return Value::Unknown;
+            };
+            let columns = n.first().map_or(0, Vec::len);
+            from_matrix(
+                m.iter()
+                    .map(|row| {
+                        (0..columns)
+                            .map(|j| row.iter().zip(&n).map(|(x, r)| x * r[j]).sum())
+                            .collect()
+                    })
+                    .collect(),
+            )
+        }
+        (Some([_, k]), Some([k2])) if k == k2 => {
+            let (Some(m), Some(v)) = (matrix(a), vector(b)) else {
+                return Value::Unknown;
+            };
+            from_vector(
+                m.iter()
+                    .map(|row| row.iter().zip(&v).map(|(x, y)| x * y).sum())
+                    .collect(),
+            )
+        }
+        (Some([k]), Some([k2, _])) if k == k2 => {
+            let (Some(v), Some(m)) = (vector(a), matrix(b)) else {
+                return Value::Unknown;
+            };
+            let columns = m.first().map_or(0, Vec::len);
+            from_vector(
+                (0..columns)
+                    .map(|j| v.iter().zip(&m).map(|(x, row)| x * row[j]).sum())
+                    .collect(),
+            )
+        }
+        (Some([k]), Some([k2])) if k == k2 => zip_numbers(a, b, &|x, y| x * y),
+        _ => Value::Unknown,
+    }
+}
+
+/// `'`: a matrix's rows as columns.
+pub(super) fn transpose(value: Value) -> Value {
+    match matrix(&value) {
+        Some(rows) if !rows.is_empty() => {
+            let columns = rows[0].len();
+            if rows.iter().any(|row| row.len() != columns) {
+                return Value::Unknown;
+            }
+            from_matrix(
+                (0..columns)
+                    .map(|j| rows.iter().map(|row| row[j]).collect())
+                    .collect(),
+            )
+        }
+        // A vector transposed stays a vector: AnyScript does not tell rows from columns.
+        _ => value,
+    }
+}
+
+/// Appends the numbers of `value` (row-major) to `out`; `false` when it holds anything else.
+pub fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
+    match value {
+        Value::Number(x) => {
+            out.push(*x);
+            true
+        }
+        Value::Array(items) => items.iter().all(|item| flatten(item, out)),
+        _ => false,
+    }
+}
