@@ -165,176 +165,36 @@ impl Reader<'_> {
 impl C3d {
     /// Reads a C3D file from its bytes.
     pub fn parse(bytes: &[u8]) -> Result<C3d, C3dError> {
-        if bytes.len() < BLOCK {
-            return error(format!(
-                "{} bytes: too short for a C3D file (the header alone is 512)",
-                bytes.len()
-            ));
-        }
-        if bytes[1] != C3D_KEY {
-            return error(format!(
-                "not a C3D file: byte 2 is {:#04x}, a C3D file has 0x50 there",
-                bytes[1]
-            ));
-        }
-        let parameter_start = (bytes[0] as usize).saturating_sub(1) * BLOCK;
-        if bytes[0] == 0 || parameter_start + 4 > bytes.len() {
-            return error(format!(
-                "the header puts the parameters at block {}, past the end of the file",
-                bytes[0]
-            ));
-        }
-        let processor = match bytes[parameter_start + 3] {
-            84 => Processor::Intel,
-            85 => Processor::Dec,
-            86 => Processor::Mips,
-            other => {
-                return error(format!(
-                    "unknown processor type {other} in the parameter header (84 Intel, 85 DEC, 86 MIPS)"
-                ));
-            }
-        };
-        let reader = Reader { bytes, processor };
-        let header = |word: usize| 2 * (word - 1);
-        let point_count = reader.u16(header(2), "the header")? as usize;
-        let analog_per_frame_total = reader.u16(header(3), "the header")? as usize;
-        let first_frame = reader.u16(header(4), "the header")? as u32;
-        let mut last_frame = reader.u16(header(5), "the header")? as u32;
-        let max_gap = reader.u16(header(6), "the header")? as u32;
-        let header_scale = reader.f32(header(7), "the header")?;
-        let data_block = reader.u16(header(9), "the header")? as usize;
-        let analog_per_frame = reader.u16(header(10), "the header")? as usize;
-        let frame_rate = reader.f32(header(11), "the header")?;
-
+        let (reader, parameter_start) = open(bytes)?;
+        let header = Header::read(&reader)?;
         let parameters = read_parameters(&reader, parameter_start)?;
-        let find = |group: &str, name: &str| {
-            parameters
-                .iter()
-                .find(|p| p.group.eq_ignore_ascii_case(group) && p.name.eq_ignore_ascii_case(name))
-        };
-        let number = |group: &str, name: &str| match find(group, name).map(|p| &p.value) {
-            Some(ParameterValue::Numbers(values)) => values.first().copied(),
-            _ => None,
-        };
-        let texts = |group: &str, name: &str| match find(group, name).map(|p| &p.value) {
-            Some(ParameterValue::Text(values)) => values.clone(),
-            _ => Vec::new(),
-        };
-        // Labels past 255 continue in LABELS2, LABELS3, ... (c3d.org).
-        let continued = |name: &str| {
-            let mut all = texts("POINT", name);
-            for k in 2.. {
-                let more = texts("POINT", &format!("{name}{k}"));
-                if more.is_empty() {
-                    break;
-                }
-                all.extend(more);
-            }
-            all
-        };
-        // A header that overflowed its 16-bit frame count keeps the true count in POINT:FRAMES
-        // (unsigned) or TRIAL:ACTUAL_END_FIELD (two words).
-        if let Some(frames) = number("POINT", "FRAMES") {
-            let frames = (frames as i64).rem_euclid(65536) as u32;
-            if frames > last_frame.saturating_sub(first_frame) + 1 && first_frame > 0 {
-                last_frame = first_frame + frames - 1;
-            }
-        }
-        if last_frame < first_frame {
-            return error(format!(
-                "the header's last frame {last_frame} is before its first frame {first_frame}"
-            ));
-        }
-        let frames = (last_frame - first_frame + 1) as usize;
-        let scale = number("POINT", "SCALE").unwrap_or(header_scale);
-        let float_data = scale < 0.0;
-        let value_size = if float_data { 4 } else { 2 };
-        let analog_channels = analog_per_frame_total
-            .checked_div(analog_per_frame)
-            .unwrap_or(0);
-        let frame_size = value_size * (4 * point_count + analog_per_frame_total);
-        let data_start = data_block.saturating_sub(1) * BLOCK;
-        if data_block == 0 {
-            return error("the header gives no data block");
-        }
-        let needed = data_start + frames * frame_size;
-        if needed > bytes.len() {
-            return error(format!(
-                "{frames} frames of {point_count} points and {analog_per_frame_total} analog samples need {needed} bytes; the file has {}",
-                bytes.len()
-            ));
-        }
-        if !(frame_rate.is_finite() && frame_rate > 0.0) {
-            return error(format!(
-                "the header's frame rate {frame_rate} is not positive"
-            ));
-        }
-        let value = |at: usize| -> Result<f64, C3dError> {
-            if float_data {
-                reader.f32(at, "the point data")
-            } else {
-                Ok(reader.i16(at, "the point data")? as f64)
-            }
-        };
-        let point_scale = if float_data { 1.0 } else { scale };
-        let mut points = vec![Vec::with_capacity(frames); point_count];
-        let analog_scales = numbers_of(find("ANALOG", "SCALE"));
-        let analog_offsets = numbers_of(find("ANALOG", "OFFSET"));
-        let general_scale = number("ANALOG", "GEN_SCALE").unwrap_or(1.0);
-        let mut analog = vec![Vec::with_capacity(frames * analog_per_frame); analog_channels];
-        for frame in 0..frames {
-            let start = data_start + frame * frame_size;
-            for (point, samples) in points.iter_mut().enumerate() {
-                let at = start + point * 4 * value_size;
-                let residual = value(at + 3 * value_size)?;
-                // The residual word: negative marks an invalid sample (c3d.org); in float
-                // files the word is a float holding the same 16-bit integer.
-                let valid = residual >= 0.0;
-                let xyz = [
-                    value(at)? * point_scale,
-                    value(at + value_size)? * point_scale,
-                    value(at + 2 * value_size)? * point_scale,
-                ];
-                samples.push((valid && xyz.iter().all(|x| x.is_finite())).then_some(xyz));
-            }
-            let analog_start = start + 4 * point_count * value_size;
-            for sample in 0..analog_per_frame {
-                for (channel, series) in analog.iter_mut().enumerate() {
-                    let at = analog_start + (sample * analog_channels + channel) * value_size;
-                    let stored = if float_data {
-                        reader.f32(at, "the analog data")?
-                    } else {
-                        reader.i16(at, "the analog data")? as f64
-                    };
-                    let offset = analog_offsets.get(channel).copied().unwrap_or(0.0);
-                    let channel_scale = analog_scales.get(channel).copied().unwrap_or(1.0);
-                    series.push((stored - offset) * channel_scale * general_scale);
-                }
-            }
-        }
-        let mut labels = continued("LABELS");
+        let lookup = Lookup(&parameters);
+        let layout = Layout::new(&header, &lookup, bytes.len())?;
+        let (points, analog) = read_frames(&reader, &header, &layout, &lookup)?;
+        let point_count = header.point_count;
+        let mut labels = lookup.continued("LABELS");
         labels.truncate(point_count);
         // A point without a label gets AnyBody's generated name style (I): L000, L001, ...
         while labels.len() < point_count {
             labels.push(format!("L{:03}", labels.len()));
         }
-        let mut descriptions = continued("DESCRIPTIONS");
+        let mut descriptions = lookup.continued("DESCRIPTIONS");
         descriptions.truncate(point_count);
-        let mut analog_labels = texts("ANALOG", "LABELS");
-        analog_labels.truncate(analog_channels);
-        while analog_labels.len() < analog_channels {
+        let mut analog_labels = lookup.texts("ANALOG", "LABELS");
+        analog_labels.truncate(layout.analog_channels);
+        while analog_labels.len() < layout.analog_channels {
             analog_labels.push(format!("A{:03}", analog_labels.len()));
         }
         Ok(C3d {
-            processor,
-            first_frame,
-            last_frame,
-            frame_rate,
-            analog_per_frame,
-            max_gap,
+            processor: reader.processor,
+            first_frame: header.first_frame,
+            last_frame: layout.last_frame,
+            frame_rate: header.frame_rate,
+            analog_per_frame: header.analog_per_frame,
+            max_gap: header.max_gap,
             labels,
             descriptions,
-            units: texts("POINT", "UNITS").into_iter().next(),
+            units: lookup.texts("POINT", "UNITS").into_iter().next(),
             points,
             analog_labels,
             analog,
@@ -486,6 +346,236 @@ impl C3d {
         bytes.resize(bytes.len().div_ceil(BLOCK) * BLOCK, 0);
         bytes
     }
+}
+
+/// A reader in the file's processor format, after the checks that it is a C3D file at all;
+/// and where its parameter section starts.
+fn open(bytes: &[u8]) -> Result<(Reader<'_>, usize), C3dError> {
+    if bytes.len() < BLOCK {
+        return error(format!(
+            "{} bytes: too short for a C3D file (the header alone is 512)",
+            bytes.len()
+        ));
+    }
+    if bytes[1] != C3D_KEY {
+        return error(format!(
+            "not a C3D file: byte 2 is {:#04x}, a C3D file has 0x50 there",
+            bytes[1]
+        ));
+    }
+    let parameter_start = (bytes[0] as usize).saturating_sub(1) * BLOCK;
+    if bytes[0] == 0 || parameter_start + 4 > bytes.len() {
+        return error(format!(
+            "the header puts the parameters at block {}, past the end of the file",
+            bytes[0]
+        ));
+    }
+    let processor = match bytes[parameter_start + 3] {
+        84 => Processor::Intel,
+        85 => Processor::Dec,
+        86 => Processor::Mips,
+        other => {
+            return error(format!(
+                "unknown processor type {other} in the parameter header (84 Intel, 85 DEC, 86 MIPS)"
+            ));
+        }
+    };
+    Ok((Reader { bytes, processor }, parameter_start))
+}
+
+/// The words of the header block that the data depends on.
+struct Header {
+    point_count: usize,
+    analog_per_frame_total: usize,
+    first_frame: u32,
+    last_frame: u32,
+    max_gap: u32,
+    scale: f64,
+    data_block: usize,
+    analog_per_frame: usize,
+    frame_rate: f64,
+}
+
+impl Header {
+    fn read(reader: &Reader<'_>) -> Result<Header, C3dError> {
+        // Header words are numbered from 1, each 16 bits.
+        let word = |number: usize| 2 * (number - 1);
+        Ok(Header {
+            point_count: reader.u16(word(2), "the header")? as usize,
+            analog_per_frame_total: reader.u16(word(3), "the header")? as usize,
+            first_frame: reader.u16(word(4), "the header")? as u32,
+            last_frame: reader.u16(word(5), "the header")? as u32,
+            max_gap: reader.u16(word(6), "the header")? as u32,
+            scale: reader.f32(word(7), "the header")?,
+            data_block: reader.u16(word(9), "the header")? as usize,
+            analog_per_frame: reader.u16(word(10), "the header")? as usize,
+            frame_rate: reader.f32(word(11), "the header")?,
+        })
+    }
+}
+
+/// The parameters, looked up by group and name (without case).
+struct Lookup<'p>(&'p [Parameter]);
+
+impl<'p> Lookup<'p> {
+    fn find(&self, group: &str, name: &str) -> Option<&'p Parameter> {
+        self.0
+            .iter()
+            .find(|p| p.group.eq_ignore_ascii_case(group) && p.name.eq_ignore_ascii_case(name))
+    }
+
+    fn number(&self, group: &str, name: &str) -> Option<f64> {
+        match self.find(group, name).map(|p| &p.value) {
+            Some(ParameterValue::Numbers(values)) => values.first().copied(),
+            _ => None,
+        }
+    }
+
+    fn texts(&self, group: &str, name: &str) -> Vec<String> {
+        match self.find(group, name).map(|p| &p.value) {
+            Some(ParameterValue::Text(values)) => values.clone(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// `POINT:name`: labels past 255 continue in LABELS2, LABELS3, ... (c3d.org).
+    fn continued(&self, name: &str) -> Vec<String> {
+        let mut all = self.texts("POINT", name);
+        for k in 2.. {
+            let more = self.texts("POINT", &format!("{name}{k}"));
+            if more.is_empty() {
+                break;
+            }
+            all.extend(more);
+        }
+        all
+    }
+}
+
+/// Where the data section's values are and how they are stored, checked against the file.
+struct Layout {
+    last_frame: u32,
+    frames: usize,
+    scale: f64,
+    float_data: bool,
+    value_size: usize,
+    analog_channels: usize,
+    frame_size: usize,
+    data_start: usize,
+}
+
+impl Layout {
+    fn new(header: &Header, lookup: &Lookup<'_>, file_len: usize) -> Result<Layout, C3dError> {
+        let (first_frame, mut last_frame) = (header.first_frame, header.last_frame);
+        // A header that overflowed its 16-bit frame count keeps the true count in POINT:FRAMES
+        // (unsigned) or TRIAL:ACTUAL_END_FIELD (two words).
+        if let Some(frames) = lookup.number("POINT", "FRAMES") {
+            let frames = (frames as i64).rem_euclid(65536) as u32;
+            if frames > last_frame.saturating_sub(first_frame) + 1 && first_frame > 0 {
+                last_frame = first_frame + frames - 1;
+            }
+        }
+        if last_frame < first_frame {
+            return error(format!(
+                "the header's last frame {last_frame} is before its first frame {first_frame}"
+            ));
+        }
+        let frames = (last_frame - first_frame + 1) as usize;
+        let scale = lookup.number("POINT", "SCALE").unwrap_or(header.scale);
+        let float_data = scale < 0.0;
+        let value_size = if float_data { 4 } else { 2 };
+        let (point_count, analog_total) = (header.point_count, header.analog_per_frame_total);
+        let analog_channels = analog_total
+            .checked_div(header.analog_per_frame)
+            .unwrap_or(0);
+        let frame_size = value_size * (4 * point_count + analog_total);
+        let data_start = header.data_block.saturating_sub(1) * BLOCK;
+        if header.data_block == 0 {
+            return error("the header gives no data block");
+        }
+        let needed = data_start + frames * frame_size;
+        if needed > file_len {
+            return error(format!(
+                "{frames} frames of {point_count} points and {analog_total} analog samples need {needed} bytes; the file has {file_len}"
+            ));
+        }
+        let frame_rate = header.frame_rate;
+        if !(frame_rate.is_finite() && frame_rate > 0.0) {
+            return error(format!(
+                "the header's frame rate {frame_rate} is not positive"
+            ));
+        }
+        Ok(Layout {
+            last_frame,
+            frames,
+            scale,
+            float_data,
+            value_size,
+            analog_channels,
+            frame_size,
+            data_start,
+        })
+    }
+}
+
+/// Per point the samples of every frame, and per analog channel every sample.
+type Samples = (Vec<Vec<Option<[f64; 3]>>>, Vec<Vec<f64>>);
+
+/// The data section: the points of each frame, then its analog samples.
+fn read_frames(
+    reader: &Reader<'_>,
+    header: &Header,
+    layout: &Layout,
+    lookup: &Lookup<'_>,
+) -> Result<Samples, C3dError> {
+    let Layout {
+        frames,
+        float_data,
+        value_size,
+        analog_channels,
+        ..
+    } = *layout;
+    let value = |at: usize, what: &str| -> Result<f64, C3dError> {
+        if float_data {
+            reader.f32(at, what)
+        } else {
+            Ok(reader.i16(at, what)? as f64)
+        }
+    };
+    let point_scale = if float_data { 1.0 } else { layout.scale };
+    let (point_count, analog_per_frame) = (header.point_count, header.analog_per_frame);
+    let mut points = vec![Vec::with_capacity(frames); point_count];
+    let analog_scales = numbers_of(lookup.find("ANALOG", "SCALE"));
+    let analog_offsets = numbers_of(lookup.find("ANALOG", "OFFSET"));
+    let general_scale = lookup.number("ANALOG", "GEN_SCALE").unwrap_or(1.0);
+    let mut analog = vec![Vec::with_capacity(frames * analog_per_frame); analog_channels];
+    for frame in 0..frames {
+        let start = layout.data_start + frame * layout.frame_size;
+        for (point, samples) in points.iter_mut().enumerate() {
+            let at = start + point * 4 * value_size;
+            let residual = value(at + 3 * value_size, "the point data")?;
+            // The residual word: negative marks an invalid sample (c3d.org); in float
+            // files the word is a float holding the same 16-bit integer.
+            let valid = residual >= 0.0;
+            let xyz = [
+                value(at, "the point data")? * point_scale,
+                value(at + value_size, "the point data")? * point_scale,
+                value(at + 2 * value_size, "the point data")? * point_scale,
+            ];
+            samples.push((valid && xyz.iter().all(|x| x.is_finite())).then_some(xyz));
+        }
+        let analog_start = start + 4 * point_count * value_size;
+        for sample in 0..analog_per_frame {
+            for (channel, series) in analog.iter_mut().enumerate() {
+                let at = analog_start + (sample * analog_channels + channel) * value_size;
+                let stored = value(at, "the analog data")?;
+                let offset = analog_offsets.get(channel).copied().unwrap_or(0.0);
+                let channel_scale = analog_scales.get(channel).copied().unwrap_or(1.0);
+                series.push((stored - offset) * channel_scale * general_scale);
+            }
+        }
+    }
+    Ok((points, analog))
 }
 
 fn numbers_of(parameter: Option<&Parameter>) -> Vec<f64> {
