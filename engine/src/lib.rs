@@ -4,7 +4,8 @@
 //! The layers, each a crate of its own (ARCHITECTURE.md gives their rules):
 //! `anyscript-syntax` ([`text`], [`source`], [`diagnostics`], [`edit`], [`syntax`]: the file
 //! parse), `anyscript-formats` ([`c3d`], [`stl`], [`filter`]), `anyscript-model` ([`preprocess`],
-//! [`model`], [`catalog`], [`eval`], [`check`], [`datafile`], [`mocap`], [`analysis`]),
+//! [`model`], [`catalog`], [`eval`], [`check`], [`datafile`], [`mocap`], [`analysis`],
+//! [`enclosing`], [`workspace`]),
 //! `anyscript-fmt` ([`format`]), `anyscript-ide` ([`ide`]) and `anyscript-mech` ([`mech`]).
 //!
 //! The engine does no IO: callers hand it text through a [`source::FileProvider`] and get plain
@@ -12,7 +13,9 @@
 //! lines and columns at the edges.
 
 pub use anyscript_formats::{c3d, filter, stl};
-pub use anyscript_model::{analysis, catalog, check, datafile, eval, mocap, model, preprocess};
+pub use anyscript_model::{
+    analysis, catalog, check, datafile, enclosing, eval, mocap, model, preprocess, workspace,
+};
 pub use anyscript_syntax::parse as syntax;
 pub use anyscript_syntax::{diagnostics, edit, source, text};
 

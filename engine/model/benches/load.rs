@@ -60,12 +60,7 @@ fn standing_model(c: &mut Criterion) {
     let (edited_files, edited_path) = edit_one_number(&files_snapshot(&first), &first);
     eprintln!(
         "StandingModel: {} files, {:.1} MB unit, {} objects, {} errors, {} warnings",
-        first
-            .unit
-            .files
-            .iter()
-            .filter(|f| !f.path.starts_with('<'))
-            .count(),
+        first.real_files().count(),
         first.unit.text.len() as f64 / 1e6,
         first.model.objects().len(),
         first.error_count(),
@@ -128,10 +123,7 @@ fn standing_model(c: &mut Criterion) {
 /// Every file of an analysis, as an in-memory tree.
 fn files_snapshot(analysis: &anyscript_model::analysis::Analysis) -> Vec<(String, String)> {
     analysis
-        .unit
-        .files
-        .iter()
-        .filter(|file| !file.path.starts_with('<'))
+        .real_files()
         .map(|file| (file.path.clone(), file.text.to_string()))
         .collect()
 }

@@ -74,6 +74,12 @@ impl Analysis {
         self.unit.file(id)
     }
 
+    /// The files of the model that a provider read (the virtual ones left out), in the order
+    /// they were read: what a host watches, counts and lists as the model's files.
+    pub fn real_files(&self) -> impl Iterator<Item = &SourceFile> {
+        self.unit.files.iter().filter(|file| !file.is_virtual())
+    }
+
     /// How much of the previous analysis this one reused.
     pub fn reuse(&self) -> Reuse {
         self.reuse
@@ -256,7 +262,7 @@ fn reanalyze_one_file(
     };
     let mut changed = None;
     for (index, file) in previous.unit.files.iter().enumerate() {
-        if file.path.starts_with('<') {
+        if file.is_virtual() {
             continue;
         }
         let text = provider.read(&file.path)?;

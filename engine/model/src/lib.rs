@@ -9,13 +9,17 @@
 //! - [`check`]: the diagnostics of every layer;
 //! - [`datafile`] and [`mocap`]: the data files and C3D inputs a model reads at load time;
 //! - [`analysis`]: the API: [`analysis::analyze`] and the incremental
-//!   [`analysis::analyze_after`].
+//!   [`analysis::analyze_after`];
+//! - [`enclosing`]: the object each diagnostic belongs to, for AnyBody's message lines;
+//! - [`workspace`]: which files of a folder are models, and the walk that finds them.
 
 pub mod analysis;
 pub mod catalog;
 pub mod check;
 pub mod datafile;
+pub mod enclosing;
 pub mod eval;
 pub mod mocap;
 pub mod model;
 pub mod preprocess;
+pub mod workspace;

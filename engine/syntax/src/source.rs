@@ -176,6 +176,13 @@ pub fn file_name(path: &str) -> &str {
     path.rsplit('/').next().unwrap_or(path)
 }
 
+/// Whether `path` names a virtual file: text the engine made itself (a `-D` definition's value,
+/// `<define NAME>`) rather than one a provider read. Such paths start with `<`, which no
+/// normalised file path does; they are no file to watch, count or show as a file of the model.
+pub fn is_virtual_path(path: &str) -> bool {
+    path.starts_with('<')
+}
+
 /// Identifies one file of a [`SourceDb`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct FileId(pub u32);
@@ -189,6 +196,13 @@ pub struct SourceFile {
     pub text: Arc<str>,
     /// Lines of `text`, for converting offsets at the edges.
     pub lines: LineIndex,
+}
+
+impl SourceFile {
+    /// Whether the file is virtual (see [`is_virtual_path`]), not read from a provider.
+    pub fn is_virtual(&self) -> bool {
+        is_virtual_path(&self.path)
+    }
 }
 
 /// The files of one analysis, each with a [`FileId`], read through a [`FileProvider`].
@@ -329,6 +343,17 @@ mod tests {
         assert_eq!(join_path("/m", "/abs/x.any"), "/abs/x.any");
         assert_eq!(parent_dir("/m/a.any"), "/m");
         assert_eq!(file_name("/m/a.any"), "a.any");
+    }
+
+    #[test]
+    fn only_engine_made_paths_are_virtual() {
+        assert!(is_virtual_path("<define X>"));
+        assert!(!is_virtual_path("/m/a.any"));
+        assert!(!is_virtual_path("C:/m/<odd>.any"));
+        let files = MemoryFiles::new();
+        let mut db = SourceDb::new(&files);
+        let made = db.add("<define X>".to_owned(), Arc::from("1"));
+        assert!(db.file(made).is_virtual());
     }
 
     #[test]

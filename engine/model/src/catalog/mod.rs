@@ -713,5 +713,7 @@ fn unique_index<T>(
     Ok(index)
 }
 
+mod operations;
+
 #[cfg(test)]
 mod tests;
