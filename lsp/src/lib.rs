@@ -2,5 +2,6 @@
 //! between the engine and the outside world: it reads files, renders diagnostics and speaks LSP. It knows nothing about AnyScript that the engine does not tell it.
 
 pub mod check;
+pub mod disk;
 pub mod output_files;
 pub mod server;

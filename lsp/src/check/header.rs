@@ -71,12 +71,6 @@ impl fmt::Display for HeaderError {
     }
 }
 
-/// Whether a file name is a test file AnyPyTools collects: `test_*.any`, any case.
-pub fn is_test_file_name(name: &str) -> bool {
-    let lower = name.to_ascii_lowercase();
-    lower.starts_with("test_") && lower.ends_with(".any")
-}
-
 /// The Python code of the header of `text`: the leading lines that start with `//`, with the
 /// slashes removed. Lines keep their numbers (line `n` of the code is line `n` of the file).
 pub fn header_code(text: &str) -> String {
@@ -1534,14 +1528,5 @@ mod tests {
         ] {
             assert_eq!(format_g(value), text, "{value}");
         }
-    }
-
-    #[test]
-    fn test_file_names() {
-        assert!(is_test_file_name("test_a.any"));
-        assert!(is_test_file_name("Test_ADL_Gait.any"));
-        assert!(is_test_file_name("test_S.Main.any"));
-        assert!(!is_test_file_name("mytest_a.any"));
-        assert!(!is_test_file_name("test_a.txt"));
     }
 }

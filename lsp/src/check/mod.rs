@@ -12,13 +12,15 @@
 //! [`disk`] reads them, [`render`] and [`output`] print the results. It does not interpret
 //! AnyScript itself: that is the engine.
 
-pub mod disk;
 pub mod files;
 pub mod header;
 pub mod models;
 pub mod output;
 pub mod render;
 pub mod study;
+
+/// The disk the checks read ([`crate::disk`]), by the name it has always had here.
+pub use crate::disk;
 
 use std::cell::RefCell;
 use std::io::{self, Write};
@@ -288,6 +290,45 @@ pub fn parse_path_macro(text: &str) -> Option<(String, String)> {
     Some((name.to_owned(), dir))
 }
 
+/// The `-D` and `-p` options, parsed: what every model of a run is loaded with.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Definitions {
+    /// `-D NAME[=V]`, in order.
+    pub defines: Vec<(String, Option<String>)>,
+    /// `-p NAME=DIR`, in order, each directory absolute (engine form).
+    pub paths: Vec<(String, String)>,
+}
+
+impl Args {
+    /// Parses the `-D` and `-p` options; the error is the message to print, after
+    /// `lsp-check: `.
+    pub fn definitions(&self) -> Result<Definitions, String> {
+        let mut definitions = Definitions::default();
+        for define in &self.defines {
+            let parsed = parse_define(define)
+                .ok_or_else(|| format!("-D {define}: expected NAME or NAME=VALUE"))?;
+            definitions.defines.push(parsed);
+        }
+        for path in &self.path_macros {
+            let parsed =
+                parse_path_macro(path).ok_or_else(|| format!("-p {path}: expected NAME=DIR"))?;
+            definitions.paths.push(parsed);
+        }
+        Ok(definitions)
+    }
+
+    /// [`Args::definitions`], with a parse error written to `err`.
+    fn definitions_or_report(&self, err: &mut dyn Write) -> Option<Definitions> {
+        match self.definitions() {
+            Ok(definitions) => Some(definitions),
+            Err(message) => {
+                let _ = writeln!(err, "lsp-check: {message}");
+                None
+            }
+        }
+    }
+}
+
 /// The full check: every model from its main file.
 fn run_models(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     if args.known_unparsable.is_some() || args.include_expect_errors {
@@ -296,30 +337,16 @@ fn run_models(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
             "lsp-check: warning: --known-unparsable and --include-expect-errors apply to --syntax-only only"
         );
     }
-    let mut settings = models::Settings {
+    let Some(definitions) = args.definitions_or_report(err) else {
+        return Status::Failure;
+    };
+    let settings = models::Settings {
         threads: args.jobs.unwrap_or(0),
         progress: true,
         object_names: args.format == Format::Anybody,
-        ..models::Settings::default()
+        defines: definitions.defines,
+        paths: definitions.paths,
     };
-    for define in &args.defines {
-        match parse_define(define) {
-            Some(define) => settings.defines.push(define),
-            None => {
-                let _ = writeln!(err, "lsp-check: -D {define}: expected NAME or NAME=VALUE");
-                return Status::Failure;
-            }
-        }
-    }
-    for path in &args.path_macros {
-        match parse_path_macro(path) {
-            Some(path) => settings.paths.push(path),
-            None => {
-                let _ = writeln!(err, "lsp-check: -p {path}: expected NAME=DIR");
-                return Status::Failure;
-            }
-        }
-    }
 
     let mut mains: Vec<String> = Vec::new();
     let mut io_failure = false;
@@ -437,15 +464,16 @@ fn run_syntax(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
         }
     }
 
+    // The paths as the command line gave them.
     let as_is = disk::PathDisplay::relative_to(None);
+    let report = || output::Report::from_syntax(&reports);
     let written = match args.format {
         Format::Human => render::human(out, &reports, &summary, render::use_color()),
-        Format::Json => render::json(out, &reports, &summary),
-        Format::Github => {
-            render::github(out, &reports).and_then(|()| render::summary_line(err, &summary))
-        }
-        Format::Sarif => output::sarif(out, &output::Report::from_syntax(&reports), &as_is),
-        Format::Anybody => output::anybody(out, &output::Report::from_syntax(&reports), &as_is)
+        Format::Json => output::json(out, &report(), &as_is),
+        Format::Github => output::github(out, &report(), &as_is)
+            .and_then(|()| render::summary_line(err, &summary)),
+        Format::Sarif => output::sarif(out, &report(), &as_is),
+        Format::Anybody => output::anybody(out, &report(), &as_is)
             .and_then(|()| render::summary_line(err, &summary)),
     };
     if written.is_err() || io_failure {

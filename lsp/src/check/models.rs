@@ -17,12 +17,11 @@ use std::time::{Duration, Instant};
 
 use engine::analysis::{Analysis, AnalysisOptions, analyze};
 use engine::diagnostics::Severity;
-use engine::model::ObjectKind;
-use engine::preprocess::NO_EXPANSION;
 use engine::source::{FileId, FileProvider, file_name, join_path, parent_dir};
+use engine::workspace::{self, Discovery};
 use rayon::prelude::*;
 
-use super::disk::{DiskFiles, engine_path};
+use super::disk::{DiskFiles, absolute_engine_path, engine_path, folder_entries};
 use super::header::{self, Header};
 
 /// The `code` of an expected error that did not occur.
@@ -134,44 +133,14 @@ impl RunResult {
 /// `test_*.any`, recursively, sorted. Symbolic links to directories are not followed.
 pub fn collect(path: &Path, tests: bool, out: &mut Vec<String>) -> io::Result<()> {
     let metadata = fs::metadata(path)?;
-    if metadata.is_dir() {
-        let mut found = Vec::new();
-        collect_dir(path, tests, &mut found)?;
-        for file in found {
-            out.push(engine_path(&file)?);
-        }
-    } else {
+    if !metadata.is_dir() {
         out.push(engine_path(path)?);
+        return Ok(());
     }
-    Ok(())
-}
-
-/// Whether a file name is one a directory expands to.
-pub fn is_model_file_name(name: &str, tests: bool) -> bool {
-    name.to_ascii_lowercase().ends_with(".main.any") || (tests && header::is_test_file_name(name))
-}
-
-fn collect_dir(dir: &Path, tests: bool, out: &mut Vec<std::path::PathBuf>) -> io::Result<()> {
-    let mut entries = Vec::new();
-    for entry in fs::read_dir(dir)? {
-        let entry = entry?;
-        let file_type = entry.file_type()?;
-        let path = entry.path();
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        if file_type.is_dir() {
-            entries.push((path, true));
-        } else if is_model_file_name(&name, tests) && (file_type.is_file() || path.is_file()) {
-            entries.push((path, false));
-        }
-    }
-    entries.sort();
-    for (path, is_dir) in entries {
-        if is_dir {
-            collect_dir(&path, tests, out)?;
-        } else {
-            out.push(path);
-        }
+    let root = absolute_engine_path(path)?;
+    let mut entries = |dir: &str| folder_entries(dir, false);
+    for file in workspace::discover(&root, &Discovery::everything(tests), &mut entries)? {
+        out.push(engine_path(Path::new(&file))?);
     }
     Ok(())
 }
@@ -269,7 +238,7 @@ fn plan(
             options.preprocess.paths = settings.paths.clone();
             options
         };
-        if !header::is_test_file_name(name) {
+        if !workspace::is_test_file_name(name) {
             jobs.push(Job {
                 main: main.clone(),
                 options: base_options(),
@@ -442,22 +411,36 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
     let header = job.header.as_deref();
     let needs_objects = object_names
         || header.is_some_and(|h| !h.ignore_errors.is_empty() || !h.expect_errors.is_empty());
-    let objects = if needs_objects {
-        innermost_objects(&analysis)
-    } else {
-        Vec::new()
-    };
+    let mut findings = findings_of(&analysis, needs_objects);
+    if let Some(header) = header {
+        apply_header(&mut result, &mut findings, header, &analysis);
+    }
+    result.findings.extend(job.note.clone());
+    result
+        .findings
+        .extend(findings.into_iter().map(|(finding, _)| finding));
+    result.texts = texts_of(&analysis, &result);
+    result.files = analysis
+        .real_files()
+        .map(|file| file.path.clone())
+        .collect();
+    result.elapsed = started.elapsed();
+    result
+}
 
-    let path_of = |id: FileId| analysis.file(id).path.clone();
-    // A diagnostic as a finding about `object`, with its line in AnyBody's format (which the
-    // header's patterns match).
-    let finding_of = |diagnostic: &engine::diagnostics::Diagnostic, object: String| {
-        let file = analysis.file(diagnostic.file);
-        let finding = Finding {
-            location: Location {
-                file: file.path.clone(),
-                range: diagnostic.range.clone(),
-            },
+impl Finding {
+    /// `diagnostic` of `analysis` as a finding about `object`.
+    pub fn of(
+        analysis: &Analysis,
+        diagnostic: &engine::diagnostics::Diagnostic,
+        object: String,
+    ) -> Finding {
+        let location = |file: FileId, range: &Range<usize>| Location {
+            file: analysis.file(file).path.clone(),
+            range: range.clone(),
+        };
+        Finding {
+            location: location(diagnostic.file, &diagnostic.range),
             severity: diagnostic.severity,
             code: diagnostic.code,
             message: diagnostic.message.clone(),
@@ -465,16 +448,31 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
                 .related
                 .iter()
                 .map(|related| RelatedFinding {
-                    location: Location {
-                        file: path_of(related.file),
-                        range: related.range.clone(),
-                    },
+                    location: location(related.file, &related.range),
                     message: related.message.clone(),
                 })
                 .collect(),
             object,
-        };
-        let line = file.lines.line_col(diagnostic.range.start).line;
+        }
+    }
+}
+
+/// Every diagnostic of `analysis` as a finding with its line in AnyBody's format, lowercase
+/// (which the patterns of a test header match), each about its innermost object when
+/// `object_names`; then AnyBody's load-time model warnings for a model that loads.
+fn findings_of(analysis: &Analysis, object_names: bool) -> Vec<(Finding, String)> {
+    let objects = if object_names {
+        innermost_objects(analysis)
+    } else {
+        Vec::new()
+    };
+    let with_line = |diagnostic: &engine::diagnostics::Diagnostic, object: String| {
+        let finding = Finding::of(analysis, diagnostic, object);
+        let line = analysis
+            .file(diagnostic.file)
+            .lines
+            .line_col(diagnostic.range.start)
+            .line;
         let anybody = anybody_line(&finding, &finding.location.file, line).to_lowercase();
         (finding, anybody)
     };
@@ -485,65 +483,72 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
             .cloned()
             .flatten()
             .unwrap_or_else(|| "Main".to_owned());
-        findings.push(finding_of(diagnostic, object));
+        findings.push(with_line(diagnostic, object));
     }
     // AnyBody's load-time model warnings (too few kinematic constraints, more reactions than
     // degrees of freedom), for a model that loads; a panic in the mechanics is no reason to
     // lose the check.
     if analysis.error_count() == 0 {
         let load = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            engine::mech::load_diagnostics(&analysis)
+            engine::mech::load_diagnostics(analysis)
         }))
         .unwrap_or_default();
         for diagnostic in &load {
-            findings.push(finding_of(diagnostic, "Main".to_owned()));
+            findings.push(with_line(diagnostic, "Main".to_owned()));
         }
     }
+    findings
+}
 
-    // The header: drop ignored errors, then take out the expected ones.
-    if let Some(header) = header {
-        let ignore: Vec<String> = header
-            .ignore_errors
-            .iter()
-            .map(|p| p.to_lowercase())
-            .collect();
+/// Applies a test header to the findings of its run: drops the ignored errors, then takes out
+/// the expected ones, with an error for each expected one that did not occur.
+fn apply_header(
+    result: &mut RunResult,
+    findings: &mut Vec<(Finding, String)>,
+    header: &Header,
+    analysis: &Analysis,
+) {
+    let ignore: Vec<String> = header
+        .ignore_errors
+        .iter()
+        .map(|p| p.to_lowercase())
+        .collect();
+    let before = findings.len();
+    findings.retain(|(finding, line)| {
+        finding.severity != Severity::Error || !ignore.iter().any(|p| line.contains(p.as_str()))
+    });
+    result.ignored = before - findings.len();
+    for pattern in &header.expect_errors {
+        let lower = pattern.to_lowercase();
         let before = findings.len();
         findings.retain(|(finding, line)| {
-            finding.severity != Severity::Error || !ignore.iter().any(|p| line.contains(p.as_str()))
+            finding.severity != Severity::Error || !line.contains(lower.as_str())
         });
-        result.ignored = before - findings.len();
-        for pattern in &header.expect_errors {
-            let lower = pattern.to_lowercase();
-            let before = findings.len();
-            findings.retain(|(finding, line)| {
-                finding.severity != Severity::Error || !line.contains(lower.as_str())
-            });
-            let matched = before - findings.len();
-            result.expected += matched;
-            if matched == 0 {
-                let text = &analysis.file(analysis.unit.main).text;
-                findings.push((
-                    Finding {
-                        location: Location {
-                            file: job.main.clone(),
-                            range: line_range(text, header.expect_line),
-                        },
-                        severity: Severity::Error,
-                        code: EXPECTED_ERROR_NOT_FOUND,
-                        message: format!("Expected error not found: \"{pattern}\""),
-                        related: Vec::new(),
-                        object: "Main".to_owned(),
+        let matched = before - findings.len();
+        result.expected += matched;
+        if matched == 0 {
+            let text = &analysis.file(analysis.unit.main).text;
+            findings.push((
+                Finding {
+                    location: Location {
+                        file: result.main.clone(),
+                        range: line_range(text, header.expect_line),
                     },
-                    String::new(),
-                ));
-            }
+                    severity: Severity::Error,
+                    code: EXPECTED_ERROR_NOT_FOUND,
+                    message: format!("Expected error not found: \"{pattern}\""),
+                    related: Vec::new(),
+                    object: "Main".to_owned(),
+                },
+                String::new(),
+            ));
         }
     }
-    result.findings.extend(job.note.clone());
-    result
-        .findings
-        .extend(findings.into_iter().map(|(finding, _)| finding));
+}
 
+/// The texts of the files the findings of `result` point into (and of a test file itself, for
+/// the notes on its combinations).
+fn texts_of(analysis: &Analysis, result: &RunResult) -> Vec<(String, Arc<str>)> {
     let mut wanted: HashSet<&str> = HashSet::new();
     for finding in &result.findings {
         wanted.insert(&finding.location.file);
@@ -552,24 +557,15 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
         }
     }
     if result.test {
-        wanted.insert(&job.main);
+        wanted.insert(&result.main);
     }
-    for file in &analysis.unit.files {
-        if wanted.contains(file.path.as_str()) {
-            result
-                .texts
-                .push((file.path.clone(), Arc::clone(&file.text)));
-        }
-    }
-    result.files = analysis
+    analysis
         .unit
         .files
         .iter()
-        .filter(|file| !file.path.starts_with('<'))
-        .map(|file| file.path.clone())
-        .collect();
-    result.elapsed = started.elapsed();
-    result
+        .filter(|file| wanted.contains(file.path.as_str()))
+        .map(|file| (file.path.clone(), Arc::clone(&file.text)))
+        .collect()
 }
 
 /// The AnyBody-style line of a finding, `ERROR(code) : file(line) : object : message`, with
@@ -587,78 +583,13 @@ pub fn anybody_line(finding: &Finding, file: &str, line: u32) -> String {
 }
 
 /// For each diagnostic of `analysis` (by index), the absolute name of the innermost object whose
-/// declaring statement holds the diagnostic's start. Diagnostics are placed in the unit through
-/// the source map (the first time their file's text appears there); objects are swept in unit
-/// order with a stack of the declarations that are open.
+/// declaration holds it.
 fn innermost_objects(analysis: &Analysis) -> Vec<Option<String>> {
-    let diagnostics = &analysis.diagnostics;
-    if diagnostics.is_empty() {
-        return Vec::new();
-    }
-    // Tokens written in the files that have diagnostics: (source start, source length, unit start).
-    let files: HashSet<FileId> = diagnostics.iter().map(|d| d.file).collect();
-    let mut tokens: HashMap<FileId, Vec<(usize, usize, usize)>> = HashMap::new();
-    for entry in analysis.unit.map.entries() {
-        if entry.expansion == NO_EXPANSION && files.contains(&entry.file) {
-            tokens.entry(entry.file).or_default().push((
-                entry.source_start as usize,
-                entry.source_len as usize,
-                entry.unit_start as usize,
-            ));
-        }
-    }
-    for list in tokens.values_mut() {
-        list.sort_unstable();
-    }
-    let mut queries: Vec<(usize, usize)> = diagnostics
-        .iter()
-        .enumerate()
-        .filter_map(|(index, diagnostic)| {
-            let list = tokens.get(&diagnostic.file)?;
-            let offset = diagnostic.range.start;
-            let at = list.partition_point(|&(start, _, _)| start <= offset);
-            let &(start, len, unit) = list.get(at.checked_sub(1)?)?;
-            Some((unit + (offset - start).min(len), index))
-        })
-        .collect();
-    queries.sort_unstable();
-
     let model = &analysis.model;
-    let mut declarations: Vec<(usize, usize, usize)> = model
-        .objects()
-        .iter()
-        .enumerate()
-        .filter(|(_, object)| object.kind != ObjectKind::Global)
-        .filter_map(|(index, object)| {
-            let statement = object.statement.as_ref()?;
-            Some((statement.start as usize, statement.end as usize, index))
-        })
-        .collect();
-    // Outer declarations first where two start together.
-    declarations.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)));
-
-    let mut names: Vec<Option<String>> = vec![None; diagnostics.len()];
-    let mut open: Vec<(usize, usize)> = Vec::new();
-    let mut next = 0;
-    for (offset, index) in queries {
-        while next < declarations.len() && declarations[next].0 <= offset {
-            let (start, end, object) = declarations[next];
-            while open.last().is_some_and(|&(open_end, _)| open_end <= start) {
-                open.pop();
-            }
-            open.push((end, object));
-            next += 1;
-        }
-        while open.last().is_some_and(|&(end, _)| end <= offset) {
-            open.pop();
-        }
-        if let Some(&(_, object)) = open.last() {
-            names[index] = Some(
-                model.absolute_name(engine::model::ObjectId(u32::try_from(object).unwrap_or(0))),
-            );
-        }
-    }
-    names
+    engine::enclosing::innermost_objects(model, &analysis.unit, &analysis.diagnostics)
+        .into_iter()
+        .map(|object| object.map(|id| model.absolute_name(id)))
+        .collect()
 }
 
 #[cfg(test)]

@@ -18,6 +18,8 @@ use serde_json::json;
 
 use super::disk::PathDisplay;
 use super::models::{Finding, Location, RelatedFinding, RunResult, anybody_line};
+use engine::analysis::Analysis;
+
 use super::{FileReport, Outcome, render};
 
 /// The findings of a run, merged over its models, with what the renderers need.
@@ -135,6 +137,29 @@ impl Report {
             }
         }
         report.files = files.len();
+        report.errors = count(&report.findings, Severity::Error);
+        report.warnings = count(&report.findings, Severity::Warning);
+        report
+    }
+
+    /// The diagnostics of one analysis (for `--run`), with its real files counted.
+    pub fn from_analysis(analysis: &Analysis) -> Report {
+        let mut report = Report {
+            models: 1,
+            label: "models",
+            files: analysis.real_files().count(),
+            ..Report::default()
+        };
+        for diagnostic in &analysis.diagnostics {
+            report
+                .findings
+                .push(Finding::of(analysis, diagnostic, "Main".to_owned()));
+        }
+        for file in &analysis.unit.files {
+            report
+                .texts
+                .insert(file.path.clone(), Arc::clone(&file.text));
+        }
         report.errors = count(&report.findings, Severity::Error);
         report.warnings = count(&report.findings, Severity::Warning);
         report
@@ -383,6 +408,24 @@ struct JsonSummary {
 /// Writes the JSON format: one object, `{"diagnostics": [...], "summary": {...}}`, and a newline.
 pub fn json(out: &mut dyn Write, report: &Report, display: &PathDisplay) -> io::Result<()> {
     let mut positions = Positions::new(&report.texts);
+    serde_json::to_writer(&mut *out, &json_output(report, display, &mut positions))
+        .map_err(io::Error::other)?;
+    writeln!(out)
+}
+
+/// The object of the JSON format, for a caller that adds to it (`--run` adds its runs).
+pub fn json_value(report: &Report, display: &PathDisplay) -> serde_json::Value {
+    let mut positions = Positions::new(&report.texts);
+    serde_json::to_value(json_output(report, display, &mut positions))
+        .unwrap_or(serde_json::Value::Null)
+}
+
+/// The diagnostics and summary of the JSON format.
+fn json_output<'a>(
+    report: &'a Report,
+    display: &'a PathDisplay,
+    positions: &mut Positions<'a>,
+) -> JsonOutput<'a> {
     let diagnostics = report
         .findings
         .iter()
@@ -416,16 +459,14 @@ pub fn json(out: &mut dyn Write, report: &Report, display: &PathDisplay) -> io::
             }
         })
         .collect();
-    let output = JsonOutput {
+    JsonOutput {
         diagnostics,
         summary: JsonSummary {
             files: report.files,
             errors: report.errors,
             warnings: report.warnings,
         },
-    };
-    serde_json::to_writer(&mut *out, &output).map_err(io::Error::other)?;
-    writeln!(out)
+    }
 }
 
 /// Writes one GitHub Actions workflow command per finding (`::error`, `::warning`, `::notice`).
@@ -443,16 +484,28 @@ pub fn github(out: &mut dyn Write, report: &Report, display: &PathDisplay) -> io
         writeln!(
             out,
             "::{command} file={},line={},col={},endLine={},endColumn={},title={}::{}",
-            render::escape_property(display.show(file)),
+            escape_property(display.show(file)),
             start.line,
             start.column,
             end.line,
             end.column,
-            render::escape_property(finding.code),
-            render::escape_data(&finding.message),
+            escape_property(finding.code),
+            escape_data(&finding.message),
         )?;
     }
     Ok(())
+}
+
+/// Escapes the message of a workflow command.
+fn escape_data(text: &str) -> String {
+    text.replace('%', "%25")
+        .replace('\r', "%0D")
+        .replace('\n', "%0A")
+}
+
+/// Escapes a property value of a workflow command.
+fn escape_property(text: &str) -> String {
+    escape_data(text).replace(':', "%3A").replace(',', "%2C")
 }
 
 /// Writes one AnyBody-style line per finding: `ERROR(code) : file(line) : object : message`
@@ -585,6 +638,12 @@ fn percent_encode(path: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn github_escapes() {
+        assert_eq!(escape_data("50% a\nb"), "50%25 a%0Ab");
+        assert_eq!(escape_property("C:\\a,b.any"), "C%3A\\a%2Cb.any");
+    }
 
     #[test]
     fn uris() {

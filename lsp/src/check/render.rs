@@ -1,20 +1,18 @@
-//! Renders `lsp-check` results: human (one `path:line:column: error[syntax]: message` line per
-//! diagnostic, then a rustc-like source excerpt, then a summary), JSON (the `DESIGN.md` shape)
-//! and GitHub Actions annotations.
+//! Renders the human format of `lsp-check --syntax-only`: one `path:line:column: error[syntax]:
+//! message` line per diagnostic, then a rustc-like source excerpt, then a summary with the
+//! parser's speed. The other formats are [`super::output`]'s, shared with the full check.
 //!
 //! Columns are 1-based and count bytes, as the engine's positions do.
 
 use std::io::{self, IsTerminal, Write};
-use std::path::Path;
 
 use annotate_snippets::{AnnotationKind, Group, Level, Renderer, Snippet};
 use engine::syntax::{SyntaxError, SyntaxErrorKind};
 use engine::text::LineIndex;
-use serde::Serialize;
 
 use super::{FileReport, Outcome, Summary};
 
-/// The `code` of a syntax diagnostic in JSON and GitHub output.
+/// The `code` of a syntax diagnostic.
 pub const SYNTAX_ERROR_CODE: &str = "syntax-error";
 
 /// Whether human output should be coloured: stdout is a terminal and `NO_COLOR` is unset.
@@ -144,119 +142,9 @@ fn excerpt(renderer: &Renderer, text: &str, index: &LineIndex, error: &SyntaxErr
     renderer.render(&report)
 }
 
-#[derive(Serialize)]
-struct JsonOutput<'a> {
-    diagnostics: Vec<JsonDiagnostic<'a>>,
-    summary: JsonSummary,
-}
-
-#[derive(Serialize)]
-struct JsonDiagnostic<'a> {
-    file: String,
-    line: u32,
-    column: u32,
-    end_line: u32,
-    end_column: u32,
-    severity: &'static str,
-    code: &'static str,
-    message: &'a str,
-    related: Vec<JsonRelated>,
-}
-
-/// A related location; syntax errors have none, the field is there for the contract's shape.
-#[derive(Serialize)]
-struct JsonRelated {
-    file: String,
-    line: u32,
-    column: u32,
-    message: String,
-}
-
-#[derive(Serialize)]
-struct JsonSummary {
-    files: usize,
-    errors: usize,
-    warnings: usize,
-}
-
-/// Writes the JSON format: one object, `{"diagnostics": [...], "summary": {...}}`, and a newline.
-pub fn json(out: &mut dyn Write, reports: &[FileReport], summary: &Summary) -> io::Result<()> {
-    let diagnostics = errors_of(reports)
-        .map(|(path, error)| JsonDiagnostic {
-            file: path.display().to_string(),
-            line: error.line,
-            column: error.column,
-            end_line: error.end_line,
-            end_column: error.end_column,
-            severity: "error",
-            code: SYNTAX_ERROR_CODE,
-            message: &error.message,
-            related: Vec::new(),
-        })
-        .collect();
-    let output = JsonOutput {
-        diagnostics,
-        summary: JsonSummary {
-            files: summary.parsed,
-            errors: summary.errors,
-            warnings: 0,
-        },
-    };
-    serde_json::to_writer(&mut *out, &output).map_err(io::Error::other)?;
-    writeln!(out)
-}
-
-/// Writes one GitHub Actions `::error` workflow command per diagnostic.
-pub fn github(out: &mut dyn Write, reports: &[FileReport]) -> io::Result<()> {
-    for (path, error) in errors_of(reports) {
-        writeln!(
-            out,
-            "::error file={},line={},col={},endLine={},endColumn={},title={}::{}",
-            escape_property(&path.display().to_string()),
-            error.line,
-            error.column,
-            error.end_line,
-            error.end_column,
-            SYNTAX_ERROR_CODE,
-            escape_data(&error.message),
-        )?;
-    }
-    Ok(())
-}
-
-fn errors_of(reports: &[FileReport]) -> impl Iterator<Item = (&Path, &SyntaxError)> {
-    reports.iter().flat_map(|report| {
-        let errors: &[SyntaxError] = match &report.outcome {
-            Outcome::Errors(errors) => errors,
-            _ => &[],
-        };
-        errors
-            .iter()
-            .map(move |error| (report.path.as_path(), error))
-    })
-}
-
-/// Escapes the message of a workflow command.
-pub(crate) fn escape_data(text: &str) -> String {
-    text.replace('%', "%25")
-        .replace('\r', "%0D")
-        .replace('\n', "%0A")
-}
-
-/// Escapes a property value of a workflow command.
-pub(crate) fn escape_property(text: &str) -> String {
-    escape_data(text).replace(':', "%3A").replace(',', "%2C")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn github_escapes() {
-        assert_eq!(escape_data("50% a\nb"), "50%25 a%0Ab");
-        assert_eq!(escape_property("C:\\a,b.any"), "C%3A\\a%2Cb.any");
-    }
 
     #[test]
     fn excerpt_marks_the_span_with_line_numbers() {

@@ -6,16 +6,75 @@
 use std::io::Write;
 use std::sync::atomic::AtomicBool;
 
-use engine::analysis::{AnalysisOptions, analyze};
+use engine::analysis::{Analysis, AnalysisOptions, analyze};
 use engine::diagnostics::Severity;
 use engine::mech::{self, Operation, RunResult, RunStatus};
 use serde_json::{Value, json};
 
-use super::disk::{DiskFiles, engine_path};
-use super::{Args, Format, Status, parse_define, parse_path_macro};
+use super::disk::{DiskFiles, PathDisplay, engine_path};
+use super::output::{self, Report};
+use super::{Args, Format, Status};
+
+/// One `--run`: the operation as written, and the study and operation it names.
+type Requested<'a> = (&'a str, (&'a str, Operation));
+
+/// What the operations of one `--run` did.
+struct Outcome<'a> {
+    /// The results of the operations that ran, in order.
+    results: Vec<RunResult>,
+    /// Per run: the files its study's `AnyOutputFile` objects wrote (their messages join the
+    /// run's, as in the server).
+    written: Vec<Vec<(String, usize)>>,
+    /// The operations that did not run (the model has errors, or one before them failed).
+    not_run: Vec<&'a str>,
+    /// The errors of the model's load.
+    errors: usize,
+}
 
 /// Runs `--run` (each of them, in order).
 pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
+    let Some(operations) = requested_operations(args, err) else {
+        return Status::Failure;
+    };
+    let Some(main) = main_file(args, err) else {
+        return Status::Failure;
+    };
+    let Some(definitions) = args.definitions_or_report(err) else {
+        return Status::Failure;
+    };
+    let mut options = AnalysisOptions::default();
+    options.preprocess.defines = definitions.defines;
+    options.preprocess.paths = definitions.paths;
+    let analysis = analyze(&DiskFiles::new(), &main, &options);
+    let outcome = run_operations(&analysis, &operations);
+
+    if let (Some(result), Some(output)) = (outcome.results.last(), &args.output)
+        && let Err(error) = write_output(result, output)
+    {
+        let _ = writeln!(err, "lsp-check: {}: {error}", output.display());
+        return Status::Failure;
+    }
+    match args.format {
+        Format::Json => write_json(out, &analysis, &outcome),
+        _ => write_lines(out, &analysis, &outcome),
+    }
+    let failed = outcome.errors > 0
+        || !outcome.not_run.is_empty()
+        || outcome.results.iter().any(|r| r.status != RunStatus::Ok)
+        || analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.severity == Severity::Error);
+    if failed {
+        Status::Errors
+    } else {
+        Status::Clean
+    }
+}
+
+/// The operations `--run` asks for; `None` (with the message written) when one names no
+/// operation.
+fn requested_operations<'a>(args: &'a Args, err: &mut dyn Write) -> Option<Vec<Requested<'a>>> {
     let mut operations = Vec::new();
     for operation_text in &args.run {
         let Some(operation) = mech::split_operation(operation_text) else {
@@ -25,89 +84,46 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
                  (operations: {})",
                 Operation::names()
             );
-            return Status::Failure;
+            return None;
         };
         operations.push((operation_text.as_str(), operation));
     }
-    if operations.is_empty() {
-        return Status::Failure;
-    }
+    (!operations.is_empty()).then_some(operations)
+}
+
+/// The one main file `--run` loads (engine path); `None` (with the message written) when there
+/// is not exactly one file.
+fn main_file(args: &Args, err: &mut dyn Write) -> Option<String> {
     let [path] = args.paths.as_slice() else {
         let _ = writeln!(err, "lsp-check: --run takes exactly one main file");
-        return Status::Failure;
+        return None;
     };
     if !path.is_file() {
         let _ = writeln!(err, "lsp-check: {}: no such file", path.display());
-        return Status::Failure;
+        return None;
     }
-    let main = match engine_path(path) {
-        Ok(main) => main,
+    match engine_path(path) {
+        Ok(main) => Some(main),
         Err(error) => {
             let _ = writeln!(err, "lsp-check: {}: {error}", path.display());
-            return Status::Failure;
-        }
-    };
-    let mut options = AnalysisOptions::default();
-    for define in &args.defines {
-        match parse_define(define) {
-            Some(define) => options.preprocess.defines.push(define),
-            None => {
-                let _ = writeln!(err, "lsp-check: -D {define}: expected NAME or NAME=VALUE");
-                return Status::Failure;
-            }
+            None
         }
     }
-    for macro_path in &args.path_macros {
-        match parse_path_macro(macro_path) {
-            Some(macro_path) => options.preprocess.paths.push(macro_path),
-            None => {
-                let _ = writeln!(err, "lsp-check: -p {macro_path}: expected NAME=DIR");
-                return Status::Failure;
-            }
-        }
-    }
-    let files = DiskFiles::new();
-    let analysis = analyze(&files, &main, &options);
-    let diagnostics: Vec<Value> = analysis
-        .diagnostics
-        .iter()
-        .map(|d| {
-            let file = analysis.file(d.file);
-            let start = file.lines.line_col(d.range.start);
-            let end = file.lines.line_col(d.range.end);
-            json!({
-                "file": file.path, "line": start.line, "column": start.column,
-                "end_line": end.line, "end_column": end.column,
-                "severity": d.severity.as_str(), "code": d.code, "message": d.message,
-                "related": d.related.iter().map(|r| {
-                    let other = analysis.file(r.file);
-                    let at = other.lines.line_col(r.range.start);
-                    json!({"file": other.path, "line": at.line, "column": at.column, "message": r.message})
-                }).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
-    let errors = analysis.error_count();
-    let warnings = analysis.warning_count();
-    let files_count = analysis
-        .unit
-        .files
-        .iter()
-        .filter(|f| !f.path.starts_with('<'))
-        .count();
+}
 
-    // Each operation with what the calibrations before it set; a failure stops the rest.
+/// Runs each operation with what the calibrations before it set, when the model loaded without
+/// errors; a failure stops the rest.
+fn run_operations<'a>(analysis: &Analysis, operations: &[Requested<'a>]) -> Outcome<'a> {
+    let errors = analysis.error_count();
     let mut results: Vec<RunResult> = Vec::new();
-    // Per run: the files its study's AnyOutputFile objects wrote (their messages join the
-    // run's, as in the server).
     let mut written: Vec<Vec<(String, usize)>> = Vec::new();
     if errors == 0 {
         let cancel = AtomicBool::new(false);
         let mut calibration = mech::Calibration::new();
-        for (_, (study, operation)) in &operations {
+        for (_, (study, operation)) in operations {
             let mut progress = |_done: usize, _total: usize| {};
             let mut result = mech::run_calibrated(
-                &analysis,
+                analysis,
                 study,
                 *operation,
                 &calibration,
@@ -116,7 +132,7 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
             );
             calibration.extend(result.calibration.clone());
             let failed = result.status != RunStatus::Ok;
-            let files = crate::output_files::write(&analysis, &result);
+            let files = crate::output_files::write(analysis, &result);
             result.messages.extend(files.messages);
             written.push(files.files);
             results.push(result);
@@ -125,119 +141,115 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
             }
         }
     }
-    let not_run: Vec<&str> = operations[results.len()..]
+    let not_run = operations[results.len()..]
         .iter()
         .map(|(text, _)| *text)
         .collect();
-
-    if let (Some(result), Some(output)) = (results.last(), &args.output)
-        && let Err(error) = write_output(result, output)
-    {
-        let _ = writeln!(err, "lsp-check: {}: {error}", output.display());
-        return Status::Failure;
+    Outcome {
+        results,
+        written,
+        not_run,
+        errors,
     }
-    let skipped = |text: &str| {
-        if errors > 0 {
+}
+
+/// The JSON format: the load's diagnostics and summary, as the check writes them (paths as the
+/// engine has them), with `run` (the last operation) and, when several ran, `runs`.
+fn write_json(out: &mut dyn Write, analysis: &Analysis, outcome: &Outcome<'_>) {
+    let mut object = output::json_value(
+        &Report::from_analysis(analysis),
+        &PathDisplay::relative_to(None),
+    );
+    let mut runs: Vec<Value> = outcome
+        .results
+        .iter()
+        .zip(&outcome.written)
+        .map(|(result, files)| run_json(result, files))
+        .collect();
+    runs.extend(outcome.not_run.iter().map(|text| {
+        let message = if outcome.errors > 0 {
+            "Model loading skipped: the model has errors"
+        } else {
+            "Not run: an operation before it failed"
+        };
+        json!({
+            "operation": text, "status": "failed", "steps": 0, "elapsed_ms": 0.0,
+            "model_information": null, "messages": [message],
+        })
+    }));
+    // `run` is the last operation, as when one runs; `runs` lists them all.
+    let run = runs.last().cloned().unwrap_or(Value::Null);
+    if runs.len() > 1 {
+        object["runs"] = Value::Array(runs);
+    }
+    object["run"] = run;
+    let _ = writeln!(out, "{object}");
+}
+
+/// One run in the JSON format.
+fn run_json(result: &RunResult, files: &[(String, usize)]) -> Value {
+    let mut run = json!({
+        "operation": result.operation,
+        "status": match result.status { RunStatus::Ok => "ok", _ => "failed" },
+        "steps": result.steps,
+        "elapsed_ms": result.elapsed_ms,
+        "model_information": result.model_information,
+        "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
+    });
+    if !files.is_empty() {
+        run["output_files"] = Value::Array(
+            files
+                .iter()
+                .map(|(path, rows)| json!({"path": path, "rows": rows}))
+                .collect(),
+        );
+    }
+    run
+}
+
+/// Every other format: one `file:line:column: severity[code]: message` line per diagnostic of
+/// the load, then each run's messages and outcome, then the operations that did not run.
+fn write_lines(out: &mut dyn Write, analysis: &Analysis, outcome: &Outcome<'_>) {
+    for d in &analysis.diagnostics {
+        let file = analysis.file(d.file);
+        let at = file.lines.line_col(d.range.start);
+        let _ = writeln!(
+            out,
+            "{}:{}:{}: {}[{}]: {}",
+            file.path,
+            at.line,
+            at.column,
+            d.severity.as_str(),
+            d.code,
+            d.message
+        );
+    }
+    for result in &outcome.results {
+        for message in &result.messages {
+            let _ = writeln!(out, "{}", message.rendered);
+        }
+        let status = match result.status {
+            RunStatus::Ok => "ok",
+            RunStatus::Failed => "failed",
+            RunStatus::Cancelled => "cancelled",
+        };
+        let _ = writeln!(
+            out,
+            "{}: {status}, {} steps in {:.1} ms",
+            result.operation, result.steps, result.elapsed_ms
+        );
+    }
+    let errors = outcome.errors;
+    for text in &outcome.not_run {
+        let reason = if errors > 0 {
             format!(
-                "{text}: not run: the model has {errors} error{} (Model loading skipped)",
+                "the model has {errors} error{} (Model loading skipped)",
                 if errors == 1 { "" } else { "s" }
             )
         } else {
-            format!("{text}: not run: an operation before it failed")
-        }
-    };
-
-    match args.format {
-        Format::Json => {
-            let mut object = json!({
-                "diagnostics": diagnostics,
-                "summary": {"files": files_count, "errors": errors, "warnings": warnings},
-            });
-            let mut runs: Vec<Value> = results
-                .iter()
-                .zip(&written)
-                .map(|(result, files)| {
-                    let mut run = json!({
-                        "operation": result.operation,
-                        "status": match result.status { RunStatus::Ok => "ok", _ => "failed" },
-                        "steps": result.steps,
-                        "elapsed_ms": result.elapsed_ms,
-                        "model_information": result.model_information,
-                        "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
-                    });
-                    if !files.is_empty() {
-                        run["output_files"] = Value::Array(files.iter().map(|(path, rows)| {
-                            json!({"path": path, "rows": rows})
-                        }).collect());
-                    }
-                    run
-                })
-                .collect();
-            runs.extend(not_run.iter().map(|text| {
-                let message = if errors > 0 {
-                    "Model loading skipped: the model has errors"
-                } else {
-                    "Not run: an operation before it failed"
-                };
-                json!({
-                    "operation": text, "status": "failed", "steps": 0, "elapsed_ms": 0.0,
-                    "model_information": null, "messages": [message],
-                })
-            }));
-            // `run` is the last operation, as when one runs; `runs` lists them all.
-            let run = runs.last().cloned().unwrap_or(Value::Null);
-            if runs.len() > 1 {
-                object["runs"] = Value::Array(runs);
-            }
-            object["run"] = run;
-            let _ = writeln!(out, "{object}");
-        }
-        _ => {
-            for d in &analysis.diagnostics {
-                let file = analysis.file(d.file);
-                let at = file.lines.line_col(d.range.start);
-                let _ = writeln!(
-                    out,
-                    "{}:{}:{}: {}[{}]: {}",
-                    file.path,
-                    at.line,
-                    at.column,
-                    d.severity.as_str(),
-                    d.code,
-                    d.message
-                );
-            }
-            for result in &results {
-                for message in &result.messages {
-                    let _ = writeln!(out, "{}", message.rendered);
-                }
-                let outcome = match result.status {
-                    RunStatus::Ok => "ok",
-                    RunStatus::Failed => "failed",
-                    RunStatus::Cancelled => "cancelled",
-                };
-                let _ = writeln!(
-                    out,
-                    "{}: {outcome}, {} steps in {:.1} ms",
-                    result.operation, result.steps, result.elapsed_ms
-                );
-            }
-            for text in &not_run {
-                let _ = writeln!(out, "{}", skipped(text));
-            }
-        }
-    }
-    let failed = errors > 0
-        || !not_run.is_empty()
-        || results.iter().any(|r| r.status != RunStatus::Ok)
-        || analysis
-            .diagnostics
-            .iter()
-            .any(|d| d.severity == Severity::Error);
-    if failed {
-        Status::Errors
-    } else {
-        Status::Clean
+            "an operation before it failed".to_owned()
+        };
+        let _ = writeln!(out, "{text}: not run: {reason}");
     }
 }
 

@@ -12,7 +12,6 @@ use engine::ide::completion::{
     CompletionCandidate, CompletionInput, CompletionKind, completions, documentation,
     snippet_to_plain,
 };
-use engine::source::{FileProvider, normalize_path};
 use ropey::Rope;
 use serde_json::{Value, json};
 use tower_lsp_server::ls_types::*;
@@ -20,6 +19,7 @@ use tower_lsp_server::ls_types::*;
 use super::State;
 use super::documents::path_of_uri;
 use super::text::{Encoding, rope_offset, rope_position};
+use crate::disk::{Buffers, DiskFiles};
 
 /// The completion options the server announces.
 pub fn options() -> CompletionOptions {
@@ -55,7 +55,8 @@ pub struct Request {
     analysis: Option<Arc<Analysis>>,
     encoding: Encoding,
     snippets: bool,
-    open_paths: Vec<String>,
+    /// The open documents: listed in their folders even before they are saved.
+    buffers: Buffers,
 }
 
 /// Copies what [`answer`] needs (under the state lock, briefly); `None` if the document is not
@@ -73,7 +74,7 @@ pub fn request(state: &State, params: &CompletionParams) -> Option<Request> {
         analysis: state.analysis_of(&path),
         encoding,
         snippets: state.snippet_support,
-        open_paths: state.documents.keys().cloned().collect(),
+        buffers: super::documents::buffers(&state.documents),
         path,
     })
 }
@@ -82,9 +83,7 @@ pub fn request(state: &State, params: &CompletionParams) -> Option<Request> {
 pub fn answer(request: &Request) -> CompletionResponse {
     let analysis = request.analysis.as_deref();
     let file = analysis.and_then(|analysis| analysis.unit.file_by_path(&request.path));
-    let lister = Lister {
-        open_paths: &request.open_paths,
-    };
+    let lister = DiskFiles::with_buffers(Arc::clone(&request.buffers));
     let found = completions(&CompletionInput {
         analysis,
         file,
@@ -215,38 +214,4 @@ pub fn code_actions(state: &State, params: &CodeActionParams) -> Option<CodeActi
         command: Some(command),
         ..Default::default()
     })])
-}
-
-/// Folder listings for `#include` strings: the disk, plus open buffers not saved yet.
-struct Lister<'a> {
-    open_paths: &'a [String],
-}
-
-impl FileProvider for Lister<'_> {
-    fn read(&self, path: &str) -> Option<Arc<str>> {
-        let bytes = std::fs::read(path).ok()?;
-        Some(Arc::from(engine::text::decode(&bytes)))
-    }
-
-    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
-        std::fs::read(path).ok().map(Arc::from)
-    }
-
-    fn list_dir(&self, path: &str) -> Option<Vec<String>> {
-        let dir = if path.is_empty() { "." } else { path };
-        let entries = std::fs::read_dir(dir).ok()?;
-        let mut names: Vec<String> = entries
-            .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
-            .collect();
-        let prefix = format!("{}/", normalize_path(path).trim_end_matches('/'));
-        for open in self.open_paths {
-            if let Some(rest) = open.strip_prefix(&prefix)
-                && !rest.contains('/')
-                && !names.iter().any(|name| name == rest)
-            {
-                names.push(rest.to_owned());
-            }
-        }
-        Some(names)
-    }
 }

@@ -1,13 +1,15 @@
-//! Open documents (ropey ropes with their versions), the file provider that puts them over the
-//! disk for the engine, and path <-> URI conversion.
+//! Open documents (ropey ropes with their versions), the buffers that stand over the disk for
+//! the engine ([`crate::disk::DiskFiles`]), and path <-> URI conversion.
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use engine::source::{FileProvider, normalize_path};
+use engine::source::normalize_path;
 use ropey::Rope;
 use serde_json::Value;
 use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
+
+use crate::disk::Buffers;
 
 use super::text::{Encoding, rope_offset};
 
@@ -20,6 +22,9 @@ pub struct Document {
     pub rope: Rope,
     /// The client's version of it.
     pub version: i32,
+    /// The text as one string, made once per change: the analyses, the completion's listings
+    /// and the lookups share it.
+    shared: Arc<str>,
 }
 
 impl Document {
@@ -29,12 +34,18 @@ impl Document {
             uri,
             rope: Rope::from_str(text),
             version,
+            shared: Arc::from(text),
         }
     }
 
     /// The text as one string.
     pub fn text(&self) -> String {
-        self.rope.to_string()
+        self.shared.to_string()
+    }
+
+    /// The text, shared.
+    pub fn shared_text(&self) -> Arc<str> {
+        Arc::clone(&self.shared)
     }
 
     /// Applies the changes of one `didChange`, in order. A range past the end of the document
@@ -59,6 +70,7 @@ impl Document {
             }
         }
         self.version = version;
+        self.shared = Arc::from(self.rope.to_string());
     }
 }
 
@@ -83,58 +95,12 @@ pub fn uri_of_path(path: &str) -> Option<Uri> {
     Uri::from_file_path(path)
 }
 
-/// Open buffers over the disk: what the engine reads in the server.
-#[derive(Clone)]
-pub struct Overlay {
-    buffers: Arc<HashMap<String, Arc<str>>>,
-}
-
-impl Overlay {
-    /// A snapshot of the open documents.
-    pub fn new(documents: &HashMap<String, Document>) -> Self {
-        let buffers = documents
+/// The open documents as buffers over the disk: what the engine reads in the server.
+pub fn buffers(documents: &HashMap<String, Document>) -> Buffers {
+    Arc::new(
+        documents
             .iter()
-            .map(|(path, doc)| (path.clone(), Arc::from(doc.text())))
-            .collect();
-        Overlay {
-            buffers: Arc::new(buffers),
-        }
-    }
-}
-
-impl FileProvider for Overlay {
-    fn read(&self, path: &str) -> Option<Arc<str>> {
-        if let Some(text) = self.buffers.get(path) {
-            return Some(text.clone());
-        }
-        let bytes = std::fs::read(path).ok()?;
-        Some(Arc::from(engine::text::decode(&bytes)))
-    }
-
-    fn list_dir(&self, path: &str) -> Option<Vec<String>> {
-        let dir = if path.is_empty() { "." } else { path };
-        let entries = std::fs::read_dir(dir).ok()?;
-        let mut names: Vec<String> = entries
-            .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
-            .collect();
-        // Open buffers that are not on disk yet.
-        let prefix = format!("{}/", path.trim_end_matches('/'));
-        for buffer in self.buffers.keys() {
-            if let Some(rest) = buffer.strip_prefix(&prefix)
-                && !rest.contains('/')
-                && !names.iter().any(|name| name == rest)
-            {
-                names.push(rest.to_owned());
-            }
-        }
-        Some(names)
-    }
-
-    fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
-        std::fs::read(path).ok().map(Arc::from)
-    }
-
-    fn exists(&self, path: &str) -> bool {
-        self.buffers.contains_key(path) || std::path::Path::new(path).exists()
-    }
+            .map(|(path, doc)| (path.clone(), doc.shared_text()))
+            .collect(),
+    )
 }

@@ -25,12 +25,14 @@ use std::sync::{Arc, Mutex};
 use engine::analysis::{Analysis, AnalysisOptions, analyze_after};
 use engine::diagnostics::Severity;
 use engine::source::{FileProvider, normalize_path};
+use engine::workspace;
 use serde_json::Value;
 use tower_lsp_server::jsonrpc::{Error, Result};
 use tower_lsp_server::ls_types::*;
 use tower_lsp_server::{Client, LanguageServer, LspService, Server};
 
-use documents::{Document, Overlay, path_of_uri, uri_of_path};
+use crate::disk::{self, DiskFiles};
+use documents::{Document, path_of_uri, uri_of_path};
 use text::Encoding;
 
 /// Settings the client may give in `initializationOptions` or `workspace/didChangeConfiguration`
@@ -160,48 +162,12 @@ fn lock(state: &Mutex<State>) -> std::sync::MutexGuard<'_, State> {
         .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
-/// Whether a file looks like a main file: `*.main.any`, or a top-level `Main = {`.
-fn looks_like_main(path: &str, text: &str) -> bool {
-    if path.to_ascii_lowercase().ends_with(".main.any") {
-        return true;
-    }
-    text.lines().any(|line| {
-        let line = line.trim_start();
-        line.strip_prefix("Main")
-            .map(str::trim_start)
-            .and_then(|rest| rest.strip_prefix('='))
-            .is_some_and(|rest| rest.trim_start().starts_with('{') || rest.trim().is_empty())
-            && !line.starts_with("Main.")
-    })
-}
-
-/// Finds `*.main.any` files below `root` (at most `limit`).
-fn discover_mains(root: &str, limit: usize) -> Vec<String> {
-    let mut found = Vec::new();
-    let mut stack = vec![std::path::PathBuf::from(root)];
-    let mut visited = 0;
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for entry in entries.flatten() {
-            visited += 1;
-            if visited > 200_000 || found.len() >= limit {
-                return found;
-            }
-            let path = entry.path();
-            let name = entry.file_name().to_string_lossy().to_ascii_lowercase();
-            if path.is_dir() {
-                if !name.starts_with('.') && name != "target" && name != "node_modules" {
-                    stack.push(path);
-                }
-            } else if name.ends_with(".main.any") {
-                found.push(normalize_path(&path.display().to_string()));
-            }
-        }
-    }
-    found.sort();
-    found
+/// The main files under the workspace folder `root`; a folder that cannot be read is left out.
+fn discover_mains(root: &str) -> Vec<String> {
+    let mut entries = |dir: &str| -> std::io::Result<_> {
+        Ok(disk::folder_entries(dir, true).unwrap_or_default())
+    };
+    workspace::discover(root, &workspace::Discovery::workspace(), &mut entries).unwrap_or_default()
 }
 
 fn common_prefix_len(a: &str, b: &str) -> usize {
@@ -229,7 +195,7 @@ impl Backend {
         {
             return mains.clone();
         }
-        if looks_like_main(path, text) {
+        if workspace::looks_like_main(path, text) {
             return vec![path.to_owned()];
         }
         // Not seen in any model yet: try the main files nearest to it.
@@ -247,7 +213,7 @@ impl Backend {
     /// (right for edits of file text; not after files were created or deleted, which can
     /// change what an include or `#ifpathexists` finds).
     fn schedule_analysis(&self, path: String, reuse: bool) {
-        let (mains, overlay, options, encoding, generations) = {
+        let (mains, reader, options, encoding, generations) = {
             let mut state = lock(&self.state);
             let text = state
                 .documents
@@ -261,7 +227,9 @@ impl Backend {
                 *generation += 1;
                 generations.push(*generation);
             }
-            let overlay = Overlay::new(&state.documents);
+            let reader = Arc::new(DiskFiles::with_buffers(documents::buffers(
+                &state.documents,
+            )));
             let previous: Vec<Option<Arc<Analysis>>> = mains
                 .iter()
                 .map(|main| {
@@ -274,7 +242,7 @@ impl Backend {
                 .collect();
             (
                 mains.into_iter().zip(previous).collect::<Vec<_>>(),
-                overlay,
+                reader,
                 state.settings.analysis_options(),
                 state.encoding(),
                 generations,
@@ -289,11 +257,11 @@ impl Backend {
             }
             let mut holds_path = false;
             for ((main, previous), generation) in mains.into_iter().zip(generations) {
-                let overlay = overlay.clone();
+                let reader = Arc::clone(&reader);
                 let options = options.clone();
                 let main_for_task = main.clone();
                 let result = tokio::task::spawn_blocking(move || {
-                    let provider: &dyn FileProvider = &overlay;
+                    let provider: &dyn FileProvider = reader.as_ref();
                     analyze_after(provider, &main_for_task, &options, previous.as_deref())
                 })
                 .await;
@@ -304,13 +272,7 @@ impl Backend {
                     continue;
                 };
                 let analysis = Arc::new(analysis);
-                let files: Vec<String> = analysis
-                    .unit
-                    .files
-                    .iter()
-                    .filter(|f| !f.path.starts_with('<'))
-                    .map(|f| f.path.clone())
-                    .collect();
+                let files: Vec<String> = analysis.real_files().map(|f| f.path.clone()).collect();
                 if files.contains(&path) {
                     holds_path = true;
                 }
@@ -561,7 +523,7 @@ impl LanguageServer for Backend {
         let _ = tokio::task::spawn_blocking(move || {
             let mut mains = Vec::new();
             for root in roots {
-                mains.extend(discover_mains(&root, 5000));
+                mains.extend(discover_mains(&root));
             }
             lock(&state).discovered_mains = mains;
         })

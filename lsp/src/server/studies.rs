@@ -180,25 +180,13 @@ pub fn run_diagnostics<'s>(
 /// A study's Mechanical System Information, and the analysis it was made from.
 type CachedInformation = (Weak<Analysis>, Option<Arc<StudyInformation>>);
 
-/// The operations a study of `class` offers, in the order a user runs them.
-fn operations(class: &str) -> Vec<Operation> {
-    let catalog = catalog();
-    if catalog.is_subclass_of(class, "AnyParamStudy") {
-        return vec![Operation::ParameterStudy];
-    }
-    if catalog.is_subclass_of(class, "AnyOptStudy") {
-        return vec![Operation::Optimization];
-    }
-    if catalog.is_subclass_of(class, "AnyOptKinStudy") {
-        return vec![Operation::ParameterOptimization];
-    }
-    let mut operations = vec![Operation::InitialConditions, Operation::Kinematics];
-    if catalog.is_subclass_of(class, "AnyMechStudy")
-        || catalog.is_subclass_of(class, "AnyBodyStudy")
-    {
-        operations.push(Operation::InverseDynamics);
-    }
-    operations
+/// The operations a study of `class` offers, in the order a user runs them (the catalog's
+/// names, as the mechanics runs them).
+fn operations(class: &str) -> impl Iterator<Item = Operation> {
+    catalog()
+        .study_operations(class)
+        .iter()
+        .filter_map(|name| Operation::from_name(name))
 }
 
 /// The studies declared in the file `path` of `analysis`: id, absolute name, unit range of the

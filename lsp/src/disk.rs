@@ -1,10 +1,13 @@
-//! The disk behind the engine's [`FileProvider`] for `lsp-check`: files are read and decoded with
-//! [`engine::text::decode`], directories listed for the engine's case-insensitive matching, and
-//! both cached, because every model of a run (and every define combination of a test file) reads
-//! the same library files again.
+//! The disk behind the engine's [`FileProvider`], for `lsp-check` and the language server
+//! alike: files are read and decoded with [`engine::text::decode`], directories listed for the
+//! engine's case-insensitive matching, and both cached for the life of the provider, because
+//! every model of a run (and every define combination of a test file) reads the same library
+//! files again. The server puts its open buffers over the disk ([`Buffers`]); `lsp-check` reads
+//! the disk alone.
 //!
 //! Also the conversion of command-line paths to the engine's form (absolute, `/` separators,
-//! normalised with [`normalize_path`]) and back to what the output shows.
+//! normalised with [`normalize_path`]) and back to what the output shows, and the listing of a
+//! folder for the engine's discovery of model files.
 
 use std::collections::HashMap;
 use std::io;
@@ -12,46 +15,37 @@ use std::path::Path;
 use std::sync::{Arc, RwLock};
 
 use engine::source::{FileProvider, normalize_path};
+use engine::workspace::{Entry, EntryKind};
 
-/// Files and directory listings read from disk, cached for the life of the provider.
+/// Open editor buffers by engine path: text that stands for the file of that path, saved or not.
+pub type Buffers = Arc<HashMap<String, Arc<str>>>;
+
+/// Files and directory listings read from disk, cached for the life of the provider, under an
+/// overlay of open buffers.
 #[derive(Debug, Default)]
 pub struct DiskFiles {
+    buffers: Buffers,
     files: RwLock<HashMap<String, Option<Arc<str>>>>,
     dirs: RwLock<HashMap<String, Option<Vec<String>>>>,
 }
 
 impl DiskFiles {
-    /// A provider with empty caches.
+    /// The disk alone, with empty caches.
     pub fn new() -> Self {
         Self::default()
     }
-}
 
-/// The path the operating system is given for an engine path (`""` is the current directory).
-fn os_path(path: &str) -> &Path {
-    Path::new(if path.is_empty() { "." } else { path })
-}
-
-impl FileProvider for DiskFiles {
-    fn read(&self, path: &str) -> Option<Arc<str>> {
-        if let Some(cached) = self
-            .files
-            .read()
-            .ok()
-            .and_then(|files| files.get(path).cloned())
-        {
-            return cached;
+    /// The disk under `buffers`: a buffer is read instead of its file, and listed in its folder
+    /// even when it is not saved yet.
+    pub fn with_buffers(buffers: Buffers) -> Self {
+        DiskFiles {
+            buffers,
+            ..Self::default()
         }
-        let text = std::fs::read(os_path(path))
-            .ok()
-            .map(|bytes| Arc::from(engine::text::decode(&bytes)));
-        if let Ok(mut files) = self.files.write() {
-            files.insert(path.to_owned(), text.clone());
-        }
-        text
     }
 
-    fn list_dir(&self, path: &str) -> Option<Vec<String>> {
+    /// The sorted names in the folder `path` on disk (cached), without the buffers.
+    fn disk_listing(&self, path: &str) -> Option<Vec<String>> {
         if let Some(cached) = self
             .dirs
             .read()
@@ -72,15 +66,94 @@ impl FileProvider for DiskFiles {
         }
         listing
     }
+}
+
+/// The path the operating system is given for an engine path (`""` is the current directory).
+fn os_path(path: &str) -> &Path {
+    Path::new(if path.is_empty() { "." } else { path })
+}
+
+impl FileProvider for DiskFiles {
+    fn read(&self, path: &str) -> Option<Arc<str>> {
+        if let Some(text) = self.buffers.get(path) {
+            return Some(Arc::clone(text));
+        }
+        if let Some(cached) = self
+            .files
+            .read()
+            .ok()
+            .and_then(|files| files.get(path).cloned())
+        {
+            return cached;
+        }
+        let text = std::fs::read(os_path(path))
+            .ok()
+            .map(|bytes| Arc::from(engine::text::decode(&bytes)));
+        if let Ok(mut files) = self.files.write() {
+            files.insert(path.to_owned(), text.clone());
+        }
+        text
+    }
+
+    fn list_dir(&self, path: &str) -> Option<Vec<String>> {
+        let mut names = self.disk_listing(path)?;
+        if self.buffers.is_empty() {
+            return Some(names);
+        }
+        // Open buffers that are not on disk yet.
+        let prefix = format!("{}/", normalize_path(path).trim_end_matches('/'));
+        for buffer in self.buffers.keys() {
+            if let Some(rest) = buffer.strip_prefix(&prefix)
+                && !rest.contains('/')
+                && !names.iter().any(|name| name == rest)
+            {
+                names.push(rest.to_owned());
+            }
+        }
+        names.sort();
+        Some(names)
+    }
 
     fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
-        // Binary data files are read once per model and not shared with the text cache.
+        // Binary data files are read once per model and not shared with the text cache; open
+        // buffers are text, and the data files' bytes are on disk.
         std::fs::read(os_path(path)).ok().map(Arc::from)
     }
 
     fn exists(&self, path: &str) -> bool {
-        os_path(path).exists()
+        self.buffers.contains_key(path) || os_path(path).exists()
     }
+}
+
+/// The entries of the folder `dir` (an engine path) for [`engine::workspace::discover`]. With
+/// `follow_links`, a link to a folder is walked into; without, only a link to a file counts.
+pub fn folder_entries(dir: &str, follow_links: bool) -> io::Result<Vec<Entry>> {
+    let mut entries = Vec::new();
+    for entry in std::fs::read_dir(os_path(dir))? {
+        let entry = entry?;
+        let path = entry.path();
+        let kind = if follow_links {
+            if path.is_dir() {
+                EntryKind::Folder
+            } else {
+                EntryKind::File
+            }
+        } else {
+            let file_type = entry.file_type()?;
+            if file_type.is_dir() {
+                EntryKind::Folder
+            } else if file_type.is_file() || path.is_file() {
+                EntryKind::File
+            } else {
+                EntryKind::Other
+            }
+        };
+        entries.push(Entry {
+            name: entry.file_name().to_string_lossy().into_owned(),
+            kind,
+        });
+    }
+    Ok(entries)
 }
 
 /// The engine's form of a path that exists: canonical (symbolic links resolved), with `/`
@@ -180,5 +253,26 @@ mod tests {
         let dir_path = engine_path(dir.path()).expect("exists");
         assert!(disk.exists(&dir_path));
         assert_eq!(disk.read(&format!("{dir_path}/missing.any")), None);
+    }
+
+    #[test]
+    fn buffers_stand_over_the_disk() {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        std::fs::write(dir.path().join("a.any"), "on disk").expect("write");
+        let root = engine_path(dir.path()).expect("exists");
+        let buffers: Buffers = Arc::new(HashMap::from([
+            (format!("{root}/a.any"), Arc::from("edited")),
+            (format!("{root}/new.any"), Arc::from("not saved")),
+        ]));
+        let disk = DiskFiles::with_buffers(buffers);
+        assert_eq!(
+            disk.read(&format!("{root}/a.any")).as_deref(),
+            Some("edited")
+        );
+        assert!(disk.exists(&format!("{root}/new.any")));
+        assert_eq!(
+            disk.list_dir(&root),
+            Some(vec!["a.any".to_owned(), "new.any".to_owned()])
+        );
     }
 }
