@@ -259,14 +259,12 @@ fn evaluation_diagnostics(
         .filter_map(|problem| {
             let location =
                 unit.source_location(problem.range.start as usize..problem.range.end as usize)?;
-            Some(Diagnostic {
-                file: location.file,
-                range: location.range,
-                severity: Severity::Error,
-                code: problem.code,
-                message: problem.message.clone(),
-                related: Vec::new(),
-            })
+            Some(Diagnostic::error(
+                location.file,
+                location.range,
+                problem.code,
+                problem.message.clone(),
+            ))
         })
         .collect()
 }
@@ -392,14 +390,13 @@ impl<'a> Checker<'a> {
         let location = self
             .unit
             .source_location(range.start as usize..range.end as usize)?;
-        self.out.push(Diagnostic {
-            file: location.file,
-            range: location.range,
+        self.out.push(Diagnostic::new(
+            location.file,
+            location.range,
             severity,
             code,
             message,
-            related: Vec::new(),
-        });
+        ));
         self.out.last_mut()
     }
 

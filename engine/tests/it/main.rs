@@ -1,5 +1,7 @@
 //! Integration tests across the engine's layers, one binary: seeded mistakes (every layer's
-//! diagnostics on models with one mistake each) and motion capture (C3D, model and mechanics).
+//! diagnostics on models with one mistake each), the registry's examples of the mechanics'
+//! codes, and motion capture (C3D, model and mechanics).
 
+mod diagnostic_codes;
 mod mech_mocap;
 mod seeded_mistakes;

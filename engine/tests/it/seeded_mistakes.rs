@@ -15,7 +15,7 @@
 use std::collections::BTreeMap;
 
 use engine::analysis::{AnalysisOptions, analyze};
-use engine::diagnostics::Severity;
+use engine::diagnostics::{Severity, codes};
 use engine::source::MemoryFiles;
 
 /// Every file of the model lives under this folder.
@@ -1117,51 +1117,22 @@ fn mechanics_warnings() {
     insta::assert_snapshot!("mechanics", run_group(MECHANICS, true));
 }
 
-/// Every diagnostic code the engine emits (`analyze`, and the mechanics' load-time warnings).
-const ALL_CODES: &[&str] = &[
-    "deprecated-class",
-    "deprecated-member",
-    "division-by-zero",
-    "double-initialization",
-    "duplicate-declaration",
-    "eval-cycle",
+/// Codes of the registry that no case seeds, each for a reason: `expansion-limit` needs a unit
+/// of 40 million tokens (about a gigabyte of source map), which no test should build; the arm
+/// model has no fatal `AnyMessage`, no landmark-fitted transformation and no data or C3D file,
+/// so those codes are triggered by the registry's examples instead (the front end's
+/// `diagnostic_codes` test loads each one); `study-run` comes from running a study, and the
+/// last two from `lsp-check`'s test files, neither of which this test does.
+const NOT_SEEDED: &[&str] = &[
     "expansion-limit",
-    "folder-assignment-expected",
-    "function-arguments",
-    "implicit-folder",
-    "include-cycle",
-    "include-not-found",
-    "initialization-denied",
-    "kinematically-indeterminate",
-    "macro-arguments",
-    "obligatory-member-missing",
-    "placeholder",
-    "possible-typo",
-    "preprocessor-expression",
-    "preprocessor-syntax",
-    "reference-class",
-    "reference-cycle",
-    "shadows-builtin",
-    "statically-indeterminate",
-    "syntax-error",
-    "template-argument-missing",
-    "template-argument-unknown",
-    "template-syntax",
-    "unbalanced-conditional",
-    "unknown-class",
-    "unknown-directive",
-    "unknown-macro",
-    "unknown-member",
-    "unknown-member-unverified",
-    "unknown-path-macro",
-    "unresolved-object",
-    "unterminated-conditional",
-    "wrong-dimension",
+    "fatal-message",
+    "transform-fit",
+    "data-file-not-found",
+    "c3d-unreadable",
+    "study-run",
+    "expected-error-not-found",
+    "test-header",
 ];
-
-/// Codes no case seeds: `expansion-limit` needs a unit of 40 million tokens (about a gigabyte
-/// of source map), which no test should build.
-const NOT_SEEDED: &[&str] = &["expansion-limit"];
 
 #[test]
 fn every_code_is_seeded_at_least_once() {
@@ -1180,12 +1151,19 @@ fn every_code_is_seeded_at_least_once() {
         .flat_map(|cases| cases.iter())
         .flat_map(|case| case.expect.iter().map(|&(_, _, code)| code))
         .collect();
-    for code in &seeded {
-        assert!(ALL_CODES.contains(code), "{code} is no code of the engine");
+    for code in seeded.iter().chain(NOT_SEEDED) {
+        assert!(codes::is_registered(code), "{code} is no registered code");
     }
-    let missing: Vec<&&str> = ALL_CODES
+    for code in NOT_SEEDED {
+        assert!(
+            !seeded.contains(code),
+            "{code} is seeded: take it off NOT_SEEDED"
+        );
+    }
+    let missing: Vec<&str> = codes::CODES
         .iter()
-        .filter(|code| !seeded.contains(**code) && !NOT_SEEDED.contains(code))
+        .map(|code| code.name)
+        .filter(|code| !seeded.contains(code) && !NOT_SEEDED.contains(code))
         .collect();
     assert!(missing.is_empty(), "no case seeds {missing:?}");
     let cases: usize = groups.iter().map(|cases| cases.len()).sum();

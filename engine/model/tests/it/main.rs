@@ -2,5 +2,6 @@
 
 mod catalog_corpus;
 mod check_inertia;
+mod diagnostic_codes;
 mod fuzz_front_end;
 mod incremental;

@@ -3,6 +3,8 @@
 //! with related locations. The CLI renders it in each output format and the server as LSP
 //! diagnostics; neither invents its own.
 
+pub mod codes;
+
 use std::ops::Range;
 
 use crate::source::FileId;
@@ -59,6 +61,28 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
+    /// A diagnostic with no related locations. `code` must be in the [`codes`] registry.
+    pub fn new(
+        file: FileId,
+        range: Range<usize>,
+        severity: Severity,
+        code: &'static str,
+        message: impl Into<String>,
+    ) -> Self {
+        debug_assert!(
+            codes::is_registered(code),
+            "diagnostic code '{code}' is not in the registry (anyscript_syntax::diagnostics::codes)"
+        );
+        Diagnostic {
+            file,
+            range,
+            severity,
+            code,
+            message: message.into(),
+            related: Vec::new(),
+        }
+    }
+
     /// An error with no related locations.
     pub fn error(
         file: FileId,
@@ -66,14 +90,7 @@ impl Diagnostic {
         code: &'static str,
         message: impl Into<String>,
     ) -> Self {
-        Diagnostic {
-            file,
-            range,
-            severity: Severity::Error,
-            code,
-            message: message.into(),
-            related: Vec::new(),
-        }
+        Diagnostic::new(file, range, Severity::Error, code, message)
     }
 
     /// A warning with no related locations.
@@ -83,10 +100,7 @@ impl Diagnostic {
         code: &'static str,
         message: impl Into<String>,
     ) -> Self {
-        Diagnostic {
-            severity: Severity::Warning,
-            ..Diagnostic::error(file, range, code, message)
-        }
+        Diagnostic::new(file, range, Severity::Warning, code, message)
     }
 
     /// Adds a related location.
