@@ -9,14 +9,13 @@
 //! `syntax-error` diagnostic.
 //!
 //! This module owns the options and the runs; [`files`] and [`models::collect`] find the files,
-//! [`disk`] reads them, [`render`] and [`output`] print the results. It does not interpret
-//! AnyScript itself: that is the engine.
+//! [`disk`] reads them, [`output`] prints the results (one module per format). It does not
+//! interpret AnyScript itself: that is the engine.
 
 pub mod files;
 pub mod header;
 pub mod models;
 pub mod output;
-pub mod render;
 pub mod study;
 
 /// The disk the checks read ([`crate::disk`]), by the name it has always had here.
@@ -385,7 +384,7 @@ fn run_models(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     let report = output::Report::from_runs(&runs);
     let display = disk::PathDisplay::current_dir();
     let written = match args.format {
-        Format::Human => output::human(out, &report, &display, render::use_color()),
+        Format::Human => output::human(out, &report, &display, output::human::use_color()),
         Format::Json => output::json(out, &report, &display),
         Format::Github => {
             output::github(out, &report, &display).and_then(|()| output::summary_line(err, &report))
@@ -468,13 +467,13 @@ fn run_syntax(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     let as_is = disk::PathDisplay::relative_to(None);
     let report = || output::Report::from_syntax(&reports);
     let written = match args.format {
-        Format::Human => render::human(out, &reports, &summary, render::use_color()),
+        Format::Human => output::human::syntax(out, &reports, &summary, output::human::use_color()),
         Format::Json => output::json(out, &report(), &as_is),
         Format::Github => output::github(out, &report(), &as_is)
-            .and_then(|()| render::summary_line(err, &summary)),
+            .and_then(|()| output::human::syntax_summary_line(err, &summary)),
         Format::Sarif => output::sarif(out, &report(), &as_is),
         Format::Anybody => output::anybody(out, &report(), &as_is)
-            .and_then(|()| render::summary_line(err, &summary)),
+            .and_then(|()| output::human::syntax_summary_line(err, &summary)),
     };
     if written.is_err() || io_failure {
         Status::Failure

@@ -1,16 +1,134 @@
-//! Renders the human format of `lsp-check --syntax-only`: one `path:line:column: error[syntax]:
-//! message` line per diagnostic, then a rustc-like source excerpt, then a summary with the
-//! parser's speed. The other formats are [`super::output`]'s, shared with the full check.
-//!
-//! Columns are 1-based and count bytes, as the engine's positions do.
+//! The human format: each finding with a rustc-like excerpt of its lines and its notes, then a
+//! summary line; for `--syntax-only`, the parser's own lines with their speed.
 
 use std::io::{self, IsTerminal, Write};
 
 use annotate_snippets::{AnnotationKind, Group, Level, Renderer, Snippet};
+use engine::diagnostics::Severity;
 use engine::syntax::{SyntaxError, SyntaxErrorKind};
 use engine::text::LineIndex;
 
-use super::{FileReport, Outcome, Summary};
+use super::super::models::Location;
+use super::super::{FileReport, Outcome, Summary};
+use super::{Positions, Report};
+use crate::disk::PathDisplay;
+
+/// Writes the human format: each finding with its excerpt and notes, then the summary line.
+pub fn human(
+    out: &mut dyn Write,
+    report: &Report,
+    display: &PathDisplay,
+    color: bool,
+) -> io::Result<()> {
+    let renderer = if color {
+        Renderer::styled()
+    } else {
+        Renderer::plain()
+    };
+    let mut positions = Positions::new(&report.texts);
+    for finding in &report.findings {
+        let level = match finding.severity {
+            Severity::Error => Level::ERROR,
+            Severity::Warning => Level::WARNING,
+            Severity::Info => Level::INFO,
+        };
+        let title = level
+            .primary_title(finding.message.as_str())
+            .id(finding.code);
+        let mut groups = Vec::new();
+        let main = excerpt(
+            &mut positions,
+            &finding.location,
+            display,
+            AnnotationKind::Primary,
+            None,
+        );
+        groups.push(match main {
+            Some(snippet) => title.element(snippet),
+            None => Group::with_title(title),
+        });
+        for related in &finding.related {
+            let note = Level::NOTE.secondary_title(related.message.as_str());
+            groups.push(
+                match excerpt(
+                    &mut positions,
+                    &related.location,
+                    display,
+                    AnnotationKind::Context,
+                    None,
+                ) {
+                    Some(snippet) => Group::with_title(note).element(snippet),
+                    None => Group::with_title(note),
+                },
+            );
+        }
+        writeln!(out, "{}", renderer.render(&groups))?;
+        writeln!(out)?;
+    }
+    summary_line(out, report)
+}
+
+/// The excerpt of the lines `location` spans, with the range marked.
+fn excerpt<'a>(
+    positions: &mut Positions<'a>,
+    location: &Location,
+    display: &'a PathDisplay,
+    kind: AnnotationKind,
+    label: Option<&'a str>,
+) -> Option<Snippet<'a, annotate_snippets::Annotation<'a>>> {
+    let text = positions.text(&location.file)?;
+    let start = positions.line_col(&location.file, location.range.start);
+    let end = positions.line_col(&location.file, location.range.end);
+    let index = positions.index(&location.file)?;
+    let first = index.line_start(start.line).unwrap_or(0);
+    let last = index
+        .line_range(text, end.line)
+        .map_or(text.len(), |range| range.end)
+        .max(first);
+    let source = text.get(first..last)?;
+    let span_start = location.range.start.saturating_sub(first).min(source.len());
+    let span_end = location
+        .range
+        .end
+        .saturating_sub(first)
+        .clamp(span_start, source.len());
+    let path = display.show(&location.file).to_owned();
+    let annotation = kind.span(span_start..span_end);
+    let annotation = match label {
+        Some(label) => annotation.label(label),
+        None => annotation,
+    };
+    Some(
+        Snippet::source(source)
+            .line_start(usize::try_from(start.line).unwrap_or(1))
+            .path(path)
+            .annotation(annotation),
+    )
+}
+
+/// Writes the last line of the human format:
+/// `N errors, M warnings in K models (F files)`, then `; T test runs: P passed, Q failed` when
+/// test files were checked, after one `test run failed: FILE with DEFINES` line per failed run.
+pub fn summary_line(out: &mut dyn Write, report: &Report) -> io::Result<()> {
+    for failed in &report.failed_runs {
+        writeln!(out, "test run failed: {failed}")?;
+    }
+    let tests = if report.test_runs > 0 {
+        format!(
+            "; {} test runs: {} passed, {} failed",
+            report.test_runs,
+            report.test_runs - report.failed_tests,
+            report.failed_tests
+        )
+    } else {
+        String::new()
+    };
+    writeln!(
+        out,
+        "{} errors, {} warnings in {} {} ({} files){tests}",
+        report.errors, report.warnings, report.models, report.label, report.files
+    )
+}
 
 /// The `code` of a syntax diagnostic.
 pub const SYNTAX_ERROR_CODE: &str = "syntax-error";
@@ -20,8 +138,9 @@ pub fn use_color() -> bool {
     io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|value| value.is_empty())
 }
 
-/// Writes the human format: each diagnostic with its excerpt, then the summary.
-pub fn human(
+/// Writes the human format of `--syntax-only`: each syntax error with its excerpt, then the
+/// summary.
+pub fn syntax(
     out: &mut dyn Write,
     reports: &[FileReport],
     summary: &Summary,
@@ -46,7 +165,7 @@ pub fn human(
                 error.column,
                 error.message
             )?;
-            writeln!(out, "{}", excerpt(&renderer, text, &index, error))?;
+            writeln!(out, "{}", syntax_excerpt(&renderer, text, &index, error))?;
             writeln!(out)?;
         }
     }
@@ -63,16 +182,16 @@ pub fn human(
     if summary.unreadable > 0 {
         writeln!(out, "{} files could not be read", summary.unreadable)?;
     }
-    summary_line(out, summary)
+    syntax_summary_line(out, summary)
 }
 
-/// Writes the one-line summary, the last line of the human format:
+/// Writes the one-line summary of `--syntax-only`, the last line of its human format:
 /// `parsed N files (M clean, K with errors), X.X MB in Y.YY s, Z.Z MB/s (...)`, then
 /// `; skipped S files marked //expect_errors` when there are such files.
 ///
 /// The time is the wall-clock time of reading and parsing on all threads; the parenthesis adds
 /// the time spent in the parser alone, summed over threads, and its single-thread rate.
-pub fn summary_line(out: &mut dyn Write, summary: &Summary) -> io::Result<()> {
+pub fn syntax_summary_line(out: &mut dyn Write, summary: &Summary) -> io::Result<()> {
     let megabytes = summary.bytes as f64 / 1e6;
     let wall = summary.wall_time.as_secs_f64();
     let parse = summary.parse_time.as_secs_f64();
@@ -110,7 +229,12 @@ fn rate(megabytes: f64, seconds: f64) -> f64 {
 }
 
 /// The rustc-like excerpt of the lines that `error` spans, with its range marked.
-fn excerpt(renderer: &Renderer, text: &str, index: &LineIndex, error: &SyntaxError) -> String {
+fn syntax_excerpt(
+    renderer: &Renderer,
+    text: &str,
+    index: &LineIndex,
+    error: &SyntaxError,
+) -> String {
     let start = index.line_start(error.line).unwrap_or(0);
     let end = index
         .line_range(text, error.end_line)
@@ -159,7 +283,7 @@ mod tests {
             kind: SyntaxErrorKind::Error,
             message: "unexpected ')'".to_owned(),
         };
-        let rendered = excerpt(&Renderer::plain(), text, &LineIndex::new(text), &error);
+        let rendered = syntax_excerpt(&Renderer::plain(), text, &LineIndex::new(text), &error);
         assert!(rendered.contains("3 |   ) "), "{rendered}");
         assert!(rendered.contains("^ not valid here"), "{rendered}");
         assert!(!rendered.contains('\r'), "{rendered:?}");
