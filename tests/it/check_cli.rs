@@ -450,3 +450,19 @@ Main = {
         "Model Warning: Study 'Main.Study' contains too few kinematic constraints to be kinematically determinate."
     );
 }
+
+#[test]
+fn explain_prints_a_code_and_rejects_an_unknown_one() {
+    let dir = fixture(&[]);
+    let run = check(dir.path(), &["--explain", "unresolved-object"]);
+    assert_eq!(run.code, Some(0), "{run:?}");
+    assert!(
+        run.stdout.starts_with("unresolved-object (error;"),
+        "{run:?}"
+    );
+    assert!(run.stdout.contains("Example:"), "{run:?}");
+    let run = check(dir.path(), &["--explain", "no-such-code"]);
+    assert_eq!(run.code, Some(2), "{run:?}");
+    assert!(run.stderr.contains("no-such-code"), "{run:?}");
+    assert!(run.stdout.is_empty(), "{run:?}");
+}

@@ -12,6 +12,7 @@
 //! [`disk`] reads them, [`output`] prints the results (one module per format). It does not
 //! interpret AnyScript itself: that is the engine.
 
+pub mod explain;
 pub mod files;
 pub mod header;
 pub mod models;
@@ -52,8 +53,13 @@ or I/O error."
 pub struct Args {
     /// A model main file or any .any file. A directory means every *.main.any under it (any
     /// case; with --tests also every test_*.any; with --syntax-only every *.any).
-    #[arg(required = true, value_name = "PATH")]
+    #[arg(required_unless_present = "explain", value_name = "PATH")]
     pub paths: Vec<PathBuf>,
+
+    /// Explain a diagnostic code (its severity, meaning and an example model), e.g.
+    /// --explain unresolved-object; every code is listed in docs/diagnostics.md.
+    #[arg(long, value_name = "CODE", conflicts_with_all = ["syntax_only", "run"])]
+    pub explain: Option<String>,
 
     /// Parse each file on its own: no includes, no model.
     #[arg(long)]
@@ -259,6 +265,9 @@ pub fn run(args: &Args) -> Status {
 
 /// Runs `lsp-check` with `args`, writing results to `out` and problems to `err`.
 pub fn run_to(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
+    if let Some(code) = &args.explain {
+        return explain::explain(code, out, err);
+    }
     if !args.run.is_empty() {
         return study::run(args, out, err);
     }
