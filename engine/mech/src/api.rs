@@ -13,6 +13,7 @@ use serde::Serialize;
 use serde_json::Value as Json;
 
 use crate::info::ModelInformation;
+use crate::outputs::Outputs;
 use crate::system::MechSystem;
 
 /// An operation of a study.
@@ -202,7 +203,7 @@ pub struct RunResult {
     pub messages: Vec<Message>,
     /// Output series: `"t"` and one per output, one value per step.
     #[serde(skip)]
-    pub series: BTreeMap<String, Vec<Json>>,
+    pub series: Outputs,
     /// What a calibration operation set (`Main.LigModel.LigModel.L0` → value), for the runs
     /// that follow ([`run_calibrated`]); empty for the other operations.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
@@ -221,11 +222,7 @@ pub type Calibration = BTreeMap<String, f64>;
 impl RunResult {
     /// The series `name`, as numbers (for scalar series).
     pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
-        self.series
-            .get(name)?
-            .iter()
-            .map(serde_json::Value::as_f64)
-            .collect()
+        self.series.get(name)?.iter().map(Json::as_f64).collect()
     }
 }
 

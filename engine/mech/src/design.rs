@@ -23,14 +23,11 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use serde_json::{Value as Json, json};
-
 use anyscript_model::analysis::Analysis;
 use anyscript_model::catalog::{Catalog, catalog};
 use anyscript_model::eval::{Evaluator, Value};
 use anyscript_model::model::{Expr, ExprKind, FrameId, Model, ObjectId, Resolution};
 
-use std::collections::BTreeMap;
 use std::time::Instant;
 
 use super::api::{
@@ -38,7 +35,8 @@ use super::api::{
     location_of, place_of,
 };
 use super::optimize::{self, FEASIBILITY_TOLERANCE};
-use super::runner::{self, DesignPoint, evaluator_at, json_value};
+use super::outputs::{Output, Outputs, Row};
+use super::runner::{self, DesignPoint, evaluator_at, row_value};
 
 /// AnyOptStudy's iteration limit when `MaxIterationStep` is not set (**I**: the default is
 /// not documented).
@@ -481,18 +479,13 @@ fn parameter_optimization(
         &mut problem,
         &mut |x, cost| path.push((x.to_vec(), cost)),
     );
-    let objective_name = format!(
-        "{}.Objective",
-        report.analysis.model.absolute_name(report.study)
-    );
+    let study_name = report.analysis.model.absolute_name(report.study);
     for (k, (x, cost)) in path.iter().enumerate() {
         report.record(design, k, x, &[]);
         report
             .result
             .series
-            .entry(objective_name.clone())
-            .or_default()
-            .push(json!(cost / 2.0));
+            .record(&study_name, Output::Objective, cost / 2.0);
     }
     report.result.steps = path.len();
     let fit = match fit {
@@ -720,7 +713,7 @@ fn provide_outputs(
             continue;
         };
         if catalog.is_subclass_of(&model.object(id).class, "AnyOutputFun") {
-            evaluator.set_call_value(id, Value::Array(series.iter().map(json_value).collect()));
+            evaluator.set_call_value(id, Value::Array(series.rows().map(row_value).collect()));
         }
     }
     if let (Some(study), Some(times)) =
@@ -729,7 +722,7 @@ fn provide_outputs(
         evaluator.set_member_value(
             study,
             "tArray",
-            Value::Array(times.iter().map(json_value).collect()),
+            Value::Array(times.rows().map(row_value).collect()),
         );
     }
 }
@@ -1140,19 +1133,13 @@ impl Reporter<'_, '_> {
     /// One design's row of the output series (a measure without a value is null).
     fn record(&mut self, design: &Design, index: usize, x: &[f64], values: &[Option<f64>]) {
         let series = &mut self.result.series;
-        series.entry("t".to_owned()).or_default().push(json!(index));
+        series.push("t".to_owned(), Row::count(index));
         for (variable, x) in design.variables.iter().zip(x) {
-            series
-                .entry(format!("{}.Val", variable.name))
-                .or_default()
-                .push(json!(x));
+            series.record(&variable.name, Output::Val, *x);
         }
         for (k, measure) in design.measures.iter().enumerate() {
             let value = values.get(k).copied().flatten();
-            series
-                .entry(format!("{}.Val", measure.name))
-                .or_default()
-                .push(value.map_or(Json::Null, |v| json!(v)));
+            series.record(&measure.name, Output::Val, value.unwrap_or(f64::NAN));
         }
     }
 }
@@ -1178,7 +1165,7 @@ pub(crate) fn run_design_point(
         elapsed_ms: 0.0,
         model_information: None,
         messages: Vec::new(),
-        series: BTreeMap::new(),
+        series: Outputs::default(),
         calibration: Calibration::new(),
         soft_residuals: Vec::new(),
     };

@@ -120,7 +120,7 @@ fn group_heads(rest: &str) -> Vec<String> {
 fn references(module: &[String], code: &str) -> Vec<Vec<String>> {
     let mut found = Vec::new();
     let mut at = 0;
-    while let Some(offset) = code[at..].find(|c| c == 'c' || c == 's') {
+    while let Some(offset) = code[at..].find(['c', 's']) {
         let start = at + offset;
         at = start + 1;
         if code[..start]

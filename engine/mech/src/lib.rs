@@ -66,7 +66,7 @@
 //!
 //! 1. leaves: `diff` (dual numbers), `interp`, `hill`, `torus` (the string over a torus),
 //!    `linalg` (the reactions' QR and least squares), `optimize`, `contact` (surface geometry
-//!    and its force at given poses);
+//!    and its force at given poses), `outputs` (typed output series);
 //! 2. `system`: the mechanical system's types, and in `system::collect` their collection from
 //!    the model, one file per concern (joints, measures, drivers, forces, surfaces, muscles);
 //! 3. `state`: the kinematic state and the frames' positions in it; `expr`: run-time
@@ -97,6 +97,7 @@ mod layers;
 mod linalg;
 mod optimize;
 pub mod output_file;
+pub mod outputs;
 mod recruit;
 mod runner;
 mod state;
@@ -114,6 +115,7 @@ pub use api::{
     split_operation, studies, study_information, study_load_diagnostics,
 };
 pub use info::{Kinematics, ModelInformation, Statics};
+pub use outputs::{Output, Outputs, Row, Series, Shape};
 
 /// Runs `operation` of the study at `study_path`.
 pub fn run(

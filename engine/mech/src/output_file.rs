@@ -230,7 +230,10 @@ fn output_file(
         }
     }
     // The series columns, each flattened into its components.
-    let steps = result.series.get("t").map_or(0, Vec::len);
+    let steps = result
+        .series
+        .get("t")
+        .map_or(0, crate::outputs::Series::len);
     let mut headers = vec![format!("{study_path}.t")];
     let mut sources: Vec<(&str, Vec<usize>)> = vec![("t", Vec::new())];
     for column in &columns {
@@ -281,7 +284,7 @@ fn output_file(
             .iter()
             .map(|(key, index)| {
                 let value = result.series[*key]
-                    .get(step)
+                    .json(step)
                     .and_then(|v| at_index(v, index))
                     .unwrap_or(f64::NAN);
                 format!(" {}", number(value))

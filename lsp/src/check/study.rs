@@ -252,7 +252,7 @@ fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<(
         let object: serde_json::Map<String, Value> = result
             .series
             .iter()
-            .map(|(name, values)| (name.clone(), Value::Array(values.clone())))
+            .map(|(name, values)| (name.clone(), Value::Array(values.json_rows().clone())))
             .collect();
         writeln!(file, "{}", Value::Object(object))?;
         return file.flush();
@@ -265,7 +265,7 @@ fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<(
         }
     }
     let names: Vec<&String> = result.series.keys().collect();
-    let steps = result.series.values().map(Vec::len).max().unwrap_or(0);
+    let steps = result.series.values().map(|s| s.len()).max().unwrap_or(0);
     let mut header = Vec::new();
     let mut widths = Vec::new();
     for name in &names {
@@ -285,7 +285,7 @@ fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<(
         let mut row = Vec::new();
         for (name, width) in names.iter().zip(&widths) {
             let mut cells = Vec::new();
-            if let Some(value) = result.series[*name].get(step) {
+            if let Some(value) = result.series[*name].json(step) {
                 flatten(value, &mut cells);
             }
             cells.resize(*width, f64::NAN);

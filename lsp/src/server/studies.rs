@@ -404,7 +404,7 @@ pub fn study_output(state: &State, argument: &Value) -> Option<Value> {
                 .as_ref()
                 .is_none_or(|names| names.contains(&name.as_str()));
         if wanted {
-            out.insert(name.clone(), Value::Array(series.clone()));
+            out.insert(name.clone(), Value::Array(series.json_rows().clone()));
         }
     }
     Some(Value::Object(out))

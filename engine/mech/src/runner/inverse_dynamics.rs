@@ -1,11 +1,10 @@
 //! One inverse-dynamics time step: equilibrium, recruitment and the reactions.
 
 use nalgebra::DVector;
-use serde_json::json;
 
 use crate::api::MessageSeverity;
+use crate::outputs::Output;
 use crate::runner::Runner;
-use crate::runner::record::vector_json;
 use crate::state::State;
 use crate::system::Quantity;
 use crate::{dynamics, linalg, recruit, system};
@@ -141,32 +140,26 @@ impl Runner<'_, '_> {
         for (force, applied) in self.system.forces.iter().zip(&equations.applied) {
             match applied {
                 dynamics::Applied::Wrench(f, m) => {
-                    self.push(format!("{}.RefFrameOutput.F", force.name), vector_json(f));
-                    self.push(format!("{}.RefFrameOutput.M", force.name), vector_json(m));
+                    self.record(&force.name, Output::RefFrameF, f);
+                    self.record(&force.name, Output::RefFrameM, m);
                 }
                 dynamics::Applied::Generalized(values) => {
-                    self.push(format!("{}.Fout", force.name), json!(values));
+                    self.record(&force.name, Output::Fout, values);
                 }
                 // Choice (U), the reference names no outputs: the force on the slave
                 // (global), where it acts, and the penetration volume.
                 dynamics::Applied::Contact(touch) => {
-                    self.push(format!("{}.Fout", force.name), vector_json(&touch.force));
-                    self.push(
-                        format!("{}.CenterOfPressure", force.name),
-                        vector_json(&touch.point),
-                    );
-                    self.push(
-                        format!("{}.PenetrationVolume", force.name),
-                        json!(touch.volume),
-                    );
+                    self.record(&force.name, Output::Fout, &touch.force);
+                    self.record(&force.name, Output::CenterOfPressure, &touch.point);
+                    self.record(&force.name, Output::PenetrationVolume, touch.volume);
                 }
             }
         }
         // A ligament's Fin is the force on its length measure: negative, it resists
         // stretching (semantics §4.3); Fout is the same for a passive element (**I**).
         for (ligament, &tension) in self.system.ligaments.iter().zip(&equations.ligaments) {
-            self.push(format!("{}.Fin", ligament.name), json!(0.0 - tension));
-            self.push(format!("{}.Fout", ligament.name), json!(0.0 - tension));
+            self.record(&ligament.name, Output::Fin, 0.0 - tension);
+            self.record(&ligament.name, Output::Fout, 0.0 - tension);
         }
     }
 }

@@ -1,10 +1,9 @@
 //! One kinematic time step: positions, velocities and accelerations, and their failures.
 
-use serde_json::json;
-
 use crate::kin::KinError;
+use crate::outputs::Output;
 use crate::runner::Runner;
-use crate::runner::record::{continuous, energies, matrix_json, vector_json};
+use crate::runner::record::{continuous, energies};
 use crate::state::State;
 use crate::{dynamics, kin, system};
 
@@ -95,34 +94,31 @@ impl Runner<'_, '_> {
     /// The time, each segment's state and energies, the study's totals and the output frames'
     /// positions.
     fn record_segments(&mut self, state: &State, t: f64) {
-        self.push("t".to_owned(), json!(t));
+        self.push("t".to_owned(), t);
         let (mut total_kinetic, mut total_potential) = (0.0, 0.0);
         for (b, segment) in self.system.segments.iter().enumerate() {
             let name = &segment.name;
-            self.push(format!("{name}.r"), vector_json(&state.r[b]));
-            self.push(format!("{name}.rDot"), vector_json(&state.vel[b]));
-            self.push(format!("{name}.rDDot"), vector_json(&state.acc[b]));
-            self.push(format!("{name}.Axes"), matrix_json(&state.rot[b]));
-            self.push(format!("{name}.omega"), vector_json(&state.omega[b]));
-            self.push(format!("{name}.omegaDot"), vector_json(&state.alpha[b]));
+            self.record(name, Output::R, &state.r[b]);
+            self.record(name, Output::RDot, &state.vel[b]);
+            self.record(name, Output::RDDot, &state.acc[b]);
+            self.record(name, Output::Axes, &state.rot[b]);
+            self.record(name, Output::Omega, &state.omega[b]);
+            self.record(name, Output::OmegaDot, &state.alpha[b]);
             let (kinetic, potential) = energies(segment, state, b, &self.system.settings.gravity);
-            self.push(format!("{name}.Ekin"), json!(kinetic));
-            self.push(format!("{name}.Epot"), json!(potential));
+            self.record(name, Output::Ekin, kinetic);
+            self.record(name, Output::Epot, potential);
             total_kinetic += kinetic;
             total_potential += potential;
         }
         // The study's totals (its Output folder's Ekin, Epot, Emech).
         let study = &self.system.study_name;
-        self.push(format!("{study}.Ekin"), json!(total_kinetic));
-        self.push(format!("{study}.Epot"), json!(total_potential));
-        self.push(
-            format!("{study}.Emech"),
-            json!(total_kinetic + total_potential),
-        );
+        self.record(study, Output::Ekin, total_kinetic);
+        self.record(study, Output::Epot, total_potential);
+        self.record(study, Output::Emech, total_kinetic + total_potential);
         for &frame in &self.system.output_frames {
             let point = crate::state::frame_point(self.system, state, frame);
             let name = format!("{}.r", self.system.frames[frame].name);
-            self.push(name, vector_json(&point.v));
+            self.push(name, &point.v);
         }
     }
 
@@ -193,8 +189,8 @@ impl Runner<'_, '_> {
         for ligament in &self.system.ligaments {
             match crate::wrapping::path_length(self.system, state, &ligament.points) {
                 Ok(length) => {
-                    self.push(format!("{}.Pos", ligament.name), json!(length.v));
-                    self.push(format!("{}.Vel", ligament.name), json!(length.d));
+                    self.record(&ligament.name, Output::Pos, length.v);
+                    self.record(&ligament.name, Output::Vel, length.d);
                 }
                 Err(text) => {
                     let (object, text) = (ligament.object, format!("{} : {text}", ligament.name));
@@ -214,8 +210,8 @@ impl Runner<'_, '_> {
             }
             match dynamics::muscle_length(self.system, state, muscle) {
                 Ok(length) => {
-                    self.push(format!("{}.Lmt", muscle.name), json!(length.v));
-                    self.push(format!("{}.LmtDot", muscle.name), json!(length.d));
+                    self.record(&muscle.name, Output::Lmt, length.v);
+                    self.record(&muscle.name, Output::LmtDot, length.d);
                 }
                 Err(text) => {
                     self.error_about(muscle.object, text, Some((i, t)));

@@ -9,7 +9,6 @@ use anyscript_model::eval::{Evaluator, Value};
 use anyscript_model::model::{Model, ObjectId};
 use anyscript_syntax::source::FileId;
 use nalgebra::DVector;
-use serde_json::json;
 
 use crate::api::{
     Calibration, Message, MessageSeverity, Operation, RunResult, RunStatus, location_of, place_of,
@@ -25,7 +24,7 @@ mod kinematics;
 mod record;
 
 use fdk::ForceDependent;
-pub(crate) use record::json_value;
+pub(crate) use record::row_value;
 
 /// Values that replace those of the model's objects in a run: the design variables of a
 /// parameter or optimisation study at one point of its design space.
@@ -502,12 +501,12 @@ impl Runner<'_, '_> {
         muscles: &mut [f64],
     ) -> bool {
         for (sum, muscle) in muscles.iter_mut().zip(&self.system.muscles) {
-            if let Ok(length) = dynamics::muscle_length(self.system, &state, muscle) {
+            if let Ok(length) = dynamics::muscle_length(self.system, state, muscle) {
                 *sum += length.v;
             }
         }
         for (sum, ligament) in ligaments.iter_mut().zip(&self.system.ligaments) {
-            match crate::wrapping::path_length(self.system, &state, &ligament.points) {
+            match crate::wrapping::path_length(self.system, state, &ligament.points) {
                 Ok(length) => *sum += length.v,
                 Err(text) => {
                     let (object, text) = (ligament.object, format!("{} : {text}", ligament.name));
@@ -541,7 +540,7 @@ impl Runner<'_, '_> {
             let value = length - along;
             let key = format!("{name}.Lt0");
             self.result.calibration.insert(key.clone(), value);
-            self.result.series.insert(key.clone(), vec![json!(value)]);
+            self.result.series.set(key.clone(), value);
             let text = format!(
                 "{key} : {lt0:.6} -> {value:.6} (fibre length Lf0 = {lf0} in the calibration posture of {})",
                 muscle.name
@@ -590,7 +589,7 @@ impl Runner<'_, '_> {
                 None => "unset".to_owned(),
             };
             self.result.calibration.insert(name.clone(), length);
-            self.result.series.insert(name.clone(), vec![json!(length)]);
+            self.result.series.set(name.clone(), length);
             self.message(
                 MessageSeverity::Notice,
                 None,

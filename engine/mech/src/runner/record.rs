@@ -1,9 +1,10 @@
 //! Output recording: the series each step adds (states, measures, forces, muscles).
 
 use anyscript_model::eval::Value;
-use nalgebra::{DVector, Matrix3, Vector3};
+use nalgebra::{DVector, Vector3};
 use serde_json::{Value as Json, json};
 
+use crate::outputs::{Output, Row, Shape};
 use crate::runner::Runner;
 use crate::state::State;
 use crate::{dynamics, expr, hill, kin, system};
@@ -72,8 +73,35 @@ pub(super) fn value_json(value: &Value) -> Json {
     }
 }
 
-/// The value a series element holds (numbers and arrays of them).
-pub(crate) fn json_value(json: &Json) -> Value {
+/// The value a series row holds (numbers and arrays of them; what is not a finite number is
+/// not known, as in the JSON it is written as).
+pub(crate) fn row_value(row: Row) -> Value {
+    let number = |x: f64| {
+        if x.is_finite() {
+            Value::Number(x)
+        } else {
+            Value::Unknown
+        }
+    };
+    match row {
+        Row::Numbers(Shape::Scalar | Shape::Count, values) => {
+            values.first().copied().map_or(Value::Unknown, number)
+        }
+        Row::Numbers(Shape::Vector(_), values) => {
+            Value::Array(values.into_iter().map(number).collect())
+        }
+        Row::Numbers(Shape::Matrix(_, columns), values) => Value::Array(
+            values
+                .chunks(columns)
+                .map(|row| Value::Array(row.iter().copied().map(number).collect()))
+                .collect(),
+        ),
+        Row::Other(json) => json_value(&json),
+    }
+}
+
+/// The value a JSON element holds (numbers and arrays of them).
+fn json_value(json: &Json) -> Value {
     match json {
         Json::Number(number) => number.as_f64().map_or(Value::Unknown, Value::Number),
         Json::Array(items) => Value::Array(items.iter().map(json_value).collect()),
@@ -81,21 +109,16 @@ pub(crate) fn json_value(json: &Json) -> Value {
     }
 }
 
-pub(super) fn vector_json(v: &Vector3<f64>) -> Json {
-    json!([v.x, v.y, v.z])
-}
-
-pub(super) fn matrix_json(m: &Matrix3<f64>) -> Json {
-    json!([
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]]
-    ])
-}
-
 impl Runner<'_, '_> {
-    pub(super) fn push(&mut self, name: String, value: Json) {
-        self.result.series.entry(name).or_default().push(value);
+    /// Adds a step's row to the series `name` (one the model names: an output function, a
+    /// study variable).
+    pub(super) fn push(&mut self, name: String, row: impl Into<Row>) {
+        self.result.series.push(name, row);
+    }
+
+    /// Adds a step's row to `object`'s series of `output`.
+    pub(super) fn record(&mut self, object: &str, output: Output, row: impl Into<Row>) {
+        self.result.series.record(object, output, row);
     }
 
     /// `Pos`, `Vel` and `Acc` of a measure: the velocity is the gradient along the motion, the
@@ -112,9 +135,9 @@ impl Runner<'_, '_> {
             .iter()
             .map(|c| c.s.g.dot(accelerations) + c.s.c)
             .collect();
-        self.push(format!("{name}.Pos"), json!(pos));
-        self.push(format!("{name}.Vel"), json!(vel));
-        self.push(format!("{name}.Acc"), json!(acc));
+        self.record(name, Output::Pos, pos);
+        self.record(name, Output::Vel, vel);
+        self.record(name, Output::Acc, acc);
     }
 
     /// The run-time outputs the expressions read, at the current state.
@@ -169,7 +192,7 @@ impl Runner<'_, '_> {
                 let name = format!("{}.{member}", self.analysis.model.absolute_name(*owner));
                 match self.result.series.get(&name) {
                     Some(series) if series.len() == i + 1 => {
-                        series.last().map_or(Value::Unknown, json_value)
+                        series.row(i).map_or(Value::Unknown, row_value)
                     }
                     _ => Value::Unknown,
                 }
@@ -197,12 +220,7 @@ impl Runner<'_, '_> {
                 error: None,
             };
             let value = expr::eval_at(&mut context, expr, *frame, t);
-            let json = value_json(&value);
-            self.result
-                .series
-                .entry(name.clone())
-                .or_default()
-                .push(json);
+            self.push(name.clone(), Row::of_json(value_json(&value)));
         }
         true
     }
@@ -328,8 +346,8 @@ impl Runner<'_, '_> {
                 let point = crate::state::frame_point(system, state, frame).v;
                 moment -= point.cross(&force);
             }
-            self.push(format!("{}.F", measure.name), vector_json(&force));
-            self.push(format!("{}.M", measure.name), vector_json(&moment));
+            self.record(&measure.name, Output::F, &force);
+            self.record(&measure.name, Output::M, &moment);
         }
     }
 
@@ -358,10 +376,10 @@ impl Runner<'_, '_> {
             }
         }
         for (constraint, forces) in system.constraints.iter().zip(constraint_forces) {
-            self.push(format!("{}.Fout", constraint.reaction_name), json!(forces));
+            self.record(&constraint.reaction_name, Output::Fout, forces);
         }
         for (force, values) in system.reaction_forces.iter().zip(reaction_forces) {
-            self.push(format!("{}.Fout", force.name), json!(values));
+            self.record(&force.name, Output::Fout, values);
         }
         let mut max_muscle: f64 = 0.0;
         let mut max_actuator: f64 = 0.0;
@@ -392,10 +410,10 @@ impl Runner<'_, '_> {
             if values.len() != 1 {
                 // A force per component: vectors.
                 let forces: Vec<f64> = values.iter().map(|a| a * strength).collect();
-                self.push(format!("{name}.Fm"), json!(forces));
-                self.push(format!("{name}.Ft"), json!(forces));
-                self.push(format!("{name}.Activity"), json!(values));
-                self.push(format!("{name}.Strength"), json!(strength));
+                self.record(name, Output::Fm, &forces);
+                self.record(name, Output::Ft, forces);
+                self.record(name, Output::Activity, values);
+                self.record(name, Output::Strength, strength);
                 continue;
             }
             let activity = values[0];
@@ -412,10 +430,10 @@ impl Runner<'_, '_> {
                 continue;
             }
             let force = activity * strength;
-            self.push(format!("{name}.Fm"), json!(force));
-            self.push(format!("{name}.Ft"), json!(force));
-            self.push(format!("{name}.Activity"), json!(activity));
-            self.push(format!("{name}.Strength"), json!(strength));
+            self.record(name, Output::Fm, force);
+            self.record(name, Output::Ft, force);
+            self.record(name, Output::Activity, activity);
+            self.record(name, Output::Strength, strength);
             // Mechanical power of the muscle (positive when it shortens under load) and the
             // metabolic estimate with efficiencies 25 % concentric and −120 % eccentric
             // (semantics §4.2; **I** that the whole origin–insertion rate is the fibre's
@@ -424,30 +442,27 @@ impl Runner<'_, '_> {
             let power = -force * lengthening;
             let metabolic = metabolic_rate(power);
             if muscle.is_muscle {
-                self.push(format!("{name}.Pmt"), json!(power));
-                self.push(format!("{name}.Pmet"), json!(metabolic));
+                self.record(name, Output::Pmt, power);
+                self.record(name, Output::Pmet, metabolic);
                 total_metabolic += metabolic;
             }
             if matches!(muscle.model, system::StrengthModel::TwoElement { .. }) {
                 let (lmt, lmt_dot) = equations.lengths[k];
                 let state = muscle.state(lmt, lmt_dot, force);
-                self.push(format!("{name}.Lm"), json!(state.lm));
-                self.push(format!("{name}.Lt"), json!(state.lt));
-                self.push(format!("{name}.LmDot"), json!(state.lm_dot));
-                self.push(format!("{name}.Fp"), json!(0.0));
+                self.record(name, Output::Lm, state.lm);
+                self.record(name, Output::Lt, state.lt);
+                self.record(name, Output::LmDot, state.lm_dot);
+                self.record(name, Output::Fp, 0.0);
             }
         }
         self.last_max_activity = max_muscle;
         let study = &system.study_name;
-        self.push(format!("{study}.MaxMuscleActivity"), json!(max_muscle));
+        self.record(study, Output::MaxMuscleActivity, max_muscle);
         if system.muscles.iter().any(|m| m.is_muscle) {
-            self.push(format!("{study}.Pmet"), json!(total_metabolic));
+            self.record(study, Output::Pmet, total_metabolic);
         }
         if system.muscles.iter().any(|m| !m.is_muscle) {
-            self.push(
-                format!("{study}.MaxRecruitedActuatorActivity"),
-                json!(max_actuator),
-            );
+            self.record(study, Output::MaxRecruitedActuatorActivity, max_actuator);
         }
     }
 
@@ -470,27 +485,27 @@ impl Runner<'_, '_> {
         // **I**); efficiencies as for the other muscles.
         let fibre_power = -state.fm * lmt_dot;
         let metabolic = metabolic_rate(fibre_power);
-        for (member, value) in [
-            ("Fm", state.fm),
-            ("Ft", ft),
-            ("Fp", state.fp),
-            ("Activity", activity),
-            ("CorrectedActivity", state.activity),
-            ("Strength", strength),
-            ("Ft0", passive),
-            ("Ft0Grad", strength),
-            ("Lm", state.lm),
-            ("Lt", state.lt),
-            ("LmDot", lmt_dot),
-            ("PennationAngle", state.pennation),
-            ("EPOTt", state.tendon_energy),
-            ("EPOTp", state.parallel_energy),
-            ("EPOTmt", state.tendon_energy + state.parallel_energy),
-            ("Pm", fibre_power),
-            ("Pmt", -ft * lmt_dot),
-            ("Pmet", metabolic),
+        for (output, value) in [
+            (Output::Fm, state.fm),
+            (Output::Ft, ft),
+            (Output::Fp, state.fp),
+            (Output::Activity, activity),
+            (Output::CorrectedActivity, state.activity),
+            (Output::Strength, strength),
+            (Output::Ft0, passive),
+            (Output::Ft0Grad, strength),
+            (Output::Lm, state.lm),
+            (Output::Lt, state.lt),
+            (Output::LmDot, lmt_dot),
+            (Output::PennationAngle, state.pennation),
+            (Output::EpotT, state.tendon_energy),
+            (Output::EpotP, state.parallel_energy),
+            (Output::EpotMt, state.tendon_energy + state.parallel_energy),
+            (Output::Pm, fibre_power),
+            (Output::Pmt, -ft * lmt_dot),
+            (Output::Pmet, metabolic),
         ] {
-            self.push(format!("{name}.{member}"), json!(value));
+            self.record(name, output, value);
         }
         metabolic
     }

@@ -20,6 +20,7 @@ use anyscript_model::model::{Expr, ExprKind, FrameId, Model, ObjectId, ObjectKin
 use nalgebra::{Matrix3, Vector3};
 use rustc_hash::{FxHashMap, FxHashSet};
 
+use crate::outputs::Output;
 use crate::system::{Axis, Criterion, MechSystem, Problem, Quantity, Settings};
 
 fn default_settings() -> Settings {
@@ -177,12 +178,9 @@ pub(crate) fn state_output(
     let class = &model.object(owner).class;
     let is = |ancestor: &str| catalog.is_subclass_of(class, ancestor);
     let known = if is("AnySeg") {
-        matches!(
-            name.as_str(),
-            "r" | "rDot" | "rDDot" | "omega" | "omegaDot" | "Axes" | "Ekin" | "Epot"
-        )
+        Output::SEGMENT.iter().any(|output| output.name() == name)
     } else if is("AnyRefNode") {
-        name == "r"
+        name == Output::R.name()
     } else if is("AnyRecruitedForce") && muscle_output(name) {
         // What inverse dynamics gives of a muscle or actuator at each step (a study's
         // `Pmet_total = r.Ham.Pmet + ...;` for an output function).
@@ -202,21 +200,7 @@ pub(crate) fn state_output(
 
 /// The outputs of a muscle or recruited actuator that inverse dynamics computes per step.
 fn muscle_output(name: &str) -> bool {
-    matches!(
-        name,
-        "Fm" | "Ft"
-            | "Fp"
-            | "Fout"
-            | "Activity"
-            | "CorrectedActivity"
-            | "Strength"
-            | "Pmet"
-            | "Pmt"
-            | "Lmt"
-            | "LmtDot"
-            | "Lm"
-            | "Lt"
-    )
+    Output::MUSCLE.iter().any(|output| output.name() == name)
 }
 
 /// Whether an expression varies during a run: it names the time `t` or a kinematic measure's
