@@ -2,7 +2,8 @@
 //! and the server's runs alike: the engine makes their text, this writes it.
 
 use engine::analysis::Analysis;
-use engine::mech::{self, Message, MessageSeverity, RunResult};
+use engine::diagnostics::{Diagnostic, Severity};
+use engine::mech::{self, RunResult};
 
 /// What one run's output files did.
 #[derive(Debug, Default)]
@@ -11,7 +12,7 @@ pub struct Written {
     pub files: Vec<(String, usize)>,
     /// The messages for the run: the engine's warnings about the files, a notice for each
     /// file written and a warning for each that could not be.
-    pub messages: Vec<Message>,
+    pub messages: Vec<Diagnostic>,
 }
 
 /// Writes the files the `AnyOutputFile` objects of `result`'s study ask for, as AnyBody does
@@ -27,13 +28,13 @@ pub fn write(analysis: &Analysis, result: &RunResult) -> Written {
         match std::fs::write(path, &file.text) {
             Ok(()) => {
                 written.messages.push(file.message(
-                    MessageSeverity::Notice,
+                    Severity::Info,
                     &format!("wrote {} ({} rows)", path.display(), file.rows),
                 ));
                 written.files.push((path.display().to_string(), file.rows));
             }
             Err(error) => written.messages.push(file.message(
-                MessageSeverity::Warning,
+                Severity::Warning,
                 &format!("cannot write {}: {error}", path.display()),
             )),
         }

@@ -7,10 +7,10 @@ use anyscript_model::analysis::Analysis;
 use anyscript_model::catalog::{Catalog, catalog};
 use anyscript_model::eval::Evaluator;
 use anyscript_model::model::{Model, ObjectId};
-use anyscript_syntax::diagnostics::{Diagnostic, Severity};
+use anyscript_syntax::diagnostics::{Diagnostic, RunDetail, Severity};
 use anyscript_syntax::source::FileId;
 use serde::Serialize;
-use serde_json::Value as Json;
+use serde_json::{Value as Json, json};
 
 use crate::info::ModelInformation;
 use crate::outputs::Outputs;
@@ -138,52 +138,60 @@ pub enum RunStatus {
     Cancelled,
 }
 
-/// How serious a message is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MessageSeverity {
-    /// The operation failed.
-    Error,
-    /// Suspicious, the run goes on.
-    Warning,
-    /// Information.
-    Notice,
+/// A message of a run, as a [`Diagnostic`] with the code [`RUN_MESSAGE`]: its severity
+/// (AnyBody's notices are infos), AnyBody's code where it has one, its text, the time step it
+/// concerns, the object it is about, the whole line as AnyBody prints it, and the place it
+/// points at (the declaration of its object or of the study) when it has one.
+pub fn run_message(
+    severity: Severity,
+    anybody_code: Option<&str>,
+    text: String,
+    step: Option<(usize, f64)>,
+    object: Option<String>,
+    rendered: String,
+    place: Option<(FileId, std::ops::Range<usize>)>,
+) -> Diagnostic {
+    let detail = RunDetail {
+        anybody_code: anybody_code.map(str::to_owned),
+        step: step.map(|(i, _)| i),
+        t: step.map(|(_, t)| t),
+        object,
+        rendered,
+        placed: place.is_some(),
+    };
+    Diagnostic::run_message(severity, place, RUN_MESSAGE, text, detail)
 }
 
-impl MessageSeverity {
-    /// The word AnyBody's message lines start with: `ERROR`, `WARNING`, `NOTICE`.
-    pub fn label(self) -> &'static str {
-        match self {
-            MessageSeverity::Error => "ERROR",
-            MessageSeverity::Warning => "WARNING",
-            MessageSeverity::Notice => "NOTICE",
+/// The messages of a run as JSON, as the server's answers have them: per message its
+/// `severity` (AnyBody's word in lower case), AnyBody's `code`, `text`, `step`, `t`, `object`
+/// when it has one, and the `rendered` line.
+pub fn messages_json(messages: &[Diagnostic]) -> Json {
+    let one = |message: &Diagnostic| {
+        let severity = match message.severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+            Severity::Info => "notice",
+        };
+        let mut map = serde_json::Map::new();
+        map.insert("severity".to_owned(), Json::from(severity));
+        map.insert("code".to_owned(), json!(message.anybody_code()));
+        map.insert("text".to_owned(), Json::from(message.message.as_str()));
+        map.insert("step".to_owned(), json!(message.step()));
+        map.insert("t".to_owned(), json!(message.time()));
+        if let Some(object) = message.object() {
+            map.insert("object".to_owned(), Json::from(object));
         }
-    }
+        map.insert("rendered".to_owned(), Json::from(message.rendered()));
+        Json::Object(map)
+    };
+    Json::Array(messages.iter().map(one).collect())
 }
 
-/// A message of a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Message {
-    /// Severity.
-    pub severity: MessageSeverity,
-    /// AnyBody's code (`OBJ.MCH.MUS1`) where the reference records one.
-    pub code: Option<String>,
-    /// The text.
-    pub text: String,
-    /// The time step (0-based) it concerns.
-    pub step: Option<usize>,
-    /// The time it concerns.
-    pub t: Option<f64>,
-    /// The object the message is about (absolute name), when it is about one rather than the
-    /// study; its line is the one `rendered` names.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub object: Option<String>,
-    /// The whole line as AnyBody prints it.
-    pub rendered: String,
-    /// Where it points in the analysed files: the declaration of its object, or of the study
-    /// (the place `rendered` names).
-    #[serde(skip)]
-    pub place: Option<(FileId, std::ops::Range<usize>)>,
+fn serialize_messages<S: serde::Serializer>(
+    messages: &[Diagnostic],
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    messages_json(messages).serialize(serializer)
 }
 
 /// The outcome of [`run`].
@@ -199,8 +207,9 @@ pub struct RunResult {
     pub elapsed_ms: f64,
     /// The study's Mechanical System Information (absent when the study was not found).
     pub model_information: Option<ModelInformation>,
-    /// Warnings, notices and errors, in order.
-    pub messages: Vec<Message>,
+    /// Warnings, notices and errors, in order ([`run_message`]s).
+    #[serde(serialize_with = "serialize_messages")]
+    pub messages: Vec<Diagnostic>,
     /// Output series: `"t"` and one per output, one value per step.
     #[serde(skip)]
     pub series: Outputs,
@@ -283,16 +292,16 @@ pub const RUN_MESSAGE: &str = "study-run";
 /// model must change: one per place and text, with the number of time steps it came at (a
 /// warning such as MUS3 may come at every step).
 pub fn run_diagnostics(result: &RunResult) -> Vec<Diagnostic> {
-    let mut grouped: Vec<(&Message, usize)> = Vec::new();
+    let mut grouped: Vec<(&Diagnostic, usize)> = Vec::new();
     for message in &result.messages {
-        if message.place.is_none() {
+        if message.place().is_none() {
             continue;
         }
         match grouped.iter_mut().find(|(seen, _)| {
-            seen.place == message.place
+            seen.place() == message.place()
                 && seen.severity == message.severity
-                && seen.code == message.code
-                && seen.text == message.text
+                && seen.anybody_code() == message.anybody_code()
+                && seen.message == message.message
         }) {
             Some((_, count)) => *count += 1,
             None => grouped.push((message, 1)),
@@ -301,29 +310,24 @@ pub fn run_diagnostics(result: &RunResult) -> Vec<Diagnostic> {
     grouped
         .into_iter()
         .filter_map(|(message, count)| {
-            let (file, range) = message.place.clone()?;
-            let head = match &message.code {
+            let (file, range) = message.place()?;
+            let head = match message.anybody_code() {
                 Some(code) => format!("{}({code})", result.operation),
                 None => result.operation.clone(),
             };
-            let when = match (count, message.t) {
+            let when = match (count, message.time()) {
                 (1, Some(t)) => format!(" (t = {t})"),
                 (1, None) => String::new(),
                 (n, Some(t)) => format!(" ({n} time steps, the first at t = {t})"),
                 (n, None) => format!(" ({n} times)"),
             };
-            let severity = match message.severity {
-                MessageSeverity::Error => Severity::Error,
-                MessageSeverity::Warning => Severity::Warning,
-                MessageSeverity::Notice => Severity::Info,
-            };
             Some(Diagnostic {
-                severity,
+                severity: message.severity,
                 ..Diagnostic::error(
                     file,
                     range,
                     RUN_MESSAGE,
-                    format!("{head}: {}{when}", message.text),
+                    format!("{head}: {}{when}", message.message),
                 )
             })
         })

@@ -27,12 +27,12 @@ use anyscript_model::analysis::Analysis;
 use anyscript_model::catalog::{Catalog, catalog};
 use anyscript_model::eval::{Evaluator, Value};
 use anyscript_model::model::{Expr, ExprKind, FrameId, Model, ObjectId, Resolution};
+use anyscript_syntax::diagnostics::{Diagnostic, Severity};
 
 use std::time::Instant;
 
 use super::api::{
-    Calibration, Message, MessageSeverity, Operation, RunResult, RunStatus, find_object,
-    location_of, place_of,
+    Calibration, Operation, RunResult, RunStatus, find_object, location_of, place_of, run_message,
 };
 use super::optimize::{self, FEASIBILITY_TOLERANCE};
 use super::outputs::{Output, Outputs, Row};
@@ -223,7 +223,7 @@ fn parameter_study(
             Err(failure) => {
                 // AnyBody goes on with the next design (lesson 1's OPR1 notices).
                 let text = format!("design {point} {}: {}", describe(design, &x), failure.text);
-                report.message(MessageSeverity::Warning, text);
+                report.message(Severity::Warning, text);
                 report.record(design, point, &x, &[]);
             }
         }
@@ -282,8 +282,8 @@ fn optimization(
     // of an accepted iterate does not analyse it again.
     // With the messages of its analyses: an optimisation reports those of the design it ends
     // at (a trial design's overloaded muscles are not the outcome's).
-    let mut seen: Vec<(Vec<f64>, Vec<f64>, Vec<Message>)> = Vec::new();
-    let mut failed: Vec<Message> = Vec::new();
+    let mut seen: Vec<(Vec<f64>, Vec<f64>, Vec<Diagnostic>)> = Vec::new();
+    let mut failed: Vec<Diagnostic> = Vec::new();
     let mut evaluations = 0;
     let budget = max_iterations * (2 * variables.len() + 3);
     let mut problem = |u: &[f64]| -> Result<Vec<f64>, Failure> {
@@ -416,9 +416,9 @@ fn report_optimum(
         describe(design, x)
     );
     let severity = if outcome.converged {
-        MessageSeverity::Notice
+        Severity::Info
     } else {
-        MessageSeverity::Warning
+        Severity::Warning
     };
     report.message(severity, summary);
     for (&(i, _), g) in constraints.iter().zip(&outcome.values[1..]) {
@@ -433,7 +433,7 @@ fn report_optimum(
                     *g
                 }
             );
-            report.message_about(MessageSeverity::Warning, measure.object, text);
+            report.message_about(Severity::Warning, measure.object, text);
         }
     }
 }
@@ -523,9 +523,9 @@ fn parameter_optimization(
         describe(design, &fit.x)
     );
     let severity = if fit.converged {
-        MessageSeverity::Notice
+        Severity::Info
     } else {
-        MessageSeverity::Warning
+        Severity::Warning
     };
     report.message(severity, summary);
     if let Some(free) = &fit.undetermined {
@@ -537,7 +537,7 @@ fn parameter_optimization(
             })
             .collect();
         report.message(
-            MessageSeverity::Warning,
+            Severity::Warning,
             format!(
                 "the markers do not determine the design variables: changing {} together leaves the fit as it is, so the result is one of many (fix some of them)",
                 names.join(", ")
@@ -581,7 +581,7 @@ fn soft_residuals(
 }
 
 /// The last design evaluated (where a failure happened).
-fn seen_last(seen: &[(Vec<f64>, Vec<f64>, Vec<Message>)]) -> Vec<f64> {
+fn seen_last(seen: &[(Vec<f64>, Vec<f64>, Vec<Diagnostic>)]) -> Vec<f64> {
     seen.last().map(|(u, ..)| u.clone()).unwrap_or_default()
 }
 
@@ -685,8 +685,8 @@ fn run_analyses(
                 let text = run
                     .messages
                     .iter()
-                    .find(|m| m.severity == MessageSeverity::Error)
-                    .map_or_else(|| "failed".to_owned(), |m| m.text.clone());
+                    .find(|m| m.severity == Severity::Error)
+                    .map_or_else(|| "failed".to_owned(), |m| m.message.clone());
                 return Err(Failure {
                     text: format!("{}: {text}", run.operation),
                     cancelled: false,
@@ -1057,66 +1057,60 @@ struct Reporter<'a, 'r> {
     operation: Operation,
     result: &'r mut RunResult,
     /// Where the analyses' messages go instead of the result, while set.
-    held: Option<Vec<Message>>,
+    held: Option<Vec<Diagnostic>>,
 }
 
 impl Reporter<'_, '_> {
-    fn message_at(&mut self, severity: MessageSeverity, subject: Option<ObjectId>, text: String) {
+    fn message_at(&mut self, severity: Severity, subject: Option<ObjectId>, text: String) {
         let study = &self.analysis.model.object(self.study).name;
-        let label = severity.label();
+        let label = severity.anybody_label();
         let at = subject.unwrap_or(self.study);
         let rendered = format!(
             "{label}: {}: {study}.{}: {text}",
             location_of(self.analysis, at),
             self.operation.name()
         );
-        self.result.messages.push(Message {
-            severity,
-            code: None,
-            text,
-            step: None,
-            t: None,
-            object: subject.map(|id| self.analysis.model.absolute_name(id)),
-            rendered,
-            place: place_of(self.analysis, at),
-        });
+        let object = subject.map(|id| self.analysis.model.absolute_name(id));
+        let place = place_of(self.analysis, at);
+        let message = run_message(severity, None, text, None, object, rendered, place);
+        self.result.messages.push(message);
     }
 
-    fn message(&mut self, severity: MessageSeverity, text: String) {
+    fn message(&mut self, severity: Severity, text: String) {
         self.message_at(severity, None, text);
     }
 
-    fn message_about(&mut self, severity: MessageSeverity, subject: ObjectId, text: String) {
+    fn message_about(&mut self, severity: Severity, subject: ObjectId, text: String) {
         self.message_at(severity, Some(subject), text);
     }
 
     fn error(&mut self, subject: Option<ObjectId>, text: String) {
-        self.message_at(MessageSeverity::Error, subject, text);
+        self.message_at(Severity::Error, subject, text);
         self.result.status = RunStatus::Failed;
     }
 
     /// Keeps the warnings and errors of an analysis, each text once (an optimisation runs the
     /// same model many times); into `held` while that is set.
-    fn absorb(&mut self, messages: &[Message]) {
+    fn absorb(&mut self, messages: &[Diagnostic]) {
         if let Some(held) = &mut self.held {
             held.extend(messages.iter().cloned());
             return;
         }
         for message in messages {
-            if message.severity == MessageSeverity::Notice {
+            if message.severity == Severity::Info {
                 continue;
             }
             let known = self
                 .result
                 .messages
                 .iter()
-                .any(|seen| seen.text == message.text && seen.place == message.place);
+                .any(|seen| seen.message == message.message && seen.place() == message.place());
             if !known {
                 let mut message = message.clone();
                 // An analysis error is the design's, not the study's: the design study
                 // reports it as such.
-                if message.severity == MessageSeverity::Error {
-                    message.severity = MessageSeverity::Warning;
+                if message.severity == Severity::Error {
+                    message.severity = Severity::Warning;
                 }
                 self.result.messages.push(message);
             }
@@ -1125,8 +1119,8 @@ impl Reporter<'_, '_> {
 
     /// A warning of the study, each text once.
     fn warn_once(&mut self, text: String) {
-        if !self.result.messages.iter().any(|seen| seen.text == text) {
-            self.message(MessageSeverity::Warning, text);
+        if !self.result.messages.iter().any(|seen| seen.message == text) {
+            self.message(Severity::Warning, text);
         }
     }
 
@@ -1176,16 +1170,9 @@ pub(crate) fn run_design_point(
     });
     let Some(study) = study else {
         let text = format!("{study_path} : Unresolved object.");
-        result.messages.push(Message {
-            severity: MessageSeverity::Error,
-            code: None,
-            object: None,
-            rendered: format!("Error : {text}"),
-            text,
-            step: None,
-            t: None,
-            place: None,
-        });
+        let rendered = format!("Error : {text}");
+        let message = run_message(Severity::Error, None, text, None, None, rendered, None);
+        result.messages.push(message);
         result.status = RunStatus::Failed;
         result.elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
         return result;

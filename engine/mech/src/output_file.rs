@@ -33,7 +33,9 @@ use anyscript_syntax::source::{FileId, join_path};
 
 use anyscript_model::catalog::catalog;
 
-use super::api::{Message, MessageSeverity, RunResult, find_object, location_of, place_of};
+use anyscript_syntax::diagnostics::{Diagnostic, Severity};
+
+use super::api::{RunResult, find_object, location_of, place_of, run_message};
 
 /// One file an `AnyOutputFile` of the study asks for, with the text the run gives it.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,18 +56,19 @@ pub struct OutputFile {
 
 impl OutputFile {
     /// A message about this file (`wrote ...`, `cannot write ...`), at its declaration.
-    pub fn message(&self, severity: MessageSeverity, text: &str) -> Message {
+    pub fn message(&self, severity: Severity, text: &str) -> Diagnostic {
         let text = format!("{} : {text}", self.object);
-        Message {
+        let rendered = format!("{}: {}: {text}", severity.anybody_label(), self.location);
+        let object = Some(self.object.clone());
+        run_message(
             severity,
-            code: None,
-            rendered: format!("{}: {}: {text}", severity.label(), self.location),
+            None,
             text,
-            step: None,
-            t: None,
-            object: Some(self.object.clone()),
-            place: self.place.clone(),
-        }
+            None,
+            object,
+            rendered,
+            self.place.clone(),
+        )
     }
 }
 
@@ -76,7 +79,7 @@ pub struct OutputFiles {
     /// The files, in the order of the model.
     pub files: Vec<OutputFile>,
     /// Warnings.
-    pub problems: Vec<Message>,
+    pub problems: Vec<Diagnostic>,
 }
 
 /// A column source: a run's series, or a value that does not change.
@@ -125,19 +128,20 @@ pub fn output_files(analysis: &Analysis, result: &RunResult) -> OutputFiles {
     out
 }
 
-fn warning(analysis: &Analysis, id: ObjectId, text: String) -> Message {
+fn warning(analysis: &Analysis, id: ObjectId, text: String) -> Diagnostic {
     let name = analysis.model.absolute_name(id);
     let text = format!("{name} : {text}");
-    Message {
-        severity: MessageSeverity::Warning,
-        code: None,
-        rendered: format!("WARNING: {}: {text}", location_of(analysis, id)),
+    let rendered = format!("WARNING: {}: {text}", location_of(analysis, id));
+    let place = place_of(analysis, id);
+    run_message(
+        Severity::Warning,
+        None,
         text,
-        step: None,
-        t: None,
-        object: Some(name),
-        place: place_of(analysis, id),
-    }
+        None,
+        Some(name),
+        rendered,
+        place,
+    )
 }
 
 fn string_member(

@@ -266,6 +266,7 @@ fn evaluation_diagnostics(
                 code: problem.code,
                 message: problem.message.clone(),
                 related: Vec::new(),
+                run: None,
             })
         })
         .collect()
@@ -399,6 +400,7 @@ impl<'a> Checker<'a> {
             code,
             message,
             related: Vec::new(),
+            run: None,
         });
         self.out.last_mut()
     }

@@ -19,6 +19,16 @@ pub enum Severity {
 }
 
 impl Severity {
+    /// The word AnyBody's message lines start with: `ERROR`, `WARNING`, `NOTICE` (AnyBody's
+    /// notices are our infos).
+    pub fn anybody_label(self) -> &'static str {
+        match self {
+            Severity::Error => "ERROR",
+            Severity::Warning => "WARNING",
+            Severity::Info => "NOTICE",
+        }
+    }
+
     /// The lower-case name used by the JSON output (`error`, `warning`, `info`).
     pub fn as_str(self) -> &'static str {
         match self {
@@ -41,6 +51,29 @@ pub struct Related {
     pub message: String,
 }
 
+/// What a message of a study run carries beyond its place and text: AnyBody's code, the time
+/// step and the object it concerns, and the whole line as AnyBody prints it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunDetail {
+    /// AnyBody's code (`OBJ.MCH.MUS1`) where the reference records one.
+    pub anybody_code: Option<String>,
+    /// The time step (0-based) it concerns.
+    pub step: Option<usize>,
+    /// The time it concerns.
+    pub t: Option<f64>,
+    /// The object the message is about (absolute name), when it is about one rather than the
+    /// study.
+    pub object: Option<String>,
+    /// The whole line as AnyBody prints it.
+    pub rendered: String,
+    /// Whether the diagnostic's file and range name a place in the analysed files (a run's
+    /// message may name none: a study that is not found).
+    pub placed: bool,
+}
+
+// A run's times are finite, so equality is an equivalence on them.
+impl Eq for RunDetail {}
+
 /// One finding about a model.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Diagnostic {
@@ -56,6 +89,8 @@ pub struct Diagnostic {
     pub message: String,
     /// Locations that explain it.
     pub related: Vec<Related>,
+    /// What a message of a study run adds (none for the other diagnostics).
+    pub run: Option<Box<RunDetail>>,
 }
 
 impl Diagnostic {
@@ -73,6 +108,7 @@ impl Diagnostic {
             code,
             message: message.into(),
             related: Vec::new(),
+            run: None,
         }
     }
 
@@ -87,6 +123,54 @@ impl Diagnostic {
             severity: Severity::Warning,
             ..Diagnostic::error(file, range, code, message)
         }
+    }
+
+    /// A message of a study run with the code `code`, at `place` when it has one.
+    pub fn run_message(
+        severity: Severity,
+        place: Option<(FileId, Range<usize>)>,
+        code: &'static str,
+        message: impl Into<String>,
+        detail: RunDetail,
+    ) -> Self {
+        let placed = place.is_some();
+        let (file, range) = place.unwrap_or((FileId(0), 0..0));
+        Diagnostic {
+            severity,
+            run: Some(Box::new(RunDetail { placed, ..detail })),
+            ..Diagnostic::error(file, range, code, message)
+        }
+    }
+
+    /// The line a run prints for it (its message for the other diagnostics).
+    pub fn rendered(&self) -> &str {
+        self.run.as_ref().map_or(&self.message, |run| &run.rendered)
+    }
+
+    /// AnyBody's code of a run's message, where it has one.
+    pub fn anybody_code(&self) -> Option<&str> {
+        self.run.as_ref()?.anybody_code.as_deref()
+    }
+
+    /// The time step a run's message concerns.
+    pub fn step(&self) -> Option<usize> {
+        self.run.as_ref()?.step
+    }
+
+    /// The time a run's message concerns.
+    pub fn time(&self) -> Option<f64> {
+        self.run.as_ref()?.t
+    }
+
+    /// The object a run's message is about (absolute name).
+    pub fn object(&self) -> Option<&str> {
+        self.run.as_ref()?.object.as_deref()
+    }
+
+    /// The file and range it points at, unless it is a run's message that names no place.
+    pub fn place(&self) -> Option<(FileId, Range<usize>)> {
+        let placed = self.run.as_ref().is_none_or(|run| run.placed);
+        placed.then(|| (self.file, self.range.clone()))
     }
 
     /// Adds a related location.

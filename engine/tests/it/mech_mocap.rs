@@ -7,8 +7,9 @@ use std::sync::atomic::AtomicBool;
 
 use engine::analysis::{Analysis, AnalysisOptions, analyze};
 use engine::c3d::{C3d, Processor};
+use engine::diagnostics::Severity;
 use engine::eval::{Evaluator, Value};
-use engine::mech::{self, MessageSeverity, Operation, RunResult, RunStatus};
+use engine::mech::{self, Operation, RunResult, RunStatus};
 use engine::source::MemoryFiles;
 
 const MODEL: &str = include_str!("../../../tests/fixtures/mech/mocap.any");
@@ -85,11 +86,7 @@ fn run(text: &str, operation: &str) -> RunResult {
 }
 
 fn rendered(result: &RunResult) -> Vec<&str> {
-    result
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect()
+    result.messages.iter().map(|m| m.rendered()).collect()
 }
 
 fn value_of(analysis: &Analysis, path: &str) -> Value {
@@ -166,7 +163,7 @@ fn parameter_optimization_finds_the_hinge() {
     let objective = result.numbers("Main.Fit.Objective").expect("objective");
     assert!(objective.windows(2).all(|w| w[1] < w[0]), "{objective:?}");
     assert!(objective[0] > 0.01 && objective[objective.len() - 1] < 1e-8);
-    let notice = &result.messages.last().expect("a summary").rendered;
+    let notice = &result.messages.last().expect("a summary").rendered();
     assert!(
         notice.starts_with("NOTICE: mocap.any(48): Fit.ParameterOptimization: ParameterOptimization converged after"),
         "{notice}"
@@ -187,10 +184,10 @@ fn variables_the_markers_cannot_tell_apart_are_a_warning() {
     let warning = result
         .messages
         .iter()
-        .find(|m| m.severity == MessageSeverity::Warning)
+        .find(|m| m.severity == Severity::Warning)
         .expect("a warning");
     assert_eq!(
-        warning.text,
+        warning.message,
         "the markers do not determine the design variables: changing HingeZ, TipZ, MidZ together leaves the fit as it is, so the result is one of many (fix some of them)"
     );
 }
@@ -223,7 +220,7 @@ fn a_study_past_the_recording_is_an_invalid_interpolation_time() {
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
         result.messages.iter().any(|m| m
-            .text
+            .message
             .contains("Time, 't', has an invalid value for this interpolation")),
         "{:#?}",
         rendered(&result)
@@ -382,7 +379,7 @@ fn weights_that_vary_in_time_are_refused_clearly() {
     let result = run(&varying, "Main.Study.Kinematics");
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
-        result.messages.iter().any(|m| m.text
+        result.messages.iter().any(|m| m.message
             == "Main.Model.TipMarker.WeightFun : weights that vary in time (AnyFunInterpol) are not supported yet: only AnyFunConst"),
         "{:#?}",
         rendered(&result)

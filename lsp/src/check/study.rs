@@ -163,7 +163,7 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
                         "steps": result.steps,
                         "elapsed_ms": result.elapsed_ms,
                         "model_information": result.model_information,
-                        "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
+                        "messages": result.messages.iter().map(|m| m.rendered().to_owned()).collect::<Vec<_>>(),
                     });
                     if !files.is_empty() {
                         run["output_files"] = Value::Array(files.iter().map(|(path, rows)| {
@@ -209,7 +209,7 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
             }
             for result in &results {
                 for message in &result.messages {
-                    let _ = writeln!(out, "{}", message.rendered);
+                    let _ = writeln!(out, "{}", message.rendered());
                 }
                 let outcome = match result.status {
                     RunStatus::Ok => "ok",

@@ -291,8 +291,8 @@ fn operation_title(operation: Operation, last: Option<&RunResult>) -> String {
             let error = result
                 .messages
                 .iter()
-                .find(|m| m.severity == mech::MessageSeverity::Error)
-                .map_or("failed", |m| m.text.as_str());
+                .find(|m| m.severity == engine::diagnostics::Severity::Error)
+                .map_or("failed", |m| m.message.as_str());
             format!("✗ {name}: {error}")
         }
     }
@@ -611,16 +611,15 @@ fn failed_before_running(operation_path: &str, errors: usize) -> RunResult {
         steps: 0,
         elapsed_ms: 0.0,
         model_information: None,
-        messages: vec![mech::Message {
-            severity: mech::MessageSeverity::Error,
-            code: None,
-            rendered: format!("ERROR : {text}"),
-            text,
-            step: None,
-            t: None,
-            object: None,
-            place: None,
-        }],
+        messages: vec![mech::run_message(
+            engine::diagnostics::Severity::Error,
+            None,
+            text.clone(),
+            None,
+            None,
+            format!("ERROR : {text}"),
+            None,
+        )],
         series: Default::default(),
         calibration: Default::default(),
         soft_residuals: Vec::new(),
@@ -640,7 +639,7 @@ fn answer(result: &RunResult, operation_path: &str) -> Value {
         "status": result.status,
         "steps": result.steps,
         "elapsed_ms": result.elapsed_ms,
-        "messages": result.messages,
+        "messages": mech::messages_json(&result.messages),
         "max_muscle_activity": max_muscle_activity,
     })
 }

@@ -2,11 +2,11 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::api::MessageSeverity;
 use crate::runner::Runner;
 use crate::state::State;
 use crate::system::{MechSystem, Quantity};
 use crate::{dynamics, kin, linalg, system};
+use anyscript_syntax::diagnostics::Severity;
 
 /// Force-dependent kinematics (semantics §6 F-1, `InverseDynamics.ForceDepKinOnOff = On`):
 /// each `ForceDep` row of a constraint is held at a value chosen at every step so that the
@@ -156,7 +156,7 @@ impl Runner<'_, '_> {
                 ));
             }
             self.message(
-                MessageSeverity::Warning,
+                Severity::Warning,
                 None,
                 true,
                 format!(

@@ -2,12 +2,12 @@
 
 use nalgebra::DVector;
 
-use crate::api::MessageSeverity;
 use crate::outputs::Output;
 use crate::runner::Runner;
 use crate::state::State;
 use crate::system::Quantity;
 use crate::{dynamics, linalg, recruit, system};
+use anyscript_syntax::diagnostics::Severity;
 
 impl Runner<'_, '_> {
     pub(super) fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
@@ -81,7 +81,7 @@ impl Runner<'_, '_> {
                 );
                 if unbounded.is_ok() {
                     self.message(
-                        MessageSeverity::Warning,
+                        Severity::Warning,
                         Some("OBJ.MCH.MUS3"),
                         true,
                         "Overloaded muscle configuration.".to_owned(),

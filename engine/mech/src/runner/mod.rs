@@ -7,11 +7,12 @@ use anyscript_model::analysis::Analysis;
 use anyscript_model::catalog::Catalog;
 use anyscript_model::eval::{Evaluator, Value};
 use anyscript_model::model::{Model, ObjectId};
+use anyscript_syntax::diagnostics::Severity;
 use anyscript_syntax::source::FileId;
 use nalgebra::DVector;
 
 use crate::api::{
-    Calibration, Message, MessageSeverity, Operation, RunResult, RunStatus, location_of, place_of,
+    Calibration, Operation, RunResult, RunStatus, location_of, place_of, run_message,
 };
 use crate::info::{Kinematics, ModelInformation, Statics};
 use crate::state::State;
@@ -96,7 +97,7 @@ pub(crate) fn run_study(
         for (id, text) in &system.unsupported_loads {
             runner.subject = Some(*id);
             runner.message(
-                MessageSeverity::Notice,
+                Severity::Info,
                 None,
                 true,
                 format!("{text} (the kinematics does not need it; InverseDynamics stops at it)"),
@@ -109,7 +110,7 @@ pub(crate) fn run_study(
         // Say which outputs are missing, at their objects, rather than leave them out unseen.
         for (id, text) in &system.not_computed {
             runner.subject = Some(*id);
-            runner.message(MessageSeverity::Notice, None, true, text.clone(), None);
+            runner.message(Severity::Info, None, true, text.clone(), None);
             runner.subject = None;
         }
     }
@@ -244,7 +245,7 @@ impl Runner<'_, '_> {
 
     fn message(
         &mut self,
-        severity: MessageSeverity,
+        severity: Severity,
         code: Option<&str>,
         with_operation: bool,
         text: String,
@@ -256,7 +257,7 @@ impl Runner<'_, '_> {
         } else {
             study.to_string()
         };
-        let label = severity.label();
+        let label = severity.anybody_label();
         let head = match code {
             Some(code) => format!("{label}({code})"),
             None => label.to_owned(),
@@ -264,22 +265,16 @@ impl Runner<'_, '_> {
         // AnyBody's recorded lines name no time step; a failed kinematic solve names it here
         // (it says where the model cannot be assembled).
         let at = match step {
-            Some((i, t)) if severity == MessageSeverity::Error && code.is_none() => {
+            Some((i, t)) if severity == Severity::Error && code.is_none() => {
                 format!(" (time step {i}, t = {t})")
             }
             _ => String::new(),
         };
         let rendered = format!("{head}: {}: {scope}: {text}{at}", self.location());
-        self.result.messages.push(Message {
-            severity,
-            code: code.map(str::to_owned),
-            text,
-            step: step.map(|(i, _)| i),
-            t: step.map(|(_, t)| t),
-            object: self.subject.map(|id| self.analysis.model.absolute_name(id)),
-            rendered,
-            place: self.place_of(self.subject.unwrap_or(self.study)),
-        });
+        let object = self.subject.map(|id| self.analysis.model.absolute_name(id));
+        let place = self.place_of(self.subject.unwrap_or(self.study));
+        let message = run_message(severity, code, text, step, object, rendered, place);
+        self.result.messages.push(message);
     }
 
     /// AnyBody's warning for a path point inside a wrapping surface (semantics §3.4, KIN7),
@@ -295,16 +290,15 @@ impl Runner<'_, '_> {
             "WARNING(OBJ.MCH.KIN7): {}: {short}.SPLine: {text}",
             self.location_of(muscle.object)
         );
-        self.result.messages.push(Message {
-            severity: MessageSeverity::Warning,
-            code: Some("OBJ.MCH.KIN7".to_owned()),
+        self.result.messages.push(run_message(
+            Severity::Warning,
+            Some("OBJ.MCH.KIN7"),
             text,
-            step: None,
-            t: None,
-            object: Some(muscle.name.clone()),
+            None,
+            Some(muscle.name.clone()),
             rendered,
-            place: self.place_of(muscle.object),
-        });
+            self.place_of(muscle.object),
+        ));
     }
 
     /// An error of ours about one object: rendered at that object's line, so that an editor
@@ -316,7 +310,7 @@ impl Runner<'_, '_> {
     }
 
     fn error(&mut self, code: Option<&str>, text: String, step: Option<(usize, f64)>) {
-        self.message(MessageSeverity::Error, code, true, text, step);
+        self.message(Severity::Error, code, true, text, step);
         self.result.status = RunStatus::Failed;
     }
 
@@ -472,7 +466,7 @@ impl Runner<'_, '_> {
             // As many reactions as degrees of freedom (or more): the reactions carry every
             // load, with or without muscles (Kick1, Demo.Ligament: semantics §3.4).
             self.message(
-                MessageSeverity::Warning,
+                Severity::Warning,
                 Some("OBJ.MCH.MUS1"),
                 false,
                 "The muscles in the model are not loaded due to kinetically over-constrained mechanical system.".to_owned(),
@@ -481,7 +475,7 @@ impl Runner<'_, '_> {
         }
         if dynamics && self.recruits && self.system.muscles.is_empty() {
             self.message(
-                MessageSeverity::Notice,
+                Severity::Info,
                 Some("OBJ1"),
                 true,
                 "No muscles or other recruited actuators in the model.".to_owned(),
@@ -545,7 +539,7 @@ impl Runner<'_, '_> {
                 "{key} : {lt0:.6} -> {value:.6} (fibre length Lf0 = {lf0} in the calibration posture of {})",
                 muscle.name
             );
-            self.message(MessageSeverity::Notice, None, true, text, None);
+            self.message(Severity::Info, None, true, text, None);
             calibrated += 1;
         }
         if calibrated > 0 {
@@ -554,11 +548,11 @@ impl Runner<'_, '_> {
                 "The tendon/fiber length was calibrated successfully.",
                 "Design variables of the calibration model have been updated.",
             ] {
-                self.message(MessageSeverity::Notice, None, true, text.to_owned(), None);
+                self.message(Severity::Info, None, true, text.to_owned(), None);
             }
         } else {
             self.message(
-                MessageSeverity::Notice,
+                Severity::Info,
                 None,
                 true,
                 "No muscle of the study has a tendon to calibrate.".to_owned(),
@@ -573,7 +567,7 @@ impl Runner<'_, '_> {
     fn adjust_ligaments(&mut self, sums: &[f64], steps: usize) {
         if self.system.ligaments.is_empty() {
             self.message(
-                MessageSeverity::Notice,
+                Severity::Info,
                 None,
                 true,
                 "No ligaments in the study: nothing to calibrate.".to_owned(),
@@ -591,7 +585,7 @@ impl Runner<'_, '_> {
             self.result.calibration.insert(name.clone(), length);
             self.result.series.set(name.clone(), length);
             self.message(
-                MessageSeverity::Notice,
+                Severity::Info,
                 None,
                 true,
                 format!("{name} : {before} -> {length:.6} (the length of {} in the calibration posture)", ligament.name),

@@ -172,11 +172,7 @@ fn calibration_puts_the_fibre_at_its_optimal_length_in_the_posture() {
         Operation::TendonLengthAdjustment,
         &Calibration::new(),
     );
-    let texts: Vec<&str> = calibration
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect();
+    let texts: Vec<&str> = calibration.messages.iter().map(|m| m.rendered()).collect();
     assert!(
         texts
             .iter()
@@ -252,8 +248,8 @@ fn invalid_parameters_are_reported_at_the_model() {
             .expect("the model's line")
             + 1;
         assert!(
-            result.messages.iter().any(|m| m.rendered.contains(text)
-                && m.rendered.contains(&format!("three_element.any({line})"))),
+            result.messages.iter().any(|m| m.rendered().contains(text)
+                && m.rendered().contains(&format!("three_element.any({line})"))),
             "{text} at line {line}: {:#?}",
             result.messages
         );

@@ -6,8 +6,9 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyscript_mech::{self as mech, MessageSeverity, Operation, RunResult, RunStatus};
+use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
 use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
+use anyscript_syntax::diagnostics::Severity;
 use anyscript_syntax::source::MemoryFiles;
 
 const ARM: &str = include_str!("../../../../tests/fixtures/mech/arm2d.any");
@@ -143,11 +144,7 @@ fn inverse_dynamics_reproduce_the_reference_muscle_forces() {
 fn drivers_with_reactions_carry_the_reference_joint_torques() {
     let text = ARM.replace("Reaction.Type = {Off};", "Reaction.Type = {On};");
     let result = run(&text, Operation::InverseDynamics);
-    let rendered: Vec<&str> = result
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect();
+    let rendered: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(
         rendered,
         [
@@ -237,11 +234,11 @@ fn overloaded_muscles_warn_and_exceed_full_activity() {
     let warnings: Vec<_> = result
         .messages
         .iter()
-        .filter(|m| m.code.as_deref() == Some("OBJ.MCH.MUS3"))
+        .filter(|m| m.anybody_code() == Some("OBJ.MCH.MUS3"))
         .collect();
     assert_eq!(warnings.len(), 11);
-    assert_eq!(warnings[0].severity, MessageSeverity::Warning);
-    assert_eq!(warnings[0].text, "Overloaded muscle configuration.");
+    assert_eq!(warnings[0].severity, Severity::Warning);
+    assert_eq!(warnings[0].message, "Overloaded muscle configuration.");
     assert!(series(&result, "Main.ArmStudy.MaxMuscleActivity")[0] > 1.0);
 }
 
@@ -273,7 +270,7 @@ fn muscles_that_pull_the_wrong_way_cannot_hold_the_load() {
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(result.steps, 0);
     assert_eq!(
-        result.messages.last().map(|m| m.rendered.as_str()),
+        result.messages.last().map(|m| m.rendered()),
         Some(
             "ERROR(OBJ.MCH.MUS4): arm2d.any(124): ArmStudy.InverseDynamics: Muscle recruitment solver: infeasible problem with upper bounds"
         )
@@ -338,7 +335,7 @@ fn operations_are_named_as_in_anybody() {
     );
     assert_eq!(missing.status, RunStatus::Failed);
     assert_eq!(
-        missing.messages[0].rendered,
+        missing.messages[0].rendered(),
         "Error : Main.NoStudy : Unresolved object."
     );
 }
@@ -443,11 +440,7 @@ fn the_arm_fails_as_a_mech_study() {
         &mut |_, _| {},
     );
     assert_eq!(result.status, RunStatus::Failed);
-    let rendered: Vec<&str> = result
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect();
+    let rendered: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(
         rendered,
         [

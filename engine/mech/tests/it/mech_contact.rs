@@ -88,7 +88,7 @@ fn contact_mistakes_are_errors_at_their_objects() {
     let result = run(&analysis, Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
-        result.messages.iter().any(|m| m.rendered.contains(
+        result.messages.iter().any(|m| m.rendered().contains(
             "Main.Model.Ground.Floor.Top : contact over AnySurfCylinder is not supported yet (only AnySurfSTL)"
         )),
         "{:#?}",
@@ -114,7 +114,7 @@ fn contact_mistakes_are_errors_at_their_objects() {
         result
             .messages
             .iter()
-            .any(|m| m.rendered.contains("Top.FileName : /m/floor.stl: line 3")),
+            .any(|m| m.rendered().contains("Top.FileName : /m/floor.stl: line 3")),
         "{:#?}",
         result.messages
     );
@@ -139,7 +139,7 @@ fn contact_mistakes_are_errors_at_their_objects() {
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
         result.messages.iter().any(|m| m
-            .rendered
+            .rendered()
             .contains("Top.FileName : cannot open the STL file /m/floor.stl")),
         "{:#?}",
         result.messages

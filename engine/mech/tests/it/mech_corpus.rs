@@ -89,7 +89,7 @@ fn run_analysis(
     let cancel = AtomicBool::new(false);
     let result = mech::run(analysis, study, operation, &cancel, &mut |_, _| {});
     for message in &result.messages {
-        println!("  {}", message.rendered);
+        println!("  {}", message.rendered());
     }
     result
 }
@@ -208,7 +208,11 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
         return;
     };
     let messages = |result: &RunResult| -> Vec<String> {
-        result.messages.iter().map(|m| m.rendered.clone()).collect()
+        result
+            .messages
+            .iter()
+            .map(|m| m.rendered().to_owned())
+            .collect()
     };
     let cases: [(&str, &str, &[&str]); 3] = [
         (
@@ -327,7 +331,7 @@ fn run_text(path: &Path, text: &str, study: &str, operation: Operation) -> RunRe
     let cancel = AtomicBool::new(false);
     let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
     for message in &result.messages {
-        println!("  {}", message.rendered);
+        println!("  {}", message.rendered());
     }
     result
 }
@@ -417,11 +421,7 @@ fn recruitment_and_muscle_lessons_reproduce_the_reference() {
     if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.6.any") {
         println!("{}", path.display());
         let result = run_file(&path, "Main.ArmStudy", Operation::InverseDynamics);
-        let messages: Vec<&str> = result
-            .messages
-            .iter()
-            .map(|m| m.rendered.as_str())
-            .collect();
+        let messages: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
         assert_eq!(
             messages,
             [
@@ -507,11 +507,7 @@ fn ligament_lesson_reproduces_the_reference() {
         println!("{}", path.display());
         let result = run_file(&path, "Main.LigStudy", Operation::InverseDynamics);
         assert_eq!(result.status, RunStatus::Ok);
-        let messages: Vec<&str> = result
-            .messages
-            .iter()
-            .map(|m| m.rendered.as_str())
-            .collect();
+        let messages: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
         assert_eq!(
             messages,
             [
@@ -632,11 +628,7 @@ fn drivers_lesson_runs_every_driver() {
         angle[angle.len() - 1][0]
     );
     let result = run_file(&path, "Main.ArmModelStudy", Operation::InverseDynamics);
-    let messages: Vec<&str> = result
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect();
+    let messages: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(messages.len(), 2, "{messages:#?}");
     assert!(
         messages[0].starts_with("NOTICE(OBJ1): Demo.Drivers.any("),
@@ -708,7 +700,7 @@ fn wrapping_lessons_run() {
         let first = result
             .messages
             .first()
-            .map(|m| m.rendered.clone())
+            .map(|m| m.rendered().to_owned())
             .unwrap_or_default();
         assert!(
             first.starts_with("WARNING(OBJ.MCH.KIN7): MuscleDemo.5.any(")
@@ -884,7 +876,7 @@ fn bike_lessons_reproduce_the_stated_maxima() {
     let overloaded = result
         .messages
         .iter()
-        .filter(|m| m.rendered.starts_with("WARNING(OBJ.MCH.MUS3): Bike2D.main.any(77): Study.InverseDynamics: Overloaded muscle configuration."))
+        .filter(|m| m.rendered().starts_with("WARNING(OBJ.MCH.MUS3): Bike2D.main.any(77): Study.InverseDynamics: Overloaded muscle configuration."))
         .count();
     println!("  800 W: {overloaded} overloaded steps");
     assert!(overloaded > 0);
@@ -1135,7 +1127,7 @@ fn motion_capture_lessons_reproduce_the_reference() {
         "Main.MyStudy",
         Operation::Kinematics,
     );
-    let kin2: Vec<&str> = over.messages.iter().map(|m| m.rendered.as_str()).collect();
+    let kin2: Vec<&str> = over.messages.iter().map(|m| m.rendered()).collect();
     assert!(
         kin2.iter().any(|m| m.starts_with("ERROR(OBJ.MCH.KIN2)")
             && m.ends_with("MyStudy.InitialConditions: Model is kinematically over-constrained")),

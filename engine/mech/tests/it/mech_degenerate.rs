@@ -31,8 +31,8 @@ fn failure(result: &RunResult) -> String {
     let errors: Vec<&str> = result
         .messages
         .iter()
-        .filter(|m| m.rendered.starts_with("ERROR"))
-        .map(|m| m.rendered.as_str())
+        .filter(|m| m.rendered().starts_with("ERROR"))
+        .map(|m| m.rendered())
         .collect();
     assert_eq!(errors.len(), 1, "{errors:#?}");
     errors[0].to_owned()
@@ -122,7 +122,7 @@ fn a_muscle_without_moment_arm_fails_cleanly() {
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
         result.messages.iter().any(|m| m
-            .rendered
+            .rendered()
             .starts_with("ERROR(OBJ.MCH.MUS4): hinged_bar.any(37): Study.InverseDynamics:")),
         "{:#?}",
         result.messages
@@ -140,7 +140,7 @@ fn a_study_without_segments_runs_empty() {
         result
             .messages
             .iter()
-            .map(|m| m.rendered.as_str())
+            .map(|m| m.rendered())
             .collect::<Vec<_>>(),
         [
             "NOTICE(OBJ1): hinged_bar.any(3): Study.InverseDynamics: No muscles or other recruited actuators in the model."

@@ -6,8 +6,9 @@
 
 use std::sync::atomic::AtomicBool;
 
-use anyscript_mech::{self as mech, MessageSeverity, Operation, RunResult, RunStatus};
+use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
 use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
+use anyscript_syntax::diagnostics::Severity;
 use anyscript_syntax::source::MemoryFiles;
 
 const MODEL: &str = include_str!("../../../../tests/fixtures/mech/design.any");
@@ -98,14 +99,14 @@ fn an_optimisation_finds_the_constrained_optimum() {
     let notice = result
         .messages
         .iter()
-        .find(|m| m.severity == MessageSeverity::Notice)
+        .find(|m| m.severity == Severity::Info)
         .expect("a closing notice");
     assert!(
-        notice.rendered.starts_with(
+        notice.rendered().starts_with(
             "NOTICE: design.any(81): Farthest.Optimization: Optimization converged after"
         ),
         "{}",
-        notice.rendered
+        notice.rendered()
     );
 }
 
@@ -122,9 +123,9 @@ fn first_error(result: &RunResult) -> &str {
     &result
         .messages
         .iter()
-        .find(|m| m.severity == MessageSeverity::Error)
+        .find(|m| m.severity == Severity::Error)
         .expect("an error")
-        .rendered
+        .rendered()
 }
 
 #[test]
@@ -205,8 +206,8 @@ fn a_measure_without_a_value_is_null_and_said_once() {
     let warnings: Vec<&str> = result
         .messages
         .iter()
-        .filter(|m| m.severity == MessageSeverity::Warning)
-        .map(|m| m.text.as_str())
+        .filter(|m| m.severity == Severity::Warning)
+        .map(|m| m.message.as_str())
         .collect();
     assert_eq!(
         warnings,
@@ -258,7 +259,7 @@ fn a_parameter_study_reports_its_designs_messages_once() {
     let overloads = result
         .messages
         .iter()
-        .filter(|m| m.code.as_deref() == Some("OBJ.MCH.MUS3"))
+        .filter(|m| m.anybody_code() == Some("OBJ.MCH.MUS3"))
         .count();
     assert_eq!(overloads, 1, "{:#?}", result.messages);
     // Only (Reach 0.6, Load -100) asks more than the strength: (5.886 + 60) / 60 > 1.

@@ -88,11 +88,7 @@ fn the_lesson_study_counts_and_messages() {
     );
     let dynamics = run(DRIVERS, Operation::InverseDynamics);
     assert_eq!(dynamics.status, RunStatus::Failed);
-    let messages: Vec<&str> = dynamics
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect();
+    let messages: Vec<&str> = dynamics.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(
         messages,
         [
@@ -230,14 +226,14 @@ fn a_time_outside_the_data_is_reported_at_its_step() {
     assert_eq!(result.status, RunStatus::Failed);
     let message = &result.messages[0];
     assert!(
-        message.rendered.starts_with(
+        message.rendered().starts_with(
             "ERROR: drivers.any(37): Study.Kinematics: Main.Drivers.Spline : Time, 't', has an invalid value for this interpolation (t = 0.80"
         ),
         "{}",
-        message.rendered
+        message.rendered()
     );
     // The first time point past 0.8 of the 100 from 0 to 1.
-    assert_eq!(message.step, Some(80));
+    assert_eq!(message.step(), Some(80));
     assert_eq!(result.steps, 80);
 }
 
@@ -365,7 +361,7 @@ fn interpolation_data_may_come_from_a_file() {
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
         result.messages.iter().any(|m| m
-            .rendered
+            .rendered()
             .ends_with("/m/Input/angle.txt: line 2: 2 values where the first row has 1")),
         "{:#?}",
         result.messages

@@ -174,7 +174,7 @@ fn a_second_measure_without_segments_is_a_notice_at_its_line() {
         "NOTICE: force_measures.any({line}): Study.InverseDynamics: Main.Study.Net : lists no segment (IncludeSegments): its outputs are missing"
     );
     assert!(
-        result.messages.iter().any(|m| m.rendered == expected),
+        result.messages.iter().any(|m| m.rendered() == expected),
         "{expected}\n{:#?}",
         result.messages
     );
@@ -191,7 +191,7 @@ fn a_second_measure_listing_by_search_is_a_notice() {
     );
     let result = run(&text);
     assert!(
-        result.messages.iter().any(|m| m.text
+        result.messages.iter().any(|m| m.message
             == "Main.Study.Searched.IncludeSegments : only pointers written out are followed (not a search such as ObjSearch): its outputs are missing"),
         "{:#?}",
         result.messages

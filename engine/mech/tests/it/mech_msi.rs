@@ -184,7 +184,7 @@ fn without_the_shoulder_driver_the_study_has_too_few_constraints() {
     );
     assert_eq!(result.status, mech::RunStatus::Failed);
     assert_eq!(
-        result.messages[0].text,
+        result.messages[0].message,
         "Model is kinematically indeterminate : Position analysis failed : 13 independent constraints and 14 unknowns (free to move: Shoulder)"
     );
 }
@@ -232,7 +232,7 @@ fn an_extra_driver_makes_the_study_over_constrained() {
     );
     assert_eq!(result.status, mech::RunStatus::Failed);
     assert_eq!(
-        result.messages[0].rendered,
+        result.messages[0].rendered(),
         "ERROR(OBJ.MCH.KIN2): arm2d.any(130): ArmStudy.InitialConditions: Model is kinematically over-constrained"
     );
 }

@@ -38,7 +38,10 @@ fn the_floor_pushes_and_the_actuator_pulls() {
     // The muscles are loaded: a one-sided reaction does not make the model statically
     // determinate, so there is no MUS1 warning.
     assert!(
-        result.messages.iter().all(|m| !m.rendered.contains("MUS1")),
+        result
+            .messages
+            .iter()
+            .all(|m| !m.rendered().contains("MUS1")),
         "{:#?}",
         result.messages
     );
@@ -93,11 +96,11 @@ fn a_floor_alone_cannot_hold_a_lifted_block() {
     let failure = result
         .messages
         .iter()
-        .find(|m| m.step.is_some())
+        .find(|m| m.step().is_some())
         .expect("the failing step");
-    assert_eq!(failure.t, Some(0.5));
+    assert_eq!(failure.time(), Some(0.5));
     assert_eq!(
-        failure.rendered,
+        failure.rendered(),
         "ERROR: one_sided.any(34): Study.InverseDynamics: No solution found: the reactions cannot balance the loads, as the one-sided ones (NonNegative, NonPositive) may only act one way. (time step 2, t = 0.5)"
     );
 }
@@ -138,7 +141,7 @@ fn an_unknown_strength_is_reported_once() {
     let about: Vec<&str> = result
         .messages
         .iter()
-        .map(|m| m.rendered.as_str())
+        .map(|m| m.rendered())
         .filter(|m| m.contains("Main.Model.Pull"))
         .collect();
     assert_eq!(

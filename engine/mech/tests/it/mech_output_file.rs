@@ -154,7 +154,7 @@ fn mistakes_are_warnings_at_the_file_and_the_rest_is_written() {
     };
 "#,
     ));
-    let texts: Vec<&str> = files.problems.iter().map(|p| p.rendered.as_str()).collect();
+    let texts: Vec<&str> = files.problems.iter().map(|p| p.rendered()).collect();
     assert_eq!(texts.len(), 2, "{texts:#?}");
     assert!(texts[0].starts_with("WARNING: arm2d.any("), "{texts:#?}");
     assert!(

@@ -141,11 +141,7 @@ fn pendulum_torque_is_gravity_plus_inertia() {
     // notice that there are no muscles, as for Kick1 (semantics §3.4).
     let analysis = analyse(PENDULUM);
     let result = run(&analysis, "Main.Study", Operation::InverseDynamics);
-    let notices: Vec<_> = result
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect();
+    let notices: Vec<_> = result.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(
         notices,
         [
@@ -380,29 +376,29 @@ fn an_unreachable_position_fails_with_the_relaxation_message() {
     // driver's line.
     assert!(
         message
-            .text
+            .message
             .starts_with("Failed to resolve kinematic constraints. Newton relaxation too small. The largest error, "),
         "{}",
-        message.text
+        message.message
     );
     assert!(
-        message.text.ends_with(", is in Main.Model.Motion."),
+        message.message.ends_with(", is in Main.Model.Motion."),
         "{}",
-        message.text
+        message.message
     );
-    assert_eq!(message.object.as_deref(), Some("Main.Model.Motion"));
+    assert_eq!(message.object(), Some("Main.Model.Motion"));
     // t = 0.1 · step; out of reach after t = 0.2.
-    assert_eq!(message.step, Some(3));
+    assert_eq!(message.step(), Some(3));
     assert_eq!(result.steps, 3);
     assert!(
-        message.rendered.starts_with("ERROR: Main.any("),
+        message.rendered().starts_with("ERROR: Main.any("),
         "{}",
-        message.rendered
+        message.rendered()
     );
     assert!(
-        message.rendered.ends_with("(time step 3, t = 0.3)"),
+        message.rendered().ends_with("(time step 3, t = 0.3)"),
         "{}",
-        message.rendered
+        message.rendered()
     );
 }
 
@@ -432,7 +428,7 @@ fn model_problems_fail_the_run_with_a_message() {
     );
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(
-        result.messages[0].text,
+        result.messages[0].message,
         "Main.Model.Motion.MeasureOrganizer : an index exceeds the 3 components"
     );
     let text = PENDULUM.replace(
@@ -448,7 +444,10 @@ fn model_problems_fail_the_run_with_a_message() {
         &mut |_, _| {},
     );
     assert_eq!(result.status, RunStatus::Failed);
-    assert_eq!(result.messages[0].text, "Main.Model.Motion.Freq : missing");
+    assert_eq!(
+        result.messages[0].message,
+        "Main.Model.Motion.Freq : missing"
+    );
     // Counting still works: the driver's one constraint is there.
     let info = result.model_information.expect("information");
     assert_eq!(info.constraints.drivers, 1);

@@ -155,7 +155,7 @@ fn the_driver_delivers_the_power_of_the_spin() {
     let result = run(BODY, Operation::InverseDynamics);
     // 3 + 3 reactions for 6 degrees of freedom: the reactions carry everything.
     assert_eq!(
-        result.messages[0].code.as_deref(),
+        result.messages[0].anybody_code(),
         Some("OBJ.MCH.MUS1"),
         "{:#?}",
         result.messages

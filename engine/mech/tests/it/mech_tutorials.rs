@@ -40,7 +40,11 @@ fn ok(result: RunResult) -> RunResult {
 }
 
 fn rendered(result: &RunResult) -> Vec<String> {
-    result.messages.iter().map(|m| m.rendered.clone()).collect()
+    result
+        .messages
+        .iter()
+        .map(|m| m.rendered().to_owned())
+        .collect()
 }
 
 fn series(result: &RunResult, name: &str) -> Vec<f64> {
@@ -427,7 +431,7 @@ fn a_two_element_muscle_and_its_tendon_calibration() {
     let texts: Vec<&str> = calibrated
         .messages
         .iter()
-        .map(|m| m.text.as_str())
+        .map(|m| m.message.as_str())
         .collect();
     assert_eq!(
         texts[1..],

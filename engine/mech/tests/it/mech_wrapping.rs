@@ -136,11 +136,7 @@ fn a_point_inside_the_cylinder_is_warned_about() {
         "      AnyRefNode Origin = { sRel = {0, -0.03, 0}; };",
     );
     let result = run(&text, Operation::Kinematics);
-    let warnings: Vec<&str> = result
-        .messages
-        .iter()
-        .map(|m| m.rendered.as_str())
-        .collect();
+    let warnings: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(
         warnings,
         [
@@ -444,14 +440,14 @@ fn an_ellipsoid_needs_three_positive_semi_axes() {
     let (_, result) = attempt(&text, Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(
-        result.messages[0].rendered,
+        result.messages[0].rendered(),
         "ERROR: wrapping.any(11): Study.InverseDynamics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive"
     );
     // The kinematics does not: it runs, and says what it left out.
     let (_, result) = attempt(&text, Operation::Kinematics);
     assert_eq!(result.status, RunStatus::Ok);
     assert!(
-        result.messages.iter().any(|m| m.rendered
+        result.messages.iter().any(|m| m.rendered()
             == "NOTICE: wrapping.any(11): Study.Kinematics: Main.Model.Ground.Axle.Egg.Radius : the three semi-axes must be positive (the kinematics does not need it; InverseDynamics stops at it)"),
         "{:#?}",
         result.messages
@@ -542,7 +538,7 @@ fn a_string_surface_map_places_the_surfaces() {
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
         result.messages[0]
-            .text
+            .message
             .contains("Main.Model.Wrapper.SPLine.StringSurfaceMap : expected 1 rows"),
         "{:#?}",
         result.messages
