@@ -194,7 +194,7 @@ fn run_json(result: &RunResult, files: &[(String, usize)]) -> Value {
         "steps": result.steps,
         "elapsed_ms": result.elapsed_ms,
         "model_information": result.model_information,
-        "messages": result.messages.iter().map(|m| m.rendered.clone()).collect::<Vec<_>>(),
+        "messages": result.messages.iter().map(|m| m.rendered().to_owned()).collect::<Vec<_>>(),
     });
     if !files.is_empty() {
         run["output_files"] = Value::Array(
@@ -226,7 +226,7 @@ fn write_lines(out: &mut dyn Write, analysis: &Analysis, outcome: &Outcome<'_>) 
     }
     for result in &outcome.results {
         for message in &result.messages {
-            let _ = writeln!(out, "{}", message.rendered);
+            let _ = writeln!(out, "{}", message.rendered());
         }
         let status = match result.status {
             RunStatus::Ok => "ok",
@@ -264,7 +264,7 @@ fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<(
         let object: serde_json::Map<String, Value> = result
             .series
             .iter()
-            .map(|(name, values)| (name.clone(), Value::Array(values.clone())))
+            .map(|(name, values)| (name.clone(), Value::Array(values.json_rows().clone())))
             .collect();
         writeln!(file, "{}", Value::Object(object))?;
         return file.flush();
@@ -277,7 +277,7 @@ fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<(
         }
     }
     let names: Vec<&String> = result.series.keys().collect();
-    let steps = result.series.values().map(Vec::len).max().unwrap_or(0);
+    let steps = result.series.values().map(|s| s.len()).max().unwrap_or(0);
     let mut header = Vec::new();
     let mut widths = Vec::new();
     for name in &names {
@@ -297,7 +297,7 @@ fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<(
         let mut row = Vec::new();
         for (name, width) in names.iter().zip(&widths) {
             let mut cells = Vec::new();
-            if let Some(value) = result.series[*name].get(step) {
+            if let Some(value) = result.series[*name].json(step) {
                 flatten(value, &mut cells);
             }
             cells.resize(*width, f64::NAN);
