@@ -1,5 +1,5 @@
 //! `lsp-check` (the full check) end to end: the real binary on small models written inline to
-//! temporary directories. Exit status, positions, the JSON shape of `DESIGN.md`, the other
+//! temporary directories. Exit status, positions, the JSON shape of `docs/contracts.md` §2, the other
 //! formats, `-D`, `-p`, directories and AnyPyTools test headers are the contract under test.
 //! The human and JSON outputs are insta snapshots; paths in them are relative to the fixture
 //! directory, which is the current directory of each run.

@@ -233,7 +233,7 @@ fn an_ammr_model_runs_its_kinematics_from_data_files() {
     assert_eq!(series["t"].as_array().map(Vec::len), Some(200));
 }
 
-/// The bike's design studies (semantics §6 PS-1, AnyBody/tutorials:Parameter_studies_and_
+/// The bike's design studies (docs/mechanics.md §6 PS-1, AnyBody/tutorials:Parameter_studies_and_
 /// optimization lessons 1 and 2): the parameter study analyses the whole 10 × 10 grid of saddle
 /// heights and positions with its two measures; the optimisation with the seat-distance
 /// constraint lowers the metabolism and ends on the constraint, which no accepted design

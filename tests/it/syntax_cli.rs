@@ -1,6 +1,6 @@
 //! `lsp-check --syntax-only` end to end: the real binary on the bundled example and on small
 //! fixtures written inline to temporary directories. Exit status, file:line positions and the
-//! JSON shape of `DESIGN.md` are the contract under test.
+//! JSON shape of `docs/contracts.md` §2 are the contract under test.
 
 use std::fs;
 use std::path::Path;

@@ -1,6 +1,6 @@
 //! Butterworth filters, as `AnyFunButterworthFilter` applies them to motion-capture data (the
 //! `Filter` of `AnyInputC3D`: by default second order, low pass at 10 Hz, forward and backward
-//! for zero phase: Motion capture lesson 3, semantics §Motion capture).
+//! for zero phase: Motion capture lesson 3, docs/mechanics.md §6, motion capture).
 //!
 //! The filter is the textbook digital Butterworth: the analog prototype's poles mapped by the
 //! bilinear transform with the cutoff pre-warped, as a cascade of second-order sections (and

@@ -4,7 +4,7 @@
 //! without `&`, double initialisation, names that do not resolve). Every finding becomes one
 //! [`Diagnostic`] at the place in the original files that the user wrote.
 //!
-//! Messages use AnyBody's own words where the reference records them
+//! Messages use AnyBody's own words where docs/mechanics.md records them
 //! (`Obligatory initialization of member : AnyVec3 Jii is missing.`, `t : Initialization
 //! denied.`, `Folder assignment expected for this object.`).
 
@@ -1182,7 +1182,7 @@ impl<'a> Checker<'a> {
 
     /// A plain name that is not declared in the object it is read in, whose class the catalog
     /// knows only in part, but is declared in an object the text encloses it in: AnyScript
-    /// does not look there (language.md 5.2), so the dots are likely forgotten.
+    /// does not look there (docs/language.md §5.2), so the dots are likely forgotten.
     fn enclosing_scope_name(
         &self,
         frame: crate::model::FrameId,

@@ -1090,7 +1090,7 @@ fn valid_variants() {
     insta::assert_snapshot!("valid", run_group(VALID, true));
 }
 
-/// Mistakes the load-time mechanics finds (semantics.md 3.4).
+/// Mistakes the load-time mechanics finds (docs/mechanics.md §3.4).
 const MECHANICS: &[Case] = &[
     Case {
         name: "elbow driver forgotten: too few constraints",

@@ -1,5 +1,5 @@
 //! `lsp-check`: checks AnyScript models from a terminal or CI, with the command-line surface of
-//! `DESIGN.md`.
+//! `docs/contracts.md` §1.
 //!
 //! By default each model is analysed from its main file by the engine (preprocessor, model,
 //! checks; [`models`]), models in parallel, and the findings of all models are merged and

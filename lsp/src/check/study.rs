@@ -254,7 +254,7 @@ fn write_lines(out: &mut dyn Write, analysis: &Analysis, outcome: &Outcome<'_>) 
 }
 
 /// Writes the output series: `.csv` as one column per number (vectors and matrices flattened
-/// into `name[i]` columns), anything else as the JSON object of DESIGN.md.
+/// into `name[i]` columns), anything else as the JSON object of docs/contracts.md §3.
 fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<()> {
     let is_csv = path
         .extension()

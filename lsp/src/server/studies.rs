@@ -1,7 +1,7 @@
 //! Studies in the editor: a code lens row on each study declaration (the Mechanical System
 //! Information in short, then one lens per operation showing the outcome of its last run), and
 //! the commands behind them (`anyscript.modelInformation`, `anyscript.runOperation`,
-//! `anyscript.studyOutput`, DESIGN.md). A run goes to the blocking pool with a cancel flag, and
+//! `anyscript.studyOutput`, `docs/contracts.md` §5.3). A run goes to the blocking pool with a cancel flag, and
 //! reports `$/progress` per time step; both `window/workDoneProgress/cancel` and
 //! `$/cancelRequest` stop it.
 

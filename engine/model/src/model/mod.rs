@@ -483,7 +483,7 @@ impl Model {
         }
         if name == TIME_MEMBER {
             // The time: AMMR reads `.t` from draw objects inside nodes and from drivers
-            // (language.md 2: "the time member, mostly written `.t`"), so AnyBody has it on
+            // (docs/language.md §1.6: "the time member, mostly written `.t`"), so AnyBody has it on
             // every object, not only on studies.
             return Lookup::Member {
                 ty: "AnyVar".to_owned(),

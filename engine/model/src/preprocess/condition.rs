@@ -2,7 +2,7 @@
 //! `>=`, `&` / `&&` (and), `|` / `||` (or), `!`, `+`, `-`, `*`, `/` and parentheses.
 //!
 //! Macros are expanded before the expression gets here. A name that is still a name is not
-//! defined, and counts as 0: the reference leaves this open (language.md §8.2), and C does the
+//! defined, and counts as 0: docs/language.md §8.2 leaves this open, and C does the
 //! same. Strings compare by text; a string and a number are never equal.
 
 /// A value of an `#if` expression.

@@ -87,7 +87,7 @@ pub struct Diagnostic {
     pub severity: Severity,
     /// Stable identifier of the kind of finding (`unresolved-object`, `include-not-found`, ...).
     pub code: &'static str,
-    /// The message, in AnyBody's words where the reference records them.
+    /// The message, in AnyBody's words where docs/mechanics.md records them.
     pub message: String,
     /// Locations that explain it.
     pub related: Vec<Related>,

@@ -1,7 +1,7 @@
 //! The formats of `lsp-check`, one module each and shared by its modes: the findings of a run
 //! (merged over its models, or the syntax errors of `--syntax-only`, or the load of `--run`)
 //! as a [`Report`], rendered by [`human`] (rustc-like, with source excerpts, via
-//! `annotate-snippets`), [`json`] (the `DESIGN.md` shape), [`github`] (workflow commands),
+//! `annotate-snippets`), [`json`] (the `docs/contracts.md` §2 shape), [`github`] (workflow commands),
 //! [`sarif`] (SARIF 2.1.0) and [`anybody`] (AnyBody's own `ERROR(code) : file(line) : object :
 //! message` lines).
 //!
