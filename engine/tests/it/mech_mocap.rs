@@ -163,7 +163,7 @@ fn parameter_optimization_finds_the_hinge() {
     let objective = result.numbers("Main.Fit.Objective").expect("objective");
     assert!(objective.windows(2).all(|w| w[1] < w[0]), "{objective:?}");
     assert!(objective[0] > 0.01 && objective[objective.len() - 1] < 1e-8);
-    let notice = &result.messages.last().expect("a summary").rendered();
+    let notice = result.messages.last().expect("a summary").rendered();
     assert!(
         notice.starts_with("NOTICE: mocap.any(48): Fit.ParameterOptimization: ParameterOptimization converged after"),
         "{notice}"

@@ -120,7 +120,7 @@ fn mistake(replace: (&str, &str), study: &str, operation: Operation) -> RunResul
 }
 
 fn first_error(result: &RunResult) -> &str {
-    &result
+    result
         .messages
         .iter()
         .find(|m| m.severity == Severity::Error)

@@ -80,6 +80,6 @@ fn nothing_along_a_force_dependent_row_is_an_error_not_a_hang() {
     );
     let result = run(&loose, Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
-    let text = &result.messages.last().expect("an error").rendered();
+    let text = result.messages.last().expect("an error").rendered();
     assert!(text.contains("Force-dependent kinematics failed"), "{text}");
 }
