@@ -225,7 +225,7 @@ pub struct RunResult {
 
 /// Calibrated values by absolute member name (`Main.Model.LigModel.L0`,
 /// `Main.Model.Muscle.Model.Lt0`): they override the model's values in later runs, as
-/// AnyBody keeps calibrated values in memory until the model is reloaded (semantics §2.7).
+/// AnyBody keeps calibrated values in memory until the model is reloaded (docs/mechanics.md §2.7).
 pub type Calibration = BTreeMap<String, f64>;
 
 impl RunResult {
@@ -382,7 +382,7 @@ pub fn study_information(analysis: &Analysis, study: ObjectId) -> Option<StudyIn
 }
 
 /// The load-time warnings of one study, at its name: too few (or too many) kinematic
-/// constraints, more reactions than degrees of freedom (semantics §3.4); none for a study
+/// constraints, more reactions than degrees of freedom (docs/mechanics.md §3.4); none for a study
 /// the engine does not fully support.
 pub fn study_load_diagnostics(
     analysis: &Analysis,

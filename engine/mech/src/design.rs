@@ -1,5 +1,5 @@
 //! Design studies: `AnyParamStudy` (operation `ParameterStudy`) and `AnyOptStudy` (operation
-//! `Optimization`), semantics §6 P-2 and PS-1.
+//! `Optimization`), docs/mechanics.md §6 P-2 and PS-1.
 //!
 //! A design study runs the operations its `Analysis` folder points to (`AnyOperation &op =
 //! ..MyStudy.InverseDynamics;`) at several values of its design variables, and evaluates its

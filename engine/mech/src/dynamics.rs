@@ -1,4 +1,4 @@
-//! Inverse dynamics (semantics §2.6): the Newton–Euler equations of every segment, written in
+//! Inverse dynamics (docs/mechanics.md §2.6): the Newton–Euler equations of every segment, written in
 //! the velocity coordinates (force, and moment about the segment's origin, both global), as
 //! `R λ + M a = −Q`, where `Q` holds gravity, the applied loads and the inertia forces
 //! (`−m a_c` at the centre of mass and `−(J α + ω × J ω)`), `R`'s columns are the gradients of
@@ -6,7 +6,7 @@
 //! columns the generalized forces of the muscles at full strength (`−strength · ∇L` for a
 //! via-point muscle, which pulls its points together).
 //!
-//! Sign conventions (**U** in the reference, chosen here): a reaction `λ` is the force the
+//! Sign conventions (**U** in docs/mechanics.md, chosen here): a reaction `λ` is the force the
 //! constraint applies on the system in the direction of increasing constraint value, so a
 //! driver's reaction on a joint angle is the motor torque about the joint axis (positive
 //! counter-clockwise), and a joint's position reactions are the force the first frame

@@ -1,4 +1,4 @@
-//! `AnyMuscleModel3E`: the three-element Hill-type muscle (semantics §4.2).
+//! `AnyMuscleModel3E`: the three-element Hill-type muscle (docs/mechanics.md §4.2).
 //!
 //! A contractile element (CE) and a parallel-elastic element (PE) side by side, in series with
 //! an elastic tendon (T). No source states the equations (**U**); what is here is the
@@ -11,10 +11,10 @@
 //!   their thickness `h = Lf0·sin Gamma0`, so the fibre length is `Lf = √(Lm² + h²)` and the
 //!   pennation angle `γ = atan(h / Lm)` (0.655 → 0.287 rad on the chart, which `asin` or a
 //!   fibre-length `Lm` do not give).
-//! * **Tendon** (the reference's reconstruction, checked: `Lt` 0.5140 at `Ft` 23.0 N and 0.5082
+//! * **Tendon** (the reconstruction in docs/mechanics.md §4.2, checked: `Lt` 0.5140 at `Ft` 23.0 N and 0.5082
 //!   at 8.9 N on the loaded charts): `Ft = F0·(exp(Jt·x) − 1)/(exp(Jt) − 1)` with
 //!   `x = (Lt − Lt0)/(Lt0·Epsilon0)`, zero when slack.
-//! * **Parallel element** (the reference's reconstruction): zero until the fibre reaches `Lf0`
+//! * **Parallel element** (the reconstruction in docs/mechanics.md §4.2): zero until the fibre reaches `Lf0`
 //!   (checked: the onset is at t ≈ 0.16 without load, 0.20 with it), then
 //!   `Fp = F0·(exp(Jpe·u) − 1)/(exp(Jpe) − 1)` with `u = (Lf/Lf0 − 1)/(PEFactor − 1)`, so that
 //!   an inactive fibre loaded with `F0` stretches to `PEFactor·Lf0` (T). It gives 4.26 N where

@@ -1,8 +1,8 @@
-//! The Mechanical System Information of a study (semantics §3): segments and their degrees of
+//! The Mechanical System Information of a study (docs/mechanics.md §3): segments and their degrees of
 //! freedom, joints, drivers and other constraints with their counts, the reaction forces with
 //! how many are active, and the two verdicts (kinematically determinate or not; statically
 //! determinate, indeterminate, or needing muscles). [`ModelInformation`] serialises to the
-//! `model_information` object of `DESIGN.md`; [`ModelInformation::text`] renders the AMS 8
+//! `model_information` object of `docs/contracts.md` §4; [`ModelInformation::text`] renders the AMS 8
 //! layout of §3.1; [`ModelInformation::load_warnings`] gives the load-time warnings in
 //! AnyBody's words.
 //!
@@ -89,7 +89,7 @@ pub enum Kinematics {
     TooMany,
 }
 
-/// Whether the reactions alone can carry the loads (semantics §3.3).
+/// Whether the reactions alone can carry the loads (docs/mechanics.md §3.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Statics {
@@ -322,7 +322,7 @@ impl ModelInformation {
         }
     }
 
-    /// The load-time warnings, in AnyBody's words (semantics §3.4).
+    /// The load-time warnings, in AnyBody's words (docs/mechanics.md §3.4).
     ///
     /// Too few constraints and more reactions than degrees of freedom are AnyBody's texts
     /// (**T**). Too many constraints has no recorded load-time text; the warning given for it
@@ -349,7 +349,7 @@ impl ModelInformation {
         out
     }
 
-    /// The AMS 8 text of the Object Description (semantics §3.1), from `0) Contents:` on.
+    /// The AMS 8 text of the Object Description (docs/mechanics.md §3.1), from `0) Contents:` on.
     pub fn text(&self) -> String {
         const RULE: &str = "--------------------------------";
         let mut out = String::new();

@@ -2,12 +2,12 @@
 //! (one row per component) at the times `T`, as `PiecewiseLinear` or `Bspline` of order
 //! `BsplineOrder`, with first and second time derivatives.
 //!
-//! The B-spline follows semantics §1.5 (established against a recorded AnyBody run): the points
+//! The B-spline follows docs/mechanics.md §1.5 (established against a recorded AnyBody run): the points
 //! `(T_i, Data_i)` are the control points of a parametric curve of degree `p = order − 1` with
 //! the clamped uniform knot vector `[0]·(p+1), 1/(n−p), …, (n−p−1)/(n−p), [1]·(p+1)` in an
 //! internal parameter `u ∈ [0, 1]`; at time `t` the curve's `x(u) = t` is solved for `u`, the
 //! value is `y(u)`, the velocity `y′/x′` and the acceleration `(y″x′ − y′x″)/x′³`. It passes
-//! through the first and last points only. Choice (**U** in the reference): with fewer points
+//! through the first and last points only. Choice (**U** in docs/mechanics.md): with fewer points
 //! than the order, the degree drops to the number of points less one.
 //!
 //! Outside `[T_0, T_last]` there is no value: AnyBody's "Time, 't', has an invalid value for
@@ -267,7 +267,7 @@ impl Interpolation {
     }
 }
 
-/// The Fourier series of `AnyKinEqFourierDriver` (semantics §1.5), harmonics `i = 0, 1, …`
+/// The Fourier series of `AnyKinEqFourierDriver` (docs/mechanics.md §1.5), harmonics `i = 0, 1, …`
 /// with `ω = 2π·Freq`, one row of `A` and `B` per component.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fourier {
@@ -373,7 +373,7 @@ mod tests {
         let start = spline.at(0.0).expect("in range")[0];
         assert!((start.0 - 90.1).abs() < 1e-12);
         assert!((start.1 - (90.0 - 90.1) * 6.0).abs() < 1e-9);
-        // Semantics §1.5: 16.875° at the middle, where the data say 0°.
+        // docs/mechanics.md §1.5: 16.875° at the middle, where the data say 0°.
         let middle = spline.at(0.5).expect("in range")[0];
         assert!((middle.0 - 16.875).abs() < 1e-9, "{}", middle.0);
     }

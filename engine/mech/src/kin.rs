@@ -1,7 +1,7 @@
 //! Kinematics: the constraint equations Φ(q, t) = 0 of joints, drivers and `AnyKinEq`, solved
 //! for the positions by a damped Newton method, then the velocities from `G v = ḋ(t)` and
 //! the accelerations from `G a = d̈(t) − γ`, where `G` is the constraint Jacobian, `d` the
-//! drivers' prescribed values and `γ` the convective terms (semantics §2.5).
+//! drivers' prescribed values and `γ` the convective terms (docs/mechanics.md §2.5).
 //!
 //! Positions are the segments' origins and rotation matrices; a Newton step moves an origin
 //! by `Δr` and turns the axes by the rotation vector `Δθ` (`R ← exp(Δθ×) R`), so orientation
@@ -9,13 +9,13 @@
 //! AnyBody reports them. Every derivative is analytic ([`super::diff`]).
 //!
 //! Joint equations, with `a` the first frame (the joint's reference frame), `b` the second,
-//! `d = p_b − p_a` and `x_a, y_a, z_a` the first frame's axes (**I**: the reference fixes
+//! `d = p_b − p_a` and `x_a, y_a, z_a` the first frame's axes (**I**: docs/mechanics.md fixes
 //! the counts, not the equations; these are the textbook ones):
 //! * position: `d · x_a`, `d · y_a`, `d · z_a` (so reaction forces come out in the first
 //!   frame, as AnyBody reports `Constraints.Reaction.Fout[0..2]`);
 //! * revolute about `k` (with `i, j, k` cyclic): `i_a · k_b`, `j_a · k_b`; its coordinate is
 //!   `atan2(j_a · i_b, i_a · i_b)`, the rotation of the second frame about `k`, positive
-//!   counter-clockwise (semantics §1.3);
+//!   counter-clockwise (docs/mechanics.md §1.3);
 //! * prismatic along `k`: `d · i_a`, `d · j_a` and the three `y_a·z_b`, `z_a·x_b`, `x_a·y_b`;
 //!   coordinate `d · k_a`;
 //! * cylindrical along `k`: `d · i_a`, `d · j_a`, `i_a · k_b`, `j_a · k_b`; coordinates
@@ -534,7 +534,7 @@ fn is_whole_cardan(measure: &Measure) -> bool {
 /// Cardan angles name each orientation twice: (a, b, c) and (a + π, π − b, c + π). The
 /// measure gives the first, with the middle angle in [−π/2, π/2]; a driver may ask for the
 /// other (AMMR's push-up turns the hand by `{0, pi, 0}`). The equations take the one closer
-/// to the driver's values (I: the reference does not say how AnyBody picks).
+/// to the driver's values (I: docs/mechanics.md does not say how AnyBody picks).
 fn closer_cardan_branch(equations: &mut [Equation]) {
     let [first, middle, last] = equations else {
         return;
@@ -902,7 +902,7 @@ fn constrained_least_squares(
     Ok(solution.rows(0, n).into_owned())
 }
 
-/// `KinSolOverDeterminate` (semantics §2.5): Hard constraints exact, Soft ones in the
+/// `KinSolOverDeterminate` (docs/mechanics.md §2.5): Hard constraints exact, Soft ones in the
 /// least-squares sense, by Gauss–Newton steps on the constrained problem.
 fn least_squares_positions(
     system: &MechSystem,

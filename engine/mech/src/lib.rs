@@ -1,5 +1,5 @@
 //! The mechanics of a study: its mechanical system, the Mechanical System Information, and the
-//! operations `InitialConditions`, `Kinematics` and `InverseDynamics` (semantics §1–§5).
+//! operations `InitialConditions`, `Kinematics` and `InverseDynamics` (docs/mechanics.md §1–§5).
 //!
 //! # API
 //!
@@ -12,7 +12,7 @@
 //!   time step (a cancelled run returns [`RunStatus::Cancelled`] with the steps done so far);
 //!   `progress(done, total)` is called after each step. The caller decides whether to run at
 //!   all when the analysis has errors (`lsp-check --run` runs only after a clean load).
-//! * [`RunResult`] serialises to the `run` object of `DESIGN.md` (`operation`, `status`,
+//! * [`RunResult`] serialises to the `run` object of `docs/contracts.md` §3 (`operation`, `status`,
 //!   `steps`, `elapsed_ms`, `model_information`, `messages`); `series` is kept out of it and is
 //!   what `--output` writes: `"t"` and one entry per output, keyed by absolute name and member
 //!   (`Main.ArmModel.Muscles.BicepsLong.Fm`, `Main.ArmModel.Segs.ForeArm.r`,
@@ -53,7 +53,7 @@
 //! the study's `MaxMuscleActivity` (and `MaxRecruitedActuatorActivity` when the study has
 //! recruited actuators).
 //!
-//! Messages carry AnyBody's texts where the reference records them (semantics §3.4), rendered
+//! Messages carry AnyBody's texts where docs/mechanics.md records them (docs/mechanics.md §3.4), rendered
 //! as `SEVERITY(CODE): <file>(<line>): <Study>.<Operation>: <text>` with the line of the
 //! study's declaration.
 //!

@@ -129,7 +129,7 @@ impl Elimination {
     }
 
     /// Reactions `λ` with `R λ = y` (y in the range of `R`): the basic solution, dependent
-    /// reactions at zero. Choice (**I**, the reference is silent on statically indeterminate
+    /// reactions at zero. Choice (**I**, docs/mechanics.md is silent on statically indeterminate
     /// reactions): only used when the reactions are independent; see [`reactions_for`].
     fn basic_solution(&self, y: &DVector<f64>) -> DVector<f64> {
         let n = self.perm.len();

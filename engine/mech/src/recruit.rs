@@ -1,4 +1,4 @@
-//! Muscle recruitment (semantics §5): the equilibrium `R λ + M a = r` with free reactions `λ`
+//! Muscle recruitment (docs/mechanics.md §5): the equilibrium `R λ + M a = r` with free reactions `λ`
 //! and activities `a ≥ 0` (at most 1 with `UpperBoundOnOff`), where `M`'s columns are each
 //! muscle's generalized force at full strength, so the muscle force is `a · strength`.
 //!
@@ -19,7 +19,7 @@
 //!   clarabel with `(τᵢ, 1, aᵢ)` in the power cone of exponent `1/p` (`τᵢ ≥ aᵢᵖ`, no
 //!   approximation), then polished by the same Newton method;
 //! * `MR_Linear`: minimise `Σ aᵢ` (a linear program, clarabel);
-//! * `MR_MinMaxStrict`: minimise `β` with `aᵢ ≤ β` (**U** in the reference: how AnyBody
+//! * `MR_MinMaxStrict`: minimise `β` with `aᵢ ≤ β` (**U** in docs/mechanics.md: how AnyBody
 //!   settles the sub-maximal muscles; the interior point returns the central solution).
 
 use clarabel::algebra::CscMatrix;
@@ -303,8 +303,8 @@ fn estimate_multipliers(
         .unwrap_or_else(|_| DVector::zeros(k))
 }
 
-/// `MR_MinMaxStrict` with the sub-maximal muscles settled (semantics §5, **I**: the scheme of
-/// Damsgaard, Rasmussen and Christensen 2001 as the reference reads it): the muscles at the
+/// `MR_MinMaxStrict` with the sub-maximal muscles settled (docs/mechanics.md §5, **I**: the scheme of
+/// Damsgaard, Rasmussen and Christensen 2001 as docs/mechanics.md §5 reads it): the muscles at the
 /// envelope of the min/max solution keep their activity, and the min/max is repeated on the
 /// others, until every muscle is placed. Each level is the smallest largest activity the
 /// remaining muscles allow, so the result is unique where one LP's central solution is not.

@@ -1,7 +1,7 @@
 //! The shortest string over an `AnySurfTorus`, in the torus's own frame.
 //!
 //! The torus is the tube of radius `minor` round the circle of radius `major` in the frame's
-//! xy-plane, centred on its origin (**I**: the reference gives no axis; the z axis is the one
+//! xy-plane, centred on its origin (**I**: docs/mechanics.md gives no axis; the z axis is the one
 //! AMMR's own initial wrapping points fit, which lie on the tube in the xz-plane at
 //! `x = −MajorRadius`, as `AnySurfCylinder`'s axis is z).
 //!

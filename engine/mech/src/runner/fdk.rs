@@ -8,7 +8,7 @@ use crate::system::{MechSystem, Quantity};
 use crate::{dynamics, kin, linalg, system};
 use anyscript_syntax::diagnostics::Severity;
 
-/// Force-dependent kinematics (semantics §6 F-1, `InverseDynamics.ForceDepKinOnOff = On`):
+/// Force-dependent kinematics (docs/mechanics.md §6 F-1, `InverseDynamics.ForceDepKinOnOff = On`):
 /// each `ForceDep` row of a constraint is held at a value chosen at every step so that the
 /// reaction it would need vanishes; the loads that depend on the motion (the knee's springs)
 /// then carry what the reaction would. Its reaction is an unknown of the equilibrium while the

@@ -71,7 +71,7 @@ impl Runner<'_, '_> {
             );
             if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
                 // Too weak: AnyBody warns and recruits by min/max without bounds for the step
-                // (semantics §5).
+                // (docs/mechanics.md §5).
                 let unbounded = dynamics::recruit_equations(
                     &equations,
                     self.recruits,
@@ -135,7 +135,7 @@ impl Runner<'_, '_> {
 
     /// The applied forces' outputs and the ligaments' forces of the step's equations.
     fn record_applied(&mut self, equations: &dynamics::Equations) {
-        // The applied forces (semantics §1.6: AnyForce3D's RefFrameOutput.F; I: the moment
+        // The applied forces (docs/mechanics.md §1.6: AnyForce3D's RefFrameOutput.F; I: the moment
         // as RefFrameOutput.M, and an AnyForce's Fout).
         for (force, applied) in self.system.forces.iter().zip(&equations.applied) {
             match applied {
@@ -146,7 +146,7 @@ impl Runner<'_, '_> {
                 dynamics::Applied::Generalized(values) => {
                     self.record(&force.name, Output::Fout, values);
                 }
-                // Choice (U), the reference names no outputs: the force on the slave
+                // Choice (U), docs/mechanics.md names no outputs: the force on the slave
                 // (global), where it acts, and the penetration volume.
                 dynamics::Applied::Contact(touch) => {
                     self.record(&force.name, Output::Fout, &touch.force);
@@ -156,7 +156,7 @@ impl Runner<'_, '_> {
             }
         }
         // A ligament's Fin is the force on its length measure: negative, it resists
-        // stretching (semantics §4.3); Fout is the same for a passive element (**I**).
+        // stretching (docs/mechanics.md §4.3); Fout is the same for a passive element (**I**).
         for (ligament, &tension) in self.system.ligaments.iter().zip(&equations.ligaments) {
             self.record(&ligament.name, Output::Fin, 0.0 - tension);
             self.record(&ligament.name, Output::Fout, 0.0 - tension);

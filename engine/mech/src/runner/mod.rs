@@ -277,7 +277,7 @@ impl Runner<'_, '_> {
         self.result.messages.push(message);
     }
 
-    /// AnyBody's warning for a path point inside a wrapping surface (semantics §3.4, KIN7),
+    /// AnyBody's warning for a path point inside a wrapping surface (docs/mechanics.md §3.4, KIN7),
     /// once per muscle, at the muscle's line; the path then runs straight there (**I**).
     fn penetration(&mut self, muscle: &system::Muscle, point: usize, surface: &str) {
         let frame = self.system.frames[point].object;
@@ -459,12 +459,12 @@ impl Runner<'_, '_> {
             );
             return false;
         }
-        // Choice (I): an AnyMechStudy recruits nothing (semantics §2.1: muscles are known
+        // Choice (I): an AnyMechStudy recruits nothing (docs/mechanics.md §2.1: muscles are known
         // forces there), so the recruitment messages do not apply to it.
         self.recruits = !self.catalog.is_subclass_of(&class, "AnyMechStudy");
         if dynamics && self.recruits && info.dof > 0 && info.statics != Statics::NeedsMuscles {
             // As many reactions as degrees of freedom (or more): the reactions carry every
-            // load, with or without muscles (Kick1, Demo.Ligament: semantics §3.4).
+            // load, with or without muscles (Kick1, Demo.Ligament: docs/mechanics.md §3.4).
             self.message(
                 Severity::Warning,
                 Some("OBJ.MCH.MUS1"),
@@ -514,7 +514,7 @@ impl Runner<'_, '_> {
 
     /// Sets each muscle model's tendon length `Lt0` so that the fibre has its optimal length
     /// `Lf0` at the mean origin–insertion length of the calibration steps, the tendon
-    /// unstretched (semantics §2.7; **I** for the unstretched tendon). Simple muscle models
+    /// unstretched (docs/mechanics.md §2.7; **I** for the unstretched tendon). Simple muscle models
     /// have no tendon and are left alone (T).
     fn adjust_tendons(&mut self, sums: &[f64], steps: usize) {
         let mut calibrated = 0;
@@ -543,7 +543,7 @@ impl Runner<'_, '_> {
             calibrated += 1;
         }
         if calibrated > 0 {
-            // AnyBody's texts on success (semantics §2.7).
+            // AnyBody's texts on success (docs/mechanics.md §2.7).
             for text in [
                 "The tendon/fiber length was calibrated successfully.",
                 "Design variables of the calibration model have been updated.",
@@ -563,7 +563,7 @@ impl Runner<'_, '_> {
 
     /// Sets each ligament's `L0` to its mean length over the calibration steps. Choice (**I**):
     /// several ligaments sharing one model leave it the last one's length (AnyBody's rule is
-    /// not documented); the notice is ours (the reference records the tendon's text only).
+    /// not documented); the notice is ours (docs/mechanics.md records the tendon's text only).
     fn adjust_ligaments(&mut self, sums: &[f64], steps: usize) {
         if self.system.ligaments.is_empty() {
             self.message(

@@ -55,7 +55,7 @@ pub(super) fn continuous(
 
 /// The metabolic estimate of a muscle doing mechanical power `power` (positive when it
 /// shortens under load): efficiencies of 25 % concentric and −120 % eccentric, isometric
-/// cost ignored (semantics §4.2).
+/// cost ignored (docs/mechanics.md §4.2).
 pub(super) fn metabolic_rate(power: f64) -> f64 {
     if power >= 0.0 {
         power / 0.25
@@ -436,7 +436,7 @@ impl Runner<'_, '_> {
             self.record(name, Output::Strength, strength);
             // Mechanical power of the muscle (positive when it shortens under load) and the
             // metabolic estimate with efficiencies 25 % concentric and −120 % eccentric
-            // (semantics §4.2; **I** that the whole origin–insertion rate is the fibre's
+            // (docs/mechanics.md §4.2; **I** that the whole origin–insertion rate is the fibre's
             // for the simple model).
             let lengthening = equations.lengths[k].1;
             let power = -force * lengthening;
@@ -466,7 +466,7 @@ impl Runner<'_, '_> {
         }
     }
 
-    /// The outputs of a three-element muscle recruited at `activity` (semantics §4.2 and
+    /// The outputs of a three-element muscle recruited at `activity` (docs/mechanics.md §4.2 and
     /// [`hill`]): the tendon force is the passive pull plus activity × strength, and the
     /// elements are evaluated where the tendon carrying it has stretched to. Returns the
     /// metabolic estimate.

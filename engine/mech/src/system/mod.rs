@@ -3,7 +3,7 @@
 //! study's settings, each with the load-time values it needs (`r0`, `Axes0`, `Mass`, `Jii`,
 //! `sRel`, `ARel`, `DriverPos`, ...), evaluated by [`anyscript_model::eval::Evaluator`].
 //!
-//! A study acts on exactly the objects reachable through its members (semantics §2.2): the
+//! A study acts on exactly the objects reachable through its members (docs/mechanics.md §2.2): the
 //! walk starts at the study's children, descends into every declared folder-like object and
 //! follows references to folders (`AnyFolder &Model = .ArmModel;`) and to mechanical objects
 //! (`AnyForce3D &F = .Loads.F;`), each object once. References inside a joint, driver or muscle
@@ -117,7 +117,7 @@ pub enum JointKind {
 }
 
 impl JointKind {
-    /// The number of constraints (semantics §1.3).
+    /// The number of constraints (docs/mechanics.md §1.3).
     pub fn constraints(self) -> usize {
         match self {
             JointKind::Revolute { .. } | JointKind::Prismatic { .. } => 5,
@@ -351,7 +351,7 @@ pub enum ConstraintRole {
 pub enum Motion {
     /// `AnyKinEqSimpleDriver` (`DriverPos`, `DriverVel`, `DriverAcc`) and `AnyKinDriver` /
     /// `AnyKinMotion` (`DriverPos0`, `DriverVel0`, `DriverAcc0`): `p + v t + a t²/2` with the
-    /// absolute time `t` (semantics §1.5: **D** for `p + v t`, **I** for the `½`).
+    /// absolute time `t` (docs/mechanics.md §1.5: **D** for `p + v t`, **I** for the `½`).
     Polynomial {
         /// Position at t = 0, one per component.
         pos: Vec<f64>,
@@ -571,7 +571,7 @@ pub enum Path {
 /// `AnyForceMomentMeasure` and `AnyForceMomentMeasure2`: the listed forces' action on some
 /// bodies, as one force and one moment, in global coordinates.
 ///
-/// `AnyForceMomentMeasure` (semantics §1.6 and §6 E-3, **I**): the body is its frame's, "the
+/// `AnyForceMomentMeasure` (docs/mechanics.md §1.6 and §6 E-3, **I**): the body is its frame's, "the
 /// loads applied to the referred reference frame", and the moment is about the global origin,
 /// where the lesson's own hand-written check takes it. `AnyForceMomentMeasure2` (AMMR's net
 /// joint moments, **I** from its members): the bodies are its `IncludeSegments` (or the
@@ -616,7 +616,7 @@ pub enum StrengthModel {
     /// contacts: the floor's strength is zero when the foot is off it), evaluated at each
     /// step; a step where it is zero recruits nothing of it.
     Varying(Quantity),
-    /// `AnyMuscleModel2ELin` (semantics §4.2): a contractile element in series with a linear
+    /// `AnyMuscleModel2ELin` (docs/mechanics.md §4.2): a contractile element in series with a linear
     /// elastic tendon. The strength is `F0·(2·Lm/Lf0 − 1)·(1 − LmDot/V0)`, at least 0, with
     /// the fibre length `Lm = Lmt − Lt0` of the unstretched tendon and `LmDot = LmtDot` (T:
     /// the stretched fibre length is reported, not fed back). The tendon stretches
@@ -757,7 +757,7 @@ pub struct WrapSurface {
     /// keeps, [`crate::kin::State::sides`]).
     pub slot: usize,
     /// Where the string should pass: the mean of `SPLine.InitWrapPosVectors`, read in the
-    /// surface's frame (**I**: the reference names no frame; read so, the points of the
+    /// surface's frame (**I**: docs/mechanics.md names no frame; read so, the points of the
     /// force-dependent-kinematics knee lie over the front of the condyle, where its
     /// quadriceps must run to extend the knee, while read globally they lie by the hip).
     /// The string keeps the hint's side of the cylinder; without a hint it runs straight
@@ -798,7 +798,7 @@ pub struct Muscle {
     pub is_muscle: bool,
 }
 
-/// `AnyLigamentModelPol`: the force of a ligament of length `L` (semantics §4.3, **D**): with
+/// `AnyLigamentModelPol`: the force of a ligament of length `L` (docs/mechanics.md §4.3, **D**): with
 /// the strain `ε = (L − L0)/L0` and `x = ε/eps1`, zero for `ε ≤ 0`, then
 /// `F/F1 = a0·x + ((4 − 3a0 − a1)/2)·x² + ((a0 + a1 − 2)/2)·x⁴` up to `x = 1` (value, slope
 /// `a0·F1/eps1` at the slack point and `a1·F1/eps1` at `eps1` as the four conditions ask), and
@@ -900,7 +900,7 @@ pub struct Settings {
     pub n_step: usize,
     /// Explicit time points (`tArray` with `tArrayOnOff = On`).
     pub t_array: Option<Vec<f64>>,
-    /// Gravity. Choice (**U** in the reference): zero when the study does not set it.
+    /// Gravity. Choice (**U** in docs/mechanics.md): zero when the study does not set it.
     pub gravity: Vector3<f64>,
     /// Recruitment criterion.
     pub criterion: Criterion,

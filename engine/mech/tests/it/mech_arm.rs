@@ -1,7 +1,7 @@
-//! The tutorial arm (semantics §6 G-5): eight via-point muscles of 400 N, a 100 N dumbbell in
+//! The tutorial arm (docs/mechanics.md §6 G-5): eight via-point muscles of 400 N, a 100 N dumbbell in
 //! the palm, drivers −100° + 30°/s and 90° + 45°/s with reactions Off, default recruitment
 //! (MR_Polynomial, power 3). The model is `tests/fixtures/mech/arm2d.any`, written for these
-//! tests with the lesson's data; the reference numbers are those of the semantics reference,
+//! tests with the lesson's data; the reference numbers are those of docs/mechanics.md,
 //! to 0.5 %.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -108,7 +108,7 @@ fn inverse_dynamics_reproduce_the_reference_muscle_forces() {
     let result = run(ARM, Operation::InverseDynamics);
     assert!(result.messages.is_empty(), "{:#?}", result.messages);
     // Brachialis, DeltodeusA, DeltodeusB, Brachioradialis, BicepsShort, TricepsShort,
-    // BicepsLong, TricepsLong at t = 0, 0.5, 1 (semantics §6 G-5).
+    // BicepsLong, TricepsLong at t = 0, 0.5, 1 (docs/mechanics.md §6 G-5).
     let reference = [
         [124.6, 209.7, 0.0, 162.5, 104.0, 0.0, 338.2, 0.0],
         [95.9, 252.5, 0.0, 124.4, 73.4, 0.0, 380.7, 0.0],
@@ -211,7 +211,7 @@ fn a_load_may_depend_on_time() {
     near(biceps[10], 295.7, "BicepsLong.Fm at t = 1");
 }
 
-/// Strength 600 N: no bound is active, so the forces are those of 400 N (semantics §6 G-5).
+/// Strength 600 N: no bound is active, so the forces are those of 400 N (docs/mechanics.md §6 G-5).
 #[test]
 fn stronger_muscles_share_the_load_the_same_way() {
     let text = ARM.replace("F0 = 400;", "F0 = 600;");
@@ -340,7 +340,7 @@ fn operations_are_named_as_in_anybody() {
     );
 }
 
-/// Joint-torque muscles (semantics §6 M-6): the arm with `Jii = {0.002, 0.005, 0.005}`,
+/// Joint-torque muscles (docs/mechanics.md §6 M-6): the arm with `Jii = {0.002, 0.005, 0.005}`,
 /// drivers −1.7 + 0.4 t and 1.5 + 0.7 t rad, the via-point muscles replaced by one
 /// `AnyMuscleGeneric` of 100 N on each joint (`Type = NonNegative`), `MR_Quadratic`. With
 /// F0 = 100 a generic muscle's `Fm` is the joint torque the reference lists.
@@ -449,7 +449,7 @@ fn the_arm_fails_as_a_mech_study() {
     );
 }
 
-/// The wrist's position as an `AnyKinLinear` from the shoulder (semantics §6 E-5, `Ref = 0`):
+/// The wrist's position as an `AnyKinLinear` from the shoulder (docs/mechanics.md §6 E-5, `Ref = 0`):
 /// with the arm's drivers (0.3245, −0.4634) at t = 0; with the drivers of the lesson's chart,
 /// −1.7 + 0.4 t and 1.5 + 0.7 t, x 0.3405 → 0.3556 and y −0.476 → −0.072, z 0.
 #[test]

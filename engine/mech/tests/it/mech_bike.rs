@@ -1,4 +1,4 @@
-//! The 2-D bike of the recruitment tutorial (semantics §6 R-4) in a model of our own
+//! The 2-D bike of the recruitment tutorial (docs/mechanics.md §6 R-4) in a model of our own
 //! (`tests/fixtures/mech/bike2d.any`): the same segments, joints, drivers and constraints, our
 //! own geometry and muscles. The lesson's counts must come out exactly; the lesson's activity
 //! figures belong to its geometry and are checked on the tutorial file in `mech_corpus.rs`.

@@ -1,4 +1,4 @@
-//! Strengths that follow the state (semantics §4: a recruited actuator's `Strength` is any
+//! Strengths that follow the state (docs/mechanics.md §4: a recruited actuator's `Strength` is any
 //! expression), on `tests/fixtures/mech/conditional_contact.any`: a floor whose strength is
 //! switched on by the block's height shares the weight with a hand once the block touches it,
 //! and carries nothing before.

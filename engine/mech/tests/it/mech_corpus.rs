@@ -3,7 +3,7 @@
 //! `shared/tools/corpus`: `<root>/AnyBody+tutorials/...`). Without it the test prints that it
 //! was skipped.
 //!
-//! `demo.arm2d.any` (semantics §6 G-5) is checked against the reference numbers to 0.5 %; the
+//! `demo.arm2d.any` (docs/mechanics.md §6 G-5) is checked against the reference numbers to 0.5 %; the
 //! other arm files of the tutorials (S-1 with `AnyKinMotion` and F0 = 600, R-2 with F0 = 600)
 //! must give the same forces; the printout lists every number for the record.
 
@@ -199,7 +199,7 @@ fn tutorial_arm_models_reproduce_the_reference() {
     }
 }
 
-/// The tutorials' own texts and numbers for the small models (semantics §3.4 and §6):
+/// The tutorials' own texts and numbers for the small models (docs/mechanics.md §3.4 and §6):
 /// messages line by line (file and line included), muscle forces to 0.5 %, the 3-D slider
 /// crank's accelerations to the chart's resolution.
 #[test]
@@ -344,7 +344,7 @@ fn step_at(result: &RunResult, t: f64) -> usize {
         .unwrap_or(0)
 }
 
-/// The recruitment and muscle lessons (semantics §6 R-1, M-1, M-2, M-6, P-1) on the real files,
+/// The recruitment and muscle lessons (docs/mechanics.md §6 R-1, M-1, M-2, M-6, P-1) on the real files,
 /// with the lessons' own edits applied in memory where a lesson changes the file.
 #[test]
 fn recruitment_and_muscle_lessons_reproduce_the_reference() {
@@ -496,7 +496,7 @@ fn recruitment_and_muscle_lessons_reproduce_the_reference() {
     }
 }
 
-/// The ligament lesson (semantics §6 M-7, M-8) on the real files: the messages, the force at
+/// The ligament lesson (docs/mechanics.md §6 M-7, M-8) on the real files: the messages, the force at
 /// the end of the motion, the calibrated slack length and the force after the calibration.
 #[test]
 fn ligament_lesson_reproduces_the_reference() {
@@ -562,7 +562,7 @@ fn ligament_lesson_reproduces_the_reference() {
     }
 }
 
-/// The slider cranks (semantics §6 S-2, E-1): 18 DOF, 17 joint and 1 driver constraints, 18
+/// The slider cranks (docs/mechanics.md §6 S-2, E-1): 18 DOF, 17 joint and 1 driver constraints, 18
 /// reactions; the inverse dynamics of the AnyMechStudy solve for the reactions alone.
 #[test]
 fn slider_cranks_are_determinate_and_solve_their_reactions() {
@@ -601,7 +601,7 @@ fn slider_cranks_are_determinate_and_solve_their_reactions() {
     }
 }
 
-/// The drivers lesson (semantics §6 E-2): the B-spline driver the study uses, then each of the
+/// The drivers lesson (docs/mechanics.md §6 E-2): the B-spline driver the study uses, then each of the
 /// other drivers of the file in its place (the lesson's commented lines, swapped in memory).
 #[test]
 // The file writes 3.14 and 6.28, not π and 2π; the formulas use them as written.
@@ -679,7 +679,7 @@ fn drivers_lesson_runs_every_driver() {
     }
 }
 
-/// Shortest-path muscles over cylinders (semantics §6 M-4, M-5, F-1): the lesson-4 arm runs; with
+/// Shortest-path muscles over cylinders (docs/mechanics.md §6 M-4, M-5, F-1): the lesson-4 arm runs; with
 /// its first muscle's origin moved inside the cylinder (the lesson's mistake, made in memory)
 /// AnyBody's penetration warning; the knee of the force-dependent-kinematics lesson has 12
 /// DOF, 10 + 2 constraints and 11 reactions, and its quadriceps runs over the condyle (its
@@ -711,7 +711,7 @@ fn wrapping_lessons_run() {
     // M-5: the two-element muscle over the cylinder with the lesson's values (Lt0 0.5,
     // V0 −8, no load; edits in memory): the chart's Lmt 0.835 → 0.665, Lm 0.333 → 0.160,
     // LmDot −0.245 → −0.045 (read off the chart), and the strength of the reference's
-    // formula (about 450 N at t = 0; the chart's 355 is version-dependent, semantics §4.2).
+    // formula (about 450 N at t = 0; the chart's 355 is version-dependent, docs/mechanics.md §4.2).
     if let Some(path) = find(&root, "Muscle_modeling/Downloads/MuscleDemo.5-2.any") {
         println!("{}", path.display());
         let text = anyscript_syntax::text::decode(&std::fs::read(&path).expect("readable"))
@@ -775,7 +775,7 @@ fn wrapping_lessons_run() {
     }
 }
 
-/// The 2-D bike of the recruitment lessons (semantics §6 R-4): 10 segments, 16 via-point
+/// The 2-D bike of the recruitment lessons (docs/mechanics.md §6 R-4): 10 segments, 16 via-point
 /// muscles, Fourier pedal drivers, AnyKinEq saddle constraints. Its counts, and the lessons'
 /// stated maxima with their edits made in memory: MR_Quadratic without bounds at 250 W about
 /// 0.47 (lesson 3); MR_MinMaxStrict at 650 W 88.2 % with SaddleHeight 0.63 and 83.5 % with
@@ -882,7 +882,7 @@ fn bike_lessons_reproduce_the_stated_maxima() {
     assert!(overloaded > 0);
 }
 
-/// The kick with muscles (semantics §6 P-2, `Kick6.main.any`): four generic joint muscles,
+/// The kick with muscles (docs/mechanics.md §6 P-2, `Kick6.main.any`): four generic joint muscles,
 /// B-spline interpolation drivers of order 4 whose repeated first value starts the leg at
 /// rest, MR_MinMaxStrict. The lesson's objective, KickVel = −max(BallVel) with
 /// BallVel = 1.5·m·ẋ/(0.2 + m) of the shank, is "about −9" before optimisation.
@@ -921,7 +921,7 @@ fn kick_with_muscles_reaches_the_lessons_ball_speed() {
     assert_eq!(max, study);
 }
 
-/// The kick's optimisation (semantics §6 P-2, intro.md:282-288 and 331-346): with the one
+/// The kick's optimisation (docs/mechanics.md §6 P-2, intro.md:282-288 and 331-346): with the one
 /// design variable Knee4 the ball speed goes from about 9 to about 12.4 m/s; with four, to
 /// "a little over 13". Every iterate keeps the largest activity at or below 1 (the lesson's
 /// constraint) within the optimiser's tolerance.
@@ -973,7 +973,7 @@ fn near_chart(actual: f64, chart: f64, tolerance: f64, what: &str) {
     );
 }
 
-/// The three-element muscle of the muscle-modeling lesson 5 (semantics §6 M-5, Muscle2 with the
+/// The three-element muscle of the muscle-modeling lesson 5 (docs/mechanics.md §6 M-5, Muscle2 with the
 /// hand load pointing up) and of the calibration lesson. The reference reconstructs the
 /// model only in part (`anyscript_mech::hill` says which curve comes from where), so the chart
 /// tolerances here are what the reconstruction reaches: the statics-fixed tendon force and the
@@ -1099,7 +1099,7 @@ fn three_element_lessons_follow_the_charts() {
     }
 }
 
-/// Motion capture lessons 2 and 4 (semantics §6 C-2, C-3): markers drive the pendulum with
+/// Motion capture lessons 2 and 4 (docs/mechanics.md §6 C-2, C-3): markers drive the pendulum with
 /// the over-determinate solver, and the parameter identification finds the joint the lesson
 /// saved (`Jointx 1.574794116582883e-02`, `Jointy 4.907819352974451e-01`, `Jointz
 /// 6.507036792142557e-04`) with the objective going "from about 0.27 to about 0.01"; with a
@@ -1178,7 +1178,7 @@ fn motion_capture_lessons_reproduce_the_reference() {
     assert!(objective[objective.len() - 1] < 0.001, "{objective:?}");
 }
 
-/// Force-dependent kinematics (semantics §6 F-1): the FDK knee of lesson 3
+/// Force-dependent kinematics (docs/mechanics.md §6 F-1): the FDK knee of lesson 3
 /// (`DemoSimpleKnee2.any`). Its chart of `KneeJoint.Linear.Pos`: the normal give (y) from
 /// about +0.0025 at t = 1 to "about 3,5 cm" (the chart ends near −0.0365 at t = 10), the
 /// sliding (x) about 0.0012 at the start, at most about 0.0018, near 0 at the end. The

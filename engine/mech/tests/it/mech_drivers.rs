@@ -1,4 +1,4 @@
-//! The driver classes (semantics §1.5, §6 E-2) on `tests/fixtures/mech/drivers.any`: one arm
+//! The driver classes (docs/mechanics.md §1.5, §6 E-2) on `tests/fixtures/mech/drivers.any`: one arm
 //! on a hinge, driven in turn by a polynomial, the three Fourier forms, a B-spline or
 //! piecewise-linear interpolation, a constant speed and an `AnyKinDriver` with an
 //! `AnyFunInterpol` driver function; an `AnyFunInterpol` as a load of `t`; the counts and the

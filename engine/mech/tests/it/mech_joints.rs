@@ -1,4 +1,4 @@
-//! `AnyTransSphericalJoint` on `tests/fixtures/mech/trans_spherical.any` (semantics §1.3: 2
+//! `AnyTransSphericalJoint` on `tests/fixtures/mech/trans_spherical.any` (docs/mechanics.md §1.3: 2
 //! constraints, 4 coordinates). The slide and the orientation must follow the drivers in
 //! closed form, and the driver's reactions must deliver exactly the power the body takes up:
 //! the joint's own reactions, perpendicular to the rail, do no work.

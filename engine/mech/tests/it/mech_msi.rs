@@ -1,4 +1,4 @@
-//! The Mechanical System Information of the arm (semantics §3) and its load-time warnings, on
+//! The Mechanical System Information of the arm (docs/mechanics.md §3) and its load-time warnings, on
 //! `tests/fixtures/mech/arm2d.any` (written for these tests) and variants of it made by
 //! replacing text.
 
@@ -79,7 +79,7 @@ fn the_arm_has_twelve_dof_ten_joint_two_driver_constraints_and_ten_reactions() {
 }
 
 /// With `AnyKinMotion` drivers (reactions Off by default) and an `AnyReacForce` on both
-/// joints, the arm is the one of the lesson's screenshot (semantics §3.1), reproduced line
+/// joints, the arm is the one of the lesson's screenshot (docs/mechanics.md §3.1), reproduced line
 /// by line.
 #[test]
 fn the_object_description_text_is_the_lesson_screenshot() {

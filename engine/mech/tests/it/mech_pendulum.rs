@@ -138,7 +138,7 @@ fn pendulum_kinematics_follow_the_closed_form() {
 #[test]
 fn pendulum_torque_is_gravity_plus_inertia() {
     // The driver's reaction is On: 6 reactions for 6 DOF, so AnyBody's MUS1 warning and the
-    // notice that there are no muscles, as for Kick1 (semantics §3.4).
+    // notice that there are no muscles, as for Kick1 (docs/mechanics.md §3.4).
     let analysis = analyse(PENDULUM);
     let result = run(&analysis, "Main.Study", Operation::InverseDynamics);
     let notices: Vec<_> = result.messages.iter().map(|m| m.rendered()).collect();

@@ -1,4 +1,4 @@
-//! `AnyKinRotational` (semantics §1.4) on `tests/fixtures/mech/rotating_body.any`: a body on
+//! `AnyKinRotational` (docs/mechanics.md §1.4) on `tests/fixtures/mech/rotating_body.any`: a body on
 //! a spherical joint whose orientation is driven by three Cardan angles (z, y, x) at constant
 //! rates. The segment's axes must be the closed-form rotation; every other parameterisation
 //! (rotation vector, Euler parameters, planar angles, z-x-z Euler angles) must describe the

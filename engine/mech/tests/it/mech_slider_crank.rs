@@ -1,4 +1,4 @@
-//! The spatial slider-crank (semantics §6 S-2, E-1) on `tests/fixtures/mech/slider_crank.any`:
+//! The spatial slider-crank (docs/mechanics.md §6 S-2, E-1) on `tests/fixtures/mech/slider_crank.any`:
 //! revolute, universal, spherical and prismatic joints, the rail in a skewed fixed frame.
 //! Targets: the counts (18 DOF, 17 joint + 1 driver constraints, 18 reactions), the slider's
 //! acceleration range of the lesson's chart, and, for the inverse dynamics of this

@@ -1,4 +1,4 @@
-//! The small tutorial models of the semantics reference (§6), each as a model of our own in
+//! The small tutorial models of docs/mechanics.md (§6), each as a model of our own in
 //! `tests/fixtures/mech/` with the lesson's data: the numbers of the validation table to
 //! 0.5 % and the messages line by line (file and line of the study included).
 //!
@@ -365,7 +365,7 @@ fn an_unset_slack_length_waits_for_the_calibration() {
     );
 }
 
-/// The bar's muscle with a two-element model (semantics §4.2, M-5's parameters F0 200, Lf0 0.2,
+/// The bar's muscle with a two-element model (docs/mechanics.md §4.2, M-5's parameters F0 200, Lf0 0.2,
 /// Lt0 0.3, Epsilon0 0.05, V0 −0.3): the force is still what the bar needs; the strength is
 /// F0·(2·Lm/Lf0 − 1)·(1 − LmDot/V0) with the unstretched tendon; the tendon stretches by
 /// Epsilon0·Ft/F0. A calibration study at the start posture then sets Lt0 = Lmt − Lf0.
@@ -470,7 +470,7 @@ fn with_criterion(criterion: &str) -> String {
     )
 }
 
-/// MR_QuadraticAux (semantics §5): weight 0 is MR_Quadratic; with weight w the optimum of
+/// MR_QuadraticAux (docs/mechanics.md §5): weight 0 is MR_Quadratic; with weight w the optimum of
 /// Σ aᵢ² + w Σ aᵢ on one degree of freedom has (2aᵢ + w)/kᵢ equal for the active muscles,
 /// kᵢ = Nᵢ·rᵢ their moments at full strength (rᵢ = −LmtDot/θ̇).
 #[test]
@@ -603,7 +603,7 @@ fn centre_of_mass_and_linear_combination_measures() {
     }
 }
 
-/// `KinSolOverDeterminate` (semantics §2.5): the bar driven twice, −10° + 40°/s and
+/// `KinSolOverDeterminate` (docs/mechanics.md §2.5): the bar driven twice, −10° + 40°/s and
 /// −20° + 60°/s, both Soft (the drivers' default): the hinge takes the least-squares
 /// compromise, the mean, and its rate the mean rate; made Hard, the second driver wins
 /// exactly. The determinate solver refuses the seven constraints with AnyBody's KIN2.
@@ -727,7 +727,7 @@ fn the_muscle_power_lifts_the_bar() {
     }
 }
 
-/// A spring-damper written as an expression of the state (semantics §1.6:
+/// A spring-damper written as an expression of the state (docs/mechanics.md §1.6:
 /// `F = -10*.HingeJoint.Pos;`): on the massless bar without gravity, the driver's reaction is
 /// exactly the spring and damper torque it works against, 10 θ + 2 θ̇; the same through an
 /// `AnyKinLinear` spring on the tip.
@@ -833,7 +833,7 @@ fn settings_may_name_another_studys_settings() {
     );
 }
 
-/// The v3 (2007) class and member names (semantics §0): `AnyViaPointMuscle`,
+/// The v3 (2007) class and member names (docs/mechanics.md §0): `AnyViaPointMuscle`,
 /// `AnyGeneralMuscle` with `ForceDirection`, the operation `InverseDynamicAnalysis`; they run
 /// as the current ones.
 #[test]
@@ -934,7 +934,7 @@ fn a_bilateral_actuator_acts_both_ways() {
     assert!((max[0] - activity[0].abs()).abs() < 1e-12);
 }
 
-/// `AnyOutputFun` (semantics §2.3, the kick lesson's `BallVel`): its `Val` is evaluated at every
+/// `AnyOutputFun` (docs/mechanics.md §2.3, the kick lesson's `BallVel`): its `Val` is evaluated at every
 /// step from the run's outputs, a segment's velocity, a node's position, the study's
 /// `MaxMuscleActivity`; the series is the function's name.
 #[test]

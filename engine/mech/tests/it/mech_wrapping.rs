@@ -1,4 +1,4 @@
-//! `AnyMuscleShortestPath` over an `AnySurfCylinder` (semantics §4.1) on
+//! `AnyMuscleShortestPath` over an `AnySurfCylinder` (docs/mechanics.md §4.1) on
 //! `tests/fixtures/mech/wrapping.any`: the length against the closed form of a string around
 //! a circle (tangent, arc, tangent) lifted by the axial offset, its rate against fourth-order
 //! differences, the force that balances a moment through the wrapped moment arm, and the

@@ -57,7 +57,7 @@ pub struct Related {
 /// step and the object it concerns, and the whole line as AnyBody prints it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunDetail {
-    /// AnyBody's code (`OBJ.MCH.MUS1`) where the reference records one.
+    /// AnyBody's code (`OBJ.MCH.MUS1`) where docs/mechanics.md §3.4 records one.
     pub anybody_code: Option<String>,
     /// The time step (0-based) it concerns.
     pub step: Option<usize>,

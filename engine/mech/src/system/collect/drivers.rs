@@ -28,12 +28,12 @@ impl Collector<'_> {
         } else {
             self.motion(id, &class, count)
         };
-        // AnyKinMotion is AnyKinDriver with reactions Off (semantics §1.5, T); AnyKinEq has
+        // AnyKinMotion is AnyKinDriver with reactions Off (docs/mechanics.md §1.5, T); AnyKinEq has
         // reactions On (I). A marker's pull is no force of the body either (I): a marker
         // driver's reactions are Off.
         let reaction_default = class != "AnyKinMotion" && class != "AnyKinDriverMarker";
         let reactions = self.reaction_types(id, "Reaction.Type", count, reaction_default);
-        // Choice (I, semantics §1.5): drivers are Soft by default (AMS 8 lists the arm's
+        // Choice (I, docs/mechanics.md §1.5): drivers are Soft by default (AMS 8 lists the arm's
         // AnyKinMotion drivers as (1:0,1,0)); AnyKinEq is Hard.
         let default_type = if role == ConstraintRole::Driver {
             ConstraintType::Soft

@@ -23,7 +23,7 @@ impl Collector<'_> {
             self.problem(id, format!("{name}.Mass : missing"));
         }
         let jii = self.vec3_or(id, "Jii", Vector3::zeros());
-        // Choice (U in the reference): Jij = {Jxy, Jxz, Jyz}, entered as the off-diagonal
+        // Choice (U in docs/mechanics.md): Jij = {Jxy, Jxz, Jyz}, entered as the off-diagonal
         // entries of the inertia tensor.
         let jij = self.vec3_or(id, "Jij", Vector3::zeros());
         let s_com = self.vec3_or(id, "sCoM", Vector3::zeros());
@@ -34,7 +34,7 @@ impl Collector<'_> {
             jij.y, jij.z, jii.z,
         );
         if !about_com {
-            // Choice (I in the reference): with JaboutCoMOnOff = Off the inertia is about the
+            // Choice (I in docs/mechanics.md): with JaboutCoMOnOff = Off the inertia is about the
             // segment's origin; shift it to the centre of mass.
             inertia -=
                 mass * (Matrix3::identity() * s_com.norm_squared() - s_com * s_com.transpose());

@@ -177,7 +177,7 @@ impl Collector<'_> {
     }
 
     /// The members `Axis1`, `Axis2`, `Axis3` under `prefix` (`Orientation.` in a joint, none
-    /// in an `AnyKinRotational`); default order z, y, x (semantics §1.4: "Standard rotational
+    /// in an `AnyKinRotational`); default order z, y, x (docs/mechanics.md §1.4: "Standard rotational
     /// order = z,y,x").
     pub(super) fn rotation_axes(&mut self, id: ObjectId, prefix: &str) -> Option<[Axis; 3]> {
         let mut axes = [2, 1, 0];

@@ -75,7 +75,7 @@ impl Collector<'_> {
         for frame in frames {
             indices.push(self.frame_of(frame)?);
         }
-        // Choice (U in the reference): Ref = 0 (the first frame's axes) by default.
+        // Choice (U in docs/mechanics.md): Ref = 0 (the first frame's axes) by default.
         let reference = self.number_or(id, "Ref", 0.0);
         let (from, to) = match indices.as_slice() {
             [to] => (None, *to),

@@ -83,7 +83,7 @@ fn mat3(value: &Value) -> Option<Matrix3<f64>> {
 }
 
 /// The rotation nearest to `m` (polar decomposition). AnyBody uses only the directions of a
-/// frame's axes (semantics §1.2: a scaled rotation in `Demo.SliderCrank3D.any`); **U** whether
+/// frame's axes (docs/mechanics.md §1.2: a scaled rotation in `Demo.SliderCrank3D.any`); **U** whether
 /// it warns.
 fn orthonormal(m: &Matrix3<f64>) -> Matrix3<f64> {
     let svd = m.svd(true, true);

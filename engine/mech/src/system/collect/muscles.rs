@@ -266,7 +266,7 @@ impl Collector<'_> {
         if class == "AnyMuscleModel" {
             return Some((f0, StrengthModel::Constant));
         }
-        // The current names, or the v3 ones (Lfbar, Epsilonbar: semantics §0).
+        // The current names, or the v3 ones (Lfbar, Epsilonbar: docs/mechanics.md §0).
         let read = |this: &mut Self, names: &[&str]| -> Option<f64> {
             match this.first_assigned(model, names) {
                 Some(member) => Some(this.number_or(model, member, 0.0)),

@@ -10,7 +10,7 @@ use crate::system::{ConstraintRole, Criterion, Settings};
 impl Collector<'_> {
     /// The study's own variables whose values follow the motion or the time, such as the
     /// hand-written checks of `InverseDynamics = { AnyVec3 M = ...; };`: reported at every step
-    /// like an `AnyOutputFun`'s `Val` (semantics §2.3; **I** that the study's folders are where
+    /// like an `AnyOutputFun`'s `Val` (docs/mechanics.md §2.3; **I** that the study's folders are where
     /// such derived outputs live, as the tutorials write them).
     pub(super) fn study_variables(&mut self, study: ObjectId) {
         let mut stack: Vec<ObjectId> = self.model.object(study).children.clone();
@@ -73,7 +73,7 @@ impl Collector<'_> {
                 settings.max_iteration = max.max(1.0) as usize;
             }
         }
-        // The v3 settings (semantics §5): min/max with an optional linear penalty e₁
+        // The v3 settings (docs/mechanics.md §5): min/max with an optional linear penalty e₁
         // (RecruitmentLpPenalty) and, for the QP solver only, a quadratic one e₂
         // (RecruitmentQpPenalty). A Criterion, when given, decides.
         let legacy = [
@@ -241,7 +241,7 @@ impl Collector<'_> {
             self.system.problems.truncate(problems);
             return;
         } else if self.class(id) == "AnyOutputFun" {
-            // User outputs (semantics §2.3): `Val` evaluated at every step.
+            // User outputs (docs/mechanics.md §2.3): `Val` evaluated at every step.
             if let Some(member) = self.member(id, "Val")
                 && let Some(site) = Evaluator::winning_site(self.model, member).cloned()
             {
