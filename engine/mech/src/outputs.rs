@@ -138,6 +138,54 @@ impl Output {
         Output::Lt,
     ];
 
+    /// Every output, in the order of the enum.
+    pub const ALL: [Output; 44] = [
+        Output::R,
+        Output::RDot,
+        Output::RDDot,
+        Output::Axes,
+        Output::Omega,
+        Output::OmegaDot,
+        Output::Ekin,
+        Output::Epot,
+        Output::Emech,
+        Output::Pos,
+        Output::Vel,
+        Output::Acc,
+        Output::Lmt,
+        Output::LmtDot,
+        Output::Fm,
+        Output::Ft,
+        Output::Fp,
+        Output::Activity,
+        Output::CorrectedActivity,
+        Output::Strength,
+        Output::Ft0,
+        Output::Ft0Grad,
+        Output::Lm,
+        Output::Lt,
+        Output::LmDot,
+        Output::PennationAngle,
+        Output::EpotT,
+        Output::EpotP,
+        Output::EpotMt,
+        Output::Pm,
+        Output::Pmt,
+        Output::Pmet,
+        Output::Fin,
+        Output::Fout,
+        Output::F,
+        Output::M,
+        Output::RefFrameF,
+        Output::RefFrameM,
+        Output::CenterOfPressure,
+        Output::PenetrationVolume,
+        Output::MaxMuscleActivity,
+        Output::MaxRecruitedActuatorActivity,
+        Output::Val,
+        Output::Objective,
+    ];
+
     /// The member name the series has under its object.
     pub fn name(self) -> &'static str {
         match self {
@@ -186,6 +234,11 @@ impl Output {
             Output::Val => "Val",
             Output::Objective => "Objective",
         }
+    }
+
+    /// The output whose member name is `name`, as the model's expressions write it.
+    pub fn from_name(name: &str) -> Option<Output> {
+        Output::ALL.into_iter().find(|output| output.name() == name)
     }
 
     /// The name of `object`'s series of this output.
@@ -594,5 +647,13 @@ mod tests {
         assert_eq!(mixed[0], Json::Null);
         assert_eq!(mixed[1], json!([[1.0, 2.0], [3.0, 4.0]]));
         assert_eq!(mixed.values(), None);
+    }
+
+    #[test]
+    fn every_output_is_found_by_its_name_and_names_are_unique() {
+        for output in Output::ALL {
+            assert_eq!(Output::from_name(output.name()), Some(output));
+        }
+        assert_eq!(Output::from_name("NoSuchOutput"), None);
     }
 }

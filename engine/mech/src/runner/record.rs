@@ -147,14 +147,21 @@ impl Runner<'_, '_> {
             let number = |x: f64| Value::Number(x);
             let vector =
                 |v: &Vector3<f64>| Value::Array(v.iter().map(|&x| Value::Number(x)).collect());
-            let measured = matches!(member.as_str(), "Pos" | "Vel");
+            let output = Output::from_name(member);
+            let measured = matches!(output, Some(Output::Pos | Output::Vel));
             let value = if let Some(measure) = system.state_measures.get(owner).filter(|_| measured)
             {
                 match kin::measure(system, state, measure) {
                     Ok(components) => Value::Array(
                         components
                             .iter()
-                            .map(|c| number(if member == "Vel" { c.s.d } else { c.s.v }))
+                            .map(|c| {
+                                number(if output == Some(Output::Vel) {
+                                    c.s.d
+                                } else {
+                                    c.s.v
+                                })
+                            })
                             .collect(),
                     ),
                     Err(text) => {
@@ -166,25 +173,25 @@ impl Runner<'_, '_> {
             } else if let Some(b) = system.segments.iter().position(|s| s.object == *owner) {
                 let (kinetic, potential) =
                     energies(&system.segments[b], state, b, &system.settings.gravity);
-                match member.as_str() {
-                    "r" => vector(&state.r[b]),
-                    "rDot" => vector(&state.vel[b]),
-                    "rDDot" => vector(&state.acc[b]),
-                    "omega" => vector(&state.omega[b]),
-                    "omegaDot" => vector(&state.alpha[b]),
-                    "Axes" => Value::Array(
+                match output {
+                    Some(Output::R) => vector(&state.r[b]),
+                    Some(Output::RDot) => vector(&state.vel[b]),
+                    Some(Output::RDDot) => vector(&state.acc[b]),
+                    Some(Output::Omega) => vector(&state.omega[b]),
+                    Some(Output::OmegaDot) => vector(&state.alpha[b]),
+                    Some(Output::Axes) => Value::Array(
                         (0..3)
                             .map(|r| {
                                 Value::Array((0..3).map(|c| number(state.rot[b][(r, c)])).collect())
                             })
                             .collect(),
                     ),
-                    "Ekin" => number(kinetic),
+                    Some(Output::Ekin) => number(kinetic),
                     _ => number(potential),
                 }
             } else if let Some(frame) = system.frames.iter().position(|f| f.object == *owner) {
                 vector(&crate::state::frame_point(system, state, frame).v)
-            } else if member == "MaxMuscleActivity" {
+            } else if output == Some(Output::MaxMuscleActivity) {
                 number(self.last_max_activity)
             } else {
                 // A muscle's or ligament's output: its value of this step, once the step has
