@@ -596,6 +596,18 @@ fn innermost_objects(analysis: &Analysis) -> Vec<Option<String>> {
 mod tests {
     use super::*;
 
+    /// lsp-check's own findings are not `Diagnostic`s, so the registry's debug check does not
+    /// see their codes: this test does.
+    #[test]
+    fn the_checkers_own_codes_are_registered() {
+        for code in [EXPECTED_ERROR_NOT_FOUND, TEST_HEADER] {
+            assert!(
+                engine::diagnostics::codes::is_registered(code),
+                "{code} is not in the registry"
+            );
+        }
+    }
+
     #[test]
     fn directories_expand_to_main_files_and_with_tests_to_test_files() {
         let dir = tempfile::tempdir().expect("temporary directory");
