@@ -4,36 +4,29 @@
 //! the element laws of `anyscript_mech::hill` at that force. The lesson charts are checked on
 //! the real tutorial files in `mech_corpus.rs`.
 
-use std::sync::atomic::AtomicBool;
-
 use anyscript_mech::hill::ThreeElementLaw;
-use anyscript_mech::{self as mech, Calibration, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_mech::{Calibration, Operation, RunResult, RunStatus};
+use anyscript_model::analysis::Analysis;
+
+use crate::common::{self, close};
 
 const MODEL: &str = include_str!("../../../../tests/fixtures/mech/three_element.any");
 const MUSCLE: &str = "Main.Model.Muscle";
 
 fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/three_element.any", text);
-    analyze(&files, "/m/three_element.any", &AnalysisOptions::default())
+    common::analyse("three_element.any", text)
 }
 
+/// Runs `operation` of `study` in `text` with the results of `calibration`; the model must
+/// load without errors and the run must reach its end.
 fn run(text: &str, study: &str, operation: Operation, calibration: &Calibration) -> RunResult {
-    let analysis = analyse(text);
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run_calibrated(
+    let analysis = common::loaded("three_element.any", text);
+    common::ok(common::run_calibrated(
         &analysis,
         study,
         operation,
         calibration,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    ))
 }
 
 fn series(result: &RunResult, member: &str) -> Vec<f64> {
@@ -55,13 +48,6 @@ fn law(lt0: f64) -> ThreeElementLaw {
         pe_factor: 5.0,
         v_max: 0.2 * (2.0 + 8.0 * 0.5),
     }
-}
-
-fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {
-    assert!(
-        (actual - expected).abs() <= tolerance * expected.abs().max(1.0),
-        "{what}: {actual} vs {expected}"
-    );
 }
 
 #[test]
@@ -233,14 +219,7 @@ fn invalid_parameters_are_reported_at_the_model() {
     ] {
         let model = MODEL.replacen(from, to, 1);
         let analysis = analyse(&model);
-        let cancel = AtomicBool::new(false);
-        let result = mech::run(
-            &analysis,
-            "Main.Study",
-            Operation::InverseDynamics,
-            &cancel,
-            &mut |_, _| {},
-        );
+        let result = common::run_analysis(&analysis, "Main.Study", Operation::InverseDynamics);
         assert_eq!(result.status, RunStatus::Failed, "{text}");
         let line = model
             .lines()

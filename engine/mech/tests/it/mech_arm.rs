@@ -7,9 +7,10 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
+use anyscript_model::analysis::Analysis;
 use anyscript_syntax::diagnostics::Severity;
-use anyscript_syntax::source::MemoryFiles;
+
+use crate::common::{self, series};
 
 const ARM: &str = include_str!("../../../../tests/fixtures/mech/arm2d.any");
 const MUSCLES: [&str; 8] = [
@@ -24,44 +25,20 @@ const MUSCLES: [&str; 8] = [
 ];
 
 fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/arm2d.any", text);
-    let analysis = analyze(&files, "/m/arm2d.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    analysis
+    common::loaded("arm2d.any", text)
 }
 
 fn run(text: &str, operation: Operation) -> RunResult {
-    let analysis = analyse(text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        operation,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::run_study("arm2d.any", text, "Main.ArmStudy", operation)
 }
 
 /// Within 0.5 % of the reference, or 5e-4 of it for values printed with few digits near 0.
 fn near(actual: f64, reference: f64, what: &str) {
-    let tolerance = (0.005 * reference.abs()).max(5e-4);
-    assert!(
-        (actual - reference).abs() <= tolerance,
-        "{what}: {actual} vs reference {reference}"
-    );
+    common::near(actual, reference, 5e-4, what);
 }
 
 /// Steps of t = 0, 0.5 and 1 with `nStep = 11`.
 const STEPS: [usize; 3] = [0, 5, 10];
-
-fn series(result: &RunResult, name: &str) -> Vec<f64> {
-    result
-        .numbers(name)
-        .unwrap_or_else(|| panic!("no numeric series {name}"))
-}
 
 fn point(result: &RunResult, name: &str, step: usize) -> (f64, f64) {
     let value = &result.series[name][step];
@@ -259,14 +236,7 @@ fn muscles_that_pull_the_wrong_way_cannot_hold_the_load() {
         );
     }
     let analysis = analyse(&text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.ArmStudy", Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(result.steps, 0);
     assert_eq!(
@@ -325,14 +295,7 @@ fn operations_are_named_as_in_anybody() {
     let result = run(ARM, Operation::InitialConditions);
     assert_eq!(result.steps, 1);
     let analysis = analyse(ARM);
-    let cancel = AtomicBool::new(false);
-    let missing = mech::run(
-        &analysis,
-        "Main.NoStudy",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let missing = common::run_analysis(&analysis, "Main.NoStudy", Operation::Kinematics);
     assert_eq!(missing.status, RunStatus::Failed);
     assert_eq!(
         missing.messages[0].rendered(),
@@ -431,14 +394,7 @@ fn a_two_component_actuator_carries_the_reference_joint_torques() {
 fn the_arm_fails_as_a_mech_study() {
     let text = ARM.replace("  AnyBodyStudy ArmStudy = {", "  AnyMechStudy ArmStudy = {");
     let analysis = analyse(&text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.ArmStudy", Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     let rendered: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(

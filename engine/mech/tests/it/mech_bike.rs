@@ -6,35 +6,17 @@
 //! crank's resisting moment takes plus the rate of the mechanism's energy.
 
 use std::f64::consts::PI;
-use std::sync::atomic::AtomicBool;
 
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_mech::{self as mech, Operation, RunResult};
+
+use crate::common;
 
 const BIKE: &str = include_str!("../../../../tests/fixtures/mech/bike2d.any");
 /// The crank's resisting moment (N·m) times its speed (rad/s).
 const CRANK_POWER: f64 = 20.0 * 2.0 * PI;
 
-fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/bike2d.any", text);
-    let analysis = analyze(&files, "/m/bike2d.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    analysis
-}
-
 fn run(text: &str, operation: Operation) -> RunResult {
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analyse(text),
-        "Main.Study",
-        operation,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::run("bike2d.any", text, operation)
 }
 
 /// The muscles' total power `Σ Pmt` at each step.
@@ -53,7 +35,7 @@ fn muscle_power(result: &RunResult) -> Vec<f64> {
 
 #[test]
 fn the_bike_has_the_lessons_counts() {
-    let analysis = analyse(BIKE);
+    let analysis = common::loaded("bike2d.any", BIKE);
     let info = mech::model_information(&analysis, "Main.Study").expect("a study");
     assert_eq!(info.segments, 10);
     assert_eq!(info.dof, 60);

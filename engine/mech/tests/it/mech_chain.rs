@@ -3,35 +3,15 @@
 //! run, and its recruitment must not depend on the warm start: the forces of a run are those of
 //! the same model solved step by step from scratch (one time point per run).
 
-use std::sync::atomic::AtomicBool;
+use anyscript_mech::{Operation, RunResult};
 
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use crate::common;
 
 #[path = "../../benches/common/chain.rs"]
 mod chain;
 
-fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/chain.any", text);
-    let analysis = analyze(&files, "/m/chain.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    analysis
-}
-
 fn run(text: &str) -> RunResult {
-    let analysis = analyse(text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::run("chain.any", text, Operation::InverseDynamics)
 }
 
 #[test]

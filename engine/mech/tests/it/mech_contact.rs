@@ -4,11 +4,11 @@
 //! exactly `m g / (PressureModule · area)`; and the mistakes (a surface that is not an STL,
 //! a file that is not one, a file that is missing) are reported at their objects.
 
-use std::sync::atomic::AtomicBool;
-
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
+use anyscript_mech::{Operation, RunResult, RunStatus};
 use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
 use anyscript_syntax::source::MemoryFiles;
+
+use crate::common;
 
 const MODEL: &str = include_str!("../../../../tests/fixtures/mech/contact.any");
 
@@ -25,8 +25,7 @@ fn analyse(text: &str, floor: &[u8]) -> Analysis {
 }
 
 fn run(analysis: &Analysis, operation: Operation) -> RunResult {
-    let cancel = AtomicBool::new(false);
-    mech::run(analysis, "Main.Study", operation, &cancel, &mut |_, _| {})
+    common::run_analysis(analysis, "Main.Study", operation)
 }
 
 #[test]
@@ -120,10 +119,7 @@ fn contact_mistakes_are_errors_at_their_objects() {
     );
     // A file that is missing is a warning at its name (snapshots of model repositories
     // leave large binary files out), and the run that needs it stops there.
-    let mut files = MemoryFiles::new();
-    files.insert("/m/contact.any", MODEL);
-    let analysis = analyze(&files, "/m/contact.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let analysis = common::loaded("contact.any", MODEL);
     assert!(
         analysis
             .diagnostics

@@ -8,11 +8,12 @@
 //! must give the same forces; the printout lists every number for the record.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
 use anyscript_model::analysis::{AnalysisOptions, analyze};
 use anyscript_syntax::source::MemoryFiles;
+
+use crate::common;
 
 /// The corpus folder of `ANYSCRIPT_CORPUS`; `None`, saying the test is skipped, without it.
 fn corpus_root() -> Option<PathBuf> {
@@ -86,8 +87,7 @@ fn run_analysis(
     study: &str,
     operation: Operation,
 ) -> RunResult {
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(analysis, study, operation, &cancel, &mut |_, _| {});
+    let result = common::run_analysis(analysis, study, operation);
     for message in &result.messages {
         println!("  {}", message.rendered());
     }
@@ -109,13 +109,8 @@ const MUSCLES: [&str; 8] = [
 /// the full muscle table at the steps nearest to t = 0, 0.5, 1.
 fn report(result: &RunResult) -> (Vec<f64>, Vec<f64>) {
     let times = result.numbers("t").expect("t");
-    // The step nearest to t (the default 100 steps have none at 0.5).
-    let at = |t: f64| {
-        (0..times.len())
-            .min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs()))
-            .unwrap_or(0)
-    };
-    let steps = [at(0.0), at(0.5), at(1.0)];
+    // The steps nearest to those times (the default 100 steps have none at 0.5).
+    let steps = [0.0, 0.5, 1.0].map(|t| step_at(result, t));
     println!(
         "  steps {} in {:.1} ms; columns at t = {:.4} {:.4} {:.4}",
         result.steps, result.elapsed_ms, times[steps[0]], times[steps[1]], times[steps[2]]
@@ -145,11 +140,9 @@ fn report(result: &RunResult) -> (Vec<f64>, Vec<f64>) {
     )
 }
 
+/// Within 0.5 % of the reference.
 fn near(actual: f64, reference: f64, what: &str) {
-    assert!(
-        (actual - reference).abs() <= 0.005 * reference.abs(),
-        "{what}: {actual} vs reference {reference}"
-    );
+    common::near(actual, reference, 0.0, what);
 }
 
 #[test]
@@ -328,8 +321,7 @@ fn run_text(path: &Path, text: &str, study: &str, operation: Operation) -> RunRe
     files.insert(&path.to_string_lossy(), text);
     let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
     assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
+    let result = common::run_analysis(&analysis, study, operation);
     for message in &result.messages {
         println!("  {}", message.rendered());
     }
@@ -537,14 +529,11 @@ fn ligament_lesson_reproduces_the_reference() {
         let text = anyscript_syntax::text::decode(&std::fs::read(&path).expect("readable"));
         files.insert(&path.to_string_lossy(), &text);
         let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
-        let cancel = AtomicBool::new(false);
-        let after = mech::run_calibrated(
+        let after = common::run_calibrated(
             &analysis,
             "Main.LigStudy",
             Operation::InverseDynamics,
             &calibrated.calibration,
-            &cancel,
-            &mut |_, _| {},
         );
         assert_eq!(after.status, RunStatus::Ok);
         let pos = after.numbers("Main.LigModel.Lig.Pos").expect("Pos");
@@ -830,14 +819,8 @@ fn bike_lessons_reproduce_the_stated_maxima() {
             files.insert(&path.to_string_lossy(), &text);
         }
         let analysis = analyze(&files, &main.to_string_lossy(), &AnalysisOptions::default());
-        let cancel = AtomicBool::new(false);
-        let result = mech::run(
-            &analysis,
-            "Main.Bike2D.Study",
-            Operation::InverseDynamics,
-            &cancel,
-            &mut |_, _| {},
-        );
+        let result =
+            common::run_analysis(&analysis, "Main.Bike2D.Study", Operation::InverseDynamics);
         assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
         let max = result
             .numbers("Main.Bike2D.Study.MaxMuscleActivity")
@@ -1047,18 +1030,13 @@ fn three_element_lessons_follow_the_charts() {
         files.insert(&path.to_string_lossy(), &read(&path));
         let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
         assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-        let cancel = AtomicBool::new(false);
         let run = |study: &str, operation, calibration: &mech::Calibration| {
-            let result = mech::run_calibrated(
+            common::ok(common::run_calibrated(
                 &analysis,
                 study,
                 operation,
                 calibration,
-                &cancel,
-                &mut |_, _| {},
-            );
-            assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-            result
+            ))
         };
         let biceps = |result: &RunResult, member: &str| {
             result

@@ -3,21 +3,15 @@
 //! of `tests/fixtures/mech/hinged_bar.any`, edited in memory line for line, so the line
 //! numbers stay those of the fixture.
 
-use std::sync::atomic::AtomicBool;
+use anyscript_mech::{Operation, RunResult, RunStatus};
 
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use crate::common;
 
 const BAR: &str = include_str!("../../../../tests/fixtures/mech/hinged_bar.any");
 
+/// Runs `operation` of the bar `text`, which must load without errors, whatever comes of it.
 fn run(text: &str, operation: Operation) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/hinged_bar.any", text);
-    let analysis = analyze(&files, "/m/hinged_bar.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {})
+    common::try_study("hinged_bar.any", text, "Main.Study", operation)
 }
 
 fn edit(from: &str, to: &str) -> String {

@@ -7,9 +7,10 @@
 use std::sync::atomic::AtomicBool;
 
 use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
+use anyscript_model::analysis::Analysis;
 use anyscript_syntax::diagnostics::Severity;
-use anyscript_syntax::source::MemoryFiles;
+
+use crate::common;
 
 const MODEL: &str = include_str!("../../../../tests/fixtures/mech/design.any");
 
@@ -17,22 +18,12 @@ const G: f64 = 9.81;
 
 /// `text` as the file `design.any`, analysed; it must load without errors.
 fn analysis_of(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/design.any", text);
-    let analysis = analyze(&files, "/m/design.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    analysis
+    common::loaded("design.any", text)
 }
 
+/// Runs `operation` of `study` in `text`, which must load without errors, whatever comes of it.
 fn run(text: &str, study: &str, operation: Operation) -> RunResult {
-    let cancel = AtomicBool::new(false);
-    mech::run(
-        &analysis_of(text),
-        study,
-        operation,
-        &cancel,
-        &mut |_, _| {},
-    )
+    common::try_study("design.any", text, study, operation)
 }
 
 /// The muscle's activity with the load `f1` (the weight's y component) at `reach`.
@@ -40,11 +31,9 @@ fn activity(reach: f64, f1: f64) -> f64 {
     (2.0 * G * 0.3 - f1 * reach) / 200.0
 }
 
+/// Within 1e-6 of `expected`, relative to its size.
 fn close(actual: f64, expected: f64, what: &str) {
-    assert!(
-        (actual - expected).abs() <= 1e-6 * expected.abs().max(1.0),
-        "{what}: {actual} vs {expected}"
-    );
+    common::close(actual, expected, 1e-6, what);
 }
 
 #[test]

@@ -8,11 +8,12 @@
 #![allow(clippy::approx_constant)]
 
 use std::f64::consts::TAU;
-use std::sync::atomic::AtomicBool;
 
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
+use anyscript_mech::{Operation, RunResult, RunStatus};
 use anyscript_model::analysis::{AnalysisOptions, analyze};
 use anyscript_syntax::source::MemoryFiles;
+
+use crate::common::{self, first_components, ok};
 
 const DRIVERS: &str = include_str!("../../../../tests/fixtures/mech/drivers.any");
 const USED: &str = "    AnyKinEqInterPolDriver &Driver = .Drivers.Spline;";
@@ -20,25 +21,9 @@ const USED: &str = "    AnyKinEqInterPolDriver &Driver = .Drivers.Spline;";
 /// A prescribed motion: position, velocity and acceleration at a time.
 type Formula = Box<dyn Fn(f64) -> (f64, f64, f64)>;
 
+/// Runs `operation` of the arm `text`, which must load without errors, whatever comes of it.
 fn run(text: &str, operation: Operation) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/drivers.any", text);
-    let analysis = analyze(&files, "/m/drivers.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {})
-}
-
-fn ok(result: RunResult) -> RunResult {
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
-}
-
-fn first(result: &RunResult, name: &str) -> Vec<f64> {
-    result.series[name]
-        .iter()
-        .map(|v| v[0].as_f64().expect("number"))
-        .collect()
+    common::try_study("drivers.any", text, "Main.Study", operation)
 }
 
 fn using(class: &str, driver: &str) -> String {
@@ -48,9 +33,9 @@ fn using(class: &str, driver: &str) -> String {
 /// Checks the hinge angle, its rate and acceleration against `f(t) -> (p, v, a)`.
 fn follows(result: &RunResult, f: impl Fn(f64) -> (f64, f64, f64), what: &str) {
     let times = result.numbers("t").expect("t");
-    let pos = first(result, "Main.Arm.Hinge.Pos");
-    let vel = first(result, "Main.Arm.Hinge.Vel");
-    let acc = first(result, "Main.Arm.Hinge.Acc");
+    let pos = first_components(result, "Main.Arm.Hinge.Pos");
+    let vel = first_components(result, "Main.Arm.Hinge.Vel");
+    let acc = first_components(result, "Main.Arm.Hinge.Acc");
     for (k, &t) in times.iter().enumerate() {
         let (p, v, a) = f(t);
         assert!(
@@ -188,7 +173,7 @@ fn the_spline_driver_is_the_bezier_curve_of_its_points() {
         },
         "Spline",
     );
-    let vel = first(&result, "Main.Arm.Hinge.Vel");
+    let vel = first_components(&result, "Main.Arm.Hinge.Vel");
     assert!(vel[0].abs() < 1e-12);
 }
 
@@ -196,7 +181,7 @@ fn the_spline_driver_is_the_bezier_curve_of_its_points() {
 fn piecewise_linear_interpolation_is_exact_between_the_points() {
     let text = DRIVERS.replace("      Type = Bspline;", "      Type = PiecewiseLinear;");
     let result = ok(run(&text, Operation::Kinematics));
-    let pos = first(&result, "Main.Arm.Hinge.Pos");
+    let pos = first_components(&result, "Main.Arm.Hinge.Pos");
     let times = result.numbers("t").expect("t");
     for (k, &t) in times.iter().enumerate() {
         let expected = if t <= 0.25 {
@@ -257,7 +242,7 @@ fn interpolation_functions_drive_and_load() {
     );
     let result = ok(run(&text, Operation::InverseDynamics));
     let times = result.numbers("t").expect("t");
-    let torque = first(&result, "Main.Study.Driver.Reaction.Fout");
+    let torque = first_components(&result, "Main.Study.Driver.Reaction.Fout");
     for (k, &t) in times.iter().enumerate() {
         let angle = 0.2 + t;
         let force = if t <= 0.5 {
@@ -310,20 +295,21 @@ fn interpolation_data_may_come_from_a_file() {
         }
         analyze(&files, "/m/drivers.any", &AnalysisOptions::default())
     };
-    let cancel = AtomicBool::new(false);
     let analysis = analyse(Some(table));
     assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let read = ok(mech::run(
+    let read = ok(common::run_analysis(
         &analysis,
         "Main.Study",
         Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
     ));
     let written = ok(run(DRIVERS, Operation::Kinematics));
     for member in ["Pos", "Vel", "Acc"] {
         let name = format!("Main.Arm.Hinge.{member}");
-        assert_eq!(first(&read, &name), first(&written, &name), "{name}");
+        assert_eq!(
+            first_components(&read, &name),
+            first_components(&written, &name),
+            "{name}"
+        );
     }
 
     // A missing file is a load error at the statement; a ragged one a run error naming it.
@@ -351,13 +337,7 @@ fn interpolation_data_may_come_from_a_file() {
         )]
     );
     let ragged = analyse(Some("0 0\n0.25 0 1\n"));
-    let result = mech::run(
-        &ragged,
-        "Main.Study",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&ragged, "Main.Study", Operation::Kinematics);
     assert_eq!(result.status, RunStatus::Failed);
     assert!(
         result.messages.iter().any(|m| m

@@ -2,39 +2,20 @@
 //! fdk.any`): a bar hung by a hinge whose translations are held by springs, where the give of
 //! the hinge is known in closed form; and what a user gets when FDK cannot work.
 
-use std::sync::atomic::AtomicBool;
+use anyscript_mech::{Operation, RunResult, RunStatus};
 
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use crate::common;
 
 const MODEL: &str = include_str!("../../../../tests/fixtures/mech/fdk.any");
 
+/// Runs `operation` of `text`, which must load without errors, whatever comes of it.
 fn run(text: &str, operation: Operation) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/fdk.any", text);
-    let analysis = analyze(&files, "/m/fdk.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    mech::run(
-        &analysis,
-        "Main.Study",
-        operation,
-        &AtomicBool::new(false),
-        &mut |_, _| {},
-    )
+    common::try_study("fdk.any", text, "Main.Study", operation)
 }
 
+/// The vectors of series `name` at every step.
 fn series(result: &RunResult, name: &str) -> Vec<Vec<f64>> {
-    result.series[name]
-        .iter()
-        .map(|step| {
-            step.as_array()
-                .expect("a vector per step")
-                .iter()
-                .map(|x| x.as_f64().expect("a number"))
-                .collect()
-        })
-        .collect()
+    result.series[name].iter().map(common::numbers).collect()
 }
 
 #[test]

@@ -4,42 +4,21 @@
 //! of the shoulder joint and its driver must, by statics, be the same; the joint alone lacks
 //! the driver's moment about the joint axis.
 
-use std::sync::atomic::AtomicBool;
-
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_mech::{Operation, RunResult};
 use nalgebra::{Matrix3, Vector3};
+
+use crate::common;
 
 const MODEL: &str = include_str!("../../../../tests/fixtures/mech/force_measures.any");
 
 fn run(text: &str) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/force_measures.any", text);
-    let analysis = analyze(&files, "/m/force_measures.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::run("force_measures.any", text, Operation::InverseDynamics)
 }
 
+/// The three-vectors of series `name` at every step.
 fn vectors(result: &RunResult, name: &str) -> Vec<Vector3<f64>> {
-    result.series[name]
-        .iter()
-        .map(|v| {
-            Vector3::new(
-                v[0].as_f64().expect("x"),
-                v[1].as_f64().expect("y"),
-                v[2].as_f64().expect("z"),
-            )
-        })
+    (0..result.series[name].len())
+        .map(|step| common::vector3(result, name, step))
         .collect()
 }
 

@@ -4,11 +4,9 @@
 //! function's slope times the angle's rate, and a driver on the geared measure must hold the
 //! angle where the function takes the driven value.
 
-use std::sync::atomic::AtomicBool;
+use anyscript_mech::{Operation, RunResult};
 
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use crate::common;
 
 const MODEL: &str = "Main = {
   AnyFolder Model = {
@@ -29,25 +27,17 @@ const MODEL: &str = "Main = {
   AnyBodyStudy Study = { AnyFolder &Model = .Model; tEnd = 1; nStep = 5; Gravity = {0, 0, 0}; };
 };";
 
+/// The kinematics of the model with `driver` in it.
 fn run(driver: &str) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/gear.any", &MODEL.replace("DRIVER", driver));
-    let analysis = analyze(&files, "/m/gear.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
+    common::run(
+        "gear.any",
+        &MODEL.replace("DRIVER", driver),
         Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    )
 }
 
 fn first(result: &RunResult, name: &str, step: usize) -> f64 {
-    result.series[name][step][0].as_f64().expect("number")
+    common::first_components(result, name)[step]
 }
 
 #[test]

@@ -3,67 +3,23 @@
 //! closed form, and the driver's reactions must deliver exactly the power the body takes up:
 //! the joint's own reactions, perpendicular to the rail, do no work.
 
-use std::sync::atomic::AtomicBool;
-
 use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
-use nalgebra::{Matrix3, Rotation3, Vector3};
-use serde_json::Value;
+use anyscript_model::analysis::Analysis;
+use nalgebra::{Matrix3, Vector3};
+
+use crate::common::{self, matrix, numbers, rot, vector3, within};
 
 const MODEL: &str = include_str!("../../../../tests/fixtures/mech/trans_spherical.any");
 const POS: [f64; 4] = [0.1, 0.2, -0.3, 0.4];
 const VEL: [f64; 4] = [0.5, 0.9, 0.5, -0.7];
 
 fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/trans_spherical.any", text);
-    analyze(
-        &files,
-        "/m/trans_spherical.any",
-        &AnalysisOptions::default(),
-    )
+    common::analyse("trans_spherical.any", text)
 }
 
+/// Runs `operation` of `text`, which must load without errors, whatever comes of it.
 fn run(text: &str, operation: Operation) -> RunResult {
-    let analysis = analyse(text);
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {})
-}
-
-fn vector(result: &RunResult, name: &str, step: usize) -> Vector3<f64> {
-    Vector3::from_iterator(numbers(&result.series[name][step]))
-}
-
-fn numbers(value: &Value) -> Vec<f64> {
-    value
-        .as_array()
-        .expect("array")
-        .iter()
-        .map(|v| v.as_f64().expect("number"))
-        .collect()
-}
-
-fn matrix(result: &RunResult, name: &str, step: usize) -> Matrix3<f64> {
-    let rows: Vec<f64> = result.series[name][step]
-        .as_array()
-        .expect("rows")
-        .iter()
-        .flat_map(numbers)
-        .collect();
-    Matrix3::from_row_slice(&rows)
-}
-
-fn rot(axis: usize, angle: f64) -> Matrix3<f64> {
-    Rotation3::from_axis_angle(&Vector3::ith_axis(axis), angle).into_inner()
-}
-
-fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {
-    assert!(
-        (actual - expected).abs() <= tolerance,
-        "{what}: {actual} vs {expected}"
-    );
+    common::try_study("trans_spherical.any", text, "Main.Study", operation)
 }
 
 #[test]
@@ -95,13 +51,13 @@ fn the_body_slides_on_the_rail_and_turns_as_driven() {
         let axes = matrix(&result, "Main.Model.Body.Axes", step);
         let expected_axes = rail * rot(0, q[1]) * rot(1, q[2]) * rot(2, q[3]);
         assert!((axes - expected_axes).amax() < 1e-9, "Axes at t = {t}");
-        let r = vector(&result, "Main.Model.Body.r", step);
+        let r = vector3(&result, "Main.Model.Body.r", step);
         let point = r + axes * slider;
         let expected_point = rail_origin + rail * Vector3::new(q[0], 0.0, 0.0);
         assert!((point - expected_point).amax() < 1e-9, "slider at t = {t}");
         let coordinates = numbers(&result.series["Main.Model.Slide.Pos"][step]);
         for k in 0..4 {
-            close(coordinates[k], q[k], 1e-9, "joint coordinate");
+            within(coordinates[k], q[k], 1e-9, "joint coordinate");
         }
     }
 }
@@ -121,7 +77,7 @@ fn the_drivers_deliver_the_power_the_body_takes_up() {
         let forces = numbers(&result.series["Main.Model.Drive.Reaction.Fout"][step]);
         let rates = numbers(&result.series["Main.Model.Slide.Vel"][step]);
         let delivered: f64 = forces.iter().zip(&rates).map(|(f, r)| f * r).sum();
-        close(delivered, taken_up, 1e-9 * taken_up.abs().max(1.0), "power");
+        within(delivered, taken_up, 1e-9 * taken_up.abs().max(1.0), "power");
     }
 }
 
@@ -133,10 +89,10 @@ fn power_taken_up(result: &RunResult, bodies: &[(&str, f64, Matrix3<f64>)], step
         .map(|(name, mass, local)| {
             let output = |member: &str| format!("Main.Model.{name}.{member}");
             let axes = matrix(result, &output("Axes"), step);
-            let v = vector(result, &output("rDot"), step);
-            let a = vector(result, &output("rDDot"), step);
-            let omega = vector(result, &output("omega"), step);
-            let alpha = vector(result, &output("omegaDot"), step);
+            let v = vector3(result, &output("rDot"), step);
+            let a = vector3(result, &output("rDDot"), step);
+            let omega = vector3(result, &output("omega"), step);
+            let alpha = vector3(result, &output("omegaDot"), step);
             let inertia = axes * local * axes.transpose();
             // The inertia's own rate drops out: ωᵀ J̇ ω = 0.
             mass * v.dot(&a) + omega.dot(&(inertia * alpha)) - mass * gravity.dot(&v)
@@ -184,6 +140,6 @@ fn a_chain_of_cylindrical_universal_and_prismatic_joints_conserves_power() {
         let taken_up = power_taken_up(&result, &bodies, step);
         let forces = numbers(&result.series["Main.Model.Drive.Reaction.Fout"][step]);
         let delivered: f64 = forces.iter().zip(&rates).map(|(f, r)| f * r).sum();
-        close(delivered, taken_up, 1e-9 * taken_up.abs().max(1.0), "power");
+        within(delivered, taken_up, 1e-9 * taken_up.abs().max(1.0), "power");
     }
 }

@@ -3,15 +3,14 @@
 //! replacing text.
 
 use anyscript_mech::{self as mech, Kinematics, Statics};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_model::analysis::Analysis;
+
+use crate::common;
 
 const ARM: &str = include_str!("../../../../tests/fixtures/mech/arm2d.any");
 
 fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/arm2d.any", text);
-    analyze(&files, "/m/arm2d.any", &AnalysisOptions::default())
+    common::analyse("arm2d.any", text)
 }
 
 fn replace(text: &str, from: &str, to: &str) -> String {
@@ -174,14 +173,7 @@ fn without_the_shoulder_driver_the_study_has_too_few_constraints() {
 
     // Running it fails at once, with the older AnyBody's text (7 coordinates per segment),
     // and our detail: the joint whose coordinate nothing drives.
-    let cancel = std::sync::atomic::AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        mech::Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.ArmStudy", mech::Operation::Kinematics);
     assert_eq!(result.status, mech::RunStatus::Failed);
     assert_eq!(
         result.messages[0].message,
@@ -222,13 +214,10 @@ fn an_extra_driver_makes_the_study_over_constrained() {
     let analysis = analyse(&text);
     let info = mech::model_information(&analysis, "Main.ArmStudy").expect("a study");
     assert_eq!(info.kinematics, Kinematics::TooMany);
-    let cancel = std::sync::atomic::AtomicBool::new(false);
-    let result = mech::run(
+    let result = common::run_analysis(
         &analysis,
         "Main.ArmStudy",
         mech::Operation::InitialConditions,
-        &cancel,
-        &mut |_, _| {},
     );
     assert_eq!(result.status, mech::RunStatus::Failed);
     assert_eq!(
@@ -295,13 +284,6 @@ fn a_joint_declared_inside_its_driver_is_counted() {
     assert_eq!((info.constraints.joints, info.constraints.drivers), (10, 2));
     assert_eq!((info.reactions.active, info.reactions.total), (10, 12));
     assert_eq!(info.kinematics, Kinematics::Determinate);
-    let cancel = std::sync::atomic::AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        mech::Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.ArmStudy", mech::Operation::Kinematics);
     assert_eq!(result.status, mech::RunStatus::Ok, "{:#?}", result.messages);
 }

@@ -3,12 +3,11 @@
 //! the mistakes a user makes (a pattern that finds nothing, a pointer to no output) as
 //! warnings at the file object, with the rest of the file still written.
 
-use std::sync::atomic::AtomicBool;
-
 use anyscript_mech::output_file::{OutputFiles, output_files};
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_mech::{Operation, RunResult};
+use anyscript_model::analysis::Analysis;
+
+use crate::common;
 
 const ARM: &str = include_str!("../../../../tests/fixtures/mech/arm2d.any");
 
@@ -16,20 +15,14 @@ fn with_files(files: &str) -> String {
     ARM.replace("    nStep = 11;\n", &format!("    nStep = 11;\n{files}"))
 }
 
+/// The inverse dynamics of the arm `text`, which must load without errors and run to its end.
 fn run(text: &str) -> (Analysis, RunResult) {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/arm2d.any", text);
-    let analysis = analyze(&files, "/m/arm2d.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
+    let analysis = common::loaded("arm2d.any", text);
+    let result = common::ok(common::run_analysis(
         &analysis,
         "Main.ArmStudy",
         Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
+    ));
     (analysis, result)
 }
 

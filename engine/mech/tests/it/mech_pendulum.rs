@@ -6,50 +6,19 @@
 //! motor torque) is `m g l cos θ + (J_zz + m l²) α`, and the hinge pulls the segment with
 //! `m (a_c − g)`, where `a_c = l α (−sin θ, cos θ) − l θ̇² (cos θ, sin θ)`.
 
-use std::sync::atomic::AtomicBool;
-
 use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_model::analysis::Analysis;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use crate::common::{self, close, vector};
+
 fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/Main.any", text);
-    analyze(&files, "/m/Main.any", &AnalysisOptions::default())
+    common::analyse("Main.any", text)
 }
 
+/// Runs `operation` of `study` in `analysis`, which must run to its end.
 fn run(analysis: &Analysis, study: &str, operation: Operation) -> RunResult {
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(analysis, study, operation, &cancel, &mut |_, _| {});
-    assert_eq!(
-        result.status,
-        RunStatus::Ok,
-        "messages: {:#?}",
-        result.messages
-    );
-    result
-}
-
-fn vector(result: &RunResult, name: &str, step: usize) -> Vec<f64> {
-    let series = result
-        .series
-        .get(name)
-        .unwrap_or_else(|| panic!("no series {name}"));
-    series[step]
-        .as_array()
-        .unwrap_or_else(|| panic!("{name} is not a vector"))
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-fn close(actual: f64, expected: f64, relative: f64, what: &str) {
-    let scale = expected.abs().max(1.0);
-    assert!(
-        (actual - expected).abs() <= relative * scale,
-        "{what}: {actual} vs {expected}"
-    );
+    common::ok(common::run_analysis(analysis, study, operation))
 }
 
 const M: f64 = 2.0;
@@ -362,14 +331,7 @@ fn an_unreachable_position_fails_with_the_relaxation_message() {
     };",
     );
     let analysis = analyse(&text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.Study", Operation::Kinematics);
     assert_eq!(result.status, RunStatus::Failed);
     let message = result.messages.last().expect("a message");
     // AnyBody's text, then which constraint is furthest off; the message is at that
@@ -418,14 +380,7 @@ fn model_problems_fail_the_run_with_a_message() {
       DriverPos = {-1.2};",
     );
     let analysis = analyse(&text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.Study", Operation::Kinematics);
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(
         result.messages[0].message,
@@ -436,13 +391,7 @@ fn model_problems_fail_the_run_with_a_message() {
         "AnyKinEqFourierDriver Motion",
     );
     let analysis = analyse(&text);
-    let result = mech::run(
-        &analysis,
-        "Main.Study",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.Study", Operation::Kinematics);
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(
         result.messages[0].message,

@@ -4,35 +4,21 @@
 //! a cylinder in closed form, and the driver's reaction must be the normal force that carries
 //! the bead's weight.
 
-use std::sync::atomic::AtomicBool;
-
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_mech::{Operation, RunResult};
 use nalgebra::{Matrix3, Vector3};
+
+use crate::common::{self, vector3};
 
 const FIXTURE: &str = include_str!("../../../../tests/fixtures/mech/point_surface.any");
 const ELLIPSOID: &str = "AnySurfEllipsoid Shell = { Radius = {0.3, 0.2, 0.1}; };";
 
 fn run(text: &str, operation: Operation) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/point_surface.any", text);
-    let analysis = analyze(&files, "/m/point_surface.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {});
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
-}
-
-fn vector(result: &RunResult, name: &str, step: usize) -> Vector3<f64> {
-    let row = &result.series[name][step];
-    Vector3::from_fn(|i, _| row[i].as_f64().expect("number"))
+    common::run("point_surface.any", text, operation)
 }
 
 /// The bead's position in the surface's frame (origin {0.1, -0.05, 0.02}, then `rotation`).
 fn local(result: &RunResult, step: usize, rotation: &Matrix3<f64>) -> Vector3<f64> {
-    let global = vector(result, "Main.Model.Bead.r", step);
+    let global = vector3(result, "Main.Model.Bead.r", step);
     rotation.transpose() * (global - Vector3::new(0.1, -0.05, 0.02))
 }
 

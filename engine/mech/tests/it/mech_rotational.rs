@@ -6,59 +6,15 @@
 //! positions; and the driver's reaction must deliver exactly the power the spinning body
 //! takes up (its centre of mass is on the pivot, so gravity does no work).
 
-use std::sync::atomic::AtomicBool;
-
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_mech::{Operation, RunResult};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
-use serde_json::Value;
+
+use crate::common::{self, matrix, rot, vector, within};
 
 const BODY: &str = include_str!("../../../../tests/fixtures/mech/rotating_body.any");
 
-fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/rotating_body.any", text);
-    let analysis = analyze(&files, "/m/rotating_body.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    analysis
-}
-
 fn run(text: &str, operation: Operation) -> RunResult {
-    let analysis = analyse(text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {});
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
-}
-
-fn numbers(value: &Value) -> Vec<f64> {
-    value
-        .as_array()
-        .expect("array")
-        .iter()
-        .map(|v| v.as_f64().expect("number"))
-        .collect()
-}
-
-fn vector(result: &RunResult, name: &str, step: usize) -> Vec<f64> {
-    numbers(&result.series[name][step])
-}
-
-fn matrix(result: &RunResult, name: &str, step: usize) -> Matrix3<f64> {
-    let rows: Vec<f64> = result.series[name][step]
-        .as_array()
-        .expect("rows")
-        .iter()
-        .flat_map(numbers)
-        .collect();
-    Matrix3::from_row_slice(&rows)
-}
-
-fn rot(axis: usize, angle: f64) -> Matrix3<f64> {
-    let mut e = Vector3::zeros();
-    e[axis] = 1.0;
-    Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(e), angle).into_inner()
+    common::run("rotating_body.any", text, operation)
 }
 
 const POS: [f64; 3] = [0.2, -0.3, 0.4];
@@ -68,13 +24,6 @@ const VEL: [f64; 3] = [0.9, 0.5, -0.7];
 fn relative(t: f64) -> Matrix3<f64> {
     let a: Vec<f64> = (0..3).map(|k| POS[k] + VEL[k] * t).collect();
     rot(2, a[0]) * rot(1, a[1]) * rot(0, a[2])
-}
-
-fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {
-    assert!(
-        (actual - expected).abs() <= tolerance,
-        "{what}: {actual} vs {expected}"
-    );
 }
 
 #[test]
@@ -88,24 +37,24 @@ fn every_parameterisation_describes_the_driven_rotation() {
         assert!((axes - pivot * r).amax() < 1e-9, "Axes at t = {t}");
         let angles = vector(&result, "Main.Model.Orientation.Pos", step);
         for k in 0..3 {
-            close(angles[k], POS[k] + VEL[k] * t, 1e-9, "RotAxesAngles");
+            within(angles[k], POS[k] + VEL[k] * t, 1e-9, "RotAxesAngles");
         }
         let phi = Rotation3::from_matrix_unchecked(r).scaled_axis();
         let vector_pos = vector(&result, "Main.Model.Probes.Vector.Pos", step);
         for k in 0..3 {
-            close(vector_pos[k], phi[k], 1e-9, "RotVector");
+            within(vector_pos[k], phi[k], 1e-9, "RotVector");
         }
         let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
         let sign = q.w.signum();
         let e = vector(&result, "Main.Model.Probes.Quaternion.Pos", step);
-        close(e[0], sign * q.w, 1e-9, "e0");
-        close(e[1], sign * q.i, 1e-9, "e1");
-        close(e[2], sign * q.j, 1e-9, "e2");
-        close(e[3], sign * q.k, 1e-9, "e3");
+        within(e[0], sign * q.w, 1e-9, "e0");
+        within(e[1], sign * q.i, 1e-9, "e1");
+        within(e[2], sign * q.j, 1e-9, "e2");
+        within(e[3], sign * q.k, 1e-9, "e3");
         let planar = vector(&result, "Main.Model.Probes.Planar.Pos", step);
-        close(planar[0], r[(2, 1)].atan2(r[(1, 1)]), 1e-9, "planar x");
-        close(planar[1], r[(0, 2)].atan2(r[(2, 2)]), 1e-9, "planar y");
-        close(planar[2], r[(1, 0)].atan2(r[(0, 0)]), 1e-9, "planar z");
+        within(planar[0], r[(2, 1)].atan2(r[(1, 1)]), 1e-9, "planar x");
+        within(planar[1], r[(0, 2)].atan2(r[(2, 2)]), 1e-9, "planar y");
+        within(planar[2], r[(1, 0)].atan2(r[(0, 0)]), 1e-9, "planar z");
         let euler = vector(&result, "Main.Model.Probes.Euler.Pos", step);
         let rebuilt = rot(2, euler[0]) * rot(0, euler[1]) * rot(2, euler[2]);
         assert!((rebuilt - r).amax() < 1e-9, "z-x-z Euler angles at t = {t}");
@@ -144,8 +93,8 @@ fn velocities_and_accelerations_are_the_derivatives() {
             let p = |s: usize| pos[s][k];
             let d = (-p(4) + 8.0 * p(3) - 8.0 * p(1) + p(0)) / (12.0 * h);
             let dd = (-p(4) + 16.0 * p(3) - 30.0 * p(2) + 16.0 * p(1) - p(0)) / (12.0 * h * h);
-            close(vel[k], d, 1e-8, &format!("{name}.Vel[{k}]"));
-            close(acc[k], dd, 1e-5, &format!("{name}.Acc[{k}]"));
+            within(vel[k], d, 1e-8, &format!("{name}.Vel[{k}]"));
+            within(acc[k], dd, 1e-5, &format!("{name}.Acc[{k}]"));
         }
     }
 }
@@ -170,12 +119,12 @@ fn the_driver_delivers_the_power_of_the_spin() {
         let torque = vector(&result, "Main.Model.Drive.Reaction.Fout", step);
         let rates = vector(&result, "Main.Model.Orientation.Vel", step);
         let delivered: f64 = torque.iter().zip(&rates).map(|(f, v)| f * v).sum();
-        close(delivered, spin_power, 1e-10, "power");
+        within(delivered, spin_power, 1e-10, "power");
         // The joint's reaction is the weight, carried at the pivot.
         let ball = vector(&result, "Main.Model.Ball.Constraints.Reaction.Fout", step);
         let pivot = rot(0, 0.3);
         let global = pivot * Vector3::new(ball[0], ball[1], ball[2]);
-        close(global.norm(), 3.0 * 9.81, 1e-9, "weight");
+        within(global.norm(), 3.0 * 9.81, 1e-9, "weight");
     }
 }
 
@@ -208,7 +157,7 @@ fn the_rotation_vector_holds_up_near_half_a_turn() {
         }
         let got = vector(&result, "Main.Model.Probes.Vector.Pos", step);
         for k in 0..3 {
-            close(got[k], phi[k], 1e-9, &format!("RotVector at t = {t}"));
+            within(got[k], phi[k], 1e-9, &format!("RotVector at t = {t}"));
         }
     }
     assert!(past_the_switch >= 5, "{past_the_switch} steps past 155°");
@@ -236,8 +185,8 @@ fn the_rotation_vector_holds_up_near_half_a_turn() {
         let p = |s: usize| pos[s][k];
         let d = (-p(4) + 8.0 * p(3) - 8.0 * p(1) + p(0)) / (12.0 * h);
         let dd = (-p(4) + 16.0 * p(3) - 30.0 * p(2) + 16.0 * p(1) - p(0)) / (12.0 * h * h);
-        close(vel[k], d, 1e-8, &format!("Vel[{k}]"));
-        close(acc[k], dd, 1e-5, &format!("Acc[{k}]"));
+        within(vel[k], d, 1e-8, &format!("Vel[{k}]"));
+        within(acc[k], dd, 1e-5, &format!("Acc[{k}]"));
     }
 }
 

@@ -5,13 +5,10 @@
 //! AnyMechStudy, the motor's power equal to the rate of the mechanism's energy (the joints do
 //! no work).
 
-use std::sync::atomic::AtomicBool;
-
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use anyscript_mech::{Operation, RunResult};
 use nalgebra::{Matrix3, Vector3};
-use serde_json::Value;
+
+use crate::common::{self, matrix, vector3};
 
 const CRANK: &str = include_str!("../../../../tests/fixtures/mech/slider_crank.any");
 /// The motor's speed as the model writes it: 6.28, not 2π.
@@ -19,35 +16,7 @@ const CRANK: &str = include_str!("../../../../tests/fixtures/mech/slider_crank.a
 const MOTOR_SPEED: f64 = 6.28;
 
 fn run(operation: Operation) -> RunResult {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/slider_crank.any", CRANK);
-    let analysis = analyze(&files, "/m/slider_crank.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {});
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
-}
-
-fn vector(result: &RunResult, name: &str, step: usize) -> Vector3<f64> {
-    let v: Vec<f64> = result.series[name][step]
-        .as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect();
-    Vector3::new(v[0], v[1], v[2])
-}
-
-fn matrix(result: &RunResult, name: &str, step: usize) -> Matrix3<f64> {
-    let rows: Vec<f64> = result.series[name][step]
-        .as_array()
-        .expect("rows")
-        .iter()
-        .flat_map(|row| row.as_array().expect("row").iter().map(Value::as_f64))
-        .map(|x| x.expect("number"))
-        .collect();
-    Matrix3::from_row_slice(&rows)
+    common::run("slider_crank.any", CRANK, operation)
 }
 
 #[test]
@@ -69,7 +38,7 @@ fn the_slider_crank_is_determinate_with_the_lesson_accelerations() {
         Vector3::repeat(f64::NEG_INFINITY),
     );
     for step in 0..result.steps {
-        let a = vector(&result, "Main.Mechanism.Slider.rDDot", step);
+        let a = vector3(&result, "Main.Mechanism.Slider.rDDot", step);
         lo = lo.inf(&a);
         hi = hi.sup(&a);
     }
@@ -79,7 +48,7 @@ fn the_slider_crank_is_determinate_with_the_lesson_accelerations() {
     }
     assert!(lo.z.abs() < 1e-9 && hi.z.abs() < 1e-9);
     // The slider moves along the rail's y axis, the direction (0.2, 0.8, 0) normalised.
-    let a = vector(&result, "Main.Mechanism.Slider.rDDot", 100);
+    let a = vector3(&result, "Main.Mechanism.Slider.rDDot", 100);
     assert!((a.x * 0.8 - a.y * 0.2).abs() < 1e-9 * a.norm());
 }
 
@@ -114,10 +83,10 @@ fn the_motor_power_is_the_rate_of_the_mechanism_energy() {
         for (name, mass, jii, s_com) in bodies {
             let base = format!("Main.Mechanism.{name}");
             let axes = matrix(&result, &format!("{base}.Axes"), step);
-            let v = vector(&result, &format!("{base}.rDot"), step);
-            let a = vector(&result, &format!("{base}.rDDot"), step);
-            let w = vector(&result, &format!("{base}.omega"), step);
-            let alpha = vector(&result, &format!("{base}.omegaDot"), step);
+            let v = vector3(&result, &format!("{base}.rDot"), step);
+            let a = vector3(&result, &format!("{base}.rDDot"), step);
+            let w = vector3(&result, &format!("{base}.omega"), step);
+            let alpha = vector3(&result, &format!("{base}.omegaDot"), step);
             let arm = axes * s_com;
             let vc = v + w.cross(&arm);
             let ac = a + alpha.cross(&arm) + w.cross(&w.cross(&arm));

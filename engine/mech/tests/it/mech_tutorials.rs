@@ -8,35 +8,19 @@
 //! * `kick.any` (P-1): a two-segment leg moved by drivers with reactions;
 //! * `ligament.any` (M-7, M-8): a massless arm held by a ligament, and its calibration.
 
-use std::sync::atomic::AtomicBool;
-
 use anyscript_mech::{self as mech, Calibration, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+
+use crate::common::{self, first_components, ok, series};
 
 const BAR: &str = include_str!("../../../../tests/fixtures/mech/hinged_bar.any");
 const RECRUITMENT: &str = include_str!("../../../../tests/fixtures/mech/recruitment.any");
 const KICK: &str = include_str!("../../../../tests/fixtures/mech/kick.any");
 const LIGAMENT: &str = include_str!("../../../../tests/fixtures/mech/ligament.any");
 
-fn analyse(name: &str, text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    let path = format!("/m/{name}");
-    files.insert(&path, text);
-    let analysis = analyze(&files, &path, &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    analysis
-}
-
+/// Runs `operation` of `study` in `text` (the file `name`), which must load without errors,
+/// whatever comes of it.
 fn run(name: &str, text: &str, study: &str, operation: Operation) -> RunResult {
-    let analysis = analyse(name, text);
-    let cancel = AtomicBool::new(false);
-    mech::run(&analysis, study, operation, &cancel, &mut |_, _| {})
-}
-
-fn ok(result: RunResult) -> RunResult {
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::try_study(name, text, study, operation)
 }
 
 fn rendered(result: &RunResult) -> Vec<String> {
@@ -47,26 +31,9 @@ fn rendered(result: &RunResult) -> Vec<String> {
         .collect()
 }
 
-fn series(result: &RunResult, name: &str) -> Vec<f64> {
-    result
-        .numbers(name)
-        .unwrap_or_else(|| panic!("no series {name}"))
-}
-
-/// The first component at every step of a vector series (a measure's `Pos`).
-fn first_components(result: &RunResult, name: &str) -> Vec<f64> {
-    result.series[name]
-        .iter()
-        .map(|v| v[0].as_f64().expect("number"))
-        .collect()
-}
-
-/// Within 0.5 % of the reference.
+/// Within 0.5 % of the reference (of 1e-3 for references nearer 0).
 fn near(actual: f64, reference: f64, what: &str) {
-    assert!(
-        (actual - reference).abs() <= 0.005 * reference.abs().max(1e-3),
-        "{what}: {actual} vs reference {reference}"
-    );
+    common::near(actual, reference, 0.005 * 1e-3, what);
 }
 
 /// Blanks the block that starts with `start` (a whole line) up to and including its closing
@@ -287,15 +254,12 @@ fn the_calibration_sets_the_slack_length_in_the_calibration_posture() {
     );
     // The study after the calibration, finely stepped: Fin at 1.775 m by interpolation.
     let fine = text.replace("    nStep = 11;", "    nStep = 101;");
-    let analysis = analyse("ligament.any", &fine);
-    let cancel = AtomicBool::new(false);
-    let after = ok(mech::run_calibrated(
+    let analysis = common::loaded("ligament.any", &fine);
+    let after = ok(common::run_calibrated(
         &analysis,
         "Main.Study",
         Operation::InverseDynamics,
         &calibrated.calibration,
-        &cancel,
-        &mut |_, _| {},
     ));
     let pos = series(&after, "Main.Model.Band.Pos");
     let fin = series(&after, "Main.Model.Band.Fin");
@@ -340,15 +304,12 @@ fn an_unset_slack_length_waits_for_the_calibration() {
         Operation::LigamentLengthAdjustment,
     ))
     .calibration;
-    let analysis = analyse("ligament.any", &text);
-    let cancel = AtomicBool::new(false);
-    ok(mech::run_calibrated(
+    let analysis = common::loaded("ligament.any", &text);
+    ok(common::run_calibrated(
         &analysis,
         "Main.Study",
         Operation::InverseDynamics,
         &calibration,
-        &cancel,
-        &mut |_, _| {},
     ));
     let wrong = run(
         "ligament.any",
@@ -440,15 +401,12 @@ fn a_two_element_muscle_and_its_tendon_calibration() {
             "Design variables of the calibration model have been updated."
         ]
     );
-    let analysis = analyse("hinged_bar.any", &text);
-    let cancel = AtomicBool::new(false);
-    let after = ok(mech::run_calibrated(
+    let analysis = common::loaded("hinged_bar.any", &text);
+    let after = ok(common::run_calibrated(
         &analysis,
         "Main.Study",
         Operation::InverseDynamics,
         &calibrated.calibration,
-        &cancel,
-        &mut |_, _| {},
     ));
     let lmt = series(&after, "Main.Model.Lifter.Lmt");
     let strength = series(&after, "Main.Model.Lifter.Strength");
@@ -847,15 +805,8 @@ fn the_v3_names_run_as_the_current_ones() {
     let v3 = BAR.replace("AnyMuscleViaPoint Lifter", "AnyViaPointMuscle Lifter");
     let (study, operation) =
         mech::split_operation("Main.Study.InverseDynamicAnalysis").expect("v3 name");
-    let analysis = analyse("hinged_bar.any", &v3);
-    let cancel = AtomicBool::new(false);
-    let old = ok(mech::run(
-        &analysis,
-        study,
-        operation,
-        &cancel,
-        &mut |_, _| {},
-    ));
+    let analysis = common::loaded("hinged_bar.any", &v3);
+    let old = ok(common::run_analysis(&analysis, study, operation));
     assert_eq!(
         series(&current, "Main.Model.Lifter.Fm"),
         series(&old, "Main.Model.Lifter.Fm")

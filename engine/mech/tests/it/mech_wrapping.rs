@@ -4,11 +4,9 @@
 //! differences, the force that balances a moment through the wrapped moment arm, and the
 //! penetration warning of a point inside the cylinder.
 
-use std::sync::atomic::AtomicBool;
+use anyscript_mech::{Operation, RunResult, RunStatus};
 
-use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{AnalysisOptions, analyze};
-use anyscript_syntax::source::MemoryFiles;
+use crate::common;
 
 const WRAP: &str = include_str!("../../../../tests/fixtures/mech/wrapping.any");
 
@@ -17,19 +15,11 @@ const AXLE: &str = "      AnyRefNode Axle = {\n        sRel = {0, 0, -0.2};\n   
 
 /// Runs `operation` of the study of `text`, whatever comes of it.
 fn attempt(text: &str, operation: Operation) -> (anyscript_model::analysis::Analysis, RunResult) {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/wrapping.any", text);
-    let analysis = analyze(&files, "/m/wrapping.any", &AnalysisOptions::default());
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(&analysis, "Main.Study", operation, &cancel, &mut |_, _| {});
-    (analysis, result)
+    common::attempt("wrapping.any", text, operation)
 }
 
 fn run(text: &str, operation: Operation) -> RunResult {
-    let (analysis, result) = attempt(text, operation);
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::run("wrapping.any", text, operation)
 }
 
 /// The shortest path from (0, −0.3, 0) to the tip at angle θ (0.5 m out, 0.1 m up the axis)
