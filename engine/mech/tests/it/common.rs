@@ -10,6 +10,19 @@ use anyscript_syntax::source::MemoryFiles;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde_json::Value;
 
+/// The eight muscles of the tutorial arm, named alike in our fixture `arm2d.any` and in the
+/// lesson's files.
+pub const ARM_MUSCLES: [&str; 8] = [
+    "Brachialis",
+    "DeltodeusA",
+    "DeltodeusB",
+    "Brachioradialis",
+    "BicepsShort",
+    "TricepsShort",
+    "BicepsLong",
+    "TricepsLong",
+];
+
 /// `text` analysed as the file `/m/<file>`, whatever its diagnostics.
 pub fn analyse(file: &str, text: &str) -> Analysis {
     let path = format!("/m/{file}");
@@ -98,6 +111,16 @@ pub fn first_components(result: &RunResult, name: &str) -> Vec<f64> {
                 .expect("a number")
         })
         .collect()
+}
+
+/// `ys` linearly interpolated where the rising `xs` first reach `x`.
+pub fn interpolated(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let k = xs
+        .iter()
+        .position(|&p| p >= x)
+        .unwrap_or_else(|| panic!("reaches {x}"));
+    let w = (x - xs[k - 1]) / (xs[k] - xs[k - 1]);
+    ys[k - 1] + w * (ys[k] - ys[k - 1])
 }
 
 /// The numbers of a vector value.

@@ -10,19 +10,9 @@ use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
 use anyscript_model::analysis::Analysis;
 use anyscript_syntax::diagnostics::Severity;
 
-use crate::common::{self, series};
+use crate::common::{self, ARM_MUSCLES, series};
 
 const ARM: &str = include_str!("../../../../tests/fixtures/mech/arm2d.any");
-const MUSCLES: [&str; 8] = [
-    "Brachialis",
-    "DeltodeusA",
-    "DeltodeusB",
-    "Brachioradialis",
-    "BicepsShort",
-    "TricepsShort",
-    "BicepsLong",
-    "TricepsLong",
-];
 
 fn analyse(text: &str) -> Analysis {
     common::loaded("arm2d.any", text)
@@ -92,7 +82,7 @@ fn inverse_dynamics_reproduce_the_reference_muscle_forces() {
         [42.4, 206.3, 0.0, 54.1, 27.8, 0.0, 295.7, 0.0],
     ];
     for (row, &step) in reference.iter().zip(&STEPS) {
-        for (muscle, &force) in MUSCLES.iter().zip(row) {
+        for (muscle, &force) in ARM_MUSCLES.iter().zip(row) {
             let name = format!("Main.ArmModel.Muscles.{muscle}.Fm");
             // Zero in the reference means below its 0.05 N print resolution.
             let actual = series(&result, &name)[step];
@@ -167,7 +157,7 @@ fn the_any_kin_motion_variant_gives_the_same_results() {
         .replace("        Reaction.Type = {Off};\n", "");
     let motion = run(&text, Operation::InverseDynamics);
     let simple = run(ARM, Operation::InverseDynamics);
-    for muscle in MUSCLES {
+    for muscle in ARM_MUSCLES {
         let name = format!("Main.ArmModel.Muscles.{muscle}.Fm");
         for (a, b) in series(&motion, &name).iter().zip(series(&simple, &name)) {
             assert!(
@@ -420,13 +410,8 @@ fn the_wrist_measure_follows_the_lessons_chart() {
 
     AnyFolder Loads = {",
     );
-    let pos = |result: &RunResult, step: usize| -> Vec<f64> {
-        result.series["Main.ArmModel.WristPos.Pos"][step]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect()
+    let pos = |result: &RunResult, step: usize| {
+        common::vector(result, "Main.ArmModel.WristPos.Pos", step)
     };
     let result = run(&text, Operation::Kinematics);
     let start = pos(&result, 0);

@@ -13,7 +13,7 @@ use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
 use anyscript_model::analysis::{AnalysisOptions, analyze};
 use anyscript_syntax::source::MemoryFiles;
 
-use crate::common;
+use crate::common::{self, ARM_MUSCLES};
 
 /// The corpus folder of `ANYSCRIPT_CORPUS`; `None`, saying the test is skipped, without it.
 fn corpus_root() -> Option<PathBuf> {
@@ -94,17 +94,6 @@ fn run_analysis(
     result
 }
 
-const MUSCLES: [&str; 8] = [
-    "Brachialis",
-    "DeltodeusA",
-    "DeltodeusB",
-    "Brachioradialis",
-    "BicepsShort",
-    "TricepsShort",
-    "BicepsLong",
-    "TricepsLong",
-];
-
 /// Prints and returns `BicepsLong.Fm`, `MaxMuscleActivity` at the first and last steps and
 /// the full muscle table at the steps nearest to t = 0, 0.5, 1.
 fn report(result: &RunResult) -> (Vec<f64>, Vec<f64>) {
@@ -115,7 +104,7 @@ fn report(result: &RunResult) -> (Vec<f64>, Vec<f64>) {
         "  steps {} in {:.1} ms; columns at t = {:.4} {:.4} {:.4}",
         result.steps, result.elapsed_ms, times[steps[0]], times[steps[1]], times[steps[2]]
     );
-    for muscle in MUSCLES {
+    for muscle in ARM_MUSCLES {
         let fm = result
             .numbers(&format!("Main.ArmModel.Muscles.{muscle}.Fm"))
             .expect("Fm");
@@ -538,12 +527,7 @@ fn ligament_lesson_reproduces_the_reference() {
         assert_eq!(after.status, RunStatus::Ok);
         let pos = after.numbers("Main.LigModel.Lig.Pos").expect("Pos");
         let fin = after.numbers("Main.LigModel.Lig.Fin").expect("Fin");
-        let k = pos
-            .iter()
-            .position(|&p| p >= 1.775)
-            .expect("reaches 1.775 m");
-        let w = (1.775 - pos[k - 1]) / (pos[k] - pos[k - 1]);
-        let at = fin[k - 1] + w * (fin[k] - fin[k - 1]);
+        let at = common::interpolated(&pos, &fin, 1.775);
         println!(
             "  after calibration: Lig.Fin at Pos 1.775 = {at:.1} (reference about -580, D -588)"
         );
@@ -1234,7 +1218,7 @@ fn output_file_lesson_writes_both_files() {
     // out2 (SepSign ";"): Activity and Ft of the eight muscles.
     let columns = names(&second.text, ';');
     assert_eq!(columns.len(), 1 + 16, "{columns:?}");
-    for muscle in MUSCLES {
+    for muscle in ARM_MUSCLES {
         for member in ["Activity", "Ft"] {
             let column = format!("Main.ArmModel.Muscles.{muscle}.{member}");
             assert!(columns.contains(&column), "{column} in {columns:?}");

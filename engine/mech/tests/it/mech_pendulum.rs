@@ -63,6 +63,14 @@ Main = {
 };
 ";
 
+/// The fixture's driver of the hinge, as the variants replace it.
+const MOTION: &str = "    AnyKinEqSimpleDriver Motion = {
+      AnyRevoluteJoint &J = .Hinge;
+      DriverPos = {-1.2};
+      DriverVel = {0.8};
+      DriverAcc = {0.6};
+    };";
+
 #[test]
 fn pendulum_kinematics_follow_the_closed_form() {
     let analysis = analyse(PENDULUM);
@@ -198,15 +206,9 @@ fn axes_rows(result: &RunResult, step: usize) -> Vec<f64> {
 /// with `θ̈ = (ÿ + 2 l sin θ θ̇²) / (2 l cos θ)`.
 #[test]
 fn a_linear_measure_drives_the_tip_height() {
-    let driver = "    AnyKinEqSimpleDriver Motion = {
-      AnyRevoluteJoint &J = .Hinge;
-      DriverPos = {-1.2};
-      DriverVel = {0.8};
-      DriverAcc = {0.6};
-    };";
-    assert!(PENDULUM.contains(driver));
+    assert!(PENDULUM.contains(MOTION));
     let text = PENDULUM.replace(
-        driver,
+        MOTION,
         "    AnyKinLinear TipPos = {
       AnyRefNode &From = .Ground.Hinge;
       AnyRefNode &To = .Arm.Tip;
@@ -255,14 +257,8 @@ fn a_linear_measure_drives_the_tip_height() {
 /// hangs straight down, and the constraint's reaction is zero there.
 #[test]
 fn an_any_kin_eq_is_an_other_constraint() {
-    let driver = "    AnyKinEqSimpleDriver Motion = {
-      AnyRevoluteJoint &J = .Hinge;
-      DriverPos = {-1.2};
-      DriverVel = {0.8};
-      DriverAcc = {0.6};
-    };";
     let text = PENDULUM.replace(
-        driver,
+        MOTION,
         "    AnyKinEq Hanging = {
       AnyKinLinear Tip = {
         AnyRefNode &From = ..Ground.Hinge;
@@ -311,14 +307,8 @@ fn an_any_kin_eq_is_an_other_constraint() {
 /// AnyBody's message.
 #[test]
 fn an_unreachable_position_fails_with_the_relaxation_message() {
-    let driver = "    AnyKinEqSimpleDriver Motion = {
-      AnyRevoluteJoint &J = .Hinge;
-      DriverPos = {-1.2};
-      DriverVel = {0.8};
-      DriverAcc = {0.6};
-    };";
     let text = PENDULUM.replace(
-        driver,
+        MOTION,
         "    AnyKinLinear TipPos = {
       AnyRefNode &From = .Ground.Hinge;
       AnyRefNode &To = .Arm.Tip;
@@ -408,14 +398,8 @@ fn model_problems_fail_the_run_with_a_message() {
 /// `DriverPos0` says.
 #[test]
 fn a_polynomial_driver_function_drives_past_half_a_turn() {
-    let driver = "    AnyKinEqSimpleDriver Motion = {
-      AnyRevoluteJoint &J = .Hinge;
-      DriverPos = {-1.2};
-      DriverVel = {0.8};
-      DriverAcc = {0.6};
-    };";
     let text = PENDULUM.replace(
-        driver,
+        MOTION,
         "    AnyKinMotion Motion = {
       AnyRevoluteJoint &J = .Hinge;
       DriverPos0 = {1};

@@ -263,12 +263,7 @@ fn the_calibration_sets_the_slack_length_in_the_calibration_posture() {
     ));
     let pos = series(&after, "Main.Model.Band.Pos");
     let fin = series(&after, "Main.Model.Band.Fin");
-    let k = pos
-        .iter()
-        .position(|&p| p >= 1.775)
-        .expect("reaches 1.775 m");
-    let w = (1.775 - pos[k - 1]) / (pos[k] - pos[k - 1]);
-    let at = fin[k - 1] + w * (fin[k] - fin[k - 1]);
+    let at = common::interpolated(&pos, &fin, 1.775);
     assert!((at + 588.0).abs() < 0.005 * 588.0, "Fin at 1.775 m: {at}");
 }
 
