@@ -1160,13 +1160,7 @@ fn force_dependent_knee_gives_the_lessons_deformation() {
     assert_eq!(result.steps, 100);
     let give: Vec<Vec<f64>> = result.series["Main.MyModel.KneeJoint.Linear.Pos"]
         .iter()
-        .map(|step| {
-            step.as_array()
-                .expect("a vector")
-                .iter()
-                .map(|x| x.as_f64().expect("a number"))
-                .collect()
-        })
+        .map(common::numbers)
         .collect();
     let (first, last) = (&give[0], &give[give.len() - 1]);
     println!("Linear.Pos at t = 1: {first:?}, at t = 10: {last:?}");
@@ -1246,12 +1240,8 @@ fn knee_contact_keeps_the_knee_centres_together() {
     let gap = &result.series["Main.MyModel.KneeJoint.Linear.Pos"];
     let widest = gap
         .iter()
-        .flat_map(|p| {
-            p.as_array()
-                .expect("a vector")
-                .iter()
-                .map(|c| c.as_f64().expect("a number").abs())
-        })
+        .flat_map(common::numbers)
+        .map(f64::abs)
         .fold(0.0, f64::max);
     println!("knee centres at most {widest} m apart");
     assert!(widest < 0.01, "{widest}");

@@ -190,12 +190,7 @@ fn axes_rows(result: &RunResult, step: usize) -> Vec<f64> {
         .as_array()
         .expect("rows")
         .iter()
-        .flat_map(|row| {
-            row.as_array()
-                .expect("row")
-                .iter()
-                .map(|x| x.as_f64().expect("number"))
-        })
+        .flat_map(common::numbers)
         .collect()
 }
 

@@ -112,12 +112,7 @@ fn several_frames_measure_one_component_each() {
     let side = &result.series["Main.SideAlone.Pos"];
     let tip = &result.series["Main.Model.OnShell.Gap.Pos"];
     for step in 0..both.len() {
-        let both: Vec<f64> = both[step]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect();
+        let both = common::numbers(&both[step]);
         assert_eq!(both.len(), 2);
         assert!((both[0] - tip[step][0].as_f64().expect("number")).abs() < 1e-12);
         assert!((both[1] - side[step][0].as_f64().expect("number")).abs() < 1e-12);

@@ -521,14 +521,7 @@ fn centre_of_mass_and_linear_combination_measures() {
   AnyBodyStudy Kick = {";
     let text = KICK.replacen("  };\n\n  AnyBodyStudy Kick = {", probes, 1);
     let result = ok(run("kick.any", &text, "Main.Kick", Operation::Kinematics));
-    let vector = |name: &str, step: usize| -> Vec<f64> {
-        result.series[name][step]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect()
-    };
+    let vector = |name: &str, step: usize| common::vector(&result, name, step);
     let (m1, m2) = (7.5, 3.5);
     for step in [0, 13, 49] {
         for (output, member) in [("Pos", "r"), ("Vel", "rDot"), ("Acc", "rDDot")] {
@@ -653,15 +646,7 @@ fn the_muscle_power_lifts_the_bar() {
     let pmt = series(&result, "Main.Model.Lifter.Pmt");
     let pmet = series(&result, "Main.Model.Lifter.Pmet");
     let study = series(&result, "Main.Study.Pmet");
-    let vector = |name: &str, step: usize| -> nalgebra::Vector3<f64> {
-        let v: Vec<f64> = result.series[name][step]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect();
-        nalgebra::Vector3::new(v[0], v[1], v[2])
-    };
+    let vector = |name: &str, step: usize| common::vector3(&result, name, step);
     for step in [0, 5, 10] {
         let v = vector("Main.Model.Bar.rDot", step);
         let a = vector("Main.Model.Bar.rDDot", step);

@@ -168,45 +168,7 @@ fn a_cylinder_on_the_moving_segment_gives_the_same_path() {
 #[test]
 fn an_off_axis_cylinder_on_the_bar_moves_the_path_consistently() {
     let moved = AXLE.replace("sRel = {0, 0, -0.2};", "sRel = {0.2, -0.03, -0.2};");
-    let h = 1e-3;
-    let mut wrapped = 0;
-    for centre in [0.05, 0.3, 0.6] {
-        let times: Vec<String> = (-2..=2)
-            .map(|k| format!("{}", centre + f64::from(k) * h))
-            .collect();
-        let text = WRAP
-            .replace(AXLE, "")
-            .replace(
-                "      AnyRefNode Tip = { sRel = {0.5, 0, 0.1}; };",
-                &format!("      AnyRefNode Tip = {{ sRel = {{0.5, 0, 0.1}}; }};\n{moved}"),
-            )
-            .replace(".Ground.Axle.Drum", ".Bar.Axle.Drum")
-            .replace(
-                "    nStep = 21;",
-                &format!(
-                    "    tArrayOnOff = On;\n    tArray = {{{}}};",
-                    times.join(", ")
-                ),
-            );
-        let result = run(&text, Operation::Kinematics);
-        let lmt = result.numbers("Main.Model.Wrapper.Lmt").expect("Lmt");
-        let rate = result.numbers("Main.Model.Wrapper.LmtDot").expect("LmtDot")[2];
-        let expected = (-lmt[4] + 8.0 * lmt[3] - 8.0 * lmt[1] + lmt[0]) / (12.0 * h);
-        assert!(
-            (rate - expected).abs() < 1e-8,
-            "t = {centre}: {rate} vs {expected}"
-        );
-        let tip: Vec<f64> = result.series["Main.Model.Bar.Tip.r"][2]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect();
-        let straight = (tip[0].powi(2) + (tip[1] + 0.3).powi(2) + tip[2].powi(2)).sqrt();
-        if lmt[2] > straight + 1e-9 {
-            wrapped += 1;
-        }
-    }
+    let wrapped = rate_matches_differences(&moved, "Drum", 20, &[0.05, 0.3, 0.6], 1e-8, 1e-9);
     assert!(wrapped > 0, "the cylinder is in the way at least once");
 }
 
@@ -270,12 +232,7 @@ fn a_listed_surface_is_an_obstacle_for_every_segment() {
     let first = 2.0 * (rho * rho - radius * radius).sqrt()
         + radius * (between - 2.0 * (radius / rho).acos());
     for (k, tip) in result.series["Main.Model.Bar.Tip.r"].iter().enumerate() {
-        let tip: Vec<f64> = tip
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect();
+        let tip = common::numbers(tip);
         let second = ((tip[0] - 0.3).powi(2) + (tip[1] - 0.01).powi(2) + tip[2].powi(2)).sqrt();
         assert!(
             (lmt[k] - first - second).abs() < 1e-12,
@@ -364,12 +321,7 @@ fn rate_matches_differences(
             (rate - expected).abs() < tolerance,
             "t = {centre}: {rate} vs {expected}"
         );
-        let tip: Vec<f64> = result.series["Main.Model.Bar.Tip.r"][2]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect();
+        let tip = common::vector(&result, "Main.Model.Bar.Tip.r", 2);
         let straight = (tip[0].powi(2) + (tip[1] + 0.3).powi(2) + tip[2].powi(2)).sqrt();
         println!(
             "t = {centre}: rate {rate} vs {expected}, Lmt {} straight {straight}",
