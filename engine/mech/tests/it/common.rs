@@ -93,6 +93,15 @@ pub fn run(file: &str, text: &str, operation: Operation) -> RunResult {
     run_study(file, text, "Main.Study", operation)
 }
 
+/// The messages of a run as AnyBody prints them.
+pub fn rendered(result: &RunResult) -> Vec<String> {
+    result
+        .messages
+        .iter()
+        .map(|m| m.rendered().to_owned())
+        .collect()
+}
+
 /// The numbers of series `name` at every step.
 pub fn series(result: &RunResult, name: &str) -> Vec<f64> {
     result

@@ -189,13 +189,6 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
     let Some(root) = corpus_root() else {
         return;
     };
-    let messages = |result: &RunResult| -> Vec<String> {
-        result
-            .messages
-            .iter()
-            .map(|m| m.rendered().to_owned())
-            .collect()
-    };
     let cases: [(&str, &str, &[&str]); 3] = [
         (
             "Muscle_modeling/Downloads/MuscleDemo.Ini.any",
@@ -230,7 +223,7 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
         };
         println!("{}", path.display());
         let result = run_file(&path, study, Operation::InverseDynamics);
-        assert_eq!(messages(&result), expected, "{tail}");
+        assert_eq!(common::rendered(&result), expected, "{tail}");
     }
 
     // One muscle holding a 1 kg arm (M-2), and the first recruitment lesson's arm.

@@ -10,7 +10,7 @@
 
 use anyscript_mech::{self as mech, Calibration, Operation, RunResult, RunStatus};
 
-use crate::common::{self, first_components, ok, series};
+use crate::common::{self, first_components, ok, rendered, series};
 
 const BAR: &str = include_str!("../../../../tests/fixtures/mech/hinged_bar.any");
 const RECRUITMENT: &str = include_str!("../../../../tests/fixtures/mech/recruitment.any");
@@ -21,14 +21,6 @@ const LIGAMENT: &str = include_str!("../../../../tests/fixtures/mech/ligament.an
 /// whatever comes of it.
 fn run(name: &str, text: &str, study: &str, operation: Operation) -> RunResult {
     common::try_study(name, text, study, operation)
-}
-
-fn rendered(result: &RunResult) -> Vec<String> {
-    result
-        .messages
-        .iter()
-        .map(|m| m.rendered().to_owned())
-        .collect()
 }
 
 /// Within 0.5 % of the reference (of 1e-3 for references nearer 0).
