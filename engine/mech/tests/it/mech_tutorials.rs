@@ -17,12 +17,6 @@ const RECRUITMENT: &str = include_str!("../../../../tests/fixtures/mech/recruitm
 const KICK: &str = include_str!("../../../../tests/fixtures/mech/kick.any");
 const LIGAMENT: &str = include_str!("../../../../tests/fixtures/mech/ligament.any");
 
-/// Runs `operation` of `study` in `text` (the file `name`), which must load without errors,
-/// whatever comes of it.
-fn run(name: &str, text: &str, study: &str, operation: Operation) -> RunResult {
-    common::try_study(name, text, study, operation)
-}
-
 /// Within 0.5 % of the reference (of 1e-3 for references nearer 0).
 fn near(actual: f64, reference: f64, what: &str) {
     common::near(actual, reference, 0.005 * 1e-3, what);
@@ -42,7 +36,7 @@ fn without(text: &str, start: &str) -> String {
 #[test]
 fn the_bar_without_a_muscle_has_too_few_unknown_forces() {
     let text = without(BAR, "    AnyMuscleViaPoint Lifter = {");
-    let result = run(
+    let result = common::try_study(
         "hinged_bar.any",
         &text,
         "Main.Study",
@@ -68,7 +62,7 @@ fn the_bar_without_a_muscle_has_too_few_unknown_forces() {
 /// shrinks from 0.5174 to 0.4502 m.
 #[test]
 fn one_muscle_holds_the_bar_with_the_lesson_force() {
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         BAR,
         "Main.Study",
@@ -86,7 +80,7 @@ fn one_muscle_holds_the_bar_with_the_lesson_force() {
     near(lmt[10], 0.4502, "Lifter.Lmt t=1");
     // Lesson 2: twice the speed, and the force goes up drastically (49.0 -> 89.6 N).
     let fast = BAR.replace("DriverVel = {40*pi/180};", "DriverVel = {80*pi/180};");
-    let fast = ok(run(
+    let fast = ok(common::try_study(
         "hinged_bar.any",
         &fast,
         "Main.Study",
@@ -101,7 +95,7 @@ fn one_muscle_holds_the_bar_with_the_lesson_force() {
 #[test]
 fn one_muscle_carries_the_link() {
     let text = without(RECRUITMENT, "    AnyMuscleViaPoint M2 = {");
-    let result = ok(run(
+    let result = ok(common::try_study(
         "recruitment.any",
         &text,
         "Main.Study",
@@ -117,7 +111,7 @@ fn one_muscle_carries_the_link() {
 /// its share, M1 38.14 / 32.60 / 27.26 N and M2 10.74 / 8.90 / 7.11 N.
 #[test]
 fn two_muscles_share_the_load_by_the_cubic_criterion() {
-    let result = ok(run(
+    let result = ok(common::try_study(
         "recruitment.any",
         RECRUITMENT,
         "Main.Study",
@@ -138,7 +132,7 @@ fn the_linear_criterion_leaves_the_weaker_muscle_idle() {
         "    Gravity = {0, -9.81, 0};",
         "    Gravity = {0, -9.81, 0};\n    InverseDynamics.Criterion = { Type = MR_Linear; };",
     );
-    let result = ok(run(
+    let result = ok(common::try_study(
         "recruitment.any",
         &text,
         "Main.Study",
@@ -156,7 +150,7 @@ fn the_linear_criterion_leaves_the_weaker_muscle_idle() {
 /// leg, AnyBody warns that the muscles are not loaded and notes that there are none.
 #[test]
 fn the_kick_is_carried_by_the_drivers() {
-    let result = ok(run(
+    let result = ok(common::try_study(
         "kick.any",
         KICK,
         "Main.Kick",
@@ -185,7 +179,7 @@ fn the_kick_is_carried_by_the_drivers() {
 /// ligament is slack at first (1.2071 m < 1.3 m) and pulls 2019.8 N at the end (1.8251 m).
 #[test]
 fn the_ligament_is_slack_then_pulls_by_its_linear_law() {
-    let result = ok(run(
+    let result = ok(common::try_study(
         "ligament.any",
         LIGAMENT,
         "Main.Study",
@@ -223,14 +217,14 @@ fn the_calibration_sets_the_slack_length_in_the_calibration_posture() {
         "      F1 = 1000;",
         "      F1 = 1000; a0 = 0.5; a1 = 1.0; LinRegionOnOff = Off;",
     );
-    let before = ok(run(
+    let before = ok(common::try_study(
         "ligament.any",
         &text,
         "Main.Study",
         Operation::Kinematics,
     ));
     assert!(before.calibration.is_empty());
-    let calibrated = ok(run(
+    let calibrated = ok(common::try_study(
         "ligament.any",
         &text,
         "Main.Calibration",
@@ -264,13 +258,13 @@ fn the_calibration_sets_the_slack_length_in_the_calibration_posture() {
 #[test]
 fn an_unset_slack_length_waits_for_the_calibration() {
     let text = LIGAMENT.replace("      L0 = 1.30;\n", "\n");
-    ok(run(
+    ok(common::try_study(
         "ligament.any",
         &text,
         "Main.Study",
         Operation::Kinematics,
     ));
-    let failed = run(
+    let failed = common::try_study(
         "ligament.any",
         &text,
         "Main.Study",
@@ -284,7 +278,7 @@ fn an_unset_slack_length_waits_for_the_calibration() {
         "{:#?}",
         failed.messages
     );
-    let calibration: Calibration = ok(run(
+    let calibration: Calibration = ok(common::try_study(
         "ligament.any",
         &text,
         "Main.Calibration",
@@ -298,7 +292,7 @@ fn an_unset_slack_length_waits_for_the_calibration() {
         Operation::InverseDynamics,
         &calibration,
     ));
-    let wrong = run(
+    let wrong = common::try_study(
         "ligament.any",
         &text,
         "Main.Study",
@@ -321,7 +315,7 @@ fn an_unset_slack_length_waits_for_the_calibration() {
 fn a_two_element_muscle_and_its_tendon_calibration() {
     let model = "    AnyMuscleModel2ELin Constant = { F0 = 200; Lf0 = 0.2; Lt0 = 0.3; Epsilon0 = 0.05; V0 = -0.3; };";
     let text = BAR.replace("    AnyMuscleModel Constant = { F0 = 100; };", model);
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         &text,
         "Main.Study",
@@ -368,7 +362,7 @@ fn a_two_element_muscle_and_its_tendon_calibration() {
         &format!("    AnyFolder &Model = .Model;\n{driver}    InverseDynamics"),
         1,
     );
-    let calibrated = ok(run(
+    let calibrated = ok(common::try_study(
         "hinged_bar.any",
         &text,
         "Main.Calibration",
@@ -422,13 +416,13 @@ fn with_criterion(criterion: &str) -> String {
 fn the_auxiliary_criteria_and_the_v3_settings() {
     let activity =
         |result: &RunResult, m: &str| series(result, &format!("Main.Model.{m}.Activity"));
-    let quadratic = ok(run(
+    let quadratic = ok(common::try_study(
         "recruitment.any",
         &with_criterion("    InverseDynamics.Criterion.Type = MR_Quadratic;"),
         "Main.Study",
         Operation::InverseDynamics,
     ));
-    let aux0 = ok(run(
+    let aux0 = ok(common::try_study(
         "recruitment.any",
         &with_criterion(
             "    InverseDynamics.Criterion = { Type = MR_QuadraticAux; AuxLinearTerm.Weight = 0; };",
@@ -441,7 +435,7 @@ fn the_auxiliary_criteria_and_the_v3_settings() {
         assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-12), "{m}");
     }
     let w = 0.1;
-    let aux = ok(run(
+    let aux = ok(common::try_study(
         "recruitment.any",
         &with_criterion(&format!(
             "    InverseDynamics.Criterion = {{ Type = MR_QuadraticAux; AuxLinearTerm.Weight = {w}; }};"
@@ -465,7 +459,7 @@ fn the_auxiliary_criteria_and_the_v3_settings() {
     }
     // Min/max: both muscles at the same activity; MR_MinMaxAux with weights 0 and the v3
     // RecruitmentSolver give the same.
-    let strict = ok(run(
+    let strict = ok(common::try_study(
         "recruitment.any",
         &with_criterion("    InverseDynamics.Criterion.Type = MR_MinMaxStrict;"),
         "Main.Study",
@@ -481,7 +475,7 @@ fn the_auxiliary_criteria_and_the_v3_settings() {
         "    RecruitmentSolver = MinMaxSimplex;",
         "    RecruitmentSolver = MinMaxOOSolQP; RecruitmentQpPenalty = 1e-6;",
     ] {
-        let other = ok(run(
+        let other = ok(common::try_study(
             "recruitment.any",
             &with_criterion(setting),
             "Main.Study",
@@ -512,7 +506,12 @@ fn centre_of_mass_and_linear_combination_measures() {
 
   AnyBodyStudy Kick = {";
     let text = KICK.replacen("  };\n\n  AnyBodyStudy Kick = {", probes, 1);
-    let result = ok(run("kick.any", &text, "Main.Kick", Operation::Kinematics));
+    let result = ok(common::try_study(
+        "kick.any",
+        &text,
+        "Main.Kick",
+        Operation::Kinematics,
+    ));
     let vector = |name: &str, step: usize| common::vector(&result, name, step);
     let (m1, m2) = (7.5, 3.5);
     for step in [0, 13, 49] {
@@ -555,7 +554,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
     };
     AnyMuscleModel Constant";
     let text = BAR.replacen("    AnyMuscleModel Constant", second, 1);
-    let refused = run("hinged_bar.any", &text, "Main.Study", Operation::Kinematics);
+    let refused = common::try_study("hinged_bar.any", &text, "Main.Study", Operation::Kinematics);
     assert_eq!(refused.status, RunStatus::Failed);
     assert_eq!(
         rendered(&refused),
@@ -565,7 +564,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
     );
     let solver = "    Gravity = {0, -9.81, 0};\n    Kinematics.SolverType = KinSolOverDeterminate;";
     let text = text.replace("    Gravity = {0, -9.81, 0};", solver);
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         &text,
         "Main.Study",
@@ -589,7 +588,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
         "      DriverVel = {60*pi/180};\n      AnyFunConst Weak = { Value = {0.25}; };\n      WeightFun = {&Weak};",
     );
     assert_ne!(weighed, text);
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         &weighed,
         "Main.Study",
@@ -608,7 +607,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
         "      DriverVel = {60*pi/180};",
         "      DriverVel = {60*pi/180};\n      CType = {Hard};",
     );
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         &hard,
         "Main.Study",
@@ -629,7 +628,7 @@ fn the_over_determinate_solver_balances_soft_drivers() {
 /// shortens, and the study's Pmet their sum.
 #[test]
 fn the_muscle_power_lifts_the_bar() {
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         BAR,
         "Main.Study",
@@ -684,7 +683,7 @@ fn loads_may_read_the_measures_of_the_state() {
         )
         .replace("    Gravity = {0, -9.81, 0};", "    Gravity = {0, 0, 0};");
     let text = without(&text, "    AnyMuscleViaPoint Lifter = {");
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         &text,
         "Main.Study",
@@ -738,13 +737,13 @@ fn settings_may_name_another_studys_settings() {
     let text = with_criterion("    InverseDynamics.Criterion.Type = MR_Linear;");
     let end = text.rfind("};").expect("end of Main");
     let text = format!("{}{copy}", &text[..end]);
-    let master = ok(run(
+    let master = ok(common::try_study(
         "recruitment.any",
         &text,
         "Main.Study",
         Operation::InverseDynamics,
     ));
-    let copied = ok(run(
+    let copied = ok(common::try_study(
         "recruitment.any",
         &text,
         "Main.Copy",
@@ -768,7 +767,7 @@ fn settings_may_name_another_studys_settings() {
 /// as the current ones.
 #[test]
 fn the_v3_names_run_as_the_current_ones() {
-    let current = ok(run(
+    let current = ok(common::try_study(
         "hinged_bar.any",
         BAR,
         "Main.Study",
@@ -795,7 +794,7 @@ fn the_v3_names_run_as_the_current_ones() {
         .expect("muscle");
     let end = start + BAR[start..].find("\n    };").expect("end") + "\n    };".len();
     let text = format!("{}{generic}{}", &BAR[..start], &BAR[end..]);
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         &text,
         "Main.Study",
@@ -830,7 +829,7 @@ fn a_bilateral_actuator_acts_both_ways() {
         .expect("muscle");
     let end = start + BAR[start..].find("\n    };").expect("end") + "\n    };".len();
     let text = format!("{}{actuator}{}", &BAR[..start], &BAR[end..]);
-    let result = ok(run(
+    let result = ok(common::try_study(
         "hinged_bar.any",
         &text,
         "Main.Study",
@@ -869,7 +868,7 @@ fn output_functions_are_evaluated_at_every_step() {
     AnyOutputFun MaxAct = { Val = .MaxMuscleActivity; };
     nStep = 50;";
     let text = KICK.replacen("    nStep = 50;", functions, 1);
-    let result = ok(run(
+    let result = ok(common::try_study(
         "kick.any",
         &text,
         "Main.Kick",
@@ -905,7 +904,7 @@ fn the_studys_own_variables_are_outputs_at_every_step() {
         1,
     );
     assert_ne!(text, BAR);
-    let result = ok(run(
+    let result = ok(common::try_study(
         "bar.any",
         &text,
         "Main.Study",
