@@ -7,61 +7,28 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
-use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze};
+use anyscript_model::analysis::Analysis;
 use anyscript_syntax::diagnostics::Severity;
-use anyscript_syntax::source::MemoryFiles;
+
+use crate::common::{self, ARM_MUSCLES, series};
 
 const ARM: &str = include_str!("../../../../tests/fixtures/mech/arm2d.any");
-const MUSCLES: [&str; 8] = [
-    "Brachialis",
-    "DeltodeusA",
-    "DeltodeusB",
-    "Brachioradialis",
-    "BicepsShort",
-    "TricepsShort",
-    "BicepsLong",
-    "TricepsLong",
-];
 
 fn analyse(text: &str) -> Analysis {
-    let mut files = MemoryFiles::new();
-    files.insert("/m/arm2d.any", text);
-    let analysis = analyze(&files, "/m/arm2d.any", &AnalysisOptions::default());
-    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    analysis
+    common::loaded("arm2d.any", text)
 }
 
 fn run(text: &str, operation: Operation) -> RunResult {
-    let analysis = analyse(text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        operation,
-        &cancel,
-        &mut |_, _| {},
-    );
-    assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-    result
+    common::run_study("arm2d.any", text, "Main.ArmStudy", operation)
 }
 
 /// Within 0.5 % of the reference, or 5e-4 of it for values printed with few digits near 0.
 fn near(actual: f64, reference: f64, what: &str) {
-    let tolerance = (0.005 * reference.abs()).max(5e-4);
-    assert!(
-        (actual - reference).abs() <= tolerance,
-        "{what}: {actual} vs reference {reference}"
-    );
+    common::near(actual, reference, 5e-4, what);
 }
 
 /// Steps of t = 0, 0.5 and 1 with `nStep = 11`.
 const STEPS: [usize; 3] = [0, 5, 10];
-
-fn series(result: &RunResult, name: &str) -> Vec<f64> {
-    result
-        .numbers(name)
-        .unwrap_or_else(|| panic!("no numeric series {name}"))
-}
 
 fn point(result: &RunResult, name: &str, step: usize) -> (f64, f64) {
     let value = &result.series[name][step];
@@ -115,7 +82,7 @@ fn inverse_dynamics_reproduce_the_reference_muscle_forces() {
         [42.4, 206.3, 0.0, 54.1, 27.8, 0.0, 295.7, 0.0],
     ];
     for (row, &step) in reference.iter().zip(&STEPS) {
-        for (muscle, &force) in MUSCLES.iter().zip(row) {
+        for (muscle, &force) in ARM_MUSCLES.iter().zip(row) {
             let name = format!("Main.ArmModel.Muscles.{muscle}.Fm");
             // Zero in the reference means below its 0.05 N print resolution.
             let actual = series(&result, &name)[step];
@@ -190,7 +157,7 @@ fn the_any_kin_motion_variant_gives_the_same_results() {
         .replace("        Reaction.Type = {Off};\n", "");
     let motion = run(&text, Operation::InverseDynamics);
     let simple = run(ARM, Operation::InverseDynamics);
-    for muscle in MUSCLES {
+    for muscle in ARM_MUSCLES {
         let name = format!("Main.ArmModel.Muscles.{muscle}.Fm");
         for (a, b) in series(&motion, &name).iter().zip(series(&simple, &name)) {
             assert!(
@@ -259,14 +226,7 @@ fn muscles_that_pull_the_wrong_way_cannot_hold_the_load() {
         );
     }
     let analysis = analyse(&text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.ArmStudy", Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     assert_eq!(result.steps, 0);
     assert_eq!(
@@ -325,14 +285,7 @@ fn operations_are_named_as_in_anybody() {
     let result = run(ARM, Operation::InitialConditions);
     assert_eq!(result.steps, 1);
     let analysis = analyse(ARM);
-    let cancel = AtomicBool::new(false);
-    let missing = mech::run(
-        &analysis,
-        "Main.NoStudy",
-        Operation::Kinematics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let missing = common::run_analysis(&analysis, "Main.NoStudy", Operation::Kinematics);
     assert_eq!(missing.status, RunStatus::Failed);
     assert_eq!(
         missing.messages[0].rendered(),
@@ -431,14 +384,7 @@ fn a_two_component_actuator_carries_the_reference_joint_torques() {
 fn the_arm_fails_as_a_mech_study() {
     let text = ARM.replace("  AnyBodyStudy ArmStudy = {", "  AnyMechStudy ArmStudy = {");
     let analysis = analyse(&text);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(
-        &analysis,
-        "Main.ArmStudy",
-        Operation::InverseDynamics,
-        &cancel,
-        &mut |_, _| {},
-    );
+    let result = common::run_analysis(&analysis, "Main.ArmStudy", Operation::InverseDynamics);
     assert_eq!(result.status, RunStatus::Failed);
     let rendered: Vec<&str> = result.messages.iter().map(|m| m.rendered()).collect();
     assert_eq!(
@@ -464,13 +410,8 @@ fn the_wrist_measure_follows_the_lessons_chart() {
 
     AnyFolder Loads = {",
     );
-    let pos = |result: &RunResult, step: usize| -> Vec<f64> {
-        result.series["Main.ArmModel.WristPos.Pos"][step]
-            .as_array()
-            .expect("array")
-            .iter()
-            .map(|x| x.as_f64().expect("number"))
-            .collect()
+    let pos = |result: &RunResult, step: usize| {
+        common::vector(result, "Main.ArmModel.WristPos.Pos", step)
     };
     let result = run(&text, Operation::Kinematics);
     let start = pos(&result, 0);

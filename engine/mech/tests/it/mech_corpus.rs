@@ -8,11 +8,12 @@
 //! must give the same forces; the printout lists every number for the record.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
 use anyscript_model::analysis::{AnalysisOptions, analyze};
 use anyscript_syntax::source::MemoryFiles;
+
+use crate::common::{self, ARM_MUSCLES};
 
 /// The corpus folder of `ANYSCRIPT_CORPUS`; `None`, saying the test is skipped, without it.
 fn corpus_root() -> Option<PathBuf> {
@@ -86,41 +87,24 @@ fn run_analysis(
     study: &str,
     operation: Operation,
 ) -> RunResult {
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(analysis, study, operation, &cancel, &mut |_, _| {});
+    let result = common::run_analysis(analysis, study, operation);
     for message in &result.messages {
         println!("  {}", message.rendered());
     }
     result
 }
 
-const MUSCLES: [&str; 8] = [
-    "Brachialis",
-    "DeltodeusA",
-    "DeltodeusB",
-    "Brachioradialis",
-    "BicepsShort",
-    "TricepsShort",
-    "BicepsLong",
-    "TricepsLong",
-];
-
 /// Prints and returns `BicepsLong.Fm`, `MaxMuscleActivity` at the first and last steps and
 /// the full muscle table at the steps nearest to t = 0, 0.5, 1.
 fn report(result: &RunResult) -> (Vec<f64>, Vec<f64>) {
     let times = result.numbers("t").expect("t");
-    // The step nearest to t (the default 100 steps have none at 0.5).
-    let at = |t: f64| {
-        (0..times.len())
-            .min_by(|&a, &b| (times[a] - t).abs().total_cmp(&(times[b] - t).abs()))
-            .unwrap_or(0)
-    };
-    let steps = [at(0.0), at(0.5), at(1.0)];
+    // The steps nearest to those times (the default 100 steps have none at 0.5).
+    let steps = [0.0, 0.5, 1.0].map(|t| step_at(result, t));
     println!(
         "  steps {} in {:.1} ms; columns at t = {:.4} {:.4} {:.4}",
         result.steps, result.elapsed_ms, times[steps[0]], times[steps[1]], times[steps[2]]
     );
-    for muscle in MUSCLES {
+    for muscle in ARM_MUSCLES {
         let fm = result
             .numbers(&format!("Main.ArmModel.Muscles.{muscle}.Fm"))
             .expect("Fm");
@@ -145,11 +129,9 @@ fn report(result: &RunResult) -> (Vec<f64>, Vec<f64>) {
     )
 }
 
+/// Within 0.5 % of the reference.
 fn near(actual: f64, reference: f64, what: &str) {
-    assert!(
-        (actual - reference).abs() <= 0.005 * reference.abs(),
-        "{what}: {actual} vs reference {reference}"
-    );
+    common::near(actual, reference, 0.0, what);
 }
 
 #[test]
@@ -207,13 +189,6 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
     let Some(root) = corpus_root() else {
         return;
     };
-    let messages = |result: &RunResult| -> Vec<String> {
-        result
-            .messages
-            .iter()
-            .map(|m| m.rendered().to_owned())
-            .collect()
-    };
     let cases: [(&str, &str, &[&str]); 3] = [
         (
             "Muscle_modeling/Downloads/MuscleDemo.Ini.any",
@@ -248,7 +223,7 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
         };
         println!("{}", path.display());
         let result = run_file(&path, study, Operation::InverseDynamics);
-        assert_eq!(messages(&result), expected, "{tail}");
+        assert_eq!(common::rendered(&result), expected, "{tail}");
     }
 
     // One muscle holding a 1 kg arm (M-2), and the first recruitment lesson's arm.
@@ -328,8 +303,7 @@ fn run_text(path: &Path, text: &str, study: &str, operation: Operation) -> RunRe
     files.insert(&path.to_string_lossy(), text);
     let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
     assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-    let cancel = AtomicBool::new(false);
-    let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
+    let result = common::run_analysis(&analysis, study, operation);
     for message in &result.messages {
         println!("  {}", message.rendered());
     }
@@ -537,24 +511,16 @@ fn ligament_lesson_reproduces_the_reference() {
         let text = anyscript_syntax::text::decode(&std::fs::read(&path).expect("readable"));
         files.insert(&path.to_string_lossy(), &text);
         let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
-        let cancel = AtomicBool::new(false);
-        let after = mech::run_calibrated(
+        let after = common::run_calibrated(
             &analysis,
             "Main.LigStudy",
             Operation::InverseDynamics,
             &calibrated.calibration,
-            &cancel,
-            &mut |_, _| {},
         );
         assert_eq!(after.status, RunStatus::Ok);
         let pos = after.numbers("Main.LigModel.Lig.Pos").expect("Pos");
         let fin = after.numbers("Main.LigModel.Lig.Fin").expect("Fin");
-        let k = pos
-            .iter()
-            .position(|&p| p >= 1.775)
-            .expect("reaches 1.775 m");
-        let w = (1.775 - pos[k - 1]) / (pos[k] - pos[k - 1]);
-        let at = fin[k - 1] + w * (fin[k] - fin[k - 1]);
+        let at = common::interpolated(&pos, &fin, 1.775);
         println!(
             "  after calibration: Lig.Fin at Pos 1.775 = {at:.1} (reference about -580, D -588)"
         );
@@ -830,14 +796,8 @@ fn bike_lessons_reproduce_the_stated_maxima() {
             files.insert(&path.to_string_lossy(), &text);
         }
         let analysis = analyze(&files, &main.to_string_lossy(), &AnalysisOptions::default());
-        let cancel = AtomicBool::new(false);
-        let result = mech::run(
-            &analysis,
-            "Main.Bike2D.Study",
-            Operation::InverseDynamics,
-            &cancel,
-            &mut |_, _| {},
-        );
+        let result =
+            common::run_analysis(&analysis, "Main.Bike2D.Study", Operation::InverseDynamics);
         assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
         let max = result
             .numbers("Main.Bike2D.Study.MaxMuscleActivity")
@@ -1047,18 +1007,13 @@ fn three_element_lessons_follow_the_charts() {
         files.insert(&path.to_string_lossy(), &read(&path));
         let analysis = analyze(&files, &path.to_string_lossy(), &AnalysisOptions::default());
         assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
-        let cancel = AtomicBool::new(false);
         let run = |study: &str, operation, calibration: &mech::Calibration| {
-            let result = mech::run_calibrated(
+            common::ok(common::run_calibrated(
                 &analysis,
                 study,
                 operation,
                 calibration,
-                &cancel,
-                &mut |_, _| {},
-            );
-            assert_eq!(result.status, RunStatus::Ok, "{:#?}", result.messages);
-            result
+            ))
         };
         let biceps = |result: &RunResult, member: &str| {
             result
@@ -1198,13 +1153,7 @@ fn force_dependent_knee_gives_the_lessons_deformation() {
     assert_eq!(result.steps, 100);
     let give: Vec<Vec<f64>> = result.series["Main.MyModel.KneeJoint.Linear.Pos"]
         .iter()
-        .map(|step| {
-            step.as_array()
-                .expect("a vector")
-                .iter()
-                .map(|x| x.as_f64().expect("a number"))
-                .collect()
-        })
+        .map(common::numbers)
         .collect();
     let (first, last) = (&give[0], &give[give.len() - 1]);
     println!("Linear.Pos at t = 1: {first:?}, at t = 10: {last:?}");
@@ -1256,7 +1205,7 @@ fn output_file_lesson_writes_both_files() {
     // out2 (SepSign ";"): Activity and Ft of the eight muscles.
     let columns = names(&second.text, ';');
     assert_eq!(columns.len(), 1 + 16, "{columns:?}");
-    for muscle in MUSCLES {
+    for muscle in ARM_MUSCLES {
         for member in ["Activity", "Ft"] {
             let column = format!("Main.ArmModel.Muscles.{muscle}.{member}");
             assert!(columns.contains(&column), "{column} in {columns:?}");
@@ -1284,12 +1233,8 @@ fn knee_contact_keeps_the_knee_centres_together() {
     let gap = &result.series["Main.MyModel.KneeJoint.Linear.Pos"];
     let widest = gap
         .iter()
-        .flat_map(|p| {
-            p.as_array()
-                .expect("a vector")
-                .iter()
-                .map(|c| c.as_f64().expect("a number").abs())
-        })
+        .flat_map(common::numbers)
+        .map(f64::abs)
         .fold(0.0, f64::max);
     println!("knee centres at most {widest} m apart");
     assert!(widest < 0.01, "{widest}");
