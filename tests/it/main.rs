@@ -4,6 +4,7 @@
 
 mod ammr_kinematics;
 mod check_cli;
+mod class_catalog_cli;
 mod corpus_check;
 mod corpus_syntax;
 mod lsp_completion;

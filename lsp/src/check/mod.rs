@@ -12,6 +12,7 @@
 //! [`disk`] reads them, [`output`] prints the results (one module per format). It does not
 //! interpret AnyScript itself: that is the engine.
 
+pub mod class_catalog;
 pub mod explain;
 pub mod files;
 pub mod header;
@@ -53,13 +54,19 @@ or I/O error."
 pub struct Args {
     /// A model main file or any .any file. A directory means every *.main.any under it (any
     /// case; with --tests also every test_*.any; with --syntax-only every *.any).
-    #[arg(required_unless_present = "explain", value_name = "PATH")]
+    #[arg(required_unless_present_any = ["explain", "class_catalog"], value_name = "PATH")]
     pub paths: Vec<PathBuf>,
 
     /// Explain a diagnostic code (its severity, meaning and an example model), e.g.
     /// --explain unresolved-object; every code is listed in docs/diagnostics.md.
     #[arg(long, value_name = "CODE", conflicts_with_all = ["syntax_only", "run"])]
     pub explain: Option<String>,
+
+    /// Print the built-in classes as JSON (name, base, description, the members a declaration
+    /// may set with their types, defaults and whether they are required, required first), for
+    /// tools that generate snippets. Takes no PATH.
+    #[arg(long, conflicts_with_all = ["paths", "explain", "syntax_only", "run"])]
+    pub class_catalog: bool,
 
     /// Parse each file on its own: no includes, no model.
     #[arg(long)]
@@ -265,6 +272,9 @@ pub fn run(args: &Args) -> Status {
 
 /// Runs `lsp-check` with `args`, writing results to `out` and problems to `err`.
 pub fn run_to(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
+    if args.class_catalog {
+        return class_catalog::print(out);
+    }
     if let Some(code) = &args.explain {
         return explain::explain(code, out, err);
     }

@@ -152,27 +152,12 @@ pub(super) fn members_to_assign(
     }
 }
 
-/// The reference slots of a class: its own and its bases', except that a class with slots of
-/// its own takes no measures from a base (a joint connects frames, though its base
-/// `AnyKinMeasureOrg` is made of measures).
+/// The reference slots of a class, as the catalog resolves them through its bases.
 pub(super) fn slots_of<'c>(
     class: &str,
     catalog: &'c Catalog,
 ) -> Vec<(&'c ClassInfo, &'c ReferenceSlot)> {
-    let mut slots: Vec<(&ClassInfo, &ReferenceSlot)> = Vec::new();
-    for declared_in in catalog.ancestors(class) {
-        let nearer_has_slots = !slots.is_empty();
-        for slot in &declared_in.reference_slots {
-            if nearer_has_slots && slot.class == "AnyKinMeasure" {
-                continue;
-            }
-            if slots.iter().any(|(_, seen)| seen.name == slot.name) {
-                continue;
-            }
-            slots.push((declared_in, slot));
-        }
-    }
-    slots
+    catalog.reference_slots(class)
 }
 
 pub(super) fn reference_slots(out: &mut Out, class: &str, catalog: &Catalog) {

@@ -553,6 +553,26 @@ impl Catalog {
         all
     }
 
+    /// The reference slots of `class`: its own and its bases', nearest first, each label once,
+    /// except that a class with slots of its own takes no measures from a base (a joint connects
+    /// frames, though its base `AnyKinMeasureOrg` is made of measures).
+    pub fn reference_slots(&self, class: &str) -> Vec<(&ClassInfo, &ReferenceSlot)> {
+        let mut slots: Vec<(&ClassInfo, &ReferenceSlot)> = Vec::new();
+        for declared_in in self.ancestors(class) {
+            let nearer_has_slots = !slots.is_empty();
+            for slot in &declared_in.reference_slots {
+                if nearer_has_slots && slot.class == "AnyKinMeasure" {
+                    continue;
+                }
+                if slots.iter().any(|(_, seen)| seen.name == slot.name) {
+                    continue;
+                }
+                slots.push((declared_in, slot));
+            }
+        }
+        slots
+    }
+
     /// Whether the catalog knows every member of `class`: true only if the class and all its
     /// bases are marked complete. False for an unknown class.
     pub fn member_list_complete(&self, class: &str) -> bool {
@@ -714,6 +734,9 @@ fn unique_index<T>(
 }
 
 mod operations;
+mod summary;
+
+pub use summary::{ClassSummary, MemberSummary, ReferenceSummary};
 
 #[cfg(test)]
 mod tests;
