@@ -7,8 +7,10 @@
 //! links), [`hover`], [`symbols`] (outline, workspace symbols, model tree), and the ones that
 //! need only a file's text and parse: [`folding`] (folding and selection ranges) and
 //! [`semantic`] (semantic tokens, refined with the model when there is one), and
-//! [`completion`] (from the buffer's text and the latest analysis).
+//! [`completion`] (from the buffer's text and the latest analysis), and [`colors`] (the values of
+//! `RGB` members, for a colour picker).
 
+pub mod colors;
 pub mod completion;
 pub mod folding;
 pub mod hover;
