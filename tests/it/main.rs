@@ -8,6 +8,7 @@ mod class_catalog_cli;
 mod corpus_check;
 mod corpus_syntax;
 mod lsp_completion;
+mod lsp_extension;
 mod lsp_navigation;
 mod lsp_server;
 mod lsp_standing_model;

@@ -43,6 +43,7 @@ pub fn capabilities(encoding: Encoding) -> ServerCapabilities {
         code_lens_provider: Some(CodeLensOptions {
             resolve_provider: Some(true),
         }),
+        color_provider: Some(ColorProviderCapability::Simple(true)),
         folding_range_provider: Some(FoldingRangeProviderCapability::Simple(true)),
         selection_range_provider: Some(SelectionRangeProviderCapability::Simple(true)),
         semantic_tokens_provider: Some(SemanticTokensServerCapabilities::SemanticTokensOptions(
@@ -60,6 +61,9 @@ pub fn capabilities(encoding: Encoding) -> ServerCapabilities {
                 "anyscript.modelInformation".to_owned(),
                 "anyscript.runOperation".to_owned(),
                 "anyscript.studyOutput".to_owned(),
+                "anyscript.operations".to_owned(),
+                "anyscript.mainFiles".to_owned(),
+                "anyscript.outputNames".to_owned(),
             ],
             ..Default::default()
         }),

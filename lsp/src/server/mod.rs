@@ -8,12 +8,16 @@
 //! client. After each analysis that follows a change, the changed document's diagnostics are
 //! published with its version, even when they did not change.
 
+mod colors;
 mod completion;
 mod documents;
 mod features;
 mod formatting;
 mod framing;
+mod hints;
+mod main_files;
 mod navigation;
+mod status;
 mod structure;
 mod studies;
 mod symbols;
@@ -33,6 +37,7 @@ use tower_lsp_server::{Client, LanguageServer, LspService, Server};
 
 use crate::disk::{self, DiskFiles};
 use documents::{Document, path_of_uri, uri_of_path};
+use status::ModelState;
 use text::Encoding;
 
 /// Settings the client may give in `initializationOptions` or `workspace/didChangeConfiguration`
@@ -45,6 +50,10 @@ pub struct Settings {
     pub path_macros: Vec<(String, String)>,
     /// `anyscript.defines`: `{ "NAME": "value" }`, as `lsp-check -D`.
     pub defines: Vec<(String, Option<String>)>,
+    /// `anyscript.format.*`: what overrides the editor's formatting options.
+    pub format: formatting::FormatSettings,
+    /// `anyscript.run.*`: whether and how study runs may run.
+    pub run: studies::RunSettings,
 }
 
 impl Settings {
@@ -77,6 +86,8 @@ impl Settings {
                 })
                 .collect();
         }
+        settings.format = formatting::FormatSettings::from_json(value);
+        settings.run = studies::RunSettings::from_json(value);
         settings
     }
 
@@ -260,6 +271,15 @@ impl Backend {
                 let reader = Arc::clone(&reader);
                 let options = options.clone();
                 let main_for_task = main.clone();
+                let before = lock(&state).models.get(&main).map(|e| e.analysis.clone());
+                status::send(
+                    &client,
+                    &main,
+                    ModelState::Analysing,
+                    before.as_deref(),
+                    None,
+                )
+                .await;
                 let result = tokio::task::spawn_blocking(move || {
                     let provider: &dyn FileProvider = reader.as_ref();
                     analyze_after(provider, &main_for_task, &options, previous.as_deref())
@@ -269,6 +289,8 @@ impl Backend {
                     client
                         .log_message(MessageType::ERROR, format!("analysis of {main} failed"))
                         .await;
+                    // The last analysis still stands: the status must not stay `analysing`.
+                    status::send(&client, &main, ModelState::Ready, before.as_deref(), None).await;
                     continue;
                 };
                 let analysis = Arc::new(analysis);
@@ -311,6 +333,7 @@ impl Backend {
                 for (uri, diagnostics, version) in publications {
                     client.publish_diagnostics(uri, diagnostics, version).await;
                 }
+                status::send(&client, &main, ModelState::Ready, Some(&analysis), None).await;
                 // Freed only now: a big model takes tens of milliseconds to free, which must not
                 // hold up publishing or the lock.
                 drop(replaced);
@@ -413,7 +436,7 @@ pub fn to_lsp_diagnostic(
         }),
         code: Some(NumberOrString::String(d.code.to_owned())),
         source: Some("anyscript".to_owned()),
-        message: d.message.clone(),
+        message: hints::editor_message(d),
         related_information: (!related.is_empty()).then_some(related),
         ..Default::default()
     }
@@ -659,6 +682,18 @@ impl LanguageServer for Backend {
                 let state = lock(&self.state);
                 Ok(studies::model_information(&state, &argument))
             }
+            "anyscript.operations" => {
+                let state = lock(&self.state);
+                Ok(studies::operations_of(&state, &argument))
+            }
+            "anyscript.outputNames" => {
+                let state = lock(&self.state);
+                Ok(studies::output_names(&state, &argument))
+            }
+            "anyscript.mainFiles" => {
+                let state = lock(&self.state);
+                Ok(main_files::main_files(&state, &argument))
+            }
             "anyscript.studyOutput" => {
                 let state = lock(&self.state);
                 Ok(studies::study_output(&state, &argument))
@@ -768,6 +803,17 @@ impl LanguageServer for Backend {
             Some(params.range),
             &params.options,
         ))
+    }
+
+    async fn document_color(&self, params: DocumentColorParams) -> Result<Vec<ColorInformation>> {
+        Ok(colors::document_colors(&self.state, &params).await)
+    }
+
+    async fn color_presentation(
+        &self,
+        params: ColorPresentationParams,
+    ) -> Result<Vec<ColorPresentation>> {
+        Ok(colors::color_presentations(&self.state, &params).await)
     }
 
     async fn hover(&self, params: HoverParams) -> Result<Option<Hover>> {

@@ -19,6 +19,7 @@ use tower_lsp_server::Client;
 use tower_lsp_server::ls_types::*;
 
 use super::documents::{argument_path, path_of_uri};
+use super::status::{self, ModelState};
 use super::{State, lock, text};
 
 /// What the server keeps of study runs.
@@ -42,6 +43,57 @@ pub struct Runs {
     /// Per main file, AnyBody's load-time model warnings (too few constraints, too many
     /// reactions), with the analysis they were made from.
     load: KeptDiagnostics,
+}
+
+/// `anyscript.run.*`: whether runs may run at all (a client turns them off in a workspace it
+/// does not trust: a run writes the files the model's `AnyOutputFile` objects name), how long
+/// one may take, and whether it writes those files.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSettings {
+    /// `anyscript.run.enabled` (default true).
+    pub enabled: bool,
+    /// `anyscript.run.timeLimitSeconds` (default 600; 0 = no limit).
+    pub time_limit_seconds: f64,
+    /// `anyscript.run.writeOutputFiles` (default true).
+    pub write_output_files: bool,
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        RunSettings {
+            enabled: true,
+            time_limit_seconds: 600.0,
+            write_output_files: true,
+        }
+    }
+}
+
+impl RunSettings {
+    /// Reads the settings from the `anyscript` section (nested `run: {...}` or flat
+    /// `"run.enabled"` keys); a missing value or one of the wrong type keeps the default.
+    pub fn from_json(section: &Value) -> RunSettings {
+        let defaults = RunSettings::default();
+        let get = |key: &str| super::formatting::setting(section, "run", key);
+        RunSettings {
+            enabled: get("enabled")
+                .and_then(Value::as_bool)
+                .unwrap_or(defaults.enabled),
+            time_limit_seconds: get("timeLimitSeconds")
+                .and_then(Value::as_f64)
+                .filter(|seconds| seconds.is_finite() && *seconds >= 0.0)
+                .unwrap_or(defaults.time_limit_seconds),
+            write_output_files: get("writeOutputFiles")
+                .and_then(Value::as_bool)
+                .unwrap_or(defaults.write_output_files),
+        }
+    }
+
+    /// The time limit, `None` for none.
+    fn time_limit(&self) -> Option<std::time::Duration> {
+        (self.time_limit_seconds > 0.0)
+            .then(|| std::time::Duration::try_from_secs_f64(self.time_limit_seconds).ok())
+            .flatten()
+    }
 }
 
 /// How long a model must stay unedited before its load-time warnings are worked out: they
@@ -371,7 +423,72 @@ pub fn model_information(state: &State, argument: &Value) -> Option<Value> {
             mech::find_object(&analysis.model, catalog(), study)?,
         )?),
     };
-    serde_json::to_value(&info.info).ok()
+    let mut answer = serde_json::to_value(&info.info).ok()?;
+    if let Value::Object(fields) = &mut answer {
+        // The Mechanical System Information as AnyBody prints it, for a client to show as is.
+        fields.insert("text".to_owned(), Value::String(info.info.text()));
+    }
+    Some(answer)
+}
+
+/// `anyscript.operations {"uri"}`: every operation of every study of the models that hold the
+/// document, in declaration order, each with its study, the study's class and where the study
+/// is declared; an entry that two models share is listed once.
+pub fn operations_of(state: &State, argument: &Value) -> Option<Value> {
+    let path = argument_path(argument)?;
+    let encoding = state.encoding();
+    let mut out: Vec<Value> = Vec::new();
+    for main in state.mains_of_file.get(&path)? {
+        let Some(entry) = state.models.get(main) else {
+            continue;
+        };
+        let analysis = &entry.analysis;
+        for (id, study) in mech::studies(analysis) {
+            let object = analysis.model.object(id);
+            let place = object.name_range.clone().and_then(|range| {
+                let location = analysis
+                    .unit
+                    .source_location(range.start as usize..range.end as usize)?;
+                let file = analysis.file(location.file);
+                let range = text::text_range(&file.text, &file.lines, location.range, encoding);
+                Some((super::documents::uri_of_path(&file.path)?, range))
+            });
+            let (uri, range) = match place {
+                Some((uri, range)) => (json!(uri), json!(range)),
+                None => (Value::Null, Value::Null),
+            };
+            for operation in operations(&object.class) {
+                let entry = json!({
+                    "study": study,
+                    "class": &*object.class,
+                    "operation": format!("{study}.{}", operation.name()),
+                    "uri": uri,
+                    "range": range,
+                });
+                if !out.contains(&entry) {
+                    out.push(entry);
+                }
+            }
+        }
+    }
+    Some(Value::Array(out))
+}
+
+/// `anyscript.outputNames {"uri", "operation"}`: the names of the series of the last run of the
+/// operation (`t` first, as the run recorded them), or `null` if it never ran.
+pub fn output_names(state: &State, argument: &Value) -> Option<Value> {
+    let path = argument_path(argument)?;
+    let operation = argument.get("operation").and_then(Value::as_str)?;
+    let (main, _) = model_of(state, &path)?;
+    let result = state.runs.last.get(&(main, operation.to_owned()))?;
+    let mut names: Vec<&str> = result
+        .series
+        .iter()
+        .map(|(name, _)| name.as_str())
+        .collect();
+    // `t` leads, as `--output` writes it, whatever order the series were recorded in.
+    names.sort_by_key(|name| *name != "t");
+    Some(json!(names))
 }
 
 /// `anyscript.studyOutput {"uri", "operation", "names"}`: series of the last run of the
@@ -461,7 +578,7 @@ pub async fn run_operation(
         )
     })?;
     let study = study.to_owned();
-    let (main, analysis, token, cancel, progress_support, refresh_support, calibration) = {
+    let (main, analysis, token, cancel, progress_support, refresh_support, calibration, settings) = {
         let mut state = lock(state);
         let (main, analysis) =
             model_of(&state, &path).ok_or_else(|| format!("{path} is in no analysed model"))?;
@@ -483,16 +600,31 @@ pub async fn run_operation(
             state.work_done_progress,
             state.code_lens_refresh,
             calibration,
+            state.settings.run,
         )
     };
     let _cancel_on_drop = CancelOnDrop(cancel.clone());
     // The run's messages point into this analysis; an edit during the run replaces it.
     let ran_on = Arc::downgrade(&analysis);
     let errors = analysis.error_count();
-    let result = if errors > 0 {
+    let result = if !settings.enabled {
+        not_run(&operation_path, RUNS_DISABLED)
+    } else if errors > 0 {
         // AnyBody runs nothing of a model that did not load.
         failed_before_running(&operation_path, errors)
     } else {
+        status::send(
+            client,
+            &main,
+            ModelState::Running,
+            Some(&analysis),
+            Some(&operation_path),
+        )
+        .await;
+        let timed_out = Arc::new(AtomicBool::new(false));
+        let _timer = settings
+            .time_limit()
+            .map(|limit| stop_after(limit, cancel.clone(), timed_out.clone()));
         let progress = if progress_support
             && client
                 .create_work_done_progress(token.clone())
@@ -525,8 +657,10 @@ pub async fn run_operation(
                     },
                 );
                 // The study's AnyOutputFile files, as AnyBody writes them when it runs.
-                let written = crate::output_files::write(&analysis, &result);
-                result.messages.extend(written.messages);
+                if settings.write_output_files {
+                    let written = crate::output_files::write(&analysis, &result);
+                    result.messages.extend(written.messages);
+                }
                 result
             }))
         });
@@ -542,10 +676,15 @@ pub async fn run_operation(
                     .await;
             }
         }
-        let result = match task.await {
+        let mut result = match task.await {
             Ok(Ok(result)) => result,
             _ => failed_before_running(&operation_path, 0),
         };
+        if timed_out.load(Ordering::Relaxed) && result.status == RunStatus::Cancelled {
+            result
+                .messages
+                .push(time_limit_message(settings.time_limit_seconds));
+        }
         if let Some(progress) = progress {
             progress
                 .finish_with_message(operation_title(operation, Some(&result)))
@@ -574,16 +713,65 @@ pub async fn run_operation(
         state
             .runs
             .last
-            .insert((main, operation_path), Arc::new(result));
+            .insert((main.clone(), operation_path), Arc::new(result));
         publications
     };
     for (uri, diagnostics, version) in publications {
         client.publish_diagnostics(uri, diagnostics, version).await;
     }
+    if settings.enabled && errors == 0 {
+        let current = lock(state).models.get(&main).map(|e| e.analysis.clone());
+        status::send(client, &main, ModelState::Ready, current.as_deref(), None).await;
+    }
     if refresh_support {
         let _ = client.code_lens_refresh().await;
     }
     Ok(answer)
+}
+
+/// Why a run did not start when `anyscript.run.enabled` is false.
+const RUNS_DISABLED: &str = "Study runs are disabled (the setting `anyscript.run.enabled` is \
+false; an editor turns it off in a workspace it does not trust, since a run writes the files \
+the model's AnyOutputFile objects name)";
+
+/// Sets `cancel` (and `timed_out`) once `limit` has passed; the run then stops before its next
+/// step as a cancelled one does. Dropping the handle ends the timer.
+fn stop_after(
+    limit: std::time::Duration,
+    cancel: Arc<AtomicBool>,
+    timed_out: Arc<AtomicBool>,
+) -> AbortOnDrop {
+    AbortOnDrop(tokio::spawn(async move {
+        tokio::time::sleep(limit).await;
+        timed_out.store(true, Ordering::Relaxed);
+        cancel.store(true, Ordering::Relaxed);
+    }))
+}
+
+/// Aborts a task when dropped: a timer must not outlive its run.
+struct AbortOnDrop(tokio::task::JoinHandle<()>);
+
+impl Drop for AbortOnDrop {
+    fn drop(&mut self) {
+        self.0.abort();
+    }
+}
+
+/// The message of a run stopped by `anyscript.run.timeLimitSeconds`.
+fn time_limit_message(seconds: f64) -> engine::diagnostics::Diagnostic {
+    let text = format!(
+        "The run was stopped: it reached the time limit of {seconds} s (raise the setting \
+         `anyscript.run.timeLimitSeconds`, or set it to 0 for no limit)"
+    );
+    mech::run_message(
+        engine::diagnostics::Severity::Warning,
+        None,
+        text.clone(),
+        None,
+        None,
+        format!("WARNING : {text}"),
+        None,
+    )
 }
 
 /// The result of a run that could not start.
@@ -593,6 +781,12 @@ fn failed_before_running(operation_path: &str, errors: usize) -> RunResult {
     } else {
         format!("{operation_path} stopped on an internal error of the mechanics")
     };
+    not_run(operation_path, &text)
+}
+
+/// A failed run of `operation_path` with the one error `text`.
+fn not_run(operation_path: &str, text: &str) -> RunResult {
+    let text = text.to_owned();
     RunResult {
         operation: operation_path.to_owned(),
         status: RunStatus::Failed,
