@@ -378,3 +378,36 @@ fn a_missing_path_macro_says_how_to_set_it_in_the_editor() {
     );
     client.shutdown();
 }
+
+#[test]
+fn colours_asked_right_after_opening_or_editing_are_those_of_the_text() {
+    let text = "Main = {\n  AnyFolder A = { AnyVec3 RGB = {1, 0, 0}; };\n};\n";
+    let (dir, main) = one_file(text);
+    let mut client = client_on(dir.path(), Value::Null);
+    let uri = client.open(&main, 1);
+    let colors = client.request(
+        "textDocument/documentColor",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    assert_eq!(
+        colors["result"][0]["color"],
+        json!({"red": 1.0, "green": 0.0, "blue": 0.0, "alpha": 1.0}),
+        "{colors:#}"
+    );
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let edited = text.replace("{1, 0, 0}", "{0, 0, 1}");
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": edited}]}),
+    );
+    let colors = client.request(
+        "textDocument/documentColor",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    assert_eq!(
+        colors["result"][0]["color"],
+        json!({"red": 0.0, "green": 0.0, "blue": 1.0, "alpha": 1.0}),
+        "{colors:#}"
+    );
+    client.shutdown();
+}

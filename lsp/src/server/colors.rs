@@ -1,8 +1,9 @@
 //! The colour picker: `textDocument/documentColor` and `textDocument/colorPresentation` over
 //! [`engine::ide::colors`]. Colours come from the model, so they are answered from the analysis
 //! of the document as the editor has it: a request that arrives while that analysis is still
-//! running waits for it a little (an editor asks for colours once after an edit and not again
-//! when the analysis lands).
+//! running, or before the first one, waits for it a little (an editor asks for colours once
+//! after opening or editing a file, and not again when the analysis lands); a document that no
+//! model holds gets none after that wait.
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -21,16 +22,22 @@ use super::{State, lock};
 
 /// How often, and how many times, a request looks again for an analysis of the current text.
 const WAIT_STEP: Duration = Duration::from_millis(50);
-const WAIT_STEPS: usize = 60;
+const WAIT_STEPS: usize = 200;
 
 /// The analysis holding `uri` if it read the text the editor has, with the file and the
-/// position encoding. `Err(())` while the analysis lags behind the editor's text.
+/// position encoding. `Err(())` while the analysis lags behind the editor's text, and while an
+/// open document has no analysis yet (an editor asks for colours as soon as it opens a file,
+/// before the first analysis of its model is done).
 fn current(state: &State, uri: &Uri) -> Result<Option<(Arc<Analysis>, FileId, Encoding)>, ()> {
     let Some(path) = path_of_uri(uri) else {
         return Ok(None);
     };
     let Some(analysis) = state.analysis_of(&path) else {
-        return Ok(None);
+        return if state.documents.contains_key(&path) {
+            Err(())
+        } else {
+            Ok(None)
+        };
     };
     let Some(file) = analysis.unit.file_by_path(&path) else {
         return Ok(None);

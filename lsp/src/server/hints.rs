@@ -16,7 +16,7 @@ fn usual_folder(name: &str) -> Option<&'static str> {
             "the AMMR folder (the one holding libdef.any, Body/ and Tools/), e.g. \
              C:/Users/<you>/Documents/AnyBody.8.x/AMMR"
         }
-        "ANYBODY_PATH_BODY" => "the Body folder of the AMMR (<AMMR>/Body)",
+        "ANYBODY_PATH_BODY" => "the human body model of the AMMR (<AMMR>/Body/AAUHuman)",
         "ANYBODY_PATH_MODELUTILS" | "ANYBODY_PATH_TOOLBOX" => {
             "the model utilities of the AMMR (<AMMR>/Tools/ModelUtilities)"
         }

@@ -621,76 +621,18 @@ pub async fn run_operation(
             Some(&operation_path),
         )
         .await;
-        let timed_out = Arc::new(AtomicBool::new(false));
-        let _timer = settings
-            .time_limit()
-            .map(|limit| stop_after(limit, cancel.clone(), timed_out.clone()));
-        let progress = if progress_support
-            && client
-                .create_work_done_progress(token.clone())
-                .await
-                .is_ok()
-        {
-            Some(
-                client
-                    .progress(token.clone(), operation_path.clone())
-                    .with_percentage(0)
-                    .with_cancel_button()
-                    .begin()
-                    .await,
-            )
-        } else {
-            None
+        let job = Job {
+            analysis,
+            study,
+            operation,
+            operation_path: operation_path.clone(),
+            calibration,
+            cancel: cancel.clone(),
+            token: token.clone(),
+            progress_support,
+            settings,
         };
-        let (steps_sender, mut steps) = tokio::sync::mpsc::unbounded_channel::<(usize, usize)>();
-        let flag = cancel.clone();
-        let task = tokio::task::spawn_blocking(move || {
-            std::panic::catch_unwind(AssertUnwindSafe(|| {
-                let mut result = mech::run_calibrated(
-                    &analysis,
-                    &study,
-                    operation,
-                    &calibration,
-                    &flag,
-                    &mut |step, total| {
-                        let _ = steps_sender.send((step, total));
-                    },
-                );
-                // The study's AnyOutputFile files, as AnyBody writes them when it runs.
-                if settings.write_output_files {
-                    let written = crate::output_files::write(&analysis, &result);
-                    result.messages.extend(written.messages);
-                }
-                result
-            }))
-        });
-        let mut shown = None;
-        while let Some((step, total)) = steps.recv().await {
-            let percentage = (step * 100 / total.max(1)).min(100) as u32;
-            if shown != Some(percentage)
-                && let Some(progress) = &progress
-            {
-                shown = Some(percentage);
-                progress
-                    .report_with_message(format!("step {step} of {total}"), percentage, None)
-                    .await;
-            }
-        }
-        let mut result = match task.await {
-            Ok(Ok(result)) => result,
-            _ => failed_before_running(&operation_path, 0),
-        };
-        if timed_out.load(Ordering::Relaxed) && result.status == RunStatus::Cancelled {
-            result
-                .messages
-                .push(time_limit_message(settings.time_limit_seconds));
-        }
-        if let Some(progress) = progress {
-            progress
-                .finish_with_message(operation_title(operation, Some(&result)))
-                .await;
-        }
-        result
+        run_job(client, job).await
     };
     let answer = answer(&result, &operation_path);
     let publications = {
@@ -727,6 +669,105 @@ pub async fn run_operation(
         let _ = client.code_lens_refresh().await;
     }
     Ok(answer)
+}
+
+/// A run to start: what [`run_operation`] has gathered under the lock.
+struct Job {
+    analysis: Arc<Analysis>,
+    study: String,
+    operation: Operation,
+    operation_path: String,
+    calibration: mech::Calibration,
+    cancel: Arc<AtomicBool>,
+    token: ProgressToken,
+    progress_support: bool,
+    settings: RunSettings,
+}
+
+/// Runs `job` on the blocking pool, reporting progress per step and stopping at the time limit;
+/// a panic of the mechanics is a failed run, never the server's end.
+async fn run_job(client: &Client, job: Job) -> RunResult {
+    let Job {
+        analysis,
+        study,
+        operation,
+        operation_path,
+        calibration,
+        cancel,
+        token,
+        progress_support,
+        settings,
+    } = job;
+    let timed_out = Arc::new(AtomicBool::new(false));
+    let _timer = settings
+        .time_limit()
+        .map(|limit| stop_after(limit, cancel.clone(), timed_out.clone()));
+    let progress = if progress_support
+        && client
+            .create_work_done_progress(token.clone())
+            .await
+            .is_ok()
+    {
+        Some(
+            client
+                .progress(token.clone(), operation_path.clone())
+                .with_percentage(0)
+                .with_cancel_button()
+                .begin()
+                .await,
+        )
+    } else {
+        None
+    };
+    let (steps_sender, mut steps) = tokio::sync::mpsc::unbounded_channel::<(usize, usize)>();
+    let flag = cancel.clone();
+    let task = tokio::task::spawn_blocking(move || {
+        std::panic::catch_unwind(AssertUnwindSafe(|| {
+            let mut result = mech::run_calibrated(
+                &analysis,
+                &study,
+                operation,
+                &calibration,
+                &flag,
+                &mut |step, total| {
+                    let _ = steps_sender.send((step, total));
+                },
+            );
+            // The study's AnyOutputFile files, as AnyBody writes them when it runs.
+            if settings.write_output_files {
+                let written = crate::output_files::write(&analysis, &result);
+                result.messages.extend(written.messages);
+            }
+            result
+        }))
+    });
+    let mut shown = None;
+    while let Some((step, total)) = steps.recv().await {
+        let percentage = (step * 100 / total.max(1)).min(100) as u32;
+        if shown != Some(percentage)
+            && let Some(progress) = &progress
+        {
+            shown = Some(percentage);
+            progress
+                .report_with_message(format!("step {step} of {total}"), percentage, None)
+                .await;
+        }
+    }
+    let mut result = match task.await {
+        Ok(Ok(result)) => result,
+        _ => failed_before_running(&operation_path, 0),
+    };
+    if timed_out.load(Ordering::Relaxed) && result.status == RunStatus::Cancelled {
+        result
+            .messages
+            .push(time_limit_message(settings.time_limit_seconds));
+    }
+    if let Some(progress) = progress {
+        progress
+            .finish_with_message(operation_title(operation, Some(&result)))
+            .await;
+    }
+    result
 }
 
 /// Why a run did not start when `anyscript.run.enabled` is false.
