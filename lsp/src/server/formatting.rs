@@ -85,3 +85,37 @@ pub fn formatting(
             .collect(),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn settings_are_read_nested_or_flat_and_null_means_the_editors() {
+        let nested =
+            FormatSettings::from_json(&json!({"format": {"indentSize": 4, "insertSpaces": false}}));
+        assert_eq!(
+            nested,
+            FormatSettings {
+                indent_size: Some(4),
+                insert_spaces: Some(false)
+            }
+        );
+        let flat = FormatSettings::from_json(&json!({"format.indentSize": 3}));
+        assert_eq!(flat.indent_size, Some(3));
+        let unset = FormatSettings::from_json(
+            &json!({"format": {"indentSize": null, "insertSpaces": "yes"}}),
+        );
+        assert_eq!(unset, FormatSettings::default());
+        let editor = FormattingOptions {
+            tab_size: 2,
+            insert_spaces: true,
+            ..Default::default()
+        };
+        let chosen = options(&editor, nested);
+        assert_eq!((chosen.indent_width, chosen.use_tabs), (4, true));
+        let chosen = options(&editor, unset);
+        assert_eq!((chosen.indent_width, chosen.use_tabs), (2, false));
+    }
+}

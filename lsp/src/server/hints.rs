@@ -12,10 +12,7 @@ use engine::diagnostics::Diagnostic;
 /// The folder a well-known path macro usually names, for the hint.
 fn usual_folder(name: &str) -> Option<&'static str> {
     Some(match name {
-        "ANYBODY_PATH_AMMR" => {
-            "the AMMR folder (the one holding libdef.any, Body/ and Tools/), e.g. \
-             C:/Users/<you>/Documents/AnyBody.8.x/AMMR"
-        }
+        "ANYBODY_PATH_AMMR" => "the AMMR folder (the one holding libdef.any, Body/ and Tools/)",
         "ANYBODY_PATH_BODY" => "the human body model of the AMMR (<AMMR>/Body/AAUHuman)",
         "ANYBODY_PATH_MODELUTILS" | "ANYBODY_PATH_TOOLBOX" => {
             "the model utilities of the AMMR (<AMMR>/Tools/ModelUtilities)"

@@ -866,3 +866,28 @@ fn answer(result: &RunResult, operation_path: &str) -> Value {
         "max_muscle_activity": max_muscle_activity,
     })
 }
+
+#[cfg(test)]
+mod settings_tests {
+    use super::RunSettings;
+    use serde_json::json;
+
+    #[test]
+    fn run_settings_default_and_ignore_values_of_the_wrong_type() {
+        assert_eq!(RunSettings::from_json(&json!({})), RunSettings::default());
+        let given = RunSettings::from_json(
+            &json!({"run": {"enabled": false, "timeLimitSeconds": 0, "writeOutputFiles": false}}),
+        );
+        assert!(!given.enabled && !given.write_output_files);
+        assert_eq!(given.time_limit(), None);
+        let wrong = RunSettings::from_json(
+            &json!({"run.enabled": "no", "run.timeLimitSeconds": -5, "run.writeOutputFiles": 1}),
+        );
+        assert_eq!(wrong, RunSettings::default());
+        let flat = RunSettings::from_json(&json!({"run.timeLimitSeconds": 1.5}));
+        assert_eq!(
+            flat.time_limit(),
+            Some(std::time::Duration::from_millis(1500))
+        );
+    }
+}
