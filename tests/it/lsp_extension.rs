@@ -411,3 +411,35 @@ fn colours_asked_right_after_opening_or_editing_are_those_of_the_text() {
     );
     client.shutdown();
 }
+
+#[test]
+fn an_edit_during_a_run_keeps_the_status_running() {
+    let (dir, main) = arm_model(|model| model.replace("nStep = 11;", "nStep = 2000000;"));
+    let mut client = client_on(dir.path(), Value::Null);
+    let uri = client.open(&main, 1);
+    status(&mut client, "ready");
+    let run = client.send_request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri, "operation": "Main.ArmStudy.Kinematics"}]}),
+    );
+    status(&mut client, "running");
+    let text = std::fs::read_to_string(&main).expect("model") + "// edited\n";
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": 2}, "contentChanges": [{"text": text}]}),
+    );
+    status(&mut client, "analysing");
+    let after = client.wait_for("anyscript/status", |m| {
+        m["params"]["state"] != json!("analysing")
+    });
+    assert_eq!(after["params"]["state"], json!("running"), "{after:#}");
+    assert_eq!(
+        after["params"]["operation"],
+        json!("Main.ArmStudy.Kinematics")
+    );
+    client.notify("$/cancelRequest", json!({"id": run}));
+    client.response(run);
+    let ended = status(&mut client, "ready");
+    assert_eq!(ended["operation"], Value::Null);
+    client.shutdown();
+}

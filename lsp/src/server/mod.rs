@@ -290,7 +290,7 @@ impl Backend {
                         .log_message(MessageType::ERROR, format!("analysis of {main} failed"))
                         .await;
                     // The last analysis still stands: the status must not stay `analysing`.
-                    status::send(&client, &main, ModelState::Ready, before.as_deref(), None).await;
+                    status::send_analysed(&client, &state, &main, before.as_deref()).await;
                     continue;
                 };
                 let analysis = Arc::new(analysis);
@@ -333,7 +333,7 @@ impl Backend {
                 for (uri, diagnostics, version) in publications {
                     client.publish_diagnostics(uri, diagnostics, version).await;
                 }
-                status::send(&client, &main, ModelState::Ready, Some(&analysis), None).await;
+                status::send_analysed(&client, &state, &main, Some(&analysis)).await;
                 // Freed only now: a big model takes tens of milliseconds to free, which must not
                 // hold up publishing or the lock.
                 drop(replaced);

@@ -85,3 +85,20 @@ pub async fn send(
     };
     client.send_notification::<Status>(params).await;
 }
+
+/// Sends the status of `main` after an analysis of it: `ready`, or `running` while a study run
+/// of it goes on (an edit during a run re-analyses the model; the run still holds the old one).
+pub async fn send_analysed(
+    client: &Client,
+    state: &std::sync::Mutex<super::State>,
+    main: &str,
+    analysis: Option<&Analysis>,
+) {
+    let operation = super::studies::running_operation(&super::lock(state), main);
+    let model_state = if operation.is_some() {
+        ModelState::Running
+    } else {
+        ModelState::Ready
+    };
+    send(client, main, model_state, analysis, operation.as_deref()).await;
+}

@@ -29,6 +29,8 @@ pub struct Runs {
     last: HashMap<(String, String), Arc<RunResult>>,
     /// The cancel flag of each run in progress, by its progress token.
     running: HashMap<String, Arc<AtomicBool>>,
+    /// The operation running on each main file, for the status an analysis during a run sends.
+    active: HashMap<String, String>,
     /// For the next progress token.
     counter: u64,
     /// Per main file, the values the calibration runs set (tendon and ligament lengths): later
@@ -431,6 +433,11 @@ pub fn model_information(state: &State, argument: &Value) -> Option<Value> {
     Some(answer)
 }
 
+/// The operation running on `main`, if one is.
+pub fn running_operation(state: &State, main: &str) -> Option<String> {
+    state.runs.active.get(main).cloned()
+}
+
 /// `anyscript.operations {"uri"}`: every operation of every study of the models that hold the
 /// document, in declaration order, each with its study, the study's class and where the study
 /// is declared; an entry that two models share is listed once.
@@ -607,12 +614,14 @@ pub async fn run_operation(
     // The run's messages point into this analysis; an edit during the run replaces it.
     let ran_on = Arc::downgrade(&analysis);
     let errors = analysis.error_count();
+    let mut active: Option<ActiveRun> = None;
     let result = if !settings.enabled {
         not_run(&operation_path, RUNS_DISABLED)
     } else if errors > 0 {
         // AnyBody runs nothing of a model that did not load.
         failed_before_running(&operation_path, errors)
     } else {
+        active = Some(ActiveRun::start(state, client, &main, &operation_path));
         status::send(
             client,
             &main,
@@ -661,7 +670,9 @@ pub async fn run_operation(
     for (uri, diagnostics, version) in publications {
         client.publish_diagnostics(uri, diagnostics, version).await;
     }
-    if settings.enabled && errors == 0 {
+    if let Some(mut active) = active {
+        active.finished = true;
+        drop(active);
         let current = lock(state).models.get(&main).map(|e| e.analysis.clone());
         status::send(client, &main, ModelState::Ready, current.as_deref(), None).await;
     }
@@ -669,6 +680,51 @@ pub async fn run_operation(
         let _ = client.code_lens_refresh().await;
     }
     Ok(answer)
+}
+
+/// Marks a main file as running an operation while it lives. A run whose request the client
+/// cancelled is dropped before its end: the mark then goes all the same and `ready` is sent, so
+/// that the status never stays `running`.
+struct ActiveRun {
+    state: Arc<std::sync::Mutex<State>>,
+    client: Client,
+    main: String,
+    /// Whether the run got to its end (which sends the status itself).
+    finished: bool,
+}
+
+impl ActiveRun {
+    fn start(
+        state: &Arc<std::sync::Mutex<State>>,
+        client: &Client,
+        main: &str,
+        operation: &str,
+    ) -> ActiveRun {
+        lock(state)
+            .runs
+            .active
+            .insert(main.to_owned(), operation.to_owned());
+        ActiveRun {
+            state: state.clone(),
+            client: client.clone(),
+            main: main.to_owned(),
+            finished: false,
+        }
+    }
+}
+
+impl Drop for ActiveRun {
+    fn drop(&mut self) {
+        lock(&self.state).runs.active.remove(&self.main);
+        if self.finished {
+            return;
+        }
+        let (state, client, main) = (self.state.clone(), self.client.clone(), self.main.clone());
+        tokio::spawn(async move {
+            let current = lock(&state).models.get(&main).map(|e| e.analysis.clone());
+            status::send(&client, &main, ModelState::Ready, current.as_deref(), None).await;
+        });
+    }
 }
 
 /// A run to start: what [`run_operation`] has gathered under the lock.
