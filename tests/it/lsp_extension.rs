@@ -443,3 +443,24 @@ fn an_edit_during_a_run_keeps_the_status_running() {
     assert_eq!(ended["operation"], Value::Null);
     client.shutdown();
 }
+
+#[test]
+fn a_file_of_no_model_gets_no_colours_without_a_long_wait() {
+    let (dir, _main) = one_file("Main = {};\n");
+    let other = dir.path().join("Other.any");
+    std::fs::write(&other, "AnyFolder F = { AnyVec3 RGB = {1, 0, 0}; };\n").expect("file");
+    let mut client = client_on(dir.path(), Value::Null);
+    let uri = client.open(&other, 1);
+    let started = std::time::Instant::now();
+    let colors = client.request(
+        "textDocument/documentColor",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    assert_eq!(colors["result"], json!([]), "{colors:#}");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(5),
+        "{:?}",
+        started.elapsed()
+    );
+    client.shutdown();
+}

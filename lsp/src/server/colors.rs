@@ -33,11 +33,16 @@ fn current(state: &State, uri: &Uri) -> Result<Option<(Arc<Analysis>, FileId, En
         return Ok(None);
     };
     let Some(analysis) = state.analysis_of(&path) else {
-        return if state.documents.contains_key(&path) {
-            Err(())
-        } else {
-            Ok(None)
+        // Worth waiting for only while a model that may hold the document is not analysed yet:
+        // a file of no model must not hold a request slot for long.
+        let Some(doc) = state.documents.get(&path) else {
+            return Ok(None);
         };
+        let candidates = super::Backend::mains_for(state, &path, &doc.text());
+        let pending = candidates
+            .iter()
+            .any(|main| !state.models.contains_key(main));
+        return if pending { Err(()) } else { Ok(None) };
     };
     let Some(file) = analysis.unit.file_by_path(&path) else {
         return Ok(None);
