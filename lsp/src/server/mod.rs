@@ -14,7 +14,6 @@ mod documents;
 mod features;
 mod formatting;
 mod framing;
-mod hints;
 mod main_files;
 mod navigation;
 mod status;
@@ -436,7 +435,7 @@ pub fn to_lsp_diagnostic(
         }),
         code: Some(NumberOrString::String(d.code.to_owned())),
         source: Some("anyscript".to_owned()),
-        message: hints::editor_message(d),
+        message: crate::hints::editor_message(d),
         related_information: (!related.is_empty()).then_some(related),
         ..Default::default()
     }

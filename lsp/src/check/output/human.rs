@@ -62,6 +62,12 @@ pub fn human(
                 },
             );
         }
+        let help = crate::hints::command_line_help(finding.code, &finding.message);
+        if let Some(help) = &help {
+            groups.push(Group::with_title(
+                Level::HELP.secondary_title(help.as_str()),
+            ));
+        }
         writeln!(out, "{}", renderer.render(&groups))?;
         writeln!(out)?;
     }

@@ -1,11 +1,11 @@
-//! What an editor user can do about a diagnostic that the engine words for every front end.
+//! What a user can do about a diagnostic that the engine words for every front end.
 //!
-//! A model whose include needs a path macro the editor did not set (AnyBody sets
-//! `ANYBODY_PATH_INSTALLDIR` itself; AMMR models expect `ANYBODY_PATH_AMMR` and the folders under
-//! it) fails with the engine's `unknown-path-macro` or `include-not-found`. `lsp-check` users
-//! pass `-p NAME=DIR`; in the editor the same comes from the `anyscript.pathMacros` setting, so
-//! the server's copy of the message says so, and where the macro is one AnyBody or AMMR defines,
-//! which folder it usually names.
+//! A model whose include needs a path macro nobody set (AnyBody sets `ANYBODY_PATH_INSTALLDIR`
+//! itself; AMMR models expect `ANYBODY_PATH_AMMR` and the folders under it) fails with the
+//! engine's `unknown-path-macro` or `include-not-found`. `lsp-check` users pass `-p NAME=DIR`
+//! (the human format adds a `help:` line saying so); in the editor the same comes from the
+//! `anyscript.pathMacros` setting, so the server's copy of the message says that. Where the macro
+//! is one AnyBody or the AMMR defines, both say which folder it usually names.
 
 use engine::diagnostics::Diagnostic;
 
@@ -63,22 +63,47 @@ fn hint_for(name: &str) -> String {
     hint
 }
 
-/// The diagnostic's message as the editor shows it: the engine's text, then, for a path macro
-/// the model needs and the editor may set, how to set it.
-pub fn editor_message(d: &Diagnostic) -> String {
-    let names: Vec<&str> = match d.code {
-        "unknown-path-macro" => path_macros_in(&d.message).into_iter().take(1).collect(),
-        "include-not-found" => path_macros_in(&d.message)
+/// The path macros a finding with `code` and `message` asks the user to set: the unknown one of
+/// `unknown-path-macro`, the `ANYBODY_PATH_...` ones of an include that was not found.
+fn macros_to_set<'m>(code: &str, message: &'m str) -> Vec<&'m str> {
+    match code {
+        "unknown-path-macro" => path_macros_in(message).into_iter().take(1).collect(),
+        "include-not-found" => path_macros_in(message)
             .into_iter()
             .filter(|name| name.starts_with("ANYBODY_PATH_") && !set_from_main_file(name))
             .collect(),
         _ => Vec::new(),
-    };
+    }
+}
+
+/// The diagnostic's message as the editor shows it: the engine's text, then, for a path macro
+/// the model needs and the editor may set, how to set it.
+pub fn editor_message(d: &Diagnostic) -> String {
+    let names = macros_to_set(d.code, &d.message);
     if names.is_empty() {
         return d.message.clone();
     }
     let hints: Vec<String> = names.iter().map(|name| hint_for(name)).collect();
     format!("{}\n{}.", d.message, hints.join(".\n"))
+}
+
+/// For `lsp-check`: how to give the path macros a finding needs on the command line, or `None`.
+pub fn command_line_help(code: &str, message: &str) -> Option<String> {
+    let names = macros_to_set(code, message);
+    if names.is_empty() {
+        return None;
+    }
+    let hints: Vec<String> = names
+        .iter()
+        .map(|name| {
+            let mut hint = format!("pass -p {name}=<dir>");
+            if let Some(folder) = usual_folder(name) {
+                hint.push_str(&format!(" ({name} is usually {folder})"));
+            }
+            hint
+        })
+        .collect();
+    Some(hints.join("; "))
 }
 
 #[cfg(test)]
@@ -131,6 +156,25 @@ mod tests {
         ] {
             assert_eq!(editor_message(&diagnostic(code, text)), text);
         }
+    }
+
+    #[test]
+    fn the_command_line_help_names_the_option() {
+        let help = command_line_help(
+            "unknown-path-macro",
+            "Unknown path name <ANYBODY_PATH_BODY>: no #path defines it",
+        );
+        assert_eq!(
+            help.as_deref(),
+            Some(
+                "pass -p ANYBODY_PATH_BODY=<dir> (ANYBODY_PATH_BODY is usually the human body \
+                 model of the AMMR (<AMMR>/Body/AAUHuman))"
+            )
+        );
+        assert_eq!(
+            command_line_help("include-not-found", "Cannot open file : x.any"),
+            None
+        );
     }
 
     #[test]
