@@ -6,6 +6,18 @@
 //! as AnyScript writes them on Windows with `\` or `/`; [`normalize_path`] turns either into one
 //! form. Because AnyScript was written on Windows, [`SourceDb::resolve`] matches a path
 //! case-insensitively, component by component, when the exact spelling does not exist.
+//!
+//! The rules that differ between file systems are a [`PathStyle`], which each provider states
+//! ([`FileProvider::path_style`], the host's by default), so that the Windows rules are pure
+//! functions that tests on Linux run with Windows inputs:
+//!
+//! - **Posix**: one root `/`; names are compared exactly, and case-insensitively only when the
+//!   exact spelling does not exist.
+//! - **Windows**: roots are drives, written with an upper-case letter (`C:/`), and UNC shares
+//!   (`//server/share/`, from `\\server\share\`); a `..` never climbs above a root; names are
+//!   case-insensitive, so every component is looked up in its directory's listing and the path
+//!   takes the spelling that is on disk. Two spellings of one file resolve to one path, hence
+//!   to one file of the analysis.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -30,6 +42,45 @@ pub trait FileProvider: Send + Sync {
     fn exists(&self, path: &str) -> bool {
         self.read(path).is_some() || self.list_dir(path).is_some()
     }
+
+    /// How the files behind this provider spell and compare paths: the host's unless the
+    /// provider says otherwise (a test standing in for a Windows disk).
+    fn path_style(&self) -> PathStyle {
+        PathStyle::HOST
+    }
+}
+
+/// The path rules of a file system (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum PathStyle {
+    /// Linux and macOS: one root `/`, case-sensitive names.
+    #[default]
+    Posix,
+    /// Windows: drive and UNC roots, case-insensitive names.
+    Windows,
+}
+
+impl PathStyle {
+    /// The style of the platform the engine was built for.
+    pub const HOST: PathStyle = if cfg!(windows) {
+        PathStyle::Windows
+    } else {
+        PathStyle::Posix
+    };
+
+    /// Whether two names of directory entries name the same entry in this style.
+    pub fn same_name(self, a: &str, b: &str) -> bool {
+        match self {
+            PathStyle::Posix => a == b,
+            // Windows folds case over all of Unicode, not only ASCII (`É` is `é`).
+            PathStyle::Windows => {
+                a == b
+                    || a.chars()
+                        .flat_map(char::to_uppercase)
+                        .eq(b.chars().flat_map(char::to_uppercase))
+            }
+        }
+    }
 }
 
 /// An in-memory file tree, for tests, fuzzing and benchmarks. Directories are implied by the
@@ -38,6 +89,7 @@ pub trait FileProvider: Send + Sync {
 pub struct MemoryFiles {
     files: HashMap<String, Arc<str>>,
     binaries: HashMap<String, Arc<[u8]>>,
+    style: PathStyle,
 }
 
 impl MemoryFiles {
@@ -46,15 +98,25 @@ impl MemoryFiles {
         Self::default()
     }
 
+    /// The same tree, stating `style` as its path rules ([`FileProvider::path_style`]): a tree
+    /// with `C:/...` paths and [`PathStyle::Windows`] stands in for a Windows disk in tests.
+    /// Names are still stored with the spelling they were inserted with, as a disk lists them.
+    pub fn with_style(mut self, style: PathStyle) -> Self {
+        self.style = style;
+        self
+    }
+
     /// Adds (or replaces) the file at `path`, which is normalised first.
     pub fn insert(&mut self, path: &str, text: &str) {
-        self.files.insert(normalize_path(path), Arc::from(text));
+        self.files
+            .insert(normalize_path_in(path, self.style), Arc::from(text));
     }
 
     /// Adds (or replaces) a binary file at `path` (a C3D file), read by
     /// [`FileProvider::read_bytes`] only.
     pub fn insert_bytes(&mut self, path: &str, bytes: &[u8]) {
-        self.binaries.insert(normalize_path(path), Arc::from(bytes));
+        self.binaries
+            .insert(normalize_path_in(path, self.style), Arc::from(bytes));
     }
 
     /// Builds a tree from one fixture string in rust-analyzer's multi-file convention: each file
@@ -90,6 +152,10 @@ impl FileProvider for MemoryFiles {
             || self.list_dir(path).is_some()
     }
 
+    fn path_style(&self) -> PathStyle {
+        self.style
+    }
+
     fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
         self.binaries
             .get(path)
@@ -119,14 +185,22 @@ impl FileProvider for MemoryFiles {
     }
 }
 
-/// Turns an AnyScript path into the engine's form: `/` separators, no `.` components, `..`
-/// applied where it can be, no trailing separator, surrounding blanks trimmed. A Windows drive
-/// prefix (`C:`) is kept.
+/// Turns an AnyScript path into the engine's form by the host's rules ([`normalize_path_in`]).
 pub fn normalize_path(path: &str) -> String {
+    normalize_path_in(path, PathStyle::HOST)
+}
+
+/// Turns an AnyScript path into the engine's form: `/` separators, no `.` components, `..`
+/// applied where it can be (never above a root), no trailing separator, surrounding blanks
+/// trimmed. A drive prefix (`C:`) is kept in either style; in the Windows style its letter is
+/// upper-cased, a leading `/` before it (`/c:/x`, as a URI's path spells it) is dropped, and a
+/// UNC root (`\\server\share`) is kept as `//server/share`.
+pub fn normalize_path_in(path: &str, style: PathStyle) -> String {
     let path = path.trim().replace('\\', "/");
-    let absolute = path.starts_with('/');
+    let (root, rest) = path_root(&path, style);
+    let absolute = !root.is_empty();
     let mut parts: Vec<&str> = Vec::new();
-    for part in path.split('/') {
+    for part in rest.split('/') {
         match part {
             "" | "." => {}
             ".." => {
@@ -140,26 +214,94 @@ pub fn normalize_path(path: &str) -> String {
         }
     }
     let joined = parts.join("/");
-    if absolute {
-        format!("/{joined}")
-    } else {
-        joined
+    match root {
+        Root::None => joined,
+        Root::Slash => format!("/{joined}"),
+        Root::Drive(letter) if joined.is_empty() => format!("{letter}:"),
+        Root::Drive(letter) => format!("{letter}:/{joined}"),
+        Root::Unc(share) if joined.is_empty() => format!("//{share}"),
+        Root::Unc(share) => format!("//{share}/{joined}"),
     }
 }
 
-/// Whether a normalised path is absolute (`/x`, or a drive `C:/x`).
+/// The root of a path with `/` separators.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Root {
+    /// A relative path.
+    None,
+    /// `/`.
+    Slash,
+    /// A drive, with its letter as the style spells it.
+    Drive(char),
+    /// A UNC share, `server/share` (Windows style only).
+    Unc(String),
+}
+
+impl Root {
+    fn is_empty(&self) -> bool {
+        *self == Root::None
+    }
+}
+
+/// Splits a path with `/` separators into its root and the rest.
+fn path_root(path: &str, style: PathStyle) -> (Root, &str) {
+    let drive_at = |text: &str| {
+        let bytes = text.as_bytes();
+        (bytes.len() >= 2
+            && bytes[0].is_ascii_alphabetic()
+            && bytes[1] == b':'
+            && (bytes.len() == 2 || bytes[2] == b'/'))
+            .then(|| char::from(bytes[0]))
+    };
+    if let Some(letter) = drive_at(path) {
+        let letter = match style {
+            PathStyle::Posix => letter,
+            PathStyle::Windows => letter.to_ascii_uppercase(),
+        };
+        return (Root::Drive(letter), &path[2..]);
+    }
+    if style == PathStyle::Windows {
+        if let Some(after) = path.strip_prefix('/')
+            && let Some(letter) = drive_at(after)
+        {
+            return (Root::Drive(letter.to_ascii_uppercase()), &after[2..]);
+        }
+        if let Some(unc) = path.strip_prefix("//")
+            && !unc.starts_with('/')
+        {
+            let mut parts = unc.splitn(3, '/');
+            let server = parts.next().unwrap_or_default();
+            let share = parts.next().unwrap_or_default();
+            let rest = parts.next().unwrap_or_default();
+            if !server.is_empty() && !share.is_empty() {
+                return (Root::Unc(format!("{server}/{share}")), rest);
+            }
+        }
+    }
+    match path.strip_prefix('/') {
+        Some(rest) => (Root::Slash, rest),
+        None => (Root::None, path),
+    }
+}
+
+/// Whether a normalised path is absolute (`/x`, a drive `C:/x`, a UNC path `//server/share/x`).
 pub fn is_absolute(path: &str) -> bool {
     path.starts_with('/') || path.as_bytes().get(1) == Some(&b':')
 }
 
-/// Joins `relative` to the directory `dir` and normalises the result; an absolute `relative` is
-/// returned as it is.
+/// Joins `relative` to the directory `dir` and normalises the result by the host's rules; an
+/// absolute `relative` is returned as it is.
 pub fn join_path(dir: &str, relative: &str) -> String {
+    join_path_in(dir, relative, PathStyle::HOST)
+}
+
+/// [`join_path`] by the rules of `style`.
+pub fn join_path_in(dir: &str, relative: &str, style: PathStyle) -> String {
     let relative = relative.trim().replace('\\', "/");
     if is_absolute(&relative) {
-        return normalize_path(&relative);
+        return normalize_path_in(&relative, style);
     }
-    normalize_path(&format!("{dir}/{relative}"))
+    normalize_path_in(&format!("{dir}/{relative}"), style)
 }
 
 /// The directory part of a normalised path (`/a/b.any` -> `/a`).
@@ -208,6 +350,7 @@ impl SourceFile {
 /// The files of one analysis, each with a [`FileId`], read through a [`FileProvider`].
 pub struct SourceDb<'a> {
     provider: &'a dyn FileProvider,
+    style: PathStyle,
     files: Vec<SourceFile>,
     by_path: HashMap<String, FileId>,
     dir_cache: HashMap<String, Option<Vec<String>>>,
@@ -218,6 +361,7 @@ impl<'a> SourceDb<'a> {
     pub fn new(provider: &'a dyn FileProvider) -> Self {
         SourceDb {
             provider,
+            style: provider.path_style(),
             files: Vec::new(),
             by_path: HashMap::new(),
             dir_cache: HashMap::new(),
@@ -227,6 +371,11 @@ impl<'a> SourceDb<'a> {
     /// The provider the files are read from.
     pub fn provider(&self) -> &'a dyn FileProvider {
         self.provider
+    }
+
+    /// The path rules of the provider.
+    pub fn style(&self) -> PathStyle {
+        self.style
     }
 
     /// The file with id `id`.
@@ -247,15 +396,18 @@ impl<'a> SourceDb<'a> {
         self.files
     }
 
-    /// Finds the spelling of `path` that exists: the exact one, or else the first entry of each
-    /// directory that matches the component case-insensitively (as Windows does). `None` if no
-    /// file or directory matches.
+    /// Finds the spelling of `path` that exists. In the Posix style that is the exact one, or
+    /// else the first entry of each directory that matches the component case-insensitively
+    /// (as Windows would). In the Windows style the file system itself ignores case, so every
+    /// component takes the spelling its directory lists: an exact match first, else a
+    /// case-insensitive one. `None` if no file or directory matches.
     pub fn resolve(&mut self, path: &str) -> Option<String> {
-        let path = normalize_path(path);
-        if self.provider.exists(&path) {
+        let path = normalize_path_in(path, self.style);
+        if self.style == PathStyle::Posix && self.provider.exists(&path) {
             return Some(path);
         }
-        let (root, rest) = split_root(&path);
+        let style = self.style;
+        let (root, rest) = split_root(&path, style);
         let mut current = root.to_owned();
         for component in rest.split('/').filter(|part| !part.is_empty()) {
             let candidate = join_component(&current, component);
@@ -263,12 +415,26 @@ impl<'a> SourceDb<'a> {
                 current = candidate;
                 continue;
             }
-            let entries = self.list_dir_cached(&current)?;
+            let Some(entries) = self.list_dir_cached(&current) else {
+                // A folder that cannot be listed (a UNC server, a folder without the right
+                // to list it) may still hold the file: take the path as written.
+                if style == PathStyle::Windows && self.provider.exists(&candidate) {
+                    current = candidate;
+                    continue;
+                }
+                return None;
+            };
             let found = entries
                 .iter()
-                .find(|entry| entry.eq_ignore_ascii_case(component))?
+                .find(|entry| match style {
+                    PathStyle::Posix => entry.eq_ignore_ascii_case(component),
+                    PathStyle::Windows => style.same_name(entry, component),
+                })?
                 .clone();
             current = join_component(&current, &found);
+        }
+        if current.is_empty() {
+            return None;
         }
         self.provider.exists(&current).then_some(current)
     }
@@ -309,14 +475,14 @@ impl<'a> SourceDb<'a> {
     }
 }
 
-fn split_root(path: &str) -> (&str, &str) {
-    if let Some(rest) = path.strip_prefix('/') {
-        ("/", rest)
-    } else if path.as_bytes().get(1) == Some(&b':') {
-        let end = path.find('/').unwrap_or(path.len());
-        (&path[..end], &path[end..])
-    } else {
-        ("", path)
+/// The root of a normalised path as a directory to list (`/`, `C:/`, `//server/share/`, or
+/// `""` for a relative path), and the rest.
+fn split_root(path: &str, style: PathStyle) -> (String, &str) {
+    match path_root(path, style) {
+        (Root::None, rest) => (String::new(), rest),
+        (Root::Slash, rest) => ("/".to_owned(), rest),
+        (Root::Drive(letter), rest) => (format!("{letter}:/"), rest),
+        (Root::Unc(share), rest) => (format!("//{share}/"), rest),
     }
 }
 
@@ -343,6 +509,63 @@ mod tests {
         assert_eq!(join_path("/m", "/abs/x.any"), "/abs/x.any");
         assert_eq!(parent_dir("/m/a.any"), "/m");
         assert_eq!(file_name("/m/a.any"), "a.any");
+    }
+
+    #[test]
+    fn windows_roots_are_drives_and_unc_shares() {
+        let win = |path: &str| normalize_path_in(path, PathStyle::Windows);
+        assert_eq!(
+            win(r"c:\Users\Me\Model\..\Main.any"),
+            "C:/Users/Me/Main.any"
+        );
+        assert_eq!(win("/c:/Users/Me"), "C:/Users/Me");
+        assert_eq!(win(r"C:\..\..\x.any"), "C:/x.any");
+        assert_eq!(win("c:/"), "C:");
+        assert_eq!(win(r"\\server\share\m\x.any"), "//server/share/m/x.any");
+        assert_eq!(win(r"\\server\share\..\..\x.any"), "//server/share/x.any");
+        assert_eq!(win("//server/share"), "//server/share");
+        assert_eq!(win(r"Model\Segs.any"), "Model/Segs.any");
+        assert!(is_absolute(&win(r"\\server\share\x.any")));
+        assert_eq!(
+            join_path_in("//server/share/m", r"..\Body\x.any", PathStyle::Windows),
+            "//server/share/Body/x.any"
+        );
+        assert_eq!(
+            join_path_in("C:/m", r"\\nas\lib\x.any", PathStyle::Windows),
+            "//nas/lib/x.any"
+        );
+        // The Posix style keeps what it always did: a drive is only protected from `..`.
+        assert_eq!(normalize_path_in("c:/a/../../b", PathStyle::Posix), "c:/b");
+        assert_eq!(normalize_path_in(r"\\s\x", PathStyle::Posix), "/s/x");
+    }
+
+    #[test]
+    fn windows_names_are_case_insensitive_and_take_the_disk_spelling() {
+        let files = MemoryFiles::new().with_style(PathStyle::Windows);
+        let mut files = files;
+        files.insert(r"C:\m\Model\Segs.any", "A");
+        files.insert("C:/m/Über/Ä.any", "B");
+        files.insert("//nas/lib/Body/Arm.any", "C");
+        let mut db = SourceDb::new(&files);
+        assert_eq!(db.style(), PathStyle::Windows);
+        assert_eq!(
+            db.resolve(r"c:\M\model\segs.ANY").as_deref(),
+            Some("C:/m/Model/Segs.any")
+        );
+        assert_eq!(
+            db.resolve("C:/m/über/ä.any").as_deref(),
+            Some("C:/m/Über/Ä.any")
+        );
+        assert_eq!(
+            db.resolve(r"\\nas\lib\body\ARM.any").as_deref(),
+            Some("//nas/lib/Body/Arm.any")
+        );
+        assert_eq!(db.resolve("D:/m/Model/Segs.any"), None);
+        let first = db.load("C:/m/Model/Segs.any");
+        let second = db.load(r"c:\m\MODEL\segs.any");
+        assert!(first.is_some());
+        assert_eq!(first, second);
+        assert_eq!(db.files().count(), 1);
     }
 
     #[test]

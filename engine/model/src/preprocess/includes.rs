@@ -2,7 +2,7 @@
 //! the including file, and the files they splice in.
 
 use anyscript_syntax::diagnostics::Diagnostic;
-use anyscript_syntax::source::{is_absolute, join_path, parent_dir};
+use anyscript_syntax::source::{is_absolute, join_path_in, parent_dir};
 
 use super::lexer::TokenKind;
 use super::{FrameTokens, Include, MAX_FRAME_DEPTH, PTok, Preprocessor};
@@ -117,7 +117,7 @@ impl Preprocessor<'_> {
         // says nothing new.
         let unknown_path_name = self.diagnostics.len() > reported;
         let base = parent_dir(&self.db.file(directive.file).path).to_owned();
-        let resolved = join_path(&base, expanded.trim());
+        let resolved = join_path_in(&base, expanded.trim(), self.db.style());
         let target = self.db.load(&resolved);
         let mut include = Include {
             from: directive.file,
@@ -226,9 +226,13 @@ impl Preprocessor<'_> {
             return;
         }
         let value = if is_absolute(&value.replace('\\', "/")) {
-            join_path("/", &value)
+            join_path_in("/", &value, self.db.style())
         } else {
-            join_path(parent_dir(&self.db.file(directive.file).path), &value)
+            join_path_in(
+                parent_dir(&self.db.file(directive.file).path),
+                &value,
+                self.db.style(),
+            )
         };
         self.define_path(name_text, value, Some(name.file), Self::range(&name));
     }

@@ -300,3 +300,30 @@ AnyVar B = ALIAS;
         "AnyString S=\"x\";AnyVar A=(30*pi/180);AnyVar B=(Other);"
     );
 }
+
+#[test]
+fn windows_includes_ignore_case_and_name_one_file_once() {
+    // On Windows the same file reached by several spellings is one file: the include guard
+    // holds, the includes point at one file with the spelling on disk.
+    let files = MemoryFiles::new().with_style(anyscript_syntax::source::PathStyle::Windows);
+    let mut files = files;
+    files.insert(
+        "C:/m/Main.any",
+        "#include \"Model\\segs.ANY\"\n#include \"model/SEGS.any\"\n#include \"c:\\M\\Model\\Segs.any\"\nMain = {};\n",
+    );
+    files.insert(
+        "C:/m/Model/Segs.any",
+        "#ifndef SEGS_ANY\n#define SEGS_ANY\nAnyVar Segs = 1;\n#endif\n",
+    );
+    let unit = preprocess(&files, "c:\\m\\main.any", &Options::default());
+    assert!(unit.diagnostics.is_empty(), "{:?}", unit.diagnostics);
+    assert_eq!(squash(&unit.text), "AnyVar Segs=1;Main={};");
+    assert_eq!(unit.includes.len(), 3);
+    let targets: Vec<&str> = unit
+        .includes
+        .iter()
+        .map(|include| unit.file(include.to.expect("found")).path.as_str())
+        .collect();
+    assert_eq!(targets, ["C:/m/Model/Segs.any"; 3]);
+    assert_eq!(unit.includes[0].to, unit.includes[2].to);
+}
