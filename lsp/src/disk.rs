@@ -11,10 +11,10 @@
 
 use std::collections::HashMap;
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, RwLock};
 
-use engine::source::{FileProvider, normalize_path};
+use engine::source::{FileProvider, PathStyle, normalize_path};
 use engine::workspace::{Entry, EntryKind};
 
 /// Open editor buffers by engine path: text that stands for the file of that path, saved or not.
@@ -69,13 +69,37 @@ impl DiskFiles {
 }
 
 /// The path the operating system is given for an engine path (`""` is the current directory).
-fn os_path(path: &str) -> &Path {
-    Path::new(if path.is_empty() { "." } else { path })
+/// A drive alone (`C:`) is its root, `C:/`: to Windows, `C:` is the current folder of drive C.
+fn os_path(path: &str) -> PathBuf {
+    let bytes = path.as_bytes();
+    if path.is_empty() {
+        PathBuf::from(".")
+    } else if bytes.len() == 2 && bytes[1] == b':' {
+        PathBuf::from(format!("{path}/"))
+    } else {
+        PathBuf::from(path)
+    }
+}
+
+impl DiskFiles {
+    /// The open buffer for `path`. On Windows the file system ignores case, so a buffer the
+    /// client opened with another spelling (`c:/m/model/segs.any` for `C:/m/Model/Segs.any`)
+    /// stands for the same file.
+    fn buffer(&self, path: &str) -> Option<&Arc<str>> {
+        self.buffers.get(path).or_else(|| match PathStyle::HOST {
+            PathStyle::Posix => None,
+            PathStyle::Windows => self
+                .buffers
+                .iter()
+                .find(|(open, _)| PathStyle::Windows.same_name(open, path))
+                .map(|(_, text)| text),
+        })
+    }
 }
 
 impl FileProvider for DiskFiles {
     fn read(&self, path: &str) -> Option<Arc<str>> {
-        if let Some(text) = self.buffers.get(path) {
+        if let Some(text) = self.buffer(path) {
             return Some(Arc::clone(text));
         }
         if let Some(cached) = self
@@ -121,7 +145,7 @@ impl FileProvider for DiskFiles {
     }
 
     fn exists(&self, path: &str) -> bool {
-        self.buffers.contains_key(path) || os_path(path).exists()
+        self.buffer(path).is_some() || os_path(path).exists()
     }
 }
 

@@ -5,3 +5,4 @@ pub mod check;
 pub mod disk;
 pub mod output_files;
 pub mod server;
+pub mod uri;

@@ -11,6 +11,7 @@ mod lsp_navigation;
 mod lsp_server;
 mod lsp_standing_model;
 mod lsp_studies;
+mod lsp_uris;
 mod neovim;
 mod run_cli;
 mod syntax_cli;

@@ -1,10 +1,12 @@
 //! Open documents (ropey ropes with their versions), the buffers that stand over the disk for
-//! the engine ([`crate::disk::DiskFiles`]), and path <-> URI conversion.
+//! the engine ([`crate::disk::DiskFiles`]), and path <-> URI conversion: a file the client
+//! opened is always sent back with the client's own URI string, byte for byte; any other file
+//! with the canonical spelling of [`crate::uri::file_uri_of_path`].
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use engine::source::normalize_path;
+use engine::source::PathStyle;
 use ropey::Rope;
 use serde_json::Value;
 use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
@@ -74,10 +76,9 @@ impl Document {
     }
 }
 
-/// The normalised path of a `file:` URI.
+/// The normalised path of a `file:` URI, by the host's rules.
 pub fn path_of_uri(uri: &Uri) -> Option<String> {
-    let path = uri.to_file_path()?;
-    Some(normalize_path(&path.to_string_lossy()))
+    crate::uri::path_of_file_uri(uri.as_str(), PathStyle::HOST)
 }
 
 /// The `uri` of a command's JSON argument (`{"uri": ..., ...}`).
@@ -90,9 +91,22 @@ pub fn argument_path(argument: &Value) -> Option<String> {
     path_of_uri(&argument_uri(argument)?)
 }
 
-/// The `file:` URI of a normalised path.
+/// The `file:` URI of a normalised path in the canonical spelling, for a file the client never
+/// named; [`client_uri`] is what the server sends.
 pub fn uri_of_path(path: &str) -> Option<Uri> {
-    Uri::from_file_path(path)
+    crate::uri::file_uri_of_path(path, PathStyle::HOST)?
+        .parse()
+        .ok()
+}
+
+/// The URI to send the client for the file at `path`: the one the client itself used for that
+/// file (`client_uris`, every URI it opened a document with, kept after the document closes), else
+/// the canonical spelling. A client that compares URIs as strings finds its own.
+pub fn client_uri(client_uris: &HashMap<String, Uri>, path: &str) -> Option<Uri> {
+    match client_uris.get(path) {
+        Some(uri) => Some(uri.clone()),
+        None => uri_of_path(path),
+    }
 }
 
 /// The open documents as buffers over the disk: what the engine reads in the server.

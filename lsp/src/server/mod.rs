@@ -32,7 +32,7 @@ use tower_lsp_server::ls_types::*;
 use tower_lsp_server::{Client, LanguageServer, LspService, Server};
 
 use crate::disk::{self, DiskFiles};
-use documents::{Document, path_of_uri, uri_of_path};
+use documents::{Document, path_of_uri};
 use text::Encoding;
 
 /// Settings the client may give in `initializationOptions` or `workspace/didChangeConfiguration`
@@ -107,6 +107,9 @@ pub struct State {
     pub settings: Settings,
     /// Open documents by normalised path.
     pub documents: HashMap<String, Document>,
+    /// The URI the client last opened each file with (by normalised path), kept after it
+    /// closes: what the server sends for that file ([`State::uri_of`]).
+    pub client_uris: HashMap<String, Uri>,
     /// Latest analysis of each main file.
     pub models: HashMap<String, ModelEntry>,
     /// Main files whose model holds a file.
@@ -130,6 +133,12 @@ pub struct State {
 impl State {
     fn encoding(&self) -> Encoding {
         self.encoding.unwrap_or(Encoding::Utf16)
+    }
+
+    /// The URI to send for the file at `path`: the client's own spelling if it ever opened
+    /// the file, else the canonical one (docs/contracts.md §5, "Paths and URIs").
+    pub fn uri_of(&self, path: &str) -> Option<Uri> {
+        documents::client_uri(&self.client_uris, path)
     }
 
     /// The analysis that holds `path`, if any (the first main that includes it).
@@ -336,7 +345,6 @@ pub(crate) fn diagnostics_for(
     state: &mut State,
     files: &[String],
 ) -> Vec<(Uri, Vec<Diagnostic>, Option<i32>)> {
-    let encoding = state.encoding();
     let mut out = Vec::new();
     for file in files {
         let mut diagnostics: Vec<Diagnostic> = Vec::new();
@@ -363,7 +371,7 @@ pub(crate) fn diagnostics_for(
                 if !seen.insert(key) {
                     continue;
                 }
-                diagnostics.push(to_lsp_diagnostic(analysis, d, encoding));
+                diagnostics.push(to_lsp_diagnostic(state, analysis, d));
             }
         }
         let version = state.documents.get(file).map(|doc| doc.version);
@@ -375,7 +383,7 @@ pub(crate) fn diagnostics_for(
         } else {
             state.published.insert(file.clone());
         }
-        if let Some(uri) = uri_of_path(file) {
+        if let Some(uri) = state.uri_of(file) {
             out.push((uri, diagnostics, version));
         }
     }
@@ -384,10 +392,11 @@ pub(crate) fn diagnostics_for(
 
 /// An engine diagnostic as LSP's.
 pub fn to_lsp_diagnostic(
+    state: &State,
     analysis: &Analysis,
     d: &engine::diagnostics::Diagnostic,
-    encoding: Encoding,
 ) -> Diagnostic {
+    let encoding = state.encoding();
     let file = analysis.file(d.file);
     let range = text::text_range(&file.text, &file.lines, d.range.clone(), encoding);
     let related: Vec<DiagnosticRelatedInformation> = d
@@ -397,7 +406,7 @@ pub fn to_lsp_diagnostic(
             let other = analysis.file(related.file);
             Some(DiagnosticRelatedInformation {
                 location: Location::new(
-                    uri_of_path(&other.path)?,
+                    state.uri_of(&other.path)?,
                     text::text_range(&other.text, &other.lines, related.range.clone(), encoding),
                 ),
                 message: related.message.clone(),
@@ -540,6 +549,9 @@ impl LanguageServer for Backend {
         };
         {
             let mut state = lock(&self.state);
+            state
+                .client_uris
+                .insert(path.clone(), params.text_document.uri.clone());
             state.documents.insert(
                 path.clone(),
                 Document::new(

@@ -13,7 +13,7 @@ use tower_lsp_server::jsonrpc::{Error, Result};
 use tower_lsp_server::ls_types::*;
 
 use super::State;
-use super::documents::{path_of_uri, uri_of_path};
+use super::documents::path_of_uri;
 use super::text::{self, Encoding};
 
 /// The analysis that holds a document, the document's file in it, and the byte offset of a
@@ -41,16 +41,21 @@ pub(super) fn lsp_range(
     text::text_range(&source.text, &source.lines, range, encoding)
 }
 
-/// The LSP location of an engine location.
+/// The LSP location of an engine location, with the client's URI for the file.
 pub(super) fn lsp_location(
+    state: &State,
     analysis: &Analysis,
     location: &SourceLocation,
-    encoding: Encoding,
 ) -> Option<Location> {
-    let uri = uri_of_path(&analysis.file(location.file).path)?;
+    let uri = state.uri_of(&analysis.file(location.file).path)?;
     Some(Location::new(
         uri,
-        lsp_range(analysis, location.file, location.range.clone(), encoding),
+        lsp_range(
+            analysis,
+            location.file,
+            location.range.clone(),
+            state.encoding(),
+        ),
     ))
 }
 
@@ -63,7 +68,7 @@ pub fn definition(
 ) -> Option<GotoDefinitionResponse> {
     let (analysis, file, offset) = position_in(state, &params.text_document.uri, params.position)?;
     let location = nav::definition(&analysis, file, offset, follow)?;
-    lsp_location(&analysis, &location, state.encoding()).map(GotoDefinitionResponse::Scalar)
+    lsp_location(state, &analysis, &location).map(GotoDefinitionResponse::Scalar)
 }
 
 /// `textDocument/references`.
@@ -76,7 +81,7 @@ pub fn references(state: &State, params: &ReferenceParams) -> Option<Vec<Locatio
     Some(
         locations
             .iter()
-            .filter_map(|location| lsp_location(&analysis, location, state.encoding()))
+            .filter_map(|location| lsp_location(state, &analysis, location))
             .collect(),
     )
 }
@@ -110,10 +115,9 @@ pub fn rename(state: &State, params: &RenameParams) -> Result<Option<WorkspaceEd
     };
     let edits =
         nav::rename(&analysis, file, offset, &params.new_name).map_err(Error::invalid_params)?;
-    let encoding = state.encoding();
     let mut changes: HashMap<Uri, Vec<TextEdit>> = HashMap::new();
     for edit in edits {
-        let Some(location) = lsp_location(&analysis, &edit, encoding) else {
+        let Some(location) = lsp_location(state, &analysis, &edit) else {
             continue;
         };
         changes
@@ -137,7 +141,7 @@ pub fn document_links(state: &State, params: &DocumentLinkParams) -> Option<Vec<
                 let target = analysis.file(link.target);
                 Some(DocumentLink {
                     range: lsp_range(&analysis, file, link.range, encoding),
-                    target: Some(uri_of_path(&target.path)?),
+                    target: Some(state.uri_of(&target.path)?),
                     tooltip: Some(target.path.clone()),
                     data: None,
                 })

@@ -12,7 +12,7 @@ use tower_lsp_server::ls_types::*;
 use super::State;
 use super::documents::{argument_path, path_of_uri};
 use super::navigation::{lsp_location, lsp_range};
-use super::text::{self, Encoding};
+use super::text;
 
 /// Workspace symbols answer with at most this many.
 const MAX_WORKSPACE_SYMBOLS: usize = 256;
@@ -94,7 +94,6 @@ pub fn document_symbols(
 
 /// `workspace/symbol`: declared objects and class templates of every analysed model.
 pub fn workspace_symbols(state: &State, params: &WorkspaceSymbolParams) -> WorkspaceSymbolResponse {
-    let encoding = state.encoding();
     let mut seen = HashSet::new();
     let mut found = Vec::new();
     let mut mains: Vec<&String> = state.models.keys().collect();
@@ -102,7 +101,7 @@ pub fn workspace_symbols(state: &State, params: &WorkspaceSymbolParams) -> Works
     for main in mains {
         let analysis = &state.models[main].analysis;
         for symbol in symbols::workspace_symbols(analysis, &params.query, MAX_WORKSPACE_SYMBOLS) {
-            let Some(location) = lsp_location(analysis, &symbol.location, encoding) else {
+            let Some(location) = lsp_location(state, analysis, &symbol.location) else {
                 continue;
             };
             if !seen.insert((location.uri.clone(), location.range.start)) {
@@ -122,15 +121,15 @@ pub fn workspace_symbols(state: &State, params: &WorkspaceSymbolParams) -> Works
     WorkspaceSymbolResponse::Nested(found)
 }
 
-fn tree_json(analysis: &Analysis, node: ModelNode, encoding: Encoding) -> Value {
+fn tree_json(state: &State, analysis: &Analysis, node: ModelNode) -> Value {
     let location = node
         .location
         .as_ref()
-        .and_then(|location| lsp_location(analysis, location, encoding));
+        .and_then(|location| lsp_location(state, analysis, location));
     let children: Vec<Value> = node
         .children
         .into_iter()
-        .map(|child| tree_json(analysis, child, encoding))
+        .map(|child| tree_json(state, analysis, child))
         .collect();
     let mut value = json!({
         "name": node.name,
@@ -154,5 +153,5 @@ pub fn model_tree(state: &State, argument: &Value) -> Option<Value> {
     let path = argument_path(argument)?;
     let analysis = state.analysis_of(&path)?;
     let tree = symbols::model_tree(&analysis);
-    Some(tree_json(&analysis, tree, state.encoding()))
+    Some(tree_json(state, &analysis, tree))
 }
