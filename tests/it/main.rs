@@ -15,3 +15,4 @@ mod lsp_uris;
 mod neovim;
 mod run_cli;
 mod syntax_cli;
+mod windows_wine;

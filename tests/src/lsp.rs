@@ -54,7 +54,13 @@ fn read_message(reader: &mut impl BufRead) -> Option<Value> {
 impl LspClient {
     /// Starts the server.
     pub fn start() -> Self {
-        let mut child = Command::new(server_binary())
+        Self::spawn(Command::new(server_binary()))
+    }
+
+    /// Starts the server with `command` (another build of it, or a wrapper such as Wine running
+    /// the Windows build), its stdio piped to this client and its stderr discarded.
+    pub fn spawn(mut command: Command) -> Self {
+        let mut child = command
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
