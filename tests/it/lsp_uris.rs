@@ -129,7 +129,7 @@ fn check_model(dir: &Path, spelled_dir: &str) {
         uris_in(&answer["result"], &mut named);
     }
     assert!(
-        named.iter().any(|uri| *uri == uris.segments),
+        named.contains(&uris.segments),
         "answers name the segments file: {named:#?}"
     );
     for uri in &named {
