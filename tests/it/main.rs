@@ -4,9 +4,11 @@
 
 mod ammr_kinematics;
 mod check_cli;
+mod class_catalog_cli;
 mod corpus_check;
 mod corpus_syntax;
 mod lsp_completion;
+mod lsp_extension;
 mod lsp_navigation;
 mod lsp_server;
 mod lsp_standing_model;
