@@ -6,3 +6,4 @@ pub mod disk;
 pub mod hints;
 pub mod output_files;
 pub mod server;
+pub mod uri;
