@@ -464,3 +464,27 @@ fn a_file_of_no_model_gets_no_colours_without_a_long_wait() {
     );
     client.shutdown();
 }
+
+#[test]
+fn status_operations_and_main_files_answer_with_the_clients_uri() {
+    let temp = tempfile::tempdir().expect("temp dir");
+    let dir = temp.path().join("AnyBody+ammr");
+    std::fs::create_dir(&dir).expect("folder");
+    let model = std::fs::read_to_string(workspace_root().join("tests/fixtures/mech/arm2d.any"))
+        .expect("fixture");
+    std::fs::write(dir.join("Arm.main.any"), model.as_str()).expect("model");
+    // The canonical spelling escapes `+`; this client leaves it as it is.
+    let uri = format!("{}/AnyBody+ammr/Arm.main.any", file_uri(temp.path()));
+    assert_ne!(uri, file_uri(&dir.join("Arm.main.any")));
+    let mut client = client_on(temp.path(), Value::Null);
+    client.notify(
+        "textDocument/didOpen",
+        json!({"textDocument": {"uri": uri, "languageId": "anyscript", "version": 1, "text": model}}),
+    );
+    assert_eq!(status(&mut client, "ready")["uri"], json!(uri));
+    let operations = command(&mut client, "anyscript.operations", json!({"uri": uri}));
+    assert_eq!(operations[0]["uri"], json!(uri), "{operations:#}");
+    let mains = command(&mut client, "anyscript.mainFiles", json!({"uri": uri}));
+    assert_eq!(mains["mainFiles"][0]["uri"], json!(uri), "{mains:#}");
+    client.shutdown();
+}

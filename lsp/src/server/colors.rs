@@ -33,15 +33,17 @@ fn current(state: &State, uri: &Uri) -> Result<Option<(Arc<Analysis>, FileId, En
         return Ok(None);
     };
     let Some(analysis) = state.analysis_of(&path) else {
-        // Worth waiting for only while a model that may hold the document is not analysed yet:
+        // Worth waiting for only while a model that may hold the document is being analysed:
         // a file of no model must not hold a request slot for long.
         let Some(doc) = state.documents.get(&path) else {
             return Ok(None);
         };
         let candidates = super::Backend::mains_for(state, &path, &doc.text());
+        // Scheduled (it has a generation) and not done: a main that nothing scheduled (one
+        // discovered after the document was opened) is no reason to wait.
         let pending = candidates
             .iter()
-            .any(|main| !state.models.contains_key(main));
+            .any(|main| state.generation.contains_key(main) && !state.models.contains_key(main));
         return if pending { Err(()) } else { Ok(None) };
     };
     let Some(file) = analysis.unit.file_by_path(&path) else {

@@ -4,7 +4,7 @@
 use serde_json::{Value, json};
 
 use super::State;
-use super::documents::{argument_path, uri_of_path};
+use super::documents::argument_path;
 
 /// `{"mainFiles": [...], "candidates": [...]}`: the main files whose model holds the document
 /// (the first is the one whose status a client shows), and every main file known to the
@@ -18,7 +18,7 @@ pub fn main_files(state: &State, argument: &Value) -> Option<Value> {
         .into_iter()
         .flatten()
         .filter(|main| state.models.contains_key(*main))
-        .map(|main| entry(main))
+        .map(|main| entry(state, main))
         .collect();
     let mut analysed: Vec<&String> = state.models.keys().collect();
     analysed.sort();
@@ -30,7 +30,7 @@ pub fn main_files(state: &State, argument: &Value) -> Option<Value> {
         .chain(&state.discovered_mains)
         .chain(analysed);
     for main in known {
-        let candidate = entry(main);
+        let candidate = entry(state, main);
         if !candidates.contains(&candidate) {
             candidates.push(candidate);
         }
@@ -38,6 +38,7 @@ pub fn main_files(state: &State, argument: &Value) -> Option<Value> {
     Some(json!({"mainFiles": holding, "candidates": candidates}))
 }
 
-fn entry(main: &str) -> Value {
-    json!({"path": main, "uri": uri_of_path(main)})
+/// `{"path", "uri"}`, the URI as the client spells it if it opened the file.
+fn entry(state: &State, main: &str) -> Value {
+    json!({"path": main, "uri": state.uri_of(main)})
 }

@@ -282,6 +282,7 @@ impl Backend {
                 let before = lock(&state).models.get(&main).map(|e| e.analysis.clone());
                 status::send(
                     &client,
+                    &state,
                     &main,
                     ModelState::Analysing,
                     before.as_deref(),

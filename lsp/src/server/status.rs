@@ -11,8 +11,6 @@ use tower_lsp_server::Client;
 use tower_lsp_server::ls_types::Uri;
 use tower_lsp_server::ls_types::notification::Notification;
 
-use super::documents::uri_of_path;
-
 /// What a model is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -66,9 +64,11 @@ pub fn counts(analysis: Option<&Analysis>) -> (usize, usize) {
         })
 }
 
-/// Sends the status of `main`, with the counts of `analysis` (its last analysis).
+/// Sends the status of `main`, with the counts of `analysis` (its last analysis) and the URI
+/// the client knows the main file by.
 pub async fn send(
     client: &Client,
+    server: &std::sync::Mutex<super::State>,
     main: &str,
     state: ModelState,
     analysis: Option<&Analysis>,
@@ -77,7 +77,7 @@ pub async fn send(
     let (errors, warnings) = counts(analysis);
     let params = StatusParams {
         main_file: main.to_owned(),
-        uri: uri_of_path(main),
+        uri: super::lock(server).uri_of(main),
         state,
         errors,
         warnings,
@@ -100,5 +100,13 @@ pub async fn send_analysed(
     } else {
         ModelState::Ready
     };
-    send(client, main, model_state, analysis, operation.as_deref()).await;
+    send(
+        client,
+        state,
+        main,
+        model_state,
+        analysis,
+        operation.as_deref(),
+    )
+    .await;
 }

@@ -458,7 +458,7 @@ pub fn operations_of(state: &State, argument: &Value) -> Option<Value> {
                     .source_location(range.start as usize..range.end as usize)?;
                 let file = analysis.file(location.file);
                 let range = text::text_range(&file.text, &file.lines, location.range, encoding);
-                Some((super::documents::uri_of_path(&file.path)?, range))
+                Some((state.uri_of(&file.path)?, range))
             });
             let (uri, range) = match place {
                 Some((uri, range)) => (json!(uri), json!(range)),
@@ -624,6 +624,7 @@ pub async fn run_operation(
         active = Some(ActiveRun::start(state, client, &main, &operation_path));
         status::send(
             client,
+            state,
             &main,
             ModelState::Running,
             Some(&analysis),
@@ -674,7 +675,15 @@ pub async fn run_operation(
         active.finished = true;
         drop(active);
         let current = lock(state).models.get(&main).map(|e| e.analysis.clone());
-        status::send(client, &main, ModelState::Ready, current.as_deref(), None).await;
+        status::send(
+            client,
+            state,
+            &main,
+            ModelState::Ready,
+            current.as_deref(),
+            None,
+        )
+        .await;
     }
     if refresh_support {
         let _ = client.code_lens_refresh().await;
@@ -722,7 +731,15 @@ impl Drop for ActiveRun {
         let (state, client, main) = (self.state.clone(), self.client.clone(), self.main.clone());
         tokio::spawn(async move {
             let current = lock(&state).models.get(&main).map(|e| e.analysis.clone());
-            status::send(&client, &main, ModelState::Ready, current.as_deref(), None).await;
+            status::send(
+                &client,
+                &state,
+                &main,
+                ModelState::Ready,
+                current.as_deref(),
+                None,
+            )
+            .await;
         });
     }
 }
