@@ -78,6 +78,10 @@ fn first_on_line(text: &str, offset: usize) -> bool {
 
 /// The folding ranges of a file.
 pub fn folding_ranges(tree: &Tree, text: &str) -> Vec<Fold> {
+    // A file nested too deep is not analysed; it gets no folds either (nor thousands of them).
+    if anyscript_syntax::parse::too_deep(tree, anyscript_syntax::parse::MAX_TREE_DEPTH).is_some() {
+        return Vec::new();
+    }
     let lines = LineIndex::new(text);
     let line = |offset: usize| {
         lines

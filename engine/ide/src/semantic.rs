@@ -268,6 +268,11 @@ pub fn semantic_tokens(
     text: &str,
     model: Option<(&Analysis, FileId)>,
 ) -> Vec<SemanticToken> {
+    // The walk below recurses per level of the tree: a file nested too deep gets no tokens
+    // (its analysis says why).
+    if anyscript_syntax::parse::too_deep(tree, anyscript_syntax::parse::MAX_TREE_DEPTH).is_some() {
+        return Vec::new();
+    }
     let mut classifier = Classifier {
         text,
         analysis: model.map(|(analysis, _)| analysis),

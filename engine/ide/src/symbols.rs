@@ -178,9 +178,12 @@ pub fn document_symbols(analysis: &Analysis, file: FileId) -> Vec<Symbol> {
     flat.sort_by_key(|s| (s.selection_range.start, s.selection_range.end));
     flat.dedup_by(|a, b| a.selection_range == b.selection_range);
     let text = &analysis.file(file).text;
-    let tree = anyscript_syntax::parse::parse(text);
+    let tree = &anyscript_syntax::parse::parse(text);
     let mut templates = Vec::new();
-    collect_templates(tree.root_node(), text, &mut templates);
+    // The walk recurses per level of the tree: not into a file nested too deep.
+    if !anyscript_syntax::parse::too_deep(tree, anyscript_syntax::parse::MAX_TREE_DEPTH).is_some() {
+        collect_templates(tree.root_node(), text, &mut templates);
+    }
     flat.extend(templates);
     nest(flat)
 }
@@ -203,6 +206,10 @@ fn collect_templates(node: Node<'_>, text: &str, out: &mut Vec<Symbol>) {
 /// The outline of a file from its parse alone: declarations, re-opens and class templates, with
 /// the class as written.
 pub fn syntax_symbols(tree: &Tree, text: &str) -> Vec<Symbol> {
+    // The walk recurses per level of the tree: a file nested too deep has no outline.
+    if anyscript_syntax::parse::too_deep(tree, anyscript_syntax::parse::MAX_TREE_DEPTH).is_some() {
+        return Vec::new();
+    }
     let mut out = Vec::new();
     syntax_children(tree.root_node(), text, &mut out);
     out

@@ -4,6 +4,7 @@
 //! [`analyze`] is what the CLI and the server call; everything it needs to read comes through the
 //! [`FileProvider`].
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use tree_sitter::{Node, Tree};
@@ -17,6 +18,7 @@ use crate::preprocess::splice::shift_diagnostic;
 use crate::preprocess::{self, Unit};
 use anyscript_syntax::diagnostics::{Diagnostic, Severity};
 use anyscript_syntax::edit::TextEdit;
+use anyscript_syntax::parse::{MAX_TREE_DEPTH, too_deep};
 use anyscript_syntax::source::{FileId, FileProvider, SourceFile};
 
 /// Settings of one analysis.
@@ -49,6 +51,10 @@ pub struct Analysis {
     checks: CheckState,
     /// How much of the previous analysis it reused.
     reuse: Reuse,
+    /// The unit parse nests deeper than [`MAX_TREE_DEPTH`]: `tree` is then the parse of an
+    /// empty text and the model is empty, so that no recursive walk meets the deep tree; the
+    /// next analysis cannot reuse this one.
+    nested_too_deep: bool,
 }
 
 /// How a re-analysis was made from the previous one (for logs, tests and benchmarks).
@@ -131,6 +137,8 @@ pub fn analyze_after(
     options: &AnalysisOptions,
     previous: Option<&Analysis>,
 ) -> Analysis {
+    // A model nested too deep kept no tree of its unit to re-parse from.
+    let previous = previous.filter(|previous| !previous.nested_too_deep);
     if let Some(previous) = previous
         && let Some(analysis) = reanalyze_one_file(provider, main_path, options, previous)
     {
@@ -177,6 +185,10 @@ struct Settings<'a> {
 impl Settings<'_> {
     /// The analysis of `unit` parsed as `tree`: the model built and checked in full.
     fn built(self, unit: Unit, tree: Tree, reuse: Reuse) -> Analysis {
+        if let Some(deep) = too_deep(&tree, MAX_TREE_DEPTH) {
+            let range = deep.byte_range();
+            return self.nested_too_deep(unit, range, reuse);
+        }
         let mut model = Model::build(&tree, &unit.text, catalog());
         // The objects made from C3D files go in before the checks, which resolve names in them.
         let made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
@@ -191,6 +203,38 @@ impl Settings<'_> {
             checks,
         };
         self.assembled(unit, tree, Arc::new(model), found, reuse)
+    }
+
+    /// The analysis of a unit whose parse is too deep to walk: the preprocessor's diagnostics
+    /// and `nesting-too-deep` at `deep` (the unit range of the first node past the limit), an
+    /// empty model, and the parse of an empty text in place of the unit's.
+    fn nested_too_deep(self, unit: Unit, deep: Range<usize>, reuse: Reuse) -> Analysis {
+        let empty_tree = anyscript_syntax::parse::parse("");
+        let model = Model::build(&empty_tree, "", catalog());
+        let mut diagnostics = unit.diagnostics.clone();
+        // Point at the first character of the deep node: its range can be megabytes.
+        let at = deep.start..(deep.start + 1).min(deep.end.max(deep.start));
+        if let Some(location) = unit.source_location(at) {
+            diagnostics.push(Diagnostic::error(
+                location.file,
+                location.range,
+                "nesting-too-deep",
+                format!(
+                    "This is nested too deeply to analyse: more than {MAX_TREE_DEPTH} levels of \
+                     braces, brackets, parentheses or operators. The model is not checked \
+                     further; split the expression or the folder."
+                ),
+            ));
+        }
+        let found = Found {
+            diagnostics,
+            data_files: Arc::new(DataFiles::default()),
+            c3d_inputs: Arc::new(Vec::new()),
+            checks: CheckState::default(),
+        };
+        let mut analysis = self.assembled(unit, empty_tree, Arc::new(model), found, reuse);
+        analysis.nested_too_deep = true;
+        analysis
     }
 
     fn assembled(
@@ -218,6 +262,7 @@ impl Settings<'_> {
             main_path: self.main_path.to_owned(),
             checks,
             reuse,
+            nested_too_deep: false,
         }
     }
 }
@@ -327,6 +372,10 @@ fn reanalyze_one_file(
         ));
     }
     let tree = anyscript_syntax::parse::SyntaxParser::new().parse_after(&unit.text, &edited);
+    if too_deep(&tree, MAX_TREE_DEPTH).is_some() {
+        // Patching would convert the deep value: `built` reports it instead.
+        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
+    }
     let patched = value_edits(previous, &edited, &tree, &unit.text, &unit_edits)
         .and_then(|replaced| previous.model.with_values_replaced(replaced, &unit_edits));
     let Some((model, changed_objects)) = patched else {

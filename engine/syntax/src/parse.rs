@@ -110,6 +110,69 @@ fn point_after(start: Point, text: &str) -> Point {
     }
 }
 
+/// The deepest a syntax tree may be for the layers above to walk it: a node deeper than this
+/// (counting the root as depth 0) makes the file or unit "nested too deep", and no recursive walk
+/// (the model builder, the evaluator, the checks, folding, outlines, semantic tokens, the
+/// formatter) is let near it.
+///
+/// Why this number: the tree-sitter parse is iterative and takes any depth, but our own walks
+/// recurse, one Rust frame (or a few) per level. Real models are far shallower: the deepest file
+/// of AMMR is 148 levels deep (a generated sum of 140 terms: a chain of binary operators is one
+/// level per operator), and folders nest some 20 deep (about 3 levels of tree each). This admits
+/// some 1,300 nested folders, 2,000 nested brackets or a sum of 4,000 terms, far past any real
+/// model, while every walk stays within the stacks the tools give their analysis and request
+/// threads (see `docs/contracts.md`, "Limits").
+pub const MAX_TREE_DEPTH: usize = 4_000;
+
+/// The first node of `tree` (in document order) that lies deeper than `max_depth`, or `None`
+/// when the whole tree is within it. Iterative: it takes any tree, however deep.
+///
+/// Only nodes with children are descended into, so a clean file costs one pass of the cursor.
+pub fn too_deep(tree: &Tree, max_depth: usize) -> Option<Node<'_>> {
+    let mut cursor = tree.walk();
+    let mut depth = 0usize;
+    loop {
+        if depth > max_depth {
+            return Some(cursor.node());
+        }
+        if cursor.goto_first_child() {
+            depth += 1;
+            continue;
+        }
+        loop {
+            if cursor.goto_next_sibling() {
+                break;
+            }
+            if !cursor.goto_parent() {
+                return None;
+            }
+            depth -= 1;
+        }
+    }
+}
+
+/// The depth of the deepest node of `tree` (the root is depth 0). Iterative, as [`too_deep`].
+pub fn max_depth(tree: &Tree) -> usize {
+    let mut cursor = tree.walk();
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    loop {
+        deepest = deepest.max(depth);
+        if cursor.goto_first_child() {
+            depth += 1;
+            continue;
+        }
+        loop {
+            if cursor.goto_next_sibling() {
+                break;
+            }
+            if !cursor.goto_parent() {
+                return deepest;
+            }
+            depth -= 1;
+        }
+    }
+}
+
 /// What kind of syntax error a [`SyntaxError`] is.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum SyntaxErrorKind {
@@ -354,5 +417,76 @@ mod tests {
         );
         assert_eq!(edit.new_end_position, Point::new(2, 3));
         assert_eq!(edit.old_end_position, Point::new(1, 16));
+    }
+
+    #[test]
+    fn depth_of_a_small_file() {
+        let tree = parse("Main = { AnyVar x = 1 + 2; };");
+        let depth = max_depth(&tree);
+        assert!((3..20).contains(&depth), "depth {depth}");
+        assert!(too_deep(&tree, depth).is_none());
+        assert!(too_deep(&tree, depth - 1).is_some());
+    }
+
+    #[test]
+    fn deep_trees_are_measured_without_recursion() {
+        let n = 200_000;
+        for text in [
+            format!(
+                "Main = {{ AnyVar x = {}1{}; }};",
+                "(".repeat(n),
+                ")".repeat(n)
+            ),
+            format!("Main = {{ AnyVar x = {}1; }};", "- ".repeat(n)),
+            format!("Main = {{ AnyVar x = a{}; }};", "+a".repeat(n)),
+            format!(
+                "Main = {{ AnyVar x = {}1{}; }};",
+                "{".repeat(n),
+                "}".repeat(n)
+            ),
+            format!(
+                "Main = {{ {}{} }};",
+                "AnyFolder F = {".repeat(n),
+                "};".repeat(n)
+            ),
+        ] {
+            let tree = parse(&text);
+            let node = too_deep(&tree, MAX_TREE_DEPTH).expect("too deep");
+            assert!(node.start_byte() < text.len());
+            assert!(max_depth(&tree) > MAX_TREE_DEPTH);
+        }
+    }
+
+    /// Prints the deepest file of `ANYSCRIPT_CORPUS` (the figure behind [`MAX_TREE_DEPTH`]).
+    #[test]
+    #[ignore = "reads the corpus; run with --ignored and ANYSCRIPT_CORPUS set"]
+    fn corpus_depths() {
+        let Some(root) = std::env::var_os("ANYSCRIPT_CORPUS") else {
+            return;
+        };
+        let mut stack = vec![std::path::PathBuf::from(root)];
+        let mut deepest = (0, std::path::PathBuf::new());
+        while let Some(dir) = stack.pop() {
+            for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+                let path = entry.path();
+                if path.is_dir() {
+                    stack.push(path);
+                } else if path
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("any"))
+                {
+                    let bytes = std::fs::read(&path).unwrap_or_default();
+                    let depth = max_depth(&parse(&String::from_utf8_lossy(&bytes)));
+                    if depth > deepest.0 {
+                        deepest = (depth, path);
+                    }
+                }
+            }
+        }
+        println!(
+            "deepest file parse: {} levels in {}",
+            deepest.0,
+            deepest.1.display()
+        );
     }
 }

@@ -6,9 +6,10 @@ use anyscript_syntax::diagnostics::codes::{CODES, Origin};
 use anyscript_syntax::source::MemoryFiles;
 
 /// Codes whose examples the front end does not check: the expansion limit needs a unit of 40
-/// million tokens; the mechanics', the runs' and `lsp-check`'s codes come from later layers.
+/// million tokens and the nesting limit a model 4,000 levels deep (both are tested with such
+/// models in `limits.rs`); the mechanics', the runs' and `lsp-check`'s codes come from later layers.
 fn checked_here(name: &str, origin: Origin) -> bool {
-    name != "expansion-limit"
+    !matches!(name, "expansion-limit" | "nesting-too-deep")
         && !matches!(origin, Origin::Mechanics | Origin::Run | Origin::Checker)
 }
 

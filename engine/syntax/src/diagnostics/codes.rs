@@ -83,6 +83,13 @@ use Severity::{Error, Info, Warning};
 pub const CODES: &[Code] = &[
     // Syntax.
     code(
+        "nesting-too-deep",
+        Error,
+        Syntax,
+        "Braces, brackets, parentheses or operators nest deeper than the tools follow (4,000 levels of syntax tree: some 1,300 folders, 2,000 brackets or a sum of 4,000 terms); the file or model is not analysed further.",
+        "Main = {\n  AnyVar x = ((((((((((((((((((((1))))))))))))))))))));\n};\n//  ...but 2,000 or more '(' deep",
+    ),
+    code(
         "syntax-error",
         Error,
         Syntax,
@@ -94,7 +101,7 @@ pub const CODES: &[Code] = &[
         "expansion-limit",
         Error,
         Preprocessor,
-        "The unit grew past 40 million tokens: a macro or class template expands without end; the rest is not read.",
+        "A macro use expands to more than 1 million tokens or 100,000 expansions, or macros nest more than 400 deep in it (the rest of the use is not expanded); or the unit grew past 40 million tokens (the rest is not read).",
         "#define A0 0,0,0,0,0,0,0,0,0,0\n#define A1 A0,A0,A0,A0,A0,A0,A0,A0,A0,A0\n#define A2 A1,A1,A1,A1,A1,A1,A1,A1,A1,A1\n#define A3 A2,A2,A2,A2,A2,A2,A2,A2,A2,A2\n#define A4 A3,A3,A3,A3,A3,A3,A3,A3,A3,A3\n#define A5 A4,A4,A4,A4,A4,A4,A4,A4,A4,A4\n#define A6 A5,A5,A5,A5,A5,A5,A5,A5,A5,A5\n#define A7 A6,A6,A6,A6,A6,A6,A6,A6,A6,A6\nMain = { AnyIntArray a = {A7}; };",
     ),
     code(
