@@ -2,6 +2,7 @@
 //! ranges recorded as the active tokens go by.
 
 use anyscript_syntax::diagnostics::Diagnostic;
+use anyscript_syntax::source::FileId;
 
 use super::lexer::{TokenKind, hash_word};
 use super::{NO_EXPANSION, PTok, Preprocessor, is_conditional};
@@ -138,8 +139,8 @@ impl Preprocessor<'_> {
         }
         let opens = text == "{";
         let range = Self::range(token);
+        let line_start = self.line_start(token.file, range.start);
         let source = &self.db.file(token.file).text;
-        let line_start = source[..range.start].rfind('\n').map_or(0, |at| at + 1);
         let indent = source[line_start..range.start]
             .chars()
             .take_while(|c| *c == ' ' || *c == '\t')
@@ -162,6 +163,24 @@ impl Preprocessor<'_> {
                 }
             }
         }
+    }
+
+    /// The offset where the line holding `offset` of `file` starts. Braces come in file order,
+    /// so the search goes on from the last one (a file on one line with 200,000 braces would
+    /// otherwise be searched back 200,000 times).
+    fn line_start(&mut self, file: FileId, offset: usize) -> usize {
+        let source = &self.db.file(file).text;
+        let (from, known) = match self.last_line_start {
+            Some((last_file, searched, start)) if last_file == file && searched <= offset => {
+                (searched, start)
+            }
+            _ => (0, 0),
+        };
+        let start = source[from..offset]
+            .rfind('\n')
+            .map_or(known, |at| from + at + 1);
+        self.last_line_start = Some((file, offset, start));
+        start
     }
 
     pub(super) fn skip(&mut self, token: &PTok) {

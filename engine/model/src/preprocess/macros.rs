@@ -241,6 +241,9 @@ impl Preprocessor<'_> {
             (found.params.clone(), found.body.clone())
         };
         let Some(params) = params else {
+            if !self.charge_expansion(site, body.len()) {
+                return None;
+            }
             let expansion = self.new_expansion(name, false, site);
             return Some(self.reposition(body.to_vec(), site, expansion, false));
         };
@@ -252,6 +255,11 @@ impl Preprocessor<'_> {
         }
         self.next_raw();
         let (args, closed, last_end) = self.macro_arguments(name, site, &params);
+        // Charged after the arguments, which are expanded (and charged) first.
+        let made = body.len() + args.iter().map(Vec::len).sum::<usize>();
+        if !self.charge_expansion(site, made) {
+            return None;
+        }
         let expansion = self.new_expansion(name, false, site);
         if closed && last_end > site.end {
             // The use of a function-like macro is its name and its arguments.

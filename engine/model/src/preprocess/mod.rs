@@ -12,6 +12,7 @@
 //! The preprocessor reads files only through the [`FileProvider`]; it never fails, and reports
 //! what is wrong as [`Diagnostic`]s.
 
+mod budget;
 mod condition;
 mod conditionals;
 mod directives;
@@ -493,8 +494,12 @@ struct Preprocessor<'a> {
     inactive: Vec<(FileId, Range<usize>)>,
     diagnostics: Vec<Diagnostic>,
     gave_up: bool,
+    /// What the current macro use has spent of its budget.
+    budget: budget::UseBudget,
     /// Per file: the braces seen so far.
     braces: HashMap<FileId, BraceCount>,
+    /// The last line start found for a brace: its file, the offset searched from, the start.
+    last_line_start: Option<(FileId, usize, usize)>,
 }
 
 fn owned(kind: TokenKind, text: &str, at: &PTok) -> PTok {
@@ -544,6 +549,8 @@ impl<'a> Preprocessor<'a> {
             diagnostics: Vec::new(),
             braces: HashMap::new(),
             gave_up: false,
+            budget: budget::UseBudget::default(),
+            last_line_start: None,
         };
         pre.define_builtins(options);
         pre

@@ -63,6 +63,7 @@ impl Preprocessor<'_> {
                     continue;
                 }
             }
+            self.settle_budget(&token);
             self.emit(&token);
             if self.emitted_tokens > MAX_UNIT_TOKENS {
                 self.gave_up = true;

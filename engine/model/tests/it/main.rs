@@ -5,3 +5,4 @@ mod check_inertia;
 mod diagnostic_codes;
 mod fuzz_front_end;
 mod incremental;
+mod limits;

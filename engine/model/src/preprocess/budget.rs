@@ -1,0 +1,82 @@
+//! The budget of one macro use: how many tokens and how many nested expansions it may make
+//! before the preprocessor stops expanding it, so that a macro that doubles at each level
+//! (`#define X1 X0+X0`, `#define X2 X1+X1`, ... 2^63 tokens) is an error at its use, found in
+//! a moment, instead of minutes of expansion. The unit as a whole is bounded by
+//! `MAX_UNIT_TOKENS`.
+
+use anyscript_syntax::diagnostics::Diagnostic;
+
+use super::{MAX_FRAME_DEPTH, NO_EXPANSION, PTok, Preprocessor};
+
+/// The most tokens one macro use may expand to. AMMR's largest expansions are some hundreds of
+/// tokens; a million is far past any model written by hand or generated.
+pub(super) const MAX_USE_TOKENS: usize = 1_000_000;
+
+/// The most macro expansions one use may make (macros that expand to nothing, doubling, cost
+/// time but no tokens).
+pub(super) const MAX_USE_EXPANSIONS: usize = 100_000;
+
+/// What the current macro use has spent; reset when a token that no macro made reaches the
+/// unit.
+#[derive(Debug, Default)]
+pub(super) struct UseBudget {
+    tokens: usize,
+    expansions: usize,
+    /// Where the use started (the first expansion since the reset).
+    site: Option<PTok>,
+    /// Spent: no more expansions until the reset.
+    spent: bool,
+}
+
+impl Preprocessor<'_> {
+    /// Charges one expansion of a macro at `site` that makes `tokens` tokens; false (and the
+    /// error, once per use) when the use's budget is spent, and the macro must stay unexpanded.
+    pub(super) fn charge_expansion(&mut self, site: &PTok, tokens: usize) -> bool {
+        if self.budget.spent {
+            return false;
+        }
+        let nested = self.frames.len();
+        let budget = &mut self.budget;
+        if budget.site.is_none() {
+            budget.site = Some(site.clone());
+        }
+        budget.tokens = budget.tokens.saturating_add(tokens);
+        budget.expansions += 1;
+        let message = if nested >= MAX_FRAME_DEPTH {
+            // Each nested macro is a frame, and each expansion looks through them all.
+            format!(
+                "Macros nest more than {MAX_FRAME_DEPTH} deep in this use (a chain of macros \
+                 that each name the next?); the rest of it is not expanded"
+            )
+        } else if budget.tokens > MAX_USE_TOKENS || budget.expansions > MAX_USE_EXPANSIONS {
+            format!(
+                "This macro use expands to more than {MAX_USE_TOKENS} tokens or \
+                 {MAX_USE_EXPANSIONS} macro expansions (a macro that doubles at each level?); \
+                 the rest of it is not expanded"
+            )
+        } else {
+            return true;
+        };
+        budget.spent = true;
+        let at = budget.site.clone().unwrap_or_else(|| site.clone());
+        self.diagnostics.push(Diagnostic::error(
+            at.file,
+            Self::range(&at),
+            "expansion-limit",
+            message,
+        ));
+        false
+    }
+
+    /// Called for each token that reaches the unit: one that no macro made ends the use.
+    pub(super) fn settle_budget(&mut self, token: &PTok) {
+        let from_macro = token.expansion != NO_EXPANSION
+            && self
+                .expansions
+                .get(token.expansion as usize)
+                .is_some_and(|expansion| !expansion.template);
+        if !from_macro {
+            self.budget = UseBudget::default();
+        }
+    }
+}

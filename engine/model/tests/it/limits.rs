@@ -1,0 +1,253 @@
+//! The front end's limits on hostile input: each is hit by a model made to hit it, ends in a
+//! clear error at the right place, and is reached fast (no stack overflow, no minutes of
+//! expansion). `docs/contracts.md` ("Limits") lists them.
+
+use std::time::{Duration, Instant};
+
+use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze, analyze_after};
+use anyscript_syntax::parse::MAX_TREE_DEPTH;
+use anyscript_syntax::source::MemoryFiles;
+
+/// Far more than debug builds need for any of these models; a hang or a blow-up would take
+/// minutes.
+const QUICK: Duration = Duration::from_secs(20);
+
+const N: usize = 200_000;
+
+fn analysed(files: &MemoryFiles) -> Analysis {
+    // The tools analyse on threads with a large stack; the test threads get the same.
+    let files = files.clone();
+    std::thread::Builder::new()
+        .stack_size(64 * 1024 * 1024)
+        .spawn(move || {
+            let started = Instant::now();
+            let analysis = analyze(&files, "/m/main.any", &AnalysisOptions::default());
+            assert!(started.elapsed() < QUICK, "took {:?}", started.elapsed());
+            analysis
+        })
+        .expect("a test thread")
+        .join()
+        .expect("the analysis does not panic")
+}
+
+fn analysed_text(text: &str) -> Analysis {
+    let mut files = MemoryFiles::new();
+    files.insert("/m/main.any", text);
+    analysed(&files)
+}
+
+fn codes(analysis: &Analysis) -> Vec<&'static str> {
+    analysis.diagnostics.iter().map(|d| d.code).collect()
+}
+
+fn assert_too_deep(text: &str) {
+    let analysis = analysed_text(text);
+    let deep: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "nesting-too-deep")
+        .collect();
+    assert_eq!(deep.len(), 1, "{:?}", codes(&analysis));
+    assert!(deep[0].message.contains(&MAX_TREE_DEPTH.to_string()));
+    assert!(deep[0].range.end - deep[0].range.start <= 1);
+}
+
+#[test]
+fn deep_braces_brackets_and_parentheses_are_an_error() {
+    assert_too_deep(&format!(
+        "Main = {{\n{}{}\n}};\n",
+        "AnyFolder F = {".repeat(N),
+        "};".repeat(N)
+    ));
+    assert_too_deep(&format!(
+        "Main = {{ AnyVar x = {}1{}; }};",
+        "(".repeat(N),
+        ")".repeat(N)
+    ));
+    assert_too_deep(&format!(
+        "Main = {{ AnyVar x = {}1{}; }};",
+        "{".repeat(N),
+        "}".repeat(N)
+    ));
+    // `[` nests only as indices (`a[0][0]...`); `[[1]]` does not parse, and is answered so.
+    assert_too_deep(&format!(
+        "Main = {{ AnyVar a = 1; AnyVar x = a{}; }};",
+        "[0]".repeat(N)
+    ));
+    let brackets = analysed_text(&format!(
+        "Main = {{ AnyVar x = {}1{}; }};",
+        "[".repeat(N),
+        "]".repeat(N)
+    ));
+    assert!(codes(&brackets).contains(&"syntax-error"));
+    assert_too_deep(&format!(
+        "Main = {{ AnyVar x = {}1{}; }};",
+        "({[".repeat(N / 3),
+        "]})".repeat(N / 3)
+    ));
+}
+
+#[test]
+fn long_operator_chains_are_an_error() {
+    assert_too_deep(&format!("Main = {{ AnyVar x = {}1; }};", "- ".repeat(N)));
+    assert_too_deep(&format!("Main = {{ AnyVar x = {}1; }};", "!".repeat(N)));
+    assert_too_deep(&format!(
+        "Main = {{ AnyVar a = 1; AnyVar x = a{}; }};",
+        "+a".repeat(100_000)
+    ));
+}
+
+#[test]
+fn deep_models_within_the_limit_are_analysed() {
+    let n = 1_200;
+    let text = format!(
+        "Main = {{\n{}AnyVar v = 1;\n{}AnyVar w = Main{}.v;\nAnyVar s = v0{};\nAnyVar v0 = 1;\n}};\n",
+        "AnyFolder F = {\n".repeat(n),
+        "};\n".repeat(n),
+        ".F".repeat(n),
+        "+v0".repeat(3_500),
+    );
+    let analysis = analysed_text(&text);
+    assert_eq!(codes(&analysis), Vec::<&str>::new());
+}
+
+#[test]
+fn long_dot_paths_are_answered() {
+    let analysis = analysed_text(&format!(
+        "Main = {{ AnyVar a = 1; AnyVar x = {}a; AnyVar y = a{}; }};",
+        ".".repeat(100_000),
+        ".b".repeat(50_000)
+    ));
+    assert!(codes(&analysis).contains(&"unresolved-object"));
+}
+
+#[test]
+fn an_edit_that_nests_too_deep_and_back_is_analysed_again() {
+    let mut files = MemoryFiles::new();
+    files.insert("/m/main.any", "Main = { AnyVar x = 1; };");
+    let options = AnalysisOptions::default();
+    let first = analyze(&files, "/m/main.any", &options);
+    let deep = format!(
+        "Main = {{ AnyVar x = {}1{}; }};",
+        "(".repeat(5_000),
+        ")".repeat(5_000)
+    );
+    files.insert("/m/main.any", &deep);
+    let second = analyze_after(&files, "/m/main.any", &options, Some(&first));
+    assert_eq!(codes(&second), ["nesting-too-deep"]);
+    files.insert("/m/main.any", "Main = { AnyVar x = 2; };");
+    let third = analyze_after(&files, "/m/main.any", &options, Some(&second));
+    let fresh = analyze(&files, "/m/main.any", &options);
+    assert_eq!(codes(&third), codes(&fresh));
+    assert_eq!(
+        third.tree.root_node().to_sexp(),
+        fresh.tree.root_node().to_sexp()
+    );
+}
+
+fn assert_expansion_limit(text: &str, words: &str) {
+    let analysis = analysed_text(text);
+    let limit: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "expansion-limit")
+        .collect();
+    assert_eq!(limit.len(), 1, "{:?}", codes(&analysis));
+    assert!(limit[0].message.contains(words), "{}", limit[0].message);
+    // At the use, on the last line.
+    let use_at = text.rfind('X').or_else(|| text.rfind('F')).unwrap_or(0);
+    assert!(limit[0].range.start <= use_at + 4 && limit[0].range.start + 64 >= use_at);
+}
+
+#[test]
+fn a_doubling_macro_is_stopped_at_its_use() {
+    let mut text = String::from("#define X0 1\n");
+    for i in 1..64 {
+        text.push_str(&format!("#define X{i} X{} + X{}\n", i - 1, i - 1));
+    }
+    text.push_str("Main = { AnyVar x = X63; };\n");
+    assert_expansion_limit(&text, "tokens");
+}
+
+#[test]
+fn a_doubling_macro_that_makes_nothing_is_stopped() {
+    let mut text = String::from("#define X0\n");
+    for i in 1..64 {
+        text.push_str(&format!("#define X{i} X{} X{}\n", i - 1, i - 1));
+    }
+    text.push_str("Main = { AnyVar x = 1 X63; };\n");
+    assert_expansion_limit(&text, "expansions");
+}
+
+#[test]
+fn doubling_through_arguments_is_stopped() {
+    let mut text = String::from("#define F0(a) a\n");
+    for i in 1..64 {
+        text.push_str(&format!("#define F{i}(a) F{}(a a)\n", i - 1));
+    }
+    text.push_str("Main = { AnyVar x = F63(1); };\n");
+    assert_expansion_limit(&text, "expansion");
+}
+
+#[test]
+fn a_long_chain_of_macros_is_stopped() {
+    let mut text = String::from("#define X0 1\n");
+    for i in 1..100_000 {
+        text.push_str(&format!("#define X{i} X{}\n", i - 1));
+    }
+    text.push_str("Main = { AnyVar x = X99999; };\n");
+    assert_expansion_limit(&text, "nest more than");
+}
+
+#[test]
+fn deeply_nested_macro_calls_are_stopped() {
+    let text = format!(
+        "#define F(a) a\nMain = {{ AnyVar x = {}1{}; }};\n",
+        "F(".repeat(N),
+        ")".repeat(N)
+    );
+    let analysis = analysed_text(&text);
+    assert!(
+        codes(&analysis).contains(&"expansion-limit"),
+        "{:?}",
+        codes(&analysis)
+    );
+}
+
+#[test]
+fn templates_that_instantiate_each_other_are_stopped() {
+    let text = "#class_template A() { B b = {}; };\n#class_template B() { A a = {}; };\nMain = { A a = {}; };\n";
+    let analysis = analysed_text(text);
+    let found: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "template-syntax")
+        .map(|d| d.message.clone())
+        .collect();
+    assert!(
+        found.iter().any(|m| m.contains("without end")),
+        "{:?}",
+        codes(&analysis)
+    );
+}
+
+#[test]
+fn includes_nested_too_deep_are_stopped() {
+    // 1,000 files, each including the next: no cycle, only depth.
+    let mut files = MemoryFiles::new();
+    files.insert("/m/main.any", "Main = {\n#include \"f1.any\"\n};\n");
+    for i in 1..1_000 {
+        files.insert(
+            &format!("/m/f{i}.any"),
+            &format!("#include \"f{}.any\"\n", i + 1),
+        );
+    }
+    files.insert("/m/f1000.any", "AnyVar x = 1;\n");
+    let analysis = analysed(&files);
+    let found: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.message.contains("nest too deeply"))
+        .collect();
+    assert_eq!(found.len(), 1, "{:?}", codes(&analysis));
+}
