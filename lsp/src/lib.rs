@@ -3,5 +3,6 @@
 
 pub mod check;
 pub mod disk;
+pub mod guard;
 pub mod output_files;
 pub mod server;

@@ -8,8 +8,12 @@ use std::time::Duration;
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() {
+    // Requests and analyses walk syntax and model trees recursively: every thread of the
+    // runtime (async workers and the blocking pool) gets the stack the engine's depth limits
+    // are measured against.
     let runtime = match tokio::runtime::Builder::new_multi_thread()
         .enable_all()
+        .thread_stack_size(anyscript_lsp::guard::THREAD_STACK_SIZE)
         .build()
     {
         Ok(runtime) => runtime,

@@ -6,6 +6,7 @@ mod ammr_kinematics;
 mod check_cli;
 mod corpus_check;
 mod corpus_syntax;
+mod limits;
 mod lsp_completion;
 mod lsp_navigation;
 mod lsp_server;

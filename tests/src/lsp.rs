@@ -54,7 +54,13 @@ fn read_message(reader: &mut impl BufRead) -> Option<Value> {
 impl LspClient {
     /// Starts the server.
     pub fn start() -> Self {
+        Self::start_with_env(&[])
+    }
+
+    /// Starts the server with environment variables `env` set (the test-only hooks).
+    pub fn start_with_env(env: &[(&str, &str)]) -> Self {
         let mut child = Command::new(server_binary())
+            .envs(env.iter().copied())
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::null())

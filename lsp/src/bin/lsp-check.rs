@@ -12,6 +12,26 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
     let args = anyscript_lsp::check::Args::parse();
-    let status = anyscript_lsp::check::run(&args);
+    // Not every path runs on the rayon pools (a `--run` analyses on the calling thread), and the
+    // main thread's stack is the platform's (1 MiB on Windows): run on a thread with the stack
+    // the engine's depth limits are measured against.
+    let worker = std::thread::Builder::new()
+        .name("lsp-check".to_owned())
+        .stack_size(anyscript_lsp::guard::THREAD_STACK_SIZE)
+        .spawn(move || anyscript_lsp::check::run(&args));
+    let status = match worker.map(|handle| handle.join()) {
+        Ok(Ok(status)) => status,
+        Ok(Err(payload)) => {
+            eprintln!(
+                "lsp-check: internal error: {}",
+                anyscript_lsp::guard::panic_message(payload.as_ref())
+            );
+            return ExitCode::from(2);
+        }
+        Err(error) => {
+            eprintln!("lsp-check: cannot start its thread: {error}");
+            return ExitCode::from(2);
+        }
+    };
     ExitCode::from(status.code())
 }

@@ -444,7 +444,11 @@ fn run_syntax(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
         Some(jobs) => jobs.max(1),
         None => rayon::current_num_threads(),
     };
-    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+    let pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .stack_size(crate::guard::THREAD_STACK_SIZE)
+        .build()
+    {
         Ok(pool) => pool,
         Err(error) => {
             let _ = writeln!(err, "lsp-check: cannot start {threads} threads: {error}");

@@ -181,6 +181,7 @@ pub fn check(
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
+        .stack_size(crate::guard::THREAD_STACK_SIZE)
         .build()
         .map_err(|error| ReadError {
             path: format!("cannot start {threads} threads"),

@@ -13,6 +13,7 @@ mod documents;
 mod features;
 mod formatting;
 mod framing;
+mod isolation;
 mod navigation;
 mod structure;
 mod studies;
@@ -261,6 +262,7 @@ impl Backend {
                 let options = options.clone();
                 let main_for_task = main.clone();
                 let result = tokio::task::spawn_blocking(move || {
+                    isolation::test_panic_in_analysis(&main_for_task);
                     let provider: &dyn FileProvider = reader.as_ref();
                     analyze_after(provider, &main_for_task, &options, previous.as_deref())
                 })
@@ -831,6 +833,10 @@ pub async fn run_stdio() {
     let (service, socket) = LspService::build(Backend::new)
         // tower-lsp-server routes no trait method for this notification.
         .custom_method("window/workDoneProgress/cancel", Backend::progress_cancel)
+        .custom_method(isolation::TEST_PANIC_METHOD, Backend::test_panic)
         .finish();
-    Server::new(stdin, stdout, socket).serve(service).await;
+    // A panic in one handler answers that request with an error; the server goes on.
+    Server::new(stdin, stdout, socket)
+        .serve(isolation::CatchPanic::new(service))
+        .await;
 }
