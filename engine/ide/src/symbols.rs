@@ -181,7 +181,8 @@ pub fn document_symbols(analysis: &Analysis, file: FileId) -> Vec<Symbol> {
     let tree = &anyscript_syntax::parse::parse(text);
     let mut templates = Vec::new();
     // The walk recurses per level of the tree: not into a file nested too deep.
-    if !anyscript_syntax::parse::too_deep(tree, anyscript_syntax::parse::MAX_TREE_DEPTH).is_some() {
+    let depth_limit = anyscript_syntax::parse::MAX_TREE_DEPTH;
+    if anyscript_syntax::parse::too_deep(tree, depth_limit).is_none() {
         collect_templates(tree.root_node(), text, &mut templates);
     }
     flat.extend(templates);
