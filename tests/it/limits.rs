@@ -140,6 +140,8 @@ fn ask_everything(client: &mut LspClient, uri: &str) {
             answer.get("result").is_some() || answer.get("error").is_some(),
             "{method}: {answer}"
         );
+        // An internal error would be a panic the isolation caught: a bug all the same.
+        assert_ne!(answer["error"]["code"], json!(-32603), "{method}: {answer}");
     }
 }
 

@@ -1117,14 +1117,16 @@ fn mechanics_warnings() {
     insta::assert_snapshot!("mechanics", run_group(MECHANICS, true));
 }
 
-/// Codes of the registry that no case seeds, each for a reason: `expansion-limit` needs a unit
-/// of 40 million tokens (about a gigabyte of source map), which no test should build; the arm
+/// Codes of the registry that no case seeds, each for a reason: `expansion-limit` and
+/// `nesting-too-deep` need models made to hit a limit (a runaway macro, 4,000 levels of nesting),
+/// which `anyscript-model`'s `limits` tests build; the arm
 /// model has no fatal `AnyMessage`, no landmark-fitted transformation and no data or C3D file,
 /// so those codes are triggered by the registry's examples instead (the front end's
 /// `diagnostic_codes` test loads each one); `study-run` comes from running a study, and the
 /// last two from `lsp-check`'s test files, neither of which this test does.
 const NOT_SEEDED: &[&str] = &[
     "expansion-limit",
+    "nesting-too-deep",
     "fatal-message",
     "transform-fit",
     "data-file-not-found",
