@@ -7,7 +7,7 @@ use std::fs;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyscript_tests::lsp::{LspClient, file_uri};
+use anyscript_tests::lsp::LspClient;
 use anyscript_tests::run_lsp_check;
 use serde_json::{Value, json};
 
@@ -229,6 +229,5 @@ fn the_panic_hook_is_off_unless_armed() {
     client.initialize(dir.path(), false, Value::Null);
     let answer = client.request("anyscript/testPanic", Value::Null);
     assert_eq!(answer["error"]["code"], json!(-32601), "{answer}");
-    let _ = file_uri(dir.path());
     client.shutdown();
 }
