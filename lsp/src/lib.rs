@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod disk;
+pub mod guard;
 pub mod hints;
 pub mod output_files;
 pub mod server;

@@ -7,6 +7,7 @@ mod check_cli;
 mod class_catalog_cli;
 mod corpus_check;
 mod corpus_syntax;
+mod limits;
 mod lsp_completion;
 mod lsp_extension;
 mod lsp_navigation;

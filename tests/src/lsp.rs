@@ -57,6 +57,13 @@ impl LspClient {
         Self::spawn(Command::new(server_binary()))
     }
 
+    /// Starts the server with environment variables `env` set (the test-only hooks).
+    pub fn start_with_env(env: &[(&str, &str)]) -> Self {
+        let mut command = Command::new(server_binary());
+        command.envs(env.iter().copied());
+        Self::spawn(command)
+    }
+
     /// Starts the server with `command` (another build of it, or a wrapper such as Wine running
     /// the Windows build), its stdio piped to this client and its stderr discarded.
     pub fn spawn(mut command: Command) -> Self {
