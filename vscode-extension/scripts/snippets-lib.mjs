@@ -8,9 +8,12 @@
  * @typedef {{ prefix: string, body: string[], description: string, scope?: string }} Snippet
  */
 
-/** Escapes text for a snippet body: `$`, `}` and `\` are snippet syntax. */
-export function escapeSnippetText(text) {
-  return text.replace(/[\\$}]/g, (c) => "\\" + c);
+/**
+ * Escapes text for a snippet body: `$` and `\` are snippet syntax everywhere, `}` only inside a
+ * placeholder (where it would end it).
+ */
+export function escapeSnippetText(text, inPlaceholder = true) {
+  return text.replace(inPlaceholder ? /[\\$}]/g : /[\\$]/g, (c) => "\\" + c);
 }
 
 /** A default value on one line (a snippet placeholder cannot hold a newline). */
@@ -37,7 +40,7 @@ export function snippetOfClass(cls) {
   }
   for (const member of optional) {
     const value = member.default !== null && member.default !== "" ? oneLine(member.default) : "";
-    body.push(`  //${member.name} = ${escapeSnippetText(value)};`);
+    body.push(`  //${member.name} = ${escapeSnippetText(value, false)};`);
   }
   body.push("};$0");
   const base = cls.base ? ` (a ${cls.base})` : "";
