@@ -9,13 +9,28 @@ export interface CatalogMember {
   doc: string | null;
 }
 
+/** A group of object references a class takes (`frames` of a joint), in `lsp-check --class-catalog`. */
+export interface CatalogReference {
+  name: string;
+  class: string;
+  min?: number;
+  max?: number | null;
+  doc?: string | null;
+}
+
 /** A class in `lsp-check --class-catalog`. */
 export interface CatalogClass {
   name: string;
   base: string | null;
   doc: string | null;
   abstract: boolean;
+  /** False for classes a model cannot declare (absent: declarable). */
+  declarable?: boolean;
+  deprecatedAliasOf?: string | null;
+  /** The value kind of a value class (`scalar`, `vec3`, `string`...); null for object classes. */
+  value?: string | null;
   members: CatalogMember[];
+  references?: CatalogReference[];
 }
 
 /** The whole catalog. */

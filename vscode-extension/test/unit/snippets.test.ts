@@ -10,7 +10,7 @@ describe("snippets from the class catalog", () => {
   const snippets = snippetsOfCatalog(catalog);
 
   it("makes one snippet per concrete class, sorted by name", () => {
-    assert.deepEqual(Object.keys(snippets), ["AnyRefNode", "AnyString", "AnyVar"]);
+    assert.deepEqual(Object.keys(snippets), ["AnyHinge", "AnyRefNode", "AnyString", "AnyVar", "AnyVec3Var"]);
     assert.equal(snippets["AnyRefNode"].prefix, "AnyRefNode");
   });
 
@@ -25,8 +25,22 @@ describe("snippets from the class catalog", () => {
     assert.deepEqual(snippets["AnyVar"].body, ["AnyVar ${1:Name} = {", "  Value = ${2:0};", "};$0"]);
   });
 
+  it("gives a value class its value as a tab stop", () => {
+    assert.deepEqual(snippets["AnyVec3Var"].body, ["AnyVec3Var ${1:Name} = ${2:{0, 0, 0\\}};$0"]);
+  });
+
+  it("writes one reference line per required reference", () => {
+    assert.deepEqual(snippets["AnyHinge"].body, [
+      "AnyHinge ${1:Name} = {",
+      "  AnyRefFrame &${2:Frame1} = ${3:...};",
+      "  AnyRefFrame &${4:Frame2} = ${5:...};",
+      "  //Axis = z;",
+      "};$0",
+    ]);
+  });
+
   it("uses the doc and the base as the description", () => {
-    assert.equal(snippets["AnyRefNode"].description, "A node fixed on its parent frame. (a AnyRefFrame)");
+    assert.equal(snippets["AnyRefNode"].description, "A node fixed on its parent frame. (base: AnyRefFrame)");
     assert.equal(snippets["AnyVar"].description, "AnyVar");
   });
 
