@@ -61,6 +61,6 @@ fs.mkdirSync(path.dirname(out), { recursive: true });
 // snippets for both targets: the class catalog does not depend on the platform.
 const vsce = path.join(root, "node_modules", "@vscode", "vsce", "vsce");
 // --no-dependencies: esbuild bundled everything, the .vsix needs no node_modules.
-step(process.execPath, [vsce, "package", "--target", target, "--no-dependencies", "--out", out]);
+step(process.execPath, [vsce, "package", "--target", target, "--no-dependencies", "--allow-missing-repository", "--out", out]);
 const size = fs.statSync(out).size;
 console.log(`package: ${path.relative(root, out)} (${(size / 1024 / 1024).toFixed(1)} MiB)`);

@@ -18,11 +18,19 @@ import { didChangeConfigurationParams, extraArgs, RESTART_SETTINGS, serverPathSe
 import { registerFeatures } from "./features";
 import { findServer, type LookupResult } from "./server";
 import { StatusBar } from "./status";
-import { idleView } from "./statusModel";
 import { testLog } from "./testLog";
 
 let client: LanguageClient | undefined;
+/** When `activate` began, for the phase timings in the log. */
+let activationStart = performance.now();
+
+/** Milliseconds since activation began, for the log. */
+function elapsed(): string {
+  return `(+${Math.round(performance.now() - activationStart)} ms)`;
+}
 let serverProcess: child_process.ChildProcess | undefined;
+/** The lookup made just before `start()`, so the server options do not look again. */
+let nextServer: LookupResult | undefined;
 
 function section(): SettingsSection {
   return vscode.workspace.getConfiguration().get<SettingsSection>("anyscript") ?? {};
@@ -75,20 +83,33 @@ async function reportMissing(
   }
 }
 
-/** The client's server options: a fresh lookup at every (re)start, so a fixed setting takes effect on restart. */
+/** Logs a lookup and, when nothing was found, shows it in the status bar and tells the user. */
+function lookupAndReport(context: vscode.ExtensionContext, channel: vscode.LogOutputChannel, status: StatusBar): LookupResult {
+  channel.appendLine(`[client] looking for the server ${elapsed()}`);
+  const result = lookup(context.extensionPath);
+  for (const place of result.tried) {
+    channel.appendLine(`[client] server lookup: ${place}`);
+  }
+  if (result.kind === "missing") {
+    channel.appendLine(`[client] ${result.message}`);
+    status.setServerProblem(
+      { text: "AnyScript: $(error) server not found", tooltip: result.message + "\nClick to open the setting" },
+      "anyscript.openServerPathSetting",
+    );
+    void reportMissing(result, channel, context.extensionUri);
+  }
+  return result;
+}
+
+/**
+ * The client's server options: the server found by the last lookup, or a fresh lookup when the
+ * client restarts by itself after a crash.
+ */
 function serverOptions(context: vscode.ExtensionContext, channel: vscode.LogOutputChannel, status: StatusBar): ServerOptions {
   return async () => {
-    const result = lookup(context.extensionPath);
-    for (const place of result.tried) {
-      channel.appendLine(`[client] server lookup: ${place}`);
-    }
+    const result = nextServer ?? lookupAndReport(context, channel, status);
+    nextServer = undefined;
     if (result.kind === "missing") {
-      channel.appendLine(`[client] ${result.message}`);
-      status.setServerProblem(
-        { text: "AnyScript: $(error) server not found", tooltip: result.message + "\nClick to open the setting" },
-        "anyscript.openServerPathSetting",
-      );
-      void reportMissing(result, channel, context.extensionUri);
       throw new Error(result.message);
     }
     const args = extraArgs(section());
@@ -102,6 +123,7 @@ function serverOptions(context: vscode.ExtensionContext, channel: vscode.LogOutp
     child.on("error", (error) => channel.appendLine(`[client] the server could not be started: ${error.message}`));
     child.on("exit", (code, signal) => channel.appendLine(`[client] the server exited (${signal ?? `code ${code}`})`));
     serverProcess = child;
+    channel.appendLine(`[client] server process started (pid ${child.pid ?? "?"}) ${elapsed()}`);
     return child;
   };
 }
@@ -111,7 +133,8 @@ function clientOptions(channel: vscode.LogOutputChannel): LanguageClientOptions 
     // Only real files: the server analyses models from disk paths and their includes.
     documentSelector: [{ scheme: "file", language: "anyscript" }],
     outputChannel: channel,
-    initializationOptions: { anyscript: serverSettings(section(), settingsContext()) },
+    // A function, so that a restart sends the settings of that moment.
+    initializationOptions: () => ({ anyscript: serverSettings(section(), settingsContext()) }),
     synchronize: {
       // Data files and includes that change on disk (a checkout, a generated file) re-analyse.
       fileEvents: vscode.workspace.createFileSystemWatcher("**/*"),
@@ -134,31 +157,62 @@ async function stopClient(): Promise<void> {
   serverProcess = undefined;
 }
 
-async function startClient(status: StatusBar): Promise<boolean> {
+/**
+ * Looks for the server and starts the client. A missing server is reported without calling
+ * `start()`: a client whose start failed can never start again, and the user's fix (the setting,
+ * an install) should only need a restart.
+ */
+async function startClient(context: vscode.ExtensionContext, status: StatusBar, channel: vscode.LogOutputChannel): Promise<boolean> {
   if (!client) {
     return false;
   }
-  status.setServerProblem(idleView("$(sync~spin) starting"));
+  if (client.state === State.StartFailed) {
+    const reload = "Reload Window";
+    const choice = await vscode.window.showErrorMessage(
+      "The AnyScript server failed to start earlier (see the AnyScript output). Reload the window to start it again.",
+      reload,
+    );
+    if (choice === reload) {
+      await vscode.commands.executeCommand("workbench.action.reloadWindow");
+    }
+    return false;
+  }
+  status.serverStarting();
+  const found = lookupAndReport(context, channel, status);
+  if (found.kind === "missing") {
+    return false;
+  }
+  nextServer = found;
   try {
     await client.start();
-    status.attach(client);
+    channel.appendLine(`[client] server initialized ${elapsed()}`);
+    status.serverStarted();
     return true;
-  } catch {
-    // The lookup reported a missing server itself; a crash at start is in the output channel.
+  } catch (error) {
+    const message = error instanceof Error ? error.message : String(error);
+    channel.appendLine(`[client] the server did not start: ${message}`);
+    status.setServerProblem(
+      { text: "AnyScript: $(error) server failed", tooltip: `The AnyScript server did not start: ${message}\nClick to show the log` },
+      "anyscript.showOutput",
+    );
     return false;
   }
 }
 
 /** Activates the extension (any AnyScript file, or a workspace with a `*.main.any`). */
 export async function activate(context: vscode.ExtensionContext): Promise<void> {
-  const started = Date.now();
+  activationStart = performance.now();
   const channel = vscode.window.createOutputChannel("AnyScript", { log: true });
   const status = new StatusBar();
   context.subscriptions.push(channel, status);
 
+  channel.appendLine(`[client] creating the client ${elapsed()}`);
   client = new LanguageClient("anyscript", "AnyScript", serverOptions(context, channel, status), clientOptions(channel));
+  status.listen(client);
   client.onDidChangeState((event) => {
-    if (event.newState === State.Stopped) {
+    // Stopped after running: a crash the client gave up on, or a stop. (A start that fails is
+    // shown by startClient.)
+    if (event.newState === State.Stopped && event.oldState === State.Running) {
       status.setServerProblem(
         { text: "AnyScript: $(debug-disconnect) server stopped", tooltip: "The AnyScript language server stopped.\nClick to restart it" },
         "anyscript.restartServer",
@@ -170,7 +224,7 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     vscode.commands.registerCommand("anyscript.restartServer", async () => {
       channel.appendLine("[client] restarting the server");
       await stopClient();
-      await startClient(status);
+      await startClient(context, status, channel);
     }),
     vscode.commands.registerCommand("anyscript.showOutput", () => channel.show(true)),
     vscode.commands.registerCommand("anyscript.openServerPathSetting", () =>
@@ -190,9 +244,10 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     vscode.workspace.onDidGrantWorkspaceTrust(() => sendSettings()),
   );
 
-  const ok = await startClient(status);
-  testLog({ event: "activated", ms: Date.now() - started, serverStarted: ok });
-  channel.appendLine(`[client] activated in ${Date.now() - started} ms`);
+  const ok = await startClient(context, status, channel);
+  const ms = Math.round(performance.now() - activationStart);
+  testLog({ event: "activated", ms, serverStarted: ok });
+  channel.appendLine(`[client] activated in ${ms} ms (server ${ok ? "started" : "not started"})`);
   registerFeatures(context, client);
 }
 

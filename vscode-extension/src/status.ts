@@ -4,12 +4,21 @@
  */
 import * as vscode from "vscode";
 import { ExecuteCommandRequest, type LanguageClient } from "vscode-languageclient/node";
-import { idleView, mainFileUris, parseStatus, StatusStore, statusView, type ModelStatus, type StatusView } from "./statusModel";
+import { idleView, mainFileUris, parseStatus, StatusStore, statusView, unknownView, type ModelStatus, type StatusView } from "./statusModel";
 import { testLog } from "./testLog";
 import { uriKey } from "./uri";
 
 /** The notification the server sends when a model's state changes. */
 export const STATUS_NOTIFICATION = "anyscript/status";
+
+const statusEmitter = new vscode.EventEmitter<ModelStatus>();
+
+/**
+ * Fires for every `anyscript/status` notification. The language client keeps one handler per
+ * notification method, so other modules subscribe here instead of calling
+ * `client.onNotification(STATUS_NOTIFICATION, ...)`, which would take the status bar's place.
+ */
+export const onDidChangeModelStatus: vscode.Event<ModelStatus> = statusEmitter.event;
 
 /** The languages whose editors show the item (AnyScript and its macro and settings files). */
 const SHOWN_FOR = new Set(["anyscript", "anyscript-macro", "anyscript-settings"]);
@@ -36,14 +45,28 @@ export class StatusBar implements vscode.Disposable {
     this.refresh();
   }
 
-  /** Connects to a (re)started client: clears what the previous server said and listens. */
-  attach(client: LanguageClient): void {
+  /**
+   * Listens to a client's status notifications; called once, before the first start (the client
+   * installs the handler again on every restart).
+   */
+  listen(client: LanguageClient): void {
     this.client = client;
+    this.disposables.push(client.onNotification(STATUS_NOTIFICATION, (params: unknown) => this.onStatus(params)));
+  }
+
+  /**
+   * A server is starting: what the previous one said no longer holds. Called before `start()`,
+   * since the new server may report before `start()` resolves.
+   */
+  serverStarting(): void {
     this.store.clear();
     this.mainFilesOf.clear();
-    this.serverProblem = undefined;
-    this.disposables.push(client.onNotification(STATUS_NOTIFICATION, (params: unknown) => this.onStatus(params)));
-    this.refresh();
+    this.setServerProblem(idleView("$(sync~spin) starting"));
+  }
+
+  /** The server answered `initialize`: the models' own states show from now on. */
+  serverStarted(): void {
+    this.setServerProblem(undefined);
   }
 
   /** Shows a server problem (not found, crashed, starting) instead of a model's state. */
@@ -60,6 +83,7 @@ export class StatusBar implements vscode.Disposable {
     }
     this.store.update(status);
     testLog({ event: "status", ...status });
+    statusEmitter.fire(status);
     this.refresh();
   }
 
@@ -106,7 +130,7 @@ export class StatusBar implements vscode.Disposable {
     let view = this.serverProblem;
     if (!view) {
       const status = editor.document.languageId === "anyscript" ? this.statusFor(editor.document) : undefined;
-      view = status ? statusView(status) : idleView(editor.document.languageId === "anyscript" ? "no model" : "not analysed");
+      view = status ? statusView(status) : unknownView(editor.document.uri.toString(), editor.document.languageId === "anyscript");
     }
     this.item.text = view.text;
     this.item.tooltip = view.tooltip;

@@ -94,6 +94,17 @@ export function idleView(detail: string): StatusView {
   return { text: `AnyScript: ${detail}`, tooltip: "AnyScript language server\nClick to select the main file" };
 }
 
+/**
+ * The view for a document whose model has no status yet (a server without the notification, or
+ * before the first analysis); macro and settings files are never analysed.
+ */
+export function unknownView(documentUri: string, analysed: boolean): StatusView {
+  const name = baseName(documentUri);
+  return analysed
+    ? { text: `AnyScript: ${name}`, tooltip: `${displayPath(documentUri)}\nThe server has not reported this model's state yet\nClick to select the main file` }
+    : { text: `AnyScript: ${name} (not analysed)`, tooltip: "Macro and settings files are not analysed as models\nClick to select the main file" };
+}
+
 /** The last status of each main file, keyed by its canonical URI. */
 export class StatusStore {
   private readonly byMain = new Map<string, ModelStatus>();

@@ -1,5 +1,5 @@
 import * as assert from "node:assert/strict";
-import { idleView, mainFileUris, parseStatus, StatusStore, stateText, statusView, type ModelStatus } from "../../src/statusModel";
+import { idleView, mainFileUris, parseStatus, StatusStore, stateText, statusView, unknownView, type ModelStatus } from "../../src/statusModel";
 
 const base: ModelStatus = {
   mainFile: "/w/Arm2D.main.any",
@@ -41,7 +41,9 @@ describe("status notifications", () => {
     assert.equal(view.text, "AnyScript: Arm2D.main.any $(error) 2 errors");
     assert.match(view.tooltip, /\/w\/Arm2D\.main\.any/);
     assert.match(view.tooltip, /2 errors, 1 warning/);
-    assert.ok(idleView("no model").text.startsWith("AnyScript:"));
+    assert.ok(idleView("starting").text.startsWith("AnyScript:"));
+    assert.equal(unknownView("file:///w/Arm2D.main.any", true).text, "AnyScript: Arm2D.main.any");
+    assert.equal(unknownView("file:///w/run.anymcr", false).text, "AnyScript: run.anymcr (not analysed)");
   });
 
   it("keeps the last status per main file, whatever the URI spelling", () => {
