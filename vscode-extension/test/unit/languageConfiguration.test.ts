@@ -52,4 +52,20 @@ describe("language configuration", () => {
     }
     assert.equal(pkg.capabilities.untrustedWorkspaces.supported, "limited");
   });
+
+  it("gives .any, .anymcr and .anyset languages of their own, each with a grammar", () => {
+    const languages: Array<{ id: string; extensions: string[] }> = pkg.contributes.languages;
+    const byExtension = new Map(languages.flatMap((l) => l.extensions.map((e) => [e, l.id] as const)));
+    assert.equal(byExtension.get(".any"), "anyscript");
+    assert.equal(byExtension.get(".anymcr"), "anyscript-macro");
+    assert.equal(byExtension.get(".anyset"), "anyscript-settings");
+    const grammars: Array<{ language: string; path: string }> = pkg.contributes.grammars;
+    for (const language of languages) {
+      const grammar = grammars.find((g) => g.language === language.id);
+      assert.ok(grammar && fs.existsSync(path.join(root, grammar.path)), `${language.id} has a grammar file`);
+    }
+    assert.deepEqual(pkg.activationEvents, ["onLanguage:anyscript", "workspaceContains:**/*.main.any"]);
+    assert.ok(pkg.contributes.commands.some((c: { command: string }) => c.command === "anyscript.restartServer"));
+    assert.equal(pkg.contributes.configurationDefaults["[anyscript]"]["editor.semanticHighlighting.enabled"], true);
+  });
 });
