@@ -61,6 +61,9 @@ export class ModelTreeProvider implements vscode.TreeDataProvider<ModelTreeEleme
   private operations = new Map<string, StudyOperation[]>();
   private outputNames: string[] = [];
   private timer: ReturnType<typeof setTimeout> | undefined;
+  /** Whether the view is on screen; a hidden view only notes that it must fetch again. */
+  private visible = false;
+  private stale = true;
   private readonly changed = new vscode.EventEmitter<ModelTreeElement | undefined>();
   readonly onDidChangeTreeData = this.changed.event;
 
@@ -68,8 +71,19 @@ export class ModelTreeProvider implements vscode.TreeDataProvider<ModelTreeEleme
 
   /** Fetches the tree again after a quiet period (analyses come in bursts while typing). */
   scheduleRefresh(): void {
+    if (!this.visible) {
+      // The tree of a large model is big: nobody looks, so nothing is fetched.
+      this.stale = true;
+      return;
+    }
     if (this.timer) clearTimeout(this.timer);
     this.timer = setTimeout(() => void this.refresh(), REFRESH_DEBOUNCE_MS);
+  }
+
+  /** Follows the view's visibility; shown again after changes, it fetches the tree. */
+  setVisible(visible: boolean): void {
+    this.visible = visible;
+    if (visible && this.stale) void this.refresh();
   }
 
   /** The names of the series the last run recorded (marks output nodes for "Show in Chart"). */
@@ -82,6 +96,7 @@ export class ModelTreeProvider implements vscode.TreeDataProvider<ModelTreeEleme
   async refresh(): Promise<void> {
     const uri = this.features.modelDocument();
     if (!uri) return;
+    this.stale = false;
     try {
       const [tree, operations] = await Promise.all([
         this.features.server.modelTree(uri.toString()),
@@ -177,10 +192,11 @@ export function registerModelTree(features: Features, onAnalysis: vscode.Event<u
     const element = provider.elementOf(name);
     if (element) await view.reveal(element, { select: true, focus: true, expand: true });
   };
-  void provider.refresh();
+  provider.setVisible(view.visible);
   return [
     provider,
     view,
+    view.onDidChangeVisibility((event) => provider.setVisible(event.visible)),
     onAnalysis(() => provider.scheduleRefresh()),
     vscode.workspace.onDidSaveTextDocument((document) => {
       if (document.languageId === "anyscript") provider.scheduleRefresh();

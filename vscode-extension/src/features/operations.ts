@@ -16,11 +16,17 @@ async function operationsOf(features: Features, uri: vscode.Uri): Promise<StudyO
   return operations;
 }
 
-/** Lets the user pick one of the model's operations. */
-export async function pickOperation(features: Features, uri: vscode.Uri, title: string): Promise<string | undefined> {
-  const operations = await operationsOf(features, uri);
-  if (!operations) return undefined;
-  const picked = await vscode.window.showQuickPick(operationPickItems(operations), {
+/** Lets the user pick one of the model's operations (of one study, when `study` is given). */
+export async function pickOperation(
+  features: Features,
+  uri: vscode.Uri,
+  title: string,
+  study?: string,
+): Promise<string | undefined> {
+  const all = await operationsOf(features, uri);
+  if (!all) return undefined;
+  const operations = study ? all.filter((op) => op.study === study) : all;
+  const picked = await vscode.window.showQuickPick(operationPickItems(operations.length > 0 ? operations : all), {
     title,
     placeHolder: "Pick an operation of a study",
     matchOnDescription: true,
@@ -40,12 +46,17 @@ async function showOutcome(operation: string, answer: Parameters<typeof runOutco
   }
 }
 
-/** `anyscript.runOperationPick [operation | {operation}]`: runs a (picked) operation of the model. */
+/**
+ * `anyscript.runOperationPick [operation | {operation} | tree element]`: runs an operation, or
+ * one picked from the model's (from a study's, for a study's tree node).
+ */
 export async function runOperationPick(features: Features, argument?: unknown): Promise<void> {
   const uri = requireModelDocument(features);
   if (!uri) return;
   try {
-    const operation = operationArgument(argument) ?? (await pickOperation(features, uri, "AnyScript: Run Operation"));
+    const study = studyNodeName(argument);
+    const given = study === undefined ? operationArgument(argument) : undefined;
+    const operation = given ?? (await pickOperation(features, uri, "AnyScript: Run Operation", study));
     if (!operation) return;
     const answer = await features.server.runOperation(uri.toString(), operation);
     features.middleware.ran({ uri: uri.toString(), operation }, answer);
@@ -55,7 +66,13 @@ export async function runOperationPick(features: Features, argument?: unknown): 
   }
 }
 
-/** The operation a command argument names (a string, or an object with `operation`). */
+/** The study a tree node argument stands for. */
+function studyNodeName(argument: unknown): string | undefined {
+  const element = argument as { type?: unknown; node?: { absoluteName?: unknown } } | undefined;
+  return element?.type === "node" && typeof element.node?.absoluteName === "string" ? element.node.absoluteName : undefined;
+}
+
+/** The operation a command argument names (a string, `{operation}`, or an operation's tree element). */
 export function operationArgument(argument: unknown): string | undefined {
   if (typeof argument === "string") return argument;
   if (argument && typeof argument === "object" && "operation" in argument) {
@@ -70,8 +87,23 @@ export function operationArgument(argument: unknown): string | undefined {
 }
 
 /** Serves the `anyscript-info:` documents from the server's `anyscript.modelInformation`. */
-export class InformationProvider implements vscode.TextDocumentContentProvider {
+export class InformationProvider implements vscode.TextDocumentContentProvider, vscode.Disposable {
+  private readonly changed = new vscode.EventEmitter<vscode.Uri>();
+  /** Fires for the open information documents after an analysis (their counts may differ). */
+  readonly onDidChange = this.changed.event;
+
   constructor(private readonly features: Features) {}
+
+  /** Asks VS Code to fetch the open information documents again. */
+  refreshOpen(): void {
+    for (const document of vscode.workspace.textDocuments) {
+      if (document.uri.scheme === INFO_SCHEME) this.changed.fire(document.uri);
+    }
+  }
+
+  dispose(): void {
+    this.changed.dispose();
+  }
 
   async provideTextDocumentContent(uri: vscode.Uri): Promise<string> {
     const request = parseInfoQuery(uri.query);
