@@ -5,6 +5,7 @@ import * as vscode from "vscode";
 import { requireModelDocument, reportError, type Features } from "../context";
 import { operationArgument } from "../operations";
 import { seriesOfObject } from "../treeModel";
+import { TIME } from "./data";
 import { ChartPanel } from "./panel";
 
 /** The operations of the model that have run (their output names are known). */
@@ -50,6 +51,19 @@ export async function showChart(features: Features, extensionUri: vscode.Uri, ar
     if (!operation) {
       void vscode.window.showInformationMessage("AnyScript: no study has run yet. Run one (its code lens or \"AnyScript: Run Operation\"), then open the chart.");
       return;
+    }
+    // Told nothing to plot, and nothing plotted yet: ask for a first series (the chart's list
+    // adds more), so the chart never opens empty.
+    if (!names && !ChartPanel.isPlotting(operation)) {
+      const available = (await features.server.outputNames(uri, operation).catch(() => null)) ?? [];
+      const choices = available.filter((name) => name !== TIME);
+      if (choices.length > 0) {
+        const first = await vscode.window.showQuickPick(choices, {
+          title: `AnyScript: Show Chart of ${operation}`,
+          placeHolder: "A series to plot (tick more in the chart's list)",
+        });
+        if (first) names = [first];
+      }
     }
     await ChartPanel.show(features, extensionUri, names ? { uri, operation, names } : { uri, operation });
   } catch (error) {

@@ -66,6 +66,12 @@ export class ChartPanel implements vscode.Disposable {
     await ChartPanel.current.load(request);
   }
 
+  /** Whether the open panel already plots series of that operation. */
+  static isPlotting(operation: string): boolean {
+    const panel = ChartPanel.current;
+    return panel !== undefined && panel.operation === operation && panel.picked.length > 0;
+  }
+
   /** After a run: the open panel reloads that operation's series (keeping the picked ones). */
   static async runFinished(uri: string, operation: string): Promise<void> {
     const panel = ChartPanel.current;
@@ -90,6 +96,8 @@ export class ChartPanel implements vscode.Disposable {
   }
 
   private async load(request: ChartRequest): Promise<void> {
+    // Shown again for the same run without names: keep what is plotted.
+    const wanted = request.names ?? (request.operation === this.operation ? this.picked : []);
     this.uri = request.uri;
     this.operation = request.operation;
     this.operations = await this.ranOperations(request.uri);
@@ -113,7 +121,7 @@ export class ChartPanel implements vscode.Disposable {
       this.names = names.filter((name) => name !== TIME);
     }
     this.problem = undefined;
-    this.picked = (request.names ?? []).filter((name) => this.names.includes(name) || this.names.some((n) => name.startsWith(`${n}[`)));
+    this.picked = wanted.filter((name) => this.names.includes(name) || this.names.some((n) => name.startsWith(`${n}[`)));
     if (!this.columns.some((c) => c.name === this.x) && this.x !== TIME) this.x = TIME;
     await this.fetch([...this.picked, this.x]);
     this.sendNames();
