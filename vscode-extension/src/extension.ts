@@ -15,7 +15,7 @@ import {
   type ServerOptions,
 } from "vscode-languageclient/node";
 import { didChangeConfigurationParams, extraArgs, RESTART_SETTINGS, serverPathSetting, serverSettings, type SettingsContext, type SettingsSection } from "./config";
-import { registerFeatures } from "./features";
+import { featureMiddleware, registerFeatures } from "./features";
 import { findServer, type LookupResult } from "./server";
 import { StatusBar } from "./status";
 import { idleView } from "./statusModel";
@@ -111,6 +111,8 @@ function clientOptions(channel: vscode.LogOutputChannel): LanguageClientOptions 
     // Only real files: the server analyses models from disk paths and their includes.
     documentSelector: [{ scheme: "file", language: "anyscript" }],
     outputChannel: channel,
+    // Run progress as a notification with Cancel, the code action's clipboard, lens runs.
+    middleware: featureMiddleware.middleware,
     initializationOptions: { anyscript: serverSettings(section(), settingsContext()) },
     synchronize: {
       // Data files and includes that change on disk (a checkout, a generated file) re-analyse.
