@@ -38,9 +38,11 @@ export class ModelDocumentTracker implements vscode.Disposable {
     }
   }
 
-  /** The tracked document, if any AnyScript editor was active. */
+  /** The tracked document: the last active AnyScript editor's, else any open AnyScript file. */
   get uri(): vscode.Uri | undefined {
-    return this.current;
+    // Before any AnyScript editor was active (a restored window, the view opened first), an open
+    // AnyScript document still names the model.
+    return this.current ?? vscode.workspace.textDocuments.find(isAnyScript)?.uri;
   }
 
   dispose(): void {

@@ -52,6 +52,8 @@ function treeItem(model: TreeItemModel, expanded: boolean): vscode.TreeItem {
   item.tooltip = model.tooltip;
   item.iconPath = new vscode.ThemeIcon(model.icon);
   item.contextValue = model.contextValue;
+  // Screen readers (and UI tests) get the name and the class or target, not only the tooltip.
+  item.accessibilityInformation = { label: [model.label, model.description].filter(Boolean).join(", ") };
   return item;
 }
 

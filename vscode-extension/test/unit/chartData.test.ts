@@ -3,6 +3,7 @@ import {
   buildPlot,
   columnsOf,
   filterNames,
+  firstSeriesChoices,
   flatten,
   outputColumns,
   plotCsv,
@@ -89,6 +90,15 @@ describe("chart data", () => {
     const names = ["Main.ArmModel.Muscles.Biceps.Fm", "Main.ArmModel.Muscles.Deltoid.Fm", "Main.ArmStudy.MaxMuscleActivity"];
     assert.deepEqual(filterNames(names, "biceps fm"), ["Main.ArmModel.Muscles.Biceps.Fm"]);
     assert.deepEqual(filterNames(names, "  "), names);
+  });
+});
+
+describe("chart first series", () => {
+  it("offers the peak muscle activity and muscle forces first, never t", () => {
+    assert.deepEqual(
+      firstSeriesChoices(["t", "Main.M.Drivers.D.Pos", "Main.M.Muscles.B.Fm", "Main.S.MaxMuscleActivity", "Main.M.Muscles.A.Fm"]),
+      ["Main.S.MaxMuscleActivity", "Main.M.Muscles.B.Fm", "Main.M.Muscles.A.Fm", "Main.M.Drivers.D.Pos"],
+    );
   });
 });
 

@@ -5,7 +5,7 @@ import * as vscode from "vscode";
 import { requireModelDocument, reportError, type Features } from "../context";
 import { operationArgument } from "../operations";
 import { seriesOfObject } from "../treeModel";
-import { TIME } from "./data";
+import { firstSeriesChoices } from "./data";
 import { ChartPanel } from "./panel";
 
 /** The operations of the model that have run (their output names are known). */
@@ -56,7 +56,7 @@ export async function showChart(features: Features, extensionUri: vscode.Uri, ar
     // adds more), so the chart never opens empty.
     if (!names && !ChartPanel.isPlotting(operation)) {
       const available = (await features.server.outputNames(uri, operation).catch(() => null)) ?? [];
-      const choices = available.filter((name) => name !== TIME);
+      const choices = firstSeriesChoices(available);
       if (choices.length > 0) {
         const first = await vscode.window.showQuickPick(choices, {
           title: `AnyScript: Show Chart of ${operation}`,

@@ -132,3 +132,16 @@ export function filterNames(names: readonly string[], query: string): string[] {
     return words.every((word) => lower.includes(word));
   });
 }
+
+/**
+ * The series offered when the chart opens: the study's peak muscle activity and the muscles'
+ * forces first (what a run is usually looked at for), then the rest in the server's order.
+ */
+export function firstSeriesChoices(names: readonly string[]): string[] {
+  const rank = (name: string): number => (name.endsWith(".MaxMuscleActivity") ? 0 : name.endsWith(".Fm") ? 1 : 2);
+  return names
+    .filter((name) => name !== TIME)
+    .map((name, index) => ({ name, index }))
+    .sort((a, b) => rank(a.name) - rank(b.name) || a.index - b.index)
+    .map((entry) => entry.name);
+}
