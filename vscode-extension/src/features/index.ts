@@ -13,6 +13,7 @@ import { copyObjectName, insertObjectName } from "./objectNames";
 import { InformationProvider, runOperationPick, showModelInformation, studyArgument } from "./operations";
 import { INFO_SCHEME } from "./information";
 import { ServerCommands } from "./protocol";
+import { onDidChangeModelStatus } from "../status";
 
 /** The middleware the client must be created with (progress, code actions, lens runs). */
 export const featureMiddleware = new FeatureMiddleware();
@@ -37,9 +38,9 @@ export function registerFeatures(context: vscode.ExtensionContext, client: Langu
     featureMiddleware,
     tracker,
     analysed,
-    // Each analysis republishes the model's diagnostics, even unchanged: the tree follows it.
-    vscode.languages.onDidChangeDiagnostics((event) => {
-      if (event.uris.some((uri) => uri.scheme === "file" && uri.path.toLowerCase().endsWith(".any"))) analysed.fire();
+    // A model that turns `ready` was analysed again: the tree and information follow it.
+    onDidChangeModelStatus((status) => {
+      if (status.state === "ready") analysed.fire();
     }),
     tracker.onDidChange(() => analysed.fire()),
     ...registerModelTree(features, analysed.event),
