@@ -148,7 +148,8 @@ export class ChartPanel implements vscode.Disposable {
   private sendPlot(): void {
     this.plot = buildPlot(this.columns, this.picked, this.x);
     this.post({ type: "plot", plot: this.plot });
-    if (this.plot.series.length > 0) {
+    // Logged once the webview has it: the e2e reads this as "a series is on screen".
+    if (this.ready && this.plot.series.length > 0) {
       testLog({ event: "chart", operation: this.operation, x: this.plot.xName, series: this.plot.series.map((s) => s.name) });
     }
   }
