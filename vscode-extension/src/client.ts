@@ -8,6 +8,7 @@ import * as os from "node:os";
 import * as vscode from "vscode";
 import { DidChangeConfigurationNotification, LanguageClient, State, type LanguageClientOptions, type ServerOptions } from "vscode-languageclient/node";
 import { extraArgs, serverPathSetting } from "./config";
+import { featureMiddleware } from "./features";
 import { findServer, type LookupResult } from "./server";
 import { configurationChange, firstWorkspaceFolder, initializationOptions, section } from "./settings";
 import type { StatusBar } from "./status";
@@ -207,6 +208,8 @@ export class ServerClient {
       // and settings files have languages of their own and are not sent.
       documentSelector: [{ scheme: "file", language: "anyscript" }],
       outputChannel: this.channel,
+      // Run progress as a notification with Cancel, the code action's clipboard, lens runs.
+      middleware: featureMiddleware.middleware,
       // A function, so that a restart sends the settings of that moment.
       initializationOptions,
       synchronize: {
