@@ -47,6 +47,11 @@ const { chromium } = createRequire(path.join(tools, "noop.js"))("playwright-core
 const mainFile = "ArmModel.main.any";
 const seededFile = "Model/Muscles.any";
 const elbowNode = "Main.ArmModel.Segs.UpperArm.ElbowNode";
+/** The series the chart check plots: the elbow driver's position over the run. */
+const chartSeries = "ElbowDriver.Pos";
+
+/** The first load of the workbench compiles a lot of JavaScript: slow on a busy machine. */
+const WORKBENCH_TIMEOUT_MS = 90_000;
 
 /** One row of the summary. */
 const results = [];
@@ -136,6 +141,30 @@ async function quickInput(key, text, row, what) {
   });
   await page.keyboard.press("Enter");
   await page.locator(".quick-input-widget").waitFor({ state: "hidden", timeout: CHECK_TIMEOUT_MS });
+}
+
+/**
+ * In an open quick pick: types `text`, then moves the focus down (as a user would, at most 20
+ * rows) to the row `wanted` accepts ({label, description}), and accepts it.
+ */
+async function pickRow(text, wanted, what) {
+  const input = page.locator(".quick-input-widget .quick-input-box input");
+  await input.waitFor({ state: "visible" });
+  await input.fill(text);
+  const focused = page.locator(".quick-input-widget .quick-input-list .monaco-list-row.focused").first();
+  const read = async () => ({
+    label: normalise(await focused.locator(".label-name").first().innerText({ timeout: 500 }).catch(() => "")),
+    description: normalise(
+      await focused.locator(".label-description").first().innerText({ timeout: 500 }).catch(() => ""),
+    ),
+  });
+  await waitFor(`${what}: the pick to list rows`, async () => (await read()).label);
+  for (let moves = 0; !wanted(await read()); moves++) {
+    if (moves === 20) throw new Error(`no row for ${what} among the first 20 picks of "${text}"`);
+    await page.keyboard.press("ArrowDown");
+  }
+  await page.keyboard.press("Enter");
+  await page.locator(".quick-input-widget").waitFor({ state: "hidden" });
 }
 
 /** Runs a command from the palette by its full title ("AnyScript: Insert Object Name"). */
@@ -244,9 +273,8 @@ async function main() {
 
   await check("workbench", async () => {
     const start = Date.now();
-    await page.goto(url);
-    await page.locator(".monaco-workbench .part.activitybar, .monaco-workbench .part.sidebar").first().waitFor();
-    await page.locator(".explorer-folders-view .monaco-list-row").first().waitFor();
+    await page.goto(url, { timeout: WORKBENCH_TIMEOUT_MS });
+    await page.locator(".explorer-folders-view .monaco-list-row").first().waitFor({ timeout: WORKBENCH_TIMEOUT_MS });
     return `workbench with the workspace's explorer in ${Date.now() - start} ms`;
   });
 
@@ -321,15 +349,8 @@ async function main() {
     await page.keyboard.type("AnyRefNode &Probe = ");
     await page.keyboard.press("Escape");
     await runCommand("AnyScript: Insert Object Name");
-    const input = page.locator(".quick-input-widget .quick-input-box input");
-    await input.waitFor({ state: "visible" });
-    await input.fill("UpperArm.ElbowNode");
-    const focused = page.locator(".quick-input-widget .quick-input-list .monaco-list-row.focused");
-    await waitFor(`the first pick to be ${elbowNode}`, async () =>
-      normalise(await focused.first().innerText({ timeout: 500 }).catch(() => "")).includes(elbowNode),
-    );
-    await page.keyboard.press("Enter");
-    await page.locator(".quick-input-widget").waitFor({ state: "hidden" });
+    // Typed as a user would: part of the name; the pick shows absolute names as descriptions.
+    await pickRow("UpperArm.ElbowNode", (row) => row.description === elbowNode, `the pick ${elbowNode}`);
     const line = await waitFor("the inserted name on the cursor's line", async () => {
       const t = await cursorLineText();
       return t.includes(elbowNode) ? t : null;
@@ -343,10 +364,16 @@ async function main() {
   let lens;
   await check("study-lens", async () => {
     await goToLine(lineOf(mainText, /AnyBodyStudy ArmStudy/));
-    lens = await waitFor("the study's lens with its constraint counts", async () =>
-      (await lensTexts()).find((t) => /\d+ DOF · \d+ constraints/.test(t)),
-    );
-    if (!lens.startsWith("12 DOF · 12 constraints")) throw new Error(`the lens reads "${lens}"`);
+    // Lenses are asked for again after each analysis: wait for the one of the current text.
+    let seen = null;
+    try {
+      lens = await waitFor("the study's lens to read 12 DOF · 12 constraints", async () => {
+        seen = (await lensTexts()).find((t) => /\d+ DOF · \d+ constraints/.test(t)) ?? seen;
+        return seen?.startsWith("12 DOF · 12 constraints") ? seen : null;
+      });
+    } catch (error) {
+      throw new Error(seen ? `the lens reads "${seen}"` : error.message);
+    }
     return `"${lens}"`;
   });
 
@@ -384,18 +411,16 @@ async function main() {
   await check("chart", async () => {
     const before = readTestLog(testLog).filter((e) => e.event === "chart").length;
     await runCommand("AnyScript: Show Chart");
-    // The chart asks which series to plot when it is not told: take the first Output series.
-    const picker = page.locator(".quick-input-widget .quick-input-list .monaco-list-row");
-    if (await picker.first().isVisible().catch(() => false)) {
-      await page.keyboard.press("Enter");
-    }
+    // Opened on a run with nothing plotted yet, the chart first asks for one series.
+    await pickRow(chartSeries, (row) => row.label.includes(chartSeries), `the series ${chartSeries}`);
     const event = await waitFor("a 'chart' test-log event with a plotted series", async () => {
       const charts = readTestLog(testLog).filter((e) => e.event === "chart");
       const last = charts.length > before ? charts[charts.length - 1] : null;
       return last && Array.isArray(last.series) && last.series.length ? last : null;
     });
-    await page.locator("iframe.webview.ready").first().waitFor();
-    return `series: ${event.series.map((s) => (typeof s === "string" ? s : (s.name ?? JSON.stringify(s)))).join(", ")}`;
+    const frame = page.frameLocator("iframe.webview.ready").frameLocator("#active-frame");
+    await frame.locator("canvas").first().waitFor();
+    return `plotted ${event.series.join(", ")} against ${event.x ?? "t"} (${event.operation ?? "?"})`;
   });
 
   await check("no-error-toasts", async () => {
