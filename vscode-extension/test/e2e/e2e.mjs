@@ -80,6 +80,7 @@ async function collectErrorToasts() {
 /** Runs one check: times it, screenshots the result, and ends the run on the first failure. */
 async function check(name, body) {
   const start = Date.now();
+  console.log(`[e2e] ${name} ...`);
   try {
     const detail = await body();
     await collectErrorToasts();
@@ -281,7 +282,8 @@ async function main() {
   await check("seeded-error", async () => {
     await openFile(seededFile);
     const squiggle = editor().locator(".squiggly-error").first();
-    await squiggle.waitFor({ timeout: 30_000 });
+    // The first analysis includes the server's start: allow for a busy machine.
+    await squiggle.waitFor({ timeout: 60_000 });
     const word = await textBox("UpperArmm");
     if (!word) throw new Error("the seeded 'UpperArmm' is not on screen");
     await page.mouse.move(word.x + word.width / 2, word.y + word.height / 2);

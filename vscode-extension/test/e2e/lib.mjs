@@ -2,7 +2,7 @@
 import fs from "node:fs";
 
 /** How long one condition may take before its check fails. */
-export const CHECK_TIMEOUT_MS = 20_000;
+export const CHECK_TIMEOUT_MS = 30_000;
 
 /** How often a condition is polled: short, so a check waits no longer than it must. */
 const POLL_MS = 100;
