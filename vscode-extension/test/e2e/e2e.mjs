@@ -308,19 +308,31 @@ async function main() {
   await check("fix-clears-squiggle", async () => {
     await page.mouse.move(5, 5);
     await page.keyboard.press("Escape");
+    const squiggles = editor().locator(".squiggly-error");
+    if ((await squiggles.count()) === 0) throw new Error("no error squiggle to correct");
     const word = await textBox("UpperArmm");
     if (!word) throw new Error("the seeded 'UpperArmm' is not on screen");
     await page.mouse.dblclick(word.x + word.width / 2, word.y + word.height / 2);
     await page.keyboard.type("UpperArm");
     await page.keyboard.press("Control+S");
-    await editor().locator(".squiggly-error").first().waitFor({ state: "detached", timeout: 30_000 });
+    await waitFor("the error squiggle to go after the correction", async () => (await squiggles.count()) === 0);
     const line = await cursorLineText();
     if (!line.includes("..Segs.UpperArm.DeltoidInsertion")) throw new Error(`the corrected line reads "${line}"`);
-    const status = await waitFor("a status bar item 'AnyScript: ...' without errors", async () => {
+    return `corrected to "${line}"; no squiggle left`;
+  });
+
+  await check("status-bar", async () => {
+    // The item shows the main file and a state icon; the test log says which state it is.
+    const text = await waitFor(`a status bar item "AnyScript: ${mainFile} ..."`, async () => {
       const t = await statusText();
-      return t && !/\b[1-9]\d* error/.test(t) ? t : null;
+      return t?.startsWith(`AnyScript: ${mainFile}`) ? t : null;
     });
-    return `squiggle gone after the correction; status "${status}"`;
+    const status = await waitFor(`the status of ${mainFile}: ready with no errors`, async () => {
+      const events = readTestLog(testLog).filter((e) => e.event === "status" && String(e.mainFile).endsWith(mainFile));
+      const last = events[events.length - 1];
+      return last?.state === "ready" && last.errors === 0 ? last : null;
+    });
+    return `"${text}" (${status.state}, ${status.errors} errors, ${status.warnings} warnings)`;
   });
 
   const mainText = fs.readFileSync(path.join(workspace, mainFile), "utf8");
