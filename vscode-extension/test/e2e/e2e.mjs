@@ -129,6 +129,20 @@ async function recover() {
 
 const editor = () => page.locator(".part.editor .editor-group-container.active .monaco-editor").first();
 
+/**
+ * Waits until the quick input where `typed` was entered is gone: hidden, or replaced by the next
+ * one (a command that asks something opens its own pick at once, in the same widget).
+ */
+async function quickInputDone(typed) {
+  const widget = page.locator(".quick-input-widget");
+  const input = widget.locator(".quick-input-box input");
+  await waitFor("the quick input to close", async () => {
+    if (!(await widget.isVisible())) return true;
+    const closing = (await widget.getAttribute("class"))?.includes("closing");
+    return !closing && (await input.inputValue().catch(() => typed)) !== typed;
+  });
+}
+
 /** Opens the quick input with `key`, types `text`, waits for a row matching `row`, accepts it. */
 async function quickInput(key, text, row, what) {
   await page.keyboard.press(key);
@@ -141,7 +155,7 @@ async function quickInput(key, text, row, what) {
     return row.test(normalise(label));
   });
   await page.keyboard.press("Enter");
-  await page.locator(".quick-input-widget").waitFor({ state: "hidden", timeout: CHECK_TIMEOUT_MS });
+  await quickInputDone(text);
 }
 
 /**
@@ -165,7 +179,7 @@ async function pickRow(text, wanted, what) {
     await page.keyboard.press("ArrowDown");
   }
   await page.keyboard.press("Enter");
-  await page.locator(".quick-input-widget").waitFor({ state: "hidden" });
+  await quickInputDone(text);
 }
 
 /** Runs a command from the palette by its full title ("AnyScript: Insert Object Name"). */
@@ -191,7 +205,7 @@ async function goToLine(line) {
   await input.waitFor({ state: "visible", timeout: CHECK_TIMEOUT_MS });
   await input.fill(`:${line}`);
   await page.keyboard.press("Enter");
-  await page.locator(".quick-input-widget").waitFor({ state: "hidden", timeout: CHECK_TIMEOUT_MS });
+  await quickInputDone(`:${line}`);
 }
 
 /** The text of the line the cursor is on, as the editor shows it. */
@@ -286,9 +300,14 @@ async function main() {
     await squiggle.waitFor({ timeout: 60_000 });
     const word = await textBox("UpperArmm");
     if (!word) throw new Error("the seeded 'UpperArmm' is not on screen");
-    await page.mouse.move(word.x + word.width / 2, word.y + word.height / 2);
     const hover = page.locator(".monaco-hover:visible, .monaco-editor-hover:visible").first();
+    let moves = 0;
     const text = await waitFor("the hover over the squiggle", async () => {
+      // A hover opens on mouse movement: move a pixel now and then, as a hand does (a re-render
+      // of the line under a still mouse closes it and opens none).
+      if (moves++ % 15 === 0) {
+        await page.mouse.move(word.x + word.width / 2 + (moves % 2), word.y + word.height / 2);
+      }
       const t = normalise(await hover.innerText({ timeout: 500 }).catch(() => ""));
       return t.length ? t : null;
     });
@@ -312,8 +331,10 @@ async function main() {
     if ((await squiggles.count()) === 0) throw new Error("no error squiggle to correct");
     const word = await textBox("UpperArmm");
     if (!word) throw new Error("the seeded 'UpperArmm' is not on screen");
-    await page.mouse.dblclick(word.x + word.width / 2, word.y + word.height / 2);
-    await page.keyboard.type("UpperArm");
+    // Click on the right half of the last letter (the caret goes after it) and delete it.
+    const letter = word.width / "UpperArmm".length;
+    await page.mouse.click(word.x + word.width - letter / 4, word.y + word.height / 2);
+    await page.keyboard.press("Backspace");
     await page.keyboard.press("Control+S");
     await waitFor("the error squiggle to go after the correction", async () => (await squiggles.count()) === 0);
     const line = await cursorLineText();
@@ -407,16 +428,23 @@ async function main() {
     const header = page.locator(".part.sidebar .pane-header", { hasText: /AnyScript Model/i }).first();
     await header.waitFor();
     if ((await header.getAttribute("aria-expanded")) === "false") await header.click();
-    const pane = page.locator(".part.sidebar .pane", { has: header });
+    const pane = page
+      .locator(".part.sidebar .pane")
+      .filter({ has: page.locator(".pane-header", { hasText: /AnyScript Model/i }) })
+      .first();
+    const row = (name) =>
+      pane
+        .locator(".monaco-list-row")
+        .filter({ has: page.locator(".label-name", { hasText: new RegExp(`^\\s*${name}\\s*$`) }) })
+        .first();
     const shown = [];
     for (const name of ["Main", "ArmModel", "Segs"]) {
-      const row = pane.locator(".monaco-list-row", { hasText: new RegExp(`^\\s*${name}\\b`) }).first();
-      await row.waitFor({ timeout: CHECK_TIMEOUT_MS });
+      await row(name).waitFor();
       shown.push(name);
-      if ((await row.getAttribute("aria-expanded")) === "false") await row.locator(".monaco-tl-twistie").click();
+      if ((await row(name).getAttribute("aria-expanded")) === "false") await row(name).locator(".monaco-tl-twistie").click();
     }
     for (const name of ["UpperArm", "ForeArm"]) {
-      await pane.locator(".monaco-list-row", { hasText: new RegExp(`^\\s*${name}\\b`) }).first().waitFor();
+      await row(name).waitFor();
       shown.push(name);
     }
     return `rows ${shown.join(" > ")}`;
@@ -425,8 +453,14 @@ async function main() {
   await check("chart", async () => {
     const before = readTestLog(testLog).filter((e) => e.event === "chart").length;
     await runCommand("AnyScript: Show Chart");
-    // Opened on a run with nothing plotted yet, the chart first asks for one series.
-    await pickRow(chartSeries, (row) => row.label.includes(chartSeries), `the series ${chartSeries}`);
+    // With more than one run to choose from, the chart asks which; opened on a run with nothing
+    // plotted yet, it asks for a first series.
+    const title = page.locator(".quick-input-widget .quick-input-title");
+    await page.locator(".quick-input-widget .quick-input-box input").waitFor({ state: "visible" });
+    if (/of a run/.test(await title.innerText().catch(() => ""))) {
+      await pickRow("InverseDynamics", (r) => r.label === "Main.ArmStudy.InverseDynamics", "the run Main.ArmStudy.InverseDynamics");
+    }
+    await pickRow(chartSeries, (r) => r.label.includes(chartSeries), `the series ${chartSeries}`);
     const event = await waitFor("a 'chart' test-log event with a plotted series", async () => {
       const charts = readTestLog(testLog).filter((e) => e.event === "chart");
       const last = charts.length > before ? charts[charts.length - 1] : null;
