@@ -97,8 +97,11 @@ else
   say "packaging the linux-x64 .vsix with the server from $server_dir"
   (
     cd "$ext_root"
-    if ! cmp -s package-lock.json node_modules/.package-lock.json 2>/dev/null && [[ -f package-lock.json ]]; then
-      npm ci --no-audit --no-fund >/dev/null
+    # The extension's own dependencies, installed again only when its lock file changed.
+    if ! cmp -s package-lock.json node_modules/.e2e-installed.lock; then
+      npm ci --no-audit --no-fund >"$cache/extension-npm-ci.log" 2>&1 \
+        || { tail -40 "$cache/extension-npm-ci.log" >&2; exit 1; }
+      cp package-lock.json node_modules/.e2e-installed.lock
     fi
     rm -f dist/anyscript-linux-x64-*.vsix
     ANYSCRIPT_LSP_CHECK="$server_dir/lsp-check" node scripts/package.mjs --target linux-x64 --server-dir "$server_dir"
@@ -205,7 +208,7 @@ for _ in $(seq 1 150); do
   sleep 0.2
 done
 
-rm -rf "$shots"
+rm -f "$shots"/*.png
 mkdir -p "$shots"
 say "driving the workbench (screenshots in $shots)"
 ANYSCRIPT_E2E_URL="http://127.0.0.1:$port/" ANYSCRIPT_E2E_WORKSPACE="$workspace" \
