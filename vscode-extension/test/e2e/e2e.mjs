@@ -428,6 +428,9 @@ async function main() {
     const header = page.locator(".part.sidebar .pane-header", { hasText: /AnyScript Model/i }).first();
     await header.waitFor();
     if ((await header.getAttribute("aria-expanded")) === "false") await header.click();
+    // Fold the file list away so the screenshot shows the tree at full height.
+    const files = page.locator(".part.sidebar .pane-header", { hasText: /^\s*workspace/i }).first();
+    if ((await files.getAttribute("aria-expanded").catch(() => null)) === "true") await files.click();
     const pane = page
       .locator(".part.sidebar .pane")
       .filter({ has: page.locator(".pane-header", { hasText: /AnyScript Model/i }) })
