@@ -13,6 +13,8 @@ mod lsp_navigation;
 mod lsp_server;
 mod lsp_standing_model;
 mod lsp_studies;
+mod lsp_uris;
 mod neovim;
 mod run_cli;
 mod syntax_cli;
+mod windows_wine;
