@@ -33,7 +33,9 @@ export async function showChart(features: Features, extensionUri: vscode.Uri, ar
     if (!operation) {
       const ran = await ranOperations(features, uri);
       const last = features.middleware.lastRun;
-      const order = [...(last && ran.has(last.operation) ? [last.operation] : []), ...ran.keys()];
+      // The last run first; it is also among the runs, so the list is made unique before a
+      // single run is taken without asking.
+      const order = [...new Set([...(last && ran.has(last.operation) ? [last.operation] : []), ...ran.keys()])];
       if (objectName) {
         operation = order.find((op) => (ran.get(op) ?? []).some((name) => seriesOfObject(name, objectName)));
         if (!operation) {
@@ -44,7 +46,7 @@ export async function showChart(features: Features, extensionUri: vscode.Uri, ar
       } else if (order.length <= 1) {
         operation = order[0];
       } else {
-        operation = await vscode.window.showQuickPick([...new Set(order)], { title: "AnyScript: Show Chart of a run" });
+        operation = await vscode.window.showQuickPick(order, { title: "AnyScript: Show Chart of a run" });
         if (!operation) return;
       }
     }
