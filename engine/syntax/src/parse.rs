@@ -129,10 +129,26 @@ pub const MAX_TREE_DEPTH: usize = 4_000;
 ///
 /// Only nodes with children are descended into, so a clean file costs one pass of the cursor.
 pub fn too_deep(tree: &Tree, max_depth: usize) -> Option<Node<'_>> {
+    first_at_depth(tree, |depth| depth > max_depth)
+}
+
+/// The depth of the deepest node of `tree` (the root is depth 0). Iterative, as [`too_deep`].
+pub fn max_depth(tree: &Tree) -> usize {
+    let mut deepest = 0usize;
+    first_at_depth(tree, |depth| {
+        deepest = deepest.max(depth);
+        false
+    });
+    deepest
+}
+
+/// Walks `tree` in document order with a cursor (no recursion, so any depth is fine) and
+/// returns the first node whose depth `stop` accepts.
+fn first_at_depth(tree: &Tree, mut stop: impl FnMut(usize) -> bool) -> Option<Node<'_>> {
     let mut cursor = tree.walk();
     let mut depth = 0usize;
     loop {
-        if depth > max_depth {
+        if stop(depth) {
             return Some(cursor.node());
         }
         if cursor.goto_first_child() {
@@ -145,28 +161,6 @@ pub fn too_deep(tree: &Tree, max_depth: usize) -> Option<Node<'_>> {
             }
             if !cursor.goto_parent() {
                 return None;
-            }
-            depth -= 1;
-        }
-    }
-}
-
-/// The depth of the deepest node of `tree` (the root is depth 0). Iterative, as [`too_deep`].
-pub fn max_depth(tree: &Tree) -> usize {
-    let mut cursor = tree.walk();
-    let (mut depth, mut deepest) = (0usize, 0usize);
-    loop {
-        deepest = deepest.max(depth);
-        if cursor.goto_first_child() {
-            depth += 1;
-            continue;
-        }
-        loop {
-            if cursor.goto_next_sibling() {
-                break;
-            }
-            if !cursor.goto_parent() {
-                return deepest;
             }
             depth -= 1;
         }
