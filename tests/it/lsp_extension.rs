@@ -5,18 +5,9 @@
 //! (`docs/contracts.md` §5).
 
 use anyscript_tests::lsp::{LspClient, file_uri};
-use anyscript_tests::workspace_root;
 use serde_json::{Value, json};
 
-/// The tutorial arm (our fixture) as a main file in a temporary folder, with `edit` applied.
-fn arm_model(edit: impl Fn(String) -> String) -> (tempfile::TempDir, std::path::PathBuf) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let main = dir.path().join("Arm.main.any");
-    let model = std::fs::read_to_string(workspace_root().join("tests/fixtures/mech/arm2d.any"))
-        .expect("fixture");
-    std::fs::write(&main, edit(model)).expect("model");
-    (dir, main)
-}
+use crate::temp_models::{arm_model, arm_text};
 
 /// A model of one file in a temporary folder.
 fn one_file(text: &str) -> (tempfile::TempDir, std::path::PathBuf) {
@@ -470,8 +461,7 @@ fn status_operations_and_main_files_answer_with_the_clients_uri() {
     let temp = tempfile::tempdir().expect("temp dir");
     let dir = temp.path().join("AnyBody+ammr");
     std::fs::create_dir(&dir).expect("folder");
-    let model = std::fs::read_to_string(workspace_root().join("tests/fixtures/mech/arm2d.any"))
-        .expect("fixture");
+    let model = arm_text();
     std::fs::write(dir.join("Arm.main.any"), model.as_str()).expect("model");
     // The canonical spelling escapes `+`; this client leaves it as it is.
     let uri = format!("{}/AnyBody+ammr/Arm.main.any", file_uri(temp.path()));

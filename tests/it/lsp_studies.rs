@@ -2,6 +2,7 @@
 //! Information, one lens per operation, the outcome after a run), the commands behind it, the
 //! progress of a run, and cancelling one.
 
+use crate::temp_models::arm_model;
 use anyscript_tests::lsp::{LspClient, file_uri};
 use anyscript_tests::workspace_root;
 use serde_json::{Value, json};
@@ -80,16 +81,6 @@ fn first_diagnostics(client: &mut LspClient, uri: &str) -> Vec<Value> {
         .as_array()
         .cloned()
         .unwrap_or_default()
-}
-
-/// The tutorial arm (our fixture) as a main file in a temporary folder, with `edit` applied.
-fn arm_model(edit: impl Fn(String) -> String) -> (tempfile::TempDir, std::path::PathBuf) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let main = dir.path().join("Arm.main.any");
-    let model = std::fs::read_to_string(workspace_root().join("tests/fixtures/mech/arm2d.any"))
-        .expect("fixture");
-    std::fs::write(&main, edit(model)).expect("model");
-    (dir, main)
 }
 
 #[test]

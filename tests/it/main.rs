@@ -18,4 +18,5 @@ mod lsp_uris;
 mod neovim;
 mod run_cli;
 mod syntax_cli;
+mod temp_models;
 mod windows_wine;
