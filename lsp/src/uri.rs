@@ -78,7 +78,7 @@ pub fn file_uri_of_path(path: &str, style: PathStyle) -> Option<String> {
 }
 
 /// Appends `text` to `out` with every byte but the unreserved ones and `/` percent-encoded.
-fn percent_encode_into(text: &str, out: &mut String) {
+pub fn percent_encode_into(text: &str, out: &mut String) {
     for byte in text.bytes() {
         if byte.is_ascii_alphanumeric() || matches!(byte, b'-' | b'.' | b'_' | b'~' | b'/') {
             out.push(char::from(byte));

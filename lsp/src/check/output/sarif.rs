@@ -10,6 +10,7 @@ use serde_json::json;
 use super::super::models::Location;
 use super::{Positions, Report};
 use crate::disk::PathDisplay;
+use crate::uri::percent_encode_into;
 
 /// Writes the SARIF 2.1.0 log: one run of the `lsp-check` tool, one rule per code seen.
 pub fn sarif(out: &mut dyn Write, report: &Report, display: &PathDisplay) -> io::Result<()> {
@@ -111,15 +112,14 @@ fn file_uri(path: &str) -> String {
 /// Percent-encodes everything in a path but unreserved characters, `/` and a drive's `:`.
 fn percent_encode(path: &str) -> String {
     let mut encoded = String::with_capacity(path.len());
-    for (index, byte) in path.bytes().enumerate() {
-        let keep = byte.is_ascii_alphanumeric()
-            || matches!(byte, b'-' | b'.' | b'_' | b'~' | b'/')
-            || (byte == b':' && index == 1);
-        if keep {
-            encoded.push(char::from(byte));
-        } else {
-            encoded.push_str(&format!("%{byte:02X}"));
+    // SARIF viewers expect a drive as `file:///C:/...`, so its colon is kept.
+    match path.split_at_checked(2) {
+        Some((drive, rest)) if drive.as_bytes()[1] == b':' => {
+            percent_encode_into(&drive[..1], &mut encoded);
+            encoded.push(':');
+            percent_encode_into(rest, &mut encoded);
         }
+        _ => percent_encode_into(path, &mut encoded),
     }
     encoded
 }
