@@ -53,14 +53,19 @@ fn path_macros_in(text: &str) -> Vec<&str> {
     names
 }
 
+/// ` (NAME is usually FOLDER)` for a well-known path macro, else nothing.
+fn usually(name: &str) -> String {
+    usual_folder(name)
+        .map(|folder| format!(" ({name} is usually {folder})"))
+        .unwrap_or_default()
+}
+
 /// The editor hint for `name`: how to set it, and what it usually names.
 fn hint_for(name: &str) -> String {
-    let mut hint =
-        format!("In the editor, set \"anyscript.pathMacros\": {{\"{name}\": \"<dir>\"}}");
-    if let Some(folder) = usual_folder(name) {
-        hint.push_str(&format!(" ({name} is usually {folder})"));
-    }
-    hint
+    format!(
+        "In the editor, set \"anyscript.pathMacros\": {{\"{name}\": \"<dir>\"}}{}",
+        usually(name)
+    )
 }
 
 /// The path macros a finding with `code` and `message` asks the user to set: the unknown one of
@@ -95,13 +100,7 @@ pub fn command_line_help(code: &str, message: &str) -> Option<String> {
     }
     let hints: Vec<String> = names
         .iter()
-        .map(|name| {
-            let mut hint = format!("pass -p {name}=<dir>");
-            if let Some(folder) = usual_folder(name) {
-                hint.push_str(&format!(" ({name} is usually {folder})"));
-            }
-            hint
-        })
+        .map(|name| format!("pass -p {name}=<dir>{}", usually(name)))
         .collect();
     Some(hints.join("; "))
 }
