@@ -263,6 +263,21 @@ pub struct ClassInfo {
     /// For an old class name, the current name it stands for.
     #[serde(default)]
     pub deprecated_alias_of: Option<String>,
+    /// Whether the catalog knows the class only by its name (from AnyBody's list of classes):
+    /// its members are not known, so any member is accepted without a diagnostic, while
+    /// completion and hover still offer the class.
+    #[serde(default)]
+    pub name_only: bool,
+    /// Whether no class of AnyBody has a built-in member of this class or of a class derived
+    /// from it: segments, nodes, joints, muscles and the other objects a model declares are
+    /// never built in. A reference of such a class whose target is not declared cannot be
+    /// reaching a built-in member, so the name is unresolved for certain.
+    #[serde(default)]
+    pub never_builtin: bool,
+    /// For a class marked [`ClassInfo::complete`], how its member list is known to be complete
+    /// (the sources it was established from).
+    #[serde(default)]
+    pub evidence: Option<String>,
     /// The class's own members (inherited ones are declared on the bases).
     #[serde(default)]
     pub members: Vec<MemberInfo>,
@@ -584,6 +599,22 @@ impl Catalog {
             any = true;
         }
         any
+    }
+
+    /// Whether the catalog knows `class` only by name (see [`ClassInfo::name_only`]): any
+    /// member of it is accepted. False for an unknown class.
+    pub fn is_name_only(&self, class: &str) -> bool {
+        self.canonical_class(class)
+            .is_some_and(|(info, _)| info.name_only)
+    }
+
+    /// Whether an object of `class` may be a built-in member of some class: false only when
+    /// the class is marked [`ClassInfo::never_builtin`]. True for an unknown class, since
+    /// nothing is known of it.
+    pub fn can_be_builtin_member(&self, class: &str) -> bool {
+        !self
+            .canonical_class(class)
+            .is_some_and(|(info, _)| info.never_builtin)
     }
 
     /// The built-in function `name`.
