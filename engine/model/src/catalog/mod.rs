@@ -17,6 +17,12 @@
 //! and all its bases are: an unknown member of such a class is an error, of any other class a
 //! warning that the catalog knows the class only partly.
 //!
+//! Every class of AnyBody's Reference Manual is in the table (`reference_manual_classes.txt`
+//! beside this file is that list, under its MIT licence; a test holds that each one is known).
+//! A class known only by that name is marked [`ClassInfo::name_only`]: any member is accepted on
+//! it. Classes that no class has as a built-in member are marked [`ClassInfo::never_builtin`].
+//! `docs/catalog.md` says how the table is built and what each flag rests on.
+//!
 //! Old names keep working: deprecated class names ([`Catalog::canonical_class`]) and member
 //! names ([`MemberLookup::alias_used`]) resolve to the new ones, and say which old spelling was
 //! used so a checker can hint at the new one.
@@ -263,6 +269,10 @@ pub struct ClassInfo {
     /// For an old class name, the current name it stands for.
     #[serde(default)]
     pub deprecated_alias_of: Option<String>,
+    /// For a class that AnyBody's Reference Manual no longer lists but public models still
+    /// use, what is known of it (the class is kept so that those models stay clean).
+    #[serde(default)]
+    pub deprecated: Option<String>,
     /// Whether the catalog knows the class only by its name (from AnyBody's list of classes):
     /// its members are not known, so any member is accepted without a diagnostic, while
     /// completion and hover still offer the class.
@@ -705,6 +715,8 @@ impl Catalog {
         }
         flags.push(if self.member_list_complete(&info.name) {
             "members complete".to_owned()
+        } else if info.name_only {
+            "known by name only".to_owned()
         } else {
             "members partly known".to_owned()
         });
@@ -769,5 +781,7 @@ mod summary;
 
 pub use summary::{ClassSummary, MemberSummary, ReferenceSummary};
 
+#[cfg(test)]
+mod reference_tests;
 #[cfg(test)]
 mod tests;

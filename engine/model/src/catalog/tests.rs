@@ -93,10 +93,16 @@ fn every_base_exists_and_there_are_no_cycles() {
         .filter(|c| c.base.is_none() && c.deprecated_alias_of.is_none())
         .map(|c| c.name.as_str())
         .collect();
+    assert_eq!(roots, ["AnyObject"], "AnyObject is the one root");
+    let children: Vec<&str> = cat
+        .classes()
+        .filter(|c| c.base.as_deref() == Some("AnyObject"))
+        .map(|c| c.name.as_str())
+        .collect();
     assert_eq!(
-        roots,
+        children,
         ["AnyFolder", "AnyValue"],
-        "folders and values are the only roots"
+        "folders and values are the two families under the root"
     );
 }
 
@@ -527,7 +533,8 @@ fn hierarchy_queries() {
             "AnyJoint",
             "AnyKinMeasureOrg",
             "AnyKinMeasure",
-            "AnyFolder"
+            "AnyFolder",
+            "AnyObject"
         ]
     );
     let members = cat.members("AnySeg");
