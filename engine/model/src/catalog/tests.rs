@@ -582,7 +582,21 @@ fn completeness_follows_the_bases() {
     assert!(cat.member_list_complete("AnyVar"));
     assert!(cat.member_list_complete("AnyFolder"));
     assert!(cat.member_list_complete("AnyRefNode"));
-    assert!(!cat.member_list_complete("AnySeg"));
+    assert!(cat.member_list_complete("AnySeg"));
+    assert!(
+        !cat.member_list_complete("AnyRevoluteJoint"),
+        "joints carry built-in measures the catalog cannot list for certain"
+    );
+    assert!(cat.member_list_complete("AnyKinEqSimpleDriver"));
+    assert!(
+        cat.member_path("AnySphericalJoint", "Linear.Pos").is_ok(),
+        "every joint has its Linear measure"
+    );
+    assert!(
+        !cat.member_list_complete("AnyMuscleViaPoint"),
+        "a complete base does not make a partial class complete"
+    );
+    assert!(!cat.member_list_complete("AnyKinMeasureNormComb"));
     assert!(!cat.member_list_complete("AnyBodyStudy"));
     assert!(!cat.member_list_complete("NoSuchClass"));
     // A class marked complete whose base is partial is not complete.

@@ -15,10 +15,16 @@ use anyscript_model::catalog::{Catalog, MemberKind, catalog};
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 
-/// One assignment `path = value;` found at the top level of a body.
+/// One assignment `path = value;` found at the top level of a body, or inside a body that
+/// re-opens a sub-object there (`Header = { ColumnNamesOnOff = On; };` gives
+/// `Header.ColumnNamesOnOff`).
 struct Assignment {
     path: String,
     value_is_body: bool,
+    /// For an assignment inside a re-opened body, how many segments of `path` name the
+    /// re-opened object (0 at the top level): when those do not resolve, the body re-opens a
+    /// declared child, not a built-in sub-object, and says nothing about the class.
+    reopened_prefix: usize,
 }
 
 /// One `AnyXxx Name = { ... };` declaration.
@@ -183,10 +189,45 @@ fn classify(statement: &str, declaration: &mut Declaration) {
     };
     let value = value.trim_start();
     let value_is_body = value.starts_with('{') && value.contains(';');
+    let path = &s[..end];
     declaration.assignments.push(Assignment {
-        path: s[..end].to_owned(),
+        path: path.to_owned(),
         value_is_body,
+        reopened_prefix: 0,
     });
+    if value_is_body {
+        reopened_body(path, value, declaration);
+    }
+}
+
+/// The statements of a body `{ ... }` that re-opens `path`: its assignments are recorded as
+/// `path.name`, its declarations as children `path.name`.
+fn reopened_body(path: &str, body: &str, declaration: &mut Declaration) {
+    let mut inner = Declaration {
+        class: String::new(),
+        line: 0,
+        children: HashSet::new(),
+        assignments: Vec::new(),
+        has_include: false,
+    };
+    for statement in statements(body, 1) {
+        classify(statement, &mut inner);
+    }
+    if inner.has_include {
+        // The included file may declare what the body's assignments name.
+        return;
+    }
+    let depth = path.split('.').count();
+    for child in inner.children {
+        declaration.children.insert(format!("{path}.{child}"));
+    }
+    for assignment in inner.assignments {
+        declaration.assignments.push(Assignment {
+            path: format!("{path}.{}", assignment.path),
+            value_is_body: assignment.value_is_body,
+            reopened_prefix: depth + assignment.reopened_prefix,
+        });
+    }
 }
 
 /// Every `AnyXxx Name = {` declaration in a cleaned file.
@@ -314,8 +355,9 @@ fn corpus_members_are_known_to_the_catalog() {
             scanned += 1;
             for assignment in &declaration.assignments {
                 let segments: Vec<&str> = assignment.path.split('.').collect();
-                let first = segments[0];
-                if first == "Main" || declaration.children.contains(first) {
+                let declared_prefix = (1..=segments.len())
+                    .any(|n| declaration.children.contains(&segments[..n].join(".")));
+                if segments[0] == "Main" || declared_prefix {
                     continue;
                 }
                 match cat.member_path(&class.name, &assignment.path) {
@@ -338,6 +380,7 @@ fn corpus_members_are_known_to_the_catalog() {
                         }
                     }
                     Err(_) if assignment.value_is_body => reopened += 1,
+                    Err(failed) if failed < assignment.reopened_prefix => reopened += 1,
                     Err(0) if declaration.has_include => unverifiable += 1,
                     Err(failed) => {
                         // The class that lacks the member: the declared one, or the class of
@@ -432,4 +475,30 @@ fn the_scanner_finds_members_children_and_reopens() {
     );
     assert_eq!(found[1].class, "AnyRefNode");
     assert_eq!(found[1].assignments[0].path, "sRel");
+}
+
+#[test]
+fn the_scanner_looks_inside_a_reopened_sub_object() {
+    let text = clean(
+        "AnyOutputFile Out = {\n  FileName = \"o.txt\";\n  \
+         Header = { ColumnNamesOnOff = On; AnyVar w = 1; NumberFormat = { Digits = 3; }; };\n};\n",
+    );
+    let found = declarations(&text);
+    let out = &found[0];
+    let paths: Vec<(&str, usize)> = out
+        .assignments
+        .iter()
+        .map(|a| (a.path.as_str(), a.reopened_prefix))
+        .collect();
+    assert_eq!(
+        paths,
+        [
+            ("FileName", 0),
+            ("Header", 0),
+            ("Header.ColumnNamesOnOff", 1),
+            ("Header.NumberFormat", 1),
+            ("Header.NumberFormat.Digits", 2)
+        ]
+    );
+    assert!(out.children.contains("Header.w"));
 }
