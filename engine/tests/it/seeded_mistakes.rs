@@ -581,9 +581,23 @@ const CLASSES_AND_MEMBERS: &[Case] = &[
         expect: &[(MAIN, "sRell", "unknown-member")],
     },
     Case {
-        name: "member a partly known class may not have",
+        name: "member of a partly known class that is a near miss of a known one",
         edit: (MAIN, "nStep = 10;", "nSteps = 10;"),
-        expect: &[(MAIN, "nSteps", "unknown-member-unverified")],
+        expect: &[(MAIN, "nSteps", "unknown-member")],
+    },
+    Case {
+        name: "misspelt member Axisq of a revolute joint",
+        edit: (
+            "Model/Joints.any",
+            "Axis = z;\n    AnyRefFrame",
+            "Axisq = z;\n    AnyRefFrame",
+        ),
+        expect: &[("Model/Joints.any", "Axisq", "unknown-member")],
+    },
+    Case {
+        name: "member a partly known class may not have, far from every known name",
+        edit: (MAIN, "nStep = 10;", "nStep = 10;\n    MyOwnSetting = 10;"),
+        expect: &[(MAIN, "MyOwnSetting", "unknown-member-unverified")],
     },
     Case {
         name: "Mass forgotten",
@@ -832,6 +846,47 @@ const VALUES: &[Case] = &[
         expect: &[(MAIN, "Gravity", "wrong-dimension")],
     },
     Case {
+        name: "string in an AnyVar",
+        edit: (
+            "Model/Segments.any",
+            "AnyVar Length = 0.4;",
+            "AnyVar Length = \"0.4\";",
+        ),
+        expect: &[("Model/Segments.any", "AnyVar Length", "wrong-type")],
+    },
+    Case {
+        name: "vector in an AnyVar",
+        edit: (
+            "Model/Segments.any",
+            "AnyVar Length = 0.4;",
+            "AnyVar Length = {0.4, 0.5};",
+        ),
+        expect: &[("Model/Segments.any", "AnyVar Length", "wrong-type")],
+    },
+    Case {
+        name: "number in an AnyString",
+        edit: (
+            MAIN,
+            "AnyString Description = \"Planar arm, shoulder and elbow\";",
+            "AnyString Description = 1;",
+        ),
+        expect: &[(MAIN, "AnyString Description", "wrong-type")],
+    },
+    Case {
+        name: "string in a built-in member of type AnyVar",
+        edit: (MAIN, "tEnd = 1.0;", "tEnd = \"abc\";"),
+        expect: &[(MAIN, "tEnd", "wrong-type")],
+    },
+    Case {
+        name: "fraction in an AnyInt",
+        edit: (
+            MAIN,
+            "nStep = 10;",
+            "nStep = 10;\n    AnyInt nFrames = 2.5;",
+        ),
+        expect: &[(MAIN, "AnyInt nFrames", "int-fraction")],
+    },
+    Case {
         name: "division by zero",
         edit: (MAIN, "tEnd = 1.0;", "tEnd = 1.0/0;"),
         expect: &[(MAIN, "tEnd", "division-by-zero")],
@@ -1038,6 +1093,51 @@ fn conditional_branches() {
 
 /// Valid variants of the model: each must stay free of diagnostics.
 const VALID: &[Case] = &[
+    Case {
+        name: "a reference frame reference to a node (AnyRefNode derives from AnyRefFrame)",
+        edit: (
+            "Model/Joints.any",
+            "AnyRefNode &UpperArmNode = ..Segs.UpperArm.ShoulderNode;",
+            "AnyRefFrame &UpperArmNode = ..Segs.UpperArm.ShoulderNode;",
+        ),
+        expect: &[],
+    },
+    Case {
+        name: "a kinematic measure reference to a joint",
+        edit: (
+            MAIN,
+            "AnyRevoluteJoint &Jnt = ..Jnts.Shoulder;",
+            "AnyKinMeasure &Jnt = ..Jnts.Shoulder;",
+        ),
+        expect: &[],
+    },
+    Case {
+        name: "a kinematic measure reference to a muscle",
+        edit: (
+            MAIN,
+            "    AnyFolder Drivers = {\n",
+            "    AnyFolder Drivers = {\n      AnyKinMeasure &Mus = .Muscles.Biceps;\n",
+        ),
+        expect: &[],
+    },
+    Case {
+        name: "values their classes hold: an integer in an AnyVar, a vector in an AnyFloat",
+        edit: (
+            MAIN,
+            "    tEnd = 1.0;",
+            "    AnyVar Whole = 2;\n    AnyFloat Many = {1, 2};\n    AnyInt Count = 3;\n    AnyString Text = \"t\";\n    tEnd = 1.0;",
+        ),
+        expect: &[],
+    },
+    Case {
+        name: "an AnyVar computed from a name of unknown type",
+        edit: (
+            "Model/Segments.any",
+            "AnyVar Length = 0.4;",
+            "AnyVar Length = 0.4*Mass;",
+        ),
+        expect: &[],
+    },
     Case {
         name: "include in the wrong case is found, as on Windows",
         edit: (

@@ -10,6 +10,7 @@
 
 mod builtin;
 mod transform;
+mod types;
 mod values;
 
 use rustc_hash::FxHashMap as HashMap;
@@ -341,6 +342,13 @@ impl<'a> Evaluator<'a> {
                 continue;
             }
             let value = self.object_value(id);
+            if let Some((code, message)) =
+                types::type_problem(&object.class, object.kind, &object.name, &value)
+                && let Some(site) = Self::winning_site(self.model, id)
+            {
+                self.problem_of(Some(id), site.expr.range.clone(), code, message);
+                continue;
+            }
             let expected = match &*object.class {
                 "AnyVec3" => Some(vec![3]),
                 "AnyMat33" => Some(vec![3, 3]),
@@ -402,7 +410,7 @@ impl<'a> Evaluator<'a> {
                         }
                     }
                     Resolution::Global(name) => constant(&name),
-                    Resolution::Unverified { owner } => {
+                    Resolution::Unverified { owner, .. } => {
                         // A plain name read in an object of a class known in part may be a
                         // member of an enclosing object that the run has given a value
                         // (`Reaction = {Type = repmat(nDim, Off);};` reads the driver's nDim).

@@ -140,6 +140,10 @@ pub enum Resolution {
     Unverified {
         /// The object whose member it would be.
         owner: ObjectId,
+        /// The index of the segment that `owner` neither declares nor has as a known member,
+        /// when that is why the path is unverified; `None` when the doubt lies elsewhere (a
+        /// reference on the way that does not follow, a member of a built-in member).
+        segment: Option<usize>,
     },
     /// A built-in constant, enumeration value or function.
     Global(String),
@@ -388,7 +392,10 @@ impl Model {
                         && segments.len() == 1
                         && is_global_name(&first.name, catalog)) =>
                 {
-                    return Resolution::Unverified { owner: scope };
+                    return Resolution::Unverified {
+                        owner: scope,
+                        segment: Some(0),
+                    };
                 }
                 Lookup::Unverified | Lookup::None => {
                     if dots == 0 && segments.len() == 1 && is_global_name(&first.name, catalog) {
@@ -410,14 +417,22 @@ impl Model {
                 continue;
             }
             let Some(target) = self.follow(current, catalog) else {
-                return Resolution::Unverified { owner: current };
+                return Resolution::Unverified {
+                    owner: current,
+                    segment: None,
+                };
             };
             match self.lookup(target, name, catalog) {
                 Lookup::Object(found) => current = found,
                 Lookup::Member { ty } => {
                     return self.member_tail(target, name, ty, index + 1 == segments.len());
                 }
-                Lookup::Unverified => return Resolution::Unverified { owner: target },
+                Lookup::Unverified => {
+                    return Resolution::Unverified {
+                        owner: target,
+                        segment: Some(index),
+                    };
+                }
                 Lookup::None => {
                     return Resolution::NotFound {
                         segment: index,
@@ -430,7 +445,10 @@ impl Model {
         if follow_last {
             match self.follow(current, catalog) {
                 Some(target) => Resolution::Object(target),
-                None => Resolution::Unverified { owner: current },
+                None => Resolution::Unverified {
+                    owner: current,
+                    segment: None,
+                },
             }
         } else {
             Resolution::Object(current)
@@ -447,7 +465,10 @@ impl Model {
         } else {
             // A member of a member that the model never sets (`.Seg.Axes0.x`): the catalog does
             // not list members of members, so it cannot be checked.
-            Resolution::Unverified { owner }
+            Resolution::Unverified {
+                owner,
+                segment: None,
+            }
         }
     }
 

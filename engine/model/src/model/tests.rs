@@ -124,7 +124,13 @@ fn plain_names_look_only_in_the_current_object() {
         "GlobalRef.Shoulder",
     );
     // AnyRevoluteJoint's member list is not complete: the name may be a built-in member.
-    assert_eq!(wrong, Resolution::Unverified { owner: shoulder });
+    assert_eq!(
+        wrong,
+        Resolution::Unverified {
+            owner: shoulder,
+            segment: Some(0)
+        }
+    );
     // Built-in members and constants resolve without declarations.
     assert!(matches!(
         resolve_at(

@@ -270,7 +270,7 @@ pub const CODES: &[Code] = &[
         "reference-class",
         Error,
         Model,
-        "A reference refers to an object of a class it cannot hold.",
+        "A reference refers to an object whose class is neither its declared class nor derived from it.",
         "Main = {\n  AnyFolder F = {};\n  AnySeg &S = F;\n};",
     ),
     code(
@@ -305,21 +305,21 @@ pub const CODES: &[Code] = &[
         "unknown-member",
         Error,
         Model,
-        "A member is assigned that a class fully known to the catalog does not have.",
+        "A member is assigned that the class does not have: its member list is complete, or the name is a near miss of a known member or of an object declared beside it (docs/contracts.md §1.3).",
         "Main = { AnyRefNode N = { sRell = {0, 0, 0}; }; };",
     ),
     code(
         "unknown-member-unverified",
         Warning,
         Model,
-        "A member is assigned that a class known only in part may not have.",
-        "Main = { AnyBodyStudy Study = { nSteps = 10; }; };",
+        "A member is assigned that a class known only in part may not have, and nothing known is close to it: it may be a built-in member the catalog lacks.",
+        "Main = { AnyBodyStudy Study = { MyOwnSetting = 10; }; };",
     ),
     code(
         "unresolved-object",
         Error,
         Model,
-        "A name or path does not resolve to an object.",
+        "A name or path does not resolve to an object, and no built-in member can carry it (docs/contracts.md §1.3).",
         "Main = { AnyVar a = b; };",
     ),
     // Evaluation.
@@ -345,6 +345,13 @@ pub const CODES: &[Code] = &[
         "Main = { AnyVar a = sin(1, 2); };",
     ),
     code(
+        "int-fraction",
+        Warning,
+        Evaluation,
+        "An `AnyInt` is given a number with a fraction. What AnyBody makes of it (an error, or rounding) is not established, so it is a warning.",
+        "Main = { AnyInt i = 1.5; };",
+    ),
+    code(
         "transform-fit",
         Error,
         Evaluation,
@@ -357,6 +364,13 @@ pub const CODES: &[Code] = &[
         Evaluation,
         "A member that must be a 3-vector or a 3x3 matrix has a value of another shape.",
         "Main = { AnyVec3 v = {1, 2}; };",
+    ),
+    code(
+        "wrong-type",
+        Error,
+        Evaluation,
+        "A value class is given a value of a type it cannot hold: a string in an `AnyVar`, a number in an `AnyString`, a vector in an `AnyVar`. Only a literal or a value the evaluator computed counts.",
+        "Main = { AnyVar b = \"text\"; };",
     ),
     // Data files.
     code(

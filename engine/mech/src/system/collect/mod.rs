@@ -143,7 +143,7 @@ pub(crate) fn resolve_state(
     segments: &[anyscript_model::model::Segment],
 ) -> anyscript_model::model::Resolution {
     let resolution = model.resolve(frame, dots, segments, catalog);
-    if let anyscript_model::model::Resolution::Unverified { owner } = resolution
+    if let anyscript_model::model::Resolution::Unverified { owner, .. } = resolution
         && let [.., last] = segments
         && matches!(last.name.as_str(), "Pos" | "Vel")
         && joint_linear_reference(model, catalog, owner).is_some()

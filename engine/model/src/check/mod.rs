@@ -13,7 +13,7 @@ use std::ops::Range;
 
 use tree_sitter::Tree;
 
-use crate::catalog::{Catalog, MemberKind, closest, levenshtein};
+use crate::catalog::{Catalog, MemberKind, closest};
 use crate::eval::{Evaluator, Problem};
 use crate::model::{ExprKind, Finding, Model, ObjectId, ObjectKind, Resolution, is_global_name};
 use crate::preprocess::Unit;
@@ -21,6 +21,11 @@ use crate::preprocess::splice::shift_diagnostic;
 use anyscript_syntax::diagnostics::{Diagnostic, Severity};
 use anyscript_syntax::edit::TextEdit;
 use anyscript_syntax::source::FileId;
+
+mod names;
+
+/// The class the model gives a folder that `Name = {...};` makes without a declaration.
+const IMPLICIT_FOLDER_CLASS: &str = "AnyBuiltinFolder";
 
 /// Every diagnostic of one analysed unit (the preprocessor's come separately, from the unit).
 pub fn check(unit: &Unit, tree: &Tree, model: &Model, catalog: &Catalog) -> Vec<Diagnostic> {
@@ -259,9 +264,13 @@ fn evaluation_diagnostics(
         .filter_map(|problem| {
             let location =
                 unit.source_location(problem.range.start as usize..problem.range.end as usize)?;
-            Some(Diagnostic::error(
+            // Most are errors; a code registered as a warning (`int-fraction`) stays one.
+            let severity = anyscript_syntax::diagnostics::codes::lookup(problem.code)
+                .map_or(Severity::Error, |code| code.severity);
+            Some(Diagnostic::new(
                 location.file,
                 location.range,
+                severity,
                 problem.code,
                 problem.message.clone(),
             ))
@@ -924,6 +933,13 @@ impl<'a> Checker<'a> {
         if self.model.object(target).kind == ObjectKind::Member {
             return;
         }
+        // A class known only by name has no known place in the class tree: either side of it
+        // may be related to anything.
+        if self.catalog.is_name_only(class) || self.catalog.is_name_only(&target_class.name) {
+            return;
+        }
+        // The target's class must be the declared class or derive from it: a base-class
+        // reference to a subclass is fine, a subclass reference to a base-class object is not.
         if self.catalog.is_subclass_of(&target_class.name, class) {
             return;
         }
@@ -1021,14 +1037,57 @@ impl<'a> Checker<'a> {
                     self.emit(site, Severity::Warning, "deprecated-member", message);
                 }
             }
+            None => self.unknown_member(owner, &owner_class.name, &name, site),
+        }
+    }
+
+    /// An assignment to `name` in `owner`, whose class `class` the catalog knows only in part
+    /// and does not list `name` among its members. A near miss of a member the catalog knows or
+    /// of an object declared beside it is a misspelling (`Axisq = z;`): an error, as AnyBody
+    /// gives. Any other name may be a built-in member the catalog lacks: a warning that says
+    /// so. A class known only by name, or the folder an undeclared `Name = {...}` makes,
+    /// accepts any member.
+    fn unknown_member(&mut self, owner: ObjectId, class: &str, name: &str, site: Range<u32>) {
+        if class == IMPLICIT_FOLDER_CLASS {
+            // The members of a folder nobody declared are still worth a warning (they are most
+            // often a built-in sub-object the catalog lacks, such as a chart's Font).
+            let message = format!(
+                "'{name}' is not among the known members of class '{class}', which the catalog knows only in part."
+            );
+            self.emit(
+                site,
+                Severity::Warning,
+                "unknown-member-unverified",
+                message,
+            );
+            return;
+        }
+        if self.catalog.is_name_only(class) {
+            return;
+        }
+        let member_hint = self.catalog.suggest_member(class, name).map(str::to_owned);
+        let sibling_hint = || {
+            let declared = self
+                .model
+                .object(owner)
+                .children
+                .iter()
+                .filter_map(|&child| {
+                    let child = self.model.object(child);
+                    matches!(child.kind, ObjectKind::Declared | ObjectKind::Reference)
+                        .then_some(&*child.name)
+                });
+            closest(name, declared).map(str::to_owned)
+        };
+        match member_hint.or_else(sibling_hint) {
+            Some(near) => {
+                let message =
+                    format!("'{name}' is not a member of class '{class}'. Did you mean '{near}'?");
+                self.emit(site, Severity::Error, "unknown-member", message);
+            }
             None => {
-                let suggestion = self.catalog.suggest_member(&owner_class.name, &name);
-                let hint = suggestion
-                    .map(|s| format!(" Did you mean '{s}'?"))
-                    .unwrap_or_default();
                 let message = format!(
-                    "'{name}' is not among the known members of class '{}', which the catalog knows only in part.{hint}",
-                    owner_class.name
+                    "'{name}' is not among the known members of class '{class}', which the catalog knows only in part; nothing known is close to it, so it may be a built-in member."
                 );
                 self.emit(
                     site,
@@ -1053,226 +1112,6 @@ impl<'a> Checker<'a> {
             }
             None => range,
         }
-    }
-
-    /// Every name an object of the model has, and every member name of the catalog.
-    fn known_names(&self) -> &HashSet<&'a str> {
-        self.known_names.get_or_init(|| {
-            let mut known_names: HashSet<&str> = self
-                .model
-                .objects()
-                .iter()
-                .map(|object| &*object.name)
-                .collect();
-            for class in self.catalog.classes() {
-                for (_, member) in self.catalog.members(&class.name) {
-                    known_names.insert(member.name.as_str());
-                    known_names.extend(member.aliases.iter().map(|alias| alias.name.as_str()));
-                }
-            }
-            known_names
-        })
-    }
-
-    /// Names used in the values of one object: every path must resolve.
-    fn expressions_of(&mut self, id: ObjectId) {
-        let mut problems: Vec<(Range<u32>, Severity, &'static str, String)> = Vec::new();
-        let object = self.model.object(id);
-        {
-            for site in &object.values {
-                let frame = site.frame;
-                site.expr.walk(&mut |expr| {
-                    match &expr.kind {
-                        ExprKind::Path { dots, segments } => {
-                            match self.model.resolve(frame, *dots, segments, self.catalog) {
-                                Resolution::NotFound { segment, within } => {
-                                    let Some(failed) = segments.get(segment) else {
-                                        return;
-                                    };
-                                    let suggestion = within.and_then(|owner| self.suggest(owner, &failed.name));
-                                    let hint = suggestion
-                                        .map(|s| format!(" Did you mean '{s}'?"))
-                                        .unwrap_or_default();
-                                    let written: String = segments[..=segment]
-                                        .iter()
-                                        .map(|s| s.name.as_str())
-                                        .collect::<Vec<_>>()
-                                        .join(".");
-                                    let prefix = ".".repeat(*dots as usize);
-                                    let place = within
-                                        .filter(|&owner| self.model.object(owner).kind != ObjectKind::Global)
-                                        .map(|owner| {
-                                            let class = &self.model.object(owner).class;
-                                            format!(" (looked in {}, {class})", self.model.absolute_name(owner))
-                                        })
-                                        .unwrap_or_default();
-                                    problems.push((
-                                        failed.range.clone(),
-                                        Severity::Error,
-                                        "unresolved-object",
-                                        format!("{prefix}{written} : Unresolved object.{hint}{place}"),
-                                    ));
-                                }
-                                Resolution::Unverified { owner } => {
-                                    // A member that the catalog does not know on a class it
-                                    // knows in part: it may be a built-in member (an output),
-                                    // or a typo of a declared name. A near miss of a declared
-                                    // name is worth a warning; the catalog cannot prove more.
-                                    if let Some(problem) = self.enclosing_scope_name(frame, *dots, segments, owner) {
-                                        problems.push(problem);
-                                        return;
-                                    }
-                                    if let Some(problem) = self.misspelled_macro(frame, *dots, segments, owner, self.known_names()) {
-                                        problems.push(problem);
-                                        return;
-                                    }
-                                    let Some(segment) = segments.iter().rev().find(|segment| {
-                                        self.model.child(owner, &segment.name).is_none()
-                                    }) else {
-                                        return;
-                                    };
-                                    let known_member = self
-                                        .model
-                                        .class_of(owner, self.catalog)
-                                        .is_some_and(|class| self.catalog.member(&class.name, &segment.name).is_some());
-                                    if known_member {
-                                        return;
-                                    }
-                                    let object = self.model.object(owner);
-                                    let near = object.children.iter().map(|&child| &self.model.object(child).name).find(|child_name| {
-                                        child_name.len() >= 4
-                                            && ***child_name != *segment.name
-                                            && (child_name.eq_ignore_ascii_case(&segment.name)
-                                                || levenshtein(child_name, &segment.name) <= 2)
-                                    });
-                                    if let Some(near) = near {
-                                        let class = &object.class;
-                                        problems.push((
-                                            segment.range.clone(),
-                                            Severity::Warning,
-                                            "possible-typo",
-                                            format!(
-                                                "'{}' is neither declared in {} nor a known member of {class}. Did you mean '{near}'?",
-                                                segment.name,
-                                                self.model.absolute_name(owner)
-                                            ),
-                                        ));
-                                    }
-                                }
-                                _ => {}
-                            }
-                        }
-                        ExprKind::Placeholder(text) => problems.push((
-                            expr.range.clone(),
-                            Severity::Error,
-                            "placeholder",
-                            format!(
-                                "'{text}' is a placeholder left by the class inserter: replace it with a name or value"
-                            ),
-                        )),
-                        _ => {}
-                    }
-                });
-            }
-        }
-        for (range, severity, code, message) in problems {
-            self.emit(range, severity, code, message);
-        }
-    }
-
-    /// A plain name that is not declared in the object it is read in, whose class the catalog
-    /// knows only in part, but is declared in an object the text encloses it in: AnyScript
-    /// does not look there (docs/language.md §5.2), so the dots are likely forgotten.
-    fn enclosing_scope_name(
-        &self,
-        frame: crate::model::FrameId,
-        dots: u32,
-        segments: &[crate::model::Segment],
-        owner: ObjectId,
-    ) -> Option<(Range<u32>, Severity, &'static str, String)> {
-        let first = segments.first()?;
-        if dots != 0 || self.model.frame(frame).object != owner {
-            return None;
-        }
-        if self.model.child(owner, &first.name).is_some() {
-            return None;
-        }
-        let known_member = self
-            .model
-            .class_of(owner, self.catalog)
-            .is_some_and(|class| self.catalog.member(&class.name, &first.name).is_some());
-        if known_member {
-            return None;
-        }
-        let mut up = self.model.frame(frame).parent;
-        let mut levels = 1;
-        while let Some(outer) = up {
-            let object = self.model.frame(outer).object;
-            if self.model.object(object).kind == ObjectKind::Global {
-                return None;
-            }
-            if let Some(found) = self.model.child(object, &first.name) {
-                let object = self.model.object(owner);
-                let message = format!(
-                    "'{}' is neither declared in {} nor a known member of {}; AnyScript does not look it up in enclosing objects. {} is {levels} level{} up: write '{}{}'",
-                    first.name,
-                    self.model.absolute_name(owner),
-                    object.class,
-                    self.model.absolute_name(found),
-                    if levels == 1 { "" } else { "s" },
-                    ".".repeat(levels),
-                    first.name,
-                );
-                return Some((
-                    first.range.clone(),
-                    Severity::Warning,
-                    "possible-typo",
-                    message,
-                ));
-            }
-            up = self.model.frame(outer).parent;
-            levels += 1;
-        }
-        None
-    }
-
-    /// A plain name read in an object whose class the catalog knows only in part, that no
-    /// object of the model is called and no class of the catalog has as a member, and that is
-    /// a defined macro's name in another case or with a slip (`deg2rad(30)` for `DEG2RAD`):
-    /// macros are expanded before this, so the macro was meant. (Without such a macro the name
-    /// may still be a built-in member the catalog lacks: measures' `nDim` is one.)
-    fn misspelled_macro(
-        &self,
-        frame: crate::model::FrameId,
-        dots: u32,
-        segments: &[crate::model::Segment],
-        owner: ObjectId,
-        known_names: &HashSet<&str>,
-    ) -> Option<(Range<u32>, Severity, &'static str, String)> {
-        let first = segments.first()?;
-        if dots != 0
-            || self.model.frame(frame).object != owner
-            || known_names.contains(first.name.as_str())
-        {
-            return None;
-        }
-        let names = self.unit.macros.iter().map(|info| info.name.as_str());
-        let macro_name = closest(&first.name, names).filter(|name| name.len() >= 4)?;
-        let case = if macro_name.eq_ignore_ascii_case(&first.name) {
-            " Macro names are case-sensitive."
-        } else {
-            ""
-        };
-        let message = format!(
-            "{} : Unresolved object. Did you mean the macro '{macro_name}'?{case}",
-            first.name
-        );
-        Some((
-            first.range.clone(),
-            Severity::Error,
-            "unresolved-object",
-            message,
-        ))
     }
 
     /// `AnyMessage`s that stop the load: `Type = MSG_ErrorFatal` with `TriggerPreProcess = On`
