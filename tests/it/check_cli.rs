@@ -466,3 +466,202 @@ fn explain_prints_a_code_and_rejects_an_unknown_one() {
     assert!(run.stderr.contains("no-such-code"), "{run:?}");
     assert!(run.stdout.is_empty(), "{run:?}");
 }
+
+/// A model with one warning (`implicit-folder`, line 3) and one error (`unresolved-object`,
+/// line 4).
+const WARNING_AND_ERROR: &str = "\
+Main = {
+  AnyFolder F = { AnyVar a = 1; };
+  Settings = { AnyVar b = 2; };
+  AnyVar c = F.Nothing;
+};
+";
+
+/// `severity code line` of each diagnostic of a JSON run.
+fn severities(run: &Run) -> Vec<String> {
+    json(run)["diagnostics"]
+        .as_array()
+        .expect("an array")
+        .iter()
+        .map(|d| {
+            format!(
+                "{} {} {}",
+                d["severity"].as_str().unwrap_or(""),
+                d["code"].as_str().unwrap_or(""),
+                d["line"]
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn severity_flags_change_the_severity_and_the_exit_status() {
+    let dir = fixture(&[("Model.main.any", WARNING_AND_ERROR)]);
+    let as_is = check(dir.path(), &["--format", "json", "Model.main.any"]);
+    assert_eq!(as_is.code, Some(1), "{as_is:?}");
+    assert_eq!(
+        severities(&as_is),
+        ["warning implicit-folder 3", "error unresolved-object 4"]
+    );
+
+    // The error demoted: only a warning is left, the run passes.
+    let warned = check(
+        dir.path(),
+        &[
+            "--format",
+            "json",
+            "--warn",
+            "unresolved-object",
+            "Model.main.any",
+        ],
+    );
+    assert_eq!(warned.code, Some(0), "{warned:?}");
+    assert_eq!(
+        severities(&warned),
+        ["warning implicit-folder 3", "warning unresolved-object 4"]
+    );
+    assert_eq!(json(&warned)["summary"]["errors"], 0);
+    assert_eq!(json(&warned)["summary"]["warnings"], 2);
+
+    // Every warning an error, but the per-code flag after it keeps one a warning, and a comma
+    // list ignores another.
+    let strict = check(
+        dir.path(),
+        &[
+            "--format",
+            "json",
+            "--warnings-as-errors",
+            "--warn",
+            "unresolved-object",
+            "Model.main.any",
+        ],
+    );
+    assert_eq!(strict.code, Some(1), "{strict:?}");
+    assert_eq!(
+        severities(&strict),
+        ["error implicit-folder 3", "warning unresolved-object 4"]
+    );
+    let ignored = check(
+        dir.path(),
+        &[
+            "--format",
+            "json",
+            "--ignore",
+            "implicit-folder,unresolved-object",
+            "Model.main.any",
+        ],
+    );
+    assert_eq!(ignored.code, Some(0), "{ignored:?}");
+    assert_eq!(severities(&ignored), Vec::<String>::new());
+
+    // The last flag for a code wins.
+    let last = check(
+        dir.path(),
+        &[
+            "--format",
+            "json",
+            "--ignore",
+            "implicit-folder",
+            "--error",
+            "implicit-folder",
+            "--warn",
+            "unresolved-object",
+            "Model.main.any",
+        ],
+    );
+    assert_eq!(last.code, Some(1), "{last:?}");
+    assert_eq!(
+        severities(&last),
+        ["error implicit-folder 3", "warning unresolved-object 4"]
+    );
+    let last = check(
+        dir.path(),
+        &[
+            "--format",
+            "json",
+            "--error",
+            "implicit-folder",
+            "--ignore",
+            "implicit-folder",
+            "Model.main.any",
+        ],
+    );
+    assert_eq!(severities(&last), ["error unresolved-object 4"]);
+}
+
+#[test]
+fn severity_flags_apply_to_every_format() {
+    let dir = fixture(&[("Model.main.any", WARNING_AND_ERROR)]);
+    let args = |format: &'static str| {
+        [
+            "--format",
+            format,
+            "--warnings-as-errors",
+            "--ignore",
+            "unresolved-object",
+            "Model.main.any",
+        ]
+    };
+    let human = check(dir.path(), &args("human"));
+    assert_eq!(human.code, Some(1), "{human:?}");
+    insta::assert_snapshot!("severity_flags_human", human.stdout);
+    let sarif = check(dir.path(), &args("sarif"));
+    assert_eq!(sarif.code, Some(1), "{sarif:?}");
+    let log: Value = serde_json::from_str(&sarif.stdout).expect("SARIF is JSON");
+    let levels: Vec<String> = log["runs"][0]["results"]
+        .as_array()
+        .expect("results")
+        .iter()
+        .map(|r| {
+            format!(
+                "{} {}",
+                r["level"].as_str().unwrap_or(""),
+                r["ruleId"].as_str().unwrap_or("")
+            )
+        })
+        .collect();
+    assert_eq!(levels, ["error implicit-folder"]);
+    let github = check(dir.path(), &args("github"));
+    assert!(github.stdout.starts_with("::error "), "{github:?}");
+    assert!(!github.stdout.contains("unresolved-object"), "{github:?}");
+    let anybody = check(dir.path(), &args("anybody"));
+    assert!(
+        anybody.stdout.starts_with("ERROR(implicit-folder)"),
+        "{anybody:?}"
+    );
+    let broken = fixture(&[("Broken.any", "Main = { AnyVar a = ; };\n")]);
+    let syntax = check(broken.path(), &["--syntax-only", "Broken.any"]);
+    assert_eq!(syntax.code, Some(1), "{syntax:?}");
+    let syntax = check(
+        broken.path(),
+        &[
+            "--syntax-only",
+            "--format",
+            "json",
+            "--warn",
+            "syntax-error",
+            "Broken.any",
+        ],
+    );
+    assert_eq!(syntax.code, Some(0), "{syntax:?}");
+    assert_eq!(json(&syntax)["diagnostics"][0]["severity"], "warning");
+}
+
+#[test]
+fn an_unknown_code_in_a_severity_flag_is_refused_with_close_ones() {
+    let dir = fixture(&[("Model.main.any", WARNING_AND_ERROR)]);
+    let run = check(dir.path(), &["--error", "posible-typo", "Model.main.any"]);
+    assert_eq!(run.code, Some(2), "{run:?}");
+    assert_eq!(run.stdout, "");
+    insta::assert_snapshot!("severity_flags_unknown_code", run.stderr);
+    let run = check(
+        dir.path(),
+        &[
+            "--ignore",
+            "implicit-folder,unresolved-objects",
+            "Model.main.any",
+        ],
+    );
+    assert_eq!(run.code, Some(2), "{run:?}");
+    assert!(run.stderr.contains("'unresolved-object'"), "{run:?}");
+}

@@ -3,15 +3,13 @@
 
 use std::process::ExitCode;
 
-use clap::Parser as _;
-
 // Loading a model allocates many small objects; mimalloc is faster at it than the system
 // allocator.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
-    let args = anyscript_lsp::check::Args::parse();
+    let args = anyscript_lsp::check::Args::parse_ordered();
     // Not every path runs on the rayon pools (a `--run` analyses on the calling thread), and the
     // main thread's stack is the platform's (1 MiB on Windows): run on a thread with the stack
     // the engine's depth limits are measured against.

@@ -18,6 +18,7 @@ pub mod files;
 pub mod header;
 pub mod models;
 pub mod output;
+pub mod severity;
 pub mod study;
 
 /// The disk the checks read ([`crate::disk`]), by the name it has always had here.
@@ -29,6 +30,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use clap::{Parser, ValueEnum};
+use engine::diagnostics::Severity;
 use engine::syntax::{SyntaxError, SyntaxParser, syntax_errors};
 use rayon::prelude::*;
 
@@ -122,6 +124,30 @@ pub struct Args {
     /// Number of threads to check with (default: one per core).
     #[arg(short = 'j', long, value_name = "N")]
     pub jobs: Option<usize>,
+
+    /// Report every warning as an error, so that warnings fail the run too (exit 1). The
+    /// per-code flags apply after it: `--warn CODE` keeps CODE a warning.
+    #[arg(long)]
+    pub warnings_as_errors: bool,
+
+    /// Report the diagnostics of CODE as errors. Repeatable, and CODE may be a comma list; of
+    /// --error, --warn and --ignore for one code, the last given wins.
+    #[arg(long = "error", value_name = "CODE")]
+    pub error_codes: Vec<String>,
+
+    /// Report the diagnostics of CODE as warnings (they no longer fail the run). Repeatable,
+    /// comma lists allowed.
+    #[arg(long = "warn", value_name = "CODE")]
+    pub warn_codes: Vec<String>,
+
+    /// Do not report the diagnostics of CODE. Repeatable, comma lists allowed.
+    #[arg(long = "ignore", value_name = "CODE")]
+    pub ignore_codes: Vec<String>,
+
+    /// Where on the command line each --error, --warn and --ignore value stood, so that the
+    /// last one wins ([`Args::parse_ordered`]); `None` when the options were built otherwise.
+    #[arg(skip)]
+    pub severity_positions: Option<Vec<(usize, severity::Level, String)>>,
 }
 
 /// Output formats.
@@ -318,6 +344,42 @@ pub struct Definitions {
 }
 
 impl Args {
+    /// Parses the process's command line, keeping the order of the severity flags.
+    pub fn parse_ordered() -> Args {
+        use clap::{CommandFactory as _, FromArgMatches as _};
+        let matches = Args::command().get_matches();
+        match Args::from_arg_matches(&matches) {
+            Ok(mut args) => {
+                args.severity_positions = Some(severity_positions(&matches));
+                args
+            }
+            Err(error) => error.exit(),
+        }
+    }
+
+    /// The severity policy of `--warnings-as-errors`, `--error`, `--warn` and `--ignore`; the
+    /// error is the message to print, after `lsp-check: `.
+    pub fn severity_policy(&self) -> Result<severity::Policy, String> {
+        let flags = match &self.severity_positions {
+            Some(positions) => positions.clone(),
+            None => {
+                // Without positions: --error, then --warn, then --ignore, each in order.
+                let levels = [
+                    (severity::Level::Error, &self.error_codes),
+                    (severity::Level::Warn, &self.warn_codes),
+                    (severity::Level::Ignore, &self.ignore_codes),
+                ];
+                levels
+                    .into_iter()
+                    .flat_map(|(level, values)| values.iter().map(move |v| (level, v.clone())))
+                    .enumerate()
+                    .map(|(position, (level, value))| (position, level, value))
+                    .collect()
+            }
+        };
+        severity::Policy::new(self.warnings_as_errors, flags)
+    }
+
     /// Parses the `-D` and `-p` options; the error is the message to print, after
     /// `lsp-check: `.
     pub fn definitions(&self) -> Result<Definitions, String> {
@@ -347,6 +409,39 @@ impl Args {
     }
 }
 
+/// Each value of --error, --warn and --ignore with its index on the command line.
+fn severity_positions(matches: &clap::ArgMatches) -> Vec<(usize, severity::Level, String)> {
+    let mut positions = Vec::new();
+    for (id, level) in [
+        ("error_codes", severity::Level::Error),
+        ("warn_codes", severity::Level::Warn),
+        ("ignore_codes", severity::Level::Ignore),
+    ] {
+        let (Some(indices), Some(values)) =
+            (matches.indices_of(id), matches.get_many::<String>(id))
+        else {
+            continue;
+        };
+        positions.extend(
+            indices
+                .zip(values)
+                .map(|(index, value)| (index, level, value.clone())),
+        );
+    }
+    positions
+}
+
+/// [`Args::severity_policy`], with an unknown code written to `err`.
+fn policy_or_report(args: &Args, err: &mut dyn Write) -> Option<severity::Policy> {
+    match args.severity_policy() {
+        Ok(policy) => Some(policy),
+        Err(message) => {
+            let _ = writeln!(err, "lsp-check: {message}");
+            None
+        }
+    }
+}
+
 /// The full check: every model from its main file.
 fn run_models(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     if args.known_unparsable.is_some() || args.include_expect_errors {
@@ -356,6 +451,9 @@ fn run_models(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
         );
     }
     let Some(definitions) = args.definitions_or_report(err) else {
+        return Status::Failure;
+    };
+    let Some(policy) = policy_or_report(args, err) else {
         return Status::Failure;
     };
     let settings = models::Settings {
@@ -393,13 +491,16 @@ fn run_models(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     mains.retain(|main| seen.insert(main.clone()));
 
     let provider = disk::DiskFiles::new();
-    let runs = match models::check(&provider, &mains, &settings) {
+    let mut runs = match models::check(&provider, &mains, &settings) {
         Ok(runs) => runs,
         Err(error) => {
             let _ = writeln!(err, "lsp-check: {}: {}", error.path, error.error);
             return Status::Failure;
         }
     };
+    for run in &mut runs {
+        policy.apply(&mut run.findings);
+    }
     let report = output::Report::from_runs(&runs);
     let display = disk::PathDisplay::current_dir();
     let written = match args.format {
@@ -430,6 +531,9 @@ fn run_syntax(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
         );
     }
 
+    let Some(policy) = policy_or_report(args, err) else {
+        return Status::Failure;
+    };
     let known = match &args.known_unparsable {
         None => files::KnownList::default(),
         Some(path) => match files::KnownList::read(path) {
@@ -488,9 +592,21 @@ fn run_syntax(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
 
     // The paths as the command line gave them.
     let as_is = disk::PathDisplay::relative_to(None);
-    let report = || output::Report::from_syntax(&reports);
+    let report = || {
+        let mut report = output::Report::from_syntax(&reports);
+        report.apply(&policy);
+        report
+    };
+    // Every finding of --syntax-only is a syntax error: the policy decides for all at once.
+    let errors = match policy.severity(output::human::SYNTAX_ERROR_CODE, Severity::Error) {
+        Some(Severity::Error) => summary.errors,
+        _ => 0,
+    };
     let written = match args.format {
-        Format::Human => output::human::syntax(out, &reports, &summary, output::human::use_color()),
+        Format::Human if policy.is_default() => {
+            output::human::syntax(out, &reports, &summary, output::human::use_color())
+        }
+        Format::Human => output::human(out, &report(), &as_is, output::human::use_color()),
         Format::Json => output::json(out, &report(), &as_is),
         Format::Github => output::github(out, &report(), &as_is)
             .and_then(|()| output::human::syntax_summary_line(err, &summary)),
@@ -500,7 +616,7 @@ fn run_syntax(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     };
     if written.is_err() || io_failure {
         Status::Failure
-    } else if summary.errors > 0 {
+    } else if errors > 0 {
         Status::Errors
     } else {
         Status::Clean

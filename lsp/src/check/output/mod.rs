@@ -150,6 +150,13 @@ impl Report {
         report
     }
 
+    /// The report with `policy`'s severities (`--error`, `--warn`, `--ignore`), counted anew.
+    pub fn apply(&mut self, policy: &super::severity::Policy) {
+        policy.apply(&mut self.findings);
+        self.errors = count(&self.findings, Severity::Error);
+        self.warnings = count(&self.findings, Severity::Warning);
+    }
+
     /// The diagnostics of one analysis (for `--run`), with its real files counted.
     pub fn from_analysis(analysis: &Analysis) -> Report {
         let mut report = Report {
