@@ -259,3 +259,150 @@ fn formatting_fixes_indentation_and_keeps_every_token() {
     assert!(joined.contains("\n    AnyVar a = 1;\n"), "{joined}");
     client.shutdown();
 }
+
+/// (line, column, severity, code, message) of each diagnostic `lsp-check --format json` reports
+/// for `file` (a path relative to `dir`), lines and columns 0-based as the server's.
+fn lsp_check_diagnostics(dir: &std::path::Path, main: &str, file: &str) -> Vec<String> {
+    let run = anyscript_tests::run_lsp_check(dir, ["--format", "json", main]);
+    let report: Value = serde_json::from_str(&run.stdout)
+        .unwrap_or_else(|error| panic!("not JSON ({error}): {run:?}"));
+    let mut found: Vec<String> = report["diagnostics"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default()
+        .iter()
+        .filter(|d| d["file"].as_str().is_some_and(|f| f.ends_with(file)))
+        .map(|d| {
+            format!(
+                "{}:{} {} {} {}",
+                d["line"].as_i64().unwrap_or(0) - 1,
+                d["column"].as_i64().unwrap_or(0) - 1,
+                d["severity"].as_str().unwrap_or(""),
+                d["code"].as_str().unwrap_or(""),
+                d["message"].as_str().unwrap_or("")
+            )
+        })
+        .collect();
+    found.sort();
+    found
+}
+
+/// The same shape for the server's published diagnostics.
+fn published(diagnostics: &[Value]) -> Vec<String> {
+    let severity = |d: &Value| match d["severity"].as_i64() {
+        Some(1) => "error",
+        Some(2) => "warning",
+        Some(3) => "info",
+        _ => "hint",
+    };
+    let mut found: Vec<String> = diagnostics
+        .iter()
+        .map(|d| {
+            format!(
+                "{}:{} {} {} {}",
+                d["range"]["start"]["line"],
+                d["range"]["start"]["character"],
+                severity(d),
+                d["code"].as_str().unwrap_or(""),
+                d["message"].as_str().unwrap_or("")
+            )
+        })
+        .collect();
+    found.sort();
+    found
+}
+
+/// The main file of the typing tests: a fixed frame with a node, a joint and `Model/Refs.any`.
+const TYPING_MAIN: &str = "Main = {\n  AnyFolder Model = {\n    AnyFixedRefFrame GlobalRef = {\n      AnyRefNode DeltodeusA = { sRel = {0, 0, 0}; };\n    };\n    AnyFolder Segs = {\n      AnySeg Arm = { Mass = 1; Jii = {1, 1, 1}; AnyRefNode Node = { sRel = {0, 0, 0}; }; };\n    };\n    #include \"Model/Refs.any\"\n  };\n};\n";
+
+/// The included file, clean.
+const TYPING_REFS: &str = "AnyFolder Refs = {\n  AnyRefNode &Org = .GlobalRef.DeltodeusA;\n  AnyVar Scale = 1.0;\n  AnyRevoluteJoint Hinge = {\n    Axis = z;\n    AnyRefFrame &Ground = ..GlobalRef;\n    AnyRefNode &Arm = ..Segs.Arm.Node;\n  };\n};\n";
+
+/// Opens the typing model, replaces `old` (on `line` of `Model/Refs.any`, the first
+/// occurrence) by nothing and types `typed` a character at a time, one `didChange` each, as a
+/// user does; then returns the diagnostics the server settled on for that file and those
+/// `lsp-check` gives for the same text on disk.
+fn typed_and_checked(line: usize, old: &str, typed: &str) -> (Vec<String>, Vec<String>) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::create_dir_all(dir.path().join("Model")).expect("dir");
+    let main = dir.path().join("Arm.main.any");
+    std::fs::write(&main, TYPING_MAIN).expect("main");
+    let part = dir.path().join("Model/Refs.any");
+    std::fs::write(&part, TYPING_REFS).expect("part");
+    let mut client = LspClient::start();
+    client.initialize(dir.path(), false, Value::Null);
+    let main_uri = client.open(&main, 1);
+    assert!(client.diagnostics(&main_uri, Some(1)).is_empty());
+    let uri = client.open(&part, 1);
+    assert!(client.diagnostics(&uri, None).is_empty());
+
+    let text_line = TYPING_REFS.lines().nth(line).expect("the line exists");
+    let start = text_line.find(old).expect("the text is on the line");
+    let mut version = 2;
+    client.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": uri, "version": version},
+               "contentChanges": [{"range": {"start": {"line": line, "character": start},
+                                             "end": {"line": line, "character": start + old.len()}},
+                                   "text": ""}]}),
+    );
+    for (offset, character) in typed.chars().enumerate() {
+        version += 1;
+        client.notify(
+            "textDocument/didChange",
+            json!({"textDocument": {"uri": uri, "version": version},
+                   "contentChanges": [{"range": {"start": {"line": line, "character": start + offset},
+                                                 "end": {"line": line, "character": start + offset}},
+                                       "text": character.to_string()}]}),
+        );
+    }
+    let editor = client
+        .settled_diagnostics(&uri, std::time::Duration::from_millis(1500))
+        .expect("the server published diagnostics for the edited file");
+    client.shutdown();
+
+    let mut lines: Vec<String> = TYPING_REFS.lines().map(str::to_owned).collect();
+    lines[line] = format!(
+        "{}{typed}{}",
+        &text_line[..start],
+        &text_line[start + old.len()..]
+    );
+    std::fs::write(&part, lines.join("\n") + "\n").expect("part as typed");
+    let command_line = lsp_check_diagnostics(dir.path(), "Arm.main.any", "Refs.any");
+    (published(&editor), command_line)
+}
+
+#[test]
+fn typing_a_typo_in_a_reference_gives_what_lsp_check_gives() {
+    let (editor, command_line) = typed_and_checked(1, "DeltodeusA", "DeltodeusAx");
+    assert!(
+        command_line.iter().any(|d| d.contains("DeltodeusAx")),
+        "lsp-check reports the typo: {command_line:?}"
+    );
+    assert_eq!(editor, command_line);
+}
+
+#[test]
+fn typing_a_misspelt_member_gives_lsp_checks_error() {
+    let (editor, command_line) = typed_and_checked(4, "Axis", "Axisq");
+    assert!(
+        command_line
+            .iter()
+            .any(|d| d.contains("error unknown-member") && d.contains("Did you mean 'Axis'?")),
+        "{command_line:?}"
+    );
+    assert_eq!(editor, command_line);
+}
+
+#[test]
+fn typing_a_typo_into_a_value_gives_what_lsp_check_gives() {
+    // A value edit: the server patches the model instead of building it again.
+    let (editor, command_line) = typed_and_checked(2, "1.0", ".Segs.Armm.Mass");
+    assert!(
+        command_line
+            .iter()
+            .any(|d| d.contains("error unresolved-object") && d.contains("Armm")),
+        "{command_line:?}"
+    );
+    assert_eq!(editor, command_line);
+}
