@@ -385,3 +385,61 @@ mod reference_kinds {
         );
     }
 }
+
+#[test]
+fn a_typo_in_every_position_of_a_reference_in_a_partly_known_object_is_an_error() {
+    // The references are declared inside a joint (a class known in part): a plain first name
+    // is looked up in the joint itself.
+    let model = |reference: &str| {
+        format!(
+            "Main = {{
+  AnyFolder Model = {{
+    AnyFixedRefFrame GlobalRef = {{ AnyRefNode Node = {{ sRel = {{0, 0, 0}}; }}; }};
+    AnyRevoluteJoint Hinge = {{
+      Axis = z;
+      AnyRefNode &Own = Node;
+      AnyRefNode Node = {{ sRel = {{0, 0, 0}}; }};
+      AnyRefFrame &Ground = .GlobalRef;
+      {reference}
+    }};
+  }};
+}};
+"
+        )
+    };
+    let strict = with_never_builtin();
+    for (case, expected) in [
+        // First name, plain: looked up in the joint.
+        ("AnyRefNode &First = Nod;", "Nod : Unresolved object."),
+        // First name after `.`: looked up in the folder (complete): an error with any catalog.
+        (
+            "AnyRefNode &Dot = .GlobalRf.Node;",
+            ".GlobalRf : Unresolved object.",
+        ),
+        // Last name after `.`, in the fixed frame (known in part).
+        (
+            "AnyRefNode &Last = .GlobalRef.Nodee;",
+            ".GlobalRef.Nodee : Unresolved object.",
+        ),
+        // After `Main.`.
+        (
+            "AnyRefNode &Abs = Main.Model.GlobalRef.Nodee;",
+            "Main.Model.GlobalRef.Nodee : Unresolved object.",
+        ),
+        // Middle name, followed by another.
+        (
+            "AnyRefNode &Mid = .GlobalRef.Nod.Sub;",
+            ".GlobalRef.Nod : Unresolved object.",
+        ),
+    ] {
+        let found = diagnostics(&strict, &model(case));
+        assert_eq!(found.len(), 1, "{case}: {found:?}");
+        assert_eq!(
+            (found[0].0, found[0].1),
+            (Severity::Error, "unresolved-object"),
+            "{case}: {found:?}"
+        );
+        assert!(found[0].2.starts_with(expected), "{case}: {found:?}");
+    }
+    assert_eq!(codes(&strict, &model("")), []);
+}
