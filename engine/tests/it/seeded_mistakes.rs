@@ -482,13 +482,13 @@ const RESOLUTION: &[Case] = &[
         expect: &[(MAIN, "Main.ArmModle", "unresolved-object")],
     },
     Case {
-        name: "typo of a declared name in a class the catalog knows in part",
+        name: "typo of a declared node in a segment (AnySeg's member list is complete)",
         edit: (
             "Model/Joints.any",
             "..Segs.UpperArm.ElbowNode;",
             "..Segs.UpperArm.ElbowNod;",
         ),
-        expect: &[("Model/Joints.any", "ElbowNod;", "possible-typo")],
+        expect: &[("Model/Joints.any", "ElbowNod;", "unresolved-object")],
     },
     Case {
         name: "misspelled folder in an absolute re-open",
@@ -555,7 +555,7 @@ const RESOLUTION: &[Case] = &[
             "Jii = {0.005, 0.01, 0.01};",
             "Jii = {\n      0.005,\n      0.01,\n      Lenght/40};",
         ),
-        expect: &[("Model/Segments.any", "Lenght/40", "possible-typo")],
+        expect: &[("Model/Segments.any", "Lenght/40", "unresolved-object")],
     },
 ];
 

@@ -45,6 +45,23 @@ impl<'a> Checker<'a> {
                                     let Some(failed) = segments.get(segment) else {
                                         return;
                                     };
+                                    // `deg2rad(30)` for the macro `DEG2RAD`: say which was meant.
+                                    if segment == 0
+                                        && let Some(owner) = within
+                                        && let Some(problem) = self.misspelled_macro(frame, *dots, segments, owner, self.known_names())
+                                    {
+                                        problems.push(problem);
+                                        return;
+                                    }
+                                    // A plain name declared in an enclosing object: AnyScript
+                                    // does not look there, the dots are likely forgotten.
+                                    if segment == 0
+                                        && let Some(owner) = within
+                                        && let Some((range, _, _, why)) = self.enclosing_scope_name(frame, *dots, segments, owner)
+                                    {
+                                        problems.push((range, Severity::Error, "unresolved-object", format!("{} : Unresolved object. {why}", failed.name)));
+                                        return;
+                                    }
                                     let suggestion = within.and_then(|owner| self.suggest(owner, &failed.name));
                                     let hint = suggestion
                                         .map(|s| format!(" Did you mean '{s}'?"))

@@ -15,21 +15,47 @@ use anyscript_syntax::source::MemoryFiles;
 /// The catalog with `never_builtin` set on `never_builtin`, `complete` on `complete` and
 /// `name_only` on `name_only`.
 fn marked(never_builtin: &[&str], complete: &[&str], name_only: &[&str]) -> Catalog {
+    let mut flags = Vec::new();
+    flags.extend(
+        never_builtin
+            .iter()
+            .map(|&class| (class, "never_builtin", true)),
+    );
+    flags.extend(complete.iter().map(|&class| (class, "complete", true)));
+    flags.extend(name_only.iter().map(|&class| (class, "name_only", true)));
+    with_flags(&flags)
+}
+
+/// The catalog with each (class, flag, value) of `flags` set.
+fn with_flags(flags: &[(&str, &str, bool)]) -> Catalog {
     let mut data: serde_json::Value = serde_json::from_str(CATALOG_JSON).expect("catalog JSON");
     let classes = data["classes"].as_array_mut().expect("a class list");
     for class in classes {
         let name = class["name"].as_str().unwrap_or_default().to_owned();
-        for (flag, names) in [
-            ("never_builtin", never_builtin),
-            ("complete", complete),
-            ("name_only", name_only),
-        ] {
-            if names.contains(&name.as_str()) {
-                class[flag] = serde_json::Value::Bool(true);
+        for &(flagged, flag, value) in flags {
+            if flagged == name {
+                class[flag] = serde_json::Value::Bool(value);
             }
         }
     }
     Catalog::from_json(&data.to_string()).expect("the marked catalog loads")
+}
+
+/// The catalog with `never_builtin` on the declared-only kinds, and the fixed frame's member
+/// list not complete (so that its unknown names are decided by the reference's class).
+fn partial_frame() -> Catalog {
+    let mut flags: Vec<(&str, &str, bool)> = [
+        "AnyRefNode",
+        "AnySeg",
+        "AnyMuscle",
+        "AnyJoint",
+        "AnyKinMeasure",
+    ]
+    .iter()
+    .map(|&class| (class, "never_builtin", true))
+    .collect();
+    flags.push(("AnyFixedRefFrame", "complete", false));
+    with_flags(&flags)
 }
 
 /// The catalog as the checks use it once the catalog data marks the classes that no class has
@@ -142,19 +168,28 @@ fn a_typo_in_a_reference_of_a_never_builtin_class_is_an_error() {
 
 #[test]
 fn without_the_flag_a_near_miss_stays_a_warning_that_says_why() {
-    let found = diagnostics(catalog(), &arm("AnyRefNode &Org = .GlobalRef.DeltodeusAx;"));
-    if catalog().can_be_builtin_member("AnyRefNode") {
-        assert_eq!(found.len(), 1, "{found:?}");
-        assert_eq!(
-            (found[0].0, found[0].1),
-            (Severity::Warning, "possible-typo")
-        );
-        assert!(found[0].2.contains("Not an error"), "{found:?}");
-    } else {
-        assert_eq!(
-            (found[0].0, found[0].1),
-            (Severity::Error, "unresolved-object")
-        );
+    let catalog = with_flags(&[
+        ("AnyRefNode", "never_builtin", false),
+        ("AnyFixedRefFrame", "complete", false),
+    ]);
+    let found = diagnostics(&catalog, &arm("AnyRefNode &Org = .GlobalRef.DeltodeusAx;"));
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(
+        (found[0].0, found[0].1),
+        (Severity::Warning, "possible-typo")
+    );
+    assert!(found[0].2.contains("Not an error"), "{found:?}");
+}
+
+#[test]
+fn with_todays_catalog_the_typos_of_the_issue_are_errors() {
+    // AnyRefNode is never built in and AnyFixedRefFrame's list is complete in the catalog.
+    for case in [
+        "AnyRefNode &Org = .GlobalRef.DeltodeusAx;",
+        "AnyRefNode &Node = .Segs.UpperArm.ShoulderNodeX;",
+    ] {
+        let found = codes(catalog(), &arm(case));
+        assert_eq!(found, [(Severity::Error, "unresolved-object")], "{case}");
     }
 }
 
@@ -162,7 +197,7 @@ fn without_the_flag_a_near_miss_stays_a_warning_that_says_why() {
 fn a_reference_of_a_class_that_can_be_built_in_stays_a_warning() {
     // AnyRefFrame is not marked: a frame may be a built-in member of a class known in part.
     let found = diagnostics(
-        &with_never_builtin(),
+        &partial_frame(),
         &arm("AnyRefFrame &Org = .GlobalRef.DeltodeusAx;"),
     );
     assert_eq!(
@@ -174,7 +209,11 @@ fn a_reference_of_a_class_that_can_be_built_in_stays_a_warning() {
 
 #[test]
 fn a_name_in_an_object_of_a_name_only_class_is_accepted() {
-    let catalog = marked(&["AnyRefNode"], &[], &["AnyFixedRefFrame"]);
+    let catalog = with_flags(&[
+        ("AnyRefNode", "never_builtin", true),
+        ("AnyFixedRefFrame", "name_only", true),
+        ("AnyFixedRefFrame", "complete", false),
+    ]);
     assert_eq!(
         codes(&catalog, &arm("AnyRefNode &Org = .GlobalRef.DeltodeusAx;")),
         []
