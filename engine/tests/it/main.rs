@@ -5,3 +5,4 @@
 mod diagnostic_codes;
 mod mech_mocap;
 mod seeded_mistakes;
+mod strict;
