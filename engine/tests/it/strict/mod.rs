@@ -447,6 +447,43 @@ fn strict_suite() {
     );
 }
 
+/// The bar of issue 18: at least 95% of the mistakes AnyBody rejects are errors at the right
+/// line, and every valid variant is clean. `strict_suite` holds today's figures through the
+/// known failures; this holds the bar itself.
+#[test]
+#[ignore = "the bar of issue 18 is met only once the strict checker and the full catalog land"]
+fn issue_18_bar() {
+    let (ran, broken) = run_all();
+    assert!(
+        broken.is_empty(),
+        "cases that do not apply:\n{}",
+        broken.join("\n")
+    );
+    let rejected: Vec<&Ran> = ran
+        .iter()
+        .filter(|case| case.rejects == Some(true))
+        .collect();
+    let at_line = rejected
+        .iter()
+        .filter(|case| verdict(&case.expected, &case.outcome) == Verdict::ErrorAtTheLine)
+        .count();
+    let not_clean: Vec<&str> = ran
+        .iter()
+        .filter(|case| case.rejects.is_none() && !case.passed())
+        .map(|case| case.id.as_str())
+        .collect();
+    println!("{}", figures(&ran));
+    assert!(
+        at_line * 100 >= rejected.len() * 95,
+        "{at_line} of {} rejected mistakes are errors at the right line, below 95%",
+        rejected.len()
+    );
+    assert!(
+        not_clean.is_empty(),
+        "valid variants not clean: {not_clean:?}"
+    );
+}
+
 /// The figures: how the rejected mistakes and the valid variants come out, in all and per
 /// category.
 fn figures(ran: &[Ran]) -> String {
