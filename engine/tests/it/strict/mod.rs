@@ -489,7 +489,8 @@ fn issue_18_bar() {
 fn figures(ran: &[Ran]) -> String {
     let mut out = String::new();
     let mut verdicts: BTreeMap<Verdict, usize> = BTreeMap::new();
-    let mut per_category: BTreeMap<(&str, &str), (usize, usize)> = BTreeMap::new();
+    // Per (kind, category): the cases right by the figure's measure, those exactly as expected, all.
+    let mut per_category: BTreeMap<(&str, &str), (usize, usize, usize)> = BTreeMap::new();
     let (mut clean, mut not_clean, mut accepted_right, mut accepted) = (0, 0, 0, 0);
     for case in ran {
         let kind = match case.rejects {
@@ -498,7 +499,10 @@ fn figures(ran: &[Ran]) -> String {
             None => "valid",
         };
         let entry = per_category.entry((kind, &case.category)).or_default();
-        entry.1 += 1;
+        entry.2 += 1;
+        if case.passed() {
+            entry.1 += 1;
+        }
         match case.rejects {
             Some(true) => {
                 let verdict = verdict(&case.expected, &case.outcome);
@@ -550,9 +554,14 @@ fn figures(ran: &[Ran]) -> String {
         "  valid variants: {clean} clean, {not_clean} not clean\n  errors at the right line: {:.1}% (bar: 95%)\n",
         share(at_line, rejected)
     ));
-    out.push_str("  per category (kind, category: right / cases):\n");
-    for ((kind, category), (right, total)) in &per_category {
-        out.push_str(&format!("    {kind:8} {category}: {right} / {total}\n"));
+    out.push_str(
+        "  per category (kind, category: right / exactly as expected / cases; right is an error \
+         at the line for a rejected mistake, the expected result otherwise):\n",
+    );
+    for ((kind, category), (right, exact, total)) in &per_category {
+        out.push_str(&format!(
+            "    {kind:8} {category}: {right} / {exact} / {total}\n"
+        ));
     }
     out
 }
