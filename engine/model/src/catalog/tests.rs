@@ -93,10 +93,16 @@ fn every_base_exists_and_there_are_no_cycles() {
         .filter(|c| c.base.is_none() && c.deprecated_alias_of.is_none())
         .map(|c| c.name.as_str())
         .collect();
+    assert_eq!(roots, ["AnyObject"], "AnyObject is the one root");
+    let children: Vec<&str> = cat
+        .classes()
+        .filter(|c| c.base.as_deref() == Some("AnyObject"))
+        .map(|c| c.name.as_str())
+        .collect();
     assert_eq!(
-        roots,
+        children,
         ["AnyFolder", "AnyValue"],
-        "folders and values are the only roots"
+        "folders and values are the two families under the root"
     );
 }
 
@@ -527,7 +533,8 @@ fn hierarchy_queries() {
             "AnyJoint",
             "AnyKinMeasureOrg",
             "AnyKinMeasure",
-            "AnyFolder"
+            "AnyFolder",
+            "AnyObject"
         ]
     );
     let members = cat.members("AnySeg");
@@ -575,7 +582,21 @@ fn completeness_follows_the_bases() {
     assert!(cat.member_list_complete("AnyVar"));
     assert!(cat.member_list_complete("AnyFolder"));
     assert!(cat.member_list_complete("AnyRefNode"));
-    assert!(!cat.member_list_complete("AnySeg"));
+    assert!(cat.member_list_complete("AnySeg"));
+    assert!(
+        !cat.member_list_complete("AnyRevoluteJoint"),
+        "joints carry built-in measures the catalog cannot list for certain"
+    );
+    assert!(cat.member_list_complete("AnyKinEqSimpleDriver"));
+    assert!(
+        cat.member_path("AnySphericalJoint", "Linear.Pos").is_ok(),
+        "every joint has its Linear measure"
+    );
+    assert!(
+        !cat.member_list_complete("AnyMuscleViaPoint"),
+        "a complete base does not make a partial class complete"
+    );
+    assert!(!cat.member_list_complete("AnyKinMeasureNormComb"));
     assert!(!cat.member_list_complete("AnyBodyStudy"));
     assert!(!cat.member_list_complete("NoSuchClass"));
     // A class marked complete whose base is partial is not complete.
