@@ -68,6 +68,11 @@ impl Preprocessor<'_> {
                     ));
                 }
                 let value = if word == "elif" && parent_active && !taken_before {
+                    // The condition is expanded as active text: while the branch before it
+                    // is the inactive one, expansion would skip every token of it.
+                    if let Some(cond) = self.conds.last_mut() {
+                        cond.active = true;
+                    }
                     self.condition_value("if", token, &operands)
                 } else {
                     word == "else"

@@ -161,6 +161,26 @@ y = 2;
 }
 
 #[test]
+fn elif_after_a_false_if_reads_its_condition() {
+    // The `#elif` line is read while the `#if` branch is still the inactive one: its
+    // condition must be expanded as active text, or it looks empty.
+    let unit = unit(
+        r#"//- /m/main.any
+#define FLAG 2
+#if 0
+x = 0;
+#elif FLAG == 2
+x = 2;
+#else
+x = 3;
+#endif
+"#,
+    );
+    assert_eq!(codes(&unit), Vec::<&str>::new());
+    assert_eq!(squash(&unit.text), "x=2;");
+}
+
+#[test]
 fn class_templates_expand_with_named_arguments() {
     let unit = unit(
         r#"//- /m/main.any
