@@ -10,7 +10,7 @@
 
 mod colors;
 mod completion;
-mod documents;
+pub mod documents;
 mod features;
 mod formatting;
 mod framing;
@@ -886,15 +886,24 @@ impl LanguageServer for Backend {
 
 /// Runs the server on stdin/stdout until the client exits.
 pub async fn run_stdio() {
-    let stdin = framing::guarded(tokio::io::stdin());
-    let stdout = tokio::io::stdout();
+    serve(tokio::io::stdin(), tokio::io::stdout()).await;
+}
+
+/// Runs the server on `input` and `output` until the client exits or `input` ends: what
+/// [`run_stdio`] runs, over any byte streams (the fuzz targets drive it over in-memory pipes).
+pub async fn serve<I, O>(input: I, output: O)
+where
+    I: tokio::io::AsyncRead + Unpin + Send + 'static,
+    O: tokio::io::AsyncWrite + Unpin,
+{
+    let input = framing::guarded(input);
     let (service, socket) = LspService::build(Backend::new)
         // tower-lsp-server routes no trait method for this notification.
         .custom_method("window/workDoneProgress/cancel", Backend::progress_cancel)
         .custom_method(isolation::TEST_PANIC_METHOD, Backend::test_panic)
         .finish();
     // A panic in one handler answers that request with an error; the server goes on.
-    Server::new(stdin, stdout, socket)
+    Server::new(input, output, socket)
         .serve(isolation::CatchPanic::new(service))
         .await;
 }
