@@ -1,0 +1,34 @@
+//! The server's URIs and paths: any string read as a `file:` URI in both path styles, and the
+//! URI of the path it names read back to the same path (the same by the style's rules: a
+//! URI spells a UNC server in lower case, and Windows folds case).
+#![no_main]
+
+use anyscript_lsp::uri::{file_uri_of_path, path_of_file_uri};
+use engine::source::PathStyle;
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let text = String::from_utf8_lossy(data);
+    for style in [PathStyle::Posix, PathStyle::Windows] {
+        if let Some(path) = path_of_file_uri(&text, style)
+            && let Some(uri) = file_uri_of_path(&path, style)
+        {
+            let back = path_of_file_uri(&uri, style);
+            assert!(
+                back.as_deref()
+                    .is_some_and(|back| style.same_name(back, &path)),
+                "{uri} names {back:?}, not {path} ({style:?})"
+            );
+        }
+        // A path, too, gives a URI that names it.
+        if let Some(uri) = file_uri_of_path(&text, style)
+            && let Some(path) = path_of_file_uri(&uri, style)
+        {
+            assert_eq!(
+                file_uri_of_path(&path, style).as_deref(),
+                Some(uri.as_str()),
+                "the path of {uri} gives another URI ({style:?})"
+            );
+        }
+    }
+});
