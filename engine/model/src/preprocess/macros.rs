@@ -285,7 +285,11 @@ impl Preprocessor<'_> {
         let mut closed = false;
         let mut last_end = site.end;
         while let Some(token) = self.next_active() {
-            last_end = token.end;
+            // Unclosed arguments read on past the end of the use's file (into the file that
+            // included it): the reported range ends at the last token of the use's own file.
+            if token.file == site.file {
+                last_end = token.end;
+            }
             let text = self.text_of(&token);
             match text {
                 "(" | "{" | "[" => depth += 1,

@@ -3,6 +3,7 @@
 mod catalog_corpus;
 mod check_inertia;
 mod diagnostic_codes;
+mod fuzz_found;
 mod fuzz_front_end;
 mod incremental;
 mod limits;

@@ -1,0 +1,68 @@
+//! The inputs the fuzz targets (`fuzz/`) found to break a promise of the front end, kept as
+//! data fixtures in `tests/fuzz_found/` (one model each, in the multi-file fixture convention;
+//! the first file is the main file, the lines before it say what was found). Each goes through
+//! the whole front end, from scratch and re-analysed after an edit that appends a blank line to
+//! every file, and every diagnostic must lie inside its file, on character boundaries.
+
+use std::path::Path;
+
+use anyscript_model::analysis::{Analysis, AnalysisOptions, analyze, analyze_after};
+use anyscript_syntax::source::MemoryFiles;
+
+fn fixtures() -> Vec<(String, String)> {
+    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_found");
+    let mut found: Vec<(String, String)> = std::fs::read_dir(&folder)
+        .expect("tests/fuzz_found exists")
+        .filter_map(Result::ok)
+        .map(|entry| entry.path())
+        .filter(|path| path.extension().is_some_and(|ext| ext == "any"))
+        .map(|path| {
+            let text = std::fs::read_to_string(&path).expect("a fixture is UTF-8");
+            (path.display().to_string(), text)
+        })
+        .collect();
+    found.sort();
+    assert!(!found.is_empty(), "no fixtures in {}", folder.display());
+    found
+}
+
+fn main_path(fixture: &str) -> &str {
+    fixture
+        .lines()
+        .find_map(|line| line.strip_prefix("//- "))
+        .map(str::trim)
+        .expect("a fixture names its files")
+}
+
+fn assert_in_bounds(name: &str, analysis: &Analysis) {
+    for diagnostic in &analysis.diagnostics {
+        let text = &analysis.file(diagnostic.file).text;
+        let range = diagnostic.range.clone();
+        assert!(
+            range.start <= range.end
+                && range.end <= text.len()
+                && text.is_char_boundary(range.start)
+                && text.is_char_boundary(range.end),
+            "{name}: {diagnostic:?} is not a range of {}",
+            analysis.file(diagnostic.file).path
+        );
+    }
+}
+
+#[test]
+fn what_the_fuzzers_found_keeps_its_diagnostics_inside_the_files() {
+    let options = AnalysisOptions::default();
+    for (name, fixture) in fixtures() {
+        let main = main_path(&fixture);
+        let first = analyze(&MemoryFiles::from_fixture(&fixture), main, &options);
+        assert_in_bounds(&name, &first);
+        let edited = fixture.replace("\n//- ", "\n\n//- ") + "\n";
+        let again = analyze_after(
+            &MemoryFiles::from_fixture(&edited),
+            main,
+            &options,
+            Some(&first),
+        );
+        assert_in_bounds(&name, &again);
+    }
+}
