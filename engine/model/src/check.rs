@@ -549,16 +549,18 @@ impl<'a> Checker<'a> {
                 (None, None) => {
                     let file_text = &self.unit.file(entry.file).text;
                     let end = file_text.trim_end().len();
+                    // The last character, which may be longer than a byte.
+                    let last = file_text[..end]
+                        .chars()
+                        .next_back()
+                        .map_or(0, char::len_utf8);
                     let count = entry.open_at_end;
                     let what = if count == 1 {
                         "a '{' that is not closed: a '}' is missing".to_owned()
                     } else {
                         format!("{count} '{{' that are not closed: '}}' are missing")
                     };
-                    (
-                        end.saturating_sub(1)..end,
-                        format!("The file ends with {what}"),
-                    )
+                    (end - last..end, format!("The file ends with {what}"))
                 }
             };
             placed.push(Diagnostic::error(
