@@ -277,6 +277,12 @@ fn path_root(path: &str, style: PathStyle) -> (Root, &str) {
                 return (Root::Unc(format!("{server}/{share}")), rest);
             }
         }
+        // More slashes before a drive than a URI's one (`//C:`, no UNC share): still the
+        // drive, or the result (`/C:`) would normalise again to another path.
+        let after = path.trim_start_matches('/');
+        if let Some(letter) = drive_at(after) {
+            return (Root::Drive(letter.to_ascii_uppercase()), &after[2..]);
+        }
     }
     match path.strip_prefix('/') {
         Some(rest) => (Root::Slash, rest),
@@ -499,6 +505,22 @@ fn join_component(dir: &str, component: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn normalizing_a_normalized_path_changes_nothing() {
+        let found = include_str!("../tests/fuzz_found/paths.txt");
+        let paths = found.lines().filter(|line| !line.starts_with('#'));
+        for path in paths.chain(["C:/x", "//server/share/x", "/m/../x", "/c:/x"]) {
+            for style in [PathStyle::Posix, PathStyle::Windows] {
+                let once = normalize_path_in(path, style);
+                assert_eq!(
+                    normalize_path_in(&once, style),
+                    once,
+                    "{path:?} in {style:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn normalizes_windows_and_relative_paths() {
