@@ -20,8 +20,15 @@ fuzz_target!(|data: &[u8]| {
                 "{uri} names {back:?}, not {path} ({style:?})"
             );
         }
-        // A path, too, gives a URI that names it.
-        if let Some(uri) = file_uri_of_path(&text, style)
+        // A path, too, gives a URI that names it. Only a path rooted in the style, though: on
+        // Posix a drive path (`C:/x`, from a model written on Windows) has a URI, but that
+        // URI names the ordinary path `/c:/x` (docs/contracts.md §5.6).
+        let rooted = match style {
+            PathStyle::Posix => text.trim().starts_with(['/', '\\']),
+            PathStyle::Windows => true,
+        };
+        if rooted
+            && let Some(uri) = file_uri_of_path(&text, style)
             && let Some(path) = path_of_file_uri(&uri, style)
         {
             assert_eq!(
