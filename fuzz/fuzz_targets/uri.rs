@@ -27,6 +27,9 @@ fuzz_target!(|data: &[u8]| {
             PathStyle::Posix => text.trim().starts_with(['/', '\\']),
             PathStyle::Windows => true,
         };
+        // A path's surrounding blanks are no part of it (normalize_path_in trims them), but
+        // a URI can carry them escaped; such names are left out.
+        let rooted = rooted && !text.chars().any(|c| c.is_whitespace() || c.is_control());
         if rooted
             && let Some(uri) = file_uri_of_path(&text, style)
             && let Some(path) = path_of_file_uri(&uri, style)
