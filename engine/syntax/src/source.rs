@@ -213,6 +213,22 @@ pub fn normalize_path_in(path: &str, style: PathStyle) -> String {
             _ => parts.push(part),
         }
     }
+    // A `..` after the root can leave a drive first (`/../c:/x`): that is the drive, as
+    // normalising `/c:/x` again would make it.
+    if style == PathStyle::Windows
+        && root == Root::Slash
+        && let Some(first) = parts.first()
+        && let [letter, b':'] = first.as_bytes()
+        && letter.is_ascii_alphabetic()
+    {
+        let letter = char::from(letter.to_ascii_uppercase());
+        let rest = parts[1..].join("/");
+        return if rest.is_empty() {
+            format!("{letter}:")
+        } else {
+            format!("{letter}:/{rest}")
+        };
+    }
     let joined = parts.join("/");
     match root {
         Root::None => joined,
