@@ -213,6 +213,22 @@ pub fn normalize_path_in(path: &str, style: PathStyle) -> String {
             _ => parts.push(part),
         }
     }
+    // A `..` after the root can leave a drive first (`/../c:/x`): that is the drive, as
+    // normalising `/c:/x` again would make it.
+    if style == PathStyle::Windows
+        && root == Root::Slash
+        && let Some(first) = parts.first()
+        && let [letter, b':'] = first.as_bytes()
+        && letter.is_ascii_alphabetic()
+    {
+        let letter = char::from(letter.to_ascii_uppercase());
+        let rest = parts[1..].join("/");
+        return if rest.is_empty() {
+            format!("{letter}:")
+        } else {
+            format!("{letter}:/{rest}")
+        };
+    }
     let joined = parts.join("/");
     match root {
         Root::None => joined,
@@ -276,6 +292,12 @@ fn path_root(path: &str, style: PathStyle) -> (Root, &str) {
             if !server.is_empty() && !share.is_empty() {
                 return (Root::Unc(format!("{server}/{share}")), rest);
             }
+        }
+        // More slashes before a drive than a URI's one (`//C:`, no UNC share): still the
+        // drive, or the result (`/C:`) would normalise again to another path.
+        let after = path.trim_start_matches('/');
+        if let Some(letter) = drive_at(after) {
+            return (Root::Drive(letter.to_ascii_uppercase()), &after[2..]);
         }
     }
     match path.strip_prefix('/') {
@@ -499,6 +521,22 @@ fn join_component(dir: &str, component: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn normalizing_a_normalized_path_changes_nothing() {
+        let found = include_str!("../tests/fuzz_found/paths.txt");
+        let paths = found.lines().filter(|line| !line.starts_with('#'));
+        for path in paths.chain(["C:/x", "//server/share/x", "/m/../x", "/c:/x"]) {
+            for style in [PathStyle::Posix, PathStyle::Windows] {
+                let once = normalize_path_in(path, style);
+                assert_eq!(
+                    normalize_path_in(&once, style),
+                    once,
+                    "{path:?} in {style:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn normalizes_windows_and_relative_paths() {
