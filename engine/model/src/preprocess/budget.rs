@@ -16,6 +16,11 @@ pub(super) const MAX_USE_TOKENS: usize = 1_000_000;
 /// time but no tokens).
 pub(super) const MAX_USE_EXPANSIONS: usize = 100_000;
 
+/// The most class template instances one unit may make. The depth of nested instances is
+/// bounded on its own (64), but a template whose body instantiates itself twice doubles at each
+/// level; AMMR's full-body models make about a hundred.
+pub(super) const MAX_TEMPLATE_INSTANCES: usize = 10_000;
+
 /// What the current macro use has spent; reset when a token that no macro made reaches the
 /// unit.
 #[derive(Debug, Default)]

@@ -484,6 +484,8 @@ struct Preprocessor<'a> {
     at_statement_start: bool,
     emitted_tokens: usize,
     template_depth: usize,
+    /// Class template instances made so far in the unit (see [`budget::MAX_TEMPLATE_INSTANCES`]).
+    template_instances: usize,
     text: String,
     map: Vec<MapEntry>,
     expansions: Vec<Expansion>,
@@ -538,6 +540,7 @@ impl<'a> Preprocessor<'a> {
             at_statement_start: true,
             emitted_tokens: 0,
             template_depth: 0,
+            template_instances: 0,
             text: String::new(),
             map: Vec::new(),
             expansions: Vec::new(),

@@ -213,6 +213,24 @@ impl Preprocessor<'_> {
             self.emit_runaway_instance(template_name, head, &name, &after, has_body);
             return true;
         }
+        if self.template_instances >= super::budget::MAX_TEMPLATE_INSTANCES {
+            if self.template_instances == super::budget::MAX_TEMPLATE_INSTANCES {
+                self.diagnostics.push(Diagnostic::error(
+                    head.file,
+                    Self::range(head),
+                    "expansion-limit",
+                    format!(
+                        "The model makes more than {} class template instances (a template \
+                         that instantiates itself more than once?); the rest are not expanded",
+                        super::budget::MAX_TEMPLATE_INSTANCES
+                    ),
+                ));
+                self.template_instances += 1;
+            }
+            self.emit_runaway_instance(template_name, head, &name, &after, has_body);
+            return true;
+        }
+        self.template_instances += 1;
         let Some(template) = self.templates.get(template_name) else {
             return false;
         };

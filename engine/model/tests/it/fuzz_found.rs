@@ -67,21 +67,26 @@ fn what_the_fuzzers_found_keeps_its_diagnostics_inside_the_files() {
     }
 }
 
-/// Found by the preprocess target on its last run before the deadline and not yet fixed: this
-/// one file (fuzzed bytes around a class template instantiated several times, includes
-/// through an undefined path macro) takes more than 10 s to preprocess in a release build
-/// (over 60 s on a loaded machine). Run it with `--ignored`; once the preprocessor bounds it,
-/// move the input to `tests/fuzz_found/` and drop this test.
+/// Found by the preprocess target: fuzzed bytes around a class template whose body
+/// instantiates it twice, so that every level doubles the instances up to the depth bound; it
+/// took minutes until the unit's class template instances were bounded (`expansion-limit`).
+/// The file is not UTF-8, so it is read as bytes. The time bound only catches a return of the
+/// doubling (a loaded debug build takes some seconds).
 #[test]
-#[ignore = "a known hang of the preprocessor, found by fuzz/run, not fixed yet"]
-fn the_pending_preprocessor_hang_finishes_within_ten_seconds() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fuzz_found/pending/preprocess_timeout.bin");
+fn a_doubling_class_template_is_stopped() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_found/doubling_template.bin");
     let bytes = std::fs::read(path).expect("the input is kept");
     let mut memory = MemoryFiles::new();
     memory.insert("/m/main.any", &String::from_utf8_lossy(&bytes));
     let start = std::time::Instant::now();
     let analysis = analyze(&memory, "/m/main.any", &AnalysisOptions::default());
-    assert_in_bounds("preprocess_timeout.bin", &analysis);
-    assert!(start.elapsed().as_secs() < 10, "took {:?}", start.elapsed());
+    assert_in_bounds("doubling_template.bin", &analysis);
+    assert!(
+        analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "expansion-limit"),
+        "the instances are bounded"
+    );
+    assert!(start.elapsed().as_secs() < 60, "took {:?}", start.elapsed());
 }

@@ -232,6 +232,24 @@ fn templates_that_instantiate_each_other_are_stopped() {
 }
 
 #[test]
+fn a_template_that_instantiates_itself_twice_is_stopped() {
+    // Each instance makes two more: the depth bound (64) alone would allow 2^64 instances.
+    let text = "#class_template T() { T a = {}; T b = {}; };\nMain = { T t = {}; };\n";
+    let analysis = analysed_text(text);
+    let limit: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "expansion-limit")
+        .collect();
+    assert_eq!(limit.len(), 1, "{:?}", codes(&analysis));
+    assert!(
+        limit[0].message.contains("class template instances"),
+        "{}",
+        limit[0].message
+    );
+}
+
+#[test]
 fn includes_nested_too_deep_are_stopped() {
     // 1,000 files, each including the next: no cycle, only depth.
     let mut files = MemoryFiles::new();
