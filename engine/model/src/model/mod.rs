@@ -275,10 +275,13 @@ impl Model {
 
     /// The child of `object` named `name`, if declared (references not followed).
     pub fn child(&self, object: ObjectId, name: &str) -> Option<ObjectId> {
-        if let Some(&child) = self.children.get(&(object, name_hash(name)))
-            && *self.objects[child.0 as usize].name == *name
-        {
-            return Some(child);
+        // Every child's (parent, hash) has a slot (`add_child`), so a missing slot means no
+        // child of that name. Only a slot held by another name (a collision) needs the scan:
+        // scanning on every miss made building a folder of n objects quadratic, since each
+        // declaration first asks whether its name is taken.
+        let &slot = self.children.get(&(object, name_hash(name)))?;
+        if *self.objects[slot.0 as usize].name == *name {
+            return Some(slot);
         }
         self.objects[object.0 as usize]
             .children

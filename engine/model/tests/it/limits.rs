@@ -251,3 +251,17 @@ fn includes_nested_too_deep_are_stopped() {
         .collect();
     assert_eq!(found.len(), 1, "{:?}", codes(&analysis));
 }
+
+#[test]
+fn a_long_chain_of_declarations_in_one_folder_is_checked_in_linear_time() {
+    // Each declaration asks whether its name is taken; that lookup once scanned the folder's
+    // children on every miss, and 100,000 lines took minutes. 20,000 now take well under a
+    // second in release; the bound of `analysed` only catches a return of the quadratic cost.
+    let mut text = String::from("Main = {\nAnyVar x0 = 0;\n");
+    for i in 1..20_000 {
+        text.push_str(&format!("AnyVar x{i} = x{} + 1;\n", i - 1));
+    }
+    text.push_str("};\n");
+    let analysis = analysed_text(&text);
+    assert_eq!(codes(&analysis), Vec::<&str>::new());
+}
