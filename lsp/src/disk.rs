@@ -17,6 +17,74 @@ use std::sync::{Arc, RwLock};
 use engine::source::{FileProvider, PathStyle, normalize_path};
 use engine::workspace::{Entry, EntryKind};
 
+/// The largest file either tool reads (text or binary). AnyBody's models and the data files
+/// they name are far smaller (the AMMR's largest file is under 4 MB); the bound is what keeps a
+/// file that never ends (`/proc`'s files, which say they are empty) or a huge one from filling
+/// the memory. It applies to the bytes read, not to what the file system says the size is.
+pub const MAX_FILE_BYTES: u64 = 256 * 1024 * 1024;
+
+/// Why a file that is there was not read: the words of [`FileProvider::unreadable`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Refusal {
+    /// A device, pipe or socket (`/dev/zero`, a FIFO): reading one may never end or block.
+    NotAFile,
+    /// More than [`MAX_FILE_BYTES`].
+    TooLarge,
+    /// The operating system's error (permission denied, ...).
+    Io(io::ErrorKind),
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Refusal::NotAFile => f.write_str("not a regular file: devices and pipes are not read"),
+            Refusal::TooLarge => write!(
+                f,
+                "larger than {} MiB, the most a file may hold",
+                MAX_FILE_BYTES / (1024 * 1024)
+            ),
+            Refusal::Io(kind) => write!(f, "{kind}"),
+        }
+    }
+}
+
+/// The bytes of the regular file at `path`, at most `limit` of them. `Ok(None)` when there is
+/// nothing at `path`.
+///
+/// Why the checks: `std::fs::read` of `/dev/zero` never ends, of a FIFO blocks in `open`, and of
+/// a file in `/proc` reads more than its size says; so the type is checked before opening (and
+/// again on the opened handle), and the reading stops one byte past the limit whatever the size
+/// said.
+pub fn read_limited(path: &Path, limit: u64) -> Result<Option<Vec<u8>>, Refusal> {
+    use std::io::Read;
+    let metadata = match std::fs::metadata(path) {
+        Ok(metadata) => metadata,
+        Err(error) if error.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(error) => return Err(Refusal::Io(error.kind())),
+    };
+    if metadata.is_dir() {
+        return Ok(None);
+    }
+    if !metadata.is_file() {
+        return Err(Refusal::NotAFile);
+    }
+    if metadata.len() > limit {
+        return Err(Refusal::TooLarge);
+    }
+    let file = std::fs::File::open(path).map_err(|error| Refusal::Io(error.kind()))?;
+    if !file.metadata().is_ok_and(|opened| opened.is_file()) {
+        return Err(Refusal::NotAFile);
+    }
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|error| Refusal::Io(error.kind()))?;
+    if bytes.len() as u64 > limit {
+        return Err(Refusal::TooLarge);
+    }
+    Ok(Some(bytes))
+}
+
 /// Open editor buffers by engine path: text that stands for the file of that path, saved or not.
 pub type Buffers = Arc<HashMap<String, Arc<str>>>;
 
@@ -27,6 +95,8 @@ pub struct DiskFiles {
     buffers: Buffers,
     files: RwLock<HashMap<String, Option<Arc<str>>>>,
     dirs: RwLock<HashMap<String, Option<Vec<String>>>>,
+    /// Files that are there but were not read, and why.
+    refused: RwLock<HashMap<String, Refusal>>,
 }
 
 impl DiskFiles {
@@ -82,6 +152,20 @@ fn os_path(path: &str) -> PathBuf {
 }
 
 impl DiskFiles {
+    /// The bytes of the file at `path` on disk within [`MAX_FILE_BYTES`]; a refusal is kept
+    /// for [`FileProvider::unreadable`].
+    fn read_disk(&self, path: &str) -> Option<Vec<u8>> {
+        match read_limited(&os_path(path), MAX_FILE_BYTES) {
+            Ok(bytes) => bytes,
+            Err(refusal) => {
+                if let Ok(mut refused) = self.refused.write() {
+                    refused.insert(path.to_owned(), refusal);
+                }
+                None
+            }
+        }
+    }
+
     /// The open buffer for `path`. On Windows the file system ignores case, so a buffer the
     /// client opened with another spelling (`c:/m/model/segs.any` for `C:/m/Model/Segs.any`)
     /// stands for the same file.
@@ -110,8 +194,8 @@ impl FileProvider for DiskFiles {
         {
             return cached;
         }
-        let text = std::fs::read(os_path(path))
-            .ok()
+        let text = self
+            .read_disk(path)
             .map(|bytes| Arc::from(engine::text::decode(&bytes)));
         if let Ok(mut files) = self.files.write() {
             files.insert(path.to_owned(), text.clone());
@@ -141,7 +225,12 @@ impl FileProvider for DiskFiles {
     fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>> {
         // Binary data files are read once per model and not shared with the text cache; open
         // buffers are text, and the data files' bytes are on disk.
-        std::fs::read(os_path(path)).ok().map(Arc::from)
+        self.read_disk(path).map(Arc::from)
+    }
+
+    fn unreadable(&self, path: &str) -> Option<String> {
+        let refused = self.refused.read().ok()?;
+        refused.get(path).map(Refusal::to_string)
     }
 
     fn exists(&self, path: &str) -> bool {
@@ -277,6 +366,33 @@ mod tests {
         let dir_path = engine_path(dir.path()).expect("exists");
         assert!(disk.exists(&dir_path));
         assert_eq!(disk.read(&format!("{dir_path}/missing.any")), None);
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn devices_and_files_past_the_limit_are_refused_with_a_reason() {
+        assert_eq!(
+            read_limited(Path::new("/dev/zero"), MAX_FILE_BYTES),
+            Err(Refusal::NotAFile)
+        );
+        let dir = tempfile::tempdir().expect("temporary directory");
+        let file = dir.path().join("big.txt");
+        std::fs::write(&file, b"0123456789").expect("write");
+        assert_eq!(read_limited(&file, 9), Err(Refusal::TooLarge));
+        assert_eq!(read_limited(&file, 10), Ok(Some(b"0123456789".to_vec())));
+        assert_eq!(read_limited(&dir.path().join("absent"), 10), Ok(None));
+        assert_eq!(read_limited(dir.path(), 10), Ok(None));
+        // A file that says it is empty and is not: the limit counts what is read.
+        if let Ok(Some(status)) = read_limited(Path::new("/proc/self/status"), 16) {
+            panic!("read {} bytes past the limit", status.len());
+        }
+        let disk = DiskFiles::new();
+        let zero = "/dev/zero";
+        assert_eq!(disk.read(zero), None);
+        assert_eq!(
+            disk.unreadable(zero).as_deref(),
+            Some("not a regular file: devices and pipes are not read")
+        );
     }
 
     #[test]

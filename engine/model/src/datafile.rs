@@ -118,6 +118,13 @@ pub(crate) fn read_data_files(
                 None,
             )
         };
+        let why = || {
+            resolved
+                .as_deref()
+                .and_then(|path| provider.unreadable(path))
+                .map(|reason| format!(" ({reason})"))
+                .unwrap_or_default()
+        };
         if binary && bytes.is_none() {
             // Choice (I): a warning, not AnyBody's load error. A surface is needed only by
             // the mechanics that use it (a contact reports it when it runs), and snapshots of
@@ -126,14 +133,14 @@ pub(crate) fn read_data_files(
                 location.file,
                 location.range.clone(),
                 DATA_FILE_NOT_FOUND,
-                format!("'{name}' : cannot open the surface file {path}"),
+                format!("'{name}' : cannot open the surface file {path}{}", why()),
             ));
         } else if text.is_none() && bytes.is_none() {
             diagnostics.push(Diagnostic::error(
                 location.file,
                 location.range.clone(),
                 DATA_FILE_NOT_FOUND,
-                format!("'{name}' : cannot open the data file {path}"),
+                format!("'{name}' : cannot open the data file {path}{}", why()),
             ));
         }
         files.insert(

@@ -38,6 +38,14 @@ pub trait FileProvider: Send + Sync {
     /// is none. Open editor buffers are text, so a provider may read these from disk alone.
     fn read_bytes(&self, path: &str) -> Option<Arc<[u8]>>;
 
+    /// Why the file at `path` was not read although it may be there (`not a regular file`,
+    /// `larger than 256 MiB`, `permission denied`), for the message of an include or data file
+    /// that cannot be opened; `None` when it is simply absent or was read.
+    fn unreadable(&self, path: &str) -> Option<String> {
+        let _ = path;
+        None
+    }
+
     /// Whether a file or directory exists at `path` (for `#ifpathexists`).
     fn exists(&self, path: &str) -> bool {
         self.read(path).is_some() || self.list_dir(path).is_some()
@@ -448,6 +456,13 @@ impl<'a> SourceDb<'a> {
         }
         let text = self.provider.read(&resolved)?;
         Some(self.add(resolved, text))
+    }
+
+    /// Why the file at `path` could not be loaded although it exists (the provider's
+    /// [`FileProvider::unreadable`] of the resolved path), for the message that says so.
+    pub fn unreadable(&mut self, path: &str) -> Option<String> {
+        let resolved = self.resolve(path)?;
+        self.provider.unreadable(&resolved)
     }
 
     /// Adds a file whose text the caller already has.

@@ -131,11 +131,16 @@ impl Preprocessor<'_> {
             if unknown_path_name {
                 return;
             }
+            let why = self
+                .db
+                .unreadable(&resolved)
+                .map(|reason| format!(" ({reason})"))
+                .unwrap_or_default();
             self.diagnostics.push(Diagnostic::error(
                 directive.file,
                 range,
                 "include-not-found",
-                format!("Cannot open file : {written}"),
+                format!("Cannot open file : {written}{why}"),
             ));
             return;
         };

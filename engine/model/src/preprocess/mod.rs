@@ -343,12 +343,16 @@ impl Unit {
 pub fn preprocess(provider: &dyn FileProvider, main_path: &str, options: &Options) -> Unit {
     let mut db = SourceDb::new(provider);
     let Some(main) = db.load(main_path) else {
+        let why = db
+            .unreadable(main_path)
+            .map(|reason| format!(" ({reason})"))
+            .unwrap_or_default();
         let main = db.add(main_path.to_owned(), Arc::from(""));
         let diagnostic = Diagnostic::error(
             main,
             0..0,
             "include-not-found",
-            format!("Cannot open file : {main_path}"),
+            format!("Cannot open file : {main_path}{why}"),
         );
         return Unit {
             files: db.into_files(),
