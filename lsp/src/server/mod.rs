@@ -166,7 +166,13 @@ impl State {
 pub struct Backend {
     client: Client,
     state: Arc<Mutex<State>>,
+    /// Becomes `true` once the workspace's main files are discovered (after `initialized`).
+    discovered: tokio::sync::watch::Sender<bool>,
 }
+
+/// How long an opened document waits for the discovery of the workspace's main files before
+/// it is analysed without them (a client that never sends `initialized`).
+const DISCOVERY_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 
 impl Backend {
     /// `window/workDoneProgress/cancel`: the user stopped a study run.
@@ -202,7 +208,17 @@ impl Backend {
         Backend {
             client,
             state: Arc::new(Mutex::new(State::default())),
+            discovered: tokio::sync::watch::channel(false).0,
         }
+    }
+
+    /// Waits until the workspace's main files are known (or [`DISCOVERY_WAIT`] has passed).
+    /// Why: handlers run concurrently, so a `didOpen` sent right after `initialized` can come
+    /// in while a large workspace is still being walked, and would find no main file for a
+    /// file that is no main file itself.
+    async fn discovery_done(&self) {
+        let mut done = self.discovered.subscribe();
+        let _ = tokio::time::timeout(DISCOVERY_WAIT, done.wait_for(|done| *done)).await;
     }
 
     /// The main files to analyse for a change of `path`.
@@ -562,6 +578,7 @@ impl LanguageServer for Backend {
             lock(&state).discovered_mains = mains;
         })
         .await;
+        self.discovered.send_replace(true);
     }
 
     async fn shutdown(&self) -> Result<()> {
@@ -586,6 +603,7 @@ impl LanguageServer for Backend {
                 ),
             );
         }
+        self.discovery_done().await;
         self.schedule(path);
     }
 
