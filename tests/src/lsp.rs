@@ -300,6 +300,46 @@ impl LspClient {
         })
     }
 
+    /// Sends one ranged (incremental) change of `uri` to `version`: the text between the
+    /// 0-based `(line, character)` positions `start` and `end` becomes `text`.
+    pub fn change(
+        &mut self,
+        uri: &str,
+        version: i64,
+        start: (usize, usize),
+        end: (usize, usize),
+        text: &str,
+    ) {
+        self.notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": {"uri": uri, "version": version},
+                "contentChanges": [{
+                    "range": {
+                        "start": {"line": start.0, "character": start.1},
+                        "end": {"line": end.0, "character": end.1},
+                    },
+                    "text": text,
+                }],
+            }),
+        );
+    }
+
+    /// Drops what the backlog holds (notifications no test step waits for), so that a long
+    /// test does not search an ever longer backlog.
+    pub fn clear_backlog(&mut self) {
+        self.backlog.clear();
+    }
+
+    /// The server's resident memory in bytes (`/proc/PID/statm`), `None` where there is no
+    /// `/proc` or the process is gone.
+    pub fn resident_bytes(&self) -> Option<u64> {
+        let statm = std::fs::read_to_string(format!("/proc/{}/statm", self.pid())).ok()?;
+        let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+        // The page size of every Linux the tests run on; statm counts pages.
+        Some(pages * 4096)
+    }
+
     /// The server's process id (to read its memory use).
     pub fn pid(&self) -> u32 {
         self.child.id()
