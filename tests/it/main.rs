@@ -18,6 +18,7 @@ mod lsp_studies;
 mod lsp_uris;
 mod neovim;
 mod run_cli;
+mod security;
 mod soak;
 mod syntax_cli;
 mod temp_models;

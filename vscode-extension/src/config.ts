@@ -35,8 +35,10 @@ function expand(value: string, context: SettingsContext): string {
 
 /**
  * The section to send: a deep copy of `section` where `mainFiles` entries and `pathMacros` values
- * are expanded (`~`, `${workspaceFolder}`, `${userHome}`, `${env:NAME}`) and made absolute, and
- * `run.enabled` is forced to `false` in an untrusted workspace.
+ * are expanded (`~`, `${workspaceFolder}`, `${userHome}`, `${env:NAME}`) and made absolute,
+ * `run.enabled` is forced to `false` in an untrusted workspace, and `workspaceTrusted` says
+ * whether the workspace is trusted (the server then answers runs with "disabled in an untrusted
+ * workspace").
  */
 export function serverSettings(section: SettingsSection, context: SettingsContext): { [key: string]: Json } {
   const result: { [key: string]: Json } = JSON.parse(JSON.stringify(section ?? {}));
@@ -59,6 +61,8 @@ export function serverSettings(section: SettingsSection, context: SettingsContex
     run["enabled"] = false;
   }
   result["run"] = run;
+  // Said apart from `run.enabled`, so that the server can tell the user why nothing runs.
+  result["workspaceTrusted"] = context.trusted;
   return result;
 }
 

@@ -58,6 +58,10 @@ pub struct RunSettings {
     pub time_limit_seconds: f64,
     /// `anyscript.run.writeOutputFiles` (default true).
     pub write_output_files: bool,
+    /// `anyscript.workspaceTrusted` (default true): a client sends `false` for a workspace
+    /// the user has not trusted (VS Code's restricted mode), where nothing runs whatever
+    /// `enabled` says.
+    pub trusted: bool,
 }
 
 impl Default for RunSettings {
@@ -66,6 +70,7 @@ impl Default for RunSettings {
             enabled: true,
             time_limit_seconds: 600.0,
             write_output_files: true,
+            trusted: true,
         }
     }
 }
@@ -87,6 +92,10 @@ impl RunSettings {
             write_output_files: get("writeOutputFiles")
                 .and_then(Value::as_bool)
                 .unwrap_or(defaults.write_output_files),
+            trusted: section
+                .get("workspaceTrusted")
+                .and_then(Value::as_bool)
+                .unwrap_or(defaults.trusted),
         }
     }
 
@@ -578,12 +587,15 @@ pub async fn run_operation(
         .and_then(Value::as_str)
         .ok_or("anyscript.runOperation needs {\"uri\", \"operation\"}")?
         .to_owned();
-    let (study, operation) = mech::split_operation(&operation_path).ok_or_else(|| {
-        format!(
+    let Some((study, operation)) = mech::split_operation(&operation_path) else {
+        if let Some(skipped) = skipped_operation(&lock(state), &path, &operation_path) {
+            return Ok(answer(&skipped, &operation_path));
+        }
+        return Err(format!(
             "{operation_path}: expected STUDY.OPERATION (operations: {})",
             mech::Operation::names()
-        )
-    })?;
+        ));
+    };
     let study = study.to_owned();
     let (main, analysis, token, cancel, progress_support, refresh_support, calibration, settings) = {
         let mut state = lock(state);
@@ -615,7 +627,9 @@ pub async fn run_operation(
     let ran_on = Arc::downgrade(&analysis);
     let errors = analysis.error_count();
     let mut active: Option<ActiveRun> = None;
-    let result = if !settings.enabled {
+    let result = if !settings.trusted {
+        not_run(&operation_path, RUNS_UNTRUSTED)
+    } else if !settings.enabled {
         not_run(&operation_path, RUNS_DISABLED)
     } else if errors > 0 {
         // AnyBody runs nothing of a model that did not load.
@@ -848,6 +862,47 @@ const RUNS_DISABLED: &str = "Study runs are disabled (the setting `anyscript.run
 false; an editor turns it off in a workspace it does not trust, since a run writes the files \
 the model's AnyOutputFile objects name)";
 
+/// Why a run did not start in a workspace the client does not trust.
+const RUNS_UNTRUSTED: &str = "Study runs are disabled in an untrusted workspace: the model is \
+analysed, but nothing runs until the workspace is trusted";
+
+/// The operation classes whose objects AnyBody runs by executing something outside the model:
+/// a program, or console macro commands. The tools never execute anything, so these are
+/// skipped, never emulated.
+const EXECUTING_OPERATIONS: [&str; 2] = ["AnyOperationShellExec", "AnyOperationMacro"];
+
+/// The answer for `operation_path` when it names an operation object (an `AnyOperation`, such
+/// as an `AnyOperationShellExec`) rather than a study's operation: skipped, with a message
+/// that says nothing was executed. `None` when it names no such object.
+fn skipped_operation(state: &State, path: &str, operation_path: &str) -> Option<RunResult> {
+    let (_, analysis) = model_of(state, path)?;
+    let id = mech::find_object(&analysis.model, catalog(), operation_path)?;
+    let class = analysis.model.object(id).class.clone();
+    if !catalog().is_subclass_of(&class, "AnyOperation") {
+        return None;
+    }
+    let what = if EXECUTING_OPERATIONS
+        .iter()
+        .any(|executing| catalog().is_subclass_of(&class, executing))
+    {
+        "it would execute a program or macro commands, which the tools never do"
+    } else {
+        "the tools run only the operations of a study"
+    };
+    let text = format!("{operation_path} ({class}) is skipped: {what}; nothing was executed");
+    let mut result = not_run(operation_path, &text);
+    result.messages = vec![mech::run_message(
+        engine::diagnostics::Severity::Warning,
+        None,
+        text.clone(),
+        None,
+        None,
+        format!("WARNING : {text}"),
+        None,
+    )];
+    Some(result)
+}
+
 /// Sets `cancel` (and `timed_out`) once `limit` has passed; the run then stops before its next
 /// step as a cancelled one does. Dropping the handle ends the timer.
 fn stop_after(
@@ -957,6 +1012,8 @@ mod settings_tests {
             &json!({"run.enabled": "no", "run.timeLimitSeconds": -5, "run.writeOutputFiles": 1}),
         );
         assert_eq!(wrong, RunSettings::default());
+        assert!(RunSettings::from_json(&json!({})).trusted);
+        assert!(!RunSettings::from_json(&json!({"workspaceTrusted": false})).trusted);
         let flat = RunSettings::from_json(&json!({"run.timeLimitSeconds": 1.5}));
         assert_eq!(
             flat.time_limit(),

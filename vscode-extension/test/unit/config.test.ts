@@ -39,6 +39,12 @@ describe("settings plumbing", () => {
     assert.deepEqual(serverSettings({}, { ...linux, trusted: false })["run"], { enabled: false });
   });
 
+  it("tells the server whether the workspace is trusted, whatever the section says", () => {
+    assert.equal(serverSettings({}, { ...linux, trusted: false })["workspaceTrusted"], false);
+    assert.equal(serverSettings({ workspaceTrusted: true }, { ...linux, trusted: false })["workspaceTrusted"], false);
+    assert.equal(serverSettings({ workspaceTrusted: false }, linux)["workspaceTrusted"], true);
+  });
+
   it("does not change the section it was given", () => {
     const section = { mainFiles: ["a.main.any"], run: { enabled: true } };
     serverSettings(section, { ...linux, trusted: false });
@@ -47,7 +53,7 @@ describe("settings plumbing", () => {
 
   it("wraps the section for didChangeConfiguration", () => {
     const params = didChangeConfigurationParams({ defines: { A: "1" } }, linux);
-    assert.deepEqual(params, { settings: { anyscript: { defines: { A: "1" }, run: {} } } });
+    assert.deepEqual(params, { settings: { anyscript: { defines: { A: "1" }, run: {}, workspaceTrusted: true } } });
   });
 
   it("reads the client-only server settings", () => {

@@ -53,6 +53,13 @@ describe("language configuration", () => {
     assert.equal(pkg.capabilities.untrustedWorkspaces.supported, "limited");
   });
 
+  it("keeps a workspace's own values of the server and run settings out of restricted mode", () => {
+    const restricted: string[] = pkg.capabilities.untrustedWorkspaces.restrictedConfigurations;
+    for (const name of ["anyscript.server.path", "anyscript.server.extraArgs", "anyscript.run.enabled", "anyscript.run.writeOutputFiles"]) {
+      assert.ok(restricted.includes(name), name);
+    }
+  });
+
   it("gives .any, .anymcr and .anyset languages of their own, each with a grammar", () => {
     const languages: Array<{ id: string; extensions: string[] }> = pkg.contributes.languages;
     const byExtension = new Map(languages.flatMap((l) => l.extensions.map((e) => [e, l.id] as const)));
