@@ -7,6 +7,12 @@ use nalgebra::Vector3;
 use super::{Collector, default_settings, varies};
 use crate::system::{ConstraintRole, Criterion, Settings};
 
+/// The most Newton iterations one kinematic step takes, whatever the study's `MaxIteration`
+/// asks: a run's time limit is checked between steps, so a step of a billion iterations on a
+/// model that never converges would hold the run (and its thread) for hours. AnyBody's default
+/// is 100, and a model that needs more than a few hundred does not converge.
+pub const MAX_NEWTON_ITERATIONS: usize = 10_000;
+
 impl Collector<'_> {
     /// The study's own variables whose values follow the motion or the time, such as the
     /// hand-written checks of `InverseDynamics = { AnyVec3 M = ...; };`: reported at every step
@@ -70,7 +76,7 @@ impl Collector<'_> {
                 settings.kinematic_tol =
                     self.number_or(study, &format!("{operation}.KinematicTol"), 1e-6);
                 let max = self.number_or(study, &format!("{operation}.MaxIteration"), 100.0);
-                settings.max_iteration = max.max(1.0) as usize;
+                settings.max_iteration = (max.max(1.0) as usize).min(MAX_NEWTON_ITERATIONS);
             }
         }
         // The v3 settings (docs/mechanics.md §5): min/max with an optional linear penalty e₁
