@@ -5,8 +5,9 @@
 //! of a fresh analysis of the final text, and its resident memory must stop growing.
 //!
 //! `soak_1000_edits` runs in the normal suite; `soak_10000_edits` is `#[ignore]`d because a
-//! debug build needs several minutes for it, and `.ci/run` runs it in release
-//! (`cargo test --release -p anyscript-tests --test it soak -- --ignored`).
+//! debug server needs several minutes for it, and `.ci/run` runs it against the release server
+//! (`ANYSCRIPT_LSP_BIN=target/release/anyscript-lsp cargo test -p anyscript-tests --test it
+//! soak_10000_edits -- --ignored --nocapture`; the figures are in the README, "Tests").
 
 use std::fs;
 use std::time::{Duration, Instant};
