@@ -589,7 +589,7 @@ impl LanguageServer for Backend {
         let Some(path) = path_of_uri(&params.text_document.uri) else {
             return;
         };
-        {
+        let needs_discovery = {
             let mut state = lock(&self.state);
             state
                 .client_uris
@@ -602,8 +602,19 @@ impl LanguageServer for Backend {
                     params.text_document.version,
                 ),
             );
+            // Only a file that no setting, model or look of its own makes a main file needs
+            // the discovered ones; any other is scheduled at once, so that a request that waits
+            // for its analysis (colours) finds it scheduled.
+            state.settings.main_files.is_empty()
+                && !state
+                    .mains_of_file
+                    .get(&path)
+                    .is_some_and(|mains| !mains.is_empty())
+                && !workspace::looks_like_main(&path, &params.text_document.text)
+        };
+        if needs_discovery {
+            self.discovery_done().await;
         }
-        self.discovery_done().await;
         self.schedule(path);
     }
 
