@@ -240,7 +240,18 @@ impl LspClient {
     /// Waits for `publishDiagnostics` of `uri` with `version` (any version if `None`) and
     /// returns its diagnostics.
     pub fn diagnostics(&mut self, uri: &str, version: Option<i64>) -> Vec<Value> {
-        let deadline = Instant::now() + TIMEOUT;
+        self.diagnostics_within(uri, version, TIMEOUT)
+    }
+
+    /// [`Self::diagnostics`], waiting up to `timeout` instead of [`TIMEOUT`] (a model made to
+    /// be slow, on a busy machine).
+    pub fn diagnostics_within(
+        &mut self,
+        uri: &str,
+        version: Option<i64>,
+        timeout: Duration,
+    ) -> Vec<Value> {
+        let deadline = Instant::now() + timeout;
         let matches = |message: &Value| {
             message.get("method") == Some(&json!("textDocument/publishDiagnostics"))
                 && message["params"]["uri"] == json!(uri)
