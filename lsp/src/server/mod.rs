@@ -606,10 +606,10 @@ impl LanguageServer for Backend {
             // the discovered ones; any other is scheduled at once, so that a request that waits
             // for its analysis (colours) finds it scheduled.
             state.settings.main_files.is_empty()
-                && !state
+                && state
                     .mains_of_file
                     .get(&path)
-                    .is_some_and(|mains| !mains.is_empty())
+                    .is_none_or(|mains| mains.is_empty())
                 && !workspace::looks_like_main(&path, &params.text_document.text)
         };
         if needs_discovery {
