@@ -296,6 +296,15 @@ impl Backend {
                 let reader = Arc::clone(&reader);
                 let options = options.clone();
                 let main_for_task = main.clone();
+                // An edit that came in after this one scheduled a newer analysis, which
+                // reads the newer text: this one would be thrown away, so it does not start.
+                // Without this, a burst of edits (a paste, a fast typist in a large model)
+                // runs one whole analysis per edit side by side, each holding a model.
+                if lock(&state).generation.get(&main).copied() != Some(generation) {
+                    // The newer analysis publishes for the path, not the syntax-only fallback.
+                    holds_path = true;
+                    continue;
+                }
                 let before = lock(&state).models.get(&main).map(|e| e.analysis.clone());
                 status::send(
                     &client,
@@ -306,19 +315,41 @@ impl Backend {
                     None,
                 )
                 .await;
+                let superseded = {
+                    let state = state.clone();
+                    let main = main.clone();
+                    move || lock(&state).generation.get(&main).copied() != Some(generation)
+                };
                 let result = tokio::task::spawn_blocking(move || {
+                    // Checked again on the blocking thread: the status was sent meanwhile.
+                    if superseded() {
+                        return None;
+                    }
                     isolation::test_panic_in_analysis(&main_for_task);
                     let provider: &dyn FileProvider = reader.as_ref();
-                    analyze_after(provider, &main_for_task, &options, previous.as_deref())
+                    Some(analyze_after(
+                        provider,
+                        &main_for_task,
+                        &options,
+                        previous.as_deref(),
+                    ))
                 })
                 .await;
-                let Ok(analysis) = result else {
-                    client
-                        .log_message(MessageType::ERROR, format!("analysis of {main} failed"))
-                        .await;
-                    // The last analysis still stands: the status must not stay `analysing`.
-                    status::send_analysed(&client, &state, &main, before.as_deref()).await;
-                    continue;
+                let analysis = match result {
+                    Ok(Some(analysis)) => analysis,
+                    Ok(None) => {
+                        // Superseded: the newer analysis sends the status and publishes.
+                        holds_path = true;
+                        continue;
+                    }
+                    Err(_) => {
+                        client
+                            .log_message(MessageType::ERROR, format!("analysis of {main} failed"))
+                            .await;
+                        // The last analysis still stands: the status must not stay `analysing`.
+                        status::send_analysed(&client, &state, &main, before.as_deref()).await;
+                        continue;
+                    }
                 };
                 let analysis = Arc::new(analysis);
                 let files: Vec<String> = analysis.real_files().map(|f| f.path.clone()).collect();
