@@ -197,6 +197,12 @@ fn soak(folders: usize, edits: usize, every: usize, seed: u64) -> Vec<u64> {
             if let Some(bytes) = client.resident_bytes() {
                 memory.push(bytes);
             }
+            // As it goes, so that a run stopped by a time limit still shows its figures.
+            eprintln!(
+                "soak: {version} edits, {:.0?}, resident {} MiB",
+                started.elapsed(),
+                memory.last().map_or(0, |bytes| bytes / (1024 * 1024))
+            );
         }
     }
     let took = started.elapsed();
