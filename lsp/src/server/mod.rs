@@ -166,7 +166,13 @@ impl State {
 pub struct Backend {
     client: Client,
     state: Arc<Mutex<State>>,
+    /// Becomes `true` once the workspace's main files are discovered (after `initialized`).
+    discovered: tokio::sync::watch::Sender<bool>,
 }
+
+/// How long an opened document waits for the discovery of the workspace's main files before
+/// it is analysed without them (a client that never sends `initialized`).
+const DISCOVERY_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 
 impl Backend {
     /// `window/workDoneProgress/cancel`: the user stopped a study run.
@@ -202,7 +208,17 @@ impl Backend {
         Backend {
             client,
             state: Arc::new(Mutex::new(State::default())),
+            discovered: tokio::sync::watch::channel(false).0,
         }
+    }
+
+    /// Waits until the workspace's main files are known (or [`DISCOVERY_WAIT`] has passed).
+    /// Why: handlers run concurrently, so a `didOpen` sent right after `initialized` can come
+    /// in while a large workspace is still being walked, and would find no main file for a
+    /// file that is no main file itself.
+    async fn discovery_done(&self) {
+        let mut done = self.discovered.subscribe();
+        let _ = tokio::time::timeout(DISCOVERY_WAIT, done.wait_for(|done| *done)).await;
     }
 
     /// The main files to analyse for a change of `path`.
@@ -280,6 +296,15 @@ impl Backend {
                 let reader = Arc::clone(&reader);
                 let options = options.clone();
                 let main_for_task = main.clone();
+                // An edit that came in after this one scheduled a newer analysis, which
+                // reads the newer text: this one would be thrown away, so it does not start.
+                // Without this, a burst of edits (a paste, a fast typist in a large model)
+                // runs one whole analysis per edit side by side, each holding a model.
+                if lock(&state).generation.get(&main).copied() != Some(generation) {
+                    // The newer analysis publishes for the path, not the syntax-only fallback.
+                    holds_path = true;
+                    continue;
+                }
                 let before = lock(&state).models.get(&main).map(|e| e.analysis.clone());
                 status::send(
                     &client,
@@ -290,19 +315,41 @@ impl Backend {
                     None,
                 )
                 .await;
+                let superseded = {
+                    let state = state.clone();
+                    let main = main.clone();
+                    move || lock(&state).generation.get(&main).copied() != Some(generation)
+                };
                 let result = tokio::task::spawn_blocking(move || {
+                    // Checked again on the blocking thread: the status was sent meanwhile.
+                    if superseded() {
+                        return None;
+                    }
                     isolation::test_panic_in_analysis(&main_for_task);
                     let provider: &dyn FileProvider = reader.as_ref();
-                    analyze_after(provider, &main_for_task, &options, previous.as_deref())
+                    Some(analyze_after(
+                        provider,
+                        &main_for_task,
+                        &options,
+                        previous.as_deref(),
+                    ))
                 })
                 .await;
-                let Ok(analysis) = result else {
-                    client
-                        .log_message(MessageType::ERROR, format!("analysis of {main} failed"))
-                        .await;
-                    // The last analysis still stands: the status must not stay `analysing`.
-                    status::send_analysed(&client, &state, &main, before.as_deref()).await;
-                    continue;
+                let analysis = match result {
+                    Ok(Some(analysis)) => analysis,
+                    Ok(None) => {
+                        // Superseded: the newer analysis sends the status and publishes.
+                        holds_path = true;
+                        continue;
+                    }
+                    Err(_) => {
+                        client
+                            .log_message(MessageType::ERROR, format!("analysis of {main} failed"))
+                            .await;
+                        // The last analysis still stands: the status must not stay `analysing`.
+                        status::send_analysed(&client, &state, &main, before.as_deref()).await;
+                        continue;
+                    }
                 };
                 let analysis = Arc::new(analysis);
                 let files: Vec<String> = analysis.real_files().map(|f| f.path.clone()).collect();
@@ -562,6 +609,7 @@ impl LanguageServer for Backend {
             lock(&state).discovered_mains = mains;
         })
         .await;
+        self.discovered.send_replace(true);
     }
 
     async fn shutdown(&self) -> Result<()> {
@@ -572,7 +620,7 @@ impl LanguageServer for Backend {
         let Some(path) = path_of_uri(&params.text_document.uri) else {
             return;
         };
-        {
+        let needs_discovery = {
             let mut state = lock(&self.state);
             state
                 .client_uris
@@ -585,6 +633,18 @@ impl LanguageServer for Backend {
                     params.text_document.version,
                 ),
             );
+            // Only a file that no setting, model or look of its own makes a main file needs
+            // the discovered ones; any other is scheduled at once, so that a request that waits
+            // for its analysis (colours) finds it scheduled.
+            state.settings.main_files.is_empty()
+                && state
+                    .mains_of_file
+                    .get(&path)
+                    .is_none_or(|mains| mains.is_empty())
+                && !workspace::looks_like_main(&path, &params.text_document.text)
+        };
+        if needs_discovery {
+            self.discovery_done().await;
         }
         self.schedule(path);
     }
