@@ -584,8 +584,8 @@ fn completeness_follows_the_bases() {
     assert!(cat.member_list_complete("AnyRefNode"));
     assert!(cat.member_list_complete("AnySeg"));
     assert!(
-        !cat.member_list_complete("AnyRevoluteJoint"),
-        "joints carry built-in measures the catalog cannot list for certain"
+        cat.member_list_complete("AnyRevoluteJoint"),
+        "a joint class and its bases AnyJoint, AnyKinMeasureOrg, AnyKinMeasure are complete"
     );
     assert!(cat.member_list_complete("AnyKinEqSimpleDriver"));
     assert!(

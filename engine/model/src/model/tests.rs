@@ -123,8 +123,14 @@ fn plain_names_look_only_in_the_current_object() {
         find(&model, "Main.ArmModel.Jnts.Shoulder.Wrong"),
         "GlobalRef.Shoulder",
     );
-    // AnyRevoluteJoint's member list is not complete: the name may be a built-in member.
-    assert_eq!(wrong, Resolution::Unverified { owner: shoulder });
+    // AnyRevoluteJoint's member list is complete: no built-in member can have that name.
+    assert_eq!(
+        wrong,
+        Resolution::NotFound {
+            segment: 0,
+            within: Some(shoulder)
+        }
+    );
     // Built-in members and constants resolve without declarations.
     assert!(matches!(
         resolve_at(
