@@ -271,8 +271,10 @@ fn a_misspelt_member_near_a_declared_sibling_is_an_error() {
 
 #[test]
 fn a_member_far_from_every_known_name_stays_a_warning() {
+    // On a class the catalog knows only in part (the joint's list is complete in the data).
+    let partial = with_flags(&[("AnyRevoluteJoint", "complete", false)]);
     let found = diagnostics(
-        catalog(),
+        &partial,
         "Main = { AnyFolder J = { AnyRevoluteJoint Shoulder = { Axis = z; CompletelyOther = 1; }; }; };",
     );
     let other: Vec<_> = found
@@ -288,7 +290,10 @@ fn a_member_far_from_every_known_name_stays_a_warning() {
 
 #[test]
 fn a_member_of_a_name_only_class_is_accepted() {
-    let catalog = marked(&[], &[], &["AnyRevoluteJoint"]);
+    let catalog = with_flags(&[
+        ("AnyRevoluteJoint", "name_only", true),
+        ("AnyRevoluteJoint", "complete", false),
+    ]);
     let found = diagnostics(
         &catalog,
         "Main = { AnyFolder J = { AnyRevoluteJoint Shoulder = { Axisq = z; }; }; };",
