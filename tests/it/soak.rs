@@ -279,11 +279,24 @@ fn assert_memory_stops_growing(memory: &[u64]) {
     );
 }
 
+/// At most this much resident memory after the short soak.
+///
+/// Why only a cap here: over 1,000 edits the allocator's high-water mark still moves with the
+/// bursts of analyses running at once (a CI run saw 197 MiB in the first half and 342 MiB at
+/// the end, with no leak: the 10,000-edit run levels off), so "stopped growing" needs the long
+/// run. A leak of what one edit makes (a megabyte or more) would pass a gigabyte here.
+const SHORT_SOAK_MEMORY_CAP: u64 = 1024 * 1024 * 1024;
+
 #[test]
 fn soak_1000_edits() {
     // 1,400 lines: a debug build takes about a minute.
     let memory = soak(120, 1_000, 100, 17);
-    assert_memory_stops_growing(&memory);
+    let peak = memory.iter().copied().max().unwrap_or(0);
+    assert!(
+        peak <= SHORT_SOAK_MEMORY_CAP,
+        "resident memory reached {} MiB in 1,000 edits",
+        peak / (1024 * 1024)
+    );
 }
 
 #[test]
