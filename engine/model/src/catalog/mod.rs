@@ -201,6 +201,10 @@ pub struct MemberInfo {
     /// If the member itself is deprecated, a hint at what replaces it.
     #[serde(default)]
     pub deprecated: Option<String>,
+    /// For an obligatory member, the members that can stand in for it: an interpolation
+    /// driver reads its `Data` from `FileName` when that is given.
+    #[serde(default)]
+    pub unless: Vec<String>,
 }
 
 impl MemberInfo {

@@ -804,14 +804,14 @@ impl<'a> Checker<'a> {
             .values
             .iter()
             .find(|site| site.declaration && !site.class_default);
-        if class.value_class.is_none()
+        let folder_given_a_path = class.value_class.is_none()
             && class.folder_like
             && !object.has_body
             && matches!(
                 expression_value.map(|site| &site.expr.kind),
                 Some(ExprKind::Path { .. })
-            )
-        {
+            );
+        if folder_given_a_path {
             self.emit(
                 name_range.clone(),
                 Severity::Error,
@@ -833,8 +833,128 @@ impl<'a> Checker<'a> {
                 message,
             );
         }
-        if class.value_class.is_none() {
-            self.obligatory_members(id, &class.name, name_range);
+        // A folder given a path was meant as a reference (the `&` is missing): what a
+        // declaration must hold does not apply to it.
+        if class.value_class.is_none() && !folder_given_a_path && !self.instance_lacks_arguments(id)
+        {
+            self.obligatory_members(id, &class.name, name_range.clone());
+            self.reference_minimums(id, &class.name, name_range);
+        }
+    }
+
+    /// Whether `id` is a class template instance whose arguments are wrong (one missing or
+    /// unknown): what its body lacks follows from that error, reported at the instance.
+    fn instance_lacks_arguments(&self, id: ObjectId) -> bool {
+        let Some(name) = self.model.object(id).name_range.clone() else {
+            return false;
+        };
+        let Some(location) = self
+            .unit
+            .source_location(name.start as usize..name.end as usize)
+        else {
+            return false;
+        };
+        self.unit.diagnostics.iter().any(|diagnostic| {
+            matches!(
+                diagnostic.code,
+                "template-argument-missing" | "template-argument-unknown"
+            ) && diagnostic.file == location.file
+                && diagnostic.range.start <= location.range.end
+                && location.range.start <= diagnostic.range.end
+        })
+    }
+
+    /// Whether a syntax error lies in the statement that declares `id`: its body may hold what
+    /// the parse could not read.
+    fn statement_has_syntax_error(&self, id: ObjectId) -> bool {
+        self.model
+            .object(id)
+            .statement
+            .clone()
+            .is_some_and(|statement| {
+                self.syntax_ranges
+                    .iter()
+                    .any(|error| statement.start <= error.start && error.start <= statement.end)
+            })
+    }
+
+    /// The reference inputs a class cannot do without: the measures of a driver, the strength
+    /// model of a muscle, the model of a ligament, the points of a via-point path. They have no
+    /// member name (any name will do), so they are counted by class among the object's declared
+    /// children and references. An object with a child whose class the catalog cannot place
+    /// (a class template instance, a class known only by name) or a reference that does not
+    /// follow may have them: nothing is said.
+    fn reference_minimums(&mut self, id: ObjectId, class: &str, name_range: Range<u32>) {
+        let slots: Vec<(String, u32, String)> = self
+            .catalog
+            .reference_slots(class)
+            .into_iter()
+            .filter(|(_, slot)| slot.min > 0)
+            .map(|(_, slot)| (slot.class.clone(), slot.min, slot.description.clone()))
+            .collect();
+        if slots.is_empty() || self.statement_has_syntax_error(id) {
+            return;
+        }
+        let object = self.model.object(id);
+        let mut child_classes = Vec::new();
+        for &child in &object.children {
+            let entry = self.model.object(child);
+            if !matches!(entry.kind, ObjectKind::Declared | ObjectKind::Reference) {
+                continue;
+            }
+            // A reference counts as its declared class and as the class of what it refers
+            // to: `AnyFolder &Surf = ...;` may name a surface, and `AnyRefNode &Node = .Folder;`
+            // is a wrong reference (reported as such), not a missing one.
+            let mut classes = Vec::new();
+            if entry.kind == ObjectKind::Reference {
+                match self.model.follow(child, self.catalog) {
+                    Some(target) if self.model.object(target).kind != ObjectKind::Member => {
+                        classes.push(target);
+                    }
+                    _ => return,
+                }
+            }
+            classes.push(child);
+            let mut names = Vec::new();
+            for counted in classes {
+                match self.model.class_of(counted, self.catalog) {
+                    Some(info) if !info.name_only => names.push(info.name.clone()),
+                    _ => return,
+                }
+            }
+            child_classes.push(names);
+        }
+        for (slot_class, min, description) in slots {
+            let count = child_classes
+                .iter()
+                .filter(|names| {
+                    names
+                        .iter()
+                        .any(|name| self.catalog.is_subclass_of(name, &slot_class))
+                })
+                .count();
+            if count >= min as usize {
+                continue;
+            }
+            let what = description.trim_end_matches('.').to_lowercase();
+            let message = if count == 0 {
+                format!(
+                    "Obligatory initialization missing: {class} '{}' has no reference of class {slot_class} ({what}). Declare one in its body: '{slot_class} &Name = ...;'.",
+                    object.name
+                )
+            } else {
+                format!(
+                    "Obligatory initialization missing: {class} '{}' has {count} reference{} of class {slot_class} and needs at least {min} ({what}).",
+                    object.name,
+                    if count == 1 { "" } else { "s" }
+                )
+            };
+            self.emit(
+                name_range.clone(),
+                Severity::Error,
+                "obligatory-member-missing",
+                message,
+            );
         }
     }
 
@@ -862,14 +982,7 @@ impl<'a> Checker<'a> {
     }
 
     fn obligatory_members(&mut self, id: ObjectId, class: &str, name_range: Range<u32>) {
-        // A body with a syntax error in it may hold the member in the statement the parse
-        // could not read.
-        if let Some(statement) = self.model.object(id).statement.clone()
-            && self
-                .syntax_ranges
-                .iter()
-                .any(|error| statement.start <= error.start && error.start <= statement.end)
-        {
+        if self.statement_has_syntax_error(id) {
             return;
         }
         let required: Vec<(String, String, Vec<String>)> = self
@@ -878,12 +991,16 @@ impl<'a> Checker<'a> {
             .into_iter()
             .filter(|(_, member)| member.kind == MemberKind::Obligatory)
             .map(|(_, member)| {
+                // An old spelling gives the member; so does a member that stands in for it.
                 let aliases = member
                     .aliases
                     .iter()
                     .map(|alias| alias.name.clone())
+                    .chain(member.unless.iter().cloned())
                     .collect();
-                (member.name.clone(), member.ty.clone(), aliases)
+                // An enumeration-typed member is named by its enumeration (`RotationType`).
+                let ty = member.enumeration().unwrap_or(&member.ty).to_owned();
+                (member.name.clone(), ty, aliases)
             })
             .collect();
         // A segment with `UseInertiaObjects = On` takes its mass and inertia from its inertia
@@ -901,7 +1018,8 @@ impl<'a> Checker<'a> {
             if inertia_objects && matches!(member.as_str(), "Mass" | "Jii") {
                 continue;
             }
-            // The member may be given under an old spelling (`Epsilonbar` for `Epsilon0`).
+            // The member may be given under an old spelling (`Epsilonbar` for `Epsilon0`) or
+            // replaced by another one (`FileName` for `Data`).
             let given = std::iter::once(&member).chain(&aliases).any(|name| {
                 self.model.child(id, name).is_some_and(|child| {
                     let child = self.model.object(child);

@@ -87,6 +87,14 @@ impl<'a> Checker<'a> {
                                     ));
                                 }
                                 Resolution::Unverified { owner, segment } => {
+                                    // `Type = BSpline;`: the whole value of a member that takes
+                                    // an enumeration value, and a slip of one.
+                                    if std::ptr::eq(expr, &site.expr)
+                                        && let Some(problem) = self.misspelled_enumeration_value(id, *dots, segments)
+                                    {
+                                        problems.push(problem);
+                                        return;
+                                    }
                                     // The path's own value of a reference: its declared class
                                     // says what the last name must be.
                                     let reference = (object.kind == ObjectKind::Reference
@@ -205,6 +213,53 @@ impl<'a> Checker<'a> {
         );
         Some((
             first.range.clone(),
+            Severity::Error,
+            "unresolved-object",
+            message,
+        ))
+    }
+
+    /// The whole value of a member whose type is an enumeration (`Type = BSpline;`), when it
+    /// is a plain name that no object of the model is called, that no class has as a member,
+    /// and that is an enumeration value of that type in another case or with a slip: the
+    /// value was meant, and AnyBody finds no object of the written name.
+    fn misspelled_enumeration_value(
+        &self,
+        id: ObjectId,
+        dots: u32,
+        segments: &[crate::model::Segment],
+    ) -> Option<Problem> {
+        let [written] = segments else {
+            return None;
+        };
+        if dots != 0 {
+            return None;
+        }
+        let object = self.model.object(id);
+        let owner = object.parent?;
+        let owner_class = self.model.class_of(owner, self.catalog)?;
+        let member = self.catalog.member(&owner_class.name, &object.name)?;
+        let enumeration = member.member.enumeration()?;
+        let values = self.catalog.enumeration(enumeration)?;
+        if values.contains(&written.name)
+            || self.known_names().contains(written.name.as_str())
+        {
+            return None;
+        }
+        let meant = closest(&written.name, values.iter().map(String::as_str))?;
+        let case = if meant.eq_ignore_ascii_case(&written.name) {
+            " Names are case-sensitive."
+        } else {
+            ""
+        };
+        let message = format!(
+            "{} : Unresolved object. Did you mean '{meant}'?{case} ({} takes a value of {enumeration}: {})",
+            written.name,
+            object.name,
+            values.join(", ")
+        );
+        Some((
+            written.range.clone(),
             Severity::Error,
             "unresolved-object",
             message,

@@ -256,7 +256,7 @@ pub const CODES: &[Code] = &[
         "obligatory-member-missing",
         Error,
         Model,
-        "An object lacks a member its class requires (a segment's `Mass`, a variable's value).",
+        "An object lacks a member its class requires (a segment's `Mass`, a variable's value) or a reference input it cannot do without (a driver's measure, a muscle's strength model).",
         "Main = { AnyVar Length; };",
     ),
     code(

@@ -451,7 +451,6 @@ fn strict_suite() {
 /// line, and every valid variant is clean. `strict_suite` holds today's figures through the
 /// known failures; this holds the bar itself.
 #[test]
-#[ignore = "the bar of issue 18 is met only once the strict checker and the full catalog land"]
 fn issue_18_bar() {
     let (ran, broken) = run_all();
     assert!(
