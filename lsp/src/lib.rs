@@ -5,6 +5,7 @@ pub mod check;
 pub mod disk;
 pub mod guard;
 pub mod hints;
+pub mod operations;
 pub mod output_files;
 pub mod server;
 pub mod uri;

@@ -127,8 +127,18 @@ fn a_model_that_tries_to_execute_things_executes_nothing() {
         ["Hostile.main.any", "--run", "Main.ArmStudy.Kinematics"],
     );
     assert_eq!(run.code, Some(0), "{run:?}");
+    // Asked for by name, the shell operation is skipped: a failed run, never a program.
     let shell = run_lsp_check(dir.path(), ["Hostile.main.any", "--run", "Main.Shell"]);
-    assert_eq!(shell.code, Some(2), "{shell:?}");
+    assert_eq!(shell.code, Some(1), "{shell:?}");
+    assert!(
+        shell
+            .stdout
+            .contains("Main.Shell: skipped, nothing was executed")
+            && shell
+                .stdout
+                .contains("is skipped: it would execute a program"),
+        "{shell:?}"
+    );
     assert_nothing_executed(dir.path());
 
     // The server: analysis, a study run, and each executing operation asked for by name.

@@ -15,8 +15,10 @@ use super::disk::{DiskFiles, PathDisplay, engine_path};
 use super::output::{self, Report};
 use super::{Args, Format, Status};
 
-/// One `--run`: the operation as written, and the study and operation it names.
-type Requested<'a> = (&'a str, (&'a str, Operation));
+/// One `--run`: the operation as written, and the study and operation it names, or `None` for
+/// an object path that is not `STUDY.OPERATION` (an `AnyOperationShellExec`, say): whether it
+/// names an operation object is known only once the model is loaded.
+type Requested<'a> = (&'a str, Option<(&'a str, Operation)>);
 
 /// What the operations of one `--run` did.
 struct Outcome<'a> {
@@ -29,6 +31,8 @@ struct Outcome<'a> {
     not_run: Vec<&'a str>,
     /// The errors of the model's load.
     errors: usize,
+    /// The operation objects that were asked for and skipped (never executed).
+    skipped: Vec<&'a str>,
 }
 
 /// Runs `--run` (each of them, in order).
@@ -46,6 +50,16 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     options.preprocess.defines = definitions.defines;
     options.preprocess.paths = definitions.paths;
     let analysis = analyze(&DiskFiles::new(), &main, &options);
+    // An object path must name an operation object of the loaded model (which is skipped, never
+    // run); anything else is the usage error it would have been without the model.
+    if analysis.error_count() == 0
+        && let Some((text, _)) = operations.iter().find(|(text, operation)| {
+            operation.is_none() && crate::operations::skipped_operation(&analysis, text).is_none()
+        })
+    {
+        usage_error(text, err);
+        return Status::Failure;
+    }
     let outcome = run_operations(&analysis, &operations);
 
     if let (Some(result), Some(output)) = (outcome.results.last(), &args.output)
@@ -77,18 +91,25 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
 fn requested_operations<'a>(args: &'a Args, err: &mut dyn Write) -> Option<Vec<Requested<'a>>> {
     let mut operations = Vec::new();
     for operation_text in &args.run {
-        let Some(operation) = mech::split_operation(operation_text) else {
-            let _ = writeln!(
-                err,
-                "lsp-check: --run {operation_text}: expected STUDY.OPERATION, e.g. Main.ArmStudy.InverseDynamics \
-                 (operations: {})",
-                Operation::names()
-            );
+        let operation = mech::split_operation(operation_text);
+        // `Main.Shell` may be an operation object; a path that is not under `Main` is not.
+        if operation.is_none() && !operation_text.starts_with("Main.") {
+            usage_error(operation_text, err);
             return None;
-        };
+        }
         operations.push((operation_text.as_str(), operation));
     }
     (!operations.is_empty()).then_some(operations)
+}
+
+/// The message for a `--run` that names no operation.
+fn usage_error(operation_text: &str, err: &mut dyn Write) {
+    let _ = writeln!(
+        err,
+        "lsp-check: --run {operation_text}: expected STUDY.OPERATION, e.g. Main.ArmStudy.InverseDynamics \
+         (operations: {})",
+        Operation::names()
+    );
 }
 
 /// The one main file `--run` loads (engine path); `None` (with the message written) when there
@@ -117,10 +138,21 @@ fn run_operations<'a>(analysis: &Analysis, operations: &[Requested<'a>]) -> Outc
     let errors = analysis.error_count();
     let mut results: Vec<RunResult> = Vec::new();
     let mut written: Vec<Vec<(String, usize)>> = Vec::new();
+    let mut skipped = Vec::new();
     if errors == 0 {
         let cancel = AtomicBool::new(false);
         let mut calibration = mech::Calibration::new();
-        for (_, (study, operation)) in operations {
+        for (text, requested) in operations {
+            let Some((study, operation)) = requested else {
+                // Checked above: an operation object, which is skipped and stops the rest as a
+                // failed run does.
+                if let Some(result) = crate::operations::skipped_operation(analysis, text) {
+                    results.push(result);
+                    written.push(Vec::new());
+                    skipped.push(*text);
+                }
+                break;
+            };
             let mut progress = |_done: usize, _total: usize| {};
             let mut result = mech::run_calibrated(
                 analysis,
@@ -150,6 +182,7 @@ fn run_operations<'a>(analysis: &Analysis, operations: &[Requested<'a>]) -> Outc
         written,
         not_run,
         errors,
+        skipped,
     }
 }
 
@@ -227,6 +260,10 @@ fn write_lines(out: &mut dyn Write, analysis: &Analysis, outcome: &Outcome<'_>) 
     for result in &outcome.results {
         for message in &result.messages {
             let _ = writeln!(out, "{}", message.rendered());
+        }
+        if outcome.skipped.contains(&result.operation.as_str()) {
+            let _ = writeln!(out, "{}: skipped, nothing was executed", result.operation);
+            continue;
         }
         let status = match result.status {
             RunStatus::Ok => "ok",

@@ -21,6 +21,7 @@ use tower_lsp_server::ls_types::*;
 use super::documents::{argument_path, path_of_uri};
 use super::status::{self, ModelState};
 use super::{State, lock, text};
+use crate::operations::not_run;
 
 /// What the server keeps of study runs.
 #[derive(Default)]
@@ -866,41 +867,11 @@ the model's AnyOutputFile objects name)";
 const RUNS_UNTRUSTED: &str = "Study runs are disabled in an untrusted workspace: the model is \
 analysed, but nothing runs until the workspace is trusted";
 
-/// The operation classes whose objects AnyBody runs by executing something outside the model:
-/// a program, or console macro commands. The tools never execute anything, so these are
-/// skipped, never emulated.
-const EXECUTING_OPERATIONS: [&str; 2] = ["AnyOperationShellExec", "AnyOperationMacro"];
-
 /// The answer for `operation_path` when it names an operation object (an `AnyOperation`, such
-/// as an `AnyOperationShellExec`) rather than a study's operation: skipped, with a message
-/// that says nothing was executed. `None` when it names no such object.
+/// as an `AnyOperationShellExec`) of the model of `path`: skipped, never run.
 fn skipped_operation(state: &State, path: &str, operation_path: &str) -> Option<RunResult> {
     let (_, analysis) = model_of(state, path)?;
-    let id = mech::find_object(&analysis.model, catalog(), operation_path)?;
-    let class = analysis.model.object(id).class.clone();
-    if !catalog().is_subclass_of(&class, "AnyOperation") {
-        return None;
-    }
-    let what = if EXECUTING_OPERATIONS
-        .iter()
-        .any(|executing| catalog().is_subclass_of(&class, executing))
-    {
-        "it would execute a program or macro commands, which the tools never do"
-    } else {
-        "the tools run only the operations of a study"
-    };
-    let text = format!("{operation_path} ({class}) is skipped: {what}; nothing was executed");
-    let mut result = not_run(operation_path, &text);
-    result.messages = vec![mech::run_message(
-        engine::diagnostics::Severity::Warning,
-        None,
-        text.clone(),
-        None,
-        None,
-        format!("WARNING : {text}"),
-        None,
-    )];
-    Some(result)
+    crate::operations::skipped_operation(&analysis, operation_path)
 }
 
 /// Sets `cancel` (and `timed_out`) once `limit` has passed; the run then stops before its next
@@ -951,30 +922,6 @@ fn failed_before_running(operation_path: &str, errors: usize) -> RunResult {
         format!("{operation_path} stopped on an internal error of the mechanics")
     };
     not_run(operation_path, &text)
-}
-
-/// A failed run of `operation_path` with the one error `text`.
-fn not_run(operation_path: &str, text: &str) -> RunResult {
-    let text = text.to_owned();
-    RunResult {
-        operation: operation_path.to_owned(),
-        status: RunStatus::Failed,
-        steps: 0,
-        elapsed_ms: 0.0,
-        model_information: None,
-        messages: vec![mech::run_message(
-            engine::diagnostics::Severity::Error,
-            None,
-            text.clone(),
-            None,
-            None,
-            format!("ERROR : {text}"),
-            None,
-        )],
-        series: Default::default(),
-        calibration: Default::default(),
-        soft_residuals: Vec::new(),
-    }
 }
 
 /// The command's answer: the outcome, the messages, and the peak muscle activity if the run

@@ -241,9 +241,7 @@ impl<'a> Checker<'a> {
         let member = self.catalog.member(&owner_class.name, &object.name)?;
         let enumeration = member.member.enumeration()?;
         let values = self.catalog.enumeration(enumeration)?;
-        if values.contains(&written.name)
-            || self.known_names().contains(written.name.as_str())
-        {
+        if values.contains(&written.name) || self.known_names().contains(written.name.as_str()) {
             return None;
         }
         let meant = closest(&written.name, values.iter().map(String::as_str))?;
