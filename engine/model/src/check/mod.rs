@@ -290,6 +290,13 @@ struct Checker<'a> {
     /// Every name an object of the model has, and every member name of the catalog (made when
     /// first needed).
     known_names: std::cell::OnceCell<HashSet<&'a str>>,
+    /// The hint of each unknown class name met so far: a class template's body repeats its
+    /// declarations in every instance, and a search of the catalog per instance made a model
+    /// of thousands of instances take minutes.
+    class_hints: std::collections::HashMap<String, String>,
+    /// The (file, offset) of each class template instance name the preprocessor reported
+    /// wrong arguments at (made when first needed).
+    wrong_argument_instances: std::cell::OnceCell<HashSet<(FileId, usize)>>,
 }
 
 /// One syntax error of the unit parse: a missing token (empty range) or text the grammar could
@@ -363,6 +370,8 @@ impl<'a> Checker<'a> {
             syntax_ranges: Vec::new(),
             braces_misplaced: false,
             known_names: std::cell::OnceCell::new(),
+            class_hints: std::collections::HashMap::new(),
+            wrong_argument_instances: std::cell::OnceCell::new(),
         }
     }
 
@@ -425,7 +434,15 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// The syntax errors of the unit parse, reported, with their ranges kept sorted by start
+    /// for [`Checker::syntax_error_starts_in`].
     fn syntax(&mut self, tree: &Tree) {
+        self.report_syntax_errors(tree);
+        self.syntax_ranges
+            .sort_by_key(|range| (range.start, range.end));
+    }
+
+    fn report_syntax_errors(&mut self, tree: &Tree) {
         let text = &self.unit.text;
         let root = tree.root_node();
         let mut errors = Vec::new();
@@ -681,11 +698,7 @@ impl<'a> Checker<'a> {
                         .find('\n')
                         .map_or(self.unit.text.len(), |at| range.end as usize + at)
                         as u32;
-                    if self
-                        .syntax_ranges
-                        .iter()
-                        .any(|error| range.start <= error.start && error.start <= line_end)
-                    {
+                    if self.syntax_error_starts_in(range.start, line_end) {
                         continue;
                     }
                     let message = format!(
@@ -761,28 +774,7 @@ impl<'a> Checker<'a> {
             Some((class, None)) => Some(class),
             None => {
                 if !class_name.starts_with('<') {
-                    let hint = match self.catalog.class_case_insensitive(&class_name) {
-                        Some(found) => format!(
-                            " Did you mean '{}'? Class names are case-sensitive.",
-                            found.name
-                        ),
-                        // A class template of the model is a class too (`AxisNod` for the
-                        // template `AxisNode`).
-                        None => closest(
-                            &class_name,
-                            self.unit
-                                .templates
-                                .iter()
-                                .map(|template| template.name.as_str()),
-                        )
-                        .map(|s| format!(" Did you mean the class template '{s}'?"))
-                        .or_else(|| {
-                            self.catalog
-                                .suggest_class(&class_name)
-                                .map(|s| format!(" Did you mean '{s}'?"))
-                        })
-                        .unwrap_or_default(),
-                    };
+                    let hint = self.unknown_class_hint(&class_name);
                     let message = format!("Unknown class '{class_name}'.{hint}");
                     if let Some(range) = self.class_range(id) {
                         self.emit(range, Severity::Error, "unknown-class", message);
@@ -845,23 +837,30 @@ impl<'a> Checker<'a> {
     /// Whether `id` is a class template instance whose arguments are wrong (one missing or
     /// unknown): what its body lacks follows from that error, reported at the instance.
     fn instance_lacks_arguments(&self, id: ObjectId) -> bool {
+        // Where the preprocessor reported wrong arguments: the instances' names. Gathered once,
+        // since the check runs for every object.
+        let instances = self.wrong_argument_instances.get_or_init(|| {
+            self.unit
+                .diagnostics
+                .iter()
+                .filter(|diagnostic| {
+                    matches!(
+                        diagnostic.code,
+                        "template-argument-missing" | "template-argument-unknown"
+                    )
+                })
+                .map(|diagnostic| (diagnostic.file, diagnostic.range.start))
+                .collect()
+        });
+        if instances.is_empty() {
+            return false;
+        }
         let Some(name) = self.model.object(id).name_range.clone() else {
             return false;
         };
-        let Some(location) = self
-            .unit
+        self.unit
             .source_location(name.start as usize..name.end as usize)
-        else {
-            return false;
-        };
-        self.unit.diagnostics.iter().any(|diagnostic| {
-            matches!(
-                diagnostic.code,
-                "template-argument-missing" | "template-argument-unknown"
-            ) && diagnostic.file == location.file
-                && diagnostic.range.start <= location.range.end
-                && location.range.start <= diagnostic.range.end
-        })
+            .is_some_and(|location| instances.contains(&(location.file, location.range.start)))
     }
 
     /// Whether a syntax error lies in the statement that declares `id`: its body may hold what
@@ -871,11 +870,19 @@ impl<'a> Checker<'a> {
             .object(id)
             .statement
             .clone()
-            .is_some_and(|statement| {
-                self.syntax_ranges
-                    .iter()
-                    .any(|error| statement.start <= error.start && error.start <= statement.end)
-            })
+            .is_some_and(|statement| self.syntax_error_starts_in(statement.start, statement.end))
+    }
+
+    /// Whether a syntax error starts at or after `start` and at or before `end`. The ranges are
+    /// sorted by start ([`Checker::syntax`]), so this is a binary search: it runs for every
+    /// object, and a unit of thousands of template instances has thousands of errors.
+    fn syntax_error_starts_in(&self, start: u32, end: u32) -> bool {
+        let first = self
+            .syntax_ranges
+            .partition_point(|error| error.start < start);
+        self.syntax_ranges
+            .get(first)
+            .is_some_and(|error| error.start <= end)
     }
 
     /// The reference inputs a class cannot do without: the measures of a driver, the strength
@@ -956,6 +963,38 @@ impl<'a> Checker<'a> {
                 message,
             );
         }
+    }
+
+    /// "Did you mean" for an unknown class: the catalog class in another case, a class template
+    /// of the model, or a catalog class close to it (computed once per name).
+    fn unknown_class_hint(&mut self, class_name: &str) -> String {
+        if let Some(hint) = self.class_hints.get(class_name) {
+            return hint.clone();
+        }
+        let hint = match self.catalog.class_case_insensitive(class_name) {
+            Some(found) => format!(
+                " Did you mean '{}'? Class names are case-sensitive.",
+                found.name
+            ),
+            // A class template of the model is a class too (`AxisNod` for the
+            // template `AxisNode`).
+            None => closest(
+                class_name,
+                self.unit
+                    .templates
+                    .iter()
+                    .map(|template| template.name.as_str()),
+            )
+            .map(|s| format!(" Did you mean the class template '{s}'?"))
+            .or_else(|| {
+                self.catalog
+                    .suggest_class(class_name)
+                    .map(|s| format!(" Did you mean '{s}'?"))
+            })
+            .unwrap_or_default(),
+        };
+        self.class_hints.insert(class_name.to_owned(), hint.clone());
+        hint
     }
 
     fn class_range(&self, id: ObjectId) -> Option<Range<u32>> {

@@ -71,7 +71,8 @@ fn what_the_fuzzers_found_keeps_its_diagnostics_inside_the_files() {
 /// instantiates it twice, so that every level doubles the instances up to the depth bound; it
 /// took minutes until the unit's class template instances were bounded (`expansion-limit`).
 /// The file is not UTF-8, so it is read as bytes. The time bound only catches a return of the
-/// doubling (a loaded debug build takes some seconds).
+/// doubling (a debug build takes some seconds, a minute on a loaded machine; the doubling took
+/// many minutes).
 #[test]
 fn a_doubling_class_template_is_stopped() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_found/doubling_template.bin");
@@ -88,5 +89,36 @@ fn a_doubling_class_template_is_stopped() {
             .any(|d| d.code == "expansion-limit"),
         "the instances are bounded"
     );
-    assert!(start.elapsed().as_secs() < 60, "took {:?}", start.elapsed());
+    assert!(start.elapsed().as_secs() < 300, "took {:?}", start.elapsed());
+}
+
+/// Found by the mechanics target (a 1 s bound per input, optimised build): fuzzed bytes around
+/// a class template that instantiates itself, whose body declares an object of an unknown
+/// class and has syntax errors, so the unit holds thousands of instances with thousands of
+/// errors. It took 92 s: the checker searched the catalog for a "did you mean" once per
+/// instance, and scanned every syntax error for every object. The hint is now computed once
+/// per class name and the errors are searched by bisection. The time bound only catches a
+/// return of the quadratic cost.
+#[test]
+fn many_instances_with_errors_are_checked_in_linear_time() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fuzz_found/unknown_classes_in_many_instances.bin");
+    let bytes = std::fs::read(path).expect("the input is kept");
+    let fixture = String::from_utf8_lossy(&bytes);
+    let main = main_path(&fixture).to_owned();
+    let start = std::time::Instant::now();
+    let analysis = analyze(
+        &MemoryFiles::from_fixture(&fixture),
+        &main,
+        &AnalysisOptions::default(),
+    );
+    assert_in_bounds("unknown_classes_in_many_instances.bin", &analysis);
+    assert!(
+        analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "unknown-class"),
+        "the unknown class is reported"
+    );
+    assert!(start.elapsed().as_secs() < 300, "took {:?}", start.elapsed());
 }
