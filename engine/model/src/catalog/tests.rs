@@ -592,12 +592,23 @@ fn completeness_follows_the_bases() {
         cat.member_path("AnySphericalJoint", "Linear.Pos").is_ok(),
         "every joint has its Linear measure"
     );
+    for class in [
+        "AnyMuscleViaPoint",
+        "AnyMuscleShortestPath",
+        "AnyForce3D",
+        "AnyReacForce",
+        "AnyLigamentViaPoint",
+        "AnyOutputFile",
+    ] {
+        assert!(cat.member_list_complete(class), "{class} and its bases");
+    }
     assert!(
-        !cat.member_list_complete("AnyMuscleViaPoint"),
-        "a complete base does not make a partial class complete"
+        !cat.member_list_complete("AnyDrawPLine"),
+        "a complete base (AnyDrawObject) does not make a partial class complete"
     );
     assert!(!cat.member_list_complete("AnyKinMeasureNormComb"));
     assert!(!cat.member_list_complete("AnyBodyStudy"));
+    assert!(!cat.member_list_complete("AnyKinEqInterPolDriver"));
     assert!(!cat.member_list_complete("NoSuchClass"));
     // A class marked complete whose base is partial is not complete.
     for class in cat.classes().filter(|c| c.complete) {

@@ -21,6 +21,12 @@ impl Collector<'_> {
         // `CType = repmat(nDim, Soft);` (AMMR's drivers): the built-in member is the count.
         self.eval
             .set_member_value(id, "nDim", Value::Number(count as f64));
+        // Every force has `nDim` (docs/catalog.md §6), so a re-opened `Reaction = {Type =
+        // repmat(nDim, Off);};` reads the reaction's own count, which is the driver's.
+        if let Some(reaction) = self.model.child(id, "Reaction") {
+            self.eval
+                .set_member_value(reaction, "nDim", Value::Number(count as f64));
+        }
         let name = self.model.absolute_name(id);
         let class = self.class(id);
         let motion = if role == ConstraintRole::Other {
