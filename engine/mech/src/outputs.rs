@@ -121,12 +121,22 @@ impl Output {
     ];
 
     /// What inverse dynamics gives of a muscle or recruited actuator at each step that the
-    /// expressions may read.
-    pub const MUSCLE: [Output; 13] = [
+    /// expressions may read (the three-element model's own ones only for that model: a
+    /// simple muscle's run has no series of them, and an expression reading one is told so).
+    pub const MUSCLE: [Output; 22] = [
         Output::Fm,
         Output::Ft,
         Output::Fp,
+        Output::Fin,
         Output::Fout,
+        Output::Ft0,
+        Output::Ft0Grad,
+        Output::LmDot,
+        Output::PennationAngle,
+        Output::EpotT,
+        Output::EpotP,
+        Output::EpotMt,
+        Output::Pm,
         Output::Activity,
         Output::CorrectedActivity,
         Output::Strength,
@@ -136,6 +146,19 @@ impl Output {
         Output::LmtDot,
         Output::Lm,
         Output::Lt,
+    ];
+
+    /// What every kinematic measure, joint and driver gives at each step.
+    pub const MOTION: [Output; 3] = [Output::Pos, Output::Vel, Output::Acc];
+
+    /// What a study gives at each step besides its objects' outputs.
+    pub const STUDY: [Output; 6] = [
+        Output::Ekin,
+        Output::Epot,
+        Output::Emech,
+        Output::Pmet,
+        Output::MaxMuscleActivity,
+        Output::MaxRecruitedActuatorActivity,
     ];
 
     /// Every output, in the order of the enum.

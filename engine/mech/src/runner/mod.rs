@@ -15,6 +15,7 @@ use crate::api::{
     Calibration, Operation, RunResult, RunStatus, location_of, place_of, run_message,
 };
 use crate::info::{Kinematics, ModelInformation, Statics};
+use crate::outputs::Output;
 use crate::state::State;
 use crate::system::{MechSystem, Quantity};
 use crate::{dynamics, expr, kin, system};
@@ -105,6 +106,9 @@ pub(crate) fn run_study(
             );
             runner.subject = None;
         }
+    }
+    if runner.result.status == RunStatus::Ok && runner.result.steps > 0 {
+        runner.tell_unknown_outputs();
     }
     if operation == Operation::InverseDynamics {
         // Say which outputs are missing, at their objects, rather than leave them out unseen.
@@ -299,6 +303,32 @@ impl Runner<'_, '_> {
             rendered,
             self.place_of(muscle.object),
         ));
+    }
+
+    /// Says, once each at its object, which run-time outputs the model's expressions read
+    /// that this run has no value of (an output of a class the engine does not compute, a
+    /// three-element output of a simple muscle): those expressions are unknown, and the rest
+    /// of the run stands.
+    fn tell_unknown_outputs(&mut self) {
+        let system = self.system;
+        for (owner, member) in &system.state_refs {
+            let name = self.analysis.model.absolute_name(*owner);
+            let motion = Output::MOTION.iter().any(|output| output.name() == member);
+            if self.result.series.contains_key(&format!("{name}.{member}"))
+                || motion && system.state_measures.contains_key(owner)
+                || system.segments.iter().any(|s| s.object == *owner)
+                || system.frames.iter().any(|f| f.object == *owner)
+            {
+                continue;
+            }
+            let class = &self.analysis.model.object(*owner).class;
+            let text = format!(
+                "{name}.{member} : this {class} output is not computed by this operation; the expressions that read it have no value"
+            );
+            self.subject = Some(*owner);
+            self.message(Severity::Info, None, true, text, None);
+            self.subject = None;
+        }
     }
 
     /// An error of ours about one object: rendered at that object's line, so that an editor

@@ -143,12 +143,13 @@ impl Runner<'_, '_> {
     /// The run-time outputs the expressions read, at the current state.
     pub(super) fn fill_outputs(&mut self, state: &State, i: usize, t: f64) -> bool {
         let system = self.system;
+        let accelerations = state.accelerations();
         for (owner, member) in &system.state_refs {
             let number = |x: f64| Value::Number(x);
             let vector =
                 |v: &Vector3<f64>| Value::Array(v.iter().map(|&x| Value::Number(x)).collect());
             let output = Output::from_name(member);
-            let measured = matches!(output, Some(Output::Pos | Output::Vel));
+            let measured = matches!(output, Some(Output::Pos | Output::Vel | Output::Acc));
             let value = if let Some(measure) = system.state_measures.get(owner).filter(|_| measured)
             {
                 match kin::measure(system, state, measure) {
@@ -156,10 +157,12 @@ impl Runner<'_, '_> {
                         components
                             .iter()
                             .map(|c| {
-                                number(if output == Some(Output::Vel) {
-                                    c.s.d
-                                } else {
-                                    c.s.v
+                                number(match output {
+                                    Some(Output::Vel) => c.s.d,
+                                    // As the recorded series: the gradient times the
+                                    // accelerations plus the convective part.
+                                    Some(Output::Acc) => c.s.g.dot(&accelerations) + c.s.c,
+                                    _ => c.s.v,
                                 })
                             })
                             .collect(),
@@ -194,8 +197,9 @@ impl Runner<'_, '_> {
             } else if output == Some(Output::MaxMuscleActivity) {
                 number(self.last_max_activity)
             } else {
-                // A muscle's or ligament's output: its value of this step, once the step has
-                // recorded it (not yet while the loads of the step are being made).
+                // A muscle's, ligament's or reaction's output, or a driver's motion where the
+                // engine cannot evaluate its measure apart: its value of this step, once the
+                // step has recorded it (not yet while the loads of the step are being made).
                 let name = format!("{}.{member}", self.analysis.model.absolute_name(*owner));
                 match self.result.series.get(&name) {
                     Some(series) if series.len() == i + 1 => {
@@ -417,6 +421,9 @@ impl Runner<'_, '_> {
             if values.len() != 1 {
                 // A force per component: vectors.
                 let forces: Vec<f64> = values.iter().map(|a| a * strength).collect();
+                // The generalized force on its measure: all of it active.
+                self.record(name, Output::Fout, &forces);
+                self.record(name, Output::Fin, vec![0.0; forces.len()]);
                 self.record(name, Output::Fm, &forces);
                 self.record(name, Output::Ft, forces);
                 self.record(name, Output::Activity, values);
@@ -437,6 +444,12 @@ impl Runner<'_, '_> {
                 continue;
             }
             let force = activity * strength;
+            // The force on the length measure (a muscle pulls to shorten it, as a ligament's
+            // Fin is negative; an actuator pushes along its measure), and of it the passive
+            // part, none for these models (**I**, docs/mechanics.md §2.8).
+            let on_measure = if muscle.is_muscle { -force } else { force };
+            self.record(name, Output::Fout, on_measure);
+            self.record(name, Output::Fin, 0.0);
             self.record(name, Output::Fm, force);
             self.record(name, Output::Ft, force);
             self.record(name, Output::Activity, activity);
@@ -495,6 +508,10 @@ impl Runner<'_, '_> {
         for (output, value) in [
             (Output::Fm, state.fm),
             (Output::Ft, ft),
+            // On the length measure: the whole tendon force, and the passive part of it
+            // (**I**, docs/mechanics.md §2.8).
+            (Output::Fout, -ft),
+            (Output::Fin, -passive),
             (Output::Fp, state.fp),
             (Output::Activity, activity),
             (Output::CorrectedActivity, state.activity),

@@ -19,6 +19,7 @@ mod mech_joints;
 mod mech_msi;
 mod mech_one_sided;
 mod mech_output_file;
+mod mech_outputs;
 mod mech_pendulum;
 mod mech_point_surface;
 mod mech_rotational;

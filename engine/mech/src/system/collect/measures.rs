@@ -60,6 +60,15 @@ impl Collector<'_> {
             let select = self.organizer(id);
             return Some(Measure::Org { parts, select });
         }
+        if self.is(id, "AnyKinEq") {
+            // A driver's (and any kinematic equation's) `Pos`, `Vel` and `Acc` are the values
+            // of its measures with its `MeasureOrganizer` applied, the rows it drives.
+            return if self.is(id, "AnyKinDriverMarker") {
+                self.marker_measure(id)
+            } else {
+                self.measures(id)
+            };
+        }
         let class = self.class(id);
         self.problem(
             id,

@@ -156,8 +156,42 @@ pub(crate) fn resolve_state(
             ty: "AnyVector".to_owned(),
         };
     }
+    // A joint's or driver's reactions, `Joint.Constraints.Reaction.Fout` and
+    // `Driver.Reaction.Fout`: the reaction object is built in, and an object of the model only
+    // where the model sets one of its members, so the path is read as that output of the
+    // joint or driver.
+    if !matches!(resolution, anyscript_model::model::Resolution::Object(_)) {
+        for (class, path) in REACTIONS {
+            let written = path.split('.').count();
+            if segments.len() <= written {
+                continue;
+            }
+            let (prefix, tail) = segments.split_at(segments.len() - written);
+            if tail.iter().map(|s| s.name.as_str()).ne(path.split('.')) {
+                continue;
+            }
+            if let anyscript_model::model::Resolution::Object(owner) =
+                model.resolve(frame, dots, prefix, catalog)
+                && let Some(owner) = model.follow(owner, catalog)
+                && catalog.is_subclass_of(&model.object(owner).class, class)
+            {
+                return anyscript_model::model::Resolution::Member {
+                    owner,
+                    name: path.to_owned(),
+                    ty: "AnyVector".to_owned(),
+                };
+            }
+        }
+    }
     resolution
 }
+
+/// The built-in paths of the reaction forces of a joint and of a driver (or any kinematic
+/// equation), whose `Fout` the run records.
+const REACTIONS: [(&str, &str); 2] = [
+    ("AnyJoint", "Constraints.Reaction.Fout"),
+    ("AnyKinEq", "Reaction.Fout"),
+];
 
 /// What a run-time output member names: a kinematic measure's `Pos` or `Vel` (`lin.Pos` in a
 /// spring's force), a segment's `r`, `rDot`, `rDDot`, `omega`, `omegaDot`, `Axes`, `Ekin` or
@@ -177,30 +211,36 @@ pub(crate) fn state_output(
     let owner = model.follow(*owner, catalog)?;
     let class = &model.object(owner).class;
     let is = |ancestor: &str| catalog.is_subclass_of(class, ancestor);
-    let known = if is("AnySeg") {
-        Output::SEGMENT.iter().any(|output| output.name() == name)
+    let among = |outputs: &[Output]| outputs.iter().any(|output| output.name() == name);
+    let known = if REACTIONS
+        .iter()
+        .any(|(class, path)| is(class) && name == path)
+    {
+        true
+    } else if is("AnySeg") {
+        among(&Output::SEGMENT)
     } else if is("AnyRefNode") {
         name == Output::R.name()
-    } else if is("AnyRecruitedForce") && muscle_output(name) {
+    } else if is("AnyRecruitedForce") {
         // What inverse dynamics gives of a muscle or actuator at each step (a study's
         // `Pmet_total = r.Ham.Pmet + ...;` for an output function).
-        true
-    } else if is("AnyLigament") && matches!(name.as_str(), "Fin" | "Fout") {
-        true
+        among(&Output::MUSCLE)
+    } else if is("AnyLigament") {
+        // A ligament is a length measure with a force on it.
+        among(&[Output::Pos, Output::Vel, Output::Fin, Output::Fout])
     } else if is("AnyKinMeasure") {
-        // Muscles and ligaments are measures too (their `Pos` and `Vel`).
-        matches!(name.as_str(), "Pos" | "Vel")
+        // Joints and drivers are measures too.
+        among(&Output::MOTION)
+    } else if is("AnyForceBase") {
+        // A reaction's (`Driver.Reaction.Fout`, `Joint.Constraints.Reaction.Fout`) and an
+        // applied generalized force's output.
+        name == Output::Fout.name()
     } else if is("AnyKinStudy") {
-        name == "MaxMuscleActivity"
+        among(&Output::STUDY)
     } else {
         false
     };
     known.then(|| (owner, name.clone()))
-}
-
-/// The outputs of a muscle or recruited actuator that inverse dynamics computes per step.
-fn muscle_output(name: &str) -> bool {
-    Output::MUSCLE.iter().any(|output| output.name() == name)
 }
 
 /// Whether an expression varies during a run: it names the time `t` or a kinematic measure's
@@ -701,11 +741,20 @@ impl Collector<'_> {
             ExprKind::Path { dots, segments } => {
                 let resolution = resolve_state(self.model, self.catalog, frame, *dots, segments);
                 if let Some((owner, member)) = state_output(self.model, self.catalog, &resolution) {
-                    if (member == "Pos" || member == "Vel")
+                    if Output::MOTION.iter().any(|output| output.name() == member)
                         && !self.system.state_measures.contains_key(&owner)
-                        && let Some(measure) = self.measure_of(owner)
                     {
-                        self.system.state_measures.insert(owner, measure);
+                        // Computed from the state where the engine can (a spring's load
+                        // reads it before the step records it); otherwise the step's recorded
+                        // series is read, and a measure it cannot evaluate is no failure of
+                        // the run.
+                        let problems = self.system.problems.len();
+                        match self.measure_of(owner) {
+                            Some(measure) => {
+                                self.system.state_measures.insert(owner, measure);
+                            }
+                            None => self.system.problems.truncate(problems),
+                        }
                     }
                     if !self.system.state_refs.contains(&(owner, member.clone())) {
                         self.system.state_refs.push((owner, member));
