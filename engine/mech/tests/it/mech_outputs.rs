@@ -257,3 +257,38 @@ fn an_output_the_engine_does_not_compute_is_said_and_the_run_goes_on() {
     let files = output_files(&analysis, &result);
     assert_eq!(files.files.len(), 1, "{:#?}", files.problems);
 }
+
+#[test]
+fn the_output_tree_names_the_same_values() {
+    let text = BATCH.replace(
+        "      AnyFloat BicepsOnLength",
+        "      AnyFloat TreeAngle = Main.Study.Output.Model.Drivers.ElbowMotion.Pos;\n      AnyFloat TreeAcc = Main.Study.Output.Model.Jnts.Shoulder.Acc;\n      AnyFloat TreeMax = Main.Study.Output.MaxMuscleActivity;\n      AnyFloat BicepsOnLength",
+    );
+    let (analysis, result) = run(&text, "Main.Study", Operation::InverseDynamics);
+    let files = output_files(&analysis, &result);
+    assert!(files.problems.is_empty(), "{:#?}", files.problems);
+    let mut lines = files.files[0].text.lines().filter(|l| !l.starts_with('#'));
+    let names: Vec<&str> = lines.next().expect("names").split(',').collect();
+    let column = |name: &str| {
+        names
+            .iter()
+            .position(|n| n.starts_with(&format!("Main.Study.Angles.{name}")))
+            .unwrap_or_else(|| panic!("no column {name}: {names:?}"))
+    };
+    let (angle, acc, max) = (column("TreeAngle"), column("TreeAcc"), column("TreeMax"));
+    let activity = series(&result, "Main.Study.MaxMuscleActivity");
+    for (k, line) in lines.enumerate() {
+        let row: Vec<f64> = line
+            .split(',')
+            .map(|x| x.trim().parse().expect("a number"))
+            .collect();
+        common::within(
+            row[angle],
+            1.5 + 0.8 * row[0],
+            1e-9,
+            "Output.Model...ElbowMotion.Pos",
+        );
+        common::within(row[acc], 0.6, 1e-8, "Output.Model...Shoulder.Acc");
+        common::within(row[max], activity[k], 1e-14, "Output.MaxMuscleActivity");
+    }
+}

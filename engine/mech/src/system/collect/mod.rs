@@ -143,9 +143,12 @@ pub(crate) fn resolve_state(
     segments: &[anyscript_model::model::Segment],
 ) -> anyscript_model::model::Resolution {
     let resolution = model.resolve(frame, dots, segments, catalog);
+    if let Some(tree) = output_tree_path(model, catalog, frame, dots, segments, &resolution) {
+        return resolve_state(model, catalog, frame, dots, &tree);
+    }
     if let anyscript_model::model::Resolution::Unverified { owner, .. } = resolution
         && let [.., last] = segments
-        && matches!(last.name.as_str(), "Pos" | "Vel")
+        && matches!(last.name.as_str(), "Pos" | "Vel" | "Acc")
         && joint_linear_reference(model, catalog, owner).is_some()
         && model.resolve_path_inner(frame, dots, &segments[..segments.len() - 1], catalog, false)
             == anyscript_model::model::Resolution::Object(owner)
@@ -186,6 +189,42 @@ pub(crate) fn resolve_state(
     resolution
 }
 
+/// A path into a study's `Output` tree, as AnyBody names the series of a run
+/// (`Study.Output.Model.Drivers.ElbowMotion.Pos`, `Study.Output.MaxMuscleActivity`), written
+/// as the path of the object it mirrors: the tree holds, under `Output`, the study's own
+/// outputs and its members (the `AnyFolder &Model = .ArmModel;` reference) with the objects
+/// under them, so dropping `Output` from the path names the same value.
+fn output_tree_path(
+    model: &Model,
+    catalog: &Catalog,
+    frame: FrameId,
+    dots: u32,
+    segments: &[anyscript_model::model::Segment],
+    resolution: &anyscript_model::model::Resolution,
+) -> Option<Vec<anyscript_model::model::Segment>> {
+    if matches!(resolution, anyscript_model::model::Resolution::Object(_)) {
+        return None;
+    }
+    let at = segments.iter().position(|s| s.name == "Output")?;
+    if at + 1 >= segments.len() {
+        return None;
+    }
+    if at == 0 {
+        // `Output.Model...` alone names no study to read it in.
+        return None;
+    }
+    let study = match model.resolve(frame, dots, &segments[..at], catalog) {
+        anyscript_model::model::Resolution::Object(id) => model.follow(id, catalog)?,
+        _ => return None,
+    };
+    if !catalog.is_subclass_of(&model.object(study).class, "AnyKinStudy") {
+        return None;
+    }
+    let mut tree = segments[..at].to_vec();
+    tree.extend(segments[at + 1..].iter().cloned());
+    Some(tree)
+}
+
 /// The built-in paths of the reaction forces of a joint and of a driver (or any kinematic
 /// equation), whose `Fout` the run records.
 const REACTIONS: [(&str, &str); 2] = [
@@ -206,7 +245,7 @@ pub(crate) fn state_output(
     };
     if joint_linear_reference(model, catalog, *owner).is_some() {
         // The reference stands for the joint's `Linear` measure ([`resolve_state`]).
-        return matches!(name.as_str(), "Pos" | "Vel").then(|| (*owner, name.clone()));
+        return matches!(name.as_str(), "Pos" | "Vel" | "Acc").then(|| (*owner, name.clone()));
     }
     let owner = model.follow(*owner, catalog)?;
     let class = &model.object(owner).class;
