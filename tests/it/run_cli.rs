@@ -322,3 +322,42 @@ fn a_studys_output_file_is_written_beside_the_file_that_names_it() {
         "{report:#}"
     );
 }
+
+/// The batch-processing use: a study whose output file writes its drivers' values (a
+/// driver's `Pos` once stopped the run), run from the command line; the file, the `--output`
+/// series and the closed forms of the motions agree.
+#[test]
+fn a_drivers_values_reach_the_output_file_and_the_series() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let source = workspace_root().join("tests/fixtures/mech/batch_arm.any");
+    let model = dir.path().join("batch_arm.any");
+    std::fs::copy(&source, &model).expect("model");
+    std::fs::create_dir(dir.path().join("Output")).expect("Output folder");
+    let output = dir.path().join("out.json");
+    let report = run_to_output(dir.path(), &model, &["Main.Study.InverseDynamics"], &output);
+    assert_eq!(report["run"]["status"], "ok", "{report:#}");
+    assert_eq!(
+        report["run"]["output_files"][0]["rows"].as_u64(),
+        Some(101),
+        "{report:#}"
+    );
+    let series: Value =
+        serde_json::from_str(&std::fs::read_to_string(&output).expect("output written"))
+            .expect("json");
+    let file = std::fs::read_to_string(dir.path().join("Output/angles.csv")).expect("file");
+    let mut lines = file.lines().filter(|line| !line.starts_with('#'));
+    let names: Vec<&str> = lines.next().expect("names").split(',').collect();
+    assert_eq!(names[2], "Main.Study.Angles.ElbowAngle[0]");
+    for (k, line) in lines.enumerate() {
+        let row: Vec<f64> = line
+            .split(',')
+            .map(|field| field.trim().parse().expect("a number"))
+            .collect();
+        let t = row[0];
+        let pos = |name: &str| series[name][k][0].as_f64().expect("a number");
+        assert!((row[2] - (1.5 + 0.8 * t)).abs() < 1e-9, "{row:?}");
+        assert!((row[2] - pos("Main.Model.Drivers.ElbowMotion.Pos")).abs() < 1e-12);
+        assert!((row[1] - pos("Main.Model.Drivers.ShoulderMotion.Pos")).abs() < 1e-12);
+        assert!((pos("Main.Model.Drivers.ShoulderMotion.Acc") - 0.6).abs() < 1e-8);
+    }
+}

@@ -292,3 +292,45 @@ fn the_output_tree_names_the_same_values() {
         common::within(row[max], activity[k], 1e-14, "Output.MaxMuscleActivity");
     }
 }
+
+#[test]
+fn every_driver_class_gives_its_motion_to_the_expressions() {
+    const DRIVERS: &str = include_str!("../../../../tests/fixtures/mech/drivers.any");
+    const USED: &str = "    AnyKinEqInterPolDriver &Driver = .Drivers.Spline;";
+    for (class, driver) in [
+        ("AnyKinEqPolynomialDriver", "Poly"),
+        ("AnyKinEqFourierDriver", "CosSin"),
+        ("AnyKinEqFourierDriver", "Cos"),
+        ("AnyKinEqFourierDriver", "Sin"),
+        ("AnyKinEqInterPolDriver", "Spline"),
+        ("AnyKinEqSimpleDriver", "Constant"),
+    ] {
+        let outputs = ["Pos", "Vel", "Acc"]
+            .map(|m| format!("    AnyOutputFun Read{m} = {{ Val = Main.Drivers.{driver}.{m}; }};"))
+            .join("\n");
+        let text = DRIVERS.replace(
+            USED,
+            &format!("    {class} &Driver = .Drivers.{driver};\n{outputs}"),
+        );
+        let analysis = common::loaded("drivers.any", &text);
+        let result = common::ok(common::run_analysis(
+            &analysis,
+            "Main.Study",
+            Operation::Kinematics,
+        ));
+        for member in ["Pos", "Vel", "Acc"] {
+            let hinge = first_components(&result, &format!("Main.Arm.Hinge.{member}"));
+            let own = first_components(&result, &format!("Main.Drivers.{driver}.{member}"));
+            let read = first_components(&result, &format!("Main.Study.Read{member}"));
+            for k in 0..hinge.len() {
+                let what = format!("{driver}.{member} at step {k}");
+                common::within(own[k], hinge[k], 1e-9 * (1.0 + hinge[k].abs()), &what);
+                // The expression's value is the measure's at the state (not made continuous
+                // in time as the recorded angle is): the same up to whole turns.
+                let turns = (read[k] - own[k]) / std::f64::consts::TAU;
+                let off = if member == "Pos" { turns.round() } else { 0.0 };
+                common::within(turns - off, 0.0, 1e-9 * (1.0 + own[k].abs()), &what);
+            }
+        }
+    }
+}
