@@ -262,7 +262,7 @@ fn an_output_the_engine_does_not_compute_is_said_and_the_run_goes_on() {
 fn the_output_tree_names_the_same_values() {
     let text = BATCH.replace(
         "      AnyFloat BicepsOnLength",
-        "      AnyFloat TreeAngle = Main.Study.Output.Model.Drivers.ElbowMotion.Pos;\n      AnyFloat TreeAcc = Main.Study.Output.Model.Jnts.Shoulder.Acc;\n      AnyFloat TreeMax = Main.Study.Output.MaxMuscleActivity;\n      AnyFloat BicepsOnLength",
+        "      AnyFloat TreeAngle = Main.Study.Output.Model.Drivers.ElbowMotion.Pos;\n      AnyFloat TreeAcc = Main.Study.Output.Model.Jnts.Shoulder.Acc;\n      AnyFloat TreeMax = Main.Study.Output.MaxMuscleActivity;\n      AnyFloat TreeTime = Main.Study.Output.Abscissa.t;\n      AnyFloat BicepsOnLength",
     );
     let (analysis, result) = run(&text, "Main.Study", Operation::InverseDynamics);
     let files = output_files(&analysis, &result);
@@ -276,6 +276,7 @@ fn the_output_tree_names_the_same_values() {
             .unwrap_or_else(|| panic!("no column {name}: {names:?}"))
     };
     let (angle, acc, max) = (column("TreeAngle"), column("TreeAcc"), column("TreeMax"));
+    let time = column("TreeTime");
     let activity = series(&result, "Main.Study.MaxMuscleActivity");
     for (k, line) in lines.enumerate() {
         let row: Vec<f64> = line
@@ -290,6 +291,7 @@ fn the_output_tree_names_the_same_values() {
         );
         common::within(row[acc], 0.6, 1e-8, "Output.Model...Shoulder.Acc");
         common::within(row[max], activity[k], 1e-14, "Output.MaxMuscleActivity");
+        common::within(row[time], row[0], 0.0, "Output.Abscissa.t");
     }
 }
 

@@ -221,7 +221,13 @@ fn output_tree_path(
         return None;
     }
     let mut tree = segments[..at].to_vec();
-    tree.extend(segments[at + 1..].iter().cloned());
+    let rest = &segments[at + 1..];
+    // The time is the tree's abscissa: `Output.Abscissa.t` is the study's `t`.
+    let rest = match rest {
+        [abscissa, t] if abscissa.name == "Abscissa" && t.name == "t" => &rest[1..],
+        _ => rest,
+    };
+    tree.extend(rest.iter().cloned());
     Some(tree)
 }
 
