@@ -143,9 +143,12 @@ pub(crate) fn resolve_state(
     segments: &[anyscript_model::model::Segment],
 ) -> anyscript_model::model::Resolution {
     let resolution = model.resolve(frame, dots, segments, catalog);
+    if let Some(tree) = output_tree_path(model, catalog, frame, dots, segments, &resolution) {
+        return resolve_state(model, catalog, frame, dots, &tree);
+    }
     if let anyscript_model::model::Resolution::Unverified { owner, .. } = resolution
         && let [.., last] = segments
-        && matches!(last.name.as_str(), "Pos" | "Vel")
+        && matches!(last.name.as_str(), "Pos" | "Vel" | "Acc")
         && joint_linear_reference(model, catalog, owner).is_some()
         && model.resolve_path_inner(frame, dots, &segments[..segments.len() - 1], catalog, false)
             == anyscript_model::model::Resolution::Object(owner)
@@ -156,8 +159,84 @@ pub(crate) fn resolve_state(
             ty: "AnyVector".to_owned(),
         };
     }
+    // A joint's or driver's reactions, `Joint.Constraints.Reaction.Fout` and
+    // `Driver.Reaction.Fout`: the reaction object is built in, and an object of the model only
+    // where the model sets one of its members, so the path is read as that output of the
+    // joint or driver.
+    if !matches!(resolution, anyscript_model::model::Resolution::Object(_)) {
+        for (class, path) in REACTIONS {
+            let written = path.split('.').count();
+            if segments.len() <= written {
+                continue;
+            }
+            let (prefix, tail) = segments.split_at(segments.len() - written);
+            if tail.iter().map(|s| s.name.as_str()).ne(path.split('.')) {
+                continue;
+            }
+            if let anyscript_model::model::Resolution::Object(owner) =
+                model.resolve(frame, dots, prefix, catalog)
+                && let Some(owner) = model.follow(owner, catalog)
+                && catalog.is_subclass_of(&model.object(owner).class, class)
+            {
+                return anyscript_model::model::Resolution::Member {
+                    owner,
+                    name: path.to_owned(),
+                    ty: "AnyVector".to_owned(),
+                };
+            }
+        }
+    }
     resolution
 }
+
+/// A path into a study's `Output` tree, as AnyBody names the series of a run
+/// (`Study.Output.Model.Drivers.ElbowMotion.Pos`, `Study.Output.MaxMuscleActivity`), written
+/// as the path of the object it mirrors: the tree holds, under `Output`, the study's own
+/// outputs and its members (the `AnyFolder &Model = .ArmModel;` reference) with the objects
+/// under them, so dropping `Output` from the path names the same value.
+fn output_tree_path(
+    model: &Model,
+    catalog: &Catalog,
+    frame: FrameId,
+    dots: u32,
+    segments: &[anyscript_model::model::Segment],
+    resolution: &anyscript_model::model::Resolution,
+) -> Option<Vec<anyscript_model::model::Segment>> {
+    if matches!(resolution, anyscript_model::model::Resolution::Object(_)) {
+        return None;
+    }
+    let at = segments.iter().position(|s| s.name == "Output")?;
+    if at + 1 >= segments.len() {
+        return None;
+    }
+    if at == 0 {
+        // `Output.Model...` alone names no study to read it in.
+        return None;
+    }
+    let study = match model.resolve(frame, dots, &segments[..at], catalog) {
+        anyscript_model::model::Resolution::Object(id) => model.follow(id, catalog)?,
+        _ => return None,
+    };
+    if !catalog.is_subclass_of(&model.object(study).class, "AnyKinStudy") {
+        return None;
+    }
+    let mut tree = segments[..at].to_vec();
+    let rest = &segments[at + 1..];
+    // The time is the tree's abscissa: `Output.Abscissa.t` is the study's `t`.
+    let rest = match rest {
+        [abscissa, t] if abscissa.name == "Abscissa" && t.name == "t" => &rest[1..],
+        _ => rest,
+    };
+    tree.extend(rest.iter().cloned());
+    Some(tree)
+}
+
+/// The built-in paths of the reaction forces of a joint and of a driver (or any kinematic
+/// equation), whose `Fout` the run records.
+const REACTIONS: [(&str, &str); 2] = [
+    ("AnyJoint", "Constraints.Reaction.Fout"),
+    ("AnyKinEq", "Reaction.Fout"),
+];
 
 /// What a run-time output member names: a kinematic measure's `Pos` or `Vel` (`lin.Pos` in a
 /// spring's force), a segment's `r`, `rDot`, `rDDot`, `omega`, `omegaDot`, `Axes`, `Ekin` or
@@ -172,35 +251,41 @@ pub(crate) fn state_output(
     };
     if joint_linear_reference(model, catalog, *owner).is_some() {
         // The reference stands for the joint's `Linear` measure ([`resolve_state`]).
-        return matches!(name.as_str(), "Pos" | "Vel").then(|| (*owner, name.clone()));
+        return matches!(name.as_str(), "Pos" | "Vel" | "Acc").then(|| (*owner, name.clone()));
     }
     let owner = model.follow(*owner, catalog)?;
     let class = &model.object(owner).class;
     let is = |ancestor: &str| catalog.is_subclass_of(class, ancestor);
-    let known = if is("AnySeg") {
-        Output::SEGMENT.iter().any(|output| output.name() == name)
+    let among = |outputs: &[Output]| outputs.iter().any(|output| output.name() == name);
+    let known = if REACTIONS
+        .iter()
+        .any(|(class, path)| is(class) && name == path)
+    {
+        true
+    } else if is("AnySeg") {
+        among(&Output::SEGMENT)
     } else if is("AnyRefNode") {
         name == Output::R.name()
-    } else if is("AnyRecruitedForce") && muscle_output(name) {
+    } else if is("AnyRecruitedForce") {
         // What inverse dynamics gives of a muscle or actuator at each step (a study's
         // `Pmet_total = r.Ham.Pmet + ...;` for an output function).
-        true
-    } else if is("AnyLigament") && matches!(name.as_str(), "Fin" | "Fout") {
-        true
+        among(&Output::MUSCLE)
+    } else if is("AnyLigament") {
+        // A ligament is a length measure with a force on it.
+        among(&[Output::Pos, Output::Vel, Output::Fin, Output::Fout])
     } else if is("AnyKinMeasure") {
-        // Muscles and ligaments are measures too (their `Pos` and `Vel`).
-        matches!(name.as_str(), "Pos" | "Vel")
+        // Joints and drivers are measures too.
+        among(&Output::MOTION)
+    } else if is("AnyForceBase") {
+        // A reaction's (`Driver.Reaction.Fout`, `Joint.Constraints.Reaction.Fout`) and an
+        // applied generalized force's output.
+        name == Output::Fout.name()
     } else if is("AnyKinStudy") {
-        name == "MaxMuscleActivity"
+        among(&Output::STUDY)
     } else {
         false
     };
     known.then(|| (owner, name.clone()))
-}
-
-/// The outputs of a muscle or recruited actuator that inverse dynamics computes per step.
-fn muscle_output(name: &str) -> bool {
-    Output::MUSCLE.iter().any(|output| output.name() == name)
 }
 
 /// Whether an expression varies during a run: it names the time `t` or a kinematic measure's
@@ -701,11 +786,20 @@ impl Collector<'_> {
             ExprKind::Path { dots, segments } => {
                 let resolution = resolve_state(self.model, self.catalog, frame, *dots, segments);
                 if let Some((owner, member)) = state_output(self.model, self.catalog, &resolution) {
-                    if (member == "Pos" || member == "Vel")
+                    if Output::MOTION.iter().any(|output| output.name() == member)
                         && !self.system.state_measures.contains_key(&owner)
-                        && let Some(measure) = self.measure_of(owner)
                     {
-                        self.system.state_measures.insert(owner, measure);
+                        // Computed from the state where the engine can (a spring's load
+                        // reads it before the step records it); otherwise the step's recorded
+                        // series is read, and a measure it cannot evaluate is no failure of
+                        // the run.
+                        let problems = self.system.problems.len();
+                        match self.measure_of(owner) {
+                            Some(measure) => {
+                                self.system.state_measures.insert(owner, measure);
+                            }
+                            None => self.system.problems.truncate(problems),
+                        }
                     }
                     if !self.system.state_refs.contains(&(owner, member.clone())) {
                         self.system.state_refs.push((owner, member));
