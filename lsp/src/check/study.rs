@@ -52,11 +52,9 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     let analysis = analyze(&DiskFiles::new(), &main, &options);
     // An object path must name an operation object of the loaded model (which is skipped, never
     // run); anything else is the usage error it would have been without the model.
-    if analysis.error_count() == 0
-        && let Some((text, _)) = operations.iter().find(|(text, operation)| {
-            operation.is_none() && crate::operations::skipped_operation(&analysis, text).is_none()
-        })
-    {
+    if let Some((text, _)) = operations.iter().find(|(text, operation)| {
+        operation.is_none() && crate::operations::skipped_operation(&analysis, text).is_none()
+    }) {
         usage_error(text, err);
         return Status::Failure;
     }

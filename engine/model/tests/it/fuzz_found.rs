@@ -89,7 +89,11 @@ fn a_doubling_class_template_is_stopped() {
             .any(|d| d.code == "expansion-limit"),
         "the instances are bounded"
     );
-    assert!(start.elapsed().as_secs() < 300, "took {:?}", start.elapsed());
+    assert!(
+        start.elapsed().as_secs() < 300,
+        "took {:?}",
+        start.elapsed()
+    );
 }
 
 /// Found by the mechanics target (a 1 s bound per input, optimised build): fuzzed bytes around
@@ -120,5 +124,9 @@ fn many_instances_with_errors_are_checked_in_linear_time() {
             .any(|d| d.code == "unknown-class"),
         "the unknown class is reported"
     );
-    assert!(start.elapsed().as_secs() < 300, "took {:?}", start.elapsed());
+    assert!(
+        start.elapsed().as_secs() < 300,
+        "took {:?}",
+        start.elapsed()
+    );
 }
