@@ -8,12 +8,14 @@
 //! client. After each analysis that follows a change, the changed document's diagnostics are
 //! published with its version, even when they did not change.
 
+mod background;
 mod colors;
 mod completion;
 pub mod documents;
 mod features;
 mod formatting;
 mod framing;
+mod inlay;
 mod isolation;
 mod main_files;
 mod navigation;
@@ -54,6 +56,8 @@ pub struct Settings {
     pub format: formatting::FormatSettings,
     /// `anyscript.run.*`: whether and how study runs may run.
     pub run: studies::RunSettings,
+    /// `anyscript.inlayHints.enabled` set to false: no inlay hints.
+    pub hide_inlay_hints: bool,
 }
 
 impl Settings {
@@ -88,6 +92,9 @@ impl Settings {
         }
         settings.format = formatting::FormatSettings::from_json(value);
         settings.run = studies::RunSettings::from_json(value);
+        settings.hide_inlay_hints = formatting::setting(value, "inlayHints", "enabled")
+            .and_then(Value::as_bool)
+            == Some(false);
         settings
     }
 
@@ -139,6 +146,8 @@ pub struct State {
     pub code_lens_refresh: bool,
     /// Study runs: the last outcome of each operation, and the runs in progress.
     pub runs: studies::Runs,
+    /// Background runs: the one in progress per model, and the models too slow for them.
+    pub background: background::Background,
 }
 
 impl State {
@@ -262,6 +271,8 @@ impl Backend {
                 let generation = state.generation.entry(main.clone()).or_insert(0);
                 *generation += 1;
                 generations.push(*generation);
+                // The model changes: its background run speaks for the old text.
+                background::cancel(&mut state, main);
             }
             let reader = Arc::new(DiskFiles::with_buffers(documents::buffers(
                 &state.documents,
@@ -397,6 +408,13 @@ impl Backend {
                 drop(replaced);
                 if analysis.error_count() == 0 {
                     studies::schedule_load_warnings(
+                        client.clone(),
+                        state.clone(),
+                        main.clone(),
+                        generation,
+                        analysis.clone(),
+                    );
+                    background::schedule(
                         client.clone(),
                         state.clone(),
                         main.clone(),
@@ -693,6 +711,7 @@ impl LanguageServer for Backend {
         let in_model = {
             let mut state = lock(&self.state);
             state.documents.remove(&path);
+            background::cancel_holding(&mut state, &path);
             state
                 .mains_of_file
                 .get(&path)
@@ -787,6 +806,11 @@ impl LanguageServer for Backend {
             &self.state,
             &params.text_document.uri,
         )))
+    }
+
+    async fn inlay_hint(&self, params: InlayHintParams) -> Result<Option<Vec<InlayHint>>> {
+        let state = lock(&self.state);
+        Ok(inlay::inlay_hints(&state, &params))
     }
 
     async fn code_lens_resolve(&self, lens: CodeLens) -> Result<CodeLens> {

@@ -39,6 +39,10 @@ pub struct StatusParams {
     pub warnings: usize,
     /// While `running`, the operation (`Main.ArmStudy.InverseDynamics`).
     pub operation: Option<String>,
+    /// While `running`, whether the server started the run on its own (a background run,
+    /// which a client shows in its status item rather than in a pop-up).
+    #[serde(default)]
+    pub background: bool,
 }
 
 /// The `anyscript/status` notification type.
@@ -82,6 +86,28 @@ pub async fn send(
         errors,
         warnings,
         operation: operation.map(str::to_owned),
+        background: false,
+    };
+    client.send_notification::<Status>(params).await;
+}
+
+/// Sends `running` for the background run of `operation` on `main`.
+pub async fn send_background(
+    client: &Client,
+    server: &std::sync::Mutex<super::State>,
+    main: &str,
+    analysis: &Analysis,
+    operation: &str,
+) {
+    let (errors, warnings) = counts(Some(analysis));
+    let params = StatusParams {
+        main_file: main.to_owned(),
+        uri: super::lock(server).uri_of(main),
+        state: ModelState::Running,
+        errors,
+        warnings,
+        operation: Some(operation.to_owned()),
+        background: true,
     };
     client.send_notification::<Status>(params).await;
 }

@@ -62,6 +62,23 @@ pub struct RunSettings {
     /// the user has not trusted (VS Code's restricted mode), where nothing runs whatever
     /// `enabled` says.
     pub trusted: bool,
+    /// `anyscript.run.background` (default true): whether the studies run on their own after
+    /// an edit (`background.rs`).
+    pub background: bool,
+    /// `anyscript.run.backgroundDelayMs` (default 500): how long a model must stay unedited
+    /// before its background run starts.
+    pub background_delay_ms: u64,
+    /// `anyscript.run.inverseDynamicsOnChange` (default false): whether background runs
+    /// include `InverseDynamics`.
+    pub inverse_dynamics_on_change: bool,
+    /// `anyscript.run.inverseDynamicsMaxSeconds` (default 2): a model whose last inverse
+    /// dynamics took longer gets none in the background.
+    pub inverse_dynamics_max_seconds: f64,
+    /// `anyscript.run.backgroundTimeLimitSeconds` (default 10; 0 = no limit).
+    pub background_time_limit_seconds: f64,
+    /// `anyscript.run.backgroundMemoryLimitMb` (default 2048; 0 = no limit): how much the
+    /// server's resident memory may grow during one background run.
+    pub background_memory_limit_mb: u64,
 }
 
 impl Default for RunSettings {
@@ -71,6 +88,12 @@ impl Default for RunSettings {
             time_limit_seconds: 600.0,
             write_output_files: true,
             trusted: true,
+            background: true,
+            background_delay_ms: 500,
+            inverse_dynamics_on_change: false,
+            inverse_dynamics_max_seconds: 2.0,
+            background_time_limit_seconds: 10.0,
+            background_memory_limit_mb: 2048,
         }
     }
 }
@@ -85,9 +108,7 @@ impl RunSettings {
             enabled: get("enabled")
                 .and_then(Value::as_bool)
                 .unwrap_or(defaults.enabled),
-            time_limit_seconds: get("timeLimitSeconds")
-                .and_then(Value::as_f64)
-                .filter(|seconds| seconds.is_finite() && *seconds >= 0.0)
+            time_limit_seconds: seconds(get("timeLimitSeconds"))
                 .unwrap_or(defaults.time_limit_seconds),
             write_output_files: get("writeOutputFiles")
                 .and_then(Value::as_bool)
@@ -96,15 +117,48 @@ impl RunSettings {
                 .get("workspaceTrusted")
                 .and_then(Value::as_bool)
                 .unwrap_or(defaults.trusted),
+            background: get("background")
+                .and_then(Value::as_bool)
+                .unwrap_or(defaults.background),
+            background_delay_ms: get("backgroundDelayMs")
+                .and_then(Value::as_u64)
+                .unwrap_or(defaults.background_delay_ms),
+            inverse_dynamics_on_change: get("inverseDynamicsOnChange")
+                .and_then(Value::as_bool)
+                .unwrap_or(defaults.inverse_dynamics_on_change),
+            inverse_dynamics_max_seconds: seconds(get("inverseDynamicsMaxSeconds"))
+                .unwrap_or(defaults.inverse_dynamics_max_seconds),
+            background_time_limit_seconds: seconds(get("backgroundTimeLimitSeconds"))
+                .unwrap_or(defaults.background_time_limit_seconds),
+            background_memory_limit_mb: get("backgroundMemoryLimitMb")
+                .and_then(Value::as_u64)
+                .unwrap_or(defaults.background_memory_limit_mb),
+        }
+    }
+
+    /// The settings a background run runs with: its own time limit, and no files written (a
+    /// run nobody asked for must leave the disk alone).
+    pub fn for_background(&self) -> RunSettings {
+        RunSettings {
+            time_limit_seconds: self.background_time_limit_seconds,
+            write_output_files: false,
+            ..*self
         }
     }
 
     /// The time limit, `None` for none.
-    fn time_limit(&self) -> Option<std::time::Duration> {
+    pub(super) fn time_limit(&self) -> Option<std::time::Duration> {
         (self.time_limit_seconds > 0.0)
             .then(|| std::time::Duration::try_from_secs_f64(self.time_limit_seconds).ok())
             .flatten()
     }
+}
+
+/// A number of seconds from a setting: finite and not negative, else `None` (the default).
+fn seconds(value: Option<&Value>) -> Option<f64> {
+    value
+        .and_then(Value::as_f64)
+        .filter(|seconds| seconds.is_finite() && *seconds >= 0.0)
 }
 
 /// How long a model must stay unedited before its load-time warnings are worked out: they
@@ -321,7 +375,7 @@ fn summary(info: &ModelInformation) -> String {
 }
 
 /// The title of an operation's lens: the outcome of its last run, or an invitation.
-fn operation_title(operation: Operation, last: Option<&RunResult>) -> String {
+pub(super) fn operation_title(operation: Operation, last: Option<&RunResult>) -> String {
     let name = operation.name();
     let Some(result) = last else {
         return format!("▶ {name}");
@@ -337,14 +391,25 @@ fn operation_title(operation: Operation, last: Option<&RunResult>) -> String {
             "✓ {name}: {} {unit} in {:.0} ms",
             result.steps, result.elapsed_ms
         ),
-        RunStatus::Cancelled => format!("■ {name}: cancelled after {} {unit}", result.steps),
+        RunStatus::Cancelled => match limit_hit(result) {
+            Some(limit) => format!(
+                "■ {name}: stopped at the {limit} limit after {} {unit}",
+                result.steps
+            ),
+            None => format!("■ {name}: cancelled after {} {unit}", result.steps),
+        },
         RunStatus::Failed => {
             let error = result
                 .messages
                 .iter()
-                .find(|m| m.severity == engine::diagnostics::Severity::Error)
-                .map_or("failed", |m| m.message.as_str());
-            format!("✗ {name}: {error}")
+                .find(|m| m.severity == engine::diagnostics::Severity::Error);
+            match error {
+                Some(error) => match error.time() {
+                    Some(t) => format!("✗ {name} fails at t = {t}: {}", error.message),
+                    None => format!("✗ {name}: {}", error.message),
+                },
+                None => format!("✗ {name}: failed"),
+            }
         }
     }
 }
@@ -412,8 +477,18 @@ pub fn code_lenses(state: &std::sync::Mutex<State>, uri: &Uri) -> Vec<CodeLens> 
         for operation in operations(&analysis.model.object(id).class) {
             let path = format!("{study}.{}", operation.name());
             let last = state.runs.last.get(&(main.clone(), path.clone()));
+            let mut title = operation_title(operation, last.map(Arc::as_ref));
+            if let Some(why) = super::background::click_only(&state, &main)
+                && matches!(
+                    operation,
+                    Operation::InitialConditions | Operation::Kinematics
+                )
+            {
+                // Why it no longer runs on its own.
+                title.push_str(&format!(" · click to run ({why})"));
+            }
             lenses.push(lens(
-                operation_title(operation, last.map(Arc::as_ref)),
+                title,
                 "anyscript.runOperation",
                 json!({"uri": uri, "operation": path}),
             ));
@@ -445,6 +520,67 @@ pub fn model_information(state: &State, argument: &Value) -> Option<Value> {
 /// The operation running on `main`, if one is.
 pub fn running_operation(state: &State, main: &str) -> Option<String> {
     state.runs.active.get(main).cloned()
+}
+
+/// A new progress token for a run of `main` stopped by `cancel`, which
+/// `window/workDoneProgress/cancel` finds.
+pub(super) fn new_token(state: &mut State, cancel: Arc<AtomicBool>) -> ProgressToken {
+    state.runs.counter += 1;
+    let token = NumberOrString::String(format!("anyscript/run/{}", state.runs.counter));
+    state.runs.running.insert(token_key(&token), cancel);
+    token
+}
+
+/// Forgets the progress token of a run that ended.
+pub(super) fn forget_token(state: &mut State, token: &ProgressToken) {
+    state.runs.running.remove(&token_key(token));
+}
+
+/// The values the calibration runs of `main` set.
+pub(super) fn calibration_of(state: &State, main: &str) -> mech::Calibration {
+    state
+        .runs
+        .calibration
+        .get(main)
+        .cloned()
+        .unwrap_or_default()
+}
+
+/// Keeps `result` as the last run of its operation on `main` (what lenses, hints and
+/// `anyscript.studyOutput` show).
+pub(super) fn keep_result(state: &mut State, main: &str, result: Arc<RunResult>) {
+    state
+        .runs
+        .last
+        .insert((main.to_owned(), result.operation.clone()), result);
+}
+
+/// The last runs of `main`, by operation path.
+pub(super) fn last_runs<'s>(
+    state: &'s State,
+    main: &'s str,
+) -> impl Iterator<Item = (&'s str, &'s Arc<RunResult>)> + 's {
+    state
+        .runs
+        .last
+        .iter()
+        .filter(move |((of, _), _)| of == main)
+        .map(|((_, operation), result)| (operation.as_str(), result))
+}
+
+/// Shows `diagnostics` as the messages of the last run of `main`, while `ran_on` is its
+/// analysis; the publications of its files.
+pub(super) fn keep_run_diagnostics(
+    state: &mut State,
+    main: &str,
+    ran_on: Weak<Analysis>,
+    diagnostics: Vec<engine::diagnostics::Diagnostic>,
+) -> Vec<(Uri, Vec<Diagnostic>, Option<i32>)> {
+    state
+        .runs
+        .diagnostics
+        .insert(main.to_owned(), (ran_on, diagnostics));
+    publications_of(state, main)
 }
 
 /// `anyscript.operations {"uri"}`: every operation of every study of the models that hold the
@@ -655,6 +791,7 @@ pub async fn run_operation(
             token: token.clone(),
             progress_support,
             settings,
+            background: false,
         };
         run_job(client, job).await
     };
@@ -675,6 +812,7 @@ pub async fn run_operation(
             .runs
             .diagnostics
             .insert(main.clone(), (ran_on, mech::run_diagnostics(&result)));
+        super::background::note_run(&mut state, &main, operation, &result);
         let publications = publications_of(&mut state, &main);
         state
             .runs
@@ -708,16 +846,16 @@ pub async fn run_operation(
 /// Marks a main file as running an operation while it lives. A run whose request the client
 /// cancelled is dropped before its end: the mark then goes all the same and `ready` is sent, so
 /// that the status never stays `running`.
-struct ActiveRun {
+pub(super) struct ActiveRun {
     state: Arc<std::sync::Mutex<State>>,
     client: Client,
     main: String,
     /// Whether the run got to its end (which sends the status itself).
-    finished: bool,
+    pub(super) finished: bool,
 }
 
 impl ActiveRun {
-    fn start(
+    pub(super) fn start(
         state: &Arc<std::sync::Mutex<State>>,
         client: &Client,
         main: &str,
@@ -758,22 +896,24 @@ impl Drop for ActiveRun {
     }
 }
 
-/// A run to start: what [`run_operation`] has gathered under the lock.
-struct Job {
-    analysis: Arc<Analysis>,
-    study: String,
-    operation: Operation,
-    operation_path: String,
-    calibration: mech::Calibration,
-    cancel: Arc<AtomicBool>,
-    token: ProgressToken,
-    progress_support: bool,
-    settings: RunSettings,
+/// A run to start: what [`run_operation`] (or a background run) has gathered under the lock.
+pub(super) struct Job {
+    pub(super) analysis: Arc<Analysis>,
+    pub(super) study: String,
+    pub(super) operation: Operation,
+    pub(super) operation_path: String,
+    pub(super) calibration: mech::Calibration,
+    pub(super) cancel: Arc<AtomicBool>,
+    pub(super) token: ProgressToken,
+    pub(super) progress_support: bool,
+    pub(super) settings: RunSettings,
+    /// Whether the server started it on its own (its limits are the background ones).
+    pub(super) background: bool,
 }
 
 /// Runs `job` on the blocking pool, reporting progress per step and stopping at the time limit;
 /// a panic of the mechanics is a failed run, never the server's end.
-async fn run_job(client: &Client, job: Job) -> RunResult {
+pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
     let Job {
         analysis,
         study,
@@ -784,11 +924,22 @@ async fn run_job(client: &Client, job: Job) -> RunResult {
         token,
         progress_support,
         settings,
+        background,
     } = job;
     let timed_out = Arc::new(AtomicBool::new(false));
     let _timer = settings
         .time_limit()
         .map(|limit| stop_after(limit, cancel.clone(), timed_out.clone()));
+    let out_of_memory = Arc::new(AtomicBool::new(false));
+    let _memory_watch = (background && settings.background_memory_limit_mb > 0)
+        .then(|| {
+            super::background::watch_memory(
+                settings.background_memory_limit_mb.saturating_mul(1 << 20),
+                cancel.clone(),
+                out_of_memory.clone(),
+            )
+        })
+        .flatten();
     let progress = if progress_support
         && client
             .create_work_done_progress(token.clone())
@@ -844,10 +995,21 @@ async fn run_job(client: &Client, job: Job) -> RunResult {
         Ok(Ok(result)) => result,
         _ => failed_before_running(&operation_path, 0),
     };
-    if timed_out.load(Ordering::Relaxed) && result.status == RunStatus::Cancelled {
-        result
-            .messages
-            .push(time_limit_message(settings.time_limit_seconds));
+    if result.status == RunStatus::Cancelled {
+        if timed_out.load(Ordering::Relaxed) {
+            let setting = if background {
+                "anyscript.run.backgroundTimeLimitSeconds"
+            } else {
+                "anyscript.run.timeLimitSeconds"
+            };
+            result
+                .messages
+                .push(time_limit_message(settings.time_limit_seconds, setting));
+        } else if out_of_memory.load(Ordering::Relaxed) {
+            result
+                .messages
+                .push(memory_limit_message(settings.background_memory_limit_mb));
+        }
     }
     if let Some(progress) = progress {
         progress
@@ -918,7 +1080,7 @@ fn stop_after(
 }
 
 /// Aborts a task when dropped: a timer must not outlive its run.
-struct AbortOnDrop(tokio::task::JoinHandle<()>);
+pub(super) struct AbortOnDrop(pub(super) tokio::task::JoinHandle<()>);
 
 impl Drop for AbortOnDrop {
     fn drop(&mut self) {
@@ -926,12 +1088,21 @@ impl Drop for AbortOnDrop {
     }
 }
 
-/// The message of a run stopped by `anyscript.run.timeLimitSeconds`.
-fn time_limit_message(seconds: f64) -> engine::diagnostics::Diagnostic {
-    let text = format!(
-        "The run was stopped: it reached the time limit of {seconds} s (raise the setting \
-         `anyscript.run.timeLimitSeconds`, or set it to 0 for no limit)"
-    );
+/// How the message of a run stopped at a limit begins, then the limit's name.
+const LIMIT_PREFIX: &str = "The run was stopped: it reached the ";
+
+/// The limit a cancelled run was stopped by (`time`, `memory`), if it was.
+pub(super) fn limit_hit(result: &RunResult) -> Option<&'static str> {
+    result.messages.iter().find_map(|m| {
+        let rest = m.message.strip_prefix(LIMIT_PREFIX)?;
+        ["time", "memory"]
+            .into_iter()
+            .find(|limit| rest.starts_with(&format!("{limit} limit")))
+    })
+}
+
+/// A warning of a run, placed nowhere.
+fn run_warning(text: String) -> engine::diagnostics::Diagnostic {
     mech::run_message(
         engine::diagnostics::Severity::Warning,
         None,
@@ -941,6 +1112,22 @@ fn time_limit_message(seconds: f64) -> engine::diagnostics::Diagnostic {
         format!("WARNING : {text}"),
         None,
     )
+}
+
+/// The message of a run stopped by its time limit, the setting `setting`.
+fn time_limit_message(seconds: f64, setting: &str) -> engine::diagnostics::Diagnostic {
+    run_warning(format!(
+        "{LIMIT_PREFIX}time limit of {seconds} s (raise the setting `{setting}`, or set it to 0 \
+         for no limit)"
+    ))
+}
+
+/// The message of a background run stopped by `anyscript.run.backgroundMemoryLimitMb`.
+fn memory_limit_message(megabytes: u64) -> engine::diagnostics::Diagnostic {
+    run_warning(format!(
+        "{LIMIT_PREFIX}memory limit of {megabytes} MB (raise the setting \
+         `anyscript.run.backgroundMemoryLimitMb`, or set it to 0 for no limit)"
+    ))
 }
 
 /// The result of a run that could not start.

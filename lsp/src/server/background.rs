@@ -1,0 +1,354 @@
+//! Background runs (docs/contracts.md §5.4): once a model has analysed with no errors and
+//! stayed unedited for `anyscript.run.backgroundDelayMs`, each study's `InitialConditions` and
+//! `Kinematics` (and `InverseDynamics` when `anyscript.run.inverseDynamicsOnChange` allows it)
+//! run on the blocking pool, one after the other, as a click on their lenses would run them.
+//!
+//! A background run holds one cancel flag, which the engine's step loop checks: an edit of the
+//! model (a newer analysis generation), closing one of its files, or a newer background run sets
+//! it, and a run stopped that way publishes nothing, so no stale result reaches the client.
+//! Each operation's result replaces its lens title as it ends (`workspace/codeLens/refresh`),
+//! and the messages of the runs are published as diagnostics of the objects they name, with
+//! the study line as related information. A model whose run hit a limit, or whose last run
+//! took longer than the background time limit, is click-to-run only until a clicked run
+//! finishes within that limit.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use engine::analysis::Analysis;
+use engine::diagnostics::{Diagnostic, Related, Severity};
+use engine::mech::{self, Operation, RunResult, RunStatus};
+use tower_lsp_server::Client;
+
+use super::status::{self, ModelState};
+use super::studies::{self, ActiveRun, Job};
+use super::{State, lock};
+
+/// What the server keeps of background runs.
+#[derive(Default)]
+pub struct Background {
+    /// The cancel flag of the background run in progress, per main file.
+    running: HashMap<String, Arc<AtomicBool>>,
+    /// Per main file, why it is click-to-run only.
+    click_only: HashMap<String, String>,
+    /// Per main file, how long its last inverse dynamics took, in milliseconds.
+    inverse_dynamics_ms: HashMap<String, f64>,
+    /// Background runs that ran to their end (with or without a failure), for the tests and
+    /// the benchmark that wait for one.
+    pub finished: u64,
+}
+
+/// Stops the background run of `main`, if one goes on: its model changed or closed.
+pub fn cancel(state: &mut State, main: &str) {
+    if let Some(flag) = state.background.running.remove(main) {
+        flag.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Stops the background runs of every model that holds `path` (the file closed).
+pub fn cancel_holding(state: &mut State, path: &str) {
+    let mains = state.mains_of_file.get(path).cloned().unwrap_or_default();
+    for main in mains {
+        cancel(state, &main);
+    }
+}
+
+/// Why `main` is click-to-run only, if it is.
+pub fn click_only<'s>(state: &'s State, main: &str) -> Option<&'s str> {
+    state.background.click_only.get(main).map(String::as_str)
+}
+
+/// Notes what a run of `operation` on `main` tells about background runs: how long an inverse
+/// dynamics takes, and whether the model is too slow for them (a clicked run that finishes
+/// within the background time limit makes it a background model again).
+pub fn note_run(state: &mut State, main: &str, operation: Operation, result: &RunResult) {
+    if operation == Operation::InverseDynamics && result.status == RunStatus::Ok {
+        state
+            .background
+            .inverse_dynamics_ms
+            .insert(main.to_owned(), result.elapsed_ms);
+    }
+    if !matches!(
+        operation,
+        Operation::Kinematics | Operation::InitialConditions
+    ) {
+        return;
+    }
+    let limit = state.settings.run.background_time_limit_seconds;
+    let too_slow = limit > 0.0 && result.elapsed_ms > limit * 1000.0;
+    if too_slow {
+        let text = format!(
+            "its last {} took {:.1} s, more than the background time limit of {limit} s",
+            operation.name(),
+            result.elapsed_ms / 1000.0
+        );
+        state.background.click_only.insert(main.to_owned(), text);
+    } else if result.status == RunStatus::Ok {
+        state.background.click_only.remove(main);
+    }
+}
+
+/// The operations a background run of a study of `class` runs, in order.
+fn plan(state: &State, main: &str, class: &str) -> Vec<Operation> {
+    let settings = &state.settings.run;
+    let quick_enough = state
+        .background
+        .inverse_dynamics_ms
+        .get(main)
+        .is_none_or(|ms| *ms < settings.inverse_dynamics_max_seconds * 1000.0);
+    let offered = engine::catalog::catalog().study_operations(class);
+    let mut operations = vec![Operation::InitialConditions, Operation::Kinematics];
+    if settings.inverse_dynamics_on_change && quick_enough {
+        operations.push(Operation::InverseDynamics);
+    }
+    operations
+        .into_iter()
+        .filter(|operation| offered.iter().any(|name| *name == operation.name()))
+        .collect()
+}
+
+/// Schedules the background run of `main` on `analysis` (analysis generation `generation`,
+/// with no errors): it starts after the debounce if the model is still that analysis.
+pub fn schedule(
+    client: Client,
+    state: Arc<Mutex<State>>,
+    main: String,
+    generation: u64,
+    analysis: Arc<Analysis>,
+) {
+    let settings = lock(&state).settings.run;
+    if !(settings.background && settings.enabled && settings.trusted) {
+        return;
+    }
+    tokio::spawn(async move {
+        let delay = std::time::Duration::from_millis(settings.background_delay_ms);
+        tokio::time::sleep(delay).await;
+        let Some(flag) = start(&state, &main, generation) else {
+            return;
+        };
+        run_studies(&client, &state, &main, generation, &analysis, &flag).await;
+        let mut state = lock(&state);
+        if state
+            .background
+            .running
+            .get(&main)
+            .is_some_and(|running| Arc::ptr_eq(running, &flag))
+        {
+            state.background.running.remove(&main);
+        }
+    });
+}
+
+/// Registers the background run of `main` if `generation` is still its newest analysis and
+/// the model runs in the background; its cancel flag.
+fn start(state: &Mutex<State>, main: &str, generation: u64) -> Option<Arc<AtomicBool>> {
+    let mut state = lock(state);
+    let settings = state.settings.run;
+    let current = state.generation.get(main).copied() == Some(generation);
+    let allowed = settings.background && settings.enabled && settings.trusted;
+    if !(current && allowed) || click_only(&state, main).is_some()
+    {
+        return None;
+    }
+    cancel(&mut state, main);
+    let flag = Arc::new(AtomicBool::new(false));
+    state
+        .background
+        .running
+        .insert(main.to_owned(), flag.clone());
+    Some(flag)
+}
+
+/// Whether the run stopped by `flag` still speaks for the model: not cancelled, and the
+/// model is still analysis `generation`.
+fn still_current(state: &State, main: &str, generation: u64, flag: &AtomicBool) -> bool {
+    !flag.load(Ordering::Relaxed) && state.generation.get(main).copied() == Some(generation)
+}
+
+/// Runs every study of the model one after the other, publishing each result as it comes.
+async fn run_studies(
+    client: &Client,
+    state: &Arc<Mutex<State>>,
+    main: &str,
+    generation: u64,
+    analysis: &Arc<Analysis>,
+    flag: &Arc<AtomicBool>,
+) {
+    let mut messages: Vec<Diagnostic> = Vec::new();
+    'studies: for (id, study) in mech::studies(analysis) {
+        let class = analysis.model.object(id).class.clone();
+        let operations = plan(&lock(state), main, &class);
+        for operation in operations {
+            let Some(result) =
+                run_one(client, state, main, analysis, (&study, operation), flag).await
+            else {
+                return;
+            };
+            let publications = {
+                let mut state = lock(state);
+                if !still_current(&state, main, generation, flag) && limit_of(&result).is_none() {
+                    // Stopped by an edit, a close or a newer run: nothing of it is shown.
+                    return;
+                }
+                note_run(&mut state, main, operation, &result);
+                if let Some(limit) = limit_of(&result) {
+                    let text = format!("its last background run hit the {limit} limit");
+                    state.background.click_only.insert(main.to_owned(), text);
+                }
+                messages.extend(placed_messages(analysis, id, &result));
+                let failed = result.status != RunStatus::Ok;
+                studies::keep_result(&mut state, main, Arc::new(result));
+                let publications = studies::keep_run_diagnostics(
+                    &mut state,
+                    main,
+                    Arc::downgrade(analysis),
+                    messages.clone(),
+                );
+                (publications, failed)
+            };
+            let (publications, failed) = publications;
+            for (uri, diagnostics, version) in publications {
+                client.publish_diagnostics(uri, diagnostics, version).await;
+            }
+            if lock(state).code_lens_refresh {
+                let _ = client.code_lens_refresh().await;
+            }
+            if failed {
+                // A failed or stopped operation stops the ones after it, in every study.
+                break 'studies;
+            }
+        }
+    }
+    let mut state = lock(state);
+    if state.generation.get(main).copied() == Some(generation) {
+        state.background.finished += 1;
+    }
+}
+
+/// The limit a stopped run hit, if any.
+fn limit_of(result: &RunResult) -> Option<&'static str> {
+    (result.status == RunStatus::Cancelled)
+        .then(|| studies::limit_hit(result))
+        .flatten()
+}
+
+/// Runs one operation of the background run, with progress and the status `running`; `None`
+/// when it was not started (the model changed meanwhile).
+async fn run_one(
+    client: &Client,
+    state: &Arc<Mutex<State>>,
+    main: &str,
+    analysis: &Arc<Analysis>,
+    (study, operation): (&str, Operation),
+    flag: &Arc<AtomicBool>,
+) -> Option<RunResult> {
+    if flag.load(Ordering::Relaxed) {
+        return None;
+    }
+    let operation_path = &format!("{study}.{}", operation.name());
+    let (token, calibration, progress_support, settings) = {
+        let mut state = lock(state);
+        let token = studies::new_token(&mut state, flag.clone());
+        (
+            token,
+            studies::calibration_of(&state, main),
+            state.work_done_progress,
+            state.settings.run.for_background(),
+        )
+    };
+    let mut active = ActiveRun::start(state, client, main, operation_path);
+    status::send_background(client, state, main, analysis, operation_path).await;
+    let job = Job {
+        analysis: analysis.clone(),
+        study: study.to_owned(),
+        operation,
+        operation_path: operation_path.to_owned(),
+        calibration,
+        cancel: flag.clone(),
+        token: token.clone(),
+        progress_support,
+        settings,
+        background: true,
+    };
+    let result = studies::run_job(client, job).await;
+    studies::forget_token(&mut lock(state), &token);
+    active.finished = true;
+    drop(active);
+    let current = lock(state).models.get(main).map(|e| e.analysis.clone());
+    status::send(
+        client,
+        state,
+        main,
+        ModelState::Ready,
+        current.as_deref(),
+        None,
+    )
+    .await;
+    Some(result)
+}
+
+/// The run's messages at their places; an error also points at the study's declaration, the
+/// line whose lens tells the outcome.
+fn placed_messages(
+    analysis: &Analysis,
+    study: engine::model::ObjectId,
+    result: &RunResult,
+) -> Vec<Diagnostic> {
+    let study_place = analysis
+        .model
+        .object(study)
+        .name_range
+        .clone()
+        .and_then(|range| {
+            analysis
+                .unit
+                .source_location(range.start as usize..range.end as usize)
+        });
+    let mut placed = mech::run_diagnostics(result);
+    if let Some(location) = study_place {
+        for diagnostic in &mut placed {
+            if diagnostic.severity == Severity::Error {
+                diagnostic.related.push(Related {
+                    file: location.file,
+                    range: location.range.clone(),
+                    message: format!("the background run of {}", result.operation),
+                });
+            }
+        }
+    }
+    placed
+}
+
+/// Sets `cancel` (and `hit`) once the server's resident memory has grown by more than
+/// `limit` bytes since the call; `None` where the system does not say how much memory the
+/// server holds (only Linux's `/proc` is read). Dropping the handle ends the watch.
+pub fn watch_memory(
+    limit: u64,
+    cancel: Arc<AtomicBool>,
+    hit: Arc<AtomicBool>,
+) -> Option<studies::AbortOnDrop> {
+    let start = resident_bytes()?;
+    Some(studies::AbortOnDrop(tokio::spawn(async move {
+        let mut tick = tokio::time::interval(std::time::Duration::from_millis(50));
+        loop {
+            tick.tick().await;
+            let Some(now) = resident_bytes() else {
+                return;
+            };
+            if now.saturating_sub(start) > limit {
+                hit.store(true, Ordering::Relaxed);
+                cancel.store(true, Ordering::Relaxed);
+                return;
+            }
+        }
+    })))
+}
+
+/// The server's resident memory in bytes, from `/proc/self/statm` (pages of 4 KiB: the
+/// figure is a limit's guard, not an account).
+fn resident_bytes() -> Option<u64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
+}
