@@ -7,7 +7,8 @@ use anyscript_tests::lsp::{LspClient, file_uri};
 use anyscript_tests::workspace_root;
 use serde_json::{Value, json};
 
-/// A client that offers progress and lens refreshes, on `dir`.
+/// A client that offers progress and lens refreshes, on `dir`, with background runs off: these
+/// tests click their lenses (background runs are `lsp_background.rs`'s).
 fn client_on(dir: &std::path::Path) -> LspClient {
     let mut client = LspClient::start();
     client.initialize_with(
@@ -17,7 +18,7 @@ fn client_on(dir: &std::path::Path) -> LspClient {
             "window": {"workDoneProgress": true},
             "workspace": {"codeLens": {"refreshSupport": true}},
         }),
-        Value::Null,
+        json!({"run": {"background": false}}),
     );
     client
 }

@@ -9,6 +9,7 @@ mod corpus_check;
 mod corpus_syntax;
 mod faults;
 mod limits;
+mod lsp_background;
 mod lsp_completion;
 mod lsp_extension;
 mod lsp_navigation;
