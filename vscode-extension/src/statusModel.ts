@@ -15,6 +15,8 @@ export interface ModelStatus {
   errors: number;
   warnings: number;
   operation: string | null;
+  /** While `running`: whether the server started the run on its own after an edit. */
+  background: boolean;
 }
 
 /** What the status bar item shows. */
@@ -49,6 +51,7 @@ export function parseStatus(value: unknown): ModelStatus | undefined {
     errors: count(v["errors"]),
     warnings: count(v["warnings"]),
     operation: typeof v["operation"] === "string" ? v["operation"] : null,
+    background: v["background"] === true,
   };
 }
 
@@ -61,8 +64,11 @@ export function stateText(status: ModelStatus): string {
   switch (status.state) {
     case "analysing":
       return "$(sync~spin) analysing";
-    case "running":
-      return `$(play) running ${status.operation ? lastSegments(status.operation) : "study"}`;
+    case "running": {
+      const what = status.operation ? lastSegments(status.operation) : "study";
+      // A background run is no news for a pop-up: the status item says it quietly.
+      return status.background ? `$(sync~spin) checking ${what}` : `$(play) running ${what}`;
+    }
     case "ready":
       if (status.errors > 0) {
         return `$(error) ${plural(status.errors, "error")}`;
@@ -82,7 +88,7 @@ export function statusView(status: ModelStatus): StatusView {
   const name = baseName(status.uri || status.mainFile);
   const lines = [
     `AnyScript main file: ${displayPath(status.mainFile)}`,
-    `State: ${status.state}${status.state === "running" && status.operation ? ` (${status.operation})` : ""}`,
+    `State: ${status.state}${status.state === "running" && status.background ? " in the background" : ""}${status.state === "running" && status.operation ? ` (${status.operation})` : ""}`,
     `${plural(status.errors, "error")}, ${plural(status.warnings, "warning")}`,
     "Click to select the main file",
   ];

@@ -8,6 +8,7 @@ const base: ModelStatus = {
   errors: 0,
   warnings: 0,
   operation: null,
+  background: false,
 };
 
 describe("status notifications", () => {
@@ -34,6 +35,9 @@ describe("status notifications", () => {
     assert.equal(stateText({ ...base, errors: 3, warnings: 2 }), "$(error) 3 errors");
     assert.equal(stateText({ ...base, warnings: 2 }), "$(warning) 2 warnings");
     assert.equal(stateText({ ...base, state: "running", operation: "Main.ArmStudy.InverseDynamics" }), "$(play) running ArmStudy.InverseDynamics");
+    assert.equal(stateText({ ...base, state: "running", operation: "Main.ArmStudy.Kinematics", background: true }), "$(sync~spin) checking ArmStudy.Kinematics");
+    assert.equal(parseStatus({ ...base, state: "running", background: true })?.background, true);
+    assert.equal(parseStatus({ ...base, background: "yes" })?.background, false);
   });
 
   it("puts the file name in the text and the path and counts in the tooltip", () => {
