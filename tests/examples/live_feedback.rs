@@ -1,0 +1,142 @@
+//! Live study feedback, timed over stdio like an editor: on the bundled arm2d model with its
+//! elbow driven by an interpolation driver, a keystroke breaks the driver (its data ends at
+//! t = 0.8, before the study does) and the next keystroke fixes it (t = 1.8). Timed from the
+//! fixing keystroke: to the cleared diagnostic, and to the lens that says the background
+//! Kinematics ran (`✓ Kinematics`).
+//!
+//! `cargo run -p anyscript-tests --example live_feedback -- [ROUNDS [DELAY_MS]]`
+//! (DELAY_MS is `anyscript.run.backgroundDelayMs`, default 500).
+
+use std::time::Instant;
+
+use anyscript_tests::lsp::LspClient;
+use anyscript_tests::workspace_root;
+use serde_json::{Value, json};
+
+/// The elbow driver of the example, as an interpolation driver whose last time is `t_end`.
+const ELBOW: &str = "      AnyKinEqSimpleDriver ElbowMotion = {
+        AnyRevoluteJoint &Jnt = ..Jnts.Elbow;
+        DriverPos = {90*pi/180};
+        DriverVel = {45*pi/180};";
+
+fn elbow_by_data(t_end: &str) -> String {
+    format!(
+        "      AnyKinEqInterPolDriver ElbowMotion = {{
+        AnyRevoluteJoint &Jnt = ..Jnts.Elbow;
+        Type = Bspline;
+        T = {{0.0, 0.4, 0.7, {t_end}}};
+        Data = {{{{1.571, 1.9, 2.1, 2.356}}}};"
+    )
+}
+
+fn percentile(samples: &mut [f64], p: f64) -> f64 {
+    samples.sort_by(f64::total_cmp);
+    let index = ((samples.len() as f64 - 1.0) * p).round() as usize;
+    samples.get(index).copied().unwrap_or(f64::NAN)
+}
+
+fn run_errors(message: &Value) -> usize {
+    message["params"]["diagnostics"]
+        .as_array()
+        .map_or(0, |diagnostics| {
+            diagnostics
+                .iter()
+                .filter(|d| d["code"] == json!("study-run") && d["severity"] == json!(1))
+                .count()
+        })
+}
+
+fn kinematics_title(client: &mut LspClient, uri: &str) -> String {
+    let lenses = client.request(
+        "textDocument/codeLens",
+        json!({"textDocument": {"uri": uri}}),
+    );
+    lenses["result"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|lens| lens["command"]["title"].as_str())
+        .find(|title| title.contains("Kinematics"))
+        .unwrap_or_default()
+        .to_owned()
+}
+
+/// Waits for refreshes until the Kinematics lens starts with `prefix`.
+fn wait_for_lens(client: &mut LspClient, uri: &str, prefix: &str) {
+    while !kinematics_title(client, uri).starts_with(prefix) {
+        client.wait_for("workspace/codeLens/refresh", |_| true);
+    }
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let rounds: usize = args.next().and_then(|r| r.parse().ok()).unwrap_or(20);
+    let delay: u64 = args.next().and_then(|d| d.parse().ok()).unwrap_or(500);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let example = workspace_root().join("examples/arm2d");
+    for name in ["Arm2D.main.any", "Muscles.any", "Parameters.any"] {
+        std::fs::copy(example.join(name), dir.path().join(name)).expect("copied");
+    }
+    let main = dir.path().join("Arm2D.main.any");
+    let original = std::fs::read_to_string(&main).expect("readable");
+    assert!(original.contains(ELBOW), "the example's elbow driver moved");
+    let text_with = |t_end: &str| original.replace(ELBOW, &elbow_by_data(t_end));
+    std::fs::write(&main, text_with("1.8")).expect("written");
+
+    let mut client = LspClient::start();
+    client.initialize_with(
+        dir.path(),
+        json!({
+            "general": {"positionEncodings": ["utf-8"]},
+            "workspace": {"codeLens": {"refreshSupport": true}},
+        }),
+        json!({"run": {"backgroundDelayMs": delay}}),
+    );
+    let uri = client.open(&main, 1);
+    wait_for_lens(&mut client, &uri, "✓ Kinematics");
+    // The keystroke: the digit before the last time's point, `1` (fixed) or `0` (broken).
+    let fixed = text_with("1.8");
+    let at = fixed.find("0.7, 1.8}").expect("the driver's times") + "0.7, ".len();
+    let line = fixed[..at].matches('\n').count();
+    let column = at - fixed[..at].rfind('\n').map_or(0, |newline| newline + 1);
+    let keystroke = |client: &mut LspClient, version: i64, digit: &str| {
+        client.change(&uri, version, (line, column), (line, column + 1), digit);
+    };
+    let mut cleared = Vec::new();
+    let mut lens = Vec::new();
+    let mut version = 1;
+    for _ in 0..rounds {
+        version += 1;
+        keystroke(&mut client, version, "0");
+        client.wait_for("textDocument/publishDiagnostics", |m| {
+            m["params"]["uri"] == json!(uri) && run_errors(m) > 0
+        });
+        wait_for_lens(&mut client, &uri, "✗ Kinematics");
+        client.clear_backlog();
+
+        version += 1;
+        let start = Instant::now();
+        keystroke(&mut client, version, "1");
+        client.wait_for("textDocument/publishDiagnostics", |m| {
+            m["params"]["uri"] == json!(uri)
+                && m["params"]["version"] == json!(version)
+                && run_errors(m) == 0
+        });
+        cleared.push(start.elapsed().as_secs_f64() * 1e3);
+        wait_for_lens(&mut client, &uri, "✓ Kinematics");
+        lens.push(start.elapsed().as_secs_f64() * 1e3);
+        client.clear_backlog();
+    }
+    println!("background delay {delay} ms, {rounds} rounds");
+    println!(
+        "fixing keystroke -> cleared diagnostic: median {:.0} ms, p95 {:.0} ms",
+        percentile(&mut cleared, 0.5),
+        percentile(&mut cleared, 0.95)
+    );
+    println!(
+        "fixing keystroke -> updated lens (✓ Kinematics): median {:.0} ms, p95 {:.0} ms",
+        percentile(&mut lens, 0.5),
+        percentile(&mut lens, 0.95)
+    );
+    client.shutdown();
+}
