@@ -6,6 +6,10 @@
 //!
 //! `cargo run -p anyscript-tests --example live_feedback -- [ROUNDS [DELAY_MS]]`
 //! (DELAY_MS is `anyscript.run.backgroundDelayMs`, default 500).
+//!
+//! `... --example live_feedback -- --big MAIN.any [ROUNDS]` instead opens a big model (AMMR's
+//! StandingModel), times hover and completion requests while it is idle and again while its
+//! background run goes on, and prints the lens the run leaves.
 
 use std::time::Instant;
 
@@ -69,7 +73,16 @@ fn wait_for_lens(client: &mut LspClient, uri: &str, prefix: &str) {
 }
 
 fn main() {
-    let mut args = std::env::args().skip(1);
+    let mut args = std::env::args().skip(1).peekable();
+    if args.peek().is_some_and(|arg| arg == "--big") {
+        let main = args
+            .nth(1)
+            .map(std::path::PathBuf::from)
+            .expect("--big MAIN.any");
+        let rounds = args.next().and_then(|r| r.parse().ok()).unwrap_or(30);
+        big_model(&main, rounds);
+        return;
+    }
     let rounds: usize = args.next().and_then(|r| r.parse().ok()).unwrap_or(20);
     let delay: u64 = args.next().and_then(|d| d.parse().ok()).unwrap_or(500);
     let dir = tempfile::tempdir().expect("temp dir");
@@ -138,5 +151,72 @@ fn main() {
         percentile(&mut lens, 0.5),
         percentile(&mut lens, 0.95)
     );
+    client.shutdown();
+}
+
+/// The times of `rounds` hover and completion requests at `position` of `uri`, in ms.
+fn request_times(client: &mut LspClient, uri: &str, position: &Value, rounds: usize) -> Vec<f64> {
+    let at = json!({"textDocument": {"uri": uri}, "position": position});
+    let mut times = Vec::new();
+    for _ in 0..rounds {
+        for method in ["textDocument/hover", "textDocument/completion"] {
+            let start = Instant::now();
+            client.request(method, at.clone());
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    times
+}
+
+/// The big-model mode: request latency idle and during the background run, and its outcome.
+fn big_model(main: &std::path::Path, rounds: usize) {
+    let main = main.canonicalize().expect("the main file exists");
+    let root = main.parent().expect("a file has a folder").to_owned();
+    let text = std::fs::read_to_string(&main).expect("readable");
+    // A position inside the study's declaration, where hover and completion have work to do.
+    let at = text.find("AnyBodyStudy").unwrap_or(0);
+    let line = text[..at].matches('\n').count();
+    let position = json!({"line": line, "character": 4});
+    let mut client = LspClient::start();
+    // A long delay leaves time to measure the idle server first.
+    client.initialize_with(
+        &root,
+        json!({"workspace": {"codeLens": {"refreshSupport": true}}}),
+        json!({"run": {"backgroundDelayMs": 8000}}),
+    );
+    let opened = Instant::now();
+    let uri = client.open(&main, 1);
+    let diagnostics = client.diagnostics(&uri, Some(1));
+    println!(
+        "open -> diagnostics: {:.0} ms ({} diagnostics)",
+        opened.elapsed().as_secs_f64() * 1e3,
+        diagnostics.len()
+    );
+    let mut idle = request_times(&mut client, &uri, &position, rounds);
+    client.wait_for("anyscript/status", |m| m["params"]["background"] == true);
+    let run_started = Instant::now();
+    let mut during = request_times(&mut client, &uri, &position, rounds);
+    let during_run = run_started.elapsed().as_secs_f64() * 1e3;
+    println!(
+        "hover + completion idle: p50 {:.1} ms, p95 {:.1} ms",
+        percentile(&mut idle, 0.5),
+        percentile(&mut idle, 0.95)
+    );
+    println!(
+        "hover + completion during the background run (first {during_run:.0} ms of it): p50 {:.1} ms, p95 {:.1} ms",
+        percentile(&mut during, 0.5),
+        percentile(&mut during, 0.95)
+    );
+    loop {
+        client.wait_for("workspace/codeLens/refresh", |_| true);
+        let title = kinematics_title(&mut client, &uri);
+        if !title.starts_with("▶") || title.contains("click to run") {
+            println!(
+                "{:.1} s after the run started the lens says: {title}",
+                run_started.elapsed().as_secs_f64()
+            );
+            break;
+        }
+    }
     client.shutdown();
 }

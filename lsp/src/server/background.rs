@@ -147,8 +147,7 @@ fn start(state: &Mutex<State>, main: &str, generation: u64) -> Option<Arc<Atomic
     let settings = state.settings.run;
     let current = state.generation.get(main).copied() == Some(generation);
     let allowed = settings.background && settings.enabled && settings.trusted;
-    if !(current && allowed) || click_only(&state, main).is_some()
-    {
+    if !(current && allowed) || click_only(&state, main).is_some() {
         return None;
     }
     cancel(&mut state, main);
@@ -319,6 +318,39 @@ fn placed_messages(
     }
     placed
 }
+
+/// Runs `work` on a thread of its own at a lower priority than the server's (on Linux, where a
+/// thread has a niceness of its own): a background run must not slow the answers to the user's
+/// requests on a busy machine. A thread of the blocking pool is not used, since it could not
+/// get its priority back for the analyses that run on it later.
+pub fn spawn_low_priority<T: Send + 'static>(
+    work: impl FnOnce() -> Option<T> + Send + 'static,
+) -> tokio::sync::oneshot::Receiver<Option<T>> {
+    let (sender, receiver) = tokio::sync::oneshot::channel();
+    let spawned = std::thread::Builder::new()
+        .name("anyscript-background-run".to_owned())
+        .stack_size(crate::guard::THREAD_STACK_SIZE)
+        .spawn(move || {
+            lower_priority();
+            let _ = sender.send(work());
+        });
+    // No thread (the system is out of them): the receiver reports the run as failed.
+    drop(spawned);
+    receiver
+}
+
+/// Lowers the calling thread's priority.
+#[cfg(target_os = "linux")]
+fn lower_priority() {
+    // SAFETY: setpriority only reads its arguments; `0` names the calling thread on Linux.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, 10);
+    }
+}
+
+/// Lowers the calling thread's priority (not done on this system).
+#[cfg(not(target_os = "linux"))]
+fn lower_priority() {}
 
 /// Sets `cancel` (and `hit`) once the server's resident memory has grown by more than
 /// `limit` bytes since the call; `None` where the system does not say how much memory the

@@ -959,7 +959,7 @@ pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
     };
     let (steps_sender, mut steps) = tokio::sync::mpsc::unbounded_channel::<(usize, usize)>();
     let flag = cancel.clone();
-    let task = tokio::task::spawn_blocking(move || {
+    let work = move || {
         std::panic::catch_unwind(AssertUnwindSafe(|| {
             let mut result = mech::run_calibrated(
                 &analysis,
@@ -978,22 +978,54 @@ pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
             }
             result
         }))
-    });
-    let mut shown = None;
-    while let Some((step, total)) = steps.recv().await {
-        let percentage = (step * 100 / total.max(1)).min(100) as u32;
-        if shown != Some(percentage)
-            && let Some(progress) = &progress
-        {
-            shown = Some(percentage);
-            progress
-                .report_with_message(format!("step {step} of {total}"), percentage, None)
-                .await;
+        .ok()
+    };
+    let started = std::time::Instant::now();
+    let task = if background {
+        super::background::spawn_low_priority(work)
+    } else {
+        let (sender, receiver) = tokio::sync::oneshot::channel();
+        tokio::task::spawn_blocking(move || {
+            let _ = sender.send(work());
+        });
+        receiver
+    };
+    let mut done = 0;
+    let report = async {
+        let mut shown = None;
+        while let Some((step, total)) = steps.recv().await {
+            done = step;
+            let percentage = (step * 100 / total.max(1)).min(100) as u32;
+            if shown != Some(percentage)
+                && let Some(progress) = &progress
+            {
+                shown = Some(percentage);
+                progress
+                    .report_with_message(format!("step {step} of {total}"), percentage, None)
+                    .await;
+            }
         }
-    }
-    let mut result = match task.await {
-        Ok(Ok(result)) => result,
-        _ => failed_before_running(&operation_path, 0),
+        task.await.ok().flatten()
+    };
+    // The engine checks the flag between steps; a step that outlasts the limit by far (the
+    // assembly of a full-body model) is not waited for: the run is given up and its thread's
+    // result dropped when it comes.
+    let give_up = settings.time_limit().map(|limit| limit + GIVE_UP_AFTER);
+    let outcome = tokio::select! {
+        outcome = report => Some(outcome),
+        () = sleep_or_never(give_up) => None,
+    };
+    let mut result = match outcome {
+        Some(Some(result)) => result,
+        Some(None) => failed_before_running(&operation_path, 0),
+        None => {
+            let mut result = not_run(&operation_path, "");
+            result.status = RunStatus::Cancelled;
+            result.messages.clear();
+            result.steps = done;
+            result.elapsed_ms = started.elapsed().as_secs_f64() * 1e3;
+            result
+        }
     };
     if result.status == RunStatus::Cancelled {
         if timed_out.load(Ordering::Relaxed) {
@@ -1063,6 +1095,17 @@ fn skipped_operation(state: &State, path: &str, operation_path: &str) -> Option<
         None,
     )];
     Some(result)
+}
+
+/// How long after its time limit a run that has not reached its next step is given up.
+const GIVE_UP_AFTER: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// Sleeps for `duration`, or forever when there is none.
+async fn sleep_or_never(duration: Option<std::time::Duration>) {
+    match duration {
+        Some(duration) => tokio::time::sleep(duration).await,
+        None => std::future::pending().await,
+    }
 }
 
 /// Sets `cancel` (and `timed_out`) once `limit` has passed; the run then stops before its next
