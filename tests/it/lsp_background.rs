@@ -122,6 +122,12 @@ fn the_background_kinematics_changes_the_lens_with_no_request() {
     assert_eq!(all[3], "▶ InverseDynamics");
     let running = client.wait_for("anyscript/status", |m| m["params"]["background"] == true);
     assert_eq!(running["params"]["state"], "running");
+    // Its progress has a token of its own, which a client can show apart from a clicked run's.
+    client.wait_for("window/workDoneProgress/create", |m| {
+        m["params"]["token"]
+            .as_str()
+            .is_some_and(|token| token.starts_with("anyscript/background/"))
+    });
     client.shutdown();
 }
 

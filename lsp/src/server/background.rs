@@ -248,7 +248,7 @@ async fn run_one(
     let operation_path = &format!("{study}.{}", operation.name());
     let (token, calibration, progress_support, settings) = {
         let mut state = lock(state);
-        let token = studies::new_token(&mut state, flag.clone());
+        let token = studies::new_background_token(&mut state, flag.clone());
         (
             token,
             studies::calibration_of(&state, main),

@@ -522,11 +522,12 @@ pub fn running_operation(state: &State, main: &str) -> Option<String> {
     state.runs.active.get(main).cloned()
 }
 
-/// A new progress token for a run of `main` stopped by `cancel`, which
-/// `window/workDoneProgress/cancel` finds.
-pub(super) fn new_token(state: &mut State, cancel: Arc<AtomicBool>) -> ProgressToken {
+/// A new progress token of a background run stopped by `cancel`, which
+/// `window/workDoneProgress/cancel` finds: `anyscript/background/N`, apart from the clicked
+/// runs' `anyscript/run/N`, so that a client can show it more quietly.
+pub(super) fn new_background_token(state: &mut State, cancel: Arc<AtomicBool>) -> ProgressToken {
     state.runs.counter += 1;
-    let token = NumberOrString::String(format!("anyscript/run/{}", state.runs.counter));
+    let token = NumberOrString::String(format!("anyscript/background/{}", state.runs.counter));
     state.runs.running.insert(token_key(&token), cancel);
     token
 }
