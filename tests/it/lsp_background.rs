@@ -19,7 +19,10 @@ fn client_on(dir: &std::path::Path, run: Value) -> LspClient {
         json!({
             "general": {"positionEncodings": ["utf-8"]},
             "window": {"workDoneProgress": true},
-            "workspace": {"codeLens": {"refreshSupport": true}},
+            "workspace": {
+                "codeLens": {"refreshSupport": true},
+                "inlayHint": {"refreshSupport": true},
+            },
         }),
         json!({"run": run}),
     );
@@ -248,6 +251,8 @@ fn inlay_hints_show_the_peak_muscle_activities_of_the_last_run() {
     let mut client = client_on(dir.path(), json!({"inverseDynamicsOnChange": true}));
     let uri = client.open(&main, 1);
     lens_starting(&mut client, &uri, "✓ InverseDynamics");
+    // The server asks for the hints again once a run has changed them.
+    client.wait_for("workspace/inlayHint/refresh", |_| true);
     let hints = client.request(
         "textDocument/inlayHint",
         json!({"textDocument": {"uri": uri}, "range": {

@@ -213,6 +213,7 @@ async fn run_studies(
             if lock(state).code_lens_refresh {
                 let _ = client.code_lens_refresh().await;
             }
+            super::inlay::refresh(client, state).await;
             if failed {
                 // A failed or stopped operation stops the ones after it, in every study.
                 break 'studies;

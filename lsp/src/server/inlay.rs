@@ -14,6 +14,23 @@ use tower_lsp_server::ls_types::*;
 use super::documents::path_of_uri;
 use super::{State, studies, text};
 
+/// Whether the client takes `workspace/inlayHint/refresh`.
+pub fn refresh_support(capabilities: &ClientCapabilities) -> bool {
+    capabilities
+        .workspace
+        .as_ref()
+        .and_then(|workspace| workspace.inlay_hint.as_ref())
+        .and_then(|hints| hints.refresh_support)
+        .unwrap_or(false)
+}
+
+/// Asks the client for the hints again after a run changed what they show.
+pub async fn refresh(client: &tower_lsp_server::Client, state: &std::sync::Mutex<State>) {
+    if super::lock(state).inlay_hint_refresh {
+        let _ = client.inlay_hint_refresh().await;
+    }
+}
+
 /// `textDocument/inlayHint`: the hints of the document within the asked range, `None` when
 /// the setting `anyscript.inlayHints.enabled` is off or no model holds the document.
 pub fn inlay_hints(state: &State, params: &InlayHintParams) -> Option<Vec<InlayHint>> {

@@ -144,6 +144,8 @@ pub struct State {
     pub work_done_progress: bool,
     /// Whether the client takes `workspace/codeLens/refresh` (lens titles after a run).
     pub code_lens_refresh: bool,
+    /// Whether the client takes `workspace/inlayHint/refresh` (hints after a run).
+    pub inlay_hint_refresh: bool,
     /// Study runs: the last outcome of each operation, and the runs in progress.
     pub runs: studies::Runs,
     /// Background runs: the one in progress per model, and the models too slow for them.
@@ -588,6 +590,7 @@ impl LanguageServer for Backend {
             state.snippet_support = completion::snippet_support(&params.capabilities);
             (state.work_done_progress, state.code_lens_refresh) =
                 studies::client_support(&params.capabilities);
+            state.inlay_hint_refresh = inlay::refresh_support(&params.capabilities);
             let mut roots: Vec<String> = params
                 .workspace_folders
                 .iter()

@@ -841,6 +841,7 @@ pub async fn run_operation(
     if refresh_support {
         let _ = client.code_lens_refresh().await;
     }
+    super::inlay::refresh(client, state).await;
     Ok(answer)
 }
 
