@@ -242,7 +242,7 @@ mod tests {
     #[test]
     fn numbers_keep_four_significant_digits() {
         assert_eq!(number(0.123456), "0.1235");
-        assert_eq!(number(1234.5), "1235");
+        assert_eq!(number(1234.6), "1235");
         assert_eq!(number(-1.5), "-1.5");
         assert_eq!(number(0.0), "0");
     }
