@@ -1246,6 +1246,23 @@ mod settings_tests {
         assert_eq!(wrong, RunSettings::default());
         assert!(RunSettings::from_json(&json!({})).trusted);
         assert!(!RunSettings::from_json(&json!({"workspaceTrusted": false})).trusted);
+        let background = RunSettings::from_json(&json!({"run": {
+            "background": false, "backgroundDelayMs": 50, "inverseDynamicsOnChange": true,
+            "backgroundTimeLimitSeconds": -1, "backgroundMemoryLimitMb": "a lot"}}));
+        assert!(!background.background && background.inverse_dynamics_on_change);
+        assert_eq!(background.background_delay_ms, 50);
+        let defaults = RunSettings::default();
+        assert_eq!(
+            background.background_time_limit_seconds,
+            defaults.background_time_limit_seconds
+        );
+        assert_eq!(
+            background.background_memory_limit_mb,
+            defaults.background_memory_limit_mb
+        );
+        let quiet = background.for_background();
+        assert!(!quiet.write_output_files);
+        assert_eq!(quiet.time_limit(), Some(std::time::Duration::from_secs(10)));
         let flat = RunSettings::from_json(&json!({"run.timeLimitSeconds": 1.5}));
         assert_eq!(
             flat.time_limit(),
