@@ -296,3 +296,28 @@ fn inlay_hints_show_the_peak_muscle_activities_of_the_last_run() {
     );
     client.shutdown();
 }
+
+#[test]
+fn a_background_run_cancelled_from_the_editor_says_so() {
+    let (dir, main) = arm_model(|_| slow_arm(20000));
+    let mut client = client_on(dir.path(), json!({"backgroundDelayMs": 50}));
+    let uri = client.open(&main, 1);
+    let report = client.wait_for("$/progress", |m| {
+        m["params"]["token"]
+            .as_str()
+            .is_some_and(|token| token.starts_with("anyscript/background/"))
+            && m["params"]["value"]["message"]
+                .as_str()
+                .is_some_and(|message| message.ends_with("of 20000"))
+    });
+    client.notify(
+        "window/workDoneProgress/cancel",
+        json!({"token": report["params"]["token"]}),
+    );
+    let title = lens_starting(&mut client, &uri, "■ Kinematics");
+    assert!(
+        title.starts_with("■ Kinematics: cancelled after "),
+        "{title}"
+    );
+    client.shutdown();
+}

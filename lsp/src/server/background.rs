@@ -159,10 +159,16 @@ fn start(state: &Mutex<State>, main: &str, generation: u64) -> Option<Arc<Atomic
     Some(flag)
 }
 
-/// Whether the run stopped by `flag` still speaks for the model: not cancelled, and the
-/// model is still analysis `generation`.
-fn still_current(state: &State, main: &str, generation: u64, flag: &AtomicBool) -> bool {
-    !flag.load(Ordering::Relaxed) && state.generation.get(main).copied() == Some(generation)
+/// Whether the run stopped by `flag` still speaks for the model: the model is still analysis
+/// `generation` and the run is still its background run (an edit, a close or a newer run
+/// replaces it; a limit or the user's cancel does not, and their outcome is shown).
+fn still_current(state: &State, main: &str, generation: u64, flag: &Arc<AtomicBool>) -> bool {
+    state.generation.get(main).copied() == Some(generation)
+        && state
+            .background
+            .running
+            .get(main)
+            .is_some_and(|running| Arc::ptr_eq(running, flag))
 }
 
 /// Runs every study of the model one after the other, publishing each result as it comes.
@@ -186,7 +192,7 @@ async fn run_studies(
             };
             let publications = {
                 let mut state = lock(state);
-                if !still_current(&state, main, generation, flag) && limit_of(&result).is_none() {
+                if !still_current(&state, main, generation, flag) {
                     // Stopped by an edit, a close or a newer run: nothing of it is shown.
                     return;
                 }
