@@ -8,12 +8,14 @@
 //! client. After each analysis that follows a change, the changed document's diagnostics are
 //! published with its version, even when they did not change.
 
+mod background;
 mod colors;
 mod completion;
 pub mod documents;
 mod features;
 mod formatting;
 mod framing;
+mod inlay;
 mod isolation;
 mod main_files;
 mod navigation;
@@ -54,6 +56,8 @@ pub struct Settings {
     pub format: formatting::FormatSettings,
     /// `anyscript.run.*`: whether and how study runs may run.
     pub run: studies::RunSettings,
+    /// `anyscript.inlayHints.enabled` set to false: no inlay hints.
+    pub hide_inlay_hints: bool,
 }
 
 impl Settings {
@@ -88,6 +92,9 @@ impl Settings {
         }
         settings.format = formatting::FormatSettings::from_json(value);
         settings.run = studies::RunSettings::from_json(value);
+        settings.hide_inlay_hints = formatting::setting(value, "inlayHints", "enabled")
+            .and_then(Value::as_bool)
+            == Some(false);
         settings
     }
 
@@ -137,8 +144,12 @@ pub struct State {
     pub work_done_progress: bool,
     /// Whether the client takes `workspace/codeLens/refresh` (lens titles after a run).
     pub code_lens_refresh: bool,
+    /// Whether the client takes `workspace/inlayHint/refresh` (hints after a run).
+    pub inlay_hint_refresh: bool,
     /// Study runs: the last outcome of each operation, and the runs in progress.
     pub runs: studies::Runs,
+    /// Background runs: the one in progress per model, and the models too slow for them.
+    pub background: background::Background,
 }
 
 impl State {
@@ -262,6 +273,8 @@ impl Backend {
                 let generation = state.generation.entry(main.clone()).or_insert(0);
                 *generation += 1;
                 generations.push(*generation);
+                // The model changes: its background run speaks for the old text.
+                background::cancel(&mut state, main);
             }
             let reader = Arc::new(DiskFiles::with_buffers(documents::buffers(
                 &state.documents,
@@ -397,6 +410,13 @@ impl Backend {
                 drop(replaced);
                 if analysis.error_count() == 0 {
                     studies::schedule_load_warnings(
+                        client.clone(),
+                        state.clone(),
+                        main.clone(),
+                        generation,
+                        analysis.clone(),
+                    );
+                    background::schedule(
                         client.clone(),
                         state.clone(),
                         main.clone(),
@@ -570,6 +590,7 @@ impl LanguageServer for Backend {
             state.snippet_support = completion::snippet_support(&params.capabilities);
             (state.work_done_progress, state.code_lens_refresh) =
                 studies::client_support(&params.capabilities);
+            state.inlay_hint_refresh = inlay::refresh_support(&params.capabilities);
             let mut roots: Vec<String> = params
                 .workspace_folders
                 .iter()
@@ -693,6 +714,7 @@ impl LanguageServer for Backend {
         let in_model = {
             let mut state = lock(&self.state);
             state.documents.remove(&path);
+            background::cancel_holding(&mut state, &path);
             state
                 .mains_of_file
                 .get(&path)
@@ -787,6 +809,11 @@ impl LanguageServer for Backend {
             &self.state,
             &params.text_document.uri,
         )))
+    }
+
+    async fn inlay_hint(&self, params: InlayHintParams) -> Result<Option<Vec<InlayHint>>> {
+        let state = lock(&self.state);
+        Ok(inlay::inlay_hints(&state, &params))
     }
 
     async fn code_lens_resolve(&self, lens: CodeLens) -> Result<CodeLens> {
