@@ -102,8 +102,8 @@ pub struct Args {
     #[arg(long, value_name = "OPERATION")]
     pub run: Vec<String>,
 
-    /// With --run: write the study's Output series (.json or .csv); of the last operation when
-    /// several run.
+    /// With --run: write the study's Output series (.json, .csv, or .h5 in the layout of
+    /// AnyBody's "Save data", e.g. output.anydata.h5); of the last operation when several run.
     #[arg(long, value_name = "FILE", requires = "run")]
     pub output: Option<PathBuf>,
 

@@ -63,7 +63,7 @@ pub fn run(args: &Args, out: &mut dyn Write, err: &mut dyn Write) -> Status {
     let outcome = run_operations(&analysis, &operations);
 
     if let (Some(result), Some(output)) = (outcome.results.last(), &args.output)
-        && let Err(error) = write_output(result, output)
+        && let Err(error) = write_output(&analysis, result, output)
     {
         let _ = writeln!(err, "lsp-check: {}: {error}", output.display());
         return Status::Failure;
@@ -290,9 +290,20 @@ fn write_lines(out: &mut dyn Write, analysis: &Analysis, outcome: &Outcome<'_>) 
     }
 }
 
-/// Writes the output series: `.csv` as one column per number (vectors and matrices flattened
-/// into `name[i]` columns), anything else as the JSON object of docs/contracts.md §3.
-fn write_output(result: &RunResult, path: &std::path::Path) -> std::io::Result<()> {
+/// Writes the output series: `.h5` (`.anydata.h5`) in the layout of AnyBody's "Save data",
+/// `.csv` as one column per number (vectors and matrices flattened into `name[i]` columns),
+/// anything else as the JSON object of docs/contracts.md §3.
+fn write_output(
+    analysis: &Analysis,
+    result: &RunResult,
+    path: &std::path::Path,
+) -> std::io::Result<()> {
+    if output::anydata::is_anydata_path(path) {
+        let tree = output::anydata::StudyTree::of_operation(analysis, &result.operation);
+        let bytes =
+            output::anydata::anydata_bytes(&tree, &result.series).map_err(std::io::Error::other)?;
+        return std::fs::write(path, bytes);
+    }
     let is_csv = path
         .extension()
         .is_some_and(|ext| ext.eq_ignore_ascii_case("csv"));

@@ -3,12 +3,14 @@
 //! as a [`Report`], rendered by [`human`] (rustc-like, with source excerpts, via
 //! `annotate-snippets`), [`json`] (the `docs/contracts.md` §2 shape), [`github`] (workflow commands),
 //! [`sarif`] (SARIF 2.1.0) and [`anybody`] (AnyBody's own `ERROR(code) : file(line) : object :
-//! message` lines).
+//! message` lines). [`anydata`] is no report format but the HDF5 file `--output FILE.h5`
+//! writes of a run's series.
 //!
 //! Lines and columns are 1-based; columns count bytes, as in `--syntax-only`, except in SARIF,
 //! whose columns are UTF-16 code units by definition.
 
 pub mod anybody;
+pub mod anydata;
 pub mod github;
 pub mod human;
 pub mod json;
