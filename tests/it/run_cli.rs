@@ -322,3 +322,133 @@ fn a_studys_output_file_is_written_beside_the_file_that_names_it() {
         "{report:#}"
     );
 }
+
+/// Reads an `.anydata.h5` file with h5py (what AnyPyTools' wrapper builds on) and prints, as
+/// JSON, every object's path with its kind, attributes, shape and flat values.
+const H5PY_DUMP: &str = r#"
+import json, sys
+import h5py
+objects = {}
+def visit(name, obj):
+    attrs = {k: (v.decode() if isinstance(v, bytes) else str(v)) for k, v in obj.attrs.items()}
+    if isinstance(obj, h5py.Dataset):
+        objects[name] = {"kind": "dataset", "attrs": attrs, "shape": list(obj.shape),
+                         "dtype": str(obj.dtype), "values": obj[()].flatten().tolist()}
+    else:
+        objects[name] = {"kind": "group", "attrs": attrs}
+with h5py.File(sys.argv[1], "r") as f:
+    f.visititems(visit)
+print(json.dumps(objects))
+"#;
+
+/// A Python with h5py: `python3` on the path, else the system's (where the distribution's
+/// `python3-h5py` installs it).
+fn python_with_h5py() -> Option<&'static str> {
+    ["python3", "/usr/bin/python3"].into_iter().find(|python| {
+        std::process::Command::new(python)
+            .args(["-c", "import h5py"])
+            .output()
+            .is_ok_and(|out| out.status.success())
+    })
+}
+
+#[test]
+fn the_anydata_h5_output_reads_back_with_h5py_as_the_json_output() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let model = workspace_root().join("examples/arm2d/Arm2D.main.any");
+    let operation = ["Main.ArmStudy.InverseDynamics"];
+    let json_path = dir.path().join("out.json");
+    let h5_path = dir.path().join("output.anydata.h5");
+    run_to_output(dir.path(), &model, &operation, &json_path);
+    run_to_output(dir.path(), &model, &operation, &h5_path);
+    let series: Value =
+        serde_json::from_str(&std::fs::read_to_string(&json_path).expect("json written"))
+            .expect("json");
+    let bytes = std::fs::read(&h5_path).expect("h5 written");
+    assert_eq!(&bytes[..8], b"\x89HDF\r\n\x1a\n", "an HDF5 signature");
+
+    let Some(python) = python_with_h5py() else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "h5py is missing, but CI installs python3-h5py (.ci/run)"
+        );
+        eprintln!(
+            "h5py is not installed: the .anydata.h5 read-back with h5py is SKIPPED (apt-get install python3-h5py)"
+        );
+        return;
+    };
+    let dump = std::process::Command::new(python)
+        .args(["-c", H5PY_DUMP])
+        .arg(&h5_path)
+        .output()
+        .expect("python runs");
+    assert!(
+        dump.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dump.stderr)
+    );
+    let objects: Value = serde_json::from_slice(&dump.stdout).expect("h5py dump is json");
+    let object = |path: &str| -> &Value {
+        let found = &objects[path];
+        assert!(found.is_object(), "{path} is missing from the file");
+        found
+    };
+    // The Output folder of the study, as AnyBody saves it.
+    let output = object("Output");
+    assert_eq!(output["attrs"]["ClassName"], "AnyOutputFolder");
+    assert_eq!(output["attrs"]["CompleteName"], "Main.ArmStudy.Output");
+    assert_eq!(output["attrs"]["FileType"], "Tree");
+    assert_eq!(
+        object("Output/Abscissa")["attrs"]["ClassName"],
+        "AnyAbscissaFolder"
+    );
+    let muscles = object("Output/Model/Muscles");
+    assert_eq!(muscles["kind"], "group");
+    assert_eq!(muscles["attrs"]["ClassName"], "AnyFolder");
+
+    // Every series of the JSON output is a dataset, time first, with the same numbers.
+    let steps = series["t"].as_array().map_or(0, Vec::len);
+    assert_eq!(steps, 100);
+    let series = series.as_object().expect("series object");
+    for (name, rows) in series {
+        let path = if name == "t" {
+            "Output/Abscissa/t".to_owned()
+        } else {
+            let inside = name
+                .strip_prefix("Main.ArmModel.")
+                .map(|rest| format!("Model.{rest}"))
+                .or_else(|| name.strip_prefix("Main.ArmStudy.").map(str::to_owned))
+                .unwrap_or_else(|| panic!("{name} is outside the study"));
+            format!("Output/{}", inside.replace('.', "/"))
+        };
+        let dataset = object(&path);
+        assert_eq!(dataset["kind"], "dataset", "{path}");
+        assert_eq!(dataset["attrs"]["ClassName"], "AnyOutputFloat", "{path}");
+        let complete = format!("Main.ArmStudy.{}", path.replace('/', "."));
+        assert_eq!(dataset["attrs"]["CompleteName"], complete.as_str());
+        let shape = dataset["shape"].as_array().expect("shape");
+        assert_eq!(shape[0], steps, "{path}: time is the first dimension");
+        let mut flat = Vec::new();
+        flatten(rows, &mut flat);
+        let values = dataset["values"].as_array().expect("values");
+        assert_eq!(values.len(), flat.len(), "{path}");
+        for (h5, json) in values.iter().zip(&flat) {
+            let h5 = h5.as_f64().expect("number");
+            assert!((h5 - json).abs() <= 1e-12 * json.abs().max(1.0), "{path}");
+        }
+    }
+    let fm = object("Output/Model/Muscles/BicepsLong/Fm");
+    assert_eq!(fm["shape"], serde_json::json!([100]));
+    let r = object("Output/Model/Segs/ForeArm/r");
+    assert_eq!(r["shape"], serde_json::json!([100, 3]));
+    let axes = object("Output/Model/Segs/ForeArm/Axes");
+    assert_eq!(axes["shape"], serde_json::json!([100, 3, 3]));
+}
+
+/// The numbers of a JSON row, row-major.
+fn flatten(value: &Value, out: &mut Vec<f64>) {
+    match value {
+        Value::Array(items) => items.iter().for_each(|item| flatten(item, out)),
+        other => out.push(other.as_f64().unwrap_or(f64::NAN)),
+    }
+}
