@@ -268,6 +268,7 @@ mod tests {
             outputs.push("Main.Arm.Seg.r".to_owned(), vec![x, 1.0, 2.0]);
             outputs.push("Main.Arm.Seg.Axes".to_owned(), axes(x));
             outputs.push("Main.Elsewhere.Pos".to_owned(), vec![x]);
+            outputs.push("Main.Arm.Seg.Empty".to_owned(), Vec::<f64>::new());
         }
         outputs
     }
@@ -297,6 +298,7 @@ mod tests {
         assert_eq!(axes.shape()?, vec![3, 3, 3]);
         assert_eq!(axes.read_f64()?[9], 1.0);
         assert_eq!(file.dataset("Output/Elsewhere/Pos")?.shape()?, vec![3, 1]);
+        assert_eq!(file.dataset("Output/Model/Seg/Empty")?.shape()?, vec![3, 0]);
         let attrs = file.dataset("Output/Model/Muscles/M/Fm")?.attrs()?;
         assert_eq!(
             attrs["CompleteName"].as_str(),
