@@ -143,9 +143,15 @@ fn layout<'a>(tree: &StudyTree, series: &'a Outputs) -> Node<'a> {
             root.insert(&["Abscissa", "t"], Node::Data(values));
             continue;
         }
-        let home = homes.iter().find_map(|(path, target)| {
-            relative(name, target).map(|inside| [path.as_slice(), &inside].concat())
-        });
+        // A series already named as the Output tree names it (`Main.ArmStudy.Output.Model...`)
+        // is at that place; the others are found through the places the study reaches.
+        let home = relative(name, &output)
+            .filter(|inside| !inside.is_empty())
+            .or_else(|| {
+                homes.iter().find_map(|(path, target)| {
+                    relative(name, target).map(|inside| [path.as_slice(), &inside].concat())
+                })
+            });
         // Outside every place the study reaches (not expected of a study's own series): under
         // the name it has below `Main`, so that nothing the run recorded is lost.
         let path = home.unwrap_or_else(|| name.split('.').skip(1).collect());
@@ -269,6 +275,7 @@ mod tests {
             outputs.push("Main.Arm.Seg.Axes".to_owned(), axes(x));
             outputs.push("Main.Elsewhere.Pos".to_owned(), vec![x]);
             outputs.push("Main.Arm.Seg.Empty".to_owned(), Vec::<f64>::new());
+            outputs.push("Main.Study.Output.Model.Seg.Ekin".to_owned(), x);
         }
         outputs
     }
@@ -299,6 +306,7 @@ mod tests {
         assert_eq!(axes.read_f64()?[9], 1.0);
         assert_eq!(file.dataset("Output/Elsewhere/Pos")?.shape()?, vec![3, 1]);
         assert_eq!(file.dataset("Output/Model/Seg/Empty")?.shape()?, vec![3, 0]);
+        assert_eq!(file.dataset("Output/Model/Seg/Ekin")?.shape()?, vec![3]);
         let attrs = file.dataset("Output/Model/Muscles/M/Fm")?.attrs()?;
         assert_eq!(
             attrs["CompleteName"].as_str(),
