@@ -287,8 +287,10 @@ impl Preprocessor<'_> {
         while let Some(token) = self.next_active() {
             // Unclosed arguments read on past the end of the use's file (into the file that
             // included it): the reported range ends at the last token of the use's own file.
-            if token.file == site.file {
-                last_end = token.end;
+            // Only tokens after the use count: the same file may come again, included a second
+            // time (even by itself), from its start.
+            if token.file == site.file && token.start >= site.end {
+                last_end = last_end.max(token.end);
             }
             let text = self.text_of(&token);
             match text {
