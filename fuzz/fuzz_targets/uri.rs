@@ -11,9 +11,12 @@ fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);
     for style in [PathStyle::Posix, PathStyle::Windows] {
         // A name with control characters (an escaped NUL, say) is no file's name, and the
-        // normalisation trims them: such URIs are left out, as such paths are below.
+        // normalisation trims them: such URIs are left out, as such paths are below. So are
+        // paths that end in blanks (`/a/..%20%20`): a path's surrounding blanks are no part
+        // of it, so its last name reads `..` once the path is normalised.
         if let Some(path) = path_of_file_uri(&text, style)
             && !path.chars().any(char::is_control)
+            && path.trim() == path
             && let Some(uri) = file_uri_of_path(&path, style)
         {
             let back = path_of_file_uri(&uri, style);
