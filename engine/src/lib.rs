@@ -17,7 +17,7 @@ pub use anyscript_model::{
     analysis, catalog, check, datafile, enclosing, eval, mocap, model, preprocess, workspace,
 };
 pub use anyscript_syntax::parse as syntax;
-pub use anyscript_syntax::{diagnostics, edit, source, text};
+pub use anyscript_syntax::{diagnostics, edit, lexer, source, text};
 
 /// The formatter (the `anyscript-fmt` crate).
 pub use anyscript_fmt as format;
