@@ -112,20 +112,34 @@ pub fn check_keeping_state(
         return (checker.out, CheckState::gated());
     }
     checker.findings();
-    let mut state = CheckState::default();
-    for index in 0..model.objects().len() {
-        let id = ObjectId(index as u32);
-        state
-            .objects
-            .extend(checker.tagged(id, |checker| checker.object(id)));
-        state
-            .expressions
-            .extend(checker.tagged(id, |checker| checker.expressions_of(id)));
-    }
-    let mut evaluator = Evaluator::new(model, catalog);
-    evaluator.record_reads();
-    state.evaluation = evaluator.check_all();
-    state.reads = evaluator.take_reads();
+    // The checks of each object and the evaluation of every value only read the model, so on
+    // two cores they run side by side; each keeps its findings in its own order, so the result
+    // is the sequential one (a pool of one thread runs them one after the other).
+    let ((objects, expressions), (evaluation, reads)) = rayon::join(
+        || {
+            let mut objects = Vec::new();
+            let mut expressions = Vec::new();
+            for index in 0..model.objects().len() {
+                let id = ObjectId(index as u32);
+                objects.extend(checker.tagged(id, |checker| checker.object(id)));
+                expressions.extend(checker.tagged(id, |checker| checker.expressions_of(id)));
+            }
+            (objects, expressions)
+        },
+        || {
+            let mut evaluator = Evaluator::new(model, catalog);
+            evaluator.record_reads();
+            let evaluation = evaluator.check_all();
+            (evaluation, evaluator.take_reads())
+        },
+    );
+    let state = CheckState {
+        objects,
+        expressions,
+        evaluation,
+        reads,
+        ..CheckState::default()
+    };
     state.finish(checker)
 }
 

@@ -215,7 +215,7 @@ fn change_a_digit(text: &str, random: &mut Random) -> String {
 }
 
 /// The differences between two analyses of the same files, as readable lines.
-fn differences(incremental: &Analysis, fresh: &Analysis) -> Vec<String> {
+pub(crate) fn differences(incremental: &Analysis, fresh: &Analysis) -> Vec<String> {
     let mut out = Vec::new();
     if incremental.unit.text != fresh.unit.text {
         out.push("unit text differs".to_owned());

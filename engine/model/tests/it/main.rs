@@ -8,3 +8,4 @@ mod fuzz_found;
 mod fuzz_front_end;
 mod incremental;
 mod limits;
+mod parallel;
