@@ -283,6 +283,15 @@ pub fn class_markdown(class: &str) -> Option<String> {
 /// The class named by the type of a declaration at `offset`.
 fn class_hover(analysis: &Analysis, file: FileId, offset: usize) -> Option<HoverInfo> {
     let text = &analysis.file(file).text;
+    // Only a class or class template name can get this hover: look at the word first, so that
+    // a hover anywhere else does not parse the whole file (a file of a 500,000-element array
+    // took seconds for each hover on a number).
+    let word = word_at(text, offset)?;
+    let is_class = catalog().canonical_class(word).is_some()
+        || analysis.unit.templates.iter().any(|t| t.name == word);
+    if !is_class {
+        return None;
+    }
     let tree = anyscript_syntax::parse::parse(text);
     let node = navigation::node_at(&tree, offset).filter(|n| n.kind() == "type_identifier")?;
     let class = &text[node.byte_range()];
@@ -299,6 +308,22 @@ fn class_hover(analysis: &Analysis, file: FileId, offset: usize) -> Option<Hover
         range: node.byte_range(),
         markdown: class_markdown(class)?,
     })
+}
+
+/// The identifier that `offset` is in or just after, if any.
+fn word_at(text: &str, offset: usize) -> Option<&str> {
+    let is_word = |c: char| c.is_alphanumeric() || c == '_';
+    let offset = offset.min(text.len());
+    let before = text.get(..offset)?;
+    let start = before
+        .char_indices()
+        .rev()
+        .take_while(|&(_, c)| is_word(c))
+        .last()
+        .map_or(offset, |(at, _)| at);
+    let after = text.get(offset..)?;
+    let end = offset + after.find(|c: char| !is_word(c)).unwrap_or(after.len());
+    (start < end).then(|| &text[start..end])
 }
 
 fn preprocessor_markdown(analysis: &Analysis, name: &PreprocessorName) -> Option<String> {

@@ -106,3 +106,14 @@ fn a_class_shows_its_description_and_members() {
         "{member}"
     );
 }
+
+#[test]
+fn the_word_under_the_cursor_is_found_at_its_start_inside_and_at_its_end() {
+    let text = "AnySeg Seg = {};";
+    assert_eq!(super::word_at(text, 0), Some("AnySeg"));
+    assert_eq!(super::word_at(text, 3), Some("AnySeg"));
+    assert_eq!(super::word_at(text, 6), Some("AnySeg"));
+    assert_eq!(super::word_at(text, 11), None);
+    assert_eq!(super::word_at("x = é1;", 6), Some("é1"));
+    assert_eq!(super::word_at("", 0), None);
+}
