@@ -130,3 +130,33 @@ fn many_instances_with_errors_are_checked_in_linear_time() {
         start.elapsed()
     );
 }
+
+/// Found by the preprocess target's 10-minute run (1 s bound, optimised build): a garbled class
+/// template whose body instantiates it, with wrong arguments, nests 10,000 instances one in the
+/// other, past the depth bound of 64 nested class templates, until the instance cap stops it
+/// (`expansion-limit`, then `nesting-too-deep`): 9 s under the fuzzer, 4.5 s in a release
+/// `lsp-check`. The depth bound is counted on the instances' body frames, and an instance made
+/// without its body (its arguments are wrong) opens none. Not fixed yet.
+#[test]
+#[ignore = "an instance with wrong arguments is not counted by the template depth bound yet"]
+fn a_self_nesting_template_with_wrong_arguments_stops_at_the_depth_bound() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fuzz_found/nested_instances_past_depth_bound.bin");
+    let bytes = std::fs::read(path).expect("the input is kept");
+    let fixture = String::from_utf8_lossy(&bytes);
+    let main = main_path(&fixture).to_owned();
+    let analysis = analyze(
+        &MemoryFiles::from_fixture(&fixture),
+        &main,
+        &AnalysisOptions::default(),
+    );
+    assert_in_bounds("nested_instances_past_depth_bound.bin", &analysis);
+    assert!(
+        !analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "expansion-limit" || d.code == "nesting-too-deep"),
+        "the nesting is stopped at 64 instances: {:#?}",
+        analysis.diagnostics
+    );
+}
