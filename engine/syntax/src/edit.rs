@@ -64,7 +64,9 @@ impl TextEdit {
         if offset >= self.old_end {
             offset.saturating_add_signed(self.delta())
         } else {
-            offset
+            // Inside the replaced text: kept, but never past the text that replaced it (a
+            // deletion at the end of a file would otherwise leave it past the end).
+            offset.min(self.new_end.max(self.start))
         }
     }
 
@@ -73,6 +75,8 @@ impl TextEdit {
     pub fn shift_end(&self, offset: usize) -> usize {
         if offset >= self.old_end && offset > self.start {
             offset.saturating_add_signed(self.delta())
+        } else if offset > self.start {
+            offset.min(self.new_end)
         } else {
             offset
         }
@@ -101,6 +105,19 @@ impl TextEdit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_range_inside_a_deletion_stays_inside_the_new_text() {
+        // "abcdef" -> "abcd": a range on "ef" must not point past the end of "abcd".
+        let edit = TextEdit::between("abcdef", "abcd");
+        assert_eq!(edit.shift_range(4..6), 4..4);
+        assert_eq!(edit.shift_range(5..6), 4..4);
+        // A shorter replacement in the middle: "abXYZef" -> "abQef".
+        let edit = TextEdit::between("abXYZef", "abQef");
+        assert_eq!(edit.shift_range(3..5), 3..3);
+        assert_eq!(edit.shift_range(2..4), 2..3);
+        assert_eq!(edit.shift_range(5..7), 3..5);
+    }
 
     #[test]
     fn between_finds_the_replaced_middle() {
