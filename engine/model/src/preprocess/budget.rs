@@ -21,6 +21,12 @@ pub(super) const MAX_USE_EXPANSIONS: usize = 100_000;
 /// level; AMMR's full-body models make about a hundred.
 pub(super) const MAX_TEMPLATE_INSTANCES: usize = 10_000;
 
+/// The most instances one unit may make of a class template inside an instance of that same
+/// template (a template that instantiates itself, directly or through others). Models use
+/// recursion rarely and shallowly; a runaway one is stopped here, long before the instance cap,
+/// whose 10,000 instances took seconds to analyse.
+pub(super) const MAX_RECURSIVE_TEMPLATE_INSTANCES: usize = 1_000;
+
 /// What the current macro use has spent; reset when a token that no macro made reaches the
 /// unit.
 #[derive(Debug, Default)]

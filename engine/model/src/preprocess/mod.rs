@@ -490,6 +490,8 @@ struct Preprocessor<'a> {
     template_depth: usize,
     /// Class template instances made so far in the unit (see [`budget::MAX_TEMPLATE_INSTANCES`]).
     template_instances: usize,
+    /// The class template instances made inside an instance of the same template.
+    recursive_template_instances: usize,
     text: String,
     map: Vec<MapEntry>,
     expansions: Vec<Expansion>,
@@ -545,6 +547,7 @@ impl<'a> Preprocessor<'a> {
             emitted_tokens: 0,
             template_depth: 0,
             template_instances: 0,
+            recursive_template_instances: 0,
             text: String::new(),
             map: Vec::new(),
             expansions: Vec::new(),

@@ -213,6 +213,27 @@ impl Preprocessor<'_> {
             self.emit_runaway_instance(template_name, head, &name, &after, has_body);
             return true;
         }
+        if self.instantiates_itself(template_name, head) {
+            self.recursive_template_instances += 1;
+            if self.recursive_template_instances > super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES {
+                if self.recursive_template_instances
+                    == super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES + 1
+                {
+                    self.diagnostics.push(Diagnostic::error(
+                        head.file,
+                        Self::range(head),
+                        "expansion-limit",
+                        format!(
+                            "Class template '{template_name}' is instantiated inside its own \
+                             instances more than {} times; the rest are not expanded",
+                            super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES
+                        ),
+                    ));
+                }
+                self.emit_runaway_instance(template_name, head, &name, &after, has_body);
+                return true;
+            }
+        }
         if self.template_instances >= super::budget::MAX_TEMPLATE_INSTANCES {
             if self.template_instances == super::budget::MAX_TEMPLATE_INSTANCES {
                 self.diagnostics.push(Diagnostic::error(
@@ -269,6 +290,22 @@ impl Preprocessor<'_> {
             self.push_tokens(members, false);
         }
         true
+    }
+
+    /// Whether the instance of `template_name` at `head` stands inside an instance of the
+    /// same template: the chain of expansions `head` came from holds one.
+    fn instantiates_itself(&self, template_name: &str, head: &PTok) -> bool {
+        let mut at = (head.expansion != super::NO_EXPANSION).then_some(head.expansion);
+        while let Some(index) = at {
+            let Some(expansion) = self.expansions.get(index as usize) else {
+                return false;
+            };
+            if expansion.template && expansion.name == template_name {
+                return true;
+            }
+            at = expansion.parent;
+        }
+        false
     }
 
     /// The named arguments `(NAME = value, ...)` of an instance, expanded, if the instance
