@@ -160,3 +160,29 @@ fn a_self_nesting_template_with_wrong_arguments_stops_at_the_depth_bound() {
         analysis.diagnostics
     );
 }
+
+/// Found by the mechanics target's second 10-minute run: a garbled class template `Contact`
+/// whose instances, not nested in one another's expansions, reach the cap of 10,000 class
+/// template instances; 4.2 s in a release `lsp-check`, too slow for an editor. The bound on
+/// recursive instances does not apply. Not fixed yet: a lower cap, or one per template, would.
+#[test]
+#[ignore = "the instance cap of 10,000 is reached before any other bound stops this input"]
+fn a_garbled_template_stops_before_the_instance_cap() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fuzz_found/garbled_template_reaches_the_instance_cap.bin");
+    let bytes = std::fs::read(path).expect("the input is kept");
+    let fixture = String::from_utf8_lossy(&bytes);
+    let main = main_path(&fixture).to_owned();
+    let analysis = analyze(
+        &MemoryFiles::from_fixture(&fixture),
+        &main,
+        &AnalysisOptions::default(),
+    );
+    assert_in_bounds("garbled_template_reaches_the_instance_cap.bin", &analysis);
+    assert!(
+        !analysis.diagnostics.iter().any(|d| d
+            .message
+            .contains("more than 10000 class template instances")),
+        "the instances are stopped before the cap"
+    );
+}
