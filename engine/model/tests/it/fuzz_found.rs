@@ -49,6 +49,24 @@ fn assert_in_bounds(name: &str, analysis: &Analysis) {
     }
 }
 
+/// The analysis of a kept fuzz input of `tests/fuzz_found/` in the multi-file fixture
+/// convention, read as bytes (fuzzed inputs need not be UTF-8), with every diagnostic checked
+/// to lie inside its file.
+fn analyze_kept_input(name: &str) -> Analysis {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fuzz_found")
+        .join(name);
+    let bytes = std::fs::read(path).expect("the input is kept");
+    let fixture = String::from_utf8_lossy(&bytes);
+    let analysis = analyze(
+        &MemoryFiles::from_fixture(&fixture),
+        main_path(&fixture),
+        &AnalysisOptions::default(),
+    );
+    assert_in_bounds(name, &analysis);
+    analysis
+}
+
 #[test]
 fn what_the_fuzzers_found_keeps_its_diagnostics_inside_the_files() {
     let options = AnalysisOptions::default();
@@ -105,18 +123,8 @@ fn a_doubling_class_template_is_stopped() {
 /// return of the quadratic cost.
 #[test]
 fn many_instances_with_errors_are_checked_in_linear_time() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fuzz_found/unknown_classes_in_many_instances.bin");
-    let bytes = std::fs::read(path).expect("the input is kept");
-    let fixture = String::from_utf8_lossy(&bytes);
-    let main = main_path(&fixture).to_owned();
     let start = std::time::Instant::now();
-    let analysis = analyze(
-        &MemoryFiles::from_fixture(&fixture),
-        &main,
-        &AnalysisOptions::default(),
-    );
-    assert_in_bounds("unknown_classes_in_many_instances.bin", &analysis);
+    let analysis = analyze_kept_input("unknown_classes_in_many_instances.bin");
     assert!(
         analysis
             .diagnostics
@@ -140,17 +148,7 @@ fn many_instances_with_errors_are_checked_in_linear_time() {
 #[test]
 #[ignore = "an instance with wrong arguments is not counted by the template depth bound yet"]
 fn a_self_nesting_template_with_wrong_arguments_stops_at_the_depth_bound() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fuzz_found/nested_instances_past_depth_bound.bin");
-    let bytes = std::fs::read(path).expect("the input is kept");
-    let fixture = String::from_utf8_lossy(&bytes);
-    let main = main_path(&fixture).to_owned();
-    let analysis = analyze(
-        &MemoryFiles::from_fixture(&fixture),
-        &main,
-        &AnalysisOptions::default(),
-    );
-    assert_in_bounds("nested_instances_past_depth_bound.bin", &analysis);
+    let analysis = analyze_kept_input("nested_instances_past_depth_bound.bin");
     assert!(
         !analysis
             .diagnostics
@@ -168,17 +166,7 @@ fn a_self_nesting_template_with_wrong_arguments_stops_at_the_depth_bound() {
 #[test]
 #[ignore = "the instance cap of 10,000 is reached before any other bound stops this input"]
 fn a_garbled_template_stops_before_the_instance_cap() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fuzz_found/garbled_template_reaches_the_instance_cap.bin");
-    let bytes = std::fs::read(path).expect("the input is kept");
-    let fixture = String::from_utf8_lossy(&bytes);
-    let main = main_path(&fixture).to_owned();
-    let analysis = analyze(
-        &MemoryFiles::from_fixture(&fixture),
-        &main,
-        &AnalysisOptions::default(),
-    );
-    assert_in_bounds("garbled_template_reaches_the_instance_cap.bin", &analysis);
+    let analysis = analyze_kept_input("garbled_template_reaches_the_instance_cap.bin");
     assert!(
         !analysis.diagnostics.iter().any(|d| d
             .message
