@@ -78,6 +78,16 @@ pub(crate) fn muscle_length(
     state: &State,
     muscle: &super::system::Muscle,
 ) -> Result<Scalar, String> {
+    crate::timing::timed(crate::timing::Phase::Wrapping, || {
+        path_of(system, state, muscle)
+    })
+}
+
+fn path_of(
+    system: &MechSystem,
+    state: &State,
+    muscle: &super::system::Muscle,
+) -> Result<Scalar, String> {
     match &muscle.path {
         Path::ViaPoints(points) => crate::wrapping::path_length(system, state, points)
             .map_err(|e| format!("{} : {e}", muscle.name)),

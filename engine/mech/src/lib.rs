@@ -64,7 +64,7 @@
 //! Each module uses only modules above it in this list (a unit test reads the sources and
 //! fails on a cycle):
 //!
-//! 1. leaves: `diff` (dual numbers), `interp`, `hill`, `torus` (the string over a torus),
+//! 1. leaves: `timing` (wall time per phase, for profiles), `diff` (dual numbers), `interp`, `hill`, `torus` (the string over a torus),
 //!    `linalg` (the reactions' QR and least squares), `optimize`, `contact` (surface geometry
 //!    and its force at given poses), `outputs` (typed output series);
 //! 2. `system`: the mechanical system's types, and in `system::collect` their collection from
@@ -102,6 +102,7 @@ mod recruit;
 mod runner;
 mod state;
 pub mod system;
+pub mod timing;
 mod torus;
 mod wrapping;
 

@@ -6,19 +6,22 @@ use crate::outputs::Output;
 use crate::runner::Runner;
 use crate::state::State;
 use crate::system::Quantity;
+use crate::timing::{self, Phase};
 use crate::{dynamics, linalg, recruit, system};
 use anyscript_syntax::diagnostics::Severity;
 
 impl Runner<'_, '_> {
     pub(super) fn dynamics_step(&mut self, state: &State, i: usize, t: f64) -> bool {
         let system = self.system;
-        // What the loads read of the state (a spring's `lin.Pos`).
-        if !self.fill_outputs(state, i, t) {
-            return false;
-        }
-        let equations = {
+        let Some(equations) = timing::timed(Phase::Assembly, || {
+            // What the loads read of the state (a spring's `lin.Pos`).
+            if !self.fill_outputs(state, i, t) {
+                return None;
+            }
             let mut value = |q: &Quantity, t: f64| self.quantity(q, t);
-            dynamics::equations(system, state, t, &mut value)
+            Some(dynamics::equations(system, state, t, &mut value))
+        }) else {
+            return false;
         };
         let mut equations = match equations {
             Ok(equations) => equations,
@@ -27,6 +30,31 @@ impl Runner<'_, '_> {
                 return false;
             }
         };
+        let recruits = dynamics::recruits_anything(&equations, self.recruits);
+        let recruitment = timing::timed(Phase::Recruitment, || {
+            self.recruitment(&mut equations, recruits, i, t)
+        });
+        let Some((reactions, activities)) = recruitment else {
+            return false;
+        };
+        timing::timed(Phase::DynamicOutputs, || {
+            self.record_forces(&equations, &reactions, &activities);
+            self.record_force_measures(state, &equations, &reactions, &activities);
+            self.record_applied(&equations);
+        });
+        true
+    }
+
+    /// The reactions and the muscles' activities of one step's equations; `None` (with the
+    /// error said) when there are none.
+    fn recruitment(
+        &mut self,
+        equations: &mut dynamics::Equations,
+        recruits: bool,
+        i: usize,
+        t: f64,
+    ) -> Option<(DVector<f64>, DVector<f64>)> {
+        let system = self.system;
         let neq = equations.rhs.len();
         let nr = equations.reactions.ncols();
         // In an AnyMechStudy the muscles are known forces (none here: their passive parts are
@@ -36,16 +64,15 @@ impl Runner<'_, '_> {
         } else {
             0
         } + equations.one_sided.ncols();
-        let recruits = dynamics::recruits_anything(&equations, self.recruits);
         let scale = equations.rhs.amax().max(1.0);
-        let (reactions, activities) = if !recruits || nr >= neq {
+        let solution = if !recruits || nr >= neq {
             if nr + nm < neq || !recruits && nr < neq {
                 self.error(
                     Some("OBJ1"),
                     "No solution found: There are fewer unknown forces (muscles and reactions) than dynamic equations.".to_owned(),
                     Some((i, t)),
                 );
-                return false;
+                return None;
             }
             let (reactions, residual) =
                 linalg::solve_reactions(&equations.reactions, &equations.rhs);
@@ -55,7 +82,7 @@ impl Runner<'_, '_> {
                     format!("No solution found: the reactions cannot balance the loads (residual {residual:e})."),
                     Some((i, t)),
                 );
-                return false;
+                return None;
             }
             // The reactions carry every load: the one-sided ones at zero.
             let reactions = equations.absorb_one_sided(&reactions, &[]);
@@ -63,7 +90,7 @@ impl Runner<'_, '_> {
         } else {
             let settings = &system.settings;
             let mut solved = dynamics::recruit_equations(
-                &equations,
+                equations,
                 self.recruits,
                 settings.criterion,
                 settings.upper_bound,
@@ -73,7 +100,7 @@ impl Runner<'_, '_> {
                 // Too weak: AnyBody warns and recruits by min/max without bounds for the step
                 // (docs/mechanics.md §5).
                 let unbounded = dynamics::recruit_equations(
-                    &equations,
+                    equations,
                     self.recruits,
                     system::Criterion::MinMax,
                     false,
@@ -106,7 +133,7 @@ impl Runner<'_, '_> {
                             .to_owned(),
                         Some((i, t)),
                     );
-                    return false;
+                    return None;
                 }
                 Err(recruit::RecruitError::Infeasible) => {
                     self.error(
@@ -115,7 +142,7 @@ impl Runner<'_, '_> {
                             .to_owned(),
                         Some((i, t)),
                     );
-                    return false;
+                    return None;
                 }
                 Err(recruit::RecruitError::Failed(status)) => {
                     self.error(
@@ -123,14 +150,11 @@ impl Runner<'_, '_> {
                         format!("Muscle recruitment solver failed ({status})."),
                         Some((i, t)),
                     );
-                    return false;
+                    return None;
                 }
             }
         };
-        self.record_forces(&equations, &reactions, &activities);
-        self.record_force_measures(state, &equations, &reactions, &activities);
-        self.record_applied(&equations);
-        true
+        Some(solution)
     }
 
     /// The applied forces' outputs and the ligaments' forces of the step's equations.

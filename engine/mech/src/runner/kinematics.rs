@@ -5,13 +5,21 @@ use crate::outputs::Output;
 use crate::runner::Runner;
 use crate::runner::record::{continuous, energies};
 use crate::state::State;
+use crate::timing::{self, Phase};
 use crate::{dynamics, kin, system};
 
 impl Runner<'_, '_> {
     pub(super) fn kinematics_step(&mut self, state: &mut State, i: usize, t: f64) -> bool {
-        if !self.solve_kinematics(state, i, t) {
+        if !timing::timed(Phase::Kinematics, || self.solve_kinematics(state, i, t)) {
             return false;
         }
+        timing::timed(Phase::KinematicOutputs, || {
+            self.kinematic_outputs(state, i, t)
+        })
+    }
+
+    /// The sides of the wrapped strings for the next step, and the step's kinematic outputs.
+    fn kinematic_outputs(&mut self, state: &mut State, i: usize, t: f64) -> bool {
         crate::wrapping::update_sides(self.system, state);
         if self.system.settings.over_determinate
             && let Ok(rows) = kin::rows(self.system, state, t)

@@ -18,6 +18,7 @@ use crate::info::{Kinematics, ModelInformation, Statics};
 use crate::outputs::Output;
 use crate::state::State;
 use crate::system::{MechSystem, Quantity};
+use crate::timing::{self, Phase};
 use crate::{dynamics, expr, kin, system};
 
 mod fdk;
@@ -60,14 +61,17 @@ pub(crate) fn run_study(
     result: &mut RunResult,
 ) {
     let model = &analysis.model;
-    let mut system = MechSystem::collect_with(
-        model,
-        catalog,
-        &analysis.data_files,
-        study,
-        evaluator_at(model, catalog, design),
-    );
-    system.calibrate(calibration);
+    let mut system = timing::timed(Phase::Collect, || {
+        let mut system = MechSystem::collect_with(
+            model,
+            catalog,
+            &analysis.data_files,
+            study,
+            evaluator_at(model, catalog, design),
+        );
+        system.calibrate(calibration);
+        system
+    });
     let info = ModelInformation::of(&system);
     let fdk = if operation == Operation::InverseDynamics && system.settings.force_dependent {
         ForceDependent::prepare(&mut system)
@@ -381,7 +385,9 @@ impl Runner<'_, '_> {
             if dynamics && !self.dynamics_step(&state, i, t) {
                 return;
             }
-            if !self.output_functions(&state, i, t) {
+            if !timing::timed(Phase::DynamicOutputs, || {
+                self.output_functions(&state, i, t)
+            }) {
                 return;
             }
             if calibrating
