@@ -26,6 +26,7 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::diff::{Scalar, Vec3};
+use super::linalg::ConstrainedLeastSquares;
 pub use super::state::State;
 use super::state::{frame_axis, frame_point};
 use super::system::{
@@ -864,46 +865,10 @@ pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<()
     Ok(())
 }
 
-/// `min ½‖G_s x − b_s‖²` subject to `G_h x = b_h` (rows split by [`Rows::hard`]), from its
-/// optimality conditions; a tiny ridge on the soft block settles the directions no soft row
-/// sees (then the least-norm move).
-fn constrained_least_squares(
-    system: &MechSystem,
-    jac: &DMatrix<f64>,
-    rhs: &DVector<f64>,
-    hard: &[bool],
-) -> Result<DVector<f64>, KinError> {
-    let n = jac.ncols();
-    let hard_rows: Vec<usize> = (0..jac.nrows()).filter(|&r| hard[r]).collect();
-    let soft_rows: Vec<usize> = (0..jac.nrows()).filter(|&r| !hard[r]).collect();
-    let h = hard_rows.len();
-    let mut kkt = DMatrix::zeros(n + h, n + h);
-    let mut right = DVector::zeros(n + h);
-    for &r in &soft_rows {
-        let row = jac.row(r);
-        kkt.view_mut((0, 0), (n, n))
-            .ger(1.0, &row.transpose(), &row.transpose(), 1.0);
-        right.rows_mut(0, n).axpy(rhs[r], &row.transpose(), 1.0);
-    }
-    let scale = (kkt.trace() / n.max(1) as f64).max(1.0);
-    for i in 0..n {
-        kkt[(i, i)] += 1e-12 * scale;
-    }
-    for (k, &r) in hard_rows.iter().enumerate() {
-        let row = jac.row(r);
-        kkt.view_mut((n + k, 0), (1, n)).copy_from(&row);
-        kkt.view_mut((0, n + k), (n, 1)).copy_from(&row.transpose());
-        right[n + k] = rhs[r];
-    }
-    let solution = kkt
-        .lu()
-        .solve(&right)
-        .ok_or_else(|| singular(system, jac))?;
-    Ok(solution.rows(0, n).into_owned())
-}
-
 /// `KinSolOverDeterminate` (docs/mechanics.md §2.5): Hard constraints exact, Soft ones in the
-/// least-squares sense, by Gauss–Newton steps on the constrained problem.
+/// least-squares sense, by Gauss–Newton steps on the constrained problem
+/// ([`ConstrainedLeastSquares`]: `min ½‖G_s x − b_s‖²` subject to `G_h x = b_h`, a tiny ridge
+/// settling the directions no soft row sees).
 fn least_squares_positions(
     system: &MechSystem,
     state: &mut State,
@@ -913,9 +878,13 @@ fn least_squares_positions(
 ) -> Result<usize, KinError> {
     state.rest();
     let mut current = rows(system, state, t)?;
+    let mut solver: Option<ConstrainedLeastSquares> = None;
     for iteration in 0..max_iteration {
-        let delta =
-            constrained_least_squares(system, &current.jac, &(-&current.phi), &current.hard)?;
+        let singular_here = || singular(system, &current.jac);
+        let mut step = ConstrainedLeastSquares::reusing(&current.jac, &current.hard, solver.take())
+            .ok_or_else(singular_here)?;
+        let delta = step.solve(&(-&current.phi)).ok_or_else(singular_here)?;
+        solver = Some(step);
         let hard_error = (0..current.phi.len())
             .filter(|&r| current.hard[r])
             .map(|r| current.phi[r].abs())
@@ -947,10 +916,17 @@ fn least_squares_positions(
 fn least_squares_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
     state.rest();
     let at_rest = rows(system, state, t)?;
-    let v = constrained_least_squares(system, &at_rest.jac, &at_rest.vel_rhs, &at_rest.hard)?;
+    // The Jacobian depends on the positions only: one factorisation serves both solves.
+    let mut solver = ConstrainedLeastSquares::new(&at_rest.jac, &at_rest.hard)
+        .ok_or_else(|| singular(system, &at_rest.jac))?;
+    let v = solver
+        .solve(&at_rest.vel_rhs)
+        .ok_or_else(|| singular(system, &at_rest.jac))?;
     state.set_velocities(&v);
     let moving = rows(system, state, t)?;
-    let a = constrained_least_squares(system, &moving.jac, &moving.acc_rhs, &moving.hard)?;
+    let a = solver
+        .solve(&moving.acc_rhs)
+        .ok_or_else(|| singular(system, &at_rest.jac))?;
     state.set_accelerations(&a);
     Ok(())
 }

@@ -1,6 +1,10 @@
-//! Linear algebra the solvers share: a rank-revealing QR that eliminates the reactions, and
-//! the least-squares solution of the reactions alone. A leaf: it knows matrices, not systems.
+//! Linear algebra the solvers share: a rank-revealing QR that eliminates the reactions, the
+//! least-squares solution of the reactions alone, and the factored optimality system of a
+//! least-squares problem with equality constraints (the over-determinate kinematics). A leaf:
+//! it knows matrices, not systems.
 
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
 use nalgebra::{DMatrix, DVector};
 
 /// `R = Q [T; 0] Pᵀ` by Householder reflections with column pivoting on the remaining norms
@@ -185,6 +189,330 @@ pub(crate) fn solve_reactions(reactions: &DMatrix<f64>, rhs: &DVector<f64>) -> (
         .unwrap_or_else(|_| DVector::zeros(reactions.ncols()));
     let residual = (reactions * &x - rhs).norm();
     (x, residual)
+}
+
+/// The optimality system of `min ½‖G_s x − b_s‖² + ½ε‖x‖²` subject to `G_h x = b_h` (the rows
+/// of `G` split by `hard`), `[[G_sᵀG_s + εI, G_hᵀ], [G_h, 0]]`, factored once for any number of
+/// right-hand sides: the Gauss–Newton step of the over-determinate kinematics, then its
+/// velocities and accelerations at the same positions. `ε` is `10⁻¹²` of the mean diagonal of
+/// `G_sᵀG_s` (at least `10⁻¹²`): it settles the directions no soft row sees.
+///
+/// A full body's Jacobian is sparse (a joint's rows see two segments; only a centre of mass
+/// sees many), so the system is factored by a sparse LDLᵀ (clarabel's QDLDL), in the form of
+/// the augmented Lagrangian (`ρ G_hᵀG_h` added to the first block, `ρ` the mean diagonal: the
+/// same solution, and a first block definite when the rows together fix the coordinates), the
+/// coordinates first in minimum-degree order, then the multipliers: every pivot of the first
+/// block is positive, every one of the second negative when the hard rows are independent.
+/// Where a pivot has the wrong sign (dependent hard rows) or the solution does not refine to
+/// the system's round-off, the dense LU with partial pivoting of the plain system is used
+/// instead.
+pub(crate) struct ConstrainedLeastSquares {
+    n: usize,
+    hard_rows: Vec<usize>,
+    soft_rows: Vec<usize>,
+    /// The rows of `G`, sparse: `(column, value)`.
+    sparse_rows: Vec<Vec<(usize, f64)>>,
+    /// `G_sᵀG_s + εI`, upper triangle (dense: 3.6 MB for 672 coordinates), for the dense
+    /// fallback.
+    normal: DMatrix<f64>,
+    /// `G_sᵀG_s + εI + ρ G_hᵀG_h`, upper triangle, for the sparse factors.
+    augmented: DMatrix<f64>,
+    /// `ρ`.
+    rho: f64,
+    factor: KktFactor,
+}
+
+enum KktFactor {
+    Sparse {
+        ldl: QDLDLFactorisation<f64>,
+        /// The upper triangle of the system, for the refinement's residuals.
+        upper: CscMatrix<f64>,
+        /// Whether `ldl` factors an earlier system (of the previous Newton iterate), used as
+        /// the refinement's preconditioner until it stops refining.
+        stale: bool,
+    },
+    Dense(nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>),
+}
+
+impl ConstrainedLeastSquares {
+    /// Factors the system of `jac`; `None` when it is singular.
+    pub(crate) fn new(jac: &DMatrix<f64>, hard: &[bool]) -> Option<ConstrainedLeastSquares> {
+        Self::reusing(jac, hard, None)
+    }
+
+    /// The system of `jac`, solved with the sparse factors of `previous` (the system of an
+    /// earlier iterate, with the same rows) while they refine its solutions to round-off, and
+    /// factored afresh when they no longer do: late Newton iterates move the Jacobian too
+    /// little to need new factors. The solutions are those of the new system either way.
+    pub(crate) fn reusing(
+        jac: &DMatrix<f64>,
+        hard: &[bool],
+        previous: Option<ConstrainedLeastSquares>,
+    ) -> Option<ConstrainedLeastSquares> {
+        let (m, n) = jac.shape();
+        let hard_rows: Vec<usize> = (0..m).filter(|&r| hard[r]).collect();
+        let soft_rows: Vec<usize> = (0..m).filter(|&r| !hard[r]).collect();
+        let sparse_rows: Vec<Vec<(usize, f64)>> = (0..m)
+            .map(|r| {
+                (0..n)
+                    .filter_map(|c| {
+                        let v = jac[(r, c)];
+                        (v != 0.0).then_some((c, v))
+                    })
+                    .collect()
+            })
+            .collect();
+        // G_sᵀG_s, upper triangle, accumulated densely from the sparse rows.
+        let mut normal = DMatrix::<f64>::zeros(n, n);
+        for &r in &soft_rows {
+            let row = &sparse_rows[r];
+            for &(i, vi) in row {
+                for &(j, vj) in row {
+                    if i <= j {
+                        normal[(i, j)] += vi * vj;
+                    }
+                }
+            }
+        }
+        let scale = (normal.trace() / n.max(1) as f64).max(1.0);
+        for i in 0..n {
+            normal[(i, i)] += 1e-12 * scale;
+        }
+        // The augmented Lagrangian: `ρ G_hᵀG_h` added to the first block (and `ρ G_hᵀb_h` to
+        // its right-hand side) changes no solution, as `G_h x = b_h` holds there, and makes
+        // the block definite wherever the rows together fix the coordinates: its pivots are
+        // then of the size of the rows, not of the ridge.
+        let mut augmented = normal.clone();
+        for &r in &hard_rows {
+            let row = &sparse_rows[r];
+            for &(i, vi) in row {
+                for &(j, vj) in row {
+                    if i <= j {
+                        augmented[(i, j)] += scale * vi * vj;
+                    }
+                }
+            }
+        }
+        let mut solver = ConstrainedLeastSquares {
+            n,
+            hard_rows,
+            soft_rows,
+            sparse_rows,
+            normal,
+            augmented,
+            rho: scale,
+            factor: KktFactor::Dense(DMatrix::<f64>::zeros(0, 0).lu()),
+        };
+        let same_rows =
+            |old: &ConstrainedLeastSquares| old.n == solver.n && old.hard_rows == solver.hard_rows;
+        if let Some(old) = previous.filter(same_rows)
+            && let KktFactor::Sparse { ldl, .. } = old.factor
+        {
+            solver.factor = KktFactor::Sparse {
+                ldl,
+                upper: solver.upper_system(),
+                stale: true,
+            };
+            return Some(solver);
+        }
+        solver.factor = match solver.sparse_factor() {
+            Some(factor) => factor,
+            None => KktFactor::Dense(solver.dense_system()?),
+        };
+        Some(solver)
+    }
+
+    /// The upper triangle of the augmented system, sparse.
+    fn upper_system(&self) -> CscMatrix<f64> {
+        self.upper_blocks().0
+    }
+
+    /// The upper triangle of the augmented system and of its first block, sparse.
+    fn upper_blocks(&self) -> (CscMatrix<f64>, CscMatrix<f64>) {
+        let (n, normal) = (self.n, &self.augmented);
+        let h = self.hard_rows.len();
+        let mut colptr = Vec::with_capacity(n + h + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        for j in 0..n {
+            for i in 0..=j {
+                let v = normal[(i, j)];
+                if v != 0.0 || i == j {
+                    rowval.push(i);
+                    nzval.push(v);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        let normal_only = CscMatrix::new(n, n, colptr.clone(), rowval.clone(), nzval.clone());
+        for (k, &r) in self.hard_rows.iter().enumerate() {
+            for &(i, v) in &self.sparse_rows[r] {
+                rowval.push(i);
+                nzval.push(v);
+            }
+            rowval.push(n + k);
+            nzval.push(0.0);
+            colptr.push(rowval.len());
+        }
+        let upper = CscMatrix::new(n + h, n + h, colptr, rowval, nzval);
+        (upper, normal_only)
+    }
+
+    /// The sparse LDLᵀ of the system.
+    fn sparse_factor(&self) -> Option<KktFactor> {
+        let (n, h) = (self.n, self.hard_rows.len());
+        let (upper, normal_only) = self.upper_blocks();
+        // The coordinates' minimum-degree order, from a symbolic factorisation of their block.
+        let symbolic = QDLDLSettings {
+            logical: true,
+            ..QDLDLSettings::default()
+        };
+        let order = QDLDLFactorisation::new(&normal_only, Some(symbolic))
+            .ok()?
+            .perm;
+        let settings = QDLDLSettings {
+            perm: Some(order.into_iter().chain(n..n + h).collect()),
+            Dsigns: Some(
+                std::iter::repeat_n(1, n)
+                    .chain(std::iter::repeat_n(-1, h))
+                    .collect(),
+            ),
+            regularize_enable: false,
+            ..QDLDLSettings::default()
+        };
+        let ldl = QDLDLFactorisation::new(&upper, Some(settings)).ok()?;
+        (ldl.positive_inertia() == n).then_some(KktFactor::Sparse {
+            ldl,
+            upper,
+            stale: false,
+        })
+    }
+
+    /// The dense LU of the whole system.
+    fn dense_system(&self) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
+        let (n, normal) = (self.n, &self.normal);
+        let h = self.hard_rows.len();
+        let mut kkt = DMatrix::zeros(n + h, n + h);
+        for j in 0..n {
+            for i in 0..=j {
+                kkt[(i, j)] = normal[(i, j)];
+                kkt[(j, i)] = normal[(i, j)];
+            }
+        }
+        for (k, &r) in self.hard_rows.iter().enumerate() {
+            for &(i, v) in &self.sparse_rows[r] {
+                kkt[(n + k, i)] = v;
+                kkt[(i, n + k)] = v;
+            }
+        }
+        let lu = kkt.lu();
+        lu.is_invertible().then_some(lu)
+    }
+
+    /// The solution `x` for the right-hand sides `rhs` of the rows (`b_s` and `b_h` in the
+    /// rows' order); `None` when the system is singular.
+    pub(crate) fn solve(&mut self, rhs: &DVector<f64>) -> Option<DVector<f64>> {
+        let n = self.n;
+        let h = self.hard_rows.len();
+        let mut right = DVector::zeros(n + h);
+        for &r in &self.soft_rows {
+            for &(i, v) in &self.sparse_rows[r] {
+                right[i] += rhs[r] * v;
+            }
+        }
+        for (k, &r) in self.hard_rows.iter().enumerate() {
+            right[n + k] = rhs[r];
+        }
+        let mut augmented = right.clone();
+        for (k, &r) in self.hard_rows.iter().enumerate() {
+            for &(i, v) in &self.sparse_rows[r] {
+                augmented[i] += self.rho * v * right[n + k];
+            }
+        }
+        let mut sparse = match &mut self.factor {
+            KktFactor::Dense(_) => None,
+            KktFactor::Sparse { ldl, upper, stale } => {
+                Some(refined(ldl, upper, &augmented, *stale))
+            }
+        };
+        if matches!(sparse, Some(None))
+            && matches!(self.factor, KktFactor::Sparse { stale: true, .. })
+        {
+            // The earlier factors no longer refine: this system's own.
+            match self.sparse_factor() {
+                Some(factor) => {
+                    self.factor = factor;
+                    if let KktFactor::Sparse { ldl, upper, .. } = &mut self.factor {
+                        sparse = Some(refined(ldl, upper, &augmented, false));
+                    }
+                }
+                None => sparse = Some(None),
+            }
+        }
+        let solution = match sparse {
+            Some(Some(solution)) => solution,
+            Some(None) => {
+                // The sparse factors do not refine: the dense LU from now on.
+                let lu = self.dense_system()?;
+                let solution = lu.solve(&right)?;
+                self.factor = KktFactor::Dense(lu);
+                solution
+            }
+            None => match &self.factor {
+                KktFactor::Dense(lu) => lu.solve(&right)?,
+                KktFactor::Sparse { .. } => return None,
+            },
+        };
+        Some(solution.rows(0, n).into_owned())
+    }
+}
+
+/// The solution of `K x = right` by the LDLᵀ of `K` (its upper triangle `upper`; of a nearby
+/// system when `stale`), with up to three (ten) steps of iterative refinement; `None` when it does not refine to `10⁻¹¹` of the
+/// right-hand side's scale (it stops at `10⁻¹⁴`, or where a step gains less than half).
+fn refined(
+    ldl: &mut QDLDLFactorisation<f64>,
+    upper: &CscMatrix<f64>,
+    right: &DVector<f64>,
+    stale: bool,
+) -> Option<DVector<f64>> {
+    let mut x = right.clone();
+    ldl.solve(x.as_mut_slice());
+    let target = 1e-14 * right.amax().max(f64::MIN_POSITIVE);
+    let mut last = f64::INFINITY;
+    // Factors of an earlier system refine more slowly: up to ten steps, each gaining half.
+    let steps = if stale { 10 } else { 3 };
+    for _ in 0..steps {
+        let mut residual = right - symmetric_product(upper, &x);
+        let size = residual.amax();
+        if !size.is_finite() {
+            return None;
+        }
+        if size <= target || size >= 0.5 * last {
+            return (size <= 1e3 * target).then_some(x);
+        }
+        last = size;
+        ldl.solve(residual.as_mut_slice());
+        x += residual;
+    }
+    let size = (right - symmetric_product(upper, &x)).amax();
+    (size <= 1e3 * target).then_some(x)
+}
+
+/// `K x` for the symmetric `K` whose upper triangle is `upper`.
+fn symmetric_product(upper: &CscMatrix<f64>, x: &DVector<f64>) -> DVector<f64> {
+    let mut y = DVector::zeros(x.len());
+    for j in 0..upper.n {
+        for p in upper.colptr[j]..upper.colptr[j + 1] {
+            let (i, v) = (upper.rowval[p], upper.nzval[p]);
+            y[i] += v * x[j];
+            if i != j {
+                y[j] += v * x[i];
+            }
+        }
+    }
+    y
 }
 
 #[cfg(test)]
