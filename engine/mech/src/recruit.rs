@@ -62,7 +62,9 @@ pub(crate) fn recruit(
 ) -> Result<Recruited, RecruitError> {
     let elimination = Elimination::new(reactions);
     let basis = elimination.null_basis();
-    let full = basis.tr_mul(muscles);
+    // The transposed copy makes this a blocked matrix product (`tr_mul` takes one dot product
+    // per entry: 0.1 s for StandingModel's 151 × 672 × 1,249).
+    let full = basis.transpose() * muscles;
     let nm = muscles.ncols();
     // The solvers see a conditioned copy of the reduced problem: without the muscles that
     // act on none of its equations (their columns are round-off, as for a muscle whose
@@ -124,7 +126,9 @@ pub(crate) fn recruit(
         DVector::zeros(nm)
     } else if let Criterion::Polynomial { power } = criterion {
         let start = warm.map(|mu| basis.tr_mul(mu).component_div(&row_scale));
-        let newton = start.and_then(|mu| dual_newton(&a, &b, power, linear, bound, mu));
+        let newton = start
+            .and_then(|mu| dual_newton(&a, &b, power, linear, bound, mu))
+            .or_else(|| quadratic_start(&a, &b, power, linear, bound, penalties));
         let (activities, mu) = match newton {
             Some(solved) => solved,
             None => match interior_point(&a, &b, criterion, upper_bound, penalties) {
@@ -161,6 +165,28 @@ pub(crate) fn recruit(
         activities,
         multipliers,
     })
+}
+
+/// The polynomial optimum by the Newton method on the dual started from the quadratic
+/// criterion's solution (a QP: on StandingModel's 1,247 muscles a fifth of the power cones'
+/// time), when that certifies it; `None` otherwise (and for the quadratic criterion itself),
+/// and the power cones start it instead. The optimum is unique, so the start changes only the
+/// time.
+fn quadratic_start(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    power: f64,
+    linear: f64,
+    bound: Option<f64>,
+    penalties: Penalties,
+) -> Option<(DVector<f64>, DVector<f64>)> {
+    if power == 2.0 {
+        return None;
+    }
+    let quadratic = Criterion::Polynomial { power: 2.0 };
+    let start = interior_point(a, b, quadratic, bound.is_some(), penalties).ok()?;
+    let mu = estimate_multipliers(a, &start, power, linear, bound);
+    dual_newton(a, b, power, linear, bound, mu)
 }
 
 /// Penalty terms added to a criterion: `linear·Σ aᵢ + quadratic·Σ aᵢ²`.
@@ -205,6 +231,11 @@ fn dual(
     (value, activities, weights)
 }
 
+/// How many Newton iterations on the dual may pass without lowering the best residual, once
+/// that residual certifies the optimum, before the best one is taken (the quadratic
+/// convergence lowers it at every iteration until round-off stops it).
+const STALLED_ITERATIONS: usize = 20;
+
 /// Damped Newton on the dual of the polynomial criterion (see the module comment), from
 /// `mu`; the activities and multipliers when the residual vanishes.
 fn dual_newton(
@@ -227,6 +258,10 @@ fn dual_newton(
             .map(|(_, activities, mu)| (activities, mu))
     };
     let (mut value, mut activities, mut weights) = dual(a_mat, b, power, linear, bound, &mu);
+    // Iterations since the best residual last fell: at the round-off floor (StandingModel's
+    // thousand muscles stall at 4e-11 of the scale) the rest of the 500 would not lower it, and
+    // took 10 s of a 13 s step.
+    let mut stalled = 0;
     for _ in 0..500 {
         let gradient = a_mat * &activities - b;
         let residual = gradient.amax();
@@ -238,6 +273,15 @@ fn dual_newton(
             .is_none_or(|(lowest, _, _)| residual < *lowest)
         {
             best = Some((residual, activities.clone(), mu.clone()));
+            stalled = 0;
+        } else {
+            stalled += 1;
+            let certified = best
+                .as_ref()
+                .is_some_and(|(lowest, _, _)| *lowest <= 1e-10 * scale);
+            if stalled > STALLED_ITERATIONS && certified {
+                return settled(best);
+            }
         }
         // Hessian of −D: A W Aᵀ, regularised where no free muscle spans a direction.
         let mut weighted = a_mat.clone();
