@@ -224,7 +224,7 @@ pub(crate) struct ConstrainedLeastSquares {
 
 enum KktFactor {
     Sparse {
-        ldl: QDLDLFactorisation<f64>,
+        ldl: Box<QDLDLFactorisation<f64>>,
         /// The upper triangle of the system, for the refinement's residuals.
         upper: CscMatrix<f64>,
         /// Whether `ldl` factors an earlier system (of the previous Newton iterate), used as
@@ -381,7 +381,7 @@ impl ConstrainedLeastSquares {
             regularize_enable: false,
             ..QDLDLSettings::default()
         };
-        let ldl = QDLDLFactorisation::new(&upper, Some(settings)).ok()?;
+        let ldl = Box::new(QDLDLFactorisation::new(&upper, Some(settings)).ok()?);
         (ldl.positive_inertia() == n).then_some(KktFactor::Sparse {
             ldl,
             upper,
