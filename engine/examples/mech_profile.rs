@@ -6,6 +6,7 @@
 //! The main file is relative to the corpus's AMMR folder (default
 //! `Application/Examples/StandingModel/StandingModel.Main.any`), the study `Main.Study`, the
 //! operation `InverseDynamics`, 2 rounds (the first warms the caches and the disk).
+//! `SERIES=Main.Study.t,...` prints those scalar series of each round as well.
 
 #[path = "common/ammr.rs"]
 mod ammr;
@@ -64,6 +65,15 @@ fn main() {
             .filter(|m| m.severity == engine::diagnostics::Severity::Error)
         {
             println!("  {}", message.message);
+        }
+        if let Some(activity) = result.numbers(&format!("{study}.MaxMuscleActivity")) {
+            println!("  largest activity per step: {activity:?}");
+        }
+        // `SERIES=name,name` prints those series too (the validation's figures).
+        for name in std::env::var("SERIES").unwrap_or_default().split(',') {
+            if let Some(values) = result.numbers(name) {
+                println!("  {name}: {values:?}");
+            }
         }
         for (phase, time, calls) in timing::totals() {
             println!(
