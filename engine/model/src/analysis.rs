@@ -18,7 +18,7 @@ use crate::preprocess::splice::shift_diagnostic;
 use crate::preprocess::{self, Unit};
 use anyscript_syntax::diagnostics::{Diagnostic, Severity};
 use anyscript_syntax::edit::TextEdit;
-use anyscript_syntax::parse::{MAX_TREE_DEPTH, too_deep};
+use anyscript_syntax::parse::{MAX_TREE_DEPTH, too_deep, too_deep_below};
 use anyscript_syntax::source::{FileId, FileProvider, SourceFile};
 
 /// Settings of one analysis.
@@ -372,10 +372,8 @@ fn reanalyze_one_file(
         ));
     }
     let tree = anyscript_syntax::parse::SyntaxParser::new().parse_after(&unit.text, &edited);
-    if too_deep(&tree, MAX_TREE_DEPTH).is_some() {
-        // Patching would convert the deep value: `built` reports it instead.
-        return Some(settings.built(unit, tree, Reuse::PatchedUnit));
-    }
+    // `value_edits` measures the depth of the new values only (the tree around them is the
+    // previous one, which was within the limit); `built` measures the whole tree.
     let patched = value_edits(previous, &edited, &tree, &unit.text, &unit_edits)
         .and_then(|replaced| previous.model.with_values_replaced(replaced, &unit_edits));
     let Some((model, changed_objects)) = patched else {
@@ -443,8 +441,9 @@ fn with_moves(edits: &[TextEdit]) -> impl Iterator<Item = (&TextEdit, isize)> {
 }
 
 /// If every unit edit stays inside the value of one statement (the same statement before and
-/// after, its value no body, and the syntax around the values unchanged): each old statement's
-/// unit range with its new value as an expression.
+/// after, its value no body, and the syntax around the values unchanged) and no new value nests
+/// deeper than [`MAX_TREE_DEPTH`]: each old statement's unit range with its new value as an
+/// expression.
 fn value_edits(
     previous: &Analysis,
     edited: &Tree,
@@ -470,6 +469,10 @@ fn value_edits(
             || moved(old_statement.end_byte(), true) != Some(new_statement.end_byte())
             || moved(old_value.end_byte(), true) != Some(new_value.end_byte())
         {
+            return None;
+        }
+        if too_deep_below(tree, new_value, MAX_TREE_DEPTH) {
+            // Converting the deep value would recurse past the limit: `built` reports it.
             return None;
         }
         value_ranges.push(new_value.byte_range());

@@ -7,7 +7,7 @@
 
 use std::ops::Range;
 
-use tree_sitter::{InputEdit, Language, Node, Parser, Point, Tree};
+use tree_sitter::{InputEdit, Language, Node, Parser, Point, Tree, TreeCursor};
 
 /// The AnyScript tree-sitter language.
 pub fn language() -> Language {
@@ -129,24 +129,46 @@ pub const MAX_TREE_DEPTH: usize = 4_000;
 ///
 /// Only nodes with children are descended into, so a clean file costs one pass of the cursor.
 pub fn too_deep(tree: &Tree, max_depth: usize) -> Option<Node<'_>> {
-    first_at_depth(tree, |depth| depth > max_depth)
+    first_at_depth(tree.walk(), 0, |depth| depth > max_depth)
+}
+
+/// Whether `node` of `tree`, or a node below it, lies deeper than `max_depth`. It walks the
+/// path from the root down to `node` and then `node`'s subtree only: after an edit that left
+/// the tree outside one node as it was, that node is all [`too_deep`] would have to look at.
+pub fn too_deep_below(tree: &Tree, node: Node<'_>, max_depth: usize) -> bool {
+    let mut depth = 0usize;
+    let mut ancestor = tree.root_node();
+    while ancestor != node {
+        let Some(child) = ancestor.child_with_descendant(node) else {
+            // Not a node of this tree: no depth to vouch for.
+            return true;
+        };
+        ancestor = child;
+        depth += 1;
+        if depth > max_depth {
+            return true;
+        }
+    }
+    first_at_depth(node.walk(), depth, |depth| depth > max_depth).is_some()
 }
 
 /// The depth of the deepest node of `tree` (the root is depth 0). Iterative, as [`too_deep`].
 pub fn max_depth(tree: &Tree) -> usize {
     let mut deepest = 0usize;
-    first_at_depth(tree, |depth| {
+    first_at_depth(tree.walk(), 0, |depth| {
         deepest = deepest.max(depth);
         false
     });
     deepest
 }
 
-/// Walks `tree` in document order with a cursor (no recursion, so any depth is fine) and
-/// returns the first node whose depth `stop` accepts.
-fn first_at_depth(tree: &Tree, mut stop: impl FnMut(usize) -> bool) -> Option<Node<'_>> {
-    let mut cursor = tree.walk();
-    let mut depth = 0usize;
+/// Walks the subtree of `cursor`'s node (at depth `depth`) in document order (no recursion, so
+/// any depth is fine) and returns the first node whose depth `stop` accepts.
+fn first_at_depth<'tree>(
+    mut cursor: TreeCursor<'tree>,
+    mut depth: usize,
+    mut stop: impl FnMut(usize) -> bool,
+) -> Option<Node<'tree>> {
     loop {
         if stop(depth) {
             return Some(cursor.node());
@@ -423,6 +445,32 @@ mod tests {
     }
 
     #[test]
+    fn depth_below_one_node_agrees_with_the_whole_tree() {
+        let text = "Main = { AnyFolder F = { AnyVar x = ((1 + 2) * 3); }; AnyVar y = 4; };";
+        let tree = parse(text);
+        let depth = max_depth(&tree);
+        let at = text.find("((").expect("the value");
+        let end = text.find("3)").expect("the value's end") + 2;
+        let value = tree
+            .root_node()
+            .descendant_for_byte_range(at, end)
+            .expect("a node");
+        // The deepest node is in `x`'s value: below it, the limits agree with the whole tree's.
+        assert!(!too_deep_below(&tree, value, depth));
+        assert!(too_deep_below(&tree, value, depth - 1));
+        // `y`'s value is shallower than the deepest node.
+        let at = text.find('4').expect("y's value");
+        let shallow = tree
+            .root_node()
+            .descendant_for_byte_range(at, at + 1)
+            .expect("a node");
+        assert!(!too_deep_below(&tree, shallow, depth - 1));
+        // A node of another tree has no depth in this one.
+        let other = parse(text);
+        assert!(too_deep_below(&tree, other.root_node(), depth));
+    }
+
+    #[test]
     fn deep_trees_are_measured_without_recursion() {
         let n = 200_000;
         for text in [
@@ -447,6 +495,7 @@ mod tests {
             let tree = parse(&text);
             let node = too_deep(&tree, MAX_TREE_DEPTH).expect("too deep");
             assert!(node.start_byte() < text.len());
+            assert!(too_deep_below(&tree, tree.root_node(), MAX_TREE_DEPTH));
             assert!(max_depth(&tree) > MAX_TREE_DEPTH);
         }
     }
