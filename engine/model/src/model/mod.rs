@@ -208,10 +208,12 @@ pub struct Model {
     /// Shared with the models patched from this one: a re-analysis copies only the objects
     /// whose ranges an edit moves.
     objects: Vec<Arc<Object>>,
-    frames: Vec<Frame>,
+    /// Shared like the objects: an edit of a value changes no frame.
+    frames: Arc<Vec<Frame>>,
     /// Children by (parent, hash of the name): a lookup hashes the name it is given instead of
-    /// allocating a key; the name is checked, and a rare collision falls back to a scan.
-    children: FxHashMap<(ObjectId, u64), ObjectId>,
+    /// allocating a key; the name is checked, and a rare collision falls back to a scan. Shared
+    /// like the frames.
+    children: Arc<FxHashMap<(ObjectId, u64), ObjectId>>,
     global: Option<ObjectId>,
     root: Option<ObjectId>,
     /// Statements the walk could not place, for the checks.
@@ -234,7 +236,7 @@ impl Model {
             ObjectKind::Root,
             Some(global),
         ));
-        model.children.insert((global, name_hash("Main")), root);
+        Arc::make_mut(&mut model.children).insert((global, name_hash("Main")), root);
         model.object_mut(global).children.push(root);
         model.global = Some(global);
         model.root = Some(root);
@@ -580,7 +582,7 @@ impl Model {
 
     fn add_frame(&mut self, object: ObjectId, parent: Option<FrameId>) -> FrameId {
         let id = FrameId(self.frames.len() as u32);
-        self.frames.push(Frame { object, parent });
+        Arc::make_mut(&mut self.frames).push(Frame { object, parent });
         id
     }
 
@@ -589,7 +591,9 @@ impl Model {
         let hash = name_hash(&object.name);
         let id = self.add_object(object);
         // The first child of a name keeps the slot; `child` finds a later one by its scan.
-        self.children.entry((parent, hash)).or_insert(id);
+        Arc::make_mut(&mut self.children)
+            .entry((parent, hash))
+            .or_insert(id);
         self.object_mut(parent).children.push(id);
         id
     }

@@ -10,6 +10,8 @@
 use std::ops::Range;
 use std::sync::Arc;
 
+use rayon::prelude::*;
+
 use super::{Expr, ExprKind, Finding, Model, Object, ObjectId, ObjectKind, Segment};
 use anyscript_syntax::edit::TextEdit;
 
@@ -43,15 +45,21 @@ impl Model {
             }
             sites.push((index, site_index, expr));
         }
+        // An edit that keeps the text's length (a digit typed over another) moves no offset.
+        let moving: Vec<TextEdit> = edits
+            .iter()
+            .copied()
+            .filter(|edit| edit.delta() != 0)
+            .collect();
         let mut model = Model {
-            objects: shifted_objects(&self.objects, edits),
-            frames: self.frames.clone(),
-            children: self.children.clone(),
+            objects: shifted_objects(&self.objects, &moving),
+            frames: Arc::clone(&self.frames),
+            children: Arc::clone(&self.children),
             global: self.global,
             root: self.root,
             findings: self.findings.clone(),
         };
-        for edit in edits {
+        for edit in &moving {
             model.shift_findings(edit);
         }
         let mut changed = Vec::with_capacity(sites.len());
@@ -96,13 +104,14 @@ impl Model {
 
 /// `objects` with their ranges moved by `edits`: an object the edits do not reach (every range
 /// of it ends before the first edit) is shared, not copied; so a re-analysis copies about the
-/// objects after the edit only.
+/// objects after the edit only, on every core (an edit early in the unit moves most of them).
 fn shifted_objects(objects: &[Arc<Object>], edits: &[TextEdit]) -> Vec<Arc<Object>> {
     let Some(first) = edits.iter().map(|edit| edit.start).min() else {
         return objects.to_vec();
     };
     objects
-        .iter()
+        .par_iter()
+        .with_min_len(1024)
         .map(|object| {
             if !reaches(object, first) {
                 return Arc::clone(object);
