@@ -17,7 +17,7 @@ fn check(files: &Files) {
     let options = files.options();
     let unit = preprocess(&memory, &files.main_path(), &options.preprocess);
     let mut previous_end = 0usize;
-    for entry in unit.map.entries() {
+    for entry in unit.map.iter() {
         let unit_start = entry.unit_start as usize;
         let unit_end = unit_start + entry.unit_len as usize;
         assert!(

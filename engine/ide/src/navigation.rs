@@ -278,7 +278,6 @@ fn expansion_in(analysis: &Analysis, range: &Range<usize>) -> Option<u32> {
         .unit
         .map
         .entries_in(range.clone())
-        .iter()
         .find(|entry| entry.expansion != NO_EXPANSION)
         .map(|entry| entry.expansion)
 }

@@ -69,7 +69,7 @@ fn unit_offsets(unit: &Unit, diagnostics: &[Diagnostic]) -> Vec<(usize, usize)> 
     // Tokens written in the files that have diagnostics: (source start, source length, unit start).
     let files: HashSet<FileId> = diagnostics.iter().map(|d| d.file).collect();
     let mut tokens: HashMap<FileId, Vec<(usize, usize, usize)>> = HashMap::new();
-    for entry in unit.map.entries() {
+    for entry in unit.map.iter() {
         if entry.expansion == NO_EXPANSION && files.contains(&entry.file) {
             tokens.entry(entry.file).or_default().push((
                 entry.source_start as usize,

@@ -103,7 +103,6 @@ pub(super) fn file_top_scope(analysis: &Analysis, file: FileId) -> Vec<Scope> {
     let first = analysis
         .unit
         .map
-        .entries()
         .iter()
         .find(|entry| entry.file == file && entry.expansion == NO_EXPANSION);
     match first {

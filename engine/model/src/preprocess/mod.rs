@@ -30,6 +30,7 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use anyscript_syntax::diagnostics::Diagnostic;
+use anyscript_syntax::edit::TextEdit;
 use anyscript_syntax::source::{
     FileId, FileProvider, SourceDb, SourceFile, file_name, join_path, parent_dir,
 };
@@ -108,23 +109,86 @@ pub struct SourceLocation {
 }
 
 /// The map from unit text back to the original files: one entry per token, in unit order.
+///
+/// After an edit that leaves the unit text as it was (a comment, blanks), only the source offsets
+/// of the edited file's tokens move. Such a map shares its entries with the previous unit's and
+/// keeps the edits beside them (`moved`), applied to an entry as it is read: a keystroke in a
+/// comment then copies none of the 24 bytes per token of a full-body unit (about 24 MB).
 #[derive(Debug, Default, Clone)]
 pub struct SourceMap {
-    entries: Vec<MapEntry>,
+    entries: Arc<Vec<MapEntry>>,
+    /// Edits of one file each, in the order they were made, not yet applied to `entries`.
+    moved: Vec<(FileId, TextEdit)>,
 }
 
+/// How many edits a map keeps beside its entries before it applies them (each read of an
+/// entry goes through all of them).
+const MAX_MOVED: usize = 32;
+
 impl SourceMap {
+    /// The map of these entries (in unit order).
+    pub(crate) fn new(entries: Vec<MapEntry>) -> SourceMap {
+        SourceMap {
+            entries: Arc::new(entries),
+            moved: Vec::new(),
+        }
+    }
+
+    /// The entry as it is after the kept edits.
+    fn read(&self, entry: &MapEntry) -> MapEntry {
+        let mut entry = *entry;
+        for (file, edit) in &self.moved {
+            if entry.file == *file {
+                entry.source_start = edit.shift_start(entry.source_start as usize) as u32;
+            }
+        }
+        entry
+    }
+
+    /// The number of entries.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// Whether the map has no entry.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The entry at `index`.
+    pub fn get(&self, index: usize) -> Option<MapEntry> {
+        self.entries.get(index).map(|entry| self.read(entry))
+    }
+
     /// Every entry, in unit order.
-    pub fn entries(&self) -> &[MapEntry] {
-        &self.entries
+    pub fn iter(&self) -> impl DoubleEndedIterator<Item = MapEntry> + ExactSizeIterator + '_ {
+        self.range(0..self.entries.len())
+    }
+
+    /// The entries at the indices `range`.
+    pub(crate) fn range(
+        &self,
+        range: Range<usize>,
+    ) -> impl DoubleEndedIterator<Item = MapEntry> + ExactSizeIterator + '_ {
+        self.entries[range].iter().map(|entry| self.read(entry))
+    }
+
+    /// Every entry, in unit order, as one slice (copied when edits are kept beside them; for
+    /// tests and comparisons, [`Self::iter`] reads without copying).
+    pub fn entries(&self) -> std::borrow::Cow<'_, [MapEntry]> {
+        if self.moved.is_empty() {
+            std::borrow::Cow::Borrowed(&self.entries)
+        } else {
+            std::borrow::Cow::Owned(self.iter().collect())
+        }
     }
 
     /// The entry of the token at or before `unit_offset`.
-    pub fn entry_at(&self, unit_offset: usize) -> Option<&MapEntry> {
+    pub fn entry_at(&self, unit_offset: usize) -> Option<MapEntry> {
         let index = self
             .entries
             .partition_point(|entry| entry.unit_start as usize <= unit_offset);
-        index.checked_sub(1).map(|index| &self.entries[index])
+        index.checked_sub(1).and_then(|index| self.get(index))
     }
 
     /// The index of the first entry that ends after `unit_offset`.
@@ -134,12 +198,29 @@ impl SourceMap {
     }
 
     /// The entries of the tokens that overlap `range` of the unit text.
-    pub fn entries_in(&self, range: Range<usize>) -> &[MapEntry] {
+    pub fn entries_in(
+        &self,
+        range: Range<usize>,
+    ) -> impl DoubleEndedIterator<Item = MapEntry> + ExactSizeIterator + '_ {
         let first = self.first_entry_after(range.start);
         let end = self
             .entries
             .partition_point(|entry| (entry.unit_start as usize) < range.end.max(range.start + 1));
-        &self.entries[first.min(end)..end]
+        self.range(first.min(end)..end)
+    }
+
+    /// The same map after `edit` of `file` moved the file's text but not the unit's: the
+    /// entries are shared, the edit kept beside them (applied once too many are kept).
+    pub(crate) fn with_file_moved(&self, file: FileId, edit: TextEdit) -> SourceMap {
+        let mut moved = SourceMap {
+            entries: Arc::clone(&self.entries),
+            moved: self.moved.clone(),
+        };
+        moved.moved.push((file, edit));
+        if moved.moved.len() > MAX_MOVED {
+            return SourceMap::new(moved.iter().collect());
+        }
+        moved
     }
 }
 
@@ -292,12 +373,12 @@ impl Unit {
     /// a macro or template maps to the outermost use that produced it, in the file where the
     /// user wrote it.
     pub fn source_location(&self, range: Range<usize>) -> Option<SourceLocation> {
-        let entries = self.map.entries_in(range.clone());
-        let first = entries.first().or_else(|| self.map.entry_at(range.start))?;
-        let (file, start, end) = self.written_range(first);
+        let first = (self.map.entries_in(range.clone()).next())
+            .or_else(|| self.map.entry_at(range.start))?;
+        let (file, start, end) = self.written_range(&first);
         let mut end = end;
-        for entry in entries.iter().rev() {
-            let (entry_file, entry_start, entry_end) = self.written_range(entry);
+        for entry in self.map.entries_in(range).rev() {
+            let (entry_file, entry_start, entry_end) = self.written_range(&entry);
             if entry_file == file && entry_start >= start {
                 end = end.max(entry_end);
                 break;
@@ -326,7 +407,6 @@ impl Unit {
     /// appears twice); only tokens written in the file, not expansions, count.
     pub fn unit_offsets(&self, file: FileId, offset: usize) -> Vec<usize> {
         self.map
-            .entries()
             .iter()
             .filter(|entry| {
                 entry.file == file
@@ -655,7 +735,7 @@ impl<'a> Preprocessor<'a> {
             files: self.db.into_files(),
             main: self.main,
             text: self.text,
-            map: SourceMap { entries: self.map },
+            map: SourceMap::new(self.map),
             expansions: self.expansions,
             includes: self.includes,
             macros: self.macro_infos,

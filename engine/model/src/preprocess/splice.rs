@@ -126,13 +126,13 @@ pub fn splice(previous: &Unit, file: FileId, new_text: Arc<str>) -> Option<Splic
     // Only what differs is the edit: the parse and the model then see the smallest change (a
     // separator that stays is no part of it).
     let narrow = TextEdit::between(&old_piece, &new_piece);
-    let entries = previous.map.entries();
+    let map = &previous.map;
     let mut windows = Vec::new();
     // A file included more than once is in the unit once per inclusion, the same each time.
     for (index_before, index_after) in anchors(previous, file, before, after)? {
         if index_after - index_before - 1 != old_window.len()
-            || !entries[index_before + 1..index_after]
-                .iter()
+            || !map
+                .range(index_before + 1..index_after)
                 .zip(&old_tokens[old_window.clone()])
                 .all(|(entry, token)| {
                     entry.file == file
@@ -142,8 +142,12 @@ pub fn splice(previous: &Unit, file: FileId, new_text: Arc<str>) -> Option<Splic
         {
             return None;
         }
-        let start = (entries[index_before].unit_start + entries[index_before].unit_len) as usize;
-        let old_end = entries[index_after].unit_start as usize;
+        let (Some(entry_before), Some(entry_after)) = (map.get(index_before), map.get(index_after))
+        else {
+            return None;
+        };
+        let start = (entry_before.unit_start + entry_before.unit_len) as usize;
+        let old_end = entry_after.unit_start as usize;
         if previous.text.get(start..old_end) != Some(old_piece.as_str()) {
             return None;
         }
@@ -267,7 +271,7 @@ fn anchors(
 ) -> Option<Vec<(usize, usize)>> {
     let mut pairs = Vec::new();
     let mut open = None;
-    for (index, entry) in unit.map.entries().iter().enumerate() {
+    for (index, entry) in unit.map.iter().enumerate() {
         if entry.file != file || entry.expansion != NO_EXPANSION {
             continue;
         }
@@ -312,12 +316,6 @@ fn patch(
     file_edit: TextEdit,
     replacements: Vec<Replacement<'_>>,
 ) -> Spliced {
-    // A range of a file moves only in the edited file.
-    let in_file = |id: FileId, range: &mut std::ops::Range<usize>| {
-        if id == file {
-            *range = file_edit.shift_range(range.clone());
-        }
-    };
     // A map entry after the unit text moved by `delta`.
     let moved = |entry: &MapEntry, delta: isize| {
         let mut entry = *entry;
@@ -327,7 +325,25 @@ fn patch(
         entry.unit_start = (entry.unit_start as isize + delta) as u32;
         entry
     };
-    let entries = previous.map.entries();
+    if replacements.is_empty() {
+        // The unit text stays: only the edited file's offsets move, which the map keeps beside
+        // the previous unit's entries instead of copying them.
+        let map = previous.map.with_file_moved(file, file_edit);
+        return Spliced {
+            unit: moved_unit(
+                previous,
+                file,
+                new_text,
+                &file_edit,
+                previous.text.clone(),
+                map,
+            ),
+            file,
+            file_edit,
+            unit_edits: Vec::new(),
+        };
+    }
+    let entries = &previous.map;
     let mut text = String::with_capacity(previous.text.len() + 64);
     let mut map = Vec::with_capacity(entries.len());
     let mut unit_edits = Vec::new();
@@ -342,9 +358,9 @@ fn patch(
         let delta = text.len() as isize - text_done as isize;
         text.push_str(&previous.text[text_done..window.piece_start]);
         map.extend(
-            entries[entries_done..window.entries.start]
-                .iter()
-                .map(|entry| moved(entry, delta)),
+            entries
+                .range(entries_done..window.entries.start)
+                .map(|entry| moved(&entry, delta)),
         );
         let piece_start = text.len();
         let narrow = replacement.narrow;
@@ -367,10 +383,41 @@ fn patch(
     let delta = text.len() as isize - text_done as isize;
     text.push_str(&previous.text[text_done..]);
     map.extend(
-        entries[entries_done..]
-            .iter()
-            .map(|entry| moved(entry, delta)),
+        entries
+            .range(entries_done..entries.len())
+            .map(|entry| moved(&entry, delta)),
     );
+    Spliced {
+        unit: moved_unit(
+            previous,
+            file,
+            new_text,
+            &file_edit,
+            text,
+            SourceMap::new(map),
+        ),
+        file,
+        file_edit,
+        unit_edits,
+    }
+}
+
+/// The previous unit with `file`'s new text, the unit text and map given, and every other
+/// offset into `file` moved by `file_edit`.
+fn moved_unit(
+    previous: &Unit,
+    file: FileId,
+    new_text: Arc<str>,
+    file_edit: &TextEdit,
+    text: String,
+    map: SourceMap,
+) -> Unit {
+    // A range of a file moves only in the edited file.
+    let in_file = |id: FileId, range: &mut std::ops::Range<usize>| {
+        if id == file {
+            *range = file_edit.shift_range(range.clone());
+        }
+    };
     let mut files = previous.files.clone();
     files[file.0 as usize] = SourceFile {
         path: previous.file(file).path.clone(),
@@ -415,11 +462,11 @@ fn patch(
             in_file(entry.file, open);
         }
     }
-    let unit = Unit {
+    Unit {
         files,
         main: previous.main,
         text,
-        map: SourceMap { entries: map },
+        map,
         expansions,
         includes,
         macros,
@@ -429,15 +476,9 @@ fn patch(
         diagnostics: previous
             .diagnostics
             .iter()
-            .map(|d| shift_diagnostic(d, file, &file_edit))
+            .map(|d| shift_diagnostic(d, file, file_edit))
             .collect(),
         unbalanced_braces,
-    };
-    Spliced {
-        unit,
-        file,
-        file_edit,
-        unit_edits,
     }
 }
 

@@ -440,6 +440,48 @@ fn a_value_edit_is_patched_and_matches_a_fresh_analysis() {
     );
 }
 
+#[test]
+fn a_long_run_of_comment_edits_then_a_value_edit_matches_a_fresh_analysis() {
+    // Comment edits keep their moves beside the shared source map until there are too many,
+    // then apply them; a value edit afterwards copies the map through the kept moves. Two
+    // files take turns, one of them included twice.
+    let files = fixture_files();
+    let options = AnalysisOptions::default();
+    let mut memory = MemoryFiles::new();
+    for (path, text) in &files {
+        memory.insert(path, text);
+    }
+    let mut texts = files.clone();
+    let mut previous = analyze(&memory, "/m/main.any", &options);
+    for step in 0..80 {
+        let path = if step % 3 == 0 {
+            "/m/body/side.any"
+        } else {
+            "/m/main.any"
+        };
+        let text = texts.get_mut(path).expect("a file of the fixture");
+        // A character typed at the start of the file, in a comment of its own line.
+        text.insert_str(0, &format!("// {step}\n"));
+        memory.insert(path, text);
+        let again = analyze_after(&memory, "/m/main.any", &options, Some(&previous));
+        assert_eq!(again.reuse(), Reuse::UnitUnchanged, "step {step}");
+        assert_eq!(
+            differences(&again, &analyze(&memory, "/m/main.any", &options)),
+            Vec::<String>::new(),
+            "step {step}"
+        );
+        previous = again;
+    }
+    let edited = texts["/m/main.any"].replace("Scale = 1.5;", "Scale = 12.5;");
+    memory.insert("/m/main.any", &edited);
+    let again = analyze_after(&memory, "/m/main.any", &options, Some(&previous));
+    assert_eq!(again.reuse(), Reuse::PatchedValue);
+    assert_eq!(
+        differences(&again, &analyze(&memory, "/m/main.any", &options)),
+        Vec::<String>::new()
+    );
+}
+
 /// Every file below `root`, read from disk.
 fn read_tree(root: &Path, files: &mut BTreeMap<String, String>) {
     let Ok(entries) = std::fs::read_dir(root) else {
