@@ -10,6 +10,7 @@
 
 use std::collections::HashSet;
 use std::ops::Range;
+use std::sync::Arc;
 
 use tree_sitter::Tree;
 
@@ -46,10 +47,11 @@ pub struct CheckState {
     expressions: Vec<(ObjectId, Diagnostic)>,
     /// Evaluation problems, in unit ranges, before the ones inside syntax errors are dropped.
     evaluation: Vec<Problem>,
-    /// Which object's value reads which: (reader, read), sorted.
-    reads: Vec<(ObjectId, ObjectId)>,
-    /// The same pairs as (read, reader), sorted.
-    readers: Vec<(ObjectId, ObjectId)>,
+    /// Which object's value reads which: (reader, read), sorted. Shared with the state after
+    /// an edit that changed no value (hundreds of thousands of pairs in a full-body model).
+    reads: Arc<Vec<(ObjectId, ObjectId)>>,
+    /// The same pairs as (read, reader), sorted; shared like `reads`.
+    readers: Arc<Vec<(ObjectId, ObjectId)>>,
 }
 
 impl CheckState {
@@ -64,8 +66,9 @@ impl CheckState {
     /// With `reads` complete: the reverse index, and every diagnostic (the checker's own, then
     /// the kept ones).
     fn finish(mut self, checker: Checker<'_>) -> (Vec<Diagnostic>, CheckState) {
-        self.readers = self.reads.iter().map(|&(a, b)| (b, a)).collect();
-        self.readers.sort_unstable();
+        let mut readers: Vec<_> = self.reads.iter().map(|&(a, b)| (b, a)).collect();
+        readers.sort_unstable();
+        self.readers = Arc::new(readers);
         let mut out = checker.out;
         out.extend(self.objects.iter().map(|(_, d)| d.clone()));
         out.extend(self.expressions.iter().map(|(_, d)| d.clone()));
@@ -85,8 +88,8 @@ impl CheckState {
             objects: self.objects.iter().map(shift).collect(),
             expressions: self.expressions.iter().map(shift).collect(),
             evaluation: self.evaluation.clone(),
-            reads: self.reads.clone(),
-            readers: self.readers.clone(),
+            reads: Arc::clone(&self.reads),
+            readers: Arc::clone(&self.readers),
         }
     }
 }
@@ -137,7 +140,7 @@ pub fn check_keeping_state(
         objects,
         expressions,
         evaluation,
-        reads,
+        reads: Arc::new(reads),
         ..CheckState::default()
     };
     state.finish(checker)
@@ -243,7 +246,7 @@ pub fn recheck_value(
                 .filter(|problem| problem.owner.is_none_or(|owner| seen.contains(&owner))),
         )
         .collect();
-    state.reads = previous
+    let mut reads: Vec<_> = previous
         .reads
         .iter()
         .copied()
@@ -255,8 +258,9 @@ pub fn recheck_value(
                 .filter(|(reader, _)| seen.contains(reader)),
         )
         .collect();
-    state.reads.sort_unstable();
-    state.reads.dedup();
+    reads.sort_unstable();
+    reads.dedup();
+    state.reads = Arc::new(reads);
     Some(state.finish(checker))
 }
 
