@@ -7,12 +7,16 @@
 //! Each `FILE ANCHOR` pair names a file of the model and a statement in it that holds a number
 //! (`GlenohumeralAbduction = 4`); the edits are made there. Memory is what the stage left
 //! allocated (live bytes, counted by this example's allocator) and the peak while it ran.
+//!
+//! For `perf`, two variables narrow the run to the edits: `PROFILE_COLD_ROUNDS` (default 2) is
+//! the number of timed cold loads, `PROFILE_REPEAT` (default 1) how often each edit is
+//! re-analysed, and `PROFILE_KINDS` (default all) the kinds of edit, by name (`value,comment`).
 
 mod common;
 #[path = "common/edits.rs"]
 mod edits;
 
-use std::alloc::{GlobalAlloc, Layout, System};
+use std::alloc::{GlobalAlloc, Layout};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -22,24 +26,28 @@ use edits::{EditKind, edited};
 use engine::analysis::{AnalysisOptions, analyze, analyze_after};
 use engine::source::{FileProvider, normalize_path};
 
-/// The system allocator, counting the bytes live and their peak.
+/// The binaries' allocator (mimalloc: a re-analysis copies and frees many small objects, and the
+/// system allocator spends a fifth of an edit's time on that), counting the bytes live and
+/// their peak.
 struct Counting;
+
+static INNER: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 static LIVE: AtomicUsize = AtomicUsize::new(0);
 static PEAK: AtomicUsize = AtomicUsize::new(0);
 
-// SAFETY: every call is forwarded to the system allocator unchanged; only counters are added.
+// SAFETY: every call is forwarded to mimalloc unchanged; only counters are added.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         let live = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
         PEAK.fetch_max(live, Ordering::Relaxed);
         // SAFETY: the caller's layout is passed on as it came.
-        unsafe { System.alloc(layout) }
+        unsafe { INNER.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
         // SAFETY: `ptr` came from `alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
+        unsafe { INNER.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         if new_size >= layout.size() {
@@ -50,7 +58,7 @@ unsafe impl GlobalAlloc for Counting {
             LIVE.fetch_sub(layout.size() - new_size, Ordering::Relaxed);
         }
         // SAFETY: as for `alloc` and `dealloc`.
-        unsafe { System.realloc(ptr, layout, new_size) }
+        unsafe { INNER.realloc(ptr, layout, new_size) }
     }
 }
 
@@ -117,7 +125,15 @@ fn main() {
         .filter_map(|pair| Some((canonical(pair.first()?.clone()), pair.get(1)?.clone())))
         .collect();
     let options = AnalysisOptions::default();
-    for round in 0..2 {
+    let number = |name: &str, default: usize| {
+        std::env::var(name)
+            .ok()
+            .and_then(|value| value.parse().ok())
+            .unwrap_or(default)
+    };
+    let repeat = number("PROFILE_REPEAT", 1);
+    let kinds = std::env::var("PROFILE_KINDS").unwrap_or_default();
+    for round in 0..number("PROFILE_COLD_ROUNDS", 2) {
         println!("cold load, round {round}:");
         cold(&main, &options);
     }
@@ -132,7 +148,10 @@ fn main() {
             println!("{path} is not a file of the model");
             continue;
         };
-        for kind in EditKind::ALL {
+        let asked = EditKind::ALL
+            .into_iter()
+            .filter(|kind| kinds.is_empty() || kinds.split(',').any(|name| name == kind.name()));
+        for kind in asked {
             let Some(text) = edited(&file.text, anchor, kind) else {
                 println!("no {anchor} in {path}");
                 continue;
@@ -142,6 +161,9 @@ fn main() {
                 text: Arc::from(text),
             };
             let label = format!("{} edit of {}", kind.name(), short(path));
+            for _ in 1..repeat {
+                drop(analyze_after(&provider, &main, &options, Some(&first)));
+            }
             let again = stage(&label, || {
                 analyze_after(&provider, &main, &options, Some(&first))
             });

@@ -6,21 +6,29 @@
 pub enum EditKind {
     /// A character typed at the end of a comment line: no token changes.
     Comment,
-    /// One digit of a number changed: one value changes.
+    /// One digit of a number changed: one value changes, and no offset moves.
     Value,
+    /// A digit typed into a number: one value changes and every offset after it moves.
+    Digit,
     /// A new variable declared after a statement: the model gains an object.
     Structural,
 }
 
 impl EditKind {
     /// Every kind, in the order the figures list them.
-    pub const ALL: [EditKind; 3] = [EditKind::Comment, EditKind::Value, EditKind::Structural];
+    pub const ALL: [EditKind; 4] = [
+        EditKind::Comment,
+        EditKind::Value,
+        EditKind::Digit,
+        EditKind::Structural,
+    ];
 
     /// The kind's name in the figures.
     pub fn name(self) -> &'static str {
         match self {
             EditKind::Comment => "comment",
             EditKind::Value => "value",
+            EditKind::Digit => "digit",
             EditKind::Structural => "structural",
         }
     }
@@ -53,6 +61,10 @@ pub fn edited(text: &str, anchor: &str, kind: EditKind) -> Option<String> {
                 "9"
             };
             text.replace_range(digit..digit + 1, new);
+        }
+        EditKind::Digit => {
+            let digit = at + text[at..].find(|c: char| c.is_ascii_digit())?;
+            text.insert(digit + 1, '1');
         }
         EditKind::Structural => {
             let end = at + text[at..].find(';')? + 1;
