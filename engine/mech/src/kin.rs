@@ -658,6 +658,8 @@ pub enum KinError {
         /// What went wrong, with its name.
         text: String,
     },
+    /// The caller's stop condition held during the iterations ([`solve_positions_until`]).
+    Cancelled,
 }
 
 /// The constraint that owns equation `row`.
@@ -710,12 +712,28 @@ pub fn solve_positions(
     tolerance: f64,
     max_iteration: usize,
 ) -> Result<usize, KinError> {
+    solve_positions_until(system, state, t, tolerance, max_iteration, &|| false)
+}
+
+/// [`solve_positions`], giving up with [`KinError::Cancelled`] once `stop` holds. It is asked
+/// before each iteration and each damped or Levenberg–Marquardt trial, each one evaluation of
+/// the constraints and at most one factorisation: a cancelled run stops within that much work,
+/// not at the end of a time step that may take seconds (a full body from its load-time
+/// positions).
+pub fn solve_positions_until(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    tolerance: f64,
+    max_iteration: usize,
+    stop: &dyn Fn() -> bool,
+) -> Result<usize, KinError> {
     if system.dof() == 0 {
         // No segment: nothing moves (an empty study runs its time steps).
         return Ok(0);
     }
     if system.settings.over_determinate {
-        return least_squares_positions(system, state, t, tolerance, max_iteration);
+        return least_squares_positions(system, state, t, tolerance, max_iteration, stop);
     }
     state.rest();
     let mut current = match rows(system, state, t) {
@@ -735,12 +753,18 @@ pub fn solve_positions(
         if error < CONVERGED {
             return Ok(iteration);
         }
+        if stop() {
+            return Err(KinError::Cancelled);
+        }
         let Some(delta) = current.jac.clone().lu().solve(&(-&current.phi)) else {
             return Err(singular(system, &current.jac));
         };
         let merit = current.phi.norm();
         let mut factor = 1.0;
         loop {
+            if stop() {
+                return Err(KinError::Cancelled);
+            }
             let mut trial = state.clone();
             trial.step(&delta, factor);
             let next = rows(system, &trial, t)?;
@@ -759,7 +783,7 @@ pub fn solve_positions(
                 // Far from the solution the Newton direction may not lower the error at all
                 // (a body's start guess half a turn off). Levenberg–Marquardt steps always
                 // can; once they have, Newton goes on from there.
-                match levenberg_marquardt(system, state, t, &current)? {
+                match levenberg_marquardt(system, state, t, &current, stop)? {
                     Some(better) => {
                         current = better;
                         break;
@@ -802,6 +826,7 @@ fn levenberg_marquardt(
     state: &mut State,
     t: f64,
     current: &Rows,
+    stop: &dyn Fn() -> bool,
 ) -> Result<Option<Rows>, KinError> {
     const LM_STEPS: usize = 60;
     let start = current.phi.norm();
@@ -809,6 +834,9 @@ fn levenberg_marquardt(
     let mut merit = start;
     let mut damping = 1e-3;
     for _ in 0..LM_STEPS {
+        if stop() {
+            return Err(KinError::Cancelled);
+        }
         let normal = rows_now.jac.tr_mul(&rows_now.jac);
         let gradient = rows_now.jac.tr_mul(&rows_now.phi);
         let mut damped = normal.clone();
@@ -910,10 +938,14 @@ fn least_squares_positions(
     t: f64,
     tolerance: f64,
     max_iteration: usize,
+    stop: &dyn Fn() -> bool,
 ) -> Result<usize, KinError> {
     state.rest();
     let mut current = rows(system, state, t)?;
     for iteration in 0..max_iteration {
+        if stop() {
+            return Err(KinError::Cancelled);
+        }
         let delta =
             constrained_least_squares(system, &current.jac, &(-&current.phi), &current.hard)?;
         let hard_error = (0..current.phi.len())

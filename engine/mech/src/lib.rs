@@ -9,7 +9,9 @@
 //! ```
 //!
 //! * [`run`] runs one operation of a study of an analysed model. `cancel` is polled before each
-//!   time step (a cancelled run returns [`RunStatus::Cancelled`] with the steps done so far);
+//!   time step and inside one (before each Newton iteration of the kinematics, before the
+//!   recruitment), so that a cancelled run stops within one iteration's work even in a step
+//!   that takes seconds; it returns [`RunStatus::Cancelled`] with the steps done so far;
 //!   `progress(done, total)` is called after each step. The caller decides whether to run at
 //!   all when the analysis has errors (`lsp-check --run` runs only after a clean load).
 //! * [`RunResult`] serialises to the `run` object of `docs/contracts.md` §3 (`operation`, `status`,

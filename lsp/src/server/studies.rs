@@ -1010,8 +1010,9 @@ pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
         }
         task.await.ok().flatten()
     };
-    // The engine checks the flag between steps; a step that outlasts the limit by far (the
-    // assembly of a full-body model) is not waited for: the run is given up and its thread's
+    // The engine checks the flag between steps and within a step's Newton iterations, but not
+    // in the collection of the system or the recruitment solver: a run that outlasts the limit
+    // by far there (a full-body model) is not waited for: it is given up and its thread's
     // result dropped when it comes.
     let give_up = settings.time_limit().map(|limit| limit + GIVE_UP_AFTER);
     let outcome = tokio::select! {

@@ -36,6 +36,11 @@ impl Runner<'_, '_> {
         } else {
             0
         } + equations.one_sided.ncols();
+        // The equations of a full body take a while (its muscles' paths), and so does its
+        // recruitment: a cancelled run stops between the two.
+        if self.cancelled() {
+            return false;
+        }
         let recruits = dynamics::recruits_anything(&equations, self.recruits);
         let scale = equations.rhs.amax().max(1.0);
         let (reactions, activities) = if !recruits || nr >= neq {
@@ -69,6 +74,9 @@ impl Runner<'_, '_> {
                 settings.upper_bound,
                 self.warm.as_ref(),
             );
+            if self.cancelled() {
+                return false;
+            }
             if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
                 // Too weak: AnyBody warns and recruits by min/max without bounds for the step
                 // (docs/mechanics.md §5).

@@ -9,7 +9,7 @@ use crate::{dynamics, kin, system};
 
 impl Runner<'_, '_> {
     pub(super) fn kinematics_step(&mut self, state: &mut State, i: usize, t: f64) -> bool {
-        if !self.solve_kinematics(state, i, t) {
+        if !self.solve_kinematics(state, i, t) || self.cancelled() {
             return false;
         }
         crate::wrapping::update_sides(self.system, state);
@@ -30,12 +30,14 @@ impl Runner<'_, '_> {
     /// constraint it is in, if any.
     fn solve_kinematics(&mut self, state: &mut State, i: usize, t: f64) -> bool {
         let settings = &self.system.settings;
-        let solved = kin::solve_positions(
+        let cancel = self.cancel;
+        let solved = kin::solve_positions_until(
             self.system,
             state,
             t,
             settings.kinematic_tol,
             settings.max_iteration,
+            &|| cancel.load(std::sync::atomic::Ordering::Relaxed),
         )
         .and_then(|_| kin::solve_motion(self.system, state, t));
         if let Err(error) = solved {
@@ -81,6 +83,10 @@ impl Runner<'_, '_> {
                     )
                 }
                 KinError::Measure { constraint, text } => (text, Some(constraint)),
+                KinError::Cancelled => {
+                    self.result.status = crate::api::RunStatus::Cancelled;
+                    return false;
+                }
             };
             match subject.map(|c| constraints[c].object) {
                 Some(object) => self.error_about(object, text, Some((i, t))),

@@ -91,8 +91,9 @@ pub(crate) fn run_study(
         last_max_activity: 0.0,
         penetrations: Vec::new(),
         fdk,
+        cancel,
     };
-    runner.run(&info, cancel, progress);
+    runner.run(&info, progress);
     if operation.is_kinematic() {
         // Loads the run could do without are still said, once each, at their objects.
         for (id, text) in &system.unsupported_loads {
@@ -228,6 +229,9 @@ struct Runner<'a, 'r> {
     last_max_activity: f64,
     /// Force-dependent kinematics, when the inverse dynamics does it.
     fdk: Option<ForceDependent>,
+    /// Set when the run must stop: checked between steps and inside them (the Newton
+    /// iterations, before the recruitment), since one step of a full body takes seconds.
+    cancel: &'a AtomicBool,
 }
 
 impl Runner<'_, '_> {
@@ -344,12 +348,16 @@ impl Runner<'_, '_> {
         self.result.status = RunStatus::Failed;
     }
 
-    fn run(
-        &mut self,
-        info: &ModelInformation,
-        cancel: &AtomicBool,
-        progress: &mut dyn FnMut(usize, usize),
-    ) {
+    /// Whether the run must stop; if so its result says it was cancelled.
+    fn cancelled(&mut self) -> bool {
+        let cancelled = self.cancel.load(Ordering::Relaxed);
+        if cancelled {
+            self.result.status = RunStatus::Cancelled;
+        }
+        cancelled
+    }
+
+    fn run(&mut self, info: &ModelInformation, progress: &mut dyn FnMut(usize, usize)) {
         if self.operation == Operation::ModelInformation {
             return;
         }
@@ -368,8 +376,7 @@ impl Runner<'_, '_> {
         let mut state = State::initial(self.system);
         let dynamics = self.operation == Operation::InverseDynamics;
         for (i, &t) in times.iter().enumerate() {
-            if cancel.load(Ordering::Relaxed) {
-                self.result.status = RunStatus::Cancelled;
+            if self.cancelled() {
                 return;
             }
             if dynamics && self.fdk.is_some() && !self.force_dependent_step(&mut state, i, t) {

@@ -5,6 +5,7 @@ mod common;
 mod mech_3e;
 mod mech_arm;
 mod mech_bike;
+mod mech_cancel;
 mod mech_chain;
 mod mech_conditional;
 mod mech_contact;

@@ -8,7 +8,7 @@ use anyscript_mech::{Operation, RunResult};
 use crate::common;
 
 #[path = "../../benches/common/chain.rs"]
-mod chain;
+pub(crate) mod chain;
 
 fn run(text: &str) -> RunResult {
     common::run("chain.any", text, Operation::InverseDynamics)
