@@ -1,8 +1,9 @@
 //! Background runs over stdio: the studies of a model that loads run on their own after an
 //! edit, their lenses change with no request from the client, a failure is a diagnostic on
 //! the object responsible that goes when the model is fixed, edits during a run answer at
-//! once and publish nothing stale, a run stops at its limits, and the inlay hints show what the
-//! last run found.
+//! once and publish nothing stale, a run stops at its limits (time, memory), a fast model runs
+//! at once after an edit while a slow one waits the debounce, and the inlay hints show what the
+//! last run found, at their objects' current lines, marked stale after an edit.
 
 use std::time::{Duration, Instant};
 
@@ -317,6 +318,149 @@ fn a_background_run_cancelled_from_the_editor_says_so() {
     let title = lens_starting(&mut client, &uri, "■ Kinematics");
     assert!(
         title.starts_with("■ Kinematics: cancelled after "),
+        "{title}"
+    );
+    client.shutdown();
+}
+
+/// The milliseconds a lens title `✓ Kinematics: N steps in M ms` gives.
+fn title_ms(title: &str) -> f64 {
+    title
+        .rsplit_once(" in ")
+        .and_then(|(_, ms)| ms.strip_suffix(" ms"))
+        .and_then(|ms| ms.parse().ok())
+        .unwrap_or_else(|| panic!("no time in {title}"))
+}
+
+#[test]
+fn a_fast_model_runs_at_once_after_an_edit() {
+    let (dir, main) = arm_model(|model| model);
+    // A delay far longer than the run: a lens that comes sooner did not wait for it.
+    let delay = Duration::from_millis(3000);
+    let mut client = client_on(dir.path(), json!({"backgroundDelayMs": 3000}));
+    let uri = client.open(&main, 1);
+    let opened = Instant::now();
+    // The first run waits the delay: nothing tells yet how long the model's runs take.
+    let title = lens_starting(&mut client, &uri, "✓ Kinematics: 11 steps");
+    assert!(opened.elapsed() >= delay, "the first run did not wait");
+    assert!(title_ms(&title) < 50.0, "not a fast model: {title}");
+    replace_text(
+        &mut client,
+        &uri,
+        2,
+        &arm_text().replace("nStep = 11;", "nStep = 12;"),
+    );
+    let edited = Instant::now();
+    lens_starting(&mut client, &uri, "✓ Kinematics: 12 steps");
+    assert!(
+        edited.elapsed() < Duration::from_millis(1500),
+        "the run of a fast model waited: {:?}",
+        edited.elapsed()
+    );
+    client.shutdown();
+}
+
+#[test]
+fn a_slow_model_waits_the_delay_after_an_edit() {
+    let (dir, main) = arm_model(|_| slow_arm(3000));
+    let delay = Duration::from_millis(1500);
+    let mut client = client_on(dir.path(), json!({"backgroundDelayMs": 1500}));
+    let uri = client.open(&main, 1);
+    let title = lens_starting(&mut client, &uri, "✓ Kinematics: 3000 steps");
+    assert!(title_ms(&title) >= 50.0, "not a slow model: {title}");
+    client.clear_backlog();
+    replace_text(&mut client, &uri, 2, &slow_arm(3001));
+    let edited = Instant::now();
+    client.wait_for("anyscript/status", |m| m["params"]["background"] == true);
+    assert!(
+        edited.elapsed() >= delay,
+        "the run of a slow model started after {:?}",
+        edited.elapsed()
+    );
+    lens_starting(&mut client, &uri, "✓ Kinematics: 3001 steps");
+    client.shutdown();
+}
+
+/// The inlay hints of `uri`, as (line, label).
+fn hints(client: &mut LspClient, uri: &str) -> Vec<(u64, String)> {
+    let hints = client.request(
+        "textDocument/inlayHint",
+        json!({"textDocument": {"uri": uri}, "range": {
+            "start": {"line": 0, "character": 0}, "end": {"line": 10000, "character": 0}}}),
+    );
+    hints["result"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|hint| {
+            let line = hint["position"]["line"].as_u64()?;
+            Some((line, hint["label"].as_str()?.to_owned()))
+        })
+        .collect()
+}
+
+#[test]
+fn hints_follow_their_objects_and_are_marked_stale_after_an_edit() {
+    let (dir, main) = arm_model(|model| model);
+    let mut client = client_on(dir.path(), json!({"background": false}));
+    let uri = client.open(&main, 1);
+    assert!(client.diagnostics(&uri, Some(1)).is_empty());
+    let ran = client.request(
+        "workspace/executeCommand",
+        json!({"command": "anyscript.runOperation", "arguments": [{"uri": uri,
+            "operation": "Main.ArmStudy.InverseDynamics"}]}),
+    );
+    assert_eq!(ran["result"]["status"], "ok", "{ran}");
+    let brachialis = |hints: &[(u64, String)], line: u64| {
+        hints
+            .iter()
+            .find(|(at, label)| *at == line && label.starts_with("peak activity "))
+            .map(|(_, label)| label.clone())
+    };
+    let fresh = hints(&mut client, &uri);
+    let label = brachialis(&fresh, 73).unwrap_or_else(|| panic!("{fresh:?}"));
+    assert!(!label.ends_with(" (stale)"), "{label}");
+
+    // A line above the muscle: its hint moves down with it, marked stale (the run was made on
+    // the text before), and asked at once, before the analysis of the edit is done.
+    replace_text(&mut client, &uri, 2, &format!("\n{}", arm_text()));
+    let moved = hints(&mut client, &uri);
+    assert_eq!(brachialis(&moved, 73), None, "{moved:?}");
+    assert_eq!(
+        brachialis(&moved, 74),
+        Some(format!("{label} (stale)")),
+        "{moved:?}"
+    );
+    assert!(
+        moved.iter().all(|(_, label)| label.ends_with(" (stale)")),
+        "{moved:?}"
+    );
+
+    // The muscle renamed: no run found anything of the new name, and the old one is gone.
+    let renamed = arm_text().replace(
+        "AnyMuscleViaPoint Brachialis = {",
+        "AnyMuscleViaPoint Brachialis2 = {",
+    );
+    replace_text(&mut client, &uri, 3, &renamed);
+    let gone = hints(&mut client, &uri);
+    assert_eq!(brachialis(&gone, 73), None, "{gone:?}");
+    assert!(!gone.is_empty(), "the other hints stay: {gone:?}");
+    client.shutdown();
+}
+
+#[test]
+fn a_run_at_its_memory_limit_says_so() {
+    // The series of 20,000 steps outgrow a limit of 1 MB on the server's resident memory.
+    let (dir, main) = arm_model(|_| slow_arm(20000));
+    let mut client = client_on(
+        dir.path(),
+        json!({"backgroundDelayMs": 50, "backgroundMemoryLimitMb": 1,
+            "backgroundTimeLimitSeconds": 120}),
+    );
+    let uri = client.open(&main, 1);
+    let title = lens_starting(&mut client, &uri, "■ ");
+    assert!(
+        title.contains("stopped at the memory limit") && title.contains("click to run"),
         "{title}"
     );
     client.shutdown();

@@ -1,16 +1,22 @@
 //! Background runs (docs/contracts.md §5.4): once a model has analysed with no errors and
 //! stayed unedited for `anyscript.run.backgroundDelayMs`, each study's `InitialConditions` and
 //! `Kinematics` (and `InverseDynamics` when `anyscript.run.inverseDynamicsOnChange` allows it)
-//! run on the blocking pool, one after the other, as a click on their lenses would run them.
+//! run on a low-priority thread, one after the other, as a click on their lenses would run them.
 //!
-//! A background run holds one cancel flag, which the engine's step loop checks: an edit of the
-//! model (a newer analysis generation), closing one of its files, or a newer background run sets
-//! it, and a run stopped that way publishes nothing, so no stale result reaches the client.
-//! Each operation's result replaces its lens title as it ends (`workspace/codeLens/refresh`),
-//! and the messages of the runs are published as diagnostics of the objects they name, with
-//! the study line as related information. A model whose run hit a limit, or whose last run
-//! took longer than the background time limit, is click-to-run only until a clicked run
-//! finishes within that limit.
+//! A model whose last background run of the same studies took less than [`FAST_RUN_MS`] of
+//! the engine's time runs at once after its analysis, with no debounce: the debounce is there
+//! so that long runs do not take the CPU at every keystroke, and a run that costs less than
+//! the wait is no such waste (the next edit cancels it anyway). Every other model, and one with
+//! no background run yet, waits the delay.
+//!
+//! A background run holds one cancel flag, which the engine checks between steps and inside a
+//! step (its Newton iterations, the set-up of its recruitment): an edit of the model (a newer
+//! analysis generation), closing one of its files, or a newer background run sets it, and a run
+//! stopped that way publishes nothing, so no stale result reaches the client. Each operation's
+//! result replaces its lens title as it ends (`workspace/codeLens/refresh`), and the messages
+//! of the runs are published as diagnostics of the objects they name, with the study line as
+//! related information. A model whose run hit a limit, or whose last run took longer than the
+//! background time limit, is click-to-run only until a clicked run finishes within that limit.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -34,9 +40,44 @@ pub struct Background {
     click_only: HashMap<String, String>,
     /// Per main file, how long its last inverse dynamics took, in milliseconds.
     inverse_dynamics_ms: HashMap<String, f64>,
+    /// Per main file, its last background run that ran to its end.
+    last_run: HashMap<String, LastRun>,
     /// Background runs that ran to their end (with or without a failure), for the tests and
     /// the benchmark that wait for one.
     pub finished: u64,
+}
+
+/// A background run that took less than this many milliseconds of the engine's time (the
+/// sum of its operations' run times) makes the next one of the same studies start at once,
+/// with no debounce. Well under the default `anyscript.run.backgroundDelayMs` of 500 ms, so that
+/// a model whose runs start at every keystroke costs the CPU less than the waits would.
+pub const FAST_RUN_MS: f64 = 50.0;
+
+/// A background run that ran to its end: which studies, and how long they took.
+struct LastRun {
+    /// The studies it ran, by absolute name, in order.
+    studies: Vec<String>,
+    /// The sum of the run times of its operations, in milliseconds.
+    elapsed_ms: f64,
+}
+
+/// The debounce before the background run of `main` on `analysis`: none when its last
+/// background run of the same studies was fast ([`FAST_RUN_MS`]), else `delay_ms`.
+fn debounce(state: &State, main: &str, analysis: &Analysis, delay_ms: u64) -> u64 {
+    let fast = state
+        .background
+        .last_run
+        .get(main)
+        .filter(|last| last.elapsed_ms < FAST_RUN_MS)
+        .is_some_and(|last| {
+            let studies = mech::studies(analysis);
+            studies.len() == last.studies.len()
+                && studies
+                    .iter()
+                    .zip(&last.studies)
+                    .all(|((_, now), before)| now == before)
+        });
+    if fast { 0 } else { delay_ms }
 }
 
 /// Stops the background run of `main`, if one goes on: its model changed or closed.
@@ -122,8 +163,15 @@ pub fn schedule(
         return;
     }
     tokio::spawn(async move {
-        let delay = std::time::Duration::from_millis(settings.background_delay_ms);
-        tokio::time::sleep(delay).await;
+        let delay_ms = debounce(
+            &lock(&state),
+            &main,
+            &analysis,
+            settings.background_delay_ms,
+        );
+        if delay_ms > 0 {
+            tokio::time::sleep(std::time::Duration::from_millis(delay_ms)).await;
+        }
         let Some(flag) = start(&state, &main, generation) else {
             return;
         };
@@ -181,7 +229,11 @@ async fn run_studies(
     flag: &Arc<AtomicBool>,
 ) {
     let mut messages: Vec<Diagnostic> = Vec::new();
-    'studies: for (id, study) in mech::studies(analysis) {
+    let studies = mech::studies(analysis);
+    let mut elapsed_ms = 0.0;
+    let mut stopped = false;
+    'studies: for (id, study) in &studies {
+        let (id, study) = (*id, study.clone());
         let class = analysis.model.object(id).class.clone();
         let operations = plan(&lock(state), main, &class);
         for operation in operations {
@@ -203,7 +255,9 @@ async fn run_studies(
                 }
                 messages.extend(placed_messages(analysis, id, &result));
                 let failed = result.status != RunStatus::Ok;
-                studies::keep_result(&mut state, main, Arc::new(result));
+                elapsed_ms += result.elapsed_ms;
+                stopped |= result.status == RunStatus::Cancelled;
+                studies::keep_result(&mut state, main, Arc::downgrade(analysis), Arc::new(result));
                 let publications = studies::keep_run_diagnostics(
                     &mut state,
                     main,
@@ -229,6 +283,19 @@ async fn run_studies(
     let mut state = lock(state);
     if state.generation.get(main).copied() == Some(generation) {
         state.background.finished += 1;
+    }
+    if stopped {
+        // A run stopped at a limit or by the user tells nothing of how long a whole one takes.
+        state.background.last_run.remove(main);
+    } else {
+        let studies = studies.into_iter().map(|(_, name)| name).collect();
+        state.background.last_run.insert(
+            main.to_owned(),
+            LastRun {
+                studies,
+                elapsed_ms,
+            },
+        );
     }
 }
 

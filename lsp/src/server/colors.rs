@@ -58,7 +58,7 @@ fn current(state: &State, uri: &Uri) -> Result<Option<(Arc<Analysis>, FileId, En
 }
 
 /// [`current`], waiting up to [`WAIT_STEPS`] × [`WAIT_STEP`] for the analysis to catch up.
-async fn current_waiting(
+pub(super) async fn current_waiting(
     state: &Mutex<State>,
     uri: &Uri,
 ) -> Option<(Arc<Analysis>, FileId, Encoding)> {

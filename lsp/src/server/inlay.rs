@@ -5,6 +5,7 @@
 //! runs kept (the ones `anyscript.studyOutput` answers), so a hint and the series agree.
 
 use std::collections::HashSet;
+use std::sync::Arc;
 
 use engine::analysis::Analysis;
 use engine::catalog::catalog;
@@ -33,37 +34,54 @@ pub async fn refresh(client: &tower_lsp_server::Client, state: &std::sync::Mutex
 
 /// `textDocument/inlayHint`: the hints of the document within the asked range, `None` when
 /// the setting `anyscript.inlayHints.enabled` is off or no model holds the document.
-pub fn inlay_hints(state: &State, params: &InlayHintParams) -> Option<Vec<InlayHint>> {
-    if state.settings.hide_inlay_hints {
+///
+/// Answered from the analysis of the text the editor has (waiting for it a little, as the
+/// colours do): each hint is placed at its object's declaration in that analysis, found by the
+/// object's name, so a hint follows its object when lines move above it and goes when the
+/// object goes. A hint from a run on an earlier text of the model is marked stale.
+pub async fn inlay_hints(
+    state: &std::sync::Mutex<State>,
+    params: &InlayHintParams,
+) -> Option<Vec<InlayHint>> {
+    if super::lock(state).settings.hide_inlay_hints {
         return None;
     }
+    let (analysis, _, _) = super::colors::current_waiting(state, &params.text_document.uri).await?;
+    let state = super::lock(state);
     let path = path_of_uri(&params.text_document.uri)?;
-    let (main, analysis) = state.mains_of_file.get(&path)?.iter().find_map(|main| {
-        let entry = state.models.get(main)?;
-        Some((main.clone(), entry.analysis.clone()))
+    let main = state.mains_of_file.get(&path)?.iter().find(|main| {
+        state
+            .models
+            .get(*main)
+            .is_some_and(|entry| Arc::ptr_eq(&entry.analysis, &analysis))
     })?;
-    let mut results: Vec<(&str, &RunResult)> = studies::last_runs(state, &main)
-        .map(|(operation, result)| (operation, result.as_ref()))
+    let mut results: Vec<(&str, &RunResult, bool)> = studies::last_runs(&state, main, &analysis)
+        .map(|(operation, result, stale)| (operation, result.as_ref(), stale))
         .collect();
-    // An inverse dynamics holds everything a kinematics does and more: it speaks first.
-    results.sort_by_key(|(operation, _)| (!operation.ends_with(".InverseDynamics"), *operation));
+    // An inverse dynamics holds everything a kinematics does and more: it speaks first; a
+    // run of the current text speaks before a stale one.
+    results.sort_by_key(|(operation, _, stale)| {
+        (*stale, !operation.ends_with(".InverseDynamics"), *operation)
+    });
     let mut seen = HashSet::new();
     let mut hints = Vec::new();
-    for (operation, result) in results {
+    for (operation, result, stale) in results {
         let study = operation
             .rsplit_once('.')
             .map_or(operation, |(study, _)| study);
+        let place =
+            |object: &str, label: String| hint_at(&state, &analysis, &path, object, label, stale);
         if seen.insert(format!("study {study}"))
             && let Some(label) = study_label(result, study)
         {
-            hints.extend(hint_at(state, &analysis, &path, study, label));
+            hints.extend(place(study, label));
         }
         for (name, series) in result.series.iter() {
             let Some((object, label)) = object_label(&analysis, result, name, series) else {
                 continue;
             };
             if seen.insert(object.clone()) {
-                hints.extend(hint_at(state, &analysis, &path, &object, label));
+                hints.extend(place(&object, label));
             }
         }
     }
@@ -143,13 +161,18 @@ fn study_label(result: &RunResult, study: &str) -> Option<String> {
     })
 }
 
-/// The hint `label` after the name of `object`'s declaration, if it is declared in `path`.
+/// What a stale hint's label ends with.
+const STALE: &str = " (stale)";
+
+/// The hint `label` after the name of `object`'s declaration, if it is declared in `path`;
+/// marked when it is `stale`.
 fn hint_at(
     state: &State,
     analysis: &Analysis,
     path: &str,
     object: &str,
     label: String,
+    stale: bool,
 ) -> Option<InlayHint> {
     let id = mech::find_object(&analysis.model, catalog(), object)?;
     let range = analysis.model.object(id).name_range.clone()?;
@@ -161,14 +184,24 @@ fn hint_at(
         return None;
     }
     let range = text::text_range(&file.text, &file.lines, location.range, state.encoding());
+    let (label, tooltip) = if stale {
+        (
+            format!("{label}{STALE}"),
+            "from a run of the study before the last edit of the model: the values may have \
+             changed (the next run replaces them)",
+        )
+    } else {
+        (
+            label,
+            "from the last run of the study (anyscript.studyOutput has the series)",
+        )
+    };
     Some(InlayHint {
         position: range.end,
         label: InlayHintLabel::String(label),
         kind: None,
         text_edits: None,
-        tooltip: Some(InlayHintTooltip::String(
-            "from the last run of the study (anyscript.studyOutput has the series)".to_owned(),
-        )),
+        tooltip: Some(InlayHintTooltip::String(tooltip.to_owned())),
         padding_left: Some(true),
         padding_right: None,
         data: None,

@@ -812,8 +812,7 @@ impl LanguageServer for Backend {
     }
 
     async fn inlay_hint(&self, params: InlayHintParams) -> Result<Option<Vec<InlayHint>>> {
-        let state = lock(&self.state);
-        Ok(inlay::inlay_hints(&state, &params))
+        Ok(inlay::inlay_hints(&self.state, &params).await)
     }
 
     async fn code_lens_resolve(&self, lens: CodeLens) -> Result<CodeLens> {

@@ -28,6 +28,9 @@ use crate::operations::not_run;
 pub struct Runs {
     /// The last run of each operation, by (main file, `Main.Study.Operation`).
     last: HashMap<(String, String), Arc<RunResult>>,
+    /// The analysis each of `last` ran on: a result of an older analysis than the model's is
+    /// stale (its inlay hints say so).
+    ran_on: HashMap<(String, String), Weak<Analysis>>,
     /// The cancel flag of each run in progress, by its progress token.
     running: HashMap<String, Arc<AtomicBool>>,
     /// The operation running on each main file, for the status an analysis during a run sends.
@@ -548,26 +551,39 @@ pub(super) fn calibration_of(state: &State, main: &str) -> mech::Calibration {
         .unwrap_or_default()
 }
 
-/// Keeps `result` as the last run of its operation on `main` (what lenses, hints and
-/// `anyscript.studyOutput` show).
-pub(super) fn keep_result(state: &mut State, main: &str, result: Arc<RunResult>) {
-    state
-        .runs
-        .last
-        .insert((main.to_owned(), result.operation.clone()), result);
+/// Keeps `result`, a run on `ran_on`, as the last run of its operation on `main` (what
+/// lenses, hints and `anyscript.studyOutput` show).
+pub(super) fn keep_result(
+    state: &mut State,
+    main: &str,
+    ran_on: Weak<Analysis>,
+    result: Arc<RunResult>,
+) {
+    let key = (main.to_owned(), result.operation.clone());
+    state.runs.ran_on.insert(key.clone(), ran_on);
+    state.runs.last.insert(key, result);
 }
 
-/// The last runs of `main`, by operation path.
+/// The last runs of `main`, by operation path, each with whether it is stale: it ran on
+/// another analysis than `analysis` (the model changed since).
 pub(super) fn last_runs<'s>(
     state: &'s State,
     main: &'s str,
-) -> impl Iterator<Item = (&'s str, &'s Arc<RunResult>)> + 's {
+    analysis: &'s Arc<Analysis>,
+) -> impl Iterator<Item = (&'s str, &'s Arc<RunResult>, bool)> + 's {
     state
         .runs
         .last
         .iter()
         .filter(move |((of, _), _)| of == main)
-        .map(|((_, operation), result)| (operation.as_str(), result))
+        .map(move |(key, result)| {
+            let current = state
+                .runs
+                .ran_on
+                .get(key)
+                .is_some_and(|ran_on| Weak::ptr_eq(ran_on, &Arc::downgrade(analysis)));
+            (key.1.as_str(), result, !current)
+        })
 }
 
 /// Shows `diagnostics` as the messages of the last run of `main`, while `ran_on` is its
@@ -810,16 +826,15 @@ pub async fn run_operation(
                 .extend(result.calibration.clone());
         }
         // The run's messages at their places, replacing the previous run's.
-        state
-            .runs
-            .diagnostics
-            .insert(main.clone(), (ran_on, mech::run_diagnostics(&result)));
+        state.runs.diagnostics.insert(
+            main.clone(),
+            (ran_on.clone(), mech::run_diagnostics(&result)),
+        );
         super::background::note_run(&mut state, &main, operation, &result);
         let publications = publications_of(&mut state, &main);
-        state
-            .runs
-            .last
-            .insert((main.clone(), operation_path), Arc::new(result));
+        let key = (main.clone(), operation_path);
+        state.runs.ran_on.insert(key.clone(), ran_on);
+        state.runs.last.insert(key, Arc::new(result));
         publications
     };
     for (uri, diagnostics, version) in publications {
