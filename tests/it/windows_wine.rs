@@ -1,7 +1,8 @@
 //! The Windows builds (`x86_64-pc-windows-gnu`) under Wine: `lsp-check.exe` gives the JSON the
 //! Linux `lsp-check` gives (paths mapped: Wine's drive `Z:` is the Linux root), and
 //! `anyscript-lsp.exe` answers `initialize`, opens a model by a Windows path URI in VS Code's
-//! spelling (`file:///z%3A/...`) and publishes its diagnostics for exactly that URI.
+//! spelling (`file:///z%3A/...`) and publishes its diagnostics for exactly that URI, and runs
+//! studies in the background on its low-priority thread within their memory limit.
 //!
 //! Driven by `ANYSCRIPT_WINDOWS_BIN`, the folder with `lsp-check.exe` and `anyscript-lsp.exe`
 //! (`.ci/windows` builds them and sets it); without it every test says it is skipped and passes.
@@ -280,5 +281,92 @@ fn anyscript_lsp_exe_publishes_for_the_windows_uri_the_client_opened() {
         symbols["result"].as_array().is_some_and(|s| !s.is_empty()),
         "{symbols:#}"
     );
+    client.shutdown();
+}
+
+/// The server under Wine on the tutorial arm with `steps` time steps, initialised with the
+/// `run` settings: a client that takes lens refreshes, and the URI of the opened main file.
+fn background_client(
+    bin: &Path,
+    steps: usize,
+    run: Value,
+) -> (tempfile::TempDir, LspClient, String) {
+    let (dir, main) = crate::temp_models::arm_model(|model| {
+        model.replace("nStep = 11;", &format!("nStep = {steps};"))
+    });
+    let root_uri = windows_uri(dir.path());
+    let mut client = LspClient::spawn(wine_command(&bin.join("anyscript-lsp.exe")));
+    client.request(
+        "initialize",
+        json!({
+            "processId": null,
+            "rootUri": root_uri,
+            "workspaceFolders": [{"uri": root_uri, "name": "arm"}],
+            "capabilities": {"workspace": {"codeLens": {"refreshSupport": true}}},
+            "initializationOptions": {"run": run},
+        }),
+    );
+    client.notify("initialized", json!({}));
+    let uri = windows_uri(&main);
+    let text = std::fs::read_to_string(&main).expect("the model");
+    let diagnostics = open_and_diagnose(&mut client, &uri, &text);
+    assert!(diagnostics.is_empty(), "{diagnostics:#?}");
+    (dir, client, uri)
+}
+
+/// Waits for lens refreshes until a lens title of `uri` holds `part`; that title.
+fn lens_with(client: &mut LspClient, uri: &str, part: &str) -> String {
+    loop {
+        let lenses = client.request(
+            "textDocument/codeLens",
+            json!({"textDocument": {"uri": uri}}),
+        );
+        let found = lenses["result"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find_map(|lens| {
+                let title = lens["command"]["title"].as_str()?;
+                title.contains(part).then(|| title.to_owned())
+            });
+        if let Some(title) = found {
+            return title;
+        }
+        let titles: Vec<&str> = lenses["result"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|lens| lens["command"]["title"].as_str())
+            .collect();
+        assert!(
+            !titles.iter().any(|title| title.starts_with("✓ Kinematics")),
+            "no lens with {part}: {titles:?}"
+        );
+        client.wait_for("workspace/codeLens/refresh", |_| true);
+    }
+}
+
+#[test]
+fn anyscript_lsp_exe_runs_studies_in_the_background_within_its_memory_limit() {
+    let Some(bin) =
+        windows_bin("anyscript_lsp_exe_runs_studies_in_the_background_within_its_memory_limit")
+    else {
+        return;
+    };
+    // The run's thread lowers its priority (SetThreadPriority) and runs to its end.
+    let (_dir, mut client, uri) = background_client(&bin, 11, json!({"backgroundDelayMs": 50}));
+    let title = lens_with(&mut client, &uri, "✓ Kinematics: 11 steps");
+    assert!(title.starts_with("✓ Kinematics"), "{title}");
+    client.shutdown();
+    // A long run's series outgrow a memory limit of 1 MB: the server's commit charge
+    // (GetProcessMemoryInfo) is watched, and the run stops at the limit.
+    let (_dir, mut client, uri) = background_client(
+        &bin,
+        20000,
+        json!({"backgroundDelayMs": 50, "backgroundMemoryLimitMb": 1,
+            "backgroundTimeLimitSeconds": 120}),
+    );
+    let title = lens_with(&mut client, &uri, "stopped at the memory limit");
+    assert!(title.contains("click to run"), "{title}");
     client.shutdown();
 }

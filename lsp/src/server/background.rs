@@ -19,7 +19,7 @@
 //! background time limit, is click-to-run only until a clicked run finishes within that limit.
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use engine::analysis::Analysis;
@@ -47,18 +47,20 @@ pub struct Background {
     pub finished: u64,
 }
 
-/// A background run that took less than this many milliseconds of the engine's time (the
-/// sum of its operations' run times) makes the next one of the same studies start at once,
-/// with no debounce. Well under the default `anyscript.run.backgroundDelayMs` of 500 ms, so that
-/// a model whose runs start at every keystroke costs the CPU less than the waits would.
+/// A background run that took less than this many milliseconds of CPU time (its thread's, the
+/// sum over its operations; the engine's wall time where the system does not say) makes the
+/// next one of the same studies start at once, with no debounce. Well under the default
+/// `anyscript.run.backgroundDelayMs` of 500 ms, so that a model whose runs start at every
+/// keystroke costs the CPU less than the waits would. CPU time, not wall time: on a busy machine
+/// the low-priority thread waits for a core, which makes the run late but not costly.
 pub const FAST_RUN_MS: f64 = 50.0;
 
 /// A background run that ran to its end: which studies, and how long they took.
 struct LastRun {
     /// The studies it ran, by absolute name, in order.
     studies: Vec<String>,
-    /// The sum of the run times of its operations, in milliseconds.
-    elapsed_ms: f64,
+    /// The CPU time of its operations, in milliseconds.
+    cpu_ms: f64,
 }
 
 /// The debounce before the background run of `main` on `analysis`: none when its last
@@ -68,7 +70,7 @@ fn debounce(state: &State, main: &str, analysis: &Analysis, delay_ms: u64) -> u6
         .background
         .last_run
         .get(main)
-        .filter(|last| last.elapsed_ms < FAST_RUN_MS)
+        .filter(|last| last.cpu_ms < FAST_RUN_MS)
         .is_some_and(|last| {
             let studies = mech::studies(analysis);
             studies.len() == last.studies.len()
@@ -230,14 +232,14 @@ async fn run_studies(
 ) {
     let mut messages: Vec<Diagnostic> = Vec::new();
     let studies = mech::studies(analysis);
-    let mut elapsed_ms = 0.0;
+    let mut cpu_ms = 0.0;
     let mut stopped = false;
     'studies: for (id, study) in &studies {
         let (id, study) = (*id, study.clone());
         let class = analysis.model.object(id).class.clone();
         let operations = plan(&lock(state), main, &class);
         for operation in operations {
-            let Some(result) =
+            let Some((result, cpu)) =
                 run_one(client, state, main, analysis, (&study, operation), flag).await
             else {
                 return;
@@ -255,7 +257,7 @@ async fn run_studies(
                 }
                 messages.extend(placed_messages(analysis, id, &result));
                 let failed = result.status != RunStatus::Ok;
-                elapsed_ms += result.elapsed_ms;
+                cpu_ms += cpu.unwrap_or(result.elapsed_ms);
                 stopped |= result.status == RunStatus::Cancelled;
                 studies::keep_result(&mut state, main, Arc::downgrade(analysis), Arc::new(result));
                 let publications = studies::keep_run_diagnostics(
@@ -289,13 +291,10 @@ async fn run_studies(
         state.background.last_run.remove(main);
     } else {
         let studies = studies.into_iter().map(|(_, name)| name).collect();
-        state.background.last_run.insert(
-            main.to_owned(),
-            LastRun {
-                studies,
-                elapsed_ms,
-            },
-        );
+        state
+            .background
+            .last_run
+            .insert(main.to_owned(), LastRun { studies, cpu_ms });
     }
 }
 
@@ -306,8 +305,9 @@ fn limit_of(result: &RunResult) -> Option<&'static str> {
         .flatten()
 }
 
-/// Runs one operation of the background run, with progress and the status `running`; `None`
-/// when it was not started (the model changed meanwhile).
+/// Runs one operation of the background run, with progress and the status `running`: its
+/// result and the CPU time it took (ms, if known); `None` when it was not started (the model
+/// changed meanwhile).
 async fn run_one(
     client: &Client,
     state: &Arc<Mutex<State>>,
@@ -315,7 +315,7 @@ async fn run_one(
     analysis: &Arc<Analysis>,
     (study, operation): (&str, Operation),
     flag: &Arc<AtomicBool>,
-) -> Option<RunResult> {
+) -> Option<(RunResult, Option<f64>)> {
     if flag.load(Ordering::Relaxed) {
         return None;
     }
@@ -330,6 +330,7 @@ async fn run_one(
             state.settings.run.for_background(),
         )
     };
+    let cpu_ms = Arc::new(AtomicU64::new(f64::NAN.to_bits()));
     let mut active = ActiveRun::start(state, client, main, operation_path);
     status::send_background(client, state, main, analysis, operation_path).await;
     let job = Job {
@@ -343,8 +344,10 @@ async fn run_one(
         progress_support,
         settings,
         background: true,
+        cpu_ms: cpu_ms.clone(),
     };
     let result = studies::run_job(client, job).await;
+    let cpu = Some(f64::from_bits(cpu_ms.load(Ordering::Relaxed))).filter(|ms| ms.is_finite());
     studies::forget_token(&mut lock(state), &token);
     active.finished = true;
     drop(active);
@@ -358,7 +361,7 @@ async fn run_one(
         None,
     )
     .await;
-    Some(result)
+    Some((result, cpu))
 }
 
 /// The run's messages at their places; an error also points at the study's declaration, the
@@ -394,11 +397,13 @@ fn placed_messages(
 }
 
 /// Runs `work` on a thread of its own at a lower priority than the server's (on Linux, where a
-/// thread has a niceness of its own): a background run must not slow the answers to the user's
-/// requests on a busy machine. A thread of the blocking pool is not used, since it could not
-/// get its priority back for the analyses that run on it later.
+/// thread has a niceness of its own, and on Windows): a background run must not slow the answers
+/// to the user's requests on a busy machine. A thread of the blocking pool is not used, since it
+/// could not get its priority back for the analyses that run on it later. The CPU time `work`
+/// took goes into `cpu_ms` (the bits of an `f64`, in milliseconds) where the system says it.
 pub fn spawn_low_priority<T: Send + 'static>(
     work: impl FnOnce() -> Option<T> + Send + 'static,
+    cpu_ms: Arc<AtomicU64>,
 ) -> tokio::sync::oneshot::Receiver<Option<T>> {
     let (sender, receiver) = tokio::sync::oneshot::channel();
     let spawned = std::thread::Builder::new()
@@ -406,7 +411,12 @@ pub fn spawn_low_priority<T: Send + 'static>(
         .stack_size(crate::guard::THREAD_STACK_SIZE)
         .spawn(move || {
             lower_priority();
-            let _ = sender.send(work());
+            let before = thread_cpu_ms();
+            let done = work();
+            if let (Some(before), Some(after)) = (before, thread_cpu_ms()) {
+                cpu_ms.store((after - before).to_bits(), Ordering::Relaxed);
+            }
+            let _ = sender.send(done);
         });
     // No thread (the system is out of them): the receiver reports the run as failed.
     drop(spawned);
@@ -422,24 +432,82 @@ fn lower_priority() {
     }
 }
 
+/// Lowers the calling thread's priority to below normal, one step under the server's threads.
+#[cfg(windows)]
+fn lower_priority() {
+    use windows_sys::Win32::System::Threading::{
+        GetCurrentThread, SetThreadPriority, THREAD_PRIORITY_BELOW_NORMAL,
+    };
+    // SAFETY: GetCurrentThread returns a pseudo-handle of the calling thread, which needs no
+    // closing; SetThreadPriority only reads its arguments. A failure leaves the priority as it
+    // was, which is no reason to stop the run.
+    unsafe {
+        SetThreadPriority(GetCurrentThread(), THREAD_PRIORITY_BELOW_NORMAL);
+    }
+}
+
 /// Lowers the calling thread's priority (not done on this system).
-#[cfg(not(target_os = "linux"))]
+#[cfg(not(any(target_os = "linux", windows)))]
 fn lower_priority() {}
 
-/// Sets `cancel` (and `hit`) once the server's resident memory has grown by more than
-/// `limit` bytes since the call; `None` where the system does not say how much memory the
-/// server holds (only Linux's `/proc` is read). Dropping the handle ends the watch.
+/// The CPU time the calling thread has used, in milliseconds.
+#[cfg(target_os = "linux")]
+fn thread_cpu_ms() -> Option<f64> {
+    let mut time = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec, which `time` is.
+    let ok = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut time) } == 0;
+    ok.then(|| time.tv_sec as f64 * 1e3 + time.tv_nsec as f64 / 1e6)
+}
+
+/// The CPU time the calling thread has used (kernel and user), in milliseconds.
+#[cfg(windows)]
+fn thread_cpu_ms() -> Option<f64> {
+    use windows_sys::Win32::Foundation::FILETIME;
+    use windows_sys::Win32::System::Threading::{GetCurrentThread, GetThreadTimes};
+    let (mut created, mut exited, mut kernel, mut user) = Default::default();
+    // SAFETY: the pseudo-handle of the calling thread needs no closing; the call writes four
+    // FILETIMEs, which the four locals are.
+    let ok = unsafe {
+        GetThreadTimes(
+            GetCurrentThread(),
+            &mut created,
+            &mut exited,
+            &mut kernel,
+            &mut user,
+        )
+    } != 0;
+    let ticks =
+        |time: FILETIME| (u64::from(time.dwHighDateTime) << 32) | u64::from(time.dwLowDateTime);
+    // FILETIME counts 100 ns.
+    ok.then(|| (ticks(kernel) + ticks(user)) as f64 / 1e4)
+}
+
+/// Not known on this system.
+#[cfg(not(any(target_os = "linux", windows)))]
+fn thread_cpu_ms() -> Option<f64> {
+    None
+}
+
+/// How often the memory of the server is looked at during a background run.
+const MEMORY_CHECK_EVERY: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Sets `cancel` (and `hit`) once the server's memory has grown by more than `limit` bytes
+/// since the call; `None` where the system does not say how much memory the server holds
+/// ([`memory_bytes`]). Dropping the handle ends the watch.
 pub fn watch_memory(
     limit: u64,
     cancel: Arc<AtomicBool>,
     hit: Arc<AtomicBool>,
 ) -> Option<studies::AbortOnDrop> {
-    let start = resident_bytes()?;
+    let start = memory_bytes()?;
     Some(studies::AbortOnDrop(tokio::spawn(async move {
-        let mut tick = tokio::time::interval(std::time::Duration::from_millis(50));
+        let mut tick = tokio::time::interval(MEMORY_CHECK_EVERY);
         loop {
             tick.tick().await;
-            let Some(now) = resident_bytes() else {
+            let Some(now) = memory_bytes() else {
                 return;
             };
             if now.saturating_sub(start) > limit {
@@ -453,8 +521,36 @@ pub fn watch_memory(
 
 /// The server's resident memory in bytes, from `/proc/self/statm` (pages of 4 KiB: the
 /// figure is a limit's guard, not an account).
-fn resident_bytes() -> Option<u64> {
+#[cfg(target_os = "linux")]
+fn memory_bytes() -> Option<u64> {
     let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
     let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
     Some(pages * 4096)
+}
+
+/// The server's commit charge (the private memory committed for it: `PagefileUsage`, which
+/// Windows counts as its private bytes), from `GetProcessMemoryInfo`. Not its working set:
+/// Windows trims a working set when memory runs short, so a run that allocates a lot could show
+/// a flat working set just when the limit matters. (The basic counters, not the extended ones
+/// with `PrivateUsage`, which Wine leaves unfilled.)
+#[cfg(windows)]
+fn memory_bytes() -> Option<u64> {
+    use windows_sys::Win32::System::ProcessStatus::{
+        K32GetProcessMemoryInfo, PROCESS_MEMORY_COUNTERS,
+    };
+    use windows_sys::Win32::System::Threading::GetCurrentProcess;
+    let mut counters = PROCESS_MEMORY_COUNTERS {
+        cb: std::mem::size_of::<PROCESS_MEMORY_COUNTERS>() as u32,
+        ..Default::default()
+    };
+    // SAFETY: the pseudo-handle of the current process needs no closing; the call writes at
+    // most `cb` bytes into `counters`.
+    let ok = unsafe { K32GetProcessMemoryInfo(GetCurrentProcess(), &mut counters, counters.cb) };
+    (ok != 0).then_some(counters.PagefileUsage as u64)
+}
+
+/// Not known on this system: no memory limit.
+#[cfg(not(any(target_os = "linux", windows)))]
+fn memory_bytes() -> Option<u64> {
+    None
 }

@@ -810,6 +810,7 @@ pub async fn run_operation(
             progress_support,
             settings,
             background: false,
+            cpu_ms: Default::default(),
         };
         run_job(client, job).await
     };
@@ -927,6 +928,8 @@ pub(super) struct Job {
     pub(super) settings: RunSettings,
     /// Whether the server started it on its own (its limits are the background ones).
     pub(super) background: bool,
+    /// Where a background run puts the CPU time it took (`f64` bits, ms).
+    pub(super) cpu_ms: Arc<std::sync::atomic::AtomicU64>,
 }
 
 /// Runs `job` on the blocking pool, reporting progress per step and stopping at the time limit;
@@ -943,6 +946,7 @@ pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
         progress_support,
         settings,
         background,
+        cpu_ms,
     } = job;
     let timed_out = Arc::new(AtomicBool::new(false));
     let _timer = settings
@@ -1000,7 +1004,7 @@ pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
     };
     let started = std::time::Instant::now();
     let task = if background {
-        super::background::spawn_low_priority(work)
+        super::background::spawn_low_priority(work, cpu_ms)
     } else {
         let (sender, receiver) = tokio::sync::oneshot::channel();
         tokio::task::spawn_blocking(move || {
