@@ -10,6 +10,12 @@
 //! `... --example live_feedback -- --big MAIN.any [ROUNDS]` instead opens a big model (AMMR's
 //! StandingModel), times hover and completion requests while it is idle and again while its
 //! background run goes on, and prints the lens the run leaves.
+//!
+//! `... --example live_feedback -- --cancel MAIN.any [ROUNDS]` opens a big model, and each round
+//! waits for its background run to start, lets it work for 1.5 s (inside the first step's
+//! Newton iterations on a full body), types a newline at the end of the main file, and times
+//! how long the run's thread (`anyscript-background-run`) lives on after the keystroke (Linux:
+//! the server's threads in `/proc`).
 
 use std::time::Instant;
 
@@ -81,6 +87,15 @@ fn main() {
             .expect("--big MAIN.any");
         let rounds = args.next().and_then(|r| r.parse().ok()).unwrap_or(30);
         big_model(&main, rounds);
+        return;
+    }
+    if args.peek().is_some_and(|arg| arg == "--cancel") {
+        let main = args
+            .nth(1)
+            .map(std::path::PathBuf::from)
+            .expect("--cancel MAIN.any");
+        let rounds = args.next().and_then(|r| r.parse().ok()).unwrap_or(10);
+        cancel_latency(&main, rounds);
         return;
     }
     let rounds: usize = args.next().and_then(|r| r.parse().ok()).unwrap_or(20);
@@ -218,5 +233,58 @@ fn big_model(main: &std::path::Path, rounds: usize) {
             break;
         }
     }
+    client.shutdown();
+}
+
+/// Whether the server `pid` has a background-run thread (its name, cut to 15 bytes by Linux).
+fn background_thread_alive(pid: u32) -> bool {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return false;
+    };
+    tasks.flatten().any(|task| {
+        std::fs::read_to_string(task.path().join("comm"))
+            .is_ok_and(|name| "anyscript-background-run".starts_with(name.trim()))
+    })
+}
+
+/// The cancel mode: how long a background run goes on after the keystroke that cancels it.
+fn cancel_latency(main: &std::path::Path, rounds: usize) {
+    let main = main.canonicalize().expect("the main file exists");
+    let root = main.parent().expect("a file has a folder").to_owned();
+    let text = std::fs::read_to_string(&main).expect("readable");
+    let mut client = LspClient::start();
+    client.initialize_with(
+        &root,
+        json!({"workspace": {"codeLens": {"refreshSupport": true}}}),
+        // A delay longer than any cancel: the next run starts well after the last one ended.
+        json!({"run": {"backgroundDelayMs": 2000, "backgroundTimeLimitSeconds": 600}}),
+    );
+    let uri = client.open(&main, 1);
+    client.diagnostics(&uri, Some(1));
+    let lines = text.matches('\n').count();
+    let mut after = Vec::new();
+    for round in 0..rounds {
+        client.wait_for("anyscript/status", |m| m["params"]["background"] == true);
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        if !background_thread_alive(client.pid()) {
+            let title = kinematics_title(&mut client, &uri);
+            panic!("the run ended within 1.5 s, nothing to cancel (the lens says {title})");
+        }
+        let version = 2 + round as i64;
+        let end = (lines + round, 0);
+        let start = Instant::now();
+        client.change(&uri, version, end, end, "\n");
+        while background_thread_alive(client.pid()) {
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        after.push(start.elapsed().as_secs_f64() * 1e3);
+        client.clear_backlog();
+    }
+    println!(
+        "keystroke during the background run -> its thread gone: median {:.0} ms, p95 {:.0} ms, max {:.0} ms ({rounds} rounds)",
+        percentile(&mut after.clone(), 0.5),
+        percentile(&mut after.clone(), 0.95),
+        after.iter().copied().fold(0.0, f64::max)
+    );
     client.shutdown();
 }
