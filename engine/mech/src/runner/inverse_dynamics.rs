@@ -30,6 +30,11 @@ impl Runner<'_, '_> {
                 return false;
             }
         };
+        // The equations of a full body take a while (its muscles' paths), and so does its
+        // recruitment: a cancelled run stops between the two.
+        if self.cancelled() {
+            return false;
+        }
         let recruits = dynamics::recruits_anything(&equations, self.recruits);
         let recruitment = timing::timed(Phase::Recruitment, || {
             self.recruitment(&mut equations, recruits, i, t)
@@ -96,6 +101,9 @@ impl Runner<'_, '_> {
                 settings.upper_bound,
                 self.warm.as_ref(),
             );
+            if self.cancelled() {
+                return None;
+            }
             if matches!(solved, Err(recruit::RecruitError::Infeasible)) && settings.upper_bound {
                 // Too weak: AnyBody warns and recruits by min/max without bounds for the step
                 // (docs/mechanics.md §5).
