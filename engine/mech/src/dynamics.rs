@@ -492,6 +492,24 @@ fn matrix_of_columns(rows: usize, columns: &[DVector<f64>]) -> DMatrix<f64> {
 }
 
 /// `left` and `right` side by side.
+/// The loads of `equations` that neither the recruited forces (as [`recruit_equations`]
+/// recruits them) nor the reactions balance, one per coordinate (6 per segment: force, then
+/// moment): the diagnosis of an infeasible recruitment (docs/mechanics.md §5).
+pub(crate) fn unbalanced(
+    equations: &Equations,
+    with_muscles: bool,
+    upper_bound: bool,
+) -> Option<DVector<f64>> {
+    let nm = if with_muscles {
+        equations.muscles.ncols()
+    } else {
+        0
+    };
+    let muscles = equations.muscles.columns(0, nm).into_owned();
+    let columns = side_by_side(&muscles, &equations.one_sided);
+    recruit::unbalanced(&equations.reactions, &columns, &equations.rhs, upper_bound)
+}
+
 fn side_by_side(left: &DMatrix<f64>, right: &DMatrix<f64>) -> DMatrix<f64> {
     let (rows, l) = left.shape();
     let mut matrix = DMatrix::zeros(rows, l + right.ncols());

@@ -15,9 +15,13 @@
 //!   `D` (concave) finds `μ`; the activities it gives satisfy every optimality condition by
 //!   construction, so a vanishing residual `A a − b` certifies the exact optimum. Started
 //!   from the previous step's multipliers it takes a few iterations. The first step, and any
-//!   step where Newton stalls (an infeasible problem has an unbounded dual), is solved by
-//!   clarabel with `(τᵢ, 1, aᵢ)` in the power cone of exponent `1/p` (`τᵢ ≥ aᵢᵖ`, no
-//!   approximation), then polished by the same Newton method;
+//!   step where Newton stalls, is solved by a primal-dual interior point (`ipm`), then
+//!   polished by the same Newton method where the dual lets it; the conic solver clarabel
+//!   with `(τᵢ, 1, aᵢ)` in the power cone of exponent `1/p` (`τᵢ ≥ aᵢᵖ`) is the last resort;
+//! * loads that no activity within the bounds balances are measured by the least change that
+//!   would balance them (a linear program): a change of round-off size is made and the step
+//!   solved, a larger one makes the step infeasible, and the same change without the bounds
+//!   is the diagnosis of MUS4 ([`unbalanced`]);
 //! * `MR_Linear`: minimise `Σ aᵢ` (a linear program, clarabel);
 //! * `MR_MinMaxStrict`: minimise `β` with `aᵢ ≤ β` (**U** in docs/mechanics.md: how AnyBody
 //!   settles the sub-maximal muscles; the interior point returns the central solution).
@@ -28,6 +32,8 @@ use nalgebra::{DMatrix, DVector};
 
 use super::linalg::{Elimination, reactions_for};
 use super::system::Criterion;
+
+mod ipm;
 
 /// Why recruitment failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,6 +56,91 @@ pub(crate) struct Recruited {
     pub multipliers: Option<DVector<f64>>,
 }
 
+/// The reduced problem of one step (see the module comment), as the solvers see it.
+struct Reduced {
+    elimination: Elimination,
+    /// The loads no reaction carries (columns, orthonormal).
+    basis: DMatrix<f64>,
+    /// The muscles that act on its equations, by column of the muscles.
+    acting: Vec<usize>,
+    /// `Nᵀ M` of the acting muscles, each row scaled by `row_scale`.
+    a: DMatrix<f64>,
+    /// `Nᵀ r`, scaled alike.
+    b: DVector<f64>,
+    row_scale: DVector<f64>,
+}
+
+impl Reduced {
+    fn new(reactions: &DMatrix<f64>, muscles: &DMatrix<f64>, rhs: &DVector<f64>) -> Reduced {
+        let elimination = Elimination::new(reactions);
+        let basis = elimination.null_basis();
+        let full = basis.tr_mul(muscles);
+        let nm = muscles.ncols();
+        // The solvers see a conditioned copy of the reduced problem: without the muscles that
+        // act on none of its equations (their columns are round-off, as for a muscle whose
+        // segments the reactions hold; they stay at zero activity), and each equation divided
+        // by the length of its row (the same feasible activities; the multipliers scale
+        // back). Measured against the muscles' own columns, so that a muscle whose every
+        // moment arm vanishes is dropped even when it is the only one.
+        let largest = (0..nm)
+            .map(|j| muscles.column(j).norm())
+            .fold(0.0_f64, f64::max);
+        let acting: Vec<usize> = (0..nm)
+            .filter(|&j| full.column(j).norm() > 1e-10 * largest)
+            .collect();
+        let mut a = full.select_columns(&acting);
+        let mut b = basis.tr_mul(rhs);
+        // A row of round-off (an equation no muscle reaches) keeps its scale: dividing by its
+        // length would blow its load up.
+        let row_norms: Vec<f64> = (0..a.nrows()).map(|i| a.row(i).norm()).collect();
+        let longest = row_norms.iter().copied().fold(0.0_f64, f64::max);
+        let row_scale: DVector<f64> = DVector::from_iterator(
+            a.nrows(),
+            row_norms.iter().map(|&norm| {
+                if norm > 1e-12 * longest {
+                    1.0 / norm
+                } else {
+                    1.0
+                }
+            }),
+        );
+        for i in 0..a.nrows() {
+            a.row_mut(i).scale_mut(row_scale[i]);
+            b[i] *= row_scale[i];
+        }
+        Reduced {
+            elimination,
+            basis,
+            acting,
+            a,
+            b,
+            row_scale,
+        }
+    }
+}
+
+/// The loads of a step that no activity (within the bounds with `upper_bound`) and no
+/// reaction balances: the least change of the generalized forces `rhs`, one per coordinate,
+/// that makes the step solvable (zero where it is solvable), for the diagnosis of an
+/// infeasible recruitment; `None` when the solver fails.
+pub(crate) fn unbalanced(
+    reactions: &DMatrix<f64>,
+    muscles: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    upper_bound: bool,
+) -> Option<DVector<f64>> {
+    let reduced = Reduced::new(reactions, muscles, rhs);
+    if reduced.a.nrows() == 0 {
+        return Some(DVector::zeros(rhs.len()));
+    }
+    let residual = if reduced.acting.is_empty() {
+        reduced.b.clone()
+    } else {
+        least_residual(&reduced.a, &reduced.b, upper_bound)?
+    };
+    Some(&reduced.basis * residual.component_div(&reduced.row_scale))
+}
+
 /// Solves the recruitment of one time step; `warm` is the previous step's
 /// [`Recruited::multipliers`].
 pub(crate) fn recruit(
@@ -60,42 +151,15 @@ pub(crate) fn recruit(
     upper_bound: bool,
     warm: Option<&DVector<f64>>,
 ) -> Result<Recruited, RecruitError> {
-    let elimination = Elimination::new(reactions);
-    let basis = elimination.null_basis();
-    let full = basis.tr_mul(muscles);
     let nm = muscles.ncols();
-    // The solvers see a conditioned copy of the reduced problem: without the muscles that
-    // act on none of its equations (their columns are round-off, as for a muscle whose
-    // segments the reactions hold; they stay at zero activity), and each equation divided by
-    // the length of its row (the same feasible activities; the multipliers scale back).
-    // Measured against the muscles' own columns, so that a muscle whose every moment arm
-    // vanishes is dropped even when it is the only one.
-    let largest = (0..nm)
-        .map(|j| muscles.column(j).norm())
-        .fold(0.0_f64, f64::max);
-    let acting: Vec<usize> = (0..nm)
-        .filter(|&j| full.column(j).norm() > 1e-10 * largest)
-        .collect();
-    let mut a = full.select_columns(&acting);
-    let mut b = basis.tr_mul(rhs);
-    // A row of round-off (an equation no muscle reaches) keeps its scale: dividing by its
-    // length would blow its load up.
-    let row_norms: Vec<f64> = (0..a.nrows()).map(|i| a.row(i).norm()).collect();
-    let longest = row_norms.iter().copied().fold(0.0_f64, f64::max);
-    let row_scale: DVector<f64> = DVector::from_iterator(
-        a.nrows(),
-        row_norms.iter().map(|&norm| {
-            if norm > 1e-12 * longest {
-                1.0 / norm
-            } else {
-                1.0
-            }
-        }),
-    );
-    for i in 0..a.nrows() {
-        a.row_mut(i).scale_mut(row_scale[i]);
-        b[i] *= row_scale[i];
-    }
+    let Reduced {
+        elimination,
+        basis,
+        acting,
+        a,
+        b,
+        row_scale,
+    } = Reduced::new(reactions, muscles, rhs);
     let spread = |reduced: DVector<f64>| -> DVector<f64> {
         let mut out = DVector::zeros(nm);
         for (k, &j) in acting.iter().enumerate() {
@@ -112,7 +176,18 @@ pub(crate) fn recruit(
         other => (other, 0.0, 0.0),
     };
     let penalties = Penalties { linear, quadratic };
-    let bound = upper_bound.then_some(1.0);
+    let start = warm.map(|mu| basis.tr_mul(mu).component_div(&row_scale));
+    let solve = |b: &DVector<f64>, thorough: bool| {
+        solve_reduced(
+            &a,
+            b,
+            criterion,
+            penalties,
+            upper_bound,
+            start.clone(),
+            thorough,
+        )
+    };
     let mut multipliers = None;
     let activities = if a.nrows() == 0 {
         // The reactions carry every load: no muscle needs to act.
@@ -122,38 +197,40 @@ pub(crate) fn recruit(
             return Err(RecruitError::Infeasible);
         }
         DVector::zeros(nm)
-    } else if let Criterion::Polynomial { power } = criterion {
-        let start = warm.map(|mu| basis.tr_mul(mu).component_div(&row_scale));
-        let newton = start.and_then(|mu| dual_newton(&a, &b, power, linear, bound, mu));
-        let (activities, mu) = match newton {
-            Some(solved) => solved,
-            None => match interior_point(&a, &b, criterion, upper_bound, penalties) {
-                Ok(first) => {
-                    let mu = estimate_multipliers(&a, &first, power, linear, bound);
-                    dual_newton(&a, &b, power, linear, bound, mu)
-                        .unwrap_or((first, DVector::zeros(0)))
+    } else {
+        let solved = match solve(&b, false) {
+            Ok(solved) => solved,
+            Err(error) => {
+                // The least change of the loads that activities within the bounds balance
+                // decides (docs/mechanics.md §5, Choice (I)): none, and the solver failed;
+                // a round-off's (a moment of 1e-4 N·m on a skull that only pulls one way),
+                // and the loads so moved are solved; more, or no solution of the moved
+                // loads (at the very edge of what the bounds allow), and the step is
+                // infeasible (the caller's overload fallback, or MUS4).
+                let tolerance = ROUND_OFF * rhs.amax().max(1.0);
+                match least_residual(&a, &b, upper_bound) {
+                    None => solve(&b, true).map_err(|_| error)?,
+                    Some(residual) => {
+                        let size = residual.component_div(&row_scale).amax();
+                        if size <= 1e-6 * tolerance {
+                            solve(&b, true)?
+                        } else if size > tolerance {
+                            return Err(RecruitError::Infeasible);
+                        } else {
+                            let moved = &b - residual;
+                            solve(&moved, false)
+                                .or_else(|_| solve(&moved, true))
+                                .map_err(|_| RecruitError::Infeasible)?
+                        }
+                    }
                 }
-                // The power cones stalled (large, badly scaled models): the quadratic
-                // criterion's solution (a QP, better conditioned) starts the Newton method,
-                // whose vanishing residual certifies the optimum; without it the step fails.
-                Err(RecruitError::Failed(status)) if power != 2.0 => {
-                    let quadratic = Criterion::Polynomial { power: 2.0 };
-                    let start = interior_point(&a, &b, quadratic, upper_bound, penalties)?;
-                    let mu = estimate_multipliers(&a, &start, power, linear, bound);
-                    dual_newton(&a, &b, power, linear, bound, mu)
-                        .ok_or(RecruitError::Failed(status))?
-                }
-                Err(error) => return Err(error),
-            },
+            }
         };
-        if mu.len() == a.nrows() {
+        let (reduced, mu) = solved;
+        if let Some(mu) = mu {
             multipliers = Some(&basis * mu.component_mul(&row_scale));
         }
-        spread(activities)
-    } else if criterion == Criterion::MinMax && linear == 0.0 && quadratic == 0.0 {
-        spread(refined_min_max(&a, &b, upper_bound)?)
-    } else {
-        spread(interior_point(&a, &b, criterion, upper_bound, penalties)?)
+        spread(reduced)
     };
     let y = rhs - muscles * &activities;
     Ok(Recruited {
@@ -161,6 +238,126 @@ pub(crate) fn recruit(
         activities,
         multipliers,
     })
+}
+
+/// Equilibrium that round-off alone may miss: the share of the largest load by which the
+/// least unbalanced load may be moved to balance it (docs/mechanics.md §5, Choice (I)).
+const ROUND_OFF: f64 = 1e-5;
+
+/// The reduced problem `A a = b` (rows scaled) by `criterion`: the activities and, for the
+/// polynomial optimum, the multipliers of its equations (in the scaled rows). `start` is
+/// the previous step's multipliers. The polynomial criterion tries the conic solver only
+/// when `thorough` (slow on large models, and needed only where the interior point fails
+/// on a solvable problem).
+fn solve_reduced(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    criterion: Criterion,
+    penalties: Penalties,
+    upper_bound: bool,
+    start: Option<DVector<f64>>,
+    thorough: bool,
+) -> Result<(DVector<f64>, Option<DVector<f64>>), RecruitError> {
+    let bound = upper_bound.then_some(1.0);
+    let linear = penalties.linear;
+    match criterion {
+        Criterion::Polynomial { power } => {
+            let newton = start.and_then(|mu| dual_newton(a, b, power, linear, bound, mu, false));
+            if let Some((activities, mu)) = newton {
+                return Ok((activities, Some(mu)));
+            }
+            // Cold, or the warm start stalled: the interior point, polished by Newton to
+            // the exact optimum where the dual is smooth enough (the large models' is
+            // not; the interior point's optimum then stands).
+            if let Some((activities, y)) = ipm::polynomial(a, b, power, linear, bound) {
+                return Ok(dual_newton(a, b, power, linear, bound, y.clone(), true)
+                    .map_or((activities, Some(y)), |(polished, mu)| (polished, Some(mu))));
+            }
+            if !thorough {
+                return Err(RecruitError::Failed(
+                    "the interior point did not converge".into(),
+                ));
+            }
+            let first = match interior_point(a, b, criterion, upper_bound, penalties) {
+                Ok(first) => first,
+                // The power cones stalled (large, badly scaled models): the quadratic
+                // criterion's solution (a QP, better conditioned) starts the Newton method,
+                // whose vanishing residual certifies the optimum; without it the step fails.
+                Err(RecruitError::Failed(status)) if power != 2.0 => {
+                    let quadratic = Criterion::Polynomial { power: 2.0 };
+                    let start = interior_point(a, b, quadratic, upper_bound, penalties)?;
+                    let mu = estimate_multipliers(a, &start, power, linear, bound);
+                    return dual_newton(a, b, power, linear, bound, mu, false)
+                        .map(|(activities, mu)| (activities, Some(mu)))
+                        .ok_or(RecruitError::Failed(status));
+                }
+                Err(error) => return Err(error),
+            };
+            let mu = estimate_multipliers(a, &first, power, linear, bound);
+            Ok(dual_newton(a, b, power, linear, bound, mu, false)
+                .map_or((first, None), |(activities, mu)| (activities, Some(mu))))
+        }
+        Criterion::MinMax if penalties.linear == 0.0 && penalties.quadratic == 0.0 => {
+            Ok((refined_min_max(a, b, upper_bound)?, None))
+        }
+        _ => Ok((
+            interior_point(a, b, criterion, upper_bound, penalties)?,
+            None,
+        )),
+    }
+}
+
+/// The least change `s` of the loads (in ℓ₁) that activities within the bounds balance:
+/// `A a + s = b`, a linear program; `None` when the solver fails.
+fn least_residual(a: &DMatrix<f64>, b: &DVector<f64>, upper_bound: bool) -> Option<DVector<f64>> {
+    let (k, n) = a.shape();
+    let mut t = (Vec::new(), Vec::new(), Vec::new());
+    push_block(&mut t, 0, 0, a);
+    for i in 0..k {
+        t.0.extend([i, i]);
+        t.1.extend([n + i, n + k + i]);
+        t.2.extend([1.0, -1.0]);
+    }
+    let mut rhs: Vec<f64> = b.iter().copied().collect();
+    let mut row = k;
+    for j in 0..n + 2 * k {
+        t.0.push(row);
+        t.1.push(j);
+        t.2.push(-1.0);
+        rhs.push(0.0);
+        row += 1;
+    }
+    if upper_bound {
+        for j in 0..n {
+            t.0.push(row);
+            t.1.push(j);
+            t.2.push(1.0);
+            rhs.push(1.0);
+            row += 1;
+        }
+    }
+    let matrix = CscMatrix::new_from_triplets(row, n + 2 * k, t.0, t.1, t.2);
+    let cones = [
+        SupportedConeT::ZeroConeT(k),
+        SupportedConeT::NonnegativeConeT(row - k),
+    ];
+    let mut q = vec![0.0; n + 2 * k];
+    q[n..].iter_mut().for_each(|c| *c = 1.0);
+    let p = CscMatrix::zeros((n + 2 * k, n + 2 * k));
+    let settings = DefaultSettings {
+        verbose: false,
+        max_iter: 200,
+        ..DefaultSettings::default()
+    };
+    let mut solver = DefaultSolver::new(&p, &q, &matrix, &rhs, &cones, settings).ok()?;
+    solver.solve();
+    let x = &solver.solution.x;
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Some(DVector::from_fn(k, |i, _| x[n + i] - x[n + k + i]))
+        }
+        _ => None,
+    }
 }
 
 /// Penalty terms added to a criterion: `linear·Σ aᵢ + quadratic·Σ aᵢ²`.
@@ -206,7 +403,9 @@ fn dual(
 }
 
 /// Damped Newton on the dual of the polynomial criterion (see the module comment), from
-/// `mu`; the activities and multipliers when the residual vanishes.
+/// `mu`; the activities and multipliers when the residual vanishes. With `polish`, at least
+/// one step is taken, so that a start already within the tolerance (the interior point's)
+/// still gains Newton's last digits.
 fn dual_newton(
     a_mat: &DMatrix<f64>,
     b: &DVector<f64>,
@@ -214,6 +413,7 @@ fn dual_newton(
     linear: f64,
     bound: Option<f64>,
     mut mu: DVector<f64>,
+    polish: bool,
 ) -> Option<(DVector<f64>, DVector<f64>)> {
     let k = a_mat.nrows();
     let scale = b.amax().max(a_mat.amax()).max(f64::MIN_POSITIVE);
@@ -227,10 +427,10 @@ fn dual_newton(
             .map(|(_, activities, mu)| (activities, mu))
     };
     let (mut value, mut activities, mut weights) = dual(a_mat, b, power, linear, bound, &mu);
-    for _ in 0..500 {
+    for iteration in 0..500 {
         let gradient = a_mat * &activities - b;
         let residual = gradient.amax();
-        if residual <= tolerance {
+        if residual <= tolerance && !(polish && iteration == 0) {
             return Some((activities, mu));
         }
         if best

@@ -109,6 +109,10 @@ impl Runner<'_, '_> {
                     return false;
                 }
                 Err(recruit::RecruitError::Infeasible) => {
+                    // AnyBody's message names no object; a notice before it says where.
+                    if let Some(diagnosis) = self.unbalanced_loads(&equations) {
+                        self.message(Severity::Info, None, true, diagnosis, Some((i, t)));
+                    }
                     self.error(
                         Some("OBJ.MCH.MUS4"),
                         "Muscle recruitment solver: infeasible problem with upper bounds"
@@ -131,6 +135,45 @@ impl Runner<'_, '_> {
         self.record_force_measures(state, &equations, &reactions, &activities);
         self.record_applied(&equations);
         true
+    }
+
+    /// The segments whose loads no muscle or reaction can balance, for the message of an
+    /// infeasible recruitment: the largest parts of the least change of the loads that would
+    /// make the step solvable (docs/mechanics.md §5), or `None` when none stands out.
+    fn unbalanced_loads(&self, equations: &dynamics::Equations) -> Option<String> {
+        let residual = dynamics::unbalanced(equations, self.recruits, false)?;
+        let segments = &self.system.segments;
+        let mut loads: Vec<(f64, f64, &str)> = (0..segments.len().min(residual.len() / 6))
+            .map(|s| {
+                let force = residual.fixed_rows::<3>(6 * s).norm();
+                let moment = residual.fixed_rows::<3>(6 * s + 3).norm();
+                (force, moment, segments[s].name.as_str())
+            })
+            .collect();
+        let size = |load: &(f64, f64, &str)| load.0.max(load.1);
+        let largest = loads.iter().map(size).fold(0.0, f64::max);
+        if largest <= 0.0 {
+            return None;
+        }
+        loads.retain(|load| size(load) >= 0.1 * largest);
+        loads.sort_by(|a, b| size(b).total_cmp(&size(a)));
+        let listed: Vec<String> = loads
+            .iter()
+            .take(6)
+            .map(|(force, moment, name)| {
+                format!("{name} (force {force:.3e} N, moment {moment:.3e} Nm)")
+            })
+            .collect();
+        let more = loads.len().saturating_sub(listed.len());
+        let more = if more > 0 {
+            format!(" and {more} more")
+        } else {
+            String::new()
+        };
+        Some(format!(
+            "No muscle, actuator or reaction can balance the loads on {}{more}: a degree of freedom without an actuator in the direction the loads need.",
+            listed.join(", ")
+        ))
     }
 
     /// The applied forces' outputs and the ligaments' forces of the step's equations.

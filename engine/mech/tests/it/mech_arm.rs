@@ -235,6 +235,18 @@ fn muscles_that_pull_the_wrong_way_cannot_hold_the_load() {
             "ERROR(OBJ.MCH.MUS4): arm2d.any(124): ArmStudy.InverseDynamics: Muscle recruitment solver: infeasible problem with upper bounds"
         )
     );
+    // A notice before it says where: the forearm, which only the flexors could hold up
+    // (the shoulder's muscles still hold the upper arm, so it is not named).
+    let notice = &result.messages[result.messages.len() - 2];
+    assert_eq!(notice.severity, Severity::Info);
+    assert!(
+        notice.message.starts_with(
+            "No muscle, actuator or reaction can balance the loads on Main.ArmModel.Segs.ForeArm (force "
+        ),
+        "{}",
+        notice.message
+    );
+    assert!(!notice.message.contains("UpperArm"), "{}", notice.message);
 }
 
 #[test]

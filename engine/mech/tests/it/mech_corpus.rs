@@ -212,6 +212,8 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
             "Muscle_modeling/Snippets/lesson6/snip.Muscles.main-3.any",
             "Main.ArmStudy",
             &[
+                // The notice names the segment nothing can hold up (docs/mechanics.md §5).
+                "NOTICE: snip.Muscles.main-3.any(125): ArmStudy.InverseDynamics: No muscle, actuator or reaction can balance the loads on Main.ArmModel.Segs.LowerArm (force 9.587e0 N, moment 4.802e1 Nm): a degree of freedom without an actuator in the direction the loads need.",
                 "ERROR(OBJ.MCH.MUS4): snip.Muscles.main-3.any(125): ArmStudy.InverseDynamics: Muscle recruitment solver: infeasible problem with upper bounds",
             ],
         ),
