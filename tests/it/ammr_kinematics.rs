@@ -203,3 +203,118 @@ fn the_standing_model_stands_on_its_muscles() {
         "calves {right} N and {left} N"
     );
 }
+
+/// The AMMR application mains whose kinematics runs, through their inverse dynamics: one
+/// table row per main (steps, time, largest activity, or the message it stops with), the
+/// rows of the README's sweep table. Slow (an hour in a release build on two cores), so
+/// ignored: `cargo test --release -p anyscript-tests --test it ammr_inverse_dynamics_sweep
+/// -- --ignored --nocapture` with `ANYSCRIPT_CORPUS` set.
+#[test]
+#[ignore]
+fn ammr_inverse_dynamics_sweep() {
+    let mains: &[(&str, &[&str])] = &[
+        (
+            "Application/Examples/BenchPress/BenchPress.Main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Examples/PedalDemoConditional/PedalDemoConditional.Main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Examples/WheelTurn/WheelTurn.Main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Examples/StandingLift/StandingLift.main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Validation/WilkeSpinalDiscPressure/SpinePressureStandingLiftFlexed/SpinePressureStandingLiftFlexed.main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Examples/BikeModel/BikeModel-FullBody.main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Examples/FreePosture/FreePostureFullBodyStatic.Main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Examples/StandingModelScalingDisplay/StandingModelScalingDisplay.Main.any",
+            &["Main.Study"],
+        ),
+        (
+            "Application/Examples/SpineFixationWithForceDepKinematics/SpineFixationWithForceDependentKinematics.main.any",
+            &["Main.Study"],
+        ),
+        ("Application/Examples/Squat/Squat.main.any", &["Main.Study"]),
+        // AnyMoCap: the marker tracking writes the joint angles the inverse dynamics reads.
+        (
+            "Application/MocapExamples/Plug-in-gait_Simple/LowerExtremity.main.any",
+            &[
+                "Main.Studies.MarkerTracking",
+                "Main.Studies.InverseDynamicStudy",
+            ],
+        ),
+        (
+            "Application/MocapExamples/Plug-in-gait_Simple/FullBody.main.any",
+            &[
+                "Main.Studies.MarkerTracking",
+                "Main.Studies.InverseDynamicStudy",
+            ],
+        ),
+    ];
+    for (relative, studies) in mains {
+        let Some(analysis) = ammr_model(relative) else {
+            return;
+        };
+        let cancel = AtomicBool::new(false);
+        let (last, earlier) = studies.split_last().expect("a study");
+        let mut row = None;
+        for study in earlier {
+            let result = mech::run(
+                &analysis,
+                study,
+                Operation::Kinematics,
+                &cancel,
+                &mut |_, _| {},
+            );
+            if result.status != RunStatus::Ok {
+                let message = result.messages.last().map(|m| m.rendered().to_owned());
+                row = Some(format!(
+                    "{study} kinematics stops: {}",
+                    message.unwrap_or_default()
+                ));
+            }
+        }
+        let row = row.unwrap_or_else(|| {
+            let result = mech::run(
+                &analysis,
+                last,
+                Operation::InverseDynamics,
+                &cancel,
+                &mut |_, _| {},
+            );
+            let activity = result
+                .numbers(&format!("{last}.MaxMuscleActivity"))
+                .and_then(|values| values.into_iter().reduce(f64::max));
+            let stop = match result.status {
+                RunStatus::Ok => String::new(),
+                _ => result
+                    .messages
+                    .last()
+                    .map(|m| m.rendered().to_owned())
+                    .unwrap_or_default(),
+            };
+            format!(
+                "{} steps | {:.0} s | {} | {stop}",
+                result.steps,
+                result.elapsed_ms / 1000.0,
+                activity.map_or("-".to_owned(), |a| format!("{a:.3}")),
+            )
+        });
+        println!("| {relative} | {row} |");
+    }
+}
