@@ -11,6 +11,10 @@ use super::{
     Frame, FrameTokens, PTok, Preprocessor, Template, TemplateInfo, TemplateParam, TokText,
 };
 
+/// How deep class template instances may nest, one inside another's body or members, before
+/// the preprocessor takes them for templates that instantiate each other without end.
+const MAX_TEMPLATE_NESTING: usize = 64;
+
 impl Preprocessor<'_> {
     /// Reads a `#class_template` definition from the directive's frame, unexpanded.
     pub(super) fn class_template(&mut self, directive: &PTok) {
@@ -208,7 +212,9 @@ impl Preprocessor<'_> {
         let Some((after, has_body)) = self.instance_opening(&name) else {
             return true;
         };
-        if self.template_depth >= 64 {
+        if self.template_depth >= MAX_TEMPLATE_NESTING
+            || self.template_nesting(head) >= MAX_TEMPLATE_NESTING
+        {
             self.template_error(head, "class templates instantiate each other without end");
             self.emit_runaway_instance(template_name, head, &name, &after, has_body);
             return true;
@@ -265,7 +271,8 @@ impl Preprocessor<'_> {
             self.instance_scope(template_name, &name, &args, &params);
         let class = scope.get("__CLASS__").cloned();
         scope.insert("__NAME__".to_owned(), vec![name.clone()]);
-        let members = self.reference_members(&params, &mut scope, head, expansion);
+        let given: Vec<&str> = args.iter().map(|(arg, _, _)| arg.as_str()).collect();
+        let members = self.reference_members(&params, &given, &mut scope, head, expansion);
         self.emit_instance_head(info_index, class, head, &name, expansion);
         if !has_body {
             self.close_instance(&after, expansion);
@@ -290,6 +297,28 @@ impl Preprocessor<'_> {
             self.push_tokens(members, false);
         }
         true
+    }
+
+    /// How many class template instances `head` stands inside, counted on the chain of
+    /// expansions it came from (up to [`MAX_TEMPLATE_NESTING`]). The body frames count the
+    /// same nesting for instances made with a body; this also counts the instances made
+    /// without one (an argument is missing), whose reference members may hold the next.
+    fn template_nesting(&self, head: &PTok) -> usize {
+        let mut nesting = 0;
+        let mut at = (head.expansion != super::NO_EXPANSION).then_some(head.expansion);
+        while let Some(index) = at {
+            let Some(expansion) = self.expansions.get(index as usize) else {
+                break;
+            };
+            if expansion.template {
+                nesting += 1;
+                if nesting >= MAX_TEMPLATE_NESTING {
+                    break;
+                }
+            }
+            at = expansion.parent;
+        }
+        nesting
     }
 
     /// Whether the instance of `template_name` at `head` stands inside an instance of the
@@ -474,10 +503,12 @@ impl Preprocessor<'_> {
     }
 
     /// The typed reference parameters bound in `scope`, taken out of it as reference members
-    /// of the instance: `Type &Name = argument;`.
+    /// of the instance: `Type &Name = argument;`. `given` names the arguments the instance
+    /// gave (the others are bound to their defaults).
     fn reference_members(
         &self,
         params: &[TemplateParam],
+        given: &[&str],
         scope: &mut HashMap<String, Vec<PTok>>,
         head: &PTok,
         expansion: u32,
@@ -493,11 +524,27 @@ impl Preprocessor<'_> {
             if value.is_empty() {
                 continue;
             }
-            members.extend(ty.iter().cloned());
+            // The template's own text in the members (the type, a default) is part of the
+            // instance, as its body is: a token that no expansion made is marked as the
+            // instance's, so that an instance of the template in a default is seen to stand
+            // inside this one (the bounds on recursion and nesting count it). An argument is
+            // the instance site's text and keeps its origin.
+            let of_instance = |mut token: PTok| {
+                if token.expansion == super::NO_EXPANSION {
+                    token.expansion = expansion;
+                }
+                token
+            };
+            let from_default = !given.contains(&param.name.as_str());
+            members.extend(ty.iter().cloned().map(of_instance));
             members.push(self.synthetic("&", head, expansion));
             members.push(self.synthetic(&param.name, head, expansion));
             members.push(self.synthetic("=", head, expansion));
-            members.extend(value);
+            if from_default {
+                members.extend(value.into_iter().map(of_instance));
+            } else {
+                members.extend(value);
+            }
             members.push(self.synthetic(";", head, expansion));
         }
         members

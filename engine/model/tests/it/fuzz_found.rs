@@ -140,14 +140,16 @@ fn many_instances_with_errors_are_checked_in_linear_time() {
 }
 
 /// Found by the preprocess target's 10-minute run (1 s bound, optimised build): a garbled class
-/// template whose body instantiates it, with wrong arguments, nests 10,000 instances one in the
-/// other, past the depth bound of 64 nested class templates, until the instance cap stops it
-/// (`expansion-limit`, then `nesting-too-deep`): 9 s under the fuzzer, 4.5 s in a release
-/// `lsp-check`. The depth bound is counted on the instances' body frames, and an instance made
-/// without its body (its arguments are wrong) opens none. Not fixed yet.
+/// template one of whose reference parameters has a default that holds an instance of the
+/// template without the required argument. Each instance's reference member made the next one,
+/// nested in it, and 10,000 instances nested past the depth bound of 64 until the instance cap
+/// stopped them (`expansion-limit`, then `nesting-too-deep`): 9 s under the fuzzer, 4.5 s in a
+/// release `lsp-check`. The depth bound was counted on the instances' body frames, and an
+/// instance made without its body (an argument is missing) opens none; it is now also counted
+/// on the chain of expansions, which a default's tokens join as the instance's own.
 #[test]
-#[ignore = "an instance with wrong arguments is not counted by the template depth bound yet"]
 fn a_self_nesting_template_with_wrong_arguments_stops_at_the_depth_bound() {
+    let start = std::time::Instant::now();
     let analysis = analyze_kept_input("nested_instances_past_depth_bound.bin");
     assert!(
         !analysis
@@ -157,15 +159,26 @@ fn a_self_nesting_template_with_wrong_arguments_stops_at_the_depth_bound() {
         "the nesting is stopped at 64 instances: {:#?}",
         analysis.diagnostics
     );
+    assert!(
+        analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "template-syntax"
+                && d.message == "class templates instantiate each other without end"),
+        "the depth bound is reported: {:#?}",
+        analysis.diagnostics
+    );
+    assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
 }
 
 /// Found by the mechanics target's second 10-minute run: a garbled class template `Contact`
-/// whose instances, not nested in one another's expansions, reach the cap of 10,000 class
-/// template instances; 4.2 s in a release `lsp-check`, too slow for an editor. The bound on
-/// recursive instances does not apply. Not fixed yet: a lower cap, or one per template, would.
+/// whose reference parameter's default holds instances of `Contact`, each of which makes
+/// more, reached the cap of 10,000 class template instances; 4.2 s in a release `lsp-check`,
+/// too slow for an editor. The instances in a default were not seen to stand inside the
+/// instance that made them, so the bound on recursive instances did not apply; they now are.
 #[test]
-#[ignore = "the instance cap of 10,000 is reached before any other bound stops this input"]
 fn a_garbled_template_stops_before_the_instance_cap() {
+    let start = std::time::Instant::now();
     let analysis = analyze_kept_input("garbled_template_reaches_the_instance_cap.bin");
     assert!(
         !analysis.diagnostics.iter().any(|d| d
@@ -173,4 +186,16 @@ fn a_garbled_template_stops_before_the_instance_cap() {
             .contains("more than 10000 class template instances")),
         "the instances are stopped before the cap"
     );
+    assert!(
+        analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "expansion-limit"
+                && d.message
+                    .contains("inside its own instances more than 1000 times")
+                || d.message == "class templates instantiate each other without end"),
+        "a bound on recursive templates stops them: {:#?}",
+        analysis.diagnostics
+    );
+    assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
 }
