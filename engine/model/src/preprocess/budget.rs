@@ -23,9 +23,12 @@ pub(super) const MAX_TEMPLATE_INSTANCES: usize = 10_000;
 
 /// The most instances one unit may make of a class template inside an instance of that same
 /// template (a template that instantiates itself, directly or through others). Models use
-/// recursion rarely and shallowly; a runaway one is stopped here, long before the instance cap,
-/// whose 10,000 instances took seconds to analyse.
-pub(super) const MAX_RECURSIVE_TEMPLATE_INSTANCES: usize = 1_000;
+/// recursion rarely and shallowly (a chain of instances is bounded by the nesting depth, 64,
+/// anyway); a runaway one is stopped here, long before the instance cap, whose 10,000
+/// instances took seconds to analyse. 1,000 garbled recursive instances still took about a
+/// second in an optimised build (fuzz inputs whose instances each carry errors); 100 take a
+/// tenth of it.
+pub(super) const MAX_RECURSIVE_TEMPLATE_INSTANCES: usize = 100;
 
 /// What the current macro use has spent; reset when a token that no macro made reaches the
 /// unit.

@@ -192,7 +192,7 @@ fn a_garbled_template_stops_before_the_instance_cap() {
             .iter()
             .any(|d| d.code == "expansion-limit"
                 && d.message
-                    .contains("inside its own instances more than 1000 times")
+                    .contains("inside its own instances more than 100 times")
                 || d.message == "class templates instantiate each other without end"),
         "a bound on recursive templates stops them: {:#?}",
         analysis.diagnostics

@@ -234,7 +234,7 @@ fn templates_that_instantiate_each_other_are_stopped() {
 #[test]
 fn a_template_that_instantiates_itself_twice_is_stopped() {
     // Each instance makes two more: the depth bound (64) alone would allow 2^64 instances. The
-    // instances of a template inside its own instances stop at 1,000.
+    // instances of a template inside its own instances stop at 100.
     let text = "#class_template T() { T a = {}; T b = {}; };\nMain = { T t = {}; };\n";
     let analysis = analysed_text(text);
     let limit: Vec<_> = analysis
@@ -246,7 +246,7 @@ fn a_template_that_instantiates_itself_twice_is_stopped() {
     assert!(
         limit[0]
             .message
-            .contains("inside its own instances more than 1000 times"),
+            .contains("inside its own instances more than 100 times"),
         "{}",
         limit[0].message
     );
