@@ -76,8 +76,11 @@ const PIECES: &[&str] = &[
     "'",
 ];
 
-/// The most edits one input makes: each costs two analyses.
-const MAX_EDITS: usize = 24;
+/// The most edits one input makes: each costs two analyses (the incremental one and the fresh
+/// one it is compared with) and the input is bounded as a whole (1 s in the long runs). With 24
+/// edits, 49 analyses of a small garbled model took 0.63 s of CPU, over a second of wall time
+/// on a loaded machine, although each analysis, what the server does per edit, took 13 ms.
+const MAX_EDITS: usize = 12;
 
 fuzz_target!(|data: &[u8]| {
     let (model, edits) = match data.iter().position(|&byte| byte == 0) {
