@@ -864,7 +864,9 @@ impl<'t> Builder<'_, 't> {
             )),
             "path" | "scoped_path" => {
                 let (dots, segments) = ast::split_path(self.text(left), left.start_byte() as u32);
-                Some((dots, segments))
+                // A path of dots alone (the parser's recovery from `. =`) names nothing; its
+                // syntax error is the report.
+                (!segments.is_empty()).then_some((dots, segments))
             }
             _ => None,
         }
@@ -1091,7 +1093,9 @@ impl<'t> Builder<'_, 't> {
                 continue;
             }
             if let Err((index, within)) = self.target(frame, dots, &segments, create_last) {
-                let segment = &segments[index.min(segments.len().saturating_sub(1))];
+                let Some(segment) = segments.get(index).or(segments.last()) else {
+                    continue;
+                };
                 // The name is there but is a reference whose target does not resolve: that
                 // reference's value is reported, not every use of it.
                 if within.is_some_and(|owner| self.model.child(owner, &segment.name).is_some()) {
