@@ -62,6 +62,23 @@ fn lens_starting(client: &mut LspClient, uri: &str, prefix: &str) -> String {
     }
 }
 
+/// Waits for lens refreshes until a background run of `uri` has ended (a lens that says it
+/// ran, failed or stopped); that lens's title.
+fn lens_ending(client: &mut LspClient, uri: &str) -> String {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        if let Some(title) = titles(client, uri).into_iter().find(|title| {
+            ["■ ", "✓ Kinematics", "✗ Kinematics"]
+                .iter()
+                .any(|end| title.starts_with(end))
+        }) {
+            return title;
+        }
+        assert!(Instant::now() < deadline, "no run of {uri} ended");
+        client.wait_for("workspace/codeLens/refresh", |_| true);
+    }
+}
+
 /// Replaces the whole text of `uri` (version `version`).
 fn replace_text(client: &mut LspClient, uri: &str, version: i64, text: &str) {
     client.notify(
@@ -337,13 +354,17 @@ fn a_fast_model_runs_at_once_after_an_edit() {
     let (dir, main) = arm_model(|model| model);
     // A delay far longer than the run: a lens that comes sooner did not wait for it.
     let delay = Duration::from_millis(3000);
-    let mut client = client_on(dir.path(), json!({"backgroundDelayMs": 3000}));
+    // Fast by a margin no debug build on a loaded machine misses (the default, 50 ms of CPU
+    // time, is for the release build; a debug build's arm takes about that).
+    let mut client = client_on(
+        dir.path(),
+        json!({"backgroundDelayMs": 3000, "fastRunMs": 60000}),
+    );
     let uri = client.open(&main, 1);
     let opened = Instant::now();
     // The first run waits the delay: nothing tells yet how long the model's runs take.
-    let title = lens_starting(&mut client, &uri, "✓ Kinematics: 11 steps");
+    lens_starting(&mut client, &uri, "✓ Kinematics: 11 steps");
     assert!(opened.elapsed() >= delay, "the first run did not wait");
-    assert!(title_ms(&title) < 50.0, "not a fast model: {title}");
     replace_text(
         &mut client,
         &uri,
@@ -458,7 +479,7 @@ fn a_run_at_its_memory_limit_says_so() {
             "backgroundTimeLimitSeconds": 120}),
     );
     let uri = client.open(&main, 1);
-    let title = lens_starting(&mut client, &uri, "■ ");
+    let title = lens_ending(&mut client, &uri);
     assert!(
         title.contains("stopped at the memory limit") && title.contains("click to run"),
         "{title}"

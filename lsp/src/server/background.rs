@@ -28,7 +28,7 @@ use engine::mech::{self, Operation, RunResult, RunStatus};
 use tower_lsp_server::Client;
 
 use super::status::{self, ModelState};
-use super::studies::{self, ActiveRun, Job};
+use super::studies::{self, ActiveRun, Job, RunSettings};
 use super::{State, lock};
 
 /// What the server keeps of background runs.
@@ -64,13 +64,14 @@ struct LastRun {
 }
 
 /// The debounce before the background run of `main` on `analysis`: none when its last
-/// background run of the same studies was fast ([`FAST_RUN_MS`]), else `delay_ms`.
-fn debounce(state: &State, main: &str, analysis: &Analysis, delay_ms: u64) -> u64 {
+/// background run of the same studies was fast (`settings.fast_run_ms`, by default
+/// [`FAST_RUN_MS`]), else `settings.background_delay_ms`.
+fn debounce(state: &State, main: &str, analysis: &Analysis, settings: &RunSettings) -> u64 {
     let fast = state
         .background
         .last_run
         .get(main)
-        .filter(|last| last.cpu_ms < FAST_RUN_MS)
+        .filter(|last| last.cpu_ms < settings.fast_run_ms)
         .is_some_and(|last| {
             let studies = mech::studies(analysis);
             studies.len() == last.studies.len()
@@ -79,7 +80,11 @@ fn debounce(state: &State, main: &str, analysis: &Analysis, delay_ms: u64) -> u6
                     .zip(&last.studies)
                     .all(|((_, now), before)| now == before)
         });
-    if fast { 0 } else { delay_ms }
+    if fast {
+        0
+    } else {
+        settings.background_delay_ms
+    }
 }
 
 /// Stops the background run of `main`, if one goes on: its model changed or closed.
@@ -165,12 +170,7 @@ pub fn schedule(
         return;
     }
     tokio::spawn(async move {
-        let delay_ms = debounce(
-            &lock(&state),
-            &main,
-            &analysis,
-            settings.background_delay_ms,
-        );
+        let delay_ms = debounce(&lock(&state), &main, &analysis, &settings);
         if delay_ms > 0 {
             tokio::time::sleep(std::time::Duration::from_millis(delay_ms)).await;
         }
@@ -495,14 +495,17 @@ fn thread_cpu_ms() -> Option<f64> {
 const MEMORY_CHECK_EVERY: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// Sets `cancel` (and `hit`) once the server's memory has grown by more than `limit` bytes
-/// since the call; `None` where the system does not say how much memory the server holds
+/// from its lowest since the call; `None` where the system does not say how much memory the server holds
 /// ([`memory_bytes`]). Dropping the handle ends the watch.
 pub fn watch_memory(
     limit: u64,
     cancel: Arc<AtomicBool>,
     hit: Arc<AtomicBool>,
 ) -> Option<studies::AbortOnDrop> {
-    let start = memory_bytes()?;
+    // The growth is counted from the lowest memory seen since the start: what other work
+    // held at the start (an analysis, the load warnings' systems) and freed during the run
+    // would otherwise hide the run's own growth.
+    let mut lowest = memory_bytes()?;
     Some(studies::AbortOnDrop(tokio::spawn(async move {
         let mut tick = tokio::time::interval(MEMORY_CHECK_EVERY);
         loop {
@@ -510,7 +513,8 @@ pub fn watch_memory(
             let Some(now) = memory_bytes() else {
                 return;
             };
-            if now.saturating_sub(start) > limit {
+            lowest = lowest.min(now);
+            if now - lowest > limit {
                 hit.store(true, Ordering::Relaxed);
                 cancel.store(true, Ordering::Relaxed);
                 return;

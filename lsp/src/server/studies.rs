@@ -72,6 +72,9 @@ pub struct RunSettings {
     /// `anyscript.run.backgroundDelayMs` (default 500): how long a model must stay unedited
     /// before its background run starts.
     pub background_delay_ms: u64,
+    /// `anyscript.run.fastRunMs` (default [`super::background::FAST_RUN_MS`]): a model whose
+    /// last background run took less CPU time than this runs at once after an edit.
+    pub fast_run_ms: f64,
     /// `anyscript.run.inverseDynamicsOnChange` (default false): whether background runs
     /// include `InverseDynamics`.
     pub inverse_dynamics_on_change: bool,
@@ -94,6 +97,7 @@ impl Default for RunSettings {
             trusted: true,
             background: true,
             background_delay_ms: 500,
+            fast_run_ms: super::background::FAST_RUN_MS,
             inverse_dynamics_on_change: false,
             inverse_dynamics_max_seconds: 2.0,
             background_time_limit_seconds: 10.0,
@@ -127,6 +131,10 @@ impl RunSettings {
             background_delay_ms: get("backgroundDelayMs")
                 .and_then(Value::as_u64)
                 .unwrap_or(defaults.background_delay_ms),
+            fast_run_ms: get("fastRunMs")
+                .and_then(Value::as_f64)
+                .filter(|ms| *ms >= 0.0)
+                .unwrap_or(defaults.fast_run_ms),
             inverse_dynamics_on_change: get("inverseDynamicsOnChange")
                 .and_then(Value::as_bool)
                 .unwrap_or(defaults.inverse_dynamics_on_change),
@@ -1215,9 +1223,16 @@ mod settings_tests {
         assert!(!RunSettings::from_json(&json!({"workspaceTrusted": false})).trusted);
         let background = RunSettings::from_json(&json!({"run": {
             "background": false, "backgroundDelayMs": 50, "inverseDynamicsOnChange": true,
-            "backgroundTimeLimitSeconds": -1, "backgroundMemoryLimitMb": "a lot"}}));
+            "backgroundTimeLimitSeconds": -1, "backgroundMemoryLimitMb": "a lot",
+            "fastRunMs": -3}}));
         assert!(!background.background && background.inverse_dynamics_on_change);
         assert_eq!(background.background_delay_ms, 50);
+        assert_eq!(
+            background.fast_run_ms,
+            super::super::background::FAST_RUN_MS
+        );
+        let fast = RunSettings::from_json(&json!({"run": {"fastRunMs": 200}}));
+        assert_eq!(fast.fast_run_ms, 200.0);
         let defaults = RunSettings::default();
         assert_eq!(
             background.background_time_limit_seconds,
