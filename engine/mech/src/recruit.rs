@@ -322,21 +322,9 @@ fn least_residual(a: &DMatrix<f64>, b: &DVector<f64>, upper_bound: bool) -> Opti
     }
     let mut rhs: Vec<f64> = b.iter().copied().collect();
     let mut row = k;
-    for j in 0..n + 2 * k {
-        t.0.push(row);
-        t.1.push(j);
-        t.2.push(-1.0);
-        rhs.push(0.0);
-        row += 1;
-    }
+    push_bounds(&mut t, &mut rhs, &mut row, 0..n + 2 * k, -1.0, 0.0);
     if upper_bound {
-        for j in 0..n {
-            t.0.push(row);
-            t.1.push(j);
-            t.2.push(1.0);
-            rhs.push(1.0);
-            row += 1;
-        }
+        push_bounds(&mut t, &mut rhs, &mut row, 0..n, 1.0, 1.0);
     }
     let matrix = CscMatrix::new_from_triplets(row, n + 2 * k, t.0, t.1, t.2);
     let cones = [
@@ -576,6 +564,25 @@ fn refined_min_max(
     Ok(activities)
 }
 
+/// One row `coefficient·xⱼ ≤ bound` (in clarabel's `s = b − A x ≥ 0` form) per column `j` of
+/// `columns`, from row `*row` on.
+fn push_bounds(
+    triplets: &mut (Vec<usize>, Vec<usize>, Vec<f64>),
+    rhs: &mut Vec<f64>,
+    row: &mut usize,
+    columns: std::ops::Range<usize>,
+    coefficient: f64,
+    bound: f64,
+) {
+    for j in columns {
+        triplets.0.push(*row);
+        triplets.1.push(j);
+        triplets.2.push(coefficient);
+        rhs.push(bound);
+        *row += 1;
+    }
+}
+
 /// Builds the columns of `block` into a triplet list at `(row0, col0)`.
 fn push_block(
     triplets: &mut (Vec<usize>, Vec<usize>, Vec<f64>),
@@ -621,25 +628,11 @@ fn conic_constraints(
     cones.push(SupportedConeT::ZeroConeT(neq));
     let mut row = neq;
     // a ≥ 0, a ≤ 1, a ≤ β.
-    let mut nonnegative = 0;
-    for i in 0..nm {
-        t.0.push(row);
-        t.1.push(i);
-        t.2.push(-1.0);
-        b.push(0.0);
-        row += 1;
-        nonnegative += 1;
-    }
+    push_bounds(&mut t, &mut b, &mut row, 0..nm, -1.0, 0.0);
     if upper_bound {
-        for i in 0..nm {
-            t.0.push(row);
-            t.1.push(i);
-            t.2.push(1.0);
-            b.push(1.0);
-            row += 1;
-            nonnegative += 1;
-        }
+        push_bounds(&mut t, &mut b, &mut row, 0..nm, 1.0, 1.0);
     }
+    let mut nonnegative = row - neq;
     if criterion == Criterion::MinMax {
         for i in 0..nm {
             t.0.extend([row, row]);
