@@ -49,32 +49,30 @@ fn titles(client: &mut LspClient, uri: &str) -> Vec<String> {
 
 /// Waits for lens refreshes until a lens title of `uri` starts with `prefix`; that title.
 fn lens_starting(client: &mut LspClient, uri: &str, prefix: &str) -> String {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        if let Some(title) = titles(client, uri)
-            .into_iter()
-            .find(|title| title.starts_with(prefix))
-        {
-            return title;
-        }
-        assert!(Instant::now() < deadline, "no lens starting with {prefix}");
-        client.wait_for("workspace/codeLens/refresh", |_| true);
-    }
+    lens_starting_with_any(client, uri, &[prefix])
 }
 
 /// Waits for lens refreshes until a background run of `uri` has ended (a lens that says it
 /// ran, failed or stopped); that lens's title.
 fn lens_ending(client: &mut LspClient, uri: &str) -> String {
+    lens_starting_with_any(client, uri, &["■ ", "✓ Kinematics", "✗ Kinematics"])
+}
+
+/// Waits for lens refreshes until a lens title of `uri` starts with one of `prefixes`; that
+/// title.
+fn lens_starting_with_any(client: &mut LspClient, uri: &str, prefixes: &[&str]) -> String {
     let deadline = Instant::now() + Duration::from_secs(60);
     loop {
-        if let Some(title) = titles(client, uri).into_iter().find(|title| {
-            ["■ ", "✓ Kinematics", "✗ Kinematics"]
-                .iter()
-                .any(|end| title.starts_with(end))
-        }) {
+        if let Some(title) = titles(client, uri)
+            .into_iter()
+            .find(|title| prefixes.iter().any(|prefix| title.starts_with(prefix)))
+        {
             return title;
         }
-        assert!(Instant::now() < deadline, "no run of {uri} ended");
+        assert!(
+            Instant::now() < deadline,
+            "no lens starting with {prefixes:?}"
+        );
         client.wait_for("workspace/codeLens/refresh", |_| true);
     }
 }
