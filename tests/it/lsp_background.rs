@@ -351,12 +351,12 @@ fn title_ms(title: &str) -> f64 {
 fn a_fast_model_runs_at_once_after_an_edit() {
     let (dir, main) = arm_model(|model| model);
     // A delay far longer than the run: a lens that comes sooner did not wait for it.
-    let delay = Duration::from_millis(3000);
+    let delay = Duration::from_millis(4000);
     // Fast by a margin no debug build on a loaded machine misses (the default, 50 ms of CPU
     // time, is for the release build; a debug build's arm takes about that).
     let mut client = client_on(
         dir.path(),
-        json!({"backgroundDelayMs": 3000, "fastRunMs": 60000}),
+        json!({"backgroundDelayMs": 4000, "fastRunMs": 60000}),
     );
     let uri = client.open(&main, 1);
     let opened = Instant::now();
@@ -372,7 +372,7 @@ fn a_fast_model_runs_at_once_after_an_edit() {
     let edited = Instant::now();
     lens_starting(&mut client, &uri, "✓ Kinematics: 12 steps");
     assert!(
-        edited.elapsed() < Duration::from_millis(1500),
+        edited.elapsed() < delay / 2,
         "the run of a fast model waited: {:?}",
         edited.elapsed()
     );

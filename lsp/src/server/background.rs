@@ -232,19 +232,34 @@ async fn run_studies(
 ) {
     let mut messages: Vec<Diagnostic> = Vec::new();
     let studies = mech::studies(analysis);
+    let plans: Vec<_> = {
+        let state = lock(state);
+        studies
+            .iter()
+            .map(|(id, study)| {
+                let class = &analysis.model.object(*id).class;
+                (*id, study.clone(), plan(&state, main, class))
+            })
+            .collect()
+    };
+    let mut left = plans
+        .iter()
+        .map(|(_, _, operations)| operations.len())
+        .sum::<usize>();
     let mut cpu_ms = 0.0;
     let mut stopped = false;
-    'studies: for (id, study) in &studies {
-        let (id, study) = (*id, study.clone());
-        let class = analysis.model.object(id).class.clone();
-        let operations = plan(&lock(state), main, &class);
-        for operation in operations {
+    if left == 0 {
+        finish(&mut lock(state), main, generation, &studies, None);
+        return;
+    }
+    for (id, study, operations) in &plans {
+        for &operation in operations {
             let Some((result, cpu)) =
-                run_one(client, state, main, analysis, (&study, operation), flag).await
+                run_one(client, state, main, analysis, (study, operation), flag).await
             else {
                 return;
             };
-            let publications = {
+            let (publications, failed) = {
                 let mut state = lock(state);
                 if !still_current(&state, main, generation, flag) {
                     // Stopped by an edit, a close or a newer run: nothing of it is shown.
@@ -255,7 +270,7 @@ async fn run_studies(
                     let text = format!("its last background run hit the {limit} limit");
                     state.background.click_only.insert(main.to_owned(), text);
                 }
-                messages.extend(placed_messages(analysis, id, &result));
+                messages.extend(placed_messages(analysis, *id, &result));
                 let failed = result.status != RunStatus::Ok;
                 cpu_ms += cpu.unwrap_or(result.elapsed_ms);
                 stopped |= result.status == RunStatus::Cancelled;
@@ -266,36 +281,71 @@ async fn run_studies(
                     Arc::downgrade(analysis),
                     messages.clone(),
                 );
+                left -= 1;
+                if failed || left == 0 {
+                    // Recorded before the client hears of the last result, so that an edit
+                    // made the moment it shows finds how long the run took.
+                    finish(
+                        &mut state,
+                        main,
+                        generation,
+                        &studies,
+                        (!stopped).then_some(cpu_ms),
+                    );
+                }
                 (publications, failed)
             };
-            let (publications, failed) = publications;
             for (uri, diagnostics, version) in publications {
                 client.publish_diagnostics(uri, diagnostics, version).await;
             }
-            if lock(state).code_lens_refresh {
-                let _ = client.code_lens_refresh().await;
-            }
-            super::inlay::refresh(client, state).await;
+            refresh_views(client, state);
             if failed {
                 // A failed or stopped operation stops the ones after it, in every study.
-                break 'studies;
+                return;
             }
         }
     }
-    let mut state = lock(state);
+}
+
+/// Records the end of the background run of `main` (analysis `generation`) of `studies`: the
+/// CPU time it took, or `None` for a run stopped at a limit or by the user, which tells nothing
+/// of how long a whole one takes.
+fn finish(
+    state: &mut State,
+    main: &str,
+    generation: u64,
+    studies: &[(engine::model::ObjectId, String)],
+    cpu_ms: Option<f64>,
+) {
     if state.generation.get(main).copied() == Some(generation) {
         state.background.finished += 1;
     }
-    if stopped {
-        // A run stopped at a limit or by the user tells nothing of how long a whole one takes.
-        state.background.last_run.remove(main);
-    } else {
-        let studies = studies.into_iter().map(|(_, name)| name).collect();
-        state
-            .background
-            .last_run
-            .insert(main.to_owned(), LastRun { studies, cpu_ms });
+    match cpu_ms {
+        Some(cpu_ms) => {
+            let studies = studies.iter().map(|(_, name)| name.clone()).collect();
+            state
+                .background
+                .last_run
+                .insert(main.to_owned(), LastRun { studies, cpu_ms });
+        }
+        None => {
+            state.background.last_run.remove(main);
+        }
     }
+}
+
+/// Asks the client to refresh the lenses and the inlay hints, without waiting for its answers:
+/// the run goes on to its next operation, or records how long it took, at once. An edit that
+/// comes the moment the client shows the last lens must find the run's time recorded, else a
+/// fast model waits the debounce.
+fn refresh_views(client: &Client, state: &Arc<Mutex<State>>) {
+    let (client, state) = (client.clone(), state.clone());
+    tokio::spawn(async move {
+        if lock(&state).code_lens_refresh {
+            let _ = client.code_lens_refresh().await;
+        }
+        super::inlay::refresh(&client, &state).await;
+    });
 }
 
 /// The limit a stopped run hit, if any.

@@ -956,16 +956,23 @@ pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
         background,
         cpu_ms,
     } = job;
+    // The engine polls a flag of this job's own: its limits set that one, never `cancel`,
+    // which the operations after it share. A limit that fires just as the job ends (the
+    // memory watch's next look comes after the last step) must not stop the next operation
+    // before it starts, silently. An edit, a close or the user's cancel reaches it through
+    // the forward.
+    let stop = Arc::new(AtomicBool::new(cancel.load(Ordering::Relaxed)));
+    let _forward = forward_cancel(cancel, stop.clone());
     let timed_out = Arc::new(AtomicBool::new(false));
     let _timer = settings
         .time_limit()
-        .map(|limit| stop_after(limit, cancel.clone(), timed_out.clone()));
+        .map(|limit| stop_after(limit, stop.clone(), timed_out.clone()));
     let out_of_memory = Arc::new(AtomicBool::new(false));
     let _memory_watch = (background && settings.background_memory_limit_mb > 0)
         .then(|| {
             super::background::watch_memory(
                 settings.background_memory_limit_mb.saturating_mul(1 << 20),
-                cancel.clone(),
+                stop.clone(),
                 out_of_memory.clone(),
             )
         })
@@ -988,7 +995,7 @@ pub(super) async fn run_job(client: &Client, job: Job) -> RunResult {
         None
     };
     let (steps_sender, mut steps) = tokio::sync::mpsc::unbounded_channel::<(usize, usize)>();
-    let flag = cancel.clone();
+    let flag = stop;
     let work = move || {
         std::panic::catch_unwind(AssertUnwindSafe(|| {
             let mut result = mech::run_calibrated(
@@ -1107,6 +1114,21 @@ async fn sleep_or_never(duration: Option<std::time::Duration>) {
         Some(duration) => tokio::time::sleep(duration).await,
         None => std::future::pending().await,
     }
+}
+
+/// How often a job looks whether its run was cancelled (an edit, a close, the user).
+const FORWARD_CANCEL_EVERY: std::time::Duration = std::time::Duration::from_millis(5);
+
+/// Sets `stop` once `cancel` is set, looking every [`FORWARD_CANCEL_EVERY`]. Dropping the
+/// handle ends the forward.
+fn forward_cancel(cancel: Arc<AtomicBool>, stop: Arc<AtomicBool>) -> AbortOnDrop {
+    AbortOnDrop(tokio::spawn(async move {
+        let mut tick = tokio::time::interval(FORWARD_CANCEL_EVERY);
+        while !cancel.load(Ordering::Relaxed) {
+            tick.tick().await;
+        }
+        stop.store(true, Ordering::Relaxed);
+    }))
 }
 
 /// Sets `cancel` (and `timed_out`) once `limit` has passed; the run then stops before its next
