@@ -36,7 +36,9 @@ use std::collections::BTreeMap;
 use rustc_hash::FxHashMap as HashMap;
 use std::sync::OnceLock;
 
-pub use anyscript_syntax::strsim::{closest, levenshtein, max_suggestion_distance};
+pub use anyscript_syntax::strsim::{
+    closest, levenshtein, levenshtein_within, max_suggestion_distance,
+};
 
 /// The catalog data file, embedded at compile time.
 pub const CATALOG_JSON: &str = include_str!("classes.json");

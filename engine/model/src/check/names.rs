@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use std::ops::Range;
 
 use super::Checker;
-use crate::catalog::{closest, levenshtein};
+use crate::catalog::{closest, levenshtein_within};
 use crate::model::{ExprKind, ObjectId, ObjectKind, Resolution};
 use anyscript_syntax::diagnostics::Severity;
 
@@ -316,7 +316,7 @@ impl<'a> Checker<'a> {
                 child_name.len() >= 4
                     && ***child_name != *segment.name
                     && (child_name.eq_ignore_ascii_case(&segment.name)
-                        || levenshtein(child_name, &segment.name) <= 2)
+                        || levenshtein_within(child_name, &segment.name, 2).is_some())
             })?;
         let class = &object.class;
         let why = if owner_class.is_some() {

@@ -181,12 +181,14 @@ impl Preprocessor<'_> {
                         .macros
                         .keys()
                         .filter(|name| name.len() >= 4 && *name != text)
-                        .map(|name| {
-                            let distance =
-                                crate::catalog::levenshtein(&lowered, &name.to_lowercase());
-                            (distance, name)
+                        .filter_map(|name| {
+                            let distance = crate::catalog::levenshtein_within(
+                                &lowered,
+                                &name.to_lowercase(),
+                                2,
+                            )?;
+                            Some((distance, name))
                         })
-                        .filter(|(distance, _)| *distance <= 2)
                         .min()
                         .map(|(_, name)| name.clone());
                     if let Some(near) = near {
