@@ -52,7 +52,7 @@ fn main() {
             let site = Evaluator::winning_site(model, *leaf);
             let text = site
                 .map(|s| {
-                    let range = s.expr.range.clone();
+                    let range = s.expr_range();
                     analysis.unit.text[range.start as usize..range.end as usize].to_owned()
                 })
                 .unwrap_or_else(|| "<no value>".into());

@@ -53,7 +53,7 @@ fn candidates(analysis: &Analysis) -> Vec<Sample> {
     let mut out = Vec::new();
     for object in model.objects() {
         for site in &object.values {
-            site.expr.walk(&mut |expr| {
+            site.expr().walk(&mut |expr| {
                 let ExprKind::Path { dots, segments } = &expr.kind else {
                     return;
                 };

@@ -45,14 +45,15 @@ pub fn document_colors(analysis: &Analysis, file: FileId) -> Vec<Color> {
             continue;
         }
         for site in &object.values {
-            let unit_range = site.expr.range.start as usize..site.expr.range.end as usize;
+            let expr_range = site.expr_range();
+            let unit_range = expr_range.start as usize..expr_range.end as usize;
             let Some(location) = analysis.unit.source_location(unit_range) else {
                 continue;
             };
             if location.file != file || colors.iter().any(|c| c.range == location.range) {
                 continue;
             }
-            let Some(rgb) = rgb_of(&evaluator.eval(&site.expr, site.frame)) else {
+            let Some(rgb) = rgb_of(&evaluator.eval(&site.expr(), site.frame)) else {
                 continue;
             };
             let written = text.get(location.range.clone()).unwrap_or("");

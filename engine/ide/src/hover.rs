@@ -381,13 +381,14 @@ fn expression_hover(analysis: &Analysis, file: FileId, offset: usize) -> Option<
     let unit_offsets = analysis.unit.unit_offsets(file, offset);
     for unit_offset in unit_offsets {
         let unit_offset = unit_offset as u32;
-        let mut best: Option<(&Expr, FrameId)> = None;
+        let mut best: Option<(Expr, FrameId)> = None;
         for object in analysis.model.objects() {
             for site in &object.values {
-                if site.expr.range.start > unit_offset || unit_offset > site.expr.range.end {
+                let expr_range = site.expr_range();
+                if expr_range.start > unit_offset || unit_offset > expr_range.end {
                     continue;
                 }
-                walk_ref(&site.expr, &mut |expr| {
+                walk_ref(&site.expr(), &mut |expr| {
                     let interesting = !matches!(
                         expr.kind,
                         ExprKind::Number(_)
@@ -398,9 +399,11 @@ fn expression_hover(analysis: &Analysis, file: FileId, offset: usize) -> Option<
                     if interesting
                         && expr.range.start <= unit_offset
                         && unit_offset < expr.range.end
-                        && best.is_none_or(|(b, _)| expr.range.len() < b.range.len())
+                        && best
+                            .as_ref()
+                            .is_none_or(|(b, _)| expr.range.len() < b.range.len())
                     {
-                        best = Some((expr, site.frame));
+                        best = Some((expr.clone(), site.frame));
                     }
                 });
             }
@@ -409,7 +412,7 @@ fn expression_hover(analysis: &Analysis, file: FileId, offset: usize) -> Option<
             continue;
         };
         let model = &analysis.model;
-        let value = Evaluator::new(model, catalog()).eval(expr, frame);
+        let value = Evaluator::new(model, catalog()).eval(&expr, frame);
         if !known(&value) {
             continue;
         }

@@ -78,10 +78,10 @@ pub fn hit_at_unit(analysis: &Analysis, offset: u32) -> Option<Hit> {
     // A name in a value.
     for object in model.objects() {
         for site in &object.values {
-            if !contains(&site.expr.range, offset) {
+            if !contains(&site.expr_range(), offset) {
                 continue;
             }
-            if let Some(hit) = path_hit(analysis, &site.expr, site.frame, offset) {
+            if let Some(hit) = path_hit(analysis, &site.expr(), site.frame, offset) {
                 return Some(hit);
             }
         }

@@ -128,7 +128,7 @@ fn site_occurrences(
             out,
         );
     }
-    site.expr.walk(&mut |expr| {
+    site.expr().walk(&mut |expr| {
         if let ExprKind::Path { dots, segments } = &expr.kind {
             push_path(analysis, site.frame, *dots, segments, Role::Read, None, out);
         }

@@ -125,7 +125,7 @@ fn occurrences_in_file(analysis: &Analysis, file: FileId) -> Vec<Occurrence> {
             || object
                 .values
                 .iter()
-                .any(|site| starts_in(site.target.start) || starts_in(site.expr.range.start))
+                .any(|site| starts_in(site.target.start) || starts_in(site.expr_range().start))
             || object.reopened.iter().any(|lhs| starts_in(lhs.start));
         if relevant {
             wanted.insert(ObjectId(index as u32));

@@ -845,7 +845,7 @@ fn collect(
 /// The operation an `Analysis` entry points to: `(study path, operation)`.
 fn operation_of(model: &Model, catalog: &Catalog, entry: ObjectId) -> Option<(String, Operation)> {
     let site = model.object(entry).values.first()?;
-    let ExprKind::Path { dots, segments } = &site.expr.kind else {
+    let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
         return None;
     };
     let (owner, name) = match model.resolve(site.frame, *dots, segments, catalog) {
@@ -875,7 +875,7 @@ fn variable(
         .and_then(|val| Evaluator::winning_site(model, val))
         .ok_or_else(|| format!("{name}.Val : the design variable names no model value to vary"))?;
     let mut indices = Vec::new();
-    let mut expr = &site.expr;
+    let mut expr = site.expr_unplaced();
     while let ExprKind::Index(inner, index) = &expr.kind {
         let index = evaluator.eval(index, site.frame).as_number();
         match index {
@@ -956,7 +956,7 @@ fn measure(model: &Model, object: ObjectId) -> Result<Measure, String> {
     let role = match model
         .child(object, "Type")
         .and_then(|id| Evaluator::winning_site(model, id))
-        .map(|site| &site.expr.kind)
+        .map(|site| &site.expr_unplaced().kind)
     {
         None => Role::Recorded,
         Some(ExprKind::Path { segments, .. }) if segments.len() == 1 => {
@@ -985,7 +985,7 @@ fn measure(model: &Model, object: ObjectId) -> Result<Measure, String> {
     Ok(Measure {
         object,
         name,
-        expr: site.expr.clone(),
+        expr: site.expr_unplaced().clone(),
         frame: site.frame,
         role,
     })

@@ -53,7 +53,7 @@ fn eval(context: &mut Context<'_, '_>, expr: &Expr, frame: FrameId, t: f64, dept
             }
             match super::system::resolve_state(model, catalog, frame, *dots, segments) {
                 Resolution::Object(id) => match Evaluator::winning_site(model, id) {
-                    Some(site) => eval(context, &site.expr, site.frame, t, depth + 1),
+                    Some(site) => eval(context, site.expr_unplaced(), site.frame, t, depth + 1),
                     None => Value::Unknown,
                 },
                 Resolution::Member { ref name, .. } | Resolution::Global(ref name)

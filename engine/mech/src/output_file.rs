@@ -355,9 +355,9 @@ fn values_columns(
     if let Some(values) = analysis.model.member_at(id, "Values")
         && let Some(site) = Evaluator::winning_site(model, values)
     {
-        let items = match &site.expr.kind {
+        let items = match &site.expr_unplaced().kind {
             ExprKind::Array(items) => items.iter().collect(),
-            _ => vec![&site.expr],
+            _ => vec![site.expr_unplaced()],
         };
         let mut taken: Vec<String> = columns.iter().map(column_name).map(str::to_owned).collect();
         for item in items {

@@ -194,7 +194,7 @@ fn plan(
 /// The identifier a member is set to (`Type = LowPass;`), if it is set to one.
 fn identifier(model: &Model, member: ObjectId) -> Option<String> {
     let site = Evaluator::winning_site(model, member)?;
-    match &site.expr.kind {
+    match &site.expr_unplaced().kind {
         ExprKind::Path { segments, .. } => segments.last().map(|s| s.name.clone()),
         _ => None,
     }

@@ -818,7 +818,7 @@ impl<'a> Checker<'a> {
             && class.folder_like
             && !object.has_body
             && matches!(
-                expression_value.map(|site| &site.expr.kind),
+                expression_value.map(|site| &site.expr_unplaced().kind),
                 Some(ExprKind::Path { .. })
             );
         if folder_given_a_path {
@@ -1066,7 +1066,7 @@ impl<'a> Checker<'a> {
             .model
             .child(id, "UseInertiaObjects")
             .and_then(|child| self.model.object(child).values.first())
-            .is_some_and(|site| match &site.expr.kind {
+            .is_some_and(|site| match &site.expr_unplaced().kind {
                 ExprKind::Path { segments, .. } => segments.len() == 1 && segments[0].name == "On",
                 ExprKind::Number(value) => *value != 0.0,
                 _ => false,
@@ -1139,7 +1139,7 @@ impl<'a> Checker<'a> {
             let Some(site) = object.values.first() else {
                 return;
             };
-            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+            let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
                 return;
             };
             match self
@@ -1309,7 +1309,7 @@ impl<'a> Checker<'a> {
                 Evaluator::winning_site(self.model, child)
             };
             let is_fatal = member("Type").is_some_and(|site| {
-                matches!(&site.expr.kind, ExprKind::Path { segments, .. }
+                matches!(&site.expr_unplaced().kind, ExprKind::Path { segments, .. }
                     if segments.last().is_some_and(|s| &*s.name == "MSG_ErrorFatal"))
             });
             let Some(trigger) = self.model.child(id, "TriggerPreProcess") else {

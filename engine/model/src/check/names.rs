@@ -37,7 +37,8 @@ impl<'a> Checker<'a> {
         {
             for site in &object.values {
                 let frame = site.frame;
-                site.expr.walk(&mut |expr| {
+                let root = site.expr();
+                root.walk(&mut |expr| {
                     match &expr.kind {
                         ExprKind::Path { dots, segments } => {
                             match self.model.resolve(frame, *dots, segments, self.catalog) {
@@ -89,7 +90,7 @@ impl<'a> Checker<'a> {
                                 Resolution::Unverified { owner, segment } => {
                                     // `Type = BSpline;`: the whole value of a member that takes
                                     // an enumeration value, and a slip of one.
-                                    if std::ptr::eq(expr, &site.expr)
+                                    if std::ptr::eq(expr, &*root)
                                         && let Some(problem) = self.misspelled_enumeration_value(id, *dots, segments)
                                     {
                                         problems.push(problem);
@@ -98,7 +99,7 @@ impl<'a> Checker<'a> {
                                     // The path's own value of a reference: its declared class
                                     // says what the last name must be.
                                     let reference = (object.kind == ObjectKind::Reference
-                                        && std::ptr::eq(expr, &site.expr))
+                                        && std::ptr::eq(expr, &*root))
                                     .then_some(&*object.class);
                                     let unverified = Unverified { frame, dots: *dots, segments, owner, segment, reference };
                                     problems.extend(self.unverified_path(&unverified));

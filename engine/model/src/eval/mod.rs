@@ -278,7 +278,7 @@ impl<'a> Evaluator<'a> {
                 let name = self.model.absolute_name(id);
                 self.problem_of(
                     Some(id),
-                    site.expr.range.clone(),
+                    site.expr_range(),
                     "eval-cycle",
                     format!("{name} : the value depends on itself"),
                 );
@@ -291,13 +291,13 @@ impl<'a> Evaluator<'a> {
             self.memo.insert(id, value.clone());
             return value;
         };
-        let (expr, frame) = (&site.expr, site.frame);
+        let (expr, frame) = (site.expr(), site.frame);
         if self.depth > MAX_DEPTH {
             return Value::Unknown;
         }
         self.active.push(id);
         self.depth += 1;
-        let value = self.eval(expr, frame);
+        let value = self.eval(&expr, frame);
         self.depth -= 1;
         self.active.pop();
         self.memo.insert(id, value.clone());
@@ -346,7 +346,7 @@ impl<'a> Evaluator<'a> {
                 types::type_problem(&object.class, object.kind, &object.name, &value)
                 && let Some(site) = Self::winning_site(self.model, id)
             {
-                self.problem_of(Some(id), site.expr.range.clone(), code, message);
+                self.problem_of(Some(id), site.expr_range(), code, message);
                 continue;
             }
             let expected = match &*object.class {
@@ -371,12 +371,7 @@ impl<'a> Evaluator<'a> {
                     object.class,
                     value.describe()
                 );
-                self.problem_of(
-                    Some(id),
-                    site.expr.range.clone(),
-                    "wrong-dimension",
-                    message,
-                );
+                self.problem_of(Some(id), site.expr_range(), "wrong-dimension", message);
             }
         }
         std::mem::take(&mut self.problems)

@@ -809,10 +809,7 @@ mod from_model {
             id: ObjectId,
         ) -> Option<(Vec<Vector3<f64>>, Vec<Vector3<f64>>, Range<u32>)> {
             let member = self.model.member_at(id, "Points0")?;
-            let range = Evaluator::winning_site(self.model, member)?
-                .expr
-                .range
-                .clone();
+            let range = Evaluator::winning_site(self.model, member)?.expr_range();
             let source = to_points(&self.set_member(id, "Points0")?)?;
             let target = to_points(&self.set_member(id, "Points1")?)?;
             Some((source, target, range))
@@ -833,7 +830,7 @@ mod from_model {
             let mut member = self.model.member_at(id, path)?;
             for _ in 0..MAX_CHAIN {
                 let site = Evaluator::winning_site(self.model, member)?;
-                let ExprKind::Path { dots, segments } = &site.expr.kind else {
+                let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
                     return None;
                 };
                 match self

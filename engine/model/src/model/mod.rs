@@ -15,6 +15,7 @@
 pub mod ast;
 mod patch;
 
+use std::borrow::Cow;
 use std::hash::BuildHasher;
 use std::sync::Arc;
 
@@ -54,10 +55,14 @@ pub enum ObjectKind {
 }
 
 /// One value given to an object: its declaration's initialiser or an assignment.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct ValueSite {
-    /// The value.
-    pub expr: Expr,
+    /// The value, shared by the models patched from this one: an edit before the statement
+    /// moves it as a whole, which `expr_moved` records instead of copying it. Read it through
+    /// [`ValueSite::expr`].
+    expr: Arc<Expr>,
+    /// How far every unit range of `expr` has moved since it was built.
+    expr_moved: i32,
     /// The frame it is read in (where its names resolve).
     pub frame: FrameId,
     /// `??=`: used only if no plain `=` assigns the object.
@@ -72,6 +77,53 @@ pub struct ValueSite {
     pub target: Range<u32>,
     /// Whether it is the initialiser of a declaration.
     pub declaration: bool,
+}
+
+impl ValueSite {
+    /// The value, its unit ranges where they are now: borrowed, or for a value that an edit
+    /// before it moved, a moved copy.
+    pub fn expr(&self) -> Cow<'_, Expr> {
+        if self.expr_moved == 0 {
+            return Cow::Borrowed(&self.expr);
+        }
+        let mut expr = Expr::clone(&self.expr);
+        expr.offset(self.expr_moved);
+        Cow::Owned(expr)
+    }
+
+    /// The value with its unit ranges as they were built, which an edit may since have moved:
+    /// for the readers that use no range of it and must not copy it (name resolution, the
+    /// mechanics, which evaluates values and places its messages at objects, not expressions).
+    pub fn expr_unplaced(&self) -> &Expr {
+        &self.expr
+    }
+
+    /// The unit range of the whole value, where it is now.
+    pub fn expr_range(&self) -> Range<u32> {
+        let range = self.expr.range.clone();
+        range.start.wrapping_add_signed(self.expr_moved)
+            ..range.end.wrapping_add_signed(self.expr_moved)
+    }
+
+    /// Replaces the value by `expr`, whose ranges are where they are now.
+    pub(crate) fn set_expr(&mut self, expr: Expr) {
+        self.expr = Arc::new(expr);
+        self.expr_moved = 0;
+    }
+}
+
+impl PartialEq for ValueSite {
+    /// Equal when they give the same value at the same places, however the ranges are kept.
+    fn eq(&self, other: &Self) -> bool {
+        self.frame == other.frame
+            && self.optional == other.optional
+            && self.var == other.var
+            && self.class_default == other.class_default
+            && self.statement == other.statement
+            && self.target == other.target
+            && self.declaration == other.declaration
+            && *self.expr() == *other.expr()
+    }
 }
 
 /// An object of the model.
@@ -322,7 +374,8 @@ impl Model {
                 return Some(current);
             }
             let site = object.values.first()?;
-            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+            // Resolution reads names only, not the ranges that an edit may have moved.
+            let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
                 return None;
             };
             match self.resolve_path_inner(site.frame, *dots, segments, catalog, false) {
@@ -549,7 +602,8 @@ impl Model {
         object.frame = Some(frame);
         if let Some(expr) = value {
             object.values.push(ValueSite {
-                expr,
+                expr: Arc::new(expr),
+                expr_moved: 0,
                 frame,
                 optional: false,
                 var: false,
@@ -821,10 +875,11 @@ impl<'t> Builder<'_, 't> {
                 self.walk_statements(value, body_frame);
             }
             "default_value" => self.model.object_mut(id).values.push(ValueSite {
-                expr: Expr {
+                expr: Arc::new(Expr {
                     kind: ExprKind::Invalid,
                     range: urange(value),
-                },
+                }),
+                expr_moved: 0,
                 frame,
                 optional,
                 var,
@@ -836,7 +891,8 @@ impl<'t> Builder<'_, 't> {
             _ => {
                 let expr = self.value_expr(value);
                 self.model.object_mut(id).values.push(ValueSite {
-                    expr,
+                    expr: Arc::new(expr),
+                    expr_moved: 0,
                     frame,
                     optional,
                     var,
@@ -920,7 +976,8 @@ impl<'t> Builder<'_, 't> {
             (self.value_expr(value), false)
         };
         let site = ValueSite {
-            expr,
+            expr: Arc::new(expr),
+            expr_moved: 0,
             frame,
             optional,
             var,

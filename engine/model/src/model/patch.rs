@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::{Expr, ExprKind, Finding, Model, Object, ObjectId, ObjectKind, Segment};
+use super::{Expr, ExprKind, Finding, Model, Object, ObjectId, ObjectKind, Segment, ValueSite};
 use anyscript_syntax::edit::TextEdit;
 
 impl Model {
@@ -65,7 +65,7 @@ impl Model {
         let mut changed = Vec::with_capacity(sites.len());
         for (index, site_index, expr) in sites {
             let id = ObjectId(index as u32);
-            model.object_mut(id).values[site_index].expr = expr;
+            model.object_mut(id).values[site_index].set_expr(expr);
             changed.push(id);
         }
         Some((model, changed))
@@ -151,13 +151,74 @@ fn shift_object(object: &mut Object, edit: &TextEdit) {
     }
     object.reopened.iter_mut().for_each(range);
     for site in &mut object.values {
-        range(&mut site.statement);
-        range(&mut site.target);
-        site.expr.shift(edit);
+        shift_site(site, edit);
     }
 }
 
+/// Moves a value site by `edit`. A value wholly after the edit moves as a whole: its
+/// expression is shared with the previous model and the move recorded beside it, so that a
+/// digit typed early in the unit copies no expression after it. A value the edit does not
+/// reach stays as it is; only one that the edit overlaps is copied and moved range by range.
+fn shift_site(site: &mut ValueSite, edit: &TextEdit) {
+    let statement = &site.statement;
+    let start = statement.start as usize;
+    if start > edit.start && start >= edit.old_end {
+        // Every range of the value starts at or after the statement, so past the replaced
+        // text: each moves by the edit's delta (see `TextEdit::shift_range`).
+        if let Ok(delta) = i32::try_from(edit.delta())
+            && let Some(moved) = site.expr_moved.checked_add(delta)
+        {
+            site.statement = edit.shift_range32(site.statement.clone());
+            site.target = edit.shift_range32(site.target.clone());
+            site.expr_moved = moved;
+            return;
+        }
+    } else if statement.end as usize <= edit.start && site.target.end as usize <= edit.start {
+        return;
+    }
+    let mut expr = Expr::clone(&site.expr);
+    expr.offset(site.expr_moved);
+    expr.shift(edit);
+    site.expr = Arc::new(expr);
+    site.expr_moved = 0;
+    site.statement = edit.shift_range32(site.statement.clone());
+    site.target = edit.shift_range32(site.target.clone());
+}
+
 impl Expr {
+    /// Adds `delta` to every range of the expression and everything in it.
+    pub(crate) fn offset(&mut self, delta: i32) {
+        let moved = |range: &mut Range<u32>| {
+            *range = range.start.wrapping_add_signed(delta)..range.end.wrapping_add_signed(delta);
+        };
+        moved(&mut self.range);
+        let segments =
+            |segments: &mut Vec<Segment>| segments.iter_mut().for_each(|s| moved(&mut s.range));
+        match &mut self.kind {
+            ExprKind::Path { segments: path, .. } => segments(path),
+            ExprKind::Array(items) => items.iter_mut().for_each(|item| item.offset(delta)),
+            ExprKind::Unary(_, inner) | ExprKind::Transpose(inner) | ExprKind::Pointer(inner) => {
+                inner.offset(delta)
+            }
+            ExprKind::Member(inner, path) => {
+                inner.offset(delta);
+                segments(path);
+            }
+            ExprKind::Binary(_, left, right) | ExprKind::Index(left, right) => {
+                left.offset(delta);
+                right.offset(delta);
+            }
+            ExprKind::Call(callee, args) => {
+                callee.offset(delta);
+                args.iter_mut().for_each(|arg| arg.offset(delta));
+            }
+            ExprKind::Number(_)
+            | ExprKind::Str(_)
+            | ExprKind::Placeholder(_)
+            | ExprKind::Invalid => {}
+        }
+    }
+
     /// Moves the ranges of the expression and everything in it by `edit`.
     pub fn shift(&mut self, edit: &TextEdit) {
         if edit.is_empty() {

@@ -74,7 +74,7 @@ fn dots_climb_the_way_the_text_went() {
     let v12 = find(&model, "Main.F1.v12");
     assert_eq!(model.object(v12).values.len(), 1);
     let site = &model.object(v12).values[0];
-    let ExprKind::Path { dots, segments } = &site.expr.kind else {
+    let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
         panic!("not a path")
     };
     assert_eq!(
@@ -83,7 +83,7 @@ fn dots_climb_the_way_the_text_went() {
     );
     let d = find(&model, "Main.Model.Drivers.LegDriver.D");
     let site = &model.object(d).values[0];
-    let ExprKind::Path { dots, segments } = &site.expr.kind else {
+    let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
         panic!("not a path")
     };
     assert_eq!(

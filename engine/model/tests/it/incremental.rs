@@ -441,6 +441,42 @@ fn a_value_edit_is_patched_and_matches_a_fresh_analysis() {
 }
 
 #[test]
+fn digits_typed_one_after_another_move_the_values_after_them() {
+    // Each digit typed moves every value after it without copying it (the move is kept beside
+    // the shared expression): the moves add up over the edits, and a value that reports an
+    // error after them must report it where a fresh analysis does.
+    let files = fixture_files();
+    let options = AnalysisOptions::default();
+    let mut memory = MemoryFiles::new();
+    for (path, text) in &files {
+        memory.insert(path, text);
+    }
+    let broken = files["/m/main.any"].replace(
+        "AnyVar Quarter = Half / 2;",
+        "AnyVar Quarter = Half / 2 + Nowhere.x;",
+    );
+    memory.insert("/m/main.any", &broken);
+    let mut previous = analyze(&memory, "/m/main.any", &options);
+    assert!(previous.error_count() > 0, "{:?}", previous.diagnostics);
+    let mut text = broken;
+    for typed in ["1", "2", "", "3"] {
+        // Typed after the `1` of `Scale = 1.5`; the empty step deletes the digit typed last.
+        let at = text.find("Scale = 1").expect("the value") + "Scale = 1".len();
+        if typed.is_empty() {
+            text.remove(at);
+        } else {
+            text.insert_str(at, typed);
+        }
+        memory.insert("/m/main.any", &text);
+        let again = analyze_after(&memory, "/m/main.any", &options, Some(&previous));
+        let fresh = analyze(&memory, "/m/main.any", &options);
+        assert_eq!(again.reuse(), Reuse::PatchedValue, "{text}");
+        assert_eq!(differences(&again, &fresh), Vec::<String>::new(), "{text}");
+        previous = again;
+    }
+}
+
+#[test]
 fn a_long_run_of_comment_edits_then_a_value_edit_matches_a_fresh_analysis() {
     // Comment edits keep their moves beside the shared source map until there are too many,
     // then apply them; a value edit afterwards copies the map through the kept moves. Two

@@ -166,8 +166,8 @@ impl Collector<'_> {
             let Some(site) = self.model.object(child).values.first() else {
                 continue;
             };
-            let target = describe_path(&site.expr);
-            let built_in = match &site.expr.kind {
+            let target = describe_path(site.expr_unplaced());
+            let built_in = match &site.expr_unplaced().kind {
                 ExprKind::Path { dots, segments } => {
                     match self
                         .model

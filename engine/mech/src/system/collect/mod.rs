@@ -115,7 +115,7 @@ pub(crate) fn joint_linear_reference(
         return None;
     }
     let site = object.values.first()?;
-    let ExprKind::Path { dots, segments } = &site.expr.kind else {
+    let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
         return None;
     };
     let (last, owner) = segments.split_last()?;
@@ -304,7 +304,9 @@ pub(crate) fn varies(model: &Model, catalog: &Catalog, expr: &Expr, frame: Frame
                 match resolve_state(model, catalog, frame, *dots, segments) {
                     anyscript_model::model::Resolution::Object(id) => {
                         match Evaluator::winning_site(model, id) {
-                            Some(site) => walk(model, catalog, &site.expr, site.frame, depth + 1),
+                            Some(site) => {
+                                walk(model, catalog, site.expr_unplaced(), site.frame, depth + 1)
+                            }
                             None => false,
                         }
                     }
@@ -408,7 +410,7 @@ impl Collector<'_> {
             return Some(Vec::new());
         };
         let mut out = Vec::new();
-        self.pointed(&site.expr, site.frame, 0, &mut out)?;
+        self.pointed(site.expr_unplaced(), site.frame, 0, &mut out)?;
         Some(out)
     }
 
@@ -456,7 +458,7 @@ impl Collector<'_> {
                 };
                 let object = self.model.follow(object, self.catalog)?;
                 let site = Evaluator::winning_site(self.model, object)?;
-                self.pointed(&site.expr, site.frame, depth + 1, out)
+                self.pointed(site.expr_unplaced(), site.frame, depth + 1, out)
             }
             _ => None,
         }
@@ -466,7 +468,7 @@ impl Collector<'_> {
     /// class with no object of its own.
     fn reference_name(&self, reference: ObjectId) -> Option<String> {
         let site = Evaluator::winning_site(self.model, reference)?;
-        self.path_name(&site.expr, site.frame)
+        self.path_name(site.expr_unplaced(), site.frame)
     }
 
     /// The absolute name a path (or a pointer to one) read in `frame` names, also when it
@@ -585,7 +587,7 @@ impl Collector<'_> {
         }
         let site = Evaluator::winning_site(self.model, member)?.clone();
         let mut out = Vec::new();
-        self.names(&site.expr, site.frame, depth, &mut out)
+        self.names(site.expr_unplaced(), site.frame, depth, &mut out)
             .then_some(out)
     }
 
@@ -647,7 +649,7 @@ impl Collector<'_> {
             let Some(site) = Evaluator::winning_site(self.model, current) else {
                 return false;
             };
-            let ExprKind::Path { dots, segments } = &site.expr.kind else {
+            let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
                 return false;
             };
             match self
@@ -738,12 +740,12 @@ impl Collector<'_> {
     fn timed(&mut self, id: ObjectId, path: &str) -> Option<Quantity> {
         let member = self.member(id, path)?;
         let site = Evaluator::winning_site(self.model, member)?.clone();
-        if !varies(self.model, self.catalog, &site.expr, site.frame) {
+        if !varies(self.model, self.catalog, site.expr_unplaced(), site.frame) {
             return None;
         }
-        self.collect_functions(&site.expr, site.frame, 0);
+        self.collect_functions(site.expr_unplaced(), site.frame, 0);
         Some(Quantity::Timed {
-            expr: site.expr,
+            expr: site.expr_unplaced().clone(),
             frame: site.frame,
         })
     }
@@ -807,7 +809,7 @@ impl Collector<'_> {
                 } else if let anyscript_model::model::Resolution::Object(id) = resolution
                     && let Some(site) = Evaluator::winning_site(self.model, id).cloned()
                 {
-                    self.collect_functions(&site.expr, site.frame, depth + 1);
+                    self.collect_functions(site.expr_unplaced(), site.frame, depth + 1);
                 }
             }
             ExprKind::Array(items) => {

@@ -36,12 +36,14 @@ impl Collector<'_> {
             let Some(site) = Evaluator::winning_site(self.model, id).cloned() else {
                 continue;
             };
-            if !varies(self.model, self.catalog, &site.expr, site.frame) {
+            if !varies(self.model, self.catalog, site.expr_unplaced(), site.frame) {
                 continue;
             }
-            self.collect_functions(&site.expr, site.frame, 0);
+            self.collect_functions(site.expr_unplaced(), site.frame, 0);
             let name = self.model.absolute_name(id);
-            self.system.output_funs.push((name, site.expr, site.frame));
+            self.system
+                .output_funs
+                .push((name, site.expr_unplaced().clone(), site.frame));
         }
     }
 
@@ -251,9 +253,11 @@ impl Collector<'_> {
             if let Some(member) = self.member(id, "Val")
                 && let Some(site) = Evaluator::winning_site(self.model, member).cloned()
             {
-                self.collect_functions(&site.expr, site.frame, 0);
+                self.collect_functions(site.expr_unplaced(), site.frame, 0);
                 let name = self.model.absolute_name(id);
-                self.system.output_funs.push((name, site.expr, site.frame));
+                self.system
+                    .output_funs
+                    .push((name, site.expr_unplaced().clone(), site.frame));
             }
             return;
         } else if self.is(id, "AnyMuscleModel") || self.is(id, "AnyLigamentModel") {
