@@ -20,6 +20,7 @@ mod frames;
 mod includes;
 mod macros;
 pub use anyscript_syntax::lexer;
+mod source_map;
 pub mod splice;
 mod statements;
 mod templates;
@@ -30,11 +31,11 @@ use std::rc::Rc;
 use std::sync::Arc;
 
 use anyscript_syntax::diagnostics::Diagnostic;
-use anyscript_syntax::edit::TextEdit;
 use anyscript_syntax::source::{
     FileId, FileProvider, SourceDb, SourceFile, file_name, join_path, parent_dir,
 };
 use lexer::{Token, TokenKind, token_text, tokenize};
+pub use source_map::{Entries, SourceMap};
 
 /// Settings of one preprocessor run: what the host (AnyBody's GUI, `AnyBodyCon -def/-p`, the
 /// editor's settings) defines before the main file is read.
@@ -106,122 +107,6 @@ pub struct SourceLocation {
     pub file: FileId,
     /// Byte range in the file.
     pub range: Range<usize>,
-}
-
-/// The map from unit text back to the original files: one entry per token, in unit order.
-///
-/// After an edit that leaves the unit text as it was (a comment, blanks), only the source offsets
-/// of the edited file's tokens move. Such a map shares its entries with the previous unit's and
-/// keeps the edits beside them (`moved`), applied to an entry as it is read: a keystroke in a
-/// comment then copies none of the 24 bytes per token of a full-body unit (about 24 MB).
-#[derive(Debug, Default, Clone)]
-pub struct SourceMap {
-    entries: Arc<Vec<MapEntry>>,
-    /// Edits of one file each, in the order they were made, not yet applied to `entries`.
-    moved: Vec<(FileId, TextEdit)>,
-}
-
-/// How many edits a map keeps beside its entries before it applies them (each read of an
-/// entry goes through all of them).
-const MAX_MOVED: usize = 32;
-
-impl SourceMap {
-    /// The map of these entries (in unit order).
-    pub(crate) fn new(entries: Vec<MapEntry>) -> SourceMap {
-        SourceMap {
-            entries: Arc::new(entries),
-            moved: Vec::new(),
-        }
-    }
-
-    /// The entry as it is after the kept edits.
-    fn read(&self, entry: &MapEntry) -> MapEntry {
-        let mut entry = *entry;
-        for (file, edit) in &self.moved {
-            if entry.file == *file {
-                entry.source_start = edit.shift_start(entry.source_start as usize) as u32;
-            }
-        }
-        entry
-    }
-
-    /// The number of entries.
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// Whether the map has no entry.
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
-    }
-
-    /// The entry at `index`.
-    pub fn get(&self, index: usize) -> Option<MapEntry> {
-        self.entries.get(index).map(|entry| self.read(entry))
-    }
-
-    /// Every entry, in unit order.
-    pub fn iter(&self) -> impl DoubleEndedIterator<Item = MapEntry> + ExactSizeIterator + '_ {
-        self.range(0..self.entries.len())
-    }
-
-    /// The entries at the indices `range`.
-    pub(crate) fn range(
-        &self,
-        range: Range<usize>,
-    ) -> impl DoubleEndedIterator<Item = MapEntry> + ExactSizeIterator + '_ {
-        self.entries[range].iter().map(|entry| self.read(entry))
-    }
-
-    /// Every entry, in unit order, as one slice (copied when edits are kept beside them; for
-    /// tests and comparisons, [`Self::iter`] reads without copying).
-    pub fn entries(&self) -> std::borrow::Cow<'_, [MapEntry]> {
-        if self.moved.is_empty() {
-            std::borrow::Cow::Borrowed(&self.entries)
-        } else {
-            std::borrow::Cow::Owned(self.iter().collect())
-        }
-    }
-
-    /// The entry of the token at or before `unit_offset`.
-    pub fn entry_at(&self, unit_offset: usize) -> Option<MapEntry> {
-        let index = self
-            .entries
-            .partition_point(|entry| entry.unit_start as usize <= unit_offset);
-        index.checked_sub(1).and_then(|index| self.get(index))
-    }
-
-    /// The index of the first entry that ends after `unit_offset`.
-    fn first_entry_after(&self, unit_offset: usize) -> usize {
-        self.entries
-            .partition_point(|entry| (entry.unit_start + entry.unit_len) as usize <= unit_offset)
-    }
-
-    /// The entries of the tokens that overlap `range` of the unit text.
-    pub fn entries_in(
-        &self,
-        range: Range<usize>,
-    ) -> impl DoubleEndedIterator<Item = MapEntry> + ExactSizeIterator + '_ {
-        let first = self.first_entry_after(range.start);
-        let end = self
-            .entries
-            .partition_point(|entry| (entry.unit_start as usize) < range.end.max(range.start + 1));
-        self.range(first.min(end)..end)
-    }
-
-    /// The same map after `edit` of `file` moved the file's text but not the unit's: the
-    /// entries are shared, the edit kept beside them (applied once too many are kept).
-    pub(crate) fn with_file_moved(&self, file: FileId, edit: TextEdit) -> SourceMap {
-        let mut moved = SourceMap {
-            entries: Arc::clone(&self.entries),
-            moved: self.moved.clone(),
-        };
-        moved.moved.push((file, edit));
-        if moved.moved.len() > MAX_MOVED {
-            return SourceMap::new(moved.iter().collect());
-        }
-        moved
-    }
 }
 
 /// An `#include` or `#import` that was processed.

@@ -316,15 +316,6 @@ fn patch(
     file_edit: TextEdit,
     replacements: Vec<Replacement<'_>>,
 ) -> Spliced {
-    // A map entry after the unit text moved by `delta`.
-    let moved = |entry: &MapEntry, delta: isize| {
-        let mut entry = *entry;
-        if entry.file == file {
-            entry.source_start = file_edit.shift_start(entry.source_start as usize) as u32;
-        }
-        entry.unit_start = (entry.unit_start as isize + delta) as u32;
-        entry
-    };
     if replacements.is_empty() {
         // The unit text stays: only the edited file's offsets move, which the map keeps beside
         // the previous unit's entries instead of copying them.
@@ -345,7 +336,9 @@ fn patch(
     }
     let entries = &previous.map;
     let mut text = String::with_capacity(previous.text.len() + 64);
-    let mut map = Vec::with_capacity(entries.len());
+    // The entries outside the windows are shared with the previous map, their moves kept
+    // beside them.
+    let mut map = entries.splicing(file, file_edit);
     let mut unit_edits = Vec::new();
     // Copy the old unit up to each window, then the new piece in place of the old one.
     let (mut text_done, mut entries_done) = (0, 0);
@@ -357,11 +350,7 @@ fn patch(
     for (window, replacement) in windows {
         let delta = text.len() as isize - text_done as isize;
         text.push_str(&previous.text[text_done..window.piece_start]);
-        map.extend(
-            entries
-                .range(entries_done..window.entries.start)
-                .map(|entry| moved(&entry, delta)),
-        );
+        map.copy(entries_done..window.entries.start, delta);
         let piece_start = text.len();
         let narrow = replacement.narrow;
         if !narrow.is_empty() {
@@ -372,30 +361,25 @@ fn patch(
             });
         }
         text.push_str(replacement.piece);
-        map.extend(replacement.entries.iter().map(|entry| MapEntry {
-            unit_start: entry.unit_start + piece_start as u32,
-            ..*entry
-        }));
+        map.fresh(
+            replacement
+                .entries
+                .iter()
+                .map(|entry| MapEntry {
+                    unit_start: entry.unit_start + piece_start as u32,
+                    ..*entry
+                })
+                .collect(),
+        );
         text_done =
             window.piece_start + (narrow.old_end + replacement.piece.len() - narrow.new_end);
         entries_done = window.entries.end;
     }
     let delta = text.len() as isize - text_done as isize;
     text.push_str(&previous.text[text_done..]);
-    map.extend(
-        entries
-            .range(entries_done..entries.len())
-            .map(|entry| moved(&entry, delta)),
-    );
+    map.copy(entries_done..entries.len(), delta);
     Spliced {
-        unit: moved_unit(
-            previous,
-            file,
-            new_text,
-            &file_edit,
-            text,
-            SourceMap::new(map),
-        ),
+        unit: moved_unit(previous, file, new_text, &file_edit, text, map.finish()),
         file,
         file_edit,
         unit_edits,
