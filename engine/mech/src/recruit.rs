@@ -2,7 +2,8 @@
 //! and activities `a ≥ 0` (at most 1 with `UpperBoundOnOff`), where `M`'s columns are each
 //! muscle's generalized force at full strength, so the muscle force is `a · strength`.
 //!
-//! The reactions are eliminated first: a rank-revealing QR of `R` gives a basis `N` of the
+//! The reactions are eliminated first (`eliminate`: a sparse LU of `R`, the rank-revealing QR
+//! where the reactions are dependent) into an orthonormal basis `N` of the
 //! loads no reaction can carry (`Nᵀ R = 0`), and the activities solve the reduced problem
 //! `min G(a)` with `Nᵀ M a = Nᵀ r` (as many rows as degrees of freedom the reactions leave to
 //! the muscles, 2 for the tutorial arm). The reactions then follow from `R λ = r − M a`. The
@@ -30,9 +31,10 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::{Elimination, reactions_for};
 use super::system::Criterion;
+use eliminate::Eliminated;
 
+mod eliminate;
 mod ipm;
 
 /// Why recruitment failed.
@@ -58,9 +60,8 @@ pub(crate) struct Recruited {
 
 /// The reduced problem of one step (see the module comment), as the solvers see it.
 struct Reduced {
-    elimination: Elimination,
-    /// The loads no reaction carries (columns, orthonormal).
-    basis: DMatrix<f64>,
+    /// The reactions eliminated, with the basis of the loads no reaction carries.
+    eliminated: Eliminated,
     /// The muscles that act on its equations, by column of the muscles.
     acting: Vec<usize>,
     /// `Nᵀ M` of the acting muscles, each row scaled by `row_scale`.
@@ -72,8 +73,8 @@ struct Reduced {
 
 impl Reduced {
     fn new(reactions: &DMatrix<f64>, muscles: &DMatrix<f64>, rhs: &DVector<f64>) -> Reduced {
-        let elimination = Elimination::new(reactions);
-        let basis = elimination.null_basis();
+        let eliminated = Eliminated::new(reactions);
+        let basis = &eliminated.basis;
         // The transposed copy makes this a blocked matrix product (`tr_mul` takes one dot
         // product per entry: 0.1 s for StandingModel's 151 × 672 × 1,249).
         let full = basis.transpose() * muscles;
@@ -111,8 +112,7 @@ impl Reduced {
             b[i] *= row_scale[i];
         }
         Reduced {
-            elimination,
-            basis,
+            eliminated,
             acting,
             a,
             b,
@@ -140,7 +140,7 @@ pub(crate) fn unbalanced(
     } else {
         least_residual(&reduced.a, &reduced.b, upper_bound)?
     };
-    Some(&reduced.basis * residual.component_div(&reduced.row_scale))
+    Some(&reduced.eliminated.basis * residual.component_div(&reduced.row_scale))
 }
 
 /// Solves the recruitment of one time step; `warm` is the previous step's
@@ -155,13 +155,13 @@ pub(crate) fn recruit(
 ) -> Result<Recruited, RecruitError> {
     let nm = muscles.ncols();
     let Reduced {
-        elimination,
-        basis,
+        eliminated,
         acting,
         a,
         b,
         row_scale,
     } = Reduced::new(reactions, muscles, rhs);
+    let basis = &eliminated.basis;
     let spread = |reduced: DVector<f64>| -> DVector<f64> {
         let mut out = DVector::zeros(nm);
         for (k, &j) in acting.iter().enumerate() {
@@ -230,13 +230,13 @@ pub(crate) fn recruit(
         };
         let (reduced, mu) = solved;
         if let Some(mu) = mu {
-            multipliers = Some(&basis * mu.component_mul(&row_scale));
+            multipliers = Some(basis * mu.component_mul(&row_scale));
         }
         spread(reduced)
     };
     let y = rhs - muscles * &activities;
     Ok(Recruited {
-        reactions: reactions_for(&elimination, reactions, &y),
+        reactions: eliminated.reactions(reactions, &y),
         activities,
         multipliers,
     })
@@ -397,6 +397,14 @@ fn dual(
 /// convergence lowers it at every iteration until round-off stops it).
 const STALLED_ITERATIONS: usize = 20;
 
+/// How many consecutive flat steps (a rise of the dual within [`DUAL_ROUND_OFF`] of its value,
+/// the residual not lowered) end the Newton method with its best iterate.
+const FLAT_ITERATIONS: usize = 3;
+
+/// The share of the dual's value below which its rise is round-off (the value sums a thousand
+/// terms of the size of the activities' powers).
+const DUAL_ROUND_OFF: f64 = 1e-12;
+
 /// Damped Newton on the dual of the polynomial criterion (see the module comment), from
 /// `mu`; the activities and multipliers when the residual vanishes. With `polish`, at least
 /// one step is taken, so that a start already within the tolerance (the interior point's)
@@ -426,6 +434,11 @@ fn dual_newton(
     // thousand muscles stall at 4e-11 of the scale) the rest of the 500 would not lower it, and
     // took 10 s of a 13 s step.
     let mut stalled = 0;
+    // Consecutive iterations whose step raised the dual by no more than its round-off and
+    // did not lower the residual: the multipliers then move by round-off only, and
+    // StandingModel's polish from the interior point sat there for its 500 iterations (4 s),
+    // never certifying.
+    let mut flat = 0;
     for iteration in 0..500 {
         let gradient = a_mat * &activities - b;
         let residual = gradient.amax();
@@ -438,12 +451,13 @@ fn dual_newton(
         {
             best = Some((residual, activities.clone(), mu.clone()));
             stalled = 0;
+            flat = 0;
         } else {
             stalled += 1;
             let certified = best
                 .as_ref()
                 .is_some_and(|(lowest, _, _)| *lowest <= 1e-10 * scale);
-            if stalled > STALLED_ITERATIONS && certified {
+            if (stalled > STALLED_ITERATIONS && certified) || flat >= FLAT_ITERATIONS {
                 return settled(best);
             }
         }
@@ -468,6 +482,11 @@ fn dual_newton(
             let (next, next_activities, next_weights) =
                 dual(a_mat, b, power, linear, bound, &trial);
             if next >= value + 1e-4 * t * slope || (next - value).abs() <= 1e-15 * value.abs() {
+                if next - value <= DUAL_ROUND_OFF * value.abs() {
+                    flat += 1;
+                } else {
+                    flat = 0;
+                }
                 mu = trial;
                 value = next;
                 activities = next_activities;
