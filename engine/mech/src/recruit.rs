@@ -462,11 +462,7 @@ fn dual_newton(
             }
         }
         // Hessian of −D: A W Aᵀ, regularised where no free muscle spans a direction.
-        let mut weighted = a_mat.clone();
-        for (j, &w) in weights.iter().enumerate() {
-            weighted.column_mut(j).scale_mut(w);
-        }
-        let mut hessian = &weighted * a_mat.transpose();
+        let mut hessian = ipm::weighted_gram(a_mat, &weights);
         let ridge = 1e-12 * (hessian.trace() / k as f64).max(1e-300) + 1e-300;
         for i in 0..k {
             hessian[(i, i)] += ridge;
