@@ -264,7 +264,14 @@ fn solve_reduced(
     let linear = penalties.linear;
     match criterion {
         Criterion::Polynomial { power } => {
-            let newton = start.and_then(|mu| dual_newton(a, b, power, linear, bound, mu, false));
+            // The previous step's multipliers, for as many iterations as the interior point
+            // would take: a start that far from this step's optimum (BenchPress: a residual
+            // of 3 where the scale is 1, 50 iterations that found nothing) costs more than
+            // the cold solve.
+            let newton = start.and_then(|mu| {
+                let warm = Newton::Warm(WARM_ITERATIONS);
+                dual_newton(a, b, power, linear, bound, mu, warm)
+            });
             if let Some((activities, mu)) = newton {
                 return Ok((activities, Some(mu)));
             }
@@ -272,8 +279,10 @@ fn solve_reduced(
             // the exact optimum where the dual is smooth enough (the large models' is
             // not; the interior point's optimum then stands).
             if let Some((activities, y)) = ipm::polynomial(a, b, power, linear, bound) {
-                return Ok(dual_newton(a, b, power, linear, bound, y.clone(), true)
-                    .map_or((activities, Some(y)), |(polished, mu)| (polished, Some(mu))));
+                return Ok(
+                    dual_newton(a, b, power, linear, bound, y.clone(), Newton::Polish)
+                        .map_or((activities, Some(y)), |(polished, mu)| (polished, Some(mu))),
+                );
             }
             if !thorough {
                 return Err(RecruitError::Failed(
@@ -289,14 +298,14 @@ fn solve_reduced(
                     let quadratic = Criterion::Polynomial { power: 2.0 };
                     let start = interior_point(a, b, quadratic, upper_bound, penalties)?;
                     let mu = estimate_multipliers(a, &start, power, linear, bound);
-                    return dual_newton(a, b, power, linear, bound, mu, false)
+                    return dual_newton(a, b, power, linear, bound, mu, Newton::Start)
                         .map(|(activities, mu)| (activities, Some(mu)))
                         .ok_or(RecruitError::Failed(status));
                 }
                 Err(error) => return Err(error),
             };
             let mu = estimate_multipliers(a, &first, power, linear, bound);
-            Ok(dual_newton(a, b, power, linear, bound, mu, false)
+            Ok(dual_newton(a, b, power, linear, bound, mu, Newton::Start)
                 .map_or((first, None), |(activities, mu)| (activities, Some(mu))))
         }
         Criterion::MinMax if penalties.linear == 0.0 && penalties.quadratic == 0.0 => {
@@ -405,10 +414,27 @@ const FLAT_ITERATIONS: usize = 3;
 /// terms of the size of the activities' powers).
 const DUAL_ROUND_OFF: f64 = 1e-12;
 
+/// The iterations a warm start of the dual Newton method may take before the interior point
+/// solves the step cold (about what the interior point takes, at the same cost each).
+const WARM_ITERATIONS: usize = 20;
+
+/// The iterations of the dual Newton method from any other start.
+const NEWTON_ITERATIONS: usize = 500;
+
+/// Where the dual Newton method starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Newton {
+    /// From the previous step's multipliers, for at most this many iterations.
+    Warm(usize),
+    /// From the interior point's optimum: at least one step is taken, so that a start
+    /// already within the tolerance still gains Newton's last digits.
+    Polish,
+    /// From the multipliers of another solver's solution.
+    Start,
+}
+
 /// Damped Newton on the dual of the polynomial criterion (see the module comment), from
-/// `mu`; the activities and multipliers when the residual vanishes. With `polish`, at least
-/// one step is taken, so that a start already within the tolerance (the interior point's)
-/// still gains Newton's last digits.
+/// `mu`; the activities and multipliers when the residual vanishes.
 fn dual_newton(
     a_mat: &DMatrix<f64>,
     b: &DVector<f64>,
@@ -416,8 +442,13 @@ fn dual_newton(
     linear: f64,
     bound: Option<f64>,
     mut mu: DVector<f64>,
-    polish: bool,
+    start: Newton,
 ) -> Option<(DVector<f64>, DVector<f64>)> {
+    let polish = start == Newton::Polish;
+    let iterations = match start {
+        Newton::Warm(limit) => limit,
+        _ => NEWTON_ITERATIONS,
+    };
     let k = a_mat.nrows();
     let scale = b.amax().max(a_mat.amax()).max(f64::MIN_POSITIVE);
     let tolerance = 1e-12 * scale;
@@ -439,7 +470,7 @@ fn dual_newton(
     // StandingModel's polish from the interior point sat there for its 500 iterations (4 s),
     // never certifying.
     let mut flat = 0;
-    for iteration in 0..500 {
+    for iteration in 0..iterations {
         let gradient = a_mat * &activities - b;
         let residual = gradient.amax();
         if residual <= tolerance && !(polish && iteration == 0) {

@@ -86,7 +86,7 @@ impl<'p> InteriorPoint<'p> {
     fn run(&mut self) -> Option<(DVector<f64>, DVector<f64>)> {
         let (a_mat, b, power, linear) = (self.a_mat, self.b, self.power, self.linear);
         let bounded = self.bounded;
-        let n = a_mat.ncols();
+        let (k, n) = a_mat.shape();
         // The dual Newton method's certificate (1e-10 of the problem's scale): on the large
         // models round-off keeps the residuals about there however small the gap.
         let primal_tolerance = 1e-10 * b.amax().max(a_mat.amax());
@@ -104,11 +104,17 @@ impl<'p> InteriorPoint<'p> {
             let dual_residual = &gradient + a_mat.tr_mul(y) - z_low + z_up;
             let primal_residual = a_mat * a - b;
             let gap = point.complementarity(bounded) / pairs;
+            let dual_tolerance = 1e-8 * gradient.amax().max(1.0);
             if gap < OPTIMUM_GAP
                 && primal_residual.amax() <= primal_tolerance
-                && dual_residual.amax() <= 1e-8 * gradient.amax().max(1.0)
+                && dual_residual.amax() <= dual_tolerance
             {
-                return Some((point.a.clone(), point.y.clone()));
+                // Multipliers so large that the round-off of `Aᵀ y` passes the dual tolerance
+                // certify nothing: nearly dependent equations (BenchPress at t = 4.5 s,
+                // multipliers of 4e12) held to round-off at the cost of the optimum, 1e-3
+                // above it. The conic solver, which holds them to its own tolerance, decides.
+                let round_off = f64::EPSILON * (k as f64) * a_mat.amax() * point.y.amax();
+                return (round_off <= dual_tolerance).then(|| (point.a.clone(), point.y.clone()));
             }
             let diagonal = DVector::from_fn(n, |i, _| {
                 let curvature = power * (power - 1.0) * a[i].powf(power - 2.0);
