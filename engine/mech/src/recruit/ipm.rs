@@ -110,9 +110,10 @@ impl<'p> InteriorPoint<'p> {
                 && dual_residual.amax() <= dual_tolerance
             {
                 // Multipliers so large that the round-off of `Aᵀ y` passes the dual tolerance
-                // certify nothing: nearly dependent equations (BenchPress at t = 4.5 s,
-                // multipliers of 4e12) held to round-off at the cost of the optimum, 1e-3
-                // above it. The conic solver, which holds them to its own tolerance, decides.
+                // certify nothing: nearly dependent equations (BenchPress's step 65,
+                // multipliers of 4e12) held to round-off at the cost of the optimum (a largest
+                // activity 3e-4 above it). The conic solver, which holds them to its own
+                // tolerance, decides.
                 let round_off = f64::EPSILON * (k as f64) * a_mat.amax() * point.y.amax();
                 return (round_off <= dual_tolerance).then(|| (point.a.clone(), point.y.clone()));
             }
