@@ -426,7 +426,20 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
         .map(|file| file.path.clone())
         .collect();
     result.elapsed = started.elapsed();
+    drop_beside(analysis);
     result
+}
+
+/// Frees `analysis` on a thread of its own: a full-body model is a million small allocations
+/// and the unit's tree, tens of milliseconds to free, which need not hold up the next model or
+/// the report (a run of one model exits without waiting for it). The thread has the stack of
+/// the analysis threads, since dropping a deeply nested expression recurses.
+fn drop_beside(analysis: Analysis) {
+    // When no thread can be started, `spawn` drops the closure, and the analysis in it, here.
+    let _detached = std::thread::Builder::new()
+        .name("drop analysis".to_owned())
+        .stack_size(crate::guard::THREAD_STACK_SIZE)
+        .spawn(move || drop(analysis));
 }
 
 impl Finding {

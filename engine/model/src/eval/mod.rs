@@ -47,20 +47,34 @@ impl Value {
     /// The shape of a numeric array: `[]` for a number, `[3]` for a 3-vector, `[3, 3]` for a
     /// matrix; `None` for ragged arrays, strings and unknowns.
     pub fn shape(&self) -> Option<Vec<usize>> {
-        match self {
-            Value::Number(_) => Some(Vec::new()),
-            Value::Array(items) => {
-                let first = items.first().map_or(Some(Vec::new()), Value::shape)?;
-                for item in items.iter().skip(1) {
-                    if item.shape()? != first {
-                        return None;
+        // The shape is read down the first items, then every item is checked against it: a
+        // shape per item, compared with the first's, allocated once per element of a matrix.
+        let mut shape = Vec::new();
+        let mut value = self;
+        loop {
+            match value {
+                Value::Number(_) => break,
+                Value::Array(items) => {
+                    shape.push(items.len());
+                    match items.first() {
+                        Some(first) => value = first,
+                        None => break,
                     }
                 }
-                let mut shape = vec![items.len()];
-                shape.extend(first);
-                Some(shape)
+                _ => return None,
             }
-            _ => None,
+        }
+        self.has_shape(&shape).then_some(shape)
+    }
+
+    /// Whether this is a numeric array of exactly `shape` (a number for `[]`).
+    fn has_shape(&self, shape: &[usize]) -> bool {
+        match (self, shape.split_first()) {
+            (Value::Number(_), None) => true,
+            (Value::Array(items), Some((&len, inner))) => {
+                items.len() == len && items.iter().all(|item| item.has_shape(inner))
+            }
+            _ => false,
         }
     }
 
@@ -668,6 +682,36 @@ mod tests {
         let mut evaluator = Evaluator::new(&model, catalog());
         let value = evaluator.object_value(id);
         (value, evaluator.check_all())
+    }
+
+    #[test]
+    fn a_shape_is_given_only_to_regular_numeric_arrays() {
+        let number = || Value::Number(1.0);
+        let array = Value::Array;
+        assert_eq!(number().shape(), Some(vec![]));
+        assert_eq!(array(vec![]).shape(), Some(vec![0]));
+        assert_eq!(
+            array(vec![array(vec![]), array(vec![])]).shape(),
+            Some(vec![2, 0])
+        );
+        let matrix = array(vec![
+            array(vec![number(), number(), number()]),
+            array(vec![number(), number(), number()]),
+        ]);
+        assert_eq!(matrix.shape(), Some(vec![2, 3]));
+        // Ragged: a shorter row, a row that is a number, a number that is a row, a string.
+        let ragged = [
+            array(vec![array(vec![number(), number()]), array(vec![number()])]),
+            array(vec![array(vec![number()]), number()]),
+            array(vec![number(), array(vec![number()])]),
+            array(vec![array(vec![]), number()]),
+            array(vec![number(), Value::Str("a".into())]),
+            array(vec![Value::Str("a".into())]),
+            Value::Str("a".into()),
+        ];
+        for value in ragged {
+            assert_eq!(value.shape(), None, "{value:?}");
+        }
     }
 
     #[test]
