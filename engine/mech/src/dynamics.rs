@@ -83,6 +83,26 @@ pub(crate) fn muscle_length(
     })
 }
 
+/// A muscle's length and its rate at the current state, with the first of its path's points
+/// found inside a wrapping surface (the point and the surface's name; for the warning).
+pub(crate) fn muscle_length_and_inside(
+    system: &MechSystem,
+    state: &State,
+    muscle: &super::system::Muscle,
+) -> (Result<Scalar, String>, Option<(usize, String)>) {
+    match &muscle.path {
+        Path::Wrapped { points, surfaces } => {
+            crate::timing::timed(crate::timing::Phase::Wrapping, || {
+                match crate::wrapping::wrapped_length(system, state, points, surfaces) {
+                    Ok((length, inside)) => (Ok(length), inside),
+                    Err(e) => (Err(format!("{} : {e}", muscle.name)), None),
+                }
+            })
+        }
+        _ => (muscle_length(system, state, muscle), None),
+    }
+}
+
 fn path_of(
     system: &MechSystem,
     state: &State,
@@ -107,13 +127,16 @@ fn path_of(
     }
 }
 
-/// The muscles' lengths and their rates at the current state.
+/// The muscles' lengths and their rates at the current state (the muscles on every core:
+/// their paths are independent); the first muscle in order that fails gives the error.
 pub(crate) fn muscle_lengths(system: &MechSystem, state: &State) -> Result<Vec<Scalar>, String> {
-    system
+    use rayon::prelude::*;
+    let lengths: Vec<Result<Scalar, String>> = system
         .muscles
-        .iter()
+        .par_iter()
         .map(|muscle| muscle_length(system, state, muscle))
-        .collect()
+        .collect();
+    lengths.into_iter().collect()
 }
 
 /// Evaluates a quantity at `t`.

@@ -583,6 +583,12 @@ fn wrap(angle: f64) -> f64 {
 }
 
 pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, KinError> {
+    crate::timing::timed(crate::timing::Phase::ConstraintRows, || {
+        rows_untimed(system, state, t)
+    })
+}
+
+fn rows_untimed(system: &MechSystem, state: &State, t: f64) -> Result<Rows, KinError> {
     let m = system.constraint_count();
     let n = system.dof();
     let mut out = Rows {
@@ -592,13 +598,23 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, K
         acc_rhs: DVector::zeros(m),
         hard: Vec::with_capacity(m),
     };
+    // The constraints' equations are independent: found on every core, written in order (the
+    // first constraint in order that fails gives the error).
+    let all_equations: Vec<Result<Vec<Equation>, String>> = {
+        use rayon::prelude::*;
+        system
+            .constraints
+            .par_iter()
+            .map(|constraint| constraint_equations(system, state, constraint, t))
+            .collect()
+    };
     let mut row = 0;
-    for (index, constraint) in system.constraints.iter().enumerate() {
-        let equations =
-            constraint_equations(system, state, constraint, t).map_err(|e| KinError::Measure {
-                constraint: index,
-                text: format!("{} : {e}", constraint.name),
-            })?;
+    for (index, (constraint, equations)) in system.constraints.iter().zip(all_equations).enumerate()
+    {
+        let equations = equations.map_err(|e| KinError::Measure {
+            constraint: index,
+            text: format!("{} : {e}", constraint.name),
+        })?;
         for (k, (component, (p, v, a))) in equations.into_iter().enumerate() {
             let error = component.s.v - p;
             // A weighted row counts `w·error²` in the least squares: scaled by √w.
@@ -734,7 +750,8 @@ pub fn solve_positions_until(
         return Ok(0);
     }
     if system.settings.over_determinate {
-        return least_squares_positions(system, state, t, tolerance, max_iteration, stop);
+        return least_squares_positions(system, state, t, tolerance, max_iteration, stop)
+            .map(|(iterations, _)| iterations);
     }
     state.rest();
     let mut current = match rows(system, state, t) {
@@ -870,13 +887,34 @@ fn levenberg_marquardt(
     Ok(None)
 }
 
+/// [`solve_positions_until`], then [`solve_motion`] at the positions found: the
+/// over-determinate solver's last factors serve the velocities and accelerations too.
+pub fn solve_kinematics_until(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    tolerance: f64,
+    max_iteration: usize,
+    stop: &dyn Fn() -> bool,
+) -> Result<usize, KinError> {
+    if system.dof() == 0 || !system.settings.over_determinate {
+        let iterations = solve_positions_until(system, state, t, tolerance, max_iteration, stop)?;
+        solve_motion(system, state, t)?;
+        return Ok(iterations);
+    }
+    let (iterations, solver) =
+        least_squares_positions(system, state, t, tolerance, max_iteration, stop)?;
+    least_squares_motion(system, state, t, solver)?;
+    Ok(iterations)
+}
+
 /// Solves velocities and accelerations at the current positions.
 pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
     if system.dof() == 0 {
         return Ok(());
     }
     if system.settings.over_determinate {
-        return least_squares_motion(system, state, t);
+        return least_squares_motion(system, state, t, None);
     }
     state.rest();
     let at_rest = rows(system, state, t)?;
@@ -904,7 +942,7 @@ fn least_squares_positions(
     tolerance: f64,
     max_iteration: usize,
     stop: &dyn Fn() -> bool,
-) -> Result<usize, KinError> {
+) -> Result<(usize, Option<ConstrainedLeastSquares>), KinError> {
     state.rest();
     let mut current = rows(system, state, t)?;
     let mut solver: Option<ConstrainedLeastSquares> = None;
@@ -922,7 +960,7 @@ fn least_squares_positions(
             .map(|r| current.phi[r].abs())
             .fold(0.0, f64::max);
         if delta.amax() < 1e-12 && hard_error < tolerance {
-            return Ok(iteration);
+            return Ok((iteration, solver));
         }
         state.step(&delta, 1.0);
         current = rows(system, state, t)?;
@@ -932,7 +970,7 @@ fn least_squares_positions(
         .map(|r| current.phi[r].abs())
         .fold(0.0, f64::max);
     if hard_error <= tolerance {
-        Ok(max_iteration)
+        Ok((max_iteration, solver))
     } else {
         Err(KinError::Iterations {
             error: hard_error,
@@ -945,11 +983,18 @@ fn least_squares_positions(
 /// squares on the velocity and acceleration equations (**I**: AnyBody differentiates the
 /// positions numerically, `ApproxVelAccPerturb`; these are the exact derivatives of the
 /// least-squares positions only when the soft constraints agree).
-fn least_squares_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<(), KinError> {
+fn least_squares_motion(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    positions: Option<ConstrainedLeastSquares>,
+) -> Result<(), KinError> {
     state.rest();
     let at_rest = rows(system, state, t)?;
-    // The Jacobian depends on the positions only: one factorisation serves both solves.
-    let mut solver = ConstrainedLeastSquares::new(&at_rest.jac, &at_rest.hard)
+    // The Jacobian depends on the positions only: one factorisation serves both solves, and
+    // the positions' last one serves them too (it is of the same Jacobian when the last
+    // Newton step was round-off).
+    let mut solver = ConstrainedLeastSquares::reusing(&at_rest.jac, &at_rest.hard, positions)
         .ok_or_else(|| singular(system, &at_rest.jac))?;
     let v = solver
         .solve(&at_rest.vel_rhs)

@@ -197,15 +197,25 @@ pub(crate) fn solve_reactions(reactions: &DMatrix<f64>, rhs: &DVector<f64>) -> (
 /// velocities and accelerations at the same positions. `ε` is `10⁻¹²` of the mean diagonal of
 /// `G_sᵀG_s` (at least `10⁻¹²`): it settles the directions no soft row sees.
 ///
-/// A full body's Jacobian is sparse (a joint's rows see two segments; only a centre of mass
-/// sees many), so the system is factored by a sparse LDLᵀ (clarabel's QDLDL), in the form of
-/// the augmented Lagrangian (`ρ G_hᵀG_h` added to the first block, `ρ` the mean diagonal: the
-/// same solution, and a first block definite when the rows together fix the coordinates), the
-/// coordinates first in minimum-degree order, then the multipliers: every pivot of the first
-/// block is positive, every one of the second negative when the hard rows are independent.
-/// Where a pivot has the wrong sign (dependent hard rows) or the solution does not refine to
-/// the system's round-off, the dense LU with partial pivoting of the plain system is used
-/// instead.
+/// The system is solved in the form of the augmented Lagrangian, `K = [[A, G_hᵀ], [G_h, 0]]`
+/// with `A = G_sᵀG_s + εI + ρ G_hᵀG_h` (`ρ` the mean diagonal: the same solution, and a first
+/// block definite when the rows together fix the coordinates), every solution refined to
+/// round-off against `K` itself. A full body's Jacobian is sparse (a joint's rows see two
+/// segments; only a centre of mass sees many), and the factors tried are, in order:
+///
+/// 1. the sparse Cholesky (clarabel's QDLDL, minimum-degree order) of the first block alone
+///    with the hard rows penalised, `A + σ G_hᵀG_h` (`σ` = [`PENALTY`] `ρ`): the factor of
+///    `[[A, G_hᵀ], [G_h, −I/σ]]` with the multipliers eliminated first, so that it has no
+///    multipliers' block (which, eliminated after the coordinates, is dense: the inverse of a
+///    connected body's block is). The refinement against `K` removes the `1/σ` at a rate of
+///    about `1/σ` over the smallest eigenvalue of `G_h A⁻¹ G_hᵀ`;
+/// 2. the sparse LDLᵀ of `K` itself, the coordinates first in minimum-degree order, then the
+///    multipliers: every pivot of the first block positive, every one of the second negative
+///    when the hard rows are independent;
+/// 3. the dense LU with partial pivoting of the plain system,
+///
+/// each where the one before has a pivot of the wrong sign (dependent hard rows, coordinates
+/// the rows do not fix) or its solutions do not refine to the system's round-off.
 pub(crate) struct ConstrainedLeastSquares {
     n: usize,
     hard_rows: Vec<usize>,
@@ -215,35 +225,46 @@ pub(crate) struct ConstrainedLeastSquares {
     /// `G_sᵀG_s + εI`, upper triangle (dense: 3.6 MB for 672 coordinates), for the dense
     /// fallback.
     normal: DMatrix<f64>,
-    /// `G_sᵀG_s + εI + ρ G_hᵀG_h`, upper triangle, for the sparse factors.
-    augmented: DMatrix<f64>,
+    /// `G_hᵀG_h`, upper triangle.
+    hard_gram: DMatrix<f64>,
     /// `ρ`.
     rho: f64,
+    /// `K`'s upper triangle, sparse, for the refinement's residuals.
+    upper: CscMatrix<f64>,
     factor: KktFactor,
 }
 
+/// The penalty of the hard rows in the first factor tried, relative to `ρ`: large enough that
+/// the refinement gains about six digits a step, small enough that the penalised block keeps
+/// the soft rows' directions about ten digits above its round-off.
+const PENALTY: f64 = 1e6;
+
 enum KktFactor {
+    /// The LDLᵀ of `A + σ G_hᵀG_h` (a preconditioner of `K`).
+    Penalised {
+        ldl: Box<QDLDLFactorisation<f64>>,
+        /// Whether `ldl` factors an earlier system (of the previous Newton iterate).
+        stale: bool,
+    },
+    /// The LDLᵀ of `K`.
     Sparse {
         ldl: Box<QDLDLFactorisation<f64>>,
-        /// The upper triangle of the system, for the refinement's residuals.
-        upper: CscMatrix<f64>,
         /// Whether `ldl` factors an earlier system (of the previous Newton iterate), used as
         /// the refinement's preconditioner until it stops refining.
         stale: bool,
     },
+    /// The LU of the plain system `[[G_sᵀG_s + εI, G_hᵀ], [G_h, 0]]`.
     Dense(nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>),
+    /// No factor left to try: the system is singular.
+    None,
 }
 
 impl ConstrainedLeastSquares {
-    /// Factors the system of `jac`; `None` when it is singular.
-    pub(crate) fn new(jac: &DMatrix<f64>, hard: &[bool]) -> Option<ConstrainedLeastSquares> {
-        Self::reusing(jac, hard, None)
-    }
-
     /// The system of `jac`, solved with the sparse factors of `previous` (the system of an
     /// earlier iterate, with the same rows) while they refine its solutions to round-off, and
     /// factored afresh when they no longer do: late Newton iterates move the Jacobian too
     /// little to need new factors. The solutions are those of the new system either way.
+    /// `previous` itself when its Jacobian is `jac`.
     pub(crate) fn reusing(
         jac: &DMatrix<f64>,
         hard: &[bool],
@@ -262,36 +283,35 @@ impl ConstrainedLeastSquares {
                     .collect()
             })
             .collect();
-        // G_sᵀG_s, upper triangle, accumulated densely from the sparse rows.
-        let mut normal = DMatrix::<f64>::zeros(n, n);
-        for &r in &soft_rows {
-            let row = &sparse_rows[r];
-            for &(i, vi) in row {
-                for &(j, vj) in row {
-                    if i <= j {
-                        normal[(i, j)] += vi * vj;
+        if let Some(old) = &previous
+            && old.hard_rows == hard_rows
+            && old.sparse_rows == sparse_rows
+            && !matches!(old.factor, KktFactor::None)
+        {
+            // The same Jacobian (the velocities' and accelerations' solves at the positions
+            // Newton found): the same system, factors and all.
+            return previous;
+        }
+        // G_sᵀG_s and G_hᵀG_h, upper triangles, accumulated densely from the sparse rows.
+        let gram = |rows: &[usize]| {
+            let mut gram = DMatrix::<f64>::zeros(n, n);
+            for &r in rows {
+                let row = &sparse_rows[r];
+                for &(i, vi) in row {
+                    for &(j, vj) in row {
+                        if i <= j {
+                            gram[(i, j)] += vi * vj;
+                        }
                     }
                 }
             }
-        }
+            gram
+        };
+        let mut normal = gram(&soft_rows);
+        let hard_gram = gram(&hard_rows);
         let scale = (normal.trace() / n.max(1) as f64).max(1.0);
         for i in 0..n {
             normal[(i, i)] += 1e-12 * scale;
-        }
-        // The augmented Lagrangian: `ρ G_hᵀG_h` added to the first block (and `ρ G_hᵀb_h` to
-        // its right-hand side) changes no solution, as `G_h x = b_h` holds there, and makes
-        // the block definite wherever the rows together fix the coordinates: its pivots are
-        // then of the size of the rows, not of the ridge.
-        let mut augmented = normal.clone();
-        for &r in &hard_rows {
-            let row = &sparse_rows[r];
-            for &(i, vi) in row {
-                for &(j, vj) in row {
-                    if i <= j {
-                        augmented[(i, j)] += scale * vi * vj;
-                    }
-                }
-            }
         }
         let mut solver = ConstrainedLeastSquares {
             n,
@@ -299,37 +319,42 @@ impl ConstrainedLeastSquares {
             soft_rows,
             sparse_rows,
             normal,
-            augmented,
+            hard_gram,
             rho: scale,
-            factor: KktFactor::Dense(DMatrix::<f64>::zeros(0, 0).lu()),
+            upper: CscMatrix::zeros((0, 0)),
+            factor: KktFactor::None,
         };
+        // The augmented Lagrangian: `ρ G_hᵀG_h` added to the first block (and `ρ G_hᵀb_h` to
+        // its right-hand side) changes no solution, as `G_h x = b_h` holds there, and makes
+        // the block definite wherever the rows together fix the coordinates: its pivots are
+        // then of the size of the rows, not of the ridge.
+        solver.upper = solver.upper_blocks(scale).0;
         let same_rows =
             |old: &ConstrainedLeastSquares| old.n == solver.n && old.hard_rows == solver.hard_rows;
-        if let Some(old) = previous.filter(same_rows)
-            && let KktFactor::Sparse { ldl, .. } = old.factor
-        {
-            solver.factor = KktFactor::Sparse {
-                ldl,
-                upper: solver.upper_system(),
-                stale: true,
-            };
-            return Some(solver);
+        if let Some(old) = previous.filter(same_rows) {
+            match old.factor {
+                KktFactor::Penalised { ldl, .. } => {
+                    solver.factor = KktFactor::Penalised { ldl, stale: true };
+                    return Some(solver);
+                }
+                KktFactor::Sparse { ldl, .. } => {
+                    solver.factor = KktFactor::Sparse { ldl, stale: true };
+                    return Some(solver);
+                }
+                KktFactor::Dense(_) | KktFactor::None => {}
+            }
         }
-        solver.factor = match solver.sparse_factor() {
-            Some(factor) => factor,
-            None => KktFactor::Dense(solver.dense_system()?),
-        };
+        solver.factor = solver.penalised_factor();
+        if matches!(solver.factor, KktFactor::None) {
+            return None;
+        }
         Some(solver)
     }
 
-    /// The upper triangle of the augmented system, sparse.
-    fn upper_system(&self) -> CscMatrix<f64> {
-        self.upper_blocks().0
-    }
-
-    /// The upper triangle of the augmented system and of its first block, sparse.
-    fn upper_blocks(&self) -> (CscMatrix<f64>, CscMatrix<f64>) {
-        let (n, normal) = (self.n, &self.augmented);
+    /// The upper triangle of `K` with `G_sᵀG_s + εI + weight · G_hᵀG_h` as its first block, and
+    /// of that first block alone, sparse.
+    fn upper_blocks(&self, weight: f64) -> (CscMatrix<f64>, CscMatrix<f64>) {
+        let n = self.n;
         let h = self.hard_rows.len();
         let mut colptr = Vec::with_capacity(n + h + 1);
         let mut rowval = Vec::new();
@@ -337,7 +362,7 @@ impl ConstrainedLeastSquares {
         colptr.push(0);
         for j in 0..n {
             for i in 0..=j {
-                let v = normal[(i, j)];
+                let v = self.normal[(i, j)] + weight * self.hard_gram[(i, j)];
                 if v != 0.0 || i == j {
                     rowval.push(i);
                     nzval.push(v);
@@ -345,7 +370,7 @@ impl ConstrainedLeastSquares {
             }
             colptr.push(rowval.len());
         }
-        let normal_only = CscMatrix::new(n, n, colptr.clone(), rowval.clone(), nzval.clone());
+        let first_block = CscMatrix::new(n, n, colptr.clone(), rowval.clone(), nzval.clone());
         for (k, &r) in self.hard_rows.iter().enumerate() {
             for &(i, v) in &self.sparse_rows[r] {
                 rowval.push(i);
@@ -356,19 +381,44 @@ impl ConstrainedLeastSquares {
             colptr.push(rowval.len());
         }
         let upper = CscMatrix::new(n + h, n + h, colptr, rowval, nzval);
-        (upper, normal_only)
+        (upper, first_block)
     }
 
-    /// The sparse LDLᵀ of the system.
-    fn sparse_factor(&self) -> Option<KktFactor> {
+    /// The first factor to try on this system (the penalised block's), or the next one.
+    fn penalised_factor(&self) -> KktFactor {
+        let ldl = crate::timing::timed(crate::timing::Phase::Factorisation, || {
+            let (_, penalised) = self.upper_blocks(self.rho * (1.0 + PENALTY));
+            QDLDLFactorisation::new(&penalised, None).ok()
+        });
+        match ldl {
+            Some(ldl) if ldl.positive_inertia() == self.n => KktFactor::Penalised {
+                ldl: Box::new(ldl),
+                stale: false,
+            },
+            _ => self.sparse_factor(),
+        }
+    }
+
+    /// The sparse LDLᵀ of `K`, or the dense LU when it fails.
+    fn sparse_factor(&self) -> KktFactor {
+        let ldl = crate::timing::timed(crate::timing::Phase::Factorisation, || {
+            self.sparse_factor_untimed()
+        });
+        match ldl {
+            Some(ldl) => KktFactor::Sparse { ldl, stale: false },
+            None => self.dense_factor(),
+        }
+    }
+
+    fn sparse_factor_untimed(&self) -> Option<Box<QDLDLFactorisation<f64>>> {
         let (n, h) = (self.n, self.hard_rows.len());
-        let (upper, normal_only) = self.upper_blocks();
+        let (upper, first_block) = self.upper_blocks(self.rho);
         // The coordinates' minimum-degree order, from a symbolic factorisation of their block.
         let symbolic = QDLDLSettings {
             logical: true,
             ..QDLDLSettings::default()
         };
-        let order = QDLDLFactorisation::new(&normal_only, Some(symbolic))
+        let order = QDLDLFactorisation::new(&first_block, Some(symbolic))
             .ok()?
             .perm;
         let settings = QDLDLSettings {
@@ -382,15 +432,17 @@ impl ConstrainedLeastSquares {
             ..QDLDLSettings::default()
         };
         let ldl = Box::new(QDLDLFactorisation::new(&upper, Some(settings)).ok()?);
-        (ldl.positive_inertia() == n).then_some(KktFactor::Sparse {
-            ldl,
-            upper,
-            stale: false,
+        (ldl.positive_inertia() == n).then_some(ldl)
+    }
+
+    /// The dense LU of the whole plain system.
+    fn dense_factor(&self) -> KktFactor {
+        crate::timing::timed(crate::timing::Phase::Factorisation, || {
+            self.dense_factor_untimed()
         })
     }
 
-    /// The dense LU of the whole system.
-    fn dense_system(&self) -> Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> {
+    fn dense_factor_untimed(&self) -> KktFactor {
         let (n, normal) = (self.n, &self.normal);
         let h = self.hard_rows.len();
         let mut kkt = DMatrix::zeros(n + h, n + h);
@@ -407,7 +459,24 @@ impl ConstrainedLeastSquares {
             }
         }
         let lu = kkt.lu();
-        lu.is_invertible().then_some(lu)
+        if lu.is_invertible() {
+            KktFactor::Dense(lu)
+        } else {
+            KktFactor::None
+        }
+    }
+
+    /// The factor to try after the current one failed to solve: this system's own where the
+    /// current one is an earlier system's, else the next kind.
+    fn next_factor(&self) -> KktFactor {
+        match self.factor {
+            KktFactor::Penalised { stale: true, .. } => self.penalised_factor(),
+            KktFactor::Penalised { stale: false, .. } | KktFactor::Sparse { stale: true, .. } => {
+                self.sparse_factor()
+            }
+            KktFactor::Sparse { stale: false, .. } => self.dense_factor(),
+            KktFactor::Dense(_) | KktFactor::None => KktFactor::None,
+        }
     }
 
     /// The solution `x` for the right-hand sides `rhs` of the rows (`b_s` and `b_h` in the
@@ -430,55 +499,71 @@ impl ConstrainedLeastSquares {
                 augmented[i] += self.rho * v * right[n + k];
             }
         }
-        let mut sparse = match &mut self.factor {
-            KktFactor::Dense(_) => None,
-            KktFactor::Sparse { ldl, upper, stale } => {
-                Some(refined(ldl, upper, &augmented, *stale))
+        loop {
+            if let Some(solution) = self.solve_with_factor(&right, &augmented) {
+                return Some(solution.rows(0, n).into_owned());
             }
-        };
-        if matches!(sparse, Some(None))
-            && matches!(self.factor, KktFactor::Sparse { stale: true, .. })
-        {
-            // The earlier factors no longer refine: this system's own.
-            match self.sparse_factor() {
-                Some(factor) => {
-                    self.factor = factor;
-                    if let KktFactor::Sparse { ldl, upper, .. } = &mut self.factor {
-                        sparse = Some(refined(ldl, upper, &augmented, false));
-                    }
-                }
-                None => sparse = Some(None),
+            self.factor = self.next_factor();
+            if matches!(self.factor, KktFactor::None) {
+                return None;
             }
         }
-        let solution = match sparse {
-            Some(Some(solution)) => solution,
-            Some(None) => {
-                // The sparse factors do not refine: the dense LU from now on.
-                let lu = self.dense_system()?;
-                let solution = lu.solve(&right)?;
-                self.factor = KktFactor::Dense(lu);
-                solution
+    }
+
+    /// The solution by the current factor: the plain system's right-hand side `right` for the
+    /// dense LU, the augmented one for the others; `None` when it does not refine.
+    fn solve_with_factor(
+        &mut self,
+        right: &DVector<f64>,
+        augmented: &DVector<f64>,
+    ) -> Option<DVector<f64>> {
+        let n = self.n;
+        let sigma = self.rho * PENALTY;
+        let (hard_rows, sparse_rows) = (&self.hard_rows, &self.sparse_rows);
+        match &mut self.factor {
+            KktFactor::Penalised { ldl, stale } => {
+                // `[[A, G_hᵀ], [G_h, −I/σ]]⁻¹ [r₁; r₂]`: `(A + σ G_hᵀG_h) x₁ = r₁ + σ G_hᵀ r₂`,
+                // then `x₂ = σ (G_h x₁ − r₂)`.
+                let mut precondition = |r: &mut [f64]| {
+                    let (first, second) = r.split_at_mut(n);
+                    for (k, &row) in hard_rows.iter().enumerate() {
+                        for &(i, v) in &sparse_rows[row] {
+                            first[i] += sigma * v * second[k];
+                        }
+                    }
+                    ldl.solve(first);
+                    for (k, &row) in hard_rows.iter().enumerate() {
+                        let product: f64 =
+                            sparse_rows[row].iter().map(|&(i, v)| v * first[i]).sum();
+                        second[k] = sigma * (product - second[k]);
+                    }
+                };
+                refined(&mut precondition, &self.upper, augmented, *stale)
             }
-            None => match &self.factor {
-                KktFactor::Dense(lu) => lu.solve(&right)?,
-                KktFactor::Sparse { .. } => return None,
-            },
-        };
-        Some(solution.rows(0, n).into_owned())
+            KktFactor::Sparse { ldl, stale } => refined(
+                &mut |r: &mut [f64]| ldl.solve(r),
+                &self.upper,
+                augmented,
+                *stale,
+            ),
+            KktFactor::Dense(lu) => lu.solve(right),
+            KktFactor::None => None,
+        }
     }
 }
 
-/// The solution of `K x = right` by the LDLᵀ of `K` (its upper triangle `upper`; of a nearby
-/// system when `stale`), with up to three (ten) steps of iterative refinement; `None` when it does not refine to `10⁻¹¹` of the
-/// right-hand side's scale (it stops at `10⁻¹⁴`, or where a step gains less than half).
+/// The solution of `K x = right` (`K`'s upper triangle `upper`) by `precondition`, which
+/// solves a nearby system in place (of an earlier iterate when `stale`), with up to three (ten)
+/// steps of iterative refinement; `None` when it does not refine to `10⁻¹¹` of the right-hand
+/// side's scale (it stops at `10⁻¹⁴`, or where a step gains less than half).
 fn refined(
-    ldl: &mut QDLDLFactorisation<f64>,
+    precondition: &mut dyn FnMut(&mut [f64]),
     upper: &CscMatrix<f64>,
     right: &DVector<f64>,
     stale: bool,
 ) -> Option<DVector<f64>> {
     let mut x = right.clone();
-    ldl.solve(x.as_mut_slice());
+    precondition(x.as_mut_slice());
     let target = 1e-14 * right.amax().max(f64::MIN_POSITIVE);
     let mut last = f64::INFINITY;
     // Factors of an earlier system refine more slowly: up to ten steps, each gaining half.
@@ -493,7 +578,7 @@ fn refined(
             return (size <= 1e3 * target).then_some(x);
         }
         last = size;
-        ldl.solve(residual.as_mut_slice());
+        precondition(residual.as_mut_slice());
         x += residual;
     }
     let size = (right - symmetric_product(upper, &x)).amax();
@@ -531,5 +616,126 @@ mod tests {
         assert_eq!(basis.ncols(), 1);
         assert!((basis[(2, 0)].abs() - 1.0).abs() < 1e-15);
         assert!((basis.transpose() * &reactions).amax() < 1e-15);
+    }
+
+    /// `min ½‖G_s x − b_s‖²` subject to `G_h x = b_h` by the plain optimality system, densely.
+    fn dense_solution(jac: &DMatrix<f64>, hard: &[bool], rhs: &DVector<f64>) -> DVector<f64> {
+        let n = jac.ncols();
+        let hard_rows: Vec<usize> = (0..jac.nrows()).filter(|&r| hard[r]).collect();
+        let h = hard_rows.len();
+        let mut kkt = DMatrix::zeros(n + h, n + h);
+        let mut right = DVector::zeros(n + h);
+        for r in (0..jac.nrows()).filter(|&r| !hard[r]) {
+            let row = jac.row(r);
+            for i in 0..n {
+                right[i] += row[i] * rhs[r];
+                for j in 0..n {
+                    kkt[(i, j)] += row[i] * row[j];
+                }
+            }
+        }
+        for (k, &r) in hard_rows.iter().enumerate() {
+            for i in 0..n {
+                kkt[(n + k, i)] = jac[(r, i)];
+                kkt[(i, n + k)] = jac[(r, i)];
+            }
+            right[n + k] = rhs[r];
+        }
+        let solution = kkt.lu().solve(&right).expect("a regular test system");
+        solution.rows(0, n).into_owned()
+    }
+
+    /// Two hard rows, five soft ones that disagree with them: the penalised block's factor
+    /// is the one used, and its refined solution is the optimality system's to round-off;
+    /// a second right-hand side (the velocities after the positions) uses the same factor.
+    #[test]
+    fn the_penalised_factor_gives_the_constrained_least_squares_solution() {
+        let jac = DMatrix::from_row_slice(
+            7,
+            4,
+            &[
+                1.0, 1.0, 0.0, 0.0, // hard
+                0.0, 0.0, 1.0, -1.0, // hard
+                1.0, 0.0, 0.0, 0.0, //
+                0.0, 1.0, 0.0, 0.0, //
+                0.0, 0.0, 1.0, 0.0, //
+                0.0, 0.0, 0.0, 2.0, //
+                1.0, 0.0, 1.0, 0.0, //
+            ],
+        );
+        let hard = [true, true, false, false, false, false, false];
+        let mut solver = ConstrainedLeastSquares::reusing(&jac, &hard, None).expect("regular");
+        assert!(matches!(
+            solver.factor,
+            KktFactor::Penalised { stale: false, .. }
+        ));
+        for rhs in [
+            DVector::from_vec(vec![1.0, 0.5, 0.3, 0.2, 1.0, 0.0, 2.0]),
+            DVector::from_vec(vec![-2.0, 0.0, 1.0, -1.0, 0.5, 3.0, 0.0]),
+        ] {
+            let x = solver.solve(&rhs).expect("solvable");
+            let expected = dense_solution(&jac, &hard, &rhs);
+            assert!((&x - &expected).amax() < 1e-12, "{x} against {expected}");
+            assert!((x[0] + x[1] - rhs[0]).abs() < 1e-13);
+            assert!((x[2] - x[3] - rhs[1]).abs() < 1e-13);
+        }
+        assert!(matches!(solver.factor, KktFactor::Penalised { .. }));
+        // The same Jacobian again (the velocities' solve at the positions found): the same
+        // solver, factors and all.
+        let again = ConstrainedLeastSquares::reusing(&jac, &hard, Some(solver)).expect("regular");
+        assert!(matches!(
+            again.factor,
+            KktFactor::Penalised { stale: false, .. }
+        ));
+    }
+
+    /// A nearby Jacobian reuses the earlier factors as the refinement's preconditioner, and
+    /// still gives its own system's solution.
+    #[test]
+    fn earlier_factors_precondition_a_nearby_system() {
+        let at = |shift: f64| {
+            DMatrix::from_row_slice(
+                4,
+                3,
+                &[
+                    1.0,
+                    shift,
+                    0.0, // hard
+                    1.0,
+                    0.0,
+                    0.0, //
+                    0.0,
+                    1.0,
+                    0.0, //
+                    0.0,
+                    1.0,
+                    1.0 + shift, //
+                ],
+            )
+        };
+        let hard = [true, false, false, false];
+        let rhs = DVector::from_vec(vec![0.5, 1.0, 2.0, -1.0]);
+        let first = ConstrainedLeastSquares::reusing(&at(0.0), &hard, None).expect("regular");
+        let mut nearby =
+            ConstrainedLeastSquares::reusing(&at(1e-3), &hard, Some(first)).expect("regular");
+        assert!(matches!(
+            nearby.factor,
+            KktFactor::Penalised { stale: true, .. }
+        ));
+        let x = nearby.solve(&rhs).expect("solvable");
+        let expected = dense_solution(&at(1e-3), &hard, &rhs);
+        // The refinement's acceptance: residuals of 1e-11 of the right-hand side.
+        assert!((&x - &expected).amax() < 1e-10, "{x} against {expected}");
+    }
+
+    /// Conflicting hard rows have no solution: every factor fails, and the solve says so.
+    #[test]
+    fn conflicting_hard_rows_have_no_solution() {
+        let jac = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+        let hard = [true, true, false];
+        let rhs = DVector::from_vec(vec![1.0, 2.0, 0.0]);
+        let solved = ConstrainedLeastSquares::reusing(&jac, &hard, None)
+            .and_then(|mut solver| solver.solve(&rhs));
+        assert!(solved.is_none());
     }
 }

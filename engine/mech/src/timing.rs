@@ -26,11 +26,17 @@ pub enum Phase {
     /// The muscles' path lengths over their surfaces, wherever they are computed (inside the
     /// phases above: this one overlaps them).
     Wrapping,
+    /// The constraints' equations and their Jacobian at a state (inside the kinematics and
+    /// its outputs).
+    ConstraintRows,
+    /// The over-determinate kinematics' optimality systems: building them, ordering and
+    /// factoring them (inside the kinematics).
+    Factorisation,
 }
 
 impl Phase {
     /// Every phase, in the order of a step.
-    pub const ALL: [Phase; 7] = [
+    pub const ALL: [Phase; 9] = [
         Phase::Collect,
         Phase::Kinematics,
         Phase::KinematicOutputs,
@@ -38,6 +44,8 @@ impl Phase {
         Phase::Recruitment,
         Phase::DynamicOutputs,
         Phase::Wrapping,
+        Phase::ConstraintRows,
+        Phase::Factorisation,
     ];
 
     /// A short name for a table.
@@ -50,12 +58,14 @@ impl Phase {
             Phase::Recruitment => "recruitment",
             Phase::DynamicOutputs => "dynamic outputs",
             Phase::Wrapping => "wrapping (inside the others)",
+            Phase::ConstraintRows => "constraint rows (inside)",
+            Phase::Factorisation => "factorisations (inside)",
         }
     }
 }
 
-static NANOS: [AtomicU64; 7] = [const { AtomicU64::new(0) }; 7];
-static CALLS: [AtomicU64; 7] = [const { AtomicU64::new(0) }; 7];
+static NANOS: [AtomicU64; Phase::ALL.len()] = [const { AtomicU64::new(0) }; Phase::ALL.len()];
+static CALLS: [AtomicU64; Phase::ALL.len()] = [const { AtomicU64::new(0) }; Phase::ALL.len()];
 
 /// Runs `work`, adding its wall time to `phase`.
 pub(crate) fn timed<T>(phase: Phase, work: impl FnOnce() -> T) -> T {

@@ -190,8 +190,15 @@ impl Runner<'_, '_> {
             .map(|(&(row, _, _), &value)| (row, value))
             .collect();
         let settings = &system.settings;
-        kin::solve_positions(system, state, t, settings.kinematic_tol, settings.max_iteration)
-            .and_then(|_| kin::solve_motion(system, state, t))
+        let never = || false;
+        kin::solve_kinematics_until(
+            system,
+            state,
+            t,
+            settings.kinematic_tol,
+            settings.max_iteration,
+            &never,
+        )
             .map_err(|_| {
                 "Force-dependent kinematics failed: the model cannot be assembled at the positions the iteration tried".to_owned()
             })?;

@@ -41,15 +41,14 @@ impl Runner<'_, '_> {
     fn solve_kinematics(&mut self, state: &mut State, i: usize, t: f64) -> bool {
         let settings = &self.system.settings;
         let cancel = self.cancel;
-        let solved = kin::solve_positions_until(
+        let solved = kin::solve_kinematics_until(
             self.system,
             state,
             t,
             settings.kinematic_tol,
             settings.max_iteration,
             &|| cancel.load(std::sync::atomic::Ordering::Relaxed),
-        )
-        .and_then(|_| kin::solve_motion(self.system, state, t));
+        );
         if let Err(error) = solved {
             let n = self.system.segments.len();
             let constraints = &self.system.constraints;
@@ -140,14 +139,34 @@ impl Runner<'_, '_> {
 
     /// `Pos`, `Vel` and `Acc` of every joint, driver and measure, angles continuous in time.
     fn record_constraints_and_measures(&mut self, state: &State, t: f64) {
+        use rayon::prelude::*;
         let accelerations = state.accelerations();
-        for (index, constraint) in self.system.constraints.iter().enumerate() {
-            let components = match (&constraint.joint, &constraint.measure) {
-                (Some(joint), _) => kin::joint_coordinates(self.system, state, joint),
-                (None, Some(measure)) => kin::measure(self.system, state, measure),
-                (None, None) => continue,
-            };
-            let Ok(components) = components else {
+        let system = self.system;
+        // Every constraint's and measure's components are independent: found on every core,
+        // recorded in order.
+        let constraint_components: Vec<_> = system
+            .constraints
+            .par_iter()
+            .map(
+                |constraint| match (&constraint.joint, &constraint.measure) {
+                    (Some(joint), _) => kin::joint_coordinates(system, state, joint).ok(),
+                    (None, Some(measure)) => kin::measure(system, state, measure).ok(),
+                    (None, None) => None,
+                },
+            )
+            .collect();
+        let measure_components: Vec<_> = system
+            .measures
+            .par_iter()
+            .map(|(_, measure)| kin::measure(system, state, measure).ok())
+            .collect();
+        for (index, (constraint, components)) in system
+            .constraints
+            .iter()
+            .zip(constraint_components)
+            .enumerate()
+        {
+            let Some(components) = components else {
                 continue;
             };
             // Angles are continuous in time: each is taken within π of the previous step's
@@ -186,8 +205,10 @@ impl Runner<'_, '_> {
                 }
             }
         }
-        for (index, (name, measure)) in self.system.measures.iter().enumerate() {
-            let Ok(components) = kin::measure(self.system, state, measure) else {
+        for (index, ((name, _), components)) in
+            system.measures.iter().zip(measure_components).enumerate()
+        {
+            let Some(components) = components else {
                 continue;
             };
             let previous = self.measure_angles.get(index).cloned().flatten();
@@ -215,16 +236,24 @@ impl Runner<'_, '_> {
                 }
             }
         }
-        for (index, muscle) in self.system.muscles.iter().enumerate() {
-            if let system::Path::Wrapped { points, surfaces } = &muscle.path
-                && let Ok((_, Some((point, surface)))) =
-                    crate::wrapping::wrapped_length(self.system, state, points, surfaces)
+        // The muscles' paths are independent: measured on every core, recorded in order.
+        let system = self.system;
+        let measured: Vec<_> = {
+            use rayon::prelude::*;
+            system
+                .muscles
+                .par_iter()
+                .map(|muscle| dynamics::muscle_length_and_inside(system, state, muscle))
+                .collect()
+        };
+        for (index, (muscle, (length, inside))) in system.muscles.iter().zip(measured).enumerate() {
+            if let Some((point, surface)) = inside
                 && !self.penetrations.contains(&index)
             {
                 self.penetrations.push(index);
                 self.penetration(muscle, point, &surface);
             }
-            match dynamics::muscle_length(self.system, state, muscle) {
+            match length {
                 Ok(length) => {
                     self.record(&muscle.name, Output::Lmt, length.v);
                     self.record(&muscle.name, Output::LmtDot, length.d);

@@ -103,29 +103,57 @@ pub(crate) fn wrapped_length(
 /// Records, for every wrapping surface, the side its string is on at the current positions,
 /// so that the next step keeps it there.
 pub(crate) fn update_sides(system: &MechSystem, state: &mut State) {
-    for (points, surfaces) in &system.wrapped_strings {
-        for (k, pair) in points.windows(2).enumerate() {
-            let Some(candidates) = surfaces.get(k) else {
-                continue;
-            };
-            if candidates.is_empty() {
-                continue;
-            }
-            let a = frame_point(system, state, pair[0]);
-            let b = frame_point(system, state, pair[1]);
-            for surface in candidates {
-                let side = match over_surface(system, state, &a, &b, surface) {
-                    Wrap::Straight(side) | Wrap::Over(_, side) => Some(side),
-                    Wrap::OverString(_, points) => {
-                        if let Some(slot) = state.strings.get_mut(surface.slot) {
-                            *slot = Some(points);
-                        }
-                        None
+    use rayon::prelude::*;
+    /// What a surface's slot keeps for the next step.
+    enum Kept {
+        Side(f64),
+        String(Vec<Vector3<f64>>),
+    }
+    // Every surface of every string has a slot of its own, read and written by that surface
+    // alone: the strings are independent, so they are found on every core from the current
+    // state, and written after.
+    let kept: Vec<(usize, Kept)> = {
+        let state: &State = state;
+        system
+            .wrapped_strings
+            .par_iter()
+            .flat_map_iter(|(points, surfaces)| {
+                let mut kept = Vec::new();
+                for (k, pair) in points.windows(2).enumerate() {
+                    let Some(candidates) = surfaces.get(k) else {
+                        continue;
+                    };
+                    if candidates.is_empty() {
+                        continue;
                     }
-                    Wrap::Inside(_) => None,
-                };
-                if let (Some(side), Some(slot)) = (side, state.sides.get_mut(surface.slot)) {
+                    let a = frame_point(system, state, pair[0]);
+                    let b = frame_point(system, state, pair[1]);
+                    for surface in candidates {
+                        match over_surface(system, state, &a, &b, surface) {
+                            Wrap::Straight(side) | Wrap::Over(_, side) => {
+                                kept.push((surface.slot, Kept::Side(side)));
+                            }
+                            Wrap::OverString(_, points) => {
+                                kept.push((surface.slot, Kept::String(points)));
+                            }
+                            Wrap::Inside(_) => {}
+                        }
+                    }
+                }
+                kept
+            })
+            .collect()
+    };
+    for (slot, kept) in kept {
+        match kept {
+            Kept::Side(side) => {
+                if let Some(slot) = state.sides.get_mut(slot) {
                     *slot = Some(side);
+                }
+            }
+            Kept::String(points) => {
+                if let Some(slot) = state.strings.get_mut(slot) {
+                    *slot = Some(points);
                 }
             }
         }

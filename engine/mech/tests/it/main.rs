@@ -21,6 +21,7 @@ mod mech_msi;
 mod mech_one_sided;
 mod mech_output_file;
 mod mech_outputs;
+mod mech_parallel;
 mod mech_pendulum;
 mod mech_point_surface;
 mod mech_rotational;
