@@ -751,7 +751,7 @@ pub fn solve_positions_until(
     }
     if system.settings.over_determinate {
         return least_squares_positions(system, state, t, tolerance, max_iteration, stop)
-            .map(|(iterations, _)| iterations);
+            .map(|(iterations, ..)| iterations);
     }
     state.rest();
     let mut current = match rows(system, state, t) {
@@ -902,9 +902,10 @@ pub fn solve_kinematics_until(
         solve_motion(system, state, t)?;
         return Ok(iterations);
     }
-    let (iterations, solver) =
+    // The positions' last rows are at rest (the Newton steps move the positions only).
+    let (iterations, solver, at_rest) =
         least_squares_positions(system, state, t, tolerance, max_iteration, stop)?;
-    least_squares_motion(system, state, t, solver)?;
+    least_squares_motion(system, state, t, solver, at_rest)?;
     Ok(iterations)
 }
 
@@ -914,7 +915,9 @@ pub fn solve_motion(system: &MechSystem, state: &mut State, t: f64) -> Result<()
         return Ok(());
     }
     if system.settings.over_determinate {
-        return least_squares_motion(system, state, t, None);
+        state.rest();
+        let at_rest = rows(system, state, t)?;
+        return least_squares_motion(system, state, t, None, at_rest);
     }
     state.rest();
     let at_rest = rows(system, state, t)?;
@@ -942,7 +945,7 @@ fn least_squares_positions(
     tolerance: f64,
     max_iteration: usize,
     stop: &dyn Fn() -> bool,
-) -> Result<(usize, Option<ConstrainedLeastSquares>), KinError> {
+) -> Result<(usize, Option<ConstrainedLeastSquares>, Rows), KinError> {
     state.rest();
     let mut current = rows(system, state, t)?;
     let mut solver: Option<ConstrainedLeastSquares> = None;
@@ -960,7 +963,7 @@ fn least_squares_positions(
             .map(|r| current.phi[r].abs())
             .fold(0.0, f64::max);
         if delta.amax() < 1e-12 && hard_error < tolerance {
-            return Ok((iteration, solver));
+            return Ok((iteration, solver, current));
         }
         state.step(&delta, 1.0);
         current = rows(system, state, t)?;
@@ -970,7 +973,7 @@ fn least_squares_positions(
         .map(|r| current.phi[r].abs())
         .fold(0.0, f64::max);
     if hard_error <= tolerance {
-        Ok((max_iteration, solver))
+        Ok((max_iteration, solver, current))
     } else {
         Err(KinError::Iterations {
             error: hard_error,
@@ -982,15 +985,16 @@ fn least_squares_positions(
 /// Velocities and accelerations of the over-determinate solver: the same constrained least
 /// squares on the velocity and acceleration equations (**I**: AnyBody differentiates the
 /// positions numerically, `ApproxVelAccPerturb`; these are the exact derivatives of the
-/// least-squares positions only when the soft constraints agree).
+/// least-squares positions only when the soft constraints agree). `at_rest` is the rows at the
+/// current positions with every segment at rest; `positions` the solver of the positions'
+/// last Newton step, if any.
 fn least_squares_motion(
     system: &MechSystem,
     state: &mut State,
     t: f64,
     positions: Option<ConstrainedLeastSquares>,
+    at_rest: Rows,
 ) -> Result<(), KinError> {
-    state.rest();
-    let at_rest = rows(system, state, t)?;
     // The Jacobian depends on the positions only: one factorisation serves both solves, and
     // the positions' last one serves them too (it is of the same Jacobian when the last
     // Newton step was round-off).
