@@ -6,7 +6,10 @@
 //! The main file is relative to the corpus's AMMR folder (default
 //! `Application/Examples/StandingModel/StandingModel.Main.any`), the study `Main.Study`, the
 //! operation `InverseDynamics`, 2 rounds (the first warms the caches and the disk).
-//! `SERIES=Main.Study.t,...` prints those scalar series of each round as well.
+//! `SERIES=Main.Study.t,...` prints those scalar series of each round as well. Where the
+//! system has `/proc/self/stat` (Linux), each round's CPU time (every thread's, user and
+//! system) is printed beside its wall time: on a shared machine it says what the step costs
+//! when the wall time says mostly how long it waited for a core.
 
 #[path = "common/ammr.rs"]
 mod ammr;
@@ -54,9 +57,14 @@ fn main() {
     for round in 0..rounds {
         timing::reset();
         let cancel = AtomicBool::new(false);
+        let cpu_before = process_cpu_ms();
         let result = mech::run(&analysis, study, operation, &cancel, &mut |_, _| {});
+        let cpu = match (cpu_before, process_cpu_ms()) {
+            (Some(before), Some(after)) => format!(" ({:.0} ms of CPU)", after - before),
+            _ => String::new(),
+        };
         println!(
-            "round {round}: {} {:?}, {} steps in {:.0} ms",
+            "round {round}: {} {:?}, {} steps in {:.0} ms{cpu}",
             result.operation, result.status, result.steps, result.elapsed_ms
         );
         for message in result
@@ -84,4 +92,16 @@ fn main() {
         }
     }
     ammr::clean_up();
+}
+
+/// The process's CPU time so far (every thread's, user and system), in ms, from
+/// `/proc/self/stat` (fields 14 and 15, in ticks of 1/100 s, Linux's `USER_HZ`); `None` where
+/// there is no such file or it does not parse.
+fn process_cpu_ms() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks = |k: usize| fields.get(k)?.parse::<f64>().ok();
+    // Fields 14 and 15 of the whole line are the 12th and 13th after the name.
+    Some((ticks(11)? + ticks(12)?) * 10.0)
 }
