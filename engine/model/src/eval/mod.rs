@@ -51,16 +51,29 @@ impl Value {
             Value::Number(_) => Some(Vec::new()),
             Value::Array(items) => {
                 let first = items.first().map_or(Some(Vec::new()), Value::shape)?;
-                for item in items.iter().skip(1) {
-                    if item.shape()? != first {
-                        return None;
-                    }
+                // The others are compared with the first's shape in place: building each
+                // one's shape allocated a vector per element, which made the shape of a data
+                // table cost more than its evaluation.
+                if !items.iter().skip(1).all(|item| item.has_shape(&first)) {
+                    return None;
                 }
-                let mut shape = vec![items.len()];
+                let mut shape = Vec::with_capacity(first.len() + 1);
+                shape.push(items.len());
                 shape.extend(first);
                 Some(shape)
             }
             _ => None,
+        }
+    }
+
+    /// Whether [`Self::shape`] is `shape`, without building it.
+    fn has_shape(&self, shape: &[usize]) -> bool {
+        match (self, shape.split_first()) {
+            (Value::Number(_), None) => true,
+            (Value::Array(items), Some((&length, inner))) => {
+                items.len() == length && items.iter().all(|item| item.has_shape(inner))
+            }
+            _ => false,
         }
     }
 
@@ -673,6 +686,38 @@ mod tests {
         let mut evaluator = Evaluator::new(&model, catalog());
         let value = evaluator.object_value(id);
         (value, evaluator.check_all())
+    }
+
+    /// Shapes of numbers, vectors, matrices, tensors and empty arrays; ragged and non-numeric
+    /// arrays have none.
+    #[test]
+    fn shapes_of_arrays() {
+        let n = Value::Number;
+        let array = Value::Array;
+        let row = |values: &[f64]| array(values.iter().copied().map(n).collect());
+        assert_eq!(n(1.0).shape(), Some(vec![]));
+        assert_eq!(row(&[1.0, 2.0, 3.0]).shape(), Some(vec![3]));
+        let matrix = array(vec![row(&[1.0, 2.0]), row(&[3.0, 4.0]), row(&[5.0, 6.0])]);
+        assert_eq!(matrix.shape(), Some(vec![3, 2]));
+        assert_eq!(
+            array(vec![matrix.clone(), matrix.clone()]).shape(),
+            Some(vec![2, 3, 2])
+        );
+        assert_eq!(array(vec![]).shape(), Some(vec![0]));
+        assert_eq!(
+            array(vec![array(vec![]), array(vec![])]).shape(),
+            Some(vec![2, 0])
+        );
+        assert_eq!(array(vec![row(&[1.0, 2.0]), row(&[3.0])]).shape(), None);
+        assert_eq!(array(vec![row(&[1.0]), n(3.0)]).shape(), None);
+        assert_eq!(array(vec![n(3.0), row(&[1.0])]).shape(), None);
+        assert_eq!(
+            array(vec![matrix.clone(), row(&[1.0, 2.0, 3.0])]).shape(),
+            None
+        );
+        assert_eq!(row(&[1.0]).shape().map(|s| s.len()), Some(1));
+        assert_eq!(array(vec![n(1.0), Value::Str("a".into())]).shape(), None);
+        assert_eq!(array(vec![Value::Unknown]).shape(), None);
     }
 
     #[test]
