@@ -684,6 +684,38 @@ mod tests {
         (value, evaluator.check_all())
     }
 
+    /// Shapes of numbers, vectors, matrices, tensors and empty arrays; ragged and non-numeric
+    /// arrays have none.
+    #[test]
+    fn shapes_of_arrays() {
+        let n = Value::Number;
+        let array = Value::Array;
+        let row = |values: &[f64]| array(values.iter().copied().map(n).collect());
+        assert_eq!(n(1.0).shape(), Some(vec![]));
+        assert_eq!(row(&[1.0, 2.0, 3.0]).shape(), Some(vec![3]));
+        let matrix = array(vec![row(&[1.0, 2.0]), row(&[3.0, 4.0]), row(&[5.0, 6.0])]);
+        assert_eq!(matrix.shape(), Some(vec![3, 2]));
+        assert_eq!(
+            array(vec![matrix.clone(), matrix.clone()]).shape(),
+            Some(vec![2, 3, 2])
+        );
+        assert_eq!(array(vec![]).shape(), Some(vec![0]));
+        assert_eq!(
+            array(vec![array(vec![]), array(vec![])]).shape(),
+            Some(vec![2, 0])
+        );
+        assert_eq!(array(vec![row(&[1.0, 2.0]), row(&[3.0])]).shape(), None);
+        assert_eq!(array(vec![row(&[1.0]), n(3.0)]).shape(), None);
+        assert_eq!(array(vec![n(3.0), row(&[1.0])]).shape(), None);
+        assert_eq!(
+            array(vec![matrix.clone(), row(&[1.0, 2.0, 3.0])]).shape(),
+            None
+        );
+        assert_eq!(row(&[1.0]).shape().map(|s| s.len()), Some(1));
+        assert_eq!(array(vec![n(1.0), Value::Str("a".into())]).shape(), None);
+        assert_eq!(array(vec![Value::Unknown]).shape(), None);
+    }
+
     #[test]
     fn a_shape_is_given_only_to_regular_numeric_arrays() {
         let number = || Value::Number(1.0);
