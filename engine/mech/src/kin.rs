@@ -599,10 +599,16 @@ pub(crate) fn rows(system: &MechSystem, state: &State, t: f64) -> Result<Rows, K
                 constraint: index,
                 text: format!("{} : {e}", constraint.name),
             })?;
+        // Weights that vary in time are held within a step (I): the velocity and
+        // acceleration equations weigh the rows as the positions do.
+        let weights = constraint.weights.at(t).map_err(|e| KinError::Measure {
+            constraint: index,
+            text: format!("{}.WeightFun : {e}", constraint.name),
+        })?;
         for (k, (component, (p, v, a))) in equations.into_iter().enumerate() {
             let error = component.s.v - p;
             // A weighted row counts `w·error²` in the least squares: scaled by √w.
-            let scale = constraint.weights.get(k).map_or(1.0, |w| w.sqrt());
+            let scale = weights.get(k).map_or(1.0, |w| w.sqrt());
             out.phi[row] = scale * if component.angle { wrap(error) } else { error };
             out.jac
                 .row_mut(row)

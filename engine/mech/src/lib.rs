@@ -106,6 +106,7 @@ mod state;
 pub mod system;
 pub mod timing;
 mod torus;
+mod wave;
 mod wrapping;
 
 use std::sync::atomic::AtomicBool;

@@ -7,6 +7,10 @@
 //! - `Points.Markers.<label>.PosInterpol`: each marker's trajectory as an `AnyFunInterpol`
 //!   of time, filtered by the object's `Filter`, which `AnyKinDriverMarker` and
 //!   `AnyKinMotion` drive points with, and `Pos`, its samples (one row per frame);
+//! - `Points.Markers.<label>.Residual`: per frame, −1 where the file marks the sample invalid
+//!   and 0 elsewhere (the residual's value itself is not kept), and `Points.Abscissa.t`, the
+//!   frames' times, which AnyMoCap's residual weights read, with `WeightTransitionTime`
+//!   (default 0.1 s, **U**) when the model does not set it;
 //! - `Groups.<group>.<parameter>.Data`: the file's parameters (force-plate corners, events).
 //!
 //! Choices where the tutorials are silent (**I**):
@@ -59,7 +63,14 @@ struct Settings {
     filter: Option<(Butterworth, bool, bool)>,
     spline_order: Option<usize>,
     unique: String,
+    /// Whether the model sets `WeightTransitionTime` itself.
+    has_weight_transition_time: bool,
 }
+
+/// `WeightTransitionTime` when the model does not set it, in seconds: how long a marker's
+/// residual weight takes to fall or rise when it drops out or comes back (**U**: AnyBody's
+/// default is not documented; a tenth of a second is ten frames of a 100 Hz recording).
+const DEFAULT_WEIGHT_TRANSITION_TIME: f64 = 0.1;
 
 /// What making the objects found.
 pub(crate) struct Made {
@@ -277,6 +288,7 @@ fn settings(
         filter: filtered.then_some((filter, zero_phase, automatic)),
         spline_order,
         unique,
+        has_weight_transition_time: model.member_at(object, "WeightTransitionTime").is_some(),
     })
 }
 
@@ -435,11 +447,35 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
     let times: Vec<f64> = (c3d.first_frame..=c3d.last_frame)
         .map(|frame| frame as f64 / c3d.frame_rate)
         .collect();
+    // The frames' times (AMMR's residual weights are sampled at `Points.Abscissa.t`).
+    add(
+        &["Points", "Abscissa", "t"],
+        "AnyVector",
+        Some(vector(&times, site)),
+    );
+    if !settings.has_weight_transition_time {
+        add(
+            &["WeightTransitionTime"],
+            "AnyVar",
+            Some(number(DEFAULT_WEIGHT_TRANSITION_TIME, site)),
+        );
+    }
     let names = unique_names(&c3d.labels, &settings.unique);
     for (samples, marker) in c3d.points.iter().zip(&names) {
+        // Per frame, −1 where the file marks the sample invalid (a gap) and 0 elsewhere:
+        // what AnyMoCap compares with its threshold 0 to weigh a marker that drops out.
+        let residual: Vec<f64> = samples
+            .iter()
+            .map(|sample| if sample.is_some() { 0.0 } else { -1.0 })
+            .collect();
         let Some(samples) = filled(samples) else {
             continue;
         };
+        add(
+            &["Points", "Markers", marker.as_str(), "Residual"],
+            "AnyVector",
+            Some(vector(&residual, site)),
+        );
         let mut rows: Vec<Vec<f64>> = (0..3)
             .map(|axis| samples.iter().map(|p| p[axis] * settings.scale).collect())
             .collect();

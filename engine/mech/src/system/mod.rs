@@ -440,8 +440,8 @@ pub struct Constraint {
     /// Per constraint equation, its type.
     pub types: Vec<ConstraintType>,
     /// Per constraint equation, its weight in the over-determinate solver's least squares
-    /// (an `AnyKinDriverMarker`'s `WeightFun`); empty when all are 1.
-    pub weights: Vec<f64>,
+    /// (a driver's `WeightFun`).
+    pub weights: RowWeights,
     /// Absolute name of the reaction object (`...Constraints.Reaction`, `...Reaction`).
     pub reaction_name: String,
 }
@@ -462,6 +462,56 @@ impl Constraint {
             (Some(joint), _) => Measure::Joint(*joint).segments(frames),
             (None, Some(measure)) => measure.segments(frames),
             (None, None) => Vec::new(),
+        }
+    }
+}
+
+/// The weights of a driver's rows in the over-determinate solver's least squares, from its
+/// `WeightFun` (docs/mechanics.md §1.5).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RowWeights {
+    /// Every row weighs 1.
+    Unit,
+    /// `AnyFunConst`: one weight per row.
+    Constant(Vec<f64>),
+    /// `AnyFunInterpol`: the weights interpolated in time.
+    Interpolated(crate::interp::Interpolation),
+    /// `AnyFunSquareWave`.
+    SquareWave(crate::wave::SquareWave),
+    /// `AnyFunSquareWaveThreshold` (AnyMoCap's weights from the C3D residuals).
+    Threshold(crate::wave::ThresholdWave),
+}
+
+impl RowWeights {
+    /// The number of weights, one per row (`None` for unit weights).
+    pub fn components(&self) -> Option<usize> {
+        match self {
+            RowWeights::Unit => None,
+            RowWeights::Constant(weights) => Some(weights.len()),
+            RowWeights::Interpolated(data) => Some(data.dimension()),
+            RowWeights::SquareWave(wave) => Some(wave.dimension()),
+            RowWeights::Threshold(wave) => Some(wave.dimension()),
+        }
+    }
+
+    /// The weight of each row at `t` (empty when all are 1); a weight function that has no
+    /// value at `t` says why.
+    pub fn at(&self, t: f64) -> Result<std::borrow::Cow<'_, [f64]>, String> {
+        use std::borrow::Cow;
+        let checked = |weights: Vec<f64>| -> Result<Cow<'_, [f64]>, String> {
+            // A negative weight would reward the error it weighs: none is below 0.
+            Ok(Cow::Owned(
+                weights.into_iter().map(|w| w.max(0.0)).collect(),
+            ))
+        };
+        match self {
+            RowWeights::Unit => Ok(Cow::Borrowed(&[])),
+            RowWeights::Constant(weights) => Ok(Cow::Borrowed(weights)),
+            RowWeights::Interpolated(data) => {
+                checked(data.at(t)?.into_iter().map(|(w, _, _)| w).collect())
+            }
+            RowWeights::SquareWave(wave) => checked(wave.at(t)),
+            RowWeights::Threshold(wave) => checked(wave.at(t)),
         }
     }
 }

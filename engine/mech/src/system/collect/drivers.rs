@@ -5,7 +5,7 @@ use anyscript_model::eval::Value;
 use anyscript_model::model::ObjectId;
 
 use super::{Collector, numbers};
-use crate::system::{Constraint, ConstraintRole, ConstraintType, Motion};
+use crate::system::{Constraint, ConstraintRole, ConstraintType, Motion, RowWeights};
 
 impl Collector<'_> {
     pub(super) fn driver(&mut self, id: ObjectId, role: ConstraintRole) {
@@ -57,7 +57,7 @@ impl Collector<'_> {
             // too (AMMR's mannequin drivers are weak, 0.01, against the centre of mass's 1).
             // Weights this engine cannot read leave the rows unweighted, as before (I).
             let problems = self.system.problems.len();
-            let weights = self.marker_weights(id, count).unwrap_or_default();
+            let weights = self.marker_weights(id, count).unwrap_or(RowWeights::Unit);
             self.system.problems.truncate(problems);
             weights
         };

@@ -102,7 +102,7 @@ impl Collector<'_> {
             motion: Motion::Zero,
             reactions,
             types,
-            weights: Vec::new(),
+            weights: crate::system::RowWeights::Unit,
         });
     }
 

@@ -4,7 +4,8 @@ use anyscript_model::eval::Value;
 use anyscript_model::model::{ObjectId, ObjectKind};
 
 use super::{Collector, joint_linear_reference};
-use crate::system::{LinearRef, Measure, Path, RotationKind};
+use crate::system::{LinearRef, Measure, Path, RotationKind, RowWeights};
+use crate::wave::{SquareWave, ThresholdWave, Transition};
 
 impl Collector<'_> {
     /// The measure an object stands for.
@@ -427,13 +428,15 @@ impl Collector<'_> {
         })
     }
 
-    /// The weights of a marker driver's components (`WeightFun = {&.WeightFun};`, an
-    /// `AnyFunConst` with one `Value` per component, as AMMR's marker classes write it); empty
-    /// when not set. `None` after reporting what cannot be used.
-    pub(super) fn marker_weights(&mut self, id: ObjectId, count: usize) -> Option<Vec<f64>> {
+    /// The weights of a driver's components from its `WeightFun = {&.WeightFun};`: an
+    /// `AnyFunConst` with one `Value` per component (AMMR's marker classes), or a function of
+    /// time (`AnyFunInterpol`, `AnyFunSquareWave`, `AnyFunSquareWaveThreshold`, AnyMoCap's
+    /// weights from the C3D residuals); unit when not set. `None` after reporting what cannot
+    /// be used.
+    pub(super) fn marker_weights(&mut self, id: ObjectId, count: usize) -> Option<RowWeights> {
         let name = self.model.absolute_name(id);
         let Some(pointed) = self.pointed_values(id, "WeightFun") else {
-            return Some(Vec::new());
+            return Some(RowWeights::Unit);
         };
         let functions: Vec<ObjectId> = pointed.into_iter().flatten().collect();
         let [function] = functions.as_slice() else {
@@ -445,27 +448,120 @@ impl Collector<'_> {
             );
             return None;
         };
-        if self.class(*function) != "AnyFunConst" {
-            self.problem(
-                id,
-                format!(
-                    "{name}.WeightFun : weights that vary in time ({}) are not supported yet: only AnyFunConst",
-                    self.class(*function)
-                ),
-            );
-            return None;
-        }
-        match self.vector(*function, "Value") {
-            Some(weights) if weights.len() == count && weights.iter().all(|w| *w >= 0.0) => {
-                Some(weights)
+        let function = *function;
+        let own = self.model.absolute_name(function);
+        let class = self.class(function).to_owned();
+        let weights = match class.as_str() {
+            "AnyFunConst" => match self.vector(function, "Value") {
+                Some(weights) if weights.len() == count && weights.iter().all(|w| *w >= 0.0) => {
+                    Ok(RowWeights::Constant(weights))
+                }
+                _ => Err(format!(
+                    "{own}.Value : expected {count} weights of at least 0 known at load time"
+                )),
+            },
+            "AnyFunInterpol" => self
+                .interpolation_of(function)
+                .map(RowWeights::Interpolated),
+            "AnyFunSquareWave" => self.square_wave(function).map(RowWeights::SquareWave),
+            "AnyFunSquareWaveThreshold" => self.threshold_wave(function).map(RowWeights::Threshold),
+            other => Err(format!(
+                "{name}.WeightFun : weight functions of class {other} are not supported yet (AnyFunConst, AnyFunInterpol, AnyFunSquareWave, AnyFunSquareWaveThreshold)"
+            )),
+        };
+        let weights = weights.and_then(|weights| {
+            let components = weights.components().unwrap_or(count);
+            if components == count {
+                Ok(weights)
+            } else {
+                Err(format!(
+                    "{own} : {components} weights for a driver of {count} components"
+                ))
             }
-            _ => {
-                self.problem(
-                    id,
-                    format!("{name}.WeightFun : expected {count} weights of at least 0 known at load time"),
-                );
+        });
+        match weights {
+            Ok(weights) => Some(weights),
+            Err(text) => {
+                self.problem(id, text);
                 None
             }
         }
+    }
+
+    /// An `AnyFunSquareWave`: `InitialValues`, switch times `Ts`, `Values` (a row per
+    /// component, a column per switch), transition time `dT`.
+    fn square_wave(&mut self, id: ObjectId) -> Result<SquareWave, String> {
+        let name = self.model.absolute_name(id);
+        let missing = |member: &str| format!("{name}.{member} : missing or not known at load time");
+        let initial = self
+            .vector(id, "InitialValues")
+            .ok_or_else(|| missing("InitialValues"))?;
+        let times = self.vector(id, "Ts").ok_or_else(|| missing("Ts"))?;
+        let values = self.rows(id, "Values").ok_or_else(|| missing("Values"))?;
+        let duration = self
+            .vector(id, "dT")
+            .and_then(|d| d.first().copied())
+            .ok_or_else(|| missing("dT"))?;
+        SquareWave::new(initial, &times, &values, duration).map_err(|e| format!("{name} : {e}"))
+    }
+
+    /// An `AnyFunSquareWaveThreshold`: samples `Data` at times `T` against `Threshold`,
+    /// `OutputValues` (per component: the value below, the value at or above), transition
+    /// time `dT` and placement `TType` (one for both kinds of change, or `{rise, fall}`).
+    fn threshold_wave(&mut self, id: ObjectId) -> Result<ThresholdWave, String> {
+        let name = self.model.absolute_name(id);
+        let missing = |member: &str| format!("{name}.{member} : missing or not known at load time");
+        let times = self.vector(id, "T").ok_or_else(|| missing("T"))?;
+        let data = match self.rows(id, "Data") {
+            Some(rows) => rows,
+            None => vec![self.vector(id, "Data").ok_or_else(|| missing("Data"))?],
+        };
+        let threshold = self
+            .vector(id, "Threshold")
+            .and_then(|t| t.first().copied())
+            .ok_or_else(|| missing("Threshold"))?;
+        let levels = match self.rows(id, "OutputValues") {
+            Some(rows) if rows.iter().all(|row| row.len() == 2) => {
+                rows.into_iter().map(|row| (row[0], row[1])).collect()
+            }
+            Some(_) => {
+                return Err(format!(
+                    "{name}.OutputValues : expected two values per component (below, at or above the threshold)"
+                ));
+            }
+            // Choice (U): without OutputValues, 0 below the threshold and 1 above.
+            None => vec![(0.0, 1.0)],
+        };
+        // Choice (U): no transition time when not given.
+        let durations = self.vector(id, "dT").unwrap_or_else(|| vec![0.0]);
+        let placements: Vec<Transition> = match self.identifiers(id, "TType") {
+            None => vec![Transition::Start],
+            Some(names) => names
+                .iter()
+                .map(|n| {
+                    Transition::named(n).ok_or_else(|| {
+                        format!("{name}.TType : {n} is not TransitionStart or TransitionEnd")
+                    })
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        let pick = |values: &[f64], k: usize| values.get(k).or(values.first()).copied();
+        let (Some(rise), Some(fall)) = (pick(&durations, 0), pick(&durations, 1)) else {
+            return Err(missing("dT"));
+        };
+        let (Some(&rise_at), Some(&fall_at)) =
+            (placements.first(), placements.get(1).or(placements.first()))
+        else {
+            return Err(missing("TType"));
+        };
+        ThresholdWave::new(
+            &times,
+            &data,
+            threshold,
+            levels,
+            (rise, rise_at),
+            (fall, fall_at),
+        )
+        .map_err(|e| format!("{name} : {e}"))
     }
 }

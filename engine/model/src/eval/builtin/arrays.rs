@@ -174,10 +174,11 @@ fn repeated_grid(args: &[Value]) -> Value {
 /// `reshape(a, sizes)`: the numbers of `a` (row-major) in an array of the given sizes.
 fn reshape(args: &[Value]) -> Value {
     let mut items = Vec::new();
+    // No sizes (`reshape(x, repmat(0, 0))`, as AMMR's force plates read a C3D parameter)
+    // make the one element a scalar: the product of no sizes is 1.
     match (args.first(), args.get(1).and_then(vector)) {
         (Some(value), Some(sizes))
             if flatten(value, &mut items)
-                && !sizes.is_empty()
                 && sizes.iter().all(|n| *n >= 0.0 && n.fract() == 0.0)
                 && sizes.iter().product::<f64>() == items.len() as f64 =>
         {
