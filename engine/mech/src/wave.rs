@@ -86,7 +86,7 @@ impl SquareWave {
                 times.len()
             ));
         }
-        if times.windows(2).any(|w| w[1] < w[0]) || !(duration >= 0.0) {
+        if times.windows(2).any(|w| w[1] < w[0]) || duration.is_nan() || duration < 0.0 {
             return Err("Ts must not decrease and dT must be at least 0".to_owned());
         }
         let switches = times
