@@ -9,7 +9,7 @@ use anyscript_model::model::ast::{BinaryOp, UnaryOp};
 use anyscript_model::model::{Expr, ExprKind, FrameId, Model, ObjectId, Resolution};
 use rustc_hash::FxHashMap;
 
-use super::interp::Interpolation;
+use anyscript_model::interp::Interpolation;
 
 use super::system::{state_output, varies};
 

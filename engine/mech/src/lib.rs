@@ -66,7 +66,8 @@
 //! Each module uses only modules above it in this list (a unit test reads the sources and
 //! fails on a cycle):
 //!
-//! 1. leaves: `timing` (wall time per phase, for profiles), `diff` (dual numbers), `interp`, `hill`, `torus` (the string over a torus),
+//! 1. leaves: `timing` (wall time per phase, for profiles), `diff` (dual numbers), `interp` (the
+//!    model crate's, shared with its load-time calls), `wave` (square waves), `hill`, `torus` (the string over a torus),
 //!    `linalg` (the reactions' QR and least squares), `optimize`, `contact` (surface geometry
 //!    and its force at given poses), `outputs` (typed output series);
 //! 2. `system`: the mechanical system's types, and in `system::collect` their collection from
@@ -92,7 +93,6 @@ mod dynamics;
 mod expr;
 pub mod hill;
 pub mod info;
-mod interp;
 pub mod kin;
 #[cfg(test)]
 mod layers;

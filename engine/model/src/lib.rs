@@ -6,6 +6,8 @@
 //!   scoping;
 //! - [`catalog`]: the built-in classes, functions and constants;
 //! - [`eval`]: load-time values of expressions, lazily and with cycle detection;
+//! - [`interp`]: interpolation in time (`AnyFunInterpol`, the interpolation drivers), shared
+//!   by load-time calls and the mechanics;
 //! - [`check`]: the diagnostics of every layer;
 //! - [`datafile`] and [`mocap`]: the data files and C3D inputs a model reads at load time;
 //! - [`analysis`]: the API: [`analysis::analyze`] and the incremental
@@ -19,6 +21,7 @@ pub mod check;
 pub mod datafile;
 pub mod enclosing;
 pub mod eval;
+pub mod interp;
 pub mod mocap;
 pub mod model;
 pub mod preprocess;

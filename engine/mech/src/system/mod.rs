@@ -222,7 +222,7 @@ pub enum Measure {
         /// The measures, concatenated.
         parts: Vec<Measure>,
         /// One function per component.
-        functions: Vec<crate::interp::Interpolation>,
+        functions: Vec<anyscript_model::interp::Interpolation>,
     },
     /// `AnyKinPointSurface`: how far each frame's origin lies outside a surface (negative
     /// inside), one component per frame in declaration order (AMMR's facet joints list 12).
@@ -363,9 +363,9 @@ pub enum Motion {
     /// `AnyKinEqPolynomialDriver`: `Σ PolyCoef[row][i] tⁱ`, one row per component.
     PolyCoef(Vec<Vec<f64>>),
     /// `AnyKinEqFourierDriver`.
-    Fourier(crate::interp::Fourier),
+    Fourier(anyscript_model::interp::Fourier),
     /// `AnyKinEqInterPolDriver`, or a driver function `AnyFunInterpol`.
-    Interpolated(crate::interp::Interpolation),
+    Interpolated(anyscript_model::interp::Interpolation),
     /// `AnyKinEq`: every component is held at zero.
     Zero,
     /// A driver whose motion is not supported yet (a [`Problem`] says so); counted in the
@@ -475,7 +475,7 @@ pub enum RowWeights {
     /// `AnyFunConst`: one weight per row.
     Constant(Vec<f64>),
     /// `AnyFunInterpol`: the weights interpolated in time.
-    Interpolated(crate::interp::Interpolation),
+    Interpolated(anyscript_model::interp::Interpolation),
     /// `AnyFunSquareWave`.
     SquareWave(crate::wave::SquareWave),
     /// `AnyFunSquareWaveThreshold` (AnyMoCap's weights from the C3D residuals).
@@ -1020,7 +1020,7 @@ pub struct MechSystem {
     /// Ligaments.
     pub ligaments: Vec<Ligament>,
     /// The `AnyFunInterpol` objects that expressions of `t` call (`force(t)`).
-    pub functions: FxHashMap<ObjectId, crate::interp::Interpolation>,
+    pub functions: FxHashMap<ObjectId, anyscript_model::interp::Interpolation>,
     /// The measures whose `Pos` or `Vel` expressions read during the run (springs, dampers).
     pub state_measures: FxHashMap<ObjectId, Measure>,
     /// Every run-time output the expressions read (object, member).

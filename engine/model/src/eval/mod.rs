@@ -9,6 +9,7 @@
 //! vector of the wrong length for a member that must be a 3-vector, a value defined by itself).
 
 mod builtin;
+mod interpol;
 mod transform;
 mod types;
 mod values;
@@ -567,6 +568,15 @@ impl<'a> Evaluator<'a> {
         {
             return self.transform_call(target, args, frame, range);
         }
+        if let ExprKind::Path { dots, segments } = &callee.kind
+            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
+            && let Some(target) = self.model.follow(id, self.catalog)
+            && self
+                .catalog
+                .is_subclass_of(&self.model.object(target).class, "AnyFunInterpol")
+        {
+            return self.interpolation_call(target, args, frame, range);
+        }
         let ExprKind::Path { dots: 0, segments } = &callee.kind else {
             for arg in args {
                 self.eval(arg, frame);
@@ -876,6 +886,54 @@ mod tests {
         assert_eq!(value_of(source, "Main.l").0, Value::Unknown);
     }
 
+    /// An `AnyFunInterpol` called at load time: at a number, at a vector of points (a
+    /// vector for one component, a matrix of one row per point otherwise), outside its `T`.
+    #[test]
+    fn an_interpolation_is_called_at_load_time() {
+        let source = "Main = {
+            AnyFunInterpol F = {Type = PiecewiseLinear; T = {0, 1, 2}; Data = {{0, 10, 40}};};
+            AnyFunInterpol G = {Type = PiecewiseLinear; T = {0, 1}; Data = {{0, 1}, {2, 4}};};
+            AnyFunInterpol S = {T = {0, 1, 2, 3}; Data = {{0, 1, 2, 3}};};
+            AnyFloat Points = F({0.5, 1.5})';
+            AnyFloat One = F(1.5);
+            AnyFloat Rows = G({0.5, 1});
+            AnyFloat Straight = S({0.5, 2.5});
+            AnyFloat Outside = F(3.0);
+        };";
+        assert_close(&value_of(source, "Main.Points").0, &[5.0, 25.0]);
+        assert_eq!(value_of(source, "Main.Points").0.shape(), Some(vec![2]));
+        assert_close(&value_of(source, "Main.One").0, &[25.0]);
+        assert_close(&value_of(source, "Main.Rows").0, &[0.5, 3.0, 1.0, 4.0]);
+        assert_eq!(value_of(source, "Main.Rows").0.shape(), Some(vec![2, 2]));
+        // A cubic B-spline through evenly spaced points on a line is that line.
+        assert_close(&value_of(source, "Main.Straight").0, &[0.5, 2.5]);
+        assert_eq!(value_of(source, "Main.Outside").0, Value::Unknown);
+    }
+
+    /// AMMR's kinematic-limit template: a column of a partly unknown matrix, `assert`,
+    /// `smoothramp`.
+    #[test]
+    fn kinematic_limit_helpers_as_ammr_uses_them() {
+        let source = "Main = {
+            AnyVar Unknown = Main.Nothing;
+            AnyMatrix M = {{0, Unknown}, {80, 2}, {160, 3}};
+            AnyVector First = M'[0];
+            AnyInt Check = assert(gteqfun(2, 1), \"2 is at least 1\");
+            AnyInt Failed = assert(0, \"never\");
+            AnyVar Checked = 5 + 0*Check;
+            AnyFloat Ramp = smoothramp(0, 1, {-1, 0.5, 1, 2});
+        };";
+        assert_close(&value_of(source, "Main.First").0, &[0.0, 80.0, 160.0]);
+        assert_eq!(value_of(source, "Main.Check").0, Value::Number(1.0));
+        assert_eq!(value_of(source, "Main.Failed").0, Value::Unknown);
+        assert_eq!(value_of(source, "Main.Checked").0, Value::Number(5.0));
+        // s = x/2: 0 below the edge, the smoother step of 0.25, 0.5 at edge1, then 2s - 0.5.
+        assert_close(
+            &value_of(source, "Main.Ramp").0,
+            &[0.0, 0.103515625, 0.5, 1.5],
+        );
+    }
+
     /// The array built-ins AMMR's bodies read at load time, each as AMMR uses it.
     #[test]
     fn array_built_ins_as_ammr_uses_them() {
@@ -890,6 +948,7 @@ mod tests {
             AnyVar Dot = {1, 2, 3}*{4, 5, 6}';
             AnyFloat Each = {1, 2, 3}*{4, 5, 6};
             AnyFloat Grid = reshape({1, 2, 3, 4, 5, 6}, {2, 3});
+            AnyInt Used = reshape({3}, repmat(0, 0));
             AnyFloat Zero = zeros(3);
             AnyFloat Chosen = take({10, 20, 30}, {2, 0});
             AnyFloat Outer = ({1, 2}'*{{1, 1, 1}})';
@@ -912,6 +971,7 @@ mod tests {
         assert_eq!(value_of(source, "Main.Dot").0, Value::Number(32.0));
         assert_close(&value_of(source, "Main.Each").0, &[4.0, 10.0, 18.0]);
         assert_eq!(value_of(source, "Main.Grid").0.shape(), Some(vec![2, 3]));
+        assert_eq!(value_of(source, "Main.Used").0, Value::Number(3.0));
         assert_close(&value_of(source, "Main.Zero").0, &[0.0, 0.0, 0.0]);
         assert_close(&value_of(source, "Main.Chosen").0, &[30.0, 10.0]);
         // A point repeated once per row, as AMMR's foot nodes are made.

@@ -146,7 +146,7 @@ pub(super) fn transpose(value: Value) -> Value {
             )
         }
         // A vector transposed stays a vector: AnyScript does not tell rows from columns.
-        _ => value,
+        _ => transpose_rows(value),
     }
 }
 
@@ -160,4 +160,41 @@ pub fn flatten(value: &Value, out: &mut Vec<f64>) -> bool {
         Value::Array(items) => items.iter().all(|item| flatten(item, out)),
         _ => false,
     }
+}
+
+/// A rectangular array of rows transposed entry by entry, its unknown entries kept in place
+/// (AMMR takes `M'[0]`, the first column of a matrix whose other column is not known at load
+/// time); anything else unchanged.
+fn transpose_rows(value: Value) -> Value {
+    let transposed = {
+        let Value::Array(rows) = &value else {
+            return value;
+        };
+        let cells: Option<Vec<&Vec<Value>>> = rows
+            .iter()
+            .map(|row| match row {
+                Value::Array(cells) => Some(cells),
+                _ => None,
+            })
+            .collect();
+        cells
+            .filter(|cells| {
+                !cells.is_empty()
+                    && !cells[0].is_empty()
+                    && cells.iter().all(|row| row.len() == cells[0].len())
+                    && cells
+                        .iter()
+                        .copied()
+                        .flatten()
+                        .all(|cell| !matches!(cell, Value::Array(_)))
+            })
+            .map(|cells| {
+                Value::Array(
+                    (0..cells[0].len())
+                        .map(|j| Value::Array(cells.iter().map(|row| row[j].clone()).collect()))
+                        .collect(),
+                )
+            })
+    };
+    transposed.unwrap_or(value)
 }

@@ -104,7 +104,7 @@ impl Collector<'_> {
 
     /// `AnyKinEqFourierDriver`: `Type`, `Freq`, `A`, `B`.
     pub(super) fn fourier(&mut self, id: ObjectId, name: &str, count: usize) -> Motion {
-        use crate::interp::{Fourier, FourierKind};
+        use anyscript_model::interp::{Fourier, FourierKind};
         let kind = match self
             .identifiers(id, "Type")
             .and_then(|names| names.first().cloned())
@@ -187,8 +187,8 @@ impl Collector<'_> {
     pub(crate) fn interpolation_of(
         &mut self,
         id: ObjectId,
-    ) -> Result<crate::interp::Interpolation, String> {
-        use crate::interp::{Interpolation, Scheme};
+    ) -> Result<anyscript_model::interp::Interpolation, String> {
+        use anyscript_model::interp::{Interpolation, Scheme};
         let name = self.model.absolute_name(id);
         let scheme = match self
             .identifiers(id, "Type")

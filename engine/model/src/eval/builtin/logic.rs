@@ -13,6 +13,10 @@ pub(super) const FUNCTIONS: &[Builtin] = &[
             .unwrap_or(Value::Unknown),
         None => Value::Unknown,
     }),
+    // `assert(cond, message)`: the condition when it holds (AMMR adds `0*Check` to a value to
+    // have the check made first); a failed or unknown one has no value at load time.
+    Builtin::fixed("assert", 1, asserted),
+    Builtin::fixed("assert", 2, asserted),
     Builtin::fixed("eqfun", 2, |args| comparison(args, |x, y| x == y)),
     Builtin::fixed("neqfun", 2, |args| comparison(args, |x, y| x != y)),
     Builtin::fixed("gtfun", 2, |args| comparison(args, |x, y| x > y)),
@@ -42,4 +46,20 @@ pub(super) const FUNCTIONS: &[Builtin] = &[
 /// `test` of the first two arguments, element-wise with broadcasting.
 fn comparison(args: &[Value], test: fn(f64, f64) -> bool) -> Value {
     binary(args, |x, y| f64::from(u8::from(test(x, y))))
+}
+
+/// `assert(cond [, message])`: `cond` when every number of it is nonzero.
+fn asserted(args: &[Value]) -> Value {
+    let Some(condition) = args.first() else {
+        return Value::Unknown;
+    };
+    let mut numbers = Vec::new();
+    if crate::eval::values::flatten(condition, &mut numbers)
+        && !numbers.is_empty()
+        && numbers.iter().all(|x| *x != 0.0)
+    {
+        condition.clone()
+    } else {
+        Value::Unknown
+    }
 }

@@ -33,6 +33,7 @@ pub(super) const FUNCTIONS: &[Builtin] = &[
     Builtin::fixed("pow", 2, |args| binary(args, f64::powf)),
     Builtin::fixed("mult", 2, |args| binary(args, |x, y| x * y)),
     Builtin::fixed("div", 2, |args| binary(args, |x, y| x / y)),
+    Builtin::fixed("smoothramp", 3, smooth_ramp),
 ];
 
 /// `f` of the first argument, element-wise.
@@ -49,4 +50,28 @@ pub(super) fn binary(args: &[Value], f: impl Fn(f64, f64) -> f64) -> Value {
         (Some(a), Some(b)) => zip_numbers(a, b, &f),
         _ => Value::Unknown,
     }
+}
+
+/// `smoothramp(edge0, edge1, x)`, element-wise in `x`: with `s = (x − edge0) / (2 (edge1 −
+/// edge0))`, 0 for `s < 0`, Perlin's smoother step `6s⁵ − 15s⁴ + 10s³` up to `s = 0.5` (at
+/// `x = edge1`), then the line `2s − 0.5` (as AMMR's kinematic-limit template spells the
+/// function out in AnyScript for the versions without it).
+fn smooth_ramp(args: &[Value]) -> Value {
+    let (Some(edge0), Some(edge1), Some(x)) = (
+        args.first().and_then(Value::as_number),
+        args.get(1).and_then(Value::as_number),
+        args.get(2),
+    ) else {
+        return Value::Unknown;
+    };
+    let ramp = move |x: f64| {
+        let s = (x - edge0) / (2.0 * (edge1 - edge0));
+        if s > 0.5 {
+            2.0 * s - 0.5
+        } else {
+            let c = s.clamp(0.0, 0.5);
+            c * c * c * (c * (c * 6.0 - 15.0) + 10.0)
+        }
+    };
+    map_numbers(x, &ramp)
 }

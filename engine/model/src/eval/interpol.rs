@@ -1,0 +1,111 @@
+//! Calls of an `AnyFunInterpol` at load time (`T = .AbscissaFunction(1.0*iarr(0, 999))';` in
+//! AMMR's kinematic limits): the interpolation of its `T` and `Data` at the argument.
+//!
+//! The engine's reading (**I**, docs/mechanics.md §1.5): a number gives the vector of the
+//! components' values there; a vector of points gives, for a function of one component, the
+//! vector of its values (so that AMMR's transpose of it is again the points), and otherwise a
+//! matrix of one row per point. A point outside `T` has no value, as at run time.
+
+use std::ops::Range;
+
+use crate::eval::values::{from_matrix, matrix, vector};
+use crate::eval::{Evaluator, Value};
+use crate::interp::{Interpolation, Scheme};
+use crate::model::{Expr, ExprKind, FrameId, ObjectId};
+
+impl Evaluator<'_> {
+    /// The call `F(x)` of the `AnyFunInterpol` `id`.
+    pub(in crate::eval) fn interpolation_call(
+        &mut self,
+        id: ObjectId,
+        args: &[Expr],
+        frame: FrameId,
+        range: Range<u32>,
+    ) -> Value {
+        let values: Vec<Value> = args.iter().map(|arg| self.eval(arg, frame)).collect();
+        let [argument] = values.as_slice() else {
+            let name = self.model.absolute_name(id);
+            self.problem(
+                range,
+                "function-arguments",
+                format!(
+                    "{name} takes 1 argument (a time, or a vector of them), {} given",
+                    values.len()
+                ),
+            );
+            return Value::Unknown;
+        };
+        let Some(interpolation) = self.interpolation_of(id) else {
+            return Value::Unknown;
+        };
+        let value_at = |t: f64| -> Option<Vec<f64>> {
+            interpolation
+                .at(t)
+                .ok()
+                .map(|values| values.into_iter().map(|(p, _, _)| p).collect())
+        };
+        match argument {
+            Value::Number(t) => value_at(*t).map_or(Value::Unknown, |values| {
+                Value::Array(values.into_iter().map(Value::Number).collect())
+            }),
+            other => {
+                let Some(points) = vector(other) else {
+                    return Value::Unknown;
+                };
+                let Some(rows) = points
+                    .iter()
+                    .map(|&t| value_at(t))
+                    .collect::<Option<Vec<_>>>()
+                else {
+                    return Value::Unknown;
+                };
+                if interpolation.dimension() == 1 {
+                    Value::Array(rows.into_iter().map(|row| Value::Number(row[0])).collect())
+                } else {
+                    from_matrix(rows)
+                }
+            }
+        }
+    }
+
+    /// The interpolation `id` describes with its `T`, `Data`, `Type` and `BsplineOrder` (a
+    /// `FileName` table is read with the mechanics, not here).
+    fn interpolation_of(&mut self, id: ObjectId) -> Option<Interpolation> {
+        let member = |this: &mut Self, name: &str| -> Option<Value> {
+            let member = this.model.member_at(id, name)?;
+            if this.model.object(member).values.is_empty() {
+                return None;
+            }
+            Some(this.object_value(member))
+        };
+        let times = vector(&member(self, "T")?)?;
+        let data = member(self, "Data")?;
+        let rows = matrix(&data).or_else(|| vector(&data).map(|row| vec![row]))?;
+        let scheme = match self.type_name(id).as_deref() {
+            // As the mechanics reads it: a cubic B-spline unless told otherwise.
+            None | Some("Bspline") => {
+                let order = match member(self, "BsplineOrder") {
+                    None => 4.0,
+                    Some(value) => value.as_number()?,
+                };
+                if order < 2.0 || order.fract() != 0.0 {
+                    return None;
+                }
+                Scheme::Bspline(order as usize)
+            }
+            Some("PiecewiseLinear") => Scheme::PiecewiseLinear,
+            Some(_) => return None,
+        };
+        Interpolation::new(scheme, times, rows).ok()
+    }
+
+    /// The identifier `Type` is set to (`Type = Bspline;`), if it is set to one.
+    fn type_name(&self, id: ObjectId) -> Option<String> {
+        let member = self.model.member_at(id, "Type")?;
+        let site = Evaluator::winning_site(self.model, member)?;
+        match &site.expr.kind {
+            ExprKind::Path { segments, .. } => segments.last().map(|s| s.name.clone()),
+            _ => None,
+        }
+    }
+}
