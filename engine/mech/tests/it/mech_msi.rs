@@ -287,3 +287,50 @@ fn a_joint_declared_inside_its_driver_is_counted() {
     let result = common::run_analysis(&analysis, "Main.ArmStudy", mech::Operation::Kinematics);
     assert_eq!(result.status, mech::RunStatus::Ok, "{:#?}", result.messages);
 }
+
+/// A centre of mass the study reports that also counts a segment outside the study (AMMR's
+/// body centre of mass in AnyMoCap's marker tracking, which takes the body without its
+/// muscles): that segment is no unknown of the study, the kinematics still runs, and the
+/// inverse dynamics says the measure is not computed.
+#[test]
+fn a_reported_measure_adds_no_segment_the_study_does_not_reach() {
+    let outside = "  AnyFolder Extra = {
+    AnySeg Floater = {Mass = 1; Jii = {0.1, 0.1, 0.1};};
+  };
+  AnyBodyStudy ArmStudy = {
+    AnyFolder &Model = .ArmModel;
+    AnyKinCoM Everything = {
+      AnyFolder &Arm = Main.ArmModel;
+      AnyFolder &Extra = Main.Extra;
+    };
+    AnyKinCoM Arm = {AnyFolder &Arm = Main.ArmModel;};";
+    let text = replace(
+        ARM,
+        "  AnyBodyStudy ArmStudy = {\n    AnyFolder &Model = .ArmModel;",
+        outside,
+    );
+    let analysis = analyse(&text);
+    let info = mech::model_information(&analysis, "Main.ArmStudy").expect("a study");
+    assert_eq!((info.segments, info.dof), (2, 12));
+    assert_eq!(info.kinematics, Kinematics::Determinate);
+    let kinematics = common::ok(common::run_analysis(
+        &analysis,
+        "Main.ArmStudy",
+        mech::Operation::Kinematics,
+    ));
+    assert!(kinematics.series.contains_key("Main.ArmStudy.Arm.Pos"));
+    assert!(
+        !kinematics
+            .series
+            .contains_key("Main.ArmStudy.Everything.Pos")
+    );
+    let dynamics =
+        common::run_analysis(&analysis, "Main.ArmStudy", mech::Operation::InverseDynamics);
+    assert!(
+        common::rendered(&dynamics).iter().any(|m| m.contains(
+            "Main.ArmStudy.Everything : not computed: it refers to segments the study does not include (Main.Extra.Floater)"
+        )),
+        "{:?}",
+        common::rendered(&dynamics)
+    );
+}

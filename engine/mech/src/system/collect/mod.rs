@@ -50,6 +50,8 @@ struct Collector<'a> {
     segment_index: FxHashMap<ObjectId, usize>,
     /// The `AnyForceMomentMeasure`s met, resolved once every force is collected.
     pending_measures: Vec<ObjectId>,
+    /// The measures met as members of the study, reported once every segment is collected.
+    reported_measures: Vec<ObjectId>,
     system: MechSystem,
 }
 
@@ -359,6 +361,7 @@ impl MechSystem {
             frame_index: FxHashMap::default(),
             segment_index: FxHashMap::default(),
             pending_measures: Vec::new(),
+            reported_measures: Vec::new(),
             system: MechSystem {
                 study,
                 study_name: model.absolute_name(study),
@@ -390,6 +393,7 @@ impl MechSystem {
             collector.visit(child);
         }
         collector.study_variables(study);
+        collector.report_measures();
         collector.force_measures();
         collector.system
     }

@@ -169,6 +169,55 @@ impl Collector<'_> {
     }
 
     /// Visits a child of the study or of a folder the study reaches.
+    /// The measures the study reaches as members, which act only through the objects that use
+    /// them: each is reported when it can be evaluated, and never fails the study (a
+    /// drawing-only AnyKinPLine, an unsupported AnyKinCoM). One that refers to segments the
+    /// study does not reach otherwise is not computed, with a notice: those segments are no
+    /// unknowns of the study (AMMR's body centre of mass searches every segment of the body
+    /// model, muscle-wrapping and abdominal segments included, while AnyMoCap's marker
+    /// tracking takes the body without its muscles; docs/mechanics.md §2.2).
+    pub(super) fn report_measures(&mut self) {
+        for id in std::mem::take(&mut self.reported_measures) {
+            let problems = self.system.problems.len();
+            let segments = self.system.segments.len();
+            let frames = self.system.frames.len();
+            let wrapped = self.system.wrapped_strings.len();
+            let slots = self.system.wrap_slots;
+            let measure = self.measure_of(id);
+            self.system.problems.truncate(problems);
+            let name = self.model.absolute_name(id);
+            if self.system.segments.len() > segments {
+                let outside: Vec<String> = self.system.segments[segments..]
+                    .iter()
+                    .map(|segment| segment.name.clone())
+                    .collect();
+                self.system.segments.truncate(segments);
+                self.system.frames.truncate(frames);
+                self.system.wrapped_strings.truncate(wrapped);
+                self.system.wrap_slots = slots;
+                self.system.output_frames.retain(|&frame| frame < frames);
+                self.segment_index.retain(|_, index| *index < segments);
+                self.frame_index.retain(|_, index| *index < frames);
+                const NAMED: usize = 3;
+                let mut named = outside.iter().take(NAMED).cloned().collect::<Vec<_>>();
+                if outside.len() > NAMED {
+                    named.push(format!("and {} more", outside.len() - NAMED));
+                }
+                self.system.not_computed.push((
+                    id,
+                    format!(
+                        "{name} : not computed: it refers to segments the study does not include ({})",
+                        named.join(", ")
+                    ),
+                ));
+                continue;
+            }
+            if let Some(measure) = measure {
+                self.system.measures.push((name, measure));
+            }
+        }
+    }
+
     pub(super) fn visit(&mut self, id: ObjectId) {
         let object = self.model.object(id);
         match object.kind {
@@ -236,15 +285,8 @@ impl Collector<'_> {
             self.as_load(id, Self::ligament);
             return;
         } else if self.is(id, "AnyKinMeasure") {
-            // A measure acts only through the objects that use it; it is reported when it can
-            // be evaluated, and never fails the study (a drawing-only AnyKinPLine, an
-            // unsupported AnyKinCoM).
-            let problems = self.system.problems.len();
-            if let Some(measure) = self.measure_of(id) {
-                let name = self.model.absolute_name(id);
-                self.system.measures.push((name, measure));
-            }
-            self.system.problems.truncate(problems);
+            // Reported once the study's segments are all known (`report_measures`).
+            self.reported_measures.push(id);
             return;
         } else if self.class(id) == "AnyOutputFun" {
             // User outputs (docs/mechanics.md §2.3): `Val` evaluated at every step.
