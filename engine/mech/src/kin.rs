@@ -918,20 +918,20 @@ fn least_squares_positions(
         if stop() {
             return Err(KinError::Cancelled);
         }
+        let hard_error = (0..current.phi.len())
+            .filter(|&r| current.hard[r])
+            .map(|r| current.phi[r].abs())
+            .fold(0.0, f64::max);
         let singular_here = || singular(system, &current.jac);
         let mut step = ConstrainedLeastSquares::reusing(&current.jac, &current.hard, solver.take())
             .ok_or_else(singular_here)?;
         let delta = step.solve(&(-&current.phi)).ok_or_else(singular_here)?;
         solver = Some(step);
-        let hard_error = (0..current.phi.len())
-            .filter(|&r| current.hard[r])
-            .map(|r| current.phi[r].abs())
-            .fold(0.0, f64::max);
         if delta.amax() < 1e-12 && hard_error < tolerance {
             return Ok(iteration);
         }
-        state.step(&delta, 1.0);
-        current = rows(system, state, t)?;
+        let factored = solver.as_mut().ok_or_else(singular_here)?;
+        current = damped_step(system, state, t, &current, &delta, factored)?;
     }
     let hard_error = (0..current.phi.len())
         .filter(|&r| current.hard[r])
@@ -945,6 +945,94 @@ fn least_squares_positions(
             worst: worst(system, &current.phi).map(|w| w.0),
         })
     }
+}
+
+/// The weight of the Hard constraints' errors in the merit the over-determinate solver's
+/// steps must decrease (**I**: an exact penalty, `Σ soft² + w Σ |hard|`, whose minimum has
+/// every Hard constraint met once `w` exceeds their multipliers, which the markers' errors of
+/// centimetres keep far below 100; a squared penalty would settle at a Hard error of the
+/// order of 1/w).
+const HARD_MERIT_WEIGHT: f64 = 1e2;
+
+/// The relative change of the merit that is round-off, not a worse fit.
+const MERIT_ROUND_OFF: f64 = 1e-12;
+
+/// The halvings of a Gauss–Newton step before the shortest is taken anyway.
+const MAX_HALVINGS: usize = 10;
+
+/// The over-determinate solver's merit: the Soft errors' squares plus the Hard ones'
+/// magnitudes, weighted.
+fn merit(current: &Rows) -> f64 {
+    current
+        .phi
+        .iter()
+        .zip(&current.hard)
+        .map(|(error, &hard)| {
+            if hard {
+                HARD_MERIT_WEIGHT * error.abs()
+            } else {
+                error * error
+            }
+        })
+        .sum()
+}
+
+/// One Gauss–Newton step of the over-determinate solver, halved until the merit decreases:
+/// a full step on a poorly seen direction (a hand turning about its forearm between two
+/// markers) swings the chain past the solution, and the undamped iteration oscillates without
+/// settling (AnyMoCap's FullBody at its first frame). Each trial is followed by a
+/// second-order correction (the Hard rows' errors at the trial, removed with the step's own
+/// factorisation, `solver`, while the Soft rows' linearisation is kept), without which a
+/// curved Hard constraint refuses every step of useful length. Near the solution the full
+/// step is taken, and the convergence stays quadratic. The rows at the new positions are
+/// returned.
+fn damped_step(
+    system: &MechSystem,
+    state: &mut State,
+    t: f64,
+    current: &Rows,
+    delta: &DVector<f64>,
+    solver: &mut ConstrainedLeastSquares,
+) -> Result<Rows, KinError> {
+    // A step along a direction the merit does not see (it changes only by round-off) is
+    // taken whole, as an undamped step would be.
+    let before = merit(current) * (1.0 + MERIT_ROUND_OFF);
+    let start = state.clone();
+    let mut factor = 1.0;
+    for halving in 0..=MAX_HALVINGS {
+        state.step(delta, factor);
+        let last = halving == MAX_HALVINGS;
+        let trial = match rows(system, state, t) {
+            Ok(trial) if merit(&trial) < before => return Ok(trial),
+            Ok(trial) => Some(trial),
+            Err(error) if last => return Err(error),
+            Err(_) => None,
+        };
+        if let Some(trial) = trial {
+            let hard_errors = DVector::from_iterator(
+                trial.phi.len(),
+                trial
+                    .phi
+                    .iter()
+                    .zip(&trial.hard)
+                    .map(|(error, &hard)| if hard { -error } else { 0.0 }),
+            );
+            if let Some(correction) = solver.solve(&hard_errors) {
+                let uncorrected = state.clone();
+                state.step(&correction, 1.0);
+                match rows(system, state, t) {
+                    Ok(corrected) if merit(&corrected) < before => return Ok(corrected),
+                    _ => *state = uncorrected,
+                }
+            }
+            if last {
+                return Ok(trial);
+            }
+        }
+        *state = start.clone();
+        factor *= 0.5;
+    }
+    rows(system, state, t)
 }
 
 /// Velocities and accelerations of the over-determinate solver: the same constrained least

@@ -370,18 +370,59 @@ fn a_heavier_marker_is_followed_more_closely() {
     assert!(mid_heavy > mid, "mid {mid} -> {mid_heavy}");
 }
 
+/// A weight that varies in time (`AnyFunInterpol`, as AnyMoCap's residual weights vary) is
+/// taken at each step's time: rising from 1 at the first step to 100 at the last, the fit
+/// is the unweighted one at the first step and the one with the constant weight 100 at the
+/// last.
 #[test]
-fn weights_that_vary_in_time_are_refused_clearly() {
-    let varying = MODEL.replace(
-        "    AnyKinDriverMarker TipMarker = {",
-        "    AnyFunInterpol TipWeight = { Type = PiecewiseLinear; T = {0, 4}; Data = {{1, 2}, {1, 2}, {1, 2}}; };\n    AnyKinDriverMarker TipMarker = {\n      WeightFun = {&.TipWeight};",
+fn a_weight_that_varies_in_time_is_taken_at_each_step() {
+    let off = MODEL
+        .replace("sRel = {0, 0.45, 0};", "sRel = {0, 0.4, 0};")
+        .replace("sRel = {-0.03, 0.1, -0.02};", "sRel = {0.02, 0.1, -0.02};");
+    let weighed = |weight: &str| {
+        off.replace(
+            "    AnyKinDriverMarker TipMarker = {",
+            &format!("    {weight}\n    AnyKinDriverMarker TipMarker = {{\n      WeightFun = {{&.TipWeight}};"),
+        )
+    };
+    let plain = run(&off, "Main.Study.Kinematics");
+    let heavy = run(
+        &weighed("AnyFunConst TipWeight = { Value = {100, 100, 100}; };"),
+        "Main.Study.Kinematics",
     );
-    let result = run(&varying, "Main.Study.Kinematics");
-    assert_eq!(result.status, RunStatus::Failed);
+    let rising = run(
+        &weighed(
+            "AnyFunInterpol TipWeight = { Type = PiecewiseLinear; T = {Main.Study.tStart, Main.Study.tEnd}; Data = {{1, 100}, {1, 100}, {1, 100}}; };",
+        ),
+        "Main.Study.Kinematics",
+    );
+    for result in [&plain, &heavy, &rising] {
+        assert_eq!(result.status, RunStatus::Ok, "{:#?}", rendered(result));
+    }
+    let last = rising.soft_residuals.len() - 1;
+    for marker in [0, 1] {
+        let tip_weight = |weight: f64| if marker == 0 { weight } else { 1.0 };
+        let first = marker_errors(&rising, marker, tip_weight(1.0))[0];
+        let end = marker_errors(&rising, marker, tip_weight(100.0))[last];
+        let (expected_first, expected_end) = (
+            marker_errors(&plain, marker, 1.0)[0],
+            marker_errors(&heavy, marker, tip_weight(100.0))[last],
+        );
+        assert!(
+            (first - expected_first).abs() < 1e-8,
+            "marker {marker}: {first} vs {expected_first}"
+        );
+        assert!(
+            (end - expected_end).abs() < 1e-8,
+            "marker {marker}: {end} vs {expected_end}"
+        );
+    }
+    // In between, the weight is between: the tip's error too.
+    let middle = last / 2;
+    let tip = marker_errors(&rising, 0, 1.0 + 99.0 * middle as f64 / last as f64)[middle];
     assert!(
-        result.messages.iter().any(|m| m.message
-            == "Main.Model.TipMarker.WeightFun : weights that vary in time (AnyFunInterpol) are not supported yet: only AnyFunConst"),
-        "{:#?}",
-        rendered(&result)
+        tip < marker_errors(&plain, 0, 1.0)[middle]
+            && tip > marker_errors(&heavy, 0, 100.0)[middle],
+        "{tip}"
     );
 }

@@ -927,3 +927,66 @@ fn the_studys_own_variables_are_outputs_at_every_step() {
     assert!(!result.series.contains_key("Main.Study.Scale"));
     assert!(!result.series.contains_key("Main.Study.nStep"));
 }
+
+/// `KinSolOverDeterminate` from a start far from the fit (docs/mechanics.md §2.5): the bar's
+/// tip pulled, Softly, towards two points at 130° and 170° on the circle it sweeps, from the
+/// load-time pose at 0°: the damped steps and the stop once the fit no longer improves
+/// still reach the least-squares compromise, 150°, to 1e-9 rad, with the hinge exact.
+#[test]
+fn the_over_determinate_solver_reaches_a_far_fit_with_the_hinge_kept() {
+    let targets = "    AnyKinLinear Tip = {
+      AnyRefFrame &OnGround = .Ground;
+      AnyRefFrame &OnBar = .Bar.Tip;
+    };
+    AnyKinEqSimpleDriver Towards130 = {
+      AnyKinLinear &Tip = .Tip;
+      DriverPos = {cos(130*pi/180), sin(130*pi/180), 0};
+      DriverVel = {0, 0, 0};
+      Reaction.Type = {Off, Off, Off};
+    };
+    AnyKinEqSimpleDriver Towards170 = {
+      AnyKinLinear &Tip = .Tip;
+      DriverPos = {cos(170*pi/180), sin(170*pi/180), 0};
+      DriverVel = {0, 0, 0};
+      Reaction.Type = {Off, Off, Off};
+    };
+    AnyMuscleModel Constant";
+    let lift = "    AnyKinEqSimpleDriver Lift = {
+      AnyRevoluteJoint &Joint = .Hinge;
+      DriverPos = {-10*pi/180};
+      DriverVel = {40*pi/180};
+      Reaction.Type = {Off};
+    };
+";
+    assert!(BAR.contains(lift));
+    let text = BAR
+        .replacen(lift, "", 1)
+        .replacen("    AnyMuscleModel Constant", targets, 1)
+        .replacen(
+            "      AnyRefNode Hinge = { sRel = {-0.5, 0, 0}; };",
+            "      AnyRefNode Hinge = { sRel = {-0.5, 0, 0}; };\n      AnyRefNode Tip = { sRel = {0.5, 0, 0}; };",
+            1,
+        )
+        .replacen(
+            "    Gravity = {0, -9.81, 0};",
+            "    Gravity = {0, -9.81, 0};\n    Kinematics.SolverType = KinSolOverDeterminate;\n    InitialConditions.SolverType = KinSolOverDeterminate;",
+            1,
+        );
+    let result = ok(common::try_study(
+        "hinged_bar.any",
+        &text,
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    let pos = first_components(&result, "Main.Model.Hinge.Pos");
+    for angle in pos {
+        assert!(
+            (angle - 150f64.to_radians()).abs() < 1e-9,
+            "{}° instead of 150°",
+            angle.to_degrees()
+        );
+    }
+    // The hinge holds: the bar's hinge node stays at the ground's origin.
+    let hinge_at = common::vector3(&result, "Main.Model.Bar.Hinge.r", 0);
+    assert!(hinge_at.norm() < 1e-9, "{hinge_at}");
+}
