@@ -222,7 +222,7 @@ pub enum Measure {
         /// The measures, concatenated.
         parts: Vec<Measure>,
         /// One function per component.
-        functions: Vec<crate::interp::Interpolation>,
+        functions: Vec<anyscript_model::interp::Interpolation>,
     },
     /// `AnyKinPointSurface`: how far each frame's origin lies outside a surface (negative
     /// inside), one component per frame in declaration order (AMMR's facet joints list 12).
@@ -363,9 +363,9 @@ pub enum Motion {
     /// `AnyKinEqPolynomialDriver`: `Σ PolyCoef[row][i] tⁱ`, one row per component.
     PolyCoef(Vec<Vec<f64>>),
     /// `AnyKinEqFourierDriver`.
-    Fourier(crate::interp::Fourier),
+    Fourier(anyscript_model::interp::Fourier),
     /// `AnyKinEqInterPolDriver`, or a driver function `AnyFunInterpol`.
-    Interpolated(crate::interp::Interpolation),
+    Interpolated(anyscript_model::interp::Interpolation),
     /// `AnyKinEq`: every component is held at zero.
     Zero,
     /// A driver whose motion is not supported yet (a [`Problem`] says so); counted in the
@@ -440,8 +440,8 @@ pub struct Constraint {
     /// Per constraint equation, its type.
     pub types: Vec<ConstraintType>,
     /// Per constraint equation, its weight in the over-determinate solver's least squares
-    /// (an `AnyKinDriverMarker`'s `WeightFun`); empty when all are 1.
-    pub weights: Vec<f64>,
+    /// (a driver's `WeightFun`).
+    pub weights: RowWeights,
     /// Absolute name of the reaction object (`...Constraints.Reaction`, `...Reaction`).
     pub reaction_name: String,
 }
@@ -462,6 +462,56 @@ impl Constraint {
             (Some(joint), _) => Measure::Joint(*joint).segments(frames),
             (None, Some(measure)) => measure.segments(frames),
             (None, None) => Vec::new(),
+        }
+    }
+}
+
+/// The weights of a driver's rows in the over-determinate solver's least squares, from its
+/// `WeightFun` (docs/mechanics.md §1.5).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RowWeights {
+    /// Every row weighs 1.
+    Unit,
+    /// `AnyFunConst`: one weight per row.
+    Constant(Vec<f64>),
+    /// `AnyFunInterpol`: the weights interpolated in time.
+    Interpolated(anyscript_model::interp::Interpolation),
+    /// `AnyFunSquareWave`.
+    SquareWave(crate::wave::SquareWave),
+    /// `AnyFunSquareWaveThreshold` (AnyMoCap's weights from the C3D residuals).
+    Threshold(crate::wave::ThresholdWave),
+}
+
+impl RowWeights {
+    /// The number of weights, one per row (`None` for unit weights).
+    pub fn components(&self) -> Option<usize> {
+        match self {
+            RowWeights::Unit => None,
+            RowWeights::Constant(weights) => Some(weights.len()),
+            RowWeights::Interpolated(data) => Some(data.dimension()),
+            RowWeights::SquareWave(wave) => Some(wave.dimension()),
+            RowWeights::Threshold(wave) => Some(wave.dimension()),
+        }
+    }
+
+    /// The weight of each row at `t` (empty when all are 1); a weight function that has no
+    /// value at `t` says why.
+    pub fn at(&self, t: f64) -> Result<std::borrow::Cow<'_, [f64]>, String> {
+        use std::borrow::Cow;
+        let checked = |weights: Vec<f64>| -> Result<Cow<'_, [f64]>, String> {
+            // A negative weight would reward the error it weighs: none is below 0.
+            Ok(Cow::Owned(
+                weights.into_iter().map(|w| w.max(0.0)).collect(),
+            ))
+        };
+        match self {
+            RowWeights::Unit => Ok(Cow::Borrowed(&[])),
+            RowWeights::Constant(weights) => Ok(Cow::Borrowed(weights)),
+            RowWeights::Interpolated(data) => {
+                checked(data.at(t)?.into_iter().map(|(w, _, _)| w).collect())
+            }
+            RowWeights::SquareWave(wave) => checked(wave.at(t)),
+            RowWeights::Threshold(wave) => checked(wave.at(t)),
         }
     }
 }
@@ -970,7 +1020,7 @@ pub struct MechSystem {
     /// Ligaments.
     pub ligaments: Vec<Ligament>,
     /// The `AnyFunInterpol` objects that expressions of `t` call (`force(t)`).
-    pub functions: FxHashMap<ObjectId, crate::interp::Interpolation>,
+    pub functions: FxHashMap<ObjectId, anyscript_model::interp::Interpolation>,
     /// The measures whose `Pos` or `Vel` expressions read during the run (springs, dampers).
     pub state_measures: FxHashMap<ObjectId, Measure>,
     /// Every run-time output the expressions read (object, member).

@@ -5,7 +5,7 @@ use anyscript_model::eval::Value;
 use anyscript_model::model::ObjectId;
 
 use super::{Collector, numbers};
-use crate::system::{Constraint, ConstraintRole, ConstraintType, Motion};
+use crate::system::{Constraint, ConstraintRole, ConstraintType, Motion, RowWeights};
 
 impl Collector<'_> {
     pub(super) fn driver(&mut self, id: ObjectId, role: ConstraintRole) {
@@ -57,7 +57,7 @@ impl Collector<'_> {
             // too (AMMR's mannequin drivers are weak, 0.01, against the centre of mass's 1).
             // Weights this engine cannot read leave the rows unweighted, as before (I).
             let problems = self.system.problems.len();
-            let weights = self.marker_weights(id, count).unwrap_or_default();
+            let weights = self.marker_weights(id, count).unwrap_or(RowWeights::Unit);
             self.system.problems.truncate(problems);
             weights
         };
@@ -104,7 +104,7 @@ impl Collector<'_> {
 
     /// `AnyKinEqFourierDriver`: `Type`, `Freq`, `A`, `B`.
     pub(super) fn fourier(&mut self, id: ObjectId, name: &str, count: usize) -> Motion {
-        use crate::interp::{Fourier, FourierKind};
+        use anyscript_model::interp::{Fourier, FourierKind};
         let kind = match self
             .identifiers(id, "Type")
             .and_then(|names| names.first().cloned())
@@ -187,8 +187,8 @@ impl Collector<'_> {
     pub(crate) fn interpolation_of(
         &mut self,
         id: ObjectId,
-    ) -> Result<crate::interp::Interpolation, String> {
-        use crate::interp::{Interpolation, Scheme};
+    ) -> Result<anyscript_model::interp::Interpolation, String> {
+        use anyscript_model::interp::{Interpolation, Scheme};
         let name = self.model.absolute_name(id);
         let scheme = match self
             .identifiers(id, "Type")
