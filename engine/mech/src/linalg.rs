@@ -234,9 +234,11 @@ pub(crate) struct ConstrainedLeastSquares {
     factor: KktFactor,
 }
 
-/// The penalty of the hard rows in the first factor tried, relative to `ρ`: large enough that
-/// the refinement gains about six digits a step, small enough that the penalised block keeps
-/// the soft rows' directions about ten digits above its round-off.
+/// The penalty of the hard rows in the first factor tried, relative to `ρ`. The refinement's
+/// error contracts by `1/σ` over the smallest eigenvalue of `G_h A⁻¹ G_hᵀ` a step (at most
+/// `1/ρ`: about `10⁻⁶` a step where the eigenvalues are near it), and the penalised block's
+/// round-off is `σ/ρ` times the first block's, so that the soft rows' directions stay about ten
+/// digits above it.
 const PENALTY: f64 = 1e6;
 
 enum KktFactor {
