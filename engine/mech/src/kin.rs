@@ -931,7 +931,25 @@ fn least_squares_positions(
             return Ok(iteration);
         }
         let factored = solver.as_mut().ok_or_else(singular_here)?;
-        current = damped_step(system, state, t, &current, &delta, factored)?;
+        let before = merit(&current);
+        let (next, whole) = damped_step(system, state, t, &current, &delta, factored)?;
+        current = next;
+        // Where the Gauss–Newton step itself no longer improves the fit (it had to be cut,
+        // and the cut one gained nothing), its iteration has done what it can: a direction
+        // the markers hardly see (a hand between two wrist markers) would otherwise keep
+        // moving by round-off until the iterations run out. A whole step never stops it, nor
+        // does a cut one before `STALL_AFTER` iterations, so the fits that converge keep
+        // converging to the last digit (the design studies difference them).
+        if !whole && iteration + 1 >= STALL_AFTER {
+            let hard_now = (0..current.phi.len())
+                .filter(|&r| current.hard[r])
+                .map(|r| current.phi[r].abs())
+                .fold(0.0, f64::max);
+            let after = merit(&current);
+            if hard_now < tolerance && before - after <= STALLED * after {
+                return Ok(iteration + 1);
+            }
+        }
     }
     let hard_error = (0..current.phi.len())
         .filter(|&r| current.hard[r])
@@ -953,6 +971,14 @@ fn least_squares_positions(
 /// centimetres keep far below 100; a squared penalty would settle at a Hard error of the
 /// order of 1/w).
 const HARD_MERIT_WEIGHT: f64 = 1e2;
+
+/// The relative decrease of the merit by a cut step below which the over-determinate
+/// solver's fit has stopped improving.
+const STALLED: f64 = 1e-10;
+
+/// The iterations after which a cut step that gains nothing ends the over-determinate
+/// solver's iteration (**I**).
+const STALL_AFTER: usize = 30;
 
 /// The relative change of the merit that is round-off, not a worse fit.
 const MERIT_ROUND_OFF: f64 = 1e-12;
@@ -985,7 +1011,7 @@ fn merit(current: &Rows) -> f64 {
 /// factorisation, `solver`, while the Soft rows' linearisation is kept), without which a
 /// curved Hard constraint refuses every step of useful length. Near the solution the full
 /// step is taken, and the convergence stays quadratic. The rows at the new positions are
-/// returned.
+/// returned, and whether the step was taken whole.
 fn damped_step(
     system: &MechSystem,
     state: &mut State,
@@ -993,7 +1019,7 @@ fn damped_step(
     current: &Rows,
     delta: &DVector<f64>,
     solver: &mut ConstrainedLeastSquares,
-) -> Result<Rows, KinError> {
+) -> Result<(Rows, bool), KinError> {
     // A step along a direction the merit does not see (it changes only by round-off) is
     // taken whole, as an undamped step would be.
     let before = merit(current) * (1.0 + MERIT_ROUND_OFF);
@@ -1003,7 +1029,7 @@ fn damped_step(
         state.step(delta, factor);
         let last = halving == MAX_HALVINGS;
         let trial = match rows(system, state, t) {
-            Ok(trial) if merit(&trial) < before => return Ok(trial),
+            Ok(trial) if merit(&trial) < before => return Ok((trial, halving == 0)),
             Ok(trial) => Some(trial),
             Err(error) if last => return Err(error),
             Err(_) => None,
@@ -1021,18 +1047,20 @@ fn damped_step(
                 let uncorrected = state.clone();
                 state.step(&correction, 1.0);
                 match rows(system, state, t) {
-                    Ok(corrected) if merit(&corrected) < before => return Ok(corrected),
+                    Ok(corrected) if merit(&corrected) < before => {
+                        return Ok((corrected, halving == 0));
+                    }
                     _ => *state = uncorrected,
                 }
             }
             if last {
-                return Ok(trial);
+                return Ok((trial, false));
             }
         }
         *state = start.clone();
         factor *= 0.5;
     }
-    rows(system, state, t)
+    Ok((rows(system, state, t)?, false))
 }
 
 /// Velocities and accelerations of the over-determinate solver: the same constrained least
