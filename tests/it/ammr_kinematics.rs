@@ -265,6 +265,27 @@ fn ammr_inverse_dynamics_sweep() {
                 "Main.Studies.InverseDynamicStudy",
             ],
         ),
+        (
+            "Application/MocapExamples/BVH_Xsens/Subjects/S1/S01_Trial01/Main.any",
+            &[
+                "Main.Studies.MarkerTracking",
+                "Main.Studies.InverseDynamicStudy",
+            ],
+        ),
+        (
+            "Application/MocapExamples/BVH_BoxLift/Subjects/S01/S01_T01/Main.any",
+            &[
+                "Main.Studies.MarkerTracking",
+                "Main.Studies.InverseDynamicStudy",
+            ],
+        ),
+        (
+            "Application/MocapExamples/BVH_Xsens_OptimizeOrigin/Subjects/S01/S01_Trial01/Main.any",
+            &[
+                "Main.Studies.MarkerTracking",
+                "Main.Studies.InverseDynamicStudy",
+            ],
+        ),
     ];
     for (relative, studies) in mains {
         let Some(analysis) = ammr_model(relative) else {
