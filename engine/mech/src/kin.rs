@@ -988,7 +988,7 @@ fn least_squares_positions(
                 .fold(0.0, f64::max);
             let after = merit(&current);
             if hard_now < tolerance && before - after <= STALLED * after {
-                return Ok(iteration + 1);
+                return Ok((iteration + 1, solver, current));
             }
         }
     }
