@@ -212,8 +212,12 @@ fn tutorial_models_give_the_lessons_messages_and_numbers() {
             "Muscle_modeling/Snippets/lesson6/snip.Muscles.main-3.any",
             "Main.ArmStudy",
             &[
-                // The notice names the segment nothing can hold up (docs/mechanics.md §5).
-                "NOTICE: snip.Muscles.main-3.any(125): ArmStudy.InverseDynamics: No muscle, actuator or reaction can balance the loads on Main.ArmModel.Segs.LowerArm (force 9.587e0 N, moment 4.802e1 Nm): a degree of freedom without an actuator in the direction the loads need.",
+                // The notice names the segment nothing can hold up (docs/mechanics.md §5). Its
+                // figures are the least change of the loads in the reduced problem's row
+                // scaling, which depends on the basis the reactions' elimination gives: the
+                // sparse LU's basis moved the force from 9.587 to 9.597 N (the moment and the
+                // error are the same). The notice is ours, not AnyBody's.
+                "NOTICE: snip.Muscles.main-3.any(125): ArmStudy.InverseDynamics: No muscle, actuator or reaction can balance the loads on Main.ArmModel.Segs.LowerArm (force 9.597e0 N, moment 4.802e1 Nm): a degree of freedom without an actuator in the direction the loads need.",
                 "ERROR(OBJ.MCH.MUS4): snip.Muscles.main-3.any(125): ArmStudy.InverseDynamics: Muscle recruitment solver: infeasible problem with upper bounds",
             ],
         ),
