@@ -248,7 +248,12 @@ fn anchor_token(token: &Token, text: &str, names: &FxHashSet<&str>) -> bool {
     }
 }
 
-/// Whether the changed tokens and the edit lie in one branch that a conditional turned off.
+/// Whether the changed tokens and the edit lie in one branch that a conditional turned off, in
+/// every inclusion of the file.
+///
+/// A file included twice can have a branch off in one inclusion and on in the other (AMMR's
+/// arm files test `_LEFT_RIGHT_`): the inactive ranges are those of either inclusion, so a
+/// range is taken as off everywhere only when no token of the file within it reached the unit.
 fn in_inactive_branch(unit: &Unit, file: FileId, old_window: &[Token], edit: &TextEdit) -> bool {
     let start = old_window
         .first()
@@ -256,9 +261,17 @@ fn in_inactive_branch(unit: &Unit, file: FileId, old_window: &[Token], edit: &Te
     let end = old_window
         .last()
         .map_or(edit.old_end, |token| (token.end as usize).max(edit.old_end));
-    unit.inactive
+    let Some((_, range)) = unit
+        .inactive
         .iter()
-        .any(|(inactive, range)| *inactive == file && range.start <= start && end <= range.end)
+        .find(|(inactive, range)| *inactive == file && range.start <= start && end <= range.end)
+    else {
+        return false;
+    };
+    !unit
+        .map
+        .iter()
+        .any(|entry| entry.file == file && range.contains(&(entry.source_start as usize)))
 }
 
 /// The map indices of the two anchor tokens, for each inclusion of the file: each `before`

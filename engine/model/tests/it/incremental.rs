@@ -13,7 +13,7 @@ use anyscript_model::analysis::{Analysis, AnalysisOptions, Reuse, analyze, analy
 use anyscript_model::catalog::catalog;
 use anyscript_model::check::check;
 use anyscript_model::model::Model;
-use anyscript_syntax::source::{MemoryFiles, normalize_path};
+use anyscript_syntax::source::{FileProvider, MemoryFiles, normalize_path};
 
 const MODEL: &str = r#"//- /m/main.any
 #include "setup.any"
@@ -438,6 +438,33 @@ fn a_value_edit_is_patched_and_matches_a_fresh_analysis() {
         differences(&third, &analyze(&memory, "/m/main.any", &options)),
         Vec::<String>::new()
     );
+}
+
+#[test]
+fn an_edit_in_a_branch_off_in_one_inclusion_and_on_in_the_other_matches_a_fresh_analysis() {
+    // AMMR's arm files are included once per side and test the side: a branch is inactive in
+    // one inclusion and active in the other, so an edit in it changes the unit.
+    let side = "AnyFolder Joint = {\n  #if SIDE == 1\n  AnyVar Tilt = 180;\n  #else\n  AnyVar Tilt = 90;\n  #endif\n};\n";
+    let main = "Main = {\n  AnyFolder Left = {\n    #define SIDE 1\n    #include \"side.any\"\n    #undef SIDE\n  };\n  AnyFolder Right = {\n    #define SIDE 2\n    #include \"side.any\"\n    #undef SIDE\n  };\n};\n";
+    let options = AnalysisOptions::default();
+    let mut memory = MemoryFiles::new();
+    memory.insert("/t/main.any", main);
+    memory.insert("/t/side.any", side);
+    let first = analyze(&memory, "/t/main.any", &options);
+    assert_eq!(first.diagnostics, Vec::new(), "{:#?}", first.diagnostics);
+    let mut previous = first;
+    // One edit in each branch: each branch is active in one inclusion only.
+    for (old, new) in [("= 180;", "= 190;"), ("= 90;", "= 91;")] {
+        let text = memory
+            .read("/t/side.any")
+            .expect("side.any")
+            .replace(old, new);
+        memory.insert("/t/side.any", &text);
+        let again = analyze_after(&memory, "/t/main.any", &options, Some(&previous));
+        let fresh = analyze(&memory, "/t/main.any", &options);
+        assert_eq!(differences(&again, &fresh), Vec::<String>::new(), "{new}");
+        previous = again;
+    }
 }
 
 #[test]
