@@ -348,13 +348,6 @@ pub fn file_name(path: &str) -> &str {
     path.rsplit('/').next().unwrap_or(path)
 }
 
-/// Whether `path` names a virtual file: text the engine made itself (a `-D` definition's value,
-/// `<define NAME>`) rather than one a provider read. Such paths start with `<`, which no
-/// normalised file path does; they are no file to watch, count or show as a file of the model.
-pub fn is_virtual_path(path: &str) -> bool {
-    path.starts_with('<')
-}
-
 /// Identifies one file of a [`SourceDb`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct FileId(pub u32);
@@ -368,12 +361,17 @@ pub struct SourceFile {
     pub text: Arc<str>,
     /// Lines of `text`, for converting offsets at the edges.
     pub lines: LineIndex,
+    /// Whether the engine made the text itself (a `-D` definition's value, named
+    /// `<define NAME>`) rather than a provider read it: no file to watch, count or show as a
+    /// file of the model. A flag, not the path's spelling: a main file may be named anything,
+    /// `<a.any` too.
+    pub made: bool,
 }
 
 impl SourceFile {
-    /// Whether the file is virtual (see [`is_virtual_path`]), not read from a provider.
+    /// Whether the file is virtual ([`SourceFile::made`]), not read from a provider.
     pub fn is_virtual(&self) -> bool {
-        is_virtual_path(&self.path)
+        self.made
     }
 }
 
@@ -489,10 +487,25 @@ impl<'a> SourceDb<'a> {
 
     /// Adds a file whose text the caller already has.
     pub fn add(&mut self, path: String, text: Arc<str>) -> FileId {
+        self.push(path, text, false)
+    }
+
+    /// Adds a virtual file: text the engine made itself, under a name no provider reads
+    /// (`<define NAME>`).
+    pub fn add_virtual(&mut self, path: String, text: Arc<str>) -> FileId {
+        self.push(path, text, true)
+    }
+
+    fn push(&mut self, path: String, text: Arc<str>, made: bool) -> FileId {
         let id = FileId(self.files.len() as u32);
         let lines = LineIndex::new(&text);
         self.by_path.insert(path.clone(), id);
-        self.files.push(SourceFile { path, text, lines });
+        self.files.push(SourceFile {
+            path,
+            text,
+            lines,
+            made,
+        });
         id
     }
 
@@ -623,13 +636,13 @@ mod tests {
 
     #[test]
     fn only_engine_made_paths_are_virtual() {
-        assert!(is_virtual_path("<define X>"));
-        assert!(!is_virtual_path("/m/a.any"));
-        assert!(!is_virtual_path("C:/m/<odd>.any"));
-        let files = MemoryFiles::new();
+        let files = MemoryFiles::from_fixture("//- <odd.any\nMain = {};\n");
         let mut db = SourceDb::new(&files);
-        let made = db.add("<define X>".to_owned(), Arc::from("1"));
+        let made = db.add_virtual("<define X>".to_owned(), Arc::from("1"));
         assert!(db.file(made).is_virtual());
+        // A file read from the provider is real whatever its name.
+        let odd = db.load("<odd.any").expect("the fixture's file loads");
+        assert!(!db.file(odd).is_virtual());
     }
 
     #[test]

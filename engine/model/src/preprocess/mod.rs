@@ -580,7 +580,9 @@ impl<'a> Preprocessor<'a> {
 
     /// Defines an object-like macro whose body is `value` (lexed in a file of its own).
     fn define_from_text(&mut self, name: &str, value: &str) {
-        let file = self.db.add(format!("<define {name}>"), Arc::from(value));
+        let file = self
+            .db
+            .add_virtual(format!("<define {name}>"), Arc::from(value));
         let tokens = tokenize(value);
         let body: Vec<PTok> = tokens.iter().map(|token| self.ptok(file, token)).collect();
         self.macro_infos.push(MacroInfo {

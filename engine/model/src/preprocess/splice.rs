@@ -420,6 +420,7 @@ fn moved_unit(
         path: previous.file(file).path.clone(),
         lines: LineIndex::new(&new_text),
         text: new_text,
+        made: false,
     };
     let mut expansions = previous.expansions.clone();
     for expansion in &mut expansions {

@@ -627,3 +627,33 @@ fn random_edits_of_the_standing_model_give_what_a_fresh_analysis_gives() {
     );
     eprintln!("StandingModel re-analyses after digit edits: {tally:?}");
 }
+
+/// Found by the re-analysis fuzz target: a main file whose name starts with `<` was taken for
+/// a file the engine makes itself (`<define NAME>`), so its edits were never read and the
+/// previous analysis stood.
+#[test]
+fn a_main_file_named_like_an_engine_made_one_is_read_again_after_an_edit() {
+    let options = AnalysisOptions::default();
+    for (before, after) in [
+        ("", "#"),
+        ("", "x"),
+        ("Main = {};\n", "Main = {AnyVar a = 1;};\n"),
+    ] {
+        let mut memory = MemoryFiles::new();
+        memory.insert("<M.any", before);
+        let previous = analyze(&memory, "<M.any", &options);
+        let mut memory = MemoryFiles::new();
+        memory.insert("<M.any", after);
+        let incremental = analyze_after(&memory, "<M.any", &options, Some(&previous));
+        let fresh = analyze(&memory, "<M.any", &options);
+        assert_eq!(
+            incremental.unit.text, fresh.unit.text,
+            "{before:?} -> {after:?}"
+        );
+        assert_eq!(
+            differences(&incremental, &fresh),
+            Vec::<String>::new(),
+            "{before:?} -> {after:?}"
+        );
+    }
+}
