@@ -959,10 +959,7 @@ fn least_squares_positions(
         if stop() {
             return Err(KinError::Cancelled);
         }
-        let hard_error = (0..current.phi.len())
-            .filter(|&r| current.hard[r])
-            .map(|r| current.phi[r].abs())
-            .fold(0.0, f64::max);
+        let hard_error = largest_hard_error(&current);
         let singular_here = || singular(system, &current.jac);
         let mut step = ConstrainedLeastSquares::reusing(&current.jac, &current.hard, solver.take())
             .ok_or_else(singular_here)?;
@@ -982,20 +979,14 @@ fn least_squares_positions(
         // does a cut one before `STALL_AFTER` iterations, so the fits that converge keep
         // converging to the last digit (the design studies difference them).
         if !whole && iteration + 1 >= STALL_AFTER {
-            let hard_now = (0..current.phi.len())
-                .filter(|&r| current.hard[r])
-                .map(|r| current.phi[r].abs())
-                .fold(0.0, f64::max);
+            let hard_now = largest_hard_error(&current);
             let after = merit(&current);
             if hard_now < tolerance && before - after <= STALLED * after {
                 return Ok((iteration + 1, solver, current));
             }
         }
     }
-    let hard_error = (0..current.phi.len())
-        .filter(|&r| current.hard[r])
-        .map(|r| current.phi[r].abs())
-        .fold(0.0, f64::max);
+    let hard_error = largest_hard_error(&current);
     if hard_error <= tolerance {
         Ok((max_iteration, solver, current))
     } else {
@@ -1004,6 +995,14 @@ fn least_squares_positions(
             worst: worst(system, &current.phi).map(|w| w.0),
         })
     }
+}
+
+/// The largest error of the rows solved exactly (`Hard`).
+fn largest_hard_error(rows: &Rows) -> f64 {
+    (0..rows.phi.len())
+        .filter(|&r| rows.hard[r])
+        .map(|r| rows.phi[r].abs())
+        .fold(0.0, f64::max)
 }
 
 /// The weight of the Hard constraints' errors in the merit the over-determinate solver's
