@@ -559,32 +559,30 @@ impl<'a> Evaluator<'a> {
     }
 
     fn call(&mut self, callee: &Expr, args: &[Expr], frame: FrameId, range: Range<u32>) -> Value {
-        if !self.call_values.is_empty()
-            && let ExprKind::Path { dots, segments } = &callee.kind
-            && args.is_empty()
-            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
-            && let Some(id) = self.model.follow(id, self.catalog)
-            && let Some(value) = self.call_values.get(&id)
-        {
-            return value.clone();
-        }
-        if let ExprKind::Path { dots, segments } = &callee.kind
-            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
-            && let Some(target) = self.model.follow(id, self.catalog)
-            && self
-                .catalog
-                .is_subclass_of(&self.model.object(target).class, "AnyFunTransform3D")
-        {
-            return self.transform_call(target, args, frame, range);
-        }
-        if let ExprKind::Path { dots, segments } = &callee.kind
-            && let Resolution::Object(id) = self.model.resolve(frame, *dots, segments, self.catalog)
-            && let Some(target) = self.model.follow(id, self.catalog)
-            && self
-                .catalog
-                .is_subclass_of(&self.model.object(target).class, "AnyFunInterpol")
-        {
-            return self.interpolation_call(target, args, frame, range);
+        // The object the callee names, if it names one: a value given for the call, a
+        // transformation or an interpolation.
+        let named = match &callee.kind {
+            ExprKind::Path { dots, segments } => {
+                match self.model.resolve(frame, *dots, segments, self.catalog) {
+                    Resolution::Object(id) => self.model.follow(id, self.catalog),
+                    _ => None,
+                }
+            }
+            _ => None,
+        };
+        if let Some(target) = named {
+            if args.is_empty()
+                && let Some(value) = self.call_values.get(&target)
+            {
+                return value.clone();
+            }
+            let class = &self.model.object(target).class;
+            if self.catalog.is_subclass_of(class, "AnyFunTransform3D") {
+                return self.transform_call(target, args, frame, range);
+            }
+            if self.catalog.is_subclass_of(class, "AnyFunInterpol") {
+                return self.interpolation_call(target, args, frame, range);
+            }
         }
         let ExprKind::Path { dots: 0, segments } = &callee.kind else {
             for arg in args {
