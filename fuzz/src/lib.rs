@@ -100,6 +100,9 @@ pub const STACK_SIZE: usize = anyscript_lsp::guard::THREAD_STACK_SIZE;
 /// on that thread reaches libFuzzer's panic hook, which aborts: the crash is reported with the
 /// input, as on the fuzzer's own thread.
 pub fn on_big_stack<T: Send>(work: impl FnOnce() -> T + Send) -> T {
+    // The engine's parallel loops run on rayon's global pool: its threads need the stack too.
+    static SIZED: std::sync::Once = std::sync::Once::new();
+    SIZED.call_once(anyscript_lsp::guard::size_rayon_threads);
     std::thread::scope(|scope| {
         std::thread::Builder::new()
             .stack_size(STACK_SIZE)

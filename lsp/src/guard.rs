@@ -14,6 +14,20 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 /// to spare; it is address space reserved, not memory used, until a walk goes that deep.
 pub const THREAD_STACK_SIZE: usize = 64 * 1024 * 1024;
 
+/// Gives rayon's global pool threads with [`THREAD_STACK_SIZE`]. The engine's parallel loops
+/// (the checks, the kinematics' rows, the muscles' paths) run on that pool wherever no pool of
+/// ours is installed: in the server's analyses and runs, and in `lsp-check --run`. Its default
+/// stack is the platform's thread stack (2 MiB), far below what the depth limits are measured
+/// against, and a stack overflow there ends the whole process. Call it at start-up, before
+/// any parallel work.
+pub fn size_rayon_threads() {
+    // It fails only when the global pool already exists (a second call), which then keeps the
+    // threads the first call gave it.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .stack_size(THREAD_STACK_SIZE)
+        .build_global();
+}
+
 /// Runs `work`; a panic in it becomes `Err` with the panic's message instead of unwinding into
 /// the caller, so that one bad request or analysis does not take the process down.
 pub fn catch_panic<T>(work: impl FnOnce() -> T) -> Result<T, String> {

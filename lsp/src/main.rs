@@ -8,6 +8,7 @@ use std::time::Duration;
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() {
+    anyscript_lsp::guard::size_rayon_threads();
     // Requests and analyses walk syntax and model trees recursively: every thread of the
     // runtime (async workers and the blocking pool) gets the stack the engine's depth limits
     // are measured against.

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn main() -> ExitCode {
+    anyscript_lsp::guard::size_rayon_threads();
     let args = anyscript_lsp::check::Args::parse_ordered();
     // Not every path runs on the rayon pools (a `--run` analyses on the calling thread), and the
     // main thread's stack is the platform's (1 MiB on Windows): run on a thread with the stack
