@@ -188,35 +188,9 @@ fn shift_site(site: &mut ValueSite, edit: &TextEdit) {
 impl Expr {
     /// Adds `delta` to every range of the expression and everything in it.
     pub(crate) fn offset(&mut self, delta: i32) {
-        let moved = |range: &mut Range<u32>| {
-            *range = range.start.wrapping_add_signed(delta)..range.end.wrapping_add_signed(delta);
-        };
-        moved(&mut self.range);
-        let segments =
-            |segments: &mut Vec<Segment>| segments.iter_mut().for_each(|s| moved(&mut s.range));
-        match &mut self.kind {
-            ExprKind::Path { segments: path, .. } => segments(path),
-            ExprKind::Array(items) => items.iter_mut().for_each(|item| item.offset(delta)),
-            ExprKind::Unary(_, inner) | ExprKind::Transpose(inner) | ExprKind::Pointer(inner) => {
-                inner.offset(delta)
-            }
-            ExprKind::Member(inner, path) => {
-                inner.offset(delta);
-                segments(path);
-            }
-            ExprKind::Binary(_, left, right) | ExprKind::Index(left, right) => {
-                left.offset(delta);
-                right.offset(delta);
-            }
-            ExprKind::Call(callee, args) => {
-                callee.offset(delta);
-                args.iter_mut().for_each(|arg| arg.offset(delta));
-            }
-            ExprKind::Number(_)
-            | ExprKind::Str(_)
-            | ExprKind::Placeholder(_)
-            | ExprKind::Invalid => {}
-        }
+        self.map_ranges(&|range| {
+            range.start.wrapping_add_signed(delta)..range.end.wrapping_add_signed(delta)
+        });
     }
 
     /// Moves the ranges of the expression and everything in it by `edit`.
@@ -224,29 +198,34 @@ impl Expr {
         if edit.is_empty() {
             return;
         }
-        self.range = edit.shift_range32(self.range.clone());
+        self.map_ranges(&|range| edit.shift_range32(range));
+    }
+
+    /// Replaces every range of the expression and of everything in it by `map` of it.
+    fn map_ranges(&mut self, map: &dyn Fn(Range<u32>) -> Range<u32>) {
+        self.range = map(self.range.clone());
         let segments = |segments: &mut Vec<Segment>| {
             for segment in segments {
-                segment.range = edit.shift_range32(segment.range.clone());
+                segment.range = map(segment.range.clone());
             }
         };
         match &mut self.kind {
             ExprKind::Path { segments: path, .. } => segments(path),
-            ExprKind::Array(items) => items.iter_mut().for_each(|item| item.shift(edit)),
+            ExprKind::Array(items) => items.iter_mut().for_each(|item| item.map_ranges(map)),
             ExprKind::Unary(_, inner) | ExprKind::Transpose(inner) | ExprKind::Pointer(inner) => {
-                inner.shift(edit)
+                inner.map_ranges(map)
             }
             ExprKind::Member(inner, path) => {
-                inner.shift(edit);
+                inner.map_ranges(map);
                 segments(path);
             }
             ExprKind::Binary(_, left, right) | ExprKind::Index(left, right) => {
-                left.shift(edit);
-                right.shift(edit);
+                left.map_ranges(map);
+                right.map_ranges(map);
             }
             ExprKind::Call(callee, args) => {
-                callee.shift(edit);
-                args.iter_mut().for_each(|arg| arg.shift(edit));
+                callee.map_ranges(map);
+                args.iter_mut().for_each(|arg| arg.map_ranges(map));
             }
             ExprKind::Number(_)
             | ExprKind::Str(_)
