@@ -9,12 +9,15 @@ use anyscript_syntax::diagnostics::Diagnostic;
 use super::{MAX_FRAME_DEPTH, NO_EXPANSION, PTok, Preprocessor};
 
 /// The most tokens one macro use may expand to. AMMR's largest expansions are some hundreds of
-/// tokens; a million is far past any model written by hand or generated.
-pub(super) const MAX_USE_TOKENS: usize = 1_000_000;
+/// tokens (every AMMR and tutorial model loads with a bound of 5,000); 100,000 is far past any
+/// model written by hand or generated. A million let a 3 KB model expand to 1.6 MB in one use
+/// (a function-like macro whose body names its parameter twice, called inside its own
+/// unterminated argument lists), a second of analysis.
+pub(super) const MAX_USE_TOKENS: usize = 100_000;
 
 /// The most macro expansions one use may make (macros that expand to nothing, doubling, cost
 /// time but no tokens).
-pub(super) const MAX_USE_EXPANSIONS: usize = 100_000;
+pub(super) const MAX_USE_EXPANSIONS: usize = 10_000;
 
 /// The most class template instances one unit may make. The depth of nested instances is
 /// bounded on its own (64), but a template whose body instantiates itself twice doubles at each
@@ -46,6 +49,16 @@ impl Preprocessor<'_> {
     /// Charges one expansion of a macro at `site` that makes `tokens` tokens; false (and the
     /// error, once per use) when the use's budget is spent, and the macro must stay unexpanded.
     pub(super) fn charge_expansion(&mut self, site: &PTok, tokens: usize) -> bool {
+        self.charge(site, tokens, 1)
+    }
+
+    /// Charges `tokens` more to the expansion just charged at `site` (what substituting its
+    /// arguments made); false as [`Self::charge_expansion`].
+    pub(super) fn charge_tokens(&mut self, site: &PTok, tokens: usize) -> bool {
+        self.charge(site, tokens, 0)
+    }
+
+    fn charge(&mut self, site: &PTok, tokens: usize, expansions: usize) -> bool {
         if self.budget.spent {
             return false;
         }
@@ -55,7 +68,7 @@ impl Preprocessor<'_> {
             budget.site = Some(site.clone());
         }
         budget.tokens = budget.tokens.saturating_add(tokens);
-        budget.expansions += 1;
+        budget.expansions += expansions;
         let message = if nested >= MAX_FRAME_DEPTH {
             // Each nested macro is a frame, and each expansion looks through them all.
             format!(

@@ -255,9 +255,21 @@ impl Preprocessor<'_> {
         }
         self.next_raw();
         let (args, closed, last_end) = self.macro_arguments(name, site, &params);
-        // Charged after the arguments, which are expanded (and charged) first.
-        let made = body.len() + args.iter().map(Vec::len).sum::<usize>();
-        if !self.charge_expansion(site, made) {
+        // Charged the body and the arguments as written before the arguments are expanded,
+        // which bounds the calls nested in them; then, once they are, what the substitution
+        // makes beyond that: an argument once for each time the body names its parameter.
+        // Charging the arguments once let a body that names its parameter twice double at
+        // each nested call, unbounded.
+        let written = body.len() + args.iter().map(Vec::len).sum::<usize>();
+        if !self.charge_expansion(site, written) {
+            return None;
+        }
+        let expanded_args: Vec<Vec<PTok>> = args
+            .iter()
+            .map(|arg| self.expand_list(arg.clone()))
+            .collect();
+        let made = self.substituted_len(&body, &params, &args, &expanded_args);
+        if !self.charge_tokens(site, made.saturating_sub(written)) {
             return None;
         }
         let expansion = self.new_expansion(name, false, site);
@@ -265,7 +277,7 @@ impl Preprocessor<'_> {
             // The use of a function-like macro is its name and its arguments.
             self.expansions[expansion as usize].range.end = last_end as usize;
         }
-        let result = self.substitute(&body, &params, &args, expansion);
+        let result = self.substitute(&body, &params, &args, &expanded_args, expansion);
         // Tokens that came from arguments were expanded already (and keep `no_expand`); the
         // rest is rescanned.
         Some(self.reposition(result, site, expansion, false))
@@ -344,12 +356,9 @@ impl Preprocessor<'_> {
         body: &[PTok],
         params: &[String],
         args: &[Vec<PTok>],
+        expanded_args: &[Vec<PTok>],
         expansion: u32,
     ) -> Vec<PTok> {
-        let expanded_args: Vec<Vec<PTok>> = args
-            .iter()
-            .map(|arg| self.expand_list(arg.clone()))
-            .collect();
         let mut result: Vec<PTok> = Vec::with_capacity(body.len());
         let mut paste_next = false;
         let mut index = 0;
@@ -402,6 +411,29 @@ impl Preprocessor<'_> {
             result.extend(pieces);
         }
         result
+    }
+
+    /// How many tokens [`Self::substitute`] makes of `body` at most: a parameter counts the
+    /// longer of its argument as written and expanded, every other token one.
+    fn substituted_len(
+        &self,
+        body: &[PTok],
+        params: &[String],
+        args: &[Vec<PTok>],
+        expanded_args: &[Vec<PTok>],
+    ) -> usize {
+        body.iter()
+            .map(|token| {
+                let param = (token.kind == TokenKind::Ident)
+                    .then(|| params.iter().position(|param| param == self.text_of(token)))
+                    .flatten();
+                param.map_or(1, |position| {
+                    let written = args.get(position).map_or(0, Vec::len);
+                    let expanded = expanded_args.get(position).map_or(0, Vec::len);
+                    written.max(expanded)
+                })
+            })
+            .fold(0usize, usize::saturating_add)
     }
 
     /// `#param` in a macro body: the argument's tokens as a string; another `#word` stays.

@@ -432,8 +432,9 @@ struct Cond {
     range: Range<usize>,
 }
 
-/// Stop expanding when the unit gets this large (a runaway template or macro).
-const MAX_UNIT_TOKENS: usize = 40_000_000;
+/// Stop expanding when the unit gets this large (a runaway template or macro): ten times
+/// AMMR's full-body models, whose units are about 930,000 tokens (3.9 MB).
+const MAX_UNIT_TOKENS: usize = 10_000_000;
 const MAX_FRAME_DEPTH: usize = 400;
 
 struct Preprocessor<'a> {

@@ -71,7 +71,11 @@ impl Preprocessor<'_> {
                     token.file,
                     Self::range(&token),
                     "expansion-limit",
-                    "The model expands to more than 40 million tokens: a macro or class template expands without end",
+                    format!(
+                        "The model expands to more than {} million tokens: a macro or class \
+                         template expands without end",
+                        MAX_UNIT_TOKENS / 1_000_000
+                    ),
                 ));
                 break;
             }

@@ -199,3 +199,32 @@ fn a_garbled_template_stops_before_the_instance_cap() {
     );
     assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
 }
+
+/// Found by the mechanics target's 10-minute run at `f2a78de` (1 s bound, optimised build): a
+/// function-like macro whose body names its parameter twice, called inside its own unclosed
+/// argument lists a dozen times, doubled at each call: 3 KB of model made a 1.6 MB unit in one
+/// use, about a second of analysis. A use was charged its arguments once, not once for each
+/// time the body names the parameter, so its budget never saw the doubling.
+#[test]
+fn a_macro_that_doubles_its_argument_in_nested_calls_is_stopped() {
+    let start = std::time::Instant::now();
+    let analysis = analyze_kept_input("doubling_macro_arguments_unterminated.bin");
+    assert!(
+        analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "expansion-limit"),
+        "the use's budget stops the doubling: {:?}",
+        analysis
+            .diagnostics
+            .iter()
+            .map(|d| d.code)
+            .collect::<Vec<_>>()
+    );
+    assert!(
+        analysis.unit.text.len() < 1_000_000,
+        "the unit is {} bytes",
+        analysis.unit.text.len()
+    );
+    assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
+}

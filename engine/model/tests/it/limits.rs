@@ -190,6 +190,26 @@ fn doubling_through_arguments_is_stopped() {
 }
 
 #[test]
+fn nested_calls_of_a_macro_that_names_its_parameter_twice_are_stopped() {
+    // Each call doubles what the call inside it made: 2^40 tokens if nothing stops it.
+    let text = format!(
+        "#define F(a) a a\nMain = {{ AnyVar x = {}1{}; }};\n",
+        "F(".repeat(40),
+        ")".repeat(40)
+    );
+    let analysis = analysed_text(&text);
+    let limit: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "expansion-limit")
+        .collect();
+    assert_eq!(limit.len(), 1, "{:?}", codes(&analysis));
+    assert!(limit[0].message.contains("tokens"), "{}", limit[0].message);
+    // At the use: the outermost call.
+    assert_eq!(limit[0].range.start, text.find("F(F(").unwrap_or(0));
+}
+
+#[test]
 fn a_long_chain_of_macros_is_stopped() {
     let mut text = String::from("#define X0 1\n");
     for i in 1..100_000 {

@@ -101,7 +101,7 @@ pub const CODES: &[Code] = &[
         "expansion-limit",
         Error,
         Preprocessor,
-        "A macro use expands to more than 1 million tokens or 100,000 expansions, or macros nest more than 400 deep in it (the rest of the use is not expanded); or the unit grew past 40 million tokens (the rest is not read).",
+        "A macro use expands to more than 100,000 tokens or 10,000 expansions, or macros nest more than 400 deep in it (the rest of the use is not expanded); or the unit grew past 10 million tokens (the rest is not read).",
         "#define A0 0,0,0,0,0,0,0,0,0,0\n#define A1 A0,A0,A0,A0,A0,A0,A0,A0,A0,A0\n#define A2 A1,A1,A1,A1,A1,A1,A1,A1,A1,A1\n#define A3 A2,A2,A2,A2,A2,A2,A2,A2,A2,A2\n#define A4 A3,A3,A3,A3,A3,A3,A3,A3,A3,A3\n#define A5 A4,A4,A4,A4,A4,A4,A4,A4,A4,A4\n#define A6 A5,A5,A5,A5,A5,A5,A5,A5,A5,A5\n#define A7 A6,A6,A6,A6,A6,A6,A6,A6,A6,A6\nMain = { AnyIntArray a = {A7}; };",
     ),
     code(
