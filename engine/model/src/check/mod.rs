@@ -16,7 +16,7 @@ use tree_sitter::Tree;
 
 use crate::catalog::{Catalog, MemberKind, closest};
 use crate::eval::{Evaluator, Problem};
-use crate::model::{ExprKind, Finding, Model, ObjectId, ObjectKind, Resolution, is_global_name};
+use crate::model::{ExprKind, Finding, Model, ObjectId, ObjectKind, is_global_name};
 use crate::preprocess::Unit;
 use crate::preprocess::splice::shift_diagnostic;
 use anyscript_syntax::diagnostics::{Diagnostic, Severity};
@@ -1130,51 +1130,26 @@ impl<'a> Checker<'a> {
         self.emit(range, Severity::Error, "reference-class", message);
     }
 
-    /// A reference that does not follow: if its chain comes back to itself, say so.
+    /// A reference that does not follow: if following it comes back to itself, through its
+    /// chain or through a member of a reference on the way, say so.
     fn reference_cycle(&mut self, id: ObjectId) {
-        let mut seen = vec![id];
-        let mut current = id;
-        loop {
-            let object = self.model.object(current);
-            let Some(site) = object.values.first() else {
-                return;
-            };
-            let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
-                return;
-            };
-            match self
-                .model
-                .resolve_path_inner(site.frame, *dots, segments, self.catalog, false)
-            {
-                Resolution::Object(next)
-                    if self.model.object(next).kind == ObjectKind::Reference =>
-                {
-                    if next == id {
-                        let Some(range) = self.model.object(id).name_range.clone() else {
-                            return;
-                        };
-                        let chain: Vec<String> = seen
-                            .iter()
-                            .map(|&o| self.model.object(o).name.to_string())
-                            .collect();
-                        let message = format!(
-                            "{} : the references refer to each other in a cycle ({} -> {})",
-                            self.model.object(id).name,
-                            chain.join(" -> "),
-                            self.model.object(id).name
-                        );
-                        self.emit(range, Severity::Error, "reference-cycle", message);
-                        return;
-                    }
-                    if seen.contains(&next) {
-                        return;
-                    }
-                    seen.push(next);
-                    current = next;
-                }
-                _ => return,
-            }
-        }
+        let Some(cycle) = self.model.reference_cycle(id, self.catalog) else {
+            return;
+        };
+        let Some(range) = self.model.object(id).name_range.clone() else {
+            return;
+        };
+        let chain: Vec<String> = cycle
+            .iter()
+            .map(|&o| self.model.object(o).name.to_string())
+            .collect();
+        let message = format!(
+            "{} : the references refer to each other in a cycle ({} -> {})",
+            self.model.object(id).name,
+            chain.join(" -> "),
+            self.model.object(id).name
+        );
+        self.emit(range, Severity::Error, "reference-cycle", message);
     }
 
     fn member(&mut self, id: ObjectId) {

@@ -272,7 +272,34 @@ pub struct Model {
     pub findings: Vec<Finding>,
 }
 
-const MAX_REFERENCE_DEPTH: usize = 64;
+/// The most references one resolution may follow, counting those its intermediate segments
+/// follow in turn. A reference met again while it is being followed ends the walk (a cycle);
+/// this bounds the rest: paths of many segments that are references, each leading to more,
+/// branch at each level. A resolution in AMMR follows a handful.
+const MAX_REFERENCE_STEPS: usize = 1_024;
+
+/// One resolution's walk through references: what it may still spend, the references being
+/// followed (outermost first), and the cycle it met, if any.
+///
+/// The references of a path's segments are followed by resolving their own paths, so the walk
+/// recurses: references that name each other through a member (`&A = Main.B.x;`,
+/// `&B = Main.A.y;`) recursed without end, past any thread's stack, until the walk kept the
+/// references it is inside.
+struct ReferenceWalk {
+    steps: usize,
+    following: Vec<ObjectId>,
+    cycle: Option<Vec<ObjectId>>,
+}
+
+impl ReferenceWalk {
+    fn new() -> ReferenceWalk {
+        ReferenceWalk {
+            steps: MAX_REFERENCE_STEPS,
+            following: Vec::new(),
+            cycle: None,
+        }
+    }
+}
 
 /// The member every object has: the time of the running study.
 const TIME_MEMBER: &str = "t";
@@ -367,23 +394,61 @@ impl Model {
     /// The object a reference stands for, following chains of references; the object itself if
     /// it is no reference; `None` if the chain does not resolve or loops.
     pub fn follow(&self, id: ObjectId, catalog: &Catalog) -> Option<ObjectId> {
+        self.follow_walk(id, catalog, &mut ReferenceWalk::new())
+    }
+
+    /// The references that following reference `id` comes back to `id` through, `id` first:
+    /// a chain (`&A = Main.B;`, `&B = Main.A;`) or a path through a member of one of them
+    /// (`&A = Main.B.x;`, `&B = Main.A.y;`); `None` if following `id` meets no cycle, or one
+    /// that `id` is not on.
+    pub fn reference_cycle(&self, id: ObjectId, catalog: &Catalog) -> Option<Vec<ObjectId>> {
+        let mut walk = ReferenceWalk::new();
+        self.follow_walk(id, catalog, &mut walk);
+        walk.cycle.filter(|cycle| cycle.first() == Some(&id))
+    }
+
+    /// [`Self::follow`] as a part of `walk`.
+    fn follow_walk(
+        &self,
+        id: ObjectId,
+        catalog: &Catalog,
+        walk: &mut ReferenceWalk,
+    ) -> Option<ObjectId> {
+        let outer = walk.following.len();
+        let target = self.follow_chain(id, catalog, walk);
+        walk.following.truncate(outer);
+        target
+    }
+
+    fn follow_chain(
+        &self,
+        id: ObjectId,
+        catalog: &Catalog,
+        walk: &mut ReferenceWalk,
+    ) -> Option<ObjectId> {
         let mut current = id;
-        for _ in 0..MAX_REFERENCE_DEPTH {
+        loop {
             let object = self.object(current);
             if object.kind != ObjectKind::Reference {
                 return Some(current);
             }
+            if let Some(at) = walk.following.iter().position(|&r| r == current) {
+                walk.cycle
+                    .get_or_insert_with(|| walk.following[at..].to_vec());
+                return None;
+            }
+            walk.steps = walk.steps.checked_sub(1)?;
+            walk.following.push(current);
             let site = object.values.first()?;
             // Resolution reads names only, not the ranges that an edit may have moved.
             let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
                 return None;
             };
-            match self.resolve_path_inner(site.frame, *dots, segments, catalog, false) {
+            match self.resolve_walk(site.frame, *dots, segments, catalog, false, walk) {
                 Resolution::Object(next) => current = next,
                 _ => return None,
             }
         }
-        None
     }
 
     /// Resolves a path read in `frame`, following references.
@@ -406,6 +471,27 @@ impl Model {
         segments: &[Segment],
         catalog: &Catalog,
         follow_last: bool,
+    ) -> Resolution {
+        self.resolve_walk(
+            frame,
+            dots,
+            segments,
+            catalog,
+            follow_last,
+            &mut ReferenceWalk::new(),
+        )
+    }
+
+    /// [`Self::resolve_path_inner`] as a part of `walk`: a reference it cannot follow (a cycle,
+    /// or the walk's steps spent) leaves the path unverified.
+    fn resolve_walk(
+        &self,
+        frame: FrameId,
+        dots: u32,
+        segments: &[Segment],
+        catalog: &Catalog,
+        follow_last: bool,
+        walk: &mut ReferenceWalk,
     ) -> Resolution {
         let Some(first) = segments.first() else {
             return Resolution::NotFound {
@@ -433,7 +519,7 @@ impl Model {
             }
             let scope = self.frame(frame).object;
             if first.name == "Main" {
-                return self.resolve_path_inner(frame, 0, segments, catalog, follow_last);
+                return self.resolve_walk(frame, 0, segments, catalog, follow_last, walk);
             }
             match self.lookup(scope, &first.name, catalog) {
                 Lookup::Object(found) => {
@@ -474,7 +560,7 @@ impl Model {
                 index += 1;
                 continue;
             }
-            let Some(target) = self.follow(current, catalog) else {
+            let Some(target) = self.follow_walk(current, catalog, walk) else {
                 return Resolution::Unverified {
                     owner: current,
                     segment: None,
@@ -501,7 +587,7 @@ impl Model {
             index += 1;
         }
         if follow_last {
-            match self.follow(current, catalog) {
+            match self.follow_walk(current, catalog, walk) {
                 Some(target) => Resolution::Object(target),
                 None => Resolution::Unverified {
                     owner: current,

@@ -210,6 +210,29 @@ fn nested_calls_of_a_macro_that_names_its_parameter_twice_are_stopped() {
 }
 
 #[test]
+fn references_that_name_each_other_through_a_member_are_analysed() {
+    // Following `A` resolves `.B.x`, which follows `B`, which resolves `.A.y`, which follows
+    // `A` again: found by the front_end fuzz target as a stack overflow of the checks.
+    let text = "Main = {\n  AnyFolder &A = Main.B.x;\n  AnyFolder &B = Main.A.y;\n  AnyVar v = Main.A.z;\n  AnyVar w = Main.B.y.z;\n};\n";
+    let analysis = analysed_text(text);
+    let cycles: Vec<&str> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "reference-cycle")
+        .map(|d| d.message.as_str())
+        .collect();
+    assert_eq!(
+        cycles,
+        [
+            "A : the references refer to each other in a cycle (A -> B -> A)",
+            "B : the references refer to each other in a cycle (B -> A -> B)"
+        ],
+        "{:?}",
+        codes(&analysis)
+    );
+}
+
+#[test]
 fn a_long_chain_of_macros_is_stopped() {
     let mut text = String::from("#define X0 1\n");
     for i in 1..100_000 {
