@@ -11,7 +11,8 @@ use tree_sitter::{Node, Tree};
 
 use crate::catalog::catalog;
 use crate::check::CheckState;
-use crate::datafile::{DATA_FILE_NOT_FOUND, DataFiles, read_data_files};
+use crate::datafile::{DATA_FILE_MALFORMED, DATA_FILE_NOT_FOUND, DataFiles, read_data_files};
+use crate::inputfile::add_input_file_objects;
 use crate::mocap::{C3D_UNREADABLE, add_c3d_objects};
 use crate::model::{Model, ObjectId};
 use crate::preprocess::splice::shift_diagnostic;
@@ -40,8 +41,8 @@ pub struct Analysis {
     pub diagnostics: Vec<Diagnostic>,
     /// The data files the model reads (interpolation tables), read through the provider.
     pub data_files: Arc<DataFiles>,
-    /// The objects whose values shaped the objects made from C3D files (sorted): editing one
-    /// means analysing in full.
+    /// The objects whose values shaped the objects made from C3D files and `AnyInputFile`
+    /// tables (sorted): editing one means analysing in full.
     c3d_inputs: Arc<Vec<ObjectId>>,
     /// The settings it was made with.
     options: AnalysisOptions,
@@ -191,7 +192,9 @@ impl Settings<'_> {
         }
         let mut model = Model::build(&tree, &unit.text, catalog());
         // The objects made from C3D files go in before the checks, which resolve names in them.
-        let made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
+        let mut made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
+        let tables = add_input_file_objects(self.provider, &unit, &mut model, catalog());
+        made.merge(tables);
         let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
         let (data_files, mut unreadable) = read_data_files(self.provider, &unit, &model, catalog());
         unreadable.extend(made.diagnostics);
@@ -410,7 +413,11 @@ fn reanalyze_one_file(
         let unreadable = previous
             .diagnostics
             .iter()
-            .filter(|d| d.code == DATA_FILE_NOT_FOUND || d.code == C3D_UNREADABLE)
+            .filter(|d| {
+                d.code == DATA_FILE_NOT_FOUND
+                    || d.code == C3D_UNREADABLE
+                    || d.code == DATA_FILE_MALFORMED
+            })
             .map(|d| shift_diagnostic(d, file, &file_edit))
             .collect();
         (Arc::clone(&previous.data_files), unreadable)

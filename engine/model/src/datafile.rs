@@ -32,6 +32,9 @@ const BINARY_CLASSES: [&str; 1] = ["AnySurfSTL"];
 /// The code of the error for a data file that cannot be read.
 pub const DATA_FILE_NOT_FOUND: &str = "data-file-not-found";
 
+/// The code of the error for a data file read at load time that is not a table of numbers.
+pub const DATA_FILE_MALFORMED: &str = "data-file-malformed";
+
 /// A data file of the model.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct DataFile {
@@ -155,11 +158,33 @@ pub(crate) fn read_data_files(
     (files, diagnostics)
 }
 
-/// The time column and one row per other column of an interpolation table.
-pub fn table_columns(text: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), String> {
+/// Why a data file is not a table of numbers: the line (from 1) and what is wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TableError {
+    /// The line of the file.
+    pub line: usize,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+impl std::fmt::Display for TableError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "line {}: {}", self.line, self.message)
+    }
+}
+
+/// The time column and one row per other column of a table of numbers, with no rows when the
+/// file has none (a header alone): the table of an interpolation (**I**, above) and the file
+/// an `AnyOutputFile` writes and an `AnyInputFile` reads (its header lines, of column names or
+/// starting with `#`, do not start with a number).
+pub fn table(text: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), TableError> {
     let mut times = Vec::new();
     let mut rows: Vec<Vec<f64>> = Vec::new();
     for (number, line) in text.lines().enumerate() {
+        let fail = |message: String| TableError {
+            line: number + 1,
+            message,
+        };
         let fields: Vec<&str> = line
             .split(|c: char| c.is_whitespace() || c == ',' || c == ';')
             .filter(|field| !field.is_empty())
@@ -175,30 +200,33 @@ pub fn table_columns(text: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), String> {
             values.push(
                 field
                     .parse::<f64>()
-                    .map_err(|_| format!("line {}: '{field}' is not a number", number + 1))?,
+                    .map_err(|_| fail(format!("'{field}' is not a number")))?,
             );
         }
         if values.len() < 2 {
-            return Err(format!(
-                "line {}: a time and at least one value are needed",
-                number + 1
-            ));
+            return Err(fail("a time and at least one value are needed".to_owned()));
         }
         if rows.is_empty() {
             rows = vec![Vec::new(); values.len() - 1];
         } else if rows.len() != values.len() - 1 {
-            return Err(format!(
-                "line {}: {} values where the first row has {}",
-                number + 1,
+            return Err(fail(format!(
+                "{} values where the first row has {}",
                 values.len() - 1,
                 rows.len()
-            ));
+            )));
         }
         times.push(values[0]);
         for (row, value) in rows.iter_mut().zip(&values[1..]) {
             row.push(*value);
         }
     }
+    Ok((times, rows))
+}
+
+/// The time column and one row per other column of an interpolation table, which must have
+/// a row.
+pub fn table_columns(text: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), String> {
+    let (times, rows) = table(text).map_err(|e| e.to_string())?;
     if times.is_empty() {
         return Err("no rows of numbers".to_owned());
     }

@@ -9,7 +9,8 @@
 //! - [`interp`]: interpolation in time (`AnyFunInterpol`, the interpolation drivers), shared
 //!   by load-time calls and the mechanics;
 //! - [`check`]: the diagnostics of every layer;
-//! - [`datafile`] and [`mocap`]: the data files and C3D inputs a model reads at load time;
+//! - [`datafile`], [`inputfile`] and [`mocap`]: the data files, `AnyInputFile` tables and C3D
+//!   inputs a model reads at load time;
 //! - [`analysis`]: the API: [`analysis::analyze`] and the incremental
 //!   [`analysis::analyze_after`];
 //! - [`enclosing`]: the object each diagnostic belongs to, for AnyBody's message lines;
@@ -21,6 +22,7 @@ pub mod check;
 pub mod datafile;
 pub mod enclosing;
 pub mod eval;
+pub mod inputfile;
 pub mod interp;
 pub mod mocap;
 pub mod model;

@@ -81,6 +81,16 @@ pub(crate) struct Made {
     pub diagnostics: Vec<Diagnostic>,
 }
 
+impl Made {
+    /// Adds what another maker of objects found.
+    pub fn merge(&mut self, other: Made) {
+        self.inputs.extend(other.inputs);
+        self.inputs.sort_unstable();
+        self.inputs.dedup();
+        self.diagnostics.extend(other.diagnostics);
+    }
+}
+
 /// Adds to `model` the objects of every `AnyInputC3D` whose file reads.
 pub(crate) fn add_c3d_objects(
     provider: &dyn FileProvider,

@@ -165,3 +165,89 @@ fn mistakes_are_warnings_at_the_file_and_the_rest_is_written() {
     };
     assert!(file.text.contains("Main.ArmStudy.Partial.ElbowMotion[0]"));
 }
+
+/// What an `AnyInputFile` reads from `file` (written at `/m/<path>`), beside a model that reads
+/// nothing else.
+fn read_back(path: &str, file: &str) -> Analysis {
+    let mut files = anyscript_syntax::source::MemoryFiles::new();
+    files.insert(
+        "/m/reader.any",
+        &format!("Main = {{ AnyInputFile Reader = {{ FileName = \"{path}\"; }}; }};\n"),
+    );
+    files.insert(&format!("/m/{path}"), file);
+    let analysis = anyscript_model::analysis::analyze(
+        &files,
+        "/m/reader.any",
+        &anyscript_model::analysis::AnalysisOptions::default(),
+    );
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    analysis
+}
+
+fn numbers_of(analysis: &Analysis, path: &str) -> Vec<Vec<f64>> {
+    let catalog = anyscript_model::catalog::catalog();
+    let id = anyscript_mech::find_object(&analysis.model, catalog, path).expect(path);
+    let value = anyscript_model::eval::Evaluator::new(&analysis.model, catalog).object_value(id);
+    let row = |value: &anyscript_model::eval::Value| match value {
+        anyscript_model::eval::Value::Array(items) => items
+            .iter()
+            .map(|item| item.as_number().expect("a number"))
+            .collect(),
+        other => vec![other.as_number().expect("a number")],
+    };
+    match &value {
+        anyscript_model::eval::Value::Array(items)
+            if items
+                .iter()
+                .all(|item| matches!(item, anyscript_model::eval::Value::Array(_))) =>
+        {
+            items.iter().map(row).collect()
+        }
+        other => vec![row(other)],
+    }
+}
+
+#[test]
+fn an_input_file_reads_back_what_the_output_file_wrote() {
+    // With every header section on (the default) and with them off as AnyMoCap writes its
+    // joint angles, `,` and `;` separated.
+    for (header, separator) in [
+        ("", ","),
+        (
+            "Header = { TitleSectionOnOff = Off; ConstSectionOnOff = Off; VarSectionOnOff = Off; ShortenNamesOnOff = Off; };",
+            ";",
+        ),
+    ] {
+        let (result, files) = made(&with_files(&format!(
+            r#"    AnyOutputFile Angles = {{
+      FileName = "Output/angles.txt";
+      SepSign = "{separator}";
+      {header}
+      AnyVar Scale = 2.5;
+      Values = {{&..ArmModel.Drivers.ElbowMotion.Pos, &..ArmModel.Segs.ForeArm.r}};
+    }};
+"#
+        )));
+        assert!(files.problems.is_empty(), "{:#?}", files.problems);
+        let file = &files.files[0];
+        let analysis = read_back("Output/angles.txt", &file.text);
+        let times = &numbers_of(&analysis, "Main.Reader.TFile")[0];
+        let t = result.numbers("t").expect("t");
+        assert_eq!(times.len(), t.len());
+        let data = numbers_of(&analysis, "Main.Reader.Data");
+        // The elbow angle, then the forearm's position.
+        assert_eq!(data.len(), 4, "{data:?}");
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1.0);
+        for step in 0..t.len() {
+            assert!(same(times[step], t[step]), "{header}");
+            let elbow = &result.series["Main.ArmModel.Drivers.ElbowMotion.Pos"][step];
+            assert!(same(data[0][step], elbow[0].as_f64().expect("a number")));
+            let r = &result.series["Main.ArmModel.Segs.ForeArm.r"][step];
+            assert!(same(data[2][step], r[1].as_f64().expect("a number")));
+        }
+        assert_eq!(
+            numbers_of(&analysis, "Main.Reader.TFileNumRead"),
+            [vec![t.len() as f64]]
+        );
+    }
+}

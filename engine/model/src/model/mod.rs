@@ -50,7 +50,8 @@ pub enum ObjectKind {
     /// (`Mass = 2;`, `viewRefFrame = {...};`).
     Member,
     /// Made from a data file the model reads, not written in any file: the header, marker
-    /// trajectories and parameters of an `AnyInputC3D` (see [`crate::mocap`]).
+    /// trajectories and parameters of an `AnyInputC3D` (see [`crate::mocap`]), the times and
+    /// data of an `AnyInputFile` (see [`crate::inputfile`]).
     Generated,
 }
 
@@ -613,6 +614,37 @@ impl Model {
                 declaration: true,
             });
         }
+        id
+    }
+
+    /// Adds a [`ObjectKind::Generated`] object like [`Self::add_generated`], whose `value`
+    /// reads names as a statement written in `parent`'s body would: an `AnyInputFile`'s
+    /// `T = iffun(AlwaysUseData0, T0, TFile)` reads its sibling members, which the model may
+    /// set, so that the choice follows the model's values rather than being made once.
+    pub fn add_generated_reading_parent(
+        &mut self,
+        parent: ObjectId,
+        name: &str,
+        class: &str,
+        value: Expr,
+        site: Range<u32>,
+    ) -> ObjectId {
+        let id = self.add_generated(parent, name, class, None, site.clone(), false);
+        let declared_in = self.object(parent).frame;
+        let body = self.add_frame(parent, declared_in);
+        let object = self.object_mut(id);
+        object.has_body = false;
+        object.values.push(ValueSite {
+            expr: Arc::new(value),
+            expr_moved: 0,
+            frame: body,
+            optional: false,
+            var: false,
+            class_default: false,
+            statement: site.clone(),
+            target: site,
+            declaration: true,
+        });
         id
     }
 

@@ -381,6 +381,13 @@ pub const CODES: &[Code] = &[
         "//- main.any\nMain = { AnyInputC3D C3D = { FileName = \"Trial.c3d\"; }; };\n//- Trial.c3d\nnot a C3D file",
     ),
     code(
+        "data-file-malformed",
+        Error,
+        DataFiles,
+        "A data file a model reads at load time (an `AnyInputFile`'s) is not a table of numbers: a row holds a field that is no number, or another count of columns than the first row.",
+        "//- main.any\nMain = { AnyInputFile Angles = { FileName = \"Angles.txt\"; }; };\n//- Angles.txt\nt,Knee\n0.0, 0.1\n0.1, x\n",
+    ),
+    code(
         "data-file-not-found",
         Error,
         DataFiles,
