@@ -216,11 +216,18 @@ impl C3d {
 
     /// Writes the file as a processor-independent Intel float C3D (one parameter block per
     /// 512 bytes as needed). Labels and descriptions become `POINT:LABELS` and
-    /// `POINT:DESCRIPTIONS`; invalid samples get a residual of −1. Other parameters and the
-    /// analog data are not written. For test fixtures and for exporting synthetic motion.
+    /// `POINT:DESCRIPTIONS`; invalid samples get a residual of −1. The analog channels are
+    /// written with `ANALOG:USED` and `ANALOG:LABELS` (scale 1, offset 0), `analog_per_frame`
+    /// samples of each per frame. Other parameters are not written. For test fixtures and for
+    /// exporting synthetic motion.
     pub fn to_bytes(&self) -> Vec<u8> {
         let frames = self.frame_count();
         let point_count = self.points.len();
+        let channels = if self.analog_per_frame == 0 {
+            0
+        } else {
+            self.analog.len()
+        };
         let mut parameters = Vec::new();
         let group = |parameters: &mut Vec<u8>, id: i8, name: &str| {
             parameters.push(name.len() as u8);
@@ -300,6 +307,29 @@ impl C3d {
                 units.as_bytes(),
             );
         }
+        if channels > 0 {
+            group(&mut parameters, 2, "ANALOG");
+            parameter(
+                &mut parameters,
+                2,
+                "USED",
+                2,
+                &[],
+                &(channels as i16).to_le_bytes(),
+            );
+            let mut labels = self.analog_labels.clone();
+            labels.resize_with(channels, || "A".to_owned());
+            let (dims, data) = texts(&labels);
+            parameter(&mut parameters, 2, "LABELS", -1, &dims, &data);
+            parameter(
+                &mut parameters,
+                2,
+                "RATE",
+                4,
+                &[],
+                &((self.frame_rate * self.analog_per_frame as f64) as f32).to_le_bytes(),
+            );
+        }
         // The last parameter ends the chain with a zero offset.
         let parameter_blocks = (4 + parameters.len()).div_ceil(BLOCK);
         let data_block = 2 + parameter_blocks;
@@ -311,13 +341,16 @@ impl C3d {
             bytes[at..at + value.len()].copy_from_slice(value);
         };
         word(2, &(point_count as u16).to_le_bytes());
-        word(3, &0u16.to_le_bytes());
+        word(
+            3,
+            &((channels * self.analog_per_frame) as u16).to_le_bytes(),
+        );
         word(4, &(self.first_frame as u16).to_le_bytes());
         word(5, &(self.last_frame as u16).to_le_bytes());
         word(6, &(self.max_gap as u16).to_le_bytes());
         word(7, &(-1.0f32).to_le_bytes());
         word(9, &(data_block as u16).to_le_bytes());
-        word(10, &0u16.to_le_bytes());
+        word(10, &(self.analog_per_frame as u16).to_le_bytes());
         word(11, &(self.frame_rate as f32).to_le_bytes());
         let start = BLOCK;
         bytes[start] = 1;
@@ -340,6 +373,15 @@ impl C3d {
                         }
                         bytes.extend_from_slice(&(-1.0f32).to_le_bytes());
                     }
+                }
+            }
+            for sample in 0..self.analog_per_frame {
+                for series in self.analog.iter().take(channels) {
+                    let value = series
+                        .get(frame * self.analog_per_frame + sample)
+                        .copied()
+                        .unwrap_or(0.0);
+                    bytes.extend_from_slice(&(value as f32).to_le_bytes());
                 }
             }
         }
@@ -751,6 +793,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn written_analog_channels_read_back() {
+        let mut original = circle(30);
+        original.analog_per_frame = 4;
+        original.analog_labels = vec!["Fx1".into(), "Fz1".into()];
+        original.analog = vec![
+            (0..120).map(|k| k as f64 * 0.5).collect(),
+            (0..120).map(|k| -(k as f64)).collect(),
+        ];
+        let read = C3d::parse(&original.to_bytes()).expect("reads");
+        assert_eq!(read.analog_per_frame, 4);
+        assert_eq!(read.analog_labels, original.analog_labels);
+        assert_eq!(read.analog, original.analog);
+        assert_eq!(read.points[0].len(), 30);
     }
 
     /// An integer file of a big-endian (MIPS) processor, built byte by byte.

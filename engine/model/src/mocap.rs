@@ -11,6 +11,9 @@
 //!   and 0 elsewhere (the residual's value itself is not kept), and `Points.Abscissa.t`, the
 //!   frames' times, which AnyMoCap's residual weights read, with `WeightTransitionTime`
 //!   (default 0.1 s, **U**) when the model does not set it;
+//! - `AnalogLabels`, `Analog.Data.<label>` and `Analog.DataFiltered.<label>`: the analog
+//!   channels (force plates), each channel's samples as a vector, raw and filtered by the
+//!   filter `AnalogFilter` points to (AMMR's force plates read them by name);
 //! - `Groups.<group>.<parameter>.Data`: the file's parameters (force-plate corners, events).
 //!
 //! Choices where the tutorials are silent (**I**):
@@ -38,7 +41,7 @@ use crate::catalog::Catalog;
 use crate::datafile::DATA_FILE_NOT_FOUND;
 use crate::eval::{Evaluator, Value};
 use crate::model::{Expr, ExprKind, Model, ObjectId, Segment};
-use crate::preprocess::Unit;
+use crate::preprocess::{SourceLocation, Unit};
 use anyscript_formats::c3d::{C3d, ParameterValue};
 use anyscript_formats::filter::{Butterworth, Pass};
 use anyscript_syntax::diagnostics::Diagnostic;
@@ -128,7 +131,15 @@ pub(crate) fn add_c3d_objects(
         made.inputs
             .extend(evaluator.take_reads().into_iter().map(|(_, read)| read));
     }
-    for (object, site, planned) in plans {
+    let mut analog = Vec::new();
+    for plan in plans {
+        let Plan {
+            object,
+            site,
+            planned,
+            channels,
+        } = plan;
+        analog.push((object, site.clone(), channels));
         for item in planned {
             let mut parent = object;
             let Some((name, folders)) = item.path.split_last() else {
@@ -137,7 +148,9 @@ pub(crate) fn add_c3d_objects(
             for folder in folders {
                 // The markers are exactly the file's labels; every other folder may have
                 // members AnyBody makes and this does not.
-                let closed = folder == "Markers";
+                let closed = folder == "Markers"
+                    || (item.path.first().is_some_and(|first| first == "Analog")
+                        && matches!(folder.as_str(), "Data" | "DataFiltered"));
                 parent = match model.child(parent, folder) {
                     Some(existing) => existing,
                     None => {
@@ -148,9 +161,117 @@ pub(crate) fn add_c3d_objects(
             model.add_generated(parent, name, item.class, item.value, site.clone(), false);
         }
     }
+    add_filtered_channels(model, catalog, analog, &mut made);
     made.inputs.sort_unstable();
     made.inputs.dedup();
     made
+}
+
+/// The analog channels of one C3D file, to be filtered once its header is in the model.
+struct Channels {
+    /// The channels' object names.
+    names: Vec<String>,
+    /// Each channel's samples.
+    samples: Vec<Vec<f64>>,
+    /// Samples per second.
+    rate: f64,
+    /// Where the file is named, and the name as written, for a message.
+    location: SourceLocation,
+    file_name: String,
+}
+
+/// What one `AnyInputC3D` makes.
+struct Plan {
+    object: ObjectId,
+    /// The unit range of its `FileName` statement.
+    site: Range<u32>,
+    planned: Vec<Planned>,
+    channels: Channels,
+}
+
+/// Adds `Analog.DataFiltered.<name>` under each C3D object: AMMR's `AnalogFilter` is
+/// `iffun(<enough samples by the header>, &LowPassFilter, None)` and its cutoff is relative to
+/// the header's rates, so the filter is known only once the header is an object.
+fn add_filtered_channels(
+    model: &mut Model,
+    catalog: &Catalog,
+    analog: Vec<(ObjectId, Range<u32>, Channels)>,
+    made: &mut Made,
+) {
+    let mut filtered = Vec::new();
+    {
+        let mut evaluator = Evaluator::new(model, catalog);
+        evaluator.record_reads();
+        for (object, site, channels) in analog {
+            if channels.names.is_empty() {
+                continue;
+            }
+            // None set (or `None`), the channels are not filtered (**I**).
+            let filter = match model
+                .child(object, "AnalogFilter")
+                .map(|member| evaluator.object_value(member))
+            {
+                Some(Value::Pointer(filter)) if channels.rate > 0.0 => {
+                    match butterworth_of(
+                        model,
+                        &mut evaluator,
+                        filter,
+                        channels.rate,
+                        "AnalogFilter",
+                    ) {
+                        Ok(filter) => Some(filter),
+                        Err(message) => {
+                            made.diagnostics.push(Diagnostic::error(
+                                channels.location.file,
+                                channels.location.range.clone(),
+                                C3D_UNREADABLE,
+                                format!("'{}' : {message}", channels.file_name),
+                            ));
+                            continue;
+                        }
+                    }
+                }
+                _ => None,
+            };
+            let series: Vec<Vec<f64>> = channels
+                .samples
+                .into_iter()
+                .map(|mut samples| {
+                    if let Some((filter, zero_phase, automatic)) = &filter {
+                        filter.apply(&mut samples, *zero_phase, *automatic);
+                    }
+                    samples
+                })
+                .collect();
+            filtered.push((object, site, channels.names, series));
+        }
+        made.inputs
+            .extend(evaluator.take_reads().into_iter().map(|(_, read)| read));
+    }
+    for (object, site, names, series) in filtered {
+        let analog = match model.child(object, "Analog") {
+            Some(existing) => existing,
+            None => model.add_generated(object, "Analog", "AnyFolder", None, site.clone(), false),
+        };
+        let folder = model.add_generated(
+            analog,
+            "DataFiltered",
+            "AnyFolder",
+            None,
+            site.clone(),
+            true,
+        );
+        for (name, samples) in names.iter().zip(&series) {
+            model.add_generated(
+                folder,
+                name,
+                "AnyVector",
+                Some(vector(samples, &site)),
+                site.clone(),
+                false,
+            );
+        }
+    }
 }
 
 /// The objects one `AnyInputC3D` makes, with the unit range of its `FileName` statement.
@@ -161,7 +282,7 @@ fn plan(
     sources: &mut SourceDb<'_>,
     object: ObjectId,
     made: &mut Made,
-) -> Option<(ObjectId, Range<u32>, Vec<Planned>)> {
+) -> Option<Plan> {
     let member = model.child(object, "FileName")?;
     let site = model.object(member).values.last()?;
     let Value::Str(name) = evaluator.object_value(member) else {
@@ -205,11 +326,20 @@ fn plan(
             return None;
         }
     };
-    Some((
+    let planned = planned(&c3d, &settings, &statement);
+    let channels = Channels {
+        names: unique_names(&c3d.analog_labels, &settings.unique),
+        rate: c3d.frame_rate * c3d.analog_per_frame as f64,
+        samples: c3d.analog,
+        location,
+        file_name: name,
+    };
+    Some(Plan {
         object,
-        statement.clone(),
-        planned(&c3d, &settings, &statement),
-    ))
+        site: statement,
+        planned,
+        channels,
+    })
 }
 
 /// The identifier a member is set to (`Type = LowPass;`), if it is set to one.
@@ -219,6 +349,58 @@ fn identifier(model: &Model, member: ObjectId) -> Option<String> {
         ExprKind::Path { segments, .. } => segments.last().map(|s| s.name.clone()),
         _ => None,
     }
+}
+
+/// The Butterworth filter of the `AnyFunButterworthFilter` object `filter` for samples at
+/// `rate` Hz: its cutoff `Fc` in Hz, or `W`, the cutoff over half the sampling rate (AMMR's
+/// analog filter sets `W`); `what` names it in a message.
+fn butterworth_of(
+    model: &Model,
+    evaluator: &mut Evaluator<'_>,
+    filter: ObjectId,
+    rate: f64,
+    what: &str,
+) -> Result<(Butterworth, bool, bool), String> {
+    let mut number = |name: &str, default: Option<f64>| -> Result<Option<f64>, String> {
+        let Some(member) = model.child(filter, name) else {
+            return Ok(default);
+        };
+        match evaluator.object_value(member) {
+            Value::Number(x) => Ok(Some(x)),
+            Value::Array(items) if items.len() == 1 => items[0]
+                .as_number()
+                .map(Some)
+                .ok_or_else(|| format!("{what}.{name} must be a number known at load time")),
+            _ => Err(format!("{what}.{name} must be a number known at load time")),
+        }
+    };
+    let order = number("N", Some(2.0))?.unwrap_or(2.0);
+    let cutoff = match (number("Fc", None)?, number("W", None)?) {
+        (Some(fc), _) => fc,
+        (None, Some(w)) => w * rate / 2.0,
+        (None, None) => 10.0,
+    };
+    let zero_phase = number("FilterForwardBackwardOnOff", Some(1.0))? != Some(0.0);
+    let automatic = number("AutomaticInitialConditionOnOff", Some(1.0))? != Some(0.0);
+    let pass = match model
+        .child(filter, "Type")
+        .and_then(|m| identifier(model, m))
+    {
+        None => Pass::Low,
+        Some(name) if name == "LowPass" => Pass::Low,
+        Some(name) if name == "HighPass" => Pass::High,
+        Some(other) => {
+            return Err(format!(
+                "{what}.Type {other} is not supported (LowPass, HighPass)"
+            ));
+        }
+    };
+    if order.fract() != 0.0 || order < 1.0 {
+        return Err(format!("{what}.N = {order} is not a positive whole number"));
+    }
+    let butterworth =
+        Butterworth::new(order as usize, cutoff, rate, pass).map_err(|e| format!("{what}: {e}"))?;
+    Ok((butterworth, zero_phase, automatic))
 }
 
 fn settings(
@@ -538,6 +720,32 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
                 ExprKind::Array(rows.iter().map(|row| vector(row, site)).collect()),
                 site,
             )),
+        );
+    }
+    // The analog channels (force plates, EMG): `AnalogLabels` names each as an AnyScript
+    // name and `Analog.Data.<name>` holds its samples (**I**: AMMR finds a channel by
+    // `CompleteNameOf(&Analog.DataFiltered) + "." + AnalogLabels[i]`, so the labels are the
+    // objects' names); `Analog.DataFiltered` is made once the header is in the model
+    // ([`add_filtered_channels`]).
+    let channels = unique_names(&c3d.analog_labels, &settings.unique);
+    add(
+        &["AnalogLabels"],
+        "AnyStringArray",
+        Some(literal(
+            ExprKind::Array(
+                channels
+                    .iter()
+                    .map(|channel| literal(ExprKind::Str(channel.clone()), site))
+                    .collect(),
+            ),
+            site,
+        )),
+    );
+    for (samples, channel) in c3d.analog.iter().zip(&channels) {
+        add(
+            &["Analog", "Data", channel.as_str()],
+            "AnyVector",
+            Some(vector(samples, site)),
         );
     }
     let mut groups_seen = HashSet::new();

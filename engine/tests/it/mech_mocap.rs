@@ -426,3 +426,91 @@ fn a_weight_that_varies_in_time_is_taken_at_each_step() {
         "{tip}"
     );
 }
+
+/// The swing with two analog channels (a force plate's Fx and Fz, 5 samples per frame): a
+/// constant plus a ripple at 60 Hz, which a 12 Hz analog filter as AMMR sets it takes out.
+fn swing_with_analog() -> (Vec<u8>, Vec<Vec<f64>>) {
+    let per_frame = 5;
+    let samples = FRAMES as usize * per_frame;
+    let rate = RATE * per_frame as f64;
+    let channel = |level: f64| -> Vec<f64> {
+        (0..samples)
+            .map(|k| level + 3.0 * (2.0 * std::f64::consts::PI * 60.0 * k as f64 / rate).sin())
+            .collect()
+    };
+    let analog = vec![channel(10.0), channel(-700.0)];
+    let mut c3d = C3d::parse(&swing()).expect("the swing reads");
+    c3d.analog_per_frame = per_frame;
+    c3d.analog_labels = vec!["Fx1".into(), "Fz 1".into()];
+    c3d.analog = analog.clone();
+    (c3d.to_bytes(), analog)
+}
+
+#[test]
+fn analog_channels_are_objects_found_by_name_as_ammrs_force_plates_find_them() {
+    let (bytes, analog) = swing_with_analog();
+    let text = MODEL.replace(
+        "      Filter = { N = 2; Fc = {20}; };\n",
+        r#"      Filter = { N = 2; Fc = {20}; };
+      AnalogFilter = iffun(gtfun(Header.LastFrameNo*Header.NoAnalogSamplesPer3DFrame, 100), &LowPassFilter, None);
+      AnyFunButterworthFilter LowPassFilter = {
+        FilterForwardBackwardOnOff = On;
+        AutomaticInitialConditionOnOff = On;
+        N = 2;
+        AnyVar SampleFreq = .Header.VideoFrameRate*.Header.NoAnalogSamplesPer3DFrame;
+        W = {1/(SampleFreq*0.5)*12};
+        Type = LowPass;
+      };
+    };
+    AnyFolder Plate = {
+      AnyString dot = DesignVar(".");
+      AnyObjectPtrVar Fz = ObjSearch(CompleteNameOf(&.C3D.Analog.DataFiltered) + dot + .C3D.AnalogLabels[1])[0];
+      AnyVector Load = Obj2Num(Fz);
+"#,
+    );
+    let analysis = analysis_with(&text, Some(&bytes));
+    assert_eq!(analysis.error_count(), 0, "{:#?}", analysis.diagnostics);
+    let numbers = |path: &str| -> Vec<f64> {
+        let Value::Array(items) = value_of(&analysis, path) else {
+            panic!("{path} is no vector");
+        };
+        items
+            .iter()
+            .map(|item| item.as_number().expect("a number"))
+            .collect()
+    };
+    let Value::Array(labels) = value_of(&analysis, "Main.Model.C3D.AnalogLabels") else {
+        panic!("no labels");
+    };
+    assert_eq!(
+        labels,
+        [Value::Str("Fx1".into()), Value::Str("Fz_1".into())]
+    );
+    let raw = numbers("Main.Model.C3D.Analog.Data.Fz_1");
+    assert_eq!(raw.len(), analog[1].len());
+    assert!(
+        raw.iter()
+            .zip(&analog[1])
+            .all(|(a, b)| (a - b).abs() < 1e-4)
+    );
+    // Filtered as the filter the model points to filters the samples (12 Hz of 500 Hz).
+    let mut expected: Vec<f64> = raw.clone();
+    engine::filter::Butterworth::new(2, 12.0, 500.0, engine::filter::Pass::Low)
+        .expect("a filter")
+        .apply(&mut expected, true, true);
+    let filtered = numbers("Main.Model.Plate.Load");
+    assert_eq!(filtered.len(), expected.len());
+    assert!(
+        filtered
+            .iter()
+            .zip(&expected)
+            .all(|(a, b)| (a - b).abs() < 1e-9)
+    );
+    // The ripple is gone, the level stays.
+    let middle = &filtered[200..1300];
+    assert!(
+        middle.iter().all(|x| (x + 700.0).abs() < 0.1),
+        "{:?}",
+        &middle[..5]
+    );
+}

@@ -627,8 +627,12 @@ impl<'a> Evaluator<'a> {
             return Value::Unknown;
         }
         let values: Vec<Value> = args.iter().map(|arg| self.eval(arg, frame)).collect();
-        if name == "ObjSearchRecursive" {
-            return self.search_recursive(&values);
+        match name {
+            "ObjSearchRecursive" => return self.search_recursive(&values),
+            "ObjSearch" => return self.search(&values),
+            "CompleteNameOf" => return self.complete_name(&values),
+            "Obj2Num" => return self.pointed_values(&values),
+            _ => {}
         }
         builtin(name, &values)
     }
@@ -1092,5 +1096,37 @@ mod tests {
         assert_eq!(names("Main.Top"), ["Main.Body.Thigh"]);
         assert!(names("Main.None").is_empty());
         assert!(glob_match("a*b?c", "aXXbYc") && !glob_match("a*b?c", "aXXbc"));
+    }
+
+    /// `ObjSearch` by a complete name built with `CompleteNameOf`, and `Obj2Num` of what it
+    /// finds: how AMMR's force plates read an analog channel of a C3D file.
+    #[test]
+    fn a_search_by_complete_name_finds_objects_whose_values_obj2num_reads() {
+        let source = "Main = {
+            AnyFolder Channels = { AnyVector Fx1 = {1, 2, 3}; AnyVector Fy1 = {4, 5, 6}; AnyVar Gain = 2; };
+            AnyFolder &Alias = Channels;
+            AnyStringArray Labels = {\"Fx1\", \"Fy1\"};
+            AnyString Name = CompleteNameOf(&Alias);
+            AnyObjectPtrVar Fy = ObjSearch(CompleteNameOf(&Channels) + \".\" + Labels[1])[0];
+            AnyVector Numbers = Obj2Num(Fy);
+            AnyObjectPtrArray Vectors = ObjSearch(\"Main.Alias.F*\", \"AnyVector\");
+            AnyVar Count = NumElemOf(ObjSearch(\"Main.Channels.*\"));
+            AnyMatrix Both = Obj2Num(Vectors);
+            AnyVar Relative = NumElemOf(ObjSearch(\"..Channels.*\"));
+            AnyVar Nothing = NumElemOf(ObjSearch(\"Main.Channels.Mz*\"));
+        };";
+        assert_eq!(
+            value_of(source, "Main.Name").0,
+            Value::Str("Main.Channels".to_owned())
+        );
+        assert_close(&value_of(source, "Main.Numbers").0, &[4.0, 5.0, 6.0]);
+        assert_close(&value_of(source, "Main.Count").0, &[3.0]);
+        assert_close(
+            &value_of(source, "Main.Both").0,
+            &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+        );
+        // Unknown, not guessed: a pattern relative to the caller, and one that finds nothing.
+        assert_eq!(value_of(source, "Main.Relative").0, Value::Unknown);
+        assert_eq!(value_of(source, "Main.Nothing").0, Value::Unknown);
     }
 }

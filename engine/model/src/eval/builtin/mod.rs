@@ -3,8 +3,8 @@
 //! by family, one module each; a name may have several entries for different numbers of
 //! arguments (`RotMat(angle, axis)` and `RotMat(p0, p1, p2)`).
 //!
-//! `ObjSearchRecursive` is the one built-in that reads the model rather than its arguments'
-//! values: it is a method of the evaluator (see [`objects`]).
+//! `ObjSearchRecursive`, `ObjSearch`, `CompleteNameOf` and `Obj2Num` read the model rather than
+//! their arguments' values: they are methods of the evaluator (see [`objects`]).
 //!
 //! The catalog says which functions exist and how many arguments a call may have (a call
 //! outside that range is reported); this table says which of them have a value before a study

@@ -1,5 +1,7 @@
 //! The built-ins that read the model rather than values: `ObjSearchRecursive` walks the
-//! objects below a folder, so it is a method of the evaluator and not an entry of the table.
+//! objects below a folder, `ObjSearch` the complete names, `CompleteNameOf` names an object
+//! and `Obj2Num` reads the value of the object a pointer points to, so they are methods of the
+//! evaluator and not entries of the table.
 
 use crate::eval::{Evaluator, Value};
 use crate::model::{ObjectId, ObjectKind};
@@ -56,6 +58,100 @@ impl Evaluator<'_> {
             }
         }
         Value::Array(found)
+    }
+}
+
+impl Evaluator<'_> {
+    /// `ObjSearch("Main.A.*.B" [, "Class"])`: pointers to the objects whose complete names
+    /// match the pattern, one name of the path per segment between dots (a `*` or `?` matches
+    /// within a segment, **I**), in declaration order; references on the way are followed,
+    /// and an object whose class is not the class or derived from it is left out. AMMR's force
+    /// plates find an analog channel of a C3D file by its complete name so. A pattern relative
+    /// to the caller (`"..Mus.*"`), or one that matches nothing, is unknown.
+    pub(in crate::eval) fn search(&self, args: &[Value]) -> Value {
+        let Some(Value::Str(pattern)) = args.first() else {
+            return Value::Unknown;
+        };
+        let class = match args.get(1) {
+            None => None,
+            Some(Value::Str(class)) => Some(class.as_str()),
+            Some(_) => return Value::Unknown,
+        };
+        let mut segments = pattern.split('.');
+        let root = self.model.root();
+        // A pattern relative to the caller's scope (`"..Mus.*"`) is not resolved here.
+        if segments.next() != Some(&*self.model.object(root).name) {
+            return Value::Unknown;
+        }
+        let mut current = vec![root];
+        for segment in segments {
+            let mut next = Vec::new();
+            for &id in &current {
+                let Some(scope) = self.model.follow(id, self.catalog) else {
+                    continue;
+                };
+                if !segment.contains(['*', '?']) {
+                    next.extend(self.model.child(scope, segment));
+                    continue;
+                }
+                for &child in &self.model.object(scope).children {
+                    let object = self.model.object(child);
+                    if !matches!(object.kind, ObjectKind::Global | ObjectKind::Root)
+                        && glob_match(segment, &object.name)
+                    {
+                        next.push(child);
+                    }
+                }
+            }
+            current = next;
+            if current.len() > 1_000_000 {
+                return Value::Unknown;
+            }
+        }
+        // Nothing found may be an object AnyBody makes and the model does not hold (a member
+        // of a built-in class): unknown, not an empty list.
+        if current.is_empty() {
+            return Value::Unknown;
+        }
+        Value::Array(
+            current
+                .into_iter()
+                .filter(|&id| {
+                    class.is_none_or(|c| {
+                        let target = self.model.follow(id, self.catalog).unwrap_or(id);
+                        self.catalog
+                            .is_subclass_of(&self.model.object(target).class, c)
+                    })
+                })
+                .map(Value::Pointer)
+                .collect(),
+        )
+    }
+
+    /// `CompleteNameOf(&object)`: the object's complete name (`Main.Model.Seg`).
+    pub(in crate::eval) fn complete_name(&self, args: &[Value]) -> Value {
+        match args.first() {
+            Some(Value::Pointer(id)) => Value::Str(self.model.absolute_name(*id)),
+            _ => Value::Unknown,
+        }
+    }
+
+    /// `Obj2Num(pointer)` (or an array of pointers): the value of the object it points to.
+    pub(in crate::eval) fn pointed_values(&mut self, args: &[Value]) -> Value {
+        match args.first() {
+            Some(Value::Pointer(id)) => self.object_value(*id),
+            Some(Value::Array(items)) => {
+                let mut values = Vec::with_capacity(items.len());
+                for item in items {
+                    let Value::Pointer(id) = item else {
+                        return Value::Unknown;
+                    };
+                    values.push(self.object_value(*id));
+                }
+                Value::Array(values)
+            }
+            _ => Value::Unknown,
+        }
     }
 }
 
