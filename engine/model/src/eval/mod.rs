@@ -220,6 +220,42 @@ impl<'a> Evaluator<'a> {
     }
 
     /// The default of member `name` of `class`, where the catalog gives it as numbers.
+    /// A study's `tArray` that no statement sets: `nStep` times from `tStart` to `tEnd`, both
+    /// included, with the defaults the mechanics takes (0, 1 and 100), as AnyBody has it
+    /// before the study runs (AnyMoCap sizes its default joint angles by the marker tracking's
+    /// `tArray`). Unknown for an object that is no study, or a time that is not known.
+    fn study_times(&mut self, study: ObjectId) -> Value {
+        if !self
+            .catalog
+            .is_subclass_of(&self.model.object(study).class, "AnyTimeStudy")
+        {
+            return Value::Unknown;
+        }
+        let mut number = |name: &str, default: f64| match self.model.child(study, name) {
+            None => Some(default),
+            Some(member) => self.object_value(member).as_number(),
+        };
+        let (Some(start), Some(end), Some(steps)) = (
+            number("tStart", 0.0),
+            number("tEnd", 1.0),
+            number("nStep", 100.0),
+        ) else {
+            return Value::Unknown;
+        };
+        if !(steps >= 1.0 && steps.fract() == 0.0 && steps <= 1e6) {
+            return Value::Unknown;
+        }
+        let n = steps as usize;
+        if n == 1 {
+            return Value::Array(vec![Value::Number(start)]);
+        }
+        Value::Array(
+            (0..n)
+                .map(|i| Value::Number(start + (end - start) * i as f64 / (n - 1) as f64))
+                .collect(),
+        )
+    }
+
     fn member_default(&self, class: &str, name: &str) -> Value {
         if !self.catalog.may_have_default(name) {
             return Value::Unknown;
@@ -416,6 +452,7 @@ impl<'a> Evaluator<'a> {
                     Resolution::Member { owner, name, .. } => {
                         match self.member_values.get(&(owner, name.clone())) {
                             Some(value) => value.clone(),
+                            None if name == "tArray" => self.study_times(owner),
                             None => self.member_default(&self.model.object(owner).class, &name),
                         }
                     }
@@ -1096,6 +1133,25 @@ mod tests {
         assert_eq!(names("Main.Top"), ["Main.Body.Thigh"]);
         assert!(names("Main.None").is_empty());
         assert!(glob_match("a*b?c", "aXXbYc") && !glob_match("a*b?c", "aXXbc"));
+    }
+
+    /// A study's `tArray` before it runs: its time points, as AnyMoCap reads the marker
+    /// tracking's to size the inverse dynamics' default joint angles.
+    #[test]
+    fn a_study_s_time_points_are_known_before_it_runs() {
+        let source = "Main = {
+            AnyBodyStudy Study = { tStart = 1; tEnd = 2; nStep = 5; };
+            AnyBodyStudy Defaults = {};
+            AnyVector Times = Study.tArray;
+            AnyInt Count = NumElemOf(Defaults.tArray);
+            AnyVar Last = Defaults.tArray[99];
+        };";
+        assert_close(
+            &value_of(source, "Main.Times").0,
+            &[1.0, 1.25, 1.5, 1.75, 2.0],
+        );
+        assert_close(&value_of(source, "Main.Count").0, &[100.0]);
+        assert_close(&value_of(source, "Main.Last").0, &[1.0]);
     }
 
     /// `ObjSearch` by a complete name built with `CompleteNameOf`, and `Obj2Num` of what it

@@ -547,10 +547,15 @@ impl<'a> Preprocessor<'a> {
         for (name, value) in builtin_paths {
             self.define_path(name.to_owned(), value, None, 0..0);
         }
+        // AnyBody puts a model's output files in the `Output` folder beside its main file
+        // (docs/language.md §2.6): AMMR keeps one there, and its AnyMoCap examples the files
+        // AnyBody wrote.
+        let output_dir = join_path(&main_dir, "Output");
         let host_paths = [
             ("ANYBODY_PATH_INSTALLDIR", "/AnyBody/Install"),
             ("ANYBODY_PATH_EXEDIR", "/AnyBody/Install/bin"),
             ("ANYBODY_PATH_MYFILES", "/AnyBody/MyFiles"),
+            ("ANYBODY_PATH_OUTPUT", output_dir.as_str()),
         ];
         for (name, value) in host_paths {
             if !options.paths.iter().any(|(given, _)| given == name) {
