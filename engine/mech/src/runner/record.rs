@@ -193,7 +193,16 @@ impl Runner<'_, '_> {
                     _ => number(potential),
                 }
             } else if let Some(frame) = system.frames.iter().position(|f| f.object == *owner) {
-                vector(&crate::state::frame_point(system, state, frame).v)
+                let point = crate::state::frame_point(system, state, frame);
+                match output {
+                    Some(Output::RDot) => vector(&point.d),
+                    // The Jacobian times the accelerations plus the convective part.
+                    Some(Output::RDDot) => {
+                        let a = &point.j * &accelerations;
+                        vector(&(Vector3::new(a[0], a[1], a[2]) + point.c))
+                    }
+                    _ => vector(&point.v),
+                }
             } else if output == Some(Output::MaxMuscleActivity) {
                 number(self.last_max_activity)
             } else {

@@ -336,3 +336,45 @@ fn every_driver_class_gives_its_motion_to_the_expressions() {
         }
     }
 }
+
+/// A node's position, velocity and acceleration read by the run-time expressions (AnyMoCap's
+/// force plates detect a foot's contact from `Heel.r` and `Heel.rDot`), for a node no joint
+/// uses: the arm's tip, 3 m from the hinge, turning at 13 rad/s.
+#[test]
+fn a_node_s_motion_is_read_at_each_step() {
+    const DRIVERS: &str = include_str!("../../../../tests/fixtures/mech/drivers.any");
+    const USED: &str = "    AnyKinEqInterPolDriver &Driver = .Drivers.Spline;";
+    let outputs = ["r", "rDot", "rDDot"]
+        .map(|m| format!("    AnyOutputFun Tip{m} = {{ Val = Main.Arm.Link.Tip.{m}; }};"))
+        .join("\n");
+    let text = DRIVERS.replace(
+        USED,
+        &format!("    AnyKinEqSimpleDriver &Driver = .Drivers.Constant;\n{outputs}"),
+    );
+    let analysis = common::loaded("drivers.any", &text);
+    let result = common::ok(common::run_analysis(
+        &analysis,
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    let t = series(&result, "t");
+    let component = |name: &str, step: usize, axis: usize| {
+        result.series[name][step]
+            .as_array()
+            .and_then(|v| v.get(axis))
+            .and_then(|x| x.as_f64())
+            .unwrap_or_else(|| panic!("{name} at step {step}"))
+    };
+    for (k, &time) in t.iter().enumerate() {
+        let (s, c) = (13.0 * time).sin_cos();
+        let expected = [
+            ("Main.Study.Tipr", [3.0 * c, 3.0 * s]),
+            ("Main.Study.TiprDot", [-39.0 * s, 39.0 * c]),
+            ("Main.Study.TiprDDot", [-507.0 * c, -507.0 * s]),
+        ];
+        for (name, [x, y]) in expected {
+            common::within(component(name, k, 0), x, 1e-6 * (1.0 + x.abs()), name);
+            common::within(component(name, k, 1), y, 1e-6 * (1.0 + y.abs()), name);
+        }
+    }
+}

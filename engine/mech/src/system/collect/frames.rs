@@ -129,6 +129,34 @@ impl Collector<'_> {
         Some(index)
     }
 
+    /// The frames of the nodes whose outputs the run-time expressions read (`Foot.Heel.r`,
+    /// `.rDot` in AnyMoCap's force-plate contact detection), so that each step computes them:
+    /// each node on a segment of the study, not one that would add a segment of its own.
+    pub(super) fn nodes_read(&mut self) {
+        let nodes: Vec<ObjectId> = self
+            .system
+            .state_refs
+            .iter()
+            .map(|(owner, _)| *owner)
+            .filter(|&owner| self.is(owner, "AnyRefNode") && !self.frame_index.contains_key(&owner))
+            .collect();
+        for node in nodes {
+            let mut holder = self.model.object(node).parent;
+            while let Some(id) = holder {
+                if !self.is(id, "AnyRefNode") {
+                    break;
+                }
+                holder = self.model.object(id).parent;
+            }
+            let on_the_study = holder.is_some_and(|id| {
+                self.segment_index.contains_key(&id) || self.is(id, "AnyFixedRefFrame")
+            });
+            if on_the_study {
+                self.frame_of(node);
+            }
+        }
+    }
+
     /// Whether a mechanical element has a reference that leads to no object (reported): the
     /// load checks cannot tell for members of objects whose class builds them (an
     /// `AnyInputC3D`'s markers), and skipping it would run the element without its input.

@@ -242,7 +242,7 @@ const REACTIONS: [(&str, &str); 2] = [
 
 /// What a run-time output member names: a kinematic measure's `Pos` or `Vel` (`lin.Pos` in a
 /// spring's force), a segment's `r`, `rDot`, `rDDot`, `omega`, `omegaDot`, `Axes`, `Ekin` or
-/// `Epot`, a node's `r`, or a study's `MaxMuscleActivity` (in an `AnyOutputFun`).
+/// `Epot`, a node's `r`, `rDot` or `rDDot`, or a study's `MaxMuscleActivity` (in an `AnyOutputFun`).
 pub(crate) fn state_output(
     model: &Model,
     catalog: &Catalog,
@@ -267,7 +267,9 @@ pub(crate) fn state_output(
     } else if is("AnySeg") {
         among(&Output::SEGMENT)
     } else if is("AnyRefNode") {
-        name == Output::R.name()
+        [Output::R, Output::RDot, Output::RDDot]
+            .iter()
+            .any(|output| output.name() == name)
     } else if is("AnyRecruitedForce") {
         // What inverse dynamics gives of a muscle or actuator at each step (a study's
         // `Pmet_total = r.Ham.Pmet + ...;` for an output function).
@@ -395,6 +397,7 @@ impl MechSystem {
             collector.visit(child);
         }
         collector.study_variables(study);
+        collector.nodes_read();
         collector.report_measures();
         collector.force_measures();
         collector.system
