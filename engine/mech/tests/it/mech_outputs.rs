@@ -378,3 +378,52 @@ fn a_node_s_motion_is_read_at_each_step() {
         }
     }
 }
+
+/// An `AnyMechObjectExcluder` leaves the objects it lists out of its study (AnyMoCap's inverse
+/// dynamics excludes the marker drivers and the soft rhythms so, by searches): with a second
+/// driver on the hinge excluded the study is the one-driver study; with its list unknown the
+/// run says so.
+#[test]
+fn an_excluder_leaves_its_objects_out_of_the_study() {
+    const DRIVERS: &str = include_str!("../../../../tests/fixtures/mech/drivers.any");
+    const USED: &str = "    AnyKinEqInterPolDriver &Driver = .Drivers.Spline;";
+    let with = |objects: &str| {
+        DRIVERS.replace(
+            USED,
+            &format!(
+                "{USED}\n    AnyKinEqSimpleDriver &Second = .Drivers.Constant;\n    AnyMechObjectExcluder Excluded = {{ Objects = {objects}; }};"
+            ),
+        )
+    };
+    let excluded = with(
+        "arrcat(ObjSearch(\"Main.Drivers.Const*\", \"AnyKinEq\"), ObjSearch(\"Main.Drivers.Nothing*\"))",
+    );
+    let result = common::ok(common::run_analysis(
+        &common::loaded("drivers.any", &excluded),
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    let alone = common::ok(common::run_analysis(
+        &common::loaded("drivers.any", DRIVERS),
+        "Main.Study",
+        Operation::Kinematics,
+    ));
+    assert_eq!(
+        first_components(&result, "Main.Arm.Hinge.Pos"),
+        first_components(&alone, "Main.Arm.Hinge.Pos")
+    );
+    let unknown = with("ObjSearch(\"..Drivers.*\")");
+    let failed = common::run_analysis(
+        &common::loaded("drivers.any", &unknown),
+        "Main.Study",
+        Operation::Kinematics,
+    );
+    assert_eq!(failed.status, RunStatus::Failed);
+    let texts = common::rendered(&failed);
+    assert!(
+        texts.iter().any(|t| t.ends_with(
+            "Main.Study.Excluded.Objects : the objects to exclude must be known at load time"
+        )),
+        "{texts:#?}"
+    );
+}

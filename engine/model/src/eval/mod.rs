@@ -1106,6 +1106,7 @@ mod tests {
             AnyObjectPtrArray Th = ObjSearchRecursive(&Body, \"Th*\");
             AnyObjectPtrArray Top = ObjSearchRecursive(&Body, \"*\", \"AnySeg\", 1);
             AnyObjectPtrArray None = ObjSearchRecursive(&Body, \"H?nd?\");
+            AnyObjectPtrArray ByName = ObjSearchRecursive(CompleteNameOf(&Body.Arm), \"*\", \"AnySeg\");
         };";
         let tree = anyscript_syntax::parse::parse(source);
         let model = Model::build(&tree, source, catalog());
@@ -1132,6 +1133,10 @@ mod tests {
         assert_eq!(names("Main.Th"), ["Main.Body.Thigh", "Main.Body.Arm.Thumb"]);
         assert_eq!(names("Main.Top"), ["Main.Body.Thigh"]);
         assert!(names("Main.None").is_empty());
+        assert_eq!(
+            names("Main.ByName"),
+            ["Main.Body.Arm.Hand", "Main.Body.Arm.Thumb"]
+        );
         assert!(glob_match("a*b?c", "aXXbYc") && !glob_match("a*b?c", "aXXbc"));
     }
 
@@ -1181,8 +1186,9 @@ mod tests {
             &value_of(source, "Main.Both").0,
             &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
         );
-        // Unknown, not guessed: a pattern relative to the caller, and one that finds nothing.
+        // Unknown, not guessed: a pattern relative to the caller; one that finds nothing in
+        // the model's own folders finds nothing.
         assert_eq!(value_of(source, "Main.Relative").0, Value::Unknown);
-        assert_eq!(value_of(source, "Main.Nothing").0, Value::Unknown);
+        assert_close(&value_of(source, "Main.Nothing").0, &[0.0]);
     }
 }

@@ -393,6 +393,7 @@ impl MechSystem {
         };
         collector.system.settings = collector.settings(study);
         collector.visited.insert(study);
+        collector.exclude(study);
         for &child in &model.object(study).children {
             collector.visit(child);
         }

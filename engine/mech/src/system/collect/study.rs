@@ -1,6 +1,6 @@
 //! The walk over a study's members and the study's own settings and variables.
 
-use anyscript_model::eval::Evaluator;
+use anyscript_model::eval::{Evaluator, Value};
 use anyscript_model::model::{ObjectId, ObjectKind};
 use nalgebra::Vector3;
 
@@ -220,6 +220,46 @@ impl Collector<'_> {
         }
     }
 
+    /// The objects the study's `AnyMechObjectExcluder`s list (AnyMoCap's inverse dynamics
+    /// leaves out the marker drivers and the soft rhythm drivers so): marked visited before
+    /// anything is collected, so that the study never reaches them. An excluder whose list is
+    /// not known at load time is a problem of the run (running with the objects in would be
+    /// another model).
+    pub(super) fn exclude(&mut self, study: ObjectId) {
+        let excluders: Vec<ObjectId> = self
+            .model
+            .object(study)
+            .children
+            .iter()
+            .copied()
+            .filter(|&id| {
+                self.model.object(id).kind == ObjectKind::Declared
+                    && self.is(id, "AnyMechObjectExcluder")
+            })
+            .collect();
+        for excluder in excluders {
+            let Some(member) = self.member(excluder, "Objects") else {
+                continue;
+            };
+            let value = self.eval.object_value(member);
+            let mut pointers = Vec::new();
+            let known = flatten_pointers(&value, &mut pointers);
+            if !known {
+                let name = self.model.absolute_name(excluder);
+                self.problem(
+                    excluder,
+                    format!("{name}.Objects : the objects to exclude must be known at load time"),
+                );
+                continue;
+            }
+            for id in pointers {
+                if let Some(target) = self.model.follow(id, self.catalog) {
+                    self.visited.insert(target);
+                }
+            }
+        }
+    }
+
     pub(super) fn visit(&mut self, id: ObjectId) {
         let object = self.model.object(id);
         match object.kind {
@@ -328,5 +368,18 @@ impl Collector<'_> {
         for child in children {
             self.visit(child);
         }
+    }
+}
+
+/// The pointers of a value that is a pointer or an array of them (nested, as `arrcat` of
+/// searches gives); `false` when anything in it is not a pointer.
+fn flatten_pointers(value: &Value, out: &mut Vec<ObjectId>) -> bool {
+    match value {
+        Value::Pointer(id) => {
+            out.push(*id);
+            true
+        }
+        Value::Array(items) => items.iter().all(|item| flatten_pointers(item, out)),
+        _ => false,
     }
 }

@@ -7,14 +7,28 @@ use crate::eval::{Evaluator, Value};
 use crate::model::{ObjectId, ObjectKind};
 
 impl Evaluator<'_> {
-    /// `ObjSearchRecursive(&folder, "pattern" [, "Class" [, depth]])`: pointers to the objects
-    /// declared below the folder (depth first, in declaration order) whose names match the
+    /// `ObjSearchRecursive(&folder, "pattern" [, "Class" [, depth]])` (the folder also by its
+    /// complete name): pointers to the objects declared below the folder (depth first, in declaration order) whose names match the
     /// pattern (`*` and `?` wildcards) and whose class is the class or derives from it; `depth`
     /// levels at most when given. References are not followed (what they name is found where
     /// it is declared, if it is below the folder at all).
     pub(in crate::eval) fn search_recursive(&self, args: &[Value]) -> Value {
-        let (Some(Value::Pointer(folder)), Some(Value::Str(pattern))) = (args.first(), args.get(1))
-        else {
+        let folder = match args.first() {
+            Some(Value::Pointer(folder)) => *folder,
+            // The folder by its complete name (AnyMoCap writes
+            // `ObjSearchRecursive(CompleteNameOf(&Main.ModelSetup.MocapDrivers), "*", "AnyKinEq")`).
+            Some(Value::Str(name)) if !name.contains(['*', '?']) => {
+                match self.search(&[Value::Str(name.clone())]) {
+                    Value::Array(found) => match found.as_slice() {
+                        [Value::Pointer(folder)] => *folder,
+                        _ => return Value::Unknown,
+                    },
+                    _ => return Value::Unknown,
+                }
+            }
+            _ => return Value::Unknown,
+        };
+        let Some(Value::Str(pattern)) = args.get(1) else {
             return Value::Unknown;
         };
         let class = match args.get(2) {
@@ -29,7 +43,7 @@ impl Evaluator<'_> {
                 _ => return Value::Unknown,
             },
         };
-        let Some(folder) = self.model.follow(*folder, self.catalog) else {
+        let Some(folder) = self.model.follow(folder, self.catalog) else {
             return Value::Unknown;
         };
         let mut found = Vec::new();
@@ -66,8 +80,11 @@ impl Evaluator<'_> {
     /// match the pattern, one name of the path per segment between dots (a `*` or `?` matches
     /// within a segment, **I**), in declaration order; references on the way are followed,
     /// and an object whose class is not the class or derived from it is left out. AMMR's force
-    /// plates find an analog channel of a C3D file by its complete name so. A pattern relative
-    /// to the caller (`"..Mus.*"`), or one that matches nothing, is unknown.
+    /// plates find an analog channel of a C3D file by its complete name so, and AnyMoCap lists
+    /// the drivers its inverse dynamics leaves out. A pattern that matches nothing gives an
+    /// empty list (AnyMoCap searches for the arms' drivers in a model without arms), unless it
+    /// looked into an object the engine made, whose members may be incomplete (unknown then);
+    /// a pattern relative to the caller (`"..Mus.*"`) is unknown.
     pub(in crate::eval) fn search(&self, args: &[Value]) -> Value {
         let Some(Value::Str(pattern)) = args.first() else {
             return Value::Unknown;
@@ -84,12 +101,17 @@ impl Evaluator<'_> {
             return Value::Unknown;
         }
         let mut current = vec![root];
+        // Whether the search looked into an object the engine made that may lack members
+        // AnyBody makes (a C3D file's folders other than its markers).
+        let mut partial = false;
         for segment in segments {
             let mut next = Vec::new();
             for &id in &current {
                 let Some(scope) = self.model.follow(id, self.catalog) else {
                     continue;
                 };
+                let object = self.model.object(scope);
+                partial |= object.kind == ObjectKind::Generated && !object.closed;
                 if !segment.contains(['*', '?']) {
                     next.extend(self.model.child(scope, segment));
                     continue;
@@ -108,9 +130,9 @@ impl Evaluator<'_> {
                 return Value::Unknown;
             }
         }
-        // Nothing found may be an object AnyBody makes and the model does not hold (a member
-        // of a built-in class): unknown, not an empty list.
-        if current.is_empty() {
+        // Nothing found inside an object the engine made may be an object AnyBody makes and
+        // the engine does not: unknown, not an empty list.
+        if current.is_empty() && partial {
             return Value::Unknown;
         }
         Value::Array(
