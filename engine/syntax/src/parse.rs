@@ -127,9 +127,11 @@ pub const MAX_TREE_DEPTH: usize = 4_000;
 /// The first node of `tree` (in document order) that lies deeper than `max_depth`, or `None`
 /// when the whole tree is within it. Iterative: it takes any tree, however deep.
 ///
-/// Only nodes with children are descended into, so a clean file costs one pass of the cursor.
+/// Only the subtrees that hold enough nodes to reach past the limit are descended into (see
+/// [`first_past`]), so a tree of ordinary depth costs a walk of its few largest nodes, not of
+/// every node.
 pub fn too_deep(tree: &Tree, max_depth: usize) -> Option<Node<'_>> {
-    first_at_depth(tree.walk(), 0, |depth| depth > max_depth)
+    first_past(tree.walk(), 0, max_depth)
 }
 
 /// Whether `node` of `tree`, or a node below it, lies deeper than `max_depth`. It walks the
@@ -149,7 +151,7 @@ pub fn too_deep_below(tree: &Tree, node: Node<'_>, max_depth: usize) -> bool {
             return true;
         }
     }
-    first_at_depth(node.walk(), depth, |depth| depth > max_depth).is_some()
+    first_past(node.walk(), depth, max_depth).is_some()
 }
 
 /// The depth of the deepest node of `tree` (the root is depth 0). Iterative, as [`too_deep`].
@@ -160,6 +162,40 @@ pub fn max_depth(tree: &Tree) -> usize {
         false
     });
     deepest
+}
+
+/// The first node (in document order) of the subtree of `cursor`'s node, which is at depth
+/// `depth`, that lies deeper than `max_depth`; as [`first_at_depth`] would find it, without
+/// walking the subtrees that cannot hold one.
+///
+/// A node below which a path runs `k` levels down has at least `k` descendants, and tree-sitter
+/// keeps each node's count of descendants (`Node::descendant_count`, the node itself included,
+/// counting the nodes a cursor visits): a node at depth `d` with `n` of them has nothing deeper
+/// than `d + n - 1`. Such a subtree is stepped over when that is within the limit.
+fn first_past<'tree>(
+    mut cursor: TreeCursor<'tree>,
+    mut depth: usize,
+    max_depth: usize,
+) -> Option<Node<'tree>> {
+    loop {
+        if depth > max_depth {
+            return Some(cursor.node());
+        }
+        let deepest_below = depth + cursor.node().descendant_count().saturating_sub(1);
+        if deepest_below > max_depth && cursor.goto_first_child() {
+            depth += 1;
+            continue;
+        }
+        loop {
+            if cursor.goto_next_sibling() {
+                break;
+            }
+            if !cursor.goto_parent() {
+                return None;
+            }
+            depth -= 1;
+        }
+    }
 }
 
 /// Walks the subtree of `cursor`'s node (at depth `depth`) in document order (no recursion, so
@@ -433,6 +469,54 @@ mod tests {
         );
         assert_eq!(edit.new_end_position, Point::new(2, 3));
         assert_eq!(edit.old_end_position, Point::new(1, 16));
+    }
+
+    /// The guard steps over the subtrees too small to pass the limit; the node it finds is the
+    /// one a walk of every node finds, at every limit (aliased nodes, comments and
+    /// MISSING nodes included).
+    #[test]
+    fn depth_guard_finds_what_a_walk_of_every_node_finds() {
+        let texts = [
+            "Main = { AnyVar x = 1 + 2 * (3 - 4); // note\n AnyFolder F = { AnyVar y = {1, {2, 3}}; }; };".to_owned(),
+            "Main = { AnyFolder A = { AnyFolder B = { #define M(x) x\n AnyVar v = f(a.b, g(-c))'; }; }; M(1) };".to_owned(),
+            "Main = { AnyVar x = {1, 2; AnyVar y = ; };".to_owned(),
+            format!("Main = {{ AnyVar x = a{}; /* c */ }};", "+a".repeat(300)),
+            format!("Main = {{ {}{} }};", "AnyFolder F = {".repeat(40), "};".repeat(40)),
+        ];
+        for text in &texts {
+            let tree = parse(text);
+            let deepest = max_depth(&tree);
+            let mut limits = vec![
+                0,
+                1,
+                2,
+                deepest / 2,
+                deepest.saturating_sub(1),
+                deepest,
+                deepest + 1,
+            ];
+            limits.sort_unstable();
+            limits.dedup();
+            for limit in limits {
+                let walked = first_at_depth(tree.walk(), 0, |depth| depth > limit);
+                let guarded = too_deep(&tree, limit);
+                assert_eq!(guarded, walked, "limit {limit} of {deepest} in {text}");
+                assert_eq!(
+                    guarded.is_some(),
+                    limit < deepest,
+                    "limit {limit} of {deepest}"
+                );
+                let root = tree.root_node();
+                let inner = root.named_child(0).unwrap_or(root);
+                assert_eq!(
+                    too_deep_below(&tree, inner, limit),
+                    first_at_depth(inner.walk(), usize::from(inner != root), |depth| depth
+                        > limit)
+                    .is_some(),
+                    "limit {limit} below the first child in {text}"
+                );
+            }
+        }
     }
 
     #[test]
