@@ -117,6 +117,30 @@ pub fn analyze(
     analyze_after(provider, main_path, options, None)
 }
 
+/// [`analyze`], with `beside` run on the analysis as soon as its model is built, side by side
+/// with the checks (on another core when the pool has one): what a host does next with a model
+/// that reads only the model, the files and the data files (the mechanics' load warnings) need
+/// not wait for the checks.
+///
+/// The analysis `beside` is given is the one returned, before the checks: its `diagnostics` are
+/// empty (a host that acts on the model's errors decides with the returned analysis). For a unit
+/// nested too deep to build, `beside` runs after, on the analysis returned.
+pub fn analyze_beside<T: Send>(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+    beside: impl FnOnce(&Analysis) -> T + Send,
+) -> (Analysis, T) {
+    let unit = preprocess::preprocess(provider, main_path, &options.preprocess);
+    let tree = anyscript_syntax::parse::parse(&unit.text);
+    Settings {
+        options,
+        main_path,
+        provider,
+    }
+    .built_beside(unit, tree, Reuse::Full, beside)
+}
+
 /// Analyses again after a change, reusing the previous analysis of the same main file.
 ///
 /// When one file changed and the change stays inside ordinary code (no directive, brace, macro
@@ -185,24 +209,52 @@ struct Settings<'a> {
 impl Settings<'_> {
     /// The analysis of `unit` parsed as `tree`: the model built and checked in full.
     fn built(self, unit: Unit, tree: Tree, reuse: Reuse) -> Analysis {
+        self.built_beside(unit, tree, reuse, |_| ()).0
+    }
+
+    /// [`Self::built`], with `beside` run on the analysis before its checks, side by side with
+    /// them (see [`analyze_beside`]).
+    fn built_beside<T: Send>(
+        self,
+        unit: Unit,
+        tree: Tree,
+        reuse: Reuse,
+        beside: impl FnOnce(&Analysis) -> T + Send,
+    ) -> (Analysis, T) {
         if let Some(deep) = too_deep(&tree, MAX_TREE_DEPTH) {
             let range = deep.byte_range();
-            return self.nested_too_deep(unit, range, reuse);
+            let analysis = self.nested_too_deep(unit, range, reuse);
+            let besides = beside(&analysis);
+            return (analysis, besides);
         }
         let mut model = Model::build(&tree, &unit.text, catalog());
         // The objects made from C3D files go in before the checks, which resolve names in them.
         let made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
-        let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
+        // The data files depend on the model alone: read before the checks, so that `beside`
+        // sees them.
         let (data_files, mut unreadable) = read_data_files(self.provider, &unit, &model, catalog());
         unreadable.extend(made.diagnostics);
-        let diagnostics = merged(&unit.diagnostics, found, unreadable);
-        let found = Found {
-            diagnostics,
+        let before_checks = Found {
+            diagnostics: Vec::new(),
             data_files: Arc::new(data_files),
             c3d_inputs: Arc::new(made.inputs),
-            checks,
+            checks: CheckState::default(),
         };
-        self.assembled(unit, tree, Arc::new(model), found, reuse)
+        let mut analysis = self.assembled(unit, tree, Arc::new(model), before_checks, reuse);
+        let ((found, checks), besides) = rayon::join(
+            || {
+                crate::check::check_keeping_state(
+                    &analysis.unit,
+                    &analysis.tree,
+                    &analysis.model,
+                    catalog(),
+                )
+            },
+            || beside(&analysis),
+        );
+        analysis.diagnostics = merged(&analysis.unit.diagnostics, found, unreadable);
+        analysis.checks = checks;
+        (analysis, besides)
     }
 
     /// The analysis of a unit whose parse is too deep to walk: the preprocessor's diagnostics

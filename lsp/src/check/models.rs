@@ -1,6 +1,7 @@
-//! The full check of `lsp-check`: every model is analysed by [`engine::analysis::analyze`] from its
-//! main file, models in parallel, and the diagnostics are collected as plain data ([`Finding`])
-//! for the renderers.
+//! The full check of `lsp-check`: every model is analysed by
+//! [`engine::analysis::analyze_beside`] from its main file (the mechanics' load warnings
+//! collected beside the checks), models in parallel, and the diagnostics are collected as plain
+//! data ([`Finding`]) for the renderers.
 //!
 //! Test files (`test_*.any`, see [`super::header`]) are checked once per define combination of
 //! their AnyPyTools header; errors the header ignores are dropped, errors it expects count as
@@ -15,7 +16,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use engine::analysis::{Analysis, AnalysisOptions, analyze};
+use engine::analysis::{Analysis, AnalysisOptions, analyze_beside};
 use engine::diagnostics::Severity;
 use engine::source::{FileId, FileProvider, file_name, join_path, parent_dir};
 use engine::workspace::{self, Discovery};
@@ -408,11 +409,15 @@ fn run_job(provider: &DiskFiles, job: &Job, object_names: bool) -> RunResult {
         result.elapsed = started.elapsed();
         return result;
     }
-    let analysis = analyze(provider, &job.main, &job.options);
+    // The load warnings read the model only: they are collected while the checks run, and kept
+    // only for a model that loads.
+    let (analysis, load_warnings) = analyze_beside(provider, &job.main, &job.options, |model| {
+        load_warnings(model)
+    });
     let header = job.header.as_deref();
     let needs_objects = object_names
         || header.is_some_and(|h| !h.ignore_errors.is_empty() || !h.expect_errors.is_empty());
-    let mut findings = findings_of(&analysis, needs_objects);
+    let mut findings = findings_of(&analysis, needs_objects, load_warnings);
     if let Some(header) = header {
         apply_header(&mut result, &mut findings, header, &analysis);
     }
@@ -471,10 +476,24 @@ impl Finding {
     }
 }
 
+/// AnyBody's load-time model warnings of `analysis` (too few kinematic constraints, more
+/// reactions than degrees of freedom); a panic in the mechanics is no reason to lose the check.
+fn load_warnings(analysis: &Analysis) -> Vec<engine::diagnostics::Diagnostic> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        engine::mech::load_diagnostics(analysis)
+    }))
+    .unwrap_or_default()
+}
+
 /// Every diagnostic of `analysis` as a finding with its line in AnyBody's format, lowercase
 /// (which the patterns of a test header match), each about its innermost object when
-/// `object_names`; then AnyBody's load-time model warnings for a model that loads.
-fn findings_of(analysis: &Analysis, object_names: bool) -> Vec<(Finding, String)> {
+/// `object_names`; then `load_warnings`, AnyBody's load-time model warnings, for a model that
+/// loads.
+fn findings_of(
+    analysis: &Analysis,
+    object_names: bool,
+    load_warnings: Vec<engine::diagnostics::Diagnostic>,
+) -> Vec<(Finding, String)> {
     let objects = if object_names {
         innermost_objects(analysis)
     } else {
@@ -499,15 +518,8 @@ fn findings_of(analysis: &Analysis, object_names: bool) -> Vec<(Finding, String)
             .unwrap_or_else(|| "Main".to_owned());
         findings.push(with_line(diagnostic, object));
     }
-    // AnyBody's load-time model warnings (too few kinematic constraints, more reactions than
-    // degrees of freedom), for a model that loads; a panic in the mechanics is no reason to
-    // lose the check.
     if analysis.error_count() == 0 {
-        let load = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            engine::mech::load_diagnostics(analysis)
-        }))
-        .unwrap_or_default();
-        for diagnostic in &load {
+        for diagnostic in &load_warnings {
             findings.push(with_line(diagnostic, "Main".to_owned()));
         }
     }

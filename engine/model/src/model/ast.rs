@@ -151,12 +151,7 @@ pub fn name_text(node: Node<'_>, source: &str) -> String {
 /// Converts an expression node of the unit's tree.
 pub fn convert(node: Node<'_>, source: &str) -> Expr {
     let kind = match node.kind() {
-        "number" => ExprKind::Number(
-            text(node, source)
-                .replace('§', "")
-                .parse::<f64>()
-                .unwrap_or(f64::NAN),
-        ),
+        "number" => ExprKind::Number(number_value(text(node, source))),
         "string" => {
             let raw = text(node, source);
             ExprKind::Str(
@@ -269,6 +264,17 @@ pub fn convert(node: Node<'_>, source: &str) -> Expr {
         kind,
         range: range(node),
     }
+}
+
+/// The value of a number literal; `§` marks in it are dropped (a unit's numbers are mostly
+/// plain, and are parsed without a copy).
+fn number_value(literal: &str) -> f64 {
+    let parsed = if literal.contains('§') {
+        literal.replace('§', "").parse::<f64>()
+    } else {
+        literal.parse::<f64>()
+    };
+    parsed.unwrap_or(f64::NAN)
 }
 
 fn field(node: Node<'_>, name: &str, source: &str) -> Expr {
