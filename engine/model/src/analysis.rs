@@ -131,8 +131,7 @@ pub fn analyze_beside<T: Send>(
     options: &AnalysisOptions,
     beside: impl FnOnce(&Analysis) -> T + Send,
 ) -> (Analysis, T) {
-    let unit = preprocess::preprocess(provider, main_path, &options.preprocess);
-    let tree = anyscript_syntax::parse::parse(&unit.text);
+    let (unit, tree) = preprocessed_and_parsed(provider, main_path, options);
     Settings {
         options,
         main_path,
@@ -168,10 +167,19 @@ pub fn analyze_after(
     {
         return analysis;
     }
+    let Some(previous) = previous else {
+        let (unit, tree) = preprocessed_and_parsed(provider, main_path, options);
+        return Settings {
+            options,
+            main_path,
+            provider,
+        }
+        .built(unit, tree, Reuse::Full);
+    };
     let unit = preprocess::preprocess(provider, main_path, &options.preprocess);
     let tree = match previous {
-        Some(previous) if previous.unit.text == unit.text => previous.tree.clone(),
-        Some(previous) => {
+        previous if previous.unit.text == unit.text => previous.tree.clone(),
+        previous => {
             let edit = TextEdit::between(&previous.unit.text, &unit.text);
             let input = anyscript_syntax::parse::replace_edit(
                 &previous.unit.text,
@@ -180,7 +188,6 @@ pub fn analyze_after(
             );
             anyscript_syntax::parse::SyntaxParser::new().reparse(&unit.text, &previous.tree, &input)
         }
-        None => anyscript_syntax::parse::parse(&unit.text),
     };
     Settings {
         options,
@@ -188,6 +195,22 @@ pub fn analyze_after(
         provider,
     }
     .built(unit, tree, Reuse::Full)
+}
+
+/// The unit of the model at `main_path` and its parse, made as the preprocessor writes the text:
+/// the parse reads each piece of it as it is sent, on a second core when the pool has a free
+/// one, so that a cold load takes about the parse's time rather than the preprocessor's and
+/// the parse's. On a pool of one thread the preprocessor runs to its end first, then the parse.
+fn preprocessed_and_parsed(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+) -> (Unit, Tree) {
+    let (pieces, received) = std::sync::mpsc::channel();
+    rayon::join(
+        move || preprocess::preprocess_streaming(provider, main_path, &options.preprocess, pieces),
+        move || anyscript_syntax::parse::SyntaxParser::new().parse_pieces(received),
+    )
 }
 
 /// What the checks of a model found, and what they keep.

@@ -6,6 +6,7 @@
 //! MISSING nodes of a tree as [`SyntaxError`]s with byte ranges and 1-based positions.
 
 use std::ops::Range;
+use std::sync::Arc;
 
 use tree_sitter::{InputEdit, Language, Node, Parser, Point, Tree, TreeCursor};
 
@@ -42,6 +43,44 @@ impl SyntaxParser {
             .expect("a parser with a language and no cancellation always returns a tree")
     }
 
+    /// Parses the text made of `pieces`, in order, reading each piece when the parse reaches
+    /// it: a producer on another thread can still be writing the text (the preprocessor writes
+    /// the unit), and the parse keeps pace with it. The tree is the one [`Self::parse`] gives
+    /// for the whole text.
+    pub fn parse_pieces(&mut self, pieces: impl IntoIterator<Item = Arc<str>>) -> Tree {
+        let mut pieces = pieces.into_iter();
+        // Each piece with its offset in the text: the parse can read again from an earlier
+        // offset, so every piece is kept until the tree is made.
+        let mut received: Vec<(usize, Arc<str>)> = Vec::new();
+        let mut length = 0usize;
+        let mut more = true;
+        let mut read = |offset: usize, _: Point| {
+            while more && offset >= length {
+                match pieces.next() {
+                    Some(piece) if !piece.is_empty() => {
+                        let start = length;
+                        length += piece.len();
+                        received.push((start, piece));
+                    }
+                    Some(_) => {}
+                    None => more = false,
+                }
+            }
+            if offset >= length {
+                return PieceTail::default();
+            }
+            let index = received.partition_point(|(start, _)| *start <= offset) - 1;
+            let (start, piece) = &received[index];
+            PieceTail {
+                piece: Some(Arc::clone(piece)),
+                from: offset - start,
+            }
+        };
+        self.parser
+            .parse_with_options(&mut read, None, None)
+            .expect("a parser with a language and no cancellation always returns a tree")
+    }
+
     /// Re-parses after one edit, reusing the unchanged parts of `old_tree`.
     ///
     /// `old_tree` is the tree of the text before the edit, unedited (it is cloned, cheaply, and
@@ -66,6 +105,22 @@ impl SyntaxParser {
 impl Default for SyntaxParser {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+/// What [`SyntaxParser::parse_pieces`] gives tree-sitter to read: the rest of one piece from an
+/// offset, or nothing at the end of the text.
+#[derive(Default)]
+struct PieceTail {
+    piece: Option<Arc<str>>,
+    from: usize,
+}
+
+impl AsRef<[u8]> for PieceTail {
+    fn as_ref(&self) -> &[u8] {
+        self.piece
+            .as_deref()
+            .map_or(&[], |piece| &piece.as_bytes()[self.from..])
     }
 }
 
@@ -447,6 +502,42 @@ mod tests {
         assert_eq!(truncate("abcdef", 3), "abc...");
         assert_eq!(truncate("abc", 3), "abc");
         assert_eq!(truncate("ééééé", 2), "éé...");
+    }
+
+    #[test]
+    fn a_text_parsed_in_pieces_gives_the_tree_of_the_whole() {
+        let text = "Main = {\n  AnyVar x = 1.0; // ä comment\n  AnyString s = \"ü\";\n  AnyFolder F = { AnyVar y = {1, 2}; };\n};\n";
+        let whole = parse(text);
+        let boundaries: Vec<usize> = (0..=text.len())
+            .filter(|&at| text.is_char_boundary(at))
+            .collect();
+        let mut parser = SyntaxParser::new();
+        for step in [1, 2, 3, 7, 40, text.len()] {
+            let mut pieces: Vec<Arc<str>> = Vec::new();
+            let mut start = 0;
+            for &at in boundaries.iter().step_by(step).skip(1).chain([&text.len()]) {
+                pieces.push(Arc::from(&text[start..at]));
+                start = at;
+            }
+            // An empty piece (the producer had nothing new) reads as nothing.
+            pieces.insert(1, Arc::from(""));
+            assert_eq!(pieces.concat(), text);
+            let tree = parser.parse_pieces(pieces);
+            assert_eq!(
+                tree.root_node().to_sexp(),
+                whole.root_node().to_sexp(),
+                "pieces of {step} characters"
+            );
+            assert_eq!(
+                tree.root_node().byte_range(),
+                whole.root_node().byte_range()
+            );
+        }
+        let nothing = parser.parse_pieces(Vec::new());
+        assert_eq!(
+            nothing.root_node().to_sexp(),
+            parse("").root_node().to_sexp()
+        );
     }
 
     #[test]

@@ -29,6 +29,7 @@ use std::collections::{HashMap, HashSet};
 use std::ops::Range;
 use std::rc::Rc;
 use std::sync::Arc;
+use std::sync::mpsc::Sender;
 
 use anyscript_syntax::diagnostics::Diagnostic;
 use anyscript_syntax::source::{
@@ -306,6 +307,53 @@ impl Unit {
 
 /// Preprocesses the model whose main file is at `main_path` (normalised, absolute).
 pub fn preprocess(provider: &dyn FileProvider, main_path: &str, options: &Options) -> Unit {
+    preprocess_into(provider, main_path, options, None)
+}
+
+/// The size of the pieces [`preprocess_streaming`] sends: large enough that sending costs
+/// nothing beside the text, small enough that the parse starts early.
+const STREAM_PIECE_BYTES: usize = 64 * 1024;
+
+/// [`preprocess`], sending the unit text to `pieces` as it is written, in pieces of about
+/// 64 KB that end at the end of a token, so that the unit parse can run beside the preprocessor
+/// (`anyscript_syntax::parse::SyntaxParser::parse_pieces`). The pieces, in order, are the
+/// unit's text; the sender is dropped when the text is complete.
+pub fn preprocess_streaming(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &Options,
+    pieces: Sender<Arc<str>>,
+) -> Unit {
+    preprocess_into(
+        provider,
+        main_path,
+        options,
+        Some(TextStream { pieces, sent: 0 }),
+    )
+}
+
+/// Where the unit text goes while it is written ([`preprocess_streaming`]).
+struct TextStream {
+    pieces: Sender<Arc<str>>,
+    /// How much of the text has been sent.
+    sent: usize,
+}
+
+impl TextStream {
+    /// Sends what `text` holds beyond what was sent; `false` when nobody listens any more.
+    fn send_rest(&mut self, text: &str) -> bool {
+        let rest = &text[self.sent..];
+        self.sent = text.len();
+        rest.is_empty() || self.pieces.send(Arc::from(rest)).is_ok()
+    }
+}
+
+fn preprocess_into(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &Options,
+    stream: Option<TextStream>,
+) -> Unit {
     let mut db = SourceDb::new(provider);
     let Some(main) = db.load(main_path) else {
         let why = db
@@ -335,6 +383,7 @@ pub fn preprocess(provider: &dyn FileProvider, main_path: &str, options: &Option
         };
     };
     let mut pre = Preprocessor::new(db, main, options);
+    pre.stream = stream;
     pre.run();
     pre.finish()
 }
@@ -458,6 +507,8 @@ struct Preprocessor<'a> {
     /// The class template instances made inside an instance of the same template.
     recursive_template_instances: usize,
     text: String,
+    /// Where `text` is sent as it grows, if anywhere.
+    stream: Option<TextStream>,
     map: Vec<MapEntry>,
     expansions: Vec<Expansion>,
     includes: Vec<Include>,
@@ -514,6 +565,7 @@ impl<'a> Preprocessor<'a> {
             template_instances: 0,
             recursive_template_instances: 0,
             text: String::new(),
+            stream: None,
             map: Vec::new(),
             expansions: Vec::new(),
             includes: Vec::new(),
@@ -617,7 +669,10 @@ impl<'a> Preprocessor<'a> {
         self.paths.insert(name, value);
     }
 
-    fn finish(self) -> Unit {
+    fn finish(mut self) -> Unit {
+        if let Some(mut stream) = self.stream.take() {
+            stream.send_rest(&self.text);
+        }
         Unit {
             files: self.db.into_files(),
             main: self.main,

@@ -1,6 +1,8 @@
 //! The unit's text: the token stream after every directive and expansion, printed with the
 //! spacing the unit parse needs and a source-map entry per token.
 
+use std::sync::Arc;
+
 use anyscript_syntax::diagnostics::Diagnostic;
 
 use super::lexer::{TokenKind, tokenize};
@@ -83,7 +85,19 @@ impl Preprocessor<'_> {
             self.emit_unterminated_string(token);
             return;
         }
-        self.emit_text(token, self.text_of(token).to_owned());
+        // The token's text is emitted from where it is, not copied first: a full-body unit is
+        // a million tokens.
+        let source_text;
+        let text = match &token.text {
+            TokText::Source => {
+                source_text = Arc::clone(&self.db.file(token.file).text);
+                source_text
+                    .get(token.start as usize..token.end as usize)
+                    .unwrap_or("")
+            }
+            TokText::Owned(text) => text,
+        };
+        self.emit_text(token, text);
     }
 
     /// `"text` with no closing quote on its line: reported, and closed in the unit so that the
@@ -104,20 +118,20 @@ impl Preprocessor<'_> {
             {
                 let mut string = token.clone();
                 string.end = token.start + before.len() as u32;
-                self.emit_text(&string, format!("{before}\""));
+                self.emit_text(&string, &format!("{before}\""));
                 let mut semicolon = token.clone();
                 semicolon.kind = TokenKind::Punct;
                 semicolon.start = string.end;
                 semicolon.end = string.end + 1;
                 semicolon.space_before = false;
                 semicolon.line_start = false;
-                self.emit_text(&semicolon, ";".to_owned());
+                self.emit_text(&semicolon, ";");
             }
-            _ => self.emit_text(token, format!("{content}\"")),
+            _ => self.emit_text(token, &format!("{content}\"")),
         }
     }
 
-    pub(super) fn emit_text(&mut self, token: &PTok, text: String) {
+    pub(super) fn emit_text(&mut self, token: &PTok, text: &str) {
         if !self.text.is_empty() {
             if token.line_start && token.expansion == NO_EXPANSION {
                 self.text.push('\n');
@@ -127,7 +141,14 @@ impl Preprocessor<'_> {
         }
         self.force_space = false;
         let unit_start = self.text.len() as u32;
-        self.text.push_str(&text);
+        self.text.push_str(text);
+        if let Some(stream) = &mut self.stream
+            && self.text.len() - stream.sent >= super::STREAM_PIECE_BYTES
+            && !stream.send_rest(&self.text)
+        {
+            // The parse that read the pieces is gone: write the text alone.
+            self.stream = None;
+        }
         self.map.push(MapEntry {
             unit_start,
             unit_len: text.len() as u32,
@@ -137,8 +158,7 @@ impl Preprocessor<'_> {
             expansion: token.expansion,
         });
         self.emitted_tokens += 1;
-        self.at_statement_start =
-            token.kind == TokenKind::Punct && matches!(text.as_str(), ";" | "{" | "}");
+        self.at_statement_start = token.kind == TokenKind::Punct && matches!(text, ";" | "{" | "}");
     }
 
     pub(super) fn synthetic(&self, text: &str, at: &PTok, expansion: u32) -> PTok {
