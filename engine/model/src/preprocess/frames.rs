@@ -1,7 +1,7 @@
 //! The token streams the preprocessor reads from: a stack of frames, each a file, a macro's
 //! expansion or a template's body, with the conditional state that decides what is read.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 use anyscript_syntax::diagnostics::Diagnostic;

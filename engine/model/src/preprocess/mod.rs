@@ -25,7 +25,7 @@ pub mod splice;
 mod statements;
 mod templates;
 
-use std::collections::{HashMap, HashSet};
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::ops::Range;
 use std::rc::Rc;
 use std::sync::Arc;
@@ -551,12 +551,12 @@ impl<'a> Preprocessor<'a> {
             main,
             frames: Vec::new(),
             floor: 0,
-            lexed: HashMap::new(),
-            macros: HashMap::new(),
-            paths: HashMap::new(),
-            templates: HashMap::new(),
+            lexed: HashMap::default(),
+            macros: HashMap::default(),
+            paths: HashMap::default(),
+            templates: HashMap::default(),
             conds: Vec::new(),
-            imported: HashSet::new(),
+            imported: HashSet::default(),
             pending: Default::default(),
             force_space: false,
             at_statement_start: true,
@@ -574,7 +574,7 @@ impl<'a> Preprocessor<'a> {
             template_infos: Vec::new(),
             inactive: Vec::new(),
             diagnostics: Vec::new(),
-            braces: HashMap::new(),
+            braces: HashMap::default(),
             gave_up: false,
             budget: budget::UseBudget::default(),
             last_line_start: None,

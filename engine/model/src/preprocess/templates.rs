@@ -1,7 +1,7 @@
 //! `#class_template` definitions and their instances: the parameters, the declaration that
 //! instantiates a template, and the body it expands to.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::rc::Rc;
 
 use anyscript_syntax::diagnostics::Diagnostic;
@@ -457,7 +457,7 @@ impl Preprocessor<'_> {
         args: &[(String, PTok, Vec<PTok>)],
         params: &[TemplateParam],
     ) -> (HashMap<String, Vec<PTok>>, bool) {
-        let mut scope: HashMap<String, Vec<PTok>> = HashMap::new();
+        let mut scope: HashMap<String, Vec<PTok>> = HashMap::default();
         for (arg_name, at, value) in args {
             if !params.iter().any(|param| param.name == *arg_name) {
                 self.diagnostics.push(Diagnostic::error(
