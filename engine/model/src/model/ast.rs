@@ -188,17 +188,19 @@ pub fn convert(node: Node<'_>, source: &str) -> Expr {
                 });
         }
         "unary_expression" => {
-            let op = match node.child_by_field_name("operator").map(|op| op.kind()) {
+            let op = match fields::OPERATOR.child(node).map(|op| op.kind()) {
                 Some("-") => UnaryOp::Neg,
                 Some("!") => UnaryOp::Not,
                 _ => UnaryOp::Plus,
             };
-            ExprKind::Unary(op, Box::new(field(node, "operand", source)))
+            ExprKind::Unary(op, Box::new(field(node, &fields::OPERAND, source)))
         }
-        "pointer_expression" => ExprKind::Pointer(Box::new(field(node, "operand", source))),
-        "transpose_expression" => ExprKind::Transpose(Box::new(field(node, "operand", source))),
+        "pointer_expression" => ExprKind::Pointer(Box::new(field(node, &fields::OPERAND, source))),
+        "transpose_expression" => {
+            ExprKind::Transpose(Box::new(field(node, &fields::OPERAND, source)))
+        }
         "binary_expression" => {
-            let op = match node.child_by_field_name("operator").map(|op| op.kind()) {
+            let op = match fields::OPERATOR.child(node).map(|op| op.kind()) {
                 Some("+") => BinaryOp::Add,
                 Some("-") => BinaryOp::Sub,
                 Some("*") => BinaryOp::Mul,
@@ -215,26 +217,26 @@ pub fn convert(node: Node<'_>, source: &str) -> Expr {
             };
             ExprKind::Binary(
                 op,
-                Box::new(field(node, "left", source)),
-                Box::new(field(node, "right", source)),
+                Box::new(field(node, &fields::LEFT, source)),
+                Box::new(field(node, &fields::RIGHT, source)),
             )
         }
         "call_expression" => {
-            let callee = field(node, "function", source);
-            let args = node
-                .child_by_field_name("arguments")
+            let callee = field(node, &fields::FUNCTION, source);
+            let args = fields::ARGUMENTS
+                .child(node)
                 .map(|list| named_children(list).map(|c| convert(c, source)).collect())
                 .unwrap_or_default();
             ExprKind::Call(Box::new(callee), args)
         }
         "index_expression" => ExprKind::Index(
-            Box::new(field(node, "object", source)),
-            Box::new(field(node, "index", source)),
+            Box::new(field(node, &fields::OBJECT, source)),
+            Box::new(field(node, &fields::INDEX, source)),
         ),
         "member_expression" => {
-            let object = field(node, "object", source);
-            let member_segments = node
-                .child_by_field_name("member")
+            let object = field(node, &fields::OBJECT, source);
+            let member_segments = fields::MEMBER
+                .child(node)
                 .map(|member| match member.kind() {
                     "path" => split_path(text(member, source), member.start_byte() as u32).1,
                     _ => vec![Segment {
@@ -277,13 +279,80 @@ fn number_value(literal: &str) -> f64 {
     parsed.unwrap_or(f64::NAN)
 }
 
-fn field(node: Node<'_>, name: &str, source: &str) -> Expr {
-    node.child_by_field_name(name)
+fn field(node: Node<'_>, name: &fields::Field, source: &str) -> Expr {
+    name.child(node)
         .map(|child| convert(child, source))
         .unwrap_or(Expr {
             kind: ExprKind::Invalid,
             range: range(node),
         })
+}
+
+/// The grammar's fields that the model reads, each with its id looked up once:
+/// `Node::child_by_field_name` compares the name with the grammar's field names on every call,
+/// a few times per statement of a unit of a hundred thousand statements.
+pub(crate) mod fields {
+    use std::sync::OnceLock;
+
+    use tree_sitter::Node;
+
+    /// A field of the grammar, by name.
+    pub(crate) struct Field {
+        name: &'static str,
+        id: OnceLock<u16>,
+    }
+
+    impl Field {
+        const fn new(name: &'static str) -> Field {
+            Field {
+                name,
+                id: OnceLock::new(),
+            }
+        }
+
+        /// The child of `node` in this field, as `node.child_by_field_name(name)` gives it.
+        pub(crate) fn child<'t>(&self, node: Node<'t>) -> Option<Node<'t>> {
+            let id = *self.id.get_or_init(|| {
+                // A name the grammar does not have is id 0, which no child has, as in
+                // `child_by_field_name`.
+                anyscript_syntax::parse::language()
+                    .field_id_for_name(self.name)
+                    .map_or(0, |id| id.get())
+            });
+            node.child_by_field_id(id)
+        }
+    }
+
+    /// The `arguments` field.
+    pub(crate) static ARGUMENTS: Field = Field::new("arguments");
+    /// The `function` field.
+    pub(crate) static FUNCTION: Field = Field::new("function");
+    /// The `index` field.
+    pub(crate) static INDEX: Field = Field::new("index");
+    /// The `left` field.
+    pub(crate) static LEFT: Field = Field::new("left");
+    /// The `macro` field.
+    pub(crate) static MACRO: Field = Field::new("macro");
+    /// The `member` field.
+    pub(crate) static MEMBER: Field = Field::new("member");
+    /// The `modifier` field.
+    pub(crate) static MODIFIER: Field = Field::new("modifier");
+    /// The `name` field.
+    pub(crate) static NAME: Field = Field::new("name");
+    /// The `object` field.
+    pub(crate) static OBJECT: Field = Field::new("object");
+    /// The `operand` field.
+    pub(crate) static OPERAND: Field = Field::new("operand");
+    /// The `operator` field.
+    pub(crate) static OPERATOR: Field = Field::new("operator");
+    /// The `reference` field.
+    pub(crate) static REFERENCE: Field = Field::new("reference");
+    /// The `right` field.
+    pub(crate) static RIGHT: Field = Field::new("right");
+    /// The `type` field.
+    pub(crate) static TYPE: Field = Field::new("type");
+    /// The `value` field.
+    pub(crate) static VALUE: Field = Field::new("value");
 }
 
 /// The named children of a node that are not comments or directives.

@@ -25,6 +25,7 @@ use std::ops::Range;
 use tree_sitter::{Node, Tree};
 
 use crate::catalog::{Catalog, MemberKind};
+use ast::fields;
 pub use ast::{Expr, ExprKind, Segment};
 
 /// Identifies an object of a [`Model`].
@@ -760,8 +761,8 @@ impl<'t> Builder<'_, 't> {
                     let name = child
                         .named_child(0)
                         .map(|first| match first.kind() {
-                            "macro_call" => first
-                                .child_by_field_name("macro")
+                            "macro_call" => fields::MACRO
+                                .child(first)
                                 .map(|m| self.text(m).to_owned())
                                 .unwrap_or_default(),
                             _ => self.text(first).to_owned(),
@@ -788,8 +789,8 @@ impl<'t> Builder<'_, 't> {
     }
 
     fn declaration(&mut self, node: Node<'t>, frame: FrameId) {
-        let name_node = node.child_by_field_name("name");
-        let type_node = node.child_by_field_name("type");
+        let name_node = fields::NAME.child(node);
+        let type_node = fields::TYPE.child(node);
         self.placeholder_check(name_node);
         self.placeholder_check(type_node);
         let Some(name_node) = name_node else {
@@ -799,12 +800,12 @@ impl<'t> Builder<'_, 't> {
         let class = type_node
             .map(|ty| ast::name_text(ty, self.source))
             .unwrap_or_default();
-        let reference = node.child_by_field_name("reference").is_some();
-        let var = node.child_by_field_name("modifier").is_some();
-        let optional = node
-            .child_by_field_name("operator")
+        let reference = fields::REFERENCE.child(node).is_some();
+        let var = fields::MODIFIER.child(node).is_some();
+        let optional = fields::OPERATOR
+            .child(node)
             .is_some_and(|op| op.kind() == "??=");
-        let value = node.child_by_field_name("value");
+        let value = fields::VALUE.child(node);
         let scope = self.model.frame(frame).object;
         let kind = if reference {
             ObjectKind::Reference
@@ -929,13 +930,13 @@ impl<'t> Builder<'_, 't> {
     }
 
     fn assignment(&mut self, node: Node<'t>, frame: FrameId) {
-        let Some(left) = node.child_by_field_name("left") else {
+        let Some(left) = fields::LEFT.child(node) else {
             return;
         };
         self.placeholder_check(Some(left));
         if left.kind() == "macro_call" {
-            let name = left
-                .child_by_field_name("macro")
+            let name = fields::MACRO
+                .child(left)
                 .map(|m| self.text(m).to_owned())
                 .unwrap_or_default();
             self.model.findings.push(Finding::UnknownMacro {
@@ -947,12 +948,12 @@ impl<'t> Builder<'_, 't> {
         let Some((dots, segments)) = self.lhs_path(left) else {
             return;
         };
-        let Some(value) = node.child_by_field_name("value") else {
+        let Some(value) = fields::VALUE.child(node) else {
             return;
         };
-        let var = node.child_by_field_name("modifier").is_some();
-        let optional = node
-            .child_by_field_name("operator")
+        let var = fields::MODIFIER.child(node).is_some();
+        let optional = fields::OPERATOR
+            .child(node)
             .is_some_and(|op| op.kind() == "??=");
         if value.kind() == "body" {
             self.queue.push(Pending::Reopen {
@@ -995,7 +996,7 @@ impl<'t> Builder<'_, 't> {
     }
 
     fn var_member(&mut self, node: Node<'t>, frame: FrameId) {
-        let Some(left) = node.child_by_field_name("left") else {
+        let Some(left) = fields::LEFT.child(node) else {
             return;
         };
         let Some((dots, segments)) = self.lhs_path(left) else {
