@@ -118,6 +118,29 @@ pub fn analyze(
     analyze_after(provider, main_path, options, None)
 }
 
+/// [`analyze`], with `beside` run on the analysis as soon as its model is built, side by side
+/// with the checks (on another core when the pool has one): what a host does next with a model
+/// that reads only the model, the files and the data files (the mechanics' load warnings) need
+/// not wait for the checks.
+///
+/// The analysis `beside` is given is the one returned, before the checks: its `diagnostics` are
+/// empty (a host that acts on the model's errors decides with the returned analysis). For a unit
+/// nested too deep to build, `beside` runs after, on the analysis returned.
+pub fn analyze_beside<T: Send>(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+    beside: impl FnOnce(&Analysis) -> T + Send,
+) -> (Analysis, T) {
+    let (unit, tree) = preprocessed_and_parsed(provider, main_path, options);
+    Settings {
+        options,
+        main_path,
+        provider,
+    }
+    .built_beside(unit, tree, Reuse::Full, beside)
+}
+
 /// Analyses again after a change, reusing the previous analysis of the same main file.
 ///
 /// When one file changed and the change stays inside ordinary code (no directive, brace, macro
@@ -145,10 +168,19 @@ pub fn analyze_after(
     {
         return analysis;
     }
+    let Some(previous) = previous else {
+        let (unit, tree) = preprocessed_and_parsed(provider, main_path, options);
+        return Settings {
+            options,
+            main_path,
+            provider,
+        }
+        .built(unit, tree, Reuse::Full);
+    };
     let unit = preprocess::preprocess(provider, main_path, &options.preprocess);
     let tree = match previous {
-        Some(previous) if previous.unit.text == unit.text => previous.tree.clone(),
-        Some(previous) => {
+        previous if previous.unit.text == unit.text => previous.tree.clone(),
+        previous => {
             let edit = TextEdit::between(&previous.unit.text, &unit.text);
             let input = anyscript_syntax::parse::replace_edit(
                 &previous.unit.text,
@@ -157,7 +189,6 @@ pub fn analyze_after(
             );
             anyscript_syntax::parse::SyntaxParser::new().reparse(&unit.text, &previous.tree, &input)
         }
-        None => anyscript_syntax::parse::parse(&unit.text),
     };
     Settings {
         options,
@@ -165,6 +196,22 @@ pub fn analyze_after(
         provider,
     }
     .built(unit, tree, Reuse::Full)
+}
+
+/// The unit of the model at `main_path` and its parse, made as the preprocessor writes the text:
+/// the parse reads each piece of it as it is sent, on a second core when the pool has a free
+/// one, so that a cold load takes about the parse's time rather than the preprocessor's and
+/// the parse's. On a pool of one thread the preprocessor runs to its end first, then the parse.
+fn preprocessed_and_parsed(
+    provider: &dyn FileProvider,
+    main_path: &str,
+    options: &AnalysisOptions,
+) -> (Unit, Tree) {
+    let (pieces, received) = std::sync::mpsc::channel();
+    rayon::join(
+        move || preprocess::preprocess_streaming(provider, main_path, &options.preprocess, pieces),
+        move || anyscript_syntax::parse::SyntaxParser::new().parse_pieces(received),
+    )
 }
 
 /// What the checks of a model found, and what they keep.
@@ -186,26 +233,54 @@ struct Settings<'a> {
 impl Settings<'_> {
     /// The analysis of `unit` parsed as `tree`: the model built and checked in full.
     fn built(self, unit: Unit, tree: Tree, reuse: Reuse) -> Analysis {
+        self.built_beside(unit, tree, reuse, |_| ()).0
+    }
+
+    /// [`Self::built`], with `beside` run on the analysis before its checks, side by side with
+    /// them (see [`analyze_beside`]).
+    fn built_beside<T: Send>(
+        self,
+        unit: Unit,
+        tree: Tree,
+        reuse: Reuse,
+        beside: impl FnOnce(&Analysis) -> T + Send,
+    ) -> (Analysis, T) {
         if let Some(deep) = too_deep(&tree, MAX_TREE_DEPTH) {
             let range = deep.byte_range();
-            return self.nested_too_deep(unit, range, reuse);
+            let analysis = self.nested_too_deep(unit, range, reuse);
+            let besides = beside(&analysis);
+            return (analysis, besides);
         }
         let mut model = Model::build(&tree, &unit.text, catalog());
         // The objects made from C3D files go in before the checks, which resolve names in them.
         let mut made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
         let tables = add_input_file_objects(self.provider, &unit, &mut model, catalog());
         made.merge(tables);
-        let (found, checks) = crate::check::check_keeping_state(&unit, &tree, &model, catalog());
+        // The data files depend on the model alone: read before the checks, so that `beside`
+        // sees them.
         let (data_files, mut unreadable) = read_data_files(self.provider, &unit, &model, catalog());
         unreadable.extend(made.diagnostics);
-        let diagnostics = merged(&unit.diagnostics, found, unreadable);
-        let found = Found {
-            diagnostics,
+        let before_checks = Found {
+            diagnostics: Vec::new(),
             data_files: Arc::new(data_files),
             c3d_inputs: Arc::new(made.inputs),
-            checks,
+            checks: CheckState::default(),
         };
-        self.assembled(unit, tree, Arc::new(model), found, reuse)
+        let mut analysis = self.assembled(unit, tree, Arc::new(model), before_checks, reuse);
+        let ((found, checks), besides) = rayon::join(
+            || {
+                crate::check::check_keeping_state(
+                    &analysis.unit,
+                    &analysis.tree,
+                    &analysis.model,
+                    catalog(),
+                )
+            },
+            || beside(&analysis),
+        );
+        analysis.diagnostics = merged(&analysis.unit.diagnostics, found, unreadable);
+        analysis.checks = checks;
+        (analysis, besides)
     }
 
     /// The analysis of a unit whose parse is too deep to walk: the preprocessor's diagnostics
