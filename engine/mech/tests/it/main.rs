@@ -10,6 +10,7 @@ mod mech_chain;
 mod mech_conditional;
 mod mech_contact;
 mod mech_corpus;
+mod mech_declared_reactions;
 mod mech_degenerate;
 mod mech_design;
 mod mech_drivers;

@@ -157,13 +157,23 @@ impl Collector<'_> {
     /// only its measures: `AnyKinEqSimpleDriver RHBoxDriver = {AnyRevoluteJoint RHBox = {...};
     /// ...};` (AMMR's box lift) holds the hand on the box with the joint's five constraints
     /// and drives the sixth. The measures declared there are the study's measures as well
-    /// (their `Pos`, `Vel` and `Acc` are output).
+    /// (their `Pos`, `Vel` and `Acc` are output). The same holds for the forces declared inside
+    /// a joint or a driver: AMMR's `ProximalRadioUlnarJoint` switches its own reactions off and
+    /// carries them by an `AnyReacForce ReacForce` declared in the joint; without it the radius
+    /// turns freely on the ulna wherever no muscle spans them (the arm's joint muscles).
     pub(super) fn visit_declared_kinematics(&mut self, id: ObjectId) {
         for child in self.model.object(id).children.clone() {
             if self.model.object(child).kind == ObjectKind::Declared
                 && (self.is(child, "AnyJoint")
                     || self.is(child, "AnyKinEq")
-                    || self.is(child, "AnyKinMeasure"))
+                    || self.is(child, "AnyKinMeasure")
+                    || self.is(child, "AnyReacForce")
+                    || self.is(child, "AnyForce")
+                    || self.is(child, "AnyForce3D")
+                    || self.is(child, "AnyMoment3D")
+                    || self.is(child, "AnyMuscle")
+                    || self.is(child, "AnyRecruitedActuator")
+                    || self.is(child, "AnyLigament"))
             {
                 self.visit_object(child);
             }
@@ -302,6 +312,7 @@ impl Collector<'_> {
             self.segment(id);
         } else if self.is(id, "AnyJoint") {
             self.joint(id);
+            self.visit_declared_kinematics(id);
             return;
         } else if self.is(id, "AnyKinEqDriver") || self.is(id, "AnyKinDriver") {
             self.driver(id, ConstraintRole::Driver);
