@@ -382,25 +382,37 @@ fn butterworth_of(
     };
     let zero_phase = number("FilterForwardBackwardOnOff", Some(1.0))? != Some(0.0);
     let automatic = number("AutomaticInitialConditionOnOff", Some(1.0))? != Some(0.0);
-    let pass = match model
-        .child(filter, "Type")
-        .and_then(|m| identifier(model, m))
-    {
+    let pass = filter_pass(model, model.child(filter, "Type"), order, what)?;
+    let butterworth =
+        Butterworth::new(order as usize, cutoff, rate, pass).map_err(|e| format!("{what}: {e}"))?;
+    Ok((butterworth, zero_phase, automatic))
+}
+
+/// The pass of a Butterworth filter from its `Type` member (low when it has none), once its
+/// order `N` is checked to be a positive whole number; `prefix` names the filter in the
+/// messages.
+fn filter_pass(
+    model: &Model,
+    type_member: Option<ObjectId>,
+    order: f64,
+    prefix: &str,
+) -> Result<Pass, String> {
+    let pass = match type_member.and_then(|m| identifier(model, m)) {
         None => Pass::Low,
         Some(name) if name == "LowPass" => Pass::Low,
         Some(name) if name == "HighPass" => Pass::High,
         Some(other) => {
             return Err(format!(
-                "{what}.Type {other} is not supported (LowPass, HighPass)"
+                "{prefix}.Type {other} is not supported (LowPass, HighPass)"
             ));
         }
     };
     if order.fract() != 0.0 || order < 1.0 {
-        return Err(format!("{what}.N = {order} is not a positive whole number"));
+        return Err(format!(
+            "{prefix}.N = {order} is not a positive whole number"
+        ));
     }
-    let butterworth =
-        Butterworth::new(order as usize, cutoff, rate, pass).map_err(|e| format!("{what}: {e}"))?;
-    Ok((butterworth, zero_phase, automatic))
+    Ok(pass)
 }
 
 fn settings(
@@ -435,22 +447,12 @@ fn settings(
     let zero_phase = number("Filter.FilterForwardBackwardOnOff", 1.0)? != 0.0;
     let automatic = number("Filter.AutomaticInitialConditionOnOff", 1.0)? != 0.0;
     let spline_order = number("MarkerBsplineOrder", 4.0)?;
-    let pass = match model
-        .member_at(object, "Filter.Type")
-        .and_then(|m| identifier(model, m))
-    {
-        None => Pass::Low,
-        Some(name) if name == "LowPass" => Pass::Low,
-        Some(name) if name == "HighPass" => Pass::High,
-        Some(other) => {
-            return Err(format!(
-                "Filter.Type {other} is not supported (LowPass, HighPass)"
-            ));
-        }
-    };
-    if order.fract() != 0.0 || order < 1.0 {
-        return Err(format!("Filter.N = {order} is not a positive whole number"));
-    }
+    let pass = filter_pass(
+        model,
+        model.member_at(object, "Filter.Type"),
+        order,
+        "Filter",
+    )?;
     let filter = Butterworth::new(order as usize, cutoff, frame_rate, pass)
         .map_err(|e| format!("Filter: {e}"))?;
     let spline_order = match model
