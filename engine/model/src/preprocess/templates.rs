@@ -322,19 +322,30 @@ impl Preprocessor<'_> {
     }
 
     /// Whether the instance of `template_name` at `head` stands inside an instance of the
-    /// same template: the chain of expansions `head` came from holds one.
+    /// same template: the chain of expansions `head` came from holds one, or the body of one
+    /// is being read below the current file (an instance in a file that an instance's body
+    /// includes: the file's tokens carry no expansion, so only the frames tell).
     fn instantiates_itself(&self, template_name: &str, head: &PTok) -> bool {
+        let is_instance_of_template = |index: u32| {
+            self.expansions
+                .get(index as usize)
+                .is_some_and(|expansion| expansion.template && expansion.name == template_name)
+        };
         let mut at = (head.expansion != super::NO_EXPANSION).then_some(head.expansion);
         while let Some(index) = at {
-            let Some(expansion) = self.expansions.get(index as usize) else {
-                return false;
-            };
-            if expansion.template && expansion.name == template_name {
+            if is_instance_of_template(index) {
                 return true;
             }
-            at = expansion.parent;
+            at = self
+                .expansions
+                .get(index as usize)
+                .and_then(|expansion| expansion.parent);
         }
-        false
+        self.frames.iter().any(|frame| {
+            matches!(frame.tokens, FrameTokens::Tokens(_))
+                && frame.expansion != super::NO_EXPANSION
+                && is_instance_of_template(frame.expansion)
+        })
     }
 
     /// The named arguments `(NAME = value, ...)` of an instance, expanded, if the instance

@@ -228,3 +228,38 @@ fn a_macro_that_doubles_its_argument_in_nested_calls_is_stopped() {
     );
     assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
 }
+
+/// The preprocess target's input that took 1.8 s (`instances_include_files_of_more_instances.bin`):
+/// a garbled class template whose instances nest at the end of each other's bodies, each body
+/// including files that make more instances. The bound on instances inside their own instances
+/// followed only the chain of expansions, which a file's tokens do not carry, so the instances
+/// in the included files went uncounted: 13,855 includes and a 1.3 MB unit before the unit's
+/// cap. The bound now also sees a body being read below the file.
+#[test]
+fn instances_in_files_their_bodies_include_count_against_the_recursion_bound() {
+    let analysis = analyze_kept_input("instances_include_files_of_more_instances.bin");
+    assert!(
+        analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "expansion-limit"
+                && d.message
+                    .contains("inside its own instances more than 100 times")),
+        "the recursion bound stops it: {:?}",
+        analysis
+            .diagnostics
+            .iter()
+            .map(|d| d.code)
+            .collect::<Vec<_>>()
+    );
+    assert!(
+        analysis.unit.includes.len() < 5_000,
+        "{} includes",
+        analysis.unit.includes.len()
+    );
+    assert!(
+        analysis.unit.text.len() < 500_000,
+        "the unit is {} bytes",
+        analysis.unit.text.len()
+    );
+}
