@@ -19,6 +19,12 @@ pub(super) const MAX_USE_TOKENS: usize = 100_000;
 /// time but no tokens).
 pub(super) const MAX_USE_EXPANSIONS: usize = 10_000;
 
+/// The most tokens one class template argument may expand to. AMMR's and the tutorials'
+/// largest is 27; an instance written inside the unclosed arguments of an instance of the same
+/// template doubled its argument at each level (2 million tokens after 20 levels, seconds of
+/// copying for 1 KB of text).
+pub(super) const MAX_ARGUMENT_TOKENS: usize = 10_000;
+
 /// The most class template instances one unit may make. The depth of nested instances is
 /// bounded on its own (64), but a template whose body instantiates itself twice doubles at each
 /// level; AMMR's full-body models make about a hundred.

@@ -106,17 +106,30 @@ impl Preprocessor<'_> {
 
     /// Expands a token list completely, in the current context.
     pub(super) fn expand_list(&mut self, tokens: Vec<PTok>) -> Vec<PTok> {
+        self.expand_list_up_to(tokens, MAX_UNIT_TOKENS)
+            .unwrap_or_else(|cut| cut)
+    }
+
+    /// Expands a token list completely, in the current context, up to `limit` tokens: past
+    /// it, `Err` with the tokens made so far.
+    pub(super) fn expand_list_up_to(
+        &mut self,
+        tokens: Vec<PTok>,
+        limit: usize,
+    ) -> Result<Vec<PTok>, Vec<PTok>> {
         if tokens.is_empty() {
-            return tokens;
+            return Ok(tokens);
         }
         let saved_floor = self.floor;
         let saved_pending = std::mem::take(&mut self.pending);
         self.push_tokens(tokens, false);
         self.floor = self.frames.len() - 1;
         let mut result = Vec::new();
+        let mut within = true;
         while let Some(token) = self.next_expanded() {
             result.push(token);
-            if result.len() > MAX_UNIT_TOKENS {
+            if result.len() > limit {
+                within = false;
                 break;
             }
         }
@@ -126,7 +139,7 @@ impl Preprocessor<'_> {
         }
         self.floor = saved_floor;
         self.pending = saved_pending;
-        result
+        if within { Ok(result) } else { Err(result) }
     }
 
     pub(super) fn new_expansion(&mut self, name: &str, template: bool, site: &PTok) -> u32 {

@@ -385,7 +385,25 @@ impl Preprocessor<'_> {
             match equals {
                 Some(1) if part[0].kind == TokenKind::Ident => {
                     let arg_name = self.text_of(&part[0]).to_owned();
-                    let value = self.expand_list(part[2..].to_vec());
+                    let value = match self
+                        .expand_list_up_to(part[2..].to_vec(), super::budget::MAX_ARGUMENT_TOKENS)
+                    {
+                        Ok(value) => value,
+                        Err(_) => {
+                            self.diagnostics.push(Diagnostic::error(
+                                part[0].file,
+                                Self::range(&part[0]),
+                                "expansion-limit",
+                                format!(
+                                    "The class template argument '{arg_name}' expands to more \
+                                     than {} tokens (an instance inside its own unclosed \
+                                     arguments?); it is left unexpanded",
+                                    super::budget::MAX_ARGUMENT_TOKENS
+                                ),
+                            ));
+                            part[2..].to_vec()
+                        }
+                    };
                     args.push((arg_name, part[0].clone(), value));
                 }
                 _ => {

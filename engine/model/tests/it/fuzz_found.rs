@@ -263,3 +263,28 @@ fn instances_in_files_their_bodies_include_count_against_the_recursion_bound() {
         analysis.unit.text.len()
     );
 }
+
+/// The preprocess target's input that took 1.3 s for 1 KB
+/// (`instance_inside_its_own_unclosed_arguments.bin`): instances of a template written inside
+/// the unclosed arguments of instances of the same template, each level's argument holding
+/// the outer argument twice, 2 million tokens after 20 levels. An argument now expands to at
+/// most 10,000 tokens.
+#[test]
+fn an_argument_that_doubles_inside_nested_instances_is_stopped() {
+    let start = std::time::Instant::now();
+    let analysis = analyze_kept_input("instance_inside_its_own_unclosed_arguments.bin");
+    assert!(
+        analysis
+            .diagnostics
+            .iter()
+            .any(|d| d.code == "expansion-limit"
+                && d.message.contains("expands to more than 10000 tokens")),
+        "the argument bound stops it: {:?}",
+        analysis
+            .diagnostics
+            .iter()
+            .map(|d| d.code)
+            .collect::<Vec<_>>()
+    );
+    assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
+}

@@ -296,6 +296,31 @@ fn a_template_that_instantiates_itself_twice_is_stopped() {
 }
 
 #[test]
+fn a_template_argument_past_the_token_bound_is_an_error() {
+    // 20,001 tokens in one argument: far past any model's (AMMR's largest is 27 tokens).
+    let value = vec!["1"; 10_001].join("+");
+    let text = format!(
+        "#class_template T(V) {{ AnyVar v = V; }};\nMain = {{ T t(V = {value}) = {{}}; }};\n"
+    );
+    let analysis = analysed_text(&text);
+    let limit: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "expansion-limit")
+        .collect();
+    assert_eq!(limit.len(), 1, "{:?}", codes(&analysis));
+    assert!(
+        limit[0]
+            .message
+            .contains("argument 'V' expands to more than 10000 tokens"),
+        "{}",
+        limit[0].message
+    );
+    let at = &text[limit[0].range.clone()];
+    assert_eq!(at, "V", "the error is at the argument's name");
+}
+
+#[test]
 fn includes_nested_too_deep_are_stopped() {
     // 1,000 files, each including the next: no cycle, only depth.
     let mut files = MemoryFiles::new();
