@@ -25,6 +25,15 @@ pub(super) const MAX_USE_EXPANSIONS: usize = 10_000;
 /// copying for 1 KB of text).
 pub(super) const MAX_ARGUMENT_TOKENS: usize = 10_000;
 
+/// The most tokens the instances made inside instances of their own template may bring to the
+/// unit, with the files their bodies include; past it no more such instances are made and their
+/// bodies' includes are not read. A hundred such instances are harmless when small; fuzzed ones
+/// whose bodies each included some eighty files made a 1.3 MB unit and seconds of analysis
+/// (with this bound, 0.2 to 0.4 s). No AMMR or tutorial model makes such an instance at all; a
+/// recursive structure written by hand (a chain of segments, a tree ended by `#if` on a
+/// parameter) stays far below 20,000 tokens.
+pub(super) const MAX_RECURSIVE_TEMPLATE_TOKENS: usize = 20_000;
+
 /// The most class template instances one unit may make. The depth of nested instances is
 /// bounded on its own (64), but a template whose body instantiates itself twice doubles at each
 /// level; AMMR's full-body models make about a hundred.

@@ -124,6 +124,9 @@ impl Preprocessor<'_> {
         }
         if matches!(frame.tokens, FrameTokens::Tokens(_)) && frame.scope.is_some() {
             self.template_depth = self.template_depth.saturating_sub(1);
+            if self.recursive_bodies.last() == Some(&frame.expansion) {
+                self.recursive_bodies.pop();
+            }
         }
     }
 

@@ -174,6 +174,25 @@ impl Preprocessor<'_> {
             ));
             return;
         }
+        if !self.recursive_bodies.is_empty()
+            && self.recursive_template_tokens > super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS
+        {
+            if !self.recursive_includes_stopped {
+                self.recursive_includes_stopped = true;
+                self.diagnostics.push(Diagnostic::error(
+                    directive.file,
+                    range,
+                    "expansion-limit",
+                    format!(
+                        "This #include is read inside class template instances made inside \
+                         instances of their own template, which already make more than {} \
+                         tokens; it and the rest like it are not read",
+                        super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS
+                    ),
+                ));
+            }
+            return;
+        }
         self.push_file(target);
     }
 

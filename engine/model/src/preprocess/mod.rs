@@ -507,6 +507,16 @@ struct Preprocessor<'a> {
     template_instances: usize,
     /// The class template instances made inside an instance of the same template.
     recursive_template_instances: usize,
+    /// The expansions of the instances made inside an instance of the same template whose
+    /// bodies are being read, innermost last.
+    recursive_bodies: Vec<u32>,
+    /// Tokens that reached the unit while such a body was being read (see
+    /// [`budget::MAX_RECURSIVE_TEMPLATE_TOKENS`]).
+    recursive_template_tokens: usize,
+    /// Whether the bound on recursive instances was reported (the rest are not expanded).
+    recursion_stopped: bool,
+    /// Whether the includes inside recursive instances past their token bound were reported.
+    recursive_includes_stopped: bool,
     text: String,
     /// Where `text` is sent as it grows, if anywhere.
     stream: Option<TextStream>,
@@ -565,6 +575,10 @@ impl<'a> Preprocessor<'a> {
             template_depth: 0,
             template_instances: 0,
             recursive_template_instances: 0,
+            recursive_bodies: Vec::new(),
+            recursive_template_tokens: 0,
+            recursion_stopped: false,
+            recursive_includes_stopped: false,
             text: String::new(),
             stream: None,
             map: Vec::new(),

@@ -67,6 +67,9 @@ impl Preprocessor<'_> {
             }
             self.settle_budget(&token);
             self.emit(&token);
+            if !self.recursive_bodies.is_empty() {
+                self.recursive_template_tokens += 1;
+            }
             if self.emitted_tokens > MAX_UNIT_TOKENS {
                 self.gave_up = true;
                 self.diagnostics.push(Diagnostic::error(

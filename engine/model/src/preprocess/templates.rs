@@ -219,21 +219,34 @@ impl Preprocessor<'_> {
             self.emit_runaway_instance(template_name, head, &name, &after, has_body);
             return true;
         }
-        if self.instantiates_itself(template_name, head) {
+        let recursive = self.instantiates_itself(template_name, head);
+        if recursive {
             self.recursive_template_instances += 1;
-            if self.recursive_template_instances > super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES {
-                if self.recursive_template_instances
-                    == super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES + 1
-                {
-                    self.diagnostics.push(Diagnostic::error(
-                        head.file,
-                        Self::range(head),
-                        "expansion-limit",
+            let too_many =
+                self.recursive_template_instances > super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES;
+            let too_large =
+                self.recursive_template_tokens > super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS;
+            if too_many || too_large {
+                if !self.recursion_stopped {
+                    self.recursion_stopped = true;
+                    let message = if too_many {
                         format!(
                             "Class template '{template_name}' is instantiated inside its own \
                              instances more than {} times; the rest are not expanded",
                             super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES
-                        ),
+                        )
+                    } else {
+                        format!(
+                            "The instances of class template '{template_name}' inside its own \
+                             instances make more than {} tokens; the rest are not expanded",
+                            super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS
+                        )
+                    };
+                    self.diagnostics.push(Diagnostic::error(
+                        head.file,
+                        Self::range(head),
+                        "expansion-limit",
+                        message,
                     ));
                 }
                 self.emit_runaway_instance(template_name, head, &name, &after, has_body);
@@ -290,6 +303,9 @@ impl Preprocessor<'_> {
                 expansion,
             });
             self.template_depth += 1;
+            if recursive {
+                self.recursive_bodies.push(expansion);
+            }
         }
         // Else the body would hold the parameter's uses with nothing in them, each a mistake
         // of its own: the instance is made without it.

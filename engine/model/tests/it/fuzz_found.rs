@@ -288,3 +288,17 @@ fn an_argument_that_doubles_inside_nested_instances_is_stopped() {
     );
     assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
 }
+
+/// The preprocess target's input that took 3 s to analyse
+/// (`recursive_instances_each_including_many_files.bin`): a hundred instances of a template
+/// inside its own instances, each body including some eighty files, made a 1.3 MB unit with
+/// 22,000 preprocessor errors. The tokens such instances bring are now bounded (20,000).
+#[test]
+fn recursive_instances_that_include_many_files_are_stopped_by_their_tokens() {
+    let analysis = analyze_kept_input("recursive_instances_each_including_many_files.bin");
+    assert!(
+        analysis.unit.text.len() < 400_000,
+        "the unit is {} bytes",
+        analysis.unit.text.len()
+    );
+}

@@ -296,6 +296,42 @@ fn a_template_that_instantiates_itself_twice_is_stopped() {
 }
 
 #[test]
+fn large_instances_of_a_template_inside_its_own_instances_are_stopped() {
+    // A binary tree of instances, ended by `#if` on a parameter at depth 8 (255 instances),
+    // each reading 1,000 tokens from a file after making its two children: the token bound
+    // (20,000) stops the recursion before the hundredth instance, and the bodies still open no
+    // longer read their includes.
+    let mut files = MemoryFiles::new();
+    files.insert(
+        "/m/main.any",
+        "#class_template T(N = 1) {\n  #if N < 8\n  T a(N = N + 1) = {};\n  T b(N = N + 1) = {};\n  #endif\n#include \"part.any\"\n};\nMain = { T t = {}; };\n",
+    );
+    let part: String = (0..200).map(|i| format!("AnyVar v{i} = 1;\n")).collect();
+    files.insert("/m/part.any", &part);
+    let analysis = analysed(&files);
+    let messages: Vec<_> = analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == "expansion-limit")
+        .map(|d| d.message.as_str())
+        .collect();
+    assert_eq!(messages.len(), 2, "{messages:?}");
+    assert!(
+        messages[0].contains("'T' inside its own instances make more than 20000 tokens"),
+        "{messages:?}"
+    );
+    assert!(
+        messages[1].contains("it and the rest like it are not read"),
+        "{messages:?}"
+    );
+    assert!(
+        analysis.unit.text.len() < 400_000,
+        "the unit is {} bytes",
+        analysis.unit.text.len()
+    );
+}
+
+#[test]
 fn a_template_argument_past_the_token_bound_is_an_error() {
     // 20,001 tokens in one argument: far past any model's (AMMR's largest is 27 tokens).
     let value = vec!["1"; 10_001].join("+");
