@@ -69,6 +69,11 @@ impl Preprocessor<'_> {
             self.emit(&token);
             if !self.recursive_bodies.is_empty() {
                 self.recursive_template_tokens += 1;
+                if self.recursive_template_tokens
+                    == super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS + 1
+                {
+                    self.stop_recursive_bodies(&token);
+                }
             }
             if self.emitted_tokens > MAX_UNIT_TOKENS {
                 self.gave_up = true;

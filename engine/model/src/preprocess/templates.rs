@@ -315,6 +315,46 @@ impl Preprocessor<'_> {
         true
     }
 
+    /// Past the token bound of recursive instances: the rest of every recursive instance body
+    /// being read is dropped (a chain of such instances, each at the end of the one before,
+    /// would otherwise bring its whole body once per level, up to the nesting bound), and no
+    /// more such instances are made.
+    pub(super) fn stop_recursive_bodies(&mut self, at: &PTok) {
+        let Some(&outermost) = self.recursive_bodies.first() else {
+            return;
+        };
+        let template_name = self
+            .expansions
+            .get(outermost as usize)
+            .map(|expansion| expansion.name.clone())
+            .unwrap_or_default();
+        if !self.recursion_stopped {
+            self.recursion_stopped = true;
+            self.diagnostics.push(Diagnostic::error(
+                at.file,
+                Self::range(at),
+                "expansion-limit",
+                format!(
+                    "The instances of class template '{template_name}' inside its own \
+                     instances make more than {} tokens; the rest are not expanded",
+                    super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS
+                ),
+            ));
+        }
+        let Some(first) = self
+            .frames
+            .iter()
+            .position(|frame| frame.expansion == outermost && frame.scope.is_some())
+        else {
+            return;
+        };
+        for frame in &mut self.frames[first..] {
+            if matches!(frame.tokens, FrameTokens::Tokens(_)) {
+                frame.pos = frame.len();
+            }
+        }
+    }
+
     /// How many class template instances `head` stands inside, counted on the chain of
     /// expansions it came from (up to [`MAX_TEMPLATE_NESTING`]). The body frames count the
     /// same nesting for instances made with a body; this also counts the instances made

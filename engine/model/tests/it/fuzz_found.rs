@@ -302,3 +302,18 @@ fn recursive_instances_that_include_many_files_are_stopped_by_their_tokens() {
         analysis.unit.text.len()
     );
 }
+
+/// The front-end target's input that took over a second (`recursive_instances_nested_at_their_bodies_end.bin`):
+/// a chain of instances of a template inside its own instances, each at its body's end, so
+/// that every level's body reached the unit once more (110,000 tokens from 2 KB) after the
+/// recursion's token bound had stopped new instances. The bodies still being read are now cut
+/// off at the bound.
+#[test]
+fn a_chain_of_recursive_instances_is_cut_off_at_the_token_bound() {
+    let analysis = analyze_kept_input("recursive_instances_nested_at_their_bodies_end.bin");
+    assert!(
+        analysis.unit.text.len() < 150_000,
+        "the unit is {} bytes",
+        analysis.unit.text.len()
+    );
+}

@@ -299,8 +299,8 @@ fn a_template_that_instantiates_itself_twice_is_stopped() {
 fn large_instances_of_a_template_inside_its_own_instances_are_stopped() {
     // A binary tree of instances, ended by `#if` on a parameter at depth 8 (255 instances),
     // each reading 1,000 tokens from a file after making its two children: the token bound
-    // (20,000) stops the recursion before the hundredth instance, and the bodies still open no
-    // longer read their includes.
+    // (20,000) stops the recursion before the hundredth instance, and drops the rest of the
+    // bodies still being read.
     let mut files = MemoryFiles::new();
     files.insert(
         "/m/main.any",
@@ -315,17 +315,13 @@ fn large_instances_of_a_template_inside_its_own_instances_are_stopped() {
         .filter(|d| d.code == "expansion-limit")
         .map(|d| d.message.as_str())
         .collect();
-    assert_eq!(messages.len(), 2, "{messages:?}");
+    assert_eq!(messages.len(), 1, "{messages:?}");
     assert!(
         messages[0].contains("'T' inside its own instances make more than 20000 tokens"),
         "{messages:?}"
     );
     assert!(
-        messages[1].contains("it and the rest like it are not read"),
-        "{messages:?}"
-    );
-    assert!(
-        analysis.unit.text.len() < 400_000,
+        analysis.unit.text.len() < 150_000,
         "the unit is {} bytes",
         analysis.unit.text.len()
     );
