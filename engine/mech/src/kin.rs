@@ -216,7 +216,14 @@ pub(crate) fn measure(
             to,
             kind,
             axes,
+            angular_velocity: false,
         } => rotational(system, state, *from, *to, *kind, *axes),
+        Measure::Rotational {
+            from,
+            to,
+            angular_velocity: true,
+            ..
+        } => angular_velocity_vector(system, state, *from, *to),
         Measure::PolyLine(points) => Ok(vec![plain(path_length(system, state, points)?)]),
         // A point inside a surface is the muscles' KIN7 warning, not a failure of the length.
         Measure::Wrapped { points, surfaces } => Ok(vec![plain(
@@ -480,6 +487,36 @@ fn rotational(
     }
 }
 
+/// An `AnyKinRotational` with `AngVelOnOff = On` (docs/mechanics.md §1.4): an xyz vector
+/// whatever its `Type` and axes. Component k moves with the relative angular velocity of the
+/// second frame about the first frame's axis k, so that a force on it is a moment about that
+/// axis; its value is the rotation vector's component k (I: its first-order equal).
+fn angular_velocity_vector(
+    system: &MechSystem,
+    state: &State,
+    from: Option<usize>,
+    to: usize,
+) -> Result<Vec<Component>, String> {
+    let values = rotational(system, state, from, to, RotationKind::Vector, [2, 1, 0])?;
+    let r = relative_rotation(system, state, from, to);
+    // Ṙ Rᵀ is the skew matrix of the angular velocity in the first frame: ω_k is its entry
+    // (j, i) for the cyclic (i, j) after k, and its gradient is Σ_q R[i][q] ∇R[j][q].
+    Ok(values
+        .into_iter()
+        .enumerate()
+        .map(|(k, value)| {
+            let (i, j) = cyclic(k);
+            let mut omega = Scalar::constant(value.s.v, value.s.g.len());
+            for (along, turning) in r[i].iter().zip(&r[j]) {
+                omega.g += &turning.g * along.v;
+                omega.d += turning.d * along.v;
+                omega.c += turning.c * along.v + turning.d * along.d;
+            }
+            plain(omega)
+        })
+        .collect())
+}
+
 /// One constraint equation: its component and the prescribed position, velocity and
 /// acceleration.
 pub(crate) type Equation = (Component, (f64, f64, f64));
@@ -522,6 +559,7 @@ fn is_whole_cardan(measure: &Measure) -> bool {
         Measure::Rotational {
             kind: RotationKind::AxesAngles,
             axes,
+            angular_velocity: false,
             ..
         } => axes[0] != axes[2],
         Measure::Org { parts, select } => {

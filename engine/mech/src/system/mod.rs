@@ -192,6 +192,9 @@ pub enum Measure {
         kind: RotationKind,
         /// `Axis1`, `Axis2`, `Axis3`.
         axes: [Axis; 3],
+        /// `AngVelOnOff = On`: the components are the angular velocity's about the first
+        /// frame's x, y and z axes, whatever `kind` and `axes` say (docs/mechanics.md §1.4).
+        angular_velocity: bool,
     },
     /// `AnyKinCoM`: the centre of mass of these segments, in global coordinates.
     CoM(Vec<usize>),
@@ -247,8 +250,12 @@ impl Measure {
         match self {
             Measure::Joint(geometry) => geometry.kind.coordinates(),
             Measure::Linear { .. } => 3,
-            Measure::Rotational { kind, .. } => {
-                if *kind == RotationKind::EulerParam {
+            Measure::Rotational {
+                kind,
+                angular_velocity,
+                ..
+            } => {
+                if *kind == RotationKind::EulerParam && !angular_velocity {
                     4
                 } else {
                     3

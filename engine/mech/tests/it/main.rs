@@ -3,6 +3,7 @@
 
 mod common;
 mod mech_3e;
+mod mech_angular_velocity;
 mod mech_arm;
 mod mech_bike;
 mod mech_cancel;

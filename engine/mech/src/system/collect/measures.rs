@@ -342,11 +342,15 @@ impl Collector<'_> {
             );
             return None;
         }
+        // AMMR's joint muscles rely on it ("AngVelOnOff = On use the normal xyz sequence"):
+        // their `dof = 2` is the turn about z, the one its revolute joints leave free.
+        let angular_velocity = self.number_or(id, "AngVelOnOff", 0.0) != 0.0;
         Some(Measure::Rotational {
             from,
             to,
             kind,
             axes,
+            angular_velocity,
         })
     }
 
