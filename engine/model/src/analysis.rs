@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use tree_sitter::{Node, Tree};
 
+use crate::bvh::add_bvh_objects;
 use crate::catalog::catalog;
 use crate::check::CheckState;
 use crate::datafile::{DATA_FILE_MALFORMED, DATA_FILE_NOT_FOUND, DataFiles, read_data_files};
@@ -256,6 +257,7 @@ impl Settings<'_> {
         let mut made = add_c3d_objects(self.provider, &unit, &mut model, catalog());
         let tables = add_input_file_objects(self.provider, &unit, &mut model, catalog());
         made.merge(tables);
+        made.merge(add_bvh_objects(self.provider, &unit, &mut model, catalog()));
         // The data files depend on the model alone: read before the checks, so that `beside`
         // sees them.
         let (data_files, mut unreadable) = read_data_files(self.provider, &unit, &model, catalog());

@@ -31,7 +31,7 @@
 use crate::catalog::Catalog;
 use crate::datafile::{DATA_FILE_MALFORMED, DATA_FILE_NOT_FOUND, table};
 use crate::eval::{Evaluator, Value};
-use crate::mocap::Made;
+use crate::mocap::{Made, plan_inputs};
 use crate::model::{Expr, ExprKind, Model, ObjectId, Segment};
 use crate::preprocess::Unit;
 use anyscript_syntax::diagnostics::Diagnostic;
@@ -54,35 +54,15 @@ pub(crate) fn add_input_file_objects(
     model: &mut Model,
     catalog: &Catalog,
 ) -> Made {
-    let readers: Vec<ObjectId> = (0..model.objects().len())
-        .map(|index| ObjectId(index as u32))
-        .filter(|&id| catalog.is_subclass_of(&model.object(id).class, INPUT_FILE_CLASS))
-        .collect();
-    let mut made = Made {
-        inputs: Vec::new(),
-        diagnostics: Vec::new(),
-    };
-    if readers.is_empty() {
-        return made;
-    }
-    let mut plans = Vec::new();
-    {
-        let mut evaluator = Evaluator::new(model, catalog);
-        evaluator.record_reads();
-        let mut sources = SourceDb::new(provider);
-        for &reader in &readers {
-            let mut stack = vec![reader];
-            while let Some(id) = stack.pop() {
-                made.inputs.push(id);
-                stack.extend(model.object(id).children.iter().copied());
-            }
-            if let Some(plan) = read(model, unit, &mut evaluator, &mut sources, reader, &mut made) {
-                plans.push(plan);
-            }
-        }
-        made.inputs
-            .extend(evaluator.take_reads().into_iter().map(|(_, read)| read));
-    }
+    let mut made = Made::default();
+    let plans = plan_inputs(
+        provider,
+        model,
+        catalog,
+        INPUT_FILE_CLASS,
+        &mut made,
+        |evaluator, sources, reader, made| read(model, unit, evaluator, sources, reader, made),
+    );
     for (reader, site, read) in plans {
         add_members(model, reader, &site, read.as_ref());
     }

@@ -9,14 +9,15 @@
 //! - [`interp`]: interpolation in time (`AnyFunInterpol`, the interpolation drivers), shared
 //!   by load-time calls and the mechanics;
 //! - [`check`]: the diagnostics of every layer;
-//! - [`datafile`], [`inputfile`] and [`mocap`]: the data files, `AnyInputFile` tables and C3D
-//!   inputs a model reads at load time;
+//! - [`datafile`], [`inputfile`], [`mocap`] and [`bvh`]: the data files, `AnyInputFile`
+//!   tables, C3D and BVH inputs a model reads at load time;
 //! - [`analysis`]: the API: [`analysis::analyze`] and the incremental
 //!   [`analysis::analyze_after`];
 //! - [`enclosing`]: the object each diagnostic belongs to, for AnyBody's message lines;
 //! - [`workspace`]: which files of a folder are models, and the walk that finds them.
 
 pub mod analysis;
+pub mod bvh;
 pub mod catalog;
 pub mod check;
 pub mod datafile;

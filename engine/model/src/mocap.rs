@@ -53,11 +53,25 @@ pub const C3D_UNREADABLE: &str = "c3d-unreadable";
 /// The class whose objects read C3D files.
 const C3D_CLASS: &str = "AnyInputC3D";
 
-/// One object to add: its place under the `AnyInputC3D` object, its class and its value.
-struct Planned {
+/// One object to add: its place under the object that reads the file, its class and its value.
+pub(crate) struct Planned {
     path: Vec<String>,
     class: &'static str,
     value: Option<Expr>,
+    /// Whether its value reads names as a statement in its parent's body would.
+    reads_parent: bool,
+}
+
+impl Planned {
+    /// The object `class` at `path`, with `value` if it has one.
+    pub(crate) fn new(path: &[&str], class: &'static str, value: Option<Expr>) -> Planned {
+        Planned {
+            path: path.iter().map(|s| (*s).to_owned()).collect(),
+            class,
+            value,
+            reads_parent: false,
+        }
+    }
 }
 
 /// The settings of an `AnyInputC3D` that shape its trajectories.
@@ -76,6 +90,7 @@ struct Settings {
 const DEFAULT_WEIGHT_TRANSITION_TIME: f64 = 0.1;
 
 /// What making the objects found.
+#[derive(Default)]
 pub(crate) struct Made {
     /// The objects whose values the made objects depend on (an edit of one of them means
     /// making them again).
@@ -94,6 +109,45 @@ impl Made {
     }
 }
 
+/// Plans the objects every object of `class` (or of a subclass) in `model` makes from its file:
+/// `plan` is called for each with one evaluator, which records what it reads, and the files'
+/// sources. Every member of such an object, and every object its planning read, goes into
+/// `made.inputs`: an edit of one of them means making the objects again.
+pub(crate) fn plan_inputs<P>(
+    provider: &dyn FileProvider,
+    model: &Model,
+    catalog: &Catalog,
+    class: &str,
+    made: &mut Made,
+    mut plan: impl FnMut(&mut Evaluator<'_>, &mut SourceDb<'_>, ObjectId, &mut Made) -> Option<P>,
+) -> Vec<P> {
+    let inputs_of: Vec<ObjectId> = (0..model.objects().len())
+        .map(|index| ObjectId(index as u32))
+        .filter(|&id| catalog.is_subclass_of(&model.object(id).class, class))
+        .collect();
+    let mut plans = Vec::new();
+    if inputs_of.is_empty() {
+        return plans;
+    }
+    let mut evaluator = Evaluator::new(model, catalog);
+    evaluator.record_reads();
+    let mut sources = SourceDb::new(provider);
+    for &object in &inputs_of {
+        // Every member of the object shapes what it makes.
+        let mut stack = vec![object];
+        while let Some(id) = stack.pop() {
+            made.inputs.push(id);
+            stack.extend(model.object(id).children.iter().copied());
+        }
+        if let Some(planned) = plan(&mut evaluator, &mut sources, object, made) {
+            plans.push(planned);
+        }
+    }
+    made.inputs
+        .extend(evaluator.take_reads().into_iter().map(|(_, read)| read));
+    plans
+}
+
 /// Adds to `model` the objects of every `AnyInputC3D` whose file reads.
 pub(crate) fn add_c3d_objects(
     provider: &dyn FileProvider,
@@ -101,36 +155,15 @@ pub(crate) fn add_c3d_objects(
     model: &mut Model,
     catalog: &Catalog,
 ) -> Made {
-    let inputs_of: Vec<ObjectId> = (0..model.objects().len())
-        .map(|index| ObjectId(index as u32))
-        .filter(|&id| catalog.is_subclass_of(&model.object(id).class, C3D_CLASS))
-        .collect();
-    let mut made = Made {
-        inputs: Vec::new(),
-        diagnostics: Vec::new(),
-    };
-    if inputs_of.is_empty() {
-        return made;
-    }
-    let mut plans = Vec::new();
-    {
-        let mut evaluator = Evaluator::new(model, catalog);
-        evaluator.record_reads();
-        let mut sources = SourceDb::new(provider);
-        for &object in &inputs_of {
-            // Every member of the object shapes what it makes.
-            let mut stack = vec![object];
-            while let Some(id) = stack.pop() {
-                made.inputs.push(id);
-                stack.extend(model.object(id).children.iter().copied());
-            }
-            if let Some(plan) = plan(model, unit, &mut evaluator, &mut sources, object, &mut made) {
-                plans.push(plan);
-            }
-        }
-        made.inputs
-            .extend(evaluator.take_reads().into_iter().map(|(_, read)| read));
-    }
+    let mut made = Made::default();
+    let plans = plan_inputs(
+        provider,
+        model,
+        catalog,
+        C3D_CLASS,
+        &mut made,
+        |evaluator, sources, object, made| plan(model, unit, evaluator, sources, object, made),
+    );
     let mut analog = Vec::new();
     for plan in plans {
         let Plan {
@@ -140,26 +173,13 @@ pub(crate) fn add_c3d_objects(
             channels,
         } = plan;
         analog.push((object, site.clone(), channels));
-        for item in planned {
-            let mut parent = object;
-            let Some((name, folders)) = item.path.split_last() else {
-                continue;
-            };
-            for folder in folders {
-                // The markers are exactly the file's labels; every other folder may have
-                // members AnyBody makes and this does not.
-                let closed = folder == "Markers"
-                    || (item.path.first().is_some_and(|first| first == "Analog")
-                        && matches!(folder.as_str(), "Data" | "DataFiltered"));
-                parent = match model.child(parent, folder) {
-                    Some(existing) => existing,
-                    None => {
-                        model.add_generated(parent, folder, "AnyFolder", None, site.clone(), closed)
-                    }
-                };
-            }
-            model.add_generated(parent, name, item.class, item.value, site.clone(), false);
-        }
+        // The markers are exactly the file's labels; every other folder may have members
+        // AnyBody makes and this does not.
+        add_planned(model, object, planned, &site, |path, folder| {
+            folder == "Markers"
+                || (path.first().is_some_and(|first| first == "Analog")
+                    && matches!(folder, "Data" | "DataFiltered"))
+        });
     }
     add_filtered_channels(model, catalog, analog, &mut made);
     made.inputs.sort_unstable();
@@ -343,7 +363,7 @@ fn plan(
 }
 
 /// The identifier a member is set to (`Type = LowPass;`), if it is set to one.
-fn identifier(model: &Model, member: ObjectId) -> Option<String> {
+pub(crate) fn identifier(model: &Model, member: ObjectId) -> Option<String> {
     let site = Evaluator::winning_site(model, member)?;
     match &site.expr_unplaced().kind {
         ExprKind::Path { segments, .. } => segments.last().map(|s| s.name.clone()),
@@ -354,7 +374,7 @@ fn identifier(model: &Model, member: ObjectId) -> Option<String> {
 /// The Butterworth filter of the `AnyFunButterworthFilter` object `filter` for samples at
 /// `rate` Hz: its cutoff `Fc` in Hz, or `W`, the cutoff over half the sampling rate (AMMR's
 /// analog filter sets `W`); `what` names it in a message.
-fn butterworth_of(
+pub(crate) fn butterworth_of(
     model: &Model,
     evaluator: &mut Evaluator<'_>,
     filter: ObjectId,
@@ -487,7 +507,7 @@ fn settings(
 }
 
 /// `label` as an AnyScript name.
-fn object_name(label: &str) -> String {
+pub(crate) fn object_name(label: &str) -> String {
     let mut name: String = label
         .trim()
         .chars()
@@ -611,29 +631,29 @@ fn filled(samples: &[Option<[f64; 3]>]) -> Option<Vec<[f64; 3]>> {
 
 fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
     let mut out = Vec::new();
-    let mut add = |path: &[&str], class: &'static str, value: Option<Expr>| {
-        out.push(Planned {
-            path: path.iter().map(|s| (*s).to_owned()).collect(),
-            class,
-            value,
-        });
+    let add = |out: &mut Vec<Planned>, path: &[&str], class: &'static str, value: Option<Expr>| {
+        out.push(Planned::new(path, class, value));
     };
     add(
+        &mut out,
         &["Header", "FirstFrameNo"],
         "AnyInt",
         Some(number(c3d.first_frame as f64, site)),
     );
     add(
+        &mut out,
         &["Header", "LastFrameNo"],
         "AnyInt",
         Some(number(c3d.last_frame as f64, site)),
     );
     add(
+        &mut out,
         &["Header", "VideoFrameRate"],
         "AnyVar",
         Some(number(c3d.frame_rate, site)),
     );
     add(
+        &mut out,
         &["Header", "NoAnalogSamplesPer3DFrame"],
         "AnyInt",
         Some(number(c3d.analog_per_frame as f64, site)),
@@ -643,12 +663,14 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
         .collect();
     // The frames' times (AMMR's residual weights are sampled at `Points.Abscissa.t`).
     add(
+        &mut out,
         &["Points", "Abscissa", "t"],
         "AnyVector",
         Some(vector(&times, site)),
     );
     if !settings.has_weight_transition_time {
         add(
+            &mut out,
             &["WeightTransitionTime"],
             "AnyVar",
             Some(number(DEFAULT_WEIGHT_TRANSITION_TIME, site)),
@@ -666,6 +688,7 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
             continue;
         };
         add(
+            &mut out,
             &["Points", "Markers", marker.as_str(), "Residual"],
             "AnyVector",
             Some(vector(&residual, site)),
@@ -678,50 +701,13 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
                 filter.apply(row, *zero_phase, *automatic);
             }
         }
-        // The samples the trajectory interpolates, one row per frame (**I**: AMMR reads a
-        // marker's `Pos` as its positions).
-        add(
-            &["Points", "Markers", marker.as_str(), "Pos"],
-            "AnyMatrix",
-            Some(literal(
-                ExprKind::Array(
-                    (0..times.len())
-                        .map(|k| vector(&[rows[0][k], rows[1][k], rows[2][k]], site))
-                        .collect(),
-                ),
-                site,
-            )),
-        );
-        let function = ["Points", "Markers", marker.as_str(), "PosInterpol"];
-        add(&function, "AnyFunInterpol", None);
-        let member = |last: &'static str| {
-            let mut path = function.to_vec();
-            path.push(last);
-            path
-        };
-        match settings.spline_order {
-            Some(order) => {
-                add(&member("Type"), "AnyEnum", Some(name("Bspline", site)));
-                add(
-                    &member("BsplineOrder"),
-                    "AnyInt",
-                    Some(number(order as f64, site)),
-                );
-            }
-            None => add(
-                &member("Type"),
-                "AnyEnum",
-                Some(name("PiecewiseLinear", site)),
-            ),
-        }
-        add(&member("T"), "AnyVector", Some(vector(&times, site)));
-        add(
-            &member("Data"),
-            "AnyMatrix",
-            Some(literal(
-                ExprKind::Array(rows.iter().map(|row| vector(row, site)).collect()),
-                site,
-            )),
+        trajectory(
+            &["Points", "Markers", marker.as_str()],
+            &times,
+            &rows,
+            settings.spline_order,
+            site,
+            &mut out,
         );
     }
     // The analog channels (force plates, EMG): `AnalogLabels` names each as an AnyScript
@@ -731,6 +717,7 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
     // ([`add_filtered_channels`]).
     let channels = unique_names(&c3d.analog_labels, &settings.unique);
     add(
+        &mut out,
         &["AnalogLabels"],
         "AnyStringArray",
         Some(literal(
@@ -745,6 +732,7 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
     );
     for (samples, channel) in c3d.analog.iter().zip(&channels) {
         add(
+            &mut out,
             &["Analog", "Data", channel.as_str()],
             "AnyVector",
             Some(vector(samples, site)),
@@ -773,12 +761,116 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
             ),
         };
         add(
+            &mut out,
             &["Groups", group.as_str(), parameter_name.as_str(), "Data"],
             "AnyVar",
             Some(value),
         );
     }
     out
+}
+
+/// The samples of a trajectory and its interpolation under `prefix`: `Pos`, one row per frame
+/// (**I**: AMMR reads a marker's `Pos'` as the rows of its positions), and `PosInterpol`, the
+/// `AnyFunInterpol` of time through them, a B-spline of `spline_order` or piecewise linear;
+/// `rows` holds the x, y and z samples.
+pub(crate) fn trajectory(
+    prefix: &[&str],
+    times: &[f64],
+    rows: &[Vec<f64>],
+    spline_order: Option<usize>,
+    site: &Range<u32>,
+    out: &mut Vec<Planned>,
+) {
+    let at = |last: &[&'static str]| -> Vec<&str> { prefix.iter().chain(last).copied().collect() };
+    // `Pos` is the interpolation's data transposed, read when asked: the samples are kept once.
+    let data = literal(
+        ExprKind::Path {
+            dots: 0,
+            segments: ["PosInterpol", "Data"]
+                .map(|text| Segment {
+                    name: text.to_owned(),
+                    range: site.clone(),
+                })
+                .to_vec(),
+        },
+        site,
+    );
+    out.push(Planned {
+        reads_parent: true,
+        ..Planned::new(
+            &at(&["Pos"]),
+            "AnyMatrix",
+            Some(literal(ExprKind::Transpose(Box::new(data)), site)),
+        )
+    });
+    out.push(Planned::new(&at(&["PosInterpol"]), "AnyFunInterpol", None));
+    match spline_order {
+        Some(order) => {
+            out.push(Planned::new(
+                &at(&["PosInterpol", "Type"]),
+                "AnyEnum",
+                Some(name("Bspline", site)),
+            ));
+            out.push(Planned::new(
+                &at(&["PosInterpol", "BsplineOrder"]),
+                "AnyInt",
+                Some(number(order as f64, site)),
+            ));
+        }
+        None => out.push(Planned::new(
+            &at(&["PosInterpol", "Type"]),
+            "AnyEnum",
+            Some(name("PiecewiseLinear", site)),
+        )),
+    }
+    out.push(Planned::new(
+        &at(&["PosInterpol", "T"]),
+        "AnyVector",
+        Some(vector(times, site)),
+    ));
+    out.push(Planned::new(
+        &at(&["PosInterpol", "Data"]),
+        "AnyMatrix",
+        Some(literal(
+            ExprKind::Array(rows.iter().map(|row| vector(row, site)).collect()),
+            site,
+        )),
+    ));
+}
+
+/// Adds `planned` under `object`, each at its path: the folders on the way are those already
+/// there, or new `AnyFolder`s, closed where `closed` says so (given the path and the folder).
+pub(crate) fn add_planned(
+    model: &mut Model,
+    object: ObjectId,
+    planned: Vec<Planned>,
+    site: &Range<u32>,
+    closed: impl Fn(&[String], &str) -> bool,
+) {
+    for item in planned {
+        let mut parent = object;
+        let Some((name, folders)) = item.path.split_last() else {
+            continue;
+        };
+        for folder in folders {
+            parent = match model.child(parent, folder) {
+                Some(existing) => existing,
+                None => {
+                    let closed = closed(&item.path, folder);
+                    model.add_generated(parent, folder, "AnyFolder", None, site.clone(), closed)
+                }
+            };
+        }
+        match item.value {
+            Some(value) if item.reads_parent => {
+                model.add_generated_reading_parent(parent, name, item.class, value, site.clone());
+            }
+            value => {
+                model.add_generated(parent, name, item.class, value, site.clone(), false);
+            }
+        }
+    }
 }
 
 /// Whether an edit of `changed` can change what [`add_c3d_objects`] made from `inputs`.

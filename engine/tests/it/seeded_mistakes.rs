@@ -1220,7 +1220,7 @@ fn mechanics_warnings() {
 /// Codes of the registry that no case seeds, each for a reason: `expansion-limit` and
 /// `nesting-too-deep` need models made to hit a limit (a runaway macro, 4,000 levels of nesting),
 /// which `anyscript-model`'s `limits` tests build; the arm
-/// model has no fatal `AnyMessage`, no landmark-fitted transformation and no data, table or C3D file,
+/// model has no fatal `AnyMessage`, no landmark-fitted transformation and no data, table, C3D or BVH file,
 /// so those codes are triggered by the registry's examples instead (the front end's
 /// `diagnostic_codes` test loads each one); `study-run` comes from running a study, and the
 /// last two from `lsp-check`'s test files, neither of which this test does.
@@ -1232,6 +1232,7 @@ const NOT_SEEDED: &[&str] = &[
     "data-file-not-found",
     "data-file-malformed",
     "c3d-unreadable",
+    "bvh-unreadable",
     "study-run",
     "expected-error-not-found",
     "test-header",

@@ -735,6 +735,21 @@ impl Model {
         id
     }
 
+    /// Makes `id` an object of the data file whose `FileName` statement is `site`, of class
+    /// `class`, when the model left it a member of unknown class: an object the model reaches
+    /// only through re-opens of what a data file makes (`Seg = { AnyRefNode N = {...}; };` on a
+    /// segment of a BVH file) is made while the model is built, before the file is read; the
+    /// file then says what it is. Anything else is left as the model has it.
+    pub fn adopt_as_generated(&mut self, id: ObjectId, class: &str, site: Range<u32>) {
+        let object = self.object(id);
+        if object.kind == ObjectKind::Member && object.class.is_empty() {
+            let object = self.object_mut(id);
+            object.class = Arc::from(class);
+            object.kind = ObjectKind::Generated;
+            object.statement = Some(site);
+        }
+    }
+
     /// Whether any object was made from a data file ([`Self::add_generated`]).
     pub fn has_generated(&self) -> bool {
         self.objects

@@ -374,6 +374,13 @@ pub const CODES: &[Code] = &[
     ),
     // Data files.
     code(
+        "bvh-unreadable",
+        Error,
+        DataFiles,
+        "An `AnyInputBVH` file is not a BVH file (its line is named), or the object's settings cannot be used with it.",
+        "//- main.any\nMain = { AnyInputBVH BVH = { FileName = \"Walk.bvh\"; }; };\n//- Walk.bvh\nnot a BVH file",
+    ),
+    code(
         "c3d-unreadable",
         Error,
         DataFiles,
