@@ -285,3 +285,25 @@ fn virtual_markers_drive_a_body_along_the_file() {
         );
     }
 }
+
+#[test]
+fn an_edit_of_a_marker_node_makes_its_trajectory_again() {
+    use engine::analysis::{Reuse, analyze_after};
+    let main = model("");
+    let mut files = MemoryFiles::new();
+    files.insert("/m/main.any", &main);
+    files.insert("/m/walk.bvh", WALK);
+    let options = AnalysisOptions::default();
+    let first = analyze(&files, "/m/main.any", &options);
+    let pos = |analysis: &Analysis| numbers(&value(analysis, "Main.BVH.Markers.Foot.Pos"));
+    // The node the marker sits on is read when the trajectory is made: moving it makes the
+    // trajectory again, as a fresh analysis makes it.
+    let moved = main.replace("+ {0.1, 0, 0}", "+ {0.2, 0, 0}");
+    files.insert("/m/main.any", &moved);
+    let edited = analyze_after(&files, "/m/main.any", &options, Some(&first));
+    assert_ne!(edited.reuse(), Reuse::PatchedValue);
+    assert_ne!(pos(&edited), pos(&first));
+    assert_eq!(pos(&edited), pos(&analysis(&moved, Some(WALK))));
+    // At frame 0 the knee is unturned: the foot moved by 0.1 along x.
+    assert!((pos(&edited)[0] - 0.2).abs() < 1e-12, "{:?}", pos(&edited));
+}
