@@ -45,7 +45,7 @@ use crate::mocap::{
     Made, Planned, add_planned, butterworth_of, identifier, object_name, plan_inputs, trajectory,
 };
 use crate::model::{Expr, ExprKind, Model, ObjectId};
-use crate::preprocess::Unit;
+use crate::preprocess::{SourceLocation, Unit};
 use anyscript_formats::bvh::{Bvh, Pose, apply, product};
 use anyscript_formats::filter::Butterworth;
 use anyscript_syntax::diagnostics::Diagnostic;
@@ -83,6 +83,9 @@ struct Read {
     last: usize,
     filter: Option<(Butterworth, bool, bool)>,
     spline_order: Option<usize>,
+    /// Where the file is named, and the name as written, for a message.
+    location: Option<SourceLocation>,
+    file_name: String,
 }
 
 /// Adds to `model` the objects of every `AnyInputBVH` whose file reads.
@@ -121,9 +124,30 @@ pub(crate) fn add_bvh_objects(
         let placed = reads
             .iter()
             .map(|read| {
-                let frame = number_at(model, &mut evaluator, read.object, "InitialPos_FrameNo")
-                    .filter(|frame| frame.fract() == 0.0 && *frame >= 0.0)
-                    .map_or(read.first, |frame| frame as usize);
+                let frames = read.bvh.frame_count();
+                let frame = match number_at(model, &mut evaluator, read.object, "InitialPos_FrameNo")
+                {
+                    None => read.first,
+                    Some(frame) if frame.fract() == 0.0 && (0.0..frames as f64).contains(&frame) => {
+                        frame as usize
+                    }
+                    Some(frame) => {
+                        // The segments are posed at the first frame read instead.
+                        if let Some(location) = &read.location {
+                            made.diagnostics.push(Diagnostic::error(
+                                location.file,
+                                location.range.clone(),
+                                BVH_UNREADABLE,
+                                format!(
+                                    "'{}' : InitialPos_FrameNo = {frame} is not a frame of the file (0 to {})",
+                                    read.file_name,
+                                    frames.saturating_sub(1)
+                                ),
+                            ));
+                        }
+                        read.first
+                    }
+                };
                 let (origin, axes) = global_frame(model, &mut evaluator, read.object);
                 (frame, origin, axes)
             })
@@ -259,6 +283,8 @@ fn read(
     match settings(model, evaluator, object, bvh) {
         Ok(read) => Some(Read {
             site: statement,
+            location: Some(location),
+            file_name: name,
             ..read
         }),
         Err(message) => {
@@ -334,6 +360,8 @@ fn settings(
         last,
         filter,
         spline_order,
+        location: None,
+        file_name: String::new(),
     })
 }
 

@@ -193,6 +193,15 @@ fn a_malformed_or_missing_file_is_an_error_at_its_name() {
             .any(|(code, message)| code == "data-file-not-found" && message.contains("walk.bvh")),
         "{found:#?}"
     );
+    let found = errors(&analysis(
+        &model("").replace("InitialPos_FrameNo = 1;", "InitialPos_FrameNo = 2;"),
+        Some(WALK),
+    ));
+    assert!(
+        found.iter().any(|(code, message)| code == "bvh-unreadable"
+            && message.contains("InitialPos_FrameNo = 2 is not a frame of the file (0 to 1)")),
+        "{found:#?}"
+    );
     let found = errors(&analysis(&model("    StartFrame = 5;\n"), Some(WALK)));
     assert!(
         found
