@@ -171,9 +171,16 @@ pub fn schedule(
     }
     tokio::spawn(async move {
         let delay_ms = debounce(&lock(&state), &main, &analysis, &settings);
+        // Only a weak reference waits out the debounce, so that a burst of edits does not keep
+        // one superseded analysis alive per edit; the model's entry holds the current one.
+        let waiting = Arc::downgrade(&analysis);
+        drop(analysis);
         if delay_ms > 0 {
             tokio::time::sleep(std::time::Duration::from_millis(delay_ms)).await;
         }
+        let Some(analysis) = waiting.upgrade() else {
+            return;
+        };
         let Some(flag) = start(&state, &main, generation) else {
             return;
         };

@@ -196,12 +196,21 @@ pub fn schedule_load_warnings(
     generation: u64,
     analysis: Arc<Analysis>,
 ) {
+    // Only a weak reference waits out the delay: while edits come faster than it, each of
+    // them would otherwise keep its superseded analysis alive until its own delay ends (tens
+    // of analyses at typing speed, hundreds of MB on a full body). The current analysis is
+    // held by the model's entry, so the upgrade fails only for one that was replaced.
+    let waiting = Arc::downgrade(&analysis);
+    drop(analysis);
     tokio::spawn(async move {
         tokio::time::sleep(LOAD_WARNINGS_DELAY).await;
         let current = |state: &State| state.generation.get(&main).copied() == Some(generation);
         if !current(&lock(&state)) {
             return;
         }
+        let Some(analysis) = waiting.upgrade() else {
+            return;
+        };
         // The studies' information the lenses already made from this analysis is reused, and
         // what is made here is kept for them.
         let studies = mech::studies(&analysis);
