@@ -7,7 +7,34 @@ use std::time::Duration;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// mimalloc's `mi_option_purge_delay`. mimalloc keeps the numbering of its options across
+/// versions (a retired option keeps its place as `deprecated_*`): 15 in both the v2 and v3 the
+/// `libmimalloc-sys` crate builds.
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// Makes the allocator give freed memory back to the system at once, and keeps the process on
+/// small pages.
+///
+/// Each keystroke builds an analysis and frees the one it replaces (tens of MB on a full-body
+/// model): with mimalloc's default purge delay (one second) the freed pages stay resident while
+/// the user types, and the transparent huge pages mimalloc asks for count 2 MB resident for
+/// any part of them in use. On AMMR's StandingModel these two took the server's resident memory
+/// from about 250 to 480 MB over 400 edits (docs/performance.md, "The server's memory").
+fn configure_allocator() {
+    // SAFETY: `mi_option_set` is not thread safe; this runs first in `main`, before any other
+    // thread of the process exists.
+    unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, 0) };
+    // Linux's per-process switch; it covers the mappings made before it and tree-sitter's
+    // (glibc's) heap as well. Without it the kernel honours mimalloc's `MADV_HUGEPAGE`.
+    #[cfg(target_os = "linux")]
+    // SAFETY: a prctl with plain integer arguments; it changes only this process's flag.
+    unsafe {
+        libc::prctl(libc::PR_SET_THP_DISABLE, 1, 0, 0, 0);
+    }
+}
+
 fn main() {
+    configure_allocator();
     anyscript_lsp::guard::size_rayon_threads();
     // Requests and analyses walk syntax and model trees recursively: every thread of the
     // runtime (async workers and the blocking pool) gets the stack the engine's depth limits
