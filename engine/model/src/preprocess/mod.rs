@@ -175,8 +175,11 @@ pub struct Unit {
     pub files: Vec<SourceFile>,
     /// The main file.
     pub main: FileId,
-    /// The preprocessed token stream, printed.
-    pub text: String,
+    /// The preprocessed token stream, printed. Shared with the re-analysis after an edit that
+    /// leaves it as it is (a comment, blanks), which would otherwise copy it (3.9 MB on a full
+    /// body) per keystroke; an `Arc<String>` rather than an `Arc<str>` so that a text built as a
+    /// `String` (a full preprocessing, a splice) is shared without another copy.
+    pub text: Arc<String>,
     /// From unit text back to the files.
     pub map: SourceMap,
     /// Macro and template expansions the map refers to.
@@ -370,7 +373,7 @@ fn preprocess_into(
         return Unit {
             files: db.into_files(),
             main,
-            text: String::new(),
+            text: Arc::default(),
             map: SourceMap::default(),
             expansions: Vec::new(),
             includes: Vec::new(),
@@ -682,7 +685,7 @@ impl<'a> Preprocessor<'a> {
         Unit {
             files: self.db.into_files(),
             main: self.main,
-            text: self.text,
+            text: Arc::new(self.text),
             map: SourceMap::new(self.map),
             expansions: self.expansions,
             includes: self.includes,

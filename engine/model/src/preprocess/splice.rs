@@ -392,7 +392,14 @@ fn patch(
     text.push_str(&previous.text[text_done..]);
     map.copy(entries_done..entries.len(), delta);
     Spliced {
-        unit: moved_unit(previous, file, new_text, &file_edit, text, map.finish()),
+        unit: moved_unit(
+            previous,
+            file,
+            new_text,
+            &file_edit,
+            Arc::new(text),
+            map.finish(),
+        ),
         file,
         file_edit,
         unit_edits,
@@ -406,7 +413,7 @@ fn moved_unit(
     file: FileId,
     new_text: Arc<str>,
     file_edit: &TextEdit,
-    text: String,
+    text: Arc<String>,
     map: SourceMap,
 ) -> Unit {
     // A range of a file moves only in the edited file.
