@@ -39,10 +39,10 @@ use std::collections::HashMap;
 use std::ops::Range;
 
 use crate::catalog::Catalog;
-use crate::datafile::DATA_FILE_NOT_FOUND;
 use crate::eval::{Evaluator, Value};
 use crate::mocap::{
-    Made, Planned, add_planned, butterworth_of, identifier, object_name, plan_inputs, trajectory,
+    Made, NamedFile, Planned, add_planned, butterworth_of, identifier, object_name,
+    open_named_file, plan_inputs, trajectory,
 };
 use crate::model::{Expr, ExprKind, Model, ObjectId};
 use crate::preprocess::{SourceLocation, Unit};
@@ -237,28 +237,21 @@ fn read(
     object: ObjectId,
     made: &mut Made,
 ) -> Option<Read> {
-    let member = model.child(object, "FileName")?;
-    let site = model.object(member).values.last()?;
-    let Value::Str(name) = evaluator.object_value(member) else {
-        return None;
-    };
-    let statement = site.statement.clone();
-    let (location, path) =
-        unit.path_beside(statement.start as usize..statement.end as usize, &name)?;
-    let resolved = sources.resolve(&path);
-    let Some(text) = resolved
-        .as_deref()
-        .and_then(|path| sources.provider().read(path))
-    else {
-        made.diagnostics.push(Diagnostic::error(
-            location.file,
-            location.range,
-            DATA_FILE_NOT_FOUND,
-            format!("'{name}' : cannot open the data file {path}"),
-        ));
-        return None;
-    };
-    let shown = resolved.unwrap_or(path);
+    let NamedFile {
+        name,
+        location,
+        path: shown,
+        statement,
+        contents: text,
+    } = open_named_file(
+        model,
+        unit,
+        evaluator,
+        sources,
+        object,
+        made,
+        |provider, path| provider.read(path),
+    )?;
     let fail = |made: &mut Made, message: String| {
         made.diagnostics.push(Diagnostic::error(
             location.file,

@@ -294,15 +294,32 @@ fn add_filtered_channels(
     }
 }
 
-/// The objects one `AnyInputC3D` makes, with the unit range of its `FileName` statement.
-fn plan(
+/// The data file an input object's `FileName` names, opened beside the file that sets it.
+pub(crate) struct NamedFile<T> {
+    /// The name as the model gives it.
+    pub(crate) name: String,
+    /// Where the name is set, for messages.
+    pub(crate) location: SourceLocation,
+    /// The path the file was read from.
+    pub(crate) path: String,
+    /// The unit range of the `FileName` statement.
+    pub(crate) statement: Range<u32>,
+    /// What `read` made of the file.
+    pub(crate) contents: T,
+}
+
+/// Opens the file `object`'s `FileName` names with `read` (text or bytes); `None` when the
+/// object names no file known at load time, or (with a `data-file-not-found` error at the
+/// name) when the file cannot be read.
+pub(crate) fn open_named_file<T>(
     model: &Model,
     unit: &Unit,
     evaluator: &mut Evaluator<'_>,
     sources: &mut SourceDb<'_>,
     object: ObjectId,
     made: &mut Made,
-) -> Option<Plan> {
+    read: impl FnOnce(&dyn FileProvider, &str) -> Option<T>,
+) -> Option<NamedFile<T>> {
     let member = model.child(object, "FileName")?;
     let site = model.object(member).values.last()?;
     let Value::Str(name) = evaluator.object_value(member) else {
@@ -312,9 +329,9 @@ fn plan(
     let (location, path) =
         unit.path_beside(statement.start as usize..statement.end as usize, &name)?;
     let resolved = sources.resolve(&path);
-    let Some(bytes) = resolved
+    let Some(contents) = resolved
         .as_deref()
-        .and_then(|path| sources.provider().read_bytes(path))
+        .and_then(|path| read(sources.provider(), path))
     else {
         made.diagnostics.push(Diagnostic::error(
             location.file,
@@ -324,6 +341,39 @@ fn plan(
         ));
         return None;
     };
+    Some(NamedFile {
+        name,
+        location,
+        path: resolved.unwrap_or(path),
+        statement,
+        contents,
+    })
+}
+
+/// The objects one `AnyInputC3D` makes, with the unit range of its `FileName` statement.
+fn plan(
+    model: &Model,
+    unit: &Unit,
+    evaluator: &mut Evaluator<'_>,
+    sources: &mut SourceDb<'_>,
+    object: ObjectId,
+    made: &mut Made,
+) -> Option<Plan> {
+    let NamedFile {
+        name,
+        location,
+        statement,
+        contents: bytes,
+        ..
+    } = open_named_file(
+        model,
+        unit,
+        evaluator,
+        sources,
+        object,
+        made,
+        |provider, path| provider.read_bytes(path),
+    )?;
     let fail = |made: &mut Made, message: String| {
         made.diagnostics.push(Diagnostic::error(
             location.file,
