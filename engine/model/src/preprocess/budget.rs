@@ -26,8 +26,9 @@ pub(super) const MAX_USE_EXPANSIONS: usize = 10_000;
 pub(super) const MAX_ARGUMENT_TOKENS: usize = 10_000;
 
 /// The most tokens the instances made inside instances of their own template may bring to the
-/// unit, with the files their bodies include; past it no more such instances are made and their
-/// bodies' includes are not read. A hundred such instances are harmless when small; fuzzed ones
+/// unit, with the files their bodies include; past it the rest of their bodies being read is
+/// dropped, no more such instances are made, and the includes of files open inside them are not
+/// read. A hundred such instances are harmless when small; fuzzed ones
 /// whose bodies each included some eighty files made a 1.3 MB unit and seconds of analysis
 /// (with this bound, 0.2 to 0.4 s). No AMMR or tutorial model makes such an instance at all; a
 /// recursive structure written by hand (a chain of segments, a tree ended by `#if` on a

@@ -227,26 +227,18 @@ impl Preprocessor<'_> {
             let too_large =
                 self.recursive_template_tokens > super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS;
             if too_many || too_large {
+                // Past the token bound `stop_recursive_bodies` has reported already.
                 if !self.recursion_stopped {
                     self.recursion_stopped = true;
-                    let message = if too_many {
-                        format!(
-                            "Class template '{template_name}' is instantiated inside its own \
-                             instances more than {} times; the rest are not expanded",
-                            super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES
-                        )
-                    } else {
-                        format!(
-                            "The instances of class template '{template_name}' inside its own \
-                             instances make more than {} tokens; the rest are not expanded",
-                            super::budget::MAX_RECURSIVE_TEMPLATE_TOKENS
-                        )
-                    };
                     self.diagnostics.push(Diagnostic::error(
                         head.file,
                         Self::range(head),
                         "expansion-limit",
-                        message,
+                        format!(
+                            "Class template '{template_name}' is instantiated inside its own \
+                             instances more than {} times; the rest are not expanded",
+                            super::budget::MAX_RECURSIVE_TEMPLATE_INSTANCES
+                        ),
                     ));
                 }
                 self.emit_runaway_instance(template_name, head, &name, &after, has_body);
@@ -388,14 +380,11 @@ impl Preprocessor<'_> {
                 .is_some_and(|expansion| expansion.template && expansion.name == template_name)
         };
         let mut at = (head.expansion != super::NO_EXPANSION).then_some(head.expansion);
-        while let Some(index) = at {
-            if is_instance_of_template(index) {
+        while let Some(expansion) = at.and_then(|index| self.expansions.get(index as usize)) {
+            if expansion.template && expansion.name == template_name {
                 return true;
             }
-            at = self
-                .expansions
-                .get(index as usize)
-                .and_then(|expansion| expansion.parent);
+            at = expansion.parent;
         }
         self.frames.iter().any(|frame| {
             matches!(frame.tokens, FrameTokens::Tokens(_))
