@@ -665,3 +665,36 @@ fn an_unknown_code_in_a_severity_flag_is_refused_with_close_ones() {
     assert_eq!(run.code, Some(2), "{run:?}");
     assert!(run.stderr.contains("'unresolved-object'"), "{run:?}");
 }
+
+/// AnyMoCap's check that a marker is in the C3D file: an `AnyMessage` of type `MSG_Error`
+/// raised at load time when the file's `PointLabels` lack the label. The C3D file beside the
+/// model holds the markers `Tip` and `Mid`.
+#[test]
+fn a_marker_the_c3d_file_lacks_stops_the_load_with_the_models_message() {
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let model = anyscript_tests::mocap::write_mocap_model(dir.path());
+    let text = fs::read_to_string(&model).expect("the model");
+    let checking = |label: &str| {
+        let message = format!(
+            "Main = {{\n  AnyMessage MarkerExists = {{\n    \
+             TriggerPreProcess = not(sum(eqfun(Main.Model.C3D.PointLabels, \"{label}\")));\n    \
+             Type = MSG_Error;\n    \
+             Message = \"Marker: \" + strquote(\"{label}\") + \" does not exist in the c3d file\";\n  }};"
+        );
+        fs::write(&model, text.replacen("Main = {", &message, 1)).expect("the model is written");
+        check(
+            dir.path(),
+            &[model.as_os_str().to_str().expect("a UTF-8 path")],
+        )
+    };
+    let present = checking("Tip");
+    assert_eq!(present.code, Some(0), "{present:?}");
+    let missing = checking("Knee");
+    assert_eq!(missing.code, Some(1), "{missing:?}");
+    assert!(
+        missing.stdout.contains(
+            "error[fatal-message]: Main.MarkerExists : Marker: \"Knee\" does not exist in the c3d file"
+        ),
+        "{missing:?}"
+    );
+}

@@ -12,6 +12,7 @@
 //!   and 0 elsewhere (the residual's value itself is not kept), and `Points.Abscissa.t`, the
 //!   frames' times, which AnyMoCap's residual weights read, with `WeightTransitionTime`
 //!   (default 0.1 s, **U**) when the model does not set it;
+//! - `PointLabels`: the points' labels, as the marker objects are named;
 //! - `AnalogLabels`, `Analog.Data.<label>` and `Analog.DataFiltered.<label>`: the analog
 //!   channels (force plates), each channel's samples as a vector, raw and filtered by the
 //!   filter `AnalogFilter` points to (AMMR's force plates read them by name);
@@ -733,6 +734,22 @@ fn planned(c3d: &C3d, settings: &Settings, site: &Range<u32>) -> Vec<Planned> {
         );
     }
     let names = unique_names(&c3d.labels, &settings.unique);
+    // The points' labels as the markers are named (**I**, as `AnalogLabels`): AnyMoCap's marker
+    // drivers look their marker up in them and stop the load when it is missing.
+    add(
+        &mut out,
+        &["PointLabels"],
+        "AnyStringArray",
+        Some(literal(
+            ExprKind::Array(
+                names
+                    .iter()
+                    .map(|marker| literal(ExprKind::Str(marker.clone()), site))
+                    .collect(),
+            ),
+            site,
+        )),
+    );
     for (samples, marker) in c3d.points.iter().zip(&names) {
         // Per frame, −1 where the file marks the sample invalid (a gap) and 0 elsewhere:
         // what AnyMoCap compares with its threshold 0 to weigh a marker that drops out.

@@ -595,6 +595,11 @@ const CLASSES_AND_MEMBERS: &[Case] = &[
         expect: &[("Model/Joints.any", "Axisq", "unknown-member")],
     },
     Case {
+        name: "name a partly known class may not have, far from every known name, read",
+        edit: (MAIN, "tEnd = 1.0;", "tEnd = tFinal;"),
+        expect: &[(MAIN, "tEnd", "unknown-name-unverified")],
+    },
+    Case {
         name: "member a partly known class may not have, far from every known name",
         edit: (MAIN, "nStep = 10;", "nStep = 10;\n    MyOwnSetting = 10;"),
         expect: &[(MAIN, "MyOwnSetting", "unknown-member-unverified")],
@@ -901,6 +906,25 @@ const VALUES: &[Case] = &[
         expect: &[("Model/Segments.any", "AnyVar Length", "eval-cycle")],
     },
     Case {
+        name: "index past the end",
+        edit: (MAIN, "tEnd = 1.0;", "tEnd = {1.0, 2.0}[2];"),
+        expect: &[(MAIN, "tEnd", "index-out-of-range")],
+    },
+    Case {
+        name: "sum of vectors of two sizes",
+        edit: (
+            MAIN,
+            "Gravity = {0.0, -9.81, 0.0};",
+            "Gravity = {0.0, -9.81, 0.0} + {1, 2};",
+        ),
+        expect: &[(MAIN, "Gravity", "wrong-dimension")],
+    },
+    Case {
+        name: "folder where a number belongs",
+        edit: (MAIN, "tEnd = 1.0;", "tEnd = .ArmModel;"),
+        expect: &[(MAIN, "tEnd", "wrong-type")],
+    },
+    Case {
         name: "sin with two arguments",
         edit: (MAIN, "tEnd = 1.0;", "tEnd = sin(1, 2);"),
         expect: &[(MAIN, "tEnd", "function-arguments")],
@@ -1078,6 +1102,15 @@ const CONDITIONALS: &[Case] = &[
             "#include \"NoMuscles.any\"\nAnyFolder Muscles = {\n",
         ),
         expect: &[],
+    },
+    Case {
+        name: "misspelled macro in a #define nothing reads",
+        edit: (
+            MAIN,
+            "#define USE_MUSCLES 1",
+            "#define USE_MUSCLES 1\n#define USE_MUSCLE 0",
+        ),
+        expect: &[(MAIN, "#define USE_MUSCLE 0", "possible-typo")],
     },
     Case {
         name: "misspelled macro in an #if condition",

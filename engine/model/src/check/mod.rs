@@ -1131,7 +1131,16 @@ impl<'a> Checker<'a> {
         let Some(target_class) = self.model.class_of(target, self.catalog) else {
             return;
         };
-        if self.model.object(target).kind == ObjectKind::Member {
+        // A built-in member's type in the catalog is not always its exact class; only a value
+        // (`Mass`) where a folder-like object is declared (`AnyFolder &Model = ...Mass;`) is
+        // certain to be wrong.
+        if self.model.object(target).kind == ObjectKind::Member
+            && !(target_class.value_class.is_some()
+                && self
+                    .catalog
+                    .class(class)
+                    .is_some_and(|declared| declared.folder_like))
+        {
             return;
         }
         // A class known only by name has no known place in the class tree: either side of it
@@ -1290,9 +1299,10 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// `AnyMessage`s that stop the load: `Type = MSG_ErrorFatal` with `TriggerPreProcess = On`
-    /// (AMMR's body model reports forbidden combinations of its switches so), among the
-    /// objects `ids`. Each is an error with its message; returns whether there was one.
+    /// `AnyMessage`s that stop the load: `Type = MSG_ErrorFatal` or `MSG_Error` with
+    /// `TriggerPreProcess` true (AMMR's body model reports forbidden combinations of its
+    /// switches so, and AnyMoCap a marker the C3D file lacks), among the objects `ids`. Each
+    /// is an error with its message; returns whether there was one.
     fn fatal_messages_among(&mut self, ids: impl Iterator<Item = ObjectId>) -> bool {
         let mut evaluator = Evaluator::new(self.model, self.catalog);
         let mut fatal = Vec::new();
@@ -1309,7 +1319,7 @@ impl<'a> Checker<'a> {
             };
             let is_fatal = member("Type").is_some_and(|site| {
                 matches!(&site.expr_unplaced().kind, ExprKind::Path { segments, .. }
-                    if segments.last().is_some_and(|s| &*s.name == "MSG_ErrorFatal"))
+                    if segments.last().is_some_and(|s| matches!(&*s.name, "MSG_ErrorFatal" | "MSG_Error")))
             });
             let Some(trigger) = self.model.child(id, "TriggerPreProcess") else {
                 continue;

@@ -318,8 +318,25 @@ impl<'a> Checker<'a> {
                     && ***child_name != *segment.name
                     && (child_name.eq_ignore_ascii_case(&segment.name)
                         || levenshtein_within(child_name, &segment.name, 2).is_some())
-            })?;
+            });
         let class = &object.class;
+        let Some(near) = near else {
+            // Nothing declared is close: the name may be a built-in member the catalog lacks
+            // (an output of the class), or a name that exists nowhere. AnyBody refuses the
+            // second, so say so, as for an assignment to an unknown member.
+            return (owner_class.is_some() && path.segment.is_some()).then(|| {
+                (
+                    segment.range.clone(),
+                    Severity::Warning,
+                    "unknown-name-unverified",
+                    format!(
+                        "'{}' is neither declared in {} nor a known member of {class}, which the catalog knows only in part; nothing known is close to it, so it may be a built-in member.",
+                        segment.name,
+                        self.model.absolute_name(path.owner)
+                    ),
+                )
+            });
+        };
         let why = if owner_class.is_some() {
             format!(
                 " Not an error: the catalog knows the members of {class} only in part, so it may be a built-in member."

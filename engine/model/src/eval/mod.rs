@@ -126,6 +126,9 @@ pub struct Evaluator<'a> {
     memo: HashMap<ObjectId, Value>,
     active: Vec<ObjectId>,
     problems: Vec<Problem>,
+    /// The objects whose value has the wrong fixed shape (reported once, at the object): an
+    /// operator that reads one of them is not reported again.
+    misshapen: Vec<ObjectId>,
     depth: usize,
     /// (reader, read) for every value read while another was evaluated, when asked for.
     reads: Option<Vec<(ObjectId, ObjectId)>>,
@@ -155,6 +158,7 @@ impl<'a> Evaluator<'a> {
             memo: HashMap::default(),
             active: Vec::new(),
             problems: Vec::new(),
+            misshapen: Vec::new(),
             depth: 0,
             reads: None,
             call_values: HashMap::default(),
@@ -371,8 +375,45 @@ impl<'a> Evaluator<'a> {
         let value = self.eval(&expr, frame);
         self.depth -= 1;
         self.active.pop();
+        if self.wrong_fixed_shape(id, &value) {
+            self.misshapen.push(id);
+        }
         self.memo.insert(id, value.clone());
         value
+    }
+
+    /// Whether `value` of the object `id`, a class of one shape (`AnyVec3`, `AnyMat33`), has
+    /// another shape; if so, the `wrong-dimension` problem is recorded.
+    #[inline(never)]
+    fn wrong_fixed_shape(&mut self, id: ObjectId, value: &Value) -> bool {
+        let object = self.model.object(id);
+        let expected = match &*object.class {
+            "AnyVec3" => [3].as_slice(),
+            "AnyMat33" => [3, 3].as_slice(),
+            _ => return false,
+        };
+        let Some(shape) = value.shape() else {
+            return false;
+        };
+        if shape == expected {
+            return false;
+        }
+        let Some(site) = Self::winning_site(self.model, id) else {
+            return false;
+        };
+        let what = if expected.len() == 1 {
+            "a 3-vector"
+        } else {
+            "a 3x3 matrix"
+        };
+        let message = format!(
+            "{} : expected {what} ({}), got {}",
+            object.name,
+            object.class,
+            value.describe()
+        );
+        self.problem_of(Some(id), site.expr_range(), "wrong-dimension", message);
+        true
     }
 
     /// The value of the one argument of a call of the function object `id`, or `None` (with a
@@ -443,32 +484,56 @@ impl<'a> Evaluator<'a> {
                 self.problem_of(Some(id), site.expr_range(), code, message);
                 continue;
             }
-            let expected = match &*object.class {
-                "AnyVec3" => Some(vec![3]),
-                "AnyMat33" => Some(vec![3, 3]),
-                _ => None,
-            };
-            let (Some(expected), Some(shape)) = (expected, value.shape()) else {
-                continue;
-            };
-            if shape != expected
+            if let Some(message) = self.object_given_as_value(id, &value)
                 && let Some(site) = Self::winning_site(self.model, id)
             {
-                let what = if expected.len() == 1 {
-                    "a 3-vector"
-                } else {
-                    "a 3x3 matrix"
-                };
-                let message = format!(
-                    "{} : expected {what} ({}), got {}",
-                    object.name,
-                    object.class,
-                    value.describe()
-                );
-                self.problem_of(Some(id), site.expr_range(), "wrong-dimension", message);
+                self.problem_of(Some(id), site.expr_range(), "wrong-type", message);
+                continue;
             }
+            // A value of the wrong fixed shape was reported when it was evaluated
+            // (`wrong_fixed_shape`).
         }
         std::mem::take(&mut self.problems)
+    }
+
+    /// The message for a value object whose whole value is the path of an object that holds
+    /// no value (`tEnd = .ArmModel;`, a folder or a segment where a number belongs): AnyBody
+    /// cannot give it a value, whatever the catalog knows of the object's class.
+    fn object_given_as_value(&self, id: ObjectId, value: &Value) -> Option<String> {
+        let object = self.model.object(id);
+        // The evaluator gives the path of an object without a value as a pointer to it.
+        if !matches!(value, Value::Unknown | Value::Pointer(_))
+            || !matches!(object.kind, ObjectKind::Declared | ObjectKind::Member)
+            || !types::is_value_class(&object.class)
+        {
+            return None;
+        }
+        let site = Self::winning_site(self.model, id)?;
+        let ExprKind::Path { dots, segments } = &site.expr_unplaced().kind else {
+            return None;
+        };
+        let Resolution::Object(target) =
+            self.model
+                .resolve(site.frame, *dots, segments, self.catalog)
+        else {
+            return None;
+        };
+        let target_object = self.model.object(target);
+        let holds_no_value = target_object.kind == ObjectKind::Declared
+            && target_object.values.is_empty()
+            && self
+                .catalog
+                .class(&target_object.class)
+                .is_some_and(|class| class.folder_like && class.value_class.is_none());
+        holds_no_value.then(|| {
+            format!(
+                "{} : expected a value ({}), got the object {} ({})",
+                object.name,
+                object.class,
+                self.model.absolute_name(target),
+                target_object.class
+            )
+        })
     }
 
     /// Evaluates an expression read in `frame`.
@@ -570,7 +635,7 @@ impl<'a> Evaluator<'a> {
                             .collect(),
                     );
                 }
-                self.binary(*op, a, b, right.range.clone())
+                self.binary(*op, (a, left), (b, right), frame, expr.range.clone())
             }
             ExprKind::Transpose(inner) => transpose(self.eval(inner, frame)),
             ExprKind::Index(object, index) => {
@@ -578,7 +643,20 @@ impl<'a> Evaluator<'a> {
                 let index = self.eval(index, frame);
                 match (value, index.as_number()) {
                     (Value::Array(items), Some(i)) if i >= 0.0 && i.fract() == 0.0 => {
-                        items.get(i as usize).cloned().unwrap_or(Value::Unknown)
+                        match items.get(i as usize) {
+                            Some(item) => item.clone(),
+                            // An empty array is most often a search that found none of the
+                            // built-in members AnyBody has: its size is in doubt.
+                            None if items.is_empty() => Value::Unknown,
+                            None => {
+                                self.index_out_of_range(expr.range.clone(), i, items.len());
+                                Value::Unknown
+                            }
+                        }
+                    }
+                    (Value::Array(items), Some(i)) if !items.is_empty() => {
+                        self.index_out_of_range(expr.range.clone(), i, items.len());
+                        Value::Unknown
                     }
                     _ => Value::Unknown,
                 }
@@ -586,6 +664,20 @@ impl<'a> Evaluator<'a> {
             ExprKind::Call(callee, args) => self.call(callee, args, frame, expr.range.clone()),
             _ => Value::Unknown,
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn index_out_of_range(&mut self, range: Range<u32>, index: f64, len: usize) {
+        let valid = match len {
+            1 => "the value has 1 element, index 0".to_owned(),
+            n => format!("the value has {n} elements, indices 0 to {}", n - 1),
+        };
+        self.problem(
+            range,
+            "index-out-of-range",
+            format!("Index {index} is out of range: {valid}"),
+        );
     }
 
     /// Whether `expr` is a vector transposed into a column (`v'`, also scaled: `k*v'`,
@@ -609,32 +701,73 @@ impl<'a> Evaluator<'a> {
         }
     }
 
-    fn binary(&mut self, op: BinaryOp, a: Value, b: Value, right: Range<u32>) -> Value {
+    /// `a op b`; `right` is the right operand's range and `whole` the expression's. Kept out
+    /// of [`Self::eval`] so that the recursion's frame stays small (deep models).
+    #[inline(never)]
+    fn binary(
+        &mut self,
+        op: BinaryOp,
+        (a, left): (Value, &Expr),
+        (b, right): (Value, &Expr),
+        frame: FrameId,
+        whole: Range<u32>,
+    ) -> Value {
+        let result = self.combined(op, &a, &b, right.range.clone());
+        if result == Value::Unknown
+            && let Some(message) = values::shapes_unfit(op, &a, &b)
+            && !self.reads_misshapen(left, frame)
+            && !self.reads_misshapen(right, frame)
+        {
+            self.problem(whole, "wrong-dimension", message);
+        }
+        result
+    }
+
+    /// Whether `expr` reads an object whose value has the wrong fixed shape, which was
+    /// reported at that object.
+    fn reads_misshapen(&self, expr: &Expr, frame: FrameId) -> bool {
+        if self.misshapen.is_empty() {
+            return false;
+        }
+        let mut found = false;
+        expr.walk(&mut |inner| {
+            if let ExprKind::Path { dots, segments } = &inner.kind
+                && let Resolution::Object(id) =
+                    self.model.resolve(frame, *dots, segments, self.catalog)
+            {
+                let target = self.model.follow(id, self.catalog).unwrap_or(id);
+                found |= self.misshapen.contains(&target) || self.misshapen.contains(&id);
+            }
+        });
+        found
+    }
+
+    fn combined(&mut self, op: BinaryOp, a: &Value, b: &Value, right: Range<u32>) -> Value {
         match op {
             BinaryOp::Add => {
-                if let (Value::Str(x), Value::Str(y)) = (&a, &b) {
+                if let (Value::Str(x), Value::Str(y)) = (a, b) {
                     return Value::Str(format!("{x}{y}"));
                 }
-                zip_numbers(&a, &b, &|x, y| x + y)
+                zip_numbers(a, b, &|x, y| x + y)
             }
-            BinaryOp::Sub => zip_numbers(&a, &b, &|x, y| x - y),
-            BinaryOp::Mul => multiply(&a, &b),
+            BinaryOp::Sub => zip_numbers(a, b, &|x, y| x - y),
+            BinaryOp::Mul => multiply(a, b),
             BinaryOp::Div => {
                 if b.as_number() == Some(0.0) && a.shape().is_some() {
                     self.problem(right, "division-by-zero", "Division by zero".to_owned());
                     return Value::Unknown;
                 }
-                zip_numbers(&a, &b, &|x, y| x / y)
+                zip_numbers(a, b, &|x, y| x / y)
             }
-            BinaryOp::Pow => zip_numbers(&a, &b, &f64::powf),
-            BinaryOp::Eq => compare(&a, &b, |o| o == std::cmp::Ordering::Equal),
-            BinaryOp::Ne => compare(&a, &b, |o| o != std::cmp::Ordering::Equal),
-            BinaryOp::Lt => compare(&a, &b, |o| o == std::cmp::Ordering::Less),
-            BinaryOp::Gt => compare(&a, &b, |o| o == std::cmp::Ordering::Greater),
-            BinaryOp::Le => compare(&a, &b, |o| o != std::cmp::Ordering::Greater),
-            BinaryOp::Ge => compare(&a, &b, |o| o != std::cmp::Ordering::Less),
-            BinaryOp::And => zip_numbers(&a, &b, &|x, y| f64::from(u8::from(x != 0.0 && y != 0.0))),
-            BinaryOp::Or => zip_numbers(&a, &b, &|x, y| f64::from(u8::from(x != 0.0 || y != 0.0))),
+            BinaryOp::Pow => zip_numbers(a, b, &f64::powf),
+            BinaryOp::Eq => compare(a, b, |o| o == std::cmp::Ordering::Equal),
+            BinaryOp::Ne => compare(a, b, |o| o != std::cmp::Ordering::Equal),
+            BinaryOp::Lt => compare(a, b, |o| o == std::cmp::Ordering::Less),
+            BinaryOp::Gt => compare(a, b, |o| o == std::cmp::Ordering::Greater),
+            BinaryOp::Le => compare(a, b, |o| o != std::cmp::Ordering::Greater),
+            BinaryOp::Ge => compare(a, b, |o| o != std::cmp::Ordering::Less),
+            BinaryOp::And => zip_numbers(a, b, &|x, y| f64::from(u8::from(x != 0.0 && y != 0.0))),
+            BinaryOp::Or => zip_numbers(a, b, &|x, y| f64::from(u8::from(x != 0.0 || y != 0.0))),
         }
     }
 
@@ -732,6 +865,12 @@ fn constant(name: &str) -> Value {
         "x" => Value::Number(0.0),
         "y" => Value::Number(1.0),
         "z" => Value::Number(2.0),
+        // The limits of the number types (**I**: a C++ double's and a 32-bit int's; `MinVal`
+        // as the most negative value, as AMMR's `TFileMax` starts a maximum from it).
+        "AnyScript.Float.MaxVal" => Value::Number(f64::MAX),
+        "AnyScript.Float.MinVal" => Value::Number(f64::MIN),
+        "AnyScript.Int.MaxVal" => Value::Number(f64::from(i32::MAX)),
+        "AnyScript.Int.MinVal" => Value::Number(f64::from(i32::MIN)),
         _ => Value::Unknown,
     }
 }
@@ -842,6 +981,87 @@ mod tests {
         for value in ragged {
             assert_eq!(value.shape(), None, "{value:?}");
         }
+    }
+
+    #[test]
+    fn an_object_that_holds_no_value_is_no_value() {
+        let source = "Main = {
+            AnyFolder F = { AnyVar q = 1; };
+            AnyVar B = Main.F;
+            AnyVar C = Main.F.q;
+        };";
+        let (_, problems) = value_of(source, "Main.B");
+        let messages: Vec<_> = problems
+            .iter()
+            .map(|p| (p.code, p.message.as_str()))
+            .collect();
+        assert_eq!(
+            messages,
+            [(
+                "wrong-type",
+                "B : expected a value (AnyVar), got the object Main.F (AnyFolder)"
+            )]
+        );
+    }
+
+    #[test]
+    fn an_index_past_the_end_and_operands_that_do_not_fit_are_errors() {
+        let problems = |value: &str| {
+            let source = format!("Main = {{ AnyFloat a = {value}; }};");
+            let (_, problems) = value_of(&source, "Main.a");
+            problems
+                .into_iter()
+                .map(|p| (p.code, p.message))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            problems("{1, 2}[2]"),
+            [(
+                "index-out-of-range",
+                "Index 2 is out of range: the value has 2 elements, indices 0 to 1".to_owned()
+            )]
+        );
+        assert_eq!(problems("{{1, 2}, {3, 4}}[1][-1]").len(), 1);
+        assert_eq!(
+            problems("{{1, 0}, {0, 1}}*{1, 2, 3}"),
+            [(
+                "wrong-dimension",
+                "The operands of '*' do not fit: a 2x2 matrix and a vector of 3 elements"
+                    .to_owned()
+            )]
+        );
+        assert_eq!(problems("{1, 2, 3} + {1, 2}").len(), 1);
+        // What fits, and what is in doubt: a scalar with anything, an empty array (a search
+        // that found none of the built-in members), a matrix with a vector element-wise.
+        for fits in [
+            "{1, 2}[1]",
+            "{{1, 0}, {0, 1}}*{1, 2}",
+            "{1, 2, 3}*{1, 2, 3}",
+            "2*{{1, 2}, {3, 4}}",
+            "{1, 2} + 1",
+            "{{1, 2}, {3, 4}} + {{1, 1}, {1, 1}}",
+            "{{1, 2}, {3, 4}} + {1, 2}",
+        ] {
+            assert_eq!(problems(fits), [], "{fits}");
+        }
+    }
+
+    #[test]
+    fn strings_are_compared_element_wise() {
+        let source = "Main = {
+            AnyStringArray Labels = {\"Tip\", \"Mid\"};
+            AnyIntArray Found = eqfun(Labels, \"Mid\");
+            AnyInt Missing = not(sum(eqfun(Labels, \"Knee\")));
+            AnyInt Other = neqfun(\"a\", \"b\");
+            AnyVar Max = AnyScript.Float.MaxVal;
+        };";
+        assert_eq!(
+            value_of(source, "Main.Found").0,
+            Value::Array(vec![Value::Number(0.0), Value::Number(1.0)])
+        );
+        assert_eq!(value_of(source, "Main.Missing").0, Value::Number(1.0));
+        assert_eq!(value_of(source, "Main.Other").0, Value::Number(1.0));
+        assert_eq!(value_of(source, "Main.Max").0, Value::Number(f64::MAX));
     }
 
     #[test]

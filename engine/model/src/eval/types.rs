@@ -36,6 +36,11 @@ fn holds(class: &str) -> Option<Holds> {
     })
 }
 
+/// Whether objects of `class` hold a value of their own (numbers or strings).
+pub(super) fn is_value_class(class: &str) -> bool {
+    holds(class).is_some()
+}
+
 /// Whether `value` holds a string anywhere, and a number anywhere.
 fn contents(value: &Value) -> (bool, bool) {
     match value {

@@ -3,6 +3,7 @@
 //! transformations compute with.
 
 use super::Value;
+use crate::model::ast::BinaryOp;
 
 /// `f` applied to every number of `value`; `Unknown` when it holds anything else.
 pub(super) fn map_numbers(value: &Value, f: &dyn Fn(f64) -> f64) -> Value {
@@ -129,6 +130,45 @@ pub(super) fn multiply(a: &Value, b: &Value) -> Value {
         (Some([k]), Some([k2])) if k == k2 => zip_numbers(a, b, &|x, y| x * y),
         _ => Value::Unknown,
     }
+}
+
+/// The message when `op` cannot combine `a` and `b` because of their shapes: element-wise
+/// operands of the same rank but other sizes (`{1, 2, 3} + {1, 2}`), or a product whose inner
+/// sizes differ. `None` when the shapes fit, or when one of the values is not fully known, is
+/// empty, or its rank leaves the rule in doubt (a matrix with a vector in an element-wise
+/// operation).
+pub(super) fn shapes_unfit(op: BinaryOp, a: &Value, b: &Value) -> Option<String> {
+    let (sa, sb) = (a.shape()?, b.shape()?);
+    // An empty array is most often a search that found none of the built-in members AnyBody
+    // has (`ObjSearchRecursive(..., "r", "AnyFloat")`): its size is in doubt.
+    if sa.is_empty() || sb.is_empty() || sa.contains(&0) || sb.contains(&0) {
+        return None;
+    }
+    let unfit = match op {
+        BinaryOp::Mul => match (sa.as_slice(), sb.as_slice()) {
+            ([_, k], [k2, _]) | ([_, k], [k2]) | ([k], [k2, _]) | ([k], [k2]) => k != k2,
+            _ => false,
+        },
+        BinaryOp::Add | BinaryOp::Sub | BinaryOp::Div | BinaryOp::Pow => {
+            sa.len() == sb.len() && sa != sb
+        }
+        _ => false,
+    };
+    let symbol = match op {
+        BinaryOp::Mul => "*",
+        BinaryOp::Add => "+",
+        BinaryOp::Sub => "-",
+        BinaryOp::Div => "/",
+        BinaryOp::Pow => "^",
+        _ => return None,
+    };
+    unfit.then(|| {
+        format!(
+            "The operands of '{symbol}' do not fit: {} and {}",
+            a.describe(),
+            b.describe()
+        )
+    })
 }
 
 /// `'`: a matrix's rows as columns.

@@ -537,6 +537,12 @@ impl Model {
                 }
                 // A built-in function or constant is not a member of a class the catalog knows
                 // in part either: `sin(...)` in a study is the function.
+                // `AnyScript.Float.MaxVal`: the global object of the language's own constants,
+                // found from every scope that does not declare the name.
+                Lookup::Unverified | Lookup::None if dots == 0 && &*first.name == "AnyScript" => {
+                    let path: Vec<&str> = segments.iter().map(|s| &*s.name).collect();
+                    return Resolution::Global(path.join("."));
+                }
                 Lookup::Unverified
                     if !(dots == 0
                         && segments.len() == 1

@@ -121,7 +121,11 @@ impl Preprocessor<'_> {
                     return false;
                 };
                 let name = self.text_of(name).to_owned();
-                let defined = self.macros.contains_key(&name)
+                let defined = self
+                    .macros
+                    .get(&name)
+                    .inspect(|definition| definition.used.set(true))
+                    .is_some()
                     || self.paths.contains_key(&name)
                     || self
                         .current_scope()

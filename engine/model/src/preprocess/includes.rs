@@ -66,7 +66,9 @@ impl Preprocessor<'_> {
 
     /// The text of a macro whose body is one string literal.
     pub(super) fn macro_string_value(&self, name: &str) -> Option<String> {
-        let body = &self.macros.get(name)?.body;
+        let definition = self.macros.get(name)?;
+        definition.used.set(true);
+        let body = &definition.body;
         match body.as_slice() {
             [token] if matches!(token.kind, TokenKind::String { .. }) => {
                 Some(self.text_of(token).trim_matches('"').to_owned())

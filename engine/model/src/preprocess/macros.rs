@@ -65,6 +65,8 @@ impl Preprocessor<'_> {
             Macro {
                 params,
                 body: Rc::new(rest),
+                used: std::cell::Cell::new(false),
+                site: Some((name.file, Self::range(&name))),
             },
         );
     }
@@ -251,6 +253,7 @@ impl Preprocessor<'_> {
         }
         let (params, body) = {
             let found = self.macros.get(name)?;
+            found.used.set(true);
             (found.params.clone(), found.body.clone())
         };
         let Some(params) = params else {

@@ -421,6 +421,11 @@ struct PTok {
 struct Macro {
     params: Option<Vec<String>>,
     body: Rc<Vec<PTok>>,
+    /// Whether anything has read the macro since its definition: an expansion, `#ifdef`,
+    /// `#ifndef` or an `#include` of its text.
+    used: std::cell::Cell<bool>,
+    /// Where the definition is, for the warning about a definition nothing reads.
+    site: Option<(FileId, Range<usize>)>,
 }
 
 #[derive(Debug)]
@@ -672,6 +677,8 @@ impl<'a> Preprocessor<'a> {
             Macro {
                 params: None,
                 body: Rc::new(body),
+                used: std::cell::Cell::new(false),
+                site: None,
             },
         );
     }
@@ -696,6 +703,7 @@ impl<'a> Preprocessor<'a> {
         if let Some(mut stream) = self.stream.take() {
             stream.send_rest(&self.text);
         }
+        self.unread_definitions();
         Unit {
             files: self.db.into_files(),
             main: self.main,
@@ -724,6 +732,58 @@ impl<'a> Preprocessor<'a> {
                 files
             },
         }
+    }
+
+    /// An object-like `#define` in the main file's folder (the user's own files, not a body
+    /// model's library) that nothing read, whose name is a slip of a macro the model does read
+    /// (`BM_LEG_MODLE` for `BM_LEG_MODEL`): AnyBody accepts it silently and the setting it
+    /// meant is left at its default, so it is a warning.
+    fn unread_definitions(&mut self) {
+        let main_dir = format!("{}/", parent_dir(&self.db.file(self.main).path));
+        let read: Vec<&str> = self
+            .macros
+            .iter()
+            .filter(|(name, definition)| definition.used.get() && name.len() >= 4)
+            .map(|(name, _)| name.as_str())
+            .collect();
+        let mut found = Vec::new();
+        for (name, definition) in &self.macros {
+            let Some((file, range)) = &definition.site else {
+                continue;
+            };
+            // A function-like macro is a utility, which a model may define and not call.
+            if definition.used.get()
+                || definition.params.is_some()
+                || name.len() < 4
+                || !self.db.file(*file).path.starts_with(&main_dir)
+            {
+                continue;
+            }
+            let lowered = name.to_lowercase();
+            let letters =
+                |text: &str| -> String { text.chars().filter(|c| !c.is_ascii_digit()).collect() };
+            let near = read
+                .iter()
+                // Names that differ in their digits only are a numbered family
+                // (`MARKER_POS_2` beside `MARKER_POS_1`), not a slip.
+                .filter(|candidate| letters(candidate) != letters(name))
+                .filter_map(|candidate| {
+                    let distance =
+                        crate::catalog::levenshtein_within(&lowered, &candidate.to_lowercase(), 2)?;
+                    Some((distance, *candidate))
+                })
+                .min();
+            if let Some((_, near)) = near {
+                found.push(Diagnostic::warning(
+                    *file,
+                    range.clone(),
+                    "possible-typo",
+                    format!("'{name}' is defined but nothing reads it. Did you mean '{near}'?"),
+                ));
+            }
+        }
+        found.sort_by_key(|diagnostic| (diagnostic.file, diagnostic.range.start));
+        self.diagnostics.extend(found);
     }
 
     // ----------------------------------------------------------------------- tokens and text

@@ -487,3 +487,38 @@ fn a_typo_in_every_position_of_a_reference_in_a_partly_known_object_is_an_error(
     }
     assert_eq!(codes(&strict, &model("")), []);
 }
+
+#[test]
+fn a_name_read_far_from_every_known_name_is_a_warning() {
+    // `tEnd = tFinal;` in a study: AnyBodyStudy is known in part, so `tFinal` may be a
+    // built-in member, but nothing says it is.
+    let partial = with_flags(&[("AnyBodyStudy", "complete", false)]);
+    let found = diagnostics(
+        &partial,
+        "Main = { AnyFolder M = {}; AnyBodyStudy Study = { AnyFolder &Model = .M; tEnd = tFinal; }; };",
+    );
+    let read: Vec<_> = found
+        .iter()
+        .filter(|(_, _, message)| message.contains("'tFinal'"))
+        .collect();
+    assert_eq!(read.len(), 1, "{found:?}");
+    assert_eq!(
+        (read[0].0, read[0].1),
+        (Severity::Warning, "unknown-name-unverified")
+    );
+    // A member the catalog knows, and a member of a built-in member, are not in doubt.
+    let known = diagnostics(
+        &partial,
+        "Main = { AnyFolder M = {}; AnyBodyStudy Study = { AnyFolder &Model = .M; tEnd = nStep*0.01 + Kinematics.KinematicTol; }; };",
+    );
+    assert!(known.is_empty(), "{known:?}");
+}
+
+#[test]
+fn the_language_constants_are_found_from_every_scope() {
+    let found = diagnostics(
+        catalog(),
+        "Main = { AnyFolder F = { AnyVar Big = AnyScript.Float.MaxVal; AnyVar Small = AnyScript.Float.MinVal; }; };",
+    );
+    assert!(found.is_empty(), "{found:?}");
+}

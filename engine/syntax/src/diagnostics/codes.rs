@@ -228,7 +228,7 @@ pub const CODES: &[Code] = &[
         "fatal-message",
         Error,
         Model,
-        "An `AnyMessage` of type `MSG_ErrorFatal` is raised at load time (`TriggerPreProcess` on).",
+        "An `AnyMessage` of type `MSG_ErrorFatal` or `MSG_Error` is raised at load time (`TriggerPreProcess` true).",
         "Main = {\n  AnyMessage Stop = {\n    TriggerPreProcess = On;\n    Type = MSG_ErrorFatal;\n    Message = \"This combination is not allowed\";\n  };\n};",
     ),
     code(
@@ -316,6 +316,13 @@ pub const CODES: &[Code] = &[
         "Main = { AnyBodyStudy Study = { MyOwnSetting = 10; }; };",
     ),
     code(
+        "unknown-name-unverified",
+        Warning,
+        Model,
+        "A name is read that neither its object declares nor its class, known only in part, lists, and nothing known is close to it: it may be a built-in member the catalog lacks, or a name that exists nowhere.",
+        "Main = { AnyBodyStudy Study = { tEnd = tFinal; }; };",
+    ),
+    code(
         "unresolved-object",
         Error,
         Model,
@@ -345,6 +352,13 @@ pub const CODES: &[Code] = &[
         "Main = { AnyVar a = sin(1, 2); };",
     ),
     code(
+        "index-out-of-range",
+        Error,
+        Evaluation,
+        "A load-time value is indexed past its end (or with a negative or fractional index).",
+        "Main = { AnyVar a = {1, 2}[2]; };",
+    ),
+    code(
         "int-fraction",
         Warning,
         Evaluation,
@@ -362,7 +376,7 @@ pub const CODES: &[Code] = &[
         "wrong-dimension",
         Error,
         Evaluation,
-        "A member that must be a 3-vector or a 3x3 matrix has a value of another shape.",
+        "A member that must be a 3-vector or a 3x3 matrix has a value of another shape, or an operator is applied to two values whose shapes do not fit (`{1, 2, 3} + {1, 2}`, a matrix product whose inner sizes differ).",
         "Main = { AnyVec3 v = {1, 2}; };",
     ),
     code(

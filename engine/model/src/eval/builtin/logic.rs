@@ -17,8 +17,12 @@ pub(super) const FUNCTIONS: &[Builtin] = &[
     // have the check made first); a failed or unknown one has no value at load time.
     Builtin::fixed("assert", 1, asserted),
     Builtin::fixed("assert", 2, asserted),
-    Builtin::fixed("eqfun", 2, |args| comparison(args, |x, y| x == y)),
-    Builtin::fixed("neqfun", 2, |args| comparison(args, |x, y| x != y)),
+    Builtin::fixed("eqfun", 2, |args| {
+        strings_compared(args, true).unwrap_or_else(|| comparison(args, |x, y| x == y))
+    }),
+    Builtin::fixed("neqfun", 2, |args| {
+        strings_compared(args, false).unwrap_or_else(|| comparison(args, |x, y| x != y))
+    }),
     Builtin::fixed("gtfun", 2, |args| comparison(args, |x, y| x > y)),
     Builtin::fixed("ltfun", 2, |args| comparison(args, |x, y| x < y)),
     Builtin::fixed("gteqfun", 2, |args| comparison(args, |x, y| x >= y)),
@@ -46,6 +50,41 @@ pub(super) const FUNCTIONS: &[Builtin] = &[
 /// `test` of the first two arguments, element-wise with broadcasting.
 fn comparison(args: &[Value], test: fn(f64, f64) -> bool) -> Value {
     binary(args, |x, y| f64::from(u8::from(test(x, y))))
+}
+
+/// `eqfun` (`equal`) or `neqfun` of strings, element-wise with broadcasting: AnyMoCap looks a
+/// marker's label up in the C3D file's `PointLabels` so. `None` when the arguments are not
+/// strings or arrays of them.
+fn strings_compared(args: &[Value], equal: bool) -> Option<Value> {
+    fn compared(a: &Value, b: &Value, equal: bool) -> Option<Value> {
+        match (a, b) {
+            (Value::Str(a), Value::Str(b)) => Some(truth((a == b) == equal)),
+            (Value::Array(items), single @ Value::Str(_)) => items
+                .iter()
+                .map(|item| compared(item, single, equal))
+                .collect::<Option<Vec<_>>>()
+                .map(Value::Array),
+            (single @ Value::Str(_), Value::Array(items)) => items
+                .iter()
+                .map(|item| compared(single, item, equal))
+                .collect::<Option<Vec<_>>>()
+                .map(Value::Array),
+            (Value::Array(left), Value::Array(right))
+                if left.len() == right.len() && !left.is_empty() =>
+            {
+                left.iter()
+                    .zip(right)
+                    .map(|(a, b)| compared(a, b, equal))
+                    .collect::<Option<Vec<_>>>()
+                    .map(Value::Array)
+            }
+            _ => None,
+        }
+    }
+    match args {
+        [a, b] => compared(a, b, equal),
+        _ => None,
+    }
 }
 
 /// `assert(cond [, message])`: `cond` when every number of it is nonzero.
