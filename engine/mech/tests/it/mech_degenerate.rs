@@ -163,3 +163,30 @@ fn a_force_dependent_row_with_nothing_to_balance_stays_put() {
         assert!(step[2].as_f64().expect("z").abs() < 1e-12, "{step}");
     }
 }
+
+/// A measure built from itself, directly or through another, is reported at the measure
+/// instead of recursing until the stack is gone.
+#[test]
+fn a_measure_built_from_itself_is_reported_at_the_measure() {
+    let direct = edit(
+        "    AnyKinEqSimpleDriver Lift = {\n      AnyRevoluteJoint &Joint = .Hinge;",
+        "    AnyKinMeasureOrg Loop = { AnyKinMeasure &Itself = .Loop; MeasureOrganizer = {0}; };\n    \
+         AnyKinEqSimpleDriver Lift = {\n      AnyKinMeasure &Joint = .Loop;",
+    );
+    let message = failure(&run(&direct, Operation::Kinematics));
+    assert!(
+        message.contains("Main.Model.Loop : the measure is built from itself"),
+        "{message}"
+    );
+    let through_another = edit(
+        "    AnyKinEqSimpleDriver Lift = {\n      AnyRevoluteJoint &Joint = .Hinge;",
+        "    AnyKinMeasureOrg A = { AnyKinMeasure &m = .B; MeasureOrganizer = {0}; };\n    \
+         AnyKinMeasureOrg B = { AnyKinMeasure &m = .A; MeasureOrganizer = {0}; };\n    \
+         AnyKinEqSimpleDriver Lift = {\n      AnyKinMeasure &Joint = .A;",
+    );
+    let message = failure(&run(&through_another, Operation::Kinematics));
+    assert!(
+        message.contains("the measure is built from itself"),
+        "{message}"
+    );
+}

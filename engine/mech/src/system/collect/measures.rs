@@ -7,9 +7,40 @@ use super::{Collector, joint_linear_reference};
 use crate::system::{LinearRef, Measure, Path, RotationKind, RowWeights};
 use crate::wave::{SquareWave, ThresholdWave, Transition};
 
+/// The most measures one measure may be built from, one inside the other (organizers of
+/// organizers, combinations of combinations). Models nest a few; the bound keeps a chain
+/// written by mistake (or a generated one) from exhausting the stack.
+const MAX_MEASURE_NESTING: usize = 64;
+
 impl Collector<'_> {
-    /// The measure an object stands for.
+    /// The measure an object stands for. A measure built from itself, directly or through
+    /// others (`AnyKinMeasureOrg Loop = { AnyKinMeasure &m = .Loop; };`), is a problem of the
+    /// model, and so is a nesting past [`MAX_MEASURE_NESTING`].
     pub(super) fn measure_of(&mut self, id: ObjectId) -> Option<Measure> {
+        if self.measures_open.contains(&id) {
+            let name = self.model.absolute_name(id);
+            self.problem(
+                id,
+                format!("{name} : the measure is built from itself (through its own measures)"),
+            );
+            return None;
+        }
+        if self.measures_open.len() >= MAX_MEASURE_NESTING {
+            let name = self.model.absolute_name(id);
+            self.problem(
+                id,
+                format!("{name} : measures are nested more than {MAX_MEASURE_NESTING} deep here"),
+            );
+            return None;
+        }
+        self.measures_open.push(id);
+        let measure = self.measure_built(id);
+        self.measures_open.pop();
+        measure
+    }
+
+    /// [`Self::measure_of`] once `id` is known not to be open already.
+    fn measure_built(&mut self, id: ObjectId) -> Option<Measure> {
         if let Some(joint) = joint_linear_reference(self.model, self.catalog, id) {
             return self.joint_linear(joint);
         }

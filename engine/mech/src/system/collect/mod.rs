@@ -63,6 +63,9 @@ struct Collector<'a> {
     /// The fixed frames of the path points on `frozen` segments, by object.
     frozen_frame_index: FxHashMap<ObjectId, usize>,
     system: MechSystem,
+    /// The measures being built, outermost first: what [`Collector::measure_of`] checks for
+    /// a measure built from itself.
+    measures_open: Vec<ObjectId>,
 }
 
 /// The value of an `Axis`-like enumeration: `x`, `y`, `z` or 0, 1, 2.
@@ -443,6 +446,7 @@ impl<'a> Collector<'a> {
             members: FxHashSet::default(),
             frozen,
             frozen_frame_index: FxHashMap::default(),
+            measures_open: Vec::new(),
             system: MechSystem {
                 study,
                 study_name: model.absolute_name(study),
