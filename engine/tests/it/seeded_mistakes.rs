@@ -433,6 +433,15 @@ fn syntax_errors() {
 
 const RESOLUTION: &[Case] = &[
     Case {
+        name: "undeclared name in a macro argument in a driver",
+        edit: (
+            MAIN,
+            "DriverPos = {DEG2RAD(-100)};",
+            "DriverPos = {DEG2RAD(-StartAngle)};",
+        ),
+        expect: &[(MAIN, "DEG2RAD(-StartAngle)", "unresolved-object")],
+    },
+    Case {
         name: "typo in a member of a reference three includes deep",
         edit: (
             "Model/Nodes/ElbowNodes.any",
