@@ -157,12 +157,6 @@ fn design_study_mistakes_are_reported_at_their_objects() {
             "ERROR: design.any(63): Grid.ParameterStudy: nStep asks for more than 1000000 designs",
         ),
         (
-            ("Val = Main.Weight.F[1];", "Val = Main.Weight.F[3];"),
-            "Main.Grid",
-            Operation::ParameterStudy,
-            "ERROR: design.any(69): Grid.ParameterStudy: Main.Grid.Load.Val : Main.Weight.F[3] is not a number of Main.Weight.F (a vector of 3 elements)",
-        ),
-        (
             ("AnyParamStudy Grid", "AnyOptStudy Grid"),
             "Main.Grid",
             Operation::ParameterStudy,
@@ -174,6 +168,16 @@ fn design_study_mistakes_are_reported_at_their_objects() {
         let error = first_error(&result);
         assert!(error.starts_with(expected), "{error}\nexpected: {expected}");
     }
+    // A design variable past the end of its vector is already a load-time error, at the line
+    // of `Val`, so the study is not run.
+    let past_the_end = MODEL.replacen("Val = Main.Weight.F[1];", "Val = Main.Weight.F[3];", 1);
+    let analysis = common::analyse("design.any", &past_the_end);
+    let codes: Vec<&str> = analysis
+        .diagnostics
+        .iter()
+        .map(|diagnostic| diagnostic.code)
+        .collect();
+    assert_eq!(codes, ["index-out-of-range"], "{:#?}", analysis.diagnostics);
 }
 
 /// A measure that reads an output the analysis does not give is a warning of its design
