@@ -484,10 +484,8 @@ impl<'a> Evaluator<'a> {
                 self.problem_of(Some(id), site.expr_range(), code, message);
                 continue;
             }
-            if let Some(message) = self.object_given_as_value(id, &value)
-                && let Some(site) = Self::winning_site(self.model, id)
-            {
-                self.problem_of(Some(id), site.expr_range(), "wrong-type", message);
+            if let Some((range, message)) = self.object_given_as_value(id, &value) {
+                self.problem_of(Some(id), range, "wrong-type", message);
                 continue;
             }
             // A value of the wrong fixed shape was reported when it was evaluated
@@ -496,10 +494,10 @@ impl<'a> Evaluator<'a> {
         std::mem::take(&mut self.problems)
     }
 
-    /// The message for a value object whose whole value is the path of an object that holds
-    /// no value (`tEnd = .ArmModel;`, a folder or a segment where a number belongs): AnyBody
+    /// Where and why a value object's whole value is the path of an object that holds no
+    /// value (`tEnd = .ArmModel;`, a folder or a segment where a number belongs): AnyBody
     /// cannot give it a value, whatever the catalog knows of the object's class.
-    fn object_given_as_value(&self, id: ObjectId, value: &Value) -> Option<String> {
+    fn object_given_as_value(&self, id: ObjectId, value: &Value) -> Option<(Range<u32>, String)> {
         let object = self.model.object(id);
         // The evaluator gives the path of an object without a value as a pointer to it.
         if !matches!(value, Value::Unknown | Value::Pointer(_))
@@ -526,13 +524,14 @@ impl<'a> Evaluator<'a> {
                 .class(&target_object.class)
                 .is_some_and(|class| class.folder_like && class.value_class.is_none());
         holds_no_value.then(|| {
-            format!(
+            let message = format!(
                 "{} : expected a value ({}), got the object {} ({})",
                 object.name,
                 object.class,
                 self.model.absolute_name(target),
                 target_object.class
-            )
+            );
+            (site.expr_range(), message)
         })
     }
 
