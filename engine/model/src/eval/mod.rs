@@ -641,20 +641,18 @@ impl<'a> Evaluator<'a> {
                 let value = self.eval(object, frame);
                 let index = self.eval(index, frame);
                 match (value, index.as_number()) {
-                    (Value::Array(items), Some(i)) if i >= 0.0 && i.fract() == 0.0 => {
-                        match items.get(i as usize) {
-                            Some(item) => item.clone(),
-                            // An empty array is most often a search that found none of the
-                            // built-in members AnyBody has: its size is in doubt.
-                            None if items.is_empty() => Value::Unknown,
-                            None => {
-                                self.index_out_of_range(expr.range.clone(), i, items.len());
-                                Value::Unknown
-                            }
+                    (Value::Array(items), Some(i)) => {
+                        if i >= 0.0
+                            && i.fract() == 0.0
+                            && let Some(item) = items.get(i as usize)
+                        {
+                            return item.clone();
                         }
-                    }
-                    (Value::Array(items), Some(i)) if !items.is_empty() => {
-                        self.index_out_of_range(expr.range.clone(), i, items.len());
+                        // An empty array is most often a search that found none of the
+                        // built-in members AnyBody has: its size is in doubt.
+                        if !items.is_empty() {
+                            self.index_out_of_range(expr.range.clone(), i, items.len());
+                        }
                         Value::Unknown
                     }
                     _ => Value::Unknown,

@@ -535,14 +535,14 @@ impl Model {
                 Lookup::Member { ty } => {
                     return self.member_tail(scope, &first.name, ty, segments.len() == 1);
                 }
-                // A built-in function or constant is not a member of a class the catalog knows
-                // in part either: `sin(...)` in a study is the function.
                 // `AnyScript.Float.MaxVal`: the global object of the language's own constants,
                 // found from every scope that does not declare the name.
-                Lookup::Unverified | Lookup::None if dots == 0 && &*first.name == "AnyScript" => {
+                Lookup::Unverified | Lookup::None if dots == 0 && first.name == "AnyScript" => {
                     let path: Vec<&str> = segments.iter().map(|s| &*s.name).collect();
                     return Resolution::Global(path.join("."));
                 }
+                // A built-in function or constant is not a member of a class the catalog knows
+                // in part either: `sin(...)` in a study is the function.
                 Lookup::Unverified
                     if !(dots == 0
                         && segments.len() == 1
