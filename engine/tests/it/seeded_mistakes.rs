@@ -892,6 +892,29 @@ const VALUES: &[Case] = &[
         expect: &[(MAIN, "tEnd", "wrong-type")],
     },
     Case {
+        name: "vector in a study's end time, a member of one number",
+        edit: (MAIN, "tEnd = 1.0;", "tEnd = {1.0, 2.0};"),
+        expect: &[(MAIN, "tEnd", "wrong-type")],
+    },
+    Case {
+        name: "vector in a segment's mass",
+        edit: (
+            "Model/Segments.any",
+            "    Mass = 2;\n",
+            "    Mass = {2, 1};\n",
+        ),
+        expect: &[("Model/Segments.any", "Mass = {2, 1}", "wrong-type")],
+    },
+    Case {
+        name: "number joined to a string",
+        edit: (
+            MAIN,
+            "AnyString Description = \"Planar arm, shoulder and elbow\";",
+            "AnyString Description = \"Planar arm, \" + 2;",
+        ),
+        expect: &[(MAIN, "AnyString Description", "wrong-type")],
+    },
+    Case {
         name: "fraction in an AnyInt",
         edit: (
             MAIN,
@@ -1062,6 +1085,19 @@ const PREPROCESSOR: &[Case] = &[
             "  sRel = {DX, 0, 0};\n  AxisNode Tip(DX = DX) = {};\n",
         ),
         expect: &[("Model/Templates.any", "AxisNode Tip", "template-syntax")],
+    },
+    Case {
+        name: "class template defined twice",
+        edit: (
+            "Model/Templates.any",
+            "  sRel = {DX, 0, 0};\n};\n",
+            "  sRel = {DX, 0, 0};\n};\n#class_template AxisNode(DX) {\n  sRel = {0, DX, 0};\n};\n",
+        ),
+        expect: &[(
+            "Model/Templates.any",
+            "AxisNode(DX) {",
+            "template-redefined",
+        )],
     },
     Case {
         name: "class template whose body is not opened",

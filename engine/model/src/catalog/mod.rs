@@ -207,6 +207,11 @@ pub struct MemberInfo {
     /// driver reads its `Data` from `FileName` when that is given.
     #[serde(default)]
     pub unless: Vec<String>,
+    /// Whether the member holds one number, never a vector: a study's times, a segment's
+    /// mass, a muscle model's parameters. Other members typed `AnyVar` take a vector in some
+    /// models, so only these are checked for one.
+    #[serde(default)]
+    pub scalar: bool,
 }
 
 impl MemberInfo {

@@ -79,6 +79,7 @@ impl CheckState {
         out.extend(self.expressions.iter().map(|(_, d)| d.clone()));
         out.extend(evaluation_diagnostics(
             checker.unit,
+            checker.model,
             &checker.syntax_ranges,
             &self.evaluation,
         ));
@@ -288,20 +289,38 @@ pub fn recheck_value(
     Some(state.finish(checker))
 }
 
-/// The evaluation problems as diagnostics, except those in a value with a syntax error in it:
-/// such a value is not what the user wrote (`{0.005 0.01, 0.01}` parses as two elements), the
+/// The evaluation problems as diagnostics, except those in a value with a syntax error in it,
+/// or in the statement that gives it: such a value is not what the user wrote (`{0.005 0.01,
+/// 0.01}` parses as two elements; `Mass = M, Jii = {...};` gives `Mass` the vector), the
 /// syntax error is the one to report.
 fn evaluation_diagnostics(
     unit: &Unit,
+    model: &Model,
     syntax_ranges: &[Range<u32>],
     problems: &[Problem],
 ) -> Vec<Diagnostic> {
+    let overlaps_syntax_error = |range: &Range<u32>| {
+        syntax_ranges
+            .iter()
+            .any(|error| error.start <= range.end && range.start <= error.end)
+    };
     problems
         .iter()
         .filter(|problem| {
-            !syntax_ranges
-                .iter()
-                .any(|error| error.start <= problem.range.end && problem.range.start <= error.end)
+            if overlaps_syntax_error(&problem.range) {
+                return false;
+            }
+            let Some(owner) = problem
+                .owner
+                .and_then(|id| model.objects().get(id.0 as usize))
+            else {
+                return true;
+            };
+            !owner.values.iter().any(|site| {
+                site.statement.start <= problem.range.start
+                    && problem.range.end <= site.statement.end
+                    && overlaps_syntax_error(&site.statement)
+            })
         })
         .filter_map(|problem| {
             let location =

@@ -477,9 +477,14 @@ impl<'a> Evaluator<'a> {
                 continue;
             }
             let value = self.object_value(id);
-            if let Some((code, message)) =
-                types::type_problem(&object.class, object.kind, &object.name, &value)
-                && let Some(site) = Self::winning_site(self.model, id)
+            let scalar_member = self.is_scalar_member(id);
+            if let Some((code, message)) = types::type_problem(
+                &object.class,
+                object.kind,
+                scalar_member,
+                &object.name,
+                &value,
+            ) && let Some(site) = Self::winning_site(self.model, id)
             {
                 self.problem_of(Some(id), site.expr_range(), code, message);
                 continue;
@@ -492,6 +497,19 @@ impl<'a> Evaluator<'a> {
             // (`wrong_fixed_shape`).
         }
         std::mem::take(&mut self.problems)
+    }
+
+    /// Whether `id` is a built-in member the catalog marks as holding one number.
+    fn is_scalar_member(&self, id: ObjectId) -> bool {
+        let object = self.model.object(id);
+        if object.kind != ObjectKind::Member {
+            return false;
+        }
+        object.parent.is_some_and(|parent| {
+            self.catalog
+                .member(&self.model.object(parent).class, &object.name)
+                .is_some_and(|found| found.member.scalar)
+        })
     }
 
     /// Where and why a value object's whole value is the path of an object that holds no
@@ -710,8 +728,14 @@ impl<'a> Evaluator<'a> {
         whole: Range<u32>,
     ) -> Value {
         let result = self.combined(op, &a, &b, right.range.clone());
-        if result == Value::Unknown
-            && let Some(message) = values::shapes_unfit(op, &a, &b)
+        if result != Value::Unknown {
+            return result;
+        }
+        if let Some(message) = values::text_unfit(op, &a, &b) {
+            if !self.reads_mistyped(left, frame) && !self.reads_mistyped(right, frame) {
+                self.problem(whole, "wrong-type", message);
+            }
+        } else if let Some(message) = values::shapes_unfit(op, &a, &b)
             && !self.reads_misshapen(left, frame)
             && !self.reads_misshapen(right, frame)
         {
@@ -737,6 +761,32 @@ impl<'a> Evaluator<'a> {
             }
         });
         found
+    }
+
+    /// Whether `expr` reads a value object whose value its class cannot hold (`AnyVar L =
+    /// "0.4";`), which is reported at that object.
+    fn reads_mistyped(&mut self, expr: &Expr, frame: FrameId) -> bool {
+        let mut read = Vec::new();
+        expr.walk(&mut |inner| {
+            if let ExprKind::Path { dots, segments } = &inner.kind
+                && let Resolution::Object(id) =
+                    self.model.resolve(frame, *dots, segments, self.catalog)
+            {
+                read.push(self.model.follow(id, self.catalog).unwrap_or(id));
+            }
+        });
+        read.into_iter().any(|id| {
+            let value = self.object_value(id);
+            let object = self.model.object(id);
+            types::type_problem(
+                &object.class,
+                object.kind,
+                self.is_scalar_member(id),
+                &object.name,
+                &value,
+            )
+            .is_some()
+        })
     }
 
     fn combined(&mut self, op: BinaryOp, a: &Value, b: &Value, right: Range<u32>) -> Value {

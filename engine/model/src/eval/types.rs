@@ -54,6 +54,11 @@ fn contents(value: &Value) -> (bool, bool) {
     }
 }
 
+/// Whether `value` is an array of other than one element (`{1.0}` is one number).
+fn not_one_number(value: &Value) -> bool {
+    matches!(value, Value::Array(items) if items.len() != 1)
+}
+
 /// Whether the evaluator was unsure of a part of `value`.
 fn has_unknown(value: &Value) -> bool {
     match value {
@@ -64,11 +69,13 @@ fn has_unknown(value: &Value) -> bool {
 }
 
 /// The problem of an object `name` of value class `class` (or a built-in member of that type,
-/// `kind` [`ObjectKind::Member`]) with the value `value`: the code and the message; `None`
-/// when the class can hold the value or its type is not certain.
+/// `kind` [`ObjectKind::Member`], `scalar_member` when the catalog says it holds one number)
+/// with the value `value`: the code and the message; `None` when the class can hold the value
+/// or its type is not certain.
 pub(super) fn type_problem(
     class: &str,
     kind: ObjectKind,
+    scalar_member: bool,
     name: &str,
     value: &Value,
 ) -> Option<(&'static str, String)> {
@@ -81,14 +88,19 @@ pub(super) fn type_problem(
     let (strings, numbers) = contents(value);
     let wrong = match holds {
         // A built-in member's type in the catalog says "AnyVar" for some members that take a
-        // vector too: only a string is certain to be wrong there.
-        Holds::Scalar if kind == ObjectKind::Member => strings,
-        Holds::Scalar => strings || matches!(value, Value::Array(items) if items.len() != 1),
+        // vector too: only a string is certain to be wrong there, unless the catalog marks the
+        // member as one number.
+        Holds::Scalar if kind == ObjectKind::Member && !scalar_member => strings,
+        Holds::Scalar => strings || not_one_number(value),
+        // `AnyInt` holds arrays in AMMR (`#var AnyInt NodesRGB = {1, 0, 1};`); a member the
+        // catalog marks as one number (a study's `nStep`) does not.
+        Holds::Integer if scalar_member => strings || not_one_number(value),
         Holds::Numbers | Holds::Integer | Holds::Integers => strings,
         Holds::Text | Holds::Texts => numbers,
     };
     let expected = match holds {
         Holds::Scalar => "a number",
+        Holds::Integer if scalar_member => "one integer",
         Holds::Numbers => "numbers",
         Holds::Integer => "an integer",
         Holds::Integers => "integers",
@@ -123,7 +135,7 @@ mod tests {
     use super::*;
 
     fn problem(class: &str, value: Value) -> Option<&'static str> {
-        type_problem(class, ObjectKind::Declared, "x", &value).map(|(code, _)| code)
+        type_problem(class, ObjectKind::Declared, false, "x", &value).map(|(code, _)| code)
     }
 
     fn numbers(items: &[f64]) -> Value {
@@ -170,8 +182,26 @@ mod tests {
         assert_eq!(problem("AnySeg", Value::Str("a".into())), None);
         // A built-in member typed AnyVar may take a vector.
         assert_eq!(
-            type_problem("AnyVar", ObjectKind::Member, "x", &numbers(&[1.0, 2.0])),
+            type_problem(
+                "AnyVar",
+                ObjectKind::Member,
+                false,
+                "x",
+                &numbers(&[1.0, 2.0])
+            ),
             None
         );
+        assert_eq!(problem("AnyInt", numbers(&[1.0, 0.0, 1.0])), None);
+    }
+
+    #[test]
+    fn a_member_of_one_number_given_a_vector_is_wrong() {
+        let member = |class: &str, value: Value| {
+            type_problem(class, ObjectKind::Member, true, "tEnd", &value).map(|(code, _)| code)
+        };
+        assert_eq!(member("AnyVar", numbers(&[1.0, 2.0])), Some("wrong-type"));
+        assert_eq!(member("AnyInt", numbers(&[10.0, 10.0])), Some("wrong-type"));
+        assert_eq!(member("AnyVar", numbers(&[1.0])), None);
+        assert_eq!(member("AnyVar", Value::Number(2.0)), None);
     }
 }

@@ -171,6 +171,47 @@ pub(super) fn shapes_unfit(op: BinaryOp, a: &Value, b: &Value) -> Option<String>
     })
 }
 
+/// The message when `op` cannot combine `a` and `b` because one is text: a string joined to
+/// numbers (`"Trial" + 3`: AnyScript turns no number into text, `strval` does), or a string in
+/// an operation other than `+`. `None` unless both values are fully known.
+pub(super) fn text_unfit(op: BinaryOp, a: &Value, b: &Value) -> Option<String> {
+    let is_text = |value: &Value| match value {
+        Value::Str(_) => true,
+        Value::Array(items) => {
+            !items.is_empty() && items.iter().all(|item| matches!(item, Value::Str(_)))
+        }
+        _ => false,
+    };
+    let (text_a, text_b) = (is_text(a), is_text(b));
+    let (numbers_a, numbers_b) = (a.shape().is_some(), b.shape().is_some());
+    let symbol = match op {
+        BinaryOp::Add => "+",
+        BinaryOp::Sub => "-",
+        BinaryOp::Mul => "*",
+        BinaryOp::Div => "/",
+        BinaryOp::Pow => "^",
+        _ => return None,
+    };
+    let unfit = if op == BinaryOp::Add {
+        (text_a && numbers_b) || (numbers_a && text_b)
+    } else {
+        let both_known = (text_a || numbers_a) && (text_b || numbers_b);
+        both_known && (text_a || text_b)
+    };
+    unfit.then(|| {
+        let hint = if op == BinaryOp::Add {
+            "; strval gives a number's text"
+        } else {
+            ""
+        };
+        format!(
+            "The operands of '{symbol}' do not fit: {} and {}{hint}",
+            a.describe(),
+            b.describe()
+        )
+    })
+}
+
 /// `'`: a matrix's rows as columns.
 pub(super) fn transpose(value: Value) -> Value {
     match matrix(&value) {

@@ -95,6 +95,7 @@ impl Preprocessor<'_> {
         if self.peek_raw().is_some_and(|t| self.text_of(&t) == ";") {
             self.next_raw_in_frame();
         }
+        let redefined = self.report_redefinition(&name, &name_text);
         let info_index = self.template_infos.len();
         self.template_infos.push(TemplateInfo {
             name: name_text.clone(),
@@ -103,6 +104,10 @@ impl Preprocessor<'_> {
             file: name.file,
             range: Self::range(&name),
         });
+        // AnyBody refuses the second definition: the instances keep the first.
+        if redefined {
+            return;
+        }
         self.templates.insert(
             name_text,
             Template {
@@ -111,6 +116,30 @@ impl Preprocessor<'_> {
                 body: Rc::new(body),
             },
         );
+    }
+
+    /// Whether template `name_text` is defined already, elsewhere; if so, an error at the second
+    /// definition, with the first as a related place. The same definition read again (a
+    /// template defined in the body of another template, made once per instance) is not one.
+    fn report_redefinition(&mut self, name: &PTok, name_text: &str) -> bool {
+        let Some(earlier) = self.templates.get(name_text) else {
+            return false;
+        };
+        let first = &self.template_infos[earlier.info_index];
+        let (first_file, first_range) = (first.file, first.range.clone());
+        if first_file == name.file && first_range == Self::range(name) {
+            return false;
+        }
+        self.diagnostics.push(
+            Diagnostic::error(
+                name.file,
+                Self::range(name),
+                "template-redefined",
+                format!("Class template '{name_text}' is already defined"),
+            )
+            .with_related(first_file, first_range, "the first definition"),
+        );
+        true
     }
 
     pub(super) fn template_error(&mut self, at: &PTok, message: &str) {

@@ -161,6 +161,13 @@ pub const CODES: &[Code] = &[
         "#class_template Node(DX) { AnyVec3 sRel = {DX, 0, 0}; };\nMain = { Node N(DX = 1, DY = 2) = {}; };",
     ),
     code(
+        "template-redefined",
+        Error,
+        Preprocessor,
+        "A `#class_template` of a name an earlier one already has: AnyBody keeps no two templates of one name.",
+        "#class_template Node(DX) { AnyVec3 sRel = {DX, 0, 0}; };\n#class_template Node(DY) { AnyVec3 sRel = {0, DY, 0}; };\nMain = {};",
+    ),
+    code(
         "template-syntax",
         Error,
         Preprocessor,
