@@ -17,7 +17,7 @@ use crate::inputfile::add_input_file_objects;
 use crate::mocap::{C3D_UNREADABLE, add_c3d_objects};
 use crate::model::{Model, ObjectId};
 use crate::preprocess::splice::shift_diagnostic;
-use crate::preprocess::{self, Unit};
+use crate::preprocess::{self, INSTANCE_NOTE, Unit};
 use anyscript_syntax::diagnostics::{Diagnostic, Severity};
 use anyscript_syntax::edit::TextEdit;
 use anyscript_syntax::parse::{MAX_TREE_DEPTH, too_deep, too_deep_below};
@@ -347,8 +347,14 @@ impl Settings<'_> {
     }
 }
 
+/// How many class template instances a diagnostic in a template's body names; a template made
+/// a hundred times gives one diagnostic, not a hundred related places.
+const MAX_INSTANCES_NAMED: usize = 8;
+
 /// The preprocessor's diagnostics, the checks' and the unreadable data files', in file order,
-/// without repeats.
+/// without repeats: the same mistake in a class template's body, made by several instances, is
+/// one diagnostic with their places (up to [`MAX_INSTANCES_NAMED`]) beside it, and the message
+/// of the first (the messages may name the instance: "looked in Main.Seg.Node1").
 fn merged(
     preprocessor: &[Diagnostic],
     checks: Vec<Diagnostic>,
@@ -365,7 +371,24 @@ fn merged(
             b.code,
         ))
     });
-    diagnostics.dedup();
+    diagnostics.dedup_by(|later, kept| {
+        let in_instances = |diagnostic: &Diagnostic| {
+            (diagnostic.related.iter()).any(|related| related.message == INSTANCE_NOTE)
+        };
+        let same = later.file == kept.file
+            && later.range == kept.range
+            && later.code == kept.code
+            && later.severity == kept.severity
+            && (later.message == kept.message || in_instances(later) && in_instances(kept));
+        if same {
+            for related in later.related.drain(..) {
+                if !kept.related.contains(&related) && kept.related.len() < MAX_INSTANCES_NAMED {
+                    kept.related.push(related);
+                }
+            }
+        }
+        same
+    });
     diagnostics
 }
 

@@ -595,6 +595,15 @@ const CLASSES_AND_MEMBERS: &[Case] = &[
         expect: &[(MAIN, "nSteps", "unknown-member")],
     },
     Case {
+        name: "misspelt member in a class template's body, reported in the body",
+        edit: (
+            "Model/Templates.any",
+            "  sRel = {DX, 0, 0};",
+            "  sRell = {DX, 0, 0};",
+        ),
+        expect: &[("Model/Templates.any", "sRell", "unknown-member")],
+    },
+    Case {
         name: "misspelt member Axisq of a revolute joint",
         edit: (
             "Model/Joints.any",

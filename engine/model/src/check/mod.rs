@@ -323,18 +323,15 @@ fn evaluation_diagnostics(
             })
         })
         .filter_map(|problem| {
-            let location =
-                unit.source_location(problem.range.start as usize..problem.range.end as usize)?;
             // Most are errors; a code registered as a warning (`int-fraction`) stays one.
             let severity = anyscript_syntax::diagnostics::codes::lookup(problem.code)
                 .map_or(Severity::Error, |code| code.severity);
-            Some(Diagnostic::new(
-                location.file,
-                location.range,
+            unit.diagnostic_at(
+                problem.range.start as usize..problem.range.end as usize,
                 severity,
                 problem.code,
                 problem.message.clone(),
-            ))
+            )
         })
         .collect()
 }
@@ -466,30 +463,27 @@ impl<'a> Checker<'a> {
         code: &'static str,
         message: String,
     ) -> Option<&mut Diagnostic> {
-        let location = self
-            .unit
-            .source_location(range.start as usize..range.end as usize)?;
-        self.out.push(Diagnostic::new(
-            location.file,
-            location.range,
+        let diagnostic = self.unit.diagnostic_at(
+            range.start as usize..range.end as usize,
             severity,
             code,
             message,
-        ));
+        )?;
+        self.out.push(diagnostic);
         self.out.last_mut()
     }
 
     fn relate(&mut self, range: Range<u32>, message: &str) {
         let Some(location) = self
             .unit
-            .source_location(range.start as usize..range.end as usize)
+            .diagnostic_location(range.start as usize..range.end as usize)
         else {
             return;
         };
         if let Some(last) = self.out.last_mut() {
             last.related.push(anyscript_syntax::diagnostics::Related {
-                file: location.file,
-                range: location.range,
+                file: location.place.file,
+                range: location.place.range,
                 message: message.to_owned(),
             });
         }

@@ -149,6 +149,7 @@ impl Preprocessor<'_> {
         self.expansions.push(Expansion {
             name: name.to_owned(),
             template,
+            parameter: false,
             file: site.file,
             range: Self::range(site),
             parent,
@@ -166,6 +167,7 @@ impl Preprocessor<'_> {
                     if let Some(value) = self.current_scope().and_then(|scope| scope.get(&name)) {
                         let value = value.clone();
                         let expansion = self.new_expansion(&name, false, &token);
+                        self.expansions[expansion as usize].parameter = true;
                         let tokens = self.reposition(value, &token, expansion, true);
                         self.push_tokens(tokens, false);
                         continue;

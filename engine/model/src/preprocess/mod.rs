@@ -31,7 +31,7 @@ use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::mpsc::Sender;
 
-use anyscript_syntax::diagnostics::Diagnostic;
+use anyscript_syntax::diagnostics::{Diagnostic, Severity};
 use anyscript_syntax::source::{
     FileId, FileProvider, SourceDb, SourceFile, file_name, join_path, parent_dir,
 };
@@ -72,6 +72,9 @@ pub struct Expansion {
     pub name: String,
     /// Whether it was a class template (else a macro or template parameter).
     pub template: bool,
+    /// Whether it was a template parameter replaced by its argument (else, unless a class
+    /// template, a macro).
+    pub parameter: bool,
     /// File of the use that was expanded.
     pub file: FileId,
     /// Byte range of the use.
@@ -108,6 +111,19 @@ pub struct SourceLocation {
     pub file: FileId,
     /// Byte range in the file.
     pub range: Range<usize>,
+}
+
+/// The message of the related place that names the class template instance a diagnostic in
+/// a template's body comes from ([`Unit::diagnostic_at`]).
+pub const INSTANCE_NOTE: &str = "in the class template instance made here";
+
+/// Where a diagnostic is reported ([`Unit::diagnostic_location`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DiagnosticLocation {
+    /// The place of the mistake.
+    pub place: SourceLocation,
+    /// For a mistake in a class template's body, the instance that made it.
+    pub instance: Option<SourceLocation>,
 }
 
 /// An `#include` or `#import` that was processed.
@@ -279,17 +295,121 @@ impl Unit {
         })
     }
 
+    /// Where a diagnostic on a range of the unit text is reported: as
+    /// [`Self::source_location`], except that a token a class template's body made is placed
+    /// where the body has it, with the instance that made it beside (`instance`), and a token
+    /// written as an argument, of a template instance or of a macro, where the argument has it.
+    /// A token of a macro's body still maps to the macro's use, where the user wrote it.
+    pub fn diagnostic_location(&self, range: Range<usize>) -> Option<DiagnosticLocation> {
+        let first = (self.map.entries_in(range.clone()).next())
+            .or_else(|| self.map.entry_at(range.start))?;
+        let (place, instance) = self.diagnostic_place(&first);
+        let (file, start) = (place.file, place.range.start);
+        let mut end = place.range.end;
+        for entry in self.map.entries_in(range).rev() {
+            let (last, _) = self.diagnostic_place(&entry);
+            if last.file == file && last.range.start >= start {
+                end = end.max(last.range.end);
+                break;
+            }
+        }
+        let place = SourceLocation {
+            file,
+            range: start..end,
+        };
+        // An instance written where the diagnostic is says nothing more.
+        let instance = instance.filter(|instance| {
+            instance.file != place.file
+                || instance.range.end <= place.range.start
+                || place.range.end <= instance.range.start
+        });
+        Some(DiagnosticLocation { place, instance })
+    }
+
+    /// A diagnostic on a range of the unit text, placed by [`Self::diagnostic_location`], with
+    /// the class template instance it comes from, if any, as a related place.
+    pub fn diagnostic_at(
+        &self,
+        range: Range<usize>,
+        severity: Severity,
+        code: &'static str,
+        message: String,
+    ) -> Option<Diagnostic> {
+        let location = self.diagnostic_location(range)?;
+        let mut diagnostic = Diagnostic::new(
+            location.place.file,
+            location.place.range,
+            severity,
+            code,
+            message,
+        );
+        if let Some(instance) = location.instance {
+            diagnostic = diagnostic.with_related(instance.file, instance.range, INSTANCE_NOTE);
+        }
+        Some(diagnostic)
+    }
+
+    /// A token's place for a diagnostic (see [`Self::diagnostic_location`]) and the outermost
+    /// use of the class template instance whose body made it, if one did.
+    fn diagnostic_place(&self, entry: &MapEntry) -> (SourceLocation, Option<SourceLocation>) {
+        let start = entry.source_start as usize;
+        let mut place = SourceLocation {
+            file: entry.file,
+            range: start..start + entry.source_len as usize,
+        };
+        let mut at = entry.expansion;
+        // Each step goes to an earlier expansion, so the walk ends.
+        while let Some(expansion) = self.expansions.get(at as usize) {
+            if expansion.template {
+                let (file, start, end) = self.outermost_use(at);
+                return (
+                    place,
+                    Some(SourceLocation {
+                        file,
+                        range: start..end,
+                    }),
+                );
+            }
+            if expansion.parameter {
+                // The argument as written: skip the instance it is an argument of.
+                at = expansion
+                    .parent
+                    .and_then(|instance| self.expansions.get(instance as usize))
+                    .and_then(|instance| instance.parent)
+                    .unwrap_or(NO_EXPANSION);
+                continue;
+            }
+            // A macro: its arguments are written inside its use, its body is not.
+            let in_use = place.file == expansion.file
+                && expansion.range.start <= place.range.start
+                && place.range.end <= expansion.range.end;
+            if !in_use {
+                place = SourceLocation {
+                    file: expansion.file,
+                    range: expansion.range.clone(),
+                };
+            }
+            at = expansion.parent.unwrap_or(NO_EXPANSION);
+        }
+        (place, None)
+    }
+
+    /// The file and range of the outermost use that expansion `index` came from.
+    fn outermost_use(&self, index: u32) -> (FileId, usize, usize) {
+        let mut expansion = &self.expansions[index as usize];
+        while let Some(parent) = expansion.parent {
+            expansion = &self.expansions[parent as usize];
+        }
+        (expansion.file, expansion.range.start, expansion.range.end)
+    }
+
     /// The written range of a token: its own, or for an expanded token the outermost use.
     fn written_range(&self, entry: &MapEntry) -> (FileId, usize, usize) {
         if entry.expansion == NO_EXPANSION {
             let start = entry.source_start as usize;
             return (entry.file, start, start + entry.source_len as usize);
         }
-        let mut expansion = &self.expansions[entry.expansion as usize];
-        while let Some(parent) = expansion.parent {
-            expansion = &self.expansions[parent as usize];
-        }
-        (expansion.file, expansion.range.start, expansion.range.end)
+        self.outermost_use(entry.expansion)
     }
 
     /// The unit offsets at which the text of `file` at `offset` appears (a file included twice

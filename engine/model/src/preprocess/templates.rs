@@ -672,9 +672,9 @@ impl Preprocessor<'_> {
         for mut token in class_tokens {
             let text = self.text_of(&token).to_owned();
             token.text = TokText::Owned(Rc::from(text.as_str()));
-            token.file = head.file;
-            token.start = head.start;
-            token.end = head.end;
+            // The class keeps the place it is written at (the `__CLASS__` default, or the
+            // instance's argument), where a diagnostic on it belongs; the editor's features
+            // map it to the instance, as every token the instance makes.
             token.expansion = expansion;
             token.line_start = head.line_start;
             token.space_before = head.space_before;
