@@ -223,7 +223,16 @@ impl Preprocessor<'_> {
             }
             expect_operand = false;
             match operand.kind {
-                TokenKind::String { .. } => {
+                TokenKind::String { terminated } => {
+                    if !terminated {
+                        // As in `#include`: an error, and the path read as far as it goes.
+                        self.diagnostics.push(Diagnostic::error(
+                            operand.file,
+                            Self::range(operand),
+                            "syntax-error",
+                            "Unterminated string: the line ends before the closing '\"'",
+                        ));
+                    }
                     let expanded = self.expand_path_macros(text.trim_matches('"'), operand);
                     value.push_str(&expanded);
                 }
