@@ -280,7 +280,7 @@ impl Settings<'_> {
             },
             || beside(&analysis),
         );
-        analysis.diagnostics = merged(&analysis.unit.diagnostics, found, unreadable);
+        analysis.diagnostics = merged(&analysis.unit, found, unreadable);
         analysis.checks = checks;
         (analysis, besides)
     }
@@ -355,13 +355,34 @@ const MAX_INSTANCES_NAMED: usize = 8;
 /// without repeats: the same mistake in a class template's body, made by several instances, is
 /// one diagnostic with their places (up to [`MAX_INSTANCES_NAMED`]) beside it, and the message
 /// of the first (the messages may name the instance: "looked in Main.Seg.Node1").
-fn merged(
-    preprocessor: &[Diagnostic],
+pub fn merged(
+    unit: &Unit,
     checks: Vec<Diagnostic>,
     data_files: Vec<Diagnostic>,
 ) -> Vec<Diagnostic> {
+    let preprocessor = &unit.diagnostics;
     let mut diagnostics = preprocessor.to_vec();
-    diagnostics.extend(checks);
+    // AnyBody stops at an include it cannot open. What the file would have declared (objects,
+    // class templates) is not known, so the names and classes nothing declares follow from
+    // that one mistake: it is the one reported (they are, once the file is found, if they are
+    // still unresolved).
+    let include_missing = preprocessor.iter().any(|diagnostic| {
+        diagnostic.code == "include-not-found"
+            || diagnostic.code == "unknown-path-macro"
+                && unit.includes.iter().any(|include| {
+                    include.to.is_none()
+                        && include.from == diagnostic.file
+                        && include.range.start <= diagnostic.range.start
+                        && diagnostic.range.end <= include.range.end
+                })
+    });
+    let follows_from_missing_include =
+        |diagnostic: &Diagnostic| matches!(diagnostic.code, "unresolved-object" | "unknown-class");
+    diagnostics.extend(
+        checks
+            .into_iter()
+            .filter(|diagnostic| !(include_missing && follows_from_missing_include(diagnostic))),
+    );
     diagnostics.extend(data_files);
     diagnostics.sort_by(|a, b| {
         (a.file, a.range.start, a.range.end, a.code).cmp(&(
@@ -522,7 +543,7 @@ fn reanalyze_one_file(
             .collect();
         (Arc::clone(&previous.data_files), unreadable)
     };
-    let diagnostics = merged(&unit.diagnostics, found, unreadable);
+    let diagnostics = merged(&unit, found, unreadable);
     Some(settings.assembled(
         unit,
         tree,

@@ -9,7 +9,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyscript_model::analysis::{Analysis, AnalysisOptions, Reuse, analyze, analyze_after};
+use anyscript_model::analysis::{Analysis, AnalysisOptions, Reuse, analyze, analyze_after, merged};
 use anyscript_model::catalog::catalog;
 use anyscript_model::check::check;
 use anyscript_model::model::Model;
@@ -320,22 +320,8 @@ fn edit_and_compare(
             {
                 problems.push("model differs from the model of the re-parsed tree".to_owned());
             }
-            let mut diagnostics = incremental.unit.diagnostics.clone();
-            diagnostics.extend(check(
-                &incremental.unit,
-                &incremental.tree,
-                &model,
-                catalog(),
-            ));
-            diagnostics.sort_by(|a, b| {
-                (a.file, a.range.start, a.range.end, a.code).cmp(&(
-                    b.file,
-                    b.range.start,
-                    b.range.end,
-                    b.code,
-                ))
-            });
-            diagnostics.dedup();
+            let checks = check(&incremental.unit, &incremental.tree, &model, catalog());
+            let diagnostics = merged(&incremental.unit, checks, Vec::new());
             if diagnostics != incremental.diagnostics {
                 problems.push(format!("diagnostics differ from the checks of the re-parsed tree:\n  incremental {:#?}\n  checks {diagnostics:#?}", incremental.diagnostics));
             }
