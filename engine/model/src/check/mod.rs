@@ -858,7 +858,8 @@ impl<'a> Checker<'a> {
                 expression_value.map(|site| &site.expr_unplaced().kind),
                 Some(ExprKind::Path { .. })
             );
-        if folder_given_a_path {
+        // `AnyRefNode Pelvis& = ...`: the misplaced `&` is the syntax error to report.
+        if folder_given_a_path && !self.statement_has_syntax_error(id) {
             self.emit(
                 name_range.clone(),
                 Severity::Error,
