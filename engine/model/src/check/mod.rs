@@ -659,8 +659,10 @@ impl<'a> Checker<'a> {
         self.braces_misplaced = true;
     }
 
-    /// If the unexpected text at `range` is a lone '}' that follows a value, the end of that
-    /// value: the ';' before the '}' is what is missing.
+    /// If the unexpected text at `range` is a lone '}' that follows a value or a body, the end
+    /// of that value or body: the ';' before the '}' is what is missing (`= {}` then `};`, a
+    /// body's '}' needs its ';' too). A '}' too many in a file is placed before this
+    /// ([`Self::place_brace_errors`]), so braces here balance.
     fn skipped_brace(&self, range: &Range<u32>) -> Option<u32> {
         let text = &self.unit.text;
         if text.get(range.start as usize..range.end as usize)?.trim() != "}" {
@@ -668,7 +670,7 @@ impl<'a> Checker<'a> {
         }
         let before = text.get(..range.start as usize)?.trim_end();
         let last = before.chars().next_back()?;
-        (!matches!(last, ';' | '{' | '}' | ',')).then_some(before.len() as u32)
+        (!matches!(last, ';' | '{' | ',')).then_some(before.len() as u32)
     }
 
     fn findings(&mut self) {
