@@ -411,6 +411,19 @@ const SYNTAX: &[Case] = &[
         )],
     },
     Case {
+        name: "a body's '{' left out, with the syntax error it makes in its own file",
+        edit: (
+            "Model/Segments.any",
+            "    AnyRefNode ElbowNode = {\n      sRel = {0.5*.Length, 0, 0};",
+            "    AnyRefNode ElbowNode =\n      sRel = {0.5*.Length, 0, 0};",
+        ),
+        expect: &[(
+            "Model/Segments.any",
+            "      sRel = {0.5*.Length, 0, 0};",
+            "syntax-error",
+        )],
+    },
+    Case {
         name: "missing closing brace in an included file",
         edit: (
             "Model/Segments.any",

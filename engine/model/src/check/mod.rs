@@ -599,8 +599,13 @@ impl<'a> Checker<'a> {
             })
             .collect();
         let mut placed = Vec::new();
+        // A file that does not balance its braces and has a syntax error of its own: that
+        // error is the mistake (`AnyForce3D Load =` without its '{'), and the brace errors
+        // the parse meets in other files follow from it.
+        let mut explained = false;
         for entry in &self.unit.unbalanced_braces {
             if others.contains(&entry.file) {
+                explained = true;
                 continue;
             }
             let line_of =
@@ -651,10 +656,21 @@ impl<'a> Checker<'a> {
                 message,
             ));
         }
-        if placed.is_empty() {
+        if placed.is_empty() && !explained {
             return;
         }
-        errors.retain(|error| !is_brace_error(error));
+        errors.retain(|error| {
+            if !is_brace_error(error) {
+                return true;
+            }
+            // With nothing placed, a brace error in a file whose own error explains it stays.
+            let range = range_of(error);
+            placed.is_empty()
+                && self
+                    .unit
+                    .source_location(range.start as usize..range.end as usize)
+                    .is_some_and(|location| others.contains(&location.file))
+        });
         self.out.extend(placed);
         self.braces_misplaced = true;
     }
