@@ -8,7 +8,7 @@
 //! * `kick.any` (P-1): a two-segment leg moved by drivers with reactions;
 //! * `ligament.any` (M-7, M-8): a massless arm held by a ligament, and its calibration.
 
-use anyscript_mech::{self as mech, Calibration, Operation, RunResult, RunStatus};
+use anyscript_mech::{self as mech, Operation, RunResult, RunStatus};
 
 use crate::common::{self, first_components, ok, rendered, series};
 
@@ -253,48 +253,25 @@ fn the_calibration_sets_the_slack_length_in_the_calibration_posture() {
     assert!((at + 588.0).abs() < 0.005 * 588.0, "Fin at 1.775 m: {at}");
 }
 
-/// Without L0 the kinematics run; the inverse dynamics say what is missing; calibrating first
-/// fixes it. A calibration operation on a plain study is an error.
+/// A ligament model without L0 does not load: every public model gives one, and a
+/// calibration changes it from the value given (docs/catalog.md §7). A calibration operation
+/// on a plain study is an error.
 #[test]
-fn an_unset_slack_length_waits_for_the_calibration() {
+fn a_missing_slack_length_is_a_load_error() {
     let text = LIGAMENT.replace("      L0 = 1.30;\n", "\n");
-    ok(common::try_study(
-        "ligament.any",
-        &text,
-        "Main.Study",
-        Operation::Kinematics,
-    ));
-    let failed = common::try_study(
-        "ligament.any",
-        &text,
-        "Main.Study",
-        Operation::InverseDynamics,
-    );
-    assert_eq!(failed.status, RunStatus::Failed);
-    assert!(
-        rendered(&failed).iter().any(|m| m.contains(
-            "Main.Model.Law : the slack length L0 is not set (LigamentLengthAdjustment sets it)"
-        )),
+    let analysis = common::analyse("ligament.any", &text);
+    let codes: Vec<&str> = (analysis.diagnostics.iter())
+        .map(|diagnostic| diagnostic.code)
+        .collect();
+    assert_eq!(
+        codes,
+        ["obligatory-member-missing"],
         "{:#?}",
-        failed.messages
+        analysis.diagnostics
     );
-    let calibration: Calibration = ok(common::try_study(
-        "ligament.any",
-        &text,
-        "Main.Calibration",
-        Operation::LigamentLengthAdjustment,
-    ))
-    .calibration;
-    let analysis = common::loaded("ligament.any", &text);
-    ok(common::run_calibrated(
-        &analysis,
-        "Main.Study",
-        Operation::InverseDynamics,
-        &calibration,
-    ));
     let wrong = common::try_study(
         "ligament.any",
-        &text,
+        LIGAMENT,
         "Main.Study",
         Operation::LigamentLengthAdjustment,
     );

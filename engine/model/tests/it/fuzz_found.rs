@@ -119,18 +119,54 @@ fn a_doubling_class_template_is_stopped() {
 /// class and has syntax errors, so the unit holds thousands of instances with thousands of
 /// errors. It took 92 s: the checker searched the catalog for a "did you mean" once per
 /// instance, and scanned every syntax error for every object. The hint is now computed once
-/// per class name and the errors are searched by bisection. The time bound only catches a
-/// return of the quadratic cost.
+/// per class name and the errors are searched by bisection. The input's main file does not
+/// balance its braces and has syntax errors of its own, so only those are reported now; the
+/// checks of many instances are timed on a model made for it
+/// (`many_template_instances_with_errors_are_checked_in_linear_time`).
 #[test]
-fn many_instances_with_errors_are_checked_in_linear_time() {
+fn many_instances_with_errors_are_analysed_in_bounded_time() {
     let start = std::time::Instant::now();
     let analysis = analyze_kept_input("unknown_classes_in_many_instances.bin");
     assert!(
         analysis
             .diagnostics
             .iter()
-            .any(|d| d.code == "unknown-class"),
-        "the unknown class is reported"
+            .any(|d| d.code == "syntax-error"),
+        "the syntax errors are reported"
+    );
+    assert!(
+        start.elapsed().as_secs() < 300,
+        "took {:?}",
+        start.elapsed()
+    );
+}
+
+/// The checks of thousands of class template instances whose body declares an object of an
+/// unknown class beside a syntax error: each instance's objects are checked, the "did you
+/// mean" of the class is found once, and the instances' diagnostics at the one place in the
+/// body merge into one. The time bound only catches a return of a quadratic cost.
+#[test]
+fn many_template_instances_with_errors_are_checked_in_linear_time() {
+    const INSTANCES: usize = 3000;
+    let mut main = String::from(
+        "#class_template Marker(X) {\n  AnyRefNdoe Node = { sRel = {X, 0, 0}; };\n  AnyVar Bad = 1 +;\n};\nMain = {\n",
+    );
+    for index in 0..INSTANCES {
+        main.push_str(&format!("  Marker M{index}(X = {index}) = {{}};\n"));
+    }
+    main.push_str("};\n");
+    let mut files = MemoryFiles::new();
+    files.insert("/m/main.any", &main);
+    let start = std::time::Instant::now();
+    let analysis = analyze(&files, "/m/main.any", &AnalysisOptions::default());
+    let unknown: Vec<_> = (analysis.diagnostics.iter())
+        .filter(|d| d.code == "unknown-class")
+        .collect();
+    assert_eq!(unknown.len(), 1, "{unknown:#?}");
+    assert!(
+        (analysis.diagnostics.iter()).any(|d| d.code == "syntax-error"),
+        "{:#?}",
+        analysis.diagnostics
     );
     assert!(
         start.elapsed().as_secs() < 300,
