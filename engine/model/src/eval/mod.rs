@@ -744,38 +744,34 @@ impl<'a> Evaluator<'a> {
         result
     }
 
-    /// Whether `expr` reads an object whose value has the wrong fixed shape, which was
-    /// reported at that object.
-    fn reads_misshapen(&self, expr: &Expr, frame: FrameId) -> bool {
-        if self.misshapen.is_empty() {
-            return false;
-        }
-        let mut found = false;
-        expr.walk(&mut |inner| {
-            if let ExprKind::Path { dots, segments } = &inner.kind
-                && let Resolution::Object(id) =
-                    self.model.resolve(frame, *dots, segments, self.catalog)
-            {
-                let target = self.model.follow(id, self.catalog).unwrap_or(id);
-                found |= self.misshapen.contains(&target) || self.misshapen.contains(&id);
-            }
-        });
-        found
-    }
-
-    /// Whether `expr` reads a value object whose value its class cannot hold (`AnyVar L =
-    /// "0.4";`), which is reported at that object.
-    fn reads_mistyped(&mut self, expr: &Expr, frame: FrameId) -> bool {
+    /// The objects the paths in `expr` name, each as named and as followed through
+    /// references.
+    fn objects_read(&self, expr: &Expr, frame: FrameId) -> Vec<(ObjectId, ObjectId)> {
         let mut read = Vec::new();
         expr.walk(&mut |inner| {
             if let ExprKind::Path { dots, segments } = &inner.kind
                 && let Resolution::Object(id) =
                     self.model.resolve(frame, *dots, segments, self.catalog)
             {
-                read.push(self.model.follow(id, self.catalog).unwrap_or(id));
+                read.push((id, self.model.follow(id, self.catalog).unwrap_or(id)));
             }
         });
-        read.into_iter().any(|id| {
+        read
+    }
+
+    /// Whether `expr` reads an object whose value has the wrong fixed shape, which was
+    /// reported at that object.
+    fn reads_misshapen(&self, expr: &Expr, frame: FrameId) -> bool {
+        !self.misshapen.is_empty()
+            && (self.objects_read(expr, frame).into_iter()).any(|(id, target)| {
+                self.misshapen.contains(&target) || self.misshapen.contains(&id)
+            })
+    }
+
+    /// Whether `expr` reads a value object whose value its class cannot hold (`AnyVar L =
+    /// "0.4";`), which is reported at that object.
+    fn reads_mistyped(&mut self, expr: &Expr, frame: FrameId) -> bool {
+        self.objects_read(expr, frame).into_iter().any(|(_, id)| {
             let value = self.object_value(id);
             let object = self.model.object(id);
             types::type_problem(

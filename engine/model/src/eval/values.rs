@@ -154,20 +154,25 @@ pub(super) fn shapes_unfit(op: BinaryOp, a: &Value, b: &Value) -> Option<String>
         }
         _ => false,
     };
-    let symbol = match op {
-        BinaryOp::Mul => "*",
-        BinaryOp::Add => "+",
-        BinaryOp::Sub => "-",
-        BinaryOp::Div => "/",
-        BinaryOp::Pow => "^",
-        _ => return None,
-    };
+    let symbol = arithmetic_symbol(op)?;
     unfit.then(|| {
         format!(
             "The operands of '{symbol}' do not fit: {} and {}",
             a.describe(),
             b.describe()
         )
+    })
+}
+
+/// How an arithmetic operator is written; `None` for the others.
+fn arithmetic_symbol(op: BinaryOp) -> Option<&'static str> {
+    Some(match op {
+        BinaryOp::Add => "+",
+        BinaryOp::Sub => "-",
+        BinaryOp::Mul => "*",
+        BinaryOp::Div => "/",
+        BinaryOp::Pow => "^",
+        _ => return None,
     })
 }
 
@@ -184,14 +189,7 @@ pub(super) fn text_unfit(op: BinaryOp, a: &Value, b: &Value) -> Option<String> {
     };
     let (text_a, text_b) = (is_text(a), is_text(b));
     let (numbers_a, numbers_b) = (a.shape().is_some(), b.shape().is_some());
-    let symbol = match op {
-        BinaryOp::Add => "+",
-        BinaryOp::Sub => "-",
-        BinaryOp::Mul => "*",
-        BinaryOp::Div => "/",
-        BinaryOp::Pow => "^",
-        _ => return None,
-    };
+    let symbol = arithmetic_symbol(op)?;
     let unfit = if op == BinaryOp::Add {
         (text_a && numbers_b) || (numbers_a && text_b)
     } else {

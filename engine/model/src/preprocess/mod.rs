@@ -278,21 +278,34 @@ impl Unit {
     /// a macro or template maps to the outermost use that produced it, in the file where the
     /// user wrote it.
     pub fn source_location(&self, range: Range<usize>) -> Option<SourceLocation> {
+        self.spanned(range, |entry| (self.written_range(entry), ()))
+            .map(|(location, ())| location)
+    }
+
+    /// The place a range of the unit text stands for, each token placed by `place_of`: the
+    /// first token's file, from its place's start to the end of the last token of that file
+    /// in the range; with what `place_of` said besides of the first token.
+    fn spanned<T>(
+        &self,
+        range: Range<usize>,
+        place_of: impl Fn(&MapEntry) -> (SourceLocation, T),
+    ) -> Option<(SourceLocation, T)> {
         let first = (self.map.entries_in(range.clone()).next())
             .or_else(|| self.map.entry_at(range.start))?;
-        let (file, start, end) = self.written_range(&first);
-        let mut end = end;
+        let (SourceLocation { file, range: place }, besides) = place_of(&first);
+        let mut end = place.end;
         for entry in self.map.entries_in(range).rev() {
-            let (entry_file, entry_start, entry_end) = self.written_range(&entry);
-            if entry_file == file && entry_start >= start {
-                end = end.max(entry_end);
+            let (last, _) = place_of(&entry);
+            if last.file == file && last.range.start >= place.start {
+                end = end.max(last.range.end);
                 break;
             }
         }
-        Some(SourceLocation {
+        let location = SourceLocation {
             file,
-            range: start..end,
-        })
+            range: place.start..end,
+        };
+        Some((location, besides))
     }
 
     /// Where a diagnostic on a range of the unit text is reported: as
@@ -301,22 +314,7 @@ impl Unit {
     /// written as an argument, of a template instance or of a macro, where the argument has it.
     /// A token of a macro's body still maps to the macro's use, where the user wrote it.
     pub fn diagnostic_location(&self, range: Range<usize>) -> Option<DiagnosticLocation> {
-        let first = (self.map.entries_in(range.clone()).next())
-            .or_else(|| self.map.entry_at(range.start))?;
-        let (place, instance) = self.diagnostic_place(&first);
-        let (file, start) = (place.file, place.range.start);
-        let mut end = place.range.end;
-        for entry in self.map.entries_in(range).rev() {
-            let (last, _) = self.diagnostic_place(&entry);
-            if last.file == file && last.range.start >= start {
-                end = end.max(last.range.end);
-                break;
-            }
-        }
-        let place = SourceLocation {
-            file,
-            range: start..end,
-        };
+        let (place, instance) = self.spanned(range, |entry| self.diagnostic_place(entry))?;
         // An instance written where the diagnostic is says nothing more.
         let instance = instance.filter(|instance| {
             instance.file != place.file
@@ -361,14 +359,7 @@ impl Unit {
         // Each step goes to an earlier expansion, so the walk ends.
         while let Some(expansion) = self.expansions.get(at as usize) {
             if expansion.template {
-                let (file, start, end) = self.outermost_use(at);
-                return (
-                    place,
-                    Some(SourceLocation {
-                        file,
-                        range: start..end,
-                    }),
-                );
+                return (place, Some(self.outermost_use(at)));
             }
             if expansion.parameter {
                 // The argument as written: skip the instance it is an argument of.
@@ -395,19 +386,25 @@ impl Unit {
     }
 
     /// The file and range of the outermost use that expansion `index` came from.
-    fn outermost_use(&self, index: u32) -> (FileId, usize, usize) {
+    fn outermost_use(&self, index: u32) -> SourceLocation {
         let mut expansion = &self.expansions[index as usize];
         while let Some(parent) = expansion.parent {
             expansion = &self.expansions[parent as usize];
         }
-        (expansion.file, expansion.range.start, expansion.range.end)
+        SourceLocation {
+            file: expansion.file,
+            range: expansion.range.clone(),
+        }
     }
 
     /// The written range of a token: its own, or for an expanded token the outermost use.
-    fn written_range(&self, entry: &MapEntry) -> (FileId, usize, usize) {
+    fn written_range(&self, entry: &MapEntry) -> SourceLocation {
         if entry.expansion == NO_EXPANSION {
             let start = entry.source_start as usize;
-            return (entry.file, start, start + entry.source_len as usize);
+            return SourceLocation {
+                file: entry.file,
+                range: start..start + entry.source_len as usize,
+            };
         }
         self.outermost_use(entry.expansion)
     }
