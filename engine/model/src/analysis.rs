@@ -360,22 +360,12 @@ pub fn merged(
     checks: Vec<Diagnostic>,
     data_files: Vec<Diagnostic>,
 ) -> Vec<Diagnostic> {
-    let preprocessor = &unit.diagnostics;
-    let mut diagnostics = preprocessor.to_vec();
+    let mut diagnostics = unit.diagnostics.clone();
     // AnyBody stops at an include it cannot open. What the file would have declared (objects,
     // class templates) is not known, so the names and classes nothing declares follow from
     // that one mistake: it is the one reported (they are, once the file is found, if they are
     // still unresolved).
-    let include_missing = preprocessor.iter().any(|diagnostic| {
-        diagnostic.code == "include-not-found"
-            || diagnostic.code == "unknown-path-macro"
-                && unit.includes.iter().any(|include| {
-                    include.to.is_none()
-                        && include.from == diagnostic.file
-                        && include.range.start <= diagnostic.range.start
-                        && diagnostic.range.end <= include.range.end
-                })
-    });
+    let include_missing = unit.an_include_is_unread();
     let follows_from_missing_include =
         |diagnostic: &Diagnostic| matches!(diagnostic.code, "unresolved-object" | "unknown-class");
     diagnostics.extend(

@@ -477,11 +477,10 @@ impl<'a> Evaluator<'a> {
                 continue;
             }
             let value = self.object_value(id);
-            let scalar_member = self.is_scalar_member(id);
             if let Some((code, message)) = types::type_problem(
                 &object.class,
                 object.kind,
-                scalar_member,
+                || self.is_scalar_member(id),
                 &object.name,
                 &value,
             ) && let Some(site) = Self::winning_site(self.model, id)
@@ -777,7 +776,7 @@ impl<'a> Evaluator<'a> {
             types::type_problem(
                 &object.class,
                 object.kind,
-                self.is_scalar_member(id),
+                || self.is_scalar_member(id),
                 &object.name,
                 &value,
             )

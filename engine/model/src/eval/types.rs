@@ -69,13 +69,13 @@ fn has_unknown(value: &Value) -> bool {
 }
 
 /// The problem of an object `name` of value class `class` (or a built-in member of that type,
-/// `kind` [`ObjectKind::Member`], `scalar_member` when the catalog says it holds one number)
-/// with the value `value`: the code and the message; `None` when the class can hold the value
-/// or its type is not certain.
+/// `kind` [`ObjectKind::Member`], `scalar_member` saying whether the catalog marks it as
+/// holding one number: asked only of a member given an array) with the value `value`: the
+/// code and the message; `None` when the class can hold the value or its type is not certain.
 pub(super) fn type_problem(
     class: &str,
     kind: ObjectKind,
-    scalar_member: bool,
+    scalar_member: impl Fn() -> bool,
     name: &str,
     value: &Value,
 ) -> Option<(&'static str, String)> {
@@ -90,17 +90,18 @@ pub(super) fn type_problem(
         // A built-in member's type in the catalog says "AnyVar" for some members that take a
         // vector too: only a string is certain to be wrong there, unless the catalog marks the
         // member as one number.
-        Holds::Scalar if kind == ObjectKind::Member && !scalar_member => strings,
-        Holds::Scalar => strings || not_one_number(value),
         // `AnyInt` holds arrays in AMMR (`#var AnyInt NodesRGB = {1, 0, 1};`); a member the
         // catalog marks as one number (a study's `nStep`) does not.
-        Holds::Integer if scalar_member => strings || not_one_number(value),
+        Holds::Scalar | Holds::Integer if kind == ObjectKind::Member => {
+            strings || (not_one_number(value) && scalar_member())
+        }
+        Holds::Scalar => strings || not_one_number(value),
         Holds::Numbers | Holds::Integer | Holds::Integers => strings,
         Holds::Text | Holds::Texts => numbers,
     };
     let expected = match holds {
         Holds::Scalar => "a number",
-        Holds::Integer if scalar_member => "one integer",
+        Holds::Integer if kind == ObjectKind::Member && scalar_member() => "one integer",
         Holds::Numbers => "numbers",
         Holds::Integer => "an integer",
         Holds::Integers => "integers",
@@ -135,7 +136,7 @@ mod tests {
     use super::*;
 
     fn problem(class: &str, value: Value) -> Option<&'static str> {
-        type_problem(class, ObjectKind::Declared, false, "x", &value).map(|(code, _)| code)
+        type_problem(class, ObjectKind::Declared, || false, "x", &value).map(|(code, _)| code)
     }
 
     fn numbers(items: &[f64]) -> Value {
@@ -185,7 +186,7 @@ mod tests {
             type_problem(
                 "AnyVar",
                 ObjectKind::Member,
-                false,
+                || false,
                 "x",
                 &numbers(&[1.0, 2.0])
             ),
@@ -197,7 +198,7 @@ mod tests {
     #[test]
     fn a_member_of_one_number_given_a_vector_is_wrong() {
         let member = |class: &str, value: Value| {
-            type_problem(class, ObjectKind::Member, true, "tEnd", &value).map(|(code, _)| code)
+            type_problem(class, ObjectKind::Member, || true, "tEnd", &value).map(|(code, _)| code)
         };
         assert_eq!(member("AnyVar", numbers(&[1.0, 2.0])), Some("wrong-type"));
         assert_eq!(member("AnyInt", numbers(&[10.0, 10.0])), Some("wrong-type"));

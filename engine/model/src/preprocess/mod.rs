@@ -308,6 +308,21 @@ impl Unit {
         Some((location, besides))
     }
 
+    /// Whether an `#include` of the model could not be read: its file cannot be opened
+    /// (`include-not-found`), or a path name in its path is not defined.
+    pub fn an_include_is_unread(&self) -> bool {
+        self.diagnostics.iter().any(|diagnostic| {
+            diagnostic.code == "include-not-found"
+                || diagnostic.code == "unknown-path-macro"
+                    && self.includes.iter().any(|include| {
+                        include.to.is_none()
+                            && include.from == diagnostic.file
+                            && include.range.start <= diagnostic.range.start
+                            && diagnostic.range.end <= include.range.end
+                    })
+        })
+    }
+
     /// Where a diagnostic on a range of the unit text is reported: as
     /// [`Self::source_location`], except that a token a class template's body made is placed
     /// where the body has it, with the instance that made it beside (`instance`), and a token
